@@ -1,0 +1,85 @@
+/*
+ * api.h: JSON <-> core. The only layer that knows JSON; the daemon and `gimbal run` both
+ * go through these functions, so they produce byte-identical results.
+ *
+ *   gb_job_parse     JSON text -> validated job (defaults filled, physics checked);
+ *                    a bad spec gives a gb_problem naming the field by JSON pointer
+ *   gb_job_canonical the canonical text of the spec: keys sorted, defaults written out,
+ *                    numbers in one canonical form, written by this project (never
+ *                    json_dumps), itself a valid spec that parses to the same job
+ *   gb_job_id_input  canonical text + "\n" + core version: what the server hashes
+ *                    (SHA-256) to get the job id
+ *   gb_job_run       run the core and encode the result as JSON text
+ *
+ * Thread-safety: a gb_job is immutable after parsing and may be shared by threads.
+ */
+#ifndef GB_API_H
+#define GB_API_H
+
+#include <stddef.h>
+
+#include "core/status.h"
+
+/* An RFC 9457 problem. Fields are NUL-terminated, truncated to fit. */
+typedef struct gb_problem {
+	int status;          /* HTTP status: 400, 404, 409, 413, 422, 500, 503, ... */
+	char type[64];       /* short slug: "invalid-json", "unknown-field", "invalid-type",
+			      * "out-of-range", "invalid-physics", "unknown-kind",
+			      * "job-failed", "cancelled", ... (the document's type is
+			      * "https://gimbal.invalid/problems/<slug>") */
+	char title[128];     /* one line for a human */
+	char detail[512];    /* what is wrong, naming the value */
+	char pointer[256];   /* JSON pointer of the field at fault ("/model/gamma"), "" if none */
+} gb_problem;
+
+/* Fill p (when not NULL). printf-style detail. Returns status. */
+int gb_problem_set(gb_problem *p, int status, const char *type, const char *title,
+		   const char *pointer, const char *fmt, ...)
+	__attribute__((format(printf, 6, 7)));
+
+/*
+ * The problem as application/problem+json text (malloc'd, NUL-terminated; caller frees);
+ * with "instance" when instance != NULL. NULL on allocation failure.
+ */
+char *gb_problem_json(const gb_problem *p, const char *instance);
+
+typedef struct gb_job gb_job;
+
+/*
+ * Parse and validate a job spec from JSON text (need not be NUL-terminated). Returns the
+ * job, or NULL with p filled: 400 for text that is not a JSON object (or has duplicate
+ * keys), 422 for a well-formed object with a bad field (unknown field, wrong type,
+ * non-finite or out-of-range value, invalid physics, unknown kind), always with the JSON
+ * pointer of the field. Free with gb_job_free.
+ */
+gb_job *gb_job_parse(const char *text, size_t len, gb_problem *p);
+void gb_job_free(gb_job *job);
+
+/* The kind ("simulate", ...). Borrowed, lives as long as job. */
+const char *gb_job_kind(const gb_job *job);
+/* Canonical text and its length (borrowed, lives as long as job). */
+const char *gb_job_canonical(const gb_job *job);
+size_t gb_job_canonical_len(const gb_job *job);
+/* Canonical text + "\n" + gb_core_version(), malloc'd; caller frees. NULL on ENOMEM. */
+char *gb_job_id_input(const gb_job *job);
+
+/*
+ * Run the job. On GB_OK *result is malloc'd JSON text (NUL-terminated, *len bytes) that
+ * the caller frees: the result document with only finite numbers. On failure p holds
+ * the reason (GB_ECANCELED: 409 "cancelled"; a failed computation: 422 "job-failed"
+ * for an input the core rejects, 500 "job-failed" otherwise). progress may be NULL.
+ */
+gb_status gb_job_run(const gb_job *job, gb_progress_fn progress, void *ctx,
+		     char **result, size_t *len, gb_problem *p);
+
+/* The kinds this build can run, NULL-terminated. */
+extern const char *const gb_job_kinds[];
+
+/*
+ * Write a double in canonical form into buf (at least 32 bytes): the shortest decimal
+ * that reads back as the same double ("%.{1..17}g"), "-0" written as "0", integers
+ * without exponent or point up to 2^53. Returns the length. d must be finite.
+ */
+int gb_canon_double(char *buf, size_t size, double d);
+
+#endif

@@ -1,0 +1,114 @@
+/*
+ * ode.h: one interface for every integration method, and the driver that steps it.
+ *
+ * A method is a const gb_stepper_type (a table of functions, one file per method, after
+ * GSL's odeiv2): alloc makes all workspace, so a step never allocates. The driver
+ * gb_ode owns one stepper, adapts the step size when the method has an error estimate,
+ * lands exactly on the stop time it is given (section times tau = n T, forcing
+ * discontinuities), counts RHS evaluations and steps, and offers dense output on the
+ * last step for sampling between steps.
+ *
+ * The right-hand side returns 0 on success, > 0 when the step should be retried with a
+ * smaller h (for example a non-finite value), < 0 to abort.
+ *
+ * Thread-safety: a gb_ode is used by one thread at a time; distinct ones are independent.
+ */
+#ifndef GB_ODE_H
+#define GB_ODE_H
+
+#include <stddef.h>
+
+#include "core/status.h"
+
+typedef int (*gb_rhs_fn)(double t, const double *x, double *dxdt, void *params);
+
+typedef struct gb_ode_system {
+	gb_rhs_fn f;      /* right-hand side */
+	size_t dim;       /* dimension of x */
+	void *params;     /* passed to f, borrowed */
+} gb_ode_system;
+
+typedef struct gb_stepper_type {
+	const char *name;   /* as selected in job specs: "rk4", "dopri5", ... */
+	int order;          /* order of the propagated solution */
+	int adaptive;       /* 1 when apply fills xerr (an embedded error estimate) */
+	int fsal;           /* 1 when dxdt_out is a by-product of the step */
+	int dense_order;    /* order of the dense output, 0 when none */
+	/* Workspace for a system of dimension dim; NULL on allocation failure. */
+	void *(*alloc)(size_t dim);
+	/*
+	 * One step of size h from (t, x): on success (0) x holds the new state, xerr (when
+	 * adaptive) the local error estimate, dxdt_out f(t + h, x_new). dxdt_in is f(t, x).
+	 * *nfe is increased by the RHS evaluations made. On failure x is unchanged and the
+	 * return value is the RHS's.
+	 */
+	int (*apply)(void *state, const gb_ode_system *sys, double t, double h, double *x,
+		     double *xerr, const double *dxdt_in, double *dxdt_out, unsigned long *nfe);
+	/*
+	 * Dense output on the last successful step, theta in [0, 1] (0: its start, 1: its
+	 * end), into xout. Methods without their own dense output use cubic Hermite
+	 * interpolation from the end values and derivatives (the driver does this).
+	 */
+	void (*dense)(const void *state, double theta, double *xout);
+	void (*reset)(void *state);
+	void (*free)(void *state);
+} gb_stepper_type;
+
+extern const gb_stepper_type gb_stepper_rk4;
+extern const gb_stepper_type gb_stepper_dopri5;
+
+/* The stepper with that name, or NULL. */
+const gb_stepper_type *gb_stepper_find(const char *name);
+/* Names of all steppers, NULL-terminated, for messages and the OpenAPI document. */
+extern const char *const gb_stepper_names[];
+
+typedef struct gb_ode_opts {
+	double rtol;            /* relative tolerance (adaptive methods) */
+	double atol;            /* absolute tolerance (adaptive methods) */
+	double h;               /* fixed step (non-adaptive), first trial step (adaptive; 0: automatic) */
+	double hmax;            /* largest step, 0 for none */
+	unsigned long max_steps;/* cap on steps per gb_ode_evolve call... 0 for none */
+} gb_ode_opts;
+
+typedef struct gb_ode_stats {
+	unsigned long nfe;        /* RHS evaluations */
+	unsigned long accepted;   /* accepted steps */
+	unsigned long rejected;   /* rejected steps (error too large or RHS asked to retry) */
+	double h_min;             /* smallest accepted step */
+	double h_max;             /* largest accepted step */
+	double err_sum;           /* sum over accepted steps of the max-norm local error estimate */
+	double err_max;           /* largest of those local error estimates */
+} gb_ode_stats;
+
+typedef struct gb_ode gb_ode;
+
+/*
+ * A driver for sys (borrowed: it must outlive the driver) with the given method and
+ * options. Returns NULL and fills err on invalid options or allocation failure.
+ */
+gb_ode *gb_ode_new(const gb_stepper_type *type, const gb_ode_system *sys,
+		   const gb_ode_opts *opts, gb_error *err);
+void gb_ode_free(gb_ode *ode);
+
+/* Start (or restart) at (t, x): clears the step history, keeps the statistics. */
+gb_status gb_ode_reset(gb_ode *ode, double t, const double *x);
+
+/*
+ * Take one accepted step towards t_stop, never past it; the step ends exactly on t_stop
+ * when it reaches it. Returns GB_OK, GB_ESTEP (step size underflow), or GB_ENONFINITE /
+ * GB_EINVAL when the RHS failed for good.
+ */
+gb_status gb_ode_step(gb_ode *ode, double t_stop);
+
+/* Current time and state (borrowed, valid until the next step). */
+double gb_ode_t(const gb_ode *ode);
+const double *gb_ode_x(const gb_ode *ode);
+/* Start time of the last step. */
+double gb_ode_t_prev(const gb_ode *ode);
+
+/* State at time t inside the last step [t_prev, t] by dense output; t is clamped. */
+void gb_ode_dense(const gb_ode *ode, double t, double *xout);
+
+const gb_ode_stats *gb_ode_get_stats(const gb_ode *ode);
+
+#endif

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Install the Debian 12 packages that building, running and testing gimbal need,
+# when they are missing. Idempotent: does nothing when everything is present.
+# Usage: deploy/install-deps.sh            (as root, or with sudo available)
+set -euo pipefail
+
+pkgs=(
+  build-essential cmake pkg-config        # toolchain
+  libgsl-dev                              # core: numerics
+  libjansson-dev                          # api: JSON
+  libmicrohttpd-dev libsqlite3-dev        # server: HTTP, store
+  libgnutls28-dev                         # server: SHA-256 (gnutls_hash_fast)
+  curl sqlite3 python3                    # integration tests
+)
+
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+
+echo "deploy/install-deps.sh: installing ${missing[*]}" >&2
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
