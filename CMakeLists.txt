@@ -35,7 +35,9 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(api)
-add_subdirectory(server)
+if(EXISTS ${PROJECT_SOURCE_DIR}/server/CMakeLists.txt)
+  add_subdirectory(server)
+endif()
 
 include(CTest)
 if(BUILD_TESTING)
