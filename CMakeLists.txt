@@ -22,8 +22,8 @@ if(GB_SANITIZE)
                       -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
-# POSIX interfaces (clock_gettime, strdup, ...) under -std=c11.
-add_compile_definitions(_POSIX_C_SOURCE=200809L)
+# POSIX + XSI interfaces (clock_gettime, strdup, M_PI, ...) under -std=c11.
+add_compile_definitions(_XOPEN_SOURCE=700)
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)

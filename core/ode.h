@@ -31,14 +31,16 @@ typedef struct gb_ode_system {
 typedef struct gb_stepper_type {
 	const char *name;   /* as selected in job specs: "rk4", "dopri5", ... */
 	int order;          /* order of the propagated solution */
-	int adaptive;       /* 1 when apply fills xerr (an embedded error estimate) */
+	int adaptive;       /* 1 when the driver controls the step with xerr */
 	int fsal;           /* 1 when dxdt_out is a by-product of the step */
 	int dense_order;    /* order of the dense output, 0 when none */
 	/* Workspace for a system of dimension dim; NULL on allocation failure. */
 	void *(*alloc)(size_t dim);
 	/*
-	 * One step of size h from (t, x): on success (0) x holds the new state, xerr (when
-	 * adaptive) the local error estimate, dxdt_out f(t + h, x_new). dxdt_in is f(t, x).
+	 * One step of size h from (t, x): on success (0) x holds the new state, xerr a
+	 * local error estimate (every method fills it: the embedded pair's difference, or
+	 * for a method without one a cheap companion estimate, documented in its file),
+	 * dxdt_out f(t + h, x_new). dxdt_in is f(t, x).
 	 * *nfe is increased by the RHS evaluations made. On failure x is unchanged and the
 	 * return value is the RHS's.
 	 */

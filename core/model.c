@@ -1,0 +1,259 @@
+/*
+ * model.c: parameters, physics checks, right-hand side, Jacobian, invariants and
+ * equilibria of the rigid body on a two-axis joint (MODEL.md holds the derivation).
+ *
+ * The RHS is the innermost loop of every analysis: one sincos of beta (the double angles
+ * follow from it), one sin of eta tau, one division by A. No allocation, no state.
+ */
+#include "core/model.h"
+
+#include <math.h>
+#include <stddef.h>
+#include <stdio.h>
+
+#include <gsl/gsl_eigen.h>
+#include <gsl/gsl_matrix.h>
+
+const char *const gb_model_field_names[GB_MODEL_NFIELDS] = {
+	"J11", "J12", "J13", "J22", "J23", "J33", "k1", "k2", "gamma", "eta"
+};
+
+double *gb_model_field(gb_model *m, int i)
+{
+	double *f[GB_MODEL_NFIELDS] = {
+		&m->J11, &m->J12, &m->J13, &m->J22, &m->J23, &m->J33,
+		&m->k1, &m->k2, &m->gamma, &m->eta
+	};
+	return (i >= 0 && i < GB_MODEL_NFIELDS) ? f[i] : NULL;
+}
+
+void gb_model_init_paper(gb_model *m)
+{
+	m->J11 = 0.4;
+	m->J12 = 0.11;
+	m->J13 = 0.13;
+	m->J22 = 0.37;
+	m->J23 = 0.12;
+	m->J33 = 0.35;
+	m->k1 = 0.15;
+	m->k2 = 0.15;
+	m->gamma = 2.7;
+	m->eta = 0.12;
+}
+
+double gb_model_period(const gb_model *m)
+{
+	return 2.0 * M_PI / m->eta;
+}
+
+/*
+ * A(b) = J11 K - B^2 with K = (J22+J33)/2 + (J33-J22)/2 cos 2b - J23 sin 2b and
+ * B^2 = (J12^2+J13^2)/2 + (J13^2-J12^2)/2 cos 2b + J12 J13 sin 2b, so
+ * A = c0 + c1 cos 2b + s1 sin 2b and min A = c0 - hypot(c1, s1).
+ */
+double gb_model_A_min(const gb_model *m)
+{
+	double c0 = 0.5 * (m->J11 * (m->J22 + m->J33) - (m->J12 * m->J12 + m->J13 * m->J13));
+	double c1 = 0.5 * (m->J11 * (m->J33 - m->J22) - (m->J13 * m->J13 - m->J12 * m->J12));
+	double s1 = -m->J11 * m->J23 - m->J12 * m->J13;
+
+	return c0 - hypot(c1, s1);
+}
+
+gb_status gb_model_principal_moments(const gb_model *m, double out[3])
+{
+	double a[9] = {
+		m->J11, -m->J12, -m->J13,
+		-m->J12, m->J22, -m->J23,
+		-m->J13, -m->J23, m->J33
+	};
+	double ev[3];
+	gsl_matrix_view A = gsl_matrix_view_array(a, 3, 3);
+	gsl_vector_view E = gsl_vector_view_array(ev, 3);
+	gsl_eigen_symm_workspace *w;
+	int i, j;
+
+	for (i = 0; i < 9; i++)
+		if (!isfinite(a[i]))
+			return GB_EINVAL;
+	/* The workspace of a 3x3 problem is a few dozen bytes; GSL has no stack variant. */
+	w = gsl_eigen_symm_alloc(3);
+	if (w == NULL)
+		return GB_ENOMEM;
+	gsl_eigen_symm(&A.matrix, &E.vector, w);
+	gsl_eigen_symm_free(w);
+	for (i = 1; i < 3; i++)                /* ascending: insertion sort of three */
+		for (j = i; j > 0 && ev[j] < ev[j - 1]; j--) {
+			double t = ev[j];
+			ev[j] = ev[j - 1];
+			ev[j - 1] = t;
+		}
+	for (i = 0; i < 3; i++)
+		out[i] = ev[i];
+	return GB_OK;
+}
+
+gb_status gb_model_check(const gb_model *m, gb_error *err)
+{
+	double pm[3], scale, amin;
+	gb_status rc;
+	int i;
+
+	for (i = 0; i < GB_MODEL_NFIELDS; i++) {
+		double v = *gb_model_field((gb_model *)m, i);
+		char field[32];
+
+		if (!isfinite(v)) {
+			(void)snprintf(field, sizeof field, "model/%s", gb_model_field_names[i]);
+			return gb_error_set(err, GB_EINVAL, field, "%s must be a finite number",
+					    gb_model_field_names[i]);
+		}
+	}
+	if (m->J11 <= 0)
+		return gb_error_set(err, GB_EINVAL, "model/J11",
+				    "J11 must be positive (got %g)", m->J11);
+	if (m->J22 <= 0)
+		return gb_error_set(err, GB_EINVAL, "model/J22",
+				    "J22 must be positive (got %g)", m->J22);
+	if (m->J33 <= 0)
+		return gb_error_set(err, GB_EINVAL, "model/J33",
+				    "J33 must be positive (got %g)", m->J33);
+	if (m->k1 < 0)
+		return gb_error_set(err, GB_EINVAL, "model/k1",
+				    "damping k1 must be non-negative (got %g)", m->k1);
+	if (m->k2 < 0)
+		return gb_error_set(err, GB_EINVAL, "model/k2",
+				    "damping k2 must be non-negative (got %g)", m->k2);
+	if (m->eta <= 0)
+		return gb_error_set(err, GB_EINVAL, "model/eta",
+				    "forcing frequency eta must be positive (got %g)", m->eta);
+	rc = gb_model_principal_moments(m, pm);
+	if (rc != GB_OK)
+		return gb_error_set(err, rc, "model", "cannot compute the principal moments");
+	scale = pm[2];
+	/* Relative margin: a tensor within rounding of singular is not positive definite. */
+	if (!(pm[0] > 1e-12 * scale))
+		return gb_error_set(err, GB_EINVAL, "model",
+				    "the inertia tensor [[J11,-J12,-J13],[-J12,J22,-J23],[-J13,-J23,J33]] "
+				    "is not positive definite (principal moments %.6g, %.6g, %.6g)",
+				    pm[0], pm[1], pm[2]);
+	/* pm ascending: the only inequality that can fail is the largest against the others. */
+	if (pm[2] > (pm[0] + pm[1]) * (1 + 1e-12))
+		return gb_error_set(err, GB_EINVAL, "model",
+				    "the principal moments %.6g, %.6g, %.6g violate the triangle "
+				    "inequality (%.6g > %.6g + %.6g): no rigid body has this tensor",
+				    pm[0], pm[1], pm[2], pm[2], pm[0], pm[1]);
+	amin = gb_model_A_min(m);
+	if (!(amin > 1e-12 * m->J11 * scale))
+		return gb_error_set(err, GB_EINVAL, "model",
+				    "A(beta) = J11 K(beta) - B(beta)^2 must stay positive, but its "
+				    "minimum over beta is %.6g", amin);
+	return GB_OK;
+}
+
+void gb_model_beta_fns(const gb_model *m, double beta, gb_beta_fns *f)
+{
+	double s = sin(beta), c = cos(beta);
+	double s2 = 2 * s * c, c2 = c * c - s * s;
+
+	f->s = s;
+	f->c = c;
+	f->K = m->J22 * s * s + m->J33 * c * c - m->J23 * s2;
+	f->B = m->J12 * s + m->J13 * c;
+	f->Z = (m->J22 - m->J33) * s2 - 2 * m->J23 * c2;
+	f->J = m->J12 * c - m->J13 * s;
+	f->A = m->J11 * f->K - f->B * f->B;
+	f->dZ = 2 * (m->J22 - m->J33) * c2 + 4 * m->J23 * s2;
+	f->dA = m->J11 * f->Z - 2 * f->B * f->J;
+}
+
+void gb_model_rhs(const gb_model *m, double tau, const double x[3], double mtorque,
+		  double dx[3])
+{
+	double s = sin(x[1]), c = cos(x[1]);
+	double s2 = 2 * s * c, c2 = c * c - s * s;
+	double K = m->J22 * s * s + m->J33 * c * c - m->J23 * s2;
+	double B = m->J12 * s + m->J13 * c;
+	double Z = (m->J22 - m->J33) * s2 - 2 * m->J23 * c2;
+	double J = m->J12 * c - m->J13 * s;
+	double rA = 1.0 / (m->J11 * K - B * B);
+	double g = 1.0 + m->gamma * sin(m->eta * tau);
+	double u = -Z * x[0] * x[2] + J * x[2] * x[2] - m->k1 * x[0];
+	double v = 0.5 * Z * x[0] * x[0] + m->J11 * (g * s - mtorque) - m->k2 * x[2];
+
+	dx[0] = (m->J11 * u + B * v) * rA;
+	dx[1] = x[2];
+	dx[2] = (K * v + B * u) * rA;
+}
+
+/*
+ * With N1 = J11 u + B v, N3 = K v + B u and f = N / A:
+ *   d f / d x_j = (dN/dx_j) / A   for j = 1, 3,
+ *   d f / d x2  = (dN/dx2 - f A') / A,
+ * dN1/dx2 = J11 u_2 + J v + B v_2, dN3/dx2 = Z v + K v_2 + J u + B u_2 (K' = Z, B' = J),
+ * u_1 = -Z x3 - k1, u_2 = -Z' x1 x3 - B x3^2 (J' = -B), u_3 = -Z x1 + 2 J x3,
+ * v_1 = Z x1, v_2 = 1/2 Z' x1^2 + J11 g cos x2, v_3 = -k2;
+ * d f / d gamma = (J11 sin(eta tau) sin x2) (B, K) / A in components 1 and 3.
+ */
+void gb_model_jacobian(const gb_model *m, double tau, const double x[3], double mtorque,
+		       double jac[9], double dgamma[3])
+{
+	gb_beta_fns b;
+	double x1 = x[0], x3 = x[2], rA, g, u, v, f1, f3;
+	double u1, u2, u3, v1, v2, v3;
+
+	gb_model_beta_fns(m, x[1], &b);
+	rA = 1.0 / b.A;
+	g = 1.0 + m->gamma * sin(m->eta * tau);
+	u = -b.Z * x1 * x3 + b.J * x3 * x3 - m->k1 * x1;
+	v = 0.5 * b.Z * x1 * x1 + m->J11 * (g * b.s - mtorque) - m->k2 * x3;
+	f1 = (m->J11 * u + b.B * v) * rA;
+	f3 = (b.K * v + b.B * u) * rA;
+	u1 = -b.Z * x3 - m->k1;
+	u2 = -b.dZ * x1 * x3 - b.B * x3 * x3;
+	u3 = -b.Z * x1 + 2 * b.J * x3;
+	v1 = b.Z * x1;
+	v2 = 0.5 * b.dZ * x1 * x1 + m->J11 * g * b.c;
+	v3 = -m->k2;
+
+	jac[0] = (m->J11 * u1 + b.B * v1) * rA;
+	jac[1] = (m->J11 * u2 + b.J * v + b.B * v2 - f1 * b.dA) * rA;
+	jac[2] = (m->J11 * u3 + b.B * v3) * rA;
+	jac[3] = 0;
+	jac[4] = 0;
+	jac[5] = 1;
+	jac[6] = (b.K * v1 + b.B * u1) * rA;
+	jac[7] = (b.Z * v + b.K * v2 + b.J * u + b.B * u2 - f3 * b.dA) * rA;
+	jac[8] = (b.K * v3 + b.B * u3) * rA;
+	if (dgamma != NULL) {
+		double dv = m->J11 * sin(m->eta * tau) * b.s;
+
+		dgamma[0] = b.B * dv * rA;
+		dgamma[1] = 0;
+		dgamma[2] = b.K * dv * rA;
+	}
+}
+
+double gb_model_momentum(const gb_model *m, const double x[3])
+{
+	gb_beta_fns b;
+
+	gb_model_beta_fns(m, x[1], &b);
+	return b.K * x[0] - b.B * x[2];
+}
+
+double gb_model_energy(const gb_model *m, const double x[3])
+{
+	gb_beta_fns b;
+
+	gb_model_beta_fns(m, x[1], &b);
+	return 0.5 * b.K * x[0] * x[0] + 0.5 * m->J11 * x[2] * x[2] - b.B * x[0] * x[2] +
+	       m->J11 * (1 + b.c);
+}
+
+void gb_model_equilibrium(int i, double x[3])
+{
+	x[0] = 0;
+	x[1] = (i == 1) ? M_PI : 0;
+	x[2] = 0;
+}

@@ -1,0 +1,348 @@
+/*
+ * ode.c: the driver that steps any gb_stepper_type.
+ *
+ * Adaptive methods: error norm of Hairer, Norsett and Wanner (Solving ODEs I, II.4),
+ *   err = sqrt(1/n sum (xerr_i / (atol + rtol max(|x_i|, |xnew_i|)))^2),
+ * accepted when err <= 1, with a PI step-size controller (Gustafsson; the constants of
+ * Hairer's dopri5: beta = 0.04, safety 0.9, step ratio within [0.2, 10]) and Hairer's
+ * automatic first step. Fixed-step methods split the way to each stop time into equal
+ * steps no longer than h, so they too land exactly on every stop.
+ *
+ * Invariants: x, dxdt hold the state and f at t; x_prev, dxdt_prev at t_prev; after a
+ * successful gb_ode_step the stepper's dense data belong to [t_prev, t].
+ */
+#include "core/ode.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+struct gb_ode {
+	const gb_stepper_type *type;  /* the method */
+	void *state;                  /* its workspace */
+	const gb_ode_system *sys;     /* borrowed */
+	gb_ode_opts opts;             /* copy of the options */
+	size_t dim;                   /* sys->dim */
+	double t;                     /* current time */
+	double t_prev;                /* start of the last accepted step */
+	double h;                     /* next trial step (adaptive) */
+	double facold;                /* previous error norm, for the PI controller */
+	int last_rejected;            /* the previous attempt was rejected */
+	double *x, *dxdt;             /* state and derivative at t */
+	double *x_prev, *dxdt_prev;   /* at t_prev */
+	double *xtry, *dxdt_try, *xerr;  /* trial step */
+	gb_ode_stats stats;           /* counters */
+	double *mem;                  /* one block holding the seven vectors above */
+};
+
+static const gb_stepper_type *const steppers[] = {
+	&gb_stepper_rk4, &gb_stepper_dopri5, NULL
+};
+
+const char *const gb_stepper_names[] = { "rk4", "dopri5", NULL };
+
+const gb_stepper_type *gb_stepper_find(const char *name)
+{
+	int i;
+
+	if (name == NULL)
+		return NULL;
+	for (i = 0; steppers[i] != NULL; i++)
+		if (strcmp(steppers[i]->name, name) == 0)
+			return steppers[i];
+	return NULL;
+}
+
+gb_ode *gb_ode_new(const gb_stepper_type *type, const gb_ode_system *sys,
+		   const gb_ode_opts *opts, gb_error *err)
+{
+	gb_ode *ode = NULL;
+	size_t n;
+
+	if (type == NULL || sys == NULL || sys->f == NULL || sys->dim == 0 || opts == NULL) {
+		gb_error_set(err, GB_EINVAL, "integrator", "incomplete integrator set-up");
+		return NULL;
+	}
+	if (type->adaptive && !(opts->rtol > 0 && opts->atol > 0 && isfinite(opts->rtol) &&
+				isfinite(opts->atol))) {
+		gb_error_set(err, GB_EINVAL, "integrator/rtol",
+			     "rtol and atol must be positive and finite");
+		return NULL;
+	}
+	if (!type->adaptive && !(opts->h > 0 && isfinite(opts->h))) {
+		gb_error_set(err, GB_EINVAL, "integrator/h", "the step h must be positive and finite");
+		return NULL;
+	}
+	if (!(opts->hmax >= 0) || !isfinite(opts->hmax)) {
+		gb_error_set(err, GB_EINVAL, "integrator/hmax", "hmax must be non-negative and finite");
+		return NULL;
+	}
+	n = sys->dim;
+	ode = calloc(1, sizeof *ode);
+	if (ode == NULL)
+		goto nomem;
+	ode->type = type;
+	ode->mem = calloc(7 * n, sizeof *ode->mem);
+	if (ode->mem == NULL)
+		goto nomem;
+	ode->x = ode->mem;
+	ode->dxdt = ode->x + n;
+	ode->x_prev = ode->x + 2 * n;
+	ode->dxdt_prev = ode->x + 3 * n;
+	ode->xtry = ode->x + 4 * n;
+	ode->dxdt_try = ode->x + 5 * n;
+	ode->xerr = ode->x + 6 * n;
+	ode->state = type->alloc(n);
+	if (ode->state == NULL)
+		goto nomem;
+	ode->sys = sys;
+	ode->opts = *opts;
+	ode->dim = n;
+	ode->stats.h_min = INFINITY;
+	return ode;
+nomem:
+	gb_ode_free(ode);
+	gb_error_set(err, GB_ENOMEM, "", "out of memory for the integrator");
+	return NULL;
+}
+
+void gb_ode_free(gb_ode *ode)
+{
+	if (ode == NULL)
+		return;
+	if (ode->state != NULL)
+		ode->type->free(ode->state);
+	free(ode->mem);
+	free(ode);
+}
+
+static int all_finite(const double *x, size_t n)
+{
+	size_t i;
+
+	for (i = 0; i < n; i++)
+		if (!isfinite(x[i]))
+			return 0;
+	return 1;
+}
+
+/* Weighted RMS norm of v with the scale of x0 and x1 (Hairer's sk). */
+static double wnorm(const gb_ode *ode, const double *v, const double *x0, const double *x1)
+{
+	double s = 0;
+	size_t i;
+
+	for (i = 0; i < ode->dim; i++) {
+		double sk = ode->opts.atol + ode->opts.rtol * fmax(fabs(x0[i]), fabs(x1[i]));
+		double q = v[i] / sk;
+
+		s += q * q;
+	}
+	return sqrt(s / (double)ode->dim);
+}
+
+/*
+ * Hairer's initial step (Solving ODEs I, II.4): h0 from |x| / |f|, one explicit Euler
+ * step to estimate the second derivative, h1 = (0.01 / max(|f|, |f'|))^(1/(p+1)).
+ * Uses xtry and dxdt_try as scratch; one RHS evaluation.
+ */
+static int initial_step(gb_ode *ode, double span, double *h_out)
+{
+	size_t i, n = ode->dim;
+	double d0 = wnorm(ode, ode->x, ode->x, ode->x);
+	double d1 = wnorm(ode, ode->dxdt, ode->x, ode->x);
+	double h0, d2, h1, dmax;
+	int rc;
+
+	h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+	h0 = fmin(h0, span);
+	for (i = 0; i < n; i++)
+		ode->xtry[i] = ode->x[i] + h0 * ode->dxdt[i];
+	rc = ode->sys->f(ode->t + h0, ode->xtry, ode->dxdt_try, ode->sys->params);
+	ode->stats.nfe++;
+	if (rc != 0)
+		return rc;
+	for (i = 0; i < n; i++)
+		ode->xerr[i] = ode->dxdt_try[i] - ode->dxdt[i];
+	d2 = wnorm(ode, ode->xerr, ode->x, ode->x) / h0;
+	dmax = fmax(d1, d2);
+	h1 = (dmax <= 1e-15) ? fmax(1e-6, h0 * 1e-3)
+			     : pow(0.01 / dmax, 1.0 / (ode->type->order + 1));
+	*h_out = fmin(100 * h0, h1);
+	return 0;
+}
+
+gb_status gb_ode_reset(gb_ode *ode, double t, const double *x)
+{
+	int rc;
+
+	if (!isfinite(t) || !all_finite(x, ode->dim))
+		return GB_EINVAL;
+	memcpy(ode->x, x, ode->dim * sizeof *x);
+	ode->t = ode->t_prev = t;
+	rc = ode->sys->f(t, ode->x, ode->dxdt, ode->sys->params);
+	ode->stats.nfe++;
+	if (rc != 0 || !all_finite(ode->dxdt, ode->dim))
+		return GB_ENONFINITE;
+	memcpy(ode->x_prev, ode->x, ode->dim * sizeof *x);
+	memcpy(ode->dxdt_prev, ode->dxdt, ode->dim * sizeof *x);
+	ode->h = ode->type->adaptive ? 0 : ode->opts.h;
+	ode->facold = 1e-4;
+	ode->last_rejected = 0;
+	if (ode->type->reset != NULL)
+		ode->type->reset(ode->state);
+	return GB_OK;
+}
+
+/* Accept the trial step of size h: shift the state, update the statistics. */
+static void accept(gb_ode *ode, double h, double t_new)
+{
+	size_t i, n = ode->dim;
+	double *p, e = 0;
+
+	p = ode->x_prev; ode->x_prev = ode->x; ode->x = ode->xtry; ode->xtry = p;
+	p = ode->dxdt_prev; ode->dxdt_prev = ode->dxdt; ode->dxdt = ode->dxdt_try;
+	ode->dxdt_try = p;
+	ode->t_prev = ode->t;
+	ode->t = t_new;
+	ode->stats.accepted++;
+	ode->stats.h_min = fmin(ode->stats.h_min, h);
+	ode->stats.h_max = fmax(ode->stats.h_max, h);
+	for (i = 0; i < n; i++)      /* every stepper fills xerr (see ode.h) */
+		e = fmax(e, fabs(ode->xerr[i]));
+	ode->stats.err_sum += e;
+	ode->stats.err_max = fmax(ode->stats.err_max, e);
+}
+
+static gb_status step_fixed(gb_ode *ode, double t_stop)
+{
+	double span = t_stop - ode->t;
+	double nsteps = ceil(span / ode->opts.h * (1 - 1e-12));
+	double h = (nsteps <= 1) ? span : span / nsteps;
+	double t_new = (nsteps <= 1) ? t_stop : ode->t + h;
+	int rc;
+
+	memcpy(ode->xtry, ode->x, ode->dim * sizeof *ode->x);
+	rc = ode->type->apply(ode->state, ode->sys, ode->t, h, ode->xtry, ode->xerr, ode->dxdt,
+			      ode->dxdt_try, &ode->stats.nfe);
+	if (rc != 0 || !all_finite(ode->xtry, ode->dim) || !all_finite(ode->dxdt_try, ode->dim))
+		return rc < 0 ? GB_EINVAL : GB_ENONFINITE;
+	accept(ode, h, t_new);
+	return GB_OK;
+}
+
+static gb_status step_adaptive(gb_ode *ode, double t_stop)
+{
+	const double beta = 0.04, safe = 0.9, facc1 = 1 / 0.2, facc2 = 1 / 10.0;
+	const double expo1 = 1.0 / ode->type->order - 0.75 * beta;  /* order of the pair: p - 1 */
+	double span = t_stop - ode->t;
+	double hmax = ode->opts.hmax > 0 ? ode->opts.hmax : span;
+	int rc;
+
+	if (ode->h <= 0) {
+		double h0 = ode->opts.h;
+
+		if (h0 <= 0) {
+			rc = initial_step(ode, span, &h0);
+			if (rc != 0)
+				return rc < 0 ? GB_EINVAL : GB_ENONFINITE;
+		}
+		ode->h = h0;
+	}
+	for (;;) {
+		double h = fmin(ode->h, hmax), err, fac11, fac, hnew, t_new;
+		int last = 0;
+
+		if (ode->t + 1.01 * h >= t_stop) {  /* land on t_stop, no sliver left over */
+			h = span;
+			last = 1;
+		}
+		if (h <= 1e-14 * fmax(fabs(ode->t), 1.0))
+			return GB_ESTEP;
+		if (ode->opts.max_steps > 0 &&
+		    ode->stats.accepted + ode->stats.rejected >= ode->opts.max_steps)
+			return GB_ESTEP;
+		memcpy(ode->xtry, ode->x, ode->dim * sizeof *ode->x);
+		rc = ode->type->apply(ode->state, ode->sys, ode->t, h, ode->xtry, ode->xerr,
+				      ode->dxdt, ode->dxdt_try, &ode->stats.nfe);
+		if (rc < 0)
+			return GB_EINVAL;
+		if (rc > 0 || !all_finite(ode->xtry, ode->dim) ||
+		    !all_finite(ode->dxdt_try, ode->dim) || !all_finite(ode->xerr, ode->dim)) {
+			ode->stats.rejected++;       /* retry with a much smaller step */
+			ode->h = 0.25 * h;
+			ode->last_rejected = 1;
+			continue;
+		}
+		err = wnorm(ode, ode->xerr, ode->x, ode->xtry);
+		fac11 = pow(err, expo1);
+		if (err <= 1.0) {
+			fac = fac11 / pow(ode->facold, beta);
+			fac = fmax(facc2, fmin(facc1, fac / safe));
+			hnew = h / fac;
+			if (ode->last_rejected)
+				hnew = fmin(hnew, h);
+			/* A step cut short to land keeps the size the controller allowed before. */
+			if (last)
+				hnew = fmax(hnew, ode->h);
+			ode->facold = fmax(err, 1e-4);
+			ode->last_rejected = 0;
+			t_new = last ? t_stop : ode->t + h;
+			accept(ode, h, t_new);
+			ode->h = fmin(hnew, ode->opts.hmax > 0 ? ode->opts.hmax : INFINITY);
+			return GB_OK;
+		}
+		ode->stats.rejected++;
+		ode->h = h / fmin(facc1, fac11 / safe);
+		ode->last_rejected = 1;
+	}
+}
+
+gb_status gb_ode_step(gb_ode *ode, double t_stop)
+{
+	if (!(t_stop > ode->t))
+		return GB_EINVAL;
+	return ode->type->adaptive ? step_adaptive(ode, t_stop) : step_fixed(ode, t_stop);
+}
+
+double gb_ode_t(const gb_ode *ode)
+{
+	return ode->t;
+}
+
+const double *gb_ode_x(const gb_ode *ode)
+{
+	return ode->x;
+}
+
+double gb_ode_t_prev(const gb_ode *ode)
+{
+	return ode->t_prev;
+}
+
+void gb_ode_dense(const gb_ode *ode, double t, double *xout)
+{
+	double h = ode->t - ode->t_prev, th, th1;
+	size_t i;
+
+	if (h <= 0 || t >= ode->t) {
+		memcpy(xout, ode->x, ode->dim * sizeof *xout);
+		return;
+	}
+	th = (t <= ode->t_prev) ? 0 : (t - ode->t_prev) / h;
+	if (ode->type->dense != NULL) {
+		ode->type->dense(ode->state, th, xout);
+		return;
+	}
+	/* Cubic Hermite: x0 h00 + h f0 h10 + x1 h01 + h f1 h11. */
+	th1 = 1 - th;
+	for (i = 0; i < ode->dim; i++)
+		xout[i] = th1 * ode->x_prev[i] + th * ode->x[i] +
+			  th * th1 * ((2 * th - 1) * (ode->x[i] - ode->x_prev[i]) +
+				      h * (th1 * ode->dxdt_prev[i] - th * ode->dxdt[i]));
+}
+
+const gb_ode_stats *gb_ode_get_stats(const gb_ode *ode)
+{
+	return &ode->stats;
+}

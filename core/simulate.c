@@ -1,0 +1,225 @@
+/*
+ * simulate.c: integrate one trajectory and reduce it to what was asked for: evenly
+ * spaced samples by dense output, the stroboscopic section, the drift of the invariants,
+ * and the counts behind the accuracy and cost blocks.
+ *
+ * Steps stop exactly on every tau = n T up to t_end (also inside the transient, so the
+ * step sequence does not depend on the transient) and on t_end. When t_end is within
+ * rounding of a multiple of T, the two are the same stop.
+ */
+#include "core/simulate.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+/* How often (accepted steps) the clock is read to decide on a progress call. */
+#define CHECK_EVERY 64
+/* Least time between two progress calls, seconds. */
+#define PROGRESS_EVERY 0.005
+
+typedef struct sim_params {
+	const gb_model *model;   /* borrowed */
+} sim_params;
+
+static int sim_rhs(double t, const double *x, double *dxdt, void *params)
+{
+	const sim_params *p = params;
+
+	gb_model_rhs(p->model, t, x, 0.0, dxdt);
+	return 0;
+}
+
+static double now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void gb_simulate_result_clear(gb_simulate_result *res)
+{
+	if (res == NULL)
+		return;
+	free(res->t);
+	free(res->x);
+	free(res->section_t);
+	free(res->section_x);
+	memset(res, 0, sizeof *res);
+}
+
+static gb_status check_spec(const gb_simulate_spec *s, gb_error *err)
+{
+	gb_status rc;
+	int i;
+
+	rc = gb_model_check(&s->model, err);
+	if (rc != GB_OK)
+		return rc;
+	for (i = 0; i < 3; i++)
+		if (!isfinite(s->initial[i])) {
+			char field[16];
+
+			(void)snprintf(field, sizeof field, "initial/%d", i);
+			return gb_error_set(err, GB_EINVAL, field, "initial state must be finite");
+		}
+	if (!(s->t_end > 0) || !isfinite(s->t_end))
+		return gb_error_set(err, GB_EINVAL, "t_end", "t_end must be positive and finite");
+	if (!(s->transient >= 0 && s->transient < s->t_end))
+		return gb_error_set(err, GB_EINVAL, "transient",
+				    "transient must be in [0, t_end)");
+	if (s->method == NULL)
+		return gb_error_set(err, GB_EINVAL, "integrator/method", "no integration method");
+	if (s->max_points < 2 || s->max_points > GB_SIMULATE_MAX_POINTS_LIMIT)
+		return gb_error_set(err, GB_EINVAL, "output/max_points",
+				    "max_points must be in [2, %d]", GB_SIMULATE_MAX_POINTS_LIMIT);
+	return GB_OK;
+}
+
+static void drift_init(gb_invariant_drift *d, int applies, double v0)
+{
+	d->applies = applies;
+	d->initial = v0;
+	d->max_abs = 0;
+	d->max_rel = 0;
+}
+
+static void drift_update(gb_invariant_drift *d, double v)
+{
+	double a = fabs(v - d->initial);
+
+	if (a > d->max_abs) {
+		d->max_abs = a;
+		d->max_rel = d->initial != 0 ? a / fabs(d->initial) : a;
+	}
+}
+
+gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress, void *ctx,
+			  gb_simulate_result *res, gb_error *err)
+{
+	const gb_model *m = &spec->model;
+	sim_params par = { m };
+	gb_ode_system sys = { sim_rhs, 3, &par };
+	gb_ode *ode = NULL;
+	double T, t_end, t0_wall, last_report, dt_sample;
+	long n_first, n_last, n_sec, n;
+	size_t k = 0, nsec = 0, npts;
+	unsigned long steps = 0;
+	gb_status rc;
+
+	memset(res, 0, sizeof *res);
+	rc = check_spec(spec, err);
+	if (rc != GB_OK)
+		return rc;
+	t0_wall = now_s();
+	T = gb_model_period(m);
+	t_end = spec->t_end;
+	n_last = (long)floor(t_end / T);
+	if (fabs((double)(n_last + 1) * T - t_end) <= 1e-12 * t_end)
+		n_last++;
+	if (fabs((double)n_last * T - t_end) <= 1e-12 * t_end)
+		t_end = (double)n_last * T;          /* t_end is a section time */
+	n_first = (long)ceil(spec->transient / T * (1 - 1e-15) - 1e-12);
+	n_sec = n_last >= n_first ? n_last - n_first + 1 : 0;
+	npts = spec->max_points;
+	dt_sample = (t_end - spec->transient) / (double)(npts - 1);
+
+	res->t = malloc(npts * sizeof *res->t);
+	res->x = malloc(3 * npts * sizeof *res->x);
+	res->section_t = malloc(((size_t)n_sec + 1) * sizeof *res->section_t);
+	res->section_x = malloc(3 * ((size_t)n_sec + 1) * sizeof *res->section_x);
+	if (!res->t || !res->x || !res->section_t || !res->section_x) {
+		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for %zu samples", npts);
+		goto fail;
+	}
+	ode = gb_ode_new(spec->method, &sys, &spec->ode, err);
+	if (ode == NULL) {
+		rc = err ? err->code : GB_ENOMEM;
+		goto fail;
+	}
+	rc = gb_ode_reset(ode, 0.0, spec->initial);
+	if (rc != GB_OK) {
+		rc = gb_error_set(err, rc, "initial", "the right-hand side is not finite at the "
+				  "initial state");
+		goto fail;
+	}
+	drift_init(&res->p, m->k1 == 0, gb_model_momentum(m, spec->initial));
+	drift_init(&res->E, m->k1 == 0 && m->k2 == 0 && m->gamma == 0,
+		   gb_model_energy(m, spec->initial));
+	if (spec->transient == 0) {
+		res->t[0] = 0;
+		memcpy(res->x, spec->initial, 3 * sizeof(double));
+		k = 1;
+	}
+	if (n_first == 0) {
+		res->section_t[0] = 0;
+		memcpy(res->section_x, spec->initial, 3 * sizeof(double));
+		nsec = 1;
+	}
+	n = 1;                                   /* next section index to stop at */
+	last_report = t0_wall;
+	while (gb_ode_t(ode) < t_end) {
+		double t_stop = fmin((double)n * T, t_end), t;
+		const double *x;
+
+		rc = gb_ode_step(ode, t_stop);
+		if (rc != GB_OK) {
+			rc = gb_error_set(err, rc, "integrator",
+					  "integration failed at tau = %.17g: %s",
+					  gb_ode_t(ode), gb_status_str(rc));
+			goto fail;
+		}
+		t = gb_ode_t(ode);
+		x = gb_ode_x(ode);
+		/* Samples inside (t_prev, t]; the last one is exactly t_end. */
+		while (k < npts) {
+			double ts = (k == npts - 1) ? t_end
+						    : spec->transient + (double)k * dt_sample;
+
+			if (ts > t)
+				break;
+			res->t[k] = ts;
+			gb_ode_dense(ode, ts, res->x + 3 * k);
+			k++;
+		}
+		if (t == (double)n * T) {        /* landed on a section time */
+			if (n >= n_first && nsec < (size_t)n_sec) {
+				res->section_t[nsec] = t;
+				memcpy(res->section_x + 3 * nsec, x, 3 * sizeof(double));
+				nsec++;
+			}
+			n++;
+		}
+		if (res->p.applies)
+			drift_update(&res->p, gb_model_momentum(m, x));
+		if (res->E.applies)
+			drift_update(&res->E, gb_model_energy(m, x));
+		if (++steps % CHECK_EVERY == 0) {
+			double w = now_s();
+
+			if (progress != NULL && w - last_report >= PROGRESS_EVERY) {
+				last_report = w;
+				if (progress(t / t_end, ctx) != 0) {
+					rc = gb_error_set(err, GB_ECANCELED, "", "cancelled at tau = %g", t);
+					goto fail;
+				}
+			}
+		}
+	}
+	res->n = k;
+	res->n_section = nsec;
+	res->stats = *gb_ode_get_stats(ode);
+	res->h_used = spec->method->adaptive ? 0 : res->stats.h_max;
+	gb_ode_free(ode);
+	res->wall_s = now_s() - t0_wall;
+	if (k != npts)
+		return gb_error_set(err, GB_EINTERNAL, "", "sampled %zu of %zu points", k, npts);
+	return GB_OK;
+fail:
+	gb_ode_free(ode);
+	gb_simulate_result_clear(res);
+	return rc;
+}
