@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Build gimbal and run every test: the release build (warnings are errors) with all
+# tests, then the AddressSanitizer + UndefinedBehaviorSanitizer build with the unit and
+# api tests. Installs the missing Debian packages first (deploy/install-deps.sh).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+deploy/install-deps.sh
+jobs=$(nproc 2>/dev/null || echo 2)
+
+cmake --preset release >/dev/null
+cmake --build --preset release -j "$jobs"
+ctest --preset release -j "$jobs"
+
+cmake --preset asan >/dev/null
+cmake --build --preset asan -j "$jobs"
+ctest --preset asan -j "$jobs" -L 'unit|api'
