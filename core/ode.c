@@ -28,18 +28,20 @@ struct gb_ode {
 	double h;                     /* next trial step (adaptive) */
 	double facold;                /* previous error norm, for the PI controller */
 	int last_rejected;            /* the previous attempt was rejected */
+	int dense_ready;              /* the stepper's dense data of the last step are made */
+	double *sk;                   /* error weights of the last attempt */
 	double *x, *dxdt;             /* state and derivative at t */
 	double *x_prev, *dxdt_prev;   /* at t_prev */
 	double *xtry, *dxdt_try, *xerr;  /* trial step */
 	gb_ode_stats stats;           /* counters */
-	double *mem;                  /* one block holding the seven vectors above */
+	double *mem;                  /* one block holding the eight vectors above */
 };
 
 static const gb_stepper_type *const steppers[] = {
-	&gb_stepper_rk4, &gb_stepper_dopri5, NULL
+	&gb_stepper_rk4, &gb_stepper_dopri5, &gb_stepper_dop853, NULL
 };
 
-const char *const gb_stepper_names[] = { "rk4", "dopri5", NULL };
+const char *const gb_stepper_names[] = { "rk4", "dopri5", "dop853", NULL };
 
 const gb_stepper_type *gb_stepper_find(const char *name)
 {
@@ -82,7 +84,7 @@ gb_ode *gb_ode_new(const gb_stepper_type *type, const gb_ode_system *sys,
 	if (ode == NULL)
 		goto nomem;
 	ode->type = type;
-	ode->mem = calloc(7 * n, sizeof *ode->mem);
+	ode->mem = calloc(8 * n, sizeof *ode->mem);
 	if (ode->mem == NULL)
 		goto nomem;
 	ode->x = ode->mem;
@@ -92,6 +94,7 @@ gb_ode *gb_ode_new(const gb_stepper_type *type, const gb_ode_system *sys,
 	ode->xtry = ode->x + 4 * n;
 	ode->dxdt_try = ode->x + 5 * n;
 	ode->xerr = ode->x + 6 * n;
+	ode->sk = ode->x + 7 * n;
 	ode->state = type->alloc(n);
 	if (ode->state == NULL)
 		goto nomem;
@@ -139,6 +142,19 @@ static double wnorm(const gb_ode *ode, const double *v, const double *x0, const 
 		s += q * q;
 	}
 	return sqrt(s / (double)ode->dim);
+}
+
+/* The error norm of the trial step: the method's own, or the RMS of xerr / sk. */
+static double error_norm(gb_ode *ode)
+{
+	size_t i;
+
+	if (ode->type->err_norm == NULL)
+		return wnorm(ode, ode->xerr, ode->x, ode->xtry);
+	for (i = 0; i < ode->dim; i++)
+		ode->sk[i] = ode->opts.atol +
+			     ode->opts.rtol * fmax(fabs(ode->x[i]), fabs(ode->xtry[i]));
+	return ode->type->err_norm(ode->state, ode->sk, ode->dim);
 }
 
 /*
@@ -205,6 +221,7 @@ static void accept(gb_ode *ode, double h, double t_new)
 	ode->dxdt_try = p;
 	ode->t_prev = ode->t;
 	ode->t = t_new;
+	ode->dense_ready = ode->type->prepare_dense == NULL;
 	ode->stats.accepted++;
 	ode->stats.h_min = fmin(ode->stats.h_min, h);
 	ode->stats.h_max = fmax(ode->stats.h_max, h);
@@ -274,7 +291,7 @@ static gb_status step_adaptive(gb_ode *ode, double t_stop)
 			ode->last_rejected = 1;
 			continue;
 		}
-		err = wnorm(ode, ode->xerr, ode->x, ode->xtry);
+		err = error_norm(ode);
 		fac11 = pow(err, expo1);
 		if (err <= 1.0) {
 			fac = fac11 / pow(ode->facold, beta);
@@ -320,26 +337,43 @@ double gb_ode_t_prev(const gb_ode *ode)
 	return ode->t_prev;
 }
 
-void gb_ode_dense(const gb_ode *ode, double t, double *xout)
+/* Cubic Hermite on the last step: x0 h00 + h f0 h10 + x1 h01 + h f1 h11. */
+static void hermite(const gb_ode *ode, double th, double *xout)
 {
-	double h = ode->t - ode->t_prev, th, th1;
+	double h = ode->t - ode->t_prev, th1 = 1 - th;
 	size_t i;
 
-	if (h <= 0 || t >= ode->t) {
-		memcpy(xout, ode->x, ode->dim * sizeof *xout);
-		return;
-	}
-	th = (t <= ode->t_prev) ? 0 : (t - ode->t_prev) / h;
-	if (ode->type->dense != NULL) {
-		ode->type->dense(ode->state, th, xout);
-		return;
-	}
-	/* Cubic Hermite: x0 h00 + h f0 h10 + x1 h01 + h f1 h11. */
-	th1 = 1 - th;
 	for (i = 0; i < ode->dim; i++)
 		xout[i] = th1 * ode->x_prev[i] + th * ode->x[i] +
 			  th * th1 * ((2 * th - 1) * (ode->x[i] - ode->x_prev[i]) +
 				      h * (th1 * ode->dxdt_prev[i] - th * ode->dxdt[i]));
+}
+
+gb_status gb_ode_dense(gb_ode *ode, double t, double *xout)
+{
+	double h = ode->t - ode->t_prev, th;
+
+	if (h <= 0 || t >= ode->t) {
+		memcpy(xout, ode->x, ode->dim * sizeof *xout);
+		return GB_OK;
+	}
+	th = (t <= ode->t_prev) ? 0 : (t - ode->t_prev) / h;
+	if (ode->type->dense == NULL) {
+		hermite(ode, th, xout);
+		return GB_OK;
+	}
+	if (!ode->dense_ready) {
+		int rc = ode->type->prepare_dense(ode->state, ode->sys, ode->t_prev, h, ode->x,
+						  ode->dxdt, &ode->stats.nfe);
+
+		if (rc != 0) {
+			hermite(ode, th, xout);
+			return GB_ENONFINITE;
+		}
+		ode->dense_ready = 1;
+	}
+	ode->type->dense(ode->state, th, xout);
+	return GB_OK;
 }
 
 const gb_ode_stats *gb_ode_get_stats(const gb_ode *ode)

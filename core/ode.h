@@ -54,10 +54,24 @@ typedef struct gb_stepper_type {
 	void (*dense)(const void *state, double theta, double *xout);
 	void (*reset)(void *state);
 	void (*free)(void *state);
+	/*
+	 * Optional (NULL when apply already leaves the dense data ready): make the dense
+	 * output of the last accepted step, which may cost extra RHS evaluations (counted in
+	 * *nfe). The driver calls it at most once per step, and only when dense output is
+	 * asked for. x_new and dxdt_new are the step's end values. Returns the RHS's status.
+	 */
+	int (*prepare_dense)(void *state, const gb_ode_system *sys, double t, double h,
+			     const double *x_new, const double *dxdt_new, unsigned long *nfe);
+	/*
+	 * Optional (NULL: sqrt(1/n sum (xerr_i / sk_i)^2)): the method's own error norm of
+	 * the last attempted step, given the weights sk_i = atol + rtol max(|x0_i|, |x1_i|).
+	 */
+	double (*err_norm)(const void *state, const double *sk, size_t n);
 } gb_stepper_type;
 
 extern const gb_stepper_type gb_stepper_rk4;
 extern const gb_stepper_type gb_stepper_dopri5;
+extern const gb_stepper_type gb_stepper_dop853;
 
 /* The stepper with that name, or NULL. */
 const gb_stepper_type *gb_stepper_find(const char *name);
@@ -108,8 +122,12 @@ const double *gb_ode_x(const gb_ode *ode);
 /* Start time of the last step. */
 double gb_ode_t_prev(const gb_ode *ode);
 
-/* State at time t inside the last step [t_prev, t] by dense output; t is clamped. */
-void gb_ode_dense(const gb_ode *ode, double t, double *xout);
+/*
+ * State at time t inside the last step [t_prev, t] by dense output; t is clamped.
+ * Returns GB_OK, or GB_ENONFINITE when a method's extra dense stages failed (xout then
+ * holds the Hermite interpolant).
+ */
+gb_status gb_ode_dense(gb_ode *ode, double t, double *xout);
 
 const gb_ode_stats *gb_ode_get_stats(const gb_ode *ode);
 

@@ -182,7 +182,12 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 			if (ts > t)
 				break;
 			res->t[k] = ts;
-			gb_ode_dense(ode, ts, res->x + 3 * k);
+			rc = gb_ode_dense(ode, ts, res->x + 3 * k);
+			if (rc != GB_OK) {
+				rc = gb_error_set(err, rc, "integrator", "dense output failed at "
+						  "tau = %.17g", ts);
+				goto fail;
+			}
 			k++;
 		}
 		if (t == (double)n * T) {        /* landed on a section time */

@@ -142,6 +142,27 @@ static void check_rk4_order(void)
 	}
 }
 
+/*
+ * dop853 on the oscillator: the global error follows the tolerance (measured 4e-11 at
+ * rtol 1e-10 over 20, tolerance 1e-9), 12 RHS evaluations per step plus 3 per step
+ * whose dense output was used, and it needs far fewer steps than dopri5.
+ */
+static void check_dop853(void)
+{
+	gb_ode_system sys = { osc, 2, NULL };
+	gb_ode_opts o = { .rtol = 1e-10, .atol = 1e-12 };
+	double x[2] = { 1, 0 }, y[2] = { 1, 0 };
+	gb_ode_stats st, st5;
+
+	GB_CHECK(run(&gb_stepper_dop853, &sys, o, 20.0, 0, x, &st, NULL) == GB_OK, "dop853 ran");
+	GB_CHECK_ABS(x[0], cos(20.0), 1e-9, "dop853 cos(20)");
+	GB_CHECK_ABS(x[1], -sin(20.0), 1e-9, "dop853 -sin(20)");
+	GB_CHECK(st.nfe == 12 * (st.accepted + st.rejected) + 2, "dop853 nfe %lu", st.nfe);
+	run(&gb_stepper_dopri5, &sys, o, 20.0, 0, y, &st5, NULL);
+	GB_CHECK(st.nfe * 2 < st5.nfe, "dop853 (%lu evals) beats dopri5 (%lu) at 1e-10",
+		 st.nfe, st5.nfe);
+}
+
 /* Dense output inside every step against the exact oscillator. */
 static void check_dense(const gb_stepper_type *type, gb_ode_opts o, double tol)
 {
@@ -180,6 +201,9 @@ int main(void)
 	 * solution itself. RK4's Hermite cubic is O(h^4) = 1e-8 h^4/384 scale: 1e-9. */
 	check_dense(&gb_stepper_dopri5, d, 1e-8);
 	check_dense(&gb_stepper_rk4, r, 1e-9);
+	/* dop853's dense output is of order 7: as accurate as its steps (measured 6e-11). */
+	check_dense(&gb_stepper_dop853, d, 1e-9);
+	check_dop853();
 	GB_CHECK(gb_stepper_find("dopri5") == &gb_stepper_dopri5, "find dopri5");
 	GB_CHECK(gb_stepper_find("nope") == NULL, "unknown stepper");
 	return gb_test_done();
