@@ -1,0 +1,134 @@
+/*
+ * internal.h: private helpers of the api layer (not for the server). Three groups:
+ *
+ *   gb_strbuf   a growable, capped text buffer for the canonical form
+ *   gb_field_*  reading one field of a spec object with its JSON pointer, so that every
+ *               validation error names the field (RFC 6901 pointer, ~ and / escaped)
+ *   gb_enc_*    building the result document with Jansson, where a non-finite value is
+ *               an error naming its place, never a silently dropped element
+ *
+ * and the per-kind entry points that job.c dispatches to. Functions here trust their
+ * arguments (they are checked once, at the public boundary in api.h).
+ */
+#ifndef GB_API_INTERNAL_H
+#define GB_API_INTERNAL_H
+
+#include <stddef.h>
+
+#include <jansson.h>
+
+#include "api/api.h"
+#include "core/simulate.h"
+
+/* ---- gb_strbuf ------------------------------------------------------------------- */
+
+/* Largest text a gb_strbuf holds: a canonical spec is well under a kilobyte. */
+#define GB_STRBUF_CAP 65536
+
+typedef struct gb_strbuf {
+	char *s;       /* NUL-terminated text (malloc'd), NULL until the first append */
+	size_t len;    /* bytes of text, without the NUL */
+	size_t cap;    /* bytes allocated for s */
+	int failed;    /* 1 after an allocation failure or the cap was hit: text is void */
+} gb_strbuf;
+
+void gb_strbuf_init(gb_strbuf *b);
+void gb_strbuf_clear(gb_strbuf *b);
+/* Append; on failure sets b->failed and later appends do nothing. */
+void gb_strbuf_add(gb_strbuf *b, const char *s);
+/* Append the canonical form of a finite double (gb_canon_double). */
+void gb_strbuf_add_double(gb_strbuf *b, double d);
+/* Take the text (caller frees), or NULL when b failed; b is cleared either way. */
+char *gb_strbuf_take(gb_strbuf *b, size_t *len);
+
+/* ---- problems -------------------------------------------------------------------- */
+
+/* The fixed title of a slug ("unknown-field" -> "Unknown field"); never NULL. */
+const char *gb_problem_title(const char *type);
+
+/*
+ * Make a valid UTF-8 string of s in place: truncation by snprintf may cut a multi-byte
+ * sequence, and Jansson refuses to encode invalid UTF-8 (the problem document would then
+ * be lost). Invalid bytes become '?'; an incomplete sequence at the end is dropped.
+ */
+void gb_utf8_repair(char *s);
+
+/* ---- gb_field: reading spec fields with their JSON pointers ---------------------- */
+
+/*
+ * Append "/" + key, escaped per RFC 6901 (~ -> ~0, / -> ~1), to the pointer base, into
+ * out (out_size bytes; truncated to fit). out may not alias base.
+ */
+void gb_pointer_join(char *out, size_t out_size, const char *base, const char *key);
+/* The same for an array index. */
+void gb_pointer_index(char *out, size_t out_size, const char *base, size_t i);
+
+/* The JSON type of v in words ("a string", "an array", ...), for messages. */
+const char *gb_json_type_name(const json_t *v);
+
+/*
+ * 422 "unknown-field" for the first key of obj (in document order) that is not in the
+ * NULL-terminated list known; base is obj's pointer. Returns 0 when every key is known.
+ */
+int gb_field_check_keys(const json_t *obj, const char *base, const char *const known[],
+			gb_problem *p);
+
+/*
+ * A finite JSON number (integer or real) at ptr: 0 and *out set, or 422 "invalid-type"
+ * (not a number) / "out-of-range" (not finite) with p filled.
+ */
+int gb_field_number(const json_t *v, const char *ptr, double *out, gb_problem *p);
+
+/*
+ * Look up key in obj; when absent *out = dflt and *given = 0; else read it as with
+ * gb_field_number. base is obj's pointer. given may be NULL.
+ */
+int gb_field_number_opt(const json_t *obj, const char *base, const char *key, double dflt,
+			double *out, int *given, gb_problem *p);
+
+/* ---- gb_enc: result encoding with Jansson ---------------------------------------- */
+
+/*
+ * Each helper adds to a container; on failure it fills p (500 "job-failed") and returns
+ * the status: GB_ENONFINITE for a non-finite value, with the detail "non-finite value at
+ * <pointer>" naming the value's place in the result document, or GB_ENOMEM. base is the
+ * JSON pointer of the container (obj), or of the array made (gb_enc_reals, gb_enc_rows3).
+ */
+gb_status gb_enc_set_real(json_t *obj, const char *base, const char *key, double v,
+			  gb_problem *p);
+/* obj[key] = v, taking the reference to v (which may be NULL: allocation failure). */
+gb_status gb_enc_set_new(json_t *obj, const char *base, const char *key, json_t *v,
+			 gb_problem *p);
+/* A JSON array of the n values v[0..n-1]. */
+gb_status gb_enc_reals(const double *v, size_t n, const char *base, json_t **out,
+		       gb_problem *p);
+/* A JSON array of n arrays of 3 values (v row-major, 3 n values). */
+gb_status gb_enc_rows3(const double *v, size_t n, const char *base, json_t **out,
+		       gb_problem *p);
+/*
+ * Dump doc as compact JSON with 17 significant digits (deterministic for a given Jansson
+ * build) followed by exactly one "\n"; *text is malloc'd, *len its length.
+ */
+gb_status gb_enc_dump(const json_t *doc, char **text, size_t *len, gb_problem *p);
+
+/* ---- kinds ----------------------------------------------------------------------- */
+
+/* A parsed simulate job: the core spec plus what the canonical form needs to know. */
+typedef struct gb_simulate_job {
+	gb_simulate_spec spec;  /* as passed to gb_simulate_run, defaults filled */
+	double period;          /* forcing period T of spec.model */
+	int has_hmax;           /* 1 when the spec set integrator.hmax (dopri5) */
+} gb_simulate_job;
+
+/* Validate a simulate spec (kind already checked) into sj; 0, or p filled. */
+int gb_simulate_job_parse(const json_t *root, gb_simulate_job *sj, gb_problem *p);
+/* Append the canonical text of sj to b. */
+void gb_simulate_job_canonical(const gb_simulate_job *sj, gb_strbuf *b);
+/* The result document of res (a successful run of sj) into *doc (caller decrefs). */
+gb_status gb_simulate_result_encode(const gb_simulate_job *sj, const gb_simulate_result *res,
+				    json_t **doc, gb_problem *p);
+/* Run and encode (see gb_job_run). */
+gb_status gb_simulate_job_run(const gb_simulate_job *sj, gb_progress_fn progress, void *ctx,
+			      char **result, size_t *len, gb_problem *p);
+
+#endif

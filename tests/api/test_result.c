@@ -1,0 +1,250 @@
+/*
+ * test_result.c: running a job and encoding its result document. References: the field
+ * list and order of the simulate result (api layer brief, API.md), the invariants of
+ * MODEL.md (momentum p conserved when k1 = 0, energy E when also k2 = gamma = 0), and
+ * the rule that a non-finite value fails the job, naming its place.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jansson.h>
+
+#include "api/api.h"
+#include "api/internal.h"
+#include "tests/test.h"
+
+/* Parse spec, run it; the result text (caller frees) or NULL with p filled. */
+static char *gb_run_spec(const char *spec, gb_progress_fn progress, void *ctx,
+			 gb_status *status, gb_problem *p)
+{
+	gb_job *job = gb_job_parse(spec, strlen(spec), p);
+	char *text = NULL;
+	size_t len = 0;
+	gb_status rc = GB_EINVAL;
+
+	if (job != NULL) {
+		rc = gb_job_run(job, progress, ctx, &text, &len, p);
+		if (rc == GB_OK)
+			GB_CHECK(strlen(text) == len, "result length");
+	} else {
+		fprintf(stderr, "spec rejected: %s %s\n", p->pointer, p->detail);
+	}
+	if (status != NULL)
+		*status = rc;
+	gb_job_free(job);
+	return text;
+}
+
+/* The keys of obj equal the NULL-terminated list, in that order. */
+static int gb_keys_are(json_t *obj, const char *const keys[])
+{
+	const char *key;
+	json_t *v;
+	size_t i = 0;
+
+	json_object_foreach(obj, key, v) {
+		if (keys[i] == NULL || strcmp(key, keys[i]) != 0)
+			return 0;
+		i++;
+	}
+	return keys[i] == NULL;
+}
+
+static void test_simulate_dopri5(void)
+{
+	static const char *const top[] = {"kind", "t", "x", "poincare", "poincare_t",
+					  "invariants", "accuracy", "cost", NULL};
+	static const char *const acc[] = {"method", "order", "rtol", "atol", "tolerance",
+					  "error_estimate", "error_estimate_kind",
+					  "local_error_max", "steps_accepted", "steps_rejected",
+					  "h_min", "h_max", "section_landing", NULL};
+	static const char *const cost[] = {"wall_s", "rhs_evals", "steps", NULL};
+	const char *spec = "{\"kind\":\"simulate\",\"t_end\":10,\"output\":{\"max_points\":5}}";
+	gb_problem p;
+	char *text = gb_run_spec(spec, NULL, NULL, NULL, &p), *again, *cut1, *cut2;
+	json_t *doc, *t, *x, *a, *c;
+	size_t n;
+
+	GB_CHECK(text != NULL, "short simulate runs (%s)", text ? "" : p.detail);
+	if (text == NULL)
+		return;
+	n = strlen(text);
+	GB_CHECK(n > 2 && text[n - 1] == '\n' && text[n - 2] != '\n', "exactly one final \\n");
+	doc = json_loads(text, JSON_REJECT_DUPLICATES, NULL);
+	GB_CHECK(doc != NULL, "result is JSON");
+	GB_CHECK(gb_keys_are(doc, top), "top-level fields in order");
+	t = json_object_get(doc, "t");
+	x = json_object_get(doc, "x");
+	GB_CHECK(json_array_size(t) == 5 && json_array_size(x) == 5, "max_points samples");
+	GB_CHECK(json_array_size(json_array_get(x, 4)) == 3, "a state has 3 components");
+	GB_CHECK_ABS(json_number_value(json_array_get(t, 0)), 0.0, 0.0, "t[0] = 0 (exact)");
+	GB_CHECK_ABS(json_number_value(json_array_get(t, 4)), 10.0, 0.0, "t[4] = t_end (exact)");
+	GB_CHECK_ABS(json_number_value(json_array_get(json_array_get(x, 0), 1)), 3.0, 0.0,
+		     "x[0] is the initial state (exact)");
+	/* T = 52.36 > t_end: the only section time in [0, 10] is tau = 0. */
+	GB_CHECK(json_array_size(json_object_get(doc, "poincare")) == 1 &&
+		 json_array_size(json_object_get(doc, "poincare_t")) == 1, "one section point");
+	GB_CHECK(json_object_size(json_object_get(doc, "invariants")) == 0,
+		 "no invariant applies with k1 = 0.15");
+	a = json_object_get(doc, "accuracy");
+	GB_CHECK(gb_keys_are(a, acc), "accuracy fields in order (dopri5)");
+	GB_CHECK(strcmp(json_string_value(json_object_get(a, "method")), "dopri5") == 0 &&
+		 json_integer_value(json_object_get(a, "order")) == 5, "method and order");
+	GB_CHECK_REL(json_number_value(json_object_get(a, "tolerance")), 1e-10, 0.0,
+		     "tolerance = rtol (exact)");
+	c = json_object_get(doc, "cost");
+	GB_CHECK(gb_keys_are(c, cost), "cost fields in order");
+	GB_CHECK(json_integer_value(json_object_get(c, "steps")) ==
+		 json_integer_value(json_object_get(a, "steps_accepted")) +
+		 json_integer_value(json_object_get(a, "steps_rejected")), "steps = acc + rej");
+	GB_CHECK(json_integer_value(json_object_get(c, "rhs_evals")) > 0, "rhs_evals > 0");
+	json_decref(doc);
+
+	/* Deterministic: everything before the cost block (which holds wall_s) repeats. */
+	again = gb_run_spec(spec, NULL, NULL, NULL, &p);
+	cut1 = strstr(text, "\"cost\":");
+	cut2 = again ? strstr(again, "\"cost\":") : NULL;
+	GB_CHECK(cut1 && cut2 && cut1 - text == cut2 - again &&
+		 memcmp(text, again, (size_t)(cut1 - text)) == 0, "same result text twice");
+	free(again);
+	free(text);
+}
+
+static void test_simulate_rk4_invariants(void)
+{
+	static const char *const acc[] = {"method", "order", "h", "h_used", "tolerance",
+					  "error_estimate", "error_estimate_kind",
+					  "local_error_max", "steps_accepted", "steps_rejected",
+					  "h_min", "h_max", "section_landing", NULL};
+	const char *spec = "{\"kind\":\"simulate\",\"t_end\":10,\"output\":{\"max_points\":5},"
+			   "\"model\":{\"k1\":0,\"k2\":0,\"gamma\":0},"
+			   "\"integrator\":{\"method\":\"rk4\",\"h\":0.001}}";
+	gb_problem p;
+	char *text = gb_run_spec(spec, NULL, NULL, NULL, &p);
+	json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
+	json_t *a = json_object_get(doc, "accuracy"), *inv = json_object_get(doc, "invariants");
+
+	GB_CHECK(doc != NULL, "rk4 result is JSON (%s)", text ? "" : p.detail);
+	GB_CHECK(gb_keys_are(a, acc), "accuracy fields in order (rk4)");
+	GB_CHECK(json_is_null(json_object_get(a, "tolerance")), "rk4 tolerance is null");
+	GB_CHECK(json_object_size(inv) == 2 && json_object_get(inv, "p") &&
+		 json_object_get(inv, "E"), "both invariants apply to the free system");
+	/* rk4 with h = 1e-3 over 10: global error ~ h^4 t, far below 1e-8. */
+	GB_CHECK_ABS(json_number_value(json_object_get(json_object_get(inv, "E"),
+						       "max_rel_drift")), 0.0, 1e-8,
+		     "energy conserved (rk4, h = 1e-3, t = 10)");
+	GB_CHECK_ABS(json_number_value(json_object_get(json_object_get(inv, "p"),
+						       "max_rel_drift")), 0.0, 1e-8,
+		     "momentum conserved (rk4, h = 1e-3, t = 10)");
+	json_decref(doc);
+	free(text);
+}
+
+static int gb_cancel_now(double fraction, void *ctx)
+{
+	(*(int *)ctx)++;
+	return 1;
+}
+
+static void test_cancel(void)
+{
+	/* Long enough that the core reports progress (every 5 ms) before it ends. */
+	const char *spec = "{\"kind\":\"simulate\",\"t_end\":1e6,\"output\":{\"max_points\":2}}";
+	gb_problem p;
+	gb_status rc;
+	int calls = 0;
+	char *text = gb_run_spec(spec, gb_cancel_now, &calls, &rc, &p);
+
+	GB_CHECK(text == NULL && rc == GB_ECANCELED, "cancelled run returns GB_ECANCELED");
+	GB_CHECK(calls == 1, "the callback was asked once (%d)", calls);
+	GB_CHECK(p.status == 409 && strcmp(p.type, "cancelled") == 0, "409 cancelled");
+	free(text);
+}
+
+/* The core's rejection of an input maps to 422 job-failed with the field's pointer. */
+static void test_core_rejects(void)
+{
+	gb_simulate_job sj;
+	gb_problem p;
+	char *text = NULL;
+	size_t len = 0;
+	gb_status rc;
+
+	memset(&sj, 0, sizeof sj);
+	gb_model_init_paper(&sj.spec.model);
+	sj.spec.t_end = -1.0;  /* what the parser never lets through */
+	sj.spec.method = &gb_stepper_dopri5;
+	sj.spec.max_points = 5;
+	rc = gb_simulate_job_run(&sj, NULL, NULL, &text, &len, &p);
+	GB_CHECK(rc == GB_EINVAL && text == NULL, "core rejects t_end < 0");
+	GB_CHECK(p.status == 422 && strcmp(p.type, "job-failed") == 0 &&
+		 strcmp(p.pointer, "/t_end") == 0, "422 job-failed at /t_end (%d %s %s)",
+		 p.status, p.type, p.pointer);
+}
+
+/* A non-finite value fails the encoding and names its place; nothing is dropped. */
+static void test_nonfinite(void)
+{
+	double v[3] = {1.0, NAN, 2.0}, t[200], x[600];
+	gb_simulate_result res;
+	gb_simulate_job sj;
+	gb_problem p;
+	json_t *arr = NULL, *doc = NULL;
+	gb_status rc;
+	size_t i;
+
+	rc = gb_enc_reals(v, 3, "/t", &arr, &p);
+	GB_CHECK(rc == GB_ENONFINITE && arr == NULL, "NaN refused");
+	GB_CHECK(p.status == 500 && strcmp(p.type, "job-failed") == 0 &&
+		 strcmp(p.detail, "non-finite value at /t/1") == 0, "detail: %s", p.detail);
+	rc = gb_enc_reals(v, 1, "/t", &arr, &p);
+	GB_CHECK(rc == GB_OK && json_array_size(arr) == 1, "finite prefix encodes");
+	json_decref(arr);
+
+	memset(&sj, 0, sizeof sj);
+	sj.spec.method = &gb_stepper_dopri5;
+	memset(&res, 0, sizeof res);
+	for (i = 0; i < 200; i++)
+		t[i] = (double)i;
+	for (i = 0; i < 600; i++)
+		x[i] = 0.5 * (double)i;
+	res.n = 200;
+	res.t = t;
+	res.x = x;
+	res.section_t = t;
+	res.section_x = x;
+	res.n_section = 1;
+	rc = gb_simulate_result_encode(&sj, &res, &doc, &p);
+	GB_CHECK(rc == GB_OK && doc != NULL, "finite result encodes");
+	json_decref(doc);
+
+	x[3 * 123 + 1] = INFINITY;
+	rc = gb_simulate_result_encode(&sj, &res, &doc, &p);
+	GB_CHECK(rc == GB_ENONFINITE && doc == NULL, "inf in x fails the encoding");
+	GB_CHECK(strcmp(p.detail, "non-finite value at /x/123/1") == 0, "detail: %s", p.detail);
+	x[3 * 123 + 1] = 0.0;
+
+	res.stats.h_min = NAN;
+	rc = gb_simulate_result_encode(&sj, &res, &doc, &p);
+	GB_CHECK(rc == GB_ENONFINITE && strcmp(p.detail, "non-finite value at /accuracy/h_min")
+		 == 0, "detail: %s", p.detail);
+	res.stats.h_min = 0.0;
+	res.E.applies = 1;
+	res.E.max_rel = -INFINITY;
+	rc = gb_simulate_result_encode(&sj, &res, &doc, &p);
+	GB_CHECK(rc == GB_ENONFINITE &&
+		 strcmp(p.detail, "non-finite value at /invariants/E/max_rel_drift") == 0,
+		 "detail: %s", p.detail);
+}
+
+int main(void)
+{
+	test_simulate_dopri5();
+	test_simulate_rk4_invariants();
+	test_cancel();
+	test_core_rejects();
+	test_nonfinite();
+	return gb_test_done();
+}
