@@ -122,7 +122,7 @@ typedef struct dop853_state {
 	double h;          /* size of the last step */
 } dop853_state;
 
-static void *dop853_alloc(size_t dim)
+static void *dop853_alloc(size_t dim, const gb_ode_opts *opts)
 {
 	dop853_state *s = calloc(1, sizeof *s);
 	double *m;

@@ -37,7 +37,7 @@ typedef struct dopri5_state {
 	double *r1, *r2, *r3, *r4, *r5;      /* dense output of the last step */
 } dopri5_state;
 
-static void *dopri5_alloc(size_t dim)
+static void *dopri5_alloc(size_t dim, const gb_ode_opts *opts)
 {
 	dopri5_state *s = calloc(1, sizeof *s);
 	double *m;

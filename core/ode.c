@@ -17,6 +17,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <gsl/gsl_errno.h>
+
 struct gb_ode {
 	const gb_stepper_type *type;  /* the method */
 	void *state;                  /* its workspace */
@@ -29,6 +31,8 @@ struct gb_ode {
 	double facold;                /* previous error norm, for the PI controller */
 	int last_rejected;            /* the previous attempt was rejected */
 	int dense_ready;              /* the stepper's dense data of the last step are made */
+	int dxdt_ok, dxdt_prev_ok;    /* dxdt, dxdt_prev hold f (self-stepping methods make
+				       * them only when dense output asks) */
 	double *sk;                   /* error weights of the last attempt */
 	double *x, *dxdt;             /* state and derivative at t */
 	double *x_prev, *dxdt_prev;   /* at t_prev */
@@ -38,10 +42,14 @@ struct gb_ode {
 };
 
 static const gb_stepper_type *const steppers[] = {
-	&gb_stepper_rk4, &gb_stepper_dopri5, &gb_stepper_dop853, NULL
+	&gb_stepper_rk4, &gb_stepper_dopri5, &gb_stepper_dop853,
+	&gb_stepper_rk8pd, &gb_stepper_rkf45, &gb_stepper_rkck, &gb_stepper_msadams,
+	&gb_stepper_msbdf, NULL
 };
 
-const char *const gb_stepper_names[] = { "rk4", "dopri5", "dop853", NULL };
+const char *const gb_stepper_names[] = {
+	"rk4", "dopri5", "dop853", "rk8pd", "rkf45", "rkck", "msadams", "msbdf", NULL
+};
 
 const gb_stepper_type *gb_stepper_find(const char *name)
 {
@@ -79,6 +87,9 @@ gb_ode *gb_ode_new(const gb_stepper_type *type, const gb_ode_system *sys,
 		gb_error_set(err, GB_EINVAL, "integrator/hmax", "hmax must be non-negative and finite");
 		return NULL;
 	}
+	/* GSL's default error handler aborts the process; core must never abort. Turning it
+	 * off is process-wide and idempotent; every GSL call here checks its status. */
+	gsl_set_error_handler_off();
 	n = sys->dim;
 	ode = calloc(1, sizeof *ode);
 	if (ode == NULL)
@@ -95,7 +106,7 @@ gb_ode *gb_ode_new(const gb_stepper_type *type, const gb_ode_system *sys,
 	ode->dxdt_try = ode->x + 5 * n;
 	ode->xerr = ode->x + 6 * n;
 	ode->sk = ode->x + 7 * n;
-	ode->state = type->alloc(n);
+	ode->state = type->alloc(n, opts);
 	if (ode->state == NULL)
 		goto nomem;
 	ode->sys = sys;
@@ -205,6 +216,7 @@ gb_status gb_ode_reset(gb_ode *ode, double t, const double *x)
 	ode->h = ode->type->adaptive ? 0 : ode->opts.h;
 	ode->facold = 1e-4;
 	ode->last_rejected = 0;
+	ode->dxdt_ok = ode->dxdt_prev_ok = 1;
 	if (ode->type->reset != NULL)
 		ode->type->reset(ode->state);
 	return GB_OK;
@@ -222,6 +234,8 @@ static void accept(gb_ode *ode, double h, double t_new)
 	ode->t_prev = ode->t;
 	ode->t = t_new;
 	ode->dense_ready = ode->type->prepare_dense == NULL;
+	ode->dxdt_prev_ok = ode->dxdt_ok;
+	ode->dxdt_ok = ode->type->evolve == NULL;
 	ode->stats.accepted++;
 	ode->stats.h_min = fmin(ode->stats.h_min, h);
 	ode->stats.h_max = fmax(ode->stats.h_max, h);
@@ -315,10 +329,44 @@ static gb_status step_adaptive(gb_ode *ode, double t_stop)
 	}
 }
 
+static gb_status step_evolve(gb_ode *ode, double t_stop)
+{
+	double t = ode->t, h = ode->h;
+	int rc;
+
+	if (h <= 0) {
+		h = ode->opts.h;
+		if (h <= 0) {
+			rc = initial_step(ode, t_stop - ode->t, &h);
+			if (rc != 0)
+				return rc < 0 ? GB_EINVAL : GB_ENONFINITE;
+		}
+	}
+	if (ode->opts.hmax > 0)
+		h = fmin(h, ode->opts.hmax);
+	if (ode->opts.max_steps > 0 &&
+	    ode->stats.accepted + ode->stats.rejected >= ode->opts.max_steps)
+		return GB_ESTEP;
+	memcpy(ode->xtry, ode->x, ode->dim * sizeof *ode->x);
+	rc = ode->type->evolve(ode->state, ode->sys, &t, t_stop, ode->xtry, ode->xerr, &h,
+			       &ode->stats.nfe, &ode->stats.rejected);
+	if (rc < 0)
+		return GB_EINVAL;
+	if (rc > 0 || !all_finite(ode->xtry, ode->dim))
+		return GB_ESTEP;
+	if (!(t > ode->t) || t > t_stop)
+		return GB_EINTERNAL;
+	accept(ode, t - ode->t, t);
+	ode->h = h;
+	return GB_OK;
+}
+
 gb_status gb_ode_step(gb_ode *ode, double t_stop)
 {
 	if (!(t_stop > ode->t))
 		return GB_EINVAL;
+	if (ode->type->evolve != NULL)
+		return step_evolve(ode, t_stop);
 	return ode->type->adaptive ? step_adaptive(ode, t_stop) : step_fixed(ode, t_stop);
 }
 
@@ -359,6 +407,19 @@ gb_status gb_ode_dense(gb_ode *ode, double t, double *xout)
 	}
 	th = (t <= ode->t_prev) ? 0 : (t - ode->t_prev) / h;
 	if (ode->type->dense == NULL) {
+		if (!ode->dxdt_prev_ok || !ode->dxdt_ok) {
+			int rc = 0;
+
+			if (!ode->dxdt_prev_ok)
+				rc |= ode->sys->f(ode->t_prev, ode->x_prev, ode->dxdt_prev,
+						  ode->sys->params);
+			if (!ode->dxdt_ok)
+				rc |= ode->sys->f(ode->t, ode->x, ode->dxdt, ode->sys->params);
+			ode->stats.nfe += (unsigned long)(!ode->dxdt_prev_ok + !ode->dxdt_ok);
+			ode->dxdt_prev_ok = ode->dxdt_ok = 1;
+			if (rc != 0)
+				return GB_ENONFINITE;
+		}
 		hermite(ode, th, xout);
 		return GB_OK;
 	}

@@ -22,11 +22,27 @@
 
 typedef int (*gb_rhs_fn)(double t, const double *x, double *dxdt, void *params);
 
+/*
+ * Jacobian of the right-hand side: dfdx row-major (dfdx[i * dim + j] = d f_i / d x_j) and
+ * dfdt = d f / d t. Same return convention as gb_rhs_fn.
+ */
+typedef int (*gb_jac_fn)(double t, const double *x, double *dfdx, double *dfdt, void *params);
+
 typedef struct gb_ode_system {
 	gb_rhs_fn f;      /* right-hand side */
 	size_t dim;       /* dimension of x */
-	void *params;     /* passed to f, borrowed */
+	void *params;     /* passed to f and jac, borrowed */
+	gb_jac_fn jac;    /* Jacobian, NULL when not available (implicit methods then use
+			   * finite differences) */
 } gb_ode_system;
+
+typedef struct gb_ode_opts {
+	double rtol;            /* relative tolerance (adaptive methods) */
+	double atol;            /* absolute tolerance (adaptive methods) */
+	double h;               /* fixed step (non-adaptive), first trial step (adaptive; 0: automatic) */
+	double hmax;            /* largest step, 0 for none */
+	unsigned long max_steps;/* cap on attempted steps over the driver's life, 0 for none */
+} gb_ode_opts;
 
 typedef struct gb_stepper_type {
 	const char *name;   /* as selected in job specs: "rk4", "dopri5", ... */
@@ -35,7 +51,7 @@ typedef struct gb_stepper_type {
 	int fsal;           /* 1 when dxdt_out is a by-product of the step */
 	int dense_order;    /* order of the dense output, 0 when none */
 	/* Workspace for a system of dimension dim; NULL on allocation failure. */
-	void *(*alloc)(size_t dim);
+	void *(*alloc)(size_t dim, const gb_ode_opts *opts);
 	/*
 	 * One step of size h from (t, x): on success (0) x holds the new state, xerr a
 	 * local error estimate (every method fills it: the embedded pair's difference, or
@@ -67,24 +83,35 @@ typedef struct gb_stepper_type {
 	 * the last attempted step, given the weights sk_i = atol + rtol max(|x0_i|, |x1_i|).
 	 */
 	double (*err_norm)(const void *state, const double *sk, size_t n);
+	/*
+	 * Optional: a method that controls its own steps (a library's evolve loop, a
+	 * multistep method). When set, the driver calls it instead of apply: take one
+	 * accepted step from *t towards t_stop, never past it (ending exactly on t_stop when
+	 * it gets there), with *h the trial step in and the next one out; x updated, xerr the
+	 * local error estimate of the step; *nfe and *rejected increased. Dense output is
+	 * then the driver's cubic Hermite interpolant. Returns 0, > 0 when the method failed
+	 * (step size underflow, non-finite values), < 0 for a fatal RHS failure.
+	 */
+	int (*evolve)(void *state, const gb_ode_system *sys, double *t, double t_stop,
+		      double *x, double *xerr, double *h, unsigned long *nfe,
+		      unsigned long *rejected);
 } gb_stepper_type;
 
 extern const gb_stepper_type gb_stepper_rk4;
 extern const gb_stepper_type gb_stepper_dopri5;
 extern const gb_stepper_type gb_stepper_dop853;
+/* GSL's odeiv2 methods, run by GSL's own control and evolve loop (gsl_steppers.c). */
+extern const gb_stepper_type gb_stepper_rk8pd;
+extern const gb_stepper_type gb_stepper_rkf45;
+extern const gb_stepper_type gb_stepper_rkck;
+extern const gb_stepper_type gb_stepper_msadams;
+extern const gb_stepper_type gb_stepper_msbdf;
 
 /* The stepper with that name, or NULL. */
 const gb_stepper_type *gb_stepper_find(const char *name);
 /* Names of all steppers, NULL-terminated, for messages and the OpenAPI document. */
 extern const char *const gb_stepper_names[];
 
-typedef struct gb_ode_opts {
-	double rtol;            /* relative tolerance (adaptive methods) */
-	double atol;            /* absolute tolerance (adaptive methods) */
-	double h;               /* fixed step (non-adaptive), first trial step (adaptive; 0: automatic) */
-	double hmax;            /* largest step, 0 for none */
-	unsigned long max_steps;/* cap on steps per gb_ode_evolve call... 0 for none */
-} gb_ode_opts;
 
 typedef struct gb_ode_stats {
 	unsigned long nfe;        /* RHS evaluations */

@@ -19,7 +19,7 @@ typedef struct rk4_state {
 	double *k2, *k3, *k4, *y;  /* stages and the stage argument */
 } rk4_state;
 
-static void *rk4_alloc(size_t dim)
+static void *rk4_alloc(size_t dim, const gb_ode_opts *opts)
 {
 	rk4_state *s = calloc(1, sizeof *s);
 

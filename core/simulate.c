@@ -32,6 +32,23 @@ static int sim_rhs(double t, const double *x, double *dxdt, void *params)
 	return 0;
 }
 
+/* Jacobian for implicit methods: gb_model_jacobian, and d f / d tau through g(tau). */
+static int sim_jac(double t, const double *x, double *dfdx, double *dfdt, void *params)
+{
+	const sim_params *p = params;
+	const gb_model *m = p->model;
+	gb_beta_fns b;
+	double dv;
+
+	gb_model_jacobian(m, t, x, 0.0, dfdx, NULL);
+	gb_model_beta_fns(m, x[1], &b);
+	dv = m->J11 * m->gamma * m->eta * cos(m->eta * t) * b.s;
+	dfdt[0] = b.B * dv / b.A;
+	dfdt[1] = 0;
+	dfdt[2] = b.K * dv / b.A;
+	return 0;
+}
+
 static double now_s(void)
 {
 	struct timespec ts;
@@ -102,7 +119,7 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 {
 	const gb_model *m = &spec->model;
 	sim_params par = { m };
-	gb_ode_system sys = { sim_rhs, 3, &par };
+	gb_ode_system sys = { sim_rhs, 3, &par, sim_jac };
 	gb_ode *ode = NULL;
 	double T, t_end, t0_wall, last_report, dt_sample;
 	long n_first, n_last, n_sec, n;

@@ -68,7 +68,7 @@ static gb_status run(const gb_stepper_type *type, const gb_ode_system *sys, gb_o
 
 static void check_oscillator(void)
 {
-	gb_ode_system sys = { osc, 2, NULL };
+	gb_ode_system sys = { osc, 2, NULL, NULL };
 	gb_ode_opts o = { .rtol = 1e-10, .atol = 1e-12 };
 	double x[2] = { 1, 0 };
 	gb_ode_stats st;
@@ -110,7 +110,7 @@ static double rk4_error(const gb_ode_system *sys, double h, double t1, const dou
 
 static void check_rk4_order(void)
 {
-	gb_ode_system sys = { expsin, 1, NULL };
+	gb_ode_system sys = { expsin, 1, NULL, NULL };
 	double x0 = 1, ref = exp(sin(5.0));
 	double e1 = rk4_error(&sys, 0.05, 5.0, &x0, &ref);
 	double e2 = rk4_error(&sys, 0.025, 5.0, &x0, &ref);
@@ -123,7 +123,7 @@ static void check_rk4_order(void)
 	/* The model over one forcing period from (1, 3, 0). */
 	{
 		gb_model m;
-		gb_ode_system ms = { model_rhs, 3, &m };
+		gb_ode_system ms = { model_rhs, 3, &m, NULL };
 		gb_ode_opts o = { .rtol = 1e-13, .atol = 1e-15 };
 		double x[3] = { 1, 3, 0 }, r[3], T;
 
@@ -149,7 +149,7 @@ static void check_rk4_order(void)
  */
 static void check_dop853(void)
 {
-	gb_ode_system sys = { osc, 2, NULL };
+	gb_ode_system sys = { osc, 2, NULL, NULL };
 	gb_ode_opts o = { .rtol = 1e-10, .atol = 1e-12 };
 	double x[2] = { 1, 0 }, y[2] = { 1, 0 };
 	gb_ode_stats st, st5;
@@ -163,10 +163,68 @@ static void check_dop853(void)
 		 st.nfe, st5.nfe);
 }
 
+/*
+ * GSL's methods through the adapter, on the oscillator over [0, 20] with stops every 0.7
+ * at rtol 1e-10: they land on every stop, and their global error is that of a
+ * 1e-10-controlled method (GSL's max-norm control; multistep methods drift more:
+ * tolerance 1e-7 for all, measured below 1e-8).
+ */
+static void check_gsl(void)
+{
+	const char *names[] = { "rk8pd", "rkf45", "rkck", "msadams", "msbdf" };
+	gb_ode_system sys = { osc, 2, NULL, NULL };
+	gb_ode_opts o = { .rtol = 1e-10, .atol = 1e-12 };
+	size_t i;
+
+	for (i = 0; i < sizeof names / sizeof *names; i++) {
+		const gb_stepper_type *type = gb_stepper_find(names[i]);
+		double x[2] = { 1, 0 };
+		gb_ode_stats st;
+		int landed = 0;
+
+		GB_CHECK(type != NULL, "%s registered", names[i]);
+		if (type == NULL)
+			continue;
+		GB_CHECK(run(type, &sys, o, 20.0, 0.7, x, &st, &landed) == GB_OK, "%s ran", names[i]);
+		GB_CHECK(landed, "%s landed on every stop", names[i]);
+		GB_CHECK_ABS(x[0], cos(20.0), 1e-7, "%s cos(20)", names[i]);
+		GB_CHECK_ABS(x[1], -sin(20.0), 1e-7, "%s -sin(20)", names[i]);
+		GB_CHECK(st.nfe > st.accepted, "%s counted its evaluations (%lu)", names[i], st.nfe);
+	}
+}
+
+/*
+ * A stiff problem, y' = -1000 (y - cos t) - sin t, y(0) = 1, exact y = cos t: msbdf
+ * (finite-difference Jacobian here) is exact to its tolerance with far fewer RHS
+ * evaluations than the explicit dopri5, whose step is bounded by stability (3.3/1000).
+ */
+static int stiff(double t, const double *x, double *dx, void *p)
+{
+	(void)p;
+	dx[0] = -1000.0 * (x[0] - cos(t)) - sin(t);
+	return 0;
+}
+
+static void check_stiff(void)
+{
+	gb_ode_system sys = { stiff, 1, NULL, NULL };
+	gb_ode_opts o = { .rtol = 1e-8, .atol = 1e-10 };
+	double a = 1, b = 1;
+	gb_ode_stats sa, sb;
+
+	GB_CHECK(run(&gb_stepper_msbdf, &sys, o, 10.0, 0, &a, &sa, NULL) == GB_OK, "msbdf ran");
+	GB_CHECK(run(&gb_stepper_dopri5, &sys, o, 10.0, 0, &b, &sb, NULL) == GB_OK, "dopri5 ran");
+	printf("stiff: msbdf %lu evals, dopri5 %lu evals\n", sa.nfe, sb.nfe);
+	GB_CHECK_ABS(a, cos(10.0), 1e-6, "msbdf on the stiff problem");
+	GB_CHECK_ABS(b, cos(10.0), 1e-6, "dopri5 on the stiff problem");
+	GB_CHECK(sa.nfe * 3 < sb.nfe, "msbdf needs far fewer evaluations (%lu vs %lu)", sa.nfe,
+		 sb.nfe);
+}
+
 /* Dense output inside every step against the exact oscillator. */
 static void check_dense(const gb_stepper_type *type, gb_ode_opts o, double tol)
 {
-	gb_ode_system sys = { osc, 2, NULL };
+	gb_ode_system sys = { osc, 2, NULL, NULL };
 	double x[2] = { 1, 0 }, emax = 0;
 	gb_ode *ode = gb_ode_new(type, &sys, &o, NULL);
 
@@ -204,6 +262,8 @@ int main(void)
 	/* dop853's dense output is of order 7: as accurate as its steps (measured 6e-11). */
 	check_dense(&gb_stepper_dop853, d, 1e-9);
 	check_dop853();
+	check_gsl();
+	check_stiff();
 	GB_CHECK(gb_stepper_find("dopri5") == &gb_stepper_dopri5, "find dopri5");
 	GB_CHECK(gb_stepper_find("nope") == NULL, "unknown stepper");
 	return gb_test_done();
