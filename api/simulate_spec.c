@@ -8,6 +8,7 @@
  *    "transient": 0 <= transient < t_end,                 default 0
  *    "integrator": {"method": "dopri5", "rtol", "atol", "hmax"}   (adaptive methods)
  *               or {"method": "rk4", "h"}                          (fixed-step methods)
+ *                  (t_end / h and t_end / hmax at most 1e9 steps)
  *    "output": {"max_points": 2 .. GB_SIMULATE_MAX_POINTS_LIMIT}}
  *
  * Validation order, so that the first error reported is deterministic: at each level the
@@ -224,6 +225,11 @@ static int gb_sim_parse_adaptive(const json_t *obj, gb_simulate_job *sj, gb_prob
 	if (sj->has_hmax && !(o->hmax > 0.0))
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/integrator/hmax",
 				      "hmax = %.17g must be > 0", o->hmax);
+	/* A tiny hmax forces at least t_end / hmax steps: the same cap as a fixed step. */
+	if (sj->has_hmax && !(sj->spec.t_end / o->hmax <= GB_SIM_STEPS_MAX))
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/integrator/hmax",
+				      "t_end / hmax = %.17g / %.17g is more than %g steps",
+				      sj->spec.t_end, o->hmax, GB_SIM_STEPS_MAX);
 	o->h = 0.0;  /* automatic first step */
 	return 0;
 }

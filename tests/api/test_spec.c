@@ -109,6 +109,8 @@ static const bad_spec bad_specs[] = {
 	{"{" SIM "'integrator':{'atol':0}}", 422, "out-of-range", "/integrator/atol"},
 	{"{" SIM "'integrator':{'atol':2}}", 422, "out-of-range", "/integrator/atol"},
 	{"{" SIM "'integrator':{'hmax':0}}", 422, "out-of-range", "/integrator/hmax"},
+	{"{" SIM "'t_end':1e6,'integrator':{'hmax':1e-4}}", 422, "out-of-range",
+	 "/integrator/hmax"},
 	{"{" SIM "'integrator':{'h':0.01}}", 422, "unknown-field", "/integrator/h"},
 	{"{" SIM "'integrator':{'method':'dopri5','h':0.01}}", 422, "unknown-field",
 	 "/integrator/h"},
@@ -478,6 +480,31 @@ static void test_canon_double(void)
 		 bad, tried);
 }
 
+/* A long non-ASCII unknown key: pointer and detail truncated, still valid UTF-8. */
+static void test_long_key(void)
+{
+	char spec[2048] = "{\"kind\":\"simulate\",\"model\":{\"", *text;
+	size_t n = strlen(spec);
+	gb_problem p;
+	json_t *doc;
+	int i;
+
+	for (i = 0; i < 300; i++) {
+		memcpy(spec + n, i % 2 ? "\xc3\xa9" : "/~", 2);
+		n += 2;
+	}
+	memcpy(spec + n, "\":1}}", 6);
+	GB_CHECK(gb_job_parse(spec, strlen(spec), &p) == NULL && p.status == 422 &&
+		 strcmp(p.type, "unknown-field") == 0, "long key rejected");
+	GB_CHECK(strncmp(p.pointer, "/model/~1~0\xc3\xa9~1~0", 14) == 0, "escaped: %.20s",
+		 p.pointer);
+	text = gb_problem_json(&p, NULL);
+	doc = text ? json_loads(text, 0, NULL) : NULL;
+	GB_CHECK(doc != NULL, "problem document of a long key is valid JSON");
+	json_decref(doc);
+	free(text);
+}
+
 static void test_pointers_and_problems(void)
 {
 	char ptr[16], *text;
@@ -526,5 +553,6 @@ int main(void)
 	test_id_input();
 	test_canon_double();
 	test_pointers_and_problems();
+	test_long_key();
 	return gb_test_done();
 }
