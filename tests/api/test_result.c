@@ -142,6 +142,37 @@ static void test_simulate_rk4_invariants(void)
 	free(text);
 }
 
+/* Every method of this build runs through the api and reports its own accuracy block. */
+static void test_every_method(void)
+{
+	char spec[256], *text;
+	const gb_stepper_type *type;
+	json_t *doc, *a;
+	gb_problem p;
+	size_t i;
+
+	for (i = 0; gb_stepper_names[i] != NULL; i++) {
+		type = gb_stepper_find(gb_stepper_names[i]);
+		snprintf(spec, sizeof spec, "{\"kind\":\"simulate\",\"t_end\":10,\"output\":"
+			 "{\"max_points\":3},\"integrator\":{\"method\":\"%s\"}}",
+			 gb_stepper_names[i]);
+		text = gb_run_spec(spec, NULL, NULL, NULL, &p);
+		doc = text ? json_loads(text, 0, NULL) : NULL;
+		a = json_object_get(doc, "accuracy");
+		GB_CHECK(doc != NULL, "method %s runs (%s)", gb_stepper_names[i],
+			 text ? "" : p.detail);
+		GB_CHECK(a && strcmp(json_string_value(json_object_get(a, "method")),
+				     gb_stepper_names[i]) == 0 &&
+			 json_integer_value(json_object_get(a, "order")) == type->order,
+			 "method %s: name and order", gb_stepper_names[i]);
+		GB_CHECK(a && (json_object_get(a, "rtol") != NULL) == (type->adaptive != 0) &&
+			 (json_object_get(a, "h_used") != NULL) == (type->adaptive == 0),
+			 "method %s: fields of its kind", gb_stepper_names[i]);
+		json_decref(doc);
+		free(text);
+	}
+}
+
 static int gb_cancel_now(double fraction, void *ctx)
 {
 	(*(int *)ctx)++;
@@ -243,6 +274,7 @@ int main(void)
 {
 	test_simulate_dopri5();
 	test_simulate_rk4_invariants();
+	test_every_method();
 	test_cancel();
 	test_core_rejects();
 	test_nonfinite();

@@ -333,6 +333,17 @@ static void test_canonical(void)
 	GB_CHECK(c != NULL && strstr(c, "\"integrator\":{\"h\":0.025,\"method\":\"rk4\"}"),
 		 "rk4 integrator: %s", c ? c : "(null)");
 	free(c);
+	for (i = 0; gb_stepper_names[i] != NULL; i++) {
+		char spec[128];
+
+		snprintf(spec, sizeof spec, "{'kind':'simulate','integrator':{'method':'%s'}}",
+			 gb_stepper_names[i]);
+		c = gb_canon_of(spec);
+		GB_CHECK(c != NULL, "method %s parses", gb_stepper_names[i]);
+		if (c != NULL)
+			gb_check_canonical(c, gb_stepper_find(gb_stepper_names[i])->adaptive);
+		free(c);
+	}
 	c = gb_canon_of("{'kind':'simulate','integrator':{'hmax':0.5}}");
 	GB_CHECK(c != NULL && strstr(c, "{\"atol\":1e-12,\"hmax\":0.5,\"method\""),
 		 "hmax written when given: %s", c ? c : "(null)");
