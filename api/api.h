@@ -32,7 +32,11 @@ typedef struct gb_problem {
 	char pointer[256];   /* JSON pointer of the field at fault ("/model/gamma"), "" if none */
 } gb_problem;
 
-/* Fill p (when not NULL). printf-style detail. Returns status. */
+/*
+ * Fill p (when not NULL). printf-style detail. title NULL: the slug's fixed title
+ * ("unknown-field" -> "Unknown field"). Every field is left valid UTF-8 (a multi-byte
+ * character cut by truncation is dropped). Returns status.
+ */
 int gb_problem_set(gb_problem *p, int status, const char *type, const char *title,
 		   const char *pointer, const char *fmt, ...)
 	__attribute__((format(printf, 6, 7)));
@@ -78,7 +82,8 @@ extern const char *const gb_job_kinds[];
 /*
  * Write a double in canonical form into buf (at least 32 bytes): the shortest decimal
  * that reads back as the same double ("%.{1..17}g"), "-0" written as "0", integers
- * without exponent or point up to 2^53. Returns the length. d must be finite.
+ * without exponent or point up to 2^53. Returns the length; -1 (buf "" when size > 0)
+ * when d is not finite or size < 32, so "inf" and "nan" are never written.
  */
 int gb_canon_double(char *buf, size_t size, double d);
 

@@ -23,10 +23,10 @@ int gb_canon_double(char *buf, size_t size, double d)
 {
 	int prec, n = -1;
 
-	if (buf == NULL || size < 32)
+	if (buf == NULL || size == 0)
 		return -1;
 	buf[0] = '\0';
-	if (!isfinite(d))
+	if (size < 32 || !isfinite(d))
 		return -1;
 	if (d == 0.0)  /* also -0.0, which compares equal: one meaning, one text */
 		return snprintf(buf, size, "0");
