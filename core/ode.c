@@ -34,6 +34,9 @@ struct gb_ode {
 	int dxdt_ok, dxdt_prev_ok;    /* dxdt, dxdt_prev hold f (self-stepping methods make
 				       * them only when dense output asks) */
 	double *sk;                   /* error weights of the last attempt */
+	double seg_t0, seg_stop;      /* fixed steps: the way from seg_t0 to seg_stop ... */
+	double seg_n, seg_k;          /* ... is seg_n equal steps, seg_k of them taken; times
+				       * are seg_t0 + k (seg_stop - seg_t0) / seg_n, never sums */
 	double *x, *dxdt;             /* state and derivative at t */
 	double *x_prev, *dxdt_prev;   /* at t_prev */
 	double *xtry, *dxdt_try, *xerr;  /* trial step */
@@ -217,6 +220,21 @@ gb_status gb_ode_reset(gb_ode *ode, double t, const double *x)
 	ode->facold = 1e-4;
 	ode->last_rejected = 0;
 	ode->dxdt_ok = ode->dxdt_prev_ok = 1;
+	ode->seg_stop = NAN;               /* no way to a stop under way */
+	ode->seg_n = ode->seg_k = 0;
+	if (ode->type->reset != NULL)
+		ode->type->reset(ode->state);
+	return GB_OK;
+}
+
+gb_status gb_ode_refresh(gb_ode *ode)
+{
+	int rc = ode->sys->f(ode->t, ode->x, ode->dxdt, ode->sys->params);
+
+	ode->stats.nfe++;
+	if (rc != 0 || !all_finite(ode->dxdt, ode->dim))
+		return GB_ENONFINITE;
+	ode->dxdt_ok = 1;
 	if (ode->type->reset != NULL)
 		ode->type->reset(ode->state);
 	return GB_OK;
@@ -247,18 +265,29 @@ static void accept(gb_ode *ode, double h, double t_new)
 
 static gb_status step_fixed(gb_ode *ode, double t_stop)
 {
-	double span = t_stop - ode->t;
-	double nsteps = ceil(span / ode->opts.h * (1 - 1e-12));
-	double h = (nsteps <= 1) ? span : span / nsteps;
-	double t_new = (nsteps <= 1) ? t_stop : ode->t + h;
+	double t_new, h;
 	int rc;
 
+	if (t_stop != ode->seg_stop || ode->seg_k >= ode->seg_n) {
+		/* A new way to a stop: split it into equal steps no longer than h. */
+		double span = t_stop - ode->t;
+
+		ode->seg_t0 = ode->t;
+		ode->seg_stop = t_stop;
+		ode->seg_n = fmax(1.0, ceil(span / ode->opts.h * (1 - 1e-12)));
+		ode->seg_k = 0;
+	}
+	t_new = (ode->seg_k + 1 >= ode->seg_n) ? t_stop
+		: ode->seg_t0 + (ode->seg_k + 1) * (t_stop - ode->seg_t0) / ode->seg_n;
+	h = t_new - ode->t;
 	memcpy(ode->xtry, ode->x, ode->dim * sizeof *ode->x);
 	rc = ode->type->apply(ode->state, ode->sys, ode->t, h, ode->xtry, ode->xerr, ode->dxdt,
 			      ode->dxdt_try, &ode->stats.nfe);
 	if (rc != 0 || !all_finite(ode->xtry, ode->dim) || !all_finite(ode->dxdt_try, ode->dim))
 		return rc < 0 ? GB_EINVAL : GB_ENONFINITE;
-	accept(ode, h, t_new);
+	/* Statistics get the nominal step; the time difference carries rounding of t. */
+	accept(ode, (t_stop - ode->seg_t0) / ode->seg_n, t_new);
+	ode->seg_k += 1;
 	return GB_OK;
 }
 

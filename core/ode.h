@@ -137,6 +137,13 @@ void gb_ode_free(gb_ode *ode);
 gb_status gb_ode_reset(gb_ode *ode, double t, const double *x);
 
 /*
+ * The right-hand side changed at the current time (a switch of a piecewise forcing):
+ * f is evaluated afresh, so no value from before the switch is reused (FSAL), and
+ * methods that keep a history (multistep) restart. Returns as gb_ode_reset.
+ */
+gb_status gb_ode_refresh(gb_ode *ode);
+
+/*
  * Take one accepted step towards t_stop, never past it; the step ends exactly on t_stop
  * when it reaches it. Returns GB_OK, GB_ESTEP (step size underflow), or GB_ENONFINITE /
  * GB_EINVAL when the RHS failed for good.

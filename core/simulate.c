@@ -4,8 +4,9 @@
  * and the counts behind the accuracy and cost blocks.
  *
  * Steps stop exactly on every tau = n T up to t_end (also inside the transient, so the
- * step sequence does not depend on the transient) and on t_end. When t_end is within
- * rounding of a multiple of T, the two are the same stop.
+ * step sequence does not depend on the transient), on every switch time of the torque
+ * (so no step straddles a discontinuity: the RHS uses the torque of the current piece)
+ * and on t_end. When t_end is within rounding of a multiple of T, the two are one stop.
  */
 #include "core/simulate.h"
 
@@ -22,13 +23,15 @@
 
 typedef struct sim_params {
 	const gb_model *model;   /* borrowed */
+	const gb_torque *torque; /* borrowed */
+	long piece;              /* the torque piece the integrator is on */
 } sim_params;
 
 static int sim_rhs(double t, const double *x, double *dxdt, void *params)
 {
 	const sim_params *p = params;
 
-	gb_model_rhs(p->model, t, x, 0.0, dxdt);
+	gb_model_rhs(p->model, t, x, gb_torque_value(p->torque, p->piece, t), dxdt);
 	return 0;
 }
 
@@ -40,7 +43,7 @@ static int sim_jac(double t, const double *x, double *dfdx, double *dfdt, void *
 	gb_beta_fns b;
 	double dv;
 
-	gb_model_jacobian(m, t, x, 0.0, dfdx, NULL);
+	gb_model_jacobian(m, t, x, gb_torque_value(p->torque, p->piece, t), dfdx, NULL);
 	gb_model_beta_fns(m, x[1], &b);
 	dv = m->J11 * m->gamma * m->eta * cos(m->eta * t) * b.s;
 	dfdt[0] = b.B * dv / b.A;
@@ -74,6 +77,9 @@ static gb_status check_spec(const gb_simulate_spec *s, gb_error *err)
 	int i;
 
 	rc = gb_model_check(&s->model, err);
+	if (rc != GB_OK)
+		return rc;
+	rc = gb_torque_check(&s->torque, err);
 	if (rc != GB_OK)
 		return rc;
 	for (i = 0; i < 3; i++)
@@ -118,10 +124,10 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 			  gb_simulate_result *res, gb_error *err)
 {
 	const gb_model *m = &spec->model;
-	sim_params par = { m };
+	sim_params par = { m, &spec->torque, gb_torque_piece(&spec->torque, 0.0) };
 	gb_ode_system sys = { sim_rhs, 3, &par, sim_jac };
 	gb_ode *ode = NULL;
-	double T, t_end, t0_wall, last_report, dt_sample;
+	double T, t_end, t0_wall, last_report, dt_sample, t_switch;
 	long n_first, n_last, n_sec, n;
 	size_t k = 0, nsec = 0, npts;
 	unsigned long steps = 0;
@@ -164,8 +170,9 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 		goto fail;
 	}
 	drift_init(&res->p, m->k1 == 0, gb_model_momentum(m, spec->initial));
-	drift_init(&res->E, m->k1 == 0 && m->k2 == 0 && m->gamma == 0,
-		   gb_model_energy(m, spec->initial));
+	drift_init(&res->E, m->k1 == 0 && m->k2 == 0 && m->gamma == 0 &&
+		   spec->torque.kind == GB_TORQUE_NONE, gb_model_energy(m, spec->initial));
+	t_switch = gb_torque_switch_after(&spec->torque, par.piece);
 	if (spec->transient == 0) {
 		res->t[0] = 0;
 		memcpy(res->x, spec->initial, 3 * sizeof(double));
@@ -179,7 +186,7 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 	n = 1;                                   /* next section index to stop at */
 	last_report = t0_wall;
 	while (gb_ode_t(ode) < t_end) {
-		double t_stop = fmin((double)n * T, t_end), t;
+		double t_stop = fmin(fmin((double)n * T, t_end), t_switch), t;
 		const double *x;
 
 		rc = gb_ode_step(ode, t_stop);
@@ -206,6 +213,17 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 				goto fail;
 			}
 			k++;
+		}
+		if (t == t_switch) {             /* onto the next piece of the torque */
+			par.piece++;
+			t_switch = gb_torque_switch_after(&spec->torque, par.piece);
+			res->switches++;
+			rc = gb_ode_refresh(ode);
+			if (rc != GB_OK) {
+				rc = gb_error_set(err, rc, "torque", "the right-hand side is "
+						  "not finite after the switch at tau = %.17g", t);
+				goto fail;
+			}
 		}
 		if (t == (double)n * T) {        /* landed on a section time */
 			if (n >= n_first && nsec < (size_t)n_sec) {

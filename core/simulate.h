@@ -5,7 +5,8 @@
  *     max_points of them, by dense output: never the raw steps),
  *   - the stroboscopic section: the states at tau = n T in [transient, t_end]
  *     (steps land exactly on these times; beta is not wrapped),
- *   - the drift of the invariants that apply (p when k1 = 0; E when also k2 = gamma = 0),
+ *   - the drift of the invariants that apply (p when k1 = 0; E when also k2 = gamma = 0
+ *     and no torque),
  *   - accuracy (method, tolerances, steps, local error estimates) and cost.
  *
  * Ownership: gb_simulate_run fills a caller-owned result; free its arrays with
@@ -19,6 +20,7 @@
 #include "core/model.h"
 #include "core/ode.h"
 #include "core/status.h"
+#include "core/torque.h"
 
 typedef struct gb_simulate_spec {
 	gb_model model;                 /* parameters (checked by gb_simulate_run) */
@@ -28,6 +30,7 @@ typedef struct gb_simulate_spec {
 	const gb_stepper_type *method;  /* integration method */
 	gb_ode_opts ode;                /* tolerances (adaptive) or step h (fixed) */
 	size_t max_points;              /* most trajectory samples returned, >= 2 */
+	gb_torque torque;               /* open-loop control torque (zeroed: none) */
 } gb_simulate_spec;
 
 typedef struct gb_invariant_drift {
@@ -47,7 +50,8 @@ typedef struct gb_simulate_result {
 	gb_invariant_drift p;     /* momentum of the cyclic angle */
 	gb_invariant_drift E;     /* energy */
 	gb_ode_stats stats;       /* steps, RHS evaluations, local error estimates */
-	double h_used;            /* fixed-step methods: the step actually used (landing on n T) */
+	double h_used;            /* fixed-step methods: the largest step used (landing on stops) */
+	unsigned long switches;   /* torque discontinuities stepped onto */
 	double wall_s;            /* wall time of the integration, seconds */
 } gb_simulate_result;
 

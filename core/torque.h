@@ -1,0 +1,48 @@
+/*
+ * torque.h: open-loop control torques m(tau) on the beta axis (MODEL.md's m), the
+ * constant, periodic and square-wave (dither) torques of the paper's sections 8-10.
+ *
+ * A torque is piecewise smooth: piece k covers [switch_k, switch_{k+1}); the integrator
+ * stops on every switch time and evaluates the torque of the piece it is on, never of
+ * the next one, so no step ever straddles a discontinuity. Switch times are computed as
+ * t_on + k * half_period (never summed), so they stay exact over long horizons.
+ *
+ * Pure functions, thread-safe.
+ */
+#ifndef GB_TORQUE_H
+#define GB_TORQUE_H
+
+#include "core/status.h"
+
+typedef enum gb_torque_kind {
+	GB_TORQUE_NONE = 0,   /* m = 0 */
+	GB_TORQUE_CONSTANT,   /* m = amplitude for tau >= t_on (section 8's gamma2) */
+	GB_TORQUE_PERIODIC,   /* m = amplitude sin(omega tau) for tau >= t_on (section 9) */
+	GB_TORQUE_SQUARE      /* m = +-amplitude, `frequency` cycles per tau unit, starting
+			       * with + at t_on (section 10's dither) */
+} gb_torque_kind;
+
+typedef struct gb_torque {
+	gb_torque_kind kind;  /* which law */
+	double amplitude;     /* gamma2, in the units of MODEL.md's m */
+	double omega;         /* angular frequency of the periodic torque */
+	double frequency;     /* square wave: cycles per tau unit (> 0) */
+	double t_on;          /* the torque acts from this time on (0: from the start) */
+} gb_torque;
+
+/* Check the fields; err->field is "torque/<name>". */
+gb_status gb_torque_check(const gb_torque *q, gb_error *err);
+
+/*
+ * The piece that contains tau (right-continuous): -1 before t_on (torque off), then
+ * 0, 1, 2, ... (a single piece 0 for the smooth kinds).
+ */
+long gb_torque_piece(const gb_torque *q, double tau);
+
+/* Start time of piece k + 1, the next switch after piece k; INFINITY when none. */
+double gb_torque_switch_after(const gb_torque *q, long k);
+
+/* m(tau) on piece k (tau should lie in piece k or on its closing boundary). */
+double gb_torque_value(const gb_torque *q, long k, double tau);
+
+#endif
