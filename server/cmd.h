@@ -1,0 +1,14 @@
+/*
+ * cmd.h: the subcommands of the gimbal program. Each takes the arguments after its name
+ * and returns the process exit status: 0 success, 1 failure at run time, 2 bad usage or
+ * (for run) a spec the api rejects.
+ */
+#ifndef GB_CMD_H
+#define GB_CMD_H
+
+/* gimbal serve [flags]: the daemon, until SIGINT or SIGTERM. */
+int gb_serve_main(int argc, char **argv);
+/* gimbal run SPEC.json|- [--db PATH] [--no-cache]: one job, result bytes on stdout. */
+int gb_run_main(int argc, char **argv);
+
+#endif

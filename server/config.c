@@ -1,0 +1,210 @@
+/*
+ * config.c: flags and environment of `gimbal serve` (see config.h). The table below is
+ * the one list of options; each has a flag, a variable and a setter that checks range.
+ */
+#include "server/config.h"
+
+#include <errno.h>
+#include <netdb.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+typedef int (*gb_opt_set)(gb_config *c, const char *v, char *err, size_t errsize);
+
+typedef struct gb_opt {
+	const char *flag;   /* "--port" */
+	const char *env;    /* "GIMBAL_PORT" */
+	gb_opt_set set;     /* parse and check v into c */
+} gb_opt;
+
+/* Whole-string unsigned integer in [lo, hi]. 0 or -1. */
+static int gb_parse_uint(const char *v, unsigned long long lo, unsigned long long hi,
+			 unsigned long long *out)
+{
+	char *end;
+
+	if (v[0] < '0' || v[0] > '9')
+		return -1;
+	errno = 0;
+	*out = strtoull(v, &end, 10);
+	if (errno != 0 || *end != '\0' || *out < lo || *out > hi)
+		return -1;
+	return 0;
+}
+
+#define GB_UINT_SETTER(name, field, type, lo, hi, what)                                 \
+	static int name(gb_config *c, const char *v, char *err, size_t errsize)          \
+	{                                                                                \
+		unsigned long long x;                                                    \
+		if (gb_parse_uint(v, lo, hi, &x) != 0) {                                 \
+			snprintf(err, errsize, "%s must be an integer in [%llu, %llu], "  \
+				 "not '%s'", what, (unsigned long long)(lo),              \
+				 (unsigned long long)(hi), v);                            \
+			return -1;                                                       \
+		}                                                                        \
+		c->field = (type)x;                                                      \
+		return 0;                                                                \
+	}
+
+GB_UINT_SETTER(gb_set_port, port, unsigned, 0, 65535, "port")
+GB_UINT_SETTER(gb_set_workers, workers, int, 1, 1024, "workers")
+GB_UINT_SETTER(gb_set_max_queue, max_queue, size_t, 1, 10000000, "max-queue")
+GB_UINT_SETTER(gb_set_max_body, max_body, size_t, 1, 1ULL << 30, "max-body")
+GB_UINT_SETTER(gb_set_max_conn, max_connections, unsigned, 1, 65536, "max-connections")
+GB_UINT_SETTER(gb_set_timeout, timeout, unsigned, 1, 86400, "timeout")
+
+static int gb_set_text(char *dst, size_t size, const char *v, const char *what,
+		       char *err, size_t errsize)
+{
+	if (v[0] == '\0' || strlen(v) >= size) {
+		snprintf(err, errsize, "%s must be between 1 and %zu characters", what, size - 1);
+		return -1;
+	}
+	memcpy(dst, v, strlen(v) + 1);
+	return 0;
+}
+
+static int gb_set_bind(gb_config *c, const char *v, char *err, size_t errsize)
+{
+	return gb_set_text(c->bind, sizeof c->bind, v, "bind", err, errsize);
+}
+
+static int gb_set_db(gb_config *c, const char *v, char *err, size_t errsize)
+{
+	return gb_set_text(c->db, sizeof c->db, v, "db", err, errsize);
+}
+
+/* A bearer token is token68: visible ASCII without spaces. */
+static int gb_set_token(gb_config *c, const char *v, char *err, size_t errsize)
+{
+	const char *p;
+
+	for (p = v; *p != '\0'; p++)
+		if (*p <= ' ' || *p > '~') {
+			snprintf(err, errsize, "token must be visible ASCII without spaces");
+			return -1;
+		}
+	return gb_set_text(c->token, sizeof c->token, v, "token", err, errsize);
+}
+
+static const gb_opt gb_opts[] = {
+	{ "--bind", "GIMBAL_BIND", gb_set_bind },
+	{ "--port", "GIMBAL_PORT", gb_set_port },
+	{ "--db", "GIMBAL_DB", gb_set_db },
+	{ "--workers", "GIMBAL_WORKERS", gb_set_workers },
+	{ "--max-queue", "GIMBAL_MAX_QUEUE", gb_set_max_queue },
+	{ "--max-body", "GIMBAL_MAX_BODY", gb_set_max_body },
+	{ "--token", "GIMBAL_TOKEN", gb_set_token },
+	{ "--max-connections", "GIMBAL_MAX_CONNECTIONS", gb_set_max_conn },
+	{ "--timeout", "GIMBAL_TIMEOUT", gb_set_timeout },
+};
+
+#define GB_NOPTS (sizeof gb_opts / sizeof gb_opts[0])
+
+const char *gb_config_usage(void)
+{
+	return "usage: gimbal serve [flags]\n"
+	       "  --bind ADDR            address to listen on (GIMBAL_BIND, 127.0.0.1)\n"
+	       "  --port N               TCP port, 0 = any free (GIMBAL_PORT, 8080)\n"
+	       "  --db PATH              SQLite store (GIMBAL_DB, ./gimbal.db)\n"
+	       "  --workers N            worker threads (GIMBAL_WORKERS, online cores)\n"
+	       "  --max-queue N          queued jobs before 503 (GIMBAL_MAX_QUEUE, 1000)\n"
+	       "  --max-body BYTES       request body limit (GIMBAL_MAX_BODY, 1048576)\n"
+	       "  --token TOKEN          require Authorization: Bearer TOKEN on /v1\n"
+	       "                         (GIMBAL_TOKEN, none)\n"
+	       "  --max-connections N    concurrent connections (GIMBAL_MAX_CONNECTIONS, 256)\n"
+	       "  --timeout SECONDS      idle connection timeout (GIMBAL_TIMEOUT, 60)\n";
+}
+
+const char *gb_config_db_default(void)
+{
+	const char *v = getenv("GIMBAL_DB");
+	return (v != NULL && v[0] != '\0') ? v : "./gimbal.db";
+}
+
+/* Resolve bind and port into c->addr. */
+static int gb_config_resolve(gb_config *c, char *err, size_t errsize)
+{
+	struct addrinfo hints, *res = NULL;
+	char port[16];
+	int rc;
+
+	memset(&hints, 0, sizeof hints);
+	hints.ai_family = AF_UNSPEC;
+	hints.ai_socktype = SOCK_STREAM;
+	hints.ai_flags = AI_PASSIVE | AI_NUMERICSERV;
+	snprintf(port, sizeof port, "%u", c->port);
+	rc = getaddrinfo(c->bind, port, &hints, &res);
+	if (rc != 0 || res == NULL || res->ai_addrlen > sizeof c->addr) {
+		snprintf(err, errsize, "bind address '%s': %s", c->bind,
+			 rc != 0 ? gai_strerror(rc) : "not usable");
+		if (res != NULL)
+			freeaddrinfo(res);
+		return -1;
+	}
+	memcpy(&c->addr, res->ai_addr, res->ai_addrlen);
+	c->addr_len = res->ai_addrlen;
+	c->ipv6 = res->ai_family == AF_INET6;
+	freeaddrinfo(res);
+	return 0;
+}
+
+/* Default value of every option. */
+static void gb_config_defaults(gb_config *c)
+{
+	long cores = sysconf(_SC_NPROCESSORS_ONLN);
+
+	memset(c, 0, sizeof *c);
+	snprintf(c->bind, sizeof c->bind, "127.0.0.1");
+	c->port = 8080;
+	snprintf(c->db, sizeof c->db, "%s", "./gimbal.db");
+	c->workers = cores > 0 ? (cores > 1024 ? 1024 : (int)cores) : 1;
+	c->max_queue = 1000;
+	c->max_body = 1048576;
+	c->max_connections = 256;
+	c->timeout = 60;
+}
+
+int gb_config_parse(gb_config *c, int argc, char **argv, char *err, size_t errsize)
+{
+	char msg[512];
+	const char *v, *eq;
+	size_t i, n;
+	int a;
+
+	gb_config_defaults(c);
+	for (i = 0; i < GB_NOPTS; i++) {
+		v = getenv(gb_opts[i].env);
+		if (v == NULL || v[0] == '\0')
+			continue;
+		if (gb_opts[i].set(c, v, msg, sizeof msg) != 0) {
+			snprintf(err, errsize, "%s: %s", gb_opts[i].env, msg);
+			return -1;
+		}
+	}
+	for (a = 0; a < argc; a++) {
+		if (strcmp(argv[a], "--help") == 0 || strcmp(argv[a], "-h") == 0)
+			return 1;
+		eq = strchr(argv[a], '=');
+		n = eq ? (size_t)(eq - argv[a]) : strlen(argv[a]);
+		for (i = 0; i < GB_NOPTS; i++)
+			if (strlen(gb_opts[i].flag) == n && strncmp(argv[a], gb_opts[i].flag, n) == 0)
+				break;
+		if (i == GB_NOPTS) {
+			snprintf(err, errsize, "unknown flag '%s' (see gimbal serve --help)", argv[a]);
+			return -1;
+		}
+		if (eq == NULL && a + 1 >= argc) {
+			snprintf(err, errsize, "%s needs a value", gb_opts[i].flag);
+			return -1;
+		}
+		v = eq ? eq + 1 : argv[++a];
+		if (gb_opts[i].set(c, v, msg, sizeof msg) != 0) {
+			snprintf(err, errsize, "%s: %s", gb_opts[i].flag, msg);
+			return -1;
+		}
+	}
+	return gb_config_resolve(c, err, errsize);
+}

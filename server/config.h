@@ -1,0 +1,37 @@
+/*
+ * config.h: the settings of `gimbal serve`, from flags and environment variables (a flag
+ * wins over its variable, a variable over the default), validated once here so that the
+ * rest of the server can trust them.
+ */
+#ifndef GB_CONFIG_H
+#define GB_CONFIG_H
+
+#include <stddef.h>
+#include <sys/socket.h>
+
+typedef struct gb_config {
+	char bind[256];                  /* --bind / GIMBAL_BIND: address as given */
+	struct sockaddr_storage addr;    /* bind resolved, with the port */
+	socklen_t addr_len;              /* bytes of addr in use */
+	int ipv6;                        /* addr is IPv6 */
+	unsigned port;                   /* --port / GIMBAL_PORT: 0 lets the OS pick */
+	char db[1024];                   /* --db / GIMBAL_DB: SQLite file */
+	int workers;                     /* --workers / GIMBAL_WORKERS */
+	size_t max_queue;                /* --max-queue / GIMBAL_MAX_QUEUE: queued ids */
+	size_t max_body;                 /* --max-body / GIMBAL_MAX_BODY: request bytes */
+	char token[256];                 /* --token / GIMBAL_TOKEN: "" for no auth */
+	unsigned max_connections;        /* --max-connections / GIMBAL_MAX_CONNECTIONS */
+	unsigned timeout;                /* --timeout / GIMBAL_TIMEOUT: idle seconds */
+} gb_config;
+
+/*
+ * Fill c from the environment and argv (the arguments after "serve"). 0 on success;
+ * 1 when --help was asked for; -1 with a message in err for a bad flag or value.
+ */
+int gb_config_parse(gb_config *c, int argc, char **argv, char *err, size_t errsize);
+/* The usage text of serve. */
+const char *gb_config_usage(void);
+/* GIMBAL_DB when set and not empty, else "./gimbal.db". */
+const char *gb_config_db_default(void);
+
+#endif

@@ -1,0 +1,56 @@
+/*
+ * http.h: the libmicrohttpd daemon and the plumbing every route shares: the request
+ * lifecycle (body collected up to the size limit), responses with the CORS headers and
+ * counted in the metrics, problems, and bearer-token checks.
+ *
+ * Everything here except start/port/quiesce/stop runs on MHD's polling thread. No
+ * handler computes: a job is queued for a worker, never run in a callback.
+ */
+#ifndef GB_HTTP_H
+#define GB_HTTP_H
+
+#include <stddef.h>
+
+#include <microhttpd.h>
+
+#include "api/api.h"
+#include "server/buf.h"
+#include "server/server.h"
+
+/* State of one request, from its headers to its completion. */
+typedef struct gb_req {
+	gb_buf body;        /* the body, capped at max_body */
+	size_t received;    /* body bytes seen, stored or not */
+	int too_large;      /* the body passed max_body (the rest is drained unstored) */
+	int oom;            /* the body could not be stored for want of memory */
+} gb_req;
+
+/* Start the daemon on srv->cfg's address. 0, or -1 with a message. */
+int gb_http_start(gb_server *srv, char *err, size_t errsize);
+/* The port actually bound (what --port 0 got). */
+unsigned gb_http_port(gb_server *srv);
+/* Stop accepting connections; the ones open go on. */
+void gb_http_quiesce(gb_server *srv);
+/* Stop the daemon (every suspended connection must have been resumed). */
+void gb_http_stop(gb_server *srv);
+
+/* A response of body (malloc'd, taken over; NULL for none) with content type ctype
+ * (NULL for none). NULL on ENOMEM (body is then freed). */
+struct MHD_Response *gb_http_response(const char *ctype, char *body, size_t len);
+/* The same from a buffer, which is emptied. NULL if b->failed or on ENOMEM. */
+struct MHD_Response *gb_http_response_buf(const char *ctype, gb_buf *b);
+/* A problem+json response, with one more member key: value when key != NULL. */
+struct MHD_Response *gb_http_response_problem(const gb_problem *p, const char *instance,
+					      const char *key, const char *value);
+/* Add the CORS headers, queue r with status, release r, count it. r may be NULL (out of
+ * memory): the connection is then closed. */
+enum MHD_Result gb_http_queue(gb_server *srv, struct MHD_Connection *c, unsigned status,
+			      struct MHD_Response *r);
+/* Queue a problem built from its parts. */
+enum MHD_Result gb_http_problem(gb_server *srv, struct MHD_Connection *c, int status,
+				const char *type, const char *title, const char *instance,
+				const char *fmt, ...) __attribute__((format(printf, 7, 8)));
+/* Add the CORS headers to r (every response carries them). */
+void gb_http_cors(struct MHD_Response *r);
+
+#endif

@@ -1,0 +1,34 @@
+/*
+ * metrics.h: the counters behind GET /metrics (Prometheus text format 0.0.4). Counters
+ * are C11 atomics, bumped from the HTTP thread and the workers without a lock; gauges
+ * (queue depth, jobs by state, workers) are read at scrape time and passed in.
+ */
+#ifndef GB_METRICS_H
+#define GB_METRICS_H
+
+#include <stdatomic.h>
+
+#include "server/buf.h"
+#include "server/store.h"
+
+#define GB_HTTP_CODES 600  /* status codes 0..599 are counted */
+
+typedef struct gb_metrics {
+	atomic_ulong cache_hits;                   /* POSTs answered from the store */
+	atomic_ulong submitted;                    /* POSTs that queued a job */
+	atomic_ulong completed[GB_STATE_COUNT];    /* runs ended, by final state */
+	atomic_ulong http[GB_HTTP_CODES];          /* responses sent, by status code */
+	atomic_ullong duration_us;                 /* wall time of ended runs, microseconds */
+	atomic_ulong duration_count;               /* ended runs */
+} gb_metrics;
+
+/* All counters zero. Caller owns storage. */
+void gb_metrics_init(gb_metrics *m);
+void gb_metrics_http(gb_metrics *m, unsigned code);
+/* A run ended in state st after seconds of wall time. */
+void gb_metrics_completed(gb_metrics *m, gb_state st, double seconds);
+/* Append the whole exposition to b. 0, or -1 on ENOMEM. */
+int gb_metrics_render(gb_metrics *m, gb_buf *b, size_t queue_depth,
+		      const long long jobs[GB_STATE_COUNT], int workers);
+
+#endif

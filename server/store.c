@@ -1,0 +1,555 @@
+/*
+ * store.c: the SQLite job table (see store.h for the state machine and threading).
+ *
+ * Durability: WAL with synchronous=FULL, so a COMMIT has reached the disk when it
+ * returns, which is what lets the HTTP side promise a 202. Writes open with BEGIN
+ * IMMEDIATE: taking the write lock up front means a writer waits (busy_timeout) instead
+ * of failing with SQLITE_BUSY halfway through a read-then-write. Reads run outside any
+ * transaction (each statement sees one snapshot). Statements are prepared per call:
+ * a few microseconds against a disk sync, and no cache to invalidate.
+ */
+#include "server/store.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <sqlite3.h>
+
+#define GB_STORE_BUSY_MS 10000
+
+struct gb_store {
+	sqlite3 *db;        /* the connection */
+	char err[256];      /* message of the last error */
+};
+
+static const char *const gb_state_names[GB_STATE_COUNT] = {
+	"queued", "running", "done", "failed", "cancelled"
+};
+
+static const char gb_store_schema[] =
+	"CREATE TABLE IF NOT EXISTS jobs ("
+	" seq INTEGER PRIMARY KEY AUTOINCREMENT,"
+	" id TEXT NOT NULL UNIQUE,"
+	" kind TEXT NOT NULL,"
+	" spec TEXT NOT NULL,"
+	" status TEXT NOT NULL CHECK (status IN"
+	"  ('queued','running','done','failed','cancelled')),"
+	" progress REAL NOT NULL DEFAULT 0,"
+	" created_at TEXT NOT NULL,"
+	" started_at TEXT,"
+	" finished_at TEXT,"
+	" attempts INTEGER NOT NULL DEFAULT 0,"
+	" error TEXT,"
+	" result BLOB);"
+	"CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status, seq);"
+	"CREATE INDEX IF NOT EXISTS jobs_kind ON jobs(kind, seq);";
+
+/* The columns gb_store_row reads, in its order. */
+#define GB_ROW_COLS "seq, id, kind, status, progress, created_at, started_at, " \
+		    "finished_at, attempts, error"
+
+const char *gb_state_str(gb_state s)
+{
+	return (s >= 0 && s < GB_STATE_COUNT) ? gb_state_names[s] : "unknown";
+}
+
+int gb_state_parse(const char *s)
+{
+	int i;
+
+	for (i = 0; s != NULL && i < GB_STATE_COUNT; i++)
+		if (strcmp(s, gb_state_names[i]) == 0)
+			return i;
+	return -1;
+}
+
+int gb_state_final(gb_state s)
+{
+	return s == GB_STATE_DONE || s == GB_STATE_FAILED || s == GB_STATE_CANCELLED;
+}
+
+void gb_row_clear(gb_row *r)
+{
+	if (r == NULL)
+		return;
+	free(r->spec);
+	free(r->error);
+	r->spec = NULL;
+	r->error = NULL;
+}
+
+static int gb_store_fail(gb_store *s, const char *what)
+{
+	snprintf(s->err, sizeof s->err, "%.60s: %.180s", what, sqlite3_errmsg(s->db));
+	return GB_STORE_ERROR;
+}
+
+const char *gb_store_errmsg(const gb_store *s)
+{
+	return s ? s->err : "no store";
+}
+
+static int gb_store_prep(gb_store *s, const char *sql, sqlite3_stmt **st)
+{
+	if (sqlite3_prepare_v2(s->db, sql, -1, st, NULL) != SQLITE_OK)
+		return gb_store_fail(s, "prepare");
+	return GB_STORE_OK;
+}
+
+static int gb_store_exec(gb_store *s, const char *sql)
+{
+	if (sqlite3_exec(s->db, sql, NULL, NULL, NULL) != SQLITE_OK)
+		return gb_store_fail(s, sql);
+	return GB_STORE_OK;
+}
+
+static int gb_store_begin(gb_store *s)
+{
+	return gb_store_exec(s, "BEGIN IMMEDIATE");
+}
+
+/* COMMIT when rc is OK or NONE (nothing matched is not an error), else ROLLBACK. */
+static int gb_store_end(gb_store *s, int rc)
+{
+	if (rc != GB_STORE_ERROR && gb_store_exec(s, "COMMIT") == GB_STORE_OK)
+		return rc;
+	sqlite3_exec(s->db, "ROLLBACK", NULL, NULL, NULL);
+	return GB_STORE_ERROR;
+}
+
+/* Run a bound write statement; OK when it changed a row, NONE when none matched. */
+static int gb_store_step_write(gb_store *s, sqlite3_stmt *st)
+{
+	if (sqlite3_step(st) != SQLITE_DONE)
+		return gb_store_fail(s, "write");
+	return sqlite3_changes(s->db) > 0 ? GB_STORE_OK : GB_STORE_NONE;
+}
+
+static char *gb_store_dup_col(sqlite3_stmt *st, int col)
+{
+	const unsigned char *t = sqlite3_column_text(st, col);
+	return t ? strdup((const char *)t) : NULL;
+}
+
+static void gb_store_copy_col(sqlite3_stmt *st, int col, char *out, size_t size)
+{
+	const unsigned char *t = sqlite3_column_text(st, col);
+	snprintf(out, size, "%s", t ? (const char *)t : "");
+}
+
+/* Fill row from the GB_ROW_COLS columns of st (and spec from column 10 if asked). */
+static void gb_store_row(sqlite3_stmt *st, int with_spec, gb_row *r)
+{
+	int state;
+
+	memset(r, 0, sizeof *r);
+	r->seq = sqlite3_column_int64(st, 0);
+	gb_store_copy_col(st, 1, r->id, sizeof r->id);
+	gb_store_copy_col(st, 2, r->kind, sizeof r->kind);
+	state = gb_state_parse((const char *)sqlite3_column_text(st, 3));
+	r->state = state < 0 ? GB_STATE_FAILED : (gb_state)state;
+	r->progress = sqlite3_column_double(st, 4);
+	gb_store_copy_col(st, 5, r->created_at, sizeof r->created_at);
+	gb_store_copy_col(st, 6, r->started_at, sizeof r->started_at);
+	gb_store_copy_col(st, 7, r->finished_at, sizeof r->finished_at);
+	r->attempts = sqlite3_column_int(st, 8);
+	r->error = gb_store_dup_col(st, 9);
+	if (with_spec)
+		r->spec = gb_store_dup_col(st, 10);
+}
+
+gb_store *gb_store_new(const char *path, char *err, size_t errsize)
+{
+	gb_store *s = calloc(1, sizeof *s);
+	int flags = SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX;
+
+	if (s == NULL) {
+		snprintf(err, errsize, "out of memory");
+		return NULL;
+	}
+	if (sqlite3_open_v2(path, &s->db, flags, NULL) != SQLITE_OK) {
+		snprintf(err, errsize, "cannot open %s: %s", path,
+			 s->db ? sqlite3_errmsg(s->db) : "out of memory");
+		goto fail;
+	}
+	sqlite3_busy_timeout(s->db, GB_STORE_BUSY_MS);
+	if (gb_store_exec(s, "PRAGMA journal_mode=WAL") != GB_STORE_OK ||
+	    gb_store_exec(s, "PRAGMA synchronous=FULL") != GB_STORE_OK ||
+	    gb_store_begin(s) != GB_STORE_OK ||
+	    gb_store_end(s, gb_store_exec(s, gb_store_schema)) != GB_STORE_OK) {
+		snprintf(err, errsize, "%s: %s", path, s->err);
+		goto fail;
+	}
+	return s;
+fail:
+	gb_store_free(s);
+	return NULL;
+}
+
+void gb_store_free(gb_store *s)
+{
+	if (s == NULL)
+		return;
+	sqlite3_close(s->db);
+	free(s);
+}
+
+int gb_store_recover(gb_store *s, int max_attempts, int *requeued, int *failed)
+{
+	char now[GB_TIME_LEN], problem[512];
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_begin(s), nf = 0, nq = 0;
+
+	if (rc != GB_STORE_OK)
+		return rc;
+	snprintf(problem, sizeof problem,
+		 "{\"type\":\"https://gimbal.invalid/problems/job-failed\","
+		 "\"title\":\"Job failed\",\"status\":500,"
+		 "\"detail\":\"the job crashed the worker %d times; it is not retried\"}",
+		 max_attempts);
+	rc = gb_store_prep(s, "UPDATE jobs SET status='failed', error=?1, finished_at=?2 "
+			   "WHERE status='running' AND attempts>=?3", &st);
+	if (rc != GB_STORE_OK)
+		goto done;
+	sqlite3_bind_text(st, 1, problem, -1, SQLITE_TRANSIENT);
+	sqlite3_bind_text(st, 2, gb_clock_rfc3339(now), -1, SQLITE_TRANSIENT);
+	sqlite3_bind_int(st, 3, max_attempts);
+	if (gb_store_step_write(s, st) == GB_STORE_ERROR) {
+		rc = GB_STORE_ERROR;
+		goto done;
+	}
+	nf = sqlite3_changes(s->db);
+	rc = gb_store_exec(s, "UPDATE jobs SET status='queued', started_at=NULL, progress=0 "
+			   "WHERE status='running'");
+	nq = sqlite3_changes(s->db);
+done:
+	sqlite3_finalize(st);
+	rc = gb_store_end(s, rc);
+	if (requeued)
+		*requeued = nq;
+	if (failed)
+		*failed = nf;
+	return rc;
+}
+
+int gb_store_each_queued(gb_store *s, int (*fn)(const char *id, void *ctx), void *ctx)
+{
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_prep(s, "SELECT id FROM jobs WHERE status='queued' ORDER BY seq",
+			       &st), step;
+
+	if (rc != GB_STORE_OK)
+		return rc;
+	while ((step = sqlite3_step(st)) == SQLITE_ROW)
+		if (fn((const char *)sqlite3_column_text(st, 0), ctx) != 0)
+			break;
+	if (step != SQLITE_ROW && step != SQLITE_DONE)
+		rc = gb_store_fail(s, "list queued");
+	sqlite3_finalize(st);
+	return rc;
+}
+
+int gb_store_get(gb_store *s, const char *id, int with_spec, gb_row *row)
+{
+	sqlite3_stmt *st = NULL;
+	int rc, step;
+
+	rc = gb_store_prep(s, with_spec ? "SELECT " GB_ROW_COLS ", spec FROM jobs WHERE id=?1"
+				 : "SELECT " GB_ROW_COLS " FROM jobs WHERE id=?1", &st);
+	if (rc != GB_STORE_OK)
+		return rc;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	step = sqlite3_step(st);
+	if (step == SQLITE_ROW)
+		gb_store_row(st, with_spec, row);
+	else if (step == SQLITE_DONE)
+		rc = GB_STORE_NONE;
+	else
+		rc = gb_store_fail(s, "get");
+	sqlite3_finalize(st);
+	return rc;
+}
+
+int gb_store_submit(gb_store *s, const char *id, const char *kind, const char *spec,
+		    size_t spec_len, gb_submit *what)
+{
+	char now[GB_TIME_LEN];
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_begin(s);
+
+	if (rc != GB_STORE_OK)
+		return rc;
+	*what = GB_SUBMIT_EXISTING;
+	rc = gb_store_prep(s, "INSERT INTO jobs (id, kind, spec, status, created_at) "
+			   "VALUES (?1, ?2, ?3, 'queued', ?4) ON CONFLICT(id) DO NOTHING", &st);
+	if (rc != GB_STORE_OK)
+		goto done;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 2, kind, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 3, spec, (int)spec_len, SQLITE_STATIC);
+	sqlite3_bind_text(st, 4, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+	rc = gb_store_step_write(s, st);
+	if (rc == GB_STORE_OK)
+		*what = GB_SUBMIT_NEW;
+	if (rc != GB_STORE_NONE)
+		goto done;
+	sqlite3_finalize(st);
+	st = NULL;
+	rc = gb_store_prep(s, "UPDATE jobs SET status='queued', attempts=0, error=NULL, "
+			   "progress=0, started_at=NULL, finished_at=NULL WHERE id=?1 AND "
+			   "status IN ('failed','cancelled')", &st);
+	if (rc != GB_STORE_OK)
+		goto done;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	rc = gb_store_step_write(s, st);
+	if (rc == GB_STORE_OK)
+		*what = GB_SUBMIT_REQUEUED;
+	if (rc == GB_STORE_NONE)
+		rc = GB_STORE_OK;
+done:
+	sqlite3_finalize(st);
+	return gb_store_end(s, rc);
+}
+
+int gb_store_claim(gb_store *s, const char *id, char **spec, int *attempts)
+{
+	char now[GB_TIME_LEN];
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_begin(s);
+
+	*spec = NULL;
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_prep(s, "UPDATE jobs SET status='running', started_at=?2, progress=0, "
+			   "attempts=attempts+1 WHERE id=?1 AND status='queued' "
+			   "RETURNING spec, attempts", &st);
+	if (rc != GB_STORE_OK)
+		goto done;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 2, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+	switch (sqlite3_step(st)) {
+	case SQLITE_ROW:
+		*spec = gb_store_dup_col(st, 0);
+		*attempts = sqlite3_column_int(st, 1);
+		rc = *spec ? GB_STORE_OK : GB_STORE_ERROR;
+		if (rc == GB_STORE_ERROR)
+			snprintf(s->err, sizeof s->err, "claim: out of memory");
+		else if (sqlite3_step(st) != SQLITE_DONE)
+			rc = gb_store_fail(s, "claim");
+		break;
+	case SQLITE_DONE:
+		rc = GB_STORE_NONE;
+		break;
+	default:
+		rc = gb_store_fail(s, "claim");
+	}
+done:
+	sqlite3_finalize(st);
+	rc = gb_store_end(s, rc);
+	if (rc != GB_STORE_OK) {
+		free(*spec);
+		*spec = NULL;
+	}
+	return rc;
+}
+
+int gb_store_finish(gb_store *s, const char *id, gb_state state, const char *result,
+		    size_t len, const char *error, double progress)
+{
+	char now[GB_TIME_LEN];
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_begin(s);
+
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_prep(s, "UPDATE jobs SET status=?2, finished_at=?3, result=?4, "
+			   "error=?5, progress=CASE WHEN ?2='done' THEN 1 ELSE ?6 END "
+			   "WHERE id=?1 AND status='running'", &st);
+	if (rc != GB_STORE_OK)
+		goto done;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 2, gb_state_str(state), -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 3, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+	if (state == GB_STATE_DONE)
+		sqlite3_bind_blob64(st, 4, result, len, SQLITE_STATIC);
+	else
+		sqlite3_bind_null(st, 4);
+	if (error != NULL)
+		sqlite3_bind_text(st, 5, error, -1, SQLITE_STATIC);
+	else
+		sqlite3_bind_null(st, 5);
+	sqlite3_bind_double(st, 6, progress >= 0 && progress <= 1 ? progress : 0);
+	rc = gb_store_step_write(s, st);
+done:
+	sqlite3_finalize(st);
+	return gb_store_end(s, rc);
+}
+
+/* One conditional write of a single id inside its own IMMEDIATE transaction. The
+ * statement binds ?1 = id and optionally ?2 = text2 and ?3 = now. */
+static int gb_store_write_id(gb_store *s, const char *sql, const char *id,
+			     const char *text2)
+{
+	char now[GB_TIME_LEN];
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_begin(s);
+
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_prep(s, sql, &st);
+	if (rc != GB_STORE_OK)
+		goto done;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	if (sqlite3_bind_parameter_count(st) >= 2) {
+		if (text2 != NULL)
+			sqlite3_bind_text(st, 2, text2, -1, SQLITE_STATIC);
+		else
+			sqlite3_bind_null(st, 2);
+	}
+	if (sqlite3_bind_parameter_count(st) >= 3)
+		sqlite3_bind_text(st, 3, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+	rc = gb_store_step_write(s, st);
+done:
+	sqlite3_finalize(st);
+	return gb_store_end(s, rc);
+}
+
+int gb_store_requeue(gb_store *s, const char *id)
+{
+	return gb_store_write_id(s, "UPDATE jobs SET status='queued', started_at=NULL, "
+				 "progress=0, attempts=MAX(attempts-1, 0) "
+				 "WHERE id=?1 AND status='running'", id, NULL);
+}
+
+int gb_store_cancel(gb_store *s, const char *id, gb_state from, const char *error)
+{
+	if (from == GB_STATE_QUEUED)
+		return gb_store_write_id(s, "UPDATE jobs SET status='cancelled', error=?2, "
+					 "finished_at=?3 WHERE id=?1 AND status='queued'",
+					 id, error);
+	if (from == GB_STATE_RUNNING)
+		return gb_store_write_id(s, "UPDATE jobs SET status='cancelled', error=?2, "
+					 "finished_at=?3 WHERE id=?1 AND status='running'",
+					 id, error);
+	return GB_STORE_NONE;
+}
+
+int gb_store_list(gb_store *s, int state, const char *kind, long long before, int limit,
+		  gb_row *rows, int *n)
+{
+	sqlite3_stmt *st = NULL;
+	int rc, step = SQLITE_DONE;
+
+	*n = 0;
+	rc = gb_store_prep(s, "SELECT " GB_ROW_COLS " FROM jobs WHERE (?1 IS NULL OR "
+			   "status=?1) AND (?2 IS NULL OR kind=?2) AND (?3 = 0 OR seq < ?3) "
+			   "ORDER BY seq DESC LIMIT ?4", &st);
+	if (rc != GB_STORE_OK)
+		return rc;
+	if (state >= 0)
+		sqlite3_bind_text(st, 1, gb_state_str((gb_state)state), -1, SQLITE_STATIC);
+	if (kind != NULL)
+		sqlite3_bind_text(st, 2, kind, -1, SQLITE_STATIC);
+	sqlite3_bind_int64(st, 3, before);
+	sqlite3_bind_int(st, 4, limit);
+	while (*n < limit && (step = sqlite3_step(st)) == SQLITE_ROW)
+		gb_store_row(st, 0, &rows[(*n)++]);
+	if (*n < limit && step != SQLITE_DONE)
+		rc = gb_store_fail(s, "list");
+	sqlite3_finalize(st);
+	return rc;
+}
+
+int gb_store_count(gb_store *s, long long counts[GB_STATE_COUNT])
+{
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_prep(s, "SELECT status, count(*) FROM jobs GROUP BY status", &st);
+	int step, i;
+
+	for (i = 0; i < GB_STATE_COUNT; i++)
+		counts[i] = 0;
+	if (rc != GB_STORE_OK)
+		return rc;
+	while ((step = sqlite3_step(st)) == SQLITE_ROW) {
+		i = gb_state_parse((const char *)sqlite3_column_text(st, 0));
+		if (i >= 0)
+			counts[i] = sqlite3_column_int64(st, 1);
+	}
+	if (step != SQLITE_DONE)
+		rc = gb_store_fail(s, "count");
+	sqlite3_finalize(st);
+	return rc;
+}
+
+int gb_store_result(gb_store *s, const char *id, gb_state *state, char **blob, size_t *len)
+{
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_prep(s, "SELECT status, CASE WHEN status='done' THEN result END "
+			       "FROM jobs WHERE id=?1", &st), step, i;
+	const void *p;
+
+	*blob = NULL;
+	*len = 0;
+	if (rc != GB_STORE_OK)
+		return rc;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	step = sqlite3_step(st);
+	if (step == SQLITE_DONE) {
+		rc = GB_STORE_NONE;
+		goto done;
+	}
+	if (step != SQLITE_ROW) {
+		rc = gb_store_fail(s, "result");
+		goto done;
+	}
+	i = gb_state_parse((const char *)sqlite3_column_text(st, 0));
+	*state = i < 0 ? GB_STATE_FAILED : (gb_state)i;
+	if (*state != GB_STATE_DONE)
+		goto done;
+	p = sqlite3_column_blob(st, 1);
+	*len = (size_t)sqlite3_column_bytes(st, 1);
+	*blob = malloc(*len + 1);
+	if (*blob == NULL) {
+		snprintf(s->err, sizeof s->err, "result: out of memory");
+		rc = GB_STORE_ERROR;
+		goto done;
+	}
+	if (*len > 0)
+		memcpy(*blob, p, *len);
+	(*blob)[*len] = '\0';
+done:
+	sqlite3_finalize(st);
+	return rc;
+}
+
+int gb_store_put_done(gb_store *s, const char *id, const char *kind, const char *spec,
+		      size_t spec_len, const char *started_at, const char *result, size_t len)
+{
+	char now[GB_TIME_LEN];
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_begin(s);
+
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_prep(s, "INSERT INTO jobs (id, kind, spec, status, progress, created_at,"
+			   " started_at, finished_at, attempts, result) VALUES (?1, ?2, ?3, "
+			   "'done', 1, ?4, ?4, ?5, 1, ?6) ON CONFLICT(id) DO UPDATE SET "
+			   "status='done', progress=1, started_at=excluded.started_at, "
+			   "finished_at=excluded.finished_at, error=NULL, result=excluded.result"
+			   " WHERE status<>'done'", &st);
+	if (rc != GB_STORE_OK)
+		goto done;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 2, kind, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 3, spec, (int)spec_len, SQLITE_STATIC);
+	sqlite3_bind_text(st, 4, started_at, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 5, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+	sqlite3_bind_blob64(st, 6, result, len, SQLITE_STATIC);
+	rc = gb_store_step_write(s, st);
+	if (rc == GB_STORE_NONE)
+		rc = GB_STORE_OK;  /* already done: the stored bytes stand */
+done:
+	sqlite3_finalize(st);
+	return gb_store_end(s, rc);
+}

@@ -1,0 +1,129 @@
+/*
+ * store.h: the SQLite store of jobs, the server's memory across restarts and its cache.
+ *
+ * One table, one row per job id. A row is born `queued` (durable before the 202 goes
+ * out), a worker claims it (`running`, attempts + 1), and it ends `done` (with the exact
+ * result bytes), `failed` or `cancelled` (with a problem as JSON text). Every transition
+ * is a conditional UPDATE on the expected current status inside BEGIN IMMEDIATE, so two
+ * parties racing for one row (a worker claiming, the HTTP side cancelling, `gimbal run`
+ * in another process storing a result) cannot both win, and the row is the truth that
+ * the in-memory queue and registry are checked against.
+ *
+ * Threading: a gb_store is one SQLite connection and belongs to one thread at a time.
+ * The daemon opens one for the HTTP thread and one per worker (WAL lets the readers run
+ * beside the single writer; busy_timeout plus BEGIN IMMEDIATE serialise the writers
+ * without the read-to-write upgrade deadlock). Returns: GB_STORE_OK, GB_STORE_NONE (no
+ * such row, or the row was not in the state the call expected), GB_STORE_ERROR (the
+ * message is in gb_store_errmsg).
+ */
+#ifndef GB_STORE_H
+#define GB_STORE_H
+
+#include <stddef.h>
+
+#include "server/clock.h"
+#include "server/hash.h"
+
+enum { GB_STORE_ERROR = -1, GB_STORE_OK = 0, GB_STORE_NONE = 1 };
+
+typedef enum gb_state {
+	GB_STATE_QUEUED = 0,
+	GB_STATE_RUNNING,
+	GB_STATE_DONE,
+	GB_STATE_FAILED,
+	GB_STATE_CANCELLED,
+	GB_STATE_COUNT
+} gb_state;
+
+/* "queued", ... ; never NULL. */
+const char *gb_state_str(gb_state s);
+/* The state named s, or -1. */
+int gb_state_parse(const char *s);
+/* 1 for done, failed and cancelled. */
+int gb_state_final(gb_state s);
+
+/* A job row without its result. Times are "" where the row holds NULL. */
+typedef struct gb_row {
+	long long seq;                   /* insertion order: newest first = seq descending */
+	char id[GB_ID_LEN + 1];          /* hex SHA-256 of the id input */
+	char kind[32];                   /* "simulate", ... */
+	gb_state state;                  /* current status */
+	double progress;                 /* stored progress in [0, 1] */
+	char created_at[GB_TIME_LEN];    /* RFC 3339 UTC, ms */
+	char started_at[GB_TIME_LEN];    /* last claim, "" if never */
+	char finished_at[GB_TIME_LEN];   /* end, "" if not ended */
+	int attempts;                    /* claims since the last (re)submission */
+	char *spec;                      /* canonical spec text (malloc'd), NULL if not loaded */
+	char *error;                     /* problem JSON text (malloc'd), NULL if none */
+} gb_row;
+
+/* Free what the row holds; the row may be reused. NULL is a no-op. */
+void gb_row_clear(gb_row *r);
+
+typedef struct gb_store gb_store;
+
+/* Open (creating when needed) the database at path. On failure NULL with a message. */
+gb_store *gb_store_new(const char *path, char *err, size_t errsize);
+/* Close. NULL is a no-op. */
+void gb_store_free(gb_store *s);
+/* The message of the last GB_STORE_ERROR; never NULL. */
+const char *gb_store_errmsg(const gb_store *s);
+
+/*
+ * After a crash: rows left `running` whose attempts reached max_attempts become
+ * `failed` with a problem saying so; the other `running` rows go back to `queued`.
+ * Counts go to *requeued and *failed (either may be NULL).
+ */
+int gb_store_recover(gb_store *s, int max_attempts, int *requeued, int *failed);
+/* Call fn(id, ctx) for every queued row, oldest first; stops early when fn != 0. */
+int gb_store_each_queued(gb_store *s, int (*fn)(const char *id, void *ctx), void *ctx);
+
+/* The row of id (with its spec when with_spec). NONE if there is none. */
+int gb_store_get(gb_store *s, const char *id, int with_spec, gb_row *row);
+
+/* What gb_store_submit did. */
+typedef enum gb_submit {
+	GB_SUBMIT_NEW,        /* a new queued row */
+	GB_SUBMIT_REQUEUED,   /* a failed or cancelled row went back to queued */
+	GB_SUBMIT_EXISTING    /* the row was queued, running or done: nothing changed */
+} gb_submit;
+
+/* Insert id as queued, or requeue it from failed/cancelled (attempts 0, error NULL),
+ * in one IMMEDIATE transaction; *what says which happened. */
+int gb_store_submit(gb_store *s, const char *id, const char *kind, const char *spec,
+		    size_t spec_len, gb_submit *what);
+
+/* queued -> running (started_at now, attempts + 1). OK with *spec (malloc'd canonical
+ * text) and *attempts; NONE when the row is not queued (cancelled meanwhile, ...). */
+int gb_store_claim(gb_store *s, const char *id, char **spec, int *attempts);
+/* running -> st (done, failed or cancelled), finished_at now. For done: result bytes and
+ * progress 1; otherwise error (problem JSON or NULL) and the progress reached. NONE if
+ * the row was not running. */
+int gb_store_finish(gb_store *s, const char *id, gb_state st, const char *result,
+		    size_t len, const char *error, double progress);
+/* running -> queued after a shutdown interrupted it: that attempt did not crash, so it
+ * is not counted (attempts - 1), started_at NULL, progress 0. */
+int gb_store_requeue(gb_store *s, const char *id);
+/* from -> cancelled (finished_at now, error). NONE if the row is not in state from. */
+int gb_store_cancel(gb_store *s, const char *id, gb_state from, const char *error);
+
+/*
+ * Up to limit rows, newest first, with seq < before (0: from the newest), filtered by
+ * state (-1: any) and kind (NULL: any), without spec or result. *n rows are filled;
+ * the caller clears each.
+ */
+int gb_store_list(gb_store *s, int state, const char *kind, long long before, int limit,
+		  gb_row *rows, int *n);
+/* Number of rows in each state. */
+int gb_store_count(gb_store *s, long long counts[GB_STATE_COUNT]);
+
+/* The state of id and, when done, its result bytes (*blob malloc'd, *len bytes; the
+ * caller frees). NONE for an unknown id. */
+int gb_store_result(gb_store *s, const char *id, gb_state *st, char **blob, size_t *len);
+
+/* Store a result computed outside the daemon (`gimbal run`): insert the row as done, or
+ * turn an existing row that is not done into done. started_at is the start of the run. */
+int gb_store_put_done(gb_store *s, const char *id, const char *kind, const char *spec,
+		      size_t spec_len, const char *started_at, const char *result, size_t len);
+
+#endif

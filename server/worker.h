@@ -1,0 +1,49 @@
+/*
+ * worker.h: the pool of worker threads that run jobs, and the registry of what each is
+ * running (job id, progress, cancel flag).
+ *
+ * A worker takes an id from the queue, claims the row in the store (queued -> running),
+ * re-parses the stored canonical spec, and runs it with a progress callback that records
+ * the fraction in memory and returns non-zero once the job is cancelled or the pool is
+ * stopping. The end is written to the store before the registry entry is dropped, so
+ * whoever sees `running` in the store while the daemon is up finds the job here.
+ * Progress is kept in memory only (the store's progress is 0 until done, then 1).
+ *
+ * Each worker owns its own store connection. Every state change a worker makes bumps a
+ * change counter (gb_pool_changes) that event streams poll to know when to look again.
+ * Thread-safety: every function but new/free may be called from any thread.
+ */
+#ifndef GB_WORKER_H
+#define GB_WORKER_H
+
+#include <stddef.h>
+
+#include "server/metrics.h"
+#include "server/queue.h"
+
+#define GB_MAX_ATTEMPTS 3  /* claims of one job before a crash loop ends it as failed */
+
+typedef struct gb_pool gb_pool;
+
+/* A pool of n workers on the database at path, fed by q; opens their connections but
+ * starts no thread. NULL with a message on failure. */
+gb_pool *gb_pool_new(const char *path, int n, gb_queue *q, gb_metrics *m,
+		     char *err, size_t errsize);
+/* Start the threads. 0, or -1 (the threads started are stopped again). */
+int gb_pool_start(gb_pool *p);
+/* Interrupt running jobs (they go back to queued), close the queue, join the threads.
+ * Idempotent. */
+void gb_pool_stop(gb_pool *p);
+/* Stop, then free. NULL is a no-op. */
+void gb_pool_free(gb_pool *p);
+
+int gb_pool_size(const gb_pool *p);
+/* 1 with *progress when a worker here is running id, else 0. */
+int gb_pool_progress(gb_pool *p, const char *id, double *progress);
+/* Ask the worker running id to stop (the job ends cancelled). 1 if one was, else 0. */
+int gb_pool_cancel(gb_pool *p, const char *id);
+/* The change counter, and a bump of it for state changes made outside the pool. */
+unsigned long gb_pool_changes(gb_pool *p);
+void gb_pool_touch(gb_pool *p);
+
+#endif
