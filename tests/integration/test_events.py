@@ -1,0 +1,122 @@
+#!/usr/bin/env python3
+"""
+test_events.py: GET /v1/jobs/{id}/events (Server-Sent Events).
+
+A job of a few seconds streams `progress` events (0 <= progress <= 1, non-decreasing) and
+a final `end` event with status done, then the server closes the stream. The stream of a
+job that is already done gives `status` and `end` at once and closes.
+
+    python3 tests/integration/test_events.py --gimbal build/it/gimbal
+"""
+
+import json
+import os
+import sys
+import threading
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import harness  # noqa: E402
+
+
+def end_status(tc, data):
+    doc = json.loads(data)
+    tc.assertIsInstance(doc, dict, "end event data %r" % data)
+    tc.assertIn("status", doc, "end event data %r" % data)
+    return doc["status"]
+
+
+class Events(unittest.TestCase):
+    def setUp(self):
+        self.d = harness.Daemon(self, workers=2).start()
+
+    def check_stream_headers(self, st, hdr):
+        self.assertEqual(st, 200)
+        self.assertEqual(hdr.get("content-type", "").split(";")[0].strip(),
+                         "text/event-stream")
+        self.assertIn("no-cache", hdr.get("cache-control", ""))
+
+    def test_progress_then_end(self):
+        spec = harness.long_spec(3000.0)            # 1.5e7 RK4 steps: a few seconds
+        _, _, doc = self.d.submit(spec)
+        job = doc["id"]
+        st, hdr, events, took = self.d.events(job, timeout=60)
+        self.check_stream_headers(st, hdr)
+        names = [e for e, _, _ in events]
+        print("\n  %d events in %.2f s: %s" % (len(events), took,
+                                                 " ".join(sorted(set(names)))))
+        progress = []
+        for e, data, _ in events:
+            self.assertIn(e, ("status", "progress", "end"), "unknown event %r" % e)
+            if e == "progress":
+                p = json.loads(data)["progress"]
+                self.assertTrue(isinstance(p, (int, float)) and 0 <= p <= 1, p)
+                progress.append(p)
+            elif e == "status":
+                harness.check_status_doc(self, json.loads(data), "status event", with_spec=False)
+        self.assertGreaterEqual(len(progress), 1, "no progress event: %r" % names)
+        for a, b in zip(progress, progress[1:]):
+            self.assertLessEqual(a, b, "progress went down: %r" % progress)
+        self.assertEqual(names[-1], "end", "last event is not end: %r" % names)
+        self.assertEqual(names.count("end"), 1)
+        self.assertEqual(end_status(self, events[-1][1]), "done")
+        print("  progress: %d events, %.3f .. %.3f" % (len(progress), progress[0], progress[-1]))
+        # the stream closed because the job ended
+        self.assertEqual(self.d.status(job)["status"], "done")
+
+    def test_two_watchers_of_one_job(self):
+        spec = harness.long_spec(1500.0)
+        _, _, doc = self.d.submit(spec)
+        out = [None, None]
+
+        def watch(i):
+            out[i] = self.d.events(doc["id"], timeout=60)
+
+        threads = [threading.Thread(target=watch, args=(i,)) for i in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(70)
+        for r in out:
+            self.assertIsNotNone(r)
+            st, hdr, events, _ = r
+            self.check_stream_headers(st, hdr)
+            self.assertEqual(events[-1][0], "end")
+            self.assertEqual(end_status(self, events[-1][1]), "done")
+
+    def test_finished_job_status_and_end_at_once(self):
+        spec = {"kind": "simulate", "t_end": 100.0}
+        _, _, doc = self.d.submit(spec)
+        self.assertEqual(self.d.wait_final(doc["id"], 30)["status"], "done")
+        st, hdr, events, took = self.d.events(doc["id"], timeout=10)
+        self.check_stream_headers(st, hdr)
+        names = [e for e, _, _ in events]
+        print("\n  finished job: events %r, closed after %.3f s" % (names, took))
+        self.assertIn("status", names)
+        self.assertEqual(names[-1], "end")
+        status_docs = [json.loads(d) for e, d, _ in events if e == "status"]
+        self.assertEqual(status_docs[-1]["status"], "done")
+        self.assertEqual(end_status(self, events[-1][1]), "done")
+        self.assertLess(took, 5.0, "the stream of a finished job did not close at once")
+
+    def test_cancelled_job_stream_ends(self):
+        spec = harness.long_spec(5000.0)
+        _, _, doc = self.d.submit(spec)
+        self.d.wait_running(doc["id"])
+        res = []
+        t = threading.Thread(target=lambda: res.append(self.d.events(doc["id"], timeout=30)))
+        t.start()
+        time.sleep(0.3)      # not a synchronisation: the stream may open before or after
+        st, _, _ = self.d.request("DELETE", "/v1/jobs/" + doc["id"])
+        self.assertIn(st, (200, 202, 204))
+        t.join(40)
+        self.assertTrue(res, "event stream did not end after the job was cancelled")
+        st, hdr, events, _ = res[0]
+        self.check_stream_headers(st, hdr)
+        self.assertEqual(events[-1][0], "end")
+        self.assertEqual(end_status(self, events[-1][1]), "cancelled")
+
+
+if __name__ == "__main__":
+    harness.main()

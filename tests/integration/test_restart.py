@@ -1,0 +1,156 @@
+#!/usr/bin/env python3
+"""
+test_restart.py: nothing accepted is lost.
+
+- kill -9 with one job running and one queued behind it (--workers 1); a new daemon on
+  the same database runs both to `done`;
+- SIGTERM with a job running exits 0 promptly, and the job completes after a restart;
+- results persist across a clean restart (GET result gives the same bytes, POST is
+  cached); SIGTERM exits 0; `PRAGMA integrity_check` on the database is "ok" once the
+  daemon has stopped.
+
+    python3 tests/integration/test_restart.py --gimbal build/it/gimbal
+"""
+
+import os
+import signal
+import sqlite3
+import sys
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import harness  # noqa: E402
+
+SHORT = {"kind": "simulate", "t_end": 200.0}
+
+
+def integrity(tc, db):
+    con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
+    try:
+        rows = con.execute("PRAGMA integrity_check").fetchall()
+    finally:
+        con.close()
+    tc.assertEqual(rows, [("ok",)], "integrity_check of %s" % db)
+
+
+class Restart(unittest.TestCase):
+    def test_kill9_requeues_running_and_queued(self):
+        d = harness.Daemon(self, workers=1).start()
+        long_spec = harness.long_spec(1600.0)       # 8e6 RK4 steps
+        _, _, a = d.submit(long_spec)
+        _, _, b = d.submit(SHORT)
+        d.wait_running(a["id"])
+        self.assertEqual(d.status(b["id"])["status"], "queued")
+        d.kill9()
+        self.assertEqual(d.proc.returncode, -signal.SIGKILL)
+        t0 = time.monotonic()
+        d.start()
+        fa = d.wait_final(a["id"], timeout=60)
+        fb = d.wait_final(b["id"], timeout=60)
+        print("\n  after kill -9: both jobs final %.2f s after the restart" % (time.monotonic() - t0))
+        self.assertEqual(fa["status"], "done", fa)
+        self.assertEqual(fb["status"], "done", fb)
+        for j in (a, b):
+            st, _, r = d.json("GET", "/v1/jobs/%s/result" % j["id"])
+            self.assertEqual(st, 200)
+            self.assertEqual(r["kind"], "simulate")
+        # resubmitting after the restart is a cache hit, not a second run
+        st, _, doc = d.submit(long_spec)
+        self.assertEqual(st, 200)
+        self.assertTrue(doc["cached"])
+        self.assertEqual(d.stop(), 0)
+        integrity(self, d.db)
+
+    def test_sigterm_with_running_job(self):
+        d = harness.Daemon(self, workers=1).start()
+        _, _, a = d.submit(harness.long_spec(1400.0))
+        d.wait_running(a["id"])
+        t0 = time.monotonic()
+        rc = d.stop(timeout=10)
+        print("\n  SIGTERM with a running job: exit %r after %.2f s" % (rc, time.monotonic() - t0))
+        self.assertEqual(rc, 0)
+        integrity(self, d.db)
+        d.start()
+        fa = d.wait_final(a["id"], timeout=60)
+        self.assertEqual(fa["status"], "done", "a job accepted before SIGTERM was lost: %r" % fa)
+        self.assertEqual(d.stop(), 0)
+
+    def test_results_persist_clean_restart(self):
+        d = harness.Daemon(self, workers=2).start()
+        _, _, a = d.submit(harness.SPEC)
+        self.assertEqual(d.wait_final(a["id"], 60)["status"], "done")
+        st, hdr, body = d.request("GET", "/v1/jobs/%s/result" % a["id"])
+        self.assertEqual(st, 200)
+        etag = hdr.get("etag")
+        st, _, listed = d.json("GET", "/v1/jobs")
+        self.assertEqual(d.stop(), 0, "SIGTERM did not exit 0")
+        integrity(self, d.db)
+        d.start()
+        self.assertEqual(d.request("GET", "/healthz")[0], 200)
+        doc = d.status(a["id"])
+        self.assertEqual(doc["status"], "done")
+        st2, hdr2, body2 = d.request("GET", "/v1/jobs/%s/result" % a["id"])
+        self.assertEqual(st2, 200)
+        self.assertEqual(body2, body, "the result changed across a restart")
+        self.assertEqual(hdr2.get("etag"), etag)
+        st3, _, _ = d.request("GET", "/v1/jobs/%s/result" % a["id"],
+                              headers={"If-None-Match": etag})
+        self.assertEqual(st3, 304)
+        st4, _, doc4 = d.submit(harness.SPEC)
+        self.assertEqual(st4, 200)
+        self.assertTrue(doc4["cached"])
+        self.assertEqual(doc4["id"], a["id"])
+        st5, _, listed2 = d.json("GET", "/v1/jobs")
+        self.assertEqual([j["id"] for j in listed2["jobs"]], [j["id"] for j in listed["jobs"]])
+        self.assertEqual(d.stop(), 0)
+        integrity(self, d.db)
+
+    def test_crash_loop_ends_failed(self):
+        # a job whose runs keep dying with the daemon must end failed, not loop forever
+        d = harness.Daemon(self, workers=1).start()
+        _, _, a = d.submit(harness.long_spec(5000.0))
+        kills = 0
+        while True:
+            doc = d.wait_running(a["id"], timeout=10)
+            if doc["status"] != "running":
+                break
+            self.assertLessEqual(kills, 5, "still re-running after %d crashes" % kills)
+            d.kill9()
+            kills += 1
+            d.start()
+        print("\n  crash loop: %d kills, then %s" % (kills, doc["status"]))
+        self.assertEqual(doc["status"], "failed", doc)
+        self.assertIsInstance(doc["error"], dict)
+        self.assertGreaterEqual(kills, 1)
+        # the daemon goes on serving
+        _, _, b = d.submit(SHORT)
+        self.assertEqual(d.wait_final(b["id"], 30)["status"], "done")
+        self.assertEqual(d.stop(), 0)
+        integrity(self, d.db)
+
+    def test_unusable_db_fails_fast(self):
+        d = harness.Daemon(self, workers=1,
+                           db="/nonexistent-gimbal-dir/sub/gimbal.db")
+        with self.assertRaises(AssertionError):
+            d.start(timeout=10)
+        self.assertIsNotNone(d.proc.returncode)
+        self.assertNotEqual(d.proc.returncode, 0)
+        self.assertNotEqual(d.proc.returncode, -9, "had to be killed: it hung")
+        self.assertTrue(d.stderr_text().strip(), "no message on stderr")
+
+    def test_sigterm_idle_exit_0(self):
+        d = harness.Daemon(self, workers=2).start()
+        t0 = time.monotonic()
+        self.assertEqual(d.stop(timeout=10), 0)
+        print("\n  idle SIGTERM: %.3f s" % (time.monotonic() - t0))
+        # SIGINT too (Ctrl-C in a terminal)
+        d.start()
+        d.proc.send_signal(signal.SIGINT)
+        self.assertEqual(d.proc.wait(10), 0)
+        d.kill9()
+        integrity(self, d.db)
+
+
+if __name__ == "__main__":
+    harness.main()

@@ -1,0 +1,126 @@
+#!/usr/bin/env python3
+"""
+test_run.py: `gimbal run spec.json` and the daemon give the same bytes and share the cache.
+
+- a daemon computes a spec; `gimbal run spec.json --db <its db>` prints exactly the bytes
+  of GET /v1/jobs/{id}/result (taken from the cache);
+- the reverse: `gimbal run` on a fresh database first, then a daemon on that database:
+  POST is a cache hit and GET result equals the run's stdout;
+- `gimbal run --no-cache` computes the same numbers without a database;
+- a bad spec: exit status 2, stdout empty, a problem document on stderr.
+
+    python3 tests/integration/test_run.py --gimbal build/it/gimbal
+"""
+
+import json
+import os
+import shutil
+import sys
+import tempfile
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import harness  # noqa: E402
+
+SPEC = {"kind": "simulate", "model": {"gamma": 2.9}, "initial": [0.5, 2.0, 0.1],
+        "t_end": 523.5987755982989,
+        "integrator": {"method": "dopri5", "rtol": 1e-9, "atol": 1e-11},
+        "output": {"max_points": 300}}
+
+
+class Run(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="gimbal-run-")
+        self.addCleanup(shutil.rmtree, self.tmp, True)
+
+    def write(self, name, text):
+        path = os.path.join(self.tmp, name)
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+
+    def run_ok(self, args):
+        p = harness.run_cli(args)
+        self.assertEqual(p.returncode, 0, "gimbal %s: rc %d, stderr %r"
+                         % (" ".join(args), p.returncode, p.stderr[-500:]))
+        return p
+
+    def test_run_reads_daemon_cache(self):
+        d = harness.Daemon(self, workers=2, tmpdir=self.tmp).start()
+        _, _, doc = d.submit(SPEC)
+        self.assertEqual(d.wait_final(doc["id"], 60)["status"], "done")
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % doc["id"])
+        self.assertEqual(st, 200)
+        spec = self.write("spec.json", json.dumps(SPEC, indent=2))
+        # with the daemon still running (WAL: a reader beside the writer) ...
+        p = self.run_ok(["run", spec, "--db", d.db])
+        self.assertEqual(p.stdout, body, "gimbal run output differs from GET result")
+        # ... and after it stopped
+        self.assertEqual(d.stop(), 0)
+        p = self.run_ok(["run", spec, "--db", d.db])
+        self.assertEqual(p.stdout, body)
+
+    def test_run_first_then_daemon(self):
+        db = os.path.join(self.tmp, "fresh.db")
+        spec = self.write("spec.json", json.dumps(SPEC))
+        p = self.run_ok(["run", spec, "--db", db])
+        out = p.stdout
+        r = json.loads(out)
+        self.assertEqual(r["kind"], "simulate")
+        self.assertLessEqual(len(r["x"]), 300)
+        # a second run is answered from the cache: the same bytes, wall time included
+        self.assertEqual(self.run_ok(["run", spec, "--db", db]).stdout, out)
+        d = harness.Daemon(self, workers=1, db=db, tmpdir=self.tmp).start()
+        st, _, doc = d.submit(SPEC)
+        self.assertEqual(st, 200, "POST after gimbal run is not a cache hit: %r" % doc)
+        self.assertTrue(doc["cached"])
+        self.assertEqual(doc["status"], "done")
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % doc["id"])
+        self.assertEqual(st, 200)
+        self.assertEqual(body, out, "GET result differs from the gimbal run output")
+        self.assertEqual(d.stop(), 0)
+
+    def test_no_cache(self):
+        spec = self.write("spec.json", json.dumps(SPEC))
+        cwd = os.path.join(self.tmp, "cwd")
+        os.mkdir(cwd)
+        p = harness.run_cli(["run", "--no-cache", spec], cwd=cwd)
+        self.assertEqual(p.returncode, 0, p.stderr[-500:])
+        a = json.loads(p.stdout)
+        self.assertEqual(os.listdir(cwd), [], "--no-cache wrote files")
+        db = os.path.join(self.tmp, "c.db")
+        b = json.loads(self.run_ok(["run", spec, "--db", db]).stdout)
+        # the same computation: the numbers agree exactly, only the cost may differ
+        for k in ("t", "x", "poincare", "poincare_t", "invariants"):
+            self.assertEqual(a[k], b[k], k)
+        self.assertEqual(a["accuracy"]["method"], "dopri5")
+
+    def test_bad_spec_exit_2(self):
+        cases = [
+            ('{"kind": "simulate", "model": {"gamma": "x"}}', 422, "/model/gamma"),
+            ('{"kind": "simulate", "foo": 1}', 422, "/foo"),
+            ('{"kind": "nonsense"}', 422, "/kind"),
+            ("this is not json", 400, None),
+        ]
+        db = os.path.join(self.tmp, "bad.db")
+        for i, (text, status, pointer) in enumerate(cases):
+            spec = self.write("bad%d.json" % i, text)
+            p = harness.run_cli(["run", spec, "--db", db])
+            self.assertEqual(p.returncode, 2, "%s: rc %d" % (text, p.returncode))
+            self.assertEqual(p.stdout, b"", text)
+            prob = json.loads(p.stderr)
+            for k in ("type", "title", "status", "detail"):
+                self.assertIn(k, prob)
+            self.assertEqual(prob["status"], status, prob)
+            if pointer:
+                self.assertEqual(prob.get("pointer"), pointer, prob)
+
+    def test_missing_file_fails(self):
+        p = harness.run_cli(["run", os.path.join(self.tmp, "nope.json"), "--no-cache"])
+        self.assertNotEqual(p.returncode, 0)
+        self.assertEqual(p.stdout, b"")
+        self.assertTrue(p.stderr)
+
+
+if __name__ == "__main__":
+    harness.main()

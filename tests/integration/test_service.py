@@ -1,0 +1,631 @@
+#!/usr/bin/env python3
+"""
+test_service.py: the HTTP contract of API.md against a real daemon.
+
+Submit, poll, result fields and structure; the cache (same spec, reordered keys, written
+defaults, canonical spec: same id, 200 cached); 400 / 413 / 422 problems with their JSON
+pointers; 404 and 409; ETag and 304; the list endpoint with filters and cursor paging;
+CORS; /metrics as strict Prometheus text; /v1/openapi.json; --token.
+
+    python3 tests/integration/test_service.py --gimbal build/it/gimbal
+"""
+
+import copy
+import json
+import math
+import os
+import random
+import shutil
+import sys
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import harness  # noqa: E402
+from harness import SPEC, T_PERIOD, PAPER_MODEL  # noqa: E402
+
+MAX_BODY = 1048576
+
+
+def short_spec(t_end, **kw):
+    s = {"kind": "simulate", "t_end": t_end,
+         "integrator": {"method": "dopri5", "rtol": 1e-8, "atol": 1e-10}}
+    s.update(kw)
+    return s
+
+
+def all_finite(v):
+    if isinstance(v, bool):
+        return True
+    if isinstance(v, (int, float)):
+        return math.isfinite(v)
+    if isinstance(v, list):
+        return all(all_finite(e) for e in v)
+    if isinstance(v, dict):
+        return all(all_finite(e) for e in v.values())
+    return True
+
+
+class Service(unittest.TestCase):
+    """One daemon (2 workers, --max-body 1 MiB) shared by the tests of this class."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.d = harness.Daemon(None, workers=2, extra=["--max-body", str(MAX_BODY)])
+        cls.addClassCleanup(shutil.rmtree, cls.d.tmpdir, True)
+        cls.addClassCleanup(cls.d.kill9)
+        cls.d.start()
+        # The main spec, computed once for the tests that need a done job.
+        st, hdr, doc = cls.d.submit(SPEC)
+        cls.first = (st, hdr, doc)
+        cls.main_id = doc["id"]
+        cls.main_done = cls.d.wait_final(cls.main_id, timeout=60)
+
+    def metrics(self):
+        st, hdr, body = self.d.request("GET", "/metrics")
+        self.assertEqual(st, 200)
+        ctype = hdr.get("content-type", "")
+        self.assertTrue(ctype.startswith("text/plain"), "metrics content-type %r" % ctype)
+        return harness.parse_prometheus(body.decode("utf-8"))
+
+    # --- submit, poll, result ---------------------------------------------------------
+
+    def test_submit_202_location_status_document(self):
+        st, hdr, doc = self.first
+        self.assertEqual(st, 202, "first POST of a new spec: %r" % doc)
+        harness.check_status_doc(self, doc, "POST response")
+        self.assertEqual(hdr.get("location"), "/v1/jobs/" + doc["id"])
+        self.assertEqual(doc["kind"], "simulate")
+        self.assertFalse(doc["cached"])
+        self.assertIn(doc["status"], ("queued", "running"))
+        self.assertIsNone(doc["error"])
+        self.assertTrue(doc["created_at"])
+        self.assertRegex(doc["id"], r"^[0-9a-f]{64}$", "id: a hex SHA-256")
+        # the canonical spec has the defaults written out
+        spec = doc["spec"]
+        self.assertEqual(spec["kind"], "simulate")
+        for k in PAPER_MODEL:
+            self.assertIn(k, spec["model"], "canonical spec lacks model/%s" % k)
+        self.assertEqual(spec["model"]["gamma"], 2.7)
+        self.assertEqual(spec["initial"], [1, 3, 0])
+        self.assertEqual(spec["integrator"]["method"], "dopri5")
+
+    def test_done_status_document(self):
+        doc = self.main_done
+        harness.check_status_doc(self, doc, "done job")
+        self.assertEqual(doc["status"], "done", doc)
+        self.assertEqual(doc["progress"], 1)
+        self.assertFalse(doc["cached"])
+        self.assertIsNone(doc["error"])
+        self.assertTrue(doc["started_at"] and doc["finished_at"], doc)
+        self.assertLessEqual(doc["created_at"], doc["started_at"])
+        self.assertLessEqual(doc["started_at"], doc["finished_at"])
+
+    def test_result_fields(self):
+        st, hdr, body = self.d.request("GET", "/v1/jobs/%s/result" % self.main_id)
+        self.assertEqual(st, 200, body[:300])
+        self.assertEqual(hdr.get("content-type", "").split(";")[0], "application/json")
+        r = json.loads(body)
+        self.assertEqual(r["kind"], "simulate")
+        for k in ("t", "x", "poincare", "poincare_t", "invariants", "accuracy", "cost"):
+            self.assertIn(k, r)
+        self.assertTrue(all_finite(r), "a non-finite number in the result")
+        t, x = r["t"], r["x"]
+        t_end = SPEC["t_end"]
+        self.assertEqual(len(t), len(x))
+        self.assertGreaterEqual(len(t), 2)
+        self.assertLessEqual(len(x), SPEC["output"]["max_points"])
+        for a, b in zip(t, t[1:]):
+            self.assertLess(a, b, "t is not strictly ascending")
+        self.assertGreaterEqual(t[0], 0)
+        self.assertLessEqual(t[-1], t_end)
+        self.assertAlmostEqual(t[0], 0, delta=1e-9)
+        self.assertAlmostEqual(t[-1], t_end, delta=1e-9)
+        for row in x:
+            self.assertEqual(len(row), 3)
+            for v in row:
+                self.assertIsInstance(v, (int, float))
+        self.assertEqual(x[0], [1, 3, 0], "the first sample is the initial state")
+        # the stroboscopic section: the multiples n T in [0, t_end]
+        pt, px = r["poincare_t"], r["poincare"]
+        self.assertEqual(len(pt), len(px))
+        # transient 0: n = 0 (the initial state) .. 20, both ends included
+        self.assertEqual(len(pt), 21)
+        self.assertEqual(px[0], [1, 3, 0])
+        n0 = round(pt[0] / T_PERIOD)
+        self.assertEqual(n0, 0)
+        for i, (tt, row) in enumerate(zip(pt, px)):
+            self.assertLess(abs(tt - (n0 + i) * T_PERIOD), 1e-9,
+                            "poincare_t[%d] = %r is not %d T" % (i, tt, n0 + i))
+            self.assertEqual(len(row), 3)
+        self.assertLessEqual(pt[-1], t_end + 1e-9)
+        self.assertGreaterEqual(pt[0], -1e-9)
+        self.assertEqual(round(pt[-1] / T_PERIOD), 20)
+        # accuracy and cost
+        acc, cost = r["accuracy"], r["cost"]
+        self.assertIsInstance(r["invariants"], dict)
+        self.assertEqual(acc["method"], "dopri5")
+        for k in ("tolerance", "error_estimate"):
+            self.assertIn(k, acc)
+        for k in ("wall_s", "rhs_evals", "steps"):
+            self.assertIn(k, cost)
+            self.assertGreaterEqual(cost[k], 0)
+        self.assertGreater(cost["rhs_evals"], cost["steps"])
+        print("\n  result: %d samples, %d section points (n = %d..%d), %d steps, %.3f s"
+              % (len(t), len(pt), n0, n0 + len(pt) - 1, cost["steps"], cost["wall_s"]))
+
+    def test_max_points_respected(self):
+        spec = short_spec(300.0, output={"max_points": 17})
+        _, _, doc = self.d.submit(spec)
+        self.assertEqual(self.d.wait_final(doc["id"], 30)["status"], "done")
+        st, _, r = self.d.json("GET", "/v1/jobs/%s/result" % doc["id"])
+        self.assertEqual(st, 200)
+        self.assertLessEqual(len(r["x"]), 17)
+        self.assertGreaterEqual(len(r["x"]), 2)
+        self.assertLessEqual(r["t"][-1], 300.0)
+        self.assertEqual(len(r["t"]), len(r["x"]))
+
+    def test_transient_and_fixed_step_section(self):
+        # transient = 5 T + 1: the section starts at 6 T; the samples cover [transient, t_end]
+        transient = 5 * T_PERIOD + 1.0
+        spec = short_spec(20 * T_PERIOD, transient=transient, output={"max_points": 50})
+        _, _, doc = self.d.submit(spec)
+        self.assertEqual(self.d.wait_final(doc["id"], 30)["status"], "done")
+        st, _, r = self.d.json("GET", "/v1/jobs/%s/result" % doc["id"])
+        self.assertEqual(st, 200)
+        n = [round(t / T_PERIOD) for t in r["poincare_t"]]
+        self.assertEqual(n, list(range(6, 21)))
+        for t, k in zip(r["poincare_t"], n):
+            self.assertLess(abs(t - k * T_PERIOD), 1e-9)
+        self.assertAlmostEqual(r["t"][0], transient, delta=1e-9)
+        self.assertAlmostEqual(r["t"][-1], 20 * T_PERIOD, delta=1e-9)
+        self.assertLessEqual(len(r["t"]), 50)
+        # rk4 with a step that does not divide T still lands on n T
+        spec = {"kind": "simulate", "t_end": 3 * T_PERIOD + 0.5,
+                "integrator": {"method": "rk4", "h": 0.07}}
+        _, _, doc = self.d.submit(spec)
+        self.assertEqual(self.d.wait_final(doc["id"], 30)["status"], "done")
+        st, _, r = self.d.json("GET", "/v1/jobs/%s/result" % doc["id"])
+        self.assertEqual(st, 200)
+        self.assertEqual(r["accuracy"]["method"], "rk4")
+        self.assertEqual(len(r["poincare_t"]), 4)
+        for k, t in enumerate(r["poincare_t"]):
+            self.assertLess(abs(t - k * T_PERIOD), 1e-9)
+        self.assertTrue(all_finite(r))
+
+    def test_concurrent_identical_submissions_run_once(self):
+        import threading
+        spec = harness.long_spec(900.0)              # about a second
+        before = self.metrics()
+        out = []
+
+        def post():
+            out.append(self.d.json("POST", "/v1/jobs", spec))
+
+        threads = [threading.Thread(target=post) for _ in range(8)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(30)
+        self.assertEqual(len(out), 8)
+        ids = {doc["id"] for st, _, doc in out}
+        self.assertEqual(len(ids), 1, "one spec, several ids")
+        for st, _, doc in out:
+            self.assertIn(st, (200, 202), doc)
+        job = ids.pop()
+        self.assertEqual(self.d.wait_final(job, 60)["status"], "done")
+        after = self.metrics()
+        name = "gimbal_jobs_completed_total"
+        if name in after["types"]:
+            runs = (harness.metric(after, name, status="done")
+                    - harness.metric(before, name, status="done"))
+            self.assertEqual(runs, 1, "8 identical submissions ran %r times" % runs)
+
+    def test_failed_job(self):
+        # valid spec, but the integration blows up (x1 = 1e5 with a coarse fixed step)
+        spec = {"kind": "simulate", "initial": [1e5, 3.0, 0.0], "t_end": 100.0,
+                "integrator": {"method": "rk4", "h": 0.5}}
+        st, _, doc = self.d.submit(spec)
+        final = self.d.wait_final(doc["id"], 30)
+        self.assertEqual(final["status"], "failed", final)
+        err = final["error"]
+        self.assertIsInstance(err, dict, final)
+        for k in ("type", "title", "status", "detail"):
+            self.assertIn(k, err)
+        st, hdr, body = self.d.request("GET", "/v1/jobs/%s/result" % doc["id"])
+        p = harness.check_problem(self, st, hdr, body, 409, what="result of a failed job")
+        self.assertIn("failed", json.dumps(p))
+        st, hdr, events, took = self.d.events(doc["id"], timeout=10)
+        self.assertEqual(st, 200)
+        self.assertEqual(events[-1][0], "end")
+        self.assertEqual(json.loads(events[-1][1])["status"], "failed")
+        self.assertGreaterEqual(harness.metric(self.metrics(), "gimbal_jobs", status="failed"), 1)
+
+    def test_keep_alive(self):
+        import http.client
+        conn = http.client.HTTPConnection(self.d.host, self.d.port, timeout=10)
+        try:
+            for method, path, body in (("GET", "/healthz", None),
+                                       ("POST", "/v1/jobs", json.dumps(SPEC)),
+                                       ("GET", "/v1/jobs/%s/result" % self.main_id, None),
+                                       ("GET", "/v1/jobs/" + "0" * 64, None),
+                                       ("GET", "/healthz", None)):
+                conn.request(method, path, body=body,
+                             headers={"Content-Type": "application/json"} if body else {})
+                resp = conn.getresponse()
+                resp.read()
+                self.assertIn(resp.status, (200, 404), "%s %s on a kept-alive connection"
+                              % (method, path))
+        finally:
+            conn.close()
+
+    def test_etag_304(self):
+        path = "/v1/jobs/%s/result" % self.main_id
+        st, hdr, body = self.d.request("GET", path)
+        self.assertEqual(st, 200)
+        etag = hdr.get("etag")
+        self.assertTrue(etag, "result without ETag")
+        st2, hdr2, body2 = self.d.request("GET", path)
+        self.assertEqual(hdr2.get("etag"), etag, "ETag of an immutable result changed")
+        self.assertEqual(body2, body, "result bytes changed between two GETs")
+        st3, hdr3, body3 = self.d.request("GET", path, headers={"If-None-Match": etag})
+        self.assertEqual(st3, 304)
+        self.assertEqual(body3, b"")
+        st4, _, body4 = self.d.request("GET", path, headers={"If-None-Match": '"other"'})
+        self.assertEqual(st4, 200)
+        self.assertEqual(body4, body)
+        st5, _, _ = self.d.request("GET", path, headers={"If-None-Match": "*"})
+        self.assertEqual(st5, 304, "If-None-Match: * matches any current representation")
+
+    # --- the cache --------------------------------------------------------------------
+
+    def test_cached_resubmit(self):
+        before = harness.metric(self.metrics(), "gimbal_cache_hits_total")
+        self.assertIsNotNone(before, "no gimbal_cache_hits_total sample")
+        st, hdr, doc = self.d.json("POST", "/v1/jobs", SPEC)
+        self.assertEqual(st, 200, doc)
+        harness.check_status_doc(self, doc)
+        self.assertEqual(doc["id"], self.main_id)
+        self.assertEqual(doc["status"], "done")
+        self.assertTrue(doc["cached"])
+        after = harness.metric(self.metrics(), "gimbal_cache_hits_total")
+        self.assertGreaterEqual(after, before + 1, "cache-hit counter did not increase")
+        # the same computation written differently: keys reordered, defaults written out,
+        # numbers in other forms
+        model = dict(PAPER_MODEL)
+        model["gamma"] = 2.7
+        same = {
+            "output": {"max_points": 2000},
+            "integrator": {"atol": 1e-12, "rtol": 1.0e-10, "method": "dopri5"},
+            "t_end": 1.0471975511965977e3,
+            "initial": [1, 3.0, 0],
+            "transient": 0.0,
+            "model": dict(sorted(model.items(), reverse=True)),
+            "kind": "simulate",
+        }
+        st, _, doc = self.d.json("POST", "/v1/jobs", same)
+        self.assertEqual(st, 200, doc)
+        self.assertEqual(doc["id"], self.main_id, "same computation, different id")
+        self.assertTrue(doc["cached"])
+        # the canonical spec of the status document is itself a spec with the same id
+        st, _, doc = self.d.json("POST", "/v1/jobs", self.main_done["spec"])
+        self.assertEqual(st, 200, doc)
+        self.assertEqual(doc["id"], self.main_id)
+        # a different computation gets a different id
+        other = copy.deepcopy(SPEC)
+        other["model"]["gamma"] = 2.71
+        st, _, doc = self.d.json("POST", "/v1/jobs", other)
+        self.assertIn(st, (200, 202))
+        self.assertNotEqual(doc["id"], self.main_id)
+        self.d.request("DELETE", "/v1/jobs/" + doc["id"])
+        self.d.wait_final(doc["id"], 30)
+
+    def test_pending_resubmit_same_id(self):
+        spec = harness.long_spec(5003.0)
+        st1, _, a = self.d.submit(spec)
+        st2, _, b = self.d.submit(spec)
+        try:
+            self.assertEqual(st1, 202)
+            self.assertEqual(st2, 202, "resubmit of a queued/running job: %r" % b)
+            self.assertEqual(a["id"], b["id"])
+            self.assertIn(b["status"], ("queued", "running"))
+            self.assertFalse(b["cached"])
+            # 409 while not done
+            st, hdr, body = self.d.request("GET", "/v1/jobs/%s/result" % a["id"])
+            p = harness.check_problem(self, st, hdr, body, 409, what="result of a pending job")
+            now = self.d.status(a["id"])["status"]
+            self.assertTrue(any(w in json.dumps(p) for w in ("queued", "running")),
+                            "the 409 does not give the job's status (%s): %r" % (now, p))
+        finally:
+            self.d.request("DELETE", "/v1/jobs/" + a["id"])
+        self.assertEqual(self.d.wait_final(a["id"], 10)["status"], "cancelled")
+
+    # --- errors -----------------------------------------------------------------------
+
+    def post_raw(self, body, ctype="application/json"):
+        return self.d.request("POST", "/v1/jobs", body, headers={"Content-Type": ctype})
+
+    def test_400_not_json(self):
+        for body in (b"not json", b"[1, 2, 3]", b'"simulate"', b"{", b"", b"null",
+                     b'{"kind": "simulate", "kind": "simulate"}'):
+            st, hdr, data = self.post_raw(body)
+            harness.check_problem(self, st, hdr, data, 400, what="POST %r" % body)
+        self.assertEqual(self.d.request("GET", "/healthz")[0], 200)
+
+    def test_400_random_bytes(self):
+        rnd = random.Random(20240611)
+        for n in (1, 64, 4096, 65536):
+            body = bytes(rnd.getrandbits(8) for _ in range(n))
+            if body[:1] in (b"{", b"[", b" "):
+                body = b"\xff" + body
+            st, hdr, data = self.post_raw(body)
+            harness.check_problem(self, st, hdr, data, 400, what="%d random bytes" % n)
+        st, _, doc = self.d.json("GET", "/healthz")
+        self.assertEqual((st, doc), (200, {"status": "ok"}))
+
+    def test_400_deep_nesting_and_huge_numbers(self):
+        for body in (b"[" * 200000, b'{"a":' * 100000, b'{"kind":"simulate","t_end":' +
+                     b"9" * 5000 + b"}", b'{"kind":"simulate","t_end":1e400}'):
+            st, hdr, data = self.post_raw(body)
+            self.assertIn(st, (400, 422), "%r...: %d" % (body[:40], st))
+            harness.check_problem(self, st, hdr, data, st, what="%r..." % body[:40])
+        st, _, doc = self.d.json("GET", "/healthz")
+        self.assertEqual((st, doc), (200, {"status": "ok"}))
+
+    def test_413_content_length(self):
+        body = b" " * (2 * 1024 * 1024)
+        head = (b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                b"Content-Length: %d\r\n\r\n" % len(body))
+        chunks = [body[i:i + 65536] for i in range(0, len(body), 65536)]
+        st, hdr, data, sent = self.d.raw(head, chunks)
+        harness.check_problem(self, st, hdr, data, 413, what="2 MiB body")
+        print("\n  413 after %d of %d body bytes sent" % (sent, len(body)))
+        st, _, doc = self.d.json("GET", "/healthz")
+        self.assertEqual((st, doc), (200, {"status": "ok"}))
+
+    def test_413_chunked(self):
+        head = (b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                b"Transfer-Encoding: chunked\r\n\r\n")
+        piece = b" " * 32768
+        chunks = [b"%x\r\n%s\r\n" % (len(piece), piece)] * 64     # 2 MiB in total
+        chunks.append(b"0\r\n\r\n")
+        st, hdr, data, sent = self.d.raw(head, chunks)
+        harness.check_problem(self, st, hdr, data, 413, what="chunked 2 MiB body")
+        print("\n  chunked 413 after %d bytes sent" % sent)
+        st, _, doc = self.d.json("GET", "/healthz")
+        self.assertEqual((st, doc), (200, {"status": "ok"}))
+
+    def test_body_under_limit_accepted(self):
+        # a valid spec padded with whitespace to just under the limit is not "too large"
+        spec = json.dumps(short_spec(51.0)).encode()
+        body = spec + b" " * (MAX_BODY - 64 - len(spec))
+        st, hdr, data = self.post_raw(body)
+        self.assertIn(st, (200, 202), data[:300])
+        doc = json.loads(data)
+        self.assertEqual(self.d.wait_final(doc["id"], 30)["status"], "done")
+
+    def test_chunked_valid_accepted(self):
+        spec = json.dumps(short_spec(53.0)).encode()
+        head = (b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                b"Transfer-Encoding: chunked\r\nConnection: close\r\n\r\n")
+        half = len(spec) // 2
+        chunks = [b"%x\r\n%s\r\n" % (len(p), p) for p in (spec[:half], spec[half:])]
+        chunks.append(b"0\r\n\r\n")
+        st, hdr, data, _ = self.d.raw(head, chunks)
+        self.assertIn(st, (200, 202), data[:300])
+        doc = json.loads(data)
+        self.assertEqual(self.d.wait_final(doc["id"], 30)["status"], "done")
+
+    def test_422_pointers(self):
+        base = {"kind": "simulate"}
+        cases = [
+            (dict(base, foo=1), "/foo"),
+            (dict(base, model={"gamma": "2.7"}), "/model/gamma"),
+            (dict(base, model={"gamma": 2.7, "zeta": 1}), "/model/zeta"),
+            (dict(base, initial=[1.0, "x", 0.0]), "/initial/1"),
+            (dict(base, initial=[1.0, 3.0]), "/initial"),
+            (dict(base, integrator={"method": "dopri5", "rtol": 0}), "/integrator/rtol"),
+            (dict(base, integrator={"method": "euler"}), "/integrator/method"),
+            (dict(base, t_end=-1), "/t_end"),
+            (dict(base, model={"eta": 0}), "/model/eta"),
+            (dict(base, output={"max_points": 1}), "/output/max_points"),
+            (dict(base, transient=2000.0, t_end=1000.0), "/transient"),
+            (dict(base, integrator={"method": "rk4", "h": -0.1}), "/integrator/h"),
+            ({"kind": "nonsense"}, "/kind"),
+            ({"model": {"gamma": 2.7}}, "/kind"),
+        ]
+        for spec, pointer in cases:
+            st, hdr, data = self.post_raw(json.dumps(spec).encode())
+            harness.check_problem(self, st, hdr, data, 422, pointer,
+                                  what="POST %s" % json.dumps(spec))
+        # non-finite numbers are not JSON: 400 (or a 422 naming the field)
+        st, hdr, data = self.post_raw(b'{"kind":"simulate","t_end":NaN}')
+        self.assertIn(st, (400, 422), data)
+        harness.check_problem(self, st, hdr, data, st)
+        st, _, doc = self.d.json("GET", "/healthz")
+        self.assertEqual((st, doc), (200, {"status": "ok"}))
+
+    def test_404_unknown(self):
+        unknown = "0" * 64
+        for path in ("/v1/jobs/" + unknown, "/v1/jobs/%s/result" % unknown,
+                     "/v1/jobs/%s/events" % unknown, "/v1/jobs/not-an-id"):
+            st, hdr, data = self.d.request("GET", path)
+            harness.check_problem(self, st, hdr, data, 404, what="GET " + path)
+        st, hdr, data = self.d.request("DELETE", "/v1/jobs/" + unknown)
+        harness.check_problem(self, st, hdr, data, 404, what="DELETE unknown id")
+
+    # --- listing ----------------------------------------------------------------------
+
+    def test_list_filters_and_paging(self):
+        ids = []
+        for t_end in (101.0, 102.0, 103.0):      # one after the other: distinct creation order
+            _, _, doc = self.d.submit(short_spec(t_end))
+            self.assertEqual(self.d.wait_final(doc["id"], 30)["status"], "done")
+            ids.append(doc["id"])
+        st, _, full = self.d.json("GET", "/v1/jobs?limit=100")
+        self.assertEqual(st, 200, full)
+        self.assertIn("jobs", full)
+        self.assertIn("next_cursor", full)
+        jobs = full["jobs"]
+        for j in jobs:
+            harness.check_status_doc(self, j, "list entry", with_spec=False)
+        order = [j["id"] for j in jobs]
+        self.assertEqual(len(order), len(set(order)), "duplicate jobs in the list")
+        pos = [order.index(i) for i in ids]
+        self.assertEqual(pos, sorted(pos, reverse=True), "not newest first: %r" % pos)
+        created = [j["created_at"] for j in jobs]
+        self.assertEqual(created, sorted(created, reverse=True), "not newest first")
+        # ?status=done
+        st, _, done = self.d.json("GET", "/v1/jobs?status=done&limit=100")
+        self.assertEqual(st, 200)
+        self.assertTrue(all(j["status"] == "done" for j in done["jobs"]))
+        for i in ids:
+            self.assertIn(i, [j["id"] for j in done["jobs"]])
+        self.assertEqual([j["id"] for j in done["jobs"]],
+                         [j["id"] for j in jobs if j["status"] == "done"])
+        st, _, kind = self.d.json("GET", "/v1/jobs?kind=simulate&limit=100")
+        self.assertEqual(st, 200)
+        self.assertEqual([j["id"] for j in kind["jobs"]], order)
+        # ?limit=1 and paging with the cursor gives the full list, in order, once each
+        st, _, page = self.d.json("GET", "/v1/jobs?status=done&limit=1")
+        self.assertEqual(st, 200)
+        self.assertEqual(len(page["jobs"]), 1)
+        self.assertTrue(page["next_cursor"], "limit=1 with more jobs: no next_cursor")
+        paged = [page["jobs"][0]["id"]]
+        cursor = page["next_cursor"]
+        for _ in range(1000):
+            if not cursor:
+                break
+            st, _, page = self.d.json("GET", "/v1/jobs?status=done&limit=1&cursor=%s" % cursor)
+            self.assertEqual(st, 200, page)
+            self.assertLessEqual(len(page["jobs"]), 1)
+            paged += [j["id"] for j in page["jobs"]]
+            cursor = page["next_cursor"]
+        self.assertEqual(paged, [j["id"] for j in done["jobs"]])
+        # bad query values are client errors
+        for q in ("limit=0", "limit=abc", "status=nonsense", "cursor=%25%25", "kind=nonsense"):
+            st, hdr, data = self.d.request("GET", "/v1/jobs?" + q)
+            self.assertIn(st, (400, 422), "GET /v1/jobs?%s -> %d" % (q, st))
+            harness.check_problem(self, st, hdr, data, st, what=q)
+
+    # --- CORS, health, metrics, openapi -------------------------------------------------
+
+    def test_cors(self):
+        st, hdr, _ = self.d.request("OPTIONS", "/v1/jobs", headers={
+            "Origin": "http://dashboard.example",
+            "Access-Control-Request-Method": "POST",
+            "Access-Control-Request-Headers": "content-type, authorization"})
+        self.assertEqual(st, 204)
+        self.assertIn("access-control-allow-origin", hdr)
+        methods = hdr.get("access-control-allow-methods", "").upper()
+        for m in ("GET", "POST", "DELETE"):
+            self.assertIn(m, methods)
+        allow_h = hdr.get("access-control-allow-headers", "").lower()
+        self.assertIn("content-type", allow_h)
+        self.assertIn("authorization", allow_h)
+        for method, path in (("GET", "/healthz"), ("GET", "/v1/jobs"),
+                             ("GET", "/v1/jobs/%s/result" % self.main_id),
+                             ("GET", "/v1/jobs/" + "0" * 64)):
+            st, hdr, _ = self.d.request(method, path,
+                                        headers={"Origin": "http://dashboard.example"})
+            self.assertIn("access-control-allow-origin", hdr, "%s %s -> %d" % (method, path, st))
+        st, hdr, _ = self.d.request("OPTIONS", "/v1/jobs/%s/result" % self.main_id, headers={
+            "Origin": "http://dashboard.example", "Access-Control-Request-Method": "GET"})
+        self.assertEqual(st, 204)
+        self.assertIn("access-control-allow-origin", hdr)
+
+    def test_healthz(self):
+        st, hdr, doc = self.d.json("GET", "/healthz")
+        self.assertEqual((st, doc), (200, {"status": "ok"}))
+        self.assertEqual(hdr.get("content-type", "").split(";")[0], "application/json")
+
+    def test_metrics(self):
+        m = self.metrics()
+        types = m["types"]
+        self.assertEqual(types.get("gimbal_queue_depth"), "gauge")
+        self.assertEqual(types.get("gimbal_cache_hits_total"), "counter")
+        self.assertIn("gimbal_jobs", types)
+        self.assertIsNotNone(harness.metric(m, "gimbal_queue_depth"))
+        self.assertGreaterEqual(harness.metric(m, "gimbal_queue_depth"), 0)
+        statuses = {l.get("status") for n, l, v in m["samples"] if n == "gimbal_jobs"}
+        for s in ("queued", "running", "done", "failed", "cancelled"):
+            self.assertIn(s, statuses, "gimbal_jobs{status=%r} missing" % s)
+        self.assertGreaterEqual(harness.metric(m, "gimbal_jobs", status="done"), 1)
+
+    def test_openapi(self):
+        st, hdr, doc = self.d.json("GET", "/v1/openapi.json")
+        self.assertEqual(st, 200)
+        self.assertEqual(hdr.get("content-type", "").split(";")[0], "application/json")
+        self.assertTrue(str(doc.get("openapi", "")).startswith("3"), doc.get("openapi"))
+        self.assertIn("info", doc)
+        self.assertIn("/v1/jobs", doc["paths"])
+        self.assertIn("post", doc["paths"]["/v1/jobs"])
+        self.assertIn("get", doc["paths"]["/v1/jobs"])
+        self.assertTrue(any(p.startswith("/v1/jobs/{") for p in doc["paths"]))
+
+    def test_unknown_route_and_method(self):
+        st, hdr, data = self.d.request("GET", "/v1/nothing-here")
+        harness.check_problem(self, st, hdr, data, 404, what="unknown route")
+        st, hdr, data = self.d.request("PUT", "/v1/jobs", b"{}")
+        harness.check_problem(self, st, hdr, data, 405, what="PUT /v1/jobs")
+        self.assertIn("POST", hdr.get("allow", "").upper())
+
+
+class QueueFull(unittest.TestCase):
+    def test_503_retry_after(self):
+        d = harness.Daemon(self, workers=1, extra=["--max-queue", "1"]).start()
+        _, _, a = d.submit(harness.long_spec(5000.0))
+        d.wait_running(a["id"])
+        st, _, b = d.submit(harness.long_spec(5001.0))
+        self.assertEqual(st, 202, "one queued job fits a queue of one")
+        self.assertEqual(b["status"], "queued")
+        spec_c = harness.long_spec(5002.0)
+        st, hdr, data = d.request("POST", "/v1/jobs", spec_c)
+        harness.check_problem(self, st, hdr, data, 503, what="POST to a full queue")
+        self.assertIn("retry-after", hdr)
+        self.assertRegex(hdr["retry-after"].strip(), r"^\d+$", "Retry-After in seconds")
+        # the refused job was not stored
+        _, _, listed = d.json("GET", "/v1/jobs?limit=100")
+        self.assertEqual(sorted(j["id"] for j in listed["jobs"]), sorted([a["id"], b["id"]]))
+        # cancelling the queued job frees its place
+        d.request("DELETE", "/v1/jobs/" + b["id"])
+        self.assertEqual(d.wait_final(b["id"], 5)["status"], "cancelled")
+        st, _, c = d.submit(spec_c)
+        self.assertEqual(st, 202, c)
+        for j in (a, c):
+            d.request("DELETE", "/v1/jobs/" + j["id"])
+
+
+class Token(unittest.TestCase):
+    def test_token(self):
+        d = harness.Daemon(self, workers=1, extra=["--token", "s3cret"]).start()
+        for hdrs in ({}, {"Authorization": "Bearer wrong"}, {"Authorization": "s3cret"},
+                     {"Authorization": "Basic czNjcmV0"}):
+            st, hdr, data = d.request("GET", "/v1/jobs", headers=hdrs)
+            harness.check_problem(self, st, hdr, data, 401, what="GET /v1/jobs %r" % hdrs)
+            self.assertTrue(hdr.get("www-authenticate", "").lower().startswith("bearer"),
+                            "401 without WWW-Authenticate: Bearer")
+        st, hdr, data = d.request("POST", "/v1/jobs", short_spec(50.0))
+        harness.check_problem(self, st, hdr, data, 401, what="POST without token")
+        # only /v1 is guarded: liveness stays open to probes
+        st, _, doc = d.json("GET", "/healthz")
+        self.assertEqual((st, doc), (200, {"status": "ok"}))
+        for path in ("/v1/openapi.json", "/v1/jobs/" + "0" * 64, "/v1/jobs/%s/events" % ("0" * 64)):
+            st, hdr, data = d.request("GET", path)
+            harness.check_problem(self, st, hdr, data, 401, what="GET %s without token" % path)
+        ok = {"Authorization": "Bearer s3cret"}
+        st, _, doc = d.json("GET", "/v1/jobs", headers=ok)
+        self.assertEqual(st, 200)
+        self.assertEqual(doc["jobs"], [], "the unauthorised POST created a job")
+        st, _, doc = d.json("POST", "/v1/jobs", short_spec(50.0), headers=ok)
+        self.assertEqual(st, 202, doc)
+        # CORS preflight carries no credentials; it must not be refused
+        st, hdr, _ = d.request("OPTIONS", "/v1/jobs", headers={
+            "Origin": "http://dashboard.example", "Access-Control-Request-Method": "POST",
+            "Access-Control-Request-Headers": "authorization, content-type"})
+        self.assertEqual(st, 204)
+        self.assertIn("access-control-allow-origin", hdr)
+
+
+if __name__ == "__main__":
+    harness.main()
