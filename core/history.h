@@ -1,0 +1,51 @@
+/*
+ * history.h: the recent past of a solution, for right-hand sides with delays
+ * (x(tau - tau_d) in delayed-feedback and bang-bang control).
+ *
+ * After each accepted step the caller pushes the step: the history samples the
+ * driver's dense output at 8 Chebyshev points of the step, which reproduces every dense
+ * output of this project exactly (polynomials of degree <= 7: Hermite 3, dopri5 4,
+ * dop853 7), and evaluates it later by barycentric interpolation. Before the start time
+ * the initial function phi gives the state. Steps that ended more than `span` before
+ * the start of the newest one are forgotten (a ring buffer that grows, by doubling, only when a step is shorter
+ * than any before: the hot loop does not allocate once the step sizes have settled).
+ *
+ * A delayed RHS must only ask for times already pushed: with delay tau_d, give the
+ * integrator hmax <= tau_d, so that t + h - tau_d <= t.
+ *
+ * Thread-safety: one history per integration; not shared.
+ */
+#ifndef GB_HISTORY_H
+#define GB_HISTORY_H
+
+#include <stddef.h>
+
+#include "core/ode.h"
+#include "core/status.h"
+
+/* The initial function: the state at time t < t0. */
+typedef void (*gb_history_fn)(double t, double *x, void *ctx);
+
+typedef struct gb_history gb_history;
+
+/*
+ * A history of dimension dim keeping at least `span` time units (> 0), starting at t0
+ * with the initial function phi (borrowed ctx). NULL on ENOMEM or bad arguments.
+ */
+gb_history *gb_history_new(size_t dim, double span, double t0, gb_history_fn phi,
+			   void *ctx, gb_error *err);
+void gb_history_free(gb_history *h);
+
+/* Append the last accepted step of ode. GB_ENOMEM, or the dense output's failure. */
+gb_status gb_history_push(gb_history *h, gb_ode *ode);
+
+/*
+ * x(t): phi for t < t0; the interpolant of the step containing t otherwise. Returns
+ * GB_EINVAL when t is later than the newest step or older than what is kept.
+ */
+gb_status gb_history_eval(const gb_history *h, double t, double *x);
+
+/* Time up to which the history is known (t0 before any push). */
+double gb_history_t_end(const gb_history *h);
+
+#endif
