@@ -190,11 +190,40 @@ class Daemon:
         except Exception:
             pass
 
-    def _cleanup_for_test(self, test):
-        was_running = self.running()
+    def _cleanup_for_test(self, test=None):
+        """Stop gracefully (kill on timeout); fail on a sanitizer report in any stderr."""
+        rc = None
+        if self.running():
+            try:
+                rc = self.stop(timeout=5)
+            except AssertionError:
+                rc = "killed"
         self.kill9()
-        if was_running and os.environ.get("GIMBAL_IT_VERBOSE"):
-            sys.stderr.write("--- gimbal stderr ---\n%s\n" % self.stderr_text())
+        if os.environ.get("GIMBAL_IT_VERBOSE"):
+            sys.stderr.write("--- gimbal stderr ---\n%s\n" % self.all_stderr())
+        self.check_sanitizers()
+        if rc not in (None, 0):
+            raise AssertionError("gimbal exited %r on the final SIGTERM\n%s"
+                                 % (rc, self.all_stderr()[-3000:]))
+
+    def all_stderr(self):
+        out = []
+        for i in range(1, self.starts + 1):
+            try:
+                with open(os.path.join(self.tmpdir, "stderr.%d.log" % i), "rb") as f:
+                    out.append(f.read().decode("utf-8", "replace"))
+            except OSError:
+                pass
+        return "".join(out)
+
+    def check_sanitizers(self):
+        text = self.all_stderr()
+        for marker in ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error:",
+                       "WARNING: ThreadSanitizer"):
+            if marker in text:
+                i = text.index(marker)
+                raise AssertionError("sanitizer report in gimbal's stderr:\n%s"
+                                     % text[max(0, i - 200):i + 4000])
 
     def stderr_text(self):
         try:

@@ -92,6 +92,19 @@ class Cancel(unittest.TestCase):
         self.assertEqual(harness.metric(m, "gimbal_queue_depth"), 0)
         self.assertGreaterEqual(harness.metric(m, "gimbal_jobs", status="cancelled"), 1)
 
+    def test_two_workers_run_two_jobs(self):
+        d = harness.Daemon(self, workers=2).start()
+        _, _, a = d.submit(harness.long_spec(5000.0))
+        _, _, b = d.submit(harness.long_spec(5001.0))
+        d.wait_running(a["id"])
+        d.wait_running(b["id"])
+        both = [d.status(j["id"])["status"] for j in (a, b)]
+        self.assertEqual(both, ["running", "running"], "--workers 2 runs two jobs at once")
+        for j in (a, b):
+            d.request("DELETE", "/v1/jobs/" + j["id"])
+        for j in (a, b):
+            self.assertEqual(d.wait_final(j["id"], 5)["status"], "cancelled")
+
     def test_cancel_done_job_is_conflict(self):
         d = harness.Daemon(self, workers=1).start()
         _, _, doc = d.submit({"kind": "simulate", "t_end": 60.0})

@@ -118,5 +118,69 @@ class Events(unittest.TestCase):
         self.assertEqual(end_status(self, events[-1][1]), "cancelled")
 
 
+class EventsLifecycle(unittest.TestCase):
+    def test_queued_job_stream_and_many_watchers(self):
+        d = harness.Daemon(self, workers=1).start()
+        _, _, a = d.submit(harness.long_spec(5000.0))
+        d.wait_running(a["id"])
+        _, _, b = d.submit(harness.long_spec(5004.0))
+        res = {}
+
+        def watch(key, job):
+            res[key] = d.events(job, timeout=40)
+
+        threads = [threading.Thread(target=watch, args=(("a", i), a["id"])) for i in range(16)]
+        threads.append(threading.Thread(target=watch, args=("b", b["id"])))
+        for t in threads:
+            t.start()
+        # the daemon keeps answering while 17 streams are open
+        st, _, doc = d.json("GET", "/healthz", timeout=10)
+        self.assertEqual((st, doc), (200, {"status": "ok"}))
+        self.assertEqual(d.status(b["id"])["status"], "queued")
+        # a streamed queued job, cancelled: its stream ends with cancelled
+        d.request("DELETE", "/v1/jobs/" + b["id"])
+        d.request("DELETE", "/v1/jobs/" + a["id"])
+        for t in threads:
+            t.join(45)
+        self.assertEqual(len(res), 17, "some streams did not end")
+        for key, (st, hdr, events, _) in res.items():
+            self.assertEqual(st, 200)
+            self.assertTrue(events, key)
+            self.assertEqual(events[-1][0], "end", key)
+            self.assertEqual(end_status(self, events[-1][1]), "cancelled", key)
+        first_b = [json.loads(dt) for e, dt, _ in res["b"][2] if e == "status"]
+        self.assertTrue(first_b and first_b[0]["status"] == "queued",
+                        "the stream of a queued job starts with its status")
+
+    def test_sigterm_with_open_stream(self):
+        # suspended SSE connections must not keep the daemon from stopping
+        d = harness.Daemon(self, workers=1).start()
+        _, _, a = d.submit(harness.long_spec(5000.0))
+        d.wait_running(a["id"])
+        res = []
+        errors = []
+
+        def watch():
+            try:
+                res.append(d.events(a["id"], timeout=30))
+            except Exception as e:          # a reset stream is acceptable; a hang is not
+                errors.append(e)
+
+        threads = [threading.Thread(target=watch) for _ in range(3)]
+        for t in threads:
+            t.start()
+        # wait until the streams are open: the first progress event reaches each (poll)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and d.status(a["id"])["progress"] < 0.05:
+            time.sleep(0.02)
+        t0 = time.monotonic()
+        rc = d.stop(timeout=10)
+        print("\n  SIGTERM with 3 open streams: exit %r after %.2f s" % (rc, time.monotonic() - t0))
+        self.assertEqual(rc, 0)
+        for t in threads:
+            t.join(15)
+            self.assertFalse(t.is_alive(), "an event stream stayed open after the daemon stopped")
+
+
 if __name__ == "__main__":
     harness.main()

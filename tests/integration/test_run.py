@@ -80,6 +80,35 @@ class Run(unittest.TestCase):
         self.assertEqual(body, out, "GET result differs from the gimbal run output")
         self.assertEqual(d.stop(), 0)
 
+    def test_run_while_the_daemon_has_it_queued(self):
+        # `gimbal run` stores a result for a job the daemon has queued: the daemon then
+        # serves that result and does not run the job again
+        d = harness.Daemon(self, workers=1, tmpdir=self.tmp).start()
+        _, _, a = d.submit(harness.long_spec(5000.0))
+        d.wait_running(a["id"])
+        st, _, b = d.submit(SPEC)
+        self.assertEqual((st, b["status"]), (202, "queued"))
+        spec = self.write("spec.json", json.dumps(SPEC))
+        out = self.run_ok(["run", spec, "--db", d.db]).stdout
+        doc = d.status(b["id"])
+        self.assertEqual(doc["status"], "done", doc)
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % b["id"])
+        self.assertEqual(st, 200)
+        self.assertEqual(body, out)
+        st, _, again = d.submit(SPEC)
+        self.assertEqual(st, 200)
+        self.assertTrue(again["cached"])
+        # free the worker; the stale queue entry of b must not run it again
+        d.request("DELETE", "/v1/jobs/" + a["id"])
+        self.assertEqual(d.wait_final(a["id"], 5)["status"], "cancelled")
+        _, _, c = d.submit({"kind": "simulate", "t_end": 70.0})
+        self.assertEqual(d.wait_final(c["id"], 30)["status"], "done")
+        self.assertEqual(d.request("GET", "/v1/jobs/%s/result" % b["id"])[2], out,
+                         "the daemon replaced the result stored by gimbal run")
+        m = harness.parse_prometheus(d.request("GET", "/metrics")[2].decode())
+        self.assertEqual(harness.metric(m, "gimbal_queue_depth"), 0)
+        self.assertEqual(d.stop(), 0)
+
     def test_no_cache(self):
         spec = self.write("spec.json", json.dumps(SPEC))
         cwd = os.path.join(self.tmp, "cwd")

@@ -53,7 +53,7 @@ class Service(unittest.TestCase):
     def setUpClass(cls):
         cls.d = harness.Daemon(None, workers=2, extra=["--max-body", str(MAX_BODY)])
         cls.addClassCleanup(shutil.rmtree, cls.d.tmpdir, True)
-        cls.addClassCleanup(cls.d.kill9)
+        cls.addClassCleanup(cls.d._cleanup_for_test)
         cls.d.start()
         # The main spec, computed once for the tests that need a done job.
         st, hdr, doc = cls.d.submit(SPEC)
@@ -241,6 +241,30 @@ class Service(unittest.TestCase):
         self.assertEqual(json.loads(events[-1][1])["status"], "failed")
         self.assertGreaterEqual(harness.metric(self.metrics(), "gimbal_jobs", status="failed"), 1)
 
+    def test_stalled_and_truncated_clients(self):
+        # a client that stops mid-body must not hold up the others
+        import socket
+        stalled = socket.create_connection((self.d.host, self.d.port), timeout=10)
+        self.addCleanup(stalled.close)
+        stalled.sendall(b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json"
+                        b"\r\nContent-Length: 100\r\n\r\n{\"kind\":")
+        half = socket.create_connection((self.d.host, self.d.port), timeout=10)
+        self.addCleanup(half.close)
+        half.sendall(b"GET /healthz HTTP/1.1\r\nHost")
+        for _ in range(3):
+            st, _, doc = self.d.json("GET", "/healthz", timeout=10)
+            self.assertEqual((st, doc), (200, {"status": "ok"}))
+        # a body cut short by the client closing
+        for _ in range(5):
+            c = socket.create_connection((self.d.host, self.d.port), timeout=10)
+            c.sendall(b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Length: 1000\r\n\r\n"
+                      b'{"kind":"simulate"')
+            c.close()
+        st, _, doc = self.d.json("GET", "/healthz", timeout=10)
+        self.assertEqual((st, doc), (200, {"status": "ok"}))
+        st, _, listed = self.d.json("GET", "/v1/jobs?limit=500")
+        self.assertEqual(st, 200)
+
     def test_keep_alive(self):
         import http.client
         conn = http.client.HTTPConnection(self.d.host, self.d.port, timeout=10)
@@ -274,6 +298,8 @@ class Service(unittest.TestCase):
         st4, _, body4 = self.d.request("GET", path, headers={"If-None-Match": '"other"'})
         self.assertEqual(st4, 200)
         self.assertEqual(body4, body)
+        st6, _, _ = self.d.request("GET", path, headers={"If-None-Match": '"x", %s' % etag})
+        self.assertEqual(st6, 304, "If-None-Match with a list of tags")
         st5, _, _ = self.d.request("GET", path, headers={"If-None-Match": "*"})
         self.assertEqual(st5, 304, "If-None-Match: * matches any current representation")
 
@@ -431,6 +457,13 @@ class Service(unittest.TestCase):
             (dict(base, output={"max_points": 1}), "/output/max_points"),
             (dict(base, transient=2000.0, t_end=1000.0), "/transient"),
             (dict(base, integrator={"method": "rk4", "h": -0.1}), "/integrator/h"),
+            (dict(base, model=None), "/model"),
+            (dict(base, t_end=True), "/t_end"),
+            (dict(base, initial=[1, 2, 3, 4]), "/initial"),
+            (dict(base, output={"max_points": 2.5}), "/output/max_points"),
+            (dict(base, integrator={"method": "rk4", "rtol": 1e-3}), "/integrator/rtol"),
+            (dict(base, model={"k1": -1}), "/model/k1"),
+            ({"kind": 5}, "/kind"),
             ({"kind": "nonsense"}, "/kind"),
             ({"model": {"gamma": 2.7}}, "/kind"),
         ]
@@ -561,7 +594,37 @@ class Service(unittest.TestCase):
         self.assertIn("/v1/jobs", doc["paths"])
         self.assertIn("post", doc["paths"]["/v1/jobs"])
         self.assertIn("get", doc["paths"]["/v1/jobs"])
-        self.assertTrue(any(p.startswith("/v1/jobs/{") for p in doc["paths"]))
+        # every route of API.md is described
+        want = {"/v1/jobs": ("get", "post"), "/v1/jobs/{id}": ("get", "delete"),
+                "/v1/jobs/{id}/result": ("get",), "/v1/jobs/{id}/events": ("get",),
+                "/healthz": ("get",), "/metrics": ("get",), "/v1/openapi.json": ("get",)}
+        for path, methods in want.items():
+            self.assertIn(path, doc["paths"])
+            for m in methods:
+                self.assertIn(m, doc["paths"][path], "%s %s not described" % (m, path))
+                self.assertIn("responses", doc["paths"][path][m])
+        # every internal $ref resolves
+        refs = []
+
+        def walk(v):
+            if isinstance(v, dict):
+                for k, e in v.items():
+                    if k == "$ref" and isinstance(e, str):
+                        refs.append(e)
+                    else:
+                        walk(e)
+            elif isinstance(v, list):
+                for e in v:
+                    walk(e)
+
+        walk(doc)
+        for ref in refs:
+            self.assertTrue(ref.startswith("#/"), "external $ref %r" % ref)
+            node = doc
+            for part in ref[2:].split("/"):
+                part = part.replace("~1", "/").replace("~0", "~")
+                self.assertIn(part, node, "unresolved $ref %r" % ref)
+                node = node[part]
 
     def test_unknown_route_and_method(self):
         st, hdr, data = self.d.request("GET", "/v1/nothing-here")
@@ -603,6 +666,7 @@ class Token(unittest.TestCase):
                      {"Authorization": "Basic czNjcmV0"}):
             st, hdr, data = d.request("GET", "/v1/jobs", headers=hdrs)
             harness.check_problem(self, st, hdr, data, 401, what="GET /v1/jobs %r" % hdrs)
+            self.assertIn("access-control-allow-origin", hdr, "a 401 without CORS headers")
             self.assertTrue(hdr.get("www-authenticate", "").lower().startswith("bearer"),
                             "401 without WWW-Authenticate: Bearer")
         st, hdr, data = d.request("POST", "/v1/jobs", short_spec(50.0))
