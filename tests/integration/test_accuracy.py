@@ -148,9 +148,53 @@ class Accuracy(unittest.TestCase):
                  r["cost"]["steps"], r["cost"]["rhs_evals"], r["accuracy"]["error_estimate"]))
         self.assertLess(worst, SERVICE_TOL,
                         "section point n = %d, x%d deviates by %.3e" % (where[0], where[1] + 1, worst))
+        Accuracy.reference = ref
+        # the reported error estimate is not overconfident
+        print("  error_estimate / deviation = %.1f" % (r["accuracy"]["error_estimate"] / worst))
+        self.assertGreaterEqual(r["accuracy"]["error_estimate"], worst)
         # the attractor reached is the period-2 orbit: a sanity check on the reference too
         self.assertLess(max_dev([ref[18]], [ref[20]]), 1e-6)
         self.assertGreater(max_dev([ref[19]], [ref[20]]), 1.0)
+
+
+class Convergence(unittest.TestCase):
+    """The service's integrators converge to the reference at their orders."""
+
+    def section_error(self, d, integrator, ref):
+        spec = dict(harness.SPEC, integrator=integrator)
+        _, _, doc = d.submit(spec)
+        self.assertEqual(d.wait_final(doc["id"], 60)["status"], "done")
+        st, _, r = d.json("GET", "/v1/jobs/%s/result" % doc["id"])
+        self.assertEqual(st, 200)
+        self.assertEqual(len(r["poincare"]), len(ref))
+        return max_dev(r["poincare"], ref), r
+
+    def test_orders(self):
+        d = harness.Daemon(self, workers=2).start()
+        params = dict(harness.PAPER_MODEL)
+        ref = getattr(Accuracy, "reference", None) or \
+            reference_section(params, harness.SPEC["initial"], 20, 400)
+        T = harness.T_PERIOD
+        # rk4: halving h divides the error by about 2^4
+        e1, r1 = self.section_error(d, {"method": "rk4", "h": T / 1000}, ref)
+        e2, r2 = self.section_error(d, {"method": "rk4", "h": T / 2000}, ref)
+        order = math.log2(e1 / e2)
+        print("\n  rk4: h = T/1000 error %.3e, T/2000 error %.3e, observed order %.2f"
+              % (e1, e2, order))
+        self.assertEqual(r1["accuracy"]["method"], "rk4")
+        self.assertTrue(3.5 < order < 4.6, "rk4 observed order %.2f" % order)
+        self.assertEqual(r2["cost"]["steps"], 40000, "h = T/2000 over 20 T is 40000 steps")
+        # dopri5: a tighter tolerance gives a smaller error, and the estimate covers it
+        errs = []
+        for rtol in (1e-8, 1e-12):
+            e, r = self.section_error(d, {"method": "dopri5", "rtol": rtol,
+                                          "atol": rtol * 1e-2}, ref)
+            errs.append(e)
+            print("  dopri5 rtol %.0e: error %.3e, error_estimate %.3e, %d steps"
+                  % (rtol, e, r["accuracy"]["error_estimate"], r["cost"]["steps"]))
+            self.assertGreaterEqual(r["accuracy"]["error_estimate"], e)
+        self.assertLess(errs[1], errs[0] / 100)
+        self.assertLess(errs[1], 1e-9)
 
 
 if __name__ == "__main__":
