@@ -35,6 +35,7 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(api)
+add_subdirectory(tests/bench)
 if(EXISTS ${PROJECT_SOURCE_DIR}/server/CMakeLists.txt)
   add_subdirectory(server)
 endif()

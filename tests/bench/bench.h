@@ -1,0 +1,12 @@
+/*
+ * bench.h: benchmarks run on demand by `gimbal bench ...` (never as tests). They print
+ * medians of repeated runs and ratios measured side by side in one run; nothing here
+ * asserts a timing.
+ */
+#ifndef GB_BENCH_H
+#define GB_BENCH_H
+
+/* `gimbal bench NAME [--json] [...]`: argv[0] is NAME. Returns the exit status. */
+int gb_bench_main(int argc, char **argv);
+
+#endif

@@ -1,0 +1,434 @@
+/*
+ * bench_integrators.c: `gimbal bench integrators`, speed against error.
+ *
+ * Work-precision: every method at tolerances 1e-3 .. 1e-13 (RK4: steps T/64 .. T/65536)
+ * on three cases,
+ *   periodic      gamma = 2.7 over 20 T from (1, 3, 0): error = max over the section
+ *                 points of |x - x_ref| (x_ref: dop853 at rtol 1e-14, confirmed by
+ *                 dopri5 at 1e-14; their agreement is printed),
+ *   chaotic       gamma = 2.6 over 2 T (inside its predictability horizon), same error,
+ *   conservative  k1 = k2 = gamma = 0 over 100 T: error = max relative energy drift,
+ * with RHS evaluations, steps and the median wall time of repeated runs. Each method's
+ * time is compared with GSL's rk8pd at equal error (log-log interpolation of rk8pd's
+ * curve, measured in the same run).
+ *
+ * Raw throughput: nanoseconds per RHS evaluation (through the stepper interface's
+ * function pointer) and per RK4 step (through the driver), against a bare straight-line
+ * loop of the same arithmetic written here.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "core/simulate.h"
+
+#define NTOL 11
+
+typedef struct bcase {
+	const char *name;     /* as printed */
+	double gamma, k1, k2; /* parameters (others the paper's) */
+	double periods;       /* horizon in T */
+	int energy;           /* error = energy drift instead of section error */
+} bcase;
+
+static const bcase cases[] = {
+	{ "periodic", 2.7, 0.15, 0.15, 20, 0 },
+	{ "chaotic", 2.6, 0.15, 0.15, 2, 0 },
+	{ "conservative", 0, 0, 0, 100, 1 },
+};
+#define NCASE (sizeof cases / sizeof *cases)
+
+typedef struct row {
+	const char *method;   /* stepper name */
+	double tol;           /* rtol, or h for rk4 */
+	double error;         /* as defined by the case */
+	unsigned long nfe, steps;
+	double wall;          /* median seconds */
+	int ok;               /* the run succeeded */
+} row;
+
+/* Results of the bare loops land here, so the compiler cannot drop the loops. */
+static volatile double bench_sink;
+
+static double now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+	double x = *(const double *)a, y = *(const double *)b;
+
+	return (x > y) - (x < y);
+}
+
+static void spec_for(gb_simulate_spec *s, const bcase *c, const gb_stepper_type *m, double tol)
+{
+	memset(s, 0, sizeof *s);
+	gb_model_init_paper(&s->model);
+	s->model.gamma = c->gamma;
+	s->model.k1 = c->k1;
+	s->model.k2 = c->k2;
+	s->initial[0] = 1;
+	s->initial[1] = 3;
+	s->initial[2] = 0;
+	s->t_end = c->periods * gb_model_period(&s->model);
+	s->method = m;
+	if (m->adaptive) {
+		s->ode.rtol = tol;
+		s->ode.atol = tol * 1e-2;
+	} else {
+		s->ode.h = tol;
+	}
+	s->max_points = 2;
+}
+
+static double section_error(const gb_simulate_result *a, const gb_simulate_result *ref)
+{
+	double e = 0;
+	size_t i;
+
+	if (a->n_section != ref->n_section)
+		return INFINITY;
+	for (i = 0; i < 3 * a->n_section; i++)
+		e = fmax(e, fabs(a->section_x[i] - ref->section_x[i]));
+	return e;
+}
+
+/* One cell: run until the median of up to 5 repetitions (fewer for slow runs). */
+static void measure(const bcase *c, const gb_stepper_type *m, double tol,
+		    const gb_simulate_result *ref, row *r)
+{
+	gb_simulate_spec s;
+	gb_simulate_result res;
+	double walls[5], spent = 0;
+	int rep, n = 0;
+
+	spec_for(&s, c, m, tol);
+	r->method = m->name;
+	r->tol = tol;
+	r->ok = 0;
+	for (rep = 0; rep < 5 && (rep < 3 || spent < 0.05) && spent < 0.5; rep++) {
+		double t0 = now();
+
+		if (gb_simulate_run(&s, NULL, NULL, &res, NULL) != GB_OK)
+			return;
+		walls[n++] = now() - t0;
+		spent += walls[n - 1];
+		if (rep == 0) {
+			r->error = c->energy ? res.E.max_rel : section_error(&res, ref);
+			r->nfe = res.stats.nfe;
+			r->steps = res.stats.accepted + res.stats.rejected;
+		}
+		gb_simulate_result_clear(&res);
+	}
+	qsort(walls, (size_t)n, sizeof *walls, cmp_double);
+	r->wall = walls[n / 2];
+	r->ok = 1;
+}
+
+/* rk8pd's wall time at error e by log-log interpolation of its curve; NAN outside. */
+static double rk8pd_at(const row *rk, double e)
+{
+	int i, j;
+
+	for (i = 0; i < NTOL; i = j) {
+		const row *a = &rk[i], *b;
+
+		for (j = i + 1; j < NTOL && !(rk[j].ok && rk[j].error > 0); j++)
+			;
+		if (j >= NTOL)
+			break;
+		b = &rk[j];
+		if (!a->ok || !(a->error > 0))
+			continue;
+		if ((e <= a->error && e >= b->error) || (e >= a->error && e <= b->error)) {
+			double la = log(a->error), lb = log(b->error);
+			double w = la == lb ? 0 : (log(e) - la) / (lb - la);
+
+			return exp(log(a->wall) + w * (log(b->wall) - log(a->wall)));
+		}
+	}
+	return NAN;
+}
+
+static double tol_of(const gb_stepper_type *m, const bcase *c, int i)
+{
+	if (m->adaptive)
+		return pow(10.0, -3.0 - i);
+	return 2 * M_PI / 0.12 / (64.0 * pow(2.0, i));  /* T / (64 2^i) */
+	(void)c;
+}
+
+static void print_row(const bcase *c, const row *r, double vs, int json)
+{
+	const gb_stepper_type *m = gb_stepper_find(r->method);
+
+	if (!r->ok) {
+		if (json)
+			printf("{\"method\":\"%s\",\"rtol\":%.3g,\"case\":\"%s\",\"error\":null,"
+			       "\"rhs_evals\":null,\"steps\":null,\"wall_s\":null,\"failed\":true}\n",
+			       r->method, r->tol, c->name);
+		else
+			printf("%-13s %-8s %9.1e  failed\n", c->name, r->method, r->tol);
+		return;
+	}
+	if (json) {
+		printf("{\"method\":\"%s\",", r->method);
+		if (m->adaptive)
+			printf("\"rtol\":%.3g,", r->tol);
+		else
+			printf("\"rtol\":null,\"h\":%.6g,", r->tol);
+		printf("\"case\":\"%s\",\"error\":%.3e,\"rhs_evals\":%lu,\"steps\":%lu,"
+		       "\"wall_s\":%.6e", c->name, r->error, r->nfe, r->steps, r->wall);
+		if (isfinite(vs))
+			printf(",\"vs_rk8pd\":%.3f", vs);
+		printf("}\n");
+		return;
+	}
+	printf("%-13s %-8s %s%9.2e %10.2e %10lu %9lu %10.3f", c->name, r->method,
+	       m->adaptive ? "rtol " : "h    ", r->tol, r->error, r->nfe, r->steps,
+	       1e3 * r->wall);
+	if (isfinite(vs))
+		printf("  %6.2fx", vs);
+	printf("\n");
+}
+
+/* ---- raw throughput: the model's RHS through the interface, and a bare loop ---- */
+
+typedef struct rhs_params {
+	const gb_model *m;
+} rhs_params;
+
+static int rhs_fn(double t, const double *x, double *dx, void *p)
+{
+	gb_model_rhs(((const rhs_params *)p)->m, t, x, 0.0, dx);
+	return 0;
+}
+
+/* The same arithmetic as gb_model_rhs, written out in the loop body. */
+static double bare_rhs_loop(const gb_model *m, long n, double *sink)
+{
+	double x0 = 1, x1 = 3, x2 = 0.2, acc = 0, t = 0;
+	const double J11 = m->J11, J12 = m->J12, J13 = m->J13, J22 = m->J22, J23 = m->J23,
+		     J33 = m->J33, k1 = m->k1, k2 = m->k2, ga = m->gamma, eta = m->eta;
+	double t0 = now();
+	long i;
+
+	for (i = 0; i < n; i++) {
+		double s = sin(x1), c = cos(x1), s2 = 2 * s * c, c2 = c * c - s * s;
+		double K = J22 * s * s + J33 * c * c - J23 * s2, B = J12 * s + J13 * c;
+		double Z = (J22 - J33) * s2 - 2 * J23 * c2, J = J12 * c - J13 * s;
+		double rA = 1.0 / (J11 * K - B * B), g = 1.0 + ga * sin(eta * t);
+		double u = -Z * x0 * x2 + J * x2 * x2 - k1 * x0;
+		double v = 0.5 * Z * x0 * x0 + J11 * g * s - k2 * x2;
+		double d0 = (J11 * u + B * v) * rA, d2 = (K * v + B * u) * rA;
+
+		acc += d0 + d2;
+		x1 += 1e-7;       /* a new state each time, so nothing is hoisted */
+		t += 1e-7;
+	}
+	*sink = acc;
+	bench_sink = acc;
+	return (now() - t0) / (double)n;
+}
+
+static double iface_rhs_loop(const gb_model *m, long n, double *sink)
+{
+	rhs_params p = { m };
+	gb_ode_system sys = { rhs_fn, 3, &p, NULL };
+	double x[3] = { 1, 3, 0.2 }, dx[3], acc = 0, t = 0;
+	volatile gb_rhs_fn f = sys.f;    /* called through the pointer, as steppers do */
+	double t0 = now();
+	long i;
+
+	for (i = 0; i < n; i++) {
+		f(t, x, dx, sys.params);
+		acc += dx[0] + dx[2];
+		x[1] += 1e-7;
+		t += 1e-7;
+	}
+	*sink = acc;
+	return (now() - t0) / (double)n;
+}
+
+static double bare_rk4_loop(const gb_model *m, long n, double h, double *sink)
+{
+	double y[3] = { 1, 3, 0 }, k[4][3], z[3], t = 0;
+	const double J11 = m->J11, J12 = m->J12, J13 = m->J13, J22 = m->J22, J23 = m->J23,
+		     J33 = m->J33, k1 = m->k1, k2 = m->k2, ga = m->gamma, eta = m->eta;
+	double t0 = now();
+	long i;
+	int st, j;
+
+	for (i = 0; i < n; i++) {
+		for (st = 0; st < 4; st++) {
+			double cst = st == 0 ? 0 : st == 3 ? 1 : 0.5, tt = t + cst * h;
+			double s, c, s2, c2, K, B, Z, J, rA, g, u, v;
+
+			for (j = 0; j < 3; j++)
+				z[j] = st == 0 ? y[j] : y[j] + cst * h * k[st - 1][j];
+			s = sin(z[1]);
+			c = cos(z[1]);
+			s2 = 2 * s * c;
+			c2 = c * c - s * s;
+			K = J22 * s * s + J33 * c * c - J23 * s2;
+			B = J12 * s + J13 * c;
+			Z = (J22 - J33) * s2 - 2 * J23 * c2;
+			J = J12 * c - J13 * s;
+			rA = 1.0 / (J11 * K - B * B);
+			g = 1.0 + ga * sin(eta * tt);
+			u = -Z * z[0] * z[2] + J * z[2] * z[2] - k1 * z[0];
+			v = 0.5 * Z * z[0] * z[0] + J11 * g * s - k2 * z[2];
+			k[st][0] = (J11 * u + B * v) * rA;
+			k[st][1] = z[2];
+			k[st][2] = (K * v + B * u) * rA;
+		}
+		for (j = 0; j < 3; j++)
+			y[j] += h / 6 * (k[0][j] + 2 * k[1][j] + 2 * k[2][j] + k[3][j]);
+		t = (double)(i + 1) * h;
+	}
+	*sink = y[0] + y[1] + y[2];
+	bench_sink = *sink;
+	return (now() - t0) / (double)n;
+}
+
+static double driver_rk4_loop(const gb_model *m, long n, double h, double *sink)
+{
+	rhs_params p = { m };
+	gb_ode_system sys = { rhs_fn, 3, &p, NULL };
+	gb_ode_opts o = { .h = h };
+	gb_ode *ode = gb_ode_new(&gb_stepper_rk4, &sys, &o, NULL);
+	double x[3] = { 1, 3, 0 }, t0, t1 = (double)n * h;
+
+	if (ode == NULL)
+		return NAN;
+	gb_ode_reset(ode, 0, x);
+	t0 = now();
+	while (gb_ode_t(ode) < t1)
+		if (gb_ode_step(ode, t1) != GB_OK)
+			break;
+	t0 = (now() - t0) / (double)gb_ode_get_stats(ode)->accepted;
+	*sink = gb_ode_x(ode)[0];
+	gb_ode_free(ode);
+	return t0;
+}
+
+static double median3(double a, double b, double c)
+{
+	return fmax(fmin(a, b), fmin(fmax(a, b), c));
+}
+
+static void throughput(const gb_model *m, int json, int quick)
+{
+	long n = quick ? 1000000 : 4000000;
+	double sink, bare[3], ifc[3], rb[3], rd[3], h = 2 * M_PI / m->eta / 2000;
+	int i;
+
+	for (i = 0; i < 3; i++) {      /* interleaved, so both see the same machine state */
+		bare[i] = bare_rhs_loop(m, n, &sink);
+		ifc[i] = iface_rhs_loop(m, n, &sink);
+		rb[i] = bare_rk4_loop(m, n / 4, h, &sink);
+		rd[i] = driver_rk4_loop(m, n / 4, h, &sink);
+	}
+	{
+		double b = median3(bare[0], bare[1], bare[2]), f = median3(ifc[0], ifc[1], ifc[2]);
+		double sb = median3(rb[0], rb[1], rb[2]), sd = median3(rd[0], rd[1], rd[2]);
+
+		if (json) {
+			printf("{\"kind\":\"throughput\",\"rhs_ns\":%.2f,\"bare_rhs_ns\":%.2f,"
+			       "\"rhs_ratio\":%.3f,\"rk4_step_ns\":%.2f,\"bare_rk4_step_ns\":%.2f,"
+			       "\"rk4_ratio\":%.3f}\n", 1e9 * f, 1e9 * b, f / b, 1e9 * sd, 1e9 * sb,
+			       sd / sb);
+		} else {
+			printf("\nraw throughput (median of 3 interleaved runs, %ld evaluations):\n", n);
+			printf("  RHS evaluation through the stepper interface %7.2f ns, bare loop "
+			       "%7.2f ns: ratio %.3f\n", 1e9 * f, 1e9 * b, f / b);
+			printf("  RK4 step through the driver                  %7.2f ns, bare loop "
+			       "%7.2f ns: ratio %.3f\n", 1e9 * sd, 1e9 * sb, sd / sb);
+		}
+	}
+	(void)sink;
+}
+
+int gb_bench_integrators(int argc, char **argv)
+{
+	int json = 0, quick = 0, a, ci, mi, i;
+	static row rows[NCASE][16][NTOL];
+	int nmeth = 0;
+	const gb_stepper_type *meth[16];
+	gb_model paper;
+
+	for (a = 0; a < argc; a++) {
+		if (strcmp(argv[a], "--json") == 0) {
+			json = 1;
+		} else if (strcmp(argv[a], "--quick") == 0) {
+			quick = 1;
+		} else {
+			fprintf(stderr, "gimbal bench integrators: unknown option '%s'\n", argv[a]);
+			return 2;
+		}
+	}
+	for (i = 0; gb_stepper_names[i] != NULL && nmeth < 16; i++)
+		meth[nmeth++] = gb_stepper_find(gb_stepper_names[i]);
+	if (!json)
+		printf("%-13s %-8s %14s %10s %10s %9s %10s  %s\n", "case", "method", "tolerance",
+		       "error", "rhs_evals", "steps", "wall_ms", "rk8pd/this at equal error");
+	for (ci = 0; ci < (int)NCASE; ci++) {
+		const bcase *c = &cases[ci];
+		gb_simulate_spec s;
+		gb_simulate_result ref, ref2;
+		int rk = -1;
+
+		memset(&ref, 0, sizeof ref);
+		if (!c->energy) {
+			spec_for(&s, c, &gb_stepper_dop853, 1e-14);
+			s.ode.atol = 1e-16;
+			if (gb_simulate_run(&s, NULL, NULL, &ref, NULL) != GB_OK)
+				return 1;
+			spec_for(&s, c, &gb_stepper_dopri5, 1e-14);
+			s.ode.atol = 1e-16;
+			if (gb_simulate_run(&s, NULL, NULL, &ref2, NULL) == GB_OK) {
+				double d = section_error(&ref2, &ref);
+
+				if (json)
+					printf("{\"kind\":\"reference\",\"case\":\"%s\",\"method\":"
+					       "\"dop853\",\"rtol\":1e-14,\"check\":\"dopri5\","
+					       "\"agreement\":%.3e}\n", c->name, d);
+				else
+					printf("# %s: reference dop853 at rtol 1e-14; dopri5 at 1e-14 "
+					       "agrees to %.2e\n", c->name, d);
+				gb_simulate_result_clear(&ref2);
+			}
+		}
+		for (mi = 0; mi < nmeth; mi++) {
+			if (strcmp(meth[mi]->name, "rk8pd") == 0)
+				rk = mi;
+			for (i = 0; i < NTOL; i++) {
+				if (quick && i % 2)
+					continue;
+				measure(c, meth[mi], tol_of(meth[mi], c, i), &ref, &rows[ci][mi][i]);
+			}
+		}
+		for (mi = 0; mi < nmeth; mi++)
+			for (i = 0; i < NTOL; i++) {
+				const row *r = &rows[ci][mi][i];
+				double vs = NAN;
+
+				if (quick && i % 2)
+					continue;
+				if (rk >= 0 && r->ok && r->error > 0)
+					vs = rk8pd_at(rows[ci][rk], r->error) / r->wall;
+				print_row(c, r, vs, json);
+			}
+		gb_simulate_result_clear(&ref);
+	}
+	gb_model_init_paper(&paper);
+	throughput(&paper, json, quick);
+	return 0;
+}

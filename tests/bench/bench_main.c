@@ -1,0 +1,21 @@
+/* bench_main.c: dispatch `gimbal bench NAME`. */
+#include <stdio.h>
+#include <string.h>
+
+#include "tests/bench/bench.h"
+
+int gb_bench_integrators(int argc, char **argv);
+
+int gb_bench_main(int argc, char **argv)
+{
+	if (argc < 1 || strcmp(argv[0], "--help") == 0 || strcmp(argv[0], "help") == 0) {
+		fputs("usage: gimbal bench integrators [--json] [--quick]\n"
+		      "  integrators  work-precision of every method on three cases, and the raw\n"
+		      "               cost of an RHS evaluation against a bare loop\n", stdout);
+		return argc < 1 ? 2 : 0;
+	}
+	if (strcmp(argv[0], "integrators") == 0)
+		return gb_bench_integrators(argc - 1, argv + 1);
+	fprintf(stderr, "gimbal bench: unknown benchmark '%s'\n", argv[0]);
+	return 2;
+}
