@@ -9,4 +9,7 @@
 /* `gimbal bench NAME [--json] [...]`: argv[0] is NAME. Returns the exit status. */
 int gb_bench_main(int argc, char **argv);
 
+/* `gimbal bench integrators [--json] [--quick]` (bench_integrators.c). */
+int gb_bench_integrators(int argc, char **argv);
+
 #endif

@@ -23,6 +23,7 @@
 #include <time.h>
 
 #include "core/simulate.h"
+#include "tests/bench/bench.h"
 
 #define NTOL 11
 

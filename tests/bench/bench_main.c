@@ -4,8 +4,6 @@
 
 #include "tests/bench/bench.h"
 
-int gb_bench_integrators(int argc, char **argv);
-
 int gb_bench_main(int argc, char **argv)
 {
 	if (argc < 1 || strcmp(argv[0], "--help") == 0 || strcmp(argv[0], "help") == 0) {
