@@ -572,6 +572,12 @@ class Service(unittest.TestCase):
         self.assertEqual((st, doc), (200, {"status": "ok"}))
         self.assertEqual(hdr.get("content-type", "").split(";")[0], "application/json")
 
+    def test_dashboard(self):
+        st, hdr, body = self.d.request("GET", "/")
+        self.assertEqual(st, 200)
+        self.assertEqual(hdr.get("content-type", "").split(";")[0], "text/html")
+        self.assertIn(b"<html", body.lower())
+
     def test_metrics(self):
         m = self.metrics()
         types = m["types"]
@@ -637,6 +643,8 @@ class Service(unittest.TestCase):
 class QueueFull(unittest.TestCase):
     def test_503_retry_after(self):
         d = harness.Daemon(self, workers=1, extra=["--max-queue", "1"]).start()
+        _, _, done = d.submit(short_spec(60.0))
+        self.assertEqual(d.wait_final(done["id"], 30)["status"], "done")
         _, _, a = d.submit(harness.long_spec(5000.0))
         d.wait_running(a["id"])
         st, _, b = d.submit(harness.long_spec(5001.0))
@@ -649,7 +657,15 @@ class QueueFull(unittest.TestCase):
         self.assertRegex(hdr["retry-after"].strip(), r"^\d+$", "Retry-After in seconds")
         # the refused job was not stored
         _, _, listed = d.json("GET", "/v1/jobs?limit=100")
-        self.assertEqual(sorted(j["id"] for j in listed["jobs"]), sorted([a["id"], b["id"]]))
+        self.assertEqual(sorted(j["id"] for j in listed["jobs"]),
+                         sorted([done["id"], a["id"], b["id"]]))
+        # with the queue full, what needs no place in it is still answered
+        st, _, again = d.submit(short_spec(60.0), expect=None)
+        self.assertEqual((st, again.get("cached")), (200, True), "cached spec while full")
+        st, _, again = d.submit(harness.long_spec(5001.0), expect=None)
+        self.assertEqual((st, again.get("id")), (202, b["id"]), "queued spec while full")
+        st, _, again = d.submit(harness.long_spec(5000.0), expect=None)
+        self.assertEqual((st, again.get("id")), (202, a["id"]), "running spec while full")
         # cancelling the queued job frees its place
         d.request("DELETE", "/v1/jobs/" + b["id"])
         self.assertEqual(d.wait_final(b["id"], 5)["status"], "cancelled")
@@ -671,9 +687,10 @@ class Token(unittest.TestCase):
                             "401 without WWW-Authenticate: Bearer")
         st, hdr, data = d.request("POST", "/v1/jobs", short_spec(50.0))
         harness.check_problem(self, st, hdr, data, 401, what="POST without token")
-        # only /v1 is guarded: liveness stays open to probes
+        # only /v1 is guarded: liveness and the dashboard page stay open
         st, _, doc = d.json("GET", "/healthz")
         self.assertEqual((st, doc), (200, {"status": "ok"}))
+        self.assertEqual(d.request("GET", "/")[0], 200)
         for path in ("/v1/openapi.json", "/v1/jobs/" + "0" * 64, "/v1/jobs/%s/events" % ("0" * 64)):
             st, hdr, data = d.request("GET", path)
             harness.check_problem(self, st, hdr, data, 401, what="GET %s without token" % path)
