@@ -122,6 +122,18 @@ static int gb_sim_parse_initial(const json_t *root, double x[3], gb_problem *p)
 	return 0;
 }
 
+/* The initial state against the model: bounded, with a finite right-hand side. */
+static int gb_sim_check_initial(const gb_simulate_spec *s, gb_problem *p)
+{
+	gb_error err = {0};
+	char ptr[sizeof err.field + 1];
+
+	if (gb_model_check_state(&s->model, s->initial, "initial", &err) == GB_OK)
+		return 0;
+	snprintf(ptr, sizeof ptr, "/%s", err.field);
+	return gb_problem_set(p, 422, "out-of-range", NULL, ptr, "%s", err.msg);
+}
+
 /* t_end and transient, after the model (their default and bounds use the period T). */
 static int gb_sim_parse_times(const json_t *root, gb_simulate_job *sj, gb_problem *p)
 {
@@ -326,6 +338,8 @@ int gb_simulate_job_parse(const json_t *root, gb_simulate_job *sj, gb_problem *p
 		return -1;
 	sj->period = gb_model_period(&sj->spec.model);
 	if (gb_sim_parse_initial(root, sj->spec.initial, p))
+		return -1;
+	if (gb_sim_check_initial(&sj->spec, p))
 		return -1;
 	if (gb_sim_parse_times(root, sj, p))
 		return -1;

@@ -103,10 +103,11 @@ gb_status gb_model_check(const gb_model *m, gb_error *err)
 		double v = *gb_model_field((gb_model *)m, i);
 		char field[32];
 
-		if (!isfinite(v)) {
+		if (!isfinite(v) || fabs(v) > GB_MODEL_VALUE_MAX) {
 			(void)snprintf(field, sizeof field, "model/%s", gb_model_field_names[i]);
-			return gb_error_set(err, GB_EINVAL, field, "%s must be a finite number",
-					    gb_model_field_names[i]);
+			return gb_error_set(err, GB_EINVAL, field, "%s must be a finite number of "
+					    "magnitude at most %g (got %g)", gb_model_field_names[i],
+					    GB_MODEL_VALUE_MAX, v);
 		}
 	}
 	if (m->J11 <= 0)
@@ -148,6 +149,31 @@ gb_status gb_model_check(const gb_model *m, gb_error *err)
 		return gb_error_set(err, GB_EINVAL, "model",
 				    "A(beta) = J11 K(beta) - B(beta)^2 must stay positive, but its "
 				    "minimum over beta is %.6g", amin);
+	return GB_OK;
+}
+
+gb_status gb_model_check_state(const gb_model *m, const double x[3], const char *prefix,
+			       gb_error *err)
+{
+	double dx[3];
+	char field[48];
+	int i;
+
+	for (i = 0; i < 3; i++) {
+		double lim = i == 1 ? GB_MODEL_BETA_MAX : GB_MODEL_VALUE_MAX;
+
+		if (!isfinite(x[i]) || fabs(x[i]) > lim) {
+			(void)snprintf(field, sizeof field, "%s/%d", prefix, i);
+			return gb_error_set(err, GB_EINVAL, field, "component %d of the state must "
+					    "be finite with magnitude at most %g (got %g)", i, lim,
+					    x[i]);
+		}
+	}
+	gb_model_rhs(m, 0.0, x, 0.0, dx);
+	for (i = 0; i < 3; i++)
+		if (!isfinite(dx[i]))
+			return gb_error_set(err, GB_EINVAL, prefix, "the right-hand side is not "
+					    "finite at this state");
 	return GB_OK;
 }
 

@@ -45,13 +45,26 @@ double *gb_model_field(gb_model *m, int i);
 void gb_model_init_paper(gb_model *m);
 
 /*
- * Check the physics: finite values; the inertia tensor
+ * Check the physics: finite values of magnitude at most GB_MODEL_VALUE_MAX; the inertia tensor
  * [[J11,-J12,-J13],[-J12,J22,-J23],[-J13,-J23,J33]] positive definite with principal
  * moments obeying the triangle inequality; A(beta) > 0 for every beta; k1, k2 >= 0;
  * eta > 0. Returns GB_OK or GB_EINVAL with err->field = "model/<name>" (or "model" when
  * no single field is to blame) and a message.
  */
 gb_status gb_model_check(const gb_model *m, gb_error *err);
+
+/* Largest magnitude accepted for a parameter, and for the rates x1, x3 of a state. */
+#define GB_MODEL_VALUE_MAX 1e6
+/* Largest |beta| accepted: beyond it sin(beta) has lost too many digits to rounding. */
+#define GB_MODEL_BETA_MAX 1e9
+
+/*
+ * Check a state for a model that passed gb_model_check: finite, |x1|, |x3| <=
+ * GB_MODEL_VALUE_MAX, |x2| <= GB_MODEL_BETA_MAX, and a finite right-hand side at tau = 0.
+ * err->field is "<prefix>/<i>" for a bad component (prefix e.g. "initial").
+ */
+gb_status gb_model_check_state(const gb_model *m, const double x[3], const char *prefix,
+			       gb_error *err);
 
 /* Principal moments of inertia, ascending. Returns GB_OK, or GB_EINVAL when not finite. */
 gb_status gb_model_principal_moments(const gb_model *m, double out[3]);

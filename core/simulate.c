@@ -74,7 +74,6 @@ void gb_simulate_result_clear(gb_simulate_result *res)
 static gb_status check_spec(const gb_simulate_spec *s, gb_error *err)
 {
 	gb_status rc;
-	int i;
 
 	rc = gb_model_check(&s->model, err);
 	if (rc != GB_OK)
@@ -82,13 +81,9 @@ static gb_status check_spec(const gb_simulate_spec *s, gb_error *err)
 	rc = gb_torque_check(&s->torque, err);
 	if (rc != GB_OK)
 		return rc;
-	for (i = 0; i < 3; i++)
-		if (!isfinite(s->initial[i])) {
-			char field[16];
-
-			(void)snprintf(field, sizeof field, "initial/%d", i);
-			return gb_error_set(err, GB_EINVAL, field, "initial state must be finite");
-		}
+	rc = gb_model_check_state(&s->model, s->initial, "initial", err);
+	if (rc != GB_OK)
+		return rc;
 	if (!(s->t_end > 0) || !isfinite(s->t_end))
 		return gb_error_set(err, GB_EINVAL, "t_end", "t_end must be positive and finite");
 	if (!(s->transient >= 0 && s->transient < s->t_end))

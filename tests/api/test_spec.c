@@ -57,6 +57,12 @@ static const bad_spec bad_specs[] = {
 	{"{'kind':'simulate','kind':'simulate'}", 400, "invalid-json", ""},
 	{"{" SIM "'model':{'k1':0,'k1':1}}", 400, "invalid-json", ""},
 	{"{" SIM "'t_end':1e999}", 400, "invalid-json", ""},
+	/* values the dynamics cannot take: refused at submission, not failed later */
+	{"{" SIM "'initial':[1e300,3,0]}", 422, "out-of-range", "/initial/0"},
+	{"{" SIM "'initial':[0,1e12,0]}", 422, "out-of-range", "/initial/1"},
+	{"{" SIM "'initial':[0,3,-2e6]}", 422, "out-of-range", "/initial/2"},
+	{"{" SIM "'model':{'gamma':1e308}}", 422, "invalid-physics", "/model/gamma"},
+	{"{" SIM "'model':{'k2':1e7}}", 422, "invalid-physics", "/model/k2"},
 	{"{" SIM "'t_end':NaN}", 400, "invalid-json", ""},
 	{"{" SIM "'t_end':Infinity}", 400, "invalid-json", ""},
 	{"{}", 422, "missing-field", "/kind"},
@@ -348,9 +354,11 @@ static void test_canonical(void)
 	GB_CHECK(c != NULL && strstr(c, "{\"atol\":1e-12,\"hmax\":0.5,\"method\""),
 		 "hmax written when given: %s", c ? c : "(null)");
 	free(c);
-	c = gb_canon_of("{'kind':'simulate','model':{'gamma':1e20,'k1':0},'t_end':1e7,"
+	/* gamma within GB_MODEL_VALUE_MAX; k2 = 1e-20 exercises the exponent form. */
+	c = gb_canon_of("{'kind':'simulate','model':{'gamma':1e6,'k1':0,'k2':1e-20},'t_end':1e7,"
 			"'transient':5e-324}");
-	GB_CHECK(c != NULL && strstr(c, "\"gamma\":1e+20") && strstr(c, "\"k1\":0,") &&
+	GB_CHECK(c != NULL && strstr(c, "\"gamma\":1000000") && strstr(c, "\"k1\":0,") &&
+		 strstr(c, "\"k2\":1e-20") &&
 		 strstr(c, "\"t_end\":10000000,") && strstr(c, "\"transient\":5e-324}"),
 		 "extreme values: %s", c ? c : "(null)");
 	if (c != NULL)
