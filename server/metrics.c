@@ -26,6 +26,8 @@ void gb_metrics_completed(gb_metrics *m, gb_state st, double seconds)
 	if (st < 0 || st >= GB_STATE_COUNT)
 		return;
 	atomic_fetch_add(&m->completed[st], 1);
+	if (seconds < 0)
+		return;
 	atomic_fetch_add(&m->duration_us, (unsigned long long)(seconds > 0 ? seconds * 1e6 : 0));
 	atomic_fetch_add(&m->duration_count, 1);
 }
@@ -58,12 +60,12 @@ int gb_metrics_render(gb_metrics *m, gb_buf *b, size_t queue_depth,
 			"Submissions that queued a job (new or re-queued).");
 	gb_buf_printf(b, "gimbal_jobs_submitted_total %lu\n", atomic_load(&m->submitted));
 	gb_metrics_head(b, "gimbal_jobs_completed_total", "counter",
-			"Job runs that ended, by final status.");
+			"Jobs that ended, by final status.");
 	for (i = 0; i < sizeof ends / sizeof ends[0]; i++)
 		gb_buf_printf(b, "gimbal_jobs_completed_total{status=\"%s\"} %lu\n",
 			      gb_state_str(ends[i]), atomic_load(&m->completed[ends[i]]));
 	gb_metrics_head(b, "gimbal_job_duration_seconds", "summary",
-			"Wall time of job runs that ended.");
+			"Wall time of job runs that ended (jobs cancelled before running excluded).");
 	gb_buf_printf(b, "gimbal_job_duration_seconds_sum %.6f\n",
 		      (double)atomic_load(&m->duration_us) * 1e-6);
 	gb_buf_printf(b, "gimbal_job_duration_seconds_count %lu\n",

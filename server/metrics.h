@@ -25,7 +25,8 @@ typedef struct gb_metrics {
 /* All counters zero. Caller owns storage. */
 void gb_metrics_init(gb_metrics *m);
 void gb_metrics_http(gb_metrics *m, unsigned code);
-/* A run ended in state st after seconds of wall time. */
+/* A job ended in state st after seconds of wall time (< 0: it never ran, as a queued job
+ * cancelled, and is not counted in the duration). */
 void gb_metrics_completed(gb_metrics *m, gb_state st, double seconds);
 /* Append the whole exposition to b. 0, or -1 on ENOMEM. */
 int gb_metrics_render(gb_metrics *m, gb_buf *b, size_t queue_depth,

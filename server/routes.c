@@ -246,13 +246,20 @@ static int gb_cursor_parse(const char *s, long long *seq)
 	return 0;
 }
 
-/* 1 when kind is one this build runs. */
+/* 1 when kind is one this build runs or one the contract (API.md) names: a filter on a
+ * kind not implemented yet is an empty page, not an error. */
 static int gb_kind_known(const char *kind)
 {
+	static const char *const contract[] = {
+		"simulate", "bifurcation", "lyapunov", "ihb", "basin", "control", "stability", NULL
+	};
 	size_t i;
 
 	for (i = 0; gb_job_kinds[i] != NULL; i++)
 		if (strcmp(kind, gb_job_kinds[i]) == 0)
+			return 1;
+	for (i = 0; contract[i] != NULL; i++)
+		if (strcmp(kind, contract[i]) == 0)
 			return 1;
 	return 0;
 }
@@ -431,6 +438,7 @@ static enum MHD_Result gb_job_delete(gb_server *srv, struct MHD_Connection *c,
 		got = gb_store_cancel(srv->store, id, row.state, error);
 		if (got == GB_STORE_OK) {
 			gb_pool_touch(srv->pool);
+			gb_metrics_completed(srv->metrics, GB_STATE_CANCELLED, -1);
 			rc = gb_send_row(srv, c, url, id, 200, 0, 0);
 			goto done;
 		}
