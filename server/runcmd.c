@@ -142,6 +142,21 @@ int gb_run_main(int argc, char **argv)
 					       started, result, len) != GB_STORE_OK)
 		fprintf(stderr, "gimbal run: warning: the result was not stored: %s\n",
 			gb_store_errmsg(store));
+	/* A daemon on the same store may have finished the job first; its bytes stand, and
+	 * the output must be what the result endpoint serves. */
+	if (store != NULL) {
+		char *stored = NULL;
+		size_t stored_len = 0;
+
+		if (gb_store_result(store, id, &st, &stored, &stored_len) == GB_STORE_OK &&
+		    st == GB_STATE_DONE) {
+			free(result);
+			result = stored;
+			len = stored_len;
+		} else {
+			free(stored);
+		}
+	}
 	rc = gb_run_print(result, len);
 done:
 	free(result);
