@@ -16,6 +16,8 @@
 #include <string.h>
 #include <unistd.h>
 
+#include <jansson.h>
+
 #include "server/http.h"
 #include "server/log.h"
 #include "server/sse.h"
@@ -87,6 +89,8 @@ int gb_serve_main(int argc, char **argv)
 	}
 	srv.cfg = &cfg;
 	srv.metrics = &metrics;
+	/* Jansson seeds its hash tables on first use; do it here, before any thread. */
+	json_object_seed(0);
 	gb_metrics_init(&metrics);
 	if (gb_serve_signals() != 0) {
 		fprintf(stderr, "gimbal serve: cannot install signal handlers\n");
