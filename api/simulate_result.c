@@ -9,6 +9,7 @@
  */
 #include "api/internal.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -52,22 +53,21 @@ static gb_status gb_sim_enc_count(json_t *obj, const char *base, const char *key
 	return gb_enc_set_new(obj, base, key, json_integer((json_int_t)n), p);
 }
 
-/* The method's own fields: tolerances (adaptive) or the step (fixed). */
-static gb_status gb_sim_enc_method(json_t *acc, const gb_simulate_job *sj,
+/* The method's own fields: tolerances (adaptive) or the step (fixed), as used. */
+static gb_status gb_sim_enc_method(json_t *acc, const gb_stepper_type *m,
 				   const gb_simulate_result *res, gb_problem *p)
 {
-	const gb_simulate_spec *s = &sj->spec;
 	gb_status rc;
 
-	if (s->method->adaptive) {
-		rc = gb_enc_set_real(acc, "/accuracy", "rtol", s->ode.rtol, p);
+	if (m->adaptive) {
+		rc = gb_enc_set_real(acc, "/accuracy", "rtol", res->ode.rtol, p);
 		if (rc == GB_OK)
-			rc = gb_enc_set_real(acc, "/accuracy", "atol", s->ode.atol, p);
+			rc = gb_enc_set_real(acc, "/accuracy", "atol", res->ode.atol, p);
 		if (rc == GB_OK)
-			rc = gb_enc_set_real(acc, "/accuracy", "tolerance", s->ode.rtol, p);
+			rc = gb_enc_set_real(acc, "/accuracy", "tolerance", res->ode.rtol, p);
 		return rc;
 	}
-	rc = gb_enc_set_real(acc, "/accuracy", "h", s->ode.h, p);
+	rc = gb_enc_set_real(acc, "/accuracy", "h", res->ode.h, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(acc, "/accuracy", "h_used", res->h_used, p);
 	if (rc == GB_OK)
@@ -75,26 +75,100 @@ static gb_status gb_sim_enc_method(json_t *acc, const gb_simulate_job *sj,
 	return rc;
 }
 
+static const char *gb_sim_estimate_kind(const gb_global_error *g)
+{
+	if (g->done == GB_ESTIMATE_FULL)
+		return "global: the difference to a companion run at a hundredth of the "
+		       "tolerance (fixed steps: half the step, Richardson), on every section "
+		       "point of the whole horizon, times 1.25";
+	if (g->done == GB_ESTIMATE_PREFIX)
+		return g->exponential
+		       ? "global: the difference to a companion run at a hundredth of the "
+			 "tolerance over the prefix [0, t_prefix], extrapolated to t_end at the "
+			 "exponential rate measured over the prefix, times 1.25"
+		       : "global: the difference to a companion run at a hundredth of the "
+			 "tolerance over the prefix [0, t_prefix], extrapolated linearly to t_end, "
+			 "times 1.25";
+	return "sum of local error estimates (max norm), not propagated";
+}
+
+/* accuracy.global: how the global estimate was made, and the predictability horizon. */
+static gb_status gb_sim_enc_global(json_t *acc, const gb_simulate_job *sj,
+				   const gb_simulate_result *res, gb_problem *p)
+{
+	const gb_global_error *g = &res->global;
+	const char *b = "/accuracy/global";
+	json_t *o = json_object();
+	gb_status rc = gb_enc_set_new(acc, "/accuracy", "global", o, p);
+	int beyond = isfinite(g->horizon) && g->horizon <= sj->spec.t_end;
+
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, b, "extent", json_string(g->done == GB_ESTIMATE_FULL
+			? "full" : "prefix"), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(o, b, "measured", g->prefix, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(o, b, "t_prefix", g->t_prefix, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, b, "extrapolation", json_string(
+			g->done == GB_ESTIMATE_FULL || g->t_prefix >= sj->spec.t_end ? "none"
+			: g->exponential ? "exponential" : "linear"), p);
+	if (rc == GB_OK && g->exponential)
+		rc = gb_enc_set_real(o, b, "growth_rate", g->rate, p);
+	if (rc == GB_OK)
+		rc = isfinite(g->horizon)
+		     ? gb_enc_set_real(o, b, "predictability_horizon", g->horizon, p)
+		     : gb_enc_set_new(o, b, "predictability_horizon", json_null(), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, b, "beyond_horizon", json_boolean(beyond), p);
+	if (rc == GB_OK && beyond)
+		rc = gb_enc_set_new(o, b, "note", json_string(
+			"the run outlives its predictability horizon (chaos): beyond it no "
+			"pointwise error holds, and only statistics of the motion (section "
+			"distributions, spectra, Lyapunov exponents) are meaningful"), p);
+	return rc;
+}
+
 static gb_status gb_sim_enc_accuracy(json_t *doc, const gb_simulate_job *sj,
 				     const gb_simulate_result *res, gb_problem *p)
 {
-	const gb_stepper_type *m = sj->spec.method;
+	const gb_stepper_type *m = res->method ? res->method : sj->spec.method;
 	const gb_ode_stats *st = &res->stats;
+	const gb_global_error *g = &res->global;
 	const char *b = "/accuracy";
 	json_t *acc = json_object();
 	gb_status rc = gb_enc_set_new(doc, "", "accuracy", acc, p);
+	int targeted = sj->spec.target_error > 0;
 
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(acc, b, "mode", json_string(targeted ? "error" : "method"), p);
+	if (rc == GB_OK && targeted)
+		rc = gb_enc_set_real(acc, b, "requested_error", sj->spec.target_error, p);
+	if (rc == GB_OK && targeted)
+		rc = gb_enc_set_new(acc, b, "target_met", json_boolean(res->target_met), p);
+	if (rc == GB_OK && targeted)
+		rc = gb_sim_enc_count(acc, b, "attempts", (unsigned long)res->attempts, p);
+	if (rc == GB_OK && targeted)
+		rc = gb_enc_set_new(acc, b, "picked", json_string(
+			"dop853, the fastest method of this build at every error from 1e-3 to "
+			"1e-12 on the work-precision benchmark (gimbal bench integrators), with "
+			"rtol = error / 10 and atol = rtol / 100, tightened until the measured "
+			"global error is at most the request (at most 4 runs)"), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(acc, b, "method", json_string(m->name), p);
 	if (rc == GB_OK)
 		rc = gb_sim_enc_count(acc, b, "order", (unsigned long)m->order, p);
 	if (rc == GB_OK)
-		rc = gb_sim_enc_method(acc, sj, res, p);
+		rc = gb_sim_enc_method(acc, m, res, p);
 	if (rc == GB_OK)
-		rc = gb_enc_set_real(acc, b, "error_estimate", st->err_sum, p);
+		rc = gb_enc_set_real(acc, b, "error_estimate", g->done ? g->value : st->err_sum, p);
 	if (rc == GB_OK)
-		rc = gb_enc_set_new(acc, b, "error_estimate_kind", json_string(
-			"sum of local error estimates (max norm), not propagated"), p);
+		rc = gb_enc_set_new(acc, b, "error_estimate_kind",
+				    json_string(gb_sim_estimate_kind(g)), p);
+	if (rc == GB_OK && g->done)
+		rc = gb_sim_enc_global(acc, sj, res, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(acc, b, "local_error_sum", st->err_sum, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(acc, b, "local_error_max", st->err_max, p);
 	if (rc == GB_OK)
@@ -110,18 +184,24 @@ static gb_status gb_sim_enc_accuracy(json_t *doc, const gb_simulate_job *sj,
 	return rc;
 }
 
+/*
+ * cost: the whole job (every attempt of an error-targeted run and the estimate's
+ * companion runs), the steps of the run returned, and the companion's evaluations.
+ */
 static gb_status gb_sim_enc_cost(json_t *doc, const gb_simulate_result *res, gb_problem *p)
 {
 	json_t *cost = json_object();
 	gb_status rc = gb_enc_set_new(doc, "", "cost", cost, p);
 
 	if (rc == GB_OK)
-		rc = gb_enc_set_real(cost, "/cost", "wall_s", res->wall_s, p);
+		rc = gb_enc_set_real(cost, "/cost", "wall_s", res->wall_total, p);
 	if (rc == GB_OK)
-		rc = gb_sim_enc_count(cost, "/cost", "rhs_evals", res->stats.nfe, p);
+		rc = gb_sim_enc_count(cost, "/cost", "rhs_evals", res->nfe_total, p);
 	if (rc == GB_OK)
 		rc = gb_sim_enc_count(cost, "/cost", "steps",
 				      res->stats.accepted + res->stats.rejected, p);
+	if (rc == GB_OK)
+		rc = gb_sim_enc_count(cost, "/cost", "estimate_rhs_evals", res->global.nfe, p);
 	return rc;
 }
 

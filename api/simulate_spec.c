@@ -6,7 +6,10 @@
  *    "initial": [x1, x2, x3],                             default [1, 3, 0]
  *    "t_end": > 0, <= 1e7,                                default 20 T, T = 2 pi / eta
  *    "transient": 0 <= transient < t_end,                 default 0
- *    "integrator": {"method": "dopri5", "rtol", "atol", "hmax"}   (adaptive methods)
+ *    "integrator": {"error": 1e-6}                               (default: the service
+ *                                                                  picks the method)
+ *    "integrator": {"method": "dopri5", "rtol", "atol", "hmax",  (adaptive methods;
+ *                   "estimate": "none"|"prefix"|"full"}           estimate default prefix)
  *               or {"method": "rk4", "h"}                          (fixed-step methods)
  *                  (t_end / h and t_end / hmax at most 1e9 steps)
  *    "output": {"max_points": 2 .. GB_SIMULATE_MAX_POINTS_LIMIT}}
@@ -38,13 +41,21 @@
 #define GB_SIM_ATOL_DEFAULT 1e-12
 #define GB_SIM_H_PER_PERIOD 2000.0    /* default fixed step: T / 2000 */
 #define GB_SIM_STEPS_MAX 1e9          /* largest t_end / h of a fixed-step run */
+#define GB_SIM_ERROR_DEFAULT 1e-6     /* the default: an error-targeted run to 1e-6 */
+#define GB_SIM_ERROR_MIN 1e-13
+#define GB_SIM_ERROR_MAX 0.1
 
 static const char *const gb_sim_keys[] = {
 	"kind", "model", "initial", "t_end", "transient", "integrator", "output", NULL
 };
 static const char *const gb_sim_integrator_keys[] = {
-	"method", "rtol", "atol", "hmax", "h", NULL
+	"method", "rtol", "atol", "hmax", "h", "error", "estimate", NULL
 };
+/* With "error" the core picks the method: no method field applies. */
+static const char *const gb_sim_method_fields[] = {
+	"method", "rtol", "atol", "hmax", "h", "estimate", NULL
+};
+static const char *const gb_sim_estimate_names[] = { "none", "prefix", "full", NULL };
 static const char *const gb_sim_adaptive_only[] = {"rtol", "atol", "hmax", NULL};
 static const char *const gb_sim_fixed_only[] = {"h", NULL};
 static const char *const gb_sim_output_keys[] = {"max_points", NULL};
@@ -269,6 +280,67 @@ static int gb_sim_parse_fixed(const json_t *obj, gb_simulate_job *sj, gb_problem
 	return 0;
 }
 
+static int gb_sim_has_method_field(const json_t *obj)
+{
+	size_t i;
+
+	for (i = 0; gb_sim_method_fields[i] != NULL; i++)
+		if (json_object_get(obj, gb_sim_method_fields[i]) != NULL)
+			return 1;
+	return 0;
+}
+
+/* "error": the error-targeted mode (the default when no method is named). */
+static int gb_sim_parse_error(const json_t *obj, gb_simulate_job *sj, gb_problem *p)
+{
+	gb_simulate_spec *s = &sj->spec;
+	size_t i;
+
+	for (i = 0; gb_sim_method_fields[i] != NULL; i++) {
+		char ptr[64];
+
+		if (json_object_get(obj, gb_sim_method_fields[i]) == NULL)
+			continue;
+		snprintf(ptr, sizeof ptr, "/integrator/%s", gb_sim_method_fields[i]);
+		return gb_problem_set(p, 422, "unknown-field", NULL, ptr,
+				      "%s does not apply with \"error\": the service then picks "
+				      "the method and tolerances (give either error or a method)",
+				      gb_sim_method_fields[i]);
+	}
+	if (gb_field_number_opt(obj, "/integrator", "error", GB_SIM_ERROR_DEFAULT,
+				&s->target_error, NULL, p))
+		return -1;
+	if (!(s->target_error >= GB_SIM_ERROR_MIN && s->target_error <= GB_SIM_ERROR_MAX))
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/integrator/error",
+				      "error = %.17g must be in [%g, %g]", s->target_error,
+				      GB_SIM_ERROR_MIN, GB_SIM_ERROR_MAX);
+	s->method = &gb_stepper_dop853;       /* what the core starts from */
+	s->estimate = GB_ESTIMATE_FULL;
+	s->ode.rtol = s->target_error / 10;
+	s->ode.atol = s->target_error / 1000;
+	return 0;
+}
+
+/* "estimate": "none" | "prefix" (default) | "full", with a named method. */
+static int gb_sim_parse_estimate(const json_t *obj, gb_simulate_job *sj, gb_problem *p)
+{
+	const json_t *v = json_object_get(obj, "estimate");
+	size_t i;
+
+	sj->spec.estimate = GB_ESTIMATE_PREFIX;
+	if (v == NULL)
+		return 0;
+	if (json_is_string(v))
+		for (i = 0; gb_sim_estimate_names[i] != NULL; i++)
+			if (strcmp(json_string_value(v), gb_sim_estimate_names[i]) == 0) {
+				sj->spec.estimate = (int)i;
+				return 0;
+			}
+	return gb_problem_set(p, 422, json_is_string(v) ? "out-of-range" : "invalid-type",
+			      NULL, "/integrator/estimate",
+			      "estimate must be \"none\", \"prefix\" or \"full\"");
+}
+
 static int gb_sim_parse_integrator(const json_t *root, gb_simulate_job *sj, gb_problem *p)
 {
 	const json_t *obj, *empty = NULL;
@@ -287,6 +359,14 @@ static int gb_sim_parse_integrator(const json_t *root, gb_simulate_job *sj, gb_p
 		obj = empty;
 	}
 	if (gb_field_check_keys(obj, "/integrator", gb_sim_integrator_keys, p))
+		goto cleanup;
+	/* Error-targeted unless some method field is given (then the method defaults to
+	 * dopri5); "error" together with method fields is refused by gb_sim_parse_error. */
+	if (json_object_get(obj, "error") != NULL || !gb_sim_has_method_field(obj)) {
+		rc = gb_sim_parse_error(obj, sj, p);
+		goto cleanup;
+	}
+	if (gb_sim_parse_estimate(obj, sj, p))
 		goto cleanup;
 	if (gb_sim_parse_method(obj, &type, p))
 		goto cleanup;
@@ -391,8 +471,13 @@ void gb_simulate_job_canonical(const gb_simulate_job *sj, gb_strbuf *b)
 		gb_strbuf_add_double(b, s->initial[i]);
 	}
 	gb_strbuf_add(b, "],\"integrator\":{");
-	if (s->method->adaptive) {
+	if (s->target_error > 0) {
+		gb_sim_canon_num(b, "", "error", s->target_error);
+	} else if (s->method->adaptive) {
 		gb_sim_canon_num(b, "", "atol", s->ode.atol);
+		gb_strbuf_add(b, ",\"estimate\":\"");
+		gb_strbuf_add(b, gb_sim_estimate_names[s->estimate]);
+		gb_strbuf_add(b, "\"");
 		if (sj->has_hmax)
 			gb_sim_canon_num(b, ",", "hmax", s->ode.hmax);
 		gb_strbuf_add(b, ",\"method\":\"");
@@ -400,7 +485,10 @@ void gb_simulate_job_canonical(const gb_simulate_job *sj, gb_strbuf *b)
 		gb_strbuf_add(b, "\"");
 		gb_sim_canon_num(b, ",", "rtol", s->ode.rtol);
 	} else {
-		gb_sim_canon_num(b, "", "h", s->ode.h);
+		gb_strbuf_add(b, "\"estimate\":\"");
+		gb_strbuf_add(b, gb_sim_estimate_names[s->estimate]);
+		gb_strbuf_add(b, "\"");
+		gb_sim_canon_num(b, ",", "h", s->ode.h);
 		gb_strbuf_add(b, ",\"method\":\"");
 		gb_strbuf_add(b, s->method->name);
 		gb_strbuf_add(b, "\"");

@@ -115,8 +115,19 @@ static void drift_update(gb_invariant_drift *d, double v)
 	}
 }
 
-gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress, void *ctx,
-			  gb_simulate_result *res, gb_error *err)
+/* Progress of one run mapped into [lo, lo + span] of the job's progress. */
+typedef struct prog_map {
+	gb_progress_fn fn;   /* the caller's callback, may be NULL */
+	void *ctx;           /* its context */
+	double lo, span;     /* the slice */
+} prog_map;
+
+/*
+ * One integration of spec (method and ode as given). When nprobe > 0, probe receives the
+ * states at the section times n T, n = 1..nprobe, whatever the transient.
+ */
+static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, long nprobe,
+			   double *probe, gb_simulate_result *res, gb_error *err)
 {
 	const gb_model *m = &spec->model;
 	sim_params par = { m, &spec->torque, gb_torque_piece(&spec->torque, 0.0) };
@@ -129,9 +140,6 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 	gb_status rc;
 
 	memset(res, 0, sizeof *res);
-	rc = check_spec(spec, err);
-	if (rc != GB_OK)
-		return rc;
 	t0_wall = now_s();
 	T = gb_model_period(m);
 	t_end = spec->t_end;
@@ -221,6 +229,8 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 			}
 		}
 		if (t == (double)n * T) {        /* landed on a section time */
+			if (n <= nprobe)
+				memcpy(probe + 3 * (n - 1), x, 3 * sizeof(double));
 			if (n >= n_first && nsec < (size_t)n_sec) {
 				res->section_t[nsec] = t;
 				memcpy(res->section_x + 3 * nsec, x, 3 * sizeof(double));
@@ -235,9 +245,9 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 		if (++steps % CHECK_EVERY == 0) {
 			double w = now_s();
 
-			if (progress != NULL && w - last_report >= PROGRESS_EVERY) {
+			if (pm->fn != NULL && w - last_report >= PROGRESS_EVERY) {
 				last_report = w;
-				if (progress(t / t_end, ctx) != 0) {
+				if (pm->fn(pm->lo + pm->span * t / t_end, pm->ctx) != 0) {
 					rc = gb_error_set(err, GB_ECANCELED, "", "cancelled at tau = %g", t);
 					goto fail;
 				}
@@ -248,6 +258,9 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 	res->n_section = nsec;
 	res->stats = *gb_ode_get_stats(ode);
 	res->h_used = spec->method->adaptive ? 0 : res->stats.h_max;
+	res->method = spec->method;
+	res->ode = spec->ode;
+	res->attempts = 1;
 	gb_ode_free(ode);
 	res->wall_s = now_s() - t0_wall;
 	if (k != npts)
@@ -257,4 +270,191 @@ fail:
 	gb_ode_free(ode);
 	gb_simulate_result_clear(res);
 	return rc;
+}
+
+/*
+ * The companion run of the global error estimate (see simulate.h): the main run probed
+ * its section states over the first np sections; run again finer, compare, extrapolate.
+ */
+static gb_status estimate(const gb_simulate_spec *spec, int kind, const double *probe,
+			  long np, const double *x_end, const prog_map *pm, gb_global_error *g,
+			  gb_error *err)
+{
+	gb_simulate_spec c = *spec;
+	gb_simulate_result r;
+	double T = gb_model_period(&spec->model), *fine = NULL, emax = 0, ehalf = 0, t0;
+	double fac = 1;
+	long n;
+	gb_status rc;
+
+	memset(g, 0, sizeof *g);
+	g->horizon = INFINITY;
+	fine = malloc(3 * (size_t)np * sizeof *fine);
+	if (fine == NULL)
+		return gb_error_set(err, GB_ENOMEM, "", "out of memory for the error estimate");
+	t0 = now_s();
+	/* x_end given: the companion goes to t_end and the end states are compared too. */
+	c.t_end = x_end != NULL ? spec->t_end : (double)np * T;
+	c.transient = 0;
+	c.max_points = 2;
+	if (c.method->adaptive) {
+		c.ode.rtol = fmax(spec->ode.rtol / 100, 1e-15);
+		c.ode.atol = spec->ode.atol / 100;
+		c.ode.h = 0;
+	} else {
+		c.ode.h = spec->ode.h / 2;
+		fac = 1 / (1 - pow(2.0, -c.method->order));   /* Richardson */
+	}
+	rc = integrate(&c, pm, np, fine, &r, err);
+	if (rc != GB_OK)
+		goto out;
+	g->nfe = r.stats.nfe;
+	if (x_end != NULL) {
+		int i;
+
+		for (i = 0; i < 3; i++)
+			emax = fmax(emax, fac * fabs(x_end[i] - r.x[3 + i]));
+	}
+	gb_simulate_result_clear(&r);
+	for (n = 1; n <= np; n++) {
+		double e = 0;
+		int i;
+
+		for (i = 0; i < 3; i++)
+			e = fmax(e, fabs(probe[3 * (n - 1) + i] - fine[3 * (n - 1) + i]));
+		e *= fac;
+		emax = fmax(emax, e);
+		if (n == np / 2)
+			ehalf = emax;
+		if (kind == GB_ESTIMATE_FULL && e > 0.1 && !isfinite(g->horizon))
+			g->horizon = (double)n * T;
+	}
+	if (x_end != NULL && emax > 0.1 && !isfinite(g->horizon))
+		g->horizon = spec->t_end;
+	g->done = kind;
+	g->prefix = emax;
+	g->t_prefix = c.t_end;
+	g->value = GB_GLOBAL_MARGIN * emax;
+	if (kind == GB_ESTIMATE_PREFIX && spec->t_end > g->t_prefix) {
+		g->value = GB_GLOBAL_MARGIN * emax * spec->t_end / g->t_prefix;
+		if (np >= 2 && ehalf > 0 && emax > 4 * ehalf) {
+			double dt = g->t_prefix - (double)(np / 2) * T;
+
+			g->exponential = 1;
+			g->rate = log(emax / ehalf) / dt;
+			g->horizon = g->t_prefix + (emax < 0.1 ? log(0.1 / emax) / g->rate : 0);
+			g->value = GB_GLOBAL_MARGIN * emax *
+				   exp(fmin(700, g->rate * (spec->t_end - g->t_prefix)));
+		}
+	}
+out:
+	g->wall_s = now_s() - t0;
+	free(fine);
+	return rc;
+}
+
+/*
+ * Sections compared by the estimate: all of them (FULL, or a run of at most 4 T, whose
+ * end state is then compared too), or max(4 T, t_end / 4); -1 for no estimate.
+ */
+static long estimate_sections(const gb_simulate_spec *spec, int kind)
+{
+	double T = gb_model_period(&spec->model);
+	long N = (long)floor(spec->t_end / T * (1 + 1e-12));
+
+	if (kind == GB_ESTIMATE_NONE)
+		return -1;
+	if (kind == GB_ESTIMATE_FULL || N <= 4)
+		return N;
+	return (long)fmin((double)N, fmax(4.0, ceil(0.25 * (double)N)));
+}
+
+static gb_status run_with_estimate(const gb_simulate_spec *spec, gb_progress_fn progress,
+				   void *ctx, double lo, double span, gb_simulate_result *res,
+				   gb_error *err)
+{
+	long np = estimate_sections(spec, spec->estimate);
+	double w_main = np >= 0 ? 0.6 : 1.0, T = gb_model_period(&spec->model);
+	prog_map pm = { progress, ctx, lo, span * w_main };
+	double *probe = NULL;
+	gb_status rc;
+
+	if (np >= 0) {
+		probe = malloc(3 * ((size_t)np + 1) * sizeof *probe);
+		if (probe == NULL)
+			return gb_error_set(err, GB_ENOMEM, "", "out of memory for the error estimate");
+	}
+	rc = integrate(spec, &pm, np, probe, res, err);
+	if (rc == GB_OK && np >= 0) {
+		prog_map pc = { progress, ctx, lo + span * w_main, span * (1 - w_main) };
+		int to_end = (double)np * T < spec->t_end * (1 - 1e-12) &&
+			     (spec->estimate == GB_ESTIMATE_FULL || np <= 4);
+
+		rc = estimate(spec, spec->estimate, probe, np, to_end ? res->x + 3 * (res->n - 1)
+			      : NULL, &pc, &res->global, err);
+		if (rc != GB_OK)
+			gb_simulate_result_clear(res);
+	}
+	free(probe);
+	return rc;
+}
+
+gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress, void *ctx,
+			  gb_simulate_result *res, gb_error *err)
+{
+	gb_simulate_spec s;
+	double target = spec->target_error, t0 = now_s();
+	unsigned long nfe_before = 0;
+	int attempt;
+	gb_status rc;
+
+	memset(res, 0, sizeof *res);
+	if (!(target >= 0) || !isfinite(target) || (target > 0 && (target < 1e-13 ||
+						     target > 0.1)))
+		return gb_error_set(err, GB_EINVAL, "integrator/error",
+				    "the requested error must be in [1e-13, 0.1]");
+	if (spec->estimate < GB_ESTIMATE_NONE || spec->estimate > GB_ESTIMATE_FULL)
+		return gb_error_set(err, GB_EINVAL, "integrator/estimate", "unknown estimate kind");
+	s = *spec;
+	if (target == 0) {
+		rc = check_spec(&s, err);
+		if (rc != GB_OK)
+			return rc;
+		rc = run_with_estimate(&s, progress, ctx, 0, 1, res, err);
+		res->nfe_total = res->stats.nfe + res->global.nfe;
+		res->wall_total = now_s() - t0;
+		return rc;
+	}
+	s.method = &gb_stepper_dop853;
+	s.estimate = GB_ESTIMATE_FULL;
+	s.ode.rtol = target / 10;
+	s.ode.atol = target / 1000;
+	s.ode.h = 0;
+	rc = check_spec(&s, err);
+	if (rc != GB_OK)
+		return rc;
+	for (attempt = 1;; attempt++) {
+		double lo = 1 - pow(0.5, attempt - 1), span = attempt == 4 ? 1 - lo : pow(0.5, attempt);
+		double est;
+
+		rc = run_with_estimate(&s, progress, ctx, lo, span, res, err);
+		if (rc != GB_OK)
+			return rc;
+		res->attempts = attempt;
+		nfe_before += res->stats.nfe + res->global.nfe;
+		res->nfe_total = nfe_before;
+		res->wall_total = now_s() - t0;
+		est = res->global.value;
+		res->target_met = est <= target;
+		/* Met; or out of tolerance or runs; or chaos: the run outlives twice its
+		 * predictability horizon, which a 100-fold tighter tolerance moves out by only
+		 * ln(100) / lambda. */
+		if (res->target_met || s.ode.rtol <= 1e-13 || attempt == 4 ||
+		    res->global.horizon < 0.5 * s.t_end)
+			return GB_OK;
+		/* dop853's error scales about like rtol: aim at a third of the target. */
+		s.ode.rtol = fmax(1e-13, s.ode.rtol * fmax(0.01, target / (3 * est)));
+		s.ode.atol = s.ode.rtol / 100;
+		gb_simulate_result_clear(res);
+	}
 }

@@ -56,12 +56,15 @@ static void test_simulate_dopri5(void)
 {
 	static const char *const top[] = {"kind", "t", "x", "poincare", "poincare_t",
 					  "invariants", "accuracy", "cost", NULL};
-	static const char *const acc[] = {"method", "order", "rtol", "atol", "tolerance",
-					  "error_estimate", "error_estimate_kind",
-					  "local_error_max", "steps_accepted", "steps_rejected",
-					  "h_min", "h_max", "section_landing", NULL};
-	static const char *const cost[] = {"wall_s", "rhs_evals", "steps", NULL};
-	const char *spec = "{\"kind\":\"simulate\",\"t_end\":10,\"output\":{\"max_points\":5}}";
+	static const char *const acc[] = {"mode", "method", "order", "rtol", "atol",
+					  "tolerance", "error_estimate", "error_estimate_kind",
+					  "global", "local_error_sum", "local_error_max",
+					  "steps_accepted", "steps_rejected", "h_min", "h_max",
+					  "section_landing", NULL};
+	static const char *const cost[] = {"wall_s", "rhs_evals", "steps", "estimate_rhs_evals",
+					   NULL};
+	const char *spec = "{\"kind\":\"simulate\",\"t_end\":10,\"output\":{\"max_points\":5},"
+			   "\"integrator\":{\"method\":\"dopri5\",\"rtol\":1e-10,\"atol\":1e-12}}";
 	gb_problem p;
 	char *text = gb_run_spec(spec, NULL, NULL, NULL, &p), *again, *cut1, *cut2;
 	json_t *doc, *t, *x, *a, *c;
@@ -100,6 +103,13 @@ static void test_simulate_dopri5(void)
 		 json_integer_value(json_object_get(a, "steps_accepted")) +
 		 json_integer_value(json_object_get(a, "steps_rejected")), "steps = acc + rej");
 	GB_CHECK(json_integer_value(json_object_get(c, "rhs_evals")) > 0, "rhs_evals > 0");
+	/* t_end = 10 < T: the estimate's companion runs to t_end and compares the end state. */
+	GB_CHECK_ABS(json_number_value(json_object_get(json_object_get(a, "global"),
+						       "t_prefix")), 10.0, 0.0, "estimate over [0, t_end]");
+	GB_CHECK(json_integer_value(json_object_get(c, "estimate_rhs_evals")) > 0 &&
+		 json_integer_value(json_object_get(c, "rhs_evals")) >
+		 json_integer_value(json_object_get(c, "estimate_rhs_evals")),
+		 "the companion's evaluations are counted in the total");
 	json_decref(doc);
 
 	/* Deterministic: everything before the cost block (which holds wall_s) repeats. */
@@ -114,10 +124,11 @@ static void test_simulate_dopri5(void)
 
 static void test_simulate_rk4_invariants(void)
 {
-	static const char *const acc[] = {"method", "order", "h", "h_used", "tolerance",
-					  "error_estimate", "error_estimate_kind",
-					  "local_error_max", "steps_accepted", "steps_rejected",
-					  "h_min", "h_max", "section_landing", NULL};
+	static const char *const acc[] = {"mode", "method", "order", "h", "h_used",
+					  "tolerance", "error_estimate", "error_estimate_kind",
+					  "global", "local_error_sum", "local_error_max",
+					  "steps_accepted", "steps_rejected", "h_min", "h_max",
+					  "section_landing", NULL};
 	const char *spec = "{\"kind\":\"simulate\",\"t_end\":10,\"output\":{\"max_points\":5},"
 			   "\"model\":{\"k1\":0,\"k2\":0,\"gamma\":0},"
 			   "\"integrator\":{\"method\":\"rk4\",\"h\":0.001}}";
@@ -143,6 +154,39 @@ static void test_simulate_rk4_invariants(void)
 }
 
 /* Every method of this build runs through the api and reports its own accuracy block. */
+/*
+ * The default: an error-targeted run to 1e-6. The service picks dop853, says why, and
+ * the measured global error of the paper's periodic case (20 T) is below the request:
+ * dop853 at rtol 1e-7 has error 1.8e-7 against a reference at 1e-14 (bench), the
+ * estimate measures ~2e-7, so the target is met at the first attempt.
+ */
+static void test_simulate_default_error_mode(void)
+{
+	gb_problem p;
+	char *text = gb_run_spec("{\"kind\":\"simulate\",\"output\":{\"max_points\":10}}",
+				 NULL, NULL, NULL, &p);
+	json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
+	json_t *a = json_object_get(doc, "accuracy"), *g = json_object_get(a, "global");
+	double est = json_number_value(json_object_get(a, "error_estimate"));
+
+	GB_CHECK(doc != NULL, "default simulate runs (%s)", text ? "" : p.detail);
+	GB_CHECK(strcmp(json_string_value(json_object_get(a, "mode")), "error") == 0,
+		 "default mode is error-targeted");
+	GB_CHECK(strcmp(json_string_value(json_object_get(a, "method")), "dop853") == 0,
+		 "dop853 picked");
+	GB_CHECK(json_is_string(json_object_get(a, "picked")), "the pick is explained");
+	GB_CHECK_ABS(json_number_value(json_object_get(a, "requested_error")), 1e-6, 0,
+		     "requested error echoed");
+	GB_CHECK(json_is_true(json_object_get(a, "target_met")) && est > 0 && est <= 1e-6,
+		 "target met: estimate %.3g <= 1e-6", est);
+	GB_CHECK(strcmp(json_string_value(json_object_get(g, "extent")), "full") == 0 &&
+		 json_is_null(json_object_get(g, "predictability_horizon")) &&
+		 json_is_false(json_object_get(g, "beyond_horizon")),
+		 "full-horizon estimate, no horizon reached");
+	json_decref(doc);
+	free(text);
+}
+
 static void test_every_method(void)
 {
 	char spec[256], *text;
@@ -272,6 +316,7 @@ static void test_nonfinite(void)
 
 int main(void)
 {
+	test_simulate_default_error_mode();
 	test_simulate_dopri5();
 	test_simulate_rk4_invariants();
 	test_every_method();

@@ -57,6 +57,18 @@ static const bad_spec bad_specs[] = {
 	{"{'kind':'simulate','kind':'simulate'}", 400, "invalid-json", ""},
 	{"{" SIM "'model':{'k1':0,'k1':1}}", 400, "invalid-json", ""},
 	{"{" SIM "'t_end':1e999}", 400, "invalid-json", ""},
+	/* the error-targeted mode and the estimate */
+	{"{" SIM "'integrator':{'error':1e-6,'method':'dopri5'}}", 422, "unknown-field",
+	 "/integrator/method"},
+	{"{" SIM "'integrator':{'error':1e-6,'rtol':1e-8}}", 422, "unknown-field",
+	 "/integrator/rtol"},
+	{"{" SIM "'integrator':{'error':0}}", 422, "out-of-range", "/integrator/error"},
+	{"{" SIM "'integrator':{'error':1}}", 422, "out-of-range", "/integrator/error"},
+	{"{" SIM "'integrator':{'error':'small'}}", 422, "invalid-type", "/integrator/error"},
+	{"{" SIM "'integrator':{'method':'dopri5','estimate':'some'}}", 422, "out-of-range",
+	 "/integrator/estimate"},
+	{"{" SIM "'integrator':{'method':'dopri5','estimate':1}}", 422, "invalid-type",
+	 "/integrator/estimate"},
 	/* values the dynamics cannot take: refused at submission, not failed later */
 	{"{" SIM "'initial':[1e300,3,0]}", 422, "out-of-range", "/initial/0"},
 	{"{" SIM "'initial':[0,1e12,0]}", 422, "out-of-range", "/initial/1"},
@@ -262,12 +274,15 @@ static void gb_check_canonical(const char *canon, int adaptive)
 	GB_CHECK(json_is_number(json_object_get(doc, "transient")), "transient written");
 	GB_CHECK(json_is_integer(json_object_get(json_object_get(doc, "output"), "max_points")),
 		 "max_points written as an integer");
-	if (adaptive)
+	if (json_object_get(integ, "error"))
+		GB_CHECK(json_object_size(integ) == 1, "error-targeted integrator: error alone");
+	else if (adaptive)
 		GB_CHECK(json_object_get(integ, "rtol") && json_object_get(integ, "atol") &&
-			 !json_object_get(integ, "h"), "adaptive integrator fields");
+			 json_object_get(integ, "estimate") && !json_object_get(integ, "h"),
+			 "adaptive integrator fields");
 	else
-		GB_CHECK(json_object_get(integ, "h") && json_object_size(integ) == 2,
-			 "fixed-step integrator fields");
+		GB_CHECK(json_object_get(integ, "h") && json_object_get(integ, "estimate") &&
+			 json_object_size(integ) == 3, "fixed-step integrator fields");
 	json_decref(doc);
 	job = gb_job_parse(canon, strlen(canon), &p);
 	GB_CHECK(job != NULL, "canonical text is a valid spec");
@@ -280,8 +295,7 @@ static void gb_check_canonical(const char *canon, int adaptive)
 
 /* The default spec's canonical text: a change to it changes every job id. */
 static const char gb_default_canonical[] =
-	"{\"initial\":[1,3,0],\"integrator\":{\"atol\":1e-12,\"method\":\"dopri5\","
-	"\"rtol\":1e-10},\"kind\":\"simulate\",\"model\":{\"J11\":0.4,\"J12\":0.11,"
+	"{\"initial\":[1,3,0],\"integrator\":{\"error\":1e-06},\"kind\":\"simulate\",\"model\":{\"J11\":0.4,\"J12\":0.11,"
 	"\"J13\":0.13,\"J22\":0.37,\"J23\":0.12,\"J33\":0.35,\"eta\":0.12,\"gamma\":2.7,"
 	"\"k1\":0.15,\"k2\":0.15},\"output\":{\"max_points\":2000},"
 	"\"t_end\":1047.1975511965977,\"transient\":0}";
@@ -297,8 +311,9 @@ static void test_canonical(void)
 		"{'kind':'simulate','initial':[1.0,3.0,0.0],'transient':0.0}",
 		"{'kind':'simulate','initial':[1e0,0.3e1,-0.0]}",
 		"{'output':{'max_points':2000.0},'kind':'simulate','integrator':{}}",
-		"{'kind':'simulate','integrator':{'method':'dopri5','rtol':1e-10,'atol':1e-12}}",
-		"{'transient':0,'integrator':{'atol':1e-12,'rtol':1e-10,'method':'dopri5'},"
+		"{'kind':'simulate','integrator':{'error':1e-6}}",
+		"{'kind':'simulate','integrator':{'error':0.000001}}",
+		"{'transient':0,'integrator':{'error':1e-6},"
 		"'output':{'max_points':2000},'initial':[1,3,0],'kind':'simulate',"
 		"'model':{'k2':0.15,'k1':0.15,'gamma':2.7,'eta':0.12,'J33':0.35,'J23':0.12,"
 		"'J22':0.37,'J13':0.13,'J12':0.11,'J11':0.4},'t_end':1047.1975511965977}",
@@ -309,6 +324,8 @@ static void test_canonical(void)
 		"{'kind':'simulate','t_end':1047.1975511965975}",
 		"{'kind':'simulate','integrator':{'hmax':1}}",
 		"{'kind':'simulate','integrator':{'method':'rk4'}}",
+		"{'kind':'simulate','integrator':{'method':'dopri5'}}",
+		"{'kind':'simulate','integrator':{'error':1e-7}}",
 		"{'kind':'simulate','output':{'max_points':2001}}",
 	};
 	char *ref = gb_canon_of(same[0]), *c;
@@ -336,7 +353,8 @@ static void test_canonical(void)
 	free(ref);
 
 	c = gb_canon_of("{'kind':'simulate','integrator':{'method':'rk4','h':0.025}}");
-	GB_CHECK(c != NULL && strstr(c, "\"integrator\":{\"h\":0.025,\"method\":\"rk4\"}"),
+	GB_CHECK(c != NULL && strstr(c, "\"integrator\":{\"estimate\":\"prefix\",\"h\":0.025,"
+				     "\"method\":\"rk4\"}"),
 		 "rk4 integrator: %s", c ? c : "(null)");
 	free(c);
 	for (i = 0; gb_stepper_names[i] != NULL; i++) {
@@ -351,8 +369,13 @@ static void test_canonical(void)
 		free(c);
 	}
 	c = gb_canon_of("{'kind':'simulate','integrator':{'hmax':0.5}}");
-	GB_CHECK(c != NULL && strstr(c, "{\"atol\":1e-12,\"hmax\":0.5,\"method\""),
+	GB_CHECK(c != NULL && strstr(c, "{\"atol\":1e-12,\"estimate\":\"prefix\",\"hmax\":0.5,"
+				     "\"method\""),
 		 "hmax written when given: %s", c ? c : "(null)");
+	free(c);
+	c = gb_canon_of("{'kind':'simulate','integrator':{'method':'dop853','estimate':'full'}}");
+	GB_CHECK(c != NULL && strstr(c, "\"estimate\":\"full\""), "estimate written: %s",
+		 c ? c : "(null)");
 	free(c);
 	/* gamma within GB_MODEL_VALUE_MAX; k2 = 1e-20 exercises the exponent form. */
 	c = gb_canon_of("{'kind':'simulate','model':{'gamma':1e6,'k1':0,'k2':1e-20},'t_end':1e7,"
