@@ -21,6 +21,6 @@ target_link_libraries(gimbal_server PUBLIC gimbal_api PkgConfig::MHD PkgConfig::
 
 add_executable(gimbal main.c)
 target_compile_definitions(gimbal PRIVATE GB_VERSION="${PROJECT_VERSION}")
-target_link_libraries(gimbal PRIVATE gimbal_server)
+target_link_libraries(gimbal PRIVATE gimbal_server gimbal_bench)
 # build/<preset>/gimbal, as the README says.
 set_target_properties(gimbal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,5 +1,5 @@
 /*
- * main.c: the gimbal program: dispatch to a subcommand (serve, run, version, help).
+ * main.c: the gimbal program: dispatch to a subcommand (serve, run, bench, version, help).
  * Exit status: 0 success, 1 failure, 2 bad usage.
  */
 #include <stdio.h>
@@ -7,6 +7,7 @@
 
 #include "core/version.h"
 #include "server/cmd.h"
+#include "tests/bench/bench.h"
 
 #ifndef GB_VERSION
 #define GB_VERSION "unknown"
@@ -17,6 +18,7 @@ static const char gb_usage[] =
 	"  serve [flags]                          run the HTTP daemon (serve --help)\n"
 	"  run SPEC.json|- [--db PATH] [--no-cache]\n"
 	"                                         run one job, print its result JSON\n"
+	"  bench integrators [--json] [--quick]   speed against error of every method\n"
 	"  version                                print the versions\n"
 	"  help                                   print this text\n";
 
@@ -32,6 +34,8 @@ int main(int argc, char **argv)
 		return gb_serve_main(argc - 2, argv + 2);
 	if (strcmp(cmd, "run") == 0)
 		return gb_run_main(argc - 2, argv + 2);
+	if (strcmp(cmd, "bench") == 0)
+		return gb_bench_main(argc - 2, argv + 2);
 	if (strcmp(cmd, "version") == 0 || strcmp(cmd, "--version") == 0) {
 		printf("gimbal %s (core %s)\n", GB_VERSION, gb_core_version());
 		return 0;
