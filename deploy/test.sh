@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Build gimbal and run every test: the release build (warnings are errors) with all
-# tests, then the AddressSanitizer + UndefinedBehaviorSanitizer build with the unit and
-# api tests. Installs the missing Debian packages first (deploy/install-deps.sh).
+# Build gimbal and run every test twice: in the release build (warnings are errors),
+# then in the AddressSanitizer + UndefinedBehaviorSanitizer build (the integration tests
+# fail on any sanitizer report in the daemon's output). Installs the missing Debian
+# packages first (deploy/install-deps.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 deploy/install-deps.sh
@@ -13,4 +14,4 @@ ctest --preset release -j "$jobs"
 
 cmake --preset asan >/dev/null
 cmake --build --preset asan -j "$jobs"
-ctest --preset asan -j "$jobs" -L 'unit|api'
+ctest --preset asan -j "$jobs"
