@@ -129,6 +129,27 @@ static gb_status gb_sim_enc_global(json_t *acc, const gb_simulate_job *sj,
 	return rc;
 }
 
+/* accuracy.stiffness: Hairer's test (methods that have it). */
+static gb_status gb_sim_enc_stiffness(json_t *acc, const gb_ode_stats *st, gb_problem *p)
+{
+	const char *b = "/accuracy/stiffness";
+	json_t *o = json_object();
+	gb_status rc = gb_enc_set_new(acc, "/accuracy", "stiffness", o, p);
+	int stiff = st->stiff_run >= GB_STIFF_RUN;
+
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, b, "detected", json_boolean(stiff), p);
+	if (rc == GB_OK)
+		rc = gb_sim_enc_count(o, b, "stiff_steps", st->stiff_steps, p);
+	if (rc == GB_OK)
+		rc = gb_sim_enc_count(o, b, "longest_run", st->stiff_run, p);
+	if (rc == GB_OK && stiff)
+		rc = gb_enc_set_new(o, b, "advice", json_string(
+			"the step size was held back by stability for 15 or more steps in a row: "
+			"the implicit method msbdf needs far fewer evaluations here"), p);
+	return rc;
+}
+
 static gb_status gb_sim_enc_accuracy(json_t *doc, const gb_simulate_job *sj,
 				     const gb_simulate_result *res, gb_problem *p)
 {
@@ -181,6 +202,8 @@ static gb_status gb_sim_enc_accuracy(json_t *doc, const gb_simulate_job *sj,
 		rc = gb_enc_set_real(acc, b, "h_max", st->h_max, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(acc, b, "section_landing", json_string("exact"), p);
+	if (rc == GB_OK && m->stiffness != NULL)
+		rc = gb_sim_enc_stiffness(acc, st, p);
 	return rc;
 }
 

@@ -120,6 +120,7 @@ typedef struct dop853_state {
 	double *e5;        /* fifth-order error estimate (unscaled by h) */
 	double *r;         /* dense output coefficients r1..r8, 8 dim */
 	double h;          /* size of the last step */
+	double hlamb;      /* h |lambda| estimate of the last step (stiffness test) */
 } dop853_state;
 
 static void *dop853_alloc(size_t dim, const gb_ode_opts *opts)
@@ -158,7 +159,7 @@ static int dop853_apply(void *state, const gb_ode_system *sys, double t, double 
 			double *xerr, const double *k1, double *k13, unsigned long *nfe)
 {
 	dop853_state *s = state;
-	double **k = s->k, *y = s->y;
+	double **k = s->k, *y = s->y, num = 0, den = 0;
 	size_t i, n = s->dim;
 	int rc;
 
@@ -232,6 +233,7 @@ static int dop853_apply(void *state, const gb_ode_system *sys, double t, double 
 		double b = b1 * k1[i] + b6 * k[6][i] + b7 * k[7][i] + b8 * k[8][i] +
 			   b9 * k[9][i] + b10 * k[10][i] + b11 * k[11][i] + b12 * k[12][i];
 
+		den += (x[i] + h * b - y[i]) * (x[i] + h * b - y[i]);  /* y: stage 12's argument */
 		y[i] = x[i] + h * b;
 		s->e3[i] = b - bhh1 * k1[i] - bhh2 * k[9][i] - bhh3 * k[12][i];
 		s->e5[i] = er1 * k1[i] + er6 * k[6][i] + er7 * k[7][i] + er8 * k[8][i] +
@@ -240,6 +242,9 @@ static int dop853_apply(void *state, const gb_ode_system *sys, double t, double 
 	rc = stage(sys, t + h, y, k13, nfe);
 	if (rc != 0)
 		return rc;
+	for (i = 0; i < n; i++)
+		num += (k13[i] - k[12][i]) * (k13[i] - k[12][i]);
+	s->hlamb = den > 0 ? h * sqrt(num / den) : 0;
 	for (i = 0; i < n; i++) {
 		xerr[i] = h * s->e5[i];
 		x[i] = y[i];
@@ -335,6 +340,12 @@ static void dop853_dense(const void *state, double th, double *xout)
 			  th * r[7 * n + i]))))));
 }
 
+/* Hairer's test of DOP853: stages 12 and 13 are both at t + h; boundary 6.1. */
+static double dop853_stiffness(const void *state)
+{
+	return ((const dop853_state *)state)->hlamb;
+}
+
 static void dop853_free(void *state)
 {
 	dop853_state *s = state;
@@ -358,4 +369,6 @@ const gb_stepper_type gb_stepper_dop853 = {
 	.free = dop853_free,
 	.prepare_dense = dop853_prepare_dense,
 	.err_norm = dop853_err_norm,
+	.stiffness = dop853_stiffness,
+	.stiff_limit = 6.1,
 };

@@ -5,7 +5,7 @@
  * Seven stages, the last of which is f at the new point (first same as last), so six RHS
  * evaluations per step: the driver hands k7 back as the next step's k1. The solution is
  * propagated with the fifth-order weights (local extrapolation); xerr is the difference
- * to the embedded fourth-order solution.
+ * to the embedded fourth-order solution. Stiffness is detected as in Hairer's DOPRI5.
  *
  * Dense output on [t, t + h], theta in [0, 1], theta1 = 1 - theta:
  *   x(theta) = r1 + theta (r2 + theta1 (r3 + theta (r4 + theta1 r5)))
@@ -13,6 +13,7 @@
  */
 #include "core/ode.h"
 
+#include <math.h>
 #include <stdlib.h>
 
 static const double
@@ -35,6 +36,7 @@ typedef struct dopri5_state {
 	size_t dim;                          /* dimension */
 	double *k2, *k3, *k4, *k5, *k6, *y;  /* stages and the stage argument */
 	double *r1, *r2, *r3, *r4, *r5;      /* dense output of the last step */
+	double hlamb;                        /* h |lambda| estimate of the last step */
 } dopri5_state;
 
 static void *dopri5_alloc(size_t dim, const gb_ode_opts *opts)
@@ -77,7 +79,7 @@ static int dopri5_apply(void *state, const gb_ode_system *sys, double t, double 
 {
 	dopri5_state *s = state;
 	size_t i, n = s->dim;
-	double *y = s->y;
+	double *y = s->y, num = 0, den;
 	int rc;
 
 	for (i = 0; i < n; i++)
@@ -106,12 +108,20 @@ static int dopri5_apply(void *state, const gb_ode_system *sys, double t, double 
 	rc = stage(sys, t + h, y, s->k6, nfe);
 	if (rc != 0)
 		return rc;
-	for (i = 0; i < n; i++)
-		y[i] = x[i] + h * (a71 * k1[i] + a73 * s->k3[i] + a74 * s->k4[i] +
-				   a75 * s->k5[i] + a76 * s->k6[i]);
+	den = 0;
+	for (i = 0; i < n; i++) {
+		double yn = x[i] + h * (a71 * k1[i] + a73 * s->k3[i] + a74 * s->k4[i] +
+				       a75 * s->k5[i] + a76 * s->k6[i]);
+
+		den += (yn - y[i]) * (yn - y[i]);   /* y: the argument of k6, also at t + h */
+		y[i] = yn;
+	}
 	rc = stage(sys, t + h, y, k7, nfe);
 	if (rc != 0)
 		return rc;
+	for (i = 0; i < n; i++)
+		num += (k7[i] - s->k6[i]) * (k7[i] - s->k6[i]);
+	s->hlamb = den > 0 ? h * sqrt(num / den) : 0;
 	for (i = 0; i < n; i++) {
 		double dx = y[i] - x[i], bspl = h * k1[i] - dx;
 
@@ -139,6 +149,16 @@ static void dopri5_dense(const void *state, double theta, double *xout)
 				(s->r4[i] + theta1 * s->r5[i])));
 }
 
+/*
+ * Hairer's stiffness test: k6 and k7 are f at two points of t + h, so
+ * |k7 - k6| / |x_new - y6| estimates |lambda| along the step; h |lambda| beyond the
+ * stability boundary of the method (3.25) means the step is held back by stability.
+ */
+static double dopri5_stiffness(const void *state)
+{
+	return ((const dopri5_state *)state)->hlamb;
+}
+
 static void dopri5_free(void *state)
 {
 	dopri5_state *s = state;
@@ -160,4 +180,6 @@ const gb_stepper_type gb_stepper_dopri5 = {
 	.dense = dopri5_dense,
 	.reset = NULL,
 	.free = dopri5_free,
+	.stiffness = dopri5_stiffness,
+	.stiff_limit = 3.25,
 };

@@ -42,6 +42,7 @@ struct gb_ode {
 	double *xtry, *dxdt_try, *xerr;  /* trial step */
 	gb_ode_stats stats;           /* counters */
 	double *mem;                  /* one block holding the eight vectors above */
+	unsigned long nonstiff;       /* consecutive steps whose stiffness test was quiet */
 };
 
 static const gb_stepper_type *const steppers[] = {
@@ -259,6 +260,18 @@ static void accept(gb_ode *ode, double h, double t_new)
 	ode->stats.h_max = fmax(ode->stats.h_max, h);
 	for (i = 0; i < n; i++)      /* every stepper fills xerr (see ode.h) */
 		e = fmax(e, fabs(ode->xerr[i]));
+	/* Hairer's counting: a stiff step adds to the run, six non-stiff ones in a row end it. */
+	if (ode->type->stiffness != NULL) {
+		if (ode->type->stiffness(ode->state) > ode->type->stiff_limit) {
+			ode->stats.stiff_steps++;
+			ode->stats.stiff_run_now++;
+			ode->nonstiff = 0;
+			if (ode->stats.stiff_run_now > ode->stats.stiff_run)
+				ode->stats.stiff_run = ode->stats.stiff_run_now;
+		} else if (++ode->nonstiff >= 6) {
+			ode->stats.stiff_run_now = 0;
+		}
+	}
 	ode->stats.err_sum += e;
 	ode->stats.err_max = fmax(ode->stats.err_max, e);
 }

@@ -95,6 +95,13 @@ typedef struct gb_stepper_type {
 	int (*evolve)(void *state, const gb_ode_system *sys, double *t, double t_stop,
 		      double *x, double *xerr, double *h, unsigned long *nfe,
 		      unsigned long *rejected);
+	/*
+	 * Optional stiffness test: h |lambda| estimated on the last step; a value above
+	 * stiff_limit (the stability boundary of the method on the negative real axis)
+	 * means the step size was set by stability rather than accuracy.
+	 */
+	double (*stiffness)(const void *state);
+	double stiff_limit;
 } gb_stepper_type;
 
 extern const gb_stepper_type gb_stepper_rk4;
@@ -121,7 +128,14 @@ typedef struct gb_ode_stats {
 	double h_max;             /* largest accepted step */
 	double err_sum;           /* sum over accepted steps of the max-norm local error estimate */
 	double err_max;           /* largest of those local error estimates */
+	unsigned long stiff_steps;    /* accepted steps whose stiffness test fired */
+	unsigned long stiff_run;      /* most stiff steps in one run (a run ends after six
+				       * quiet steps in a row, as in Hairer's codes) */
+	unsigned long stiff_run_now;  /* the current run */
 } gb_ode_stats;
+
+/* Consecutive stiff steps after which a run is reported stiff (Hairer's 15). */
+#define GB_STIFF_RUN 15
 
 typedef struct gb_ode gb_ode;
 

@@ -60,7 +60,7 @@ static void test_simulate_dopri5(void)
 					  "tolerance", "error_estimate", "error_estimate_kind",
 					  "global", "local_error_sum", "local_error_max",
 					  "steps_accepted", "steps_rejected", "h_min", "h_max",
-					  "section_landing", NULL};
+					  "section_landing", "stiffness", NULL};
 	static const char *const cost[] = {"wall_s", "rhs_evals", "steps", "estimate_rhs_evals",
 					   NULL};
 	const char *spec = "{\"kind\":\"simulate\",\"t_end\":10,\"output\":{\"max_points\":5},"

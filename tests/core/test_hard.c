@@ -16,8 +16,9 @@
  *      1e-4): no NaN, and the error control holds (with k1 = 0 the momentum p drifts
  *      less than 1e-8 over 10 T at rtol 1e-12); an invalid tensor is rejected before
  *      any step.
- *   5. Strong damping, k2 = 50: msbdf agrees with dopri5 to 1e-6 with far fewer RHS
- *      evaluations.
+ *   5. Strong damping, k2 = 50: dopri5's stiffness test fires (15+ steps in a row held
+ *      back by stability), and msbdf agrees with dopri5 to 1e-6 with far fewer RHS
+ *      evaluations; at the paper's damping the test stays quiet.
  */
 #include <math.h>
 #include <string.h>
@@ -77,6 +78,7 @@ static void check_long_horizon(void)
 		finite &= isfinite(r.x[i]);
 	GB_CHECK(finite, "no NaN over 1e5 tau");
 	GB_CHECK(r.t[r.n - 1] == 1e5 && r.t[500] == 500 * 100.0, "sample times exact");
+	GB_CHECK(r.stats.stiff_steps == 0, "rk4 has no stiffness test");
 	GB_CHECK(r.stats.h_max <= 0.05 && r.stats.h_min > 0.049, "steps %.6g..%.6g",
 		 r.stats.h_min, r.stats.h_max);
 	gb_simulate_result_clear(&r);
@@ -127,6 +129,9 @@ static void check_chaos(void)
 	s.method = &gb_stepper_dop853;
 	GB_CHECK(gb_simulate_run(&s, NULL, NULL, &b, NULL) == GB_OK, "dop853 1000 T");
 	GB_CHECK(max_section_diff(&a, &b) > 1e-3, "the two runs have parted (chaos)");
+	GB_CHECK(a.stats.stiff_run < GB_STIFF_RUN && b.stats.stiff_run < GB_STIFF_RUN,
+		 "the paper's damping is not stiff (runs %lu, %lu)", a.stats.stiff_run,
+		 b.stats.stiff_run);
 	wrapped_stats(&a, &ma, &sa);
 	wrapped_stats(&b, &mb, &sb);
 	printf("chaos beyond the horizon: beta mean %.4f / %.4f, spread %.4f / %.4f\n",
@@ -223,6 +228,15 @@ static void check_stiff_damping(void)
 	printf("k2 = 50: msbdf %lu evals, dopri5 %lu evals, difference %.3g\n", b.stats.nfe,
 	       a.stats.nfe, e);
 	GB_CHECK(e < 1e-6, "msbdf agrees with dopri5 (%.3g)", e);
+	gb_simulate_result_clear(&b);
+	/* At rtol 1e-9 accuracy, not stability, sets most steps (measured: 8 of 9681 flagged);
+	 * at rtol 1e-6 stability does (3143 of 4427, a run of 1572), and the test says so. */
+	s.method = &gb_stepper_dopri5;
+	s.ode.rtol = 1e-6;
+	s.ode.atol = 1e-8;
+	GB_CHECK(gb_simulate_run(&s, NULL, NULL, &b, NULL) == GB_OK, "dopri5 at rtol 1e-6");
+	GB_CHECK(b.stats.stiff_run >= GB_STIFF_RUN, "dopri5 detects the stiffness (run %lu)",
+		 b.stats.stiff_run);
 	GB_CHECK(b.stats.nfe * 2 < a.stats.nfe, "msbdf cheaper (%lu vs %lu)", b.stats.nfe,
 		 a.stats.nfe);
 	gb_simulate_result_clear(&a);
