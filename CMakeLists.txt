@@ -7,6 +7,11 @@ set(CMAKE_C_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
+# -O2, not CMake's default -O3: on the 3-dimensional stage loops of the steppers, GCC 12's
+# -O3 vectorisation costs dop853 40% of its speed (gimbal bench integrators, measured).
+if(NOT CMAKE_C_FLAGS_RELEASE MATCHES "-O2")
+  set(CMAKE_C_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "Release flags" FORCE)
+endif()
 
 option(GB_WERROR "Treat warnings as errors" OFF)
 option(GB_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
