@@ -76,6 +76,25 @@ char *gb_job_id_input(const gb_job *job);
 gb_status gb_job_run(const gb_job *job, gb_progress_fn progress, void *ctx,
 		     char **result, size_t *len, gb_problem *p);
 
+/*
+ * The work of a job as independent tasks plus a reduce step: the server runs the tasks
+ * on any of its workers (a bifurcation sweep's parameter values spread over all cores)
+ * and reduces when all are done; gb_job_run does the same in one thread. The result
+ * text does not depend on which thread ran which task.
+ *
+ * gb_job_run_task: task i in [0, gb_job_ntasks) into *out (free with
+ * gb_task_result_free), or a problem as gb_job_run. gb_job_reduce: the result text from
+ * all tasks' results in task order (malloc'd, one final newline). Thread-safe for
+ * distinct tasks of one job.
+ */
+typedef struct gb_task_result gb_task_result;
+size_t gb_job_ntasks(const gb_job *job);
+gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
+			  gb_task_result **out, gb_problem *p);
+void gb_task_result_free(gb_task_result *r);
+gb_status gb_job_reduce(const gb_job *job, gb_task_result *const *results, char **result,
+			size_t *len, gb_problem *p);
+
 /* The kinds this build can run, NULL-terminated. */
 extern const char *const gb_job_kinds[];
 

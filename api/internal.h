@@ -113,6 +113,41 @@ gb_status gb_enc_dump(const json_t *doc, char **text, size_t *len, gb_problem *p
 
 /* ---- kinds ----------------------------------------------------------------------- */
 
+/*
+ * A job kind: how its spec is parsed and written canonically, and its work as ntasks
+ * independent tasks plus a reduce step (ARCHITECTURE.md: a sweep over 601 parameter
+ * values is 601 tasks). The server runs the tasks on any of its workers and reduces in
+ * the worker that finishes last; gb_job_run runs them in order in the calling thread.
+ * Task results must not depend on which thread ran them or in which order, so that the
+ * result text is the same either way.
+ */
+typedef struct gb_kind {
+	const char *name;       /* "simulate", ... */
+	size_t spec_size;       /* bytes of the kind's parsed spec (zeroed before parse) */
+	/* Validate root into spec, defaults filled; 0, or p filled. */
+	int (*parse)(const json_t *root, void *spec, gb_problem *p);
+	/* Append the canonical text of spec to b. */
+	void (*canonical)(const void *spec, gb_strbuf *b);
+	/* Free what parse allocated inside spec (NULL: nothing). */
+	void (*clear)(void *spec);
+	/* The number of tasks (NULL: one). */
+	size_t (*ntasks)(const void *spec);
+	/* Task i: its partial result into *out (malloc'd, freed with free_task). */
+	gb_status (*run_task)(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
+			      void **out, gb_problem *p);
+	void (*free_task)(void *out);
+	/* The result text (with one final newline) from the n partial results in order. */
+	gb_status (*reduce)(const void *spec, void *const *outs, size_t n, char **result,
+			    size_t *len, gb_problem *p);
+} gb_kind;
+
+/* The kinds of this build (kinds.c), NULL-terminated, in gb_job_kinds order. */
+extern const gb_kind *const gb_kind_table[];
+
+/* A failed core call as a problem: 409 cancelled, 422 a rejected input (with the
+ * pointer of err->field), else 500. Returns s. */
+gb_status gb_core_failed(gb_status s, const gb_error *err, gb_problem *p);
+
 /* A parsed simulate job: the core spec plus what the canonical form needs to know. */
 typedef struct gb_simulate_job {
 	gb_simulate_spec spec;  /* as passed to gb_simulate_run, defaults filled */
@@ -127,8 +162,6 @@ void gb_simulate_job_canonical(const gb_simulate_job *sj, gb_strbuf *b);
 /* The result document of res (a successful run of sj) into *doc (caller decrefs). */
 gb_status gb_simulate_result_encode(const gb_simulate_job *sj, const gb_simulate_result *res,
 				    json_t **doc, gb_problem *p);
-/* Run and encode (see gb_job_run). */
-gb_status gb_simulate_job_run(const gb_simulate_job *sj, gb_progress_fn progress, void *ctx,
-			      char **result, size_t *len, gb_problem *p);
+extern const gb_kind gb_kind_simulate;
 
 #endif

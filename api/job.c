@@ -12,7 +12,6 @@
 
 #include "core/version.h"
 
-const char *const gb_job_kinds[] = {"simulate", NULL};
 
 /* Kinds of the HTTP contract (API.md) that this build does not run yet. */
 static const char *const gb_job_kinds_future[] = {
@@ -20,10 +19,15 @@ static const char *const gb_job_kinds_future[] = {
 };
 
 struct gb_job {
-	const char *kind;        /* an entry of gb_job_kinds (static storage) */
-	gb_simulate_job sim;     /* the validated spec, for kind "simulate" */
+	const gb_kind *kind;     /* an entry of gb_kind_table (static storage) */
+	void *spec;              /* the validated spec, kind->spec_size bytes, malloc'd */
 	char *canonical;         /* canonical text, NUL-terminated, malloc'd */
 	size_t canonical_len;    /* its length in bytes */
+};
+
+struct gb_task_result {
+	const gb_kind *kind;     /* who frees data */
+	void *data;              /* the kind's partial result */
 };
 
 /* "a, b, c" of the kinds this build runs, for messages. */
@@ -36,8 +40,8 @@ static void gb_job_kind_list(char *buf, size_t size)
 		n += (size_t)snprintf(buf + n, size - n, "%s%s", i ? ", " : "", gb_job_kinds[i]);
 }
 
-/* The kind of root, from gb_job_kinds; NULL with p filled when it is missing or unknown. */
-static const char *gb_job_parse_kind(const json_t *root, gb_problem *p)
+/* The kind of root, from gb_kind_table; NULL with p filled when missing or unknown. */
+static const gb_kind *gb_job_parse_kind(const json_t *root, gb_problem *p)
 {
 	const json_t *v = json_object_get(root, "kind");
 	char avail[128];
@@ -56,9 +60,9 @@ static const char *gb_job_parse_kind(const json_t *root, gb_problem *p)
 		return NULL;
 	}
 	s = json_string_value(v);
-	for (i = 0; gb_job_kinds[i] != NULL; i++)
-		if (strcmp(s, gb_job_kinds[i]) == 0)
-			return gb_job_kinds[i];
+	for (i = 0; gb_kind_table[i] != NULL; i++)
+		if (strcmp(s, gb_kind_table[i]->name) == 0)
+			return gb_kind_table[i];
 	for (i = 0; gb_job_kinds_future[i] != NULL; i++)
 		if (strcmp(s, gb_job_kinds_future[i]) == 0)
 			break;
@@ -118,10 +122,14 @@ gb_job *gb_job_parse(const char *text, size_t len, gb_problem *p)
 	job->kind = gb_job_parse_kind(root, p);
 	if (job->kind == NULL)
 		goto cleanup;
-	/* gb_job_kinds holds "simulate" only; a new kind adds its branch here. */
-	if (gb_simulate_job_parse(root, &job->sim, p))
+	job->spec = calloc(1, job->kind->spec_size);
+	if (job->spec == NULL) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 		goto cleanup;
-	gb_simulate_job_canonical(&job->sim, &b);
+	}
+	if (job->kind->parse(root, job->spec, p))
+		goto cleanup;
+	job->kind->canonical(job->spec, &b);
 	job->canonical = gb_strbuf_take(&b, &job->canonical_len);
 	if (job->canonical == NULL) {
 		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
@@ -142,13 +150,16 @@ void gb_job_free(gb_job *job)
 {
 	if (job == NULL)
 		return;
+	if (job->spec != NULL && job->kind != NULL && job->kind->clear != NULL)
+		job->kind->clear(job->spec);
+	free(job->spec);
 	free(job->canonical);
 	free(job);
 }
 
 const char *gb_job_kind(const gb_job *job)
 {
-	return job->kind;
+	return job->kind->name;
 }
 
 const char *gb_job_canonical(const gb_job *job)
@@ -175,14 +186,106 @@ char *gb_job_id_input(const gb_job *job)
 	return s;
 }
 
-gb_status gb_job_run(const gb_job *job, gb_progress_fn progress, void *ctx, char **result,
-		     size_t *len, gb_problem *p)
+size_t gb_job_ntasks(const gb_job *job)
 {
-	size_t n = 0;
+	return job->kind->ntasks != NULL ? job->kind->ntasks(job->spec) : 1;
+}
+
+gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
+			  gb_task_result **out, gb_problem *p)
+{
+	gb_task_result *r;
+	gb_status rc;
+
+	*out = NULL;
+	if (i >= gb_job_ntasks(job)) {
+		gb_problem_set(p, 500, "job-failed", NULL, "", "no task %zu", i);
+		return GB_EINVAL;
+	}
+	r = calloc(1, sizeof *r);
+	if (r == NULL) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
+	r->kind = job->kind;
+	rc = job->kind->run_task(job->spec, i, progress, ctx, &r->data, p);
+	if (rc != GB_OK) {
+		free(r);
+		return rc;
+	}
+	*out = r;
+	return GB_OK;
+}
+
+void gb_task_result_free(gb_task_result *r)
+{
+	if (r == NULL)
+		return;
+	if (r->data != NULL)
+		r->kind->free_task(r->data);
+	free(r);
+}
+
+gb_status gb_job_reduce(const gb_job *job, gb_task_result *const *results, char **result,
+			size_t *len, gb_problem *p)
+{
+	size_t i, n = gb_job_ntasks(job), dummy = 0;
+	void **outs = malloc(n * sizeof *outs);
+	gb_status rc;
 
 	*result = NULL;
 	if (len == NULL)
-		len = &n;
+		len = &dummy;
 	*len = 0;
-	return gb_simulate_job_run(&job->sim, progress, ctx, result, len, p);
+	if (outs == NULL) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
+	for (i = 0; i < n; i++)
+		outs[i] = results[i]->data;
+	rc = job->kind->reduce(job->spec, outs, n, result, len, p);
+	free(outs);
+	return rc;
+}
+
+/* Progress of task i of n, mapped into the job's [0, 1]. */
+typedef struct task_prog {
+	gb_progress_fn fn;   /* the caller's */
+	void *ctx;
+	size_t i, n;
+} task_prog;
+
+static int task_progress(double f, void *ctx)
+{
+	task_prog *t = ctx;
+
+	return t->fn((double)t->i / (double)t->n + f / (double)t->n, t->ctx);
+}
+
+gb_status gb_job_run(const gb_job *job, gb_progress_fn progress, void *ctx, char **result,
+		     size_t *len, gb_problem *p)
+{
+	size_t i, n = gb_job_ntasks(job), dummy = 0;
+	gb_task_result **res = calloc(n, sizeof *res);
+	task_prog tp = { progress, ctx, 0, n };
+	gb_status rc = GB_OK;
+
+	*result = NULL;
+	if (len == NULL)
+		len = &dummy;
+	*len = 0;
+	if (res == NULL) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
+	for (i = 0; i < n && rc == GB_OK; i++) {
+		tp.i = i;
+		rc = gb_job_run_task(job, i, progress ? task_progress : NULL, &tp, &res[i], p);
+	}
+	if (rc == GB_OK)
+		rc = gb_job_reduce(job, res, result, len, p);
+	for (i = 0; i < n; i++)
+		gb_task_result_free(res[i]);
+	free(res);
+	return rc;
 }

@@ -11,6 +11,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* One invariant's drift, as {"initial", "max_abs_drift", "max_rel_drift"}. */
@@ -282,44 +283,69 @@ cleanup:
 	return rc;
 }
 
-/* The core's failure as a problem: 409 cancelled, 422 for a rejected input, else 500. */
-static gb_status gb_sim_run_failed(gb_status s, const gb_error *err, gb_problem *p)
+/* The single task: run the core; the result struct is the partial result. */
+static gb_status gb_sim_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
+			     void **out, gb_problem *p)
 {
-	char ptr[sizeof err->field + 1] = "";
+	const gb_simulate_job *sj = spec;
+	gb_simulate_result *res = calloc(1, sizeof *res);
+	gb_error err;
+	gb_status rc;
 
-	if (s == GB_ECANCELED) {
-		gb_problem_set(p, 409, "cancelled", NULL, "", "the job was cancelled");
-	} else if (s == GB_EINVAL) {
-		if (err->field[0] != '\0')
-			snprintf(ptr, sizeof ptr, "/%s", err->field);
-		gb_problem_set(p, 422, "job-failed", NULL, ptr, "%s", err->msg);
-	} else {
-		gb_problem_set(p, 500, "job-failed", NULL, "", "%s: %s", gb_status_str(s),
-			       err->msg[0] ? err->msg : "the computation failed");
+	(void)i;
+	*out = NULL;
+	if (res == NULL) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
 	}
-	return s;
+	memset(&err, 0, sizeof err);
+	rc = gb_simulate_run(&sj->spec, progress, ctx, res, &err);
+	if (rc != GB_OK) {
+		free(res);
+		return gb_core_failed(rc, &err, p);
+	}
+	*out = res;
+	return GB_OK;
 }
 
-gb_status gb_simulate_job_run(const gb_simulate_job *sj, gb_progress_fn progress, void *ctx,
-			      char **result, size_t *len, gb_problem *p)
+static void gb_sim_task_free(void *out)
 {
-	gb_simulate_result res;
-	gb_error err;
+	gb_simulate_result_clear(out);
+	free(out);
+}
+
+static gb_status gb_sim_reduce(const void *spec, void *const *outs, size_t n, char **result,
+			       size_t *len, gb_problem *p)
+{
 	json_t *doc = NULL;
 	gb_status rc;
 
-	memset(&res, 0, sizeof res);
-	memset(&err, 0, sizeof err);
-	rc = gb_simulate_run(&sj->spec, progress, ctx, &res, &err);
-	if (rc != GB_OK) {
-		gb_sim_run_failed(rc, &err, p);
-		goto cleanup;
-	}
-	rc = gb_simulate_result_encode(sj, &res, &doc, p);
+	(void)n;
+	rc = gb_simulate_result_encode(spec, outs[0], &doc, p);
 	if (rc == GB_OK)
 		rc = gb_enc_dump(doc, result, len, p);
-cleanup:
 	json_decref(doc);
-	gb_simulate_result_clear(&res);
 	return rc;
 }
+
+static int gb_sim_parse(const json_t *root, void *spec, gb_problem *p)
+{
+	return gb_simulate_job_parse(root, spec, p);
+}
+
+static void gb_sim_canonical(const void *spec, gb_strbuf *b)
+{
+	gb_simulate_job_canonical(spec, b);
+}
+
+const gb_kind gb_kind_simulate = {
+	.name = "simulate",
+	.spec_size = sizeof(gb_simulate_job),
+	.parse = gb_sim_parse,
+	.canonical = gb_sim_canonical,
+	.clear = NULL,
+	.ntasks = NULL,
+	.run_task = gb_sim_task,
+	.free_task = gb_sim_task_free,
+	.reduce = gb_sim_reduce,
+};

@@ -252,8 +252,14 @@ static void test_core_rejects(void)
 	sj.spec.t_end = -1.0;  /* what the parser never lets through */
 	sj.spec.method = &gb_stepper_dopri5;
 	sj.spec.max_points = 5;
-	rc = gb_simulate_job_run(&sj, NULL, NULL, &text, &len, &p);
-	GB_CHECK(rc == GB_EINVAL && text == NULL, "core rejects t_end < 0");
+	{
+		void *out = NULL;
+
+		rc = gb_kind_simulate.run_task(&sj, 0, NULL, NULL, &out, &p);
+		GB_CHECK(rc == GB_EINVAL && out == NULL, "core rejects t_end < 0");
+		(void)text;
+		(void)len;
+	}
 	GB_CHECK(p.status == 422 && strcmp(p.type, "job-failed") == 0 &&
 		 strcmp(p.pointer, "/t_end") == 0, "422 job-failed at /t_end (%d %s %s)",
 		 p.status, p.type, p.pointer);
