@@ -111,6 +111,53 @@ gb_status gb_enc_rows3(const double *v, size_t n, const char *base, json_t **out
  */
 gb_status gb_enc_dump(const json_t *doc, char **text, size_t *len, gb_problem *p);
 
+/* ---- shared parts of specs (spec_common.c, integrator.c) -------------------------- */
+
+/* root[key] when an object or absent (*out NULL); 422 invalid-type at base/key otherwise. */
+int gb_spec_object(const json_t *root, const char *base, const char *key,
+		   const json_t **out, gb_problem *p);
+/* "model": the paper's values as defaults, then gb_model_check (422 invalid-physics). */
+int gb_spec_parse_model(const json_t *root, gb_model *m, gb_problem *p);
+/* root[key], a state (alpha_dot, beta, beta_dot): x holds the default on entry; checked
+ * with gb_model_check_state (422 out-of-range with the component's pointer). */
+int gb_spec_parse_state(const json_t *root, const char *key, const gb_model *m, double x[3],
+			gb_problem *p);
+/* Canonical pieces: sep "key":number; "model":{...} in key order; sep "key":[x1,x2,x3]. */
+void gb_spec_canon_num(gb_strbuf *b, const char *sep, const char *key, double d);
+void gb_spec_canon_model(const gb_model *m, gb_strbuf *b);
+void gb_spec_canon_state(gb_strbuf *b, const char *sep, const char *key, const double x[3]);
+
+/* What a kind accepts in "integrator", and its default. */
+typedef struct gb_integrator_rules {
+	int allow_error;                       /* {"error": E} accepted (and the default) */
+	double default_error;                  /* its default */
+	const gb_stepper_type *default_method; /* when !allow_error and no method field */
+	double default_rtol;                   /* its rtol (atol = rtol / 100) */
+	int estimate;                          /* the "estimate" field exists */
+} gb_integrator_rules;
+
+/* The parsed "integrator". */
+typedef struct gb_integrator {
+	const gb_stepper_type *method;  /* method (error mode: dop853, the core's start) */
+	gb_ode_opts ode;                /* tolerances or step */
+	double target_error;            /* > 0: error-targeted */
+	int estimate;                   /* a gb_estimate_kind */
+	int has_hmax;                   /* the spec set hmax */
+} gb_integrator;
+
+extern const char *const gb_estimate_names[];
+
+/*
+ * Parse root's "integrator" under rules, for a model of period T and a run of the given
+ * horizon (tau; its pointer names the field to blame for a too long fixed-step run).
+ */
+int gb_integrator_parse(const json_t *root, const gb_integrator_rules *r, double T,
+			double horizon, const char *horizon_ptr, gb_integrator *in,
+			gb_problem *p);
+/* Append "integrator":{...} (keys sorted, defaults written). */
+void gb_integrator_canonical(const gb_integrator *in, const gb_integrator_rules *r,
+			     gb_strbuf *b);
+
 /* ---- kinds ----------------------------------------------------------------------- */
 
 /*
@@ -152,7 +199,7 @@ gb_status gb_core_failed(gb_status s, const gb_error *err, gb_problem *p);
 typedef struct gb_simulate_job {
 	gb_simulate_spec spec;  /* as passed to gb_simulate_run, defaults filled */
 	double period;          /* forcing period T of spec.model */
-	int has_hmax;           /* 1 when the spec set integrator.hmax (dopri5) */
+	gb_integrator integ;    /* the parsed integrator (copied into spec) */
 } gb_simulate_job;
 
 /* Validate a simulate spec (kind already checked) into sj; 0, or p filled. */
