@@ -228,6 +228,15 @@ gb_status gb_ode_reset(gb_ode *ode, double t, const double *x)
 	return GB_OK;
 }
 
+gb_status gb_ode_set_state(gb_ode *ode, const double *x)
+{
+	memcpy(ode->x, x, ode->dim * sizeof *x);
+	/* The last step's dense data describe the old state: Hermite from here on. */
+	memcpy(ode->x_prev, x, ode->dim * sizeof *x);
+	ode->t_prev = ode->t;
+	return gb_ode_refresh(ode);
+}
+
 gb_status gb_ode_refresh(gb_ode *ode)
 {
 	int rc = ode->sys->f(ode->t, ode->x, ode->dxdt, ode->sys->params);

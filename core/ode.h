@@ -151,6 +151,13 @@ void gb_ode_free(gb_ode *ode);
 gb_status gb_ode_reset(gb_ode *ode, double t, const double *x);
 
 /*
+ * Replace the state at the current time (a renormalisation of tangent vectors, an
+ * impulse): f is evaluated afresh, the step size and the statistics are kept. Returns
+ * GB_OK, or GB_ENONFINITE when f is not finite at the new state.
+ */
+gb_status gb_ode_set_state(gb_ode *ode, const double *x);
+
+/*
  * The right-hand side changed at the current time (a switch of a piecewise forcing):
  * f is evaluated afresh, so no value from before the switch is reused (FSAL), and
  * methods that keep a history (multistep) restart. Returns as gb_ode_reset.

@@ -28,12 +28,14 @@ static int var_rhs(double t, const double *y, double *dy, void *params)
 		for (i = 0; i < 3; i++)
 			dy[12 + i] = J[3 * i] * y[12] + J[3 * i + 1] * y[13] + J[3 * i + 2] * y[14] +
 				     dg[i];
+	if (v->with_divergence)
+		dy[v->with_gamma ? 15 : 12] = J[0] + J[4] + J[8];
 	return 0;
 }
 
 size_t gb_variational_dim(const gb_variational *v)
 {
-	return v->with_gamma ? 15 : 12;
+	return (size_t)(12 + (v->with_gamma ? 3 : 0) + (v->with_divergence ? 1 : 0));
 }
 
 gb_ode_system gb_variational_system(gb_variational *v)

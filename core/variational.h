@@ -6,8 +6,10 @@
  *   x'   = f(x, tau)                      state, 3
  *   Phi' = J(x, tau) Phi,  Phi(0) = I     fundamental matrix, 3x3 row-major
  *   s'   = J(x, tau) s + df/dgamma        sensitivity to gamma (optional), 3
+ *   D'   = trace J(x, tau)                divergence integral (optional), 1
  *
- * packed as y = (x, Phi, s): dimension 12, or 15 with the sensitivity. The Jacobian is
+ * packed as y = (x, Phi, s, D): dimension 12, plus 3 with the sensitivity, plus 1 with the
+ * divergence (an independent check of Lyapunov sums: sum of exponents = mean of trace J). The Jacobian is
  * the analytic gb_model_jacobian with the torque value of the current piece.
  */
 #ifndef GB_VARIATIONAL_H
@@ -24,15 +26,16 @@ typedef struct gb_variational {
 	const gb_torque *torque;  /* borrowed, may be NULL (no torque) */
 	long piece;               /* torque piece, maintained by the caller at switches */
 	int with_gamma;           /* 1: also integrate s = dx/dgamma */
+	int with_divergence;      /* 1: also integrate D = integral of trace J (last slot) */
 } gb_variational;
 
-/* Dimension of the packed system: 12, or 15 with the gamma sensitivity. */
+/* Dimension of the packed system: 12, + 3 with the gamma sensitivity, + 1 with D. */
 size_t gb_variational_dim(const gb_variational *v);
 
 /* The ODE system of the packed variables (params = v, borrowed). */
 gb_ode_system gb_variational_system(gb_variational *v);
 
-/* Pack y = (x0, I, 0) for the start of a run. */
+/* Pack y = (x0, I, 0, 0) for the start of a run. */
 void gb_variational_init(const gb_variational *v, const double x0[3], double *y);
 
 #endif

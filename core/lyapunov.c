@@ -1,0 +1,281 @@
+/*
+ * lyapunov.c: the QR (Benettin) Lyapunov spectrum with block error estimates and the
+ * divergence sum rule (lyapunov.h).
+ */
+#include "core/lyapunov.h"
+
+#include <math.h>
+#include <string.h>
+#include <time.h>
+
+#include "core/section.h"
+#include "core/variational.h"
+
+#define NY 13   /* state 3, fundamental matrix 9, divergence integral 1 */
+
+static double now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/*
+ * Modified Gram-Schmidt on the columns of Phi (row-major in y + 3): Phi = Q R, Phi
+ * replaced by Q, log R_jj added to logr[j]. Returns 0, or -1 when a column vanished.
+ */
+static int qr_step(double *y, double logr[3])
+{
+	double *F = y + 3;
+	int i, j, k;
+
+	for (j = 0; j < 3; j++) {
+		double r;
+
+		for (k = 0; k < j; k++) {
+			double d = 0;
+
+			for (i = 0; i < 3; i++)
+				d += F[3 * i + k] * F[3 * i + j];
+			for (i = 0; i < 3; i++)
+				F[3 * i + j] -= d * F[3 * i + k];
+		}
+		r = 0;
+		for (i = 0; i < 3; i++)
+			r += F[3 * i + j] * F[3 * i + j];
+		r = sqrt(r);
+		if (!(r > 0) || !isfinite(r))
+			return -1;
+		for (i = 0; i < 3; i++)
+			F[3 * i + j] /= r;
+		logr[j] += log(r);
+	}
+	return 0;
+}
+
+/* Sort the exponents (and their errors) largest first. */
+static void sort3(double e[3], double s[3])
+{
+	int i, j;
+
+	for (i = 1; i < 3; i++)
+		for (j = i; j > 0 && e[j] > e[j - 1]; j--) {
+			double t = e[j];
+
+			e[j] = e[j - 1];
+			e[j - 1] = t;
+			t = s[j];
+			s[j] = s[j - 1];
+			s[j - 1] = t;
+		}
+}
+
+static gb_status check(const gb_lyapunov_spec *s, gb_error *err)
+{
+	gb_status rc = gb_model_check(&s->model, err);
+
+	if (rc == GB_OK)
+		rc = gb_model_check_state(&s->model, s->initial, "initial", err);
+	if (rc == GB_OK)
+		rc = gb_torque_check(&s->torque, err);
+	if (rc != GB_OK)
+		return rc;
+	if (s->transient_periods < 0)
+		return gb_error_set(err, GB_EINVAL, "transient_periods", "must be >= 0");
+	if (s->periods < 1)
+		return gb_error_set(err, GB_EINVAL, "periods", "must be >= 1");
+	if (!(s->renormalize >= 0) || !isfinite(s->renormalize))
+		return gb_error_set(err, GB_EINVAL, "renormalize", "must be >= 0 and finite");
+	if (s->blocks < 0 || s->blocks > 1000)
+		return gb_error_set(err, GB_EINVAL, "blocks", "must be in [0, 1000]");
+	if (s->method == NULL)
+		return gb_error_set(err, GB_EINVAL, "integrator/method", "no method");
+	return GB_OK;
+}
+
+/* Progress of the averaging, after the transient's share. */
+typedef struct lya_prog {
+	gb_progress_fn fn;
+	void *ctx;
+	double lo, span;
+} lya_prog;
+
+static int lya_progress(double f, void *ctx)
+{
+	lya_prog *p = ctx;
+
+	return p->fn(p->lo + p->span * f, p->ctx);
+}
+
+gb_status gb_lyapunov_run(const gb_lyapunov_spec *s, gb_progress_fn progress, void *ctx,
+			  gb_lyapunov_result *res, gb_error *err)
+{
+	gb_variational var = { &s->model, &s->torque, 0, 0, 1 };
+	gb_ode_system sys;
+	gb_ode *ode = NULL;
+	double T, dt, t0, t_end, y[NY], logr[3] = { 0, 0, 0 }, bsum[3] = { 0, 0, 0 };
+	double bsq[3] = { 0, 0, 0 }, beta0, wall0 = now_s(), last = wall0, t_switch;
+	long q, M, j, B, b = 0, jb0 = 0;
+	double frac_tr;
+	gb_status rc;
+	int i;
+
+	memset(res, 0, sizeof *res);
+	rc = check(s, err);
+	if (rc != GB_OK)
+		return rc;
+	T = gb_model_period(&s->model);
+	q = s->renormalize > 0 ? lround(fmax(1.0, T / s->renormalize)) : 32;
+	dt = T / (double)q;
+	M = s->periods * q;
+	B = s->blocks > 0 ? s->blocks : 10;
+	if (B > M)
+		B = M;
+	frac_tr = (double)s->transient_periods / (double)(s->transient_periods + 4 * s->periods);
+	/* The transient: the state alone, on the section's steps. */
+	if (s->transient_periods > 0) {
+		gb_section_spec ss;
+		gb_section_result sr;
+		lya_prog pt = { progress, ctx, 0, frac_tr };
+
+		memset(&ss, 0, sizeof ss);
+		ss.model = s->model;
+		memcpy(ss.initial, s->initial, sizeof ss.initial);
+		ss.transient_periods = s->transient_periods;
+		ss.sample_periods = 1;
+		ss.method = s->method;
+		ss.ode = s->ode;
+		ss.torque = s->torque;
+		rc = gb_section_run(&ss, progress ? lya_progress : NULL, &pt, &sr, err);
+		if (rc != GB_OK)
+			return rc;
+		memcpy(y, sr.end, 3 * sizeof(double));
+		res->stats = sr.stats;
+		gb_section_result_clear(&sr);
+	} else {
+		memcpy(y, s->initial, 3 * sizeof(double));
+	}
+	t0 = (double)s->transient_periods * T;
+	t_end = (double)(s->transient_periods + s->periods) * T;
+	{
+		double x0[3] = { y[0], y[1], y[2] };
+
+		gb_variational_init(&var, x0, y);   /* y = (x, I, D = 0) */
+	}
+	var.piece = gb_torque_piece(&s->torque, t0);
+	sys = gb_variational_system(&var);
+	ode = gb_ode_new(s->method, &sys, &s->ode, err);
+	if (ode == NULL)
+		return err ? err->code : GB_ENOMEM;
+	rc = gb_ode_reset(ode, t0, y);
+	if (rc != GB_OK) {
+		gb_error_set(err, rc, "initial", "the right-hand side is not finite");
+		goto out;
+	}
+	beta0 = y[1];
+	t_switch = gb_torque_switch_after(&s->torque, var.piece);
+	for (j = 1; j <= M; j++) {
+		/* stop times as multiples of dt from tau = 0, never sums */
+		double t_qr = j == M ? t_end : (double)(s->transient_periods * q + j) * dt;
+
+		while (gb_ode_t(ode) < t_qr) {
+			double t;
+
+			rc = gb_ode_step(ode, fmin(t_qr, t_switch));
+			if (rc != GB_OK) {
+				gb_error_set(err, rc, "integrator", "integration failed at tau = "
+					     "%.17g: %s", gb_ode_t(ode), gb_status_str(rc));
+				goto out;
+			}
+			t = gb_ode_t(ode);
+			if (t == t_switch) {
+				var.piece++;
+				t_switch = gb_torque_switch_after(&s->torque, var.piece);
+				rc = gb_ode_refresh(ode);
+				if (rc != GB_OK)
+					goto out;
+			}
+		}
+		memcpy(y, gb_ode_x(ode), sizeof y);
+		{
+			double l[3] = { 0, 0, 0 };
+
+			if (qr_step(y, l) != 0) {
+				rc = gb_error_set(err, GB_ENONFINITE, "integrator",
+						  "a tangent vector vanished at tau = %.17g", t_qr);
+				goto out;
+			}
+			for (i = 0; i < 3; i++) {
+				logr[i] += l[i];
+				bsum[i] += l[i];
+			}
+		}
+		rc = gb_ode_set_state(ode, y);
+		if (rc != GB_OK)
+			goto out;
+		/* close block b when its share of the M intervals is done */
+		if (j == (b + 1) * M / B) {
+			double len = (double)(j - jb0) * dt;
+
+			for (i = 0; i < 3; i++) {
+				double lam = bsum[i] / len;
+
+				bsq[i] += lam * lam;
+				bsum[i] = 0;
+			}
+			jb0 = j;
+			b++;
+		}
+		if (progress != NULL) {
+			double w = now_s();
+
+			if (w - last >= 0.005) {
+				last = w;
+				if (progress(frac_tr + (1 - frac_tr) * (double)j / (double)M, ctx)) {
+					rc = gb_error_set(err, GB_ECANCELED, "", "cancelled");
+					goto out;
+				}
+			}
+		}
+	}
+	{
+		double tot = t_end - t0, mean[3], se[3];
+
+		for (i = 0; i < 3; i++) {
+			double var_b;
+
+			mean[i] = logr[i] / tot;
+			/* block means have equal lengths (up to one interval): their mean is the
+			 * overall exponent; the spread of the block values gives the error */
+			var_b = bsq[i] / (double)B - mean[i] * mean[i];
+			se[i] = B > 1 ? sqrt(fmax(0, var_b) * (double)B / (double)(B - 1) /
+					     (double)B) : INFINITY;
+		}
+		sort3(mean, se);
+		for (i = 0; i < 3; i++) {
+			res->exponents[i] = mean[i];
+			res->error[i] = se[i];
+		}
+		res->sum = mean[0] + mean[1] + mean[2];
+		res->divergence = gb_ode_x(ode)[12] / tot;
+		res->winding = (y[1] - beta0) / (2 * M_PI * (double)s->periods);
+		memcpy(res->end, y, 3 * sizeof(double));
+		res->renormalize = dt;
+		res->blocks = (int)B;
+	}
+	{
+		const gb_ode_stats *st = gb_ode_get_stats(ode);
+
+		res->stats.nfe += st->nfe;
+		res->stats.accepted += st->accepted;
+		res->stats.rejected += st->rejected;
+		res->stats.err_sum += st->err_sum;
+		res->stats.err_max = fmax(res->stats.err_max, st->err_max);
+	}
+	rc = GB_OK;
+out:
+	gb_ode_free(ode);
+	res->wall_s = now_s() - wall0;
+	return rc;
+}

@@ -1,0 +1,171 @@
+/*
+ * section.c: one trajectory on the stroboscopic section: steps land on every tau = n T,
+ * the samples after the transient are kept, the period and winding are read off them.
+ */
+#include "core/section.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+typedef struct sec_params {
+	const gb_model *model;   /* borrowed */
+	const gb_torque *torque; /* borrowed */
+	long piece;              /* torque piece */
+} sec_params;
+
+static int sec_rhs(double t, const double *x, double *dx, void *params)
+{
+	const sec_params *p = params;
+
+	gb_model_rhs(p->model, t, x, gb_torque_value(p->torque, p->piece, t), dx);
+	return 0;
+}
+
+static double now_s(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void gb_section_result_clear(gb_section_result *res)
+{
+	if (res == NULL)
+		return;
+	free(res->x);
+	memset(res, 0, sizeof *res);
+}
+
+/* Max-norm distance of two states, beta modulo 2 pi. */
+static double sec_dist(const double *a, const double *b)
+{
+	double d1 = fabs(a[0] - b[0]), d3 = fabs(a[2] - b[2]);
+	double d2 = fabs(remainder(a[1] - b[1], 2 * M_PI));
+
+	return fmax(d1, fmax(d2, d3));
+}
+
+int gb_section_period(const double *x, long n, double tol, double *residual)
+{
+	double best = INFINITY;
+	long p, i;
+
+	for (p = 1; p <= GB_SECTION_PERIOD_MAX && 2 * p <= n; p *= 2) {
+		double dmax = 0;
+
+		for (i = 0; i + p < n; i++)
+			dmax = fmax(dmax, sec_dist(x + 3 * i, x + 3 * (i + p)));
+		if (dmax < tol) {
+			*residual = dmax;
+			return (int)p;
+		}
+		best = fmin(best, dmax);
+	}
+	*residual = isfinite(best) ? best : 0;
+	return 0;
+}
+
+gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void *ctx,
+			 gb_section_result *res, gb_error *err)
+{
+	sec_params par = { &s->model, &s->torque, gb_torque_piece(&s->torque, 0.0) };
+	gb_ode_system sys = { sec_rhs, 3, &par, NULL };
+	gb_ode *ode = NULL;
+	double T, t0 = now_s(), last = t0, t_switch;
+	long ntot, n = 1, k = 0;
+	unsigned long steps = 0;
+	gb_status rc;
+
+	memset(res, 0, sizeof *res);
+	rc = gb_model_check(&s->model, err);
+	if (rc == GB_OK)
+		rc = gb_model_check_state(&s->model, s->initial, "initial", err);
+	if (rc == GB_OK)
+		rc = gb_torque_check(&s->torque, err);
+	if (rc != GB_OK)
+		return rc;
+	if (s->transient_periods < 0 || s->sample_periods < 1 || s->method == NULL)
+		return gb_error_set(err, GB_EINVAL, "sample_periods",
+				    "need transient_periods >= 0, sample_periods >= 1, a method");
+	T = gb_model_period(&s->model);
+	ntot = s->transient_periods + s->sample_periods - 1;  /* the last section index */
+	res->period_tol = s->period_tol > 0 ? s->period_tol : GB_SECTION_TOL_DEFAULT;
+	res->x = malloc(3 * (size_t)s->sample_periods * sizeof *res->x);
+	if (res->x == NULL)
+		return gb_error_set(err, GB_ENOMEM, "", "out of memory for %ld section points",
+				    s->sample_periods);
+	ode = gb_ode_new(s->method, &sys, &s->ode, err);
+	if (ode == NULL) {
+		rc = err ? err->code : GB_ENOMEM;
+		goto fail;
+	}
+	rc = gb_ode_reset(ode, 0.0, s->initial);
+	if (rc != GB_OK) {
+		gb_error_set(err, rc, "initial", "the right-hand side is not finite at the start");
+		goto fail;
+	}
+	if (s->transient_periods == 0) {
+		memcpy(res->x, s->initial, 3 * sizeof(double));
+		k = 1;
+	}
+	t_switch = gb_torque_switch_after(&s->torque, par.piece);
+	while (n <= ntot) {
+		double t_stop = fmin((double)n * T, t_switch), t;
+
+		rc = gb_ode_step(ode, t_stop);
+		if (rc != GB_OK) {
+			gb_error_set(err, rc, "integrator", "integration failed at tau = %.17g: %s",
+				     gb_ode_t(ode), gb_status_str(rc));
+			goto fail;
+		}
+		t = gb_ode_t(ode);
+		if (t == t_switch) {
+			par.piece++;
+			t_switch = gb_torque_switch_after(&s->torque, par.piece);
+			rc = gb_ode_refresh(ode);
+			if (rc != GB_OK) {
+				gb_error_set(err, rc, "torque", "non-finite after a switch");
+				goto fail;
+			}
+		}
+		if (t == (double)n * T) {
+			if (n >= s->transient_periods)
+				memcpy(res->x + 3 * k++, gb_ode_x(ode), 3 * sizeof(double));
+			n++;
+		}
+		if (progress != NULL && ++steps % 64 == 0) {
+			double w = now_s();
+
+			if (w - last >= 0.005) {
+				last = w;
+				if (progress((double)n / (double)(ntot + 1), ctx) != 0) {
+					rc = gb_error_set(err, GB_ECANCELED, "", "cancelled");
+					goto fail;
+				}
+			}
+		}
+	}
+	res->n = k;
+	memcpy(res->end, res->x + 3 * (k - 1), 3 * sizeof(double));
+	res->period = gb_section_period(res->x, k, res->period_tol, &res->residual);
+	{
+		/* over a whole number of periods, or a period-2 orbit's alternation biases it */
+		long m = res->period > 0 ? (k - 1) / res->period * res->period : k - 1;
+
+		res->winding = m > 0 ? (res->x[3 * m + 1] - res->x[1]) / (2 * M_PI * (double)m) : 0;
+	}
+	res->stats = *gb_ode_get_stats(ode);
+	gb_ode_free(ode);
+	res->wall_s = now_s() - t0;
+	if (k != s->sample_periods)
+		return gb_error_set(err, GB_EINTERNAL, "", "sampled %ld of %ld", k,
+				    s->sample_periods);
+	return GB_OK;
+fail:
+	gb_ode_free(ode);
+	gb_section_result_clear(res);
+	return rc;
+}
