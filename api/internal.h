@@ -158,6 +158,38 @@ int gb_integrator_parse(const json_t *root, const gb_integrator_rules *r, double
 void gb_integrator_canonical(const gb_integrator *in, const gb_integrator_rules *r,
 			     gb_strbuf *b);
 
+/* Optional integer in [lo, hi] (an integral real accepted), boolean, enum of names. */
+int gb_spec_int_opt(const json_t *obj, const char *base, const char *key, long dflt,
+		    long lo, long hi, long *out, gb_problem *p);
+int gb_spec_bool_opt(const json_t *obj, const char *base, const char *key, int dflt,
+		     int *out, gb_problem *p);
+int gb_spec_enum_opt(const json_t *obj, const char *base, const char *key,
+		     const char *const names[], int dflt, int *out, gb_problem *p);
+
+/* A sweep over a model parameter (sweep.c). */
+typedef struct gb_sweep {
+	int parameter;     /* index of the model field swept */
+	size_t count;      /* values */
+	double *values;    /* malloc'd (gb_sweep_clear) */
+	int follow;        /* 1: follow mode, 0: fixed */
+	int listed;        /* the spec gave "values" (for pointers in messages) */
+} gb_sweep;
+
+typedef struct gb_sweep_defaults {
+	double from, to;   /* for gamma only; other parameters need from and to */
+	long count;
+	int fixed;         /* default mode fixed (else follow) */
+} gb_sweep_defaults;
+
+/* The sweep fields of obj (at pointer base): parameter, values | from, to, count, mode. */
+int gb_sweep_parse(const json_t *obj, const char *base, const gb_model *m,
+		   const gb_sweep_defaults *d, gb_sweep *sw, gb_problem *p);
+void gb_sweep_clear(gb_sweep *sw);
+/* Canonical pieces: sep "mode":..; sep "parameter":..; sep "values":[..]. */
+void gb_sweep_canon_mode(const gb_sweep *sw, gb_strbuf *b, const char *sep);
+void gb_sweep_canon_parameter(const gb_sweep *sw, gb_strbuf *b, const char *sep);
+void gb_sweep_canon_values(const gb_sweep *sw, gb_strbuf *b, const char *sep);
+
 /* ---- kinds ----------------------------------------------------------------------- */
 
 /*
@@ -210,5 +242,7 @@ void gb_simulate_job_canonical(const gb_simulate_job *sj, gb_strbuf *b);
 gb_status gb_simulate_result_encode(const gb_simulate_job *sj, const gb_simulate_result *res,
 				    json_t **doc, gb_problem *p);
 extern const gb_kind gb_kind_simulate;
+extern const gb_kind gb_kind_bifurcation;
+extern const gb_kind gb_kind_lyapunov;
 
 #endif

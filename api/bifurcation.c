@@ -1,0 +1,456 @@
+/*
+ * bifurcation.c: the bifurcation job. For each value of a model parameter, the section
+ * points tau = n T after a transient, their period (1, 2, 4, ..., 64 or 0) and winding,
+ * and optionally the largest Lyapunov exponent.
+ *
+ *   {"kind":"bifurcation", "model":{..}, "parameter":"gamma",
+ *    "from":2.5, "to":3.1, "count":61  |  "values":[..],
+ *    "mode":"follow"|"fixed", "initial":[1,3,0], "transient_periods":300,
+ *    "sample_periods":64, "wrap":true, "period_tol":1e-6, "lyapunov":false,
+ *    "integrator":{"method":"dop853","rtol":1e-8,"atol":1e-10}}
+ *
+ * Tasks: in fixed mode every value is a task (the server spreads them over its workers);
+ * in follow mode the values form one task, each starting from the last section state of
+ * the previous (one attractor's branch).
+ */
+#include "api/internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/lyapunov.h"
+#include "core/section.h"
+
+#define GB_BIF_WORK_MAX 5e6     /* values x (transient + sample) periods of one job */
+
+typedef struct gb_bif_job {
+	gb_model model;            /* the base parameters */
+	gb_sweep sweep;            /* the swept parameter and its values */
+	double initial[3];         /* start of the first (follow) or of every (fixed) value */
+	long transient_periods;    /* dropped periods per value */
+	long sample_periods;       /* section points kept per value */
+	int wrap;                  /* beta into (-pi, pi] in the result */
+	int lyapunov;              /* also the largest exponent per value */
+	double period_tol;         /* period detection tolerance */
+	gb_integrator integ;       /* method and tolerances */
+} gb_bif_job;
+
+static const char *const gb_bif_keys[] = {
+	"kind", "model", "parameter", "from", "to", "count", "values", "mode", "initial",
+	"transient_periods", "sample_periods", "wrap", "period_tol", "lyapunov",
+	"integrator", NULL
+};
+
+static const gb_integrator_rules gb_bif_rules = {
+	.allow_error = 0, .default_error = 0, .default_method = &gb_stepper_dop853,
+	.default_rtol = 1e-8, .estimate = 0,
+};
+
+static const gb_sweep_defaults gb_bif_sweep_defaults = { 2.5, 3.1, 61, 0 };
+
+static int gb_bif_parse(const json_t *root, void *spec, gb_problem *p)
+{
+	gb_bif_job *j = spec;
+	double T;
+
+	if (gb_field_check_keys(root, "", gb_bif_keys, p))
+		return -1;
+	if (gb_spec_parse_model(root, &j->model, p))
+		return -1;
+	if (gb_sweep_parse(root, "", &j->model, &gb_bif_sweep_defaults, &j->sweep, p))
+		return -1;
+	j->initial[0] = 1.0;
+	j->initial[1] = 3.0;
+	j->initial[2] = 0.0;
+	if (gb_spec_parse_state(root, "initial", &j->model, j->initial, p))
+		return -1;
+	if (gb_spec_int_opt(root, "", "transient_periods", 300, 0, 100000,
+			    &j->transient_periods, p) ||
+	    gb_spec_int_opt(root, "", "sample_periods", 64, 1, 4096, &j->sample_periods, p))
+		return -1;
+	if ((double)j->sweep.count * (double)(j->transient_periods + j->sample_periods) >
+	    GB_BIF_WORK_MAX)
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/transient_periods",
+				      "%zu values x %ld periods is more than the %g periods one "
+				      "job may integrate", j->sweep.count,
+				      j->transient_periods + j->sample_periods, GB_BIF_WORK_MAX);
+	if (gb_spec_bool_opt(root, "", "wrap", 1, &j->wrap, p) ||
+	    gb_spec_bool_opt(root, "", "lyapunov", 0, &j->lyapunov, p))
+		return -1;
+	if (gb_field_number_opt(root, "", "period_tol", GB_SECTION_TOL_DEFAULT, &j->period_tol,
+				NULL, p))
+		return -1;
+	if (!(j->period_tol > 0 && j->period_tol <= 1))
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/period_tol",
+				      "period_tol = %.17g must be in (0, 1]", j->period_tol);
+	T = gb_model_period(&j->model);
+	return gb_integrator_parse(root, &gb_bif_rules, T,
+				   (double)(j->transient_periods + j->sample_periods) * T,
+				   "/transient_periods", &j->integ, p);
+}
+
+static void gb_bif_canonical(const void *spec, gb_strbuf *b)
+{
+	const gb_bif_job *j = spec;
+
+	gb_spec_canon_state(b, "{", "initial", j->initial);
+	gb_strbuf_add(b, ",");
+	gb_integrator_canonical(&j->integ, &gb_bif_rules, b);
+	gb_strbuf_add(b, ",\"kind\":\"bifurcation\",\"lyapunov\":");
+	gb_strbuf_add(b, j->lyapunov ? "true" : "false");
+	gb_sweep_canon_mode(&j->sweep, b, ",");
+	gb_strbuf_add(b, ",");
+	gb_spec_canon_model(&j->model, b);
+	gb_sweep_canon_parameter(&j->sweep, b, ",");
+	gb_spec_canon_num(b, ",", "period_tol", j->period_tol);
+	gb_spec_canon_num(b, ",", "sample_periods", (double)j->sample_periods);
+	gb_spec_canon_num(b, ",", "transient_periods", (double)j->transient_periods);
+	gb_sweep_canon_values(&j->sweep, b, ",");
+	gb_strbuf_add(b, ",\"wrap\":");
+	gb_strbuf_add(b, j->wrap ? "true" : "false");
+	gb_strbuf_add(b, "}");
+}
+
+static void gb_bif_clear(void *spec)
+{
+	gb_sweep_clear(&((gb_bif_job *)spec)->sweep);
+}
+
+static size_t gb_bif_ntasks(const void *spec)
+{
+	const gb_bif_job *j = spec;
+
+	return j->sweep.follow ? 1 : j->sweep.count;
+}
+
+/* What one parameter value gave. */
+typedef struct gb_bif_point {
+	double *x;              /* 3 n section states (beta as integrated) */
+	long n;                 /* their number */
+	int period;             /* 1, 2, .., 64 or 0 */
+	double residual;        /* periodicity residual */
+	double winding;         /* turns of beta per period */
+	double lmax, lerr;      /* largest exponent and its error (when asked) */
+	unsigned long nfe;      /* RHS evaluations */
+	unsigned long steps;    /* steps */
+	double err_sum;         /* local error estimates */
+	double wall_s;          /* wall time */
+} gb_bif_point;
+
+/* A task's output: points [first, first + count). */
+typedef struct gb_bif_out {
+	size_t first, count;
+	gb_bif_point *pts;
+} gb_bif_out;
+
+static void gb_bif_out_free(void *out)
+{
+	gb_bif_out *o = out;
+	size_t i;
+
+	if (o == NULL)
+		return;
+	for (i = 0; o->pts != NULL && i < o->count; i++)
+		free(o->pts[i].x);
+	free(o->pts);
+	free(o);
+}
+
+/* Progress of value k of n inside one task. */
+typedef struct gb_bif_prog {
+	gb_progress_fn fn;
+	void *ctx;
+	size_t k, n;
+	double share;          /* of the value's work done by the section run */
+	double lo;             /* start within the value */
+} gb_bif_prog;
+
+static int gb_bif_progress(double f, void *ctx)
+{
+	gb_bif_prog *b = ctx;
+
+	return b->fn(((double)b->k + b->lo + b->share * f) / (double)b->n, b->ctx);
+}
+
+/* One value: section run from x0, then the exponent from the first sample. */
+static gb_status gb_bif_value(const gb_bif_job *j, double v, const double x0[3],
+			      gb_bif_prog *bp, gb_bif_point *pt, gb_problem *p)
+{
+	gb_section_spec s;
+	gb_section_result r;
+	gb_error err = {0};
+	gb_status rc;
+
+	memset(&s, 0, sizeof s);
+	s.model = j->model;
+	*gb_model_field(&s.model, j->sweep.parameter) = v;
+	memcpy(s.initial, x0, sizeof s.initial);
+	s.transient_periods = j->transient_periods;
+	s.sample_periods = j->sample_periods;
+	s.method = j->integ.method;
+	s.ode = j->integ.ode;
+	s.period_tol = j->period_tol;
+	bp->share = j->lyapunov ? 0.5 : 1.0;
+	bp->lo = 0;
+	rc = gb_section_run(&s, bp->fn ? gb_bif_progress : NULL, bp, &r, &err);
+	if (rc != GB_OK)
+		return gb_core_failed(rc, &err, p);
+	pt->x = r.x;
+	pt->n = r.n;
+	pt->period = r.period;
+	pt->residual = r.residual;
+	pt->winding = r.winding;
+	pt->nfe = r.stats.nfe;
+	pt->steps = r.stats.accepted + r.stats.rejected;
+	pt->err_sum = r.stats.err_sum;
+	pt->wall_s = r.wall_s;
+	r.x = NULL;                 /* now owned by pt */
+	if (j->lyapunov) {
+		gb_lyapunov_spec ls;
+		gb_lyapunov_result lr;
+
+		memset(&ls, 0, sizeof ls);
+		ls.model = s.model;
+		memcpy(ls.initial, pt->x, sizeof ls.initial);   /* a section time: phase 0 */
+		ls.transient_periods = 0;
+		ls.periods = j->sample_periods;
+		ls.method = j->integ.method;
+		ls.ode = j->integ.ode;
+		bp->lo = 0.5;
+		rc = gb_lyapunov_run(&ls, bp->fn ? gb_bif_progress : NULL, bp, &lr, &err);
+		if (rc != GB_OK)
+			return gb_core_failed(rc, &err, p);
+		pt->lmax = lr.exponents[0];
+		pt->lerr = lr.error[0];
+		pt->nfe += lr.stats.nfe;
+		pt->steps += lr.stats.accepted + lr.stats.rejected;
+		pt->wall_s += lr.wall_s;
+	}
+	return GB_OK;
+}
+
+static gb_status gb_bif_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
+			     void **out, gb_problem *p)
+{
+	const gb_bif_job *j = spec;
+	gb_bif_out *o = calloc(1, sizeof *o);
+	gb_bif_prog bp = { progress, ctx, 0, 1, 1, 0 };
+	double x[3];
+	gb_status rc = GB_OK;
+	size_t k;
+
+	*out = NULL;
+	if (o == NULL)
+		goto nomem;
+	o->first = j->sweep.follow ? 0 : i;
+	o->count = j->sweep.follow ? j->sweep.count : 1;
+	o->pts = calloc(o->count, sizeof *o->pts);
+	if (o->pts == NULL)
+		goto nomem;
+	memcpy(x, j->initial, sizeof x);
+	bp.n = o->count;
+	for (k = 0; k < o->count && rc == GB_OK; k++) {
+		bp.k = k;
+		rc = gb_bif_value(j, j->sweep.values[o->first + k], x, &bp, &o->pts[k], p);
+		if (rc == GB_OK && j->sweep.follow)  /* the branch goes on from here */
+			memcpy(x, o->pts[k].x + 3 * (o->pts[k].n - 1), sizeof x);
+	}
+	if (rc != GB_OK) {
+		gb_bif_out_free(o);
+		return rc;
+	}
+	*out = o;
+	return GB_OK;
+nomem:
+	gb_bif_out_free(o);
+	gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+	return GB_ENOMEM;
+}
+
+/* beta into (-pi, pi] when wrapping. */
+static double gb_bif_beta(const gb_bif_job *j, double b)
+{
+	double w;
+
+	if (!j->wrap)
+		return b;
+	w = remainder(b, 2 * M_PI);
+	return w == -M_PI ? M_PI : w;
+}
+
+/* The accuracy and cost blocks. */
+static gb_status gb_bif_enc_acc(json_t *doc, const gb_bif_job *j, double errsum,
+				unsigned long nfe, unsigned long steps, double wall, size_t n,
+				gb_problem *p)
+{
+	json_t *acc = json_object(), *cost = json_object();
+	const char *a = "/accuracy";
+	gb_status rc = gb_enc_set_new(doc, "", "accuracy", acc, p);
+
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "cost", cost, p);
+	else
+		json_decref(cost);
+	if (rc != GB_OK)
+		return rc;
+	rc = gb_enc_set_new(acc, a, "method", json_string(j->integ.method->name), p);
+	if (rc == GB_OK && j->integ.method->adaptive) {
+		rc = gb_enc_set_real(acc, a, "rtol", j->integ.ode.rtol, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(acc, a, "atol", j->integ.ode.atol, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(acc, a, "tolerance", j->integ.ode.rtol, p);
+	} else if (rc == GB_OK) {
+		rc = gb_enc_set_real(acc, a, "h", j->integ.ode.h, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(acc, a, "tolerance", json_null(), p);
+	}
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(acc, a, "error_estimate", errsum, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(acc, a, "error_estimate_kind", json_string(
+			"sum of local error estimates (max norm) over every value, not propagated; "
+			"the period classification is checked against a second integrator and "
+			"tolerance in the test suite"), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(acc, a, "period_rule", json_string(
+			"smallest p in 1, 2, 4, ..., 64 with |P(i+p) - P(i)| < period_tol for all "
+			"sample pairs (max norm, beta modulo 2 pi), needing sample_periods >= 2 p; "
+			"0 when none"), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(cost, "/cost", "wall_s", wall, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(cost, "/cost", "rhs_evals", json_integer((json_int_t)nfe), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(cost, "/cost", "steps", json_integer((json_int_t)steps), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(cost, "/cost", "tasks", json_integer((json_int_t)n), p);
+	return rc;
+}
+
+/* doc[key] = the n reals of v (checked finite, with their pointer). */
+static gb_status gb_bif_set_reals(json_t *doc, const char *key, const double *v, size_t n,
+				  gb_problem *p)
+{
+	char base[40];
+	json_t *a = NULL;
+	gb_status rc;
+
+	snprintf(base, sizeof base, "/%s", key);
+	rc = gb_enc_reals(v, n, base, &a, p);
+	return rc == GB_OK ? gb_enc_set_new(doc, "", key, a, p) : rc;
+}
+
+static gb_status gb_bif_reduce(const void *spec, void *const *outs, size_t n, char **result,
+			       size_t *len, gb_problem *p)
+{
+	const gb_bif_job *j = spec;
+	size_t nv = j->sweep.count, t, k, v = 0;
+	double *resid = calloc(nv, sizeof *resid), *wind = calloc(nv, sizeof *wind);
+	double *lmax = calloc(nv, sizeof *lmax), *lerr = calloc(nv, sizeof *lerr);
+	json_t *doc = json_object(), *pts = json_array(), *per = json_array();
+	unsigned long nfe = 0, steps = 0;
+	double wall = 0, errsum = 0;
+	gb_status rc = GB_OK;
+
+	if (!resid || !wind || !lmax || !lerr || !doc || !pts || !per) {
+		rc = GB_ENOMEM;
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		json_decref(pts);
+		json_decref(per);
+		goto out;
+	}
+	for (t = 0; rc == GB_OK && t < n; t++) {
+		const gb_bif_out *o = outs[t];
+
+		for (k = 0; rc == GB_OK && k < o->count; k++, v++) {
+			const gb_bif_point *pt = &o->pts[k];
+			double *w = malloc(3 * (size_t)pt->n * sizeof *w);
+			json_t *rows = NULL;
+			char base[48];
+			long q;
+
+			if (w == NULL) {
+				rc = GB_ENOMEM;
+				gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+				break;
+			}
+			for (q = 0; q < pt->n; q++) {
+				w[3 * q] = pt->x[3 * q];
+				w[3 * q + 1] = gb_bif_beta(j, pt->x[3 * q + 1]);
+				w[3 * q + 2] = pt->x[3 * q + 2];
+			}
+			snprintf(base, sizeof base, "/points/%zu", v);
+			rc = gb_enc_rows3(w, (size_t)pt->n, base, &rows, p);
+			free(w);
+			if (rc == GB_OK && (json_array_append_new(pts, rows) != 0 ||
+					    json_array_append_new(per, json_integer(pt->period)) != 0)) {
+				rc = GB_ENOMEM;
+				gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+			}
+			resid[v] = pt->residual;
+			wind[v] = pt->winding;
+			lmax[v] = pt->lmax;
+			lerr[v] = pt->lerr;
+			nfe += pt->nfe;
+			steps += pt->steps;
+			wall += pt->wall_s;
+			errsum += pt->err_sum;
+		}
+	}
+	if (rc != GB_OK) {
+		json_decref(pts);
+		json_decref(per);
+		goto out;
+	}
+	rc = gb_enc_set_new(doc, "", "kind", json_string("bifurcation"), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "parameter",
+				    json_string(gb_model_field_names[j->sweep.parameter]), p);
+	if (rc == GB_OK)
+		rc = gb_bif_set_reals(doc, "values", j->sweep.values, nv, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "points", pts, p);
+	else
+		json_decref(pts);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "period", per, p);
+	else
+		json_decref(per);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(doc, "", "period_tol", j->period_tol, p);
+	if (rc == GB_OK)
+		rc = gb_bif_set_reals(doc, "residual", resid, nv, p);
+	if (rc == GB_OK)
+		rc = gb_bif_set_reals(doc, "winding", wind, nv, p);
+	if (rc == GB_OK && j->lyapunov) {
+		rc = gb_bif_set_reals(doc, "lyapunov_max", lmax, nv, p);
+		if (rc == GB_OK)
+			rc = gb_bif_set_reals(doc, "lyapunov_max_error", lerr, nv, p);
+	}
+	if (rc == GB_OK)
+		rc = gb_bif_enc_acc(doc, j, errsum, nfe, steps, wall, n, p);
+	if (rc == GB_OK)
+		rc = gb_enc_dump(doc, result, len, p);
+out:
+	json_decref(doc);
+	free(resid);
+	free(wind);
+	free(lmax);
+	free(lerr);
+	return rc;
+}
+
+const gb_kind gb_kind_bifurcation = {
+	.name = "bifurcation",
+	.spec_size = sizeof(gb_bif_job),
+	.parse = gb_bif_parse,
+	.canonical = gb_bif_canonical,
+	.clear = gb_bif_clear,
+	.ntasks = gb_bif_ntasks,
+	.run_task = gb_bif_task,
+	.free_task = gb_bif_out_free,
+	.reduce = gb_bif_reduce,
+};

@@ -1,0 +1,385 @@
+/*
+ * lyapunov.c: the lyapunov job: the full spectrum of the 3-dimensional flow by the QR
+ * method (core/lyapunov.h), at one parameter point or over a sweep (the paper's Figs 4
+ * and 5).
+ *
+ *   {"kind":"lyapunov", "model":{..}, "initial":[1,3,0], "transient_periods":300,
+ *    "periods":500, "renormalize":T/32, "blocks":10,
+ *    "integrator":{"method":"dop853","rtol":1e-9,"atol":1e-11},
+ *    "sweep":{"parameter":"gamma","from":..,"to":..,"count":.. | "values":[..],
+ *             "mode":"follow"|"fixed"}}          (optional)
+ *
+ * Tasks: one, or with a sweep in fixed mode one per value.
+ */
+#include "api/internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/lyapunov.h"
+
+#define GB_LYA_WORK_MAX 5e6     /* values x (transient + periods) of one job */
+
+typedef struct gb_lya_job {
+	gb_model model;           /* base parameters */
+	int has_sweep;            /* a sweep was given */
+	gb_sweep sweep;           /* its values (one value, the model's, without) */
+	double initial[3];        /* start state */
+	long transient_periods;   /* before averaging */
+	long periods;             /* averaging length */
+	double renormalize;       /* QR interval, tau */
+	long blocks;              /* error blocks */
+	gb_integrator integ;      /* method */
+} gb_lya_job;
+
+static const char *const gb_lya_keys[] = {
+	"kind", "model", "initial", "transient_periods", "periods", "renormalize", "blocks",
+	"integrator", "sweep", NULL
+};
+static const char *const gb_lya_sweep_keys[] = {
+	"parameter", "from", "to", "count", "values", "mode", NULL
+};
+
+static const gb_integrator_rules gb_lya_rules = {
+	.allow_error = 0, .default_error = 0, .default_method = &gb_stepper_dop853,
+	.default_rtol = 1e-9, .estimate = 0,
+};
+
+static const gb_sweep_defaults gb_lya_sweep_defaults = { 2.5, 3.1, 61, 0 };
+
+static int gb_lya_parse(const json_t *root, void *spec, gb_problem *p)
+{
+	gb_lya_job *j = spec;
+	const json_t *sw;
+	double T, q;
+	size_t nv;
+
+	if (gb_field_check_keys(root, "", gb_lya_keys, p))
+		return -1;
+	if (gb_spec_parse_model(root, &j->model, p))
+		return -1;
+	T = gb_model_period(&j->model);
+	if (gb_spec_object(root, "", "sweep", &sw, p))
+		return -1;
+	if (sw != NULL) {
+		j->has_sweep = 1;
+		if (gb_field_check_keys(sw, "/sweep", gb_lya_sweep_keys, p) ||
+		    gb_sweep_parse(sw, "/sweep", &j->model, &gb_lya_sweep_defaults, &j->sweep, p))
+			return -1;
+	}
+	j->initial[0] = 1.0;
+	j->initial[1] = 3.0;
+	j->initial[2] = 0.0;
+	if (gb_spec_parse_state(root, "initial", &j->model, j->initial, p))
+		return -1;
+	if (gb_spec_int_opt(root, "", "transient_periods", 300, 0, 100000,
+			    &j->transient_periods, p) ||
+	    gb_spec_int_opt(root, "", "periods", 500, 1, 1000000, &j->periods, p) ||
+	    gb_spec_int_opt(root, "", "blocks", 10, 2, 1000, &j->blocks, p))
+		return -1;
+	nv = j->has_sweep ? j->sweep.count : 1;
+	if ((double)nv * (double)(j->transient_periods + j->periods) > GB_LYA_WORK_MAX)
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/periods",
+				      "%zu values x %ld periods is more than the %g periods one "
+				      "job may integrate", nv, j->transient_periods + j->periods,
+				      GB_LYA_WORK_MAX);
+	if (gb_field_number_opt(root, "", "renormalize", T / 32, &j->renormalize, NULL, p))
+		return -1;
+	if (!(j->renormalize > 0 && j->renormalize <= T))
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/renormalize",
+				      "renormalize = %.17g must be in (0, T], T = %.17g",
+				      j->renormalize, T);
+	/* The core uses T / round(T / renormalize): write that, so equal jobs share an id. */
+	q = fmax(1.0, round(T / j->renormalize));
+	j->renormalize = T / q;
+	if ((double)j->periods * q < (double)j->blocks)
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/blocks",
+				      "%ld blocks need at least as many renormalisations (%g)",
+				      j->blocks, (double)j->periods * q);
+	return gb_integrator_parse(root, &gb_lya_rules, T,
+				   (double)(j->transient_periods + j->periods) * T,
+				   "/periods", &j->integ, p);
+}
+
+static void gb_lya_canonical(const void *spec, gb_strbuf *b)
+{
+	const gb_lya_job *j = spec;
+
+	gb_spec_canon_num(b, "{", "blocks", (double)j->blocks);
+	gb_spec_canon_state(b, ",", "initial", j->initial);
+	gb_strbuf_add(b, ",");
+	gb_integrator_canonical(&j->integ, &gb_lya_rules, b);
+	gb_strbuf_add(b, ",\"kind\":\"lyapunov\",");
+	gb_spec_canon_model(&j->model, b);
+	gb_spec_canon_num(b, ",", "periods", (double)j->periods);
+	gb_spec_canon_num(b, ",", "renormalize", j->renormalize);
+	if (j->has_sweep) {
+		gb_sweep_canon_mode(&j->sweep, b, ",\"sweep\":{");
+		gb_sweep_canon_parameter(&j->sweep, b, ",");
+		gb_sweep_canon_values(&j->sweep, b, ",");
+		gb_strbuf_add(b, "}");
+	}
+	gb_spec_canon_num(b, ",", "transient_periods", (double)j->transient_periods);
+	gb_strbuf_add(b, "}");
+}
+
+static void gb_lya_clear(void *spec)
+{
+	gb_sweep_clear(&((gb_lya_job *)spec)->sweep);
+}
+
+static size_t gb_lya_ntasks(const void *spec)
+{
+	const gb_lya_job *j = spec;
+
+	return j->has_sweep && !j->sweep.follow ? j->sweep.count : 1;
+}
+
+/* A task's output: the results of values [first, first + count). */
+typedef struct gb_lya_out {
+	size_t first, count;
+	gb_lyapunov_result *r;
+} gb_lya_out;
+
+static void gb_lya_out_free(void *out)
+{
+	gb_lya_out *o = out;
+
+	if (o == NULL)
+		return;
+	free(o->r);
+	free(o);
+}
+
+typedef struct gb_lya_prog {
+	gb_progress_fn fn;
+	void *ctx;
+	size_t k, n;
+} gb_lya_prog;
+
+static int gb_lya_progress(double f, void *ctx)
+{
+	gb_lya_prog *b = ctx;
+
+	return b->fn(((double)b->k + f) / (double)b->n, b->ctx);
+}
+
+static gb_status gb_lya_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
+			     void **out, gb_problem *p)
+{
+	const gb_lya_job *j = spec;
+	gb_lya_out *o = calloc(1, sizeof *o);
+	gb_lya_prog bp = { progress, ctx, 0, 1 };
+	gb_lyapunov_spec s;
+	gb_error err = {0};
+	gb_status rc = GB_OK;
+	size_t k;
+
+	*out = NULL;
+	if (o == NULL)
+		goto nomem;
+	o->first = j->has_sweep && !j->sweep.follow ? i : 0;
+	o->count = !j->has_sweep ? 1 : j->sweep.follow ? j->sweep.count : 1;
+	o->r = calloc(o->count, sizeof *o->r);
+	if (o->r == NULL)
+		goto nomem;
+	memset(&s, 0, sizeof s);
+	s.model = j->model;
+	memcpy(s.initial, j->initial, sizeof s.initial);
+	s.transient_periods = j->transient_periods;
+	s.periods = j->periods;
+	s.renormalize = j->renormalize;
+	s.blocks = (int)j->blocks;
+	s.method = j->integ.method;
+	s.ode = j->integ.ode;
+	bp.n = o->count;
+	for (k = 0; k < o->count && rc == GB_OK; k++) {
+		bp.k = k;
+		if (j->has_sweep)
+			*gb_model_field(&s.model, j->sweep.parameter) = j->sweep.values[o->first + k];
+		rc = gb_lyapunov_run(&s, progress ? gb_lya_progress : NULL, &bp, &o->r[k], &err);
+		if (rc != GB_OK)
+			gb_core_failed(rc, &err, p);
+		else if (j->has_sweep && j->sweep.follow)  /* on along the branch */
+			memcpy(s.initial, o->r[k].end, sizeof s.initial);
+	}
+	if (rc != GB_OK) {
+		gb_lya_out_free(o);
+		return rc;
+	}
+	*out = o;
+	return GB_OK;
+nomem:
+	gb_lya_out_free(o);
+	gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+	return GB_ENOMEM;
+}
+
+/* doc[key] = v[0..n) (finite, with pointers). */
+static gb_status gb_lya_reals(json_t *doc, const char *base, const char *key,
+			      const double *v, size_t n, gb_problem *p)
+{
+	char ptr[48];
+	json_t *a = NULL;
+	gb_status rc;
+
+	snprintf(ptr, sizeof ptr, "%s/%s", base, key);
+	rc = gb_enc_reals(v, n, ptr, &a, p);
+	return rc == GB_OK ? gb_enc_set_new(doc, base, key, a, p) : rc;
+}
+
+static gb_status gb_lya_acc(json_t *doc, const gb_lya_job *j, const gb_lyapunov_result *r,
+			    unsigned long nfe, unsigned long steps, double wall, size_t n,
+			    gb_problem *p)
+{
+	json_t *acc = json_object(), *cost = json_object();
+	const char *a = "/accuracy";
+	gb_status rc = gb_enc_set_new(doc, "", "accuracy", acc, p);
+
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "cost", cost, p);
+	else
+		json_decref(cost);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(acc, a, "method", json_string(j->integ.method->name), p);
+	if (rc == GB_OK && j->integ.method->adaptive) {
+		rc = gb_enc_set_real(acc, a, "rtol", j->integ.ode.rtol, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(acc, a, "atol", j->integ.ode.atol, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(acc, a, "tolerance", j->integ.ode.rtol, p);
+	} else if (rc == GB_OK) {
+		rc = gb_enc_set_real(acc, a, "h", j->integ.ode.h, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(acc, a, "tolerance", json_null(), p);
+	}
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(acc, a, "renormalize", r->renormalize, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(acc, a, "blocks", json_integer(r->blocks), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(acc, a, "error_estimate_kind", json_string(
+			"error: the standard error of the exponent over equal blocks of the "
+			"averaging time (sd / sqrt(blocks)); sum_rule compares the sum of the "
+			"exponents with the mean divergence integrated separately"), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(cost, "/cost", "wall_s", wall, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(cost, "/cost", "rhs_evals", json_integer((json_int_t)nfe), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(cost, "/cost", "steps", json_integer((json_int_t)steps), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(cost, "/cost", "tasks", json_integer((json_int_t)n), p);
+	return rc;
+}
+
+static gb_status gb_lya_reduce(const void *spec, void *const *outs, size_t n, char **result,
+			       size_t *len, gb_problem *p)
+{
+	const gb_lya_job *j = spec;
+	size_t nv = j->has_sweep ? j->sweep.count : 1, t, k, v = 0;
+	gb_lyapunov_result *all = calloc(nv, sizeof *all);
+	double *ex = calloc(3 * nv, sizeof *ex), *er = calloc(3 * nv, sizeof *er);
+	double *wi = calloc(nv, sizeof *wi), *su = calloc(nv, sizeof *su);
+	double *dv = calloc(nv, sizeof *dv);
+	json_t *doc = json_object();
+	unsigned long nfe = 0, steps = 0;
+	double wall = 0;
+	gb_status rc = GB_OK;
+
+	if (!all || !ex || !er || !wi || !su || !dv || !doc) {
+		rc = GB_ENOMEM;
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		goto out;
+	}
+	for (t = 0; t < n; t++) {
+		const gb_lya_out *o = outs[t];
+
+		for (k = 0; k < o->count; k++, v++) {
+			const gb_lyapunov_result *r = &o->r[k];
+
+			all[v] = *r;
+			memcpy(ex + 3 * v, r->exponents, 3 * sizeof(double));
+			memcpy(er + 3 * v, r->error, 3 * sizeof(double));
+			wi[v] = r->winding;
+			su[v] = r->sum;
+			dv[v] = r->divergence;
+			nfe += r->stats.nfe;
+			steps += r->stats.accepted + r->stats.rejected;
+			wall += r->wall_s;
+		}
+	}
+	rc = gb_enc_set_new(doc, "", "kind", json_string("lyapunov"), p);
+	if (rc == GB_OK && j->has_sweep) {
+		json_t *a = NULL, *b = NULL;
+
+		rc = gb_enc_set_new(doc, "", "parameter",
+				    json_string(gb_model_field_names[j->sweep.parameter]), p);
+		if (rc == GB_OK)
+			rc = gb_lya_reals(doc, "", "values", j->sweep.values, nv, p);
+		if (rc == GB_OK)
+			rc = gb_enc_rows3(ex, nv, "/exponents", &a, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(doc, "", "exponents", a, p);
+		if (rc == GB_OK)
+			rc = gb_enc_rows3(er, nv, "/error", &b, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(doc, "", "error", b, p);
+		if (rc == GB_OK)
+			rc = gb_lya_reals(doc, "", "winding", wi, nv, p);
+		if (rc == GB_OK) {
+			json_t *sr = json_object();
+
+			rc = gb_enc_set_new(doc, "", "sum_rule", sr, p);
+			if (rc == GB_OK)
+				rc = gb_lya_reals(sr, "/sum_rule", "sum", su, nv, p);
+			if (rc == GB_OK)
+				rc = gb_lya_reals(sr, "/sum_rule", "divergence", dv, nv, p);
+		}
+	} else if (rc == GB_OK) {
+		json_t *sr = json_object();
+
+		rc = gb_lya_reals(doc, "", "exponents", ex, 3, p);
+		if (rc == GB_OK)
+			rc = gb_lya_reals(doc, "", "error", er, 3, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(doc, "", "winding", wi[0], p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(doc, "", "sum_rule", sr, p);
+		else
+			json_decref(sr);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(sr, "/sum_rule", "sum", su[0], p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(sr, "/sum_rule", "divergence", dv[0], p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(sr, "/sum_rule", "difference", su[0] - dv[0], p);
+	}
+	if (rc == GB_OK)
+		rc = gb_lya_acc(doc, j, &all[0], nfe, steps, wall, n, p);
+	if (rc == GB_OK)
+		rc = gb_enc_dump(doc, result, len, p);
+out:
+	json_decref(doc);
+	free(all);
+	free(ex);
+	free(er);
+	free(wi);
+	free(su);
+	free(dv);
+	return rc;
+}
+
+const gb_kind gb_kind_lyapunov = {
+	.name = "lyapunov",
+	.spec_size = sizeof(gb_lya_job),
+	.parse = gb_lya_parse,
+	.canonical = gb_lya_canonical,
+	.clear = gb_lya_clear,
+	.ntasks = gb_lya_ntasks,
+	.run_task = gb_lya_task,
+	.free_task = gb_lya_out_free,
+	.reduce = gb_lya_reduce,
+};
