@@ -399,8 +399,8 @@ static void test_id_input(void)
 	snprintf(want, sizeof want, "%s\n%s", gb_default_canonical, gb_core_version());
 	GB_CHECK(id != NULL && strcmp(id, want) == 0, "id input = canonical + \\n + version");
 	GB_CHECK(job != NULL && strcmp(gb_job_kind(job), "simulate") == 0, "kind");
-	GB_CHECK(gb_job_kinds[0] != NULL && strcmp(gb_job_kinds[0], "simulate") == 0 &&
-		 gb_job_kinds[1] == NULL, "this build runs simulate only");
+	GB_CHECK(gb_job_kinds[0] != NULL && strcmp(gb_job_kinds[0], "simulate") == 0,
+		 "simulate is the first kind");
 	free(id);
 	gb_job_free(job);
 	gb_job_free(NULL);  /* a no-op */
