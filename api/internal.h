@@ -244,5 +244,6 @@ gb_status gb_simulate_result_encode(const gb_simulate_job *sj, const gb_simulate
 extern const gb_kind gb_kind_simulate;
 extern const gb_kind gb_kind_bifurcation;
 extern const gb_kind gb_kind_lyapunov;
+extern const gb_kind gb_kind_stability;
 
 #endif

@@ -13,7 +13,8 @@ if(TARGET gimbal)
       cancel 90
       restart 100
       run 60
-      accuracy 90)
+      accuracy 90
+      stability 60)
   list(LENGTH GB_INTEGRATION_TESTS n)
   math(EXPR last "${n} - 1")
   foreach(i RANGE 0 ${last} 2)

@@ -1,0 +1,1092 @@
+/*
+ * stability.c: the stability job (issue 4): spec, canonical text, tasks and result.
+ *
+ *   {"kind":"stability",
+ *    "model": {J11 .. eta},                      default: the paper's, gamma 2.7
+ *    "integrator": {"method": "dop853"|"dopri5", default dop853
+ *                   "rtol": 1e-14 .. 1e-6},      default 1e-12 (atol = rtol)
+ *    "chart": {"gamma": {"from", "to", "count"}, optional: the forced verdicts over a
+ *              "eta":   {"from", "to", "count"}}  grid, count 1..201, from <= to
+ *   }
+ *
+ * Validation order as in simulate_spec.c: unknown keys first (document order), then
+ * model, integrator, chart; inside an object its fields in the order listed. The work is
+ * bounded at submission: every Floquet computation of the job needs rho T <= 700
+ * (core/stability.h) and a chart at most GB_STAB_CHART_WORK_MAX summed rho T.
+ *
+ * Tasks: task 0 the two equilibria at the spec's parameters (eigenvalues, Lyapunov
+ * checks, Floquet multipliers at rtol and at a companion 100 rtol), task 1 + i the
+ * chart's row i (gamma_i, every eta). The result, in this key order:
+ *
+ *   {"kind","equilibria":[{"name","state","jacobian","eigenvalues","verdict",
+ *     "verdict_test","lyapunov_function":{..},"floquet_multipliers","forced_verdict",
+ *     "forced_verdict_test","floquet":{..}} x 2], "chart":{..}?, "accuracy", "cost"}
+ *
+ * Only cost.wall_s differs between two runs of the same job.
+ */
+#include "api/internal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "core/model.h"
+#include "core/ode.h"
+#include "core/stability.h"
+
+#define GB_STAB_RTOL_MIN 1e-14
+#define GB_STAB_RTOL_MAX 1e-6
+#define GB_STAB_RTOL_DEFAULT 1e-12
+#define GB_STAB_COMPANION 100.0         /* companion run at 100 rtol: the error estimate */
+#define GB_STAB_CHART_COUNT_MAX 201
+/* Summed rho T of a chart's Floquet runs: at about 3 us per unit (dop853, rtol 1e-12,
+ * measured) some 90 s of one core, spread over the workers by rows. */
+#define GB_STAB_CHART_WORK_MAX 3e7
+
+typedef struct gb_stab_axis {
+	double from, to;   /* first and last value, from <= to (equal when count = 1) */
+	size_t count;      /* number of values, 1..GB_STAB_CHART_COUNT_MAX */
+} gb_stab_axis;
+
+typedef struct gb_stab_job {
+	gb_model model;                 /* the spec's parameters, checked */
+	const gb_stepper_type *method;  /* dop853 or dopri5 */
+	double rtol;                    /* atol = rtol */
+	int has_chart;                  /* 1 when the spec has a chart */
+	gb_stab_axis gamma, eta;        /* the chart's axes (has_chart) */
+} gb_stab_job;
+
+static const char *const gb_stab_keys[] = { "kind", "model", "integrator", "chart", NULL };
+static const char *const gb_stab_integrator_keys[] = { "method", "rtol", NULL };
+static const char *const gb_stab_chart_keys[] = { "gamma", "eta", NULL };
+static const char *const gb_stab_axis_keys[] = { "from", "to", "count", NULL };
+static const char *const gb_stab_eq_names[GB_MODEL_NEQUILIBRIA] = { "inverted", "hanging" };
+
+/* ---- spec ----------------------------------------------------------------------- */
+
+/* obj[key] when it is an object or absent (*out NULL); 422 invalid-type otherwise. */
+static int gb_stab_object(const json_t *obj, const char *base, const char *key,
+			  const json_t **out, gb_problem *p)
+{
+	const json_t *v = json_object_get(obj, key);
+	char ptr[64];
+
+	*out = v;
+	if (v == NULL || json_is_object(v))
+		return 0;
+	gb_pointer_join(ptr, sizeof ptr, base, key);
+	return gb_problem_set(p, 422, "invalid-type", NULL, ptr,
+			      "%s must be an object, not %s", ptr, gb_json_type_name(v));
+}
+
+/* A model check failure as 422 invalid-physics at ptr (or at the field core names). */
+static int gb_stab_physics(const gb_model *m, const char *ptr, gb_problem *p)
+{
+	gb_error err = { 0 };
+	char own[sizeof err.field + 1];
+
+	if (gb_model_check(m, &err) == GB_OK)
+		return 0;
+	snprintf(own, sizeof own, "/%s", err.field[0] ? err.field : "model");
+	return gb_problem_set(p, 422, "invalid-physics", NULL, ptr ? ptr : own, "%s", err.msg);
+}
+
+static int gb_stab_parse_model(const json_t *root, gb_model *m, gb_problem *p)
+{
+	const char *known[GB_MODEL_NFIELDS + 1];
+	const json_t *obj;
+	double growth;
+	int i;
+
+	gb_model_init_paper(m);
+	if (gb_stab_object(root, "", "model", &obj, p))
+		return -1;
+	if (obj != NULL) {
+		for (i = 0; i < GB_MODEL_NFIELDS; i++)
+			known[i] = gb_model_field_names[i];
+		known[GB_MODEL_NFIELDS] = NULL;
+		if (gb_field_check_keys(obj, "/model", known, p))
+			return -1;
+		for (i = 0; i < GB_MODEL_NFIELDS; i++) {
+			double *f = gb_model_field(m, i);
+
+			if (gb_field_number_opt(obj, "/model", known[i], *f, f, NULL, p))
+				return -1;
+		}
+	}
+	if (gb_stab_physics(m, NULL, p))
+		return -1;
+	growth = gb_stability_growth(m);
+	if (!(growth <= GB_STABILITY_GROWTH_MAX))
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/model",
+				      "the forced linearisation may grow by e^%.4g over one period "
+				      "(rho T with rho = max ||J(tau)||, T = 2 pi / eta = %.6g), more "
+				      "than e^%g: raise eta or lower |gamma|", growth,
+				      gb_model_period(m), GB_STABILITY_GROWTH_MAX);
+	return 0;
+}
+
+static int gb_stab_parse_method(const json_t *obj, gb_stab_job *sj, gb_problem *p)
+{
+	const json_t *v = json_object_get(obj, "method");
+	const char *s;
+
+	sj->method = &gb_stepper_dop853;
+	if (v == NULL)
+		return 0;
+	if (!json_is_string(v))
+		return gb_problem_set(p, 422, "invalid-type", NULL, "/integrator/method",
+				      "/integrator/method must be a string, not %s",
+				      gb_json_type_name(v));
+	s = json_string_value(v);
+	if (strcmp(s, "dop853") == 0 || strcmp(s, "dopri5") == 0) {
+		sj->method = gb_stepper_find(s);
+		return 0;
+	}
+	return gb_problem_set(p, 422, "out-of-range", NULL, "/integrator/method",
+			      "method \"%.100s\" is not available for stability (available: "
+			      "dop853, dopri5: the monodromy matrix needs an adaptive method "
+			      "with a tight tolerance)", s);
+}
+
+static int gb_stab_parse_integrator(const json_t *root, gb_stab_job *sj, gb_problem *p)
+{
+	const json_t *obj;
+
+	sj->method = &gb_stepper_dop853;
+	sj->rtol = GB_STAB_RTOL_DEFAULT;
+	if (gb_stab_object(root, "", "integrator", &obj, p))
+		return -1;
+	if (obj == NULL)
+		return 0;
+	if (gb_field_check_keys(obj, "/integrator", gb_stab_integrator_keys, p))
+		return -1;
+	if (gb_stab_parse_method(obj, sj, p))
+		return -1;
+	if (gb_field_number_opt(obj, "/integrator", "rtol", GB_STAB_RTOL_DEFAULT, &sj->rtol,
+				NULL, p))
+		return -1;
+	if (!(sj->rtol >= GB_STAB_RTOL_MIN && sj->rtol <= GB_STAB_RTOL_MAX))
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/integrator/rtol",
+				      "rtol = %.17g must be in [%g, %g]", sj->rtol,
+				      GB_STAB_RTOL_MIN, GB_STAB_RTOL_MAX);
+	return 0;
+}
+
+/* A required number field of an axis. */
+static int gb_stab_axis_number(const json_t *obj, const char *base, const char *key,
+			       double *out, gb_problem *p)
+{
+	char ptr[64];
+	int given;
+
+	if (gb_field_number_opt(obj, base, key, 0, out, &given, p))
+		return -1;
+	if (given)
+		return 0;
+	gb_pointer_join(ptr, sizeof ptr, base, key);
+	return gb_problem_set(p, 422, "missing-field", NULL, ptr, "the chart axis %s needs "
+			      "\"from\", \"to\" and \"count\"", base);
+}
+
+/* Axis name (gamma or eta) of the chart; each end checked as a model parameter. */
+static int gb_stab_parse_axis(const json_t *chart, const char *name, const gb_model *m,
+			      gb_stab_axis *ax, gb_problem *p)
+{
+	const json_t *obj;
+	char base[32], ptr[64];
+	double count;
+	int end;
+
+	snprintf(base, sizeof base, "/chart/%s", name);
+	if (gb_stab_object(chart, "/chart", name, &obj, p))
+		return -1;
+	if (obj == NULL)
+		return gb_problem_set(p, 422, "missing-field", NULL, base,
+				      "the chart needs both axes, gamma and eta");
+	if (gb_field_check_keys(obj, base, gb_stab_axis_keys, p))
+		return -1;
+	if (gb_stab_axis_number(obj, base, "from", &ax->from, p) ||
+	    gb_stab_axis_number(obj, base, "to", &ax->to, p) ||
+	    gb_stab_axis_number(obj, base, "count", &count, p))
+		return -1;
+	for (end = 0; end < 2; end++) {
+		gb_model me = *m;
+		double *f = strcmp(name, "gamma") == 0 ? &me.gamma : &me.eta;
+
+		*f = end ? ax->to : ax->from;
+		gb_pointer_join(ptr, sizeof ptr, base, end ? "to" : "from");
+		if (gb_stab_physics(&me, ptr, p))
+			return -1;
+	}
+	gb_pointer_join(ptr, sizeof ptr, base, "to");
+	if (!(ax->to >= ax->from))
+		return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
+				      "to = %.17g must be >= from = %.17g", ax->to, ax->from);
+	gb_pointer_join(ptr, sizeof ptr, base, "count");
+	if (count != floor(count))
+		return gb_problem_set(p, 422, "invalid-type", NULL, ptr,
+				      "count = %.17g must be an integer", count);
+	if (!(count >= 1 && count <= GB_STAB_CHART_COUNT_MAX))
+		return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
+				      "count = %.17g must be in [1, %d]", count,
+				      GB_STAB_CHART_COUNT_MAX);
+	ax->count = (size_t)count;
+	if (ax->count == 1 && ax->to != ax->from)
+		return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
+				      "count = 1 needs from = to (a single value)");
+	return 0;
+}
+
+/* Value i of an axis; the last one is exactly to. */
+static double gb_stab_axis_value(const gb_stab_axis *ax, size_t i)
+{
+	if (ax->count == 1 || i + 1 == ax->count)
+		return ax->to;
+	return ax->from + (ax->to - ax->from) * (double)i / (double)(ax->count - 1);
+}
+
+/* The model of chart point (row i, column j). */
+static gb_model gb_stab_chart_model(const gb_stab_job *sj, size_t i, size_t j)
+{
+	gb_model m = sj->model;
+
+	m.gamma = gb_stab_axis_value(&sj->gamma, i);
+	m.eta = gb_stab_axis_value(&sj->eta, j);
+	return m;
+}
+
+/* The chart's work: rho T at every point <= the core's limit, summed <= the job's. */
+static int gb_stab_chart_work(const gb_stab_job *sj, gb_problem *p)
+{
+	gb_model worst = sj->model;
+	double g, sum = 0;
+	size_t i, j;
+
+	/* rho grows with |gamma| and T = 2 pi / eta falls with eta: the worst corner */
+	worst.gamma = fmax(fabs(sj->gamma.from), fabs(sj->gamma.to));
+	worst.eta = sj->eta.from;
+	g = gb_stability_growth(&worst);
+	if (!(g <= GB_STABILITY_GROWTH_MAX))
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/chart/eta/from",
+				      "at |gamma| = %.6g and eta = %.6g the forced linearisation "
+				      "may grow by e^%.4g over one period (rho T), more than e^%g: "
+				      "raise eta.from or lower |gamma|", worst.gamma, worst.eta, g,
+				      GB_STABILITY_GROWTH_MAX);
+	for (i = 0; i < sj->gamma.count; i++)
+		for (j = 0; j < sj->eta.count; j++) {
+			gb_model m = gb_stab_chart_model(sj, i, j);
+
+			sum += GB_MODEL_NEQUILIBRIA * gb_stability_growth(&m);
+		}
+	if (!(sum <= GB_STAB_CHART_WORK_MAX))
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/chart",
+				      "the chart's Floquet runs sum to rho T = %.4g, more than "
+				      "%g (about 90 s of one core): fewer points or larger eta",
+				      sum, GB_STAB_CHART_WORK_MAX);
+	return 0;
+}
+
+static int gb_stab_parse_chart(const json_t *root, gb_stab_job *sj, gb_problem *p)
+{
+	const json_t *obj;
+
+	if (gb_stab_object(root, "", "chart", &obj, p))
+		return -1;
+	sj->has_chart = obj != NULL;
+	if (obj == NULL)
+		return 0;
+	if (gb_field_check_keys(obj, "/chart", gb_stab_chart_keys, p))
+		return -1;
+	if (gb_stab_parse_axis(obj, "gamma", &sj->model, &sj->gamma, p) ||
+	    gb_stab_parse_axis(obj, "eta", &sj->model, &sj->eta, p))
+		return -1;
+	return gb_stab_chart_work(sj, p);
+}
+
+static int gb_stab_parse(const json_t *root, void *spec, gb_problem *p)
+{
+	gb_stab_job *sj = spec;
+
+	memset(sj, 0, sizeof *sj);
+	if (gb_field_check_keys(root, "", gb_stab_keys, p))
+		return -1;
+	if (gb_stab_parse_model(root, &sj->model, p))
+		return -1;
+	if (gb_stab_parse_integrator(root, sj, p))
+		return -1;
+	return gb_stab_parse_chart(root, sj, p);
+}
+
+/* "key":value for a double, with the separator before it. */
+static void gb_stab_canon_num(gb_strbuf *b, const char *sep, const char *key, double d)
+{
+	gb_strbuf_add(b, sep);
+	gb_strbuf_add(b, "\"");
+	gb_strbuf_add(b, key);
+	gb_strbuf_add(b, "\":");
+	gb_strbuf_add_double(b, d);
+}
+
+/* The model's fields in bytewise key order (J.. before eta, gamma, k1, k2). */
+static void gb_stab_canon_model(const gb_model *m, gb_strbuf *b)
+{
+	int order[GB_MODEL_NFIELDS], i, j, t;
+
+	for (i = 0; i < GB_MODEL_NFIELDS; i++)
+		order[i] = i;
+	for (i = 1; i < GB_MODEL_NFIELDS; i++)
+		for (j = i; j > 0 && strcmp(gb_model_field_names[order[j - 1]],
+					    gb_model_field_names[order[j]]) > 0; j--) {
+			t = order[j];
+			order[j] = order[j - 1];
+			order[j - 1] = t;
+		}
+	gb_strbuf_add(b, "\"model\":{");
+	for (i = 0; i < GB_MODEL_NFIELDS; i++)
+		gb_stab_canon_num(b, i ? "," : "", gb_model_field_names[order[i]],
+				  *gb_model_field((gb_model *)m, order[i]));
+	gb_strbuf_add(b, "}");
+}
+
+/* "name":{"count":n,"from":..,"to":..} */
+static void gb_stab_canon_axis(gb_strbuf *b, const char *name, const gb_stab_axis *ax)
+{
+	char num[32];
+
+	snprintf(num, sizeof num, "%zu", ax->count);
+	gb_strbuf_add(b, "\"");
+	gb_strbuf_add(b, name);
+	gb_strbuf_add(b, "\":{\"count\":");
+	gb_strbuf_add(b, num);
+	gb_stab_canon_num(b, ",", "from", ax->from);
+	gb_stab_canon_num(b, ",", "to", ax->to);
+	gb_strbuf_add(b, "}");
+}
+
+static void gb_stab_canonical(const void *spec, gb_strbuf *b)
+{
+	const gb_stab_job *sj = spec;
+
+	gb_strbuf_add(b, "{");
+	if (sj->has_chart) {
+		gb_strbuf_add(b, "\"chart\":{");
+		gb_stab_canon_axis(b, "eta", &sj->eta);
+		gb_strbuf_add(b, ",");
+		gb_stab_canon_axis(b, "gamma", &sj->gamma);
+		gb_strbuf_add(b, "},");
+	}
+	gb_strbuf_add(b, "\"integrator\":{\"method\":\"");
+	gb_strbuf_add(b, sj->method->name);
+	gb_strbuf_add(b, "\"");
+	gb_stab_canon_num(b, ",", "rtol", sj->rtol);
+	gb_strbuf_add(b, "},\"kind\":\"stability\",");
+	gb_stab_canon_model(&sj->model, b);
+	gb_strbuf_add(b, "}");
+}
+
+/* ---- tasks ---------------------------------------------------------------------- */
+
+/* One equilibrium at the spec's parameters. */
+typedef struct gb_stab_eq {
+	gb_stability_eigen eig;    /* unforced linearisation */
+	gb_lyapunov_check lyap;    /* the paper's V */
+	gb_floquet flo;            /* multipliers at rtol */
+	gb_floquet companion;      /* the same at GB_STAB_COMPANION rtol */
+} gb_stab_eq;
+
+/* A task's partial result: task 0 fills eq, a chart row the arrays. */
+typedef struct gb_stab_task {
+	gb_stab_eq eq[GB_MODEL_NEQUILIBRIA];  /* task 0 */
+	size_t n;                  /* chart row: number of eta values */
+	int *verdict;              /* chart row: [e * n + j] gb_verdict of equilibrium e */
+	double *modulus;           /* chart row: [e * n + j] largest |mu| */
+	double wall_s;             /* this task's wall time */
+	unsigned long nfe;         /* its RHS evaluations */
+	unsigned long steps;       /* its steps */
+} gb_stab_task;
+
+static void gb_stab_task_free(void *out)
+{
+	gb_stab_task *t = out;
+
+	if (t == NULL)
+		return;
+	free(t->verdict);
+	free(t->modulus);
+	free(t);
+}
+
+static size_t gb_stab_ntasks(const void *spec)
+{
+	const gb_stab_job *sj = spec;
+
+	return 1 + (sj->has_chart ? sj->gamma.count : 0);
+}
+
+static double gb_stab_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Progress of run k of n inside a task, mapped into the task's [0, 1]. */
+typedef struct gb_stab_prog {
+	gb_progress_fn fn;   /* the caller's, may be NULL */
+	void *ctx;
+	double lo, span;     /* this run's share */
+} gb_stab_prog;
+
+static int gb_stab_progress(double f, void *ctx)
+{
+	const gb_stab_prog *pg = ctx;
+
+	return pg->fn != NULL ? pg->fn(pg->lo + pg->span * f, pg->ctx) : 0;
+}
+
+static gb_status gb_stab_floquet_run(const gb_model *m, int e, const gb_floquet_opts *o,
+				     gb_stab_prog *pg, gb_floquet *f, gb_stab_task *t,
+				     gb_problem *p)
+{
+	gb_error err = { 0 };
+	gb_status rc = gb_stability_floquet(m, e, o, gb_stab_progress, pg, f, &err);
+
+	if (rc != GB_OK)
+		return gb_core_failed(rc, &err, p);
+	t->nfe += f->nfe;
+	t->steps += f->steps;
+	return GB_OK;
+}
+
+/* Task 0: both equilibria at the spec's parameters. */
+static gb_status gb_stab_task_equilibria(const gb_stab_job *sj, gb_progress_fn progress,
+					 void *ctx, gb_stab_task *t, gb_problem *p)
+{
+	gb_floquet_opts o = { sj->method, sj->rtol };
+	gb_floquet_opts oc = { sj->method, fmin(GB_STAB_COMPANION * sj->rtol, 1e-4) };
+	gb_stab_prog pg = { progress, ctx, 0, 0.25 };
+	gb_error err = { 0 };
+	gb_status rc = GB_OK;
+	int e;
+
+	for (e = 0; e < GB_MODEL_NEQUILIBRIA && rc == GB_OK; e++) {
+		gb_stab_eq *q = &t->eq[e];
+
+		rc = gb_stability_eigen_run(&sj->model, e, &q->eig, &err);
+		if (rc == GB_OK)
+			rc = gb_stability_lyapunov(&sj->model, e, &q->lyap, &err);
+		if (rc != GB_OK)
+			return gb_core_failed(rc, &err, p);
+		pg.lo = 0.5 * e;
+		rc = gb_stab_floquet_run(&sj->model, e, &o, &pg, &q->flo, t, p);
+		pg.lo += 0.25;
+		if (rc == GB_OK)
+			rc = gb_stab_floquet_run(&sj->model, e, &oc, &pg, &q->companion, t, p);
+	}
+	return rc;
+}
+
+/* Task 1 + i: chart row i (gamma_i, every eta_j). */
+static gb_status gb_stab_task_row(const gb_stab_job *sj, size_t i, gb_progress_fn progress,
+				  void *ctx, gb_stab_task *t, gb_problem *p)
+{
+	gb_floquet_opts o = { sj->method, sj->rtol };
+	gb_stab_prog pg = { NULL, NULL, 0, 0 };
+	size_t j, n = sj->eta.count;
+	gb_status rc = GB_OK;
+	int e;
+
+	t->n = n;
+	t->verdict = calloc(GB_MODEL_NEQUILIBRIA * n, sizeof *t->verdict);
+	t->modulus = calloc(GB_MODEL_NEQUILIBRIA * n, sizeof *t->modulus);
+	if (t->verdict == NULL || t->modulus == NULL) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
+	for (j = 0; j < n && rc == GB_OK; j++) {
+		gb_model m = gb_stab_chart_model(sj, i, j);
+
+		for (e = 0; e < GB_MODEL_NEQUILIBRIA && rc == GB_OK; e++) {
+			gb_floquet f;
+
+			rc = gb_stab_floquet_run(&m, e, &o, &pg, &f, t, p);
+			t->verdict[(size_t)e * n + j] = (int)f.verdict;
+			t->modulus[(size_t)e * n + j] = f.modulus_max;
+		}
+		if (rc == GB_OK && progress != NULL && progress((double)(j + 1) / (double)n, ctx)) {
+			gb_problem_set(p, 409, "cancelled", NULL, "", "the job was cancelled");
+			rc = GB_ECANCELED;
+		}
+	}
+	return rc;
+}
+
+static gb_status gb_stab_run_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
+			      void **out, gb_problem *p)
+{
+	const gb_stab_job *sj = spec;
+	gb_stab_task *t = calloc(1, sizeof *t);
+	double t0 = gb_stab_now();
+	gb_status rc;
+
+	*out = NULL;
+	if (t == NULL) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
+	rc = i == 0 ? gb_stab_task_equilibria(sj, progress, ctx, t, p)
+	     : gb_stab_task_row(sj, i - 1, progress, ctx, t, p);
+	if (rc != GB_OK) {
+		gb_stab_task_free(t);
+		return rc;
+	}
+	t->wall_s = gb_stab_now() - t0;
+	*out = t;
+	return GB_OK;
+}
+
+/* ---- result --------------------------------------------------------------------- */
+
+/* 500 job-failed for an allocation failure while encoding; returns GB_ENOMEM. */
+static gb_status gb_stab_nomem(gb_problem *p)
+{
+	gb_problem_set(p, 500, "job-failed", NULL, "", "out of memory while encoding");
+	return GB_ENOMEM;
+}
+
+/* A JSON array of n complex numbers as [re, im] pairs. */
+static gb_status gb_stab_enc_complex(const double (*z)[2], size_t n, const char *base,
+				     json_t **out, gb_problem *p)
+{
+	json_t *a = json_array();
+	gb_status rc = a != NULL ? GB_OK : GB_ENOMEM;
+	char ptr[128];
+	size_t i;
+
+	for (i = 0; i < n && rc == GB_OK; i++) {
+		json_t *pair = NULL;
+
+		gb_pointer_index(ptr, sizeof ptr, base, i);
+		rc = gb_enc_reals(z[i], 2, ptr, &pair, p);
+		if (rc == GB_OK && json_array_append_new(a, pair) != 0)
+			rc = GB_ENOMEM;
+	}
+	if (rc == GB_ENOMEM)
+		gb_stab_nomem(p);
+	if (rc != GB_OK) {
+		json_decref(a);
+		a = NULL;
+	}
+	*out = a;
+	return rc;
+}
+
+/* obj[key] = the 3x3 matrix s (row-major) as rows. */
+static gb_status gb_stab_enc_matrix(json_t *obj, const char *base, const char *key,
+				    const double s[9], gb_problem *p)
+{
+	json_t *a = NULL;
+	char ptr[128];
+	gb_status rc;
+
+	gb_pointer_join(ptr, sizeof ptr, base, key);
+	rc = gb_enc_rows3(s, 3, ptr, &a, p);
+	return rc == GB_OK ? gb_enc_set_new(obj, base, key, a, p) : rc;
+}
+
+/* obj[key] = the n reals v. */
+static gb_status gb_stab_enc_reals(json_t *obj, const char *base, const char *key,
+				   const double *v, size_t n, gb_problem *p)
+{
+	json_t *a = NULL;
+	char ptr[128];
+	gb_status rc;
+
+	gb_pointer_join(ptr, sizeof ptr, base, key);
+	rc = gb_enc_reals(v, n, ptr, &a, p);
+	return rc == GB_OK ? gb_enc_set_new(obj, base, key, a, p) : rc;
+}
+
+static gb_status gb_stab_enc_text(json_t *obj, const char *base, const char *key,
+				  const char *text, gb_problem *p)
+{
+	return gb_enc_set_new(obj, base, key, json_string(text), p);
+}
+
+static const char *gb_stab_sign_name(int sign)
+{
+	return sign < 0 ? "negative semidefinite" : sign > 0 ? "positive semidefinite"
+	       : "indefinite";
+}
+
+/* The one-sentence argument of the Lyapunov check, from its numbers. */
+static void gb_stab_argument(const gb_lyapunov_check *c, int e, char *buf, size_t size)
+{
+	const char *vs = c->positive_definite ? "positive definite (Sylvester: all three "
+			 "leading minors > 0)" : c->V_eig[2] > 0 && c->V_eig[0] < 0
+			 ? "indefinite, positive along y2" : "not definite";
+
+	if (c->verdict == GB_LYAP_INCONCLUSIVE) {
+		snprintf(buf, size, "V is %s and Vdot along the unforced linearisation is %s, "
+			 "but no derivative of V up to order %d is definite of odd order on "
+			 "{Vdot = 0} (dimension %zu): the argument decides nothing here; the "
+			 "eigenvalues do.", vs, gb_stab_sign_name(c->Vdot_sign), GB_STABILITY_KMAX,
+			 c->null_dim);
+		return;
+	}
+	if (c->order == 1) {
+		snprintf(buf, size, "V is %s and Vdot is definite (%s), so by Lyapunov's "
+			 "theorem the unforced equilibrium is %s.", vs,
+			 gb_stab_sign_name(c->Vdot_sign),
+			 gb_lyapunov_verdict_name(c->verdict));
+		return;
+	}
+	snprintf(buf, size, "V is %s; Vdot along the unforced linearisation is %s (the "
+		 "paper's Vdot = %s %s, residual %.2g) and vanishes on a set of dimension %zu, "
+		 "on which the first non-zero derivative of V is of order %d (on y1 = y3 = 0: "
+		 "V''' = %.6g y2^2, the paper's formula %.6g%s), so by %s the unforced "
+		 "equilibrium is %s; this says nothing about gamma != 0, where Vdot gains a term "
+		 "that changes sign with sin(eta tau): the Floquet multipliers decide that.", vs,
+		 gb_stab_sign_name(c->Vdot_sign), e == 1 ? "-k1 y1^2 - k2 y3^2"
+		 : "k1 x1^2 + k2 x3^2", c->paper_holds ? "holds" : "does NOT hold",
+		 c->paper_residual, c->null_dim, c->order, c->V3_y2, c->paper_V3_y2,
+		 e == 1 ? ", which it prints as a second derivative" : "",
+		 c->verdict == GB_LYAP_ASYMPTOTICALLY_STABLE ? "Mukherjee and Chen's theorem"
+		 : "Chetaev's theorem in its higher-derivative form (V > 0 arbitrarily near 0)",
+		 gb_lyapunov_verdict_name(c->verdict));
+}
+
+/* zero_set: where Vdot vanishes, and the derivatives of V there. */
+static gb_status gb_stab_enc_zero_set(json_t *lf, const char *base,
+				      const gb_lyapunov_check *c, gb_problem *p)
+{
+	char zb[160], db[200];
+	json_t *z = json_object(), *basis = NULL, *ders = NULL;
+	gb_status rc;
+	int k;
+
+	gb_pointer_join(zb, sizeof zb, base, "zero_set");
+	rc = gb_enc_set_new(lf, base, "zero_set", z, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(z, zb, "dimension", json_integer((json_int_t)c->null_dim),
+				    p);
+	if (rc == GB_OK) {
+		gb_pointer_join(db, sizeof db, zb, "basis");
+		rc = gb_enc_rows3(&c->null_basis[0][0], c->null_dim, db, &basis, p);
+	}
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(z, zb, "basis", basis, p);
+	if (rc == GB_OK) {
+		ders = json_array();
+		rc = gb_enc_set_new(z, zb, "derivatives", ders, p);
+	}
+	for (k = 1; rc == GB_OK && c->null_dim > 0 && k <= GB_STABILITY_KMAX; k++) {
+		json_t *d = json_object();
+		char ib[220];
+
+		gb_pointer_join(db, sizeof db, zb, "derivatives");
+		gb_pointer_index(ib, sizeof ib, db, (size_t)(k - 1));
+		if (d == NULL || json_array_append_new(ders, d) != 0) {
+			json_decref(d);
+			rc = gb_stab_nomem(p);
+			break;
+		}
+		rc = gb_enc_set_new(d, ib, "order", json_integer(k), p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(d, ib, "min", c->range[k][0], p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(d, ib, "max", c->range[k][1], p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(d, ib, "zero_tolerance", c->form_tol[k], p);
+	}
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(lf, base, "first_nonzero_order", json_integer(c->order), p);
+	return rc;
+}
+
+static gb_status gb_stab_enc_lyapunov(json_t *eqo, const char *eb, const gb_lyapunov_check *c,
+				      int e, gb_problem *p)
+{
+	char base[128], arg[1024];
+	json_t *lf = json_object();
+	gb_status rc;
+
+	gb_pointer_join(base, sizeof base, eb, "lyapunov_function");
+	rc = gb_enc_set_new(eqo, eb, "lyapunov_function", lf, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(lf, base, "convention", "V(y) = y^T V y and Vdot(y) = "
+				      "y^T Vdot y, y = x - equilibrium; Vdot = V A + A^T V is the "
+				      "derivative along y' = A y, A the unforced Jacobian (gamma = "
+				      "0); V is the paper's (section 3, with m g0 h = J11)", p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_matrix(lf, base, "V", c->V, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_reals(lf, base, "sylvester_minors", c->minors, 3, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(lf, base, "positive_definite",
+				    json_boolean(c->positive_definite), p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_reals(lf, base, "V_eigenvalues", c->V_eig, 3, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_matrix(lf, base, "Vdot", c->Vdot, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_reals(lf, base, "Vdot_eigenvalues", c->Vdot_eig, 3, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_matrix(lf, base, "paper_Vdot", c->paper_Vdot, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(lf, base, "paper_Vdot_residual", c->paper_residual, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(lf, base, "paper_Vdot_holds", json_boolean(c->paper_holds), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(lf, base, "negative_semidefinite",
+				    json_boolean(c->Vdot_sign < 0), p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(lf, base, "Vdot_sign", gb_stab_sign_name(c->Vdot_sign), p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_zero_set(lf, base, c, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(lf, base, "third_derivative_y2", c->V3_y2, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(lf, base, "paper_third_derivative_y2", c->paper_V3_y2, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(lf, base, "verdict", gb_lyapunov_verdict_name(c->verdict), p);
+	gb_stab_argument(c, e, arg, sizeof arg);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(lf, base, "argument", arg, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(lf, base, "paper_notes", e == 1
+			? "the paper's positive-definiteness condition J11 J33 - J33^2 > 0 is a "
+			  "misprint for J11 J33 - J13^2 > 0 (the (y1, y3) minor; J11 times it is "
+			  "the third Sylvester minor of 2 V), the same misprint as in its a; "
+			  "its second 'V double dot' is the third derivative (the second vanishes "
+			  "on y1 = y3 = 0, as it says one line before)"
+			: "the paper says Vdot > 0 for all x; Vdot = k1 x1^2 + k2 x3^2 is only "
+			  "positive semidefinite (zero on x1 = x3 = 0), which is why the third "
+			  "derivative is needed; V takes positive values along x2", p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(lf, base, "tolerance", "a form of derivative order k is "
+				      "zero when its eigenvalues are within 1e-10 ||V|| ||A||^k "
+				      "(max-abs norms); the paper's Vdot holds when max |Vdot - "
+				      "paper_Vdot| <= 1e-10 ||V|| ||A||", p);
+	return rc;
+}
+
+/* The floquet block of one equilibrium. */
+static gb_status gb_stab_enc_floquet(json_t *eqo, const char *eb, const gb_floquet *f,
+				     gb_problem *p)
+{
+	char base[128];
+	json_t *o = json_object();
+	gb_status rc;
+
+	gb_pointer_join(base, sizeof base, eb, "floquet");
+	rc = gb_enc_set_new(eqo, eb, "floquet", o, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(o, base, "period", f->T, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(o, base, "modulus_max", f->modulus_max, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(o, base, "growth_bound", f->growth, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "pieces", json_integer((json_int_t)f->pieces), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(o, base, "log_det", f->log_det, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(o, base, "trace_integral", f->trace_integral, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(o, base, "liouville_residual", f->liouville_residual, p);
+	return rc;
+}
+
+/* The decisive test of a verdict, in words. */
+static void gb_stab_eig_test(const gb_stability_eigen *s, char *buf, size_t size)
+{
+	snprintf(buf, size, "largest real part %.6g against the margin 1e-12 (1 + |lambda|) = "
+		 "%.3g: %s", s->max_re, s->margin, s->verdict == GB_VERDICT_UNSTABLE
+		 ? "above it (one eigenvalue in the right half-plane)" : s->verdict ==
+		 GB_VERDICT_STABLE ? "every real part below minus its margin" : "within it");
+}
+
+static void gb_stab_mu_test(const gb_floquet *f, char *buf, size_t size)
+{
+	snprintf(buf, size, "largest |mu| = %.6g against 1 +- 1e-8: %s", f->modulus_max,
+		 f->verdict == GB_VERDICT_UNSTABLE ? "outside the unit circle" : f->verdict ==
+		 GB_VERDICT_STABLE ? "inside the unit circle" : "on it, within the tolerance");
+}
+
+static gb_status gb_stab_enc_equilibrium(json_t *arr, int e, const gb_stab_eq *q,
+					 gb_problem *p)
+{
+	char eb[32], ptr[64], text[512];
+	json_t *o = json_object(), *a = NULL;
+	double x[3];
+	gb_status rc;
+
+	gb_pointer_index(eb, sizeof eb, "/equilibria", (size_t)e);
+	if (o == NULL || json_array_append_new(arr, o) != 0)
+		return gb_stab_nomem(p);
+	gb_model_equilibrium(e, x);
+	rc = gb_stab_enc_text(o, eb, "name", gb_stab_eq_names[e], p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_reals(o, eb, "state", x, 3, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_matrix(o, eb, "jacobian", q->eig.A, p);
+	gb_pointer_join(ptr, sizeof ptr, eb, "eigenvalues");
+	if (rc == GB_OK)
+		rc = gb_stab_enc_complex(q->eig.lambda, 3, ptr, &a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, eb, "eigenvalues", a, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(o, eb, "verdict", gb_verdict_name(q->eig.verdict), p);
+	gb_stab_eig_test(&q->eig, text, sizeof text);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(o, eb, "verdict_test", text, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_lyapunov(o, eb, &q->lyap, e, p);
+	gb_pointer_join(ptr, sizeof ptr, eb, "floquet_multipliers");
+	if (rc == GB_OK)
+		rc = gb_stab_enc_complex(q->flo.mu, 3, ptr, &a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, eb, "floquet_multipliers", a, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(o, eb, "forced_verdict", gb_verdict_name(q->flo.verdict), p);
+	gb_stab_mu_test(&q->flo, text, sizeof text);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(o, eb, "forced_verdict_test", text, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_floquet(o, eb, &q->flo, p);
+	return rc;
+}
+
+/* Largest relative difference of a multiplier between the run and its companion. */
+static double gb_stab_mu_diff(const gb_floquet *a, const gb_floquet *b)
+{
+	double d = 0;
+	int i;
+
+	for (i = 0; i < 3; i++)
+		d = fmax(d, hypot(a->mu[i][0] - b->mu[i][0], a->mu[i][1] - b->mu[i][1]) /
+			    hypot(a->mu[i][0], a->mu[i][1]));
+	return d;
+}
+
+static gb_status gb_stab_enc_accuracy(json_t *doc, const gb_stab_job *sj,
+				      const gb_stab_task *t0, gb_problem *p)
+{
+	const char *b = "/accuracy";
+	json_t *acc = json_object();
+	double diff = 0, liou = 0;
+	gb_status rc = gb_enc_set_new(doc, "", "accuracy", acc, p);
+	int e;
+
+	for (e = 0; e < GB_MODEL_NEQUILIBRIA; e++) {
+		diff = fmax(diff, gb_stab_mu_diff(&t0->eq[e].flo, &t0->eq[e].companion));
+		liou = fmax(liou, t0->eq[e].flo.liouville_residual);
+	}
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(acc, b, "method", sj->method->name, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(acc, b, "rtol", sj->rtol, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(acc, b, "atol", sj->rtol, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(acc, b, "tolerance", sj->rtol, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(acc, b, "error_estimate", diff, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(acc, b, "error_estimate_kind", "largest relative "
+				      "difference |mu - mu'| / |mu| of a Floquet multiplier to a "
+				      "companion run at 100 times rtol (the companion is the less "
+				      "accurate run, so this overestimates the error)", p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(acc, b, "companion_rtol",
+				     fmin(GB_STAB_COMPANION * sj->rtol, 1e-4), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(acc, b, "liouville_residual", liou, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(acc, b, "liouville", "|det M / exp(integral of trace J) - "
+				      "1|: det M the product of the integrated pieces' "
+				      "determinants, the integral by Simpson's rule (64 panels; "
+				      "trace J = -(J11 k1 + J33 k2) / (J11 J33 - J13^2) is constant "
+				      "at both equilibria)", p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(acc, b, "multipliers", "the monodromy matrix M in pieces "
+				      "of growth at most e^2 each integrated from the identity; "
+				      "mu1 the dominant eigenvalue of M, mu1 mu2 that of its second "
+				      "compound, mu3 = det M / (mu1 mu2): each accurate relative to "
+				      "itself", p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(acc, b, "eigenvalue_verdict", "marginal when |re| <= "
+				      "1e-12 (1 + |lambda|), GSL gsl_eigen_nonsymm with balancing", p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(acc, b, "multiplier_verdict", "marginal when ||mu| - 1| "
+				      "<= 1e-8", p);
+	return rc;
+}
+
+static gb_status gb_stab_enc_cost(json_t *doc, void *const *outs, size_t n, gb_problem *p)
+{
+	json_t *cost = json_object();
+	gb_status rc = gb_enc_set_new(doc, "", "cost", cost, p);
+	unsigned long nfe = 0, steps = 0;
+	double wall = 0;
+	size_t i;
+
+	for (i = 0; i < n; i++) {
+		const gb_stab_task *t = outs[i];
+
+		wall += t->wall_s;
+		nfe += t->nfe;
+		steps += t->steps;
+	}
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(cost, "/cost", "wall_s", wall, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(cost, "/cost", "rhs_evals", json_integer((json_int_t)nfe), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(cost, "/cost", "steps", json_integer((json_int_t)steps), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(cost, "/cost", "tasks", json_integer((json_int_t)n), p);
+	return rc;
+}
+
+/* chart.<grid>.<name>: rows of equilibrium e's values from each row task. */
+static gb_status gb_stab_enc_rows(json_t *obj, const char *base, const char *key, int e,
+				  int verdicts, void *const *outs, size_t nrows, gb_problem *p)
+{
+	char kb[96], rb[128];
+	json_t *rows = json_array();
+	gb_status rc = gb_enc_set_new(obj, base, key, rows, p);
+	size_t i, j;
+
+	gb_pointer_join(kb, sizeof kb, base, key);
+	for (i = 0; i < nrows && rc == GB_OK; i++) {
+		const gb_stab_task *t = outs[1 + i];
+		json_t *row = NULL;
+
+		gb_pointer_index(rb, sizeof rb, kb, i);
+		if (verdicts) {
+			row = json_array();
+			for (j = 0; row != NULL && j < t->n; j++)
+				if (json_array_append_new(row, json_integer(
+					t->verdict[(size_t)e * t->n + j])) != 0) {
+					json_decref(row);
+					row = NULL;
+				}
+			rc = row != NULL ? GB_OK : gb_stab_nomem(p);
+		} else {
+			rc = gb_enc_reals(t->modulus + (size_t)e * t->n, t->n, rb, &row, p);
+		}
+		if (rc == GB_OK && json_array_append_new(rows, row) != 0)
+			rc = gb_stab_nomem(p);
+	}
+	return rc;
+}
+
+static gb_status gb_stab_enc_chart(json_t *doc, const gb_stab_job *sj, void *const *outs,
+				   size_t n, gb_problem *p)
+{
+	const char *b = "/chart";
+	json_t *c = json_object(), *legend, *vals[2];
+	double *g = malloc(sj->gamma.count * sizeof *g), *h = malloc(sj->eta.count * sizeof *h);
+	gb_status rc = gb_enc_set_new(doc, "", "chart", c, p);
+	char kb[64];
+	size_t i;
+	int e;
+
+	if (rc == GB_OK && (g == NULL || h == NULL))
+		rc = gb_stab_nomem(p);
+	for (i = 0; rc == GB_OK && i < sj->gamma.count; i++)
+		g[i] = gb_stab_axis_value(&sj->gamma, i);
+	for (i = 0; rc == GB_OK && i < sj->eta.count; i++)
+		h[i] = gb_stab_axis_value(&sj->eta, i);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_reals(c, b, "gamma", g, sj->gamma.count, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_reals(c, b, "eta", h, sj->eta.count, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(c, b, "layout", "rows: gamma values, columns: eta values; "
+				      "verdicts: -1 stable, 0 marginal, 1 unstable (the forced "
+				      "verdict of each equilibrium)", p);
+	if (rc == GB_OK) {
+		legend = json_object();
+		rc = gb_enc_set_new(c, b, "legend", legend, p);
+	}
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(legend, "/chart/legend", "-1", "stable", p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(legend, "/chart/legend", "0", "marginal", p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(legend, "/chart/legend", "1", "unstable", p);
+	vals[0] = json_object();
+	vals[1] = json_object();
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(c, b, "verdict", vals[0], p);
+	else
+		json_decref(vals[0]);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(c, b, "modulus_max", vals[1], p);
+	else
+		json_decref(vals[1]);
+	for (e = 0; rc == GB_OK && e < GB_MODEL_NEQUILIBRIA; e++) {
+		snprintf(kb, sizeof kb, "/chart/verdict");
+		rc = gb_stab_enc_rows(vals[0], kb, gb_stab_eq_names[e], e, 1, outs, n - 1, p);
+		snprintf(kb, sizeof kb, "/chart/modulus_max");
+		if (rc == GB_OK)
+			rc = gb_stab_enc_rows(vals[1], kb, gb_stab_eq_names[e], e, 0, outs, n - 1,
+					      p);
+	}
+	free(g);
+	free(h);
+	return rc;
+}
+
+static gb_status gb_stab_reduce(const void *spec, void *const *outs, size_t n, char **result,
+				size_t *len, gb_problem *p)
+{
+	const gb_stab_job *sj = spec;
+	const gb_stab_task *t0 = outs[0];
+	json_t *doc = json_object(), *arr = json_array();
+	gb_status rc = GB_ENOMEM;
+	int e;
+
+	if (doc == NULL) {
+		json_decref(arr);
+		gb_problem_set(p, 500, "job-failed", NULL, "", "out of memory while encoding");
+		goto cleanup;
+	}
+	rc = gb_stab_enc_text(doc, "", "kind", "stability", p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "equilibria", arr, p);
+	else
+		json_decref(arr);
+	for (e = 0; rc == GB_OK && e < GB_MODEL_NEQUILIBRIA; e++)
+		rc = gb_stab_enc_equilibrium(arr, e, &t0->eq[e], p);
+	if (rc == GB_OK && sj->has_chart)
+		rc = gb_stab_enc_chart(doc, sj, outs, n, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_accuracy(doc, sj, t0, p);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_cost(doc, outs, n, p);
+	if (rc == GB_OK)
+		rc = gb_enc_dump(doc, result, len, p);
+cleanup:
+	json_decref(doc);
+	return rc;
+}
+
+const gb_kind gb_kind_stability = {
+	.name = "stability",
+	.spec_size = sizeof(gb_stab_job),
+	.parse = gb_stab_parse,
+	.canonical = gb_stab_canonical,
+	.clear = NULL,
+	.ntasks = gb_stab_ntasks,
+	.run_task = gb_stab_run_task,
+	.free_task = gb_stab_task_free,
+	.reduce = gb_stab_reduce,
+};
