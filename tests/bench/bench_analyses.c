@@ -1,0 +1,255 @@
+/*
+ * bench_analyses.c: `gimbal bench analyses`, the speed of the paper's analyses with the
+ * error they reach, measured side by side in one run.
+ *
+ * 1. The paper-size bifurcation diagram: gamma from 2.5 to 3.1 in 601 values, 300
+ *    transient and 64 sample periods, follow mode, for each of two attractors (from
+ *    (1, 3, 0) and from (-2, -3, -2): at gamma 2.9 they are the rotating period-1 orbits
+ *    of winding -1 and +1), the two branches on two threads, as the service runs two
+ *    such jobs. Error: on every 30th value, the same branch point recomputed at
+ *    rtol 1e-10 from the same start state: agreement of the period and the max
+ *    section-point difference where periodic.
+ * 2. One Lyapunov spectrum (gamma 2.6, chaotic) to an error of 1e-3: the averaging
+ *    length doubles from 100 periods until every exponent's block error is below 1e-3;
+ *    the time of that last run is reported with its errors.
+ *
+ * Jobs go through the api (gb_job_parse, gb_job_run), the path the service takes.
+ */
+#include <math.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <jansson.h>
+
+#include "api/api.h"
+#include "tests/bench/bench.h"
+
+static double now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Run a spec; the parsed result (caller decrefs), NULL on failure (message printed). */
+static json_t *run_spec(const char *spec, double *wall)
+{
+	gb_problem p;
+	gb_job *job = gb_job_parse(spec, strlen(spec), &p);
+	char *text = NULL;
+	json_t *doc = NULL;
+	double t0 = now();
+
+	memset(&p, 0, sizeof p);
+	if (job == NULL) {
+		fprintf(stderr, "bench: bad spec (%s): %s\n", p.pointer, p.detail);
+		return NULL;
+	}
+	if (gb_job_run(job, NULL, NULL, &text, NULL, &p) != GB_OK)
+		fprintf(stderr, "bench: job failed: %s\n", p.detail);
+	else
+		doc = json_loads(text, 0, NULL);
+	if (wall)
+		*wall = now() - t0;
+	free(text);
+	gb_job_free(job);
+	return doc;
+}
+
+typedef struct branch {
+	const char *name;      /* as printed */
+	double x0[3];          /* initial state */
+	int count;             /* values */
+	double rtol;           /* tolerance */
+	json_t *result;        /* the job's result */
+	double wall;           /* its wall time */
+} branch;
+
+static void *branch_thread(void *arg)
+{
+	branch *b = arg;
+	char spec[512];
+
+	snprintf(spec, sizeof spec, "{\"kind\":\"bifurcation\",\"from\":2.5,\"to\":3.1,\"count\":%d,"
+		 "\"transient_periods\":300,\"sample_periods\":64,\"mode\":\"follow\","
+		 "\"initial\":[%.17g,%.17g,%.17g],\"integrator\":{\"method\":\"dop853\","
+		 "\"rtol\":%.17g,\"atol\":%.17g}}", b->count, b->x0[0], b->x0[1], b->x0[2],
+		 b->rtol, b->rtol / 100);
+	b->result = run_spec(spec, &b->wall);
+	return NULL;
+}
+
+/*
+ * The error of branch b: every 30th value recomputed at rtol 1e-10 from the start state
+ * the branch had there (the last section point of the previous value).
+ */
+static void branch_error(const branch *b, int *agree, int *checked, double *emax)
+{
+	json_t *pts = json_object_get(b->result, "points"), *per = json_object_get(b->result, "period");
+	json_t *vals = json_object_get(b->result, "values");
+	size_t i, n = json_array_size(vals);
+
+	*agree = *checked = 0;
+	*emax = 0;
+	for (i = 30; i < n; i += 30) {
+		json_t *prev = json_array_get(pts, i - 1), *start;
+		json_t *ref;
+		char spec[512];
+		double x[3];
+		int k;
+
+		/* the wrapped beta is as good a start as the unwrapped one (2 pi periodic) */
+		start = json_array_get(prev, json_array_size(prev) - 1);
+		for (k = 0; k < 3; k++)
+			x[k] = json_number_value(json_array_get(start, (size_t)k));
+		snprintf(spec, sizeof spec, "{\"kind\":\"bifurcation\",\"values\":[%.17g],"
+			 "\"transient_periods\":300,\"sample_periods\":64,\"mode\":\"fixed\","
+			 "\"initial\":[%.17g,%.17g,%.17g],\"integrator\":{\"method\":\"dop853\","
+			 "\"rtol\":1e-10,\"atol\":1e-12}}",
+			 json_number_value(json_array_get(vals, i)), x[0], x[1], x[2]);
+		ref = run_spec(spec, NULL);
+		if (ref == NULL)
+			continue;
+		(*checked)++;
+		if (json_integer_value(json_array_get(per, i)) ==
+		    json_integer_value(json_array_get(json_object_get(ref, "period"), 0))) {
+			json_t *a = json_array_get(pts, i);
+			json_t *r = json_array_get(json_object_get(ref, "points"), 0);
+			size_t q;
+
+			(*agree)++;
+			for (q = 0; json_integer_value(json_array_get(per, i)) > 0 &&
+				    q < json_array_size(a); q++)
+				for (k = 0; k < 3; k++) {
+					double d = json_number_value(json_array_get(json_array_get(a, q),
+										    (size_t)k)) -
+						   json_number_value(json_array_get(json_array_get(r, q),
+										    (size_t)k));
+					if (k == 1)
+						d = remainder(d, 2 * M_PI);
+					*emax = fmax(*emax, fabs(d));
+				}
+		}
+		json_decref(ref);
+	}
+}
+
+static int bench_diagram(int json, int quick)
+{
+	branch b[2] = {
+		{ "from (1, 3, 0)", { 1, 3, 0 }, 601, 1e-7, NULL, 0 },
+		{ "from (-2, -3, -2)", { -2, -3, -2 }, 601, 1e-7, NULL, 0 },
+	};
+	pthread_t th[2];
+	double t0, wall;
+	int i;
+
+	if (quick)
+		b[0].count = b[1].count = 61;
+	t0 = now();
+	for (i = 0; i < 2; i++)
+		if (pthread_create(&th[i], NULL, branch_thread, &b[i]) != 0)
+			return 1;
+	for (i = 0; i < 2; i++)
+		pthread_join(th[i], NULL);
+	wall = now() - t0;
+	if (b[0].result == NULL || b[1].result == NULL)
+		return 1;
+	for (i = 0; i < 2; i++) {
+		int agree, checked;
+		double emax;
+		json_t *cost = json_object_get(b[i].result, "cost");
+
+		branch_error(&b[i], &agree, &checked, &emax);
+		if (json)
+			printf("{\"bench\":\"diagram\",\"branch\":\"%s\",\"values\":%d,"
+			       "\"transient_periods\":300,\"sample_periods\":64,\"method\":\"dop853\","
+			       "\"rtol\":%g,\"wall_s\":%.3f,\"rhs_evals\":%lld,"
+			       "\"period_agreement\":\"%d/%d\",\"max_point_error\":%.3e}\n",
+			       b[i].name, b[i].count, b[i].rtol, b[i].wall,
+			       (long long)json_integer_value(json_object_get(cost, "rhs_evals")),
+			       agree, checked, emax);
+		else
+			printf("diagram %-18s %d values x 364 periods, dop853 rtol %g: %.2f s, "
+			       "%lld RHS evaluations; against rtol 1e-10 on %d values: period "
+			       "agrees on %d, max section-point error %.2e\n", b[i].name,
+			       b[i].count, b[i].rtol, b[i].wall,
+			       (long long)json_integer_value(json_object_get(cost, "rhs_evals")),
+			       checked, agree, emax);
+	}
+	if (json)
+		printf("{\"bench\":\"diagram\",\"branches\":2,\"threads\":2,\"wall_s\":%.3f,"
+		       "\"target_s\":10}\n", wall);
+	else
+		printf("diagram: both branches on 2 threads in %.2f s (target 10 s)\n", wall);
+	json_decref(b[0].result);
+	json_decref(b[1].result);
+	return 0;
+}
+
+static int bench_lyapunov(int json)
+{
+	long periods;
+
+	for (periods = 100; periods <= 6400; periods *= 2) {
+		char spec[256];
+		double wall, emax = 0;
+		json_t *r, *err;
+		int k;
+
+		snprintf(spec, sizeof spec, "{\"kind\":\"lyapunov\",\"model\":{\"gamma\":2.6},"
+			 "\"transient_periods\":100,\"periods\":%ld}", periods);
+		r = run_spec(spec, &wall);
+		if (r == NULL)
+			return 1;
+		err = json_object_get(r, "error");
+		for (k = 0; k < 3; k++)
+			emax = fmax(emax, json_number_value(json_array_get(err, (size_t)k)));
+		if (emax <= 1e-3 || periods == 6400) {
+			json_t *ex = json_object_get(r, "exponents");
+
+			if (json)
+				printf("{\"bench\":\"lyapunov\",\"gamma\":2.6,\"periods\":%ld,"
+				       "\"wall_s\":%.3f,\"max_error\":%.3e,\"exponents\":[%.6f,%.6f,"
+				       "%.6f],\"target_s\":2}\n", periods, wall, emax,
+				       json_number_value(json_array_get(ex, 0)),
+				       json_number_value(json_array_get(ex, 1)),
+				       json_number_value(json_array_get(ex, 2)));
+			else
+				printf("lyapunov spectrum at gamma 2.6: %ld periods (+100 transient), "
+				       "%.3f s, largest error %.2e (target 1e-3 in 2 s); exponents "
+				       "%.5f %.5f %.5f\n", periods, wall, emax,
+				       json_number_value(json_array_get(ex, 0)),
+				       json_number_value(json_array_get(ex, 1)),
+				       json_number_value(json_array_get(ex, 2)));
+			json_decref(r);
+			return 0;
+		}
+		json_decref(r);
+	}
+	return 0;
+}
+
+int gb_bench_analyses(int argc, char **argv)
+{
+	int json = 0, quick = 0, a, rc;
+
+	for (a = 0; a < argc; a++) {
+		if (strcmp(argv[a], "--json") == 0) {
+			json = 1;
+		} else if (strcmp(argv[a], "--quick") == 0) {
+			quick = 1;
+		} else {
+			fprintf(stderr, "gimbal bench analyses: unknown option '%s'\n", argv[a]);
+			return 2;
+		}
+	}
+	rc = bench_diagram(json, quick);
+	if (rc == 0)
+		rc = bench_lyapunov(json);
+	return rc;
+}
