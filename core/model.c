@@ -193,8 +193,41 @@ void gb_model_beta_fns(const gb_model *m, double beta, gb_beta_fns *f)
 	f->dA = m->J11 * f->Z - 2 * f->B * f->J;
 }
 
+void gb_forcing_init(gb_forcing *f, double eta)
+{
+	f->eta = eta;
+	f->t0 = 0;
+	f->s0 = 0;
+	f->c0 = 1;
+	f->valid = 0;
+}
+
+double gb_forcing_sin(gb_forcing *f, double t)
+{
+	double d = f->eta * (t - f->t0), d2, sd, cd;
+
+	if (!f->valid || !(fabs(d) <= 0.125)) {
+		f->t0 = t;
+		f->s0 = sin(f->eta * t);
+		f->c0 = cos(f->eta * t);
+		f->valid = 1;
+		return f->s0;
+	}
+	d2 = d * d;
+	sd = d * (1 - d2 / 6 * (1 - d2 / 20 * (1 - d2 / 42 * (1 - d2 / 72 * (1 - d2 / 110)))));
+	cd = 1 - d2 / 2 * (1 - d2 / 12 * (1 - d2 / 30 * (1 - d2 / 56 * (1 - d2 / 90 *
+							(1 - d2 / 132)))));
+	return f->s0 * cd + f->c0 * sd;
+}
+
 void gb_model_rhs(const gb_model *m, double tau, const double x[3], double mtorque,
 		  double dx[3])
+{
+	gb_model_rhs_g(m, 1.0 + m->gamma * sin(m->eta * tau), x, mtorque, dx);
+}
+
+void gb_model_rhs_g(const gb_model *m, double g, const double x[3], double mtorque,
+		    double dx[3])
 {
 	double s = sin(x[1]), c = cos(x[1]);
 	double s2 = 2 * s * c, c2 = c * c - s * s;
@@ -203,7 +236,6 @@ void gb_model_rhs(const gb_model *m, double tau, const double x[3], double mtorq
 	double Z = (m->J22 - m->J33) * s2 - 2 * m->J23 * c2;
 	double J = m->J12 * c - m->J13 * s;
 	double rA = 1.0 / (m->J11 * K - B * B);
-	double g = 1.0 + m->gamma * sin(m->eta * tau);
 	double u = -Z * x[0] * x[2] + J * x[2] * x[2] - m->k1 * x[0];
 	double v = 0.5 * Z * x[0] * x[0] + m->J11 * (g * s - mtorque) - m->k2 * x[2];
 

@@ -92,6 +92,29 @@ void gb_model_rhs(const gb_model *m, double tau, const double x[3], double mtorq
 		  double dx[3]);
 
 /*
+ * The same with the gravity factor g = 1 + gamma sin(eta tau) given (from a gb_forcing).
+ */
+void gb_model_rhs_g(const gb_model *m, double g, const double x[3], double mtorque,
+		    double dx[3]);
+
+/*
+ * sin(eta tau) at the nearby times of the stages of one step, for the price of one
+ * sincos per step: a base time with its sine and cosine, and angle addition with Taylor
+ * polynomials of the offset d = eta (tau - base) while |d| <= 1/8 (their truncation,
+ * d^11 / 11!, is below 1e-18). Accurate to a few ulp. One per integration; not shared
+ * between threads.
+ */
+typedef struct gb_forcing {
+	double eta;      /* the forcing frequency */
+	double t0;       /* base time */
+	double s0, c0;   /* sin and cos of eta t0 */
+	int valid;       /* the base is set */
+} gb_forcing;
+
+void gb_forcing_init(gb_forcing *f, double eta);
+double gb_forcing_sin(gb_forcing *f, double t);
+
+/*
  * Jacobian df/dx (row-major 3x3, jac[3*i + j] = d f_i / d x_j) at (tau, x) with a
  * constant torque value mtorque (a torque that depends on the state adds its own terms),
  * and optionally (dgamma != NULL) df/dgamma.

@@ -13,13 +13,15 @@ typedef struct sec_params {
 	const gb_model *model;   /* borrowed */
 	const gb_torque *torque; /* borrowed */
 	long piece;              /* torque piece */
+	gb_forcing forcing;      /* sin(eta tau) of the stages, one sincos a step */
 } sec_params;
 
 static int sec_rhs(double t, const double *x, double *dx, void *params)
 {
-	const sec_params *p = params;
+	sec_params *p = params;
+	double g = 1.0 + p->model->gamma * gb_forcing_sin(&p->forcing, t);
 
-	gb_model_rhs(p->model, t, x, gb_torque_value(p->torque, p->piece, t), dx);
+	gb_model_rhs_g(p->model, g, x, gb_torque_value(p->torque, p->piece, t), dx);
 	return 0;
 }
 
@@ -71,7 +73,8 @@ int gb_section_period(const double *x, long n, double tol, double *residual)
 gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void *ctx,
 			 gb_section_result *res, gb_error *err)
 {
-	sec_params par = { &s->model, &s->torque, gb_torque_piece(&s->torque, 0.0) };
+	sec_params par = { &s->model, &s->torque, gb_torque_piece(&s->torque, 0.0),
+			   { 0, 0, 0, 1, 0 } };
 	gb_ode_system sys = { sec_rhs, 3, &par, NULL };
 	gb_ode *ode = NULL;
 	double T, t0 = now_s(), last = t0, t_switch;
@@ -80,6 +83,7 @@ gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void
 	gb_status rc;
 
 	memset(res, 0, sizeof *res);
+	gb_forcing_init(&par.forcing, s->model.eta);
 	rc = gb_model_check(&s->model, err);
 	if (rc == GB_OK)
 		rc = gb_model_check_state(&s->model, s->initial, "initial", err);
