@@ -8,7 +8,8 @@
 
 /* gimbal serve [flags]: the daemon, until SIGINT or SIGTERM. */
 int gb_serve_main(int argc, char **argv);
-/* gimbal run SPEC.json|- [--db PATH] [--no-cache]: one job, result bytes on stdout. */
+/* gimbal run SPEC.json|- [--db PATH] [--no-cache] [--workers N]: one job (its tasks on N
+ * threads), result bytes on stdout. */
 int gb_run_main(int argc, char **argv);
 
 #endif

@@ -16,7 +16,7 @@
 static const char gb_usage[] =
 	"usage: gimbal COMMAND [ARGS]\n"
 	"  serve [flags]                          run the HTTP daemon (serve --help)\n"
-	"  run SPEC.json|- [--db PATH] [--no-cache]\n"
+	"  run SPEC.json|- [--db PATH] [--no-cache] [--workers N]\n"
 	"                                         run one job, print its result JSON\n"
 	"  bench integrators [--json] [--quick]   speed against error of every method\n"
 	"  version                                print the versions\n"

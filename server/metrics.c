@@ -38,21 +38,26 @@ static void gb_metrics_head(gb_buf *b, const char *name, const char *type, const
 	gb_buf_printf(b, "# HELP %s %s\n# TYPE %s %s\n", name, help, name, type);
 }
 
-int gb_metrics_render(gb_metrics *m, gb_buf *b, size_t queue_depth,
-		      const long long jobs[GB_STATE_COUNT], int workers)
+int gb_metrics_render(gb_metrics *m, gb_buf *b, const gb_metrics_now *now)
 {
 	static const gb_state ends[] = { GB_STATE_DONE, GB_STATE_FAILED, GB_STATE_CANCELLED };
 	unsigned long n;
 	size_t i;
 
 	gb_metrics_head(b, "gimbal_queue_depth", "gauge", "Jobs waiting in the in-memory queue.");
-	gb_buf_printf(b, "gimbal_queue_depth %zu\n", queue_depth);
+	gb_buf_printf(b, "gimbal_queue_depth %zu\n", now->queue_depth);
 	gb_metrics_head(b, "gimbal_jobs", "gauge", "Jobs in the store, by status.");
 	for (i = 0; i < GB_STATE_COUNT; i++)
 		gb_buf_printf(b, "gimbal_jobs{status=\"%s\"} %lld\n",
-			      gb_state_str((gb_state)i), jobs[i]);
+			      gb_state_str((gb_state)i), now->jobs[i]);
 	gb_metrics_head(b, "gimbal_workers", "gauge", "Worker threads.");
-	gb_buf_printf(b, "gimbal_workers %d\n", workers);
+	gb_buf_printf(b, "gimbal_workers %d\n", now->workers);
+	gb_metrics_head(b, "gimbal_tasks_running", "gauge",
+			"Tasks of running jobs being run by a worker now.");
+	gb_buf_printf(b, "gimbal_tasks_running %zu\n", now->tasks_running);
+	gb_metrics_head(b, "gimbal_tasks_completed_total", "counter",
+			"Tasks that ran to success (a job of n tasks counts n).");
+	gb_buf_printf(b, "gimbal_tasks_completed_total %lu\n", now->tasks_completed);
 	gb_metrics_head(b, "gimbal_cache_hits_total", "counter",
 			"Submissions answered from the store without computing.");
 	gb_buf_printf(b, "gimbal_cache_hits_total %lu\n", atomic_load(&m->cache_hits));

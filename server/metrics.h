@@ -1,7 +1,8 @@
 /*
  * metrics.h: the counters behind GET /metrics (Prometheus text format 0.0.4). Counters
  * are C11 atomics, bumped from the HTTP thread and the workers without a lock; gauges
- * (queue depth, jobs by state, workers) are read at scrape time and passed in.
+ * (queue depth, jobs by state, workers, running tasks) and the task counter, which the
+ * scheduler keeps, are read at scrape time and passed in.
  */
 #ifndef GB_METRICS_H
 #define GB_METRICS_H
@@ -28,8 +29,16 @@ void gb_metrics_http(gb_metrics *m, unsigned code);
 /* A job ended in state st after seconds of wall time (< 0: it never ran, as a queued job
  * cancelled, and is not counted in the duration). */
 void gb_metrics_completed(gb_metrics *m, gb_state st, double seconds);
+/* The gauges and counters read at scrape time from elsewhere. */
+typedef struct gb_metrics_now {
+	size_t queue_depth;                  /* ids in the in-memory queue */
+	long long jobs[GB_STATE_COUNT];      /* rows in the store, by state */
+	int workers;                         /* worker threads */
+	size_t tasks_running;                /* tasks being run now */
+	unsigned long tasks_completed;       /* tasks that succeeded since start */
+} gb_metrics_now;
+
 /* Append the whole exposition to b. 0, or -1 on ENOMEM. */
-int gb_metrics_render(gb_metrics *m, gb_buf *b, size_t queue_depth,
-		      const long long jobs[GB_STATE_COUNT], int workers);
+int gb_metrics_render(gb_metrics *m, gb_buf *b, const gb_metrics_now *now);
 
 #endif

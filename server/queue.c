@@ -2,7 +2,8 @@
  * queue.c: a ring buffer of fixed-size ids under one mutex, with a condvar for the
  * waiting workers. The ring grows by doubling when a forced push (the start-up load)
  * passes its size; removal from the middle shifts the tail, which is O(depth) and only
- * used by DELETE of a queued job.
+ * used by DELETE of a queued job. The condvar is also the workers' wait for other work
+ * (gb_queue_pop_or), so that one sleep covers both a new id and a task to help with.
  */
 #include "server/queue.h"
 
@@ -94,19 +95,45 @@ done:
 
 int gb_queue_pop(gb_queue *q, char out[GB_ID_LEN + 1])
 {
-	int rc = -1;
+	return gb_queue_pop_or(q, out, NULL, NULL);
+}
+
+int gb_queue_pop_or(gb_queue *q, char out[GB_ID_LEN + 1], int (*ready)(void *ctx),
+		    void *ctx)
+{
+	int rc;
 
 	pthread_mutex_lock(&q->mu);
-	while (!q->closed && q->count == 0)
+	for (;;) {
+		if (ready != NULL && ready(ctx)) {
+			/* A push may have signalled this thread alone: hand the id on. */
+			if (q->count > 0)
+				pthread_cond_signal(&q->ready);
+			rc = 1;
+			break;
+		}
+		if (q->closed) {
+			rc = -1;
+			break;
+		}
+		if (q->count > 0) {
+			memcpy(out, q->ring[q->head].id, GB_ID_LEN + 1);
+			q->head = (q->head + 1) % q->size;
+			q->count--;
+			rc = 0;
+			break;
+		}
 		pthread_cond_wait(&q->ready, &q->mu);
-	if (!q->closed) {
-		memcpy(out, q->ring[q->head].id, GB_ID_LEN + 1);
-		q->head = (q->head + 1) % q->size;
-		q->count--;
-		rc = 0;
 	}
 	pthread_mutex_unlock(&q->mu);
 	return rc;
+}
+
+void gb_queue_wake(gb_queue *q)
+{
+	pthread_mutex_lock(&q->mu);
+	pthread_cond_broadcast(&q->ready);
+	pthread_mutex_unlock(&q->mu);
 }
 
 int gb_queue_remove(gb_queue *q, const char *id)

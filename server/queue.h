@@ -26,6 +26,17 @@ void gb_queue_free(gb_queue *q);
 int gb_queue_push(gb_queue *q, const char *id, int force);
 /* Wait for the oldest id and take it into out. 0, or -1 once the queue is closed. */
 int gb_queue_pop(gb_queue *q, char out[GB_ID_LEN + 1]);
+/*
+ * The workers' one place to sleep: wait until ready(ctx) is true (return 1, out
+ * untouched), an id is there (0, as gb_queue_pop) or the queue is closed (-1). ready is
+ * asked first, so other work (tasks of running jobs) goes before a new id, even after
+ * close. It is called with the queue's lock held, on entry and after every push and
+ * gb_queue_wake, so it must not call into this queue. NULL: never ready.
+ */
+int gb_queue_pop_or(gb_queue *q, char out[GB_ID_LEN + 1], int (*ready)(void *ctx),
+		    void *ctx);
+/* Make every waiting gb_queue_pop_or ask its ready again (other work has appeared). */
+void gb_queue_wake(gb_queue *q);
 /* Remove id if present. 1 if it was there, else 0. */
 int gb_queue_remove(gb_queue *q, const char *id);
 /* Ids waiting. */

@@ -456,14 +456,16 @@ done:
 static enum MHD_Result gb_metrics_get(gb_server *srv, struct MHD_Connection *c,
 				      const char *url)
 {
-	long long counts[GB_STATE_COUNT];
+	gb_metrics_now now;
 	gb_buf b;
 
-	if (gb_store_count(srv->store, counts) != GB_STORE_OK)
+	if (gb_store_count(srv->store, now.jobs) != GB_STORE_OK)
 		return gb_store_trouble(srv, c, url);
+	now.queue_depth = gb_queue_depth(srv->queue);
+	now.workers = gb_pool_size(srv->pool);
+	gb_pool_tasks(srv->pool, &now.tasks_running, &now.tasks_completed);
 	gb_buf_init(&b, 0);
-	gb_metrics_render(srv->metrics, &b, gb_queue_depth(srv->queue), counts,
-			  gb_pool_size(srv->pool));
+	gb_metrics_render(srv->metrics, &b, &now);
 	return gb_http_queue(srv, c, 200,
 			     gb_http_response_buf("text/plain; version=0.0.4; charset=utf-8", &b));
 }

@@ -1,5 +1,6 @@
 /*
- * runcmd.c: `gimbal run SPEC.json|- [--db PATH] [--no-cache]`: one job without a daemon.
+ * runcmd.c: `gimbal run SPEC.json|- [--db PATH] [--no-cache] [--workers N]`: one job
+ * without a daemon.
  *
  * The spec goes through the same api functions as POST /v1/jobs, so the id and the
  * result bytes are the daemon's. With a store (the default, the same file serve uses),
@@ -7,26 +8,174 @@
  * on that file later serves it as a cache hit; the store's WAL, busy timeout and
  * IMMEDIATE writes make this safe beside a running daemon. stdout gets exactly the
  * result bytes; problems go to stderr as JSON.
+ *
+ * The job's tasks run on N threads (the calling one included) through the daemon's task
+ * scheduler (tasks.h); the reduce takes the results in task order, so the bytes do not
+ * depend on N. A failing task fails the run with the first failure reported (the first
+ * in task order when N is 1) and the other tasks stop.
  */
 #include "server/cmd.h"
 
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "api/api.h"
 #include "server/buf.h"
 #include "server/config.h"
 #include "server/hash.h"
+#include "server/queue.h"
 #include "server/store.h"
+#include "server/tasks.h"
 
 #define GB_RUN_MAX_SPEC (64u << 20)  /* bytes of spec read at most */
+#define GB_RUN_MAX_WORKERS 1024      /* threads at most */
 
 static const char gb_run_usage[] =
-	"usage: gimbal run SPEC.json|- [--db PATH] [--no-cache]\n"
+	"usage: gimbal run SPEC.json|- [--db PATH] [--no-cache] [--workers N]\n"
 	"  Run one job spec without a daemon and print its result JSON on stdout.\n"
 	"  --db PATH    store to answer from and to write to (GIMBAL_DB, ./gimbal.db)\n"
-	"  --no-cache   compute and print without touching any store\n";
+	"  --no-cache   compute and print without touching any store\n"
+	"  --workers N  threads that run the job's tasks (default: online cores)\n";
+
+/* One job's tasks on a few threads. */
+typedef struct gb_runner {
+	const gb_job *job;     /* borrowed */
+	gb_tasks *tasks;       /* the scheduler, with this one job */
+	gb_queue *idle;        /* never fed: where idle threads wait for the scheduler;
+				* closed once the job is settled, which lets them go */
+	gb_status rc;          /* GB_OK once reduced */
+	char *result;          /* the result text (malloc'd) when rc is GB_OK */
+	size_t len;            /* its length */
+	gb_problem prob;       /* why not, otherwise */
+} gb_runner;
+
+/* gb_tasks_ops.run: one task, its problem (malloc'd) as the error. */
+static int gb_runner_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn progress,
+			  void *pctx, void **out, void **err)
+{
+	gb_runner *r = ctx;
+	gb_problem scratch, *p = calloc(1, sizeof *p);
+	gb_task_result *res = NULL;
+	gb_status rc = gb_job_run_task(r->job, i, progress, pctx, &res,
+				       p != NULL ? p : &scratch);
+
+	if (rc == GB_OK && res != NULL) {
+		free(p);
+		*out = res;
+		return 0;
+	}
+	if (rc == GB_OK) {
+		rc = GB_EINTERNAL;
+		gb_problem_set(p != NULL ? p : &scratch, 500, "job-failed", NULL, "",
+			       "task %zu gave no result", i);
+	}
+	*err = p;
+	return (int)rc;
+}
+
+static void gb_runner_free_out(void *out)
+{
+	gb_task_result_free(out);
+}
+
+/* gb_tasks_ops.finish: reduce (results in task order) or keep the problem, then let
+ * the threads go. */
+static void gb_runner_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
+{
+	gb_runner *r = ctx;
+	gb_task_result **res = NULL;
+	size_t i;
+
+	r->rc = GB_EINTERNAL;
+	if (o->end == GB_TASKS_DONE && (res = malloc(o->n * sizeof *res)) != NULL) {
+		for (i = 0; i < o->n; i++)
+			res[i] = o->outs[i];
+		r->rc = gb_job_reduce(r->job, res, &r->result, &r->len, &r->prob);
+	} else if (o->end == GB_TASKS_DONE) {
+		gb_problem_set(&r->prob, 500, "out-of-memory", NULL, "", "out of memory");
+	} else if (o->end == GB_TASKS_FAILED && o->err != NULL) {
+		r->prob = *(const gb_problem *)o->err;
+	} else {
+		gb_problem_set(&r->prob, 500, "job-failed", NULL, "", "task %zu failed (its "
+			       "problem was lost: out of memory)", o->failed);
+	}
+	free(res);
+	gb_queue_close(r->idle);
+}
+
+static const gb_tasks_ops gb_runner_ops = {
+	gb_runner_task, gb_runner_free_out, free, gb_runner_finish
+};
+
+static void gb_runner_wake(void *idle)
+{
+	gb_queue_wake(idle);
+}
+
+/* A thread's loop: the scheduler's work until the job is settled. */
+static void *gb_runner_main(void *arg)
+{
+	gb_runner *r = arg;
+	char id[GB_ID_LEN + 1];
+
+	while (gb_queue_pop_or(r->idle, id, gb_tasks_ready, r->tasks) == 1)
+		gb_tasks_run_one(r->tasks, NULL);
+	return NULL;
+}
+
+/* Run job on up to workers threads, the calling one included (as gb_job_run). */
+static gb_status gb_run_tasks(const gb_job *job, int workers, char **result, size_t *len,
+			      gb_problem *p)
+{
+	gb_runner r = { .job = job, .rc = GB_ENOMEM };
+	size_t n = gb_job_ntasks(job);
+	pthread_t *threads = NULL;
+	int started = 0, i;
+
+	gb_problem_set(&r.prob, 500, "out-of-memory", NULL, "", "out of memory");
+	if ((size_t)workers > n)
+		workers = (int)n;
+	r.idle = gb_queue_new(1);
+	r.tasks = r.idle ? gb_tasks_new(gb_runner_wake, r.idle) : NULL;
+	threads = calloc((size_t)workers, sizeof *threads);
+	if (r.tasks == NULL || threads == NULL ||
+	    gb_tasks_add(r.tasks, "run", n, &gb_runner_ops, &r) != 0)
+		goto cleanup;
+	/* A thread that cannot start leaves its share to the others. */
+	for (i = 1; i < workers; i++)
+		if (pthread_create(&threads[started], NULL, gb_runner_main, &r) == 0)
+			started++;
+	gb_runner_main(&r);
+	for (i = 0; i < started; i++)
+		pthread_join(threads[i], NULL);
+cleanup:
+	free(threads);
+	gb_tasks_free(r.tasks);
+	gb_queue_free(r.idle);
+	*result = r.result;
+	*len = r.len;
+	if (r.rc != GB_OK)
+		*p = r.prob;
+	return r.rc;
+}
+
+/* The value of --workers; 0, or -1 with a message. */
+static int gb_run_workers(const char *s, int *workers)
+{
+	char *end;
+	long v = strtol(s, &end, 10);
+
+	if (s[0] < '0' || s[0] > '9' || *end != '\0' || v < 1 || v > GB_RUN_MAX_WORKERS) {
+		fprintf(stderr, "gimbal run: --workers must be an integer in [1, %d], not "
+			"'%s'\n", GB_RUN_MAX_WORKERS, s);
+		return -1;
+	}
+	*workers = (int)v;
+	return 0;
+}
 
 /* Read all of path ("-": stdin) into b. 0, or -1 with a message on stderr. */
 static int gb_run_read(const char *path, gb_buf *b)
@@ -75,7 +224,8 @@ int gb_run_main(int argc, char **argv)
 {
 	const char *spec = NULL, *db = gb_config_db_default();
 	char id[GB_ID_LEN + 1], err[512], started[GB_TIME_LEN], *result = NULL;
-	int no_cache = 0, rc = 2, a;
+	long cores = sysconf(_SC_NPROCESSORS_ONLN);
+	int no_cache = 0, rc = 2, a, workers;
 	gb_store *store = NULL;
 	gb_job *job = NULL;
 	gb_problem p;
@@ -85,6 +235,7 @@ int gb_run_main(int argc, char **argv)
 
 	gb_buf_init(&text, GB_RUN_MAX_SPEC);
 	memset(&p, 0, sizeof p);
+	workers = cores < 1 ? 1 : cores > GB_RUN_MAX_WORKERS ? GB_RUN_MAX_WORKERS : (int)cores;
 	for (a = 0; a < argc; a++) {
 		if (strcmp(argv[a], "--help") == 0 || strcmp(argv[a], "-h") == 0) {
 			fputs(gb_run_usage, stdout);
@@ -95,6 +246,12 @@ int gb_run_main(int argc, char **argv)
 			db = argv[++a];
 		} else if (strncmp(argv[a], "--db=", 5) == 0) {
 			db = argv[a] + 5;
+		} else if (strcmp(argv[a], "--workers") == 0 && a + 1 < argc) {
+			if (gb_run_workers(argv[++a], &workers) != 0)
+				return 2;
+		} else if (strncmp(argv[a], "--workers=", 10) == 0) {
+			if (gb_run_workers(argv[a] + 10, &workers) != 0)
+				return 2;
 		} else if (spec == NULL && (argv[a][0] != '-' || strcmp(argv[a], "-") == 0)) {
 			spec = argv[a];
 		} else {
@@ -133,7 +290,7 @@ int gb_run_main(int argc, char **argv)
 		result = NULL;
 	}
 	gb_clock_rfc3339(started);
-	if (gb_job_run(job, NULL, NULL, &result, &len, &p) != GB_OK) {
+	if (gb_run_tasks(job, workers, &result, &len, &p) != GB_OK) {
 		gb_run_problem(&p);
 		goto done;
 	}

@@ -1,7 +1,23 @@
 /*
- * worker.c: the worker threads (see worker.h). One mutex guards the registry of slots;
- * the progress callback takes it for a few instructions every few milliseconds, which is
- * noise beside the numerics. The numerics themselves run without any lock held.
+ * worker.c: the worker threads (see worker.h).
+ *
+ * Every job runs through the task scheduler (tasks.h), one task per gb_job_run_task,
+ * so that all workers help with a job of many tasks and a job of one task runs as
+ * before, on the worker that takes its task. A worker's loop: sleep in the queue until
+ * the scheduler has work (a task of a running job, oldest job first) or an id arrives;
+ * do the scheduler's work first; claim an id only when there is none. The worker that
+ * settles a job (the one whose task ended last) reduces the task results in task order
+ * and writes the end to the store, with its own connection, before the scheduler drops
+ * the job; so whoever sees `running` in the store while the daemon is up finds the job
+ * in the scheduler, or in a slot that is claiming it.
+ *
+ * Task results live in memory only, until the job is reduced. A shutdown stops every job
+ * (running tasks through their progress callback) and puts it back to queued: after the
+ * restart it runs again from its first task, since no partial result is persisted.
+ *
+ * Locks: the pool's mutex guards the slots' claiming fields; it is taken before the
+ * scheduler's (gb_pool_cancel) and before the queue's (the wake of gb_tasks_add). The
+ * numerics run with no lock held.
  */
 #include "server/worker.h"
 
@@ -16,27 +32,44 @@
 #include "server/clock.h"
 #include "server/log.h"
 #include "server/store.h"
+#include "server/tasks.h"
+
+/* Stop flags of the scheduler's jobs: why a job stopped (cancel wins). */
+enum { GB_POOL_CANCEL = 1u, GB_POOL_SHUTDOWN = 2u };
 
 typedef struct gb_slot {
 	struct gb_pool *pool;      /* owner */
 	pthread_t thread;          /* the worker */
 	gb_store *store;           /* its own connection */
-	char id[GB_ID_LEN + 1];    /* job being run; valid while busy */
-	int busy;                  /* a job is claimed or being claimed */
-	int cancel;                /* DELETE asked this job to stop */
-	double progress;           /* last fraction reported by core */
+	char id[GB_ID_LEN + 1];    /* job being claimed; valid while claiming */
+	int claiming;              /* claiming id and not yet published in the scheduler */
+	unsigned stop;             /* stop flags that came while claiming */
 } gb_slot;
 
 struct gb_pool {
-	pthread_mutex_t mu;        /* guards the slots' id/busy/cancel/progress, stopping */
+	pthread_mutex_t mu;        /* guards the slots' id/claiming/stop */
 	gb_queue *queue;           /* borrowed: where ids come from */
 	gb_metrics *metrics;       /* borrowed */
+	gb_tasks *tasks;           /* the tasks of the running jobs */
 	gb_slot *slots;            /* n slots */
 	int n;                     /* workers */
 	int started;               /* threads running (0 before start, after stop) */
-	int stopping;              /* set by stop: callbacks return non-zero */
 	atomic_ulong changes;      /* bumped on every state change */
 };
+
+/* A job published in the scheduler: what its callbacks need. Freed by gb_run_finish. */
+typedef struct gb_run {
+	gb_pool *pool;             /* owner */
+	char id[GB_ID_LEN + 1];    /* the job's id */
+	gb_job *job;               /* parsed from the stored spec (owned) */
+	double t0;                 /* when it was published, gb_clock_s */
+	size_t n;                  /* its tasks */
+} gb_run;
+
+static void gb_pool_wake(void *queue)
+{
+	gb_queue_wake(queue);
+}
 
 gb_pool *gb_pool_new(const char *path, int n, gb_queue *q, gb_metrics *m,
 		     char *err, size_t errsize)
@@ -44,8 +77,11 @@ gb_pool *gb_pool_new(const char *path, int n, gb_queue *q, gb_metrics *m,
 	gb_pool *p = calloc(1, sizeof *p);
 	int i;
 
-	if (p == NULL || (p->slots = calloc((size_t)n, sizeof *p->slots)) == NULL) {
+	if (p == NULL || (p->slots = calloc((size_t)n, sizeof *p->slots)) == NULL ||
+	    (p->tasks = gb_tasks_new(gb_pool_wake, q)) == NULL) {
 		snprintf(err, errsize, "out of memory");
+		if (p != NULL)
+			free(p->slots);
 		free(p);
 		return NULL;
 	}
@@ -80,176 +116,280 @@ void gb_pool_touch(gb_pool *p)
 	atomic_fetch_add(&p->changes, 1);
 }
 
-/* The slot running id, or NULL. Called with mu held. */
-static gb_slot *gb_pool_find(gb_pool *p, const char *id)
+void gb_pool_tasks(gb_pool *p, size_t *running, unsigned long *completed)
+{
+	gb_tasks_counts(p->tasks, running, completed);
+}
+
+/* The slot claiming id, or NULL. Called with mu held. */
+static gb_slot *gb_pool_claimer(gb_pool *p, const char *id)
 {
 	int i;
 
 	for (i = 0; i < p->n; i++)
-		if (p->slots[i].busy && strcmp(p->slots[i].id, id) == 0)
+		if (p->slots[i].claiming && strcmp(p->slots[i].id, id) == 0)
 			return &p->slots[i];
 	return NULL;
 }
 
 int gb_pool_progress(gb_pool *p, const char *id, double *progress)
 {
-	gb_slot *s;
+	int found = gb_tasks_progress(p->tasks, id, progress);
 
+	if (found)
+		return 1;
 	pthread_mutex_lock(&p->mu);
-	s = gb_pool_find(p, id);
-	if (s != NULL)
-		*progress = s->progress;
+	found = gb_pool_claimer(p, id) != NULL;
 	pthread_mutex_unlock(&p->mu);
-	return s != NULL;
+	if (found)
+		*progress = 0;
+	return found;
 }
 
 int gb_pool_cancel(gb_pool *p, const char *id)
 {
 	gb_slot *s;
+	int found;
 
 	pthread_mutex_lock(&p->mu);
-	s = gb_pool_find(p, id);
-	if (s != NULL)
-		s->cancel = 1;
+	found = gb_tasks_stop(p->tasks, id, GB_POOL_CANCEL);
+	if (!found && (s = gb_pool_claimer(p, id)) != NULL) {
+		s->stop |= GB_POOL_CANCEL;
+		found = 1;
+	}
 	pthread_mutex_unlock(&p->mu);
-	return s != NULL;
-}
-
-/* The gb_progress_fn of every run: record, and ask to stop when cancelled. */
-static int gb_slot_progress(double fraction, void *ctx)
-{
-	gb_slot *s = ctx;
-	int stop;
-
-	pthread_mutex_lock(&s->pool->mu);
-	if (fraction >= 0 && fraction <= 1)
-		s->progress = fraction;
-	stop = s->cancel || s->pool->stopping;
-	pthread_mutex_unlock(&s->pool->mu);
-	return stop;
+	return found;
 }
 
 /* Write the end of a run; retried, since a lost write leaves the row running until
  * the next start. */
-static void gb_slot_finish(gb_slot *s, gb_state st, const char *result, size_t len,
-			   const char *error)
+static void gb_slot_finish(gb_slot *s, const char *id, gb_state st, const char *result,
+			   size_t len, const char *error, double progress)
 {
 	struct timespec pause = { 0, 100 * 1000 * 1000 };
 	int rc = GB_STORE_ERROR, i;
-	double progress;
-
-	pthread_mutex_lock(&s->pool->mu);
-	progress = s->progress;
-	pthread_mutex_unlock(&s->pool->mu);
 
 	for (i = 0; i < 3 && rc == GB_STORE_ERROR; i++) {
 		if (i > 0)
 			nanosleep(&pause, NULL);
-		rc = st == GB_STATE_QUEUED ? gb_store_requeue(s->store, s->id)
-					   : gb_store_finish(s->store, s->id, st, result, len, error,
+		rc = st == GB_STATE_QUEUED ? gb_store_requeue(s->store, id)
+					   : gb_store_finish(s->store, id, st, result, len, error,
 							     progress);
 	}
 	if (rc == GB_STORE_ERROR)
-		gb_log("job %.12s: cannot store its end (%s): %s", s->id, gb_state_str(st),
+		gb_log("job %.12s: cannot store its end (%s): %s", id, gb_state_str(st),
 		       gb_store_errmsg(s->store));
 }
 
-/* Run the parsed job of slot s and record its end. */
-static void gb_slot_execute(gb_slot *s, const gb_job *job)
+/* gb_tasks_ops.run: task i of the job, with its problem (malloc'd) as the error. */
+static int gb_run_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn progress,
+		       void *pctx, void **out, void **err)
 {
-	char instance[16 + GB_ID_LEN], *result = NULL, *error = NULL;
-	gb_problem prob = { 0 };
-	gb_state end = GB_STATE_FAILED;
-	double t0 = gb_clock_s(), dt;
-	size_t len = 0;
+	gb_run *r = ctx;
+	gb_problem scratch, *p = calloc(1, sizeof *p);
+	gb_task_result *res = NULL;
 	gb_status rc;
-	int cancel, stopping;
 
-	snprintf(instance, sizeof instance, "/v1/jobs/%s", s->id);
-	rc = gb_job_run(job, gb_slot_progress, s, &result, &len, &prob);
-	dt = gb_clock_s() - t0;
-	pthread_mutex_lock(&s->pool->mu);
-	cancel = s->cancel;
-	stopping = s->pool->stopping;
-	pthread_mutex_unlock(&s->pool->mu);
-	if (rc == GB_OK && result != NULL) {
-		end = GB_STATE_DONE;
-	} else if (rc == GB_ECANCELED && (cancel || stopping)) {
-		end = cancel ? GB_STATE_CANCELLED : GB_STATE_QUEUED;
-		if (cancel)
-			gb_problem_set(&prob, 409, "cancelled", NULL, NULL,
-				       "the job was cancelled by DELETE %s while running",
-				       instance);
-	} else if (rc == GB_OK) {
-		gb_problem_set(&prob, 500, "job-failed", NULL, NULL, "the run gave no result");
+	rc = gb_job_run_task(r->job, i, progress, pctx, &res, p != NULL ? p : &scratch);
+	if (rc == GB_OK && res == NULL) {
+		rc = GB_EINTERNAL;
+		gb_problem_set(p != NULL ? p : &scratch, 500, "job-failed", NULL, NULL,
+			       "task %zu gave no result", i);
+	}
+	if (rc == GB_OK) {
+		free(p);
+		*out = res;
+		return 0;
+	}
+	*err = p;  /* NULL when even that allocation failed: finish says so */
+	return (int)rc;
+}
+
+static void gb_run_free_out(void *out)
+{
+	gb_task_result_free(out);
+}
+
+/* The result of a job whose tasks all succeeded: reduce them in task order. */
+static gb_status gb_run_reduce(gb_run *r, const gb_tasks_outcome *o, char **result,
+			       size_t *len, gb_problem *prob)
+{
+	gb_task_result **res = malloc(o->n * sizeof *res);
+	gb_status rc;
+	size_t i;
+
+	if (res == NULL) {
+		gb_problem_set(prob, 500, "out-of-memory", NULL, NULL, "out of memory");
+		return GB_ENOMEM;
+	}
+	for (i = 0; i < o->n; i++)
+		res[i] = o->outs[i];
+	rc = gb_job_reduce(r->job, res, result, len, prob);
+	free(res);
+	if (rc == GB_OK && *result == NULL) {
+		rc = GB_EINTERNAL;
+		gb_problem_set(prob, 500, "job-failed", NULL, NULL, "the run gave no result");
+	}
+	return rc;
+}
+
+/* gb_tasks_ops.finish: the state the job ends in, stored; then r is freed. */
+static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
+{
+	gb_run *r = ctx;
+	gb_slot *s = worker;
+	char instance[16 + GB_ID_LEN], *result = NULL, *error = NULL;
+	double dt = gb_clock_s() - r->t0;
+	gb_state end = GB_STATE_FAILED;
+	gb_problem prob = { 0 };
+	size_t len = 0;
+
+	snprintf(instance, sizeof instance, "/v1/jobs/%s", r->id);
+	if (o->end == GB_TASKS_DONE) {
+		if (gb_run_reduce(r, o, &result, &len, &prob) == GB_OK)
+			end = GB_STATE_DONE;
+	} else if (o->end == GB_TASKS_FAILED) {
+		if (o->err != NULL)
+			prob = *(const gb_problem *)o->err;
+		else
+			gb_problem_set(&prob, 500, "out-of-memory", NULL, NULL,
+				       "task %zu failed and its problem was lost (out of memory)",
+				       o->failed);
+	} else if (o->stop & GB_POOL_CANCEL) {
+		end = GB_STATE_CANCELLED;
+		gb_problem_set(&prob, 409, "cancelled", NULL, NULL,
+			       "the job was cancelled by DELETE %s while running", instance);
+	} else {
+		end = GB_STATE_QUEUED;
 	}
 	if (end == GB_STATE_FAILED || end == GB_STATE_CANCELLED)
 		error = gb_problem_json(&prob, instance);
-	gb_slot_finish(s, end, result, len, error);
+	gb_slot_finish(s, r->id, end, result, len, error, o->progress);
 	if (end != GB_STATE_QUEUED)
-		gb_metrics_completed(s->pool->metrics, end, dt);
-	gb_log("job %.12s: %s after %.3f s%s%s", s->id, end == GB_STATE_QUEUED ?
-	       "interrupted by shutdown, back to queued" : gb_state_str(end), dt,
+		gb_metrics_completed(r->pool->metrics, end, dt);
+	gb_pool_touch(r->pool);
+	gb_log("job %.12s: %s after %.3f s (%zu of %zu tasks done)%s%s", r->id,
+	       end == GB_STATE_QUEUED ? "interrupted by shutdown, back to queued"
+				      : gb_state_str(end), dt, o->done, o->n,
 	       end == GB_STATE_FAILED ? ": " : "", end == GB_STATE_FAILED ? prob.detail : "");
 	free(result);
 	free(error);
+	gb_job_free(r->job);
+	free(r);
 }
 
-/* Claim id, run it, record the end. */
+static const gb_tasks_ops gb_run_ops = {
+	gb_run_task, gb_run_free_out, free, gb_run_finish
+};
+
+/* A claimed job that cannot run: store it failed with prob. */
+static void gb_slot_refuse(gb_slot *s, const char *id, const gb_problem *prob)
+{
+	char *error = gb_problem_json(prob, NULL);
+
+	gb_slot_finish(s, id, GB_STATE_FAILED, NULL, 0, error, 0);
+	gb_metrics_completed(s->pool->metrics, GB_STATE_FAILED, 0);
+	gb_pool_touch(s->pool);
+	free(error);
+}
+
+/* Parse the stored spec of id into a run; NULL with prob filled. */
+static gb_run *gb_slot_parse(gb_slot *s, const char *id, const char *spec,
+			     gb_problem *prob)
+{
+	char check[GB_ID_LEN + 1];
+	gb_job *job = gb_job_parse(spec, strlen(spec), prob);
+	gb_run *r = NULL;
+
+	if (job != NULL && (gb_job_id_get(job, check) != 0 || strcmp(check, id) != 0)) {
+		/* The stored spec hashes to another id: written by another core version. */
+		gb_problem_set(prob, 500, "job-failed", NULL, NULL, "the stored spec does not "
+			       "hash to this job's id under core %s; submit it again",
+			       gb_core_version());
+		goto cleanup;
+	}
+	if (job == NULL)
+		goto cleanup;
+	r = calloc(1, sizeof *r);
+	if (r == NULL) {
+		gb_problem_set(prob, 500, "out-of-memory", NULL, NULL, "out of memory");
+		goto cleanup;
+	}
+	r->pool = s->pool;
+	memcpy(r->id, id, sizeof r->id);
+	r->job = job;
+	r->n = gb_job_ntasks(job);
+	r->t0 = gb_clock_s();
+	job = NULL;
+cleanup:
+	gb_job_free(job);
+	return r;
+}
+
+/* Claim id and publish its tasks (this worker then helps with them like any other). */
 static void gb_slot_take(gb_slot *s, const char *id)
 {
-	char *spec = NULL, *error = NULL, check[GB_ID_LEN + 1];
+	gb_pool *p = s->pool;
 	gb_problem prob = { 0 };
-	gb_job *job = NULL;
+	gb_run *r = NULL;
+	char *spec = NULL;
 	int attempts = 0, rc;
 
-	pthread_mutex_lock(&s->pool->mu);
+	pthread_mutex_lock(&p->mu);
 	memcpy(s->id, id, sizeof s->id);
-	s->busy = 1;
-	s->cancel = 0;
-	s->progress = 0;
-	pthread_mutex_unlock(&s->pool->mu);
+	s->claiming = 1;
+	s->stop = 0;
+	pthread_mutex_unlock(&p->mu);
 	rc = gb_store_claim(s->store, id, &spec, &attempts);
 	if (rc != GB_STORE_OK) {
 		if (rc == GB_STORE_ERROR)
 			gb_log("job %.12s: cannot claim: %s", id, gb_store_errmsg(s->store));
-		goto done;
+		goto cleanup;
 	}
-	gb_pool_touch(s->pool);
-	job = gb_job_parse(spec, strlen(spec), &prob);
-	if (job != NULL && (gb_job_id_get(job, check) != 0 || strcmp(check, id) != 0)) {
-		/* The stored spec hashes to another id: written by another core version. */
-		gb_problem_set(&prob, 500, "job-failed", NULL, NULL, "the stored spec does not "
-			       "hash to this job's id under core %s; submit it again",
-			       gb_core_version());
-		gb_job_free(job);
-		job = NULL;
+	gb_pool_touch(p);
+	r = gb_slot_parse(s, id, spec, &prob);
+	if (r == NULL) {
+		gb_slot_refuse(s, id, &prob);
+		goto cleanup;
 	}
-	if (job == NULL) {
-		error = gb_problem_json(&prob, NULL);
-		gb_slot_finish(s, GB_STATE_FAILED, NULL, 0, error);
-		gb_metrics_completed(s->pool->metrics, GB_STATE_FAILED, 0);
-		goto done;
+	gb_log("job %.12s: running (attempt %d, %zu task%s)", id, attempts, r->n,
+	       r->n == 1 ? "" : "s");
+	/* Published and the claim flag dropped under one lock, so a DELETE meanwhile finds
+	 * the job in one place or the other, and its stop is passed on. */
+	pthread_mutex_lock(&p->mu);
+	rc = gb_tasks_add(p->tasks, id, r->n, &gb_run_ops, r);
+	if (rc == 0 && s->stop != 0)
+		gb_tasks_stop(p->tasks, id, s->stop);
+	s->claiming = 0;
+	pthread_mutex_unlock(&p->mu);
+	if (rc == 0) {
+		r = NULL;  /* the scheduler's now, freed by gb_run_finish */
+	} else {
+		gb_problem_set(&prob, 500, "out-of-memory", NULL, NULL,
+			       "out of memory while publishing the job's %zu tasks", r->n);
+		gb_slot_refuse(s, id, &prob);
 	}
-	gb_log("job %.12s: running (attempt %d)", id, attempts);
-	gb_slot_execute(s, job);
-done:
-	pthread_mutex_lock(&s->pool->mu);
-	s->busy = 0;
-	pthread_mutex_unlock(&s->pool->mu);
-	gb_pool_touch(s->pool);
-	gb_job_free(job);
+cleanup:
+	pthread_mutex_lock(&p->mu);
+	s->claiming = 0;
+	pthread_mutex_unlock(&p->mu);
+	if (r != NULL)
+		gb_job_free(r->job);
+	free(r);
 	free(spec);
-	free(error);
 }
 
 static void *gb_slot_main(void *arg)
 {
 	gb_slot *s = arg;
 	char id[GB_ID_LEN + 1];
+	int rc;
 
-	while (gb_queue_pop(s->pool->queue, id) == 0)
-		gb_slot_take(s, id);
+	while ((rc = gb_queue_pop_or(s->pool->queue, id, gb_tasks_ready, s->pool->tasks)) >= 0)
+		if (rc == 1)
+			gb_tasks_run_one(s->pool->tasks, s);
+		else
+			gb_slot_take(s, id);
 	return NULL;
 }
 
@@ -272,9 +412,10 @@ void gb_pool_stop(gb_pool *p)
 {
 	int i;
 
-	pthread_mutex_lock(&p->mu);
-	p->stopping = 1;
-	pthread_mutex_unlock(&p->mu);
+	/* Running tasks stop through their progress callback, jobs published after this
+	 * are born stopped, and the workers settle them all (back to queued) before the
+	 * closed queue lets them go. */
+	gb_tasks_stop_all(p->tasks, GB_POOL_SHUTDOWN);
 	gb_queue_close(p->queue);
 	for (i = 0; i < p->started; i++)
 		pthread_join(p->slots[i].thread, NULL);
@@ -290,6 +431,7 @@ void gb_pool_free(gb_pool *p)
 	gb_pool_stop(p);
 	for (i = 0; i < p->n; i++)
 		gb_store_free(p->slots[i].store);
+	gb_tasks_free(p->tasks);
 	pthread_mutex_destroy(&p->mu);
 	free(p->slots);
 	free(p);

@@ -1,13 +1,18 @@
 /*
- * worker.h: the pool of worker threads that run jobs, and the registry of what each is
- * running (job id, progress, cancel flag).
+ * worker.h: the pool of worker threads that run jobs, and the registry of what is
+ * running (job id, progress, cancel).
  *
  * A worker takes an id from the queue, claims the row in the store (queued -> running),
- * re-parses the stored canonical spec, and runs it with a progress callback that records
- * the fraction in memory and returns non-zero once the job is cancelled or the pool is
- * stopping. The end is written to the store before the registry entry is dropped, so
- * whoever sees `running` in the store while the daemon is up finds the job here.
- * Progress is kept in memory only (the store's progress is 0 until done, then 1).
+ * re-parses the stored canonical spec, and publishes the job's tasks (gb_job_ntasks) in
+ * the task scheduler (tasks.h). Every worker runs tasks of running jobs, oldest job
+ * first, before it claims another id, so one job of many tasks uses every worker; the
+ * worker that ends a job's last task reduces the results in task order and stores the
+ * job's end. A task's progress callback records its fraction in memory and returns
+ * non-zero once the job is cancelled, another of its tasks failed, or the pool is
+ * stopping. A job's progress is (tasks done + the running tasks' fractions) / n. The end
+ * is written to the store before the job leaves the registry, so whoever sees `running`
+ * in the store while the daemon is up finds the job here. Progress is kept in memory
+ * only (the store's progress is 0 until done, then 1; on cancel, the progress reached).
  *
  * Each worker owns its own store connection. Every state change a worker makes bumps a
  * change counter (gb_pool_changes) that event streams poll to know when to look again.
@@ -31,8 +36,8 @@ gb_pool *gb_pool_new(const char *path, int n, gb_queue *q, gb_metrics *m,
 		     char *err, size_t errsize);
 /* Start the threads. 0, or -1 (the threads started are stopped again). */
 int gb_pool_start(gb_pool *p);
-/* Interrupt running jobs (they go back to queued), close the queue, join the threads.
- * Idempotent. */
+/* Interrupt running jobs (they go back to queued, to run again from their first task:
+ * task results are not persisted), close the queue, join the threads. Idempotent. */
 void gb_pool_stop(gb_pool *p);
 /* Stop, then free. NULL is a no-op. */
 void gb_pool_free(gb_pool *p);
@@ -40,8 +45,11 @@ void gb_pool_free(gb_pool *p);
 int gb_pool_size(const gb_pool *p);
 /* 1 with *progress when a worker here is running id, else 0. */
 int gb_pool_progress(gb_pool *p, const char *id, double *progress);
-/* Ask the worker running id to stop (the job ends cancelled). 1 if one was, else 0. */
+/* Ask the job id to stop: its running tasks stop through their progress callback, the
+ * others are dropped, and it ends cancelled. 1 if it is running here, else 0. */
 int gb_pool_cancel(gb_pool *p, const char *id);
+/* Tasks running now, and tasks that succeeded since the pool was made (for /metrics). */
+void gb_pool_tasks(gb_pool *p, size_t *running, unsigned long *completed);
 /* The change counter, and a bump of it for state changes made outside the pool. */
 unsigned long gb_pool_changes(gb_pool *p);
 void gb_pool_touch(gb_pool *p);

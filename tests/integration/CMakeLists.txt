@@ -14,7 +14,8 @@ if(TARGET gimbal)
       restart 100
       run 60
       accuracy 90
-      stability 60)
+      stability 60
+      tasks 150)
   list(LENGTH GB_INTEGRATION_TESTS n)
   math(EXPR last "${n} - 1")
   foreach(i RANGE 0 ${last} 2)

@@ -1,0 +1,227 @@
+#!/usr/bin/env python3
+"""
+test_tasks.py: one job's tasks spread over every worker (server/tasks.h), with a real
+multi-task job: a bifurcation sweep in mode "fixed", where every parameter value is a
+task.
+
+- speed-up: the same sweep on a daemon with --workers 2 takes below 0.75x the wall time
+  (finished_at - started_at) of --workers 1; both are printed. The ratio is asserted only
+  on a machine with two cores or more (best of two tries, since other processes may
+  share the cores); on one core the assertion is skipped with a message;
+- same bytes: the daemon's result (2 workers) equals `gimbal run --workers 1` and
+  `gimbal run --workers 2` byte for byte, except cost.wall_s, the one number that
+  differs between two runs of any job (a sum of the tasks' wall times);
+- /metrics counts the tasks (gimbal_tasks_completed_total, gimbal_tasks_running);
+- progress is (tasks done + running fractions) / n: it rises without going back;
+- DELETE mid-sweep: the job ends cancelled quickly (latency printed) and the workers are
+  free again;
+- a failing task (one value whose integration blows up) fails the job with that task's
+  problem, in the daemon and in `gimbal run`;
+- SIGTERM mid-sweep puts the job back to queued; kill -9 mid-sweep leaves it to be
+  re-queued by recovery; after each restart it runs again from its first task (task
+  results are not persisted) and ends done with the same bytes.
+
+    python3 tests/integration/test_tasks.py --gimbal build/it/gimbal
+"""
+
+import datetime
+import json
+import os
+import re
+import shutil
+import sys
+import tempfile
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import harness  # noqa: E402
+
+# The sweep of the task statement: 40 values, each a task of 28 forcing periods.
+SWEEP = {"kind": "bifurcation", "parameter": "gamma", "from": 2.5, "to": 3.1, "count": 40,
+         "transient_periods": 20, "sample_periods": 8, "mode": "fixed"}
+
+
+def heavy(count=40, transient=200):
+    """The same sweep with longer tasks (about 1.5 s of work on one core for 40 values),
+    so that the timing is not lost in polling and start-up noise."""
+    s = dict(SWEEP)
+    s.update(count=count, transient_periods=transient, sample_periods=64)
+    return s
+
+
+# One value (the third) blows up under a coarse fixed step: gamma = 9e5 with RK4, h = 0.5.
+FAILING = {"kind": "bifurcation", "parameter": "gamma",
+           "values": [2.5, 2.6, 900000, 2.7, 2.8, 2.9, 3.0, 3.1] * 3,
+           "transient_periods": 100, "sample_periods": 8, "mode": "fixed",
+           "integrator": {"method": "rk4", "h": 0.5}}
+
+_WALL = re.compile(rb'"wall_s":[^,}]*')
+
+
+def no_wall(body):
+    """The result bytes with cost.wall_s (and any other wall_s) set to 0."""
+    return _WALL.sub(b'"wall_s":0', body)
+
+
+def seconds(doc):
+    """finished_at - started_at of a status document, in seconds (ms resolution)."""
+    def t(s):
+        return datetime.datetime.strptime(s, "%Y-%m-%dT%H:%M:%S.%fZ")
+    return (t(doc["finished_at"]) - t(doc["started_at"])).total_seconds()
+
+
+class Tasks(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="gimbal-tasks-")
+        self.addCleanup(shutil.rmtree, self.tmp, True)
+
+    def daemon(self, workers, db=None):
+        d = harness.Daemon(self, workers=workers, db=db).start()
+        st, _, doc = d.json("POST", "/v1/jobs", SWEEP)
+        if st == 422 and doc and doc.get("type", "").endswith("/unknown-kind"):
+            self.skipTest("this build has no bifurcation kind yet: %s" % doc.get("detail"))
+        self.assertIn(st, (200, 202), doc)
+        self.assertEqual(d.wait_final(doc["id"], 60)["status"], "done")
+        return d
+
+    def spec_file(self, spec, name="spec.json"):
+        path = os.path.join(self.tmp, name)
+        with open(path, "w") as f:
+            json.dump(spec, f)
+        return path
+
+    def run_cli(self, spec, workers):
+        p = harness.run_cli(["run", self.spec_file(spec), "--no-cache",
+                             "--workers", str(workers)], timeout=120)
+        self.assertEqual(p.returncode, 0, "gimbal run --workers %d: rc %d, stderr %r"
+                         % (workers, p.returncode, p.stderr[-500:]))
+        return p.stdout
+
+    def timed(self, d, spec):
+        """Submit spec, wait for done; (seconds of running, result bytes)."""
+        _, _, doc = d.submit(spec)
+        final = d.wait_final(doc["id"], 120)
+        self.assertEqual(final["status"], "done", final)
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % doc["id"])
+        self.assertEqual(st, 200)
+        return seconds(final), body
+
+    def test_two_workers_faster_same_bytes(self):
+        d1 = self.daemon(1)
+        d2 = self.daemon(2)
+        m0 = harness.parse_prometheus(d2.request("GET", "/metrics")[2].decode())
+        ratio, tries = None, []
+        for attempt in range(2):
+            # a new count each try: a new id, so neither daemon answers from its cache
+            spec = heavy(count=40 + attempt)
+            t1, b1 = self.timed(d1, spec)
+            t2, b2 = self.timed(d2, spec)
+            self.assertEqual(no_wall(b1), no_wall(b2),
+                             "1 and 2 workers give different result bytes")
+            tries.append((t1, t2))
+            print("\n  %d-value sweep: %.3f s with --workers 1, %.3f s with --workers 2 "
+                  "(ratio %.2f)" % (spec["count"], t1, t2, t2 / t1))
+            ratio = t2 / t1
+            if ratio < 0.75:
+                break
+        m1 = harness.parse_prometheus(d2.request("GET", "/metrics")[2].decode())
+        self.assertEqual(m1["types"].get("gimbal_tasks_running"), "gauge")
+        self.assertEqual(m1["types"].get("gimbal_tasks_completed_total"), "counter")
+        done = (harness.metric(m1, "gimbal_tasks_completed_total")
+                - harness.metric(m0, "gimbal_tasks_completed_total"))
+        self.assertEqual(done, sum(40 + i for i in range(len(tries))),
+                         "gimbal_tasks_completed_total counts every value of the sweeps")
+        self.assertEqual(harness.metric(m1, "gimbal_tasks_running"), 0)
+        # the daemon's bytes are gimbal run's, with 1 and with 2 threads
+        r1 = self.run_cli(spec, 1)
+        r2 = self.run_cli(spec, 2)
+        self.assertEqual(no_wall(r1), no_wall(r2), "gimbal run: --workers 1 and 2 differ")
+        self.assertEqual(no_wall(b2), no_wall(r1), "daemon result differs from gimbal run")
+        self.assertEqual(len(json.loads(r1)["values"]), spec["count"])
+        if (os.cpu_count() or 1) < 2:
+            print("  one core: the speed-up of 2 workers is not asserted")
+            return
+        self.assertLess(ratio, 0.75, "2 workers are not faster than 1: %r" % tries)
+
+    def test_progress_then_cancel_mid_sweep(self):
+        d = self.daemon(2)
+        _, _, doc = d.submit(heavy(count=300))
+        job = doc["id"]
+        seen = [0.0]
+
+        def rising(s):
+            p = s["progress"]
+            self.assertGreaterEqual(p, seen[-1] - 1e-12, "progress went back: %r" % seen)
+            seen.append(p)
+            return s["status"] == "running" and p >= 0.05
+        d.wait_until(job, rising, 60, "progress >= 0.05")
+        self.assertLess(seen[-1], 0.5)
+        t0 = time.monotonic()
+        st, _, body = d.request("DELETE", "/v1/jobs/" + job)
+        self.assertIn(st, (200, 202), body)
+        final = d.wait_final(job, 10)
+        latency = time.monotonic() - t0
+        print("\n  cancel mid-sweep at progress %.3f: cancelled %.1f ms after DELETE"
+              % (seen[-1], 1e3 * latency))
+        self.assertEqual(final["status"], "cancelled", final)
+        self.assertLess(latency, 1.0)
+        self.assertLess(final["progress"], 1)
+        st, hdr, body = d.request("GET", "/v1/jobs/%s/result" % job)
+        harness.check_problem(self, st, hdr, body, 409, what="result of a cancelled sweep")
+        # no task of it keeps running, and both workers take new work
+        m = harness.parse_prometheus(d.request("GET", "/metrics")[2].decode())
+        self.assertEqual(harness.metric(m, "gimbal_tasks_running"), 0)
+        _, _, a = d.submit({"kind": "simulate", "t_end": 60.0})
+        _, _, b = d.submit(heavy(count=4, transient=20))
+        self.assertEqual(d.wait_final(a["id"], 30)["status"], "done")
+        self.assertEqual(d.wait_final(b["id"], 30)["status"], "done")
+
+    def test_failing_task_fails_job(self):
+        d = self.daemon(2)
+        _, _, doc = d.submit(FAILING)
+        final = d.wait_final(doc["id"], 60)
+        self.assertEqual(final["status"], "failed", final)
+        err = final["error"]
+        self.assertIsInstance(err, dict, final)
+        for k in ("type", "title", "status", "detail"):
+            self.assertIn(k, err)
+        self.assertIn("non-finite", err["detail"], err)
+        st, hdr, body = d.request("GET", "/v1/jobs/%s/result" % doc["id"])
+        harness.check_problem(self, st, hdr, body, 409, what="result of a failed sweep")
+        m = harness.parse_prometheus(d.request("GET", "/metrics")[2].decode())
+        self.assertEqual(harness.metric(m, "gimbal_tasks_running"), 0)
+        # gimbal run fails the same way, on any number of threads
+        for w in (1, 2):
+            p = harness.run_cli(["run", self.spec_file(FAILING), "--no-cache",
+                                 "--workers", str(w)], timeout=60)
+            self.assertEqual(p.returncode, 1, p.stderr[-500:])
+            self.assertEqual(p.stdout, b"")
+            self.assertIn("non-finite", json.loads(p.stderr)["detail"])
+
+    def test_sigterm_and_kill9_mid_sweep(self):
+        db = os.path.join(self.tmp, "restart.db")
+        d = self.daemon(2, db=db)
+        spec = heavy(count=120)
+        _, _, doc = d.submit(spec)
+        job = doc["id"]
+        d.wait_until(job, lambda s: s["progress"] >= 0.05, 60, "progress >= 0.05")
+        self.assertEqual(d.stop(), 0, "SIGTERM mid-sweep: exit 0")
+        d.start()
+        doc = d.status(job)
+        self.assertIn(doc["status"], ("queued", "running"), doc)
+        d.wait_until(job, lambda s: s["status"] == "running" and s["progress"] >= 0.05, 60,
+                     "running again")
+        d.kill9()
+        d.start()
+        final = d.wait_final(job, 120)
+        self.assertEqual(final["status"], "done", final)
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % job)
+        self.assertEqual(st, 200)
+        self.assertEqual(no_wall(body), no_wall(self.run_cli(spec, 2)),
+                         "the sweep run again after restarts differs from gimbal run")
+        self.assertEqual(d.stop(), 0)
+
+
+if __name__ == "__main__":
+    harness.main()
