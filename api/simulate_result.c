@@ -3,7 +3,8 @@
  * (Jansson 2.14 keeps insertion order, so the text is deterministic given the numbers):
  *
  *   {"kind":"simulate","t":[..],"x":[[x1,x2,x3],..],"poincare":[[..],..],
- *    "poincare_t":[..],"invariants":{"p":{..},"E":{..}},"accuracy":{..},"cost":{..}}
+ *    "poincare_t":[..],"spectrum":{..} (only when output.spectrum was asked for),
+ *    "invariants":{"p":{..},"E":{..}},"accuracy":{..},"cost":{..}}
  *
  * Only cost.wall_s differs between two runs of the same job.
  */
@@ -254,6 +255,143 @@ static gb_status gb_sim_enc_arrays(json_t *doc, const gb_simulate_result *res,
 	return rc;
 }
 
+static const char *const gb_sim_component_names[] = {"alpha_dot", "beta", "beta_dot"};
+
+/* spectrum.method: how the numbers were made, with this run's constants. */
+static json_t *gb_sim_spectrum_method(const gb_spectrum *s)
+{
+	char text[1400];
+
+	snprintf(text, sizeof text,
+		 "Welch: n_samples evenly spaced samples of the component at tau = transient + "
+		 "i dt, taken by dense output during the integration, mean removed; %zu "
+		 "segments of %zu samples (a 5-smooth length; hop %zu, overlap = 1 - hop / "
+		 "segment_length), "
+		 "periodic Hann window, GSL mixed-radix real FFT; one-sided PSD with the density "
+		 "scaling dt / (segments sum w^2), times parseval_scale so that sum psd df = "
+		 "variance exactly. f in cycles per tau unit, f_eta = f / (eta / 2 pi). "
+		 "broadband_share: share of power outside +-%g bins of m eta / (2 pi), m = 0, 1, "
+		 "...; order_shares: the same around m eta / (2 pi q), near 0 for motion of "
+		 "period q T (resolved: the bands cover at most half the axis). "
+		 "spectral_flatness: geometric / arithmetic mean of the PSD over flatness_band "
+		 "(f > 0). upper_half_share: power above nyquist / 2, a hint of aliasing. %s",
+		 s->segments, s->seg_len, s->hop, s->harmonic_bins,
+		 s->group > 1 ? "psd is averaged over groups of bins_averaged adjacent bins "
+				"(the last group may be shorter), f is each group's mean frequency."
+			      : "psd is at full resolution.");
+	return json_string(text);
+}
+
+/* spectrum.order_shares: [{"order": q, "share", "resolved"}, ...]. */
+static gb_status gb_sim_enc_orders(json_t *sp, const gb_spectrum *s, gb_problem *p)
+{
+	json_t *a = json_array();
+	gb_status rc = gb_enc_set_new(sp, "/spectrum", "order_shares", a, p);
+	char base[48];
+	int q;
+
+	for (q = 1; rc == GB_OK && q <= GB_SPECTRUM_ORDERS; q++) {
+		json_t *o = json_object();
+
+		snprintf(base, sizeof base, "/spectrum/order_shares/%d", q - 1);
+		if (o == NULL || json_array_append_new(a, o) != 0) {
+			gb_problem_set(p, 500, "job-failed", NULL, "", "out of memory while "
+				       "encoding the result");
+			return GB_ENOMEM;
+		}
+		rc = gb_enc_set_new(o, base, "order", json_integer(q), p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(o, base, "share", s->order_share[q - 1], p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(o, base, "resolved",
+					    json_boolean(s->order_resolved[q - 1]), p);
+	}
+	return rc;
+}
+
+/* The spectrum block (see the method text and core/spectrum.h). */
+static gb_status gb_sim_enc_spectrum(json_t *doc, const gb_simulate_job *sj,
+				     const gb_spectrum *s, gb_problem *p)
+{
+	const char *b = "/spectrum";
+	int c = sj->spec.spectrum.component;
+	json_t *sp = json_object(), *hb = NULL, *a = NULL;
+	double band[2] = {s->flat_lo, s->flat_hi};
+	gb_status rc = gb_enc_set_new(doc, "", "spectrum", sp, p);
+
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(sp, b, "component", json_integer(c), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(sp, b, "component_name",
+				    json_string(gb_sim_component_names[c]), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(sp, b, "dt", s->dt, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(sp, b, "nyquist", s->f_nyquist, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(sp, b, "nyquist_eta", s->f_nyquist / s->f_force, p);
+	if (rc == GB_OK)
+		rc = gb_sim_enc_count(sp, b, "n_samples", s->n_samples, p);
+	if (rc == GB_OK)
+		rc = gb_sim_enc_count(sp, b, "segments", s->segments, p);
+	if (rc == GB_OK)
+		rc = gb_sim_enc_count(sp, b, "segment_length", s->seg_len, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(sp, b, "overlap", s->overlap, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(sp, b, "window", json_string("hann"), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(sp, b, "df", s->df, p);
+	if (rc == GB_OK)
+		rc = gb_sim_enc_count(sp, b, "bins_averaged", s->group, p);
+	if (rc == GB_OK)
+		rc = gb_enc_reals(s->f, s->n_bins, "/spectrum/f", &a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(sp, b, "f", a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_reals(s->f_eta, s->n_bins, "/spectrum/f_eta", &a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(sp, b, "f_eta", a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_reals(s->psd, s->n_bins, "/spectrum/psd", &a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(sp, b, "psd", a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(sp, b, "mean", s->mean, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(sp, b, "variance", s->variance, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(sp, b, "parseval_scale", s->scale, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(sp, b, "broadband_share", s->broadband_share, p);
+	if (rc == GB_OK)
+		rc = gb_sim_enc_orders(sp, s, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(sp, b, "spectral_flatness", s->flatness, p);
+	if (rc == GB_OK)
+		rc = gb_enc_reals(band, 2, "/spectrum/flatness_band", &a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(sp, b, "flatness_band", a, p);
+	if (rc == GB_OK) {
+		hb = json_object();
+		rc = gb_enc_set_new(sp, b, "harmonic_band", hb, p);
+	}
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(hb, "/spectrum/harmonic_band", "half_width_bins",
+				     s->harmonic_bins, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(hb, "/spectrum/harmonic_band", "half_width",
+				     s->harmonic_bins * s->df, p);
+	if (rc == GB_OK)
+		rc = gb_sim_enc_count(hb, "/spectrum/harmonic_band", "harmonics",
+				      s->n_harmonics, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(sp, b, "upper_half_share", s->upper_share, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(sp, b, "method", gb_sim_spectrum_method(s), p);
+	return rc;
+}
+
 gb_status gb_simulate_result_encode(const gb_simulate_job *sj, const gb_simulate_result *res,
 				    json_t **doc, gb_problem *p)
 {
@@ -268,6 +406,8 @@ gb_status gb_simulate_result_encode(const gb_simulate_job *sj, const gb_simulate
 	rc = gb_enc_set_new(d, "", "kind", json_string("simulate"), p);
 	if (rc == GB_OK)
 		rc = gb_sim_enc_arrays(d, res, p);
+	if (rc == GB_OK && res->has_spectrum)
+		rc = gb_sim_enc_spectrum(d, sj, &res->spectrum, p);
 	if (rc == GB_OK)
 		rc = gb_sim_enc_invariants(d, res, p);
 	if (rc == GB_OK)

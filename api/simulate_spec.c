@@ -12,7 +12,17 @@
  *                   "estimate": "none"|"prefix"|"full"}           estimate default prefix)
  *               or {"method": "rk4", "h"}                          (fixed-step methods)
  *                  (t_end / h and t_end / hmax at most 1e9 steps)
- *    "output": {"max_points": 2 .. GB_SIMULATE_MAX_POINTS_LIMIT}}
+ *    "output": {"max_points": 2 .. GB_SIMULATE_MAX_POINTS_LIMIT,
+ *               "spectrum": {                  (absent: no spectrum)
+ *                  "component": 0 | 1 | 2,     index into the state: x1 = alpha_dot,
+ *                                              x2 = beta, x3 = beta_dot; default 2
+ *                  "segments": 1 .. 4096,      Welch segments, default 8
+ *                  "overlap": 0 .. 0.95,       default 0.5
+ *                  "samples": 256 .. 2^22,     default: the power of two giving >= 256
+ *                                              per forcing period over [transient, t_end]
+ *                  "max_bins": 16 .. 65536}}}  most PSD values returned, default 2048
+ *      (with at least 8 samples per period and 12 forcing periods per segment: see
+ *       gb_simulate_spectrum_check, whose field names the pointer of a refusal)
  *
  * Validation order, so that the first error reported is deterministic: at each level the
  * unknown keys first (in document order), then the known fields in the order above;
@@ -44,7 +54,74 @@ static const gb_integrator_rules gb_sim_integrator_rules = {
 static const char *const gb_sim_keys[] = {
 	"kind", "model", "initial", "t_end", "transient", "integrator", "output", NULL
 };
-static const char *const gb_sim_output_keys[] = {"max_points", NULL};
+static const char *const gb_sim_output_keys[] = {"max_points", "spectrum", NULL};
+static const char *const gb_sim_spectrum_keys[] = {
+	"component", "segments", "overlap", "samples", "max_bins", NULL
+};
+
+/* An integer field of output.spectrum (absent: dflt); |value| <= 1e9 so it casts. */
+static int gb_sim_spectrum_int(const json_t *obj, const char *key, double dflt, double *d,
+			       gb_problem *p)
+{
+	char ptr[64];
+
+	if (gb_field_number_opt(obj, "/output/spectrum", key, dflt, d, NULL, p))
+		return -1;
+	snprintf(ptr, sizeof ptr, "/output/spectrum/%s", key);
+	if (*d != floor(*d))
+		return gb_problem_set(p, 422, "invalid-type", NULL, ptr,
+				      "%s = %.17g must be an integer", key, *d);
+	if (!(*d >= 0 && *d <= 1e9))
+		return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
+				      "%s = %.17g is out of range", key, *d);
+	return 0;
+}
+
+/* "spectrum" in output (s's model and times already valid). */
+static int gb_sim_parse_spectrum(const json_t *out, gb_simulate_spec *s, gb_problem *p)
+{
+	gb_simulate_spectrum *q = &s->spectrum;
+	const json_t *obj;
+	gb_error err = {0};
+	char ptr[sizeof err.field + 1];
+	double d;
+
+	if (gb_spec_object(out, "/output", "spectrum", &obj, p))
+		return -1;
+	if (obj == NULL)
+		return 0;
+	if (gb_field_check_keys(obj, "/output/spectrum", gb_sim_spectrum_keys, p))
+		return -1;
+	if (gb_sim_spectrum_int(obj, "component", 2, &d, p))
+		return -1;
+	q->component = (int)d;
+	if (gb_sim_spectrum_int(obj, "segments", GB_SPECTRUM_SEGMENTS_DEFAULT, &d, p))
+		return -1;
+	q->segments = (size_t)d;
+	if (gb_field_number_opt(obj, "/output/spectrum", "overlap",
+				GB_SPECTRUM_OVERLAP_DEFAULT, &q->overlap, NULL, p))
+		return -1;
+	if (json_object_get(obj, "samples") == NULL) {
+		q->samples = gb_simulate_spectrum_default_samples(s);
+	} else {
+		if (gb_sim_spectrum_int(obj, "samples", 0, &d, p))
+			return -1;
+		/* 0 would read as "no spectrum" in the core: refused, not ignored. */
+		if (d == 0)
+			return gb_problem_set(p, 422, "out-of-range", NULL,
+					      "/output/spectrum/samples", "samples must be in "
+					      "[%d, %d]", GB_SPECTRUM_MIN_SAMPLES,
+					      GB_SPECTRUM_MAX_SAMPLES);
+		q->samples = (size_t)d;
+	}
+	if (gb_sim_spectrum_int(obj, "max_bins", GB_SPECTRUM_MAX_BINS_DEFAULT, &d, p))
+		return -1;
+	q->max_bins = (size_t)d;
+	if (gb_simulate_spectrum_check(s, &err) == GB_OK)
+		return 0;
+	snprintf(ptr, sizeof ptr, "/%s", err.field);
+	return gb_problem_set(p, 422, "out-of-range", NULL, ptr, "%s", err.msg);
+}
 
 /* t_end and transient, after the model (their default and bounds use the period T). */
 static int gb_sim_parse_times(const json_t *root, gb_simulate_job *sj, gb_problem *p)
@@ -103,7 +180,7 @@ static int gb_sim_parse_output(const json_t *root, gb_simulate_spec *s, gb_probl
 				      "max_points = %.17g must be in [2, %d]", d,
 				      GB_SIMULATE_MAX_POINTS_LIMIT);
 	s->max_points = (size_t)d;
-	return 0;
+	return gb_sim_parse_spectrum(obj, s, p);
 }
 
 int gb_simulate_job_parse(const json_t *root, gb_simulate_job *sj, gb_problem *p)
@@ -146,6 +223,24 @@ void gb_simulate_job_canonical(const gb_simulate_job *sj, gb_strbuf *b)
 	snprintf(num, sizeof num, "%zu", s->max_points);
 	gb_strbuf_add(b, ",\"output\":{\"max_points\":");
 	gb_strbuf_add(b, num);
+	if (s->spectrum.samples > 0) {
+		const gb_simulate_spectrum *q = &s->spectrum;
+
+		snprintf(num, sizeof num, "%d", q->component);
+		gb_strbuf_add(b, ",\"spectrum\":{\"component\":");
+		gb_strbuf_add(b, num);
+		snprintf(num, sizeof num, "%zu", q->max_bins);
+		gb_strbuf_add(b, ",\"max_bins\":");
+		gb_strbuf_add(b, num);
+		gb_spec_canon_num(b, ",", "overlap", q->overlap);
+		snprintf(num, sizeof num, "%zu", q->samples);
+		gb_strbuf_add(b, ",\"samples\":");
+		gb_strbuf_add(b, num);
+		snprintf(num, sizeof num, "%zu", q->segments);
+		gb_strbuf_add(b, ",\"segments\":");
+		gb_strbuf_add(b, num);
+		gb_strbuf_add(b, "}");
+	}
 	gb_strbuf_add(b, "}");
 	gb_spec_canon_num(b, ",", "t_end", s->t_end);
 	gb_spec_canon_num(b, ",", "transient", s->transient);

@@ -68,7 +68,63 @@ void gb_simulate_result_clear(gb_simulate_result *res)
 	free(res->x);
 	free(res->section_t);
 	free(res->section_x);
+	free(res->spectrum_x);
+	gb_spectrum_clear(&res->spectrum);
 	memset(res, 0, sizeof *res);
+}
+
+size_t gb_simulate_spectrum_default_samples(const gb_simulate_spec *spec)
+{
+	double want = GB_SPECTRUM_PER_PERIOD * (spec->t_end - spec->transient) /
+		      gb_model_period(&spec->model);
+	size_t n = GB_SPECTRUM_DEFAULT_SAMPLES_MIN;
+
+	while (n < GB_SPECTRUM_MAX_SAMPLES && (double)n < want)
+		n *= 2;
+	return n;
+}
+
+gb_status gb_simulate_spectrum_check(const gb_simulate_spec *spec, gb_error *err)
+{
+	const gb_simulate_spectrum *q = &spec->spectrum;
+	double T = gb_model_period(&spec->model), D = spec->t_end - spec->transient, dt;
+	size_t L, S;
+	gb_error e;
+
+	if (q->samples == 0)
+		return GB_OK;
+	if (q->component < 0 || q->component > 2)
+		return gb_error_set(err, GB_EINVAL, "output/spectrum/component", "component must "
+				    "be 0 (alpha_dot), 1 (beta) or 2 (beta_dot), not %d", q->component);
+	if (q->samples < GB_SPECTRUM_MIN_SAMPLES || q->samples > GB_SPECTRUM_MAX_SAMPLES)
+		return gb_error_set(err, GB_EINVAL, "output/spectrum/samples", "samples must be "
+				    "in [%d, %d]", GB_SPECTRUM_MIN_SAMPLES, GB_SPECTRUM_MAX_SAMPLES);
+	dt = D / (double)(q->samples - 1);
+	if (T / dt < GB_SPECTRUM_MIN_PER_PERIOD)
+		return gb_error_set(err, GB_EINVAL, "output/spectrum/samples", "%zu samples over "
+				    "%.6g forcing periods are %.3g per period, fewer than %g (the "
+				    "Nyquist frequency would be below %g eta / (2 pi))", q->samples,
+				    D / T, T / dt, GB_SPECTRUM_MIN_PER_PERIOD,
+				    GB_SPECTRUM_MIN_PER_PERIOD / 2);
+	if (q->segments < 1 || q->segments > GB_SPECTRUM_SEGMENTS_MAX)
+		return gb_error_set(err, GB_EINVAL, "output/spectrum/segments", "segments must "
+				    "be in [1, %d]", GB_SPECTRUM_SEGMENTS_MAX);
+	if (!(q->overlap >= 0 && q->overlap <= 0.95))
+		return gb_error_set(err, GB_EINVAL, "output/spectrum/overlap",
+				    "overlap must be in [0, 0.95]");
+	if (q->max_bins < 16 || q->max_bins > GB_SPECTRUM_MAX_BINS_LIMIT)
+		return gb_error_set(err, GB_EINVAL, "output/spectrum/max_bins", "max_bins must "
+				    "be in [16, %d]", GB_SPECTRUM_MAX_BINS_LIMIT);
+	if (gb_spectrum_plan(q->samples, q->segments, q->overlap, &L, &S, &e) != GB_OK)
+		return gb_error_set(err, GB_EINVAL, "output/spectrum/segments", "%s", e.msg);
+	if ((double)L * dt < GB_SPECTRUM_MIN_PERIODS * T)
+		return gb_error_set(err, GB_EINVAL, "output/spectrum/segments", "a segment of "
+				    "%zu samples spans %.3g forcing periods, fewer than %g (the "
+				    "harmonic bands of +-%g bins would cover most frequencies): use "
+				    "fewer segments, less overlap or a longer t_end - transient",
+				    L, (double)L * dt / T, GB_SPECTRUM_MIN_PERIODS,
+				    GB_SPECTRUM_HARMONIC_BINS);
+	return GB_OK;
 }
 
 static gb_status check_spec(const gb_simulate_spec *s, gb_error *err)
@@ -94,7 +150,7 @@ static gb_status check_spec(const gb_simulate_spec *s, gb_error *err)
 	if (s->max_points < 2 || s->max_points > GB_SIMULATE_MAX_POINTS_LIMIT)
 		return gb_error_set(err, GB_EINVAL, "output/max_points",
 				    "max_points must be in [2, %d]", GB_SIMULATE_MAX_POINTS_LIMIT);
-	return GB_OK;
+	return gb_simulate_spectrum_check(s, err);
 }
 
 static void drift_init(gb_invariant_drift *d, int applies, double v0)
@@ -133,9 +189,10 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 	sim_params par = { m, &spec->torque, gb_torque_piece(&spec->torque, 0.0) };
 	gb_ode_system sys = { sim_rhs, 3, &par, sim_jac };
 	gb_ode *ode = NULL;
-	double T, t_end, t0_wall, last_report, dt_sample, t_switch;
+	double T, t_end, t0_wall, last_report, dt_sample, t_switch, dt_spec = 0;
 	long n_first, n_last, n_sec, n;
-	size_t k = 0, nsec = 0, npts;
+	size_t k = 0, nsec = 0, npts, ks = 0, nspec = spec->spectrum.samples;
+	int comp = spec->spectrum.component;
 	unsigned long steps = 0;
 	gb_status rc;
 
@@ -160,6 +217,15 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 	if (!res->t || !res->x || !res->section_t || !res->section_x) {
 		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for %zu samples", npts);
 		goto fail;
+	}
+	if (nspec > 0) {
+		dt_spec = (t_end - spec->transient) / (double)(nspec - 1);
+		res->spectrum_x = malloc(nspec * sizeof *res->spectrum_x);
+		if (res->spectrum_x == NULL) {
+			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for %zu spectrum "
+					  "samples", nspec);
+			goto fail;
+		}
 	}
 	ode = gb_ode_new(spec->method, &sys, &spec->ode, err);
 	if (ode == NULL) {
@@ -217,6 +283,22 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 			}
 			k++;
 		}
+		/* The spectrum's samples inside (t_prev, t] (one component kept). */
+		while (ks < nspec) {
+			double ts = (ks == nspec - 1) ? t_end
+						      : spec->transient + (double)ks * dt_spec;
+			double xs[3];
+
+			if (ts > t)
+				break;
+			rc = gb_ode_dense(ode, ts, xs);
+			if (rc != GB_OK) {
+				rc = gb_error_set(err, rc, "integrator", "dense output failed at "
+						  "tau = %.17g", ts);
+				goto fail;
+			}
+			res->spectrum_x[ks++] = xs[comp];
+		}
 		if (t == t_switch) {             /* onto the next piece of the torque */
 			par.piece++;
 			t_switch = gb_torque_switch_after(&spec->torque, par.piece);
@@ -256,6 +338,7 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 	}
 	res->n = k;
 	res->n_section = nsec;
+	res->spectrum_n = ks;
 	res->stats = *gb_ode_get_stats(ode);
 	res->h_used = spec->method->adaptive ? 0 : res->stats.h_max;
 	res->method = spec->method;
@@ -263,8 +346,12 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 	res->attempts = 1;
 	gb_ode_free(ode);
 	res->wall_s = now_s() - t0_wall;
-	if (k != npts)
-		return gb_error_set(err, GB_EINTERNAL, "", "sampled %zu of %zu points", k, npts);
+	if (k != npts || ks != nspec) {
+		rc = gb_error_set(err, GB_EINTERNAL, "", "sampled %zu of %zu points and %zu of "
+				  "%zu spectrum samples", k, npts, ks, nspec);
+		gb_simulate_result_clear(res);
+		return rc;
+	}
 	return GB_OK;
 fail:
 	gb_ode_free(ode);
@@ -297,6 +384,7 @@ static gb_status estimate(const gb_simulate_spec *spec, int kind, const double *
 	c.t_end = x_end != NULL ? spec->t_end : (double)np * T;
 	c.transient = 0;
 	c.max_points = 2;
+	c.spectrum.samples = 0;                 /* the companion's samples are not kept */
 	if (c.method->adaptive) {
 		c.ode.rtol = fmax(spec->ode.rtol / 100, 1e-15);
 		c.ode.atol = spec->ode.atol / 100;
@@ -399,6 +487,40 @@ static gb_status run_with_estimate(const gb_simulate_spec *spec, gb_progress_fn 
 	return rc;
 }
 
+/*
+ * The spectrum of the kept run from its samples, which are then freed. Their spacing is
+ * the one integrate used: (t_end - transient) / (n - 1) with t_end as snapped onto a
+ * section time, which the trajectory's first and last sample times hold exactly.
+ */
+static gb_status make_spectrum(const gb_simulate_spec *spec, gb_simulate_result *res,
+			       gb_error *err)
+{
+	const gb_simulate_spectrum *q = &spec->spectrum;
+	double T = gb_model_period(&spec->model), dt;
+	gb_spectrum_opts o;
+	gb_status rc;
+
+	if (q->samples == 0)
+		return GB_OK;
+	dt = (res->t[res->n - 1] - res->t[0]) / (double)(res->spectrum_n - 1);
+	o.segments = q->segments;
+	o.overlap = q->overlap;
+	o.f_force = 1 / T;
+	o.harmonic_bins = GB_SPECTRUM_HARMONIC_BINS;
+	o.flat_lo = 0;
+	o.flat_hi = GB_SPECTRUM_FLAT_HARMONICS / T;
+	o.max_bins = q->max_bins;
+	rc = gb_spectrum_run(res->spectrum_x, res->spectrum_n, dt, &o, &res->spectrum, err);
+	free(res->spectrum_x);
+	res->spectrum_x = NULL;
+	if (rc != GB_OK) {
+		gb_simulate_result_clear(res);
+		return rc;
+	}
+	res->has_spectrum = 1;
+	return GB_OK;
+}
+
 gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress, void *ctx,
 			  gb_simulate_result *res, gb_error *err)
 {
@@ -421,6 +543,8 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 		if (rc != GB_OK)
 			return rc;
 		rc = run_with_estimate(&s, progress, ctx, 0, 1, res, err);
+		if (rc == GB_OK)
+			rc = make_spectrum(&s, res, err);
 		res->nfe_total = res->stats.nfe + res->global.nfe;
 		res->wall_total = now_s() - t0;
 		return rc;
@@ -450,8 +574,12 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 		 * predictability horizon, which a 100-fold tighter tolerance moves out by only
 		 * ln(100) / lambda. */
 		if (res->target_met || s.ode.rtol <= 1e-13 || attempt == 4 ||
-		    res->global.horizon < 0.5 * s.t_end)
-			return GB_OK;
+		    res->global.horizon < 0.5 * s.t_end) {
+			rc = make_spectrum(&s, res, err);
+			if (rc == GB_OK)
+				res->wall_total = now_s() - t0;
+			return rc;
+		}
 		/* dop853's error scales about like rtol: aim at a third of the target. */
 		s.ode.rtol = fmax(1e-13, s.ode.rtol * fmax(0.01, target / (3 * est)));
 		s.ode.atol = s.ode.rtol / 100;

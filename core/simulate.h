@@ -8,7 +8,12 @@
  *   - the drift of the invariants that apply (p when k1 = 0; E when also k2 = gamma = 0
  *     and no torque),
  *   - accuracy (method, tolerances, steps, local error estimates, and a global error
- *     estimate from a companion run) and cost.
+ *     estimate from a companion run) and cost,
+ *   - on request (spectrum.samples > 0), the power spectrum of one component
+ *     (gb_spectrum_run, spectrum.h) from spectrum.samples evenly spaced samples over
+ *     [transient, t_end], taken by dense output during the same integration (only the
+ *     main run's: the companion and the earlier attempts of the error-targeted mode
+ *     sample nothing that is kept); the samples are freed once the spectrum is made.
  *
  * Global error estimate: a companion run at a hundredth of the tolerances (fixed steps:
  * half the step, with Richardson's factor 1/(1 - 2^-p)), compared with the main run on
@@ -41,6 +46,7 @@
 
 #include "core/model.h"
 #include "core/ode.h"
+#include "core/spectrum.h"
 #include "core/status.h"
 #include "core/torque.h"
 
@@ -49,6 +55,33 @@ typedef enum gb_estimate_kind {
 	GB_ESTIMATE_PREFIX,       /* companion over a prefix, extrapolated */
 	GB_ESTIMATE_FULL          /* companion over the whole horizon */
 } gb_estimate_kind;
+
+/*
+ * The spectrum of a simulate run. Samples at tau_i = transient + i dt, i = 0 .. n - 1,
+ * dt = (t_end - transient) / (n - 1). Harmonic bands of half width
+ * GB_SPECTRUM_HARMONIC_BINS bins around m eta / (2 pi); flatness over
+ * 0 < f <= GB_SPECTRUM_FLAT_HARMONICS eta / (2 pi).
+ */
+typedef struct gb_simulate_spectrum {
+	size_t samples;     /* n; 0: no spectrum */
+	int component;      /* 0, 1, 2: x1 = alpha_dot, x2 = beta, x3 = beta_dot */
+	size_t segments;    /* Welch segments */
+	double overlap;     /* requested overlap, [0, 0.95] */
+	size_t max_bins;    /* most PSD values returned */
+} gb_simulate_spectrum;
+
+#define GB_SPECTRUM_HARMONIC_BINS 3.0     /* w: covers the Hann main lobe (+-2 bins) */
+#define GB_SPECTRUM_FLAT_HARMONICS 16.0   /* flatness band: up to 16 eta / (2 pi) */
+#define GB_SPECTRUM_MIN_PERIODS 12.0      /* least forcing periods per segment (4 w) */
+#define GB_SPECTRUM_MIN_PER_PERIOD 8.0    /* least samples per forcing period */
+#define GB_SPECTRUM_PER_PERIOD 256.0      /* default samples per forcing period */
+#define GB_SPECTRUM_MIN_SAMPLES 256
+#define GB_SPECTRUM_DEFAULT_SAMPLES_MIN 4096
+#define GB_SPECTRUM_SEGMENTS_DEFAULT 8
+#define GB_SPECTRUM_SEGMENTS_MAX 4096
+#define GB_SPECTRUM_OVERLAP_DEFAULT 0.5
+#define GB_SPECTRUM_MAX_BINS_DEFAULT 2048
+#define GB_SPECTRUM_MAX_BINS_LIMIT 65536
 
 typedef struct gb_simulate_spec {
 	gb_model model;                 /* parameters (checked by gb_simulate_run) */
@@ -61,6 +94,7 @@ typedef struct gb_simulate_spec {
 	gb_torque torque;               /* open-loop control torque (zeroed: none) */
 	double target_error;            /* > 0: error-targeted mode (method and ode ignored) */
 	int estimate;                   /* a gb_estimate_kind (error-targeted mode: FULL) */
+	gb_simulate_spectrum spectrum;  /* the spectrum asked for (zeroed: none) */
 } gb_simulate_spec;
 
 /*
@@ -113,6 +147,10 @@ typedef struct gb_simulate_result {
 				   * companion run */
 	double wall_total;        /* wall time of the whole call, seconds */
 	double wall_s;            /* wall time of the integration, seconds */
+	int has_spectrum;         /* 1 when spectrum holds the spectrum asked for */
+	gb_spectrum spectrum;     /* of spec.spectrum.component */
+	double *spectrum_x;       /* during the run: the samples (freed once used) */
+	size_t spectrum_n;        /* samples taken */
 } gb_simulate_result;
 
 /* Default and limits used by parsers. */
@@ -128,5 +166,25 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 			  gb_simulate_result *res, gb_error *err);
 
 void gb_simulate_result_clear(gb_simulate_result *res);
+
+/*
+ * Check the spectrum request of spec against its times and period (spec->t_end,
+ * transient and model already valid): component in 0..2, samples in
+ * [GB_SPECTRUM_MIN_SAMPLES, GB_SPECTRUM_MAX_SAMPLES] and at least
+ * GB_SPECTRUM_MIN_PER_PERIOD per forcing period, segments in
+ * [1, GB_SPECTRUM_SEGMENTS_MAX] with at least GB_SPECTRUM_MIN_SEGMENT samples each
+ * (gb_spectrum_plan) and each at least GB_SPECTRUM_MIN_PERIODS forcing periods long
+ * (else the harmonic bands cover most of the axis), overlap in [0, 0.95], max_bins in
+ * [16, GB_SPECTRUM_MAX_BINS_LIMIT]. GB_OK (also when no spectrum is asked for), or
+ * GB_EINVAL with err->field "output/spectrum/<field>".
+ */
+gb_status gb_simulate_spectrum_check(const gb_simulate_spec *spec, gb_error *err);
+
+/*
+ * The default sample count for spec's times: the power of two giving at least
+ * GB_SPECTRUM_PER_PERIOD samples per forcing period over [transient, t_end], within
+ * [GB_SPECTRUM_DEFAULT_SAMPLES_MIN, GB_SPECTRUM_MAX_SAMPLES].
+ */
+size_t gb_simulate_spectrum_default_samples(const gb_simulate_spec *spec);
 
 #endif

@@ -78,6 +78,7 @@ static void test_simulate_dopri5(void)
 	doc = json_loads(text, JSON_REJECT_DUPLICATES, NULL);
 	GB_CHECK(doc != NULL, "result is JSON");
 	GB_CHECK(gb_keys_are(doc, top), "top-level fields in order");
+	GB_CHECK(json_object_get(doc, "spectrum") == NULL, "no spectrum unless asked for");
 	t = json_object_get(doc, "t");
 	x = json_object_get(doc, "x");
 	GB_CHECK(json_array_size(t) == 5 && json_array_size(x) == 5, "max_points samples");
@@ -217,6 +218,69 @@ static void test_every_method(void)
 	}
 }
 
+/*
+ * output.spectrum: the block's fields in order, x still max_points long, the PSD at most
+ * max_bins values whose integral is the variance (Parseval, 1e-12 relative: the core
+ * scales it so; bins_averaged bins per value, the last value the rest), dt and Nyquist
+ * from the sampling of [transient, t_end].
+ */
+static void test_simulate_spectrum(void)
+{
+	static const char *const top[] = {"kind", "t", "x", "poincare", "poincare_t",
+					  "spectrum", "invariants", "accuracy", "cost", NULL};
+	static const char *const keys[] = {"component", "component_name", "dt", "nyquist",
+					   "nyquist_eta", "n_samples", "segments",
+					   "segment_length", "overlap", "window", "df",
+					   "bins_averaged", "f", "f_eta", "psd", "mean", "variance",
+					   "parseval_scale", "broadband_share", "order_shares",
+					   "spectral_flatness", "flatness_band", "harmonic_band",
+					   "upper_half_share", "method", NULL};
+	const char *spec = "{\"kind\":\"simulate\",\"t_end\":10000,\"transient\":2000,"
+			   "\"output\":{\"max_points\":5,\"spectrum\":{\"max_bins\":100,"
+			   "\"samples\":20000}},\"integrator\":{\"method\":\"dop853\","
+			   "\"rtol\":1e-8,\"estimate\":\"none\"}}";
+	gb_problem p;
+	char *text = gb_run_spec(spec, NULL, NULL, NULL, &p);
+	json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
+	json_t *sp = json_object_get(doc, "spectrum"), *psd = json_object_get(sp, "psd");
+	double dt = json_number_value(json_object_get(sp, "dt"));
+	double df = json_number_value(json_object_get(sp, "df")), sum = 0;
+	size_t n = json_array_size(psd), g, i, L, full;
+
+	GB_CHECK(doc != NULL, "spectrum run (%s)", text ? "" : p.detail);
+	GB_CHECK(gb_keys_are(doc, top), "top-level fields with spectrum, in order");
+	GB_CHECK(gb_keys_are(sp, keys), "spectrum fields in order");
+	GB_CHECK(json_array_size(json_object_get(doc, "x")) == 5, "x stays at max_points");
+	GB_CHECK(json_integer_value(json_object_get(sp, "component")) == 2 &&
+		 strcmp(json_string_value(json_object_get(sp, "component_name")), "beta_dot") == 0,
+		 "default component beta_dot");
+	GB_CHECK(strcmp(json_string_value(json_object_get(sp, "window")), "hann") == 0, "hann");
+	GB_CHECK(json_integer_value(json_object_get(sp, "n_samples")) == 20000, "20000 samples");
+	GB_CHECK_REL(dt, 8000.0 / 19999, 1e-15, "dt = (t_end - transient) / (n - 1)");
+	GB_CHECK_REL(json_number_value(json_object_get(sp, "nyquist")), 0.5 / dt, 1e-15,
+		     "Nyquist = 1 / (2 dt)");
+	GB_CHECK(n > 2 && n <= 100 && json_array_size(json_object_get(sp, "f")) == n &&
+		 json_array_size(json_object_get(sp, "f_eta")) == n, "at most max_bins values");
+	L = (size_t)json_integer_value(json_object_get(sp, "segment_length"));
+	g = (size_t)json_integer_value(json_object_get(sp, "bins_averaged"));
+	full = L / 2 + 1;
+	GB_CHECK(g > 1 && (full + g - 1) / g == n, "bins averaged in groups of %zu", g);
+	for (i = 0; i < n; i++)
+		sum += json_number_value(json_array_get(psd, i)) * df *
+		       (double)(i + 1 < n ? g : full - i * g);
+	GB_CHECK_REL(sum, json_number_value(json_object_get(sp, "variance")), 1e-12,
+		     "sum psd df = variance");
+	GB_CHECK_REL(json_number_value(json_array_get(json_object_get(sp, "f_eta"), 1)),
+		     json_number_value(json_array_get(json_object_get(sp, "f"), 1)) * 2 * M_PI /
+		     0.12, 1e-12, "f_eta = f / (eta / 2 pi)");
+	GB_CHECK(json_array_size(json_object_get(sp, "order_shares")) == 4, "orders 1 .. 4");
+	GB_CHECK(json_is_number(json_object_get(sp, "broadband_share")) &&
+		 json_is_number(json_object_get(sp, "spectral_flatness")) &&
+		 json_is_string(json_object_get(sp, "method")), "measures and method");
+	json_decref(doc);
+	free(text);
+}
+
 static int gb_cancel_now(double fraction, void *ctx)
 {
 	(*(int *)ctx)++;
@@ -318,6 +382,23 @@ static void test_nonfinite(void)
 	GB_CHECK(rc == GB_ENONFINITE &&
 		 strcmp(p.detail, "non-finite value at /invariants/E/max_rel_drift") == 0,
 		 "detail: %s", p.detail);
+	res.E.applies = 0;
+	/* A non-finite PSD value names its place in the spectrum block. */
+	{
+		double f[3] = {0, 1, 2}, psd[3] = {1, NAN, 1};
+
+		res.has_spectrum = 1;
+		res.spectrum.n_bins = 3;
+		res.spectrum.f = f;
+		res.spectrum.f_eta = f;
+		res.spectrum.psd = psd;
+		res.spectrum.f_force = 1;
+		res.spectrum.group = 1;
+		rc = gb_simulate_result_encode(&sj, &res, &doc, &p);
+		GB_CHECK(rc == GB_ENONFINITE &&
+			 strcmp(p.detail, "non-finite value at /spectrum/psd/1") == 0,
+			 "detail: %s", p.detail);
+	}
 }
 
 int main(void)
@@ -325,6 +406,7 @@ int main(void)
 	test_simulate_default_error_mode();
 	test_simulate_dopri5();
 	test_simulate_rk4_invariants();
+	test_simulate_spectrum();
 	test_every_method();
 	test_cancel();
 	test_core_rejects();

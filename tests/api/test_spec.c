@@ -147,6 +147,47 @@ static const bad_spec bad_specs[] = {
 	{"{" SIM "'output':{'max_points':'5'}}", 422, "invalid-type", "/output/max_points"},
 	{"{" SIM "'output':{'points':5}}", 422, "unknown-field", "/output/points"},
 	{"{" SIM "'output':5}", 422, "invalid-type", "/output"},
+	/* output.spectrum (t_end 1e4 = 191 T: long enough for 8 segments of >= 12 T) */
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':5}}", 422, "invalid-type",
+	 "/output/spectrum"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'window':'hann'}}}", 422,
+	 "unknown-field", "/output/spectrum/window"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'component':3}}}", 422, "out-of-range",
+	 "/output/spectrum/component"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'component':-1}}}", 422, "out-of-range",
+	 "/output/spectrum/component"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'component':'beta'}}}", 422,
+	 "invalid-type", "/output/spectrum/component"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'component':1.5}}}", 422, "invalid-type",
+	 "/output/spectrum/component"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'segments':0}}}", 422, "out-of-range",
+	 "/output/spectrum/segments"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'segments':5000}}}", 422, "out-of-range",
+	 "/output/spectrum/segments"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'overlap':1}}}", 422, "out-of-range",
+	 "/output/spectrum/overlap"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'overlap':-0.1}}}", 422, "out-of-range",
+	 "/output/spectrum/overlap"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'overlap':'half'}}}", 422, "invalid-type",
+	 "/output/spectrum/overlap"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'samples':0}}}", 422, "out-of-range",
+	 "/output/spectrum/samples"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'samples':100}}}", 422, "out-of-range",
+	 "/output/spectrum/samples"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'samples':8388608}}}", 422,
+	 "out-of-range", "/output/spectrum/samples"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'samples':1e30}}}", 422, "out-of-range",
+	 "/output/spectrum/samples"},
+	/* 1000 samples over 191 T: 5.2 per period, fewer than 8 */
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'samples':1000}}}", 422, "out-of-range",
+	 "/output/spectrum/samples"},
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'max_bins':4}}}", 422, "out-of-range",
+	 "/output/spectrum/max_bins"},
+	/* The default 20 T in 8 segments: 4.4 periods per segment, fewer than 12. */
+	{"{" SIM "'output':{'spectrum':{}}}", 422, "out-of-range", "/output/spectrum/segments"},
+	/* 64 segments of 191 T / 32.5: 5.9 periods each. */
+	{"{" SIM "'t_end':1e4,'output':{'spectrum':{'segments':64}}}", 422, "out-of-range",
+	 "/output/spectrum/segments"},
 };
 
 static void test_bad_specs(void)
@@ -368,6 +409,32 @@ static void test_canonical(void)
 			gb_check_canonical(c, gb_stepper_find(gb_stepper_names[i])->adaptive);
 		free(c);
 	}
+	/* output.spectrum: written only when asked for, every field filled in. */
+	c = gb_canon_of("{'kind':'simulate','t_end':1e4,'output':{'spectrum':{}}}");
+	GB_CHECK(c != NULL && strstr(c, "\"output\":{\"max_points\":2000,\"spectrum\":"
+				     "{\"component\":2,\"max_bins\":2048,\"overlap\":0.5,"
+				     "\"samples\":65536,\"segments\":8}}"),
+		 "spectrum defaults (256 per period over 191 T -> 65536): %s", c ? c : "(null)");
+	if (c != NULL)
+		gb_check_canonical(c, 1);
+	ref = gb_canon_of("{'kind':'simulate','t_end':1e4,'output':{'spectrum':{'component':2,"
+			  "'segments':8.0,'overlap':0.50,'samples':65536,'max_bins':2048}}}");
+	GB_CHECK(c != NULL && ref != NULL && strcmp(c, ref) == 0,
+		 "explicit spectrum defaults, same text");
+	free(ref);
+	ref = gb_canon_of("{'kind':'simulate','t_end':1e4}");
+	GB_CHECK(c != NULL && ref != NULL && strcmp(c, ref) != 0 && !strstr(ref, "spectrum"),
+		 "no spectrum, other text, no spectrum key");
+	free(ref);
+	free(c);
+	c = gb_canon_of("{'kind':'simulate','t_end':1e4,'output':{'spectrum':{'component':0,"
+			"'segments':1,'overlap':0,'samples':5000,'max_bins':16}}}");
+	GB_CHECK(c != NULL && strstr(c, "\"spectrum\":{\"component\":0,\"max_bins\":16,"
+				     "\"overlap\":0,\"samples\":5000,\"segments\":1}"),
+		 "spectrum fields: %s", c ? c : "(null)");
+	if (c != NULL)
+		gb_check_canonical(c, 1);
+	free(c);
 	c = gb_canon_of("{'kind':'simulate','integrator':{'hmax':0.5}}");
 	GB_CHECK(c != NULL && strstr(c, "{\"atol\":1e-12,\"estimate\":\"prefix\",\"hmax\":0.5,"
 				     "\"method\""),
