@@ -295,18 +295,7 @@ static gb_status gb_bif_enc_acc(json_t *doc, const gb_bif_job *j, double errsum,
 		json_decref(cost);
 	if (rc != GB_OK)
 		return rc;
-	rc = gb_enc_set_new(acc, a, "method", json_string(j->integ.method->name), p);
-	if (rc == GB_OK && j->integ.method->adaptive) {
-		rc = gb_enc_set_real(acc, a, "rtol", j->integ.ode.rtol, p);
-		if (rc == GB_OK)
-			rc = gb_enc_set_real(acc, a, "atol", j->integ.ode.atol, p);
-		if (rc == GB_OK)
-			rc = gb_enc_set_real(acc, a, "tolerance", j->integ.ode.rtol, p);
-	} else if (rc == GB_OK) {
-		rc = gb_enc_set_real(acc, a, "h", j->integ.ode.h, p);
-		if (rc == GB_OK)
-			rc = gb_enc_set_new(acc, a, "tolerance", json_null(), p);
-	}
+	rc = gb_integrator_encode(acc, a, &j->integ, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(acc, a, "error_estimate", errsum, p);
 	if (rc == GB_OK)

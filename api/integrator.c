@@ -292,3 +292,22 @@ void gb_integrator_canonical(const gb_integrator *in, const gb_integrator_rules 
 	}
 	gb_strbuf_add(b, "}");
 }
+
+gb_status gb_integrator_encode(json_t *acc, const char *base, const gb_integrator *in,
+			       gb_problem *p)
+{
+	gb_status rc = gb_enc_set_new(acc, base, "method", json_string(in->method->name), p);
+
+	if (rc == GB_OK && in->method->adaptive) {
+		rc = gb_enc_set_real(acc, base, "rtol", in->ode.rtol, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(acc, base, "atol", in->ode.atol, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(acc, base, "tolerance", in->ode.rtol, p);
+	} else if (rc == GB_OK) {
+		rc = gb_enc_set_real(acc, base, "h", in->ode.h, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(acc, base, "tolerance", json_null(), p);
+	}
+	return rc;
+}

@@ -154,6 +154,9 @@ extern const char *const gb_estimate_names[];
 int gb_integrator_parse(const json_t *root, const gb_integrator_rules *r, double T,
 			double horizon, const char *horizon_ptr, gb_integrator *in,
 			gb_problem *p);
+/* accuracy fields of the method: method, rtol, atol, tolerance (or h, tolerance null). */
+gb_status gb_integrator_encode(json_t *acc, const char *base, const gb_integrator *in,
+			       gb_problem *p);
 /* Append "integrator":{...} (keys sorted, defaults written). */
 void gb_integrator_canonical(const gb_integrator *in, const gb_integrator_rules *r,
 			     gb_strbuf *b);

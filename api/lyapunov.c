@@ -243,18 +243,7 @@ static gb_status gb_lya_acc(json_t *doc, const gb_lya_job *j, const gb_lyapunov_
 	else
 		json_decref(cost);
 	if (rc == GB_OK)
-		rc = gb_enc_set_new(acc, a, "method", json_string(j->integ.method->name), p);
-	if (rc == GB_OK && j->integ.method->adaptive) {
-		rc = gb_enc_set_real(acc, a, "rtol", j->integ.ode.rtol, p);
-		if (rc == GB_OK)
-			rc = gb_enc_set_real(acc, a, "atol", j->integ.ode.atol, p);
-		if (rc == GB_OK)
-			rc = gb_enc_set_real(acc, a, "tolerance", j->integ.ode.rtol, p);
-	} else if (rc == GB_OK) {
-		rc = gb_enc_set_real(acc, a, "h", j->integ.ode.h, p);
-		if (rc == GB_OK)
-			rc = gb_enc_set_new(acc, a, "tolerance", json_null(), p);
-	}
+		rc = gb_integrator_encode(acc, a, &j->integ, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(acc, a, "renormalize", r->renormalize, p);
 	if (rc == GB_OK)

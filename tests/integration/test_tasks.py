@@ -4,10 +4,9 @@ test_tasks.py: one job's tasks spread over every worker (server/tasks.h), with a
 multi-task job: a bifurcation sweep in mode "fixed", where every parameter value is a
 task.
 
-- speed-up: the same sweep on a daemon with --workers 2 takes below 0.75x the wall time
-  (finished_at - started_at) of --workers 1; both are printed. The ratio is asserted only
-  on a machine with two cores or more (best of two tries, since other processes may
-  share the cores); on one core the assertion is skipped with a message;
+- speed-up: the same sweep on daemons with --workers 1 and 2, both times printed (not
+  asserted: timings belong to benchmarks); asserted is that the two workers run tasks of
+  one job at the same time (gimbal_tasks_running reaches 2);
 - same bytes: the daemon's result (2 workers) equals `gimbal run --workers 1` and
   `gimbal run --workers 2` byte for byte, except cost.wall_s, the one number that
   differs between two runs of any job (a sum of the tasks' wall times);
@@ -139,10 +138,20 @@ class Tasks(unittest.TestCase):
         self.assertEqual(no_wall(r1), no_wall(r2), "gimbal run: --workers 1 and 2 differ")
         self.assertEqual(no_wall(b2), no_wall(r1), "daemon result differs from gimbal run")
         self.assertEqual(len(json.loads(r1)["values"]), spec["count"])
-        if (os.cpu_count() or 1) < 2:
-            print("  one core: the speed-up of 2 workers is not asserted")
-            return
-        self.assertLess(ratio, 0.75, "2 workers are not faster than 1: %r" % tries)
+        # Timings are printed, never asserted (they belong to benchmarks, and ctest -j
+        # runs other tests beside this one). What is asserted is the state that makes the
+        # speed-up possible: both workers run tasks of one job at the same time.
+        _, _, doc = d2.submit(heavy(count=60))
+        peak = 0
+        while True:
+            m = harness.parse_prometheus(d2.request("GET", "/metrics")[2].decode())
+            peak = max(peak, harness.metric(m, "gimbal_tasks_running"))
+            st = d2.status(doc["id"])
+            if st["status"] not in ("queued", "running"):
+                break
+        self.assertEqual(st["status"], "done")
+        print("  most tasks of one job running at once on 2 workers: %d" % peak)
+        self.assertEqual(peak, 2, "the two workers never ran tasks of one job together")
 
     def test_progress_then_cancel_mid_sweep(self):
         d = self.daemon(2)
