@@ -15,7 +15,8 @@ if(TARGET gimbal)
       run 60
       accuracy 90
       stability 60
-      tasks 150)
+      tasks 150
+      analyses 120)
   list(LENGTH GB_INTEGRATION_TESTS n)
   math(EXPR last "${n} - 1")
   foreach(i RANGE 0 ${last} 2)
