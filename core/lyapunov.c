@@ -111,7 +111,7 @@ static int lya_progress(double f, void *ctx)
 gb_status gb_lyapunov_run(const gb_lyapunov_spec *s, gb_progress_fn progress, void *ctx,
 			  gb_lyapunov_result *res, gb_error *err)
 {
-	gb_variational var = { &s->model, &s->torque, 0, 0, 1 };
+	gb_variational var = { &s->model, &s->torque, 0, 0, 1, { 0, 0, 0, 1, 0 } };
 	gb_ode_system sys;
 	gb_ode *ode = NULL;
 	double T, dt, t0, t_end, y[NY], logr[3] = { 0, 0, 0 }, bsum[3] = { 0, 0, 0 };

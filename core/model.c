@@ -256,17 +256,27 @@ void gb_model_rhs_g(const gb_model *m, double g, const double x[3], double mtorq
 void gb_model_jacobian(const gb_model *m, double tau, const double x[3], double mtorque,
 		       double jac[9], double dgamma[3])
 {
+	double sf = sin(m->eta * tau), dx[3];
+
+	gb_model_rhs_jac_g(m, 1.0 + m->gamma * sf, sf, x, mtorque, dx, jac, dgamma);
+}
+
+void gb_model_rhs_jac_g(const gb_model *m, double g, double sf, const double x[3],
+			double mtorque, double dx[3], double jac[9], double dgamma[3])
+{
 	gb_beta_fns b;
-	double x1 = x[0], x3 = x[2], rA, g, u, v, f1, f3;
+	double x1 = x[0], x3 = x[2], rA, u, v, f1, f3;
 	double u1, u2, u3, v1, v2, v3;
 
 	gb_model_beta_fns(m, x[1], &b);
 	rA = 1.0 / b.A;
-	g = 1.0 + m->gamma * sin(m->eta * tau);
 	u = -b.Z * x1 * x3 + b.J * x3 * x3 - m->k1 * x1;
 	v = 0.5 * b.Z * x1 * x1 + m->J11 * (g * b.s - mtorque) - m->k2 * x3;
 	f1 = (m->J11 * u + b.B * v) * rA;
 	f3 = (b.K * v + b.B * u) * rA;
+	dx[0] = f1;
+	dx[1] = x3;
+	dx[2] = f3;
 	u1 = -b.Z * x3 - m->k1;
 	u2 = -b.dZ * x1 * x3 - b.B * x3 * x3;
 	u3 = -b.Z * x1 + 2 * b.J * x3;
@@ -284,7 +294,7 @@ void gb_model_jacobian(const gb_model *m, double tau, const double x[3], double 
 	jac[7] = (b.Z * v + b.K * v2 + b.J * u + b.B * u2 - f3 * b.dA) * rA;
 	jac[8] = (b.K * v3 + b.B * u3) * rA;
 	if (dgamma != NULL) {
-		double dv = m->J11 * sin(m->eta * tau) * b.s;
+		double dv = m->J11 * sf * b.s;
 
 		dgamma[0] = b.B * dv * rA;
 		dgamma[1] = 0;

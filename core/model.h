@@ -122,6 +122,13 @@ double gb_forcing_sin(gb_forcing *f, double t);
 void gb_model_jacobian(const gb_model *m, double tau, const double x[3], double mtorque,
 		       double jac[9], double dgamma[3]);
 
+/*
+ * The right-hand side and the Jacobian at once (one sincos of beta), with the gravity
+ * factor g = 1 + gamma sf and sf = sin(eta tau) given (from a gb_forcing).
+ */
+void gb_model_rhs_jac_g(const gb_model *m, double g, double sf, const double x[3],
+			double mtorque, double dx[3], double jac[9], double dgamma[3]);
+
 /* Invariants of the free system (see above). */
 double gb_model_momentum(const gb_model *m, const double x[3]);
 double gb_model_energy(const gb_model *m, const double x[3]);

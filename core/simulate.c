@@ -25,13 +25,15 @@ typedef struct sim_params {
 	const gb_model *model;   /* borrowed */
 	const gb_torque *torque; /* borrowed */
 	long piece;              /* the torque piece the integrator is on */
+	gb_forcing forcing;      /* sin(eta tau) of the stages, one sincos a step */
 } sim_params;
 
 static int sim_rhs(double t, const double *x, double *dxdt, void *params)
 {
-	const sim_params *p = params;
+	sim_params *p = params;
+	double g = 1.0 + p->model->gamma * gb_forcing_sin(&p->forcing, t);
 
-	gb_model_rhs(p->model, t, x, gb_torque_value(p->torque, p->piece, t), dxdt);
+	gb_model_rhs_g(p->model, g, x, gb_torque_value(p->torque, p->piece, t), dxdt);
 	return 0;
 }
 
@@ -186,7 +188,8 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 			   double *probe, gb_simulate_result *res, gb_error *err)
 {
 	const gb_model *m = &spec->model;
-	sim_params par = { m, &spec->torque, gb_torque_piece(&spec->torque, 0.0) };
+	sim_params par = { m, &spec->torque, gb_torque_piece(&spec->torque, 0.0),
+			   { m->eta, 0, 0, 1, 0 } };
 	gb_ode_system sys = { sim_rhs, 3, &par, sim_jac };
 	gb_ode *ode = NULL;
 	double T, t_end, t0_wall, last_report, dt_sample, t_switch, dt_spec = 0;

@@ -10,12 +10,12 @@ static double torque_of(const gb_variational *v, double t)
 
 static int var_rhs(double t, const double *y, double *dy, void *params)
 {
-	const gb_variational *v = params;
-	double J[9], dg[3], m = torque_of(v, t);
+	gb_variational *v = params;
+	double J[9], dg[3], m = torque_of(v, t), sf = gb_forcing_sin(&v->forcing, t);
 	int i, j, k;
 
-	gb_model_rhs(v->model, t, y, m, dy);
-	gb_model_jacobian(v->model, t, y, m, J, v->with_gamma ? dg : NULL);
+	gb_model_rhs_jac_g(v->model, 1.0 + v->model->gamma * sf, sf, y, m, dy, J,
+			   v->with_gamma ? dg : NULL);
 	for (i = 0; i < 3; i++)
 		for (j = 0; j < 3; j++) {
 			double a = 0;
@@ -42,6 +42,7 @@ gb_ode_system gb_variational_system(gb_variational *v)
 {
 	gb_ode_system s = { var_rhs, gb_variational_dim(v), v, NULL };
 
+	gb_forcing_init(&v->forcing, v->model->eta);
 	return s;
 }
 

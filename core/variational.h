@@ -27,12 +27,15 @@ typedef struct gb_variational {
 	long piece;               /* torque piece, maintained by the caller at switches */
 	int with_gamma;           /* 1: also integrate s = dx/dgamma */
 	int with_divergence;      /* 1: also integrate D = integral of trace J (last slot) */
+	gb_forcing forcing;       /* sin(eta tau) of the stages (gb_variational_system
+				   * initialises it) */
 } gb_variational;
 
 /* Dimension of the packed system: 12, + 3 with the gamma sensitivity, + 1 with D. */
 size_t gb_variational_dim(const gb_variational *v);
 
-/* The ODE system of the packed variables (params = v, borrowed). */
+/* The ODE system of the packed variables (params = v, borrowed; its forcing cache is
+ * reset). */
 gb_ode_system gb_variational_system(gb_variational *v);
 
 /* Pack y = (x0, I, 0, 0) for the start of a run. */

@@ -81,7 +81,7 @@ static void tangent(gb_variational *v, const gb_stepper_type *type, const double
 int main(void)
 {
 	gb_model m;
-	gb_variational v = { &m, NULL, 0, 1, 0 };
+	gb_variational v = { &m, NULL, 0, 1, 0, { 0, 0, 0, 1, 0 } };
 	double x0[3] = { 1, 3, 0 }, y[15], y8[15], T, d = 1e-4, trint, det;
 	int i, j;
 
