@@ -1,0 +1,280 @@
+/*
+ * shooting.c: Newton on the q-th iterate of the stroboscopic map (see shooting.h).
+ *
+ * Each iteration integrates the 12 variational variables once over q T (the state lands
+ * exactly on every t0 + n T), solves the 3x3 system (Phi - I) dx = -F by LU with partial
+ * pivoting, and accepts the step when |F| does not grow, else halves it. beta enters F
+ * unwrapped: the winding term 2 pi w makes a rotating orbit a fixed point of F.
+ */
+#include "core/shooting.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <gsl/gsl_eigen.h>
+#include <gsl/gsl_linalg.h>
+#include <gsl/gsl_matrix.h>
+
+#include "core/variational.h"
+
+static double sh_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void sh_stats_add(gb_ode_stats *acc, const gb_ode_stats *s)
+{
+	acc->nfe += s->nfe;
+	acc->accepted += s->accepted;
+	acc->rejected += s->rejected;
+	acc->err_sum += s->err_sum;
+	acc->err_max = fmax(acc->err_max, s->err_max);
+	if (s->accepted > 0) {
+		acc->h_min = acc->h_min > 0 ? fmin(acc->h_min, s->h_min) : s->h_min;
+		acc->h_max = fmax(acc->h_max, s->h_max);
+	}
+}
+
+gb_status gb_shooting_map(const gb_model *m, const gb_stepper_type *method,
+			  const gb_ode_opts *opts, double t0, const double x0[3], int q,
+			  double *section, double x_end[3], double phi[9], gb_ode_stats *stats,
+			  gb_error *err)
+{
+	gb_variational var;
+	gb_ode_system sys;
+	gb_ode *ode;
+	double y[12], T = gb_model_period(m);
+	gb_status rc;
+	int n;
+
+	memset(&var, 0, sizeof var);
+	var.model = m;
+	gb_variational_init(&var, x0, y);
+	sys = gb_variational_system(&var);
+	ode = gb_ode_new(method, &sys, opts, err);
+	if (ode == NULL)
+		return err ? err->code : GB_ENOMEM;
+	rc = gb_ode_reset(ode, t0, y);
+	for (n = 0; rc == GB_OK && n < q; n++) {
+		double t1 = t0 + (double)(n + 1) * T;
+
+		if (section != NULL)
+			memcpy(section + 3 * n, gb_ode_x(ode), 3 * sizeof(double));
+		while (rc == GB_OK && gb_ode_t(ode) < t1)
+			rc = gb_ode_step(ode, t1);
+	}
+	if (rc != GB_OK) {
+		gb_error_set(err, rc, "integrator", "integration failed at tau = %.17g: %s",
+			     gb_ode_t(ode), gb_status_str(rc));
+		goto out;
+	}
+	memcpy(x_end, gb_ode_x(ode), 3 * sizeof(double));
+	if (phi != NULL)
+		memcpy(phi, gb_ode_x(ode) + 3, 9 * sizeof(double));
+out:
+	if (stats != NULL)
+		sh_stats_add(stats, gb_ode_get_stats(ode));
+	gb_ode_free(ode);
+	return rc;
+}
+
+gb_status gb_shooting_eigen3(const double a[9], double mult[3][2])
+{
+	double c[9];
+	gsl_eigen_nonsymm_workspace *w = gsl_eigen_nonsymm_alloc(3);
+	gsl_vector_complex *ev = gsl_vector_complex_alloc(3);
+	gsl_matrix_view A = gsl_matrix_view_array(c, 3, 3);
+	gb_status rc = GB_OK;
+	int i, j;
+
+	memcpy(c, a, sizeof c);
+	if (w == NULL || ev == NULL) {
+		rc = GB_ENOMEM;
+		goto out;
+	}
+	if (gsl_eigen_nonsymm(&A.matrix, ev, w) != 0) {
+		rc = GB_ENOCONV;
+		goto out;
+	}
+	for (i = 0; i < 3; i++) {
+		mult[i][0] = GSL_REAL(gsl_vector_complex_get(ev, (size_t)i));
+		mult[i][1] = GSL_IMAG(gsl_vector_complex_get(ev, (size_t)i));
+	}
+	for (i = 1; i < 3; i++)          /* insertion sort by modulus, largest first */
+		for (j = i; j > 0 && hypot(mult[j][0], mult[j][1]) >
+					hypot(mult[j - 1][0], mult[j - 1][1]); j--) {
+			double r = mult[j][0], im = mult[j][1];
+
+			mult[j][0] = mult[j - 1][0];
+			mult[j][1] = mult[j - 1][1];
+			mult[j - 1][0] = r;
+			mult[j - 1][1] = im;
+		}
+out:
+	gsl_vector_complex_free(ev);
+	gsl_eigen_nonsymm_free(w);
+	return rc;
+}
+
+/* F = x_end - x - (0, 2 pi w, 0); returns its max-norm. */
+static double sh_defect(const double x[3], const double x_end[3], long w, double F[3])
+{
+	F[0] = x_end[0] - x[0];
+	F[1] = x_end[1] - x[1] - 2 * M_PI * (double)w;
+	F[2] = x_end[2] - x[2];
+	return fmax(fabs(F[0]), fmax(fabs(F[1]), fabs(F[2])));
+}
+
+/* Solve (Phi - I) dx = -F; GB_ENOCONV when singular. */
+static gb_status sh_newton_step(const double phi[9], const double F[3], double dx[3])
+{
+	double a[9], b[3];
+	gsl_matrix_view A = gsl_matrix_view_array(a, 3, 3);
+	gsl_vector_view B = gsl_vector_view_array(b, 3);
+	gsl_vector_view X = gsl_vector_view_array(dx, 3);
+	gsl_permutation *perm = gsl_permutation_alloc(3);
+	int i, sgn;
+	gb_status rc = GB_OK;
+
+	if (perm == NULL)
+		return GB_ENOMEM;
+	for (i = 0; i < 9; i++)
+		a[i] = phi[i] - ((i % 4) == 0 ? 1.0 : 0.0);
+	for (i = 0; i < 3; i++)
+		b[i] = -F[i];
+	if (gsl_linalg_LU_decomp(&A.matrix, perm, &sgn) != 0 ||
+	    fabs(gsl_linalg_LU_det(&A.matrix, sgn)) < 1e-300 ||
+	    gsl_linalg_LU_solve(&A.matrix, perm, &B.vector, &X.vector) != 0)
+		rc = GB_ENOCONV;
+	for (i = 0; rc == GB_OK && i < 3; i++)
+		if (!isfinite(dx[i]))
+			rc = GB_ENOCONV;
+	gsl_permutation_free(perm);
+	return rc;
+}
+
+static gb_status sh_check(const gb_shooting_spec *s, gb_error *err)
+{
+	gb_status rc = gb_model_check(&s->model, err);
+
+	if (rc == GB_OK)
+		rc = gb_model_check_state(&s->model, s->guess, "initial", err);
+	if (rc != GB_OK)
+		return rc;
+	if (s->q < 1 || s->q > GB_SHOOTING_Q_MAX)
+		return gb_error_set(err, GB_EINVAL, "q", "q = %d must be in 1..%d", s->q,
+				    GB_SHOOTING_Q_MAX);
+	if (!(s->tol > 0) || !isfinite(s->tol))
+		return gb_error_set(err, GB_EINVAL, "tol", "tol must be positive");
+	if (s->max_iter < 1 || s->max_iter > GB_SHOOTING_ITER_MAX)
+		return gb_error_set(err, GB_EINVAL, "max_iter", "max_iter must be in 1..%d",
+				    GB_SHOOTING_ITER_MAX);
+	if (s->method == NULL)
+		return gb_error_set(err, GB_EINVAL, "integrator", "no integration method");
+	return GB_OK;
+}
+
+gb_status gb_shooting_run(const gb_shooting_spec *s, gb_progress_fn progress, void *ctx,
+			  gb_shooting_result *res, gb_error *err)
+{
+	double x[3], xe[3], phi[9] = {0}, F[3], fn = INFINITY, t_start = sh_now(), t0;
+	gb_status rc;
+	int it, i;
+
+	memset(res, 0, sizeof *res);
+	rc = sh_check(s, err);
+	if (rc != GB_OK)
+		return rc;
+	res->q = s->q;
+	res->section = malloc(3 * (size_t)s->q * sizeof *res->section);
+	if (res->section == NULL)
+		return gb_error_set(err, GB_ENOMEM, "", "out of memory");
+	t0 = (double)s->t0_periods * gb_model_period(&s->model);
+	memcpy(x, s->guess, sizeof x);
+	/* The flow is 2 pi-periodic in beta: start from the copy in (-pi, pi], so that the
+	 * relative tolerance does not act on a large |beta| of a long rotation. */
+	x[1] = remainder(x[1], 2 * M_PI);
+	rc = gb_shooting_map(&s->model, s->method, &s->ode, t0, x, s->q, res->section, xe, phi,
+			     &res->stats, err);
+	if (rc != GB_OK)
+		goto out;
+	res->winding = s->winding_given ? s->winding
+					: (long)lround((xe[1] - x[1]) / (2 * M_PI));
+	fn = sh_defect(x, xe, res->winding, F);
+	res->history[0] = fn;
+	for (it = 0; it < s->max_iter; it++) {
+		double dx[3], xt[3], xet[3], phit[9], Ft[3], ft = INFINITY, lam = 1;
+		int h;
+
+		if (progress != NULL && progress((double)it / s->max_iter, ctx) != 0) {
+			rc = gb_error_set(err, GB_ECANCELED, "", "cancelled");
+			goto out;
+		}
+		rc = sh_newton_step(phi, F, dx);
+		if (rc != GB_OK) {
+			gb_error_set(err, rc, "", "the Newton matrix Phi - I is singular at "
+				     "iteration %d (a multiplier at +1)", it);
+			goto out;
+		}
+		for (h = 0; h <= GB_SHOOTING_HALVINGS; h++, lam *= 0.5) {
+			for (i = 0; i < 3; i++)
+				xt[i] = x[i] + lam * dx[i];
+			rc = gb_shooting_map(&s->model, s->method, &s->ode, t0, xt, s->q,
+					     res->section, xet, phit, &res->stats, err);
+			if (rc == GB_OK)
+				ft = sh_defect(xt, xet, res->winding, Ft);
+			/* A full step is always taken once |dx| is at tol: |F| then sits at
+			 * the integration error and need not decrease. */
+			if (rc == GB_OK && isfinite(ft) &&
+			    (ft <= fn || lam * fmax(fabs(dx[0]), fmax(fabs(dx[1]), fabs(dx[2]))) <=
+						 s->tol))
+				break;
+		}
+		if (h > GB_SHOOTING_HALVINGS) {
+			rc = gb_error_set(err, GB_ENOCONV, "", "no Newton step decreased the "
+					  "closing defect at iteration %d (|F| = %.3g)", it, fn);
+			goto out;
+		}
+		memcpy(x, xt, sizeof x);
+		memcpy(phi, phit, sizeof phi);
+		memcpy(F, Ft, sizeof F);
+		fn = ft;
+		res->iterations = it + 1;
+		res->history[it + 1] = fn;
+		res->step = lam * fmax(fabs(dx[0]), fmax(fabs(dx[1]), fabs(dx[2])));
+		if (res->step <= s->tol)
+			break;
+	}
+	if (res->step > s->tol) {
+		rc = gb_error_set(err, GB_ENOCONV, "", "Newton did not reach tol = %.3g in %d "
+				  "iterations (last step %.3g, |F| = %.3g)", s->tol, s->max_iter,
+				  res->step, fn);
+		goto out;
+	}
+out:
+	res->residual = fn;
+	memcpy(res->monodromy, phi, sizeof phi);
+	if (rc == GB_OK && gb_shooting_eigen3(phi, res->mult) != GB_OK)
+		rc = gb_error_set(err, GB_ENOCONV, "", "the eigenvalue solver failed");
+	if (rc == GB_OK) {
+		res->stable = 1;
+		for (i = 0; i < 3; i++)
+			if (!(hypot(res->mult[i][0], res->mult[i][1]) < 1))
+				res->stable = 0;
+	}
+	res->wall_s = sh_now() - t_start;
+	return rc;
+}
+
+void gb_shooting_result_clear(gb_shooting_result *res)
+{
+	if (res == NULL)
+		return;
+	free(res->section);
+	memset(res, 0, sizeof *res);
+}

@@ -1,0 +1,92 @@
+/*
+ * shooting.h: periodic orbits of period q T by Newton's method on the q-th iterate of the
+ * stroboscopic map, the independent check of harmonic balance (core/ihb.h) and a method
+ * of its own.
+ *
+ *   P(x) = the flow over q T from the section time t0 (a multiple of T), and
+ *   F(x) = P(x) - x - (0, 2 pi w, 0) = 0,   DF = Phi(t0 + q T, t0) - I,
+ *
+ * with w the winding: whole turns of beta per q T (0 for oscillations, +-1, ... for
+ * rotating orbits), given or inferred from the first image of the guess. The Jacobian
+ * comes from the variational equations (core/variational.h) on the same steps as the
+ * state, so Newton converges quadratically and does not need the orbit to be stable.
+ * A step that does not decrease |F| is halved (at most GB_SHOOTING_HALVINGS times), so
+ * a guess from a nearby attractor or a neighbouring parameter value is enough.
+ *
+ * The guess's beta is first reduced into [-pi, pi] (the flow is 2 pi-periodic in beta).
+ *
+ * Convergence: max-norm of the Newton step |dx| <= tol. The returned orbit's state is the
+ * last iterate, with its closing residual |F| and monodromy evaluated there; its
+ * multipliers are the eigenvalues of that monodromy (the small ones of a strongly
+ * contracting orbit resolved only to about eps |mu_1|, as in core/floquet.h).
+ *
+ * Thread-safety: no shared state; distinct calls are independent.
+ */
+#ifndef GB_SHOOTING_H
+#define GB_SHOOTING_H
+
+#include "core/model.h"
+#include "core/ode.h"
+#include "core/status.h"
+
+#define GB_SHOOTING_Q_MAX 64       /* largest period multiple */
+#define GB_SHOOTING_ITER_MAX 200   /* largest max_iter */
+#define GB_SHOOTING_HALVINGS 12    /* step halvings per iteration */
+
+typedef struct gb_shooting_spec {
+	gb_model model;                 /* parameters (checked) */
+	int q;                          /* period q T, 1..GB_SHOOTING_Q_MAX */
+	long t0_periods;                /* section time t0 = t0_periods T */
+	double guess[3];                /* start of Newton at t0 */
+	int winding_given;              /* 1: use winding, 0: infer it from P(guess) */
+	long winding;                   /* turns of beta per q T (when given) */
+	double tol;                     /* on the max-norm of the Newton step, > 0 */
+	int max_iter;                   /* Newton iterations, 1..GB_SHOOTING_ITER_MAX */
+	const gb_stepper_type *method;  /* integration method of the variational equations */
+	gb_ode_opts ode;                /* its tolerances */
+} gb_shooting_spec;
+
+typedef struct gb_shooting_result {
+	int q;                          /* as asked */
+	double *section;                /* 3 q states at t0 + n T, n = 0..q-1, beta as
+					 * integrated (not wrapped) */
+	long winding;                   /* used (given or inferred) */
+	double monodromy[9];            /* Phi(t0 + q T, t0) at the returned state, row-major */
+	double mult[3][2];              /* its eigenvalues [re, im], by modulus, largest
+					 * first */
+	int stable;                     /* 1 when every |mu| < 1 */
+	int iterations;                 /* Newton steps taken */
+	double residual;                /* max-norm of F at the returned state */
+	double step;                    /* max-norm of the last Newton step */
+	double history[GB_SHOOTING_ITER_MAX + 1];  /* |F| at each iterate, 0..iterations */
+	gb_ode_stats stats;             /* integration cost over every evaluation */
+	double wall_s;                  /* wall time */
+} gb_shooting_result;
+
+/*
+ * Run Newton. Fills a caller-owned result (free with gb_shooting_result_clear, also after
+ * a failure). Returns GB_OK; GB_EINVAL with err->field for a bad spec; GB_ENOCONV when
+ * max_iter steps did not reach tol or the Newton matrix is singular (the result then holds
+ * the last iterate); GB_ESTEP / GB_ENONFINITE for an integration failure; GB_ECANCELED;
+ * GB_ENOMEM. progress is called once per iteration.
+ */
+gb_status gb_shooting_run(const gb_shooting_spec *s, gb_progress_fn progress, void *ctx,
+			  gb_shooting_result *res, gb_error *err);
+void gb_shooting_result_clear(gb_shooting_result *res);
+
+/*
+ * One evaluation of the map: integrate the state and its fundamental matrix from
+ * (t0, x0) over q periods of m. section (3 q, may be NULL) receives the states at
+ * t0 + n T, n = 0..q-1; x_end the state at t0 + q T; phi (9, may be NULL) the
+ * fundamental matrix there. stats (may be NULL) is increased by the cost. Returns GB_OK,
+ * GB_ESTEP, GB_ENONFINITE, GB_ENOMEM (with err filled).
+ */
+gb_status gb_shooting_map(const gb_model *m, const gb_stepper_type *method,
+			  const gb_ode_opts *opts, double t0, const double x0[3], int q,
+			  double *section, double x_end[3], double phi[9], gb_ode_stats *stats,
+			  gb_error *err);
+
+/* Eigenvalues of a real 3x3 matrix, by modulus, largest first. GB_OK or GB_ENOCONV. */
+gb_status gb_shooting_eigen3(const double a[9], double mult[3][2]);
+
+#endif
