@@ -12,9 +12,25 @@ add_custom_command(
   COMMENT "Checking and embedding server/openapi.json"
   VERBATIM)
 
+# The dashboard (server/dashboard/) is embedded at build time too, so that the program
+# serves the page it was built with from any working directory (server/static.h).
+add_executable(gimbal_embed_files tools/embed_files.c)
+target_link_libraries(gimbal_embed_files PRIVATE PkgConfig::GNUTLS)
+file(GLOB GB_DASHBOARD_FILES LIST_DIRECTORIES false CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/*.html ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/*.css
+     ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/*.js ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/*.svg)
+list(SORT GB_DASHBOARD_FILES)
+set(GB_DASHBOARD_C ${CMAKE_CURRENT_BINARY_DIR}/dashboard_files.c)
+add_custom_command(
+  OUTPUT ${GB_DASHBOARD_C}
+  COMMAND gimbal_embed_files ${GB_DASHBOARD_C} ${GB_DASHBOARD_FILES}
+  DEPENDS gimbal_embed_files ${GB_DASHBOARD_FILES}
+  COMMENT "Embedding server/dashboard/"
+  VERBATIM)
+
 file(GLOB GB_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 list(REMOVE_ITEM GB_SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.c)
-add_library(gimbal_server STATIC ${GB_SERVER_SOURCES} ${GB_OPENAPI_C})
+add_library(gimbal_server STATIC ${GB_SERVER_SOURCES} ${GB_OPENAPI_C} ${GB_DASHBOARD_C})
 target_include_directories(gimbal_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimbal_server PUBLIC gimbal_api PkgConfig::MHD PkgConfig::SQLITE
                       PkgConfig::GNUTLS Threads::Threads)

@@ -101,6 +101,29 @@ enum MHD_Result gb_http_problem(gb_server *srv, struct MHD_Connection *c, int st
 	return gb_http_queue(srv, c, (unsigned)status, gb_http_response_problem(&p, instance, NULL, NULL));
 }
 
+int gb_http_etag_matches(struct MHD_Connection *c, const char *etag)
+{
+	const char *v = MHD_lookup_connection_value(c, MHD_HEADER_KIND,
+						    MHD_HTTP_HEADER_IF_NONE_MATCH);
+	size_t n = strlen(etag), k;
+
+	while (v != NULL && *v != '\0') {
+		while (*v == ' ' || *v == '\t' || *v == ',')
+			v++;
+		if (*v == '*')
+			return 1;
+		if (strncmp(v, "W/", 2) == 0)
+			v += 2;
+		k = strcspn(v, ",");
+		while (k > 0 && (v[k - 1] == ' ' || v[k - 1] == '\t'))
+			k--;
+		if (k == n && strncmp(v, etag, n) == 0)
+			return 1;
+		v += strcspn(v, ",");
+	}
+	return 0;
+}
+
 /* 1 when the Content-Length header announces more than max bytes. */
 static int gb_http_too_long(struct MHD_Connection *c, size_t max)
 {

@@ -52,5 +52,7 @@ enum MHD_Result gb_http_problem(gb_server *srv, struct MHD_Connection *c, int st
 				const char *fmt, ...) __attribute__((format(printf, 7, 8)));
 /* Add the CORS headers to r (every response carries them). */
 void gb_http_cors(struct MHD_Response *r);
+/* 1 when the request's If-None-Match header lists etag (weak comparison) or "*". */
+int gb_http_etag_matches(struct MHD_Connection *c, const char *etag);
 
 #endif

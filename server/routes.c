@@ -6,6 +6,8 @@
  * application/problem+json with type, title, status and detail; a spec error also has
  * the JSON pointer that the api layer found.
  *
+ * The dashboard's files (static.h) answer GET / and GET /NAME of each embedded file.
+ *
  * DELETE of a running job sets its cancel flag and answers 202 at once with the status
  * document as it stands (usually still "running"): the worker stops within a few ms,
  * and waiting for it here would stall every other connection on this thread.
@@ -20,26 +22,16 @@
 #include "server/doc.h"
 #include "server/log.h"
 #include "server/sse.h"
+#include "server/static.h"
 
 #define GB_LIST_DEFAULT 50
 #define GB_LIST_MAX 500
 
 /* What a path names. */
 typedef enum gb_route {
-	GB_R_NONE, GB_R_INDEX, GB_R_HEALTH, GB_R_METRICS, GB_R_OPENAPI,
+	GB_R_NONE, GB_R_STATIC, GB_R_HEALTH, GB_R_METRICS, GB_R_OPENAPI,
 	GB_R_JOBS, GB_R_JOB, GB_R_RESULT, GB_R_EVENTS
 } gb_route;
-
-static const char gb_index_html[] =
-	"<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-	"<title>gimbal</title></head>\n<body><h1>gimbal</h1>\n"
-	"<p>Nonlinear dynamics of a rigid body on a two-axis joint with a vibrating "
-	"support, as a JSON-over-HTTP computation service.</p>\n<ul>\n"
-	"<li><a href=\"/v1/openapi.json\">/v1/openapi.json</a>: the API description</li>\n"
-	"<li><a href=\"/v1/jobs\">/v1/jobs</a>: the jobs, newest first</li>\n"
-	"<li><a href=\"/healthz\">/healthz</a>: liveness</li>\n"
-	"<li><a href=\"/metrics\">/metrics</a>: Prometheus metrics</li>\n"
-	"</ul></body></html>\n";
 
 /* The route of url, with the job id (if any) copied into id. */
 static gb_route gb_route_match(const char *url, char id[GB_ID_LEN + 1], int *bad_id)
@@ -48,8 +40,6 @@ static gb_route gb_route_match(const char *url, char id[GB_ID_LEN + 1], int *bad
 	size_t n;
 
 	*bad_id = 0;
-	if (strcmp(url, "/") == 0)
-		return GB_R_INDEX;
 	if (strcmp(url, "/healthz") == 0)
 		return GB_R_HEALTH;
 	if (strcmp(url, "/metrics") == 0)
@@ -59,7 +49,7 @@ static gb_route gb_route_match(const char *url, char id[GB_ID_LEN + 1], int *bad
 	if (strcmp(url, "/v1/jobs") == 0)
 		return GB_R_JOBS;
 	if (strncmp(url, "/v1/jobs/", 9) != 0)
-		return GB_R_NONE;
+		return gb_static_find(url) != NULL ? GB_R_STATIC : GB_R_NONE;
 	rest = url + 9;
 	slash = strchr(rest, '/');
 	n = slash ? (size_t)(slash - rest) : strlen(rest);
@@ -347,30 +337,6 @@ static enum MHD_Result gb_wrong_state(gb_server *srv, struct MHD_Connection *c,
 			     gb_http_response_problem(&p, url, "job_status", gb_state_str(st)));
 }
 
-/* 1 when the If-None-Match header lists etag (weak comparison) or "*". */
-static int gb_etag_matches(struct MHD_Connection *c, const char *etag)
-{
-	const char *v = MHD_lookup_connection_value(c, MHD_HEADER_KIND,
-						    MHD_HTTP_HEADER_IF_NONE_MATCH);
-	size_t n = strlen(etag), k;
-
-	while (v != NULL && *v != '\0') {
-		while (*v == ' ' || *v == '\t' || *v == ',')
-			v++;
-		if (*v == '*')
-			return 1;
-		if (strncmp(v, "W/", 2) == 0)
-			v += 2;
-		k = strcspn(v, ",");
-		while (k > 0 && (v[k - 1] == ' ' || v[k - 1] == '\t'))
-			k--;
-		if (k == n && strncmp(v, etag, n) == 0)
-			return 1;
-		v += strcspn(v, ",");
-	}
-	return 0;
-}
-
 /* GET /v1/jobs/{id}/result */
 static enum MHD_Result gb_job_result(gb_server *srv, struct MHD_Connection *c,
 				     const char *url, const char *id)
@@ -389,7 +355,7 @@ static enum MHD_Result gb_job_result(gb_server *srv, struct MHD_Connection *c,
 	if (st != GB_STATE_DONE)
 		return gb_wrong_state(srv, c, url, st, "its result exists only once it is done");
 	snprintf(etag, sizeof etag, "\"%s\"", id);
-	if (gb_etag_matches(c, etag)) {
+	if (gb_http_etag_matches(c, etag)) {
 		free(blob);
 		status = 304;
 		r = gb_http_response(NULL, NULL, 0);
@@ -571,9 +537,8 @@ enum MHD_Result gb_routes_dispatch(gb_server *srv, struct MHD_Connection *c, con
 	if (bad_id)
 		return gb_unknown_job(srv, c, url);
 	switch (route) {
-	case GB_R_INDEX:
-		return gb_send_text(srv, c, "text/html; charset=utf-8", gb_index_html,
-				    sizeof gb_index_html - 1);
+	case GB_R_STATIC:
+		return gb_static_send(srv, c, gb_static_find(url));
 	case GB_R_HEALTH:
 		return gb_send_text(srv, c, "application/json", "{\"status\":\"ok\"}", 15);
 	case GB_R_METRICS:
