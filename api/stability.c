@@ -66,21 +66,6 @@ static const char *const gb_stab_eq_names[GB_MODEL_NEQUILIBRIA] = { "inverted", 
 
 /* ---- spec ----------------------------------------------------------------------- */
 
-/* obj[key] when it is an object or absent (*out NULL); 422 invalid-type otherwise. */
-static int gb_stab_object(const json_t *obj, const char *base, const char *key,
-			  const json_t **out, gb_problem *p)
-{
-	const json_t *v = json_object_get(obj, key);
-	char ptr[64];
-
-	*out = v;
-	if (v == NULL || json_is_object(v))
-		return 0;
-	gb_pointer_join(ptr, sizeof ptr, base, key);
-	return gb_problem_set(p, 422, "invalid-type", NULL, ptr,
-			      "%s must be an object, not %s", ptr, gb_json_type_name(v));
-}
-
 /* A model check failure as 422 invalid-physics at ptr (or at the field core names). */
 static int gb_stab_physics(const gb_model *m, const char *ptr, gb_problem *p)
 {
@@ -95,28 +80,9 @@ static int gb_stab_physics(const gb_model *m, const char *ptr, gb_problem *p)
 
 static int gb_stab_parse_model(const json_t *root, gb_model *m, gb_problem *p)
 {
-	const char *known[GB_MODEL_NFIELDS + 1];
-	const json_t *obj;
 	double growth;
-	int i;
 
-	gb_model_init_paper(m);
-	if (gb_stab_object(root, "", "model", &obj, p))
-		return -1;
-	if (obj != NULL) {
-		for (i = 0; i < GB_MODEL_NFIELDS; i++)
-			known[i] = gb_model_field_names[i];
-		known[GB_MODEL_NFIELDS] = NULL;
-		if (gb_field_check_keys(obj, "/model", known, p))
-			return -1;
-		for (i = 0; i < GB_MODEL_NFIELDS; i++) {
-			double *f = gb_model_field(m, i);
-
-			if (gb_field_number_opt(obj, "/model", known[i], *f, f, NULL, p))
-				return -1;
-		}
-	}
-	if (gb_stab_physics(m, NULL, p))
+	if (gb_spec_parse_model(root, m, p))
 		return -1;
 	growth = gb_stability_growth(m);
 	if (!(growth <= GB_STABILITY_GROWTH_MAX))
@@ -157,7 +123,7 @@ static int gb_stab_parse_integrator(const json_t *root, gb_stab_job *sj, gb_prob
 
 	sj->method = &gb_stepper_dop853;
 	sj->rtol = GB_STAB_RTOL_DEFAULT;
-	if (gb_stab_object(root, "", "integrator", &obj, p))
+	if (gb_spec_object(root, "", "integrator", &obj, p))
 		return -1;
 	if (obj == NULL)
 		return 0;
@@ -201,7 +167,7 @@ static int gb_stab_parse_axis(const json_t *chart, const char *name, const gb_mo
 	int end;
 
 	snprintf(base, sizeof base, "/chart/%s", name);
-	if (gb_stab_object(chart, "/chart", name, &obj, p))
+	if (gb_spec_object(chart, "/chart", name, &obj, p))
 		return -1;
 	if (obj == NULL)
 		return gb_problem_set(p, 422, "missing-field", NULL, base,
@@ -293,7 +259,7 @@ static int gb_stab_parse_chart(const json_t *root, gb_stab_job *sj, gb_problem *
 {
 	const json_t *obj;
 
-	if (gb_stab_object(root, "", "chart", &obj, p))
+	if (gb_spec_object(root, "", "chart", &obj, p))
 		return -1;
 	sj->has_chart = obj != NULL;
 	if (obj == NULL)
@@ -320,37 +286,6 @@ static int gb_stab_parse(const json_t *root, void *spec, gb_problem *p)
 	return gb_stab_parse_chart(root, sj, p);
 }
 
-/* "key":value for a double, with the separator before it. */
-static void gb_stab_canon_num(gb_strbuf *b, const char *sep, const char *key, double d)
-{
-	gb_strbuf_add(b, sep);
-	gb_strbuf_add(b, "\"");
-	gb_strbuf_add(b, key);
-	gb_strbuf_add(b, "\":");
-	gb_strbuf_add_double(b, d);
-}
-
-/* The model's fields in bytewise key order (J.. before eta, gamma, k1, k2). */
-static void gb_stab_canon_model(const gb_model *m, gb_strbuf *b)
-{
-	int order[GB_MODEL_NFIELDS], i, j, t;
-
-	for (i = 0; i < GB_MODEL_NFIELDS; i++)
-		order[i] = i;
-	for (i = 1; i < GB_MODEL_NFIELDS; i++)
-		for (j = i; j > 0 && strcmp(gb_model_field_names[order[j - 1]],
-					    gb_model_field_names[order[j]]) > 0; j--) {
-			t = order[j];
-			order[j] = order[j - 1];
-			order[j - 1] = t;
-		}
-	gb_strbuf_add(b, "\"model\":{");
-	for (i = 0; i < GB_MODEL_NFIELDS; i++)
-		gb_stab_canon_num(b, i ? "," : "", gb_model_field_names[order[i]],
-				  *gb_model_field((gb_model *)m, order[i]));
-	gb_strbuf_add(b, "}");
-}
-
 /* "name":{"count":n,"from":..,"to":..} */
 static void gb_stab_canon_axis(gb_strbuf *b, const char *name, const gb_stab_axis *ax)
 {
@@ -361,8 +296,8 @@ static void gb_stab_canon_axis(gb_strbuf *b, const char *name, const gb_stab_axi
 	gb_strbuf_add(b, name);
 	gb_strbuf_add(b, "\":{\"count\":");
 	gb_strbuf_add(b, num);
-	gb_stab_canon_num(b, ",", "from", ax->from);
-	gb_stab_canon_num(b, ",", "to", ax->to);
+	gb_spec_canon_num(b, ",", "from", ax->from);
+	gb_spec_canon_num(b, ",", "to", ax->to);
 	gb_strbuf_add(b, "}");
 }
 
@@ -381,9 +316,9 @@ static void gb_stab_canonical(const void *spec, gb_strbuf *b)
 	gb_strbuf_add(b, "\"integrator\":{\"method\":\"");
 	gb_strbuf_add(b, sj->method->name);
 	gb_strbuf_add(b, "\"");
-	gb_stab_canon_num(b, ",", "rtol", sj->rtol);
+	gb_spec_canon_num(b, ",", "rtol", sj->rtol);
 	gb_strbuf_add(b, "},\"kind\":\"stability\",");
-	gb_stab_canon_model(&sj->model, b);
+	gb_spec_canon_model(&sj->model, b);
 	gb_strbuf_add(b, "}");
 }
 
