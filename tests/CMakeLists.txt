@@ -2,7 +2,7 @@
 # (label api), integration tests against a daemon on a free port (label integration).
 # Benchmarks live in tests/bench and are run on demand through `gimbal bench`, never
 # as tests.
-foreach(dir core api server integration)
+foreach(dir core api server integration figures)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
