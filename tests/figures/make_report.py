@@ -396,6 +396,9 @@ def main():
         R.add("branch_%s_up_rtol1e-10" % tag,
               bif((anchor, 3.1, n_up), rnd(B[tag].at(anchor)["state"]),
                   integrator={"method": "dop853", "rtol": 1e-10, "atol": 1e-12}))
+        R.add("branch_%s_down_rtol1e-10" % tag,
+              bif((anchor, 2.5, 91), rnd(B[tag].at(anchor)["state"]),
+                  integrator={"method": "dop853", "rtol": 1e-10, "atol": 1e-12}))
     # long Lyapunov sweeps along the upper range of each branch
     for tag in ("plus", "minus"):
         R.add("lyapunov_%s_upper" % tag,
@@ -741,7 +744,7 @@ def main():
     hdr = "| attractor | example | gamma | period | winding | largest exponent +- err |"
     sep = "| --- | --- | --- | --- | --- | --- |"
     if have_spectrum:
-        hdr += " broadband share (q = 1) | share off eta/q harmonics, q = 2, 4, 8 |"
+        hdr += " power share off the harmonics of eta/q, q = 1, 2, 4 | spectral flatness |"
         sep += " --- | --- |"
     hdr += " spec |"
     sep += " --- |"
@@ -775,6 +778,15 @@ def main():
             line += " %s |" % sref(nm)
             w(line)
     w("")
+    if have_spectrum:
+        w("Spectrum measures (simulate's `spectrum` output, beta_dot, Welch with 8 Hann "
+          "segments): the share of power off the harmonics m eta / q of the forcing "
+          "frequency; q = 1 is the service's `broadband_share`. A period-qT orbit has "
+          "its power on the harmonics of eta / q, so its share at that q (and at "
+          "multiples of q) is near 0 while the share at q = 1 is not; a chaotic motion "
+          "keeps power off the harmonics at every q. The flatness (geometric over "
+          "arithmetic mean of the PSD) is near 0 for a line spectrum.")
+        w("")
     for tag, name in (("plus", "R+"), ("minus", "R-"), ("osc", "O")):
         nm = "lyapunov_%s_chaos" % tag
         if nm in R.res and R.ok(nm):
@@ -793,7 +805,8 @@ def main():
     hdr = "| cluster | starts | end state | Lyapunov exponents (errors) | winding | spec |"
     sep = "| --- | --- | --- | --- | --- | --- |"
     if have_spectrum:
-        hdr = hdr[:-7] + " broadband share (q = 1) | share off eta/q, q = 2, 4, 8 | spec |"
+        hdr = hdr[:-7] + " power share off the harmonics of eta/q, q = 1, 2, 4 | spectral " \
+            "flatness | spec |"
         sep += " --- | --- |"
     w(hdr)
     w(sep)
@@ -881,8 +894,8 @@ def spectrum_cells(R, sn):
         return " failed | %s |" % r["problem"].get("detail", "")[:60]
     s = r["spectrum"]
     osh = {o["order"]: o["share"] for o in s.get("order_shares", [])}
-    return " %.3g | %s |" % (s["broadband_share"], ", ".join(
-        "%.3g" % osh[q] if q in osh else "-" for q in (2, 4, 8)))
+    return " %s | %.3g |" % (", ".join("%.2g" % osh[q] if q in osh else "-"
+                                       for q in (1, 2, 4)), s["spectral_flatness"])
 
 
 def stab_section(R, w):
@@ -1000,13 +1013,20 @@ def rk_section(R, w, B, rk_n, anchor, n_up):
                 ", ".join(sref(n) for n in nms)))
 
         row("dop853 rtol 1e-8 (reference)", ["branch_%s_up" % tag, "branch_%s_down" % tag], "-")
-        row("dop853 rtol 1e-10", ["branch_%s_up_rtol1e-10" % tag], "-")
+        row("dop853 rtol 1e-10", ["branch_%s_up_rtol1e-10" % tag,
+                                  "branch_%s_down_rtol1e-10" % tag], "-")
         for N in rk_n:
             row("RK4", ["rk4_T%d_%s_up" % (N, tag), "rk4_T%d_%s_down" % (N, tag)], N)
     w("")
     w("'Branch keeps its winding on': the gamma range around %g over which the followed "
-      "state keeps the branch's winding (up sweep step 0.001, down sweep step 0.005 for "
-      "RK4, 0.001 for dop853)." % anchor)
+      "state keeps the branch's winding (up sweep step 0.001, down sweep step 0.005, "
+      "0.001 for the reference). The down sweeps cross the chaotic band below 2.865, "
+      "where a value's classification (period window or not, a 64-period mean winding) "
+      "is sensitive to any perturbation: there even the two converged tolerances "
+      "differ, so the down counts measure that sensitivity as much as the step's error. "
+      "The up counts (2.95 to 3.1, mostly periodic) are the clean comparison. rhs evals "
+      "per value include the exponent's tangent dynamics where exponents were "
+      "computed (all runs but the rtol 1e-10 one)." % anchor)
     w("")
     w("RK4 at coarser steps, at gamma = 3.03 from the converged state:")
     w("")
