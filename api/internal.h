@@ -248,5 +248,6 @@ extern const gb_kind gb_kind_simulate;
 extern const gb_kind gb_kind_bifurcation;
 extern const gb_kind gb_kind_lyapunov;
 extern const gb_kind gb_kind_stability;
+extern const gb_kind gb_kind_ihb;
 
 #endif

@@ -15,7 +15,7 @@
 
 /* Kinds of the HTTP contract (API.md) that this build does not run yet. */
 static const char *const gb_job_kinds_future[] = {
-	"ihb", "basin", "control", NULL
+	"basin", "control", NULL
 };
 
 struct gb_job {

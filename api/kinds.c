@@ -7,10 +7,11 @@
 #include <stdio.h>
 
 const gb_kind *const gb_kind_table[] = { &gb_kind_simulate, &gb_kind_bifurcation,
-					 &gb_kind_lyapunov, &gb_kind_stability, NULL };
+					 &gb_kind_lyapunov, &gb_kind_stability, &gb_kind_ihb,
+					 NULL };
 
 const char *const gb_job_kinds[] = { "simulate", "bifurcation", "lyapunov", "stability",
-				     NULL };
+				     "ihb", NULL };
 
 gb_status gb_core_failed(gb_status s, const gb_error *err, gb_problem *p)
 {

@@ -83,6 +83,38 @@ out:
 	return rc;
 }
 
+static int sh_rhs(double t, const double *x, double *dx, void *params)
+{
+	gb_model_rhs(params, t, x, 0.0, dx);
+	return 0;
+}
+
+gb_status gb_shooting_orbit(const gb_model *m, const gb_stepper_type *method,
+			    const gb_ode_opts *opts, const double x0[3], int q, int n, double *out,
+			    gb_error *err)
+{
+	gb_ode_system sys = { sh_rhs, 3, (void *)m, NULL };
+	gb_ode *ode = gb_ode_new(method, &sys, opts, err);
+	double h = q * gb_model_period(m) / (n - 1);
+	gb_status rc;
+	int k;
+
+	if (ode == NULL)
+		return err ? err->code : GB_ENOMEM;
+	rc = gb_ode_reset(ode, 0.0, x0);
+	for (k = 0; rc == GB_OK && k < n; k++) {
+		while (rc == GB_OK && gb_ode_t(ode) < k * h)
+			rc = gb_ode_step(ode, k * h);
+		if (rc == GB_OK)
+			memcpy(out + 3 * k, gb_ode_x(ode), 3 * sizeof(double));
+	}
+	if (rc != GB_OK)
+		gb_error_set(err, rc, "integrator", "integration failed at tau = %.17g",
+			     gb_ode_t(ode));
+	gb_ode_free(ode);
+	return rc;
+}
+
 gb_status gb_shooting_eigen3(const double a[9], double mult[3][2])
 {
 	double c[9];

@@ -86,6 +86,15 @@ gb_status gb_shooting_map(const gb_model *m, const gb_stepper_type *method,
 			  double *section, double x_end[3], double phi[9], gb_ode_stats *stats,
 			  gb_error *err);
 
+/*
+ * The orbit from (0, x0) sampled at n equally spaced times tau_k = k q T / (n - 1),
+ * k = 0..n-1 (n >= 2), into out (3 n; steps land on every sample). Returns as
+ * gb_shooting_map.
+ */
+gb_status gb_shooting_orbit(const gb_model *m, const gb_stepper_type *method,
+			    const gb_ode_opts *opts, const double x0[3], int q, int n, double *out,
+			    gb_error *err);
+
 /* Eigenvalues of a real 3x3 matrix, by modulus, largest first. GB_OK or GB_ENOCONV. */
 gb_status gb_shooting_eigen3(const double a[9], double mult[3][2]);
 

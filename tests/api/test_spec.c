@@ -81,7 +81,7 @@ static const bad_spec bad_specs[] = {
 	{"{'model':{}}", 422, "missing-field", "/kind"},
 	{"{'kind':3}", 422, "invalid-type", "/kind"},
 	{"{'kind':'simulatE'}", 422, "unknown-kind", "/kind"},
-	{"{'kind':'ihb'}", 422, "unknown-kind", "/kind"},
+	{"{'kind':'basin'}", 422, "unknown-kind", "/kind"},
 	{"{'kind':'basin','model':{}}", 422, "unknown-kind", "/kind"},
 	{"{" SIM "'foo':1}", 422, "unknown-field", "/foo"},
 	{"{'zzz':1,'aaa':2,'kind':'simulate'}", 422, "unknown-field", "/zzz"},

@@ -15,4 +15,7 @@ int gb_bench_integrators(int argc, char **argv);
 /* `gimbal bench analyses [--json] [--quick]` (bench_analyses.c). */
 int gb_bench_analyses(int argc, char **argv);
 
+/* `gimbal bench ihb [--quick]` (bench_ihb.c). */
+int gb_bench_ihb(int argc, char **argv);
+
 #endif

@@ -7,15 +7,19 @@
 int gb_bench_main(int argc, char **argv)
 {
 	if (argc < 1 || strcmp(argv[0], "--help") == 0 || strcmp(argv[0], "help") == 0) {
-		fputs("usage: gimbal bench integrators|analyses [--json] [--quick]\n"
+		fputs("usage: gimbal bench integrators|analyses|ihb [--json] [--quick]\n"
 		      "  integrators  work-precision of every method on three cases, and the raw\n"
 		      "               cost of an RHS evaluation against a bare loop\n"
 		      "  analyses     the paper-size bifurcation diagram (two branches) and one\n"
-		      "               Lyapunov spectrum to 1e-3, with their errors\n", stdout);
+		      "               Lyapunov spectrum to 1e-3, with their errors\n"
+		      "  ihb          harmonic balance: N against error, steps and time for a 1T\n"
+		      "               and a 2T orbit, beside shooting's time at 1e-10\n", stdout);
 		return argc < 1 ? 2 : 0;
 	}
 	if (strcmp(argv[0], "integrators") == 0)
 		return gb_bench_integrators(argc - 1, argv + 1);
+	if (strcmp(argv[0], "ihb") == 0)
+		return gb_bench_ihb(argc - 1, argv + 1);
 	if (strcmp(argv[0], "analyses") == 0)
 		return gb_bench_analyses(argc - 1, argv + 1);
 	fprintf(stderr, "gimbal bench: unknown benchmark '%s'\n", argv[0]);

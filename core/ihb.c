@@ -1,0 +1,784 @@
+/*
+ * ihb.c: incremental harmonic balance with alternating frequency-time evaluation (see
+ * ihb.h for the formulation, the error estimates and the stability methods).
+ *
+ * Work per incremental step, with L = 2 N + 1 and M >= 4 N samples: three inverse FFTs
+ * (x1, the periodic part of x2, x3), M evaluations of the right-hand side and Jacobian,
+ * two forward FFTs for the residual, six for the Jacobian's coefficients, O(L^2) for the
+ * assembly and (2/3) (2 L)^3 for the LU factorisation, which dominates from N ~ 64 on.
+ * All arrays are allocated once per solve (hb_ws); the step itself allocates nothing.
+ *
+ * Galerkin matrix of multiplication by g(tau) = sum_m alpha_m cos m th + beta_m sin m th
+ * (th = w0 tau; alpha_m = mean g cos m th, beta_m = mean g sin m th) in the basis
+ * 1, cos j th, sin j th, projected with weights 1 (the mean) and 2 (the others):
+ *   [cos r, cos c] = w_r/2 (alpha_|r-c| + alpha_r+c)   [sin r, sin c] = w_r/2 (alpha_|r-c| - alpha_r+c)
+ *   [cos r, sin c] = w_r/2 (beta_r+c - beta_r-c)       [sin r, cos c] = w_r/2 (beta_r+c + beta_r-c)
+ * with beta_-m = -beta_m. These are the exact derivatives of the M-sample quadrature as
+ * long as r + c <= M / 2.
+ */
+#include "core/ihb.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include <gsl/gsl_eigen.h>
+#include <gsl/gsl_fft_halfcomplex.h>
+#include <gsl/gsl_fft_real.h>
+#include <gsl/gsl_linalg.h>
+#include <gsl/gsl_matrix.h>
+
+#include "core/shooting.h"
+
+static double hb_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Workspace of one solve at N harmonics. */
+typedef struct hb_ws {
+	const gb_model *m;       /* borrowed */
+	int N, L, M;             /* harmonics, coefficients per component, samples */
+	long w;                  /* winding */
+	double w0;               /* base frequency eta / q */
+	double *sf;              /* M: sin(eta t_k) */
+	double *x;               /* 3 M: x1, x2, x3 samples */
+	double *f;               /* 2 M: f1, f3 samples */
+	double *jac;             /* 9 M: J entry e = 3 i + l at sample k: jac[e M + k] */
+	double *buf;             /* M: FFT work */
+	double *cf;              /* L: coefficient work */
+	double *al, *be;         /* M / 2 + 1: alpha_m, beta_m of one Jacobian entry */
+	unsigned long samples;   /* RHS + Jacobian evaluations */
+} hb_ws;
+
+static void hb_ws_clear(hb_ws *w)
+{
+	free(w->sf);
+	free(w->x);
+	free(w->f);
+	free(w->jac);
+	free(w->buf);
+	free(w->cf);
+	free(w->al);
+	free(w->be);
+	memset(w, 0, sizeof *w);
+}
+
+/* The smallest power of two >= n. */
+static int hb_pow2(int n)
+{
+	int p = 16;
+
+	while (p < n)
+		p *= 2;
+	return p;
+}
+
+static gb_status hb_ws_init(hb_ws *w, const gb_model *m, int q, int N, long winding,
+			    int oversample)
+{
+	size_t M;
+	int k;
+
+	memset(w, 0, sizeof *w);
+	w->m = m;
+	w->N = N;
+	w->L = 2 * N + 1;
+	w->M = hb_pow2(oversample * N);
+	w->w = winding;
+	w->w0 = m->eta / q;
+	M = (size_t)w->M;
+	w->sf = malloc(M * sizeof *w->sf);
+	w->x = malloc(3 * M * sizeof *w->x);
+	w->f = malloc(2 * M * sizeof *w->f);
+	w->jac = malloc(9 * M * sizeof *w->jac);
+	w->buf = malloc(M * sizeof *w->buf);
+	w->cf = malloc((size_t)w->L * sizeof *w->cf);
+	w->al = malloc((M / 2 + 1) * sizeof *w->al);
+	w->be = malloc((M / 2 + 1) * sizeof *w->be);
+	if (!w->sf || !w->x || !w->f || !w->jac || !w->buf || !w->cf || !w->al || !w->be) {
+		hb_ws_clear(w);
+		return GB_ENOMEM;
+	}
+	for (k = 0; k < w->M; k++)   /* eta t_k = q 2 pi k / M: exact in the argument */
+		w->sf[k] = sin(2 * M_PI * (double)k * q / w->M);
+	return GB_OK;
+}
+
+/* Samples of the series c (L coefficients) into out (M). */
+static void hb_synth(const hb_ws *w, const double *c, double *out)
+{
+	int j;
+
+	memset(out, 0, (size_t)w->M * sizeof *out);
+	out[0] = c[0];
+	for (j = 1; j <= w->N; j++) {
+		out[j] = 0.5 * c[2 * j - 1];
+		out[w->M - j] = -0.5 * c[2 * j];
+	}
+	gsl_fft_halfcomplex_radix2_backward(out, 1, (size_t)w->M);
+}
+
+/* Coefficients (L) of the samples in (M); w->buf is used. */
+static void hb_analyse(hb_ws *w, const double *in, double *c)
+{
+	double s = 1.0 / w->M;
+	int j;
+
+	memcpy(w->buf, in, (size_t)w->M * sizeof *in);
+	gsl_fft_real_radix2_transform(w->buf, 1, (size_t)w->M);
+	c[0] = s * w->buf[0];
+	for (j = 1; j <= w->N; j++) {
+		c[2 * j - 1] = 2 * s * w->buf[j];
+		c[2 * j] = -2 * s * w->buf[w->M - j];
+	}
+}
+
+/* out = d/dtau of the series c (n harmonics, base w0); out may not alias c. */
+static void hb_deriv(double w0, int n, const double *c, double *out)
+{
+	int j;
+
+	out[0] = 0;
+	for (j = 1; j <= n; j++) {
+		out[2 * j - 1] = j * w0 * c[2 * j];
+		out[2 * j] = -j * w0 * c[2 * j - 1];
+	}
+}
+
+/* Samples of x, f and J at the unknowns z = (u1, u2). */
+static void hb_eval(hb_ws *w, const double *z)
+{
+	const int M = w->M;
+	double rot = (double)w->w * w->w0, h = 2 * M_PI / (w->w0 * M);
+	int k;
+
+	hb_synth(w, z, w->x);
+	hb_synth(w, z + w->L, w->x + M);
+	hb_deriv(w->w0, w->N, z + w->L, w->cf);
+	w->cf[0] = rot;
+	hb_synth(w, w->cf, w->x + 2 * M);
+	for (k = 0; k < M; k++) {
+		double xs[3] = { w->x[k], w->x[M + k] + rot * h * k, w->x[2 * M + k] }, dx[3],
+		       J[9];
+		int e;
+
+		w->x[M + k] = xs[1];
+		gb_model_rhs_jac_g(w->m, 1.0 + w->m->gamma * w->sf[k], w->sf[k], xs, 0.0, dx, J,
+				   NULL);
+		w->f[k] = dx[0];
+		w->f[M + k] = dx[2];
+		for (e = 0; e < 9; e++)
+			w->jac[(size_t)e * M + k] = J[e];
+	}
+	w->samples += (unsigned long)M;
+}
+
+/* R = (D u1 - P f1, D D u2 - P f3) at z (with hb_eval); returns its 2-norm. */
+static double hb_residual(hb_ws *w, const double *z, double *R)
+{
+	const int L = w->L;
+	double s = 0, *d = R + L;
+	int i;
+
+	hb_eval(w, z);
+	hb_deriv(w->w0, w->N, z, R);
+	hb_deriv(w->w0, w->N, z + L, w->cf);
+	hb_deriv(w->w0, w->N, w->cf, d);
+	hb_analyse(w, w->f, w->cf);
+	for (i = 0; i < L; i++)
+		R[i] -= w->cf[i];
+	hb_analyse(w, w->f + w->M, w->cf);
+	for (i = 0; i < L; i++)
+		d[i] -= w->cf[i];
+	for (i = 0; i < 2 * L; i++)
+		s += R[i] * R[i];
+	return sqrt(s);
+}
+
+/* alpha_m, beta_m (m = 0..M/2) of the samples g. */
+static void hb_trig(hb_ws *w, const double *g)
+{
+	const int M = w->M;
+	double s = 1.0 / M;
+	int m;
+
+	memcpy(w->buf, g, (size_t)M * sizeof *g);
+	gsl_fft_real_radix2_transform(w->buf, 1, (size_t)M);
+	w->al[0] = s * w->buf[0];
+	w->be[0] = 0;
+	for (m = 1; m < M / 2; m++) {
+		w->al[m] = s * w->buf[m];
+		w->be[m] = -s * w->buf[M - m];
+	}
+	w->al[M / 2] = s * w->buf[M / 2];
+	w->be[M / 2] = 0;
+}
+
+static double hb_beta(const hb_ws *w, int m)
+{
+	return m >= 0 ? w->be[m] : -w->be[-m];
+}
+
+/* Galerkin entry [r, c] (basis indices) of multiplication by the last hb_trig'd g. */
+static double hb_H(const hb_ws *w, int r, int c)
+{
+	int jr = (r + 1) / 2, jc = (c + 1) / 2, sr = r > 0 && r % 2 == 0, sc = c > 0 && c % 2 == 0;
+	double wr = jr == 0 ? 0.5 : 1.0;   /* w_r / 2 */
+	int d = jr > jc ? jr - jc : jc - jr;
+
+	if (!sr && !sc)
+		return wr * (w->al[d] + w->al[jr + jc]);
+	if (sr && sc)
+		return wr * (w->al[d] - w->al[jr + jc]);
+	if (!sr)
+		return wr * (hb_beta(w, jr + jc) - hb_beta(w, jr - jc));
+	return wr * (hb_beta(w, jr + jc) + hb_beta(w, jr - jc));
+}
+
+/* [H D](r, c) = sum_k H[r, k] D[k, c]. */
+static double hb_HD(const hb_ws *w, int r, int c)
+{
+	int j = (c + 1) / 2;
+
+	if (c == 0)
+		return 0;
+	return c % 2 ? -j * w->w0 * hb_H(w, r, c + 1) : j * w->w0 * hb_H(w, r, c - 1);
+}
+
+/* D[r, c] and D^2[r, c]. */
+static double hb_D(const hb_ws *w, int r, int c)
+{
+	int j = (c + 1) / 2;
+
+	if (c == 0 || (r + 1) / 2 != j || r == c)
+		return 0;
+	return c % 2 ? -j * w->w0 : j * w->w0;
+}
+
+static double hb_D2(const hb_ws *w, int r, int c)
+{
+	int j = (c + 1) / 2;
+
+	return r == c ? -(double)j * j * w->w0 * w->w0 : 0;
+}
+
+/* The Jacobian dR/dz at the last hb_eval into A (2 L square). */
+static void hb_assemble(hb_ws *w, gsl_matrix *A)
+{
+	const int L = w->L;
+	const size_t M = (size_t)w->M;
+	int r, c;
+
+	/* Row block 0: d(D u1 - P f1); row block 1: d(D^2 u2 - P f3). */
+	hb_trig(w, w->jac + 0 * M);
+	for (r = 0; r < L; r++)
+		for (c = 0; c < L; c++)
+			gsl_matrix_set(A, (size_t)r, (size_t)c, hb_D(w, r, c) - hb_H(w, r, c));
+	hb_trig(w, w->jac + 1 * M);
+	for (r = 0; r < L; r++)
+		for (c = 0; c < L; c++)
+			gsl_matrix_set(A, (size_t)r, (size_t)(L + c), -hb_H(w, r, c));
+	hb_trig(w, w->jac + 2 * M);
+	for (r = 0; r < L; r++)
+		for (c = 0; c < L; c++)
+			*gsl_matrix_ptr(A, (size_t)r, (size_t)(L + c)) -= hb_HD(w, r, c);
+	hb_trig(w, w->jac + 6 * M);
+	for (r = 0; r < L; r++)
+		for (c = 0; c < L; c++)
+			gsl_matrix_set(A, (size_t)(L + r), (size_t)c, -hb_H(w, r, c));
+	hb_trig(w, w->jac + 7 * M);
+	for (r = 0; r < L; r++)
+		for (c = 0; c < L; c++)
+			gsl_matrix_set(A, (size_t)(L + r), (size_t)(L + c),
+				       hb_D2(w, r, c) - hb_H(w, r, c));
+	hb_trig(w, w->jac + 8 * M);
+	for (r = 0; r < L; r++)
+		for (c = 0; c < L; c++)
+			*gsl_matrix_ptr(A, (size_t)(L + r), (size_t)(L + c)) -= hb_HD(w, r, c);
+}
+
+/* One solve at w->N from z (2 L, updated in place). */
+typedef struct hb_newton {
+	int iterations;
+	double residual, step, wall_solve;
+} hb_newton;
+
+static gb_status hb_solve(hb_ws *w, double *z, double tol, int max_iter,
+			  gb_progress_fn progress, void *ctx, hb_newton *out, gb_error *err)
+{
+	const size_t n = 2 * (size_t)w->L;
+	gsl_matrix *A = gsl_matrix_alloc(n, n);
+	gsl_permutation *perm = gsl_permutation_alloc(n);
+	gsl_vector *dz = gsl_vector_alloc(n), *b = gsl_vector_alloc(n);
+	double *R = malloc(n * sizeof *R), *zt = malloc(n * sizeof *zt);
+	double norm = INFINITY;
+	gb_status rc = GB_OK;
+	int it;
+	size_t i;
+
+	memset(out, 0, sizeof *out);
+	if (!A || !perm || !dz || !b || !R || !zt) {
+		rc = gb_error_set(err, GB_ENOMEM, "harmonics", "out of memory for N = %d", w->N);
+		goto out;
+	}
+	norm = hb_residual(w, z, R);
+	for (it = 0; it < max_iter && !(norm <= tol); it++) {
+		double lam = 1, nt = INFINITY, t0, dn = 0;
+		int sgn, h;
+
+		if (progress != NULL && progress((double)it / max_iter, ctx) != 0) {
+			rc = gb_error_set(err, GB_ECANCELED, "", "cancelled");
+			goto out;
+		}
+		if (!isfinite(norm)) {
+			rc = gb_error_set(err, GB_ENOCONV, "", "the residual is not finite");
+			goto out;
+		}
+		hb_assemble(w, A);
+		for (i = 0; i < n; i++)
+			gsl_vector_set(b, i, -R[i]);
+		t0 = hb_now();
+		if (gsl_linalg_LU_decomp(A, perm, &sgn) != 0 ||
+		    gsl_linalg_LU_solve(A, perm, b, dz) != 0) {
+			rc = gb_error_set(err, GB_ENOCONV, "", "the incremental matrix is singular "
+					  "at iteration %d", it);
+			goto out;
+		}
+		out->wall_solve += hb_now() - t0;
+		for (i = 0; i < n; i++)
+			dn += gsl_vector_get(dz, i) * gsl_vector_get(dz, i);
+		dn = sqrt(dn);
+		for (h = 0; h <= GB_SHOOTING_HALVINGS; h++, lam *= 0.5) {
+			for (i = 0; i < n; i++)
+				zt[i] = z[i] + lam * gsl_vector_get(dz, i);
+			nt = hb_residual(w, zt, R);
+			if (nt < norm)
+				break;
+		}
+		if (!(nt < norm)) {
+			/* Rounding floor: the full step changed nothing that matters. */
+			if (dn <= 1e-12 * (1 + norm)) {
+				norm = hb_residual(w, z, R);
+				break;
+			}
+			rc = gb_error_set(err, GB_ENOCONV, "", "no incremental step reduced the "
+					  "residual at N = %d, iteration %d (%.3g)", w->N, it, norm);
+			norm = hb_residual(w, z, R);
+			goto out;
+		}
+		memcpy(z, zt, n * sizeof *z);
+		norm = nt;
+		out->iterations = it + 1;
+		out->step = lam * dn;
+	}
+	if (!(norm <= tol) && rc == GB_OK)
+		rc = gb_error_set(err, GB_ENOCONV, "", "the residual %.3g is above tol = %.3g "
+				  "after %d iterations at N = %d", norm, tol, out->iterations, w->N);
+out:
+	out->residual = rc == GB_ENOMEM ? INFINITY : norm;
+	free(zt);
+	free(R);
+	gsl_vector_free(b);
+	gsl_vector_free(dz);
+	gsl_permutation_free(perm);
+	gsl_matrix_free(A);
+	return rc;
+}
+
+/* Truncation estimate from the highest harmonics of the L coefficients c. */
+static double hb_tail(const double *c, int N)
+{
+	int e = N / 8 > 0 ? N / 8 : 1, j;
+	double s1 = 0, s2 = 0, rho;
+
+	if (N < 2)
+		return INFINITY;
+	if (2 * e > N)
+		e = N / 2;
+	for (j = N - 2 * e + 1; j <= N; j++) {
+		double a = hypot(c[2 * j - 1], c[2 * j]);
+
+		if (j <= N - e)
+			s1 += a;
+		else
+			s2 += a;
+	}
+	if (s2 == 0)
+		return 0;
+	rho = s2 / s1;
+	return rho < 1 ? s2 / (1 - rho) : INFINITY;
+}
+
+/* The 3 L coefficients (u1, u2, x3) of the unknowns z. */
+static void hb_coef3(const hb_ws *w, const double *z, double *coef)
+{
+	memcpy(coef, z, 2 * (size_t)w->L * sizeof *z);
+	hb_deriv(w->w0, w->N, z + w->L, coef + 2 * w->L);
+	coef[2 * w->L] = (double)w->w * w->w0;
+}
+
+void gb_ihb_eval(const gb_ihb_result *r, double tau, double x[3])
+{
+	const int L = 2 * r->N + 1;
+	double th = tau * r->w0, c1 = cos(th), s1 = sin(th), cj = c1, sj = s1;
+	int i, j;
+
+	for (i = 0; i < 3; i++)
+		x[i] = r->coef[i * L];
+	for (j = 1; j <= r->N; j++) {
+		double ct;
+
+		for (i = 0; i < 3; i++)
+			x[i] += r->coef[i * L + 2 * j - 1] * cj + r->coef[i * L + 2 * j] * sj;
+		ct = cj * c1 - sj * s1;       /* angle addition: (j + 1) th */
+		sj = sj * c1 + cj * s1;
+		cj = ct;
+	}
+	x[1] += (double)r->winding * r->w0 * tau;
+}
+
+/* Sort the indices idx of the n eigenvalues ev by |Im|. */
+static void hb_sort_im(const gsl_vector_complex *ev, size_t *idx, size_t n)
+{
+	size_t i, j;
+
+	for (i = 0; i < n; i++)
+		idx[i] = i;
+	for (i = 1; i < n; i++)
+		for (j = i; j > 0 && fabs(GSL_IMAG(gsl_vector_complex_get(ev, idx[j]))) <
+					 fabs(GSL_IMAG(gsl_vector_complex_get(ev, idx[j - 1])));
+		     j--) {
+			size_t t = idx[j];
+
+			idx[j] = idx[j - 1];
+			idx[j - 1] = t;
+		}
+}
+
+static void hb_sort_mult(double m[3][2])
+{
+	int i, j, k;
+
+	for (i = 1; i < 3; i++)
+		for (j = i; j > 0 && hypot(m[j][0], m[j][1]) > hypot(m[j - 1][0], m[j - 1][1]);
+		     j--)
+			for (k = 0; k < 2; k++) {
+				double t = m[j][k];
+
+				m[j][k] = m[j - 1][k];
+				m[j - 1][k] = t;
+			}
+}
+
+/*
+ * Hill's multipliers from the Jacobian samples of the last hb_eval: the eigenvalues of
+ * H[J] - D on Nh harmonics; one per family lambda + i k w0, the one nearest the real
+ * axis (the central harmonics of the truncated matrix are the accurate ones).
+ */
+static gb_status hb_hill(hb_ws *w, int Nh, int q, double mult[3][2], gb_error *err)
+{
+	const size_t Lh = 2 * (size_t)Nh + 1, n = 3 * Lh, M = (size_t)w->M;
+	gsl_matrix *A = gsl_matrix_alloc(n, n);
+	gsl_vector_complex *ev = gsl_vector_complex_alloc(n);
+	gsl_eigen_nonsymm_workspace *ew = gsl_eigen_nonsymm_alloc(n);
+	size_t *idx = malloc(n * sizeof *idx), i, k, got = 0;
+	double lam[3][2], Tq = 2 * M_PI / w->w0;
+	gb_status rc = GB_OK;
+	int e;
+
+	if (!A || !ev || !ew || !idx) {
+		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
+		goto out;
+	}
+	for (e = 0; e < 9; e++) {
+		size_t bi = (size_t)(e / 3) * Lh, bl = (size_t)(e % 3) * Lh, r, c;
+
+		hb_trig(w, w->jac + (size_t)e * M);
+		for (r = 0; r < Lh; r++)
+			for (c = 0; c < Lh; c++)
+				gsl_matrix_set(A, bi + r, bl + c,
+					       hb_H(w, (int)r, (int)c) -
+						       (e % 4 == 0 ? hb_D(w, (int)r, (int)c) : 0));
+	}
+	gsl_eigen_nonsymm_params(0, 1, ew);
+	if (gsl_eigen_nonsymm(A, ev, ew) != 0) {
+		rc = gb_error_set(err, GB_ENOCONV, "", "Hill's eigenvalue solver failed");
+		goto out;
+	}
+	hb_sort_im(ev, idx, n);
+	for (i = 0; i < n && got < 3; i++) {
+		gsl_complex z = gsl_vector_complex_get(ev, idx[i]);
+		int same = 0;
+
+		for (k = 0; k < got; k++)
+			if (fabs(GSL_REAL(z) - lam[k][0]) <= 1e-4 + 1e-3 * fabs(lam[k][0]) &&
+			    fabs(remainder(GSL_IMAG(z) - lam[k][1], w->w0)) <= 1e-3 * w->w0)
+				same = 1;
+		if (same)
+			continue;
+		lam[got][0] = GSL_REAL(z);
+		lam[got][1] = GSL_IMAG(z);
+		got++;
+	}
+	if (got < 3) {
+		rc = gb_error_set(err, GB_ENOCONV, "", "Hill's matrix gave %zu families", got);
+		goto out;
+	}
+	for (k = 0; k < 3; k++) {
+		double r = exp(lam[k][0] * Tq), ph = lam[k][1] * Tq;
+
+		mult[k][0] = r * cos(ph);
+		mult[k][1] = r * sin(ph);
+		if (fabs(remainder(ph, 2 * M_PI)) < 1e-9)
+			mult[k][1] = 0;   /* a real multiplier stays real */
+	}
+	hb_sort_mult(mult);
+	(void)q;
+out:
+	free(idx);
+	gsl_eigen_nonsymm_free(ew);
+	gsl_vector_complex_free(ev);
+	gsl_matrix_free(A);
+	return rc;
+}
+
+static gb_status hb_check(const gb_ihb_spec *s, gb_error *err)
+{
+	gb_status rc = gb_model_check(&s->model, err);
+
+	if (rc != GB_OK)
+		return rc;
+	if (s->q < 1 || s->q > GB_SHOOTING_Q_MAX)
+		return gb_error_set(err, GB_EINVAL, "q", "q = %d must be in 1..%d", s->q,
+				    GB_SHOOTING_Q_MAX);
+	if (s->N < 1 || s->N > GB_IHB_N_MAX)
+		return gb_error_set(err, GB_EINVAL, "harmonics", "N = %d must be in 1..%d",
+				    s->N, GB_IHB_N_MAX);
+	if (s->guess == NULL || s->guess_N < 0)
+		return gb_error_set(err, GB_EINVAL, "coefficients", "no guess");
+	if (!(s->tol > 0) || s->max_iter < 1 || s->max_iter > GB_IHB_ITER_MAX)
+		return gb_error_set(err, GB_EINVAL, "tol", "need tol > 0, max_iter in 1..%d",
+				    GB_IHB_ITER_MAX);
+	if (s->oversample != 0 && (s->oversample < 4 || s->oversample > 64))
+		return gb_error_set(err, GB_EINVAL, "oversample", "oversample must be in 4..64");
+	if (s->hill_N < 0 || s->hill_N > GB_IHB_HILL_N_MAX || s->method == NULL)
+		return gb_error_set(err, GB_EINVAL, "hill_harmonics",
+				    "hill harmonics in 0..%d and a method are needed",
+				    GB_IHB_HILL_N_MAX);
+	return GB_OK;
+}
+
+/* z (2 (2 N + 1)) from the 2 (2 Ng + 1) values g: padded with zeros or cut. */
+static void hb_fit(const double *g, int Ng, double *z, int N)
+{
+	int Lg = 2 * Ng + 1, L = 2 * N + 1, c, i;
+
+	for (c = 0; c < 2; c++)
+		for (i = 0; i < L; i++)
+			z[c * L + i] = i < Lg ? g[c * Lg + i] : 0;
+}
+
+gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
+		     gb_ihb_result *res, gb_error *err)
+{
+	hb_ws ws = {0}, wh = {0};
+	hb_newton nw;
+	double t_start = hb_now(), *z = NULL, *zh = NULL, *xs = NULL, xe[3], phi[9];
+	int over = s->oversample ? s->oversample : 4, L, n, k;
+	gb_status rc;
+
+	memset(res, 0, sizeof *res);
+	res->halving = -1;
+	rc = hb_check(s, err);
+	if (rc != GB_OK)
+		return rc;
+	L = 2 * s->N + 1;
+	res->q = s->q;
+	res->N = s->N;
+	res->winding = s->winding;
+	res->w0 = s->model.eta / s->q;
+	z = malloc(2 * (size_t)L * sizeof *z);
+	res->coef = malloc(3 * (size_t)L * sizeof *res->coef);
+	res->section = malloc(3 * (size_t)s->q * sizeof *res->section);
+	if (z == NULL || res->coef == NULL || res->section == NULL ||
+	    hb_ws_init(&ws, &s->model, s->q, s->N, s->winding, over) != GB_OK) {
+		rc = gb_error_set(err, GB_ENOMEM, "harmonics", "out of memory for N = %d", s->N);
+		goto out;
+	}
+	res->M = ws.M;
+	hb_fit(s->guess, s->guess_N, z, s->N);
+	if (s->halving && s->N >= 2) {
+		int Nh = s->N / 2;
+
+		zh = malloc(2 * (size_t)(2 * Nh + 1) * sizeof *zh);
+		if (zh == NULL || hb_ws_init(&wh, &s->model, s->q, Nh, s->winding, over) != GB_OK) {
+			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
+			goto out;
+		}
+		hb_fit(s->guess, s->guess_N, zh, Nh);
+		rc = hb_solve(&wh, zh, s->tol, s->max_iter, NULL, NULL, &nw, err);
+		res->iterations_total += nw.iterations;
+		res->wall_solve_s += nw.wall_solve;
+		res->samples += wh.samples;
+		if (rc == GB_OK) {
+			hb_fit(zh, Nh, z, s->N);   /* the N / 2 solution starts the N solve */
+		} else if (rc == GB_ENOCONV) {
+			/* N / 2 harmonics may hold no solution near the guess (the orbits here
+			 * need many): then no halving estimate, and N starts from the guess. */
+			free(zh);
+			zh = NULL;
+			rc = GB_OK;
+		} else {
+			goto out;
+		}
+	}
+	rc = hb_solve(&ws, z, s->tol, s->max_iter, progress, ctx, &nw, err);
+	res->iterations = nw.iterations;
+	res->iterations_total += nw.iterations;
+	res->residual = nw.residual;
+	res->step = nw.step;
+	res->wall_solve_s += nw.wall_solve;
+	hb_coef3(&ws, z, res->coef);
+	for (n = 0; n < s->q; n++)
+		gb_ihb_eval(res, n * gb_model_period(&s->model), res->section + 3 * n);
+	if (rc != GB_OK)
+		goto out;
+	for (k = 0; k < 3; k++)
+		res->tail = fmax(res->tail, hb_tail(res->coef + k * L, s->N));
+	if (zh != NULL) {
+		/* The N / 2 solution on the N grid against the N solution. */
+		size_t M3 = 3 * (size_t)ws.M, i;
+
+		xs = malloc(M3 * sizeof *xs);
+		if (xs == NULL) {
+			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
+			goto out;
+		}
+		memcpy(xs, ws.x, M3 * sizeof *xs);
+		hb_fit(zh, s->N / 2, z, s->N);
+		hb_eval(&ws, z);
+		res->halving = 0;
+		for (i = 0; i < M3; i++)
+			res->halving = fmax(res->halving, fabs(xs[i] - ws.x[i]));
+		memcpy(z, res->coef, 2 * (size_t)L * sizeof *z);
+		hb_eval(&ws, z);            /* back to the solution's Jacobian for Hill */
+	}
+	if (s->no_stability)
+		goto out;
+	{
+		double t0 = hb_now();
+
+		res->hill_N = s->hill_N ? s->hill_N : GB_IHB_HILL_N_DEFAULT;
+		if (res->hill_N > s->N)
+			res->hill_N = s->N;
+		rc = hb_hill(&ws, res->hill_N, s->q, res->hill, err);
+		res->wall_hill_s = hb_now() - t0;
+		if (rc != GB_OK)
+			goto out;
+	}
+	rc = gb_shooting_map(&s->model, s->method, &s->ode, 0.0, res->section, s->q, NULL, xe,
+			     phi, &res->stats, err);
+	if (rc == GB_OK && gb_shooting_eigen3(phi, res->mult) != GB_OK)
+		rc = gb_error_set(err, GB_ENOCONV, "", "the eigenvalue solver failed");
+	if (rc != GB_OK)
+		goto out;
+	res->stable = res->hill_stable = 1;
+	for (k = 0; k < 3; k++) {
+		if (!(hypot(res->mult[k][0], res->mult[k][1]) < 1))
+			res->stable = 0;
+		if (!(hypot(res->hill[k][0], res->hill[k][1]) < 1))
+			res->hill_stable = 0;
+	}
+out:
+	res->samples += ws.samples;
+	res->wall_s = hb_now() - t_start;
+	free(xs);
+	free(zh);
+	free(z);
+	hb_ws_clear(&wh);
+	hb_ws_clear(&ws);
+	return rc;
+}
+
+void gb_ihb_result_clear(gb_ihb_result *res)
+{
+	if (res == NULL)
+		return;
+	free(res->coef);
+	free(res->section);
+	memset(res, 0, sizeof *res);
+}
+
+static int hb_plain_rhs(double t, const double *x, double *dx, void *params)
+{
+	gb_model_rhs(params, t, x, 0.0, dx);
+	return 0;
+}
+
+gb_status gb_ihb_guess_trajectory(const gb_model *m, const double x0[3],
+				  long transient_periods, int q, int N,
+				  const gb_stepper_type *method, const gb_ode_opts *opts,
+				  double *coef, long *winding, gb_ode_stats *stats, gb_error *err)
+{
+	gb_ode_system sys = { hb_plain_rhs, 3, (void *)m, NULL };
+	hb_ws ws;
+	gb_ode *ode = NULL;
+	double T = gb_model_period(m), t1, h, w0 = m->eta / q, x2end, *p = NULL;
+	gb_status rc;
+	int k, M;
+
+	if (hb_ws_init(&ws, m, q, N, 0, 4) != GB_OK)
+		return gb_error_set(err, GB_ENOMEM, "", "out of memory");
+	M = ws.M;
+	t1 = (double)transient_periods * T;
+	h = q * T / M;
+	p = malloc(3 * (size_t)M * sizeof *p);
+	ode = p != NULL ? gb_ode_new(method, &sys, opts, err) : NULL;
+	if (ode == NULL) {
+		rc = p == NULL ? gb_error_set(err, GB_ENOMEM, "", "out of memory")
+			       : (err ? err->code : GB_ENOMEM);
+		goto out;
+	}
+	rc = gb_ode_reset(ode, 0.0, x0);
+	for (k = 0; rc == GB_OK && k <= M; k++) {
+		double tk = k < M ? t1 + k * h : t1 + q * T;
+
+		while (rc == GB_OK && gb_ode_t(ode) < tk)
+			rc = gb_ode_step(ode, tk);
+		if (rc == GB_OK && k < M) {
+			p[k] = gb_ode_x(ode)[0];
+			p[M + k] = gb_ode_x(ode)[1];
+			p[2 * M + k] = gb_ode_x(ode)[2];
+		}
+	}
+	if (rc != GB_OK) {
+		gb_error_set(err, rc, "initial", "the guess's integration failed at tau = %.17g",
+			     gb_ode_t(ode));
+		goto out;
+	}
+	x2end = gb_ode_x(ode)[1];
+	*winding = lround((x2end - p[M]) / (2 * M_PI));
+	for (k = 0; k < M; k++)
+		p[M + k] -= (double)*winding * w0 * k * h;
+	hb_analyse(&ws, p, coef);
+	hb_analyse(&ws, p + M, coef + ws.L);
+	/* The mean of beta to the copy nearest 0: the flow is 2 pi-periodic in beta. */
+	coef[ws.L] -= 2 * M_PI * nearbyint(coef[ws.L] / (2 * M_PI));
+out:
+	if (stats != NULL && ode != NULL) {
+		const gb_ode_stats *st = gb_ode_get_stats(ode);
+
+		stats->nfe += st->nfe;
+		stats->accepted += st->accepted;
+		stats->rejected += st->rejected;
+	}
+	gb_ode_free(ode);
+	free(p);
+	hb_ws_clear(&ws);
+	return rc;
+}

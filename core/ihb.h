@@ -1,0 +1,120 @@
+/*
+ * ihb.h: periodic solutions of period q T by the incremental harmonic balance method
+ * (paper section 6), with alternating frequency-time evaluation.
+ *
+ * Unknowns. With w0 = eta / q (the base frequency) and L = 2 N + 1 coefficients per
+ * component, laid out [a0, a1, b1, a2, b2, ..., aN, bN] for
+ *   u(tau) = a0 + sum_j a_j cos(j w0 tau) + b_j sin(j w0 tau):
+ *   x1 = u1(tau),  x2 = w w0 tau + u2(tau),  x3 = x2' = w w0 + u2'(tau),
+ * w the winding (turns of beta per q T). x3 is not an unknown of its own: the middle
+ * equation x2' = x3 is linear and is satisfied exactly by taking x3 as the derivative of
+ * the series of x2 (this halves nothing in the physics and cuts the dense system from
+ * 3 L to 2 L unknowns, a factor 3.4 in the LU work). tau = 0 is a section time.
+ *
+ * Residual (the paper's corrective vector). The Galerkin projection onto the L basis
+ * functions of r1 = x1' - f1(x, tau) and r3 = x3' - f3(x, tau), evaluated on M >= 4 N
+ * equally spaced samples over q T (M a power of two; GSL's radix-2 real FFT). Its
+ * Jacobian is exact for that discrete residual: the time-domain Jacobian of the model
+ * (gb_model_rhs_jac_g) is Fourier transformed, and the Galerkin matrix of multiplication
+ * by g(tau) is assembled from g's coefficients up to harmonic 2 N (<= M / 2, hence
+ * M >= 4 N). The incremental step solves the dense 2 L system by LU (GSL); a step that
+ * does not reduce the residual is halved. Convergence: 2-norm of the residual <= tol.
+ *
+ * Truncation error (time-domain max-norm over the three components): "tail", from the
+ * decay of the highest harmonics: the content of the last eighth of the harmonics plus
+ * its geometric continuation with the ratio seen between the last two eighths (infinite
+ * when they do not decay); and "halving", the max distance between the solution at N
+ * and the one at N / 2 (-1 when N / 2 harmonics hold no solution near; an estimate of the N / 2 solution's error, so an upper bound of
+ * the N solution's when the series converges).
+ *
+ * Stability: the monodromy along the solution (the variational equations integrated over
+ * q T from the solution's state at tau = 0) and Hill's method: the eigenvalues lambda of
+ * the Hill matrix H[J] - D (3 (2 Nh + 1) square, Nh <= N harmonics) give multipliers
+ * exp(lambda q T); of each family lambda + i k w0 the member with the smallest |Im| is
+ * kept (families told apart by equal real parts and imaginary parts equal mod w0).
+ *
+ * Thread-safety: no shared state (GSL's FFT tables are made per call).
+ */
+#ifndef GB_IHB_H
+#define GB_IHB_H
+
+#include "core/model.h"
+#include "core/ode.h"
+#include "core/status.h"
+
+#define GB_IHB_N_MAX 2048        /* harmonics */
+#define GB_IHB_ITER_MAX 200      /* Newton iterations */
+#define GB_IHB_HILL_N_MAX 256    /* harmonics of the Hill matrix */
+/* Its default: the dense eigenvalue solve costs ~ (3 (2 Nh + 1))^3 (0.35 s at 96, 7 s at
+ * 256) while the largest multiplier is already within a few per cent at 96. */
+#define GB_IHB_HILL_N_DEFAULT 96
+
+typedef struct gb_ihb_spec {
+	gb_model model;                 /* parameters (checked) */
+	int q;                          /* period q T, 1..64 */
+	int N;                          /* harmonics kept, 1..GB_IHB_N_MAX */
+	long winding;                   /* turns of beta per q T */
+	const double *guess;            /* 2 * (2 guess_N + 1): u1 then u2, borrowed */
+	int guess_N;                    /* harmonics in guess (padded or cut to N) */
+	double tol;                     /* on the residual's 2-norm, > 0 */
+	int max_iter;                   /* 1..GB_IHB_ITER_MAX */
+	int oversample;                 /* M >= oversample N, >= 4 (0: 4) */
+	int halving;                    /* 1: also solve at N / 2 first (error estimate, and
+					 * its solution starts the N solve) */
+	int no_stability;               /* 1: neither monodromy nor Hill (mult, hill zero) */
+	int hill_N;                     /* harmonics of the Hill matrix (0: the default;
+					 * never more than N) */
+	const gb_stepper_type *method;  /* for the monodromy */
+	gb_ode_opts ode;                /* its tolerances */
+} gb_ihb_spec;
+
+typedef struct gb_ihb_result {
+	int q, N, M;                    /* as solved; M time samples */
+	long winding;                   /* as given */
+	double w0;                      /* base frequency eta / q */
+	double *coef;                   /* 3 (2 N + 1): u1, u2, and x3 = x2' (whose a0 holds
+					 * the rotation w w0) */
+	double *section;                /* 3 q states at tau = n T, beta not wrapped */
+	double residual;                /* 2-norm of the projected residual */
+	double step;                    /* 2-norm of the last increment */
+	int iterations;                 /* incremental steps (the N solve) */
+	int iterations_total;           /* with the N / 2 solve */
+	double tail;                    /* truncation estimate from the highest harmonics */
+	double halving;                 /* max distance to the N / 2 solution (-1: none) */
+	double mult[3][2];              /* monodromy multipliers, largest first */
+	double hill[3][2];              /* Hill's multipliers, largest first */
+	int hill_N;                     /* harmonics of the Hill matrix */
+	int stable;                     /* monodromy: every |mu| < 1 */
+	int hill_stable;                /* Hill: every |mu| < 1 */
+	unsigned long samples;          /* right-hand side and Jacobian evaluations */
+	double wall_s;                  /* wall time, all of it */
+	double wall_solve_s;            /* of it in the LU factorisations and solves */
+	double wall_hill_s;             /* of it in Hill's eigenvalues */
+	gb_ode_stats stats;             /* the monodromy integration */
+} gb_ihb_result;
+
+/*
+ * Solve. Fills a caller-owned result (free with gb_ihb_result_clear, also after a
+ * failure). Returns GB_OK; GB_EINVAL with err->field; GB_ENOCONV when max_iter steps did
+ * not bring the residual to tol (the result holds the last iterate) or the matrix is
+ * singular; GB_ECANCELED; GB_ENOMEM; an integration failure of the monodromy.
+ */
+gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
+		     gb_ihb_result *res, gb_error *err);
+void gb_ihb_result_clear(gb_ihb_result *res);
+
+/* The solution at time tau (any real) into x. */
+void gb_ihb_eval(const gb_ihb_result *r, double tau, double x[3]);
+
+/*
+ * A guess from a trajectory: from x0 at tau = 0 over transient_periods T, then sampled
+ * on M = 4 N (rounded up to a power of two) points over q T and transformed. coef gets
+ * 2 (2 N + 1) values (u1, u2); *winding the whole turns of beta over the q T (rounded).
+ * stats (may be NULL) is increased. Returns GB_OK or an integration failure / GB_ENOMEM.
+ */
+gb_status gb_ihb_guess_trajectory(const gb_model *m, const double x0[3],
+				  long transient_periods, int q, int N,
+				  const gb_stepper_type *method, const gb_ode_opts *opts,
+				  double *coef, long *winding, gb_ode_stats *stats, gb_error *err);
+
+#endif

@@ -1,0 +1,133 @@
+/*
+ * test_ihb.c: the ihb kind through the api.
+ *   - bad specs, each with its status and JSON pointer;
+ *   - canonical text: written defaults and key order do not matter; another q is another
+ *     job;
+ *   - a run at gamma = 2.9 from (-2, -3, -2), N = 128 given: the fields are there, beta on
+ *     the section is wrapped into (-pi, pi], the section matches the shooting method's
+ *     job within the reported truncation_error, the coefficient arrays hold 2 N + 1
+ *     values, and Hill's stability equals the monodromy's.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <jansson.h>
+
+#include "api/api.h"
+#include "tests/test.h"
+
+static const char *q(const char *s)
+{
+	static char buf[4096];
+	size_t i;
+
+	for (i = 0; s[i] != '\0' && i + 1 < sizeof buf; i++)
+		buf[i] = s[i] == '\'' ? '"' : s[i];
+	buf[i] = '\0';
+	return buf;
+}
+
+static const struct { const char *spec; const char *pointer; } bads[] = {
+	{"{'kind':'ihb','q':0}", "/q"},
+	{"{'kind':'ihb','harmonics':0}", "/harmonics"},
+	{"{'kind':'ihb','harmonics':5000}", "/harmonics"},
+	{"{'kind':'ihb','method':'galerkin'}", "/method"},
+	{"{'kind':'ihb','winding':0.5}", "/winding"},
+	{"{'kind':'ihb','tol':0}", "/tol"},
+	{"{'kind':'ihb','truncation_tol':2}", "/truncation_tol"},
+	{"{'kind':'ihb','coefficients':{'x1':[1,2],'x2':[1,2]}}", "/coefficients/x1"},
+	{"{'kind':'ihb','coefficients':{'x1':[1,2,3],'x2':[1]}}", "/coefficients/x2"},
+	{"{'kind':'ihb','coefficients':{'x1':[1,2,'a'],'x2':[1,2,3]}}", "/coefficients/x1/2"},
+	{"{'kind':'ihb','method':'shooting','coefficients':{'x1':[0],'x2':[0]}}",
+	 "/coefficients"},
+	{"{'kind':'ihb','initial':[1,2]}", "/initial"},
+	{"{'kind':'ihb','foo':1}", "/foo"},
+};
+
+static json_t *run(const char *spec)
+{
+	gb_problem p;
+	gb_job *job = gb_job_parse(spec, strlen(spec), &p);
+	char *text = NULL;
+	size_t len = 0;
+	json_t *doc = NULL;
+
+	GB_CHECK(job != NULL, "parse %s: %s", spec, job ? "" : p.detail);
+	if (job == NULL)
+		return NULL;
+	GB_CHECK(gb_job_run(job, NULL, NULL, &text, &len, &p) == GB_OK, "run: %s", p.detail);
+	if (text != NULL)
+		doc = json_loadb(text, len, 0, NULL);
+	free(text);
+	gb_job_free(job);
+	return doc;
+}
+
+int main(void)
+{
+	size_t i;
+	gb_problem p;
+	json_t *a, *b, *sec, *ssec;
+	const char *s1 = "{'kind':'ihb','model':{'gamma':2.9},'initial':[-2,-3,-2],'harmonics':128,"
+			 "'max_points':5,'hill_harmonics':48}";
+	double te, d = 0;
+	int k;
+
+	for (i = 0; i < sizeof bads / sizeof bads[0]; i++) {
+		const char *t = q(bads[i].spec);
+		gb_job *job = gb_job_parse(t, strlen(t), &p);
+
+		GB_CHECK(job == NULL && p.status == 422 && strcmp(p.pointer, bads[i].pointer) == 0,
+			 "%s: want 422 at %s, got %d at %s (%s)", bads[i].spec, bads[i].pointer,
+			 job ? 0 : p.status, job ? "" : p.pointer, job ? "" : p.detail);
+		gb_job_free(job);
+	}
+	{
+		const char *x = "{\"kind\":\"ihb\",\"q\":1}";
+		const char *y = "{\"tol\":1e-10,\"q\":1,\"kind\":\"ihb\",\"transient_periods\":300}";
+		const char *z = "{\"kind\":\"ihb\",\"q\":2}";
+		gb_job *jx = gb_job_parse(x, strlen(x), &p), *jy = gb_job_parse(y, strlen(y), &p),
+		       *jz = gb_job_parse(z, strlen(z), &p);
+
+		GB_CHECK(jx && jy && jz, "parse canonical specs");
+		if (jx && jy && jz) {
+			GB_CHECK(strcmp(gb_job_canonical(jx), gb_job_canonical(jy)) == 0,
+				 "defaults written: one job (%s / %s)", gb_job_canonical(jx),
+				 gb_job_canonical(jy));
+			GB_CHECK(strcmp(gb_job_canonical(jx), gb_job_canonical(jz)) != 0,
+				 "another q, another job");
+		}
+		gb_job_free(jx);
+		gb_job_free(jy);
+		gb_job_free(jz);
+	}
+	a = run(q(s1));
+	b = run(q("{'kind':'ihb','method':'shooting','model':{'gamma':2.9},'initial':[-2,-3,-2],"
+		  "'max_points':5}"));
+	GB_CHECK(a != NULL && b != NULL, "both ran");
+	if (a == NULL || b == NULL)
+		return gb_test_done();
+	GB_CHECK(json_integer_value(json_object_get(a, "winding")) == 1, "winding +1");
+	GB_CHECK(json_array_size(json_object_get(json_object_get(a, "coefficients"), "x3")) ==
+		 257, "2 N + 1 coefficients");
+	GB_CHECK(json_array_size(json_object_get(json_object_get(a, "orbit"), "x")) == 5,
+		 "max_points orbit samples");
+	GB_CHECK(json_is_true(json_object_get(a, "stable")) &&
+		 json_is_true(json_object_get(a, "hill_stable")) &&
+		 json_is_true(json_object_get(b, "stable")), "stable by monodromy, Hill, shooting");
+	GB_CHECK(json_array_size(json_object_get(a, "floquet_multipliers")) == 3 &&
+		 json_array_size(json_object_get(a, "hill")) == 3, "three multipliers each");
+	sec = json_array_get(json_object_get(a, "section"), 0);
+	ssec = json_array_get(json_object_get(b, "section"), 0);
+	te = json_real_value(json_object_get(a, "truncation_error"));
+	for (k = 0; k < 3; k++)
+		d = fmax(d, fabs(json_number_value(json_array_get(sec, (size_t)k)) -
+				 json_number_value(json_array_get(ssec, (size_t)k))));
+	printf("N = 128: |ihb - shooting| on the section %.3g, truncation_error %.3g\n", d, te);
+	GB_CHECK(d <= te, "ihb within its truncation_error of shooting (%.3g > %.3g)", d, te);
+	GB_CHECK(fabs(json_number_value(json_array_get(sec, 1))) <= M_PI, "beta wrapped");
+	json_decref(a);
+	json_decref(b);
+	return gb_test_done();
+}

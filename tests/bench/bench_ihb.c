@@ -1,0 +1,102 @@
+/*
+ * bench_ihb.c: `gimbal bench ihb [--quick]`: harmonic balance against shooting for the
+ * rotating 1T orbit at gamma = 2.9 (from (-2, -3, -2)) and the 2T oscillation at 2.7
+ * (from (1, 3, 0)): per N the distance to shooting on the section, the tail estimate,
+ * incremental steps, time of the solve (LU share) and of Hill's method; shooting's time
+ * for the same orbit at tol 1e-10 beside it. One run each (the times are single runs).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/ihb.h"
+#include "core/shooting.h"
+#include "tests/bench/bench.h"
+
+static const gb_ode_opts gb_bi_opts = { .rtol = 1e-12, .atol = 1e-14 };
+
+static void gb_bi_case(const char *name, double gamma, const double x0[3], int q,
+		       const int *Ns, int nN)
+{
+	gb_model m;
+	gb_shooting_spec ss;
+	gb_shooting_result sr;
+	gb_error err = {0};
+	double end[6];
+	int i, k;
+
+	gb_model_init_paper(&m);
+	m.gamma = gamma;
+	if (gb_shooting_orbit(&m, &gb_stepper_dop853, &gb_bi_opts, x0, 300, 2, end, &err) != GB_OK)
+		return;
+	memset(&ss, 0, sizeof ss);
+	ss.model = m;
+	ss.q = q;
+	memcpy(ss.guess, end + 3, sizeof ss.guess);
+	ss.tol = 1e-10;
+	ss.max_iter = 50;
+	ss.method = &gb_stepper_dop853;
+	ss.ode = gb_bi_opts;
+	if (gb_shooting_run(&ss, NULL, NULL, &sr, &err) != GB_OK) {
+		printf("%s: shooting failed: %s\n", name, err.msg);
+		gb_shooting_result_clear(&sr);
+		return;
+	}
+	printf("%s: shooting to 1e-10: %d iterations, %lu rhs evals, %.4f s, mu1 %.6g\n", name,
+	       sr.iterations, sr.stats.nfe, sr.wall_s, sr.mult[0][0]);
+	printf("  %5s %5s %10s %10s %5s %8s %8s %8s %10s\n", "N", "M", "|ihb-sh|", "tail",
+	       "iter", "solve_s", "lu_s", "hill_s", "mu1");
+	for (i = 0; i < nN; i++) {
+		int N = Ns[i];
+		double *g = malloc(2 * (size_t)(2 * N + 1) * sizeof *g), d = 0;
+		long w = 0;
+		gb_ihb_spec s;
+		gb_ihb_result r;
+
+		if (g == NULL)
+			break;
+		memset(&s, 0, sizeof s);
+		if (gb_ihb_guess_trajectory(&m, x0, 300, q, N, &gb_stepper_dop853, &gb_bi_opts, g,
+					    &w, NULL, &err) == GB_OK) {
+			s.model = m;
+			s.q = q;
+			s.N = N;
+			s.winding = w;
+			s.guess = g;
+			s.guess_N = N;
+			s.tol = 1e-10;
+			s.max_iter = 60;
+			s.method = &gb_stepper_dop853;
+			s.ode = gb_bi_opts;
+			if (gb_ihb_run(&s, NULL, NULL, &r, &err) == GB_OK) {
+				for (k = 0; k < 3 * q; k++)
+					d = fmax(d, fabs(k % 3 == 1 ? remainder(r.section[k] -
+										sr.section[k], 2 * M_PI)
+								    : r.section[k] - sr.section[k]));
+				printf("  %5d %5d %10.2e %10.2e %5d %8.3f %8.3f %8.3f %10.6g\n", N,
+				       r.M, d, r.tail, r.iterations,
+				       r.wall_s - r.wall_hill_s, r.wall_solve_s, r.wall_hill_s,
+				       r.mult[0][0]);
+			} else {
+				printf("  %5d: %s\n", N, err.msg);
+			}
+			gb_ihb_result_clear(&r);
+		}
+		free(g);
+	}
+	gb_shooting_result_clear(&sr);
+}
+
+int gb_bench_ihb(int argc, char **argv)
+{
+	double a[3] = { 1, 3, 0 }, b[3] = { -2, -3, -2 };
+	int N1[] = { 64, 128, 192, 256, 384, 512 }, N2[] = { 128, 256, 384, 512, 768 };
+	int quick = argc > 0 && strcmp(argv[0], "--quick") == 0;
+
+	printf("gimbal bench ihb: dense LU (GSL, %s), M = 4 N rounded up to a power of two\n",
+	       "reference CBLAS");
+	gb_bi_case("1T gamma 2.9 winding +1", 2.9, b, 1, N1, quick ? 3 : 6);
+	gb_bi_case("2T gamma 2.7 winding 0", 2.7, a, 2, N2, quick ? 2 : 5);
+	return 0;
+}

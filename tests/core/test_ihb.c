@@ -1,0 +1,152 @@
+/*
+ * test_ihb.c: incremental harmonic balance (core/ihb.h) against shooting (core/shooting.h,
+ * Newton to 1e-11 with dop853 at rtol 1e-12, the reference):
+ *   - gamma = 2.9 from (-2, -3, -2): the rotating 1T orbit (winding +1) at N = 64, 128,
+ *     256: the section state agrees with shooting within the solution's own tail
+ *     estimate (the estimate is not optimistic), the distance falls by at least 4x per
+ *     doubling of N, and the halving estimate bounds it too;
+ *   - gamma = 2.7 from (1, 3, 0): the 2T oscillation (winding 0) at N = 128, 256
+ *     (harmonics of Omega / 2), the same checks;
+ *   - gamma = 2.9: the unstable partner of the 1T attractor (multiplier ~ 2.15), with
+ *     the guess from a trajectory sampled from the shooting solution; IHB converges to it;
+ *   - Hill's method and the monodromy give the same stability in every case, and at the
+ *     largest N the monodromy's mu_1 matches shooting's (1T: 1e-3 relative; 2T, whose
+ *     section is still 1e-3 off at N = 256: 5 per cent) and Hill's on 64 harmonics
+ *     (1T: 2 per cent; 2T, 64 harmonics of Omega / 2, not converged: 60 per cent);
+ *   - the residual (2-norm of the projected residual) is at most tol = 1e-10.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/ihb.h"
+#include "core/shooting.h"
+#include "tests/test.h"
+
+static const gb_ode_opts opts = { .rtol = 1e-12, .atol = 1e-14 };
+
+static double sec_dist(const double *a, const double *b, int q)
+{
+	double d = 0;
+	int k;
+
+	for (k = 0; k < 3 * q; k++)
+		d = fmax(d, fabs(k % 3 == 1 ? remainder(a[k] - b[k], 2 * M_PI) : a[k] - b[k]));
+	return d;
+}
+
+static void shoot(const gb_model *m, const double g[3], int q, gb_shooting_result *r)
+{
+	gb_shooting_spec s;
+	gb_error err = {0};
+
+	memset(&s, 0, sizeof s);
+	s.model = *m;
+	s.q = q;
+	memcpy(s.guess, g, sizeof s.guess);
+	s.tol = 1e-11;
+	s.max_iter = 50;
+	s.method = &gb_stepper_dop853;
+	s.ode = opts;
+	GB_CHECK(gb_shooting_run(&s, NULL, NULL, r, &err) == GB_OK, "shooting: %s", err.msg);
+}
+
+/* IHB at each N from a trajectory guess; checks against the shooting solution sr. */
+static void check_series(const char *what, const gb_model *m, const double x0[3], long tp,
+			 int q, const int *Ns, int nN, const gb_shooting_result *sr, double tol_mu,
+			 double tol_hill)
+{
+	double prev = INFINITY;
+	int i;
+
+	for (i = 0; i < nN; i++) {
+		int N = Ns[i];
+		double *g = malloc(2 * (size_t)(2 * N + 1) * sizeof *g), d, mu, mh;
+		long w = 0;
+		gb_ihb_spec s;
+		gb_ihb_result r;
+		gb_error err = {0};
+
+		GB_CHECK(gb_ihb_guess_trajectory(m, x0, tp, q, N, &gb_stepper_dop853, &opts, g, &w,
+						 NULL, &err) == GB_OK, "%s: guess: %s", what, err.msg);
+		memset(&s, 0, sizeof s);
+		s.model = *m;
+		s.q = q;
+		s.N = N;
+		s.winding = w;
+		s.guess = g;
+		s.guess_N = N;
+		s.tol = 1e-10;
+		s.max_iter = 60;
+		s.halving = 1;
+		s.hill_N = 64;
+		s.method = &gb_stepper_dop853;
+		s.ode = opts;
+		GB_CHECK(gb_ihb_run(&s, NULL, NULL, &r, &err) == GB_OK, "%s N %d: %s", what, N,
+			 err.msg);
+		d = sec_dist(r.section, sr->section, q);
+		mu = r.mult[0][0];
+		mh = r.hill[0][0];
+		printf("%s N %4d M %5d: %d iterations (%d with N/2), residual %.2e, |IHB - "
+		       "shooting| %.2e, tail %.2e, halving %.2e, mu1 %.6g (Hill %.6g), "
+		       "stable %d/%d, %.3f s\n", what, N, r.M, r.iterations, r.iterations_total,
+		       r.residual, d, r.tail, r.halving, mu, mh, r.stable, r.hill_stable, r.wall_s);
+		GB_CHECK(r.winding == sr->winding, "%s N %d: winding %ld (shooting %ld)", what, N,
+			 r.winding, sr->winding);
+		GB_CHECK(r.residual <= 1e-10, "%s N %d: residual %.3g (<= 1e-10)", what, N,
+			 r.residual);
+		GB_CHECK(d <= r.tail, "%s N %d: |IHB - shooting| %.3g within the tail estimate "
+			 "%.3g", what, N, d, r.tail);
+		GB_CHECK(r.halving < 0 || d <= r.halving, "%s N %d: within the halving estimate",
+			 what, N);
+		GB_CHECK(d <= prev / 4, "%s N %d: the distance %.3g falls (previous N: %.3g)",
+			 what, N, d, prev);
+		GB_CHECK(r.stable == r.hill_stable && r.stable == sr->stable,
+			 "%s N %d: stability monodromy %d, Hill %d, shooting %d", what, N, r.stable,
+			 r.hill_stable, sr->stable);
+		if (i == nN - 1) {
+			GB_CHECK_REL(mu, sr->mult[0][0], tol_mu, "%s: mu_1 against shooting", what);
+			GB_CHECK_REL(mh, sr->mult[0][0], tol_hill,
+				     "%s: Hill's mu_1 against shooting", what);
+		}
+		prev = d;
+		gb_ihb_result_clear(&r);
+		free(g);
+	}
+}
+
+int main(void)
+{
+	gb_model m;
+	gb_shooting_result sr;
+	double b[3] = { -2, -3, -2 }, a[3] = { 1, 3, 0 }, g[3], end[6];
+	int N1[] = { 64, 128, 256 }, N2[] = { 128, 256 }, N3[] = { 256 }, i;
+
+	gb_model_init_paper(&m);
+	m.gamma = 2.9;
+	GB_CHECK(gb_shooting_orbit(&m, &gb_stepper_dop853, &opts, b, 300, 2, end, NULL) ==
+		 GB_OK, "transient");
+	shoot(&m, end + 3, 1, &sr);
+	GB_CHECK(sr.winding == 1 && sr.stable, "1T reference: winding %ld", sr.winding);
+	check_series("1T gamma 2.9", &m, b, 300, 1, N1, 3, &sr, 1e-3, 0.02);
+	gb_shooting_result_clear(&sr);
+
+	/* The saddle: Newton from 0.05 off the winding -1 attractor (test_shooting). */
+	GB_CHECK(gb_shooting_orbit(&m, &gb_stepper_dop853, &opts, a, 300, 2, end, NULL) ==
+		 GB_OK, "transient");
+	for (i = 0; i < 3; i++)
+		g[i] = end[3 + i] + 0.05;
+	shoot(&m, g, 1, &sr);
+	GB_CHECK(!sr.stable && sr.mult[0][0] > 1, "saddle reference: mu_1 %g", sr.mult[0][0]);
+	check_series("saddle gamma 2.9", &m, sr.section, 0, 1, N3, 1, &sr, 1e-3, 0.02);
+	gb_shooting_result_clear(&sr);
+
+	m.gamma = 2.7;
+	GB_CHECK(gb_shooting_orbit(&m, &gb_stepper_dop853, &opts, a, 300, 2, end, NULL) ==
+		 GB_OK, "transient");
+	shoot(&m, end + 3, 2, &sr);
+	GB_CHECK(sr.winding == 0 && sr.stable, "2T reference: winding %ld", sr.winding);
+	check_series("2T gamma 2.7", &m, a, 300, 2, N2, 2, &sr, 0.05, 0.6);
+	gb_shooting_result_clear(&sr);
+	return gb_test_done();
+}
