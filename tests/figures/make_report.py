@@ -1135,13 +1135,23 @@ def summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum
                                          "gives period %d, winding %+.2f" % (e["period"],
                                                                            e["winding"])))
     refs = [e for e in rk if e.get("N") == "-" and not e.get("failed")]
+    base = []
+    for tag in ("plus", "minus"):
+        r1, r2 = R.res.get("branch_%s_down" % tag), R.res.get("branch_%s_down_rtol1e-10" % tag)
+        if r1 and r2 and not r1.get("_failed") and not r2.get("_failed"):
+            b1 = Branch([("a", r1)])
+            b2 = Branch([("b", r2)])
+            n = sum(1 for r in b2.rows if (r["period"], gj.winding_class(r["winding"])) !=
+                    (b1.at(r["g"])["period"], gj.winding_class(b1.at(r["g"])["winding"])))
+            base.append("%s %d of %d" % ("R+" if tag == "plus" else "R-", n, len(b2.rows)))
     a("- **Coarse RK4 (g).** Converged references: %s. %s. At 3.03: %s. A coarse step "
       "moves the bifurcation points and the branch ends and, at T/100, misclassifies many "
       "values; no step puts chaos at 3.03, the coarsest steps blow up or fall onto "
-      "another attractor instead. The paper's claims are not explained by a coarse RK4 "
-      "step." % ("; ".join("%s branch on [%.3f, %.3f]" % ("R+" if e["tag"] == "plus" else "R-",
+      "another attractor instead (down sweeps through the chaotic band differ even "
+      "between the two converged tolerances: %s values). The paper's claims are not "
+      "explained by a coarse RK4 step." % ("; ".join("%s branch on [%.3f, %.3f]" % ("R+" if e["tag"] == "plus" else "R-",
                                                            e["lo"], e["hi"]) for e in refs[::2]),
-                 "; ".join(parts), "; ".join(coarse)))
+                 "; ".join(parts), "; ".join(coarse), ", ".join(base) or "-"))
     a("")
     return s
 
