@@ -289,7 +289,7 @@ def main():
     R.add("stability_unforced", {"kind": "stability", "model": {"gamma": 0.0}})
     R.add("stability_3.03", {"kind": "stability", "model": {"gamma": 3.03}})
     R.add("stability_chart", {"kind": "stability", "model": {"gamma": 0.0},
-                              "chart": {"gamma": {"from": 0.0, "to": 3.1, "count": 311},
+                              "chart": {"gamma": {"from": 0.0, "to": 3.1, "count": 156},
                                         "eta": {"from": 0.12, "to": 0.12, "count": 1}}})
     R.add("near_hanging_2.7", bif([2.7], [0.0, math.pi + 1e-6, 0.0], mode="fixed"))
     R.add("spectrum_probe", {"kind": "simulate", "model": {"gamma": 2.7},
@@ -930,7 +930,11 @@ def stab_section(R, w):
                     w("  Notes on the paper: %s" % lf["paper_notes"])
             w("")
     r = R.res["stability_chart"]
-    if not r.get("_failed"):
+    if r.get("_failed"):
+        w("- The chart %s failed: %s" % (sref("stability_chart"),
+                                        r["problem"].get("detail")))
+        w("")
+    else:
         ch = r["chart"]
         gs = ch["gamma"]
         for name in ("inverted", "hanging"):
@@ -938,7 +942,7 @@ def stab_section(R, w):
             st = [gs[i] for i in range(len(gs)) if v[i] < 0]
             un = [gs[i] for i in range(len(gs)) if v[i] > 0]
             first_un = next((gs[i] for i in range(len(gs)) if v[i] > 0), None)
-            w("- Forced verdict of the %s equilibrium over gamma in [0, 3.1] (step 0.01, "
+            w("- Forced verdict of the %s equilibrium over gamma in [0, 3.1] (step 0.02, "
               "eta 0.12, %s): stable at %d values%s, unstable at %d%s." % (
                   name, sref("stability_chart"), len(st),
                   (" (%.2f .. %.2f)" % (min(st), max(st))) if st else "", len(un),
