@@ -237,7 +237,7 @@ static int gb_cursor_parse(const char *s, long long *seq)
 }
 
 /* 1 when kind is one this build runs or one the contract (API.md) names: a filter on a
- * kind not implemented yet is an empty page, not an error. */
+ * kind this build does not run (yet) gives an empty page, not an error. */
 static int gb_kind_known(const char *kind)
 {
 	static const char *const contract[] = {
