@@ -2,6 +2,9 @@
 # Install the Debian 12 packages that building, running and testing gimbal need,
 # when they are missing. Idempotent: does nothing when everything is present.
 # Usage: deploy/install-deps.sh            (as root, or with sudo available)
+#        deploy/install-deps.sh --browser  (also Debian's chromium, for the dashboard's
+#                                           browser test; it runs on the machine's Node.js 20,
+#                                           newer than Debian 12's nodejs, see tests/browser/run.sh)
 set -euo pipefail
 
 pkgs=(
@@ -12,6 +15,9 @@ pkgs=(
   libgnutls28-dev                         # server: SHA-256 (gnutls_hash_fast)
   curl sqlite3 python3                    # integration tests
 )
+if [ "${1:-}" = "--browser" ]; then
+  pkgs+=(chromium)                        # tests/browser: headless, driven by playwright-core
+fi
 
 missing=()
 for p in "${pkgs[@]}"; do

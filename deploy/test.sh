@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Build gimbal and run every test twice: in the release build (warnings are errors),
 # then in the AddressSanitizer + UndefinedBehaviorSanitizer build (the integration tests
-# fail on any sanitizer report in the daemon's output). Installs the missing Debian
-# packages first (deploy/install-deps.sh).
+# fail on any sanitizer report in the daemon's output); then the dashboard's browser test
+# (headless chromium) against the release build, which leaves its screenshots in
+# build/browser/. Installs the missing Debian packages first (deploy/install-deps.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-deploy/install-deps.sh
+deploy/install-deps.sh --browser
 jobs=$(nproc 2>/dev/null || echo 2)
 
 cmake --preset release >/dev/null
@@ -15,3 +16,5 @@ ctest --preset release -j "$jobs"
 cmake --preset asan >/dev/null
 cmake --build --preset asan -j "$jobs"
 ctest --preset asan -j "$jobs"
+
+bash tests/browser/run.sh build/release/gimbal

@@ -1,0 +1,166 @@
+/*
+ * presets.js: the form of each job kind (its fields, by JSON pointer into the spec) and
+ * presets that reproduce the paper's figures.
+ *
+ * A field's `p` is the pointer of the spec member it fills, which is also the pointer
+ * the service names in a problem+json, so an error lands next to its field. A blank field
+ * is left out of the spec (the service fills the default, shown as the placeholder).
+ * Fields under a `toggle` group are sent only when the group is switched on.
+ */
+(function (global) {
+	"use strict";
+
+	const T = 2 * Math.PI / 0.12;       /* the forcing period for the paper's eta */
+	const PARAMS = ["gamma", "eta", "k1", "k2", "J11", "J12", "J13", "J22", "J23", "J33"];
+	const METHODS = ["", "dop853", "dopri5", "rk4", "rk8pd", "rkf45", "rkck", "msadams", "msbdf"];
+
+	const model = {
+		legend: "Model", fields: [
+			{ p: "/model/gamma", label: "gamma", type: "num", ph: "2.7", hint: "vibration amplitude" },
+			{ p: "/model/eta", label: "eta", type: "num", ph: "0.12", hint: "forcing frequency" },
+			{ p: "/model/k1", label: "k1", type: "num", ph: "0.15" },
+			{ p: "/model/k2", label: "k2", type: "num", ph: "0.15" },
+			{ p: "/model/J11", label: "J11", type: "num", ph: "0.4", more: true },
+			{ p: "/model/J12", label: "J12", type: "num", ph: "0.11", more: true },
+			{ p: "/model/J13", label: "J13", type: "num", ph: "0.13", more: true },
+			{ p: "/model/J22", label: "J22", type: "num", ph: "0.37", more: true },
+			{ p: "/model/J23", label: "J23", type: "num", ph: "0.12", more: true },
+			{ p: "/model/J33", label: "J33", type: "num", ph: "0.35", more: true },
+		],
+	};
+	const initial = { p: "/initial", label: "initial", type: "state", ph: ["1", "3", "0"],
+		hint: "(alpha_dot, beta, beta_dot)" };
+	const integrator = (extra) => ({
+		legend: "Integrator", fields: [
+			{ p: "/integrator/method", label: "method", type: "sel", opts: METHODS },
+			...(extra || []),
+			{ p: "/integrator/rtol", label: "rtol", type: "num" },
+			{ p: "/integrator/atol", label: "atol", type: "num" },
+			{ p: "/integrator/h", label: "h (rk4)", type: "num" },
+		],
+	});
+	const sweep = (base) => [
+		{ p: base + "/parameter", label: "parameter", type: "sel", opts: [""].concat(PARAMS) },
+		{ p: base + "/from", label: "from", type: "num", ph: "2.5" },
+		{ p: base + "/to", label: "to", type: "num", ph: "3.1" },
+		{ p: base + "/count", label: "count", type: "int", ph: "61" },
+		{ p: base + "/mode", label: "mode", type: "sel", opts: ["", "follow", "fixed"] },
+	];
+
+	const FORMS = {
+		simulate: [
+			model,
+			{ legend: "Run", fields: [
+				initial,
+				{ p: "/t_end", label: "t_end", type: "num", ph: String(20 * T), hint: "tau units" },
+				{ p: "/transient", label: "transient", type: "num", ph: "0" },
+				{ p: "/output/max_points", label: "max_points", type: "int", ph: "2000" },
+			] },
+			integrator([
+				{ p: "/integrator/error", label: "error", type: "num", ph: "1e-6", hint: "target (no method)" },
+			]),
+			{ legend: "Power spectrum", toggle: "/output/spectrum", fields: [
+				{ p: "/output/spectrum/component", label: "component", type: "sel", opts: ["", "0", "1", "2"], int: true,
+					hint: "0 alpha_dot, 1 beta, 2 beta_dot" },
+				{ p: "/output/spectrum/segments", label: "segments", type: "int", ph: "8" },
+				{ p: "/output/spectrum/overlap", label: "overlap", type: "num", ph: "0.5" },
+				{ p: "/output/spectrum/max_bins", label: "max_bins", type: "int", ph: "2048" },
+			] },
+		],
+		bifurcation: [
+			model,
+			{ legend: "Sweep", fields: sweep("").concat([
+				initial,
+				{ p: "/transient_periods", label: "transient_periods", type: "int", ph: "300" },
+				{ p: "/sample_periods", label: "sample_periods", type: "int", ph: "64" },
+				{ p: "/period_tol", label: "period_tol", type: "num", ph: "1e-6" },
+				{ p: "/wrap", label: "wrap beta", type: "bool", def: true },
+				{ p: "/lyapunov", label: "largest exponent", type: "bool", def: false },
+			]) },
+			integrator(),
+		],
+		lyapunov: [
+			model,
+			{ legend: "Averaging", fields: [
+				initial,
+				{ p: "/transient_periods", label: "transient_periods", type: "int", ph: "300" },
+				{ p: "/periods", label: "periods", type: "int", ph: "500" },
+				{ p: "/renormalize", label: "renormalize", type: "num", ph: "T/32" },
+				{ p: "/blocks", label: "blocks", type: "int", ph: "10" },
+			] },
+			{ legend: "Sweep (Figs 4, 5)", toggle: "/sweep", fields: sweep("/sweep") },
+			integrator(),
+		],
+		stability: [
+			model,
+			{ legend: "Integrator", fields: [
+				{ p: "/integrator/method", label: "method", type: "sel", opts: ["", "dop853", "dopri5"] },
+				{ p: "/integrator/rtol", label: "rtol", type: "num", ph: "1e-12" },
+			] },
+			{ legend: "Chart over gamma x eta", toggle: "/chart", fields: [
+				{ p: "/chart/gamma/from", label: "gamma from", type: "num" },
+				{ p: "/chart/gamma/to", label: "gamma to", type: "num" },
+				{ p: "/chart/gamma/count", label: "gamma count", type: "int" },
+				{ p: "/chart/eta/from", label: "eta from", type: "num" },
+				{ p: "/chart/eta/to", label: "eta to", type: "num" },
+				{ p: "/chart/eta/count", label: "eta count", type: "int" },
+			] },
+		],
+	};
+
+	const dop = (rtol) => ({ method: "dop853", rtol, atol: Number((rtol / 100).toPrecision(6)) });
+	/* A simulate run on an attractor: 300 periods dropped, n periods kept. */
+	const portrait = (gamma, x0, n) => ({
+		kind: "simulate", model: { gamma }, initial: x0, transient: 300 * T, t_end: (300 + n) * T,
+		integrator: dop(1e-9), output: { max_points: 200 * n },
+	});
+	/* States on each rotating attractor (section points of the follow-mode branches). */
+	const RPLUS = [0.048136916199, 0.183213636404, 0.133947413728];
+	const RMINUS = [-0.025422445442, -0.203854887925, -0.142379956646];
+
+	const PRESETS = [
+		{ id: "fig2", label: "Fig. 2: bifurcation diagram, one attractor",
+			note: "gamma 2.5..3.1 followed from (1, 3, 0); 201 values x 64 section points (about 20 s).",
+			spec: { kind: "bifurcation", parameter: "gamma", from: 2.5, to: 3.1, count: 201, mode: "follow",
+				initial: [1, 3, 0], transient_periods: 200, sample_periods: 64 } },
+		{ id: "fig2-quick", label: "Fig. 2, quick (31 values, short transients)",
+			note: "A small version of Fig. 2 that takes a second or two.",
+			spec: { kind: "bifurcation", parameter: "gamma", from: 2.5, to: 3.1, count: 31, mode: "follow",
+				initial: [1, 3, 0], transient_periods: 40, sample_periods: 32 } },
+		{ id: "fig3", label: "Fig. 3: bifurcation diagram, the other attractor",
+			note: "The same sweep followed from (-2, -3, -2).",
+			spec: { kind: "bifurcation", parameter: "gamma", from: 2.5, to: 3.1, count: 201, mode: "follow",
+				initial: [-2, -3, -2], transient_periods: 200, sample_periods: 64 } },
+		{ id: "fig4", label: "Fig. 4: Lyapunov exponents, attractor of Fig. 2",
+			note: "The three exponents over gamma 2.5..3.1 (61 values, follow mode from (1, 3, 0)).",
+			spec: { kind: "lyapunov", initial: [1, 3, 0], transient_periods: 100, periods: 300,
+				sweep: { parameter: "gamma", from: 2.5, to: 3.1, count: 61, mode: "follow" } } },
+		{ id: "fig5", label: "Fig. 5: Lyapunov exponents, attractor of Fig. 3",
+			note: "The same from (-2, -3, -2).",
+			spec: { kind: "lyapunov", initial: [-2, -3, -2], transient_periods: 100, periods: 300,
+				sweep: { parameter: "gamma", from: 2.5, to: 3.1, count: 61, mode: "follow" } } },
+		{ id: "fig4-bif", label: "Figs 2 + 4 together: diagram with the largest exponent",
+			note: "A bifurcation sweep with lyapunov: true (the exponent plotted under the diagram).",
+			spec: { kind: "bifurcation", parameter: "gamma", from: 2.5, to: 3.1, count: 121, mode: "follow",
+				initial: [1, 3, 0], transient_periods: 150, sample_periods: 64, lyapunov: true } },
+		{ id: "fig6a", label: "Fig. 6(a): 1T, attractor of Fig. 2 (gamma 3.0)",
+			note: "Phase portrait after 300 periods, with its Poincaré points.", spec: portrait(3.0, RPLUS, 20) },
+		{ id: "fig6b", label: "Fig. 6(b): 2T (gamma 3.058)", spec: portrait(3.058, RPLUS, 20) },
+		{ id: "fig6c", label: "Fig. 6(c): 4T (gamma 3.065)", spec: portrait(3.065, RPLUS, 20) },
+		{ id: "fig6d", label: "Fig. 6(d): chaos (gamma 3.07)", spec: portrait(3.07, RPLUS, 200) },
+		{ id: "fig7a", label: "Fig. 7(a): 1T, attractor of Fig. 3 (gamma 3.082)", spec: portrait(3.082, RMINUS, 20) },
+		{ id: "fig7b", label: "Fig. 7(b): 2T (gamma 3.09)", spec: portrait(3.09, RMINUS, 20) },
+		{ id: "fig7c", label: "Fig. 7(c): 4T (gamma 3.096)", spec: portrait(3.096, RMINUS, 20) },
+		{ id: "fig7d", label: "Fig. 7(d): chaos (gamma 3.1)", spec: portrait(3.1, RMINUS, 200) },
+		{ id: "fig8", label: "Fig. 8: time history and power spectrum (gamma 3.03)",
+			note: "512 periods after 300 dropped; Welch PSD of beta_dot in 8 segments.",
+			spec: { kind: "simulate", model: { gamma: 3.03 }, initial: [-2, -3, 3], transient: 300 * T,
+				t_end: 812 * T, integrator: dop(1e-9), output: { max_points: 20000,
+					spectrum: { component: 2, segments: 8 } } } },
+		{ id: "stab", label: "Section 3: stability of the equilibria (gamma 0..3.1 chart)",
+			spec: { kind: "stability", model: { gamma: 0 },
+				chart: { gamma: { from: 0, to: 3.1, count: 63 }, eta: { from: 0.12, to: 0.12, count: 1 } } } },
+	];
+
+	global.GbForms = { FORMS, PRESETS, T };
+})(window);

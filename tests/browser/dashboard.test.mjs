@@ -1,0 +1,267 @@
+/*
+ * dashboard.test.mjs: the dashboard in a real browser. Headless Debian chromium
+ * (/usr/bin/chromium) driven by playwright-core, against `gimbal serve` on a free port
+ * with its own temporary database.
+ *
+ *   node --test dashboard.test.mjs            (GIMBAL=path/to/gimbal, default build/release/gimbal)
+ *
+ * What it checks: the page loads from the daemon with no console error; a small version
+ * of the Fig. 2 preset runs and its bifurcation diagram is drawn (the canvas's pixels
+ * are read); bad specs put the service's error next to the field its pointer names; a
+ * running job's progress arrives live over the event stream and Cancel stops it; the
+ * same page hosted on another origin works against the service through CORS. Each test
+ * leaves a screenshot in build/browser/ (the CI artifact).
+ */
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { spawn } from "node:child_process";
+import fs from "node:fs";
+import http from "node:http";
+import os from "node:os";
+import path from "node:path";
+import { fileURLToPath } from "node:url";
+import { chromium } from "playwright-core";
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const root = path.resolve(here, "../..");
+const GIMBAL = path.resolve(root, process.env.GIMBAL || "build/release/gimbal");
+const CHROMIUM = process.env.GB_CHROMIUM || "/usr/bin/chromium";
+const ARTIFACTS = path.resolve(root, process.env.GB_BROWSER_ARTIFACTS || "build/browser");
+/* The flags this machine needs as root, and no traffic of Chromium's own. */
+const ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+	"--disable-background-networking", "--disable-component-update", "--disable-sync"];
+
+let daemon, base, tmp, context, page;
+const consoleErrors = [];
+/* Console errors that a step expects (the browser logs every 4xx of fetch()). */
+let expected = [];
+
+function startDaemon() {
+	return new Promise((resolve, reject) => {
+		const db = path.join(tmp, "gimbal.db");
+		const p = spawn(GIMBAL, ["serve", "--port", "0", "--db", db, "--workers", "2"],
+			{ stdio: ["ignore", "pipe", "pipe"] });
+		let out = "", err = "";
+		const timer = setTimeout(() => reject(new Error("no 'listening' line in 10 s: " + out + err)), 10000);
+		p.stderr.on("data", (d) => { err += d; });
+		p.stdout.on("data", (d) => {
+			out += d;
+			const m = /gimbal: listening on (http:\/\/\S+)/.exec(out);
+			if (m) {
+				clearTimeout(timer);
+				resolve({ proc: p, url: m[1].replace(/\/$/, ""), stderr: () => err });
+			}
+		});
+		p.on("exit", (code) => { clearTimeout(timer); reject(new Error("gimbal exited " + code + ": " + err)); });
+		p.on("error", reject);
+	});
+}
+
+/* A plain static server of server/dashboard/ on another port: another origin. */
+function startStaticHost() {
+	const dir = path.join(root, "server/dashboard");
+	const types = { ".html": "text/html", ".js": "text/javascript", ".css": "text/css", ".svg": "image/svg+xml" };
+	const srv = http.createServer((req, res) => {
+		const name = new URL(req.url, "http://x").pathname.replace(/^\/+/, "") || "index.html";
+		const file = path.join(dir, path.basename(name));
+		if (!fs.existsSync(file)) { res.writeHead(404); res.end(); return; }
+		res.writeHead(200, { "Content-Type": types[path.extname(file)] || "application/octet-stream" });
+		res.end(fs.readFileSync(file));
+	});
+	return new Promise((resolve) => srv.listen(0, "127.0.0.1", () => resolve(srv)));
+}
+
+async function shot(name) {
+	fs.mkdirSync(ARTIFACTS, { recursive: true });
+	await page.screenshot({ path: path.join(ARTIFACTS, name), fullPage: true });
+}
+
+/* How many pixels of the canvas inside el are clearly coloured (not white or grey). */
+async function inkOf(selector) {
+	return page.$eval(selector, (c) => {
+		const g = c.getContext("2d"), d = g.getImageData(0, 0, c.width, c.height).data;
+		let n = 0;
+		for (let i = 0; i < d.length; i += 4) {
+			const r = d[i], gg = d[i + 1], b = d[i + 2];
+			if (Math.max(r, gg, b) - Math.min(r, gg, b) > 60) n++;
+		}
+		return n;
+	});
+}
+
+async function api(method, p, body) {
+	const r = await fetch(base + p, { method, headers: body ? { "Content-Type": "application/json" } : {},
+		body: body ? JSON.stringify(body) : undefined });
+	return { status: r.status, doc: await r.json().catch(() => null) };
+}
+
+before(async () => {
+	assert.ok(fs.existsSync(GIMBAL), "no gimbal program at " + GIMBAL + " (build first, or set GIMBAL)");
+	assert.ok(fs.existsSync(CHROMIUM), "no " + CHROMIUM + " (deploy/install-deps.sh --browser installs Debian's chromium)");
+	tmp = fs.mkdtempSync(path.join(os.tmpdir(), "gimbal-browser-"));
+	daemon = await startDaemon();
+	base = daemon.url;
+	context = await chromium.launchPersistentContext(path.join(tmp, "profile"), {
+		executablePath: CHROMIUM, headless: true, args: ARGS, viewport: { width: 1400, height: 1000 },
+	});
+	page = context.pages()[0] || await context.newPage();
+	page.setDefaultTimeout(20000);
+	page.on("console", (m) => {
+		if (m.type() !== "error") return;
+		const i = expected.findIndex((re) => re.test(m.text()));
+		if (i >= 0) expected.splice(i, 1);
+		else consoleErrors.push(m.text());
+	});
+	page.on("pageerror", (e) => consoleErrors.push("page error: " + e.message));
+	page.on("requestfailed", (r) => {
+		/* a request cut short by leaving the page (an event stream, a list poll) is no failure */
+		if ((r.failure() || {}).errorText !== "net::ERR_ABORTED") consoleErrors.push("request failed: " + r.url() + " " + (r.failure() || {}).errorText);
+	});
+});
+
+after(async () => {
+	if (context) await context.close();
+	if (daemon) {
+		daemon.proc.kill("SIGTERM");
+		await new Promise((r) => { daemon.proc.once("exit", r); setTimeout(r, 5000); });
+	}
+	if (tmp) fs.rmSync(tmp, { recursive: true, force: true });
+});
+
+test("the daemon serves the dashboard at / with no console error", async () => {
+	await page.goto(base + "/");
+	await page.waitForSelector("#conn.ok");
+	assert.match(await page.title(), /gimbal/);
+	const kinds = await page.$$eval("#kind option", (os) => os.map((o) => o.value));
+	for (const k of ["simulate", "bifurcation", "lyapunov", "stability"])
+		assert.ok(kinds.includes(k), "kind " + k + " in the form: " + kinds);
+	const presets = await page.$$eval("#preset option", (os) => os.map((o) => o.textContent));
+	for (const n of [2, 3, 4, 5, 6, 7, 8])
+		assert.ok(presets.some((t) => t.startsWith("Fig. " + n)), "a preset for Fig. " + n);
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("a small Fig. 2 preset runs and draws its bifurcation diagram", async () => {
+	await page.selectOption("#preset", "fig2-quick");
+	/* smaller still: 21 values, 20 periods of transient */
+	await page.fill("#f_count", "21");
+	await page.fill("#f_transient_periods", "20");
+	const t0 = Date.now();
+	await page.click("#submit");
+	await page.waitForSelector('#result[data-ready="bifurcation"]', { state: "attached", timeout: 60000 });
+	const took = (Date.now() - t0) / 1000;
+	const canvas = "#result .plot-canvas";
+	await page.waitForSelector(canvas);
+	const ink = await inkOf(canvas);
+	assert.ok(ink > 300, "the diagram's canvas has drawn points (" + ink + " coloured pixels)");
+	/* the accuracy and cost blocks sit beside the plot */
+	assert.match(await page.textContent("#result .block.accuracy"), /dop853/);
+	assert.match(await page.textContent("#result .block.cost"), /wall_s/);
+	/* the job is in the list, done */
+	const row = page.locator("#jobs tr.selected .st");
+	assert.match(await row.textContent(), /done/);
+	const id = await page.getAttribute("#result", "data-id");
+	const r = await api("GET", "/v1/jobs/" + id + "/result");
+	assert.equal(r.status, 200);
+	assert.equal(r.doc.values.length, 21);
+	/* hover read-out: move over the plot and see a tip */
+	const box = await page.locator(canvas).boundingBox();
+	let tip = false;
+	for (let fx = 0.1; fx < 0.95 && !tip; fx += 0.05)
+		for (let fy = 0.1; fy < 0.95 && !tip; fy += 0.1) {
+			await page.mouse.move(box.x + box.width * fx, box.y + box.height * fy);
+			tip = await page.locator("#result .plot-tip").isVisible();
+		}
+	assert.ok(tip, "a hover read-out appears over the points");
+	/* zoom by dragging, and back */
+	const before = await inkOf(canvas);
+	await page.mouse.move(box.x + box.width * 0.3, box.y + box.height * 0.3);
+	await page.mouse.down();
+	await page.mouse.move(box.x + box.width * 0.6, box.y + box.height * 0.7, { steps: 5 });
+	await page.mouse.up();
+	assert.notEqual(await inkOf(canvas), before, "dragging a rectangle zooms");
+	await page.dblclick(canvas);
+	await page.mouse.move(0, 0);
+	/* exports: the CSV has a row per section point, the PNG is a PNG */
+	const [csv] = await Promise.all([page.waitForEvent("download"),
+		page.click('#result .plot-bar button:text-is("CSV")')]);
+	const rows = fs.readFileSync(await csv.path(), "utf8").trim().split("\n");
+	assert.match(rows[0], /^gamma,point,alpha_dot,beta,beta_dot/);
+	assert.equal(rows.length - 1, r.doc.points.reduce((n, p) => n + p.length, 0));
+	const [png] = await Promise.all([page.waitForEvent("download"),
+		page.click('#result .plot-bar button:text-is("PNG")')]);
+	assert.deepEqual([...fs.readFileSync(await png.path()).subarray(1, 4)], [0x50, 0x4e, 0x47]);
+	/* the canonical spec back into the form: its values list becomes from/to/count */
+	await page.click('#result button:text-is("Edit a copy")');
+	assert.equal(await page.inputValue("#f_count"), "21");
+	assert.equal(await page.inputValue("#f_transient_periods"), "20");
+	assert.equal(await page.isChecked("#raw-use"), false);
+	await shot("screenshot.png");
+	console.log("# fig. 2 (small) ran and drew in %s s; %d coloured pixels", took.toFixed(1), ink);
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("a bad spec puts the service's error next to the field", async () => {
+	await page.selectOption("#preset", "fig2-quick");
+	await page.fill("#f_count", "0");
+	expected.push(/422/);
+	await page.click("#submit");
+	const err = page.locator('.field-error[data-for="/count"]');
+	await err.waitFor({ state: "visible" });
+	assert.match(await err.textContent(), /count/);
+	assert.equal(await page.locator('.field[data-field="/count"].invalid').count(), 1);
+	/* a wrong type in a nested field */
+	await page.fill("#f_count", "21");
+	await page.fill("#f_model_gamma", "abc");
+	expected.push(/422/);
+	await page.click("#submit");
+	const err2 = page.locator('.field-error[data-for="/model/gamma"]');
+	await err2.waitFor({ state: "visible" });
+	assert.match(await err2.textContent(), /number/);
+	assert.equal(await err.isVisible(), false, "the old error is cleared");
+	await shot("field-error.png");
+	await page.fill("#f_model_gamma", "");
+	await page.waitForTimeout(200);
+	assert.deepEqual(expected, [], "each bad submit was answered 422");
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("a running job's progress arrives live and Cancel stops it", async () => {
+	/* several seconds of RK4 (about 25 million steps), sent as JSON text */
+	await page.click("#raw-box summary");
+	await page.check("#raw-use");
+	await page.fill("#raw", JSON.stringify({ kind: "simulate", t_end: 5000.5, integrator: { method: "rk4", h: 0.0002 } }));
+	await page.click("#submit");
+	await page.waitForSelector('#result .job-status:text-matches("running")');
+	await page.waitForFunction(() => {
+		const bar = document.querySelector("#result .bar > i");
+		return bar && parseFloat(bar.style.width) > 0;
+	}, null, { timeout: 30000 });
+	await page.click("#result .job-tools button.danger");
+	await page.waitForSelector('#result .job-status:text-matches("cancelled")', { timeout: 20000 });
+	await page.uncheck("#raw-use");
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("the page hosted on another origin works against the service (CORS)", async () => {
+	const host = await startStaticHost();
+	try {
+		const other = "http://127.0.0.1:" + host.address().port;
+		await page.goto(other + "/index.html?api=" + encodeURIComponent(base));
+		await page.waitForSelector("#conn.ok");
+		await page.waitForSelector("#jobs tr[data-id]");
+		const kinds = await page.$$eval("#jobs tr[data-id] td:first-child", (ts) => ts.map((t) => t.textContent));
+		assert.ok(kinds.includes("bifurcation"), "the list came from the service: " + kinds);
+		await page.selectOption("#f-kind", "bifurcation");
+		await page.selectOption("#f-status", "done");
+		await page.waitForFunction(() => [...document.querySelectorAll("#jobs tr[data-id] td:first-child")]
+			.every((t) => t.textContent === "bifurcation"));
+		await page.click("#jobs tr[data-id] button");
+		await page.waitForSelector('#result[data-ready="bifurcation"]', { state: "attached" });
+		assert.ok(await inkOf("#result .plot-canvas") > 300);
+		await shot("cross-origin.png");
+	} finally {
+		host.close();
+	}
+	assert.deepEqual(consoleErrors, []);
+});
