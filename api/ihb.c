@@ -7,12 +7,22 @@
  *    at most truncation_tol), "truncation_tol":1e-6, "winding":w (omitted: from the guess),
  *    "initial":[1,3,0], "transient_periods":300, "guess":"trajectory"|"shooting",
  *    "coefficients":{"x1":[a0,a1,b1,..],"x2":[..]}, "tol":1e-10, "max_points":512,
- *    "hill_harmonics":96, "integrator":{"method":"dop853","rtol":1e-12,"atol":1e-14}}
+ *    "hill_harmonics":96, "integrator":{"method":"dop853","rtol":1e-12,"atol":1e-14},
+ *    "continuation":{"parameter":"gamma","from":2.86,"to":3.08,"max_points":200,
+ *                    "max_period":4}}
  *
  * The guess: the trajectory from initial over q T after transient_periods, Fourier
  * transformed; with "guess":"shooting" first Newton on the stroboscopic map from there
  * (the way to an unstable orbit); or the given coefficients (x2's periodic part; x3 is
  * x2's derivative). One task: the solution is one Newton iteration, not a sweep.
+ *
+ * With "continuation": after the solution, its branch in the parameter by pseudo-arclength
+ * continuation on the shooting equations (core/continuation.h), from the solution's
+ * section point at the model's value of the parameter both ways to from and to, with the
+ * folds and period doublings on it and the branches switched onto at each period doubling
+ * up to period max_period T. Results: "branch" (the first), "branches" (the switched
+ * ones) and "bifurcations", whose "branch" and "switched_to" count the first branch as 0
+ * and branches[k] as k + 1. Still one task: each branch starts where another ends.
  */
 #include "api/internal.h"
 
@@ -21,6 +31,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/continuation.h"
 #include "core/ihb.h"
 #include "core/shooting.h"
 
@@ -45,12 +56,17 @@ typedef struct gb_ihbj {
 	long max_points;           /* orbit samples */
 	long hill_harmonics;       /* Hill matrix harmonics */
 	gb_integrator integ;       /* for trajectories and the monodromy */
+	int cont;                  /* "continuation" given */
+	int cont_parameter;        /* its model field */
+	double cont_from, cont_to; /* its bounds */
+	long cont_points;          /* max_points per branch and side */
+	long cont_period;          /* max_period: switching up to this period */
 } gb_ihbj;
 
 static const char *const gb_ihbj_keys[] = {
 	"kind", "model", "q", "method", "harmonics", "truncation_tol", "winding", "initial",
 	"transient_periods", "guess", "coefficients", "tol", "max_points", "hill_harmonics",
-	"integrator", NULL
+	"integrator", "continuation", NULL
 };
 static const char *const gb_ihbj_methods[] = { "ihb", "shooting", NULL };
 static const char *const gb_ihbj_guesses[] = { "trajectory", "shooting", NULL };
@@ -104,6 +120,59 @@ static int gb_ihbj_parse_coef(const json_t *root, gb_ihbj *j, gb_problem *p)
 	return 0;
 }
 
+/* "continuation": {"parameter":"gamma","from":..,"to":..,"max_points":200,"max_period":4}. */
+static int gb_ihbj_parse_cont(const json_t *root, gb_ihbj *j, gb_problem *p)
+{
+	static const char *const keys[] = { "parameter", "from", "to", "max_points",
+					    "max_period", NULL };
+	const json_t *obj, *pv;
+	double p0;
+	int k, given[2];
+
+	if (gb_spec_object(root, "", "continuation", &obj, p))
+		return -1;
+	if (obj == NULL)
+		return 0;
+	j->cont = 1;
+	if (gb_field_check_keys(obj, "/continuation", keys, p))
+		return -1;
+	pv = json_object_get(obj, "parameter");
+	j->cont_parameter = -1;
+	for (k = 0; k < GB_MODEL_NFIELDS; k++)
+		if (strcmp(gb_model_field_names[k], pv == NULL ? "gamma"
+						    : json_is_string(pv) ? json_string_value(pv) : "") == 0)
+			j->cont_parameter = k;
+	if (j->cont_parameter < 0)
+		return gb_problem_set(p, 422, pv != NULL && json_is_string(pv) ? "out-of-range"
+									: "invalid-type", NULL,
+				      "/continuation/parameter", "a model field name is needed (J11 "
+				      "J12 J13 J22 J23 J33 k1 k2 gamma eta)");
+	if (gb_field_number_opt(obj, "/continuation", "from", 0, &j->cont_from, &given[0], p) ||
+	    gb_field_number_opt(obj, "/continuation", "to", 0, &j->cont_to, &given[1], p) ||
+	    gb_spec_int_opt(obj, "/continuation", "max_points", 200, 2, GB_CONT_POINTS_MAX,
+			    &j->cont_points, p) ||
+	    gb_spec_int_opt(obj, "/continuation", "max_period", 4, 1, GB_CONT_Q_MAX,
+			    &j->cont_period, p))
+		return -1;
+	if (!given[0] || !given[1])
+		return gb_problem_set(p, 422, "missing-field", NULL,
+				      given[0] ? "/continuation/to" : "/continuation/from",
+				      "continuation needs from and to");
+	if (!(j->cont_from < j->cont_to))
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/continuation/to",
+				      "to = %.17g must be above from = %.17g", j->cont_to,
+				      j->cont_from);
+	p0 = *gb_model_field(&j->model, j->cont_parameter);
+	if (!(p0 >= j->cont_from && p0 <= j->cont_to))
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/continuation/from",
+				      "the start, the model's %s = %.17g, must lie in [from, to]",
+				      gb_model_field_names[j->cont_parameter], p0);
+	if (j->q > GB_CONT_Q_MAX)
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/q",
+				      "continuation is for q up to %d", GB_CONT_Q_MAX);
+	return 0;
+}
+
 static int gb_ihbj_parse(const json_t *root, void *spec, gb_problem *p)
 {
 	gb_ihbj *j = spec;
@@ -145,7 +214,7 @@ static int gb_ihbj_parse(const json_t *root, void *spec, gb_problem *p)
 	j->initial[1] = 3.0;
 	j->initial[2] = 0.0;
 	if (gb_spec_parse_state(root, "initial", &j->model, j->initial, p) ||
-	    gb_ihbj_parse_coef(root, j, p))
+	    gb_ihbj_parse_coef(root, j, p) || gb_ihbj_parse_cont(root, j, p))
 		return -1;
 	if (j->coef != NULL && j->shooting)
 		return gb_problem_set(p, 422, "invalid-combination", NULL, "/coefficients",
@@ -175,6 +244,17 @@ static void gb_ihbj_canonical(const void *spec, gb_strbuf *b)
 			}
 		}
 		gb_strbuf_add(b, "]},");
+	}
+	if (j->cont) {
+		gb_strbuf_add(b, "\"continuation\":{");
+		gb_spec_canon_num(b, "", "from", j->cont_from);
+		gb_spec_canon_num(b, ",", "max_period", (double)j->cont_period);
+		gb_spec_canon_num(b, ",", "max_points", (double)j->cont_points);
+		gb_strbuf_add(b, ",\"parameter\":\"");
+		gb_strbuf_add(b, gb_model_field_names[j->cont_parameter]);
+		gb_strbuf_add(b, "\"");
+		gb_spec_canon_num(b, ",", "to", j->cont_to);
+		gb_strbuf_add(b, "},");
 	}
 	gb_strbuf_add(b, "\"guess\":");
 	gb_strbuf_add(b, j->guess_shooting ? "\"shooting\"" : "\"trajectory\"");
@@ -208,6 +288,7 @@ typedef struct gb_ihbj_out {
 	gb_ihb_result ihb;         /* method ihb */
 	gb_shooting_result sh;     /* method shooting, or the shooting guess */
 	double *orbit;             /* 3 max_points samples over q T */
+	gb_cont_result cont;       /* the branches (with continuation) */
 	int trials;                /* values of N tried (automatic) */
 	unsigned long nfe;         /* RHS evaluations of every trajectory */
 	double wall_s;             /* all of the task */
@@ -221,6 +302,7 @@ static void gb_ihbj_out_free(void *out)
 		return;
 	gb_ihb_result_clear(&o->ihb);
 	gb_shooting_result_clear(&o->sh);
+	gb_cont_result_clear(&o->cont);
 	free(o->orbit);
 	free(o);
 }
@@ -365,6 +447,32 @@ out:
 	return rc;
 }
 
+/* The branches from the solution's section point. */
+static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *ctx,
+			      gb_ihbj_out *o, gb_error *err)
+{
+	gb_cont_spec s;
+	gb_status rc;
+
+	memset(&s, 0, sizeof s);
+	s.model = j->model;
+	s.parameter = j->cont_parameter;
+	s.from = j->cont_from;
+	s.to = j->cont_to;
+	s.q = (int)j->q;
+	s.winding = j->shooting ? o->sh.winding : o->ihb.winding;
+	memcpy(s.x0, j->shooting ? o->sh.section : o->ihb.section, sizeof s.x0);
+	s.max_points = (int)j->cont_points;
+	s.max_q = (int)j->cont_period;
+	s.tol = j->tol;
+	s.method = j->integ.method;
+	s.ode = j->integ.ode;
+	rc = gb_cont_run(&s, progress, ctx, &o->cont, err);
+	o->nfe += o->cont.stats.nfe;
+	o->wall_s += o->cont.wall_s;
+	return rc;
+}
+
 static gb_status gb_ihbj_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
 			      void **out, gb_problem *p)
 {
@@ -397,6 +505,8 @@ static gb_status gb_ihbj_task(const void *spec, size_t i, gb_progress_fn progres
 			gb_ihb_eval(&o->ihb, (double)k * h, o->orbit + 3 * k);
 		o->wall_s = o->ihb.wall_s + o->sh.wall_s;
 	}
+	if (rc == GB_OK && j->cont)
+		rc = gb_ihbj_cont(j, progress, ctx, o, &err);
 	if (rc != GB_OK) {
 		gb_ihbj_out_free(o);
 		return gb_core_failed(rc, &err, p);
@@ -412,16 +522,15 @@ static double gb_ihbj_wrap(double b)
 	return w == -M_PI ? M_PI : w;
 }
 
-/* An array of the three [re, im] multipliers. */
-static gb_status gb_ihbj_mult(json_t *doc, const char *key, const double m[3][2],
-			      gb_problem *p)
+/* An array of the three [re, im] multipliers into *out (base its pointer). */
+static gb_status gb_ihbj_mult_arr(const double m[3][2], const char *base, json_t **out,
+				  gb_problem *p)
 {
 	json_t *a = json_array();
-	char base[48];
 	gb_status rc = GB_OK;
 	int k;
 
-	snprintf(base, sizeof base, "/%s", key);
+	*out = NULL;
 	for (k = 0; a != NULL && rc == GB_OK && k < 3; k++) {
 		json_t *e = NULL;
 
@@ -438,7 +547,20 @@ static gb_status gb_ihbj_mult(json_t *doc, const char *key, const double m[3][2]
 		json_decref(a);
 		return rc;
 	}
-	return gb_enc_set_new(doc, "", key, a, p);
+	*out = a;
+	return GB_OK;
+}
+
+static gb_status gb_ihbj_mult(json_t *doc, const char *key, const double m[3][2],
+			      gb_problem *p)
+{
+	json_t *a = NULL;
+	char base[48];
+	gb_status rc;
+
+	snprintf(base, sizeof base, "/%s", key);
+	rc = gb_ihbj_mult_arr(m, base, &a, p);
+	return rc == GB_OK ? gb_enc_set_new(doc, "", key, a, p) : rc;
 }
 
 /* A value that may be infinite or absent (< 0) as null. */
@@ -466,6 +588,229 @@ static gb_status gb_ihbj_enc_coef(json_t *doc, const gb_ihb_result *r, gb_proble
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(c, "/coefficients", key, a, p);
 	}
+	return rc;
+}
+
+/* The q section states of a point, beta wrapped, as rows at base. */
+static gb_status gb_ihbj_enc_sec(const double *x, int q, const char *base, json_t **out,
+				 gb_problem *p)
+{
+	double w[3 * GB_CONT_Q_MAX];
+	int k;
+
+	for (k = 0; k < 3 * q; k++)
+		w[k] = k % 3 == 1 ? gb_ihbj_wrap(x[k]) : x[k];
+	return gb_enc_rows3(w, (size_t)q, base, out, p);
+}
+
+/* obj[key] = array of n values v. */
+static gb_status gb_ihbj_set_reals(json_t *obj, const char *base, const char *key,
+				   const double *v, size_t n, gb_problem *p)
+{
+	char ptr[96];
+	json_t *a = NULL;
+	gb_status rc;
+
+	gb_pointer_join(ptr, sizeof ptr, base, key);
+	rc = gb_enc_reals(v, n, ptr, &a, p);
+	return rc == GB_OK ? gb_enc_set_new(obj, base, key, a, p) : rc;
+}
+
+/* Branch bi as an object into *out (base its pointer). */
+static gb_status gb_ihbj_enc_branch(const gb_cont_result *cr, int bi, const char *base,
+				    json_t **out, gb_problem *p)
+{
+	const gb_cont_branch *br = &cr->br[bi];
+	json_t *o = json_object(), *sec = json_array(), *mu = json_array(), *st = json_array(),
+	       *ends = json_array();
+	double *v = malloc(3 * (size_t)br->n * sizeof *v);
+	gb_status rc = GB_OK;
+	char ptr[96];
+	int k, i;
+
+	*out = o;
+	if (o == NULL || sec == NULL || mu == NULL || st == NULL || ends == NULL || v == NULL) {
+		json_decref(sec);
+		json_decref(mu);
+		json_decref(st);
+		json_decref(ends);
+		free(v);
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
+	for (k = 0; k < 2; k++)
+		json_array_append_new(ends, json_string(gb_cont_end_name(br->end[k])));
+	rc = gb_enc_set_new(o, base, "q", json_integer(br->q), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "winding", json_integer(br->winding), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "from_bifurcation",
+				    br->parent < 0 ? json_null() : json_integer(br->parent), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "points", json_integer(br->n), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "ends", ends, p);
+	else
+		json_decref(ends);
+	for (k = 0; k < br->n; k++) {
+		v[k] = br->pt[k].p;
+		v[br->n + k] = br->pt[k].s;
+		v[2 * br->n + k] = hypot(br->pt[k].mult[0][0], br->pt[k].mult[0][1]);
+	}
+	if (rc == GB_OK)
+		rc = gb_ihbj_set_reals(o, base, "parameter", v, (size_t)br->n, p);
+	if (rc == GB_OK)
+		rc = gb_ihbj_set_reals(o, base, "arclength", v + br->n, (size_t)br->n, p);
+	if (rc == GB_OK)
+		rc = gb_ihbj_set_reals(o, base, "max_multiplier", v + 2 * br->n, (size_t)br->n, p);
+	for (k = 0; rc == GB_OK && k < br->n; k++) {
+		json_t *a = NULL, *m = NULL;
+
+		snprintf(ptr, sizeof ptr, "%s/section/%d", base, k);
+		rc = gb_ihbj_enc_sec(br->pt[k].x, br->q, ptr, &a, p);
+		if (rc == GB_OK && json_array_append_new(sec, a) != 0)
+			rc = GB_ENOMEM;
+		snprintf(ptr, sizeof ptr, "%s/multipliers/%d", base, k);
+		if (rc == GB_OK)
+			rc = gb_ihbj_mult_arr((const double (*)[2])br->pt[k].mult, ptr, &m, p);
+		if (rc == GB_OK && json_array_append_new(mu, m) != 0)
+			rc = GB_ENOMEM;
+		if (rc == GB_OK && json_array_append_new(st, json_boolean(br->pt[k].stable)) != 0)
+			rc = GB_ENOMEM;
+	}
+	free(v);
+	if (rc == GB_ENOMEM && p->status == 0)
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+	i = rc == GB_OK;
+	if (i)
+		rc = gb_enc_set_new(o, base, "section", sec, p);
+	else
+		json_decref(sec);
+	if (i && rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "stable", st, p);
+	else
+		json_decref(st);
+	if (i && rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "multipliers", mu, p);
+	else
+		json_decref(mu);
+	return rc;
+}
+
+/* One bifurcation as an object into *out. */
+static gb_status gb_ihbj_enc_bif(const gb_cont_result *cr, int fi, const char *base,
+				 json_t **out, gb_problem *p)
+{
+	const gb_cont_bif *f = &cr->bif[fi];
+	const gb_cont_branch *br = &cr->br[f->branch];
+	json_t *o = json_object(), *a = NULL;
+	char ptr[96];
+	gb_status rc;
+
+	*out = o;
+	rc = gb_enc_set_new(o, base, "type", json_string(gb_cont_bif_name(f->type)), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(o, base, "parameter", f->at.p, p);
+	gb_pointer_join(ptr, sizeof ptr, base, "multiplier");
+	if (rc == GB_OK)
+		rc = gb_enc_reals(f->mult, 2, ptr, &a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "multiplier", a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "branch", json_integer(f->branch), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "q", json_integer(br->q), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "winding", json_integer(br->winding), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(o, base, "arclength", f->at.s, p);
+	gb_pointer_join(ptr, sizeof ptr, base, "section");
+	if (rc == GB_OK)
+		rc = gb_ihbj_enc_sec(f->at.x, br->q, ptr, &a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "section", a, p);
+	gb_pointer_join(ptr, sizeof ptr, base, "multipliers");
+	if (rc == GB_OK)
+		rc = gb_ihbj_mult_arr(f->at.mult, ptr, &a, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "multipliers", a, p);
+	if (rc == GB_OK)
+		rc = gb_ihbj_set_reals(o, base, "eigenvector", f->vec, 3, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "switched_to",
+				    f->child < 0 ? json_null() : json_integer(f->child), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "location_steps", json_integer(f->iterations), p);
+	return rc;
+}
+
+/* branch, branches, bifurcations and the continuation's accuracy and cost. */
+static gb_status gb_ihbj_enc_cont(const gb_ihbj *j, const gb_cont_result *cr, json_t *doc,
+				  json_t *acc, json_t *cost, gb_problem *p)
+{
+	json_t *brs = json_array(), *bifs = json_array(), *o = NULL;
+	gb_status rc;
+	char ptr[64];
+	int k;
+
+	rc = gb_ihbj_enc_branch(cr, 0, "/branch", &o, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "branch", o, p);
+	else
+		json_decref(o);
+	for (k = 1; rc == GB_OK && k < cr->nbranch; k++) {
+		snprintf(ptr, sizeof ptr, "/branches/%d", k - 1);
+		rc = gb_ihbj_enc_branch(cr, k, ptr, &o, p);
+		if (rc == GB_OK && json_array_append_new(brs, o) != 0)
+			rc = GB_ENOMEM;
+		else if (rc != GB_OK)
+			json_decref(o);
+	}
+	for (k = 0; rc == GB_OK && k < cr->nbif; k++) {
+		snprintf(ptr, sizeof ptr, "/bifurcations/%d", k);
+		rc = gb_ihbj_enc_bif(cr, k, ptr, &o, p);
+		if (rc == GB_OK && json_array_append_new(bifs, o) != 0)
+			rc = GB_ENOMEM;
+		else if (rc != GB_OK)
+			json_decref(o);
+	}
+	if (rc == GB_ENOMEM && p->status == 0)
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "branches", brs, p);
+	else
+		json_decref(brs);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "bifurcations", bifs, p);
+	else
+		json_decref(bifs);
+	if (rc == GB_OK) {
+		json_t *c = json_object();
+
+		rc = gb_enc_set_new(acc, "/accuracy", "continuation", c, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(c, "/accuracy/continuation", "method", json_string(
+				"pseudo-arclength on the shooting equations (the section state and "
+				"the parameter; Phi from the variational equations, dF/dp by central "
+				"differences), corrector to tol on the max-norm of the Newton step"), p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(c, "/accuracy/continuation", "parameter",
+					    json_string(gb_model_field_names[j->cont_parameter]), p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(c, "/accuracy/continuation", "location_tol", 1e-10, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(c, "/accuracy/continuation", "location_kind", json_string(
+				"|mu -+ 1| of the crossing multiplier at a located fold or period "
+				"doubling (Illinois secant on det(Phi -+ I) along the arclength)"), p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(c, "/accuracy/continuation", "dropped",
+					    json_integer(cr->dropped), p);
+	}
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(cost, "/cost", "continuation_s", cr->wall_s, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(cost, "/cost", "continuation_flows",
+				    json_integer((json_int_t)cr->maps), p);
 	return rc;
 }
 
@@ -596,6 +941,8 @@ static gb_status gb_ihbj_reduce(const void *spec, void *const *outs, size_t n, c
 		rc = gb_enc_set_new(cost, "/cost", "rhs_evals", json_integer((json_int_t)o->nfe), p);
 	if (rc == GB_OK && j->shooting)
 		rc = gb_enc_set_new(cost, "/cost", "iterations", json_integer(s->iterations), p);
+	if (rc == GB_OK && j->cont)
+		rc = gb_ihbj_enc_cont(j, &o->cont, doc, acc, cost, p);
 	if (rc == GB_OK)
 		rc = gb_enc_dump(doc, result, len, p);
 	json_decref(doc);

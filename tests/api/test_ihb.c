@@ -6,7 +6,12 @@
  *   - a run at gamma = 2.9 from (-2, -3, -2), N = 128 given: the fields are there, beta on
  *     the section is wrapped into (-pi, pi], the section matches the shooting method's
  *     job within the reported truncation_error, the coefficient arrays hold 2 N + 1
- *     values, and Hill's stability equals the monodromy's.
+ *     values, and Hill's stability equals the monodromy's;
+ *   - continuation (shooting, R- at gamma = 3.05 from (1, 3, 0), gamma in [3.0, 3.1], up
+ *     to 2T): the branch's fields, one period doubling whose multiplier is within 1e-6 of
+ *     -1 and whose gamma is within 1.5e-3 of the scan's 3.084 (tests/figures/REPORT.md),
+ *     switched onto a 2T branch (winding -2) that starts at it; the bad continuation
+ *     specs and its canonical defaults.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -43,6 +48,18 @@ static const struct { const char *spec; const char *pointer; } bads[] = {
 	 "/coefficients"},
 	{"{'kind':'ihb','initial':[1,2]}", "/initial"},
 	{"{'kind':'ihb','foo':1}", "/foo"},
+	{"{'kind':'ihb','continuation':{'from':2,'to':1}}", "/continuation/to"},
+	{"{'kind':'ihb','continuation':{'from':2}}", "/continuation/to"},
+	{"{'kind':'ihb','continuation':{'to':2}}", "/continuation/from"},
+	{"{'kind':'ihb','continuation':{'from':2.8,'to':3}}", "/continuation/from"},
+	{"{'kind':'ihb','continuation':{'parameter':'mass','from':2,'to':3}}",
+	 "/continuation/parameter"},
+	{"{'kind':'ihb','continuation':{'from':2,'to':3,'max_points':1}}",
+	 "/continuation/max_points"},
+	{"{'kind':'ihb','continuation':{'from':2,'to':3,'max_period':17}}",
+	 "/continuation/max_period"},
+	{"{'kind':'ihb','continuation':{'from':2,'to':3,'step':1}}", "/continuation/step"},
+	{"{'kind':'ihb','continuation':[]}", "/continuation"},
 };
 
 static json_t *run(const char *spec)
@@ -62,6 +79,53 @@ static json_t *run(const char *spec)
 	free(text);
 	gb_job_free(job);
 	return doc;
+}
+
+static void test_continuation(void)
+{
+	json_t *r = run(q("{'kind':'ihb','method':'shooting','model':{'gamma':3.05},"
+			  "'initial':[1,3,0],'max_points':3,'continuation':{'from':3.0,'to':3.1,"
+			  "'max_period':2}}"));
+	json_t *br, *bifs, *brs, *f = NULL;
+	size_t k, n;
+
+	if (r == NULL)
+		return;
+	br = json_object_get(r, "branch");
+	bifs = json_object_get(r, "bifurcations");
+	brs = json_object_get(r, "branches");
+	n = json_array_size(json_object_get(br, "parameter"));
+	GB_CHECK(n >= 3 && json_array_size(json_object_get(br, "section")) == n &&
+		 json_array_size(json_object_get(br, "stable")) == n &&
+		 json_array_size(json_object_get(br, "multipliers")) == n &&
+		 json_array_size(json_object_get(br, "max_multiplier")) == n,
+		 "branch arrays of one length (%zu)", n);
+	GB_CHECK(json_integer_value(json_object_get(br, "winding")) == -1 &&
+		 json_integer_value(json_object_get(br, "q")) == 1, "1T, winding -1");
+	for (k = 0; k < json_array_size(bifs); k++)
+		if (strcmp(json_string_value(json_object_get(json_array_get(bifs, k), "type")),
+			   "period_doubling") == 0 &&
+		    json_integer_value(json_object_get(json_array_get(bifs, k), "branch")) == 0)
+			f = json_array_get(bifs, k);
+	GB_CHECK(f != NULL, "a period doubling on the first branch");
+	if (f != NULL) {
+		json_t *mu = json_object_get(f, "multiplier");
+		double g = json_number_value(json_object_get(f, "parameter"));
+
+		printf("continuation: period doubling at gamma %.8f, mu %.12f\n", g,
+		       json_number_value(json_array_get(mu, 0)));
+		GB_CHECK_ABS(json_number_value(json_array_get(mu, 0)), -1.0, 1e-6, "mu against -1");
+		GB_CHECK_ABS(g, 3.084, 1.5e-3, "gamma against the scan");
+		GB_CHECK(json_integer_value(json_object_get(f, "switched_to")) == 1,
+			 "switched to branches[0]");
+		GB_CHECK(json_array_size(brs) == 1 &&
+			 json_integer_value(json_object_get(json_array_get(brs, 0), "q")) == 2 &&
+			 json_integer_value(json_object_get(json_array_get(brs, 0), "winding")) == -2 &&
+			 json_number_value(json_array_get(json_object_get(json_array_get(brs, 0),
+									  "parameter"), 0)) == g,
+			 "the 2T branch from the period doubling");
+	}
+	json_decref(r);
 }
 
 int main(void)
@@ -102,6 +166,27 @@ int main(void)
 		gb_job_free(jy);
 		gb_job_free(jz);
 	}
+	{
+		const char *x = "{\"kind\":\"ihb\",\"continuation\":{\"from\":2,\"to\":3}}";
+		const char *y = "{\"kind\":\"ihb\",\"continuation\":{\"to\":3,\"from\":2,"
+				"\"parameter\":\"gamma\",\"max_points\":200,\"max_period\":4}}";
+		const char *z = "{\"kind\":\"ihb\",\"continuation\":{\"from\":2,\"to\":3.1}}";
+		gb_job *jx = gb_job_parse(x, strlen(x), &p), *jy = gb_job_parse(y, strlen(y), &p),
+		       *jz = gb_job_parse(z, strlen(z), &p);
+
+		GB_CHECK(jx && jy && jz, "parse continuation specs");
+		if (jx && jy && jz) {
+			GB_CHECK(strcmp(gb_job_canonical(jx), gb_job_canonical(jy)) == 0,
+				 "continuation defaults written: one job (%s / %s)",
+				 gb_job_canonical(jx), gb_job_canonical(jy));
+			GB_CHECK(strcmp(gb_job_canonical(jx), gb_job_canonical(jz)) != 0,
+				 "another bound, another job");
+		}
+		gb_job_free(jx);
+		gb_job_free(jy);
+		gb_job_free(jz);
+	}
+	test_continuation();
 	a = run(q(s1));
 	b = run(q("{'kind':'ihb','method':'shooting','model':{'gamma':2.9},'initial':[-2,-3,-2],"
 		  "'max_points':5}"));
