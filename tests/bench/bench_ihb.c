@@ -4,12 +4,17 @@
  * (from (1, 3, 0)): per N the distance to shooting on the section, the tail estimate,
  * incremental steps, time of the solve (LU share) and of Hill's method; shooting's time
  * for the same orbit at tol 1e-10 beside it. One run each (the times are single runs).
+ * Then the branch timing: the whole 1T branches R+ and R- over gamma in [2.86, 3.08]
+ * (R- to 3.10, where its doublings lie) by continuation (core/continuation.h, shooting,
+ * dop853 at rtol 1e-12, tol 1e-10), with switching to 2T and 4T: the time, the points and
+ * each bifurcation found beside the project's scan (tests/figures/REPORT.md).
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/continuation.h"
 #include "core/ihb.h"
 #include "core/shooting.h"
 #include "tests/bench/bench.h"
@@ -88,9 +93,51 @@ static void gb_bi_case(const char *name, double gamma, const double x0[3], int q
 	gb_shooting_result_clear(&sr);
 }
 
+static void gb_bi_branch(const char *name, const double x0[3], long w, double to,
+			 const char *scan)
+{
+	gb_cont_spec s;
+	gb_cont_result r;
+	gb_error err = {0};
+	double end[6];
+	int k, pts = 0;
+
+	memset(&s, 0, sizeof s);
+	gb_model_init_paper(&s.model);
+	s.model.gamma = 2.95;
+	s.method = &gb_stepper_dop853;
+	s.ode = gb_bi_opts;
+	if (gb_shooting_orbit(&s.model, s.method, &s.ode, x0, 300, 2, end, &err) != GB_OK)
+		return;
+	memcpy(s.x0, end + 3, sizeof s.x0);
+	s.parameter = 8;                 /* gamma */
+	s.from = 2.86;
+	s.to = to;
+	s.q = 1;
+	s.winding = w;
+	s.max_points = 400;
+	s.max_q = 4;
+	s.tol = 1e-10;
+	if (gb_cont_run(&s, NULL, NULL, &r, &err) != GB_OK) {
+		printf("%s: continuation failed: %s\n", name, err.msg);
+		gb_cont_result_clear(&r);
+		return;
+	}
+	for (k = 0; k < r.nbranch; k++)
+		pts += r.br[k].n;
+	printf("%s over gamma [2.86, %.2f]: %.2f s, %d branches, %d points, %lu flows\n", name,
+	       to, r.wall_s, r.nbranch, pts, r.maps);
+	for (k = 0; k < r.nbif; k++)
+		printf("  %-15s %dT at gamma %.6f, mu %+.12f%+.1ei\n",
+		       gb_cont_bif_name(r.bif[k].type), r.br[r.bif[k].branch].q, r.bif[k].at.p,
+		       r.bif[k].mult[0], r.bif[k].mult[1]);
+	printf("  scan (step 0.001): %s\n", scan);
+	gb_cont_result_clear(&r);
+}
+
 int gb_bench_ihb(int argc, char **argv)
 {
-	double a[3] = { 1, 3, 0 }, b[3] = { -2, -3, -2 };
+	double a[3] = { 1, 3, 0 }, b[3] = { -2, -3, -2 }, c[3] = { -2, -3, -3 };
 	int N1[] = { 64, 128, 192, 256, 384, 512 }, N2[] = { 128, 256, 384, 512, 768 };
 	int quick = argc > 0 && strcmp(argv[0], "--quick") == 0;
 
@@ -98,5 +145,10 @@ int gb_bench_ihb(int argc, char **argv)
 	       "reference CBLAS");
 	gb_bi_case("1T gamma 2.9 winding +1", 2.9, b, 1, N1, quick ? 3 : 6);
 	gb_bi_case("2T gamma 2.7 winding 0", 2.7, a, 2, N2, quick ? 2 : 5);
+	printf("\nbranches by continuation (shooting, pseudo-arclength; target: under 60 s)\n");
+	gb_bi_branch("R+ (winding +1)", c, 1, 3.08, "1T on [2.865, 3.053], 2T from 3.054, 4T from "
+		     "3.064, 8T at 3.066");
+	gb_bi_branch("R- (winding -1)", a, -1, 3.10, "1T on [2.896, 3.083], 2T from 3.084, 4T from "
+		     "3.095, 8T from 3.0976");
 	return 0;
 }
