@@ -258,7 +258,8 @@ static void gb_ihbj_canonical(const void *spec, gb_strbuf *b)
 	}
 	gb_strbuf_add(b, "\"guess\":");
 	gb_strbuf_add(b, j->guess_shooting ? "\"shooting\"" : "\"trajectory\"");
-	gb_spec_canon_num(b, ",", "harmonics", (double)j->harmonics);
+	if (j->harmonics)      /* automatic N: no field (0 is refused when parsed) */
+		gb_spec_canon_num(b, ",", "harmonics", (double)j->harmonics);
 	gb_spec_canon_num(b, ",", "hill_harmonics", (double)j->hill_harmonics);
 	gb_spec_canon_state(b, ",", "initial", j->initial);
 	gb_strbuf_add(b, ",");

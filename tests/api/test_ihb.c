@@ -161,6 +161,15 @@ int main(void)
 				 gb_job_canonical(jy));
 			GB_CHECK(strcmp(gb_job_canonical(jx), gb_job_canonical(jz)) != 0,
 				 "another q, another job");
+			{
+				/* The server re-reads the canonical text: it must parse. */
+				const char *c = gb_job_canonical(jx);
+				gb_job *jc = gb_job_parse(c, strlen(c), &p);
+
+				GB_CHECK(jc != NULL, "the canonical text parses again: %s (%s)", c,
+					 jc ? "" : p.detail);
+				gb_job_free(jc);
+			}
 		}
 		gb_job_free(jx);
 		gb_job_free(jy);

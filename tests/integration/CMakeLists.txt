@@ -16,7 +16,8 @@ if(TARGET gimbal)
       accuracy 90
       stability 60
       tasks 150
-      analyses 120)
+      analyses 120
+      ihb 60)
   list(LENGTH GB_INTEGRATION_TESTS n)
   math(EXPR last "${n} - 1")
   foreach(i RANGE 0 ${last} 2)
