@@ -742,6 +742,8 @@ static gb_status gb_ihbj_enc_bif(const gb_cont_result *cr, int fi, const char *b
 				    f->child < 0 ? json_null() : json_integer(f->child), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(o, base, "location_steps", json_integer(f->iterations), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(o, base, "located", json_boolean(f->located), p);
 	return rc;
 }
 

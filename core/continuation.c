@@ -395,12 +395,25 @@ static gb_status cn_detect(cn_ctx *c, int bi, const gb_cont_point *a, const gb_c
 		f->mult[0] = f->at.mult[m][0];
 		f->mult[1] = f->at.mult[m][1];
 		cn_eigvec(f->at.monodromy, f->mult[0], f->vec);
+		f->located = hypot(f->mult[0] - target, f->mult[1]) <= 1e-6;
 		f->at.s = a->s + (b->s - a->s) * (sb != 0 ? cn_dot4(a->tan, (double[4]){
 				f->at.x[0] - ya[0], f->at.x[1] - ya[1], f->at.x[2] - ya[2],
 				f->at.p - ya[3] }) / sb : 0);
 		c->res->nbif++;
 	}
 	return GB_OK;
+}
+
+/* Max-norm distance of a 2 m T orbit's state after m T to its start, less the half turn. */
+static double cn_half(const gb_cont_point *pt, int q, long w)
+{
+	double d = 0;
+	int i;
+
+	for (i = 0; i < 3; i++)
+		d = fmax(d, fabs(pt->x[3 * (q / 2) + i] - pt->x[i] -
+				 (i == 1 ? M_PI * (double)w : 0)));
+	return d;
 }
 
 static int cn_cancelled(cn_ctx *c)
@@ -420,7 +433,8 @@ static gb_status cn_follow(cn_ctx *c, int bi, gb_cont_point *buf, int cap, int o
 {
 	const gb_cont_branch *br = &c->res->br[bi];
 	const gb_cont_spec *s = c->s;
-	double ds_max = s->ds_max > 0 ? s->ds_max : CN_DS_MAX, ds = fmin(0.01, ds_max), J[12];
+	double ds_max = s->ds_max > 0 ? s->ds_max : CN_DS_MAX, ds = fmin(0.01, ds_max), J[12],
+	       half_max = 0;
 	gb_status rc;
 	int i;
 
@@ -481,6 +495,15 @@ static gb_status cn_follow(cn_ctx *c, int bi, gb_cont_point *buf, int cap, int o
 		if (beyond) {
 			*end = GB_CONT_END_BOUND;
 			return GB_OK;
+		}
+		if (br->parent >= 0) {
+			double half = cn_half(&nw, br->q, br->winding);
+
+			half_max = fmax(half_max, half);
+			if (half_max > 1e-3 && half < 0.05 * half_max) {
+				*end = GB_CONT_END_REJOIN;
+				return GB_OK;
+			}
 		}
 		if (nw.iterations <= 3)
 			ds = fmin(1.5 * ds, ds_max);
@@ -618,9 +641,7 @@ static gb_status cn_switch(cn_ctx *c, int fi, gb_error *err)
 		if (rc != GB_OK || cn_tangent(J, v4, br->pt[1].tan) != 0)
 			continue;
 		/* The q T orbit traversed twice closes after half the period. */
-		for (i = 0; i < 3; i++)
-			dist = fmax(dist, fabs(br->pt[1].x[3 * (q / 2) + i] - br->pt[1].x[i] -
-					       (i == 1 ? 2 * M_PI * (double)pa->winding : 0)));
+		dist = cn_half(&br->pt[1], q, w);
 		found = dist > 0.1 * eps[k];
 		br->pt[1].s = eps[k];
 	}
@@ -747,6 +768,8 @@ const char *gb_cont_end_name(int end)
 		return "max_points";
 	case GB_CONT_END_STEP:
 		return "step";
+	case GB_CONT_END_REJOIN:
+		return "rejoined";
 	default:
 		return "unknown";
 	}

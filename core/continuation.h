@@ -37,7 +37,11 @@
  * eigenvector of the -1 multiplier. The 2 q T branch's first point is the bifurcation
  * itself (the q T orbit traversed twice); its second is corrected from x* + eps v at p*
  * on the hyperplane normal to (v, 0) (eps = 1e-3, then 3e-3 and 1e-2 when Newton lands on
- * the q T orbit); then it is followed away from the bifurcation like any branch.
+ * the q T orbit); then it is followed away from the bifurcation like any branch, until
+ * it comes back to the q T orbit traversed twice (the distance between its two halves
+ * falls below 5 % of its largest, once that exceeded 1e-3: the next doubling of the
+ * parent closes a bubble; followed further, the branch would run along the doubled
+ * parent).
  *
  * The first branch is followed both ways from the start (the spec's model value of p),
  * up to max_points on each side, and stored from its lower-arclength end to its higher.
@@ -66,7 +70,9 @@ typedef enum gb_cont_end {
 	GB_CONT_END_START = 1,        /* a switched branch's first point (the bifurcation) */
 	GB_CONT_END_BOUND,            /* reached from or to */
 	GB_CONT_END_POINTS,           /* max_points */
-	GB_CONT_END_STEP              /* the step fell below its minimum */
+	GB_CONT_END_STEP,             /* the step fell below its minimum */
+	GB_CONT_END_REJOIN            /* a switched branch returns to its parent's orbit
+				       * traversed twice (a period-doubling bubble closes) */
 } gb_cont_end;
 
 typedef struct gb_cont_spec {
@@ -117,6 +123,7 @@ typedef struct gb_cont_bif {
 	double vec[3];                  /* its unit eigenvector (state components) */
 	int child;                      /* branch switched onto there, -1: none */
 	int iterations;                 /* secant steps of the location */
+	int located;                    /* the crossing multiplier within 1e-6 of +-1 */
 } gb_cont_bif;
 
 typedef struct gb_cont_result {

@@ -154,6 +154,7 @@ static const gb_cont_bif *check_pd(const gb_cont_result *r, int b, double want,
 	GB_CHECK_ABS(f->mult[0], -1.0, 1e-6, "%s: re mu against -1", what);
 	GB_CHECK_ABS(f->mult[1], 0.0, 1e-6, "%s: im mu", what);
 	GB_CHECK_ABS(f->at.p, want, 1.5e-3, "%s: gamma against the scan", what);
+	GB_CHECK(f->located, "%s: located", what);
 	return f;
 }
 

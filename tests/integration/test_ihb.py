@@ -163,6 +163,7 @@ class Ihb(unittest.TestCase):
         self.assertEqual(len(pds), 1)
         pd = pds[0]
         self.assertLessEqual(abs(pd["multiplier"][0] + 1), 1e-6)
+        self.assertTrue(all(f["located"] for f in bifs))
         self.assertLessEqual(abs(pd["parameter"] - 3.054), 1.5e-3)
         self.assertEqual(pd["switched_to"], 1)
         two = brs[0]
