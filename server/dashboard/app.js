@@ -721,6 +721,7 @@
 		else if (kind === "bifurcation") renderBifurcation(main, side, doc, res);
 		else if (kind === "lyapunov") renderLyapunov(main, side, doc, res);
 		else if (kind === "stability") renderStability(main, side, doc, res);
+		else if (kind === "ihb") renderIhb(main, side, doc, res);
 		else main.append(el("pre", { class: "raw", text: JSON.stringify(res, null, 1).slice(0, 20000) }));
 		const dl = el("button", { type: "button", class: "small", text: "Download result JSON" });
 		dl.addEventListener("click", () => download(new Blob([JSON.stringify(res)], { type: "application/json" }),
@@ -879,6 +880,51 @@
 				el("p", { class: "note", text: "winding " + fmt(Number(res.winding) || 0) + " turns of beta per period" })));
 		}
 		if (res.sum_rule && !Array.isArray(res.sum_rule.sum)) side.push(kvBlock("Sum rule", res.sum_rule));
+	}
+
+	function complexText(z) {
+		return Array.isArray(z) ? fmt(z[0]) + (z[1] ? (z[1] > 0 ? " + " : " - ") + fmt(Math.abs(z[1])) + "i" : "") : fmt(z);
+	}
+
+	/* A periodic solution: its orbit over q T with the section points, its harmonics. */
+	function renderIhb(main, side, doc, res) {
+		const orbit = (res.orbit && res.orbit.x) || [], S = res.section || [];
+		const n = orbit.length, tauEnd = (res.orbit && res.orbit.tau_end) || 0;
+		const tau = Float64Array.from({ length: n }, (_, i) => n > 1 ? tauEnd * i / (n - 1) : 0);
+		const th = plotBox(main, { title: "Periodic solution over " + (res.q || 1) + " T", xlabel: "tau", ylabel: "state",
+			file: "ihb-orbit-" + doc.id.slice(0, 8) });
+		NAMES.forEach((nm, k) => {
+			const y = columns(orbit, k);
+			if (k === 1) for (let i = 0; i < n; i++) y[i] = wrapAngle(y[i]);
+			if (k === 1) for (let i = 1; i < n; i++) if (Math.abs(y[i] - y[i - 1]) > Math.PI) y[i - 1] = NaN;
+			th.add({ name: nm + (k === 1 ? " (wrapped)" : ""), kind: "line", x: tau, y, color: COLORS[k] });
+		});
+		const pp = plotBox(main, { title: "Phase portrait and its section points", xlabel: "beta (wrapped)", ylabel: "beta_dot",
+			tall: true, file: "ihb-phase-" + doc.id.slice(0, 8) });
+		const X = columns(orbit, 1).map(wrapAngle), Y = columns(orbit, 2);
+		for (let i = 1; i < X.length; i++) if (Math.abs(X[i] - X[i - 1]) > Math.PI) X[i - 1] = NaN;
+		pp.add({ name: res.method || "ihb", kind: "line", x: X, y: Y, color: "#8c959f", monotoneX: false });
+		pp.add({ name: "section (tau = nT)", kind: "points", x: columns(S, 1).map(wrapAngle), y: columns(S, 2), color: "#cf222e", size: 6 });
+		const c = res.coefficients;
+		if (c && Array.isArray(c.x2) && c.x2.length > 2) {
+			const amp = (a) => { const out = []; for (let k = 1; 2 * k < a.length; k++) out.push(Math.hypot(a[2 * k - 1], a[2 * k])); return out; };
+			const hp = plotBox(main, { title: "Harmonic amplitudes (of eta / q)", xlabel: "harmonic k", ylabel: "amplitude", logY: true,
+				file: "ihb-harmonics-" + doc.id.slice(0, 8) });
+			for (const [nm, key, col] of [["x1", "x1", COLORS[0]], ["x2", "x2", COLORS[1]]])
+				if (Array.isArray(c[key])) {
+					const a = amp(c[key]);
+					hp.add({ name: nm, kind: "points", x: a.map((_, k) => k + 1), y: a, color: col, size: 3 });
+				}
+		}
+		const tbl = el("table", { class: "small-table" });
+		tbl.append(el("tr", {}, el("th", { text: "Floquet multipliers" }), el("td", { text: (res.floquet_multipliers || []).map(complexText).join(", ") })),
+			el("tr", {}, el("th", { text: "stable (monodromy)" }), el("td", { text: String(res.stable) })));
+		if (res.hill)
+			tbl.append(el("tr", {}, el("th", { text: "Hill" }), el("td", { text: res.hill.map(complexText).join(", ") })),
+				el("tr", {}, el("th", { text: "stable (Hill)" }), el("td", { text: String(res.hill_stable) })));
+		main.append(el("section", { class: "block" }, el("h3", { text: "Stability of the solution" }), tbl));
+		side.push(kvBlock("Solution", { method: res.method, q: res.q, winding: res.winding, residual: res.residual,
+			iterations: res.iterations, truncation_error: res.truncation_error, truncation_error_halving: res.truncation_error_halving }));
 	}
 
 	function renderStability(main, side, doc, res) {

@@ -141,6 +141,28 @@ test("the daemon serves the dashboard at / with no console error", async () => {
 	assert.deepEqual(consoleErrors, []);
 });
 
+test("every preset fits its form: the form sends the preset's spec", async () => {
+	const ids = await page.$$eval("#preset option", (os) => os.map((o) => o.value).filter((v) => v));
+	for (const id of ids) {
+		await page.selectOption("#preset", id);
+		const [want, got, raw] = await page.evaluate((pid) => [
+			window.GbForms.PRESETS.find((p) => p.id === pid).spec, window.gimbalDashboard.formSpec(),
+			document.getElementById("raw-use").checked], id);
+		assert.equal(raw, false, id + ": the form holds the whole spec");
+		const leaves = (o, p, out) => {
+			if (o !== null && typeof o === "object" && !Array.isArray(o))
+				for (const [k, v] of Object.entries(o)) leaves(v, p + "/" + k, out);
+			else out.push([p, o]);
+			return out;
+		};
+		const at = (o, p) => p.split("/").slice(1).reduce((a, k) => (a == null ? undefined : a[k]), o);
+		for (const [p, v] of leaves(want, "", []))
+			assert.deepEqual(at(got, p), v, id + ": " + p);
+	}
+	await page.selectOption("#preset", "");
+	assert.deepEqual(consoleErrors, []);
+});
+
 test("a small Fig. 2 preset runs and draws its bifurcation diagram", async () => {
 	await page.selectOption("#preset", "fig2-quick");
 	/* smaller still: 21 values, 20 periods of transient */
