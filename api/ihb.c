@@ -9,7 +9,7 @@
  *    "coefficients":{"x1":[a0,a1,b1,..],"x2":[..]}, "tol":1e-10, "max_points":512,
  *    "hill_harmonics":96, "integrator":{"method":"dop853","rtol":1e-12,"atol":1e-14},
  *    "continuation":{"parameter":"gamma","from":2.86,"to":3.08,"max_points":200,
- *                    "max_period":4}}
+ *                    "max_period":4, "on":"shooting"|"ihb"}}
  *
  * The guess: the trajectory from initial over q T after transient_periods, Fourier
  * transformed; with "guess":"shooting" first Newton on the stroboscopic map from there
@@ -23,6 +23,10 @@
  * up to period max_period T. Results: "branch" (the first), "branches" (the switched
  * ones) and "bifurcations", whose "branch" and "switched_to" count the first branch as 0
  * and branches[k] as k + 1. Still one task: each branch starts where another ends.
+ * With "on":"ihb" (method ihb, parameter gamma only) the branch is continued on the IHB
+ * equations instead (gb_ihb_cont_run: the solution's coefficients at its N and gamma),
+ * without branch switching (max_period is then unused); "on" appears in the canonical
+ * text only when it is "ihb", so that the jobs from before it keep their identity.
  */
 #include "api/internal.h"
 
@@ -38,6 +42,7 @@
 #define GB_IHBJ_AUTO_N0 64        /* first N of the automatic growth */
 #define GB_IHBJ_AUTO_NMAX 1024    /* its last */
 #define GB_IHBJ_POINTS_MAX 20000  /* orbit samples */
+#define GB_IHBJ_CONT_NMAX 512     /* harmonics of a continuation on the ihb equations */
 
 typedef struct gb_ihbj {
 	gb_model model;            /* parameters */
@@ -61,6 +66,7 @@ typedef struct gb_ihbj {
 	double cont_from, cont_to; /* its bounds */
 	long cont_points;          /* max_points per branch and side */
 	long cont_period;          /* max_period: switching up to this period */
+	int cont_ihb;              /* "on": 0 shooting, 1 ihb */
 } gb_ihbj;
 
 static const char *const gb_ihbj_keys[] = {
@@ -70,6 +76,7 @@ static const char *const gb_ihbj_keys[] = {
 };
 static const char *const gb_ihbj_methods[] = { "ihb", "shooting", NULL };
 static const char *const gb_ihbj_guesses[] = { "trajectory", "shooting", NULL };
+static const char *const gb_ihbj_cont_ons[] = { "shooting", "ihb", NULL };
 
 static const gb_integrator_rules gb_ihbj_rules = {
 	.allow_error = 0, .default_error = 0, .default_method = &gb_stepper_dop853,
@@ -124,7 +131,7 @@ static int gb_ihbj_parse_coef(const json_t *root, gb_ihbj *j, gb_problem *p)
 static int gb_ihbj_parse_cont(const json_t *root, gb_ihbj *j, gb_problem *p)
 {
 	static const char *const keys[] = { "parameter", "from", "to", "max_points",
-					    "max_period", NULL };
+					    "max_period", "on", NULL };
 	const json_t *obj, *pv;
 	double p0;
 	int k, given[2];
@@ -152,8 +159,15 @@ static int gb_ihbj_parse_cont(const json_t *root, gb_ihbj *j, gb_problem *p)
 	    gb_spec_int_opt(obj, "/continuation", "max_points", 200, 2, GB_CONT_POINTS_MAX,
 			    &j->cont_points, p) ||
 	    gb_spec_int_opt(obj, "/continuation", "max_period", 4, 1, GB_CONT_Q_MAX,
-			    &j->cont_period, p))
+			    &j->cont_period, p) ||
+	    gb_spec_enum_opt(obj, "/continuation", "on", gb_ihbj_cont_ons, 0, &j->cont_ihb, p))
 		return -1;
+	if (j->cont_ihb && j->shooting)
+		return gb_problem_set(p, 422, "invalid-combination", NULL, "/continuation/on",
+				      "continuation on the ihb equations needs method ihb");
+	if (j->cont_ihb && strcmp(gb_model_field_names[j->cont_parameter], "gamma") != 0)
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/continuation/parameter",
+				      "continuation on the ihb equations is in gamma only");
 	if (!given[0] || !given[1])
 		return gb_problem_set(p, 422, "missing-field", NULL,
 				      given[0] ? "/continuation/to" : "/continuation/from",
@@ -250,6 +264,8 @@ static void gb_ihbj_canonical(const void *spec, gb_strbuf *b)
 		gb_spec_canon_num(b, "", "from", j->cont_from);
 		gb_spec_canon_num(b, ",", "max_period", (double)j->cont_period);
 		gb_spec_canon_num(b, ",", "max_points", (double)j->cont_points);
+		if (j->cont_ihb)
+			gb_strbuf_add(b, ",\"on\":\"ihb\"");
 		gb_strbuf_add(b, ",\"parameter\":\"");
 		gb_strbuf_add(b, gb_model_field_names[j->cont_parameter]);
 		gb_strbuf_add(b, "\"");
@@ -455,6 +471,31 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 	gb_cont_spec s;
 	gb_status rc;
 
+	if (j->cont_ihb) {
+		gb_ihb_cont_spec h;
+
+		/* Each point costs ~ 4 dense LUs of 2 (2 N + 1) + 1: 0.5 s at N = 256. */
+		if (o->ihb.N > GB_IHBJ_CONT_NMAX)
+			return gb_error_set(err, GB_EINVAL, "harmonics", "continuation on the ihb "
+					    "equations is for N up to %d (the solution has N = %d: "
+					    "give harmonics)", GB_IHBJ_CONT_NMAX, o->ihb.N);
+		memset(&h, 0, sizeof h);
+		h.model = j->model;
+		h.from = j->cont_from;
+		h.to = j->cont_to;
+		h.q = (int)j->q;
+		h.N = o->ihb.N;
+		h.winding = o->ihb.winding;
+		h.start = o->ihb.coef;      /* its first 2 (2 N + 1): u1, u2 */
+		h.max_points = (int)j->cont_points;
+		h.tol = j->tol;
+		h.method = j->integ.method;
+		h.ode = j->integ.ode;
+		rc = gb_ihb_cont_run(&h, progress, ctx, &o->cont, err);
+		o->nfe += o->cont.stats.nfe;
+		o->wall_s += o->cont.wall_s;
+		return rc;
+	}
 	memset(&s, 0, sizeof s);
 	s.model = j->model;
 	s.parameter = j->cont_parameter;
@@ -793,6 +834,11 @@ static gb_status gb_ihbj_enc_cont(const gb_ihbj *j, const gb_cont_result *cr, js
 		rc = gb_enc_set_new(acc, "/accuracy", "continuation", c, p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(c, "/accuracy/continuation", "method", json_string(
+				j->cont_ihb ?
+				"pseudo-arclength on the IHB equations (the harmonic coefficients at "
+				"the solution's N and gamma; exact Jacobian with dR/dgamma, dense LU), "
+				"corrector to tol on the max-norm of the Newton step; stability from "
+				"the monodromy along each solution; no branch switching" :
 				"pseudo-arclength on the shooting equations (the section state and "
 				"the parameter; Phi from the variational equations, dF/dp by central "
 				"differences), corrector to tol on the max-norm of the Newton step"), p);
@@ -803,6 +849,10 @@ static gb_status gb_ihbj_enc_cont(const gb_ihbj *j, const gb_cont_result *cr, js
 			rc = gb_enc_set_real(c, "/accuracy/continuation", "location_tol", 1e-10, p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(c, "/accuracy/continuation", "location_kind", json_string(
+				j->cont_ihb ?
+				"|mu -+ 1| of the crossing multiplier at a located fold or period "
+				"doubling (Illinois secant on det(Phi -+ I) along the chord between "
+				"two points)" :
 				"|mu -+ 1| of the crossing multiplier at a located fold or period "
 				"doubling (Illinois secant on det(Phi -+ I) along the arclength)"), p);
 		if (rc == GB_OK)

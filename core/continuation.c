@@ -188,6 +188,7 @@ static gb_status cn_fill(int q, const double y[4], const double *sec, const doub
 	double a[9];
 	int i;
 
+	pt->tail = 0;
 	memset(pt->x, 0, sizeof pt->x);
 	memcpy(pt->x, sec, 3 * (size_t)q * sizeof(double));
 	memcpy(pt->x, y, 3 * sizeof(double));

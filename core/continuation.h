@@ -103,6 +103,8 @@ typedef struct gb_cont_point {
 	double det_minus;               /* det(Phi - I) */
 	double det_plus;                /* det(Phi + I) */
 	int iterations;                 /* corrector iterations */
+	double tail;                    /* IHB continuation: the truncation estimate (tail);
+					 * 0 on the shooting equations */
 } gb_cont_point;
 
 typedef struct gb_cont_branch {

@@ -15,6 +15,10 @@
  *   [cos r, sin c] = w_r/2 (beta_r+c - beta_r-c)       [sin r, cos c] = w_r/2 (beta_r+c + beta_r-c)
  * with beta_-m = -beta_m. These are the exact derivatives of the M-sample quadrature as
  * long as r + c <= M / 2.
+ *
+ * The continuation on the IHB equations (gb_ihb_cont_run, at the end of the file) reuses
+ * the residual and the assembly with one more column, dR/dgamma from the exact
+ * df/dgamma samples (hb_ws.dg), and one more row, the arclength constraint.
  */
 #include "core/ihb.h"
 
@@ -52,6 +56,8 @@ typedef struct hb_ws {
 	double *buf;             /* M: FFT work */
 	double *cf;              /* L: coefficient work */
 	double *al, *be;         /* M / 2 + 1: alpha_m, beta_m of one Jacobian entry */
+	double *dg;              /* 2 M: df1/dgamma, df3/dgamma (continuation only, else
+				  * NULL) */
 	unsigned long samples;   /* RHS + Jacobian evaluations */
 } hb_ws;
 
@@ -65,6 +71,7 @@ static void hb_ws_clear(hb_ws *w)
 	free(w->cf);
 	free(w->al);
 	free(w->be);
+	free(w->dg);
 	memset(w, 0, sizeof *w);
 }
 
@@ -164,12 +171,16 @@ static void hb_eval(hb_ws *w, const double *z)
 	hb_synth(w, w->cf, w->x + 2 * M);
 	for (k = 0; k < M; k++) {
 		double xs[3] = { w->x[k], w->x[M + k] + rot * h * k, w->x[2 * M + k] }, dx[3],
-		       J[9];
+		       J[9], dg[3];
 		int e;
 
 		w->x[M + k] = xs[1];
 		gb_model_rhs_jac_g(w->m, 1.0 + w->m->gamma * w->sf[k], w->sf[k], xs, 0.0, dx, J,
-				   NULL);
+				   w->dg != NULL ? dg : NULL);
+		if (w->dg != NULL) {
+			w->dg[k] = dg[0];
+			w->dg[M + k] = dg[2];
+		}
 		w->f[k] = dx[0];
 		w->f[M + k] = dx[2];
 		for (e = 0; e < 9; e++)
@@ -780,5 +791,535 @@ out:
 	gb_ode_free(ode);
 	free(p);
 	hb_ws_clear(&ws);
+	return rc;
+}
+
+/*
+ * Continuation on the IHB equations (see ihb.h). y = (z, gamma), n = 2 L + 1 unknowns;
+ * the augmented matrix [dR/dz | dR/dgamma; c] is assembled in full and factorised by LU
+ * for each corrector iteration and once more for the tangent at each point.
+ */
+#define HC_NEWTON_MAX 8      /* corrector iterations */
+#define HC_DS_MIN 1e-7       /* smallest arclength step */
+#define HC_DS_MAX 0.05       /* the default largest step */
+#define HC_COS_MAX 0.906     /* cos 25 degrees: the largest turn of the tangent */
+#define HC_LOC_MAX 40        /* secant steps of a location */
+#define HC_MU_TOL 1e-10      /* a located multiplier's distance to +-1 */
+
+typedef struct hc_ctx {
+	const gb_ihb_cont_spec *s;  /* the spec */
+	gb_model m;                 /* working copy; m.gamma follows y */
+	hb_ws ws;                   /* the harmonic-balance workspace (with dg) */
+	size_t n;                   /* unknowns 2 L + 1 */
+	gsl_matrix *A;              /* n x n augmented matrix */
+	gsl_permutation *perm;      /* its LU pivots */
+	gsl_vector *b, *dy;         /* right-hand side and solution */
+	double *R;                  /* 2 L residual */
+	double *coef;               /* 3 L coefficients of the current point */
+	gb_cont_result *res;        /* being filled */
+	double dp_max;              /* largest |dgamma| per step */
+} hc_ctx;
+
+/* Residual and augmented matrix at y with the last row cv; returns |R|_2. */
+static double hc_assemble(hc_ctx *c, const double *y, const double *cv)
+{
+	const size_t L2 = c->n - 1, M = (size_t)c->ws.M;
+	gsl_matrix_view Az = gsl_matrix_submatrix(c->A, 0, 0, L2, L2);
+	double norm;
+	size_t i;
+	int j;
+
+	c->m.gamma = y[L2];
+	norm = hb_residual(&c->ws, y, c->R);
+	hb_assemble(&c->ws, &Az.matrix);
+	/* dR/dgamma = -P df/dgamma: exact, as the forcing enters f linearly in gamma. */
+	for (j = 0; j < 2; j++) {
+		hb_analyse(&c->ws, c->ws.dg + (size_t)j * M, c->ws.cf);
+		for (i = 0; i < (size_t)c->ws.L; i++)
+			gsl_matrix_set(c->A, (size_t)j * (size_t)c->ws.L + i, L2, -c->ws.cf[i]);
+	}
+	for (i = 0; i < c->n; i++)
+		gsl_matrix_set(c->A, L2, i, cv[i]);
+	return norm;
+}
+
+/* Solve the assembled system for b into dy; 0, or -1 when singular. */
+static int hc_lu(hc_ctx *c)
+{
+	int sgn;
+	size_t i;
+
+	if (gsl_linalg_LU_decomp(c->A, c->perm, &sgn) != 0 ||
+	    gsl_linalg_LU_solve(c->A, c->perm, c->b, c->dy) != 0)
+		return -1;
+	for (i = 0; i < c->n; i++)
+		if (!isfinite(gsl_vector_get(c->dy, i)))
+			return -1;
+	return 0;
+}
+
+/* Newton on R(y) = 0, cv . y = v from y (in place); iterations, or -1 on failure. */
+static int hc_correct(hc_ctx *c, double *y, const double *cv, double v)
+{
+	const double tol = c->s->tol;
+	int it;
+	size_t i;
+
+	for (it = 0; it < HC_NEWTON_MAX; it++) {
+		double g = -v, dn = 0;
+
+		hc_assemble(c, y, cv);
+		for (i = 0; i < c->n; i++)
+			g += cv[i] * y[i];
+		for (i = 0; i + 1 < c->n; i++)
+			gsl_vector_set(c->b, i, -c->R[i]);
+		gsl_vector_set(c->b, c->n - 1, -g);
+		if (hc_lu(c) != 0)
+			return -1;
+		for (i = 0; i < c->n; i++) {
+			double d = gsl_vector_get(c->dy, i);
+
+			y[i] += d;
+			dn = fmax(dn, fabs(d));
+		}
+		if (!(dn <= 1.0))
+			return -1;
+		if (dn <= tol)
+			return it + 1;
+	}
+	return -1;
+}
+
+/* The unit tangent at y oriented by prev: [dR; prev] t = e_n. 0, or -1. */
+static int hc_tangent(hc_ctx *c, const double *y, const double *prev, double *t)
+{
+	double nt = 0;
+	size_t i;
+
+	hc_assemble(c, y, prev);
+	gsl_vector_set_zero(c->b);
+	gsl_vector_set(c->b, c->n - 1, 1.0);
+	if (hc_lu(c) != 0)
+		return -1;
+	for (i = 0; i < c->n; i++)
+		nt += gsl_vector_get(c->dy, i) * gsl_vector_get(c->dy, i);
+	nt = sqrt(nt);
+	if (!(nt > 0) || !isfinite(nt))
+		return -1;
+	for (i = 0; i < c->n; i++)
+		t[i] = gsl_vector_get(c->dy, i) / nt;
+	return 0;
+}
+
+static double hc_det3(const double a[9])
+{
+	return a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) +
+	       a[2] * (a[3] * a[7] - a[4] * a[6]);
+}
+
+/* The point at y: section, tail, monodromy from the section state, multipliers. */
+static gb_status hc_fill(hc_ctx *c, const double *y, gb_cont_point *pt, gb_error *err)
+{
+	const int q = c->s->q, L = c->ws.L;
+	gb_ihb_result r;
+	double xe[3], a[9], b[9];
+	gb_status rc;
+	int k;
+
+	memset(pt, 0, sizeof *pt);
+	memset(&r, 0, sizeof r);
+	r.q = q;
+	r.N = c->ws.N;
+	r.winding = c->ws.w;
+	r.w0 = c->ws.w0;
+	r.coef = c->coef;
+	hb_coef3(&c->ws, y, c->coef);
+	for (k = 0; k < q; k++)
+		gb_ihb_eval(&r, k * gb_model_period(&c->m), pt->x + 3 * k);
+	for (k = 0; k < 3; k++)
+		pt->tail = fmax(pt->tail, hb_tail(c->coef + k * L, c->ws.N));
+	pt->p = y[c->n - 1];
+	c->m.gamma = pt->p;
+	rc = gb_shooting_map(&c->m, c->s->method, &c->s->ode, 0.0, pt->x, q, NULL, xe,
+			     pt->monodromy, &c->res->stats, err);
+	c->res->maps++;
+	if (rc != GB_OK)
+		return rc;
+	if (gb_shooting_eigen3(pt->monodromy, pt->mult) != GB_OK)
+		return gb_error_set(err, GB_ENOCONV, "", "the eigenvalue solver failed");
+	pt->stable = 1;
+	for (k = 0; k < 3; k++)
+		if (!(hypot(pt->mult[k][0], pt->mult[k][1]) < 1))
+			pt->stable = 0;
+	for (k = 0; k < 9; k++) {
+		a[k] = pt->monodromy[k] - (k % 4 == 0 ? 1.0 : 0.0);
+		b[k] = pt->monodromy[k] + (k % 4 == 0 ? 1.0 : 0.0);
+	}
+	pt->det_minus = hc_det3(a);
+	pt->det_plus = hc_det3(b);
+	return GB_OK;
+}
+
+/* The real multiplier nearest target (-1 or +1) of pt: its index. */
+static int hc_nearest(const gb_cont_point *pt, double target)
+{
+	int k, best = 0;
+
+	for (k = 1; k < 3; k++)
+		if (hypot(pt->mult[k][0] - target, pt->mult[k][1]) <
+		    hypot(pt->mult[best][0] - target, pt->mult[best][1]))
+			best = k;
+	return best;
+}
+
+/* A unit null vector of Phi - mu I (mu real): the largest cross product of two rows. */
+static void hc_nullvec(const double phi[9], double mu, double v[3])
+{
+	double a[9], best = -1;
+	int i, j, k;
+
+	for (k = 0; k < 9; k++)
+		a[k] = phi[k] - (k % 4 == 0 ? mu : 0.0);
+	v[0] = v[1] = v[2] = 0;
+	for (i = 0; i < 3; i++)
+		for (j = i + 1; j < 3; j++) {
+			const double *r = a + 3 * i, *s = a + 3 * j;
+			double x[3] = { r[1] * s[2] - r[2] * s[1], r[2] * s[0] - r[0] * s[2],
+					r[0] * s[1] - r[1] * s[0] };
+			double nx = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+
+			if (nx > best) {
+				best = nx;
+				for (k = 0; k < 3; k++)
+					v[k] = nx > 0 ? x[k] / nx : 0;
+			}
+		}
+}
+
+/*
+ * Locate the sign change of det(Phi + I) (pd) or det(Phi - I) between the points ya
+ * and yb (Illinois on the chord parameter; each trial corrected on the hyperplane
+ * through it normal to the chord) into f. work holds 3 n.
+ */
+static void hc_locate(hc_ctx *c, const double *ya, const double *yb,
+		      const gb_cont_point *pa, const gb_cont_point *pb, int pd, double *work,
+		      gb_cont_bif *f)
+{
+	const double target = pd ? -1.0 : 1.0;
+	double *ch = work, *yt = work + c->n, t0 = 0, t1 = 1, g0, g1, nc = 0;
+	gb_cont_point pm = *pb;
+	gb_error err = {0};
+	int it, side = 0, k;
+	size_t i;
+
+	f->at = *pb;
+	f->iterations = 0;
+	g0 = pd ? pa->det_plus : pa->det_minus;
+	g1 = pd ? pb->det_plus : pb->det_minus;
+	for (i = 0; i < c->n; i++) {
+		ch[i] = yb[i] - ya[i];
+		nc += ch[i] * ch[i];
+	}
+	nc = sqrt(nc);
+	for (i = 0; i < c->n; i++)
+		ch[i] /= nc;
+	for (it = 0; it < HC_LOC_MAX; it++) {
+		double th = (t0 * g1 - t1 * g0) / (g1 - g0), v = 0, g;
+
+		for (i = 0; i < c->n; i++) {
+			yt[i] = ya[i] + th * nc * ch[i];
+			v += ch[i] * yt[i];
+		}
+		if (hc_correct(c, yt, ch, v) < 0 || hc_fill(c, yt, &pm, &err) != GB_OK)
+			break;
+		g = pd ? pm.det_plus : pm.det_minus;
+		k = hc_nearest(&pm, target);
+		f->at = pm;
+		f->iterations = it + 1;
+		if (hypot(pm.mult[k][0] - target, pm.mult[k][1]) <= HC_MU_TOL || t1 - t0 <= 1e-13 ||
+		    g == 0)
+			break;
+		if (g * g1 > 0) {          /* Illinois: the end kept twice has its value halved */
+			t1 = th;
+			g1 = g;
+			if (side == -1)
+				g0 *= 0.5;
+			side = -1;
+		} else {
+			t0 = th;
+			g0 = g;
+			if (side == 1)
+				g1 *= 0.5;
+			side = 1;
+		}
+	}
+	k = hc_nearest(&f->at, target);
+	f->mult[0] = f->at.mult[k][0];
+	f->mult[1] = f->at.mult[k][1];
+	hc_nullvec(f->at.monodromy, f->mult[0], f->vec);
+	f->located = hypot(f->mult[0] - target, f->mult[1]) <= 1e-6;
+}
+
+/* The bifurcations between pts[np - 2] and pts[np - 1] (at ya, yb), dir the branch's
+ * direction sign, sidx its side (recorded in bside for the merge). */
+static void hc_detect(hc_ctx *c, const double *ya, const double *yb, const double *ta,
+		      const double *tb, const gb_cont_point *pts, int np, int sidx, int *bside,
+		      double *work)
+{
+	const gb_cont_point *pa = &pts[np - 2], *pb = &pts[np - 1];
+	int kind;
+
+	for (kind = 0; kind < 2; kind++) {
+		double ga = kind == 0 ? pa->det_plus : pa->det_minus,
+		       gbv = kind == 0 ? pb->det_plus : pb->det_minus;
+		gb_cont_bif *f;
+
+		if (!(ga * gbv < 0))
+			continue;
+		if (c->res->nbif >= GB_CONT_BIF_MAX) {
+			c->res->dropped++;
+			continue;
+		}
+		f = &c->res->bif[c->res->nbif];
+		memset(f, 0, sizeof *f);
+		f->type = kind == 0 ? GB_CONT_PERIOD_DOUBLING
+			  : ta[c->n - 1] * tb[c->n - 1] < 0 ? GB_CONT_FOLD : GB_CONT_BRANCH_POINT;
+		f->branch = 0;
+		f->between = np - 2;
+		f->child = -1;
+		hc_locate(c, ya, yb, pa, pb, kind == 0, work, f);
+		bside[c->res->nbif++] = sidx;
+	}
+}
+
+/*
+ * One side of the branch from y0 with tangent t0 (both n), pts[0] filled by the caller.
+ * Fills pts[1..], *np and *end; failures shrink the step and at worst end the side.
+ */
+static gb_status hc_side(hc_ctx *c, const double *y0, const double *t0, gb_cont_point *pts,
+			 int *np, int *end, int sidx, int *bside, gb_progress_fn progress,
+			 void *ctx, int *done)
+{
+	const gb_ihb_cont_spec *s = c->s;
+	const size_t n = c->n;
+	double *buf = malloc(7 * n * sizeof *buf), *y, *t, *yn, *tn, *ep, *work;
+	double ds_max = s->ds_max > 0 ? s->ds_max : HC_DS_MAX, ds = ds_max / 5;
+	gb_status rc = GB_OK;
+	gb_error err = {0};
+	size_t i;
+
+	*np = 1;
+	*end = GB_CONT_END_POINTS;
+	if (buf == NULL)
+		return GB_ENOMEM;
+	y = buf;
+	t = y + n;
+	yn = t + n;
+	tn = yn + n;
+	ep = tn + n;
+	work = ep + n;
+	memcpy(y, y0, n * sizeof *y);
+	memcpy(t, t0, n * sizeof *t);
+	memset(ep, 0, n * sizeof *ep);
+	ep[n - 1] = 1;
+	while (*np < s->max_points) {
+		double v = 0, cs = 0, bound = NAN, dist = 0;
+		int it, ok;
+
+		if (progress != NULL &&
+		    progress((double)++*done / (2.0 * s->max_points), ctx) != 0) {
+			rc = GB_ECANCELED;
+			break;
+		}
+		for (i = 0; i < n; i++) {
+			yn[i] = y[i] + ds * t[i];
+			v += t[i] * yn[i];
+		}
+		it = hc_correct(c, yn, t, v);
+		ok = it >= 0 && hc_tangent(c, yn, t, tn) == 0;
+		for (i = 0; ok && i < n; i++)
+			cs += t[i] * tn[i];
+		if (ok && (cs < HC_COS_MAX || fabs(yn[n - 1] - y[n - 1]) > c->dp_max))
+			ok = 0;
+		if (ok && (yn[n - 1] > s->to || yn[n - 1] < s->from)) {
+			bound = yn[n - 1] > s->to ? s->to : s->from;
+			ok = hc_correct(c, yn, ep, bound) >= 0 && hc_tangent(c, yn, t, tn) == 0;
+		}
+		if (ok && hc_fill(c, yn, &pts[*np], &err) != GB_OK)
+			ok = 0;
+		if (!ok) {
+			ds *= 0.5;
+			if (ds < HC_DS_MIN) {
+				*end = GB_CONT_END_STEP;
+				break;
+			}
+			continue;
+		}
+		for (i = 0; i < n; i++)
+			dist += (yn[i] - y[i]) * (yn[i] - y[i]);
+		pts[*np].s = pts[*np - 1].s + sqrt(dist);
+		pts[*np].iterations = it;
+		pts[*np].tan[3] = tn[n - 1];
+		(*np)++;
+		hc_detect(c, y, yn, t, tn, pts, *np, sidx, bside, work);
+		memcpy(y, yn, n * sizeof *y);
+		memcpy(t, tn, n * sizeof *t);
+		if (!isnan(bound)) {
+			*end = GB_CONT_END_BOUND;
+			break;
+		}
+		if (it <= 3)
+			ds = fmin(1.5 * ds, ds_max);
+		else if (it >= 6)
+			ds *= 0.6;
+	}
+	free(buf);
+	return rc;
+}
+
+static gb_status hc_check(const gb_ihb_cont_spec *s, gb_error *err)
+{
+	gb_status rc = gb_model_check(&s->model, err);
+
+	if (rc != GB_OK)
+		return rc;
+	if (s->q < 1 || s->q > GB_CONT_Q_MAX)
+		return gb_error_set(err, GB_EINVAL, "q", "q = %d must be in 1..%d", s->q,
+				    GB_CONT_Q_MAX);
+	if (s->N < 1 || s->N > GB_IHB_N_MAX || s->start == NULL)
+		return gb_error_set(err, GB_EINVAL, "harmonics", "N = %d must be in 1..%d, with "
+				    "a start", s->N, GB_IHB_N_MAX);
+	if (!(s->from < s->to) || !(s->model.gamma >= s->from && s->model.gamma <= s->to))
+		return gb_error_set(err, GB_EINVAL, "continuation", "need from < to with gamma "
+				    "= %.17g between them", s->model.gamma);
+	if (s->max_points < 2 || s->max_points > GB_CONT_POINTS_MAX)
+		return gb_error_set(err, GB_EINVAL, "max_points", "max_points must be in 2..%d",
+				    GB_CONT_POINTS_MAX);
+	if (!(s->tol > 0) || !(s->ds_max >= 0) || !(s->dp_max >= 0) || s->method == NULL)
+		return gb_error_set(err, GB_EINVAL, "tol", "need tol > 0, ds_max >= 0, dp_max "
+				    ">= 0 and a method");
+	if (s->oversample != 0 && (s->oversample < 4 || s->oversample > 64))
+		return gb_error_set(err, GB_EINVAL, "oversample", "oversample must be in 4..64");
+	return GB_OK;
+}
+
+/* The two sides into br[0]: side 0 reversed, then side 1 without its start. */
+static gb_status hc_merge(gb_cont_result *res, const gb_cont_point *p0, int n0, int e0,
+			  const gb_cont_point *p1, int n1, int e1, const int *bside)
+{
+	gb_cont_branch *br = &res->br[0];
+	double S0 = p0[n0 - 1].s;
+	int k;
+
+	br->pt = malloc((size_t)(n0 + n1 - 1) * sizeof *br->pt);
+	if (br->pt == NULL)
+		return GB_ENOMEM;
+	for (k = 0; k < n0; k++) {
+		br->pt[k] = p0[n0 - 1 - k];
+		br->pt[k].s = S0 - p0[n0 - 1 - k].s;
+		br->pt[k].tan[3] = -br->pt[k].tan[3];
+	}
+	for (k = 1; k < n1; k++) {
+		br->pt[n0 - 1 + k] = p1[k];
+		br->pt[n0 - 1 + k].s = S0 + p1[k].s;
+	}
+	br->n = n0 + n1 - 1;
+	br->end[0] = e0;
+	br->end[1] = e1;
+	br->parent = -1;
+	for (k = 0; k < res->nbif; k++) {
+		gb_cont_bif *f = &res->bif[k];
+
+		f->between = bside[k] == 0 ? n0 - 2 - f->between : n0 - 1 + f->between;
+		f->at.tan[3] = bside[k] == 0 ? -f->at.tan[3] : f->at.tan[3];
+	}
+	res->nbranch = 1;
+	return GB_OK;
+}
+
+gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, void *ctx,
+			  gb_cont_result *res, gb_error *err)
+{
+	hc_ctx c;
+	double t_start = hb_now(), *y0 = NULL, *tp = NULL, *tm = NULL, *ep = NULL;
+	gb_cont_point *p0 = NULL, *p1 = NULL;
+	int bside[GB_CONT_BIF_MAX], n0 = 1, n1 = 1, e0 = 0, e1 = 0, done = 0, L;
+	gb_status rc;
+
+	memset(res, 0, sizeof *res);
+	memset(&c, 0, sizeof c);
+	rc = hc_check(s, err);
+	if (rc != GB_OK)
+		return rc;
+	L = 2 * s->N + 1;
+	c.s = s;
+	c.m = s->model;
+	c.res = res;
+	c.n = 2 * (size_t)L + 1;
+	c.dp_max = s->dp_max > 0 ? s->dp_max : (s->to - s->from) / 25;
+	rc = hb_ws_init(&c.ws, &c.m, s->q, s->N, s->winding, s->oversample ? s->oversample : 4);
+	if (rc == GB_OK) {
+		c.ws.dg = malloc(2 * (size_t)c.ws.M * sizeof *c.ws.dg);
+		c.A = gsl_matrix_alloc(c.n, c.n);
+		c.perm = gsl_permutation_alloc(c.n);
+		c.b = gsl_vector_alloc(c.n);
+		c.dy = gsl_vector_alloc(c.n);
+		c.R = malloc(2 * (size_t)L * sizeof *c.R);
+		c.coef = malloc(3 * (size_t)L * sizeof *c.coef);
+		y0 = malloc(4 * c.n * sizeof *y0);
+		p0 = malloc((size_t)s->max_points * sizeof *p0);
+		p1 = malloc((size_t)s->max_points * sizeof *p1);
+	}
+	if (rc != GB_OK || !c.ws.dg || !c.A || !c.perm || !c.b || !c.dy || !c.R || !c.coef ||
+	    !y0 || !p0 || !p1) {
+		rc = gb_error_set(err, GB_ENOMEM, "harmonics", "out of memory for N = %d", s->N);
+		goto out;
+	}
+	tp = y0 + c.n;
+	tm = tp + c.n;
+	ep = tm + c.n;
+	memcpy(y0, s->start, 2 * (size_t)L * sizeof *y0);
+	y0[c.n - 1] = s->model.gamma;
+	memset(ep, 0, c.n * sizeof *ep);
+	ep[c.n - 1] = 1;
+	if (hc_correct(&c, y0, ep, s->model.gamma) < 0 || hc_tangent(&c, y0, ep, tp) != 0) {
+		rc = gb_error_set(err, GB_ENOCONV, "coefficients", "the IHB equations did not "
+				  "converge at the start, gamma = %.17g", s->model.gamma);
+		goto out;
+	}
+	ep[c.n - 1] = -1;
+	if (hc_tangent(&c, y0, ep, tm) != 0) {
+		rc = gb_error_set(err, GB_ENOCONV, "", "no tangent at the start");
+		goto out;
+	}
+	rc = hc_fill(&c, y0, &p0[0], err);
+	if (rc != GB_OK)
+		goto out;
+	p0[0].tan[3] = tm[c.n - 1];
+	p1[0] = p0[0];
+	p1[0].tan[3] = tp[c.n - 1];
+	rc = hc_side(&c, y0, tm, p0, &n0, &e0, 0, bside, progress, ctx, &done);
+	if (rc == GB_OK)
+		rc = hc_side(&c, y0, tp, p1, &n1, &e1, 1, bside, progress, ctx, &done);
+	if (rc == GB_ECANCELED)
+		gb_error_set(err, rc, "", "cancelled");
+	else if (rc == GB_ENOMEM)
+		gb_error_set(err, rc, "", "out of memory");
+	if (hc_merge(res, p0, n0, e0, p1, n1, e1, bside) != GB_OK && rc == GB_OK)
+		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
+	res->br[0].q = s->q;
+	res->br[0].winding = s->winding;
+out:
+	res->wall_s = hb_now() - t_start;
+	free(p1);
+	free(p0);
+	free(y0);
+	free(c.coef);
+	free(c.R);
+	gsl_vector_free(c.dy);
+	gsl_vector_free(c.b);
+	gsl_permutation_free(c.perm);
+	gsl_matrix_free(c.A);
+	hb_ws_clear(&c.ws);
 	return rc;
 }

@@ -38,6 +38,7 @@
 #ifndef GB_IHB_H
 #define GB_IHB_H
 
+#include "core/continuation.h"
 #include "core/model.h"
 #include "core/ode.h"
 #include "core/status.h"
@@ -116,5 +117,57 @@ gb_status gb_ihb_guess_trajectory(const gb_model *m, const double x0[3],
 				  long transient_periods, int q, int N,
 				  const gb_stepper_type *method, const gb_ode_opts *opts,
 				  double *coef, long *winding, gb_ode_stats *stats, gb_error *err);
+
+/*
+ * Continuation on the IHB equations: the branch of the q T solution through the spec's
+ * start followed in gamma by pseudo-arclength on y = (z, gamma), z the 2 (2 N + 1)
+ * unknowns (u1, u2) at fixed N:
+ *
+ *   R(z, gamma) = 0                  (2 L, the Galerkin residual above)
+ *   c . (y - y_pred) = 0             (the arclength row, c the unit tangent)
+ *
+ * with the exact Jacobian [dR/dz | dR/dgamma; c]: dR/dz as in gb_ihb_run, and
+ * dR/dgamma = -P df/dgamma (gamma enters f only through the forcing, linearly), by one
+ * dense LU (GSL) per corrector iteration and one for the tangent ([dR; c_prev] t = e_n).
+ * Step control as in core/continuation.h: the same constants (largest step ds_max
+ * (0: 0.05) in the coefficient-space 2-norm, grown by 1.5 after at most 3 corrector
+ * iterations, shrunk by 0.6 after 6, halved on failure, when the tangent turns by more
+ * than 25 degrees or |dgamma| exceeds dp_max (0: (to - from) / 25); a side ends at a
+ * bound (put on it by a corrector at fixed gamma), after max_points or when the step
+ * falls below 1e-7).
+ *
+ * Stability per point from the monodromy along the solution from its section state at
+ * tau = 0 (as gb_ihb_run). Test functions det(Phi - I) and det(Phi + I) between
+ * consecutive points; a sign change is located by the Illinois secant on the chord between
+ * them, each trial corrected on the hyperplane through it normal to the chord, until the
+ * crossing multiplier is within 1e-10 of +-1 (a multiplier through +1 is a fold when the
+ * tangent's dgamma changes sign, else a branch point). No branch switching: the result
+ * holds one branch (br[0], stored from its lower-arclength end), each point with its
+ * tail estimate; tan holds only the dgamma component of the coefficient-space tangent;
+ * maps counts monodromy integrations.
+ *
+ * Cost per point ~ 4 (2/3) (2 L + 1)^3 (about 0.5 s at N = 256, 0.07 s at 128).
+ * Returns as gb_cont_run (the result, freed by gb_cont_result_clear, also after a failure;
+ * GB_ENOCONV when the start does not converge). Thread-safety: as gb_ihb_run.
+ */
+typedef struct gb_ihb_cont_spec {
+	gb_model model;                 /* parameters; gamma holds the start */
+	double from, to;                /* bounds on gamma, from < to, the start inside */
+	int q;                          /* period q T, 1..GB_CONT_Q_MAX */
+	int N;                          /* harmonics, 1..GB_IHB_N_MAX */
+	long winding;                   /* turns of beta per q T */
+	const double *start;            /* 2 (2 N + 1): u1, u2 at the start (a solution or
+					 * near one: corrected at fixed gamma first), borrowed */
+	int max_points;                 /* per side, 2..GB_CONT_POINTS_MAX */
+	double ds_max;                  /* largest arclength step (0: 0.05) */
+	double dp_max;                  /* largest |dgamma| per step (0: (to - from) / 25) */
+	double tol;                     /* corrector: max-norm of the Newton step, > 0 */
+	int oversample;                 /* as in gb_ihb_spec (0: 4) */
+	const gb_stepper_type *method;  /* for the monodromy */
+	gb_ode_opts ode;                /* its tolerances */
+} gb_ihb_cont_spec;
+
+gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, void *ctx,
+			  gb_cont_result *res, gb_error *err);
 
 #endif

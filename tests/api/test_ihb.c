@@ -60,6 +60,11 @@ static const struct { const char *spec; const char *pointer; } bads[] = {
 	 "/continuation/max_period"},
 	{"{'kind':'ihb','continuation':{'from':2,'to':3,'step':1}}", "/continuation/step"},
 	{"{'kind':'ihb','continuation':[]}", "/continuation"},
+	{"{'kind':'ihb','continuation':{'from':2,'to':3,'on':'galerkin'}}", "/continuation/on"},
+	{"{'kind':'ihb','method':'shooting','continuation':{'from':2,'to':3,'on':'ihb'}}",
+	 "/continuation/on"},
+	{"{'kind':'ihb','model':{'eta':0.12},'continuation':{'parameter':'eta','from':0.1,"
+	 "'to':0.2,'on':'ihb'}}", "/continuation/parameter"},
 };
 
 static json_t *run(const char *spec)
@@ -79,6 +84,42 @@ static json_t *run(const char *spec)
 	free(text);
 	gb_job_free(job);
 	return doc;
+}
+
+/*
+ * "on": "ihb": R- at N = 128 over [3.078, 3.09] from gamma 3.08: one period doubling,
+ * within 1e-3 of the shooting continuation's 3.0842 (test_ihb_cont: 3.08422642; N = 128
+ * measured 3.08401), unstable beyond it; "on" is in the canonical text.
+ */
+static void test_continuation_ihb(void)
+{
+	json_t *r = run(q("{'kind':'ihb','model':{'gamma':3.08},'harmonics':128,"
+			  "'initial':[1,3,0],'max_points':3,'continuation':{'from':3.078,"
+			  "'to':3.09,'on':'ihb'}}"));
+	json_t *bifs, *f, *st, *m;
+	double g;
+
+	if (r == NULL)
+		return;
+	bifs = json_object_get(r, "bifurcations");
+	f = json_array_get(bifs, 0);
+	g = json_number_value(json_object_get(f, "parameter"));
+	printf("ihb continuation on the ihb equations: %zu bifurcations, the first %s at %.8f\n",
+	       json_array_size(bifs), json_string_value(json_object_get(f, "type")), g);
+	GB_CHECK(json_array_size(bifs) == 1 &&
+		 strcmp(json_string_value(json_object_get(f, "type")), "period_doubling") == 0,
+		 "one period doubling");
+	GB_CHECK_ABS(g, 3.0842, 1e-3, "period doubling on the ihb equations");
+	GB_CHECK(json_array_size(json_object_get(r, "branches")) == 0, "no switching");
+	st = json_object_get(json_object_get(r, "branch"), "stable");
+	GB_CHECK(json_is_true(json_array_get(st, 0)) &&
+		 json_is_false(json_array_get(st, json_array_size(st) - 1)),
+		 "stable below, unstable above");
+	m = json_object_get(json_object_get(json_object_get(r, "accuracy"), "continuation"),
+			    "method");
+	GB_CHECK(m != NULL && strstr(json_string_value(m), "IHB equations") != NULL,
+		 "the method says ihb");
+	json_decref(r);
 }
 
 static void test_continuation(void)
@@ -190,12 +231,15 @@ int main(void)
 				 gb_job_canonical(jx), gb_job_canonical(jy));
 			GB_CHECK(strcmp(gb_job_canonical(jx), gb_job_canonical(jz)) != 0,
 				 "another bound, another job");
+			GB_CHECK(strstr(gb_job_canonical(jx), "\"on\"") == NULL,
+				 "on shooting (the default) not in the canonical text");
 		}
 		gb_job_free(jx);
 		gb_job_free(jy);
 		gb_job_free(jz);
 	}
 	test_continuation();
+	test_continuation_ihb();
 	a = run(q(s1));
 	b = run(q("{'kind':'ihb','method':'shooting','model':{'gamma':2.9},'initial':[-2,-3,-2],"
 		  "'max_points':5}"));

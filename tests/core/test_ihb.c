@@ -13,6 +13,15 @@
  *     largest N the monodromy's mu_1 matches shooting's (1T: 1e-3 relative; 2T, whose
  *     section is still 1e-3 off at N = 256: 5 per cent) and Hill's on 64 harmonics
  *     (1T: 2 per cent; 2T, 64 harmonics of Omega / 2, not converged: 60 per cent);
+ *   - gamma = 3.0648 from (-2, -3, -2): the R+ 4T orbit (winding 4 per 4T, inside the
+ *     scan's 4T window [3.0638, 3.0658]) at N = 256, 320, 384 harmonics of Omega / 4
+ *     (64, 80, 96 of Omega: the 4T orbit needs 4x the harmonics of the 1T; measured
+ *     distances 1.0e-1, 3.5e-3, 1.9e-3, and 5.8e-4 at N = 512, which costs 11 s and is
+ *     left out): within the tail and halving estimates, falling by at least 1.5x per
+ *     step; stability compared from N = 320 on (at 256 the section is 0.1 off and the
+ *     monodromy there is unstable); mu_1 is near 0 (-0.0025 by shooting), so it is
+ *     checked absolutely, to 0.05 (Hill's 64 harmonics of Omega / 4 resolve only the
+ *     stability, not the value);
  *   - the residual (2-norm of the projected residual) is at most tol = 1e-10.
  */
 #include <math.h>
@@ -52,9 +61,23 @@ static void shoot(const gb_model *m, const double g[3], int q, gb_shooting_resul
 }
 
 /* IHB at each N from a trajectory guess; checks against the shooting solution sr. */
+/*
+ * How a series is judged: fall, the least factor by which the distance falls from one N
+ * to the next; stab_from, the first index whose stability is compared (a coarse N may
+ * sit on a neighbouring non-solution); mu_abs, 1 when tol_mu and tol_hill are absolute
+ * (a strongly contracting orbit's mu_1 near 0 has no useful relative accuracy).
+ */
+typedef struct series_opts {
+	double fall;
+	int stab_from;
+	int mu_abs;
+} series_opts;
+
+static const series_opts default_opts = { 4, 0, 0 };
+
 static void check_series(const char *what, const gb_model *m, const double x0[3], long tp,
 			 int q, const int *Ns, int nN, const gb_shooting_result *sr, double tol_mu,
-			 double tol_hill)
+			 double tol_hill, const series_opts *o)
 {
 	double prev = INFINITY;
 	int i;
@@ -99,12 +122,17 @@ static void check_series(const char *what, const gb_model *m, const double x0[3]
 			 "%.3g", what, N, d, r.tail);
 		GB_CHECK(r.halving < 0 || d <= r.halving, "%s N %d: within the halving estimate",
 			 what, N);
-		GB_CHECK(d <= prev / 4, "%s N %d: the distance %.3g falls (previous N: %.3g)",
-			 what, N, d, prev);
-		GB_CHECK(r.stable == r.hill_stable && r.stable == sr->stable,
-			 "%s N %d: stability monodromy %d, Hill %d, shooting %d", what, N, r.stable,
-			 r.hill_stable, sr->stable);
-		if (i == nN - 1) {
+		GB_CHECK(d <= prev / o->fall, "%s N %d: the distance %.3g falls by %g "
+			 "(previous N: %.3g)", what, N, d, o->fall, prev);
+		if (i >= o->stab_from)
+			GB_CHECK(r.stable == r.hill_stable && r.stable == sr->stable,
+				 "%s N %d: stability monodromy %d, Hill %d, shooting %d", what, N,
+				 r.stable, r.hill_stable, sr->stable);
+		if (i == nN - 1 && o->mu_abs) {
+			GB_CHECK_ABS(mu, sr->mult[0][0], tol_mu, "%s: mu_1 against shooting", what);
+			GB_CHECK_ABS(mh, sr->mult[0][0], tol_hill,
+				     "%s: Hill's mu_1 against shooting", what);
+		} else if (i == nN - 1) {
 			GB_CHECK_REL(mu, sr->mult[0][0], tol_mu, "%s: mu_1 against shooting", what);
 			GB_CHECK_REL(mh, sr->mult[0][0], tol_hill,
 				     "%s: Hill's mu_1 against shooting", what);
@@ -120,7 +148,11 @@ int main(void)
 	gb_model m;
 	gb_shooting_result sr;
 	double b[3] = { -2, -3, -2 }, a[3] = { 1, 3, 0 }, g[3], end[6];
-	int N1[] = { 64, 128, 256 }, N2[] = { 128, 256 }, N3[] = { 256 }, i;
+	int N1[] = { 64, 128, 256 }, N2[] = { 128, 256 }, N3[] = { 256 }, N4[] = { 256, 320, 384 };
+	/* 4T: 384 harmonics of Omega / 4 are 96 of Omega, where the 1T orbit is still 1e-2
+	 * off; the distance falls exponentially but from 320 to 384 only by about 1.8. */
+	series_opts opts4 = { 1.5, 1, 1 };
+	int i;
 
 	gb_model_init_paper(&m);
 	m.gamma = 2.9;
@@ -128,7 +160,7 @@ int main(void)
 		 GB_OK, "transient");
 	shoot(&m, end + 3, 1, &sr);
 	GB_CHECK(sr.winding == 1 && sr.stable, "1T reference: winding %ld", sr.winding);
-	check_series("1T gamma 2.9", &m, b, 300, 1, N1, 3, &sr, 1e-3, 0.02);
+	check_series("1T gamma 2.9", &m, b, 300, 1, N1, 3, &sr, 1e-3, 0.02, &default_opts);
 	gb_shooting_result_clear(&sr);
 
 	/* The saddle: Newton from 0.05 off the winding -1 attractor (test_shooting). */
@@ -138,7 +170,8 @@ int main(void)
 		g[i] = end[3 + i] + 0.05;
 	shoot(&m, g, 1, &sr);
 	GB_CHECK(!sr.stable && sr.mult[0][0] > 1, "saddle reference: mu_1 %g", sr.mult[0][0]);
-	check_series("saddle gamma 2.9", &m, sr.section, 0, 1, N3, 1, &sr, 1e-3, 0.02);
+	check_series("saddle gamma 2.9", &m, sr.section, 0, 1, N3, 1, &sr, 1e-3, 0.02,
+		     &default_opts);
 	gb_shooting_result_clear(&sr);
 
 	m.gamma = 2.7;
@@ -146,7 +179,16 @@ int main(void)
 		 GB_OK, "transient");
 	shoot(&m, end + 3, 2, &sr);
 	GB_CHECK(sr.winding == 0 && sr.stable, "2T reference: winding %ld", sr.winding);
-	check_series("2T gamma 2.7", &m, a, 300, 2, N2, 2, &sr, 0.05, 0.6);
+	check_series("2T gamma 2.7", &m, a, 300, 2, N2, 2, &sr, 0.05, 0.6, &default_opts);
+	gb_shooting_result_clear(&sr);
+
+	/* R+ 4T (winding 4 per 4T) at gamma = 3.0648, inside the scan's 4T window. */
+	m.gamma = 3.0648;
+	GB_CHECK(gb_shooting_orbit(&m, &gb_stepper_dop853, &opts, b, 300, 2, end, NULL) ==
+		 GB_OK, "transient");
+	shoot(&m, end + 3, 4, &sr);
+	GB_CHECK(sr.winding == 4 && sr.stable, "4T reference: winding %ld", sr.winding);
+	check_series("4T gamma 3.0648", &m, b, 300, 4, N4, 3, &sr, 0.05, 0.05, &opts4);
 	gb_shooting_result_clear(&sr);
 	return gb_test_done();
 }
