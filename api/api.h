@@ -59,6 +59,22 @@ typedef struct gb_job gb_job;
 gb_job *gb_job_parse(const char *text, size_t len, gb_problem *p);
 void gb_job_free(gb_job *job);
 
+/*
+ * The result text of a finished job, by id: malloc'd (*len bytes), NULL when the store
+ * has no finished job of that id. The caller of gb_job_parse_ex provides it.
+ */
+typedef char *(*gb_result_lookup_fn)(const char *id, size_t *len, void *ctx);
+
+/*
+ * gb_job_parse, resolving "from_job" (kind ihb): the earlier ihb job's coefficients (and
+ * its q and winding, unless the spec gives them) become the spec's guess, so the
+ * canonical text, and the id, hold the coefficients rather than the id. A missing or
+ * unfinished job, or one without coefficients, is a 422 at /from_job; with lookup NULL
+ * from_job is refused (422).
+ */
+gb_job *gb_job_parse_ex(const char *text, size_t len, gb_result_lookup_fn lookup,
+			void *ctx, gb_problem *p);
+
 /* The kind ("simulate", ...). Borrowed, lives as long as job. */
 const char *gb_job_kind(const gb_job *job);
 /* Canonical text and its length (borrowed, lives as long as job). */

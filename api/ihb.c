@@ -14,7 +14,9 @@
  * The guess: the trajectory from initial over q T after transient_periods, Fourier
  * transformed; with "guess":"shooting" first Newton on the stroboscopic map from there
  * (the way to an unstable orbit); or the given coefficients (x2's periodic part; x3 is
- * x2's derivative). One task: the solution is one Newton iteration, not a sweep.
+ * x2's derivative), also as "from_job": an earlier ihb job's id (api/job.c replaces it by
+ * that job's coefficients, q and winding before this parser sees the spec). One task:
+ * the solution is one Newton iteration, not a sweep.
  *
  * With "continuation": after the solution, its branch in the parameter by pseudo-arclength
  * continuation on the shooting equations (core/continuation.h), from the solution's

@@ -104,7 +104,81 @@ static json_t *gb_job_load(const char *text, size_t len, gb_problem *p)
 	return root;
 }
 
+/* 64 lowercase hex digits. */
+static int gb_job_is_id(const char *s)
+{
+	size_t i;
+
+	for (i = 0; s[i] != '\0'; i++)
+		if (!((s[i] >= '0' && s[i] <= '9') || (s[i] >= 'a' && s[i] <= 'f')))
+			return 0;
+	return i == 64;
+}
+
+/*
+ * "from_job" of an ihb spec: replaced by the earlier job's coefficients {x1, x2}, and
+ * its q and winding where the spec has none. 0, or p filled.
+ */
+static int gb_job_from_job(json_t *root, gb_result_lookup_fn lookup, void *ctx,
+			   gb_problem *p)
+{
+	const json_t *v = json_object_get(root, "from_job");
+	json_t *res = NULL, *coef, *c = NULL;
+	char *text = NULL;
+	size_t len = 0;
+	int rc = -1;
+
+	if (v == NULL)
+		return 0;
+	if (!json_is_string(v) || !gb_job_is_id(json_string_value(v)))
+		return gb_problem_set(p, 422, "invalid-type", NULL, "/from_job",
+				      "from_job must be a job id (64 hex digits)");
+	if (json_object_get(root, "coefficients") != NULL)
+		return gb_problem_set(p, 422, "invalid-combination", NULL, "/from_job",
+				      "give from_job or coefficients, not both");
+	if (lookup == NULL)
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/from_job",
+				      "from_job needs the service's store (gimbal run without "
+				      "--no-cache, or POST /v1/jobs)");
+	text = lookup(json_string_value(v), &len, ctx);
+	if (text != NULL)
+		res = json_loadb(text, len, 0, NULL);
+	coef = json_object_get(res, "coefficients");
+	if (res == NULL || !json_is_object(coef) || json_object_get(coef, "x1") == NULL ||
+	    json_object_get(coef, "x2") == NULL) {
+		gb_problem_set(p, 422, "out-of-range", NULL, "/from_job",
+			       "no finished ihb job %.64s with coefficients in this store",
+			       json_string_value(v));
+		goto out;
+	}
+	c = json_object();
+	if (c == NULL || json_object_set(c, "x1", json_object_get(coef, "x1")) ||
+	    json_object_set(c, "x2", json_object_get(coef, "x2")) ||
+	    json_object_set_new(root, "coefficients", c)) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		goto out;
+	}
+	c = NULL;
+	if (json_object_get(root, "q") == NULL && json_object_get(res, "q") != NULL)
+		json_object_set(root, "q", json_object_get(res, "q"));
+	if (json_object_get(root, "winding") == NULL && json_object_get(res, "winding") != NULL)
+		json_object_set(root, "winding", json_object_get(res, "winding"));
+	json_object_del(root, "from_job");
+	rc = 0;
+out:
+	json_decref(c);
+	json_decref(res);
+	free(text);
+	return rc;
+}
+
 gb_job *gb_job_parse(const char *text, size_t len, gb_problem *p)
+{
+	return gb_job_parse_ex(text, len, NULL, NULL, p);
+}
+
+gb_job *gb_job_parse_ex(const char *text, size_t len, gb_result_lookup_fn lookup,
+			void *ctx, gb_problem *p)
 {
 	json_t *root = gb_job_load(text, len, p);
 	gb_job *job = NULL;
@@ -121,6 +195,8 @@ gb_job *gb_job_parse(const char *text, size_t len, gb_problem *p)
 	}
 	job->kind = gb_job_parse_kind(root, p);
 	if (job->kind == NULL)
+		goto cleanup;
+	if (strcmp(job->kind->name, "ihb") == 0 && gb_job_from_job(root, lookup, ctx, p))
 		goto cleanup;
 	job->spec = calloc(1, job->kind->spec_size);
 	if (job->spec == NULL) {

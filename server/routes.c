@@ -144,6 +144,19 @@ static enum MHD_Result gb_queue_full_problem(gb_server *srv, struct MHD_Connecti
 	return gb_http_queue(srv, c, 503, r);
 }
 
+/* The result text of a finished job, for a spec's from_job (api.h). */
+static char *gb_jobs_lookup(const char *id, size_t *len, void *ctx)
+{
+	gb_state st;
+	char *blob = NULL;
+
+	if (gb_store_result(ctx, id, &st, &blob, len) != GB_STORE_OK || st != GB_STATE_DONE) {
+		free(blob);
+		return NULL;
+	}
+	return blob;
+}
+
 /* POST /v1/jobs */
 static enum MHD_Result gb_jobs_post(gb_server *srv, struct MHD_Connection *c, const char *url,
 				    gb_req *req)
@@ -157,7 +170,8 @@ static enum MHD_Result gb_jobs_post(gb_server *srv, struct MHD_Connection *c, co
 	int got;
 
 	memset(&p, 0, sizeof p);
-	job = gb_job_parse(req->body.data ? req->body.data : "", req->body.len, &p);
+	job = gb_job_parse_ex(req->body.data ? req->body.data : "", req->body.len,
+			      gb_jobs_lookup, srv->store, &p);
 	if (job == NULL)
 		return gb_http_queue(srv, c, (unsigned)p.status,
 				     gb_http_response_problem(&p, url, NULL, NULL));

@@ -245,8 +245,61 @@ static void check_lyapunov(void)
 	gb_job_free(js);
 }
 
+/* A store of one finished ihb job, for from_job. */
+static const char fake_id[] =
+	"0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef";
+
+static char *fake_lookup(const char *id, size_t *len, void *ctx)
+{
+	const char *doc = "{\"kind\":\"ihb\",\"q\":1,\"winding\":-1,\"coefficients\":"
+			  "{\"x1\":[0.1,0.02,0.03],\"x2\":[0.5,-0.4,0.2],\"x3\":[0,0.1,0.2]}}";
+	char *t;
+
+	(void)ctx;
+	if (strcmp(id, fake_id) != 0)
+		return NULL;
+	t = strdup(doc);
+	*len = strlen(doc);
+	return t;
+}
+
+static void check_from_job(void)
+{
+	char spec[256];
+	gb_problem p;
+	gb_job *j;
+
+	snprintf(spec, sizeof spec, "{\"kind\":\"ihb\",\"harmonics\":1,\"from_job\":\"%s\"}",
+		 fake_id);
+	memset(&p, 0, sizeof p);
+	j = gb_job_parse(spec, strlen(spec), &p);
+	GB_CHECK(j == NULL && p.status == 422 && strcmp(p.pointer, "/from_job") == 0,
+		 "from_job without a store is refused (%s)", p.detail);
+	j = gb_job_parse_ex(spec, strlen(spec), fake_lookup, NULL, &p);
+	GB_CHECK(j != NULL, "from_job resolved (%s)", j ? "" : p.detail);
+	if (j != NULL) {
+		const char *c = gb_job_canonical(j);
+
+		GB_CHECK(strstr(c, "\"coefficients\":{") && strstr(c, "\"winding\":-1") &&
+			 !strstr(c, "from_job") && !strstr(c, "\"x3\""),
+			 "the canonical text holds the coefficients and winding: %s", c);
+		gb_job_free(j);
+	}
+	snprintf(spec, sizeof spec, "{\"kind\":\"ihb\",\"from_job\":\"%.63s0\"}", fake_id);
+	j = gb_job_parse_ex(spec, strlen(spec), fake_lookup, NULL, &p);
+	GB_CHECK(j == NULL && p.status == 422 && strcmp(p.pointer, "/from_job") == 0,
+		 "an unknown job is refused");
+	j = gb_job_parse_ex(q("{'kind':'ihb','from_job':'xyz'}"), strlen(q("{'kind':'ihb','from_job':'xyz'}")),
+			    fake_lookup, NULL, &p);
+	GB_CHECK(j == NULL && strcmp(p.pointer, "/from_job") == 0, "a bad id is refused");
+	j = gb_job_parse_ex(q("{'kind':'lyapunov','from_job':'xyz'}"),
+			    strlen(q("{'kind':'lyapunov','from_job':'xyz'}")), fake_lookup, NULL, &p);
+	GB_CHECK(j == NULL && strcmp(p.pointer, "/from_job") == 0, "other kinds: unknown field");
+}
+
 int main(void)
 {
+	check_from_job();
 	check_bad();
 	check_canonical();
 	check_tasks();

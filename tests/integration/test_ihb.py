@@ -88,6 +88,26 @@ class Ihb(unittest.TestCase):
         for s in r["section"]:
             self.assertLessEqual(abs(s[1]), math.pi)
 
+    def test_from_job(self):
+        # a solution at gamma 2.9, then the same orbit from its coefficients at 2.91
+        first = self.submit({"kind": "ihb", "model": {"gamma": 2.9}, "q": 1,
+                             "harmonics": 128, "initial": [1, 3, 0], "max_points": 8,
+                             "hill_harmonics": 16})
+        a = self.result(first)
+        st, _, doc = self.d.submit({"kind": "ihb", "model": {"gamma": 2.91},
+                                    "harmonics": 128, "from_job": first, "max_points": 8,
+                                    "hill_harmonics": 16}, expect=(202,))
+        self.assertIn("coefficients", doc["spec"])
+        self.assertNotIn("from_job", doc["spec"])
+        self.assertEqual(doc["spec"]["winding"], a["winding"])
+        b = self.result(doc["id"])
+        self.assertEqual(b["winding"], a["winding"])
+        # a nearby orbit: the section moves a little, not onto another solution
+        self.assertLess(max(abs(x - y) for x, y in zip(a["section"][0], b["section"][0])), 0.05)
+        st, _, prob = self.d.json("POST", "/v1/jobs", {"kind": "ihb", "from_job": "0" * 64})
+        self.assertEqual(st, 422)
+        self.assertEqual(prob["pointer"], "/from_job")
+
     def test_solutions_and_continuation(self):
         # All jobs at once: the two workers share them.
         rot = self.submit({"kind": "ihb", "model": {"gamma": 2.9}, "q": 1,
