@@ -319,19 +319,6 @@ static gb_status gb_bif_enc_acc(json_t *doc, const gb_bif_job *j, double errsum,
 	return rc;
 }
 
-/* doc[key] = the n reals of v (checked finite, with their pointer). */
-static gb_status gb_bif_set_reals(json_t *doc, const char *key, const double *v, size_t n,
-				  gb_problem *p)
-{
-	char base[40];
-	json_t *a = NULL;
-	gb_status rc;
-
-	snprintf(base, sizeof base, "/%s", key);
-	rc = gb_enc_reals(v, n, base, &a, p);
-	return rc == GB_OK ? gb_enc_set_new(doc, "", key, a, p) : rc;
-}
-
 static gb_status gb_bif_reduce(const void *spec, void *const *outs, size_t n, char **result,
 			       size_t *len, gb_problem *p)
 {
@@ -399,7 +386,7 @@ static gb_status gb_bif_reduce(const void *spec, void *const *outs, size_t n, ch
 		rc = gb_enc_set_new(doc, "", "parameter",
 				    json_string(gb_model_field_names[j->sweep.parameter]), p);
 	if (rc == GB_OK)
-		rc = gb_bif_set_reals(doc, "values", j->sweep.values, nv, p);
+		rc = gb_enc_set_reals(doc, "", "values", j->sweep.values, nv, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(doc, "", "points", pts, p);
 	else
@@ -411,13 +398,13 @@ static gb_status gb_bif_reduce(const void *spec, void *const *outs, size_t n, ch
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(doc, "", "period_tol", j->period_tol, p);
 	if (rc == GB_OK)
-		rc = gb_bif_set_reals(doc, "residual", resid, nv, p);
+		rc = gb_enc_set_reals(doc, "", "residual", resid, nv, p);
 	if (rc == GB_OK)
-		rc = gb_bif_set_reals(doc, "winding", wind, nv, p);
+		rc = gb_enc_set_reals(doc, "", "winding", wind, nv, p);
 	if (rc == GB_OK && j->lyapunov) {
-		rc = gb_bif_set_reals(doc, "lyapunov_max", lmax, nv, p);
+		rc = gb_enc_set_reals(doc, "", "lyapunov_max", lmax, nv, p);
 		if (rc == GB_OK)
-			rc = gb_bif_set_reals(doc, "lyapunov_max_error", lerr, nv, p);
+			rc = gb_enc_set_reals(doc, "", "lyapunov_max_error", lerr, nv, p);
 	}
 	if (rc == GB_OK)
 		rc = gb_bif_enc_acc(doc, j, errsum, nfe, steps, wall, n, p);

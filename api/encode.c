@@ -136,3 +136,15 @@ cleanup:
 		return gb_enc_fail(p, GB_ENOMEM, "the document root");
 	return GB_OK;
 }
+
+gb_status gb_enc_set_reals(json_t *obj, const char *base, const char *key, const double *v,
+			   size_t n, gb_problem *p)
+{
+	char ptr[sizeof p->pointer];
+	json_t *a = NULL;
+	gb_status rc;
+
+	gb_pointer_join(ptr, sizeof ptr, base, key);
+	rc = gb_enc_reals(v, n, ptr, &a, p);
+	return rc == GB_OK ? gb_enc_set_new(obj, base, key, a, p) : rc;
+}

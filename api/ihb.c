@@ -357,6 +357,19 @@ static gb_status gb_ihbj_shoot(const gb_ihbj *j, gb_ihbj_out *o, gb_error *err)
 }
 
 /* The ihb method: the guess, then one N or the automatic growth. */
+/* *g := a copy of the 2 (2 N + 1) coefficients coef (the next guess), reallocated. */
+static gb_status gb_ihbj_keep(double **g, const double *coef, long N, gb_error *err)
+{
+	size_t n = 2 * (size_t)(2 * N + 1);
+	double *next = realloc(*g, n * sizeof *next);
+
+	if (next == NULL)
+		return gb_error_set(err, GB_ENOMEM, "", "out of memory");
+	memcpy(next, coef, n * sizeof *next);
+	*g = next;
+	return GB_OK;
+}
+
 static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ctx,
 			     gb_ihbj_out *o, gb_error *err)
 {
@@ -406,8 +419,6 @@ static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ct
 	s.method = j->integ.method;
 	s.ode = j->integ.ode;
 	for (;;) {
-		double *next;
-
 		/* The estimates by halving and the stability only for the last N. */
 		s.halving = s.no_stability = j->harmonics == 0 && N < GB_IHBJ_AUTO_NMAX;
 		if (j->harmonics)
@@ -426,13 +437,9 @@ static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ct
 		if (o->ihb.tail <= j->truncation_tol) {
 			/* Found: solve once more at this N with the estimates and stability,
 			 * from the solution itself (one residual evaluation). */
-			next = realloc(g, 2 * (size_t)(2 * N + 1) * sizeof *g);
-			if (next == NULL) {
-				rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
+			rc = gb_ihbj_keep(&g, o->ihb.coef, N, err);
+			if (rc != GB_OK)
 				break;
-			}
-			g = next;
-			memcpy(g, o->ihb.coef, 2 * (size_t)(2 * N + 1) * sizeof *g);
 			gN = N;
 			s.N = N;
 			s.guess = g;
@@ -445,13 +452,9 @@ static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ct
 			break;
 		}
 		/* Grow by 3/2 (even), starting from this solution. */
-		next = realloc(g, 2 * (size_t)(2 * N + 1) * sizeof *g);
-		if (next == NULL) {
-			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
+		rc = gb_ihbj_keep(&g, o->ihb.coef, N, err);
+		if (rc != GB_OK)
 			break;
-		}
-		g = next;
-		memcpy(g, o->ihb.coef, 2 * (size_t)(2 * N + 1) * sizeof *g);
 		gN = N;
 		N = (3 * N / 2 + 1) / 2 * 2;
 		if (N > GB_IHBJ_AUTO_NMAX)

@@ -110,6 +110,10 @@ gb_status gb_enc_rows3(const double *v, size_t n, const char *base, json_t **out
  * build) followed by exactly one "\n"; *text is malloc'd, *len its length.
  */
 gb_status gb_enc_dump(const json_t *doc, char **text, size_t *len, gb_problem *p);
+/* obj[key] = the n reals of v (finite, else a problem naming the element; the array's
+ * pointer is base/key). */
+gb_status gb_enc_set_reals(json_t *obj, const char *base, const char *key, const double *v,
+			   size_t n, gb_problem *p);
 
 /* ---- shared parts of specs (spec_common.c, integrator.c) -------------------------- */
 

@@ -217,19 +217,6 @@ nomem:
 	return GB_ENOMEM;
 }
 
-/* doc[key] = v[0..n) (finite, with pointers). */
-static gb_status gb_lya_reals(json_t *doc, const char *base, const char *key,
-			      const double *v, size_t n, gb_problem *p)
-{
-	char ptr[48];
-	json_t *a = NULL;
-	gb_status rc;
-
-	snprintf(ptr, sizeof ptr, "%s/%s", base, key);
-	rc = gb_enc_reals(v, n, ptr, &a, p);
-	return rc == GB_OK ? gb_enc_set_new(doc, base, key, a, p) : rc;
-}
-
 static gb_status gb_lya_acc(json_t *doc, const gb_lya_job *j, const gb_lyapunov_result *r,
 			    unsigned long nfe, unsigned long steps, double wall, size_t n,
 			    gb_problem *p)
@@ -307,7 +294,7 @@ static gb_status gb_lya_reduce(const void *spec, void *const *outs, size_t n, ch
 		rc = gb_enc_set_new(doc, "", "parameter",
 				    json_string(gb_model_field_names[j->sweep.parameter]), p);
 		if (rc == GB_OK)
-			rc = gb_lya_reals(doc, "", "values", j->sweep.values, nv, p);
+			rc = gb_enc_set_reals(doc, "", "values", j->sweep.values, nv, p);
 		if (rc == GB_OK)
 			rc = gb_enc_rows3(ex, nv, "/exponents", &a, p);
 		if (rc == GB_OK)
@@ -317,22 +304,22 @@ static gb_status gb_lya_reduce(const void *spec, void *const *outs, size_t n, ch
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(doc, "", "error", b, p);
 		if (rc == GB_OK)
-			rc = gb_lya_reals(doc, "", "winding", wi, nv, p);
+			rc = gb_enc_set_reals(doc, "", "winding", wi, nv, p);
 		if (rc == GB_OK) {
 			json_t *sr = json_object();
 
 			rc = gb_enc_set_new(doc, "", "sum_rule", sr, p);
 			if (rc == GB_OK)
-				rc = gb_lya_reals(sr, "/sum_rule", "sum", su, nv, p);
+				rc = gb_enc_set_reals(sr, "/sum_rule", "sum", su, nv, p);
 			if (rc == GB_OK)
-				rc = gb_lya_reals(sr, "/sum_rule", "divergence", dv, nv, p);
+				rc = gb_enc_set_reals(sr, "/sum_rule", "divergence", dv, nv, p);
 		}
 	} else if (rc == GB_OK) {
 		json_t *sr = json_object();
 
-		rc = gb_lya_reals(doc, "", "exponents", ex, 3, p);
+		rc = gb_enc_set_reals(doc, "", "exponents", ex, 3, p);
 		if (rc == GB_OK)
-			rc = gb_lya_reals(doc, "", "error", er, 3, p);
+			rc = gb_enc_set_reals(doc, "", "error", er, 3, p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_real(doc, "", "winding", wi[0], p);
 		if (rc == GB_OK)

@@ -533,19 +533,6 @@ static gb_status gb_stab_enc_matrix(json_t *obj, const char *base, const char *k
 	return rc == GB_OK ? gb_enc_set_new(obj, base, key, a, p) : rc;
 }
 
-/* obj[key] = the n reals v. */
-static gb_status gb_stab_enc_reals(json_t *obj, const char *base, const char *key,
-				   const double *v, size_t n, gb_problem *p)
-{
-	json_t *a = NULL;
-	char ptr[128];
-	gb_status rc;
-
-	gb_pointer_join(ptr, sizeof ptr, base, key);
-	rc = gb_enc_reals(v, n, ptr, &a, p);
-	return rc == GB_OK ? gb_enc_set_new(obj, base, key, a, p) : rc;
-}
-
 static gb_status gb_stab_enc_text(json_t *obj, const char *base, const char *key,
 				  const char *text, gb_problem *p)
 {
@@ -660,16 +647,16 @@ static gb_status gb_stab_enc_lyapunov(json_t *eqo, const char *eb, const gb_lyap
 	if (rc == GB_OK)
 		rc = gb_stab_enc_matrix(lf, base, "V", c->V, p);
 	if (rc == GB_OK)
-		rc = gb_stab_enc_reals(lf, base, "sylvester_minors", c->minors, 3, p);
+		rc = gb_enc_set_reals(lf, base, "sylvester_minors", c->minors, 3, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(lf, base, "positive_definite",
 				    json_boolean(c->positive_definite), p);
 	if (rc == GB_OK)
-		rc = gb_stab_enc_reals(lf, base, "V_eigenvalues", c->V_eig, 3, p);
+		rc = gb_enc_set_reals(lf, base, "V_eigenvalues", c->V_eig, 3, p);
 	if (rc == GB_OK)
 		rc = gb_stab_enc_matrix(lf, base, "Vdot", c->Vdot, p);
 	if (rc == GB_OK)
-		rc = gb_stab_enc_reals(lf, base, "Vdot_eigenvalues", c->Vdot_eig, 3, p);
+		rc = gb_enc_set_reals(lf, base, "Vdot_eigenvalues", c->Vdot_eig, 3, p);
 	if (rc == GB_OK)
 		rc = gb_stab_enc_matrix(lf, base, "paper_Vdot", c->paper_Vdot, p);
 	if (rc == GB_OK)
@@ -767,7 +754,7 @@ static gb_status gb_stab_enc_equilibrium(json_t *arr, int e, const gb_stab_eq *q
 	gb_model_equilibrium(e, x);
 	rc = gb_stab_enc_text(o, eb, "name", gb_stab_eq_names[e], p);
 	if (rc == GB_OK)
-		rc = gb_stab_enc_reals(o, eb, "state", x, 3, p);
+		rc = gb_enc_set_reals(o, eb, "state", x, 3, p);
 	if (rc == GB_OK)
 		rc = gb_stab_enc_matrix(o, eb, "jacobian", q->eig.A, p);
 	gb_pointer_join(ptr, sizeof ptr, eb, "eigenvalues");
@@ -940,9 +927,9 @@ static gb_status gb_stab_enc_chart(json_t *doc, const gb_stab_job *sj, void *con
 	for (i = 0; rc == GB_OK && i < sj->eta.count; i++)
 		h[i] = gb_stab_axis_value(&sj->eta, i);
 	if (rc == GB_OK)
-		rc = gb_stab_enc_reals(c, b, "gamma", g, sj->gamma.count, p);
+		rc = gb_enc_set_reals(c, b, "gamma", g, sj->gamma.count, p);
 	if (rc == GB_OK)
-		rc = gb_stab_enc_reals(c, b, "eta", h, sj->eta.count, p);
+		rc = gb_enc_set_reals(c, b, "eta", h, sj->eta.count, p);
 	if (rc == GB_OK)
 		rc = gb_stab_enc_text(c, b, "layout", "rows: gamma values, columns: eta values; "
 				      "verdicts: -1 stable, 0 marginal, 1 unstable (the forced "
