@@ -197,6 +197,11 @@ void gb_sweep_canon_mode(const gb_sweep *sw, gb_strbuf *b, const char *sep);
 void gb_sweep_canon_parameter(const gb_sweep *sw, gb_strbuf *b, const char *sep);
 void gb_sweep_canon_values(const gb_sweep *sw, gb_strbuf *b, const char *sep);
 
+/* ---- the OpenAPI schemas of specs (openapi.c, desc.c) ----------------------------- */
+
+/* Put the spec schemas of every kind (and the shared ones) into schemas; 0 or -1. */
+int gb_openapi_spec_schemas(json_t *schemas, gb_problem *p);
+
 /* ---- kinds ----------------------------------------------------------------------- */
 
 /*

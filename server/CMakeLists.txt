@@ -1,15 +1,33 @@
 # server: the gimbal program (daemon and CLI). Everything but main.c is the static
 # library gimbal_server, so that tests can link the server's parts.
 
-# server/openapi.json is checked (it must parse) and embedded at build time.
+# The served OpenAPI document is put together at build time (api/openapi.c): the paths
+# and result schemas of server/openapi.json, the spec schemas made from api/'s field
+# descriptions, the examples of server/openapi_examples.json. It is written to
+# build/<preset>/openapi.json (for the validators of tests/contract) and embedded.
+add_executable(gimbal_openapi_gen tools/openapi_gen.c)
+target_link_libraries(gimbal_openapi_gen PRIVATE gimbal_api)
+set(GB_OPENAPI_JSON ${CMAKE_BINARY_DIR}/openapi.json)
+set(GB_OPENAPI_INPUTS ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json
+    ${CMAKE_CURRENT_SOURCE_DIR}/openapi_examples.json)
+set(GB_OPENAPI_EXTRA "")
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/openapi_specs.json)
+  set(GB_OPENAPI_EXTRA ${CMAKE_CURRENT_SOURCE_DIR}/openapi_specs.json)
+endif()
+add_custom_command(
+  OUTPUT ${GB_OPENAPI_JSON}
+  COMMAND gimbal_openapi_gen ${GB_OPENAPI_INPUTS} ${GB_OPENAPI_JSON} ${GB_OPENAPI_EXTRA}
+  DEPENDS gimbal_openapi_gen ${GB_OPENAPI_INPUTS} ${GB_OPENAPI_EXTRA}
+  COMMENT "Putting the OpenAPI document together"
+  VERBATIM)
 add_executable(gimbal_embed tools/embed.c)
 target_link_libraries(gimbal_embed PRIVATE PkgConfig::JANSSON)
 set(GB_OPENAPI_C ${CMAKE_CURRENT_BINARY_DIR}/openapi_json.c)
 add_custom_command(
   OUTPUT ${GB_OPENAPI_C}
-  COMMAND gimbal_embed ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json ${GB_OPENAPI_C} gb_openapi_json
-  DEPENDS gimbal_embed ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json
-  COMMENT "Checking and embedding server/openapi.json"
+  COMMAND gimbal_embed ${GB_OPENAPI_JSON} ${GB_OPENAPI_C} gb_openapi_json
+  DEPENDS gimbal_embed ${GB_OPENAPI_JSON}
+  COMMENT "Checking and embedding the OpenAPI document"
   VERBATIM)
 
 # The dashboard (server/dashboard/) is embedded at build time too, so that the program

@@ -1,0 +1,86 @@
+/*
+ * openapi_gen.c: build-time tool. Puts the served OpenAPI document together
+ * (gb_openapi_document: server/openapi.json, the spec schemas from api/'s field
+ * descriptions, the examples of server/openapi_examples.json) and writes it as JSON.
+ *
+ * usage: gimbal_openapi_gen BASE.json EXAMPLES.json OUTPUT.json [SPECS.json]
+ */
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "api/api.h"
+
+/* Read all of path into a malloc'd buffer. NULL on failure. */
+static char *gb_gen_read(const char *path, size_t *len)
+{
+	FILE *f = fopen(path, "rb");
+	char *data = NULL, *p;
+	size_t size = 0, n;
+
+	*len = 0;
+	if (f == NULL)
+		return NULL;
+	for (;;) {
+		if (*len == size) {
+			size = size ? size * 2 : 65536;
+			p = realloc(data, size);
+			if (p == NULL)
+				break;
+			data = p;
+		}
+		n = fread(data + *len, 1, size - *len, f);
+		*len += n;
+		if (n == 0)
+			break;
+	}
+	if (ferror(f) || *len == 0) {
+		free(data);
+		data = NULL;
+	}
+	fclose(f);
+	return data;
+}
+
+int main(int argc, char **argv)
+{
+	char *base = NULL, *ex = NULL, *specs = NULL, *doc = NULL;
+	size_t nb = 0, ne = 0, ns = 0, nd = 0;
+	gb_problem p = {0};
+	FILE *out = NULL;
+	int rc = 1;
+
+	if (argc != 4 && argc != 5) {
+		fprintf(stderr, "usage: %s BASE.json EXAMPLES.json OUTPUT.json [SPECS.json]\n",
+			argv[0]);
+		return 2;
+	}
+	base = gb_gen_read(argv[1], &nb);
+	ex = gb_gen_read(argv[2], &ne);
+	if (argc == 5)
+		specs = gb_gen_read(argv[4], &ns);
+	if (base == NULL || ex == NULL || (argc == 5 && specs == NULL)) {
+		fprintf(stderr, "%s: cannot read an input\n", argv[0]);
+		goto done;
+	}
+	if (gb_openapi_document(base, nb, specs, ns, ex, ne, &doc, &nd, &p)) {
+		fprintf(stderr, "%s: %s\n", argv[0], p.detail);
+		goto done;
+	}
+	out = fopen(argv[3], "w");
+	if (out == NULL || fwrite(doc, 1, nd, out) != nd) {
+		fprintf(stderr, "%s: cannot write\n", argv[3]);
+		goto done;
+	}
+	rc = fclose(out) == 0 ? 0 : 1;
+	out = NULL;
+done:
+	if (out != NULL)
+		fclose(out);
+	if (rc != 0 && argc >= 4)
+		remove(argv[3]);
+	free(base);
+	free(ex);
+	free(specs);
+	free(doc);
+	return rc;
+}
