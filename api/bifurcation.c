@@ -13,9 +13,10 @@
  * in follow mode the values form one task, each starting from the last section state of
  * the previous (one attractor's branch).
  */
-#include "api/internal.h"
+#include "api/desc.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,80 +38,78 @@ typedef struct gb_bif_job {
 	gb_integrator integ;       /* method and tolerances */
 } gb_bif_job;
 
-static const char *const gb_bif_keys[] = {
-	"kind", "model", "parameter", "from", "to", "count", "values", "mode", "initial",
-	"transient_periods", "sample_periods", "wrap", "period_tol", "lyapunov",
-	"integrator", NULL
-};
+static double gb_bif_horizon(const gb_fctx *c)
+{
+	const gb_bif_job *j = c->spec;
+
+	return (double)(j->transient_periods + j->sample_periods) * c->T;
+}
 
 static const gb_integrator_rules gb_bif_rules = {
 	.allow_error = 0, .default_error = 0, .default_method = &gb_stepper_dop853,
-	.default_rtol = 1e-8, .estimate = 0,
+	.default_rtol = 1e-8, .estimate = 0, .horizon = gb_bif_horizon,
+	.horizon_ptr = "/transient_periods",
 };
 
-static const gb_sweep_defaults gb_bif_sweep_defaults = { 2.5, 3.1, 61, 0 };
-
-static int gb_bif_parse(const json_t *root, void *spec, gb_problem *p)
+/* The work of one job: values x (transient + sample) periods. */
+static int gb_bif_check_work(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
 {
-	gb_bif_job *j = spec;
-	double T;
+	const gb_bif_job *j = c->spec;
 
-	if (gb_field_check_keys(root, "", gb_bif_keys, p))
-		return -1;
-	if (gb_spec_parse_model(root, &j->model, p))
-		return -1;
-	if (gb_sweep_parse(root, "", &j->model, &gb_bif_sweep_defaults, &j->sweep, p))
-		return -1;
-	j->initial[0] = 1.0;
-	j->initial[1] = 3.0;
-	j->initial[2] = 0.0;
-	if (gb_spec_parse_state(root, "initial", &j->model, j->initial, p))
-		return -1;
-	if (gb_spec_int_opt(root, "", "transient_periods", 300, 0, 100000,
-			    &j->transient_periods, p) ||
-	    gb_spec_int_opt(root, "", "sample_periods", 64, 1, 4096, &j->sample_periods, p))
-		return -1;
 	if ((double)j->sweep.count * (double)(j->transient_periods + j->sample_periods) >
 	    GB_BIF_WORK_MAX)
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/transient_periods",
 				      "%zu values x %ld periods is more than the %g periods one "
 				      "job may integrate", j->sweep.count,
 				      j->transient_periods + j->sample_periods, GB_BIF_WORK_MAX);
-	if (gb_spec_bool_opt(root, "", "wrap", 1, &j->wrap, p) ||
-	    gb_spec_bool_opt(root, "", "lyapunov", 0, &j->lyapunov, p))
-		return -1;
-	if (gb_field_number_opt(root, "", "period_tol", GB_SECTION_TOL_DEFAULT, &j->period_tol,
-				NULL, p))
-		return -1;
-	if (!(j->period_tol > 0 && j->period_tol <= 1))
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/period_tol",
-				      "period_tol = %.17g must be in (0, 1]", j->period_tol);
-	T = gb_model_period(&j->model);
-	return gb_integrator_parse(root, &gb_bif_rules, T,
-				   (double)(j->transient_periods + j->sample_periods) * T,
-				   "/transient_periods", &j->integ, p);
+	return 0;
 }
 
-static void gb_bif_canonical(const void *spec, gb_strbuf *b)
-{
-	const gb_bif_job *j = spec;
+static const double gb_bif_initial[3] = { 1.0, 3.0, 0.0 };
 
-	gb_spec_canon_state(b, "{", "initial", j->initial);
-	gb_strbuf_add(b, ",");
-	gb_integrator_canonical(&j->integ, &gb_bif_rules, b);
-	gb_strbuf_add(b, ",\"kind\":\"bifurcation\",\"lyapunov\":");
-	gb_strbuf_add(b, j->lyapunov ? "true" : "false");
-	gb_sweep_canon_mode(&j->sweep, b, ",");
-	gb_strbuf_add(b, ",");
-	gb_spec_canon_model(&j->model, b);
-	gb_sweep_canon_parameter(&j->sweep, b, ",");
-	gb_spec_canon_num(b, ",", "period_tol", j->period_tol);
-	gb_spec_canon_num(b, ",", "sample_periods", (double)j->sample_periods);
-	gb_spec_canon_num(b, ",", "transient_periods", (double)j->transient_periods);
-	gb_sweep_canon_values(&j->sweep, b, ",");
-	gb_strbuf_add(b, ",\"wrap\":");
-	gb_strbuf_add(b, j->wrap ? "true" : "false");
-	gb_strbuf_add(b, "}");
+#define BIF(m) offsetof(gb_bif_job, m)
+
+const gb_fdesc gb_bifurcation_rows[] = {
+	{ .name = "kind", .type = GB_F_KIND },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = BIF(model), .custom = &gb_fc_model,
+	  .doc = "The base parameters; the swept one takes each value in turn.",
+	  .form = "{\"group\":\"Model\"}" },
+	GB_SWEEP_ROWS(gb_bif_job, sweep, 0, 2.5, 3.1, 61),
+	{ .name = "initial", .type = GB_F_STATE, .off = BIF(initial),
+	  .dflt_state = gb_bif_initial, .doc = "Start of the first value (follow) or of "
+	  "every value (fixed).", .form = "{\"group\":\"Sweep\",\"hint\":\"(alpha_dot, beta, "
+	  "beta_dot)\"}" },
+	{ .name = "transient_periods", .type = GB_F_INTEGER, .off = BIF(transient_periods),
+	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 0, .hi = 100000, .dflt = 300,
+	  .doc = "Forcing periods dropped at each value before the section points are kept.",
+	  .form = "{\"group\":\"Sweep\"}" },
+	{ .name = "sample_periods", .type = GB_F_INTEGER, .off = BIF(sample_periods),
+	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 1, .hi = 4096, .dflt = 64,
+	  .check = gb_bif_check_work, .doc = "Section points kept per value (values x "
+	  "(transient_periods + sample_periods) at most 5e6).",
+	  .form = "{\"group\":\"Sweep\"}" },
+	{ .name = "wrap", .type = GB_F_BOOL, .off = BIF(wrap), .dflt = 1,
+	  .doc = "beta into (-pi, pi] in the result.",
+	  .form = "{\"group\":\"Sweep\",\"label\":\"wrap beta\"}" },
+	{ .name = "period_tol", .type = GB_F_NUMBER, .off = BIF(period_tol),
+	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0, .hi = 1,
+	  .dflt = GB_SECTION_TOL_DEFAULT, .doc = "Two section points closer than this are "
+	  "the same point (period detection).", .form = "{\"group\":\"Sweep\"}" },
+	{ .name = "lyapunov", .type = GB_F_BOOL, .off = BIF(lyapunov), .dflt = 0,
+	  .doc = "Also the largest Lyapunov exponent at each value (over sample_periods).",
+	  .form = "{\"group\":\"Sweep\",\"label\":\"largest exponent\"}" },
+	{ .name = "integrator", .type = GB_F_CUSTOM, .off = BIF(integ),
+	  .custom = &gb_fc_integrator, .arg = &gb_bif_rules, .doc = "A method and its "
+	  "tolerances (no error-targeted mode, no estimate field). Default dop853, rtol "
+	  "1e-8, atol rtol / 100.", .form = "{\"group\":\"Integrator\"}" },
+	{ .name = NULL }
+};
+
+static int gb_bif_parse(const json_t *root, void *spec, gb_problem *p)
+{
+	gb_fctx c = { .root = root, .spec = spec };
+
+	return gb_desc_parse(gb_bifurcation_rows, root, "", &c, p);
 }
 
 static void gb_bif_clear(void *spec)
@@ -423,7 +422,11 @@ const gb_kind gb_kind_bifurcation = {
 	.name = "bifurcation",
 	.spec_size = sizeof(gb_bif_job),
 	.parse = gb_bif_parse,
-	.canonical = gb_bif_canonical,
+	.doc = "Section points, their period and winding over a sweep of one model "
+	       "parameter (the paper's Figs 2 and 3), optionally with the largest Lyapunov "
+	       "exponent: one attractor's branch (follow) or every value from the same start "
+	       "(fixed, values in parallel).",
+	.fields = gb_bifurcation_rows,
 	.clear = gb_bif_clear,
 	.ntasks = gb_bif_ntasks,
 	.run_task = gb_bif_task,

@@ -30,9 +30,10 @@
  * without branch switching (max_period is then unused); "on" appears in the canonical
  * text only when it is "ihb", so that the jobs from before it keep their identity.
  */
-#include "api/internal.h"
+#include "api/desc.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -71,27 +72,32 @@ typedef struct gb_ihbj {
 	int cont_ihb;              /* "on": 0 shooting, 1 ihb */
 } gb_ihbj;
 
-static const char *const gb_ihbj_keys[] = {
-	"kind", "model", "q", "method", "harmonics", "truncation_tol", "winding", "initial",
-	"transient_periods", "guess", "coefficients", "tol", "max_points", "hill_harmonics",
-	"integrator", "continuation", NULL
-};
 static const char *const gb_ihbj_methods[] = { "ihb", "shooting", NULL };
 static const char *const gb_ihbj_guesses[] = { "trajectory", "shooting", NULL };
 static const char *const gb_ihbj_cont_ons[] = { "shooting", "ihb", NULL };
 
+static double gb_ihbj_horizon(const gb_fctx *c)
+{
+	const gb_ihbj *j = c->spec;
+
+	return (double)(j->transient_periods + j->q) * c->T;
+}
+
 static const gb_integrator_rules gb_ihbj_rules = {
 	.allow_error = 0, .default_error = 0, .default_method = &gb_stepper_dop853,
-	.default_rtol = 1e-12, .estimate = 0,
+	.default_rtol = 1e-12, .estimate = 0, .horizon = gb_ihbj_horizon,
+	.horizon_ptr = "/transient_periods",
 };
 
-/* "coefficients": {"x1": [odd count], "x2": [the same count]}. */
-static int gb_ihbj_parse_coef(const json_t *root, gb_ihbj *j, gb_problem *p)
+/* "coefficients": {"x1": [odd count], "x2": [the same count]}, a guess for method ihb. */
+static int gb_fc_coef_parse(const json_t *root, const char *base, const gb_fdesc *f,
+			    gb_fctx *c, gb_problem *p)
 {
 	static const char *const keys[] = { "x1", "x2", "x3", NULL };
+	gb_ihbj *j = c->spec;
 	const json_t *obj, *a[2];
 	size_t n, i;
-	int c;
+	int k;
 
 	if (gb_spec_object(root, "", "coefficients", &obj, p))
 		return -1;
@@ -99,11 +105,11 @@ static int gb_ihbj_parse_coef(const json_t *root, gb_ihbj *j, gb_problem *p)
 		return 0;
 	if (gb_field_check_keys(obj, "/coefficients", keys, p))
 		return -1;
-	for (c = 0; c < 2; c++) {
-		a[c] = json_object_get(obj, c ? "x2" : "x1");
-		if (!json_is_array(a[c]))
+	for (k = 0; k < 2; k++) {
+		a[k] = json_object_get(obj, k ? "x2" : "x1");
+		if (!json_is_array(a[k]))
 			return gb_problem_set(p, 422, "invalid-type", NULL,
-					      c ? "/coefficients/x2" : "/coefficients/x1",
+					      k ? "/coefficients/x2" : "/coefficients/x1",
 					      "an array of 2 N + 1 numbers [a0, a1, b1, ...] is needed");
 	}
 	n = json_array_size(a[0]);
@@ -118,62 +124,90 @@ static int gb_ihbj_parse_coef(const json_t *root, gb_ihbj *j, gb_problem *p)
 	j->coef = malloc(2 * n * sizeof *j->coef);
 	if (j->coef == NULL)
 		return gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
-	for (c = 0; c < 2; c++)
+	for (k = 0; k < 2; k++)
 		for (i = 0; i < n; i++) {
 			char ptr[64];
 
-			snprintf(ptr, sizeof ptr, "/coefficients/x%d/%zu", c + 1, i);
-			if (gb_field_number(json_array_get(a[c], i), ptr, &j->coef[c * n + i], p))
+			snprintf(ptr, sizeof ptr, "/coefficients/x%d/%zu", k + 1, i);
+			if (gb_field_number(json_array_get(a[k], i), ptr, &j->coef[k * n + i], p))
 				return -1;
 		}
+	if (j->shooting)
+		return gb_problem_set(p, 422, "invalid-combination", NULL, "/coefficients",
+				      "coefficients are a guess for method ihb only");
 	return 0;
 }
 
-/* "continuation": {"parameter":"gamma","from":..,"to":..,"max_points":200,"max_period":4}. */
-static int gb_ihbj_parse_cont(const json_t *root, gb_ihbj *j, gb_problem *p)
+static int gb_fc_coef_canonical(const gb_fdesc *f, const void *spec, gb_strbuf *b)
 {
-	static const char *const keys[] = { "parameter", "from", "to", "max_points",
-					    "max_period", "on", NULL };
-	const json_t *obj, *pv;
-	double p0;
-	int k, given[2];
+	const gb_ihbj *j = spec;
+	long i, n = 2 * j->coef_N + 1;
+	int k;
 
-	if (gb_spec_object(root, "", "continuation", &obj, p))
-		return -1;
-	if (obj == NULL)
+	if (j->coef == NULL)
 		return 0;
-	j->cont = 1;
-	if (gb_field_check_keys(obj, "/continuation", keys, p))
-		return -1;
-	pv = json_object_get(obj, "parameter");
-	j->cont_parameter = -1;
-	for (k = 0; k < GB_MODEL_NFIELDS; k++)
-		if (strcmp(gb_model_field_names[k], pv == NULL ? "gamma"
-						    : json_is_string(pv) ? json_string_value(pv) : "") == 0)
-			j->cont_parameter = k;
-	if (j->cont_parameter < 0)
-		return gb_problem_set(p, 422, pv != NULL && json_is_string(pv) ? "out-of-range"
-									: "invalid-type", NULL,
-				      "/continuation/parameter", "a model field name is needed (J11 "
-				      "J12 J13 J22 J23 J33 k1 k2 gamma eta)");
-	if (gb_field_number_opt(obj, "/continuation", "from", 0, &j->cont_from, &given[0], p) ||
-	    gb_field_number_opt(obj, "/continuation", "to", 0, &j->cont_to, &given[1], p) ||
-	    gb_spec_int_opt(obj, "/continuation", "max_points", 200, 2, GB_CONT_POINTS_MAX,
-			    &j->cont_points, p) ||
-	    gb_spec_int_opt(obj, "/continuation", "max_period", 4, 1, GB_CONT_Q_MAX,
-			    &j->cont_period, p) ||
-	    gb_spec_enum_opt(obj, "/continuation", "on", gb_ihbj_cont_ons, 0, &j->cont_ihb, p))
-		return -1;
+	for (k = 0; k < 2; k++) {
+		gb_strbuf_add(b, k ? "],\"x2\":[" : "{\"x1\":[");
+		for (i = 0; i < n; i++) {
+			if (i)
+				gb_strbuf_add(b, ",");
+			gb_strbuf_add_double(b, j->coef[k * n + i]);
+		}
+	}
+	gb_strbuf_add(b, "]}");
+	return 1;
+}
+
+static json_t *gb_fc_coef_schema(const gb_fdesc *f)
+{
+	json_t *arr = json_pack("{s:s,s:i,s:i,s:{s:s},s:s}", "type", "array", "minItems", 1,
+				"maxItems", 2 * GB_IHB_N_MAX + 1, "items", "type", "number",
+				"description", "[a0, a1, b1, ..., aN, bN]: 2 N + 1 numbers");
+
+	return json_pack("{s:s,s:b,s:[s,s],s:{s:O,s:o},s:{s:b}}", "type", "object",
+			 "additionalProperties", 0, "required", "x1", "x2", "properties", "x1",
+			 arr, "x2", arr, "x-gimbal-form", "hidden", 1);
+}
+
+static const gb_fcustom gb_fc_coef = { gb_fc_coef_parse, gb_fc_coef_canonical,
+				       gb_fc_coef_schema };
+
+/* "from_job": resolved by api/job.c into coefficients, q and winding before the rows
+ * are read; here for the schema only. */
+static int gb_fc_from_job_parse(const json_t *root, const char *base, const gb_fdesc *f,
+				gb_fctx *c, gb_problem *p)
+{
+	return 0;
+}
+
+static int gb_fc_from_job_canonical(const gb_fdesc *f, const void *spec, gb_strbuf *b)
+{
+	return 0;
+}
+
+static json_t *gb_fc_from_job_schema(const gb_fdesc *f)
+{
+	return json_pack("{s:s,s:s,s:{s:b}}", "type", "string", "pattern", "^[0-9a-f]{64}$",
+			 "x-gimbal-form", "hidden", 1);
+}
+
+static const gb_fcustom gb_fc_from_job = { gb_fc_from_job_parse, gb_fc_from_job_canonical,
+					   gb_fc_from_job_schema };
+
+/* The rules that tie continuation to the rest of the spec. */
+static int gb_ihbj_check_cont(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
+{
+	gb_ihbj *j = c->spec;
+	double p0;
+
+	if (!j->cont)
+		return 0;
 	if (j->cont_ihb && j->shooting)
 		return gb_problem_set(p, 422, "invalid-combination", NULL, "/continuation/on",
 				      "continuation on the ihb equations needs method ihb");
 	if (j->cont_ihb && strcmp(gb_model_field_names[j->cont_parameter], "gamma") != 0)
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/continuation/parameter",
 				      "continuation on the ihb equations is in gamma only");
-	if (!given[0] || !given[1])
-		return gb_problem_set(p, 422, "missing-field", NULL,
-				      given[0] ? "/continuation/to" : "/continuation/from",
-				      "continuation needs from and to");
 	if (!(j->cont_from < j->cont_to))
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/continuation/to",
 				      "to = %.17g must be above from = %.17g", j->cont_to,
@@ -189,112 +223,103 @@ static int gb_ihbj_parse_cont(const json_t *root, gb_ihbj *j, gb_problem *p)
 	return 0;
 }
 
+#define IHB(m) offsetof(gb_ihbj, m)
+
+static const gb_fdesc gb_ihbj_cont_rows[] = {
+	{ .name = "parameter", .type = GB_F_ENUM, .off = IHB(cont_parameter),
+	  .names = gb_model_field_names, .nnames = GB_MODEL_NFIELDS, .dflt = 8,
+	  .doc = "The model field continued in." },
+	{ .name = "from", .type = GB_F_NUMBER, .off = IHB(cont_from), .flags = GB_FD_REQUIRED,
+	  .doc = "Lower end; the model's value of the parameter lies in [from, to]." },
+	{ .name = "to", .type = GB_F_NUMBER, .off = IHB(cont_to), .flags = GB_FD_REQUIRED,
+	  .doc = "Upper end, > from." },
+	{ .name = "max_points", .type = GB_F_INTEGER, .off = IHB(cont_points),
+	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 2, .hi = GB_CONT_POINTS_MAX, .dflt = 200,
+	  .doc = "Most points per branch and side." },
+	{ .name = "max_period", .type = GB_F_INTEGER, .off = IHB(cont_period),
+	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 1, .hi = GB_CONT_Q_MAX, .dflt = 4,
+	  .doc = "Branches are switched onto at period doublings up to this period (in T)." },
+	{ .name = "on", .type = GB_F_ENUM, .off = IHB(cont_ihb), .names = gb_ihbj_cont_ons,
+	  .flags = GB_FD_OMIT_DEFAULT, .dflt = 0, .doc = "The equations continued: "
+	  "shooting (robust through folds, switches branches) or ihb (method ihb, gamma "
+	  "only, no branch switching)." },
+	{ .name = NULL }
+};
+
+static const double gb_ihbj_initial[3] = { 1.0, 3.0, 0.0 };
+
+const gb_fdesc gb_ihb_rows[] = {
+	{ .name = "kind", .type = GB_F_KIND },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = IHB(model), .custom = &gb_fc_model,
+	  .form = "{\"group\":\"Model\"}" },
+	{ .name = "q", .type = GB_F_INTEGER, .off = IHB(q), .flags = GB_FD_MIN | GB_FD_MAX,
+	  .lo = 1, .hi = GB_SHOOTING_Q_MAX, .dflt = 1, .doc = "Subharmonic order: the period "
+	  "is q T.", .form = "{\"group\":\"Periodic solution\",\"label\":\"q (period q T)\"}" },
+	{ .name = "method", .type = GB_F_ENUM, .off = IHB(shooting), .names = gb_ihbj_methods,
+	  .dflt = 0, .doc = "ihb: incremental harmonic balance (AFT, Galerkin, dense LU); "
+	  "shooting: Newton on the q-th stroboscopic iterate.",
+	  .form = "{\"group\":\"Periodic solution\"}" },
+	{ .name = "harmonics", .type = GB_F_INTEGER, .off = IHB(harmonics),
+	  .flags = GB_FD_OPTIONAL | GB_FD_MIN | GB_FD_MAX, .lo = 1, .hi = GB_IHB_N_MAX,
+	  .doc = "N, harmonics of eta / q kept; omitted: grown 64, 96, 144, ... (to 1024) "
+	  "until the tail estimate is at most truncation_tol.",
+	  .form = "{\"group\":\"Periodic solution\",\"label\":\"harmonics N\","
+	  "\"placeholder\":\"automatic\"}" },
+	{ .name = "guess", .type = GB_F_ENUM, .off = IHB(guess_shooting),
+	  .names = gb_ihbj_guesses, .dflt = 0, .doc = "trajectory: the orbit after "
+	  "transient_periods from initial, Fourier transformed; shooting: Newton on the "
+	  "stroboscopic map from there first (the way to an unstable orbit).",
+	  .form = "{\"group\":\"Guess\"}" },
+	{ .name = "transient_periods", .type = GB_F_INTEGER, .off = IHB(transient_periods),
+	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 0, .hi = 100000, .dflt = 300,
+	  .doc = "Periods integrated before the guess is sampled.",
+	  .form = "{\"group\":\"Guess\"}" },
+	{ .name = "max_points", .type = GB_F_INTEGER, .off = IHB(max_points),
+	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 2, .hi = GB_IHBJ_POINTS_MAX, .dflt = 512,
+	  .doc = "Samples of the orbit over q T in the result.",
+	  .form = "{\"group\":\"Periodic solution\"}" },
+	{ .name = "hill_harmonics", .type = GB_F_INTEGER, .off = IHB(hill_harmonics),
+	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 1, .hi = GB_IHB_HILL_N_MAX,
+	  .dflt = GB_IHB_HILL_N_DEFAULT, .doc = "Harmonics of Hill's matrix (stability).",
+	  .form = "{\"group\":\"Periodic solution\"}" },
+	{ .name = "truncation_tol", .type = GB_F_NUMBER, .off = IHB(truncation_tol),
+	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0, .hi = 1, .dflt = 1e-6,
+	  .doc = "The truncation error wanted of the automatic N.",
+	  .form = "{\"group\":\"Periodic solution\"}" },
+	{ .name = "tol", .type = GB_F_NUMBER, .off = IHB(tol), .flags = GB_FD_MIN | GB_FD_MAX,
+	  .lo = 1e-14, .hi = 1e-2, .dflt = 1e-10, .doc = "Newton tolerance.",
+	  .form = "{\"group\":\"Periodic solution\"}" },
+	{ .name = "winding", .type = GB_F_INTEGER, .off = IHB(winding),
+	  .flags = GB_FD_OPTIONAL | GB_FD_MIN | GB_FD_MAX, .lo = -1000, .hi = 1000,
+	  .given_off = IHB(winding_given), .doc = "Turns of beta per q T; omitted: inferred "
+	  "from the guess.", .form = "{\"group\":\"Periodic solution\","
+	  "\"placeholder\":\"from the guess\"}" },
+	{ .name = "initial", .type = GB_F_STATE, .off = IHB(initial),
+	  .dflt_state = gb_ihbj_initial, .doc = "Start of the guess's trajectory.",
+	  .form = "{\"group\":\"Guess\",\"hint\":\"(alpha_dot, beta, beta_dot)\"}" },
+	{ .name = "coefficients", .type = GB_F_CUSTOM, .custom = &gb_fc_coef,
+	  .doc = "A guess by its Fourier coefficients (x2's periodic part; x3 is x2's "
+	  "derivative), for method ihb." },
+	{ .name = "from_job", .type = GB_F_CUSTOM, .custom = &gb_fc_from_job,
+	  .flags = GB_FD_NO_CANON, .doc = "An earlier ihb job's id: its coefficients (and its "
+	  "q and winding, unless given) become the guess; the canonical spec holds the "
+	  "coefficients. Not with coefficients." },
+	{ .name = "continuation", .type = GB_F_OBJECT, .sub = gb_ihbj_cont_rows,
+	  .given_off = IHB(cont), .check = gb_ihbj_check_cont, .doc = "The solution's branch "
+	  "in a parameter by pseudo-arclength continuation, with its folds and period "
+	  "doublings, switching branches at each period doubling up to max_period." },
+	{ .name = "integrator", .type = GB_F_CUSTOM, .off = IHB(integ),
+	  .custom = &gb_fc_integrator, .arg = &gb_ihbj_rules, .doc = "For the trajectories "
+	  "and the monodromy matrix. Default dop853, rtol 1e-12, atol rtol / 100.",
+	  .form = "{\"group\":\"Integrator\"}" },
+	{ .name = NULL }
+};
+
 static int gb_ihbj_parse(const json_t *root, void *spec, gb_problem *p)
 {
-	gb_ihbj *j = spec;
-	double T, w;
-	int given;
+	gb_fctx c = { .root = root, .spec = spec };
 
-	if (gb_field_check_keys(root, "", gb_ihbj_keys, p) || gb_spec_parse_model(root, &j->model, p))
-		return -1;
-	if (gb_spec_int_opt(root, "", "q", 1, 1, GB_SHOOTING_Q_MAX, &j->q, p) ||
-	    gb_spec_enum_opt(root, "", "method", gb_ihbj_methods, 0, &j->shooting, p) ||
-	    gb_spec_int_opt(root, "", "harmonics", 0, 0, GB_IHB_N_MAX, &j->harmonics, p) ||
-	    gb_spec_enum_opt(root, "", "guess", gb_ihbj_guesses, 0, &j->guess_shooting, p) ||
-	    gb_spec_int_opt(root, "", "transient_periods", 300, 0, 100000,
-			    &j->transient_periods, p) ||
-	    gb_spec_int_opt(root, "", "max_points", 512, 2, GB_IHBJ_POINTS_MAX, &j->max_points,
-			    p) ||
-	    gb_spec_int_opt(root, "", "hill_harmonics", GB_IHB_HILL_N_DEFAULT, 1,
-			    GB_IHB_HILL_N_MAX, &j->hill_harmonics, p))
-		return -1;
-	if (gb_field_number_opt(root, "", "truncation_tol", 1e-6, &j->truncation_tol, NULL, p) ||
-	    gb_field_number_opt(root, "", "tol", 1e-10, &j->tol, NULL, p) ||
-	    gb_field_number_opt(root, "", "winding", 0, &w, &given, p))
-		return -1;
-	if (!(j->truncation_tol > 0 && j->truncation_tol <= 1))
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/truncation_tol",
-				      "truncation_tol = %.17g must be in (0, 1]", j->truncation_tol);
-	if (!(j->tol >= 1e-14 && j->tol <= 1e-2))
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/tol",
-				      "tol = %.17g must be in [1e-14, 1e-2]", j->tol);
-	if (given && (w != floor(w) || fabs(w) > 1000))
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/winding",
-				      "winding must be a whole number of turns, |w| <= 1000");
-	j->winding_given = given;
-	j->winding = given ? (long)w : 0;
-	if (j->harmonics == 0 && json_object_get(root, "harmonics") != NULL)
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/harmonics",
-				      "harmonics must be at least 1 (omit it for automatic)");
-	j->initial[0] = 1.0;
-	j->initial[1] = 3.0;
-	j->initial[2] = 0.0;
-	if (gb_spec_parse_state(root, "initial", &j->model, j->initial, p) ||
-	    gb_ihbj_parse_coef(root, j, p) || gb_ihbj_parse_cont(root, j, p))
-		return -1;
-	if (j->coef != NULL && j->shooting)
-		return gb_problem_set(p, 422, "invalid-combination", NULL, "/coefficients",
-				      "coefficients are a guess for method ihb only");
-	T = gb_model_period(&j->model);
-	return gb_integrator_parse(root, &gb_ihbj_rules, T,
-				   (double)(j->transient_periods + j->q) * T,
-				   "/transient_periods", &j->integ, p);
-}
-
-static void gb_ihbj_canonical(const void *spec, gb_strbuf *b)
-{
-	const gb_ihbj *j = spec;
-	long i, n = 2 * j->coef_N + 1;
-
-	gb_strbuf_add(b, "{");
-	if (j->coef != NULL) {
-		int c;
-
-		gb_strbuf_add(b, "\"coefficients\":{");
-		for (c = 0; c < 2; c++) {
-			gb_strbuf_add(b, c ? "],\"x2\":[" : "\"x1\":[");
-			for (i = 0; i < n; i++) {
-				if (i)
-					gb_strbuf_add(b, ",");
-				gb_strbuf_add_double(b, j->coef[c * n + i]);
-			}
-		}
-		gb_strbuf_add(b, "]},");
-	}
-	if (j->cont) {
-		gb_strbuf_add(b, "\"continuation\":{");
-		gb_spec_canon_num(b, "", "from", j->cont_from);
-		gb_spec_canon_num(b, ",", "max_period", (double)j->cont_period);
-		gb_spec_canon_num(b, ",", "max_points", (double)j->cont_points);
-		if (j->cont_ihb)
-			gb_strbuf_add(b, ",\"on\":\"ihb\"");
-		gb_strbuf_add(b, ",\"parameter\":\"");
-		gb_strbuf_add(b, gb_model_field_names[j->cont_parameter]);
-		gb_strbuf_add(b, "\"");
-		gb_spec_canon_num(b, ",", "to", j->cont_to);
-		gb_strbuf_add(b, "},");
-	}
-	gb_strbuf_add(b, "\"guess\":");
-	gb_strbuf_add(b, j->guess_shooting ? "\"shooting\"" : "\"trajectory\"");
-	if (j->harmonics)      /* automatic N: no field (0 is refused when parsed) */
-		gb_spec_canon_num(b, ",", "harmonics", (double)j->harmonics);
-	gb_spec_canon_num(b, ",", "hill_harmonics", (double)j->hill_harmonics);
-	gb_spec_canon_state(b, ",", "initial", j->initial);
-	gb_strbuf_add(b, ",");
-	gb_integrator_canonical(&j->integ, &gb_ihbj_rules, b);
-	gb_strbuf_add(b, ",\"kind\":\"ihb\"");
-	gb_spec_canon_num(b, ",", "max_points", (double)j->max_points);
-	gb_strbuf_add(b, ",\"method\":");
-	gb_strbuf_add(b, j->shooting ? "\"shooting\"" : "\"ihb\"");
-	gb_strbuf_add(b, ",");
-	gb_spec_canon_model(&j->model, b);
-	gb_spec_canon_num(b, ",", "q", (double)j->q);
-	gb_spec_canon_num(b, ",", "tol", j->tol);
-	gb_spec_canon_num(b, ",", "transient_periods", (double)j->transient_periods);
-	gb_spec_canon_num(b, ",", "truncation_tol", j->truncation_tol);
-	if (j->winding_given)
-		gb_spec_canon_num(b, ",", "winding", (double)j->winding);
-	gb_strbuf_add(b, "}");
+	return gb_desc_parse(gb_ihb_rows, root, "", &c, p);
 }
 
 static void gb_ihbj_clear(void *spec)
@@ -1011,7 +1036,11 @@ const gb_kind gb_kind_ihb = {
 	.name = "ihb",
 	.spec_size = sizeof(gb_ihbj),
 	.parse = gb_ihbj_parse,
-	.canonical = gb_ihbj_canonical,
+	.doc = "One periodic solution of period q T, stable or unstable, by incremental "
+	       "harmonic balance (AFT, Galerkin, dense LU) or by shooting (Newton on the "
+	       "q-th stroboscopic iterate), with its Floquet multipliers (monodromy) and, "
+	       "for ihb, Hill's method; optionally its branch by continuation.",
+	.fields = gb_ihb_rows,
 	.clear = gb_ihbj_clear,
 	.ntasks = NULL,
 	.run_task = gb_ihbj_task,

@@ -131,6 +131,8 @@ void gb_spec_canon_num(gb_strbuf *b, const char *sep, const char *key, double d)
 void gb_spec_canon_model(const gb_model *m, gb_strbuf *b);
 void gb_spec_canon_state(gb_strbuf *b, const char *sep, const char *key, const double x[3]);
 
+struct gb_fctx;
+
 /* What a kind accepts in "integrator", and its default. */
 typedef struct gb_integrator_rules {
 	int allow_error;                       /* {"error": E} accepted (and the default) */
@@ -138,11 +140,15 @@ typedef struct gb_integrator_rules {
 	const gb_stepper_type *default_method; /* when !allow_error and no method field */
 	double default_rtol;                   /* its rtol (atol = rtol / 100) */
 	int estimate;                          /* the "estimate" field exists */
+	/* The job's horizon (tau) from the spec read so far: bounds h and hmax. */
+	double (*horizon)(const struct gb_fctx *c);
+	const char *horizon_ptr;               /* the field blamed for a too long run */
 } gb_integrator_rules;
 
 /* The parsed "integrator". */
 typedef struct gb_integrator {
 	const gb_stepper_type *method;  /* method (error mode: dop853, the core's start) */
+	int method_ix;                  /* its index in its family's names */
 	gb_ode_opts ode;                /* tolerances or step */
 	double target_error;            /* > 0: error-targeted */
 	int estimate;                   /* a gb_estimate_kind */
@@ -150,20 +156,15 @@ typedef struct gb_integrator {
 } gb_integrator;
 
 extern const char *const gb_estimate_names[];
+/* The methods of each family, NULL-terminated. */
+extern const char *const gb_adaptive_names[];
+extern const char *const gb_fixed_names[];
 
-/*
- * Parse root's "integrator" under rules, for a model of period T and a run of the given
- * horizon (tau; its pointer names the field to blame for a too long fixed-step run).
- */
-int gb_integrator_parse(const json_t *root, const gb_integrator_rules *r, double T,
-			double horizon, const char *horizon_ptr, gb_integrator *in,
-			gb_problem *p);
 /* accuracy fields of the method: method, rtol, atol, tolerance (or h, tolerance null). */
 gb_status gb_integrator_encode(json_t *acc, const char *base, const gb_integrator *in,
 			       gb_problem *p);
-/* Append "integrator":{...} (keys sorted, defaults written). */
-void gb_integrator_canonical(const gb_integrator *in, const gb_integrator_rules *r,
-			     gb_strbuf *b);
+/* The integrator schemas of every family into schemas; 0 or -1. */
+int gb_integrator_schemas(json_t *schemas);
 
 /* Optional integer in [lo, hi] (an integral real accepted), boolean, enum of names. */
 int gb_spec_int_opt(const json_t *obj, const char *base, const char *key, long dflt,
@@ -173,29 +174,22 @@ int gb_spec_bool_opt(const json_t *obj, const char *base, const char *key, int d
 int gb_spec_enum_opt(const json_t *obj, const char *base, const char *key,
 		     const char *const names[], int dflt, int *out, gb_problem *p);
 
-/* A sweep over a model parameter (sweep.c). */
+/* A sweep over a model parameter (sweep.c; its rows: GB_SWEEP_ROWS in desc.h). */
+#define GB_SWEEP_COUNT_MAX 2001
 typedef struct gb_sweep {
 	int parameter;     /* index of the model field swept */
+	int mode;          /* 0 follow, 1 fixed (gb_sweep_modes) */
+	double from, to;   /* the ends, without values */
+	long count_in;     /* the count, without values */
+	int has_from, has_to; /* ends given */
 	size_t count;      /* values */
 	double *values;    /* malloc'd (gb_sweep_clear) */
 	int follow;        /* 1: follow mode, 0: fixed */
 	int listed;        /* the spec gave "values" (for pointers in messages) */
 } gb_sweep;
 
-typedef struct gb_sweep_defaults {
-	double from, to;   /* for gamma only; other parameters need from and to */
-	long count;
-	int fixed;         /* default mode fixed (else follow) */
-} gb_sweep_defaults;
-
-/* The sweep fields of obj (at pointer base): parameter, values | from, to, count, mode. */
-int gb_sweep_parse(const json_t *obj, const char *base, const gb_model *m,
-		   const gb_sweep_defaults *d, gb_sweep *sw, gb_problem *p);
+extern const char *const gb_sweep_modes[];
 void gb_sweep_clear(gb_sweep *sw);
-/* Canonical pieces: sep "mode":..; sep "parameter":..; sep "values":[..]. */
-void gb_sweep_canon_mode(const gb_sweep *sw, gb_strbuf *b, const char *sep);
-void gb_sweep_canon_parameter(const gb_sweep *sw, gb_strbuf *b, const char *sep);
-void gb_sweep_canon_values(const gb_sweep *sw, gb_strbuf *b, const char *sep);
 
 /* ---- the OpenAPI schemas of specs (openapi.c, desc.c) ----------------------------- */
 
@@ -212,13 +206,15 @@ int gb_openapi_spec_schemas(json_t *schemas, gb_problem *p);
  * Task results must not depend on which thread ran them or in which order, so that the
  * result text is the same either way.
  */
+struct gb_fdesc;
+
 typedef struct gb_kind {
 	const char *name;       /* "simulate", ... */
+	const char *doc;        /* what a job of the kind computes (the schema's description) */
+	const struct gb_fdesc *fields; /* its spec's description (desc.h) */
 	size_t spec_size;       /* bytes of the kind's parsed spec (zeroed before parse) */
 	/* Validate root into spec, defaults filled; 0, or p filled. */
 	int (*parse)(const json_t *root, void *spec, gb_problem *p);
-	/* Append the canonical text of spec to b. */
-	void (*canonical)(const void *spec, gb_strbuf *b);
 	/* Free what parse allocated inside spec (NULL: nothing). */
 	void (*clear)(void *spec);
 	/* The number of tasks (NULL: one). */
@@ -244,6 +240,7 @@ typedef struct gb_simulate_job {
 	gb_simulate_spec spec;  /* as passed to gb_simulate_run, defaults filled */
 	double period;          /* forcing period T of spec.model */
 	gb_integrator integ;    /* the parsed integrator (copied into spec) */
+	int has_spectrum;       /* output.spectrum given */
 } gb_simulate_job;
 
 /* Validate a simulate spec (kind already checked) into sj; 0, or p filled. */

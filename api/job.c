@@ -4,7 +4,7 @@
  * text written. After gb_job_parse returns, nothing in a gb_job changes, so threads may
  * share one (the server's HTTP thread parses, a worker runs).
  */
-#include "api/internal.h"
+#include "api/desc.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -205,7 +205,7 @@ gb_job *gb_job_parse_ex(const char *text, size_t len, gb_result_lookup_fn lookup
 	}
 	if (job->kind->parse(root, job->spec, p))
 		goto cleanup;
-	job->kind->canonical(job->spec, &b);
+	gb_desc_canonical(job->kind->fields, job->kind->name, job->spec, &b);
 	job->canonical = gb_strbuf_take(&b, &job->canonical_len);
 	if (job->canonical == NULL) {
 		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");

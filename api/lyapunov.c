@@ -11,9 +11,10 @@
  *
  * Tasks: one, or with a sweep in fixed mode one per value.
  */
-#include "api/internal.h"
+#include "api/desc.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -34,95 +35,108 @@ typedef struct gb_lya_job {
 	gb_integrator integ;      /* method */
 } gb_lya_job;
 
-static const char *const gb_lya_keys[] = {
-	"kind", "model", "initial", "transient_periods", "periods", "renormalize", "blocks",
-	"integrator", "sweep", NULL
-};
-static const char *const gb_lya_sweep_keys[] = {
-	"parameter", "from", "to", "count", "values", "mode", NULL
-};
+static double gb_lya_horizon(const gb_fctx *c)
+{
+	const gb_lya_job *j = c->spec;
+
+	return (double)(j->transient_periods + j->periods) * c->T;
+}
 
 static const gb_integrator_rules gb_lya_rules = {
 	.allow_error = 0, .default_error = 0, .default_method = &gb_stepper_dop853,
-	.default_rtol = 1e-9, .estimate = 0,
+	.default_rtol = 1e-9, .estimate = 0, .horizon = gb_lya_horizon,
+	.horizon_ptr = "/periods",
 };
 
-static const gb_sweep_defaults gb_lya_sweep_defaults = { 2.5, 3.1, 61, 0 };
-
-static int gb_lya_parse(const json_t *root, void *spec, gb_problem *p)
+/* The work of one job: values x (transient + periods). */
+static int gb_lya_check_work(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
 {
-	gb_lya_job *j = spec;
-	const json_t *sw;
-	double T, q;
-	size_t nv;
+	const gb_lya_job *j = c->spec;
+	size_t nv = j->has_sweep ? j->sweep.count : 1;
 
-	if (gb_field_check_keys(root, "", gb_lya_keys, p))
-		return -1;
-	if (gb_spec_parse_model(root, &j->model, p))
-		return -1;
-	T = gb_model_period(&j->model);
-	if (gb_spec_object(root, "", "sweep", &sw, p))
-		return -1;
-	if (sw != NULL) {
-		j->has_sweep = 1;
-		if (gb_field_check_keys(sw, "/sweep", gb_lya_sweep_keys, p) ||
-		    gb_sweep_parse(sw, "/sweep", &j->model, &gb_lya_sweep_defaults, &j->sweep, p))
-			return -1;
-	}
-	j->initial[0] = 1.0;
-	j->initial[1] = 3.0;
-	j->initial[2] = 0.0;
-	if (gb_spec_parse_state(root, "initial", &j->model, j->initial, p))
-		return -1;
-	if (gb_spec_int_opt(root, "", "transient_periods", 300, 0, 100000,
-			    &j->transient_periods, p) ||
-	    gb_spec_int_opt(root, "", "periods", 500, 1, 1000000, &j->periods, p) ||
-	    gb_spec_int_opt(root, "", "blocks", 10, 2, 1000, &j->blocks, p))
-		return -1;
-	nv = j->has_sweep ? j->sweep.count : 1;
 	if ((double)nv * (double)(j->transient_periods + j->periods) > GB_LYA_WORK_MAX)
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/periods",
 				      "%zu values x %ld periods is more than the %g periods one "
 				      "job may integrate", nv, j->transient_periods + j->periods,
 				      GB_LYA_WORK_MAX);
-	if (gb_field_number_opt(root, "", "renormalize", T / 32, &j->renormalize, NULL, p))
-		return -1;
-	if (!(j->renormalize > 0 && j->renormalize <= T))
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/renormalize",
+	return 0;
+}
+
+static double gb_lya_renormalize_default(const gb_fdesc *f, const gb_fctx *c)
+{
+	return c->T / 32;
+}
+
+/* renormalize in (0, T], rounded to T / round(T / renormalize) as the core uses it (so
+ * that equal jobs share an id); at least as many renormalisations as blocks. */
+static int gb_lya_check_renormalize(gb_fctx *c, const gb_fdesc *f, const char *ptr,
+				    gb_problem *p)
+{
+	gb_lya_job *j = c->spec;
+	double T = c->T, q;
+
+	if (!(j->renormalize <= T))
+		return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
 				      "renormalize = %.17g must be in (0, T], T = %.17g",
 				      j->renormalize, T);
-	/* The core uses T / round(T / renormalize): write that, so equal jobs share an id. */
 	q = fmax(1.0, round(T / j->renormalize));
 	j->renormalize = T / q;
 	if ((double)j->periods * q < (double)j->blocks)
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/blocks",
 				      "%ld blocks need at least as many renormalisations (%g)",
 				      j->blocks, (double)j->periods * q);
-	return gb_integrator_parse(root, &gb_lya_rules, T,
-				   (double)(j->transient_periods + j->periods) * T,
-				   "/periods", &j->integ, p);
+	return 0;
 }
 
-static void gb_lya_canonical(const void *spec, gb_strbuf *b)
-{
-	const gb_lya_job *j = spec;
+#define LYA(m) offsetof(gb_lya_job, m)
 
-	gb_spec_canon_num(b, "{", "blocks", (double)j->blocks);
-	gb_spec_canon_state(b, ",", "initial", j->initial);
-	gb_strbuf_add(b, ",");
-	gb_integrator_canonical(&j->integ, &gb_lya_rules, b);
-	gb_strbuf_add(b, ",\"kind\":\"lyapunov\",");
-	gb_spec_canon_model(&j->model, b);
-	gb_spec_canon_num(b, ",", "periods", (double)j->periods);
-	gb_spec_canon_num(b, ",", "renormalize", j->renormalize);
-	if (j->has_sweep) {
-		gb_sweep_canon_mode(&j->sweep, b, ",\"sweep\":{");
-		gb_sweep_canon_parameter(&j->sweep, b, ",");
-		gb_sweep_canon_values(&j->sweep, b, ",");
-		gb_strbuf_add(b, "}");
-	}
-	gb_spec_canon_num(b, ",", "transient_periods", (double)j->transient_periods);
-	gb_strbuf_add(b, "}");
+static const gb_fdesc gb_lya_sweep_rows[] = {
+	GB_SWEEP_ROWS(gb_lya_job, sweep, 0, 2.5, 3.1, 61),
+	{ .name = NULL }
+};
+
+static const double gb_lya_initial[3] = { 1.0, 3.0, 0.0 };
+
+const gb_fdesc gb_lyapunov_rows[] = {
+	{ .name = "kind", .type = GB_F_KIND },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = LYA(model), .custom = &gb_fc_model,
+	  .form = "{\"group\":\"Model\"}" },
+	{ .name = "sweep", .type = GB_F_OBJECT, .sub = gb_lya_sweep_rows,
+	  .given_off = LYA(has_sweep), .doc = "A sweep over one model parameter (the paper's "
+	  "Figs 4 and 5); absent: the model's point alone.",
+	  .form = "{\"group\":\"Sweep (Figs 4, 5)\",\"toggle\":true}" },
+	{ .name = "initial", .type = GB_F_STATE, .off = LYA(initial),
+	  .dflt_state = gb_lya_initial, .doc = "The state at tau = 0.",
+	  .form = "{\"group\":\"Averaging\",\"hint\":\"(alpha_dot, beta, beta_dot)\"}" },
+	{ .name = "transient_periods", .type = GB_F_INTEGER, .off = LYA(transient_periods),
+	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 0, .hi = 100000, .dflt = 300,
+	  .doc = "Forcing periods integrated before the averaging.",
+	  .form = "{\"group\":\"Averaging\"}" },
+	{ .name = "periods", .type = GB_F_INTEGER, .off = LYA(periods),
+	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 1, .hi = 1000000, .dflt = 500,
+	  .doc = "Forcing periods averaged (values x (transient_periods + periods) at most "
+	  "5e6).", .form = "{\"group\":\"Averaging\"}" },
+	{ .name = "blocks", .type = GB_F_INTEGER, .off = LYA(blocks),
+	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 2, .hi = 1000, .dflt = 10,
+	  .check = gb_lya_check_work, .doc = "Blocks of the averaging whose spread gives "
+	  "each exponent's error.", .form = "{\"group\":\"Averaging\"}" },
+	{ .name = "renormalize", .type = GB_F_NUMBER, .off = LYA(renormalize),
+	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN, .lo = 0, .dflt_rule = gb_lya_renormalize_default,
+	  .dflt_doc = "T / 32", .check = gb_lya_check_renormalize, .doc = "Interval of the "
+	  "QR renormalisation, in (0, T], rounded to T / round(T / renormalize).",
+	  .form = "{\"group\":\"Averaging\",\"placeholder\":\"T/32\"}" },
+	{ .name = "integrator", .type = GB_F_CUSTOM, .off = LYA(integ),
+	  .custom = &gb_fc_integrator, .arg = &gb_lya_rules, .doc = "A method and its "
+	  "tolerances (no error-targeted mode, no estimate field). Default dop853, rtol "
+	  "1e-9, atol rtol / 100.", .form = "{\"group\":\"Integrator\"}" },
+	{ .name = NULL }
+};
+
+static int gb_lya_parse(const json_t *root, void *spec, gb_problem *p)
+{
+	gb_fctx c = { .root = root, .spec = spec };
+
+	return gb_desc_parse(gb_lyapunov_rows, root, "", &c, p);
 }
 
 static void gb_lya_clear(void *spec)
@@ -352,7 +366,10 @@ const gb_kind gb_kind_lyapunov = {
 	.name = "lyapunov",
 	.spec_size = sizeof(gb_lya_job),
 	.parse = gb_lya_parse,
-	.canonical = gb_lya_canonical,
+	.doc = "The three Lyapunov exponents of the flow by the QR method, with their errors "
+	       "from block statistics, at one parameter point or over a sweep (the paper's "
+	       "Figs 4 and 5).",
+	.fields = gb_lyapunov_rows,
 	.clear = gb_lya_clear,
 	.ntasks = gb_lya_ntasks,
 	.run_task = gb_lya_task,

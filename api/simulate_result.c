@@ -8,7 +8,7 @@
  *
  * Only cost.wall_s differs between two runs of the same job.
  */
-#include "api/internal.h"
+#include "api/desc.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -473,16 +473,14 @@ static int gb_sim_parse(const json_t *root, void *spec, gb_problem *p)
 	return gb_simulate_job_parse(root, spec, p);
 }
 
-static void gb_sim_canonical(const void *spec, gb_strbuf *b)
-{
-	gb_simulate_job_canonical(spec, b);
-}
-
 const gb_kind gb_kind_simulate = {
 	.name = "simulate",
 	.spec_size = sizeof(gb_simulate_job),
 	.parse = gb_sim_parse,
-	.canonical = gb_sim_canonical,
+	.doc = "One trajectory from an initial state: its time history (sampled by dense "
+	       "output), the Poincare section tau = n T, the drift of the invariants where "
+	       "they apply, and optionally the power spectrum of one component.",
+	.fields = gb_simulate_rows,
 	.clear = NULL,
 	.ntasks = NULL,
 	.run_task = gb_sim_task,

@@ -1,41 +1,16 @@
 /*
- * simulate_spec.c: the simulate job spec, JSON -> gb_simulate_spec, and its canonical text.
- *
- *   {"kind":"simulate",
- *    "model": {J11 J12 J13 J22 J23 J33 k1 k2 gamma eta},  default: the paper's, gamma 2.7
- *    "initial": [x1, x2, x3],                             default [1, 3, 0]
- *    "t_end": > 0, <= 1e7,                                default 20 T, T = 2 pi / eta
- *    "transient": 0 <= transient < t_end,                 default 0
- *    "integrator": {"error": 1e-6}                               (default: the service
- *                                                                  picks the method)
- *    "integrator": {"method": "dopri5", "rtol", "atol", "hmax",  (adaptive methods;
- *                   "estimate": "none"|"prefix"|"full"}           estimate default prefix)
- *               or {"method": "rk4", "h"}                          (fixed-step methods)
- *                  (t_end / h and t_end / hmax at most 1e9 steps)
- *    "output": {"max_points": 2 .. GB_SIMULATE_MAX_POINTS_LIMIT,
- *               "spectrum": {                  (absent: no spectrum)
- *                  "component": 0 | 1 | 2,     index into the state: x1 = alpha_dot,
- *                                              x2 = beta, x3 = beta_dot; default 2
- *                  "segments": 1 .. 4096,      Welch segments, default 8
- *                  "overlap": 0 .. 0.95,       default 0.5
- *                  "samples": 256 .. 2^22,     default: the power of two giving >= 256
- *                                              per forcing period over [transient, t_end]
- *                  "max_bins": 16 .. 65536}}}  most PSD values returned, default 2048
- *      (with at least 8 samples per period and 12 forcing periods per segment: see
- *       gb_simulate_spectrum_check, whose field names the pointer of a refusal)
- *
- * Validation order, so that the first error reported is deterministic: at each level the
- * unknown keys first (in document order), then the known fields in the order above;
- * inside an object, its fields in the order listed. The model is read first because the
- * defaults and bounds of the times and of h depend on its period.
- *
- * The canonical text writes every field, defaults included, keys sorted bytewise at
- * every level (the order below is that sort, checked by the tests), numbers by
- * gb_canon_double. It is itself a spec that parses back to the same text.
+ * simulate_spec.c: the simulate job spec, JSON -> gb_simulate_spec, and its canonical
+ * text: every field described once in gb_simulate_rows (api/desc.h: name, type, bounds,
+ * default or its rule, doc, form hints), from which come validation, defaults, the
+ * canonical text and the OpenAPI schema (SimulateSpec). The model is read first because
+ * the defaults and bounds of the times and of h depend on its period; the rules that
+ * tie fields together (transient < t_end, the number of section times, the spectrum's
+ * sampling against the run) are the checks next to the rows.
  */
-#include "api/internal.h"
+#include "api/desc.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -45,204 +20,161 @@
 #define GB_SIM_T_END_MAX 1e7          /* largest t_end: bounds the work of one job */
 #define GB_SIM_PERIODS_DEFAULT 20.0   /* default t_end, in forcing periods */
 
+static double gb_sim_horizon(const gb_fctx *c)
+{
+	return ((const gb_simulate_job *)c->spec)->spec.t_end;
+}
+
 /* simulate takes {"error": E} (default 1e-6) or any method, with the estimate field. */
 static const gb_integrator_rules gb_sim_integrator_rules = {
 	.allow_error = 1, .default_error = 1e-6, .default_method = NULL, .default_rtol = 0,
-	.estimate = 1,
+	.estimate = 1, .horizon = gb_sim_horizon, .horizon_ptr = "/t_end",
 };
 
-static const char *const gb_sim_keys[] = {
-	"kind", "model", "initial", "t_end", "transient", "integrator", "output", NULL
-};
-static const char *const gb_sim_output_keys[] = {"max_points", "spectrum", NULL};
-static const char *const gb_sim_spectrum_keys[] = {
-	"component", "segments", "overlap", "samples", "max_bins", NULL
-};
-
-/* An integer field of output.spectrum (absent: dflt); |value| <= 1e9 so it casts. */
-static int gb_sim_spectrum_int(const json_t *obj, const char *key, double dflt, double *d,
-			       gb_problem *p)
+static double gb_sim_t_end_default(const gb_fdesc *f, const gb_fctx *c)
 {
-	char ptr[64];
+	return GB_SIM_PERIODS_DEFAULT * c->T;
+}
 
-	if (gb_field_number_opt(obj, "/output/spectrum", key, dflt, d, NULL, p))
-		return -1;
-	snprintf(ptr, sizeof ptr, "/output/spectrum/%s", key);
-	if (*d != floor(*d))
-		return gb_problem_set(p, 422, "invalid-type", NULL, ptr,
-				      "%s = %.17g must be an integer", key, *d);
-	if (!(*d >= 0 && *d <= 1e9))
+static double gb_sim_samples_default(const gb_fdesc *f, const gb_fctx *c)
+{
+	return (double)gb_simulate_spectrum_default_samples(
+		&((const gb_simulate_job *)c->spec)->spec);
+}
+
+/* transient < t_end; every section time n T in [transient, t_end] is returned: their
+ * number bounded as the trajectory's, or a fast forcing would ask for more points than
+ * memory holds. */
+static int gb_sim_check_transient(gb_fctx *c, const gb_fdesc *f, const char *ptr,
+				  gb_problem *p)
+{
+	const gb_simulate_spec *s = &((const gb_simulate_job *)c->spec)->spec;
+	double sections;
+
+	if (!(s->transient < s->t_end))
 		return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
-				      "%s = %.17g is out of range", key, *d);
-	return 0;
-}
-
-/* "spectrum" in output (s's model and times already valid). */
-static int gb_sim_parse_spectrum(const json_t *out, gb_simulate_spec *s, gb_problem *p)
-{
-	gb_simulate_spectrum *q = &s->spectrum;
-	const json_t *obj;
-	gb_error err = {0};
-	char ptr[sizeof err.field + 1];
-	double d;
-
-	if (gb_spec_object(out, "/output", "spectrum", &obj, p))
-		return -1;
-	if (obj == NULL)
-		return 0;
-	if (gb_field_check_keys(obj, "/output/spectrum", gb_sim_spectrum_keys, p))
-		return -1;
-	if (gb_sim_spectrum_int(obj, "component", 2, &d, p))
-		return -1;
-	q->component = (int)d;
-	if (gb_sim_spectrum_int(obj, "segments", GB_SPECTRUM_SEGMENTS_DEFAULT, &d, p))
-		return -1;
-	q->segments = (size_t)d;
-	if (gb_field_number_opt(obj, "/output/spectrum", "overlap",
-				GB_SPECTRUM_OVERLAP_DEFAULT, &q->overlap, NULL, p))
-		return -1;
-	if (json_object_get(obj, "samples") == NULL) {
-		q->samples = gb_simulate_spectrum_default_samples(s);
-	} else {
-		if (gb_sim_spectrum_int(obj, "samples", 0, &d, p))
-			return -1;
-		/* 0 would read as "no spectrum" in the core: refused, not ignored. */
-		if (d == 0)
-			return gb_problem_set(p, 422, "out-of-range", NULL,
-					      "/output/spectrum/samples", "samples must be in "
-					      "[%d, %d]", GB_SPECTRUM_MIN_SAMPLES,
-					      GB_SPECTRUM_MAX_SAMPLES);
-		q->samples = (size_t)d;
-	}
-	if (gb_sim_spectrum_int(obj, "max_bins", GB_SPECTRUM_MAX_BINS_DEFAULT, &d, p))
-		return -1;
-	q->max_bins = (size_t)d;
-	if (gb_simulate_spectrum_check(s, &err) == GB_OK)
-		return 0;
-	snprintf(ptr, sizeof ptr, "/%s", err.field);
-	return gb_problem_set(p, 422, "out-of-range", NULL, ptr, "%s", err.msg);
-}
-
-/* t_end and transient, after the model (their default and bounds use the period T). */
-static int gb_sim_parse_times(const json_t *root, gb_simulate_job *sj, gb_problem *p)
-{
-	gb_simulate_spec *s = &sj->spec;
-	double T = sj->period, sections;
-	int given;
-
-	if (gb_field_number_opt(root, "", "t_end", GB_SIM_PERIODS_DEFAULT * T, &s->t_end,
-				&given, p))
-		return -1;
-	if (!(s->t_end > 0.0 && s->t_end <= GB_SIM_T_END_MAX))
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/t_end",
-				      "%st_end = %.17g must be > 0 and <= %g",
-				      given ? "" : "the default 20 T: ", s->t_end,
-				      GB_SIM_T_END_MAX);
-	if (gb_field_number_opt(root, "", "transient", 0.0, &s->transient, NULL, p))
-		return -1;
-	if (!(s->transient >= 0.0 && s->transient < s->t_end))
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/transient",
 				      "transient = %.17g must be >= 0 and < t_end = %.17g",
 				      s->transient, s->t_end);
-	/*
-	 * Every section time n T in [transient, t_end] is returned: bound their number as
-	 * the trajectory's, or a fast forcing would ask for more points than memory holds.
-	 */
-	sections = floor(s->t_end / T) - ceil(s->transient / T) + 1.0;
+	sections = floor(s->t_end / c->T) - ceil(s->transient / c->T) + 1.0;
 	if (sections > (double)GB_SIMULATE_MAX_POINTS_LIMIT)
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/t_end",
 				      "the run crosses %.0f section times tau = n T (T = %.17g), "
 				      "more than the %d that a result holds: shorten t_end or "
-				      "raise transient", sections, T, GB_SIMULATE_MAX_POINTS_LIMIT);
+				      "raise transient", sections, c->T, GB_SIMULATE_MAX_POINTS_LIMIT);
 	return 0;
 }
 
-static int gb_sim_parse_output(const json_t *root, gb_simulate_spec *s, gb_problem *p)
+/* The integrator's choices into the core spec. */
+static int gb_sim_check_integrator(gb_fctx *c, const gb_fdesc *f, const char *ptr,
+				   gb_problem *p)
 {
-	const json_t *obj;
-	double d;
+	gb_simulate_job *sj = c->spec;
 
-	s->max_points = GB_SIMULATE_MAX_POINTS_DEFAULT;
-	if (gb_spec_object(root, "", "output", &obj, p))
-		return -1;
-	if (obj == NULL)
-		return 0;
-	if (gb_field_check_keys(obj, "/output", gb_sim_output_keys, p))
-		return -1;
-	if (gb_field_number_opt(obj, "/output", "max_points", GB_SIMULATE_MAX_POINTS_DEFAULT,
-				&d, NULL, p))
-		return -1;
-	if (d != floor(d))
-		return gb_problem_set(p, 422, "invalid-type", NULL, "/output/max_points",
-				      "max_points = %.17g must be an integer", d);
-	if (!(d >= 2.0 && d <= (double)GB_SIMULATE_MAX_POINTS_LIMIT))
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/output/max_points",
-				      "max_points = %.17g must be in [2, %d]", d,
-				      GB_SIMULATE_MAX_POINTS_LIMIT);
-	s->max_points = (size_t)d;
-	return gb_sim_parse_spectrum(obj, s, p);
+	sj->spec.method = sj->integ.method;
+	sj->spec.ode = sj->integ.ode;
+	sj->spec.target_error = sj->integ.target_error;
+	sj->spec.estimate = sj->integ.estimate;
+	return 0;
 }
+
+/* The spectrum's rules that tie it to the run (gb_simulate_spectrum_check). */
+static int gb_sim_check_spectrum(gb_fctx *c, const gb_fdesc *f, const char *ptr,
+				 gb_problem *p)
+{
+	gb_simulate_job *sj = c->spec;
+	gb_error err = {0};
+	char at[sizeof err.field + 1];
+
+	if (!sj->has_spectrum || gb_simulate_spectrum_check(&sj->spec, &err) == GB_OK)
+		return 0;
+	snprintf(at, sizeof at, "/%s", err.field);
+	return gb_problem_set(p, 422, "out-of-range", NULL, at, "%s", err.msg);
+}
+
+#define SPEC(m) offsetof(gb_simulate_job, spec.m)
+
+static const gb_fdesc gb_sim_spectrum_rows[] = {
+	{ .name = "component", .type = GB_F_INTEGER, .off = SPEC(spectrum.component),
+	  .flags = GB_FD_AS_INT | GB_FD_MIN | GB_FD_MAX, .lo = 0, .hi = 2, .dflt = 2,
+	  .doc = "The state component: 0 alpha_dot, 1 beta, 2 beta_dot.",
+	  .form = "{\"hint\":\"0 alpha_dot, 1 beta, 2 beta_dot\"}" },
+	{ .name = "segments", .type = GB_F_INTEGER, .off = SPEC(spectrum.segments),
+	  .flags = GB_FD_AS_SIZE | GB_FD_MIN | GB_FD_MAX, .lo = 1,
+	  .hi = GB_SPECTRUM_SEGMENTS_MAX, .dflt = GB_SPECTRUM_SEGMENTS_DEFAULT,
+	  .doc = "Welch segments averaged (each of at least 12 forcing periods)." },
+	{ .name = "overlap", .type = GB_F_NUMBER, .off = SPEC(spectrum.overlap),
+	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 0, .hi = 0.95,
+	  .dflt = GB_SPECTRUM_OVERLAP_DEFAULT, .doc = "Overlap of consecutive segments." },
+	{ .name = "samples", .type = GB_F_INTEGER, .off = SPEC(spectrum.samples),
+	  .flags = GB_FD_AS_SIZE | GB_FD_MIN | GB_FD_MAX, .lo = GB_SPECTRUM_MIN_SAMPLES,
+	  .hi = GB_SPECTRUM_MAX_SAMPLES, .dflt_rule = gb_sim_samples_default,
+	  .dflt_doc = "the power of two giving at least 256 samples per forcing period over "
+	  "[transient, t_end]", .doc = "Evenly spaced samples of the signal (by dense "
+	  "output), at least 8 per forcing period.", .form = "{\"hidden\":true}" },
+	{ .name = "max_bins", .type = GB_F_INTEGER, .off = SPEC(spectrum.max_bins),
+	  .flags = GB_FD_AS_SIZE | GB_FD_MIN | GB_FD_MAX, .lo = 16,
+	  .hi = GB_SPECTRUM_MAX_BINS_LIMIT, .dflt = GB_SPECTRUM_MAX_BINS_DEFAULT,
+	  .doc = "Most PSD values returned (adjacent bins averaged down to it)." },
+	{ .name = NULL }
+};
+
+static const gb_fdesc gb_sim_output_rows[] = {
+	{ .name = "max_points", .type = GB_F_INTEGER, .off = SPEC(max_points),
+	  .flags = GB_FD_AS_SIZE | GB_FD_MIN | GB_FD_MAX, .lo = 2,
+	  .hi = GB_SIMULATE_MAX_POINTS_LIMIT, .dflt = GB_SIMULATE_MAX_POINTS_DEFAULT,
+	  .doc = "Samples of the trajectory returned in t and x (evenly spaced, by dense "
+	  "output).", .form = "{\"group\":\"Run\"}" },
+	{ .name = "spectrum", .type = GB_F_OBJECT, .sub = gb_sim_spectrum_rows,
+	  .given_off = offsetof(gb_simulate_job, has_spectrum), .check = gb_sim_check_spectrum,
+	  .doc = "The power spectrum (Welch, Hann window) of one state component over "
+	  "[transient, t_end]; absent: none. Needs at least 8 samples per forcing period and "
+	  "segments of at least 12 forcing periods.",
+	  .form = "{\"group\":\"Power spectrum\",\"toggle\":true}" },
+	{ .name = NULL }
+};
+
+static const double gb_sim_initial[3] = { 1.0, 3.0, 0.0 };
+
+const gb_fdesc gb_simulate_rows[] = {
+	{ .name = "kind", .type = GB_F_KIND },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = SPEC(model), .custom = &gb_fc_model,
+	  .form = "{\"group\":\"Model\"}" },
+	{ .name = "initial", .type = GB_F_STATE, .off = SPEC(initial),
+	  .dflt_state = gb_sim_initial, .doc = "The state at tau = 0.",
+	  .form = "{\"group\":\"Run\",\"hint\":\"(alpha_dot, beta, beta_dot)\"}" },
+	{ .name = "t_end", .type = GB_F_NUMBER, .off = SPEC(t_end),
+	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0, .hi = GB_SIM_T_END_MAX,
+	  .dflt_rule = gb_sim_t_end_default, .dflt_doc = "20 T (T = 2 pi / eta)",
+	  .doc = "End of the run, in tau units.",
+	  .form = "{\"group\":\"Run\",\"hint\":\"tau units\",\"placeholder\":\"20 T\"}" },
+	{ .name = "transient", .type = GB_F_NUMBER, .off = SPEC(transient),
+	  .flags = GB_FD_MIN, .lo = 0, .dflt = 0, .check = gb_sim_check_transient,
+	  .doc = "Time before which no output or section point is kept; < t_end.",
+	  .form = "{\"group\":\"Run\"}" },
+	{ .name = "integrator", .type = GB_F_CUSTOM, .off = offsetof(gb_simulate_job, integ),
+	  .custom = &gb_fc_integrator, .arg = &gb_sim_integrator_rules,
+	  .check = gb_sim_check_integrator, .doc = "Default: {\"error\": 1e-6}, an "
+	  "error-targeted run. Give a method (with its tolerances or step) to choose it "
+	  "yourself; a method field given without a method means dopri5.",
+	  .form = "{\"group\":\"Integrator\"}" },
+	{ .name = "output", .type = GB_F_OBJECT, .sub = gb_sim_output_rows,
+	  .flags = GB_FD_ABSENT_EMPTY, .doc = "What the result holds besides the section.",
+	  .form = "{\"group\":\"Run\"}" },
+	{ .name = NULL }
+};
 
 int gb_simulate_job_parse(const json_t *root, gb_simulate_job *sj, gb_problem *p)
 {
-	gb_simulate_spec *s = &sj->spec;
+	gb_fctx c = { .root = root, .spec = sj };
 
 	memset(sj, 0, sizeof *sj);
-	if (gb_field_check_keys(root, "", gb_sim_keys, p))
+	if (gb_desc_parse(gb_simulate_rows, root, "", &c, p))
 		return -1;
-	if (gb_spec_parse_model(root, &s->model, p))
-		return -1;
-	sj->period = gb_model_period(&s->model);
-	s->initial[0] = 1.0;
-	s->initial[1] = 3.0;
-	s->initial[2] = 0.0;
-	if (gb_spec_parse_state(root, "initial", &s->model, s->initial, p))
-		return -1;
-	if (gb_sim_parse_times(root, sj, p))
-		return -1;
-	if (gb_integrator_parse(root, &gb_sim_integrator_rules, sj->period, s->t_end, "/t_end",
-				&sj->integ, p))
-		return -1;
-	s->method = sj->integ.method;
-	s->ode = sj->integ.ode;
-	s->target_error = sj->integ.target_error;
-	s->estimate = sj->integ.estimate;
-	return gb_sim_parse_output(root, s, p);
+	sj->period = c.T;
+	return 0;
 }
 
 void gb_simulate_job_canonical(const gb_simulate_job *sj, gb_strbuf *b)
 {
-	const gb_simulate_spec *s = &sj->spec;
-	char num[32];
-
-	gb_spec_canon_state(b, "{", "initial", s->initial);
-	gb_strbuf_add(b, ",");
-	gb_integrator_canonical(&sj->integ, &gb_sim_integrator_rules, b);
-	gb_strbuf_add(b, ",\"kind\":\"simulate\",");
-	gb_spec_canon_model(&s->model, b);
-	snprintf(num, sizeof num, "%zu", s->max_points);
-	gb_strbuf_add(b, ",\"output\":{\"max_points\":");
-	gb_strbuf_add(b, num);
-	if (s->spectrum.samples > 0) {
-		const gb_simulate_spectrum *q = &s->spectrum;
-
-		snprintf(num, sizeof num, "%d", q->component);
-		gb_strbuf_add(b, ",\"spectrum\":{\"component\":");
-		gb_strbuf_add(b, num);
-		snprintf(num, sizeof num, "%zu", q->max_bins);
-		gb_strbuf_add(b, ",\"max_bins\":");
-		gb_strbuf_add(b, num);
-		gb_spec_canon_num(b, ",", "overlap", q->overlap);
-		snprintf(num, sizeof num, "%zu", q->samples);
-		gb_strbuf_add(b, ",\"samples\":");
-		gb_strbuf_add(b, num);
-		snprintf(num, sizeof num, "%zu", q->segments);
-		gb_strbuf_add(b, ",\"segments\":");
-		gb_strbuf_add(b, num);
-		gb_strbuf_add(b, "}");
-	}
-	gb_strbuf_add(b, "}");
-	gb_spec_canon_num(b, ",", "t_end", s->t_end);
-	gb_spec_canon_num(b, ",", "transient", s->transient);
-	gb_strbuf_add(b, "}");
+	gb_desc_canonical(gb_simulate_rows, "simulate", sj, b);
 }

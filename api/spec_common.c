@@ -3,10 +3,13 @@
  * model (defaults the paper's, physics checked), the initial state (bounded, finite
  * right-hand side), and their canonical text.
  */
-#include "api/internal.h"
+#include "api/desc.h"
 
+#include <stddef.h>
 #include <stdio.h>
 #include <string.h>
+
+#include "core/model.h"
 
 int gb_spec_object(const json_t *root, const char *base, const char *key,
 		   const json_t **out, gb_problem *p)
@@ -24,28 +27,25 @@ int gb_spec_object(const json_t *root, const char *base, const char *key,
 
 int gb_spec_parse_model(const json_t *root, gb_model *m, gb_problem *p)
 {
-	const char *known[GB_MODEL_NFIELDS + 1];
+	gb_fctx c = { .root = root, .spec = m };
 	const json_t *obj;
 	gb_error err = {0};
 	char ptr[sizeof err.field + 1];
-	int i;
+	json_t *empty = NULL;
+	int rc;
 
-	gb_model_init_paper(m);
 	if (gb_spec_object(root, "", "model", &obj, p))
 		return -1;
-	if (obj != NULL) {
-		for (i = 0; i < GB_MODEL_NFIELDS; i++)
-			known[i] = gb_model_field_names[i];
-		known[GB_MODEL_NFIELDS] = NULL;
-		if (gb_field_check_keys(obj, "/model", known, p))
-			return -1;
-		for (i = 0; i < GB_MODEL_NFIELDS; i++) {
-			double *f = gb_model_field(m, i);
-
-			if (gb_field_number_opt(obj, "/model", known[i], *f, f, NULL, p))
-				return -1;
-		}
+	if (obj == NULL) {
+		empty = json_object();
+		if (empty == NULL)
+			return gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		obj = empty;
 	}
+	rc = gb_desc_parse(gb_model_rows, obj, "/model", &c, p);
+	json_decref(empty);
+	if (rc)
+		return -1;
 	if (gb_model_check(m, &err) != GB_OK) {
 		/* err.field is spec-relative ("model/J11", "model"): a pointer without the "/". */
 		snprintf(ptr, sizeof ptr, "/%s", err.field[0] ? err.field : "model");
@@ -128,4 +128,106 @@ void gb_spec_canon_state(gb_strbuf *b, const char *sep, const char *key, const d
 		gb_strbuf_add_double(b, x[i]);
 	}
 	gb_strbuf_add(b, "]");
+}
+
+/* ---- the model and the state, described ------------------------------------------ */
+
+#define GB_MODEL_ROW(field, flags_, lo_, doc_, form_) \
+	{ .name = #field, .type = GB_F_NUMBER, .off = offsetof(gb_model, field), \
+	  .flags = (flags_) | GB_FD_MIN | GB_FD_MAX | GB_FD_CORE_BOUNDS, .lo = (lo_), \
+	  .hi = GB_MODEL_VALUE_MAX, .dflt_rule = gb_model_paper, \
+	  .doc = (doc_), .form = (form_) }
+
+/* The paper's value of a model field (gb_model_init_paper: the core's defaults). */
+static double gb_model_paper(const gb_fdesc *f, const gb_fctx *c)
+{
+	gb_model m;
+
+	(void)c;
+	gb_model_init_paper(&m);
+	return *GB_FD_AT(&m, f->off, double);
+}
+
+/* The fields of "model", relative to a gb_model; bounds as gb_model_check has them. */
+const gb_fdesc gb_model_rows[] = {
+	GB_MODEL_ROW(gamma, 0, -GB_MODEL_VALUE_MAX, "Amplitude of the support's vibrating acceleration, in g0.",
+		     "{\"hint\":\"vibration amplitude\"}"),
+	GB_MODEL_ROW(eta, GB_FD_MIN_OPEN, 0, "Forcing frequency omega / omega_n; "
+		     "the forcing period is T = 2 pi / eta.", "{\"hint\":\"forcing frequency\"}"),
+	GB_MODEL_ROW(k1, 0, 0, "Damping of the alpha axis (k1 / omega_n).", NULL),
+	GB_MODEL_ROW(k2, 0, 0, "Damping of the beta axis (k2 / omega_n).", NULL),
+	GB_MODEL_ROW(J11, GB_FD_MIN_OPEN, 0,
+		     "Axial moment of inertia about the beta (x1 body) axis, scaled.",
+		     "{\"more\":true}"),
+	GB_MODEL_ROW(J12, 0, -GB_MODEL_VALUE_MAX, "Product of inertia x1 x2 (enters [J] with a minus sign).",
+		     "{\"more\":true}"),
+	GB_MODEL_ROW(J13, 0, -GB_MODEL_VALUE_MAX, "Product of inertia x1 x3.", "{\"more\":true}"),
+	GB_MODEL_ROW(J22, GB_FD_MIN_OPEN, 0, "Axial moment of inertia, x2 body axis.",
+		     "{\"more\":true}"),
+	GB_MODEL_ROW(J23, 0, -GB_MODEL_VALUE_MAX, "Product of inertia x2 x3.", "{\"more\":true}"),
+	GB_MODEL_ROW(J33, GB_FD_MIN_OPEN, 0, "Axial moment of inertia, x3 body axis.",
+		     "{\"more\":true}"),
+	{ .name = NULL }
+};
+
+static int gb_fc_model_parse(const json_t *root, const char *base, const gb_fdesc *f,
+			     gb_fctx *c, gb_problem *p)
+{
+	gb_model *m = GB_FD_AT(c->spec, f->off, gb_model);
+
+	(void)base;
+	if (gb_spec_parse_model(root, m, p))
+		return -1;
+	c->model = m;
+	c->T = gb_model_period(m);
+	return 0;
+}
+
+static int gb_fc_model_canonical(const gb_fdesc *f, const void *spec, gb_strbuf *b)
+{
+	gb_desc_canonical(gb_model_rows, NULL, GB_FD_AT(spec, f->off, const gb_model), b);
+	return 1;
+}
+
+static json_t *gb_fc_model_schema(const gb_fdesc *f)
+{
+	(void)f;
+	return json_pack("{s:s}", "$ref", "#/components/schemas/Model");
+}
+
+const gb_fcustom gb_fc_model = { gb_fc_model_parse, gb_fc_model_canonical,
+				 gb_fc_model_schema };
+
+int gb_desc_shared_schemas(json_t *schemas)
+{
+	json_t *model = gb_desc_schema(gb_model_rows, NULL, "Parameters of the model; omitted "
+				       "fields take the paper's values. The inertia tensor "
+				       "[[J11,-J12,-J13],[-J12,J22,-J23],[-J13,-J23,J33]] must be "
+				       "positive definite with principal moments obeying the "
+				       "triangle inequality, and A(beta) = J11 K(beta) - B(beta)^2 "
+				       "> 0 for every beta (else 422 invalid-physics).");
+	json_t *props = json_object_get(model, "properties"), *v;
+	char doc[256];
+	gb_model m;
+	int i;
+
+	if (model == NULL)
+		return -1;
+	/* the paper's values are constants: give them as the defaults */
+	gb_model_init_paper(&m);
+	for (i = 0; gb_model_rows[i].name != NULL; i++) {
+		v = json_object_get(props, gb_model_rows[i].name);
+		json_object_set_new(v, "default",
+				    json_real(*GB_FD_AT(&m, gb_model_rows[i].off, double)));
+	}
+	if (json_object_set_new(schemas, "Model", model) != 0)
+		return -1;
+	snprintf(doc, sizeof doc, "(alpha_dot, beta, beta_dot) at tau = 0: |alpha_dot|, "
+		 "|beta_dot| <= %g, |beta| <= %g, with a finite right-hand side there.",
+		 GB_MODEL_VALUE_MAX, GB_MODEL_BETA_MAX);
+	v = json_pack("{s:s,s:i,s:i,s:{s:s},s:s}", "type", "array", "minItems", 3, "maxItems", 3,
+		      "items", "type", "number", "description", doc);
+	if (v == NULL || json_object_set_new(schemas, "State", v) != 0)
+		return -1;
+	return gb_integrator_schemas(schemas);
 }

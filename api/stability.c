@@ -24,9 +24,10 @@
  *
  * Only cost.wall_s differs between two runs of the same job.
  */
-#include "api/internal.h"
+#include "api/desc.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -53,16 +54,14 @@ typedef struct gb_stab_axis {
 typedef struct gb_stab_job {
 	gb_model model;                 /* the spec's parameters, checked */
 	const gb_stepper_type *method;  /* dop853 or dopri5 */
+	int method_ix;                  /* its index in gb_stab_methods */
 	double rtol;                    /* atol = rtol */
 	int has_chart;                  /* 1 when the spec has a chart */
 	gb_stab_axis gamma, eta;        /* the chart's axes (has_chart) */
 } gb_stab_job;
 
-static const char *const gb_stab_keys[] = { "kind", "model", "integrator", "chart", NULL };
-static const char *const gb_stab_integrator_keys[] = { "method", "rtol", NULL };
-static const char *const gb_stab_chart_keys[] = { "gamma", "eta", NULL };
-static const char *const gb_stab_axis_keys[] = { "from", "to", "count", NULL };
 static const char *const gb_stab_eq_names[GB_MODEL_NEQUILIBRIA] = { "inverted", "hanging" };
+static const char *const gb_stab_methods[] = { "dop853", "dopri5", NULL };
 
 /* ---- spec ----------------------------------------------------------------------- */
 
@@ -78,111 +77,41 @@ static int gb_stab_physics(const gb_model *m, const char *ptr, gb_problem *p)
 	return gb_problem_set(p, 422, "invalid-physics", NULL, ptr ? ptr : own, "%s", err.msg);
 }
 
-static int gb_stab_parse_model(const json_t *root, gb_model *m, gb_problem *p)
+/* The forced linearisation's growth over one period is bounded (core/stability.h). */
+static int gb_stab_check_model(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
 {
-	double growth;
+	double growth = gb_stability_growth(c->model);
 
-	if (gb_spec_parse_model(root, m, p))
-		return -1;
-	growth = gb_stability_growth(m);
 	if (!(growth <= GB_STABILITY_GROWTH_MAX))
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/model",
 				      "the forced linearisation may grow by e^%.4g over one period "
 				      "(rho T with rho = max ||J(tau)||, T = 2 pi / eta = %.6g), more "
 				      "than e^%g: raise eta or lower |gamma|", growth,
-				      gb_model_period(m), GB_STABILITY_GROWTH_MAX);
+				      gb_model_period(c->model), GB_STABILITY_GROWTH_MAX);
 	return 0;
 }
 
-static int gb_stab_parse_method(const json_t *obj, gb_stab_job *sj, gb_problem *p)
+static int gb_stab_check_method(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
 {
-	const json_t *v = json_object_get(obj, "method");
-	const char *s;
+	gb_stab_job *sj = c->spec;
 
-	sj->method = &gb_stepper_dop853;
-	if (v == NULL)
-		return 0;
-	if (!json_is_string(v))
-		return gb_problem_set(p, 422, "invalid-type", NULL, "/integrator/method",
-				      "/integrator/method must be a string, not %s",
-				      gb_json_type_name(v));
-	s = json_string_value(v);
-	if (strcmp(s, "dop853") == 0 || strcmp(s, "dopri5") == 0) {
-		sj->method = gb_stepper_find(s);
-		return 0;
-	}
-	return gb_problem_set(p, 422, "out-of-range", NULL, "/integrator/method",
-			      "method \"%.100s\" is not available for stability (available: "
-			      "dop853, dopri5: the monodromy matrix needs an adaptive method "
-			      "with a tight tolerance)", s);
-}
-
-static int gb_stab_parse_integrator(const json_t *root, gb_stab_job *sj, gb_problem *p)
-{
-	const json_t *obj;
-
-	sj->method = &gb_stepper_dop853;
-	sj->rtol = GB_STAB_RTOL_DEFAULT;
-	if (gb_spec_object(root, "", "integrator", &obj, p))
-		return -1;
-	if (obj == NULL)
-		return 0;
-	if (gb_field_check_keys(obj, "/integrator", gb_stab_integrator_keys, p))
-		return -1;
-	if (gb_stab_parse_method(obj, sj, p))
-		return -1;
-	if (gb_field_number_opt(obj, "/integrator", "rtol", GB_STAB_RTOL_DEFAULT, &sj->rtol,
-				NULL, p))
-		return -1;
-	if (!(sj->rtol >= GB_STAB_RTOL_MIN && sj->rtol <= GB_STAB_RTOL_MAX))
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/integrator/rtol",
-				      "rtol = %.17g must be in [%g, %g]", sj->rtol,
-				      GB_STAB_RTOL_MIN, GB_STAB_RTOL_MAX);
+	sj->method = gb_stepper_find(gb_stab_methods[sj->method_ix]);
 	return 0;
 }
 
-/* A required number field of an axis. */
-static int gb_stab_axis_number(const json_t *obj, const char *base, const char *key,
-			       double *out, gb_problem *p)
+/* An axis (gamma or eta, f->off its gb_stab_axis): each end a valid body, from <= to,
+ * count 1 only for a single value. */
+static int gb_stab_check_axis(gb_fctx *c, const gb_fdesc *f, const char *base, gb_problem *p)
 {
+	gb_stab_axis *ax = GB_FD_AT(c->spec, f->off, gb_stab_axis);
 	char ptr[64];
-	int given;
-
-	if (gb_field_number_opt(obj, base, key, 0, out, &given, p))
-		return -1;
-	if (given)
-		return 0;
-	gb_pointer_join(ptr, sizeof ptr, base, key);
-	return gb_problem_set(p, 422, "missing-field", NULL, ptr, "the chart axis %s needs "
-			      "\"from\", \"to\" and \"count\"", base);
-}
-
-/* Axis name (gamma or eta) of the chart; each end checked as a model parameter. */
-static int gb_stab_parse_axis(const json_t *chart, const char *name, const gb_model *m,
-			      gb_stab_axis *ax, gb_problem *p)
-{
-	const json_t *obj;
-	char base[32], ptr[64];
-	double count;
 	int end;
 
-	snprintf(base, sizeof base, "/chart/%s", name);
-	if (gb_spec_object(chart, "/chart", name, &obj, p))
-		return -1;
-	if (obj == NULL)
-		return gb_problem_set(p, 422, "missing-field", NULL, base,
-				      "the chart needs both axes, gamma and eta");
-	if (gb_field_check_keys(obj, base, gb_stab_axis_keys, p))
-		return -1;
-	if (gb_stab_axis_number(obj, base, "from", &ax->from, p) ||
-	    gb_stab_axis_number(obj, base, "to", &ax->to, p) ||
-	    gb_stab_axis_number(obj, base, "count", &count, p))
-		return -1;
 	for (end = 0; end < 2; end++) {
-		gb_model me = *m;
-		double *f = strcmp(name, "gamma") == 0 ? &me.gamma : &me.eta;
+		gb_model me = *c->model;
+		double *v = strcmp(f->name, "gamma") == 0 ? &me.gamma : &me.eta;
 
-		*f = end ? ax->to : ax->from;
+		*v = end ? ax->to : ax->from;
 		gb_pointer_join(ptr, sizeof ptr, base, end ? "to" : "from");
 		if (gb_stab_physics(&me, ptr, p))
 			return -1;
@@ -192,14 +121,6 @@ static int gb_stab_parse_axis(const json_t *chart, const char *name, const gb_mo
 		return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
 				      "to = %.17g must be >= from = %.17g", ax->to, ax->from);
 	gb_pointer_join(ptr, sizeof ptr, base, "count");
-	if (count != floor(count))
-		return gb_problem_set(p, 422, "invalid-type", NULL, ptr,
-				      "count = %.17g must be an integer", count);
-	if (!(count >= 1 && count <= GB_STAB_CHART_COUNT_MAX))
-		return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
-				      "count = %.17g must be in [1, %d]", count,
-				      GB_STAB_CHART_COUNT_MAX);
-	ax->count = (size_t)count;
 	if (ax->count == 1 && ax->to != ax->from)
 		return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
 				      "count = 1 needs from = to (a single value)");
@@ -225,8 +146,9 @@ static gb_model gb_stab_chart_model(const gb_stab_job *sj, size_t i, size_t j)
 }
 
 /* The chart's work: rho T at every point <= the core's limit, summed <= the job's. */
-static int gb_stab_chart_work(const gb_stab_job *sj, gb_problem *p)
+static int gb_stab_chart_work(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
 {
+	const gb_stab_job *sj = c->spec;
 	gb_model worst = sj->model;
 	double g, sum = 0;
 	size_t i, j;
@@ -234,6 +156,8 @@ static int gb_stab_chart_work(const gb_stab_job *sj, gb_problem *p)
 	/* rho grows with |gamma| and T = 2 pi / eta falls with eta: the worst corner */
 	worst.gamma = fmax(fabs(sj->gamma.from), fabs(sj->gamma.to));
 	worst.eta = sj->eta.from;
+	if (!sj->has_chart)
+		return 0;
 	g = gb_stability_growth(&worst);
 	if (!(g <= GB_STABILITY_GROWTH_MAX))
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/chart/eta/from",
@@ -255,71 +179,61 @@ static int gb_stab_chart_work(const gb_stab_job *sj, gb_problem *p)
 	return 0;
 }
 
-static int gb_stab_parse_chart(const json_t *root, gb_stab_job *sj, gb_problem *p)
-{
-	const json_t *obj;
+#define STAB(m) offsetof(gb_stab_job, m)
+#define AXIS(ax, what) \
+	{ .name = "from", .type = GB_F_NUMBER, .off = STAB(ax.from), .flags = GB_FD_REQUIRED, \
+	  .doc = "First " what ".", .form = "{\"label\":\"" what " from\"}" }, \
+	{ .name = "to", .type = GB_F_NUMBER, .off = STAB(ax.to), .flags = GB_FD_REQUIRED, \
+	  .doc = "Last " what ", >= from.", .form = "{\"label\":\"" what " to\"}" }, \
+	{ .name = "count", .type = GB_F_INTEGER, .off = STAB(ax.count), \
+	  .flags = GB_FD_REQUIRED | GB_FD_AS_SIZE | GB_FD_MIN | GB_FD_MAX, .lo = 1, \
+	  .hi = GB_STAB_CHART_COUNT_MAX, .doc = "Evenly spaced values (1: from = to).", \
+	  .form = "{\"label\":\"" what " count\"}" }, \
+	{ .name = NULL }
 
-	if (gb_spec_object(root, "", "chart", &obj, p))
-		return -1;
-	sj->has_chart = obj != NULL;
-	if (obj == NULL)
-		return 0;
-	if (gb_field_check_keys(obj, "/chart", gb_stab_chart_keys, p))
-		return -1;
-	if (gb_stab_parse_axis(obj, "gamma", &sj->model, &sj->gamma, p) ||
-	    gb_stab_parse_axis(obj, "eta", &sj->model, &sj->eta, p))
-		return -1;
-	return gb_stab_chart_work(sj, p);
-}
+static const gb_fdesc gb_stab_gamma_rows[] = { AXIS(gamma, "gamma") };
+static const gb_fdesc gb_stab_eta_rows[] = { AXIS(eta, "eta") };
+
+static const gb_fdesc gb_stab_chart_rows[] = {
+	{ .name = "gamma", .type = GB_F_OBJECT, .off = STAB(gamma), .sub = gb_stab_gamma_rows,
+	  .flags = GB_FD_REQUIRED | GB_FD_ABSENT_EMPTY, .check = gb_stab_check_axis,
+	  .doc = "The rows: values of the vibration amplitude." },
+	{ .name = "eta", .type = GB_F_OBJECT, .off = STAB(eta), .sub = gb_stab_eta_rows,
+	  .flags = GB_FD_REQUIRED | GB_FD_ABSENT_EMPTY, .check = gb_stab_check_axis,
+	  .doc = "The columns: values of the forcing frequency." },
+	{ .name = NULL }
+};
+
+static const gb_fdesc gb_stab_integrator_rows[] = {
+	{ .name = "method", .type = GB_F_ENUM, .off = STAB(method_ix), .names = gb_stab_methods,
+	  .dflt = 0, .check = gb_stab_check_method, .doc = "The monodromy matrix needs an "
+	  "adaptive method with a tight tolerance: dop853 or dopri5." },
+	{ .name = "rtol", .type = GB_F_NUMBER, .off = STAB(rtol), .flags = GB_FD_MIN | GB_FD_MAX,
+	  .lo = GB_STAB_RTOL_MIN, .hi = GB_STAB_RTOL_MAX, .dflt = GB_STAB_RTOL_DEFAULT,
+	  .doc = "Relative tolerance of the fundamental matrix; atol = rtol (each piece starts "
+	  "at the identity)." },
+	{ .name = NULL }
+};
+
+const gb_fdesc gb_stability_rows[] = {
+	{ .name = "kind", .type = GB_F_KIND },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = STAB(model), .custom = &gb_fc_model,
+	  .check = gb_stab_check_model, .form = "{\"group\":\"Model\"}" },
+	{ .name = "integrator", .type = GB_F_OBJECT, .sub = gb_stab_integrator_rows,
+	  .flags = GB_FD_ABSENT_EMPTY, .doc = "The method of the Floquet multipliers.",
+	  .form = "{\"group\":\"Integrator\"}" },
+	{ .name = "chart", .type = GB_F_OBJECT, .sub = gb_stab_chart_rows,
+	  .given_off = STAB(has_chart), .check = gb_stab_chart_work, .doc = "Optional: the "
+	  "forced verdicts of both equilibria over a gamma x eta grid (rows are tasks).",
+	  .form = "{\"group\":\"Chart over gamma x eta\",\"toggle\":true}" },
+	{ .name = NULL }
+};
 
 static int gb_stab_parse(const json_t *root, void *spec, gb_problem *p)
 {
-	gb_stab_job *sj = spec;
+	gb_fctx c = { .root = root, .spec = spec };
 
-	memset(sj, 0, sizeof *sj);
-	if (gb_field_check_keys(root, "", gb_stab_keys, p))
-		return -1;
-	if (gb_stab_parse_model(root, &sj->model, p))
-		return -1;
-	if (gb_stab_parse_integrator(root, sj, p))
-		return -1;
-	return gb_stab_parse_chart(root, sj, p);
-}
-
-/* "name":{"count":n,"from":..,"to":..} */
-static void gb_stab_canon_axis(gb_strbuf *b, const char *name, const gb_stab_axis *ax)
-{
-	char num[32];
-
-	snprintf(num, sizeof num, "%zu", ax->count);
-	gb_strbuf_add(b, "\"");
-	gb_strbuf_add(b, name);
-	gb_strbuf_add(b, "\":{\"count\":");
-	gb_strbuf_add(b, num);
-	gb_spec_canon_num(b, ",", "from", ax->from);
-	gb_spec_canon_num(b, ",", "to", ax->to);
-	gb_strbuf_add(b, "}");
-}
-
-static void gb_stab_canonical(const void *spec, gb_strbuf *b)
-{
-	const gb_stab_job *sj = spec;
-
-	gb_strbuf_add(b, "{");
-	if (sj->has_chart) {
-		gb_strbuf_add(b, "\"chart\":{");
-		gb_stab_canon_axis(b, "eta", &sj->eta);
-		gb_strbuf_add(b, ",");
-		gb_stab_canon_axis(b, "gamma", &sj->gamma);
-		gb_strbuf_add(b, "},");
-	}
-	gb_strbuf_add(b, "\"integrator\":{\"method\":\"");
-	gb_strbuf_add(b, sj->method->name);
-	gb_strbuf_add(b, "\"");
-	gb_spec_canon_num(b, ",", "rtol", sj->rtol);
-	gb_strbuf_add(b, "},\"kind\":\"stability\",");
-	gb_spec_canon_model(&sj->model, b);
-	gb_strbuf_add(b, "}");
+	return gb_desc_parse(gb_stability_rows, root, "", &c, p);
 }
 
 /* ---- tasks ---------------------------------------------------------------------- */
@@ -1005,7 +919,11 @@ const gb_kind gb_kind_stability = {
 	.name = "stability",
 	.spec_size = sizeof(gb_stab_job),
 	.parse = gb_stab_parse,
-	.canonical = gb_stab_canonical,
+	.doc = "The two equilibria (inverted, hanging): eigenvalues of the unforced "
+	       "linearisation, the paper's Lyapunov functions checked, and the Floquet "
+	       "multipliers under the vibrating support; optionally a gamma x eta chart of "
+	       "the forced verdicts.",
+	.fields = gb_stability_rows,
 	.clear = NULL,
 	.ntasks = gb_stab_ntasks,
 	.run_task = gb_stab_run_task,

@@ -10,14 +10,13 @@
  * Canonical text always lists the values ("values":[...]), so that from/to/count and the
  * same explicit list are one job. Each value is checked with gb_model_check.
  */
-#include "api/internal.h"
+#include "api/desc.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#define GB_SWEEP_COUNT_MAX 2001
 
 int gb_spec_int_opt(const json_t *obj, const char *base, const char *key, long dflt,
 		    long lo, long hi, long *out, gb_problem *p)
@@ -83,8 +82,6 @@ int gb_spec_enum_opt(const json_t *obj, const char *base, const char *key,
 			      "\"%.60s\"", ptr, list, json_string_value(v));
 }
 
-static const char *const gb_sweep_modes[] = { "follow", "fixed", NULL };
-
 /* Every value must give a valid body: checked here, with the value's pointer. */
 static int gb_sweep_check_values(const gb_sweep *sw, const gb_model *base_model,
 				 const char *base, gb_problem *p)
@@ -116,47 +113,33 @@ static int gb_sweep_check_values(const gb_sweep *sw, const gb_model *base_model,
 	return 0;
 }
 
-int gb_sweep_parse(const json_t *obj, const char *base, const gb_model *m,
-		   const gb_sweep_defaults *d, gb_sweep *sw, gb_problem *p)
+/*
+ * The "values" row: an explicit list, or the count values from from to to (made here,
+ * after the rows parameter, mode, from, to and count have been read); each value gives
+ * a valid body.
+ */
+static int gb_fc_values_parse(const json_t *obj, const char *base, const gb_fdesc *f,
+			      gb_fctx *c, gb_problem *p)
 {
-	const json_t *pv = json_object_get(obj, "parameter"), *vals = json_object_get(obj, "values");
+	gb_sweep *sw = GB_FD_AT(c->spec, f->off, gb_sweep);
+	const json_t *vals = json_object_get(obj, "values");
+	const char *pname = gb_model_field_names[sw->parameter];
 	char ptr[96];
 	size_t i;
 	int k;
 
-	memset(sw, 0, sizeof *sw);
-	sw->parameter = -1;
-	if (pv == NULL) {
-		for (k = 0; k < GB_MODEL_NFIELDS; k++)
-			if (strcmp(gb_model_field_names[k], "gamma") == 0)
-				sw->parameter = k;
-	} else {
-		snprintf(ptr, sizeof ptr, "%s/parameter", base);
-		if (!json_is_string(pv))
-			return gb_problem_set(p, 422, "invalid-type", NULL, ptr,
-					      "%s must be a model field name", ptr);
-		for (k = 0; k < GB_MODEL_NFIELDS; k++)
-			if (strcmp(gb_model_field_names[k], json_string_value(pv)) == 0)
-				sw->parameter = k;
-		if (sw->parameter < 0)
-			return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
-					      "unknown model field \"%.40s\" (J11 J12 J13 J22 J23 "
-					      "J33 k1 k2 gamma eta)", json_string_value(pv));
-	}
-	if (gb_spec_enum_opt(obj, base, "mode", gb_sweep_modes, d->fixed ? 1 : 0, &k, p))
-		return -1;
-	sw->follow = k == 0;
+	sw->follow = sw->mode == 0;
 	if (vals != NULL) {
 		const char *other[] = { "from", "to", "count" };
 
 		for (k = 0; k < 3; k++)
 			if (json_object_get(obj, other[k]) != NULL) {
-				snprintf(ptr, sizeof ptr, "%s/%s", base, other[k]);
+				gb_pointer_join(ptr, sizeof ptr, base, other[k]);
 				return gb_problem_set(p, 422, "unknown-field", NULL, ptr,
 						      "%s does not apply with an explicit values "
 						      "array (give one or the other)", other[k]);
 			}
-		snprintf(ptr, sizeof ptr, "%s/values", base);
+		gb_pointer_join(ptr, sizeof ptr, base, "values");
 		if (!json_is_array(vals) || json_array_size(vals) < 1 ||
 		    json_array_size(vals) > GB_SWEEP_COUNT_MAX)
 			return gb_problem_set(p, 422, json_is_array(vals) ? "out-of-range"
@@ -176,37 +159,52 @@ int gb_sweep_parse(const json_t *obj, const char *base, const gb_model *m,
 				return -1;
 		}
 	} else {
-		double from, to;
-		long count;
-		int has_from = json_object_get(obj, "from") != NULL;
-		int has_to = json_object_get(obj, "to") != NULL;
-		int is_gamma = strcmp(gb_model_field_names[sw->parameter], "gamma") == 0;
-
-		if (!is_gamma && (!has_from || !has_to)) {
-			snprintf(ptr, sizeof ptr, "%s/%s", base, has_from ? "to" : "from");
+		if (strcmp(pname, "gamma") != 0 && (!sw->has_from || !sw->has_to)) {
+			gb_pointer_join(ptr, sizeof ptr, base, sw->has_from ? "to" : "from");
 			return gb_problem_set(p, 422, "missing-field", NULL, ptr,
-					      "a sweep over %s needs from and to (or values)",
-					      gb_model_field_names[sw->parameter]);
+					      "a sweep over %s needs from and to (or values)", pname);
 		}
-		if (gb_field_number_opt(obj, base, "from", d->from, &from, NULL, p) ||
-		    gb_field_number_opt(obj, base, "to", d->to, &to, NULL, p) ||
-		    gb_spec_int_opt(obj, base, "count", d->count, 1, GB_SWEEP_COUNT_MAX, &count, p))
-			return -1;
-		if (count == 1 && from != to) {
-			snprintf(ptr, sizeof ptr, "%s/count", base);
+		if (sw->count_in == 1 && sw->from != sw->to) {
+			gb_pointer_join(ptr, sizeof ptr, base, "count");
 			return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
 					      "count 1 needs from = to");
 		}
-		sw->count = (size_t)count;
+		sw->count = (size_t)sw->count_in;
 		sw->values = malloc(sw->count * sizeof *sw->values);
 		if (sw->values == NULL)
 			return gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 		for (i = 0; i < sw->count; i++)
-			sw->values[i] = count == 1 ? from : (i + 1 == sw->count ? to :
-				from + (to - from) * (double)i / (double)(count - 1));
+			sw->values[i] = sw->count == 1 ? sw->from : (i + 1 == sw->count ? sw->to :
+				sw->from + (sw->to - sw->from) * (double)i / (double)(sw->count - 1));
 	}
-	return gb_sweep_check_values(sw, m, base, p);
+	return gb_sweep_check_values(sw, c->model, base, p);
 }
+
+static int gb_fc_values_canonical(const gb_fdesc *f, const void *spec, gb_strbuf *b)
+{
+	const gb_sweep *sw = GB_FD_AT(spec, f->off, const gb_sweep);
+	size_t i;
+
+	gb_strbuf_add(b, "[");
+	for (i = 0; i < sw->count; i++) {
+		gb_strbuf_add(b, i ? "," : "");
+		gb_strbuf_add_double(b, sw->values[i]);
+	}
+	gb_strbuf_add(b, "]");
+	return 1;
+}
+
+static json_t *gb_fc_values_schema(const gb_fdesc *f)
+{
+	return json_pack("{s:s,s:i,s:i,s:{s:s},s:{s:b}}", "type", "array", "minItems", 1,
+			 "maxItems", GB_SWEEP_COUNT_MAX, "items", "type", "number",
+			 "x-gimbal-form", "hidden", 1);
+}
+
+const gb_fcustom gb_fc_values = { gb_fc_values_parse, gb_fc_values_canonical,
+				  gb_fc_values_schema };
+
+const char *const gb_sweep_modes[] = { "follow", "fixed", NULL };
 
 void gb_sweep_clear(gb_sweep *sw)
 {
@@ -214,31 +212,3 @@ void gb_sweep_clear(gb_sweep *sw)
 	sw->values = NULL;
 }
 
-void gb_sweep_canon_mode(const gb_sweep *sw, gb_strbuf *b, const char *sep)
-{
-	gb_strbuf_add(b, sep);
-	gb_strbuf_add(b, "\"mode\":\"");
-	gb_strbuf_add(b, sw->follow ? "follow" : "fixed");
-	gb_strbuf_add(b, "\"");
-}
-
-void gb_sweep_canon_parameter(const gb_sweep *sw, gb_strbuf *b, const char *sep)
-{
-	gb_strbuf_add(b, sep);
-	gb_strbuf_add(b, "\"parameter\":\"");
-	gb_strbuf_add(b, gb_model_field_names[sw->parameter]);
-	gb_strbuf_add(b, "\"");
-}
-
-void gb_sweep_canon_values(const gb_sweep *sw, gb_strbuf *b, const char *sep)
-{
-	size_t i;
-
-	gb_strbuf_add(b, sep);
-	gb_strbuf_add(b, "\"values\":[");
-	for (i = 0; i < sw->count; i++) {
-		gb_strbuf_add(b, i ? "," : "");
-		gb_strbuf_add_double(b, sw->values[i]);
-	}
-	gb_strbuf_add(b, "]");
-}
