@@ -1,7 +1,8 @@
 /*
  * app.js: the gimbal dashboard. Talks to the service's HTTP API only (API.md): submits
- * specs from the forms of presets.js, lists and watches jobs, and draws results with
- * plot.js. Nothing is fetched from anywhere else.
+ * specs from forms built from the service's OpenAPI document (forms.js) or presets
+ * (presets.js), lists and watches jobs, and draws results with plot.js. Nothing is
+ * fetched from anywhere else.
  *
  * The service is this page's origin, or the one named by ?api=URL (kept in
  * localStorage), so the page also works when another server hosts it (the API sends
@@ -12,7 +13,11 @@
 	"use strict";
 
 	const { Plot, download, csvCell, fmt } = window.GbPlot;
-	const { FORMS, PRESETS } = window.GbForms;
+	const { PRESETS } = window.GbForms;
+	const { build: buildForms } = window.GbFormSchema;
+	/* kind -> form (forms.js), from the service's /v1/openapi.json */
+	let FORMS = {};
+	let formsError = null;     /* why there are no forms: the document could not be read */
 	const $ = (id) => document.getElementById(id);
 	const FINAL = ["done", "failed", "cancelled"];
 	const COLORS = ["#1f6feb", "#cf222e", "#1a7f37", "#8250df", "#bf8700"];
@@ -72,16 +77,26 @@
 		}
 	}
 
-	/* The kinds this build runs, from the OpenAPI document (Kind's enum). */
-	async function loadKinds() {
+	/* The service's OpenAPI document: the kinds this build runs (Kind's enum) and the
+	 * form of each (its <Kind>Spec schema, forms.js). When it cannot be read, there are
+	 * no forms and every spec is written as JSON. */
+	async function loadSchema() {
+		FORMS = {};
+		formsError = null;
 		try {
 			const r = await api("GET", "/v1/openapi.json");
-			const k = r.doc && r.doc.components && r.doc.components.schemas && r.doc.components.schemas.Kind;
+			if (r.status !== 200) throw new Error("HTTP " + r.status);
+			const schemas = r.doc && r.doc.components && r.doc.components.schemas;
+			if (!schemas) throw new Error("no components.schemas in it");
+			const k = schemas.Kind;
 			if (k && Array.isArray(k.enum) && k.enum.length > 0)
 				state.kinds = k.enum.slice();
+			FORMS = buildForms(r.doc);
 		} catch (e) {
-			/* keep the built-in list: the health indicator already says what is wrong */
+			/* keep the built-in list of kinds */
+			formsError = e.message || String(e);
 		}
+		$("fields").dataset.source = formsError === null ? "schema" : "none";
 		const kind = $("kind"), fk = $("f-kind"), cur = kind.value;
 		kind.replaceChildren(...state.kinds.map((k) => new Option(k, k)));
 		fk.replaceChildren(new Option("any", ""), ...state.kinds.map((k) => new Option(k, k)));
@@ -92,8 +107,13 @@
 
 	let formKind = null;
 
+	/* Every field of kind's form, in order. */
 	function fieldsOf(kind) {
-		return FORMS[kind] || [];
+		return FORMS[kind] ? FORMS[kind].fields : [];
+	}
+
+	function togglesOf(kind) {
+		return FORMS[kind] ? FORMS[kind].toggles : [];
 	}
 
 	function el(tag, attrs, ...kids) {
@@ -120,7 +140,7 @@
 		let input;
 		if (f.type === "sel") {
 			input = el("select", { id, "data-p": f.p },
-				...f.opts.map((o) => new Option(o === "" ? "(default)" : o, o)));
+				...f.opts.map((o) => new Option(o === "" ? "(" + (f.ph || "default") + ")" : o, o)));
 		} else if (f.type === "bool") {
 			input = el("input", { id, type: "checkbox", "data-p": f.p });
 			input.checked = !!f.def;
@@ -130,7 +150,7 @@
 					placeholder: f.ph ? f.ph[i] : "", "aria-label": f.label + " " + i, inputmode: "decimal" })));
 		} else {
 			input = el("input", { id, type: "text", "data-p": f.p, placeholder: f.ph || "",
-				inputmode: f.type === "int" ? "numeric" : "decimal" });
+				inputmode: f.type === "int" ? "numeric" : f.type === "num" ? "decimal" : undefined });
 		}
 		const row = el("div", { class: "row field" + (f.more ? " more" : ""), "data-field": f.p },
 			el("label", { for: f.type === "state" ? inputId(f.p, 0) : id, text: f.label }),
@@ -139,44 +159,51 @@
 		return row;
 	}
 
+	/* The fieldset of a node of the form (forms.js): a group of top-level fields, or an
+	 * object's fields (with a switch when it is a toggle), nested objects inside it. */
+	function renderNode(node) {
+		const fs = el("fieldset", { "data-group": node.p || node.legend, class: node.p ? "object" : "group" });
+		const legend = el("legend", {});
+		if (node.toggle) {
+			const cb = el("input", { type: "checkbox", id: inputId(node.p), "data-toggle": node.p });
+			cb.addEventListener("change", () => fs.classList.toggle("off", !cb.checked));
+			legend.append(cb, " ", el("label", { for: cb.id, text: node.legend }));
+			fs.classList.add("off");
+		} else {
+			legend.textContent = node.legend;
+		}
+		fs.append(legend);
+		if (node.hint) fs.append(el("p", { class: "note", text: node.hint }));
+		if (node.p) fs.append(errorSlot(node.p));
+		let more = null;
+		for (const item of node.items) {
+			const part = item.items ? renderNode(item) : renderField(item);
+			if (item.more) {
+				if (!more) more = el("details", { class: "more-fields" }, el("summary", { text: "more" }));
+				more.append(part);
+			} else {
+				fs.append(part);
+			}
+		}
+		if (more) fs.append(more);
+		return fs;
+	}
+
 	function renderForm(kind) {
 		formKind = kind;
 		const box = $("fields");
 		box.replaceChildren();
-		const groups = fieldsOf(kind);
-		if (groups.length === 0) {
-			box.append(el("p", { class: "note", text: "No form for '" + kind + "' in this page yet: write the spec under " +
+		const form = FORMS[kind];
+		if (!form || form.groups.length === 0) {
+			box.append(el("p", { class: "note", text: formsError !== null ?
+				"The service's OpenAPI document (/v1/openapi.json) could not be read (" + formsError + "), so " +
+				"this page has no forms: write the spec under 'Spec as JSON' (the service checks it and names any bad field)." :
+				"No form for '" + kind + "' in the service's OpenAPI document: write the spec under " +
 				"'Spec as JSON' (the service checks it and names any bad field)." }));
 			$("raw-box").open = true;
 			$("raw-use").checked = true;
-		}
-		for (const g of groups) {
-			const fs = el("fieldset", { "data-group": g.toggle || g.legend });
-			const legend = el("legend", {});
-			if (g.toggle) {
-				const cb = el("input", { type: "checkbox", id: inputId(g.toggle), "data-toggle": g.toggle });
-				cb.addEventListener("change", () => fs.classList.toggle("off", !cb.checked));
-				legend.append(cb, " ", el("label", { for: cb.id, text: g.legend }));
-				fs.classList.add("off");
-			} else {
-				legend.textContent = g.legend;
-			}
-			fs.append(legend);
-			if (g.toggle) fs.append(errorSlot(g.toggle));
-			let more = null;
-			for (const f of g.fields) {
-				const row = renderField(f);
-				if (f.more) {
-					if (!more) {
-						more = el("details", { class: "more-fields" }, el("summary", { text: "more" }));
-						fs.append(more);
-					}
-					more.append(row);
-				} else {
-					fs.append(row);
-				}
-			}
-			box.append(fs);
+		} else {
+			for (const g of form.groups) box.append(renderNode(g));
 		}
 		syncRaw();
 	}
@@ -221,25 +248,28 @@
 		const spec = { kind: formKind };
 		for (const cb of document.querySelectorAll("#fields [data-toggle]"))
 			if (cb.checked) setAt(spec, cb.dataset.toggle, {});
-		for (const g of fieldsOf(formKind))
-			for (const f of g.fields) {
-				if (toggledOff(f.p)) continue;
-				let v;
-				if (f.type === "state") {
-					const xs = [0, 1, 2].map((i) => $(inputId(f.p, i)).value.trim());
-					if (xs.every((x) => x === "")) continue;
-					v = xs.map((x) => numeric(x) === undefined ? null : numeric(x));
-				} else if (f.type === "bool") {
-					v = $(inputId(f.p)).checked;
-				} else if (f.type === "sel") {
-					const s = $(inputId(f.p)).value;
-					if (s === "") continue;
-					v = f.int ? Number(s) : s;
-				} else {
-					v = numeric($(inputId(f.p)).value);
-				}
-				if (v !== undefined) setAt(spec, f.p, v);
+		for (const f of fieldsOf(formKind)) {
+			if (toggledOff(f.p)) continue;
+			let v;
+			if (f.type === "state") {
+				const xs = [0, 1, 2].map((i) => $(inputId(f.p, i)).value.trim());
+				if (xs.every((x) => x === "")) continue;
+				v = xs.map((x) => numeric(x) === undefined ? null : numeric(x));
+			} else if (f.type === "bool") {
+				v = $(inputId(f.p)).checked;
+			} else if (f.type === "sel") {
+				const s = $(inputId(f.p)).value;
+				if (s === "") continue;
+				v = f.int ? Number(s) : s;
+			} else if (f.type === "text") {
+				const s = $(inputId(f.p)).value.trim();
+				if (s === "") continue;
+				v = s;
+			} else {
+				v = numeric($(inputId(f.p)).value);
 			}
+			if (v !== undefined) setAt(spec, f.p, v);
+		}
 		return spec;
 	}
 
@@ -258,11 +288,7 @@
 
 	/* The pointers of spec's leaves that no field of the form holds. */
 	function unrepresented(spec) {
-		const known = new Set(["/kind"]), out = [];
-		for (const g of fieldsOf(spec.kind)) {
-			if (g.toggle) known.add(g.toggle);
-			for (const f of g.fields) known.add(f.p);
-		}
+		const known = new Set(["/kind", ...togglesOf(spec.kind), ...fieldsOf(spec.kind).map((f) => f.p)]), out = [];
 		const walk = (o, p) => {
 			if (o !== null && typeof o === "object" && !Array.isArray(o))
 				for (const [k, v] of Object.entries(o)) walk(v, p + "/" + k);
@@ -299,17 +325,16 @@
 			cb.checked = getAt(spec, cb.dataset.toggle) !== undefined;
 			cb.dispatchEvent(new Event("change"));
 		}
-		for (const g of fieldsOf(formKind))
-			for (const f of g.fields) {
-				const v = getAt(spec, f.p);
-				if (f.type === "state") {
-					[0, 1, 2].forEach((i) => { $(inputId(f.p, i)).value = Array.isArray(v) && v[i] !== undefined ? String(v[i]) : ""; });
-				} else if (f.type === "bool") {
-					$(inputId(f.p)).checked = v === undefined ? !!f.def : !!v;
-				} else {
-					$(inputId(f.p)).value = v === undefined ? "" : String(v);
-				}
+		for (const f of fieldsOf(formKind)) {
+			const v = getAt(spec, f.p);
+			if (f.type === "state") {
+				[0, 1, 2].forEach((i) => { $(inputId(f.p, i)).value = Array.isArray(v) && v[i] !== undefined ? String(v[i]) : ""; });
+			} else if (f.type === "bool") {
+				$(inputId(f.p)).checked = v === undefined ? !!f.def : !!v;
+			} else {
+				$(inputId(f.p)).value = v === undefined ? "" : String(v);
 			}
+		}
 		$("raw-use").checked = false;
 		syncRaw();
 	}
@@ -1005,8 +1030,8 @@
 
 	async function start() {
 		await checkHealth();
-		await loadKinds();
-		if (!formKind || !state.kinds.includes(formKind)) renderForm($("kind").value);
+		await loadSchema();
+		renderForm($("kind").value);
 		await refreshList();
 		scheduleList();
 		const q = new URLSearchParams(location.search);

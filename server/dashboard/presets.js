@@ -1,136 +1,11 @@
 /*
- * presets.js: the form of each job kind (its fields, by JSON pointer into the spec) and
- * presets that reproduce the paper's figures.
- *
- * A field's `p` is the pointer of the spec member it fills, which is also the pointer
- * the service names in a problem+json, so an error lands next to its field. A blank field
- * is left out of the spec (the service fills the default, shown as the placeholder).
- * Fields under a `toggle` group are sent only when the group is switched on.
+ * presets.js: presets that reproduce the paper's figures, as job specs. The form of each
+ * kind is not written here: forms.js builds it from the service's OpenAPI document.
  */
 (function (global) {
 	"use strict";
 
 	const T = 2 * Math.PI / 0.12;       /* the forcing period for the paper's eta */
-	const PARAMS = ["gamma", "eta", "k1", "k2", "J11", "J12", "J13", "J22", "J23", "J33"];
-	const METHODS = ["", "dop853", "dopri5", "rk4", "rk8pd", "rkf45", "rkck", "msadams", "msbdf"];
-
-	const model = {
-		legend: "Model", fields: [
-			{ p: "/model/gamma", label: "gamma", type: "num", ph: "2.7", hint: "vibration amplitude" },
-			{ p: "/model/eta", label: "eta", type: "num", ph: "0.12", hint: "forcing frequency" },
-			{ p: "/model/k1", label: "k1", type: "num", ph: "0.15" },
-			{ p: "/model/k2", label: "k2", type: "num", ph: "0.15" },
-			{ p: "/model/J11", label: "J11", type: "num", ph: "0.4", more: true },
-			{ p: "/model/J12", label: "J12", type: "num", ph: "0.11", more: true },
-			{ p: "/model/J13", label: "J13", type: "num", ph: "0.13", more: true },
-			{ p: "/model/J22", label: "J22", type: "num", ph: "0.37", more: true },
-			{ p: "/model/J23", label: "J23", type: "num", ph: "0.12", more: true },
-			{ p: "/model/J33", label: "J33", type: "num", ph: "0.35", more: true },
-		],
-	};
-	const initial = { p: "/initial", label: "initial", type: "state", ph: ["1", "3", "0"],
-		hint: "(alpha_dot, beta, beta_dot)" };
-	const integrator = (extra) => ({
-		legend: "Integrator", fields: [
-			{ p: "/integrator/method", label: "method", type: "sel", opts: METHODS },
-			...(extra || []),
-			{ p: "/integrator/rtol", label: "rtol", type: "num" },
-			{ p: "/integrator/atol", label: "atol", type: "num" },
-			{ p: "/integrator/h", label: "h (rk4)", type: "num" },
-		],
-	});
-	const sweep = (base) => [
-		{ p: base + "/parameter", label: "parameter", type: "sel", opts: [""].concat(PARAMS) },
-		{ p: base + "/from", label: "from", type: "num", ph: "2.5" },
-		{ p: base + "/to", label: "to", type: "num", ph: "3.1" },
-		{ p: base + "/count", label: "count", type: "int", ph: "61" },
-		{ p: base + "/mode", label: "mode", type: "sel", opts: ["", "follow", "fixed"] },
-	];
-
-	const FORMS = {
-		simulate: [
-			model,
-			{ legend: "Run", fields: [
-				initial,
-				{ p: "/t_end", label: "t_end", type: "num", ph: String(20 * T), hint: "tau units" },
-				{ p: "/transient", label: "transient", type: "num", ph: "0" },
-				{ p: "/output/max_points", label: "max_points", type: "int", ph: "2000" },
-			] },
-			integrator([
-				{ p: "/integrator/error", label: "error", type: "num", ph: "1e-6", hint: "target (no method)" },
-			]),
-			{ legend: "Power spectrum", toggle: "/output/spectrum", fields: [
-				{ p: "/output/spectrum/component", label: "component", type: "sel", opts: ["", "0", "1", "2"], int: true,
-					hint: "0 alpha_dot, 1 beta, 2 beta_dot" },
-				{ p: "/output/spectrum/segments", label: "segments", type: "int", ph: "8" },
-				{ p: "/output/spectrum/overlap", label: "overlap", type: "num", ph: "0.5" },
-				{ p: "/output/spectrum/max_bins", label: "max_bins", type: "int", ph: "2048" },
-			] },
-		],
-		bifurcation: [
-			model,
-			{ legend: "Sweep", fields: sweep("").concat([
-				initial,
-				{ p: "/transient_periods", label: "transient_periods", type: "int", ph: "300" },
-				{ p: "/sample_periods", label: "sample_periods", type: "int", ph: "64" },
-				{ p: "/period_tol", label: "period_tol", type: "num", ph: "1e-6" },
-				{ p: "/wrap", label: "wrap beta", type: "bool", def: true },
-				{ p: "/lyapunov", label: "largest exponent", type: "bool", def: false },
-			]) },
-			integrator(),
-		],
-		lyapunov: [
-			model,
-			{ legend: "Averaging", fields: [
-				initial,
-				{ p: "/transient_periods", label: "transient_periods", type: "int", ph: "300" },
-				{ p: "/periods", label: "periods", type: "int", ph: "500" },
-				{ p: "/renormalize", label: "renormalize", type: "num", ph: "T/32" },
-				{ p: "/blocks", label: "blocks", type: "int", ph: "10" },
-			] },
-			{ legend: "Sweep (Figs 4, 5)", toggle: "/sweep", fields: sweep("/sweep") },
-			integrator(),
-		],
-		ihb: [
-			model,
-			{ legend: "Periodic solution", fields: [
-				{ p: "/q", label: "q (period q T)", type: "int", ph: "1" },
-				{ p: "/method", label: "method", type: "sel", opts: ["", "ihb", "shooting"] },
-				{ p: "/harmonics", label: "harmonics N", type: "int", ph: "automatic" },
-				{ p: "/truncation_tol", label: "truncation_tol", type: "num", ph: "1e-6" },
-				{ p: "/winding", label: "winding", type: "int", ph: "from the guess" },
-				{ p: "/tol", label: "tol", type: "num", ph: "1e-10" },
-				{ p: "/hill_harmonics", label: "hill_harmonics", type: "int", ph: "96" },
-				{ p: "/max_points", label: "max_points", type: "int", ph: "512" },
-			] },
-			{ legend: "Guess", fields: [
-				{ p: "/guess", label: "guess", type: "sel", opts: ["", "trajectory", "shooting"] },
-				initial,
-				{ p: "/transient_periods", label: "transient_periods", type: "int", ph: "300" },
-			] },
-			{ legend: "Integrator", fields: [
-				{ p: "/integrator/method", label: "method", type: "sel", opts: ["", "dop853", "dopri5", "rk8pd", "rkf45", "rkck", "msadams", "msbdf"] },
-				{ p: "/integrator/rtol", label: "rtol", type: "num" },
-				{ p: "/integrator/atol", label: "atol", type: "num" },
-			] },
-		],
-		stability: [
-			model,
-			{ legend: "Integrator", fields: [
-				{ p: "/integrator/method", label: "method", type: "sel", opts: ["", "dop853", "dopri5"] },
-				{ p: "/integrator/rtol", label: "rtol", type: "num", ph: "1e-12" },
-			] },
-			{ legend: "Chart over gamma x eta", toggle: "/chart", fields: [
-				{ p: "/chart/gamma/from", label: "gamma from", type: "num" },
-				{ p: "/chart/gamma/to", label: "gamma to", type: "num" },
-				{ p: "/chart/gamma/count", label: "gamma count", type: "int" },
-				{ p: "/chart/eta/from", label: "eta from", type: "num" },
-				{ p: "/chart/eta/to", label: "eta to", type: "num" },
-				{ p: "/chart/eta/count", label: "eta count", type: "int" },
-			] },
-		],
-	};
-
 	const dop = (rtol) => ({ method: "dop853", rtol, atol: Number((rtol / 100).toPrecision(6)) });
 	/* A simulate run on an attractor: 300 periods dropped, n periods kept. */
 	const portrait = (gamma, x0, n) => ({
@@ -205,5 +80,5 @@
 				chart: { gamma: { from: 0, to: 3.1, count: 63 }, eta: { from: 0.12, to: 0.12, count: 1 } } } },
 	];
 
-	global.GbForms = { FORMS, PRESETS, T };
+	global.GbForms = { PRESETS, T };
 })(window);

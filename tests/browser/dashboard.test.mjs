@@ -5,12 +5,15 @@
  *
  *   node --test dashboard.test.mjs            (GIMBAL=path/to/gimbal, default build/release/gimbal)
  *
- * What it checks: the page loads from the daemon with no console error; a small version
- * of the Fig. 2 preset runs and its bifurcation diagram is drawn (the canvas's pixels
- * are read); bad specs put the service's error next to the field its pointer names; a
- * running job's progress arrives live over the event stream and Cancel stops it; the
- * same page hosted on another origin works against the service through CORS. Each test
- * leaves a screenshot in build/browser/ (the CI artifact).
+ * What it checks: the page loads from the daemon with no console error; each kind's form
+ * is built from the served OpenAPI document (a property added to the schema appears,
+ * one removed disappears; without the document the page falls back to the JSON text);
+ * every preset fits its form; a small version of the Fig. 2 preset runs and its
+ * bifurcation diagram is drawn (the canvas's pixels are read); bad specs put the
+ * service's error next to the field its pointer names; a running job's progress arrives
+ * live over the event stream and Cancel stops it; the same page hosted on another origin
+ * works against the service through CORS. The tests leave screenshots in build/browser/
+ * (the CI artifact), one of each kind's form among them.
  */
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
@@ -71,9 +74,15 @@ function startStaticHost() {
 	return new Promise((resolve) => srv.listen(0, "127.0.0.1", () => resolve(srv)));
 }
 
-async function shot(name) {
+async function shot(name, selector) {
 	fs.mkdirSync(ARTIFACTS, { recursive: true });
-	await page.screenshot({ path: path.join(ARTIFACTS, name), fullPage: true });
+	if (selector) await page.locator(selector).screenshot({ path: path.join(ARTIFACTS, name) });
+	else await page.screenshot({ path: path.join(ARTIFACTS, name), fullPage: true });
+}
+
+/* The legends of the form's top-level fieldsets. */
+function legends() {
+	return page.$$eval("#fields > fieldset > legend", (ls) => ls.map((l) => l.textContent.trim()));
 }
 
 /* How many pixels of the canvas inside el are clearly coloured (not white or grey). */
@@ -131,6 +140,7 @@ after(async () => {
 test("the daemon serves the dashboard at / with no console error", async () => {
 	await page.goto(base + "/");
 	await page.waitForSelector("#conn.ok");
+	await page.waitForSelector('#fields[data-source="schema"]');
 	assert.match(await page.title(), /gimbal/);
 	const kinds = await page.$$eval("#kind option", (os) => os.map((o) => o.value));
 	for (const k of ["simulate", "bifurcation", "lyapunov", "stability"])
@@ -138,6 +148,41 @@ test("the daemon serves the dashboard at / with no console error", async () => {
 	const presets = await page.$$eval("#preset option", (os) => os.map((o) => o.textContent));
 	for (const n of [2, 3, 4, 5, 6, 7, 8])
 		assert.ok(presets.some((t) => t.startsWith("Fig. " + n)), "a preset for Fig. " + n);
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("each kind's form is built from the served OpenAPI document", async () => {
+	const want = {
+		simulate: ["Model", "Run", "Integrator", "Power spectrum"],
+		bifurcation: ["Model", "Sweep", "Integrator"],
+		lyapunov: ["Model", "Averaging", "Integrator", "Sweep (Figs 4, 5)"],
+		stability: ["Model", "Integrator", "Chart over gamma x eta"],
+		ihb: ["Model", "Periodic solution", "Guess", "Integrator", "Continuation"],
+	};
+	for (const [kind, ls] of Object.entries(want)) {
+		await page.selectOption("#kind", kind);
+		assert.deepEqual(await legends(), ls, kind + ": the fieldsets");
+		await page.$$eval("#fields details.more-fields", (ds) => ds.forEach((d) => { d.open = true; }));
+		for (const cb of await page.$$("#fields [data-toggle]")) await cb.check();
+		await shot("form-" + kind + ".png", ".submit-panel");
+	}
+	/* the fields of the schema, by pointer, with its defaults as placeholders and the hints' labels */
+	await page.selectOption("#kind", "simulate");
+	assert.equal(await page.getAttribute("#f_model_gamma", "placeholder"), "2.7");
+	assert.equal(await page.getAttribute("#f_t_end", "placeholder"), "20 T");
+	assert.equal(await page.getAttribute("#f_integrator_error", "placeholder"), "1e-6");
+	assert.equal(await page.getAttribute("#f_initial_1", "placeholder"), "3");
+	assert.equal(await page.locator('.field[data-field="/output/max_points"]').count(), 1);
+	assert.equal(await page.textContent('.field[data-field="/integrator/h"] label'), "h (rk4)");
+	const methods = await page.$$eval("#f_integrator_method option", (os) => os.map((o) => o.value));
+	assert.deepEqual(methods, ["", "dopri5", "dop853", "rk8pd", "rkf45", "rkck", "msadams", "msbdf", "rk4"],
+		"the union of the integrators' methods");
+	assert.equal(await page.locator('#fields details.more-fields .field[data-field="/model/J11"]').count(), 1);
+	await page.selectOption("#kind", "stability");
+	assert.equal(await page.locator('fieldset[data-group="/chart"] fieldset[data-group="/chart/gamma"] .field[data-field="/chart/gamma/count"]').count(), 1);
+	await page.selectOption("#kind", "bifurcation");
+	assert.equal(await page.isChecked("#f_wrap"), true, "a boolean starts at its default");
+	assert.equal(await page.locator('.field[data-field="/values"]').count(), 0, "hidden: values");
 	assert.deepEqual(consoleErrors, []);
 });
 
@@ -285,5 +330,76 @@ test("the page hosted on another origin works against the service (CORS)", async
 	} finally {
 		host.close();
 	}
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("the form follows the served schema: a property added appears, one removed disappears", async () => {
+	await page.route("**/v1/openapi.json", async (route) => {
+		const res = await route.fetch();
+		const doc = await res.json();
+		const props = doc.components.schemas.SimulateSpec.properties;
+		delete props.transient;
+		props.probe_rate = { type: "number", default: 0.25, description: "A member only this test's schema has.",
+			"x-gimbal-form": { group: "Probe", label: "probe rate", hint: "test only" } };
+		props.output.properties.spectrum.properties.window = { type: "string", enum: ["hann", "flat"] };
+		await route.fulfill({ response: res, json: doc });
+	});
+	try {
+		await page.goto(base + "/");
+		await page.waitForSelector('#fields[data-source="schema"]');
+		await page.selectOption("#kind", "simulate");
+		assert.deepEqual(await legends(), ["Model", "Run", "Integrator", "Power spectrum", "Probe"]);
+		const row = page.locator('.field[data-field="/probe_rate"]');
+		assert.equal(await row.count(), 1, "the new property is a field at its pointer");
+		assert.equal(await row.locator("label").textContent(), "probe rate");
+		assert.equal(await row.locator(".hint").textContent(), "test only");
+		assert.equal(await row.evaluate((e) => e.closest("fieldset").querySelector("legend").textContent), "Probe");
+		assert.equal(await page.getAttribute("#f_probe_rate", "placeholder"), "0.25");
+		assert.equal(await page.locator('.field[data-field="/transient"]').count(), 0, "the removed property has no field");
+		assert.deepEqual(await page.$$eval("#f_output_spectrum_window option", (os) => os.map((o) => o.value)), ["", "hann", "flat"]);
+		await page.fill("#f_probe_rate", "0.5");
+		await page.check("#f_output_spectrum");
+		await page.selectOption("#f_output_spectrum_window", "flat");
+		const spec = await page.evaluate(() => window.gimbalDashboard.formSpec());
+		assert.equal(spec.probe_rate, 0.5);
+		assert.equal(spec.output.spectrum.window, "flat");
+		assert.equal("transient" in spec, false);
+		/* this service does not know the member: its problem lands next to the new field */
+		expected.push(/422/);
+		await page.click("#submit");
+		const err = page.locator('.field-error[data-for="/probe_rate"]');
+		await err.waitFor({ state: "visible" });
+		assert.match(await err.textContent(), /probe_rate/);
+		await shot("form-from-schema.png", ".submit-panel");
+		/* a preset with a member the form no longer has goes to the JSON text */
+		await page.selectOption("#preset", "fig6a");
+		assert.equal(await page.isChecked("#raw-use"), true);
+		assert.match(await page.textContent("#submit-status"), /\/transient/);
+	} finally {
+		await page.unroute("**/v1/openapi.json");
+	}
+	assert.deepEqual(expected, []);
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("without the OpenAPI document the page falls back to the JSON text", async () => {
+	await page.route("**/v1/openapi.json", (route) => route.fulfill({ status: 503, contentType: "application/json",
+		body: JSON.stringify({ title: "Service Unavailable", status: 503 }) }));
+	try {
+		expected.push(/503/);
+		await page.goto(base + "/");
+		await page.waitForSelector('#fields[data-source="none"]');
+		assert.match(await page.textContent("#fields .note"), /OpenAPI document .* could not be read \(HTTP 503\)/);
+		assert.equal(await page.isChecked("#raw-use"), true);
+		assert.equal(await page.getAttribute("#raw-box", "open"), "");
+		/* the JSON text still submits */
+		await page.fill("#raw", JSON.stringify({ kind: "stability" }));
+		await page.click("#submit");
+		await page.waitForSelector('#result[data-ready="stability"]', { state: "attached", timeout: 60000 });
+		await shot("form-fallback.png", ".submit-panel");
+	} finally {
+		await page.unroute("**/v1/openapi.json");
+	}
+	assert.deepEqual(expected, []);
 	assert.deepEqual(consoleErrors, []);
 });
