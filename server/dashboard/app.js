@@ -27,7 +27,7 @@
 	const state = {
 		api: "",                  /* service base URL without trailing slash; "" = same origin */
 		token: "",
-		kinds: ["simulate", "bifurcation", "lyapunov", "stability"],
+		kinds: ["simulate", "bifurcation", "lyapunov", "stability", "ihb"],   /* until the document says */
 		jobs: new Map(),          /* id -> latest status document seen */
 		streams: new Map(),       /* id -> AbortController of its event stream */
 		open: null,               /* id of the job shown */

@@ -342,6 +342,7 @@ test("the form follows the served schema: a property added appears, one removed 
 		props.probe_rate = { type: "number", default: 0.25, description: "A member only this test's schema has.",
 			"x-gimbal-form": { group: "Probe", label: "probe rate", hint: "test only" } };
 		props.output.properties.spectrum.properties.window = { type: "string", enum: ["hann", "flat"] };
+		doc.components.schemas.Kind.enum.push("basin");     /* a kind with no spec schema */
 		await route.fulfill({ response: res, json: doc });
 	});
 	try {
@@ -371,6 +372,10 @@ test("the form follows the served schema: a property added appears, one removed 
 		await err.waitFor({ state: "visible" });
 		assert.match(await err.textContent(), /probe_rate/);
 		await shot("form-from-schema.png", ".submit-panel");
+		/* a kind the document names without a spec schema is written as JSON */
+		await page.selectOption("#kind", "basin");
+		assert.match(await page.textContent("#fields .note"), /No form for 'basin'/);
+		assert.equal(await page.isChecked("#raw-use"), true);
 		/* a preset with a member the form no longer has goes to the JSON text */
 		await page.selectOption("#preset", "fig6a");
 		assert.equal(await page.isChecked("#raw-use"), true);
