@@ -72,13 +72,11 @@ static const double gb_bif_initial[3] = { 1.0, 3.0, 0.0 };
 const gb_fdesc gb_bifurcation_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
 	{ .name = "model", .type = GB_F_CUSTOM, .off = BIF(model), .custom = &gb_fc_model,
-	  .doc = "The base parameters; the swept one takes each value in turn.",
-	  .form = "{\"group\":\"Model\"}" },
+	  .doc = "The base parameters; the swept one takes each value in turn." },
 	GB_SWEEP_ROWS(gb_bif_job, sweep, 0, 2.5, 3.1, 61),
 	{ .name = "initial", .type = GB_F_STATE, .off = BIF(initial),
 	  .dflt_state = gb_bif_initial, .doc = "Start of the first value (follow) or of "
-	  "every value (fixed).", .form = "{\"group\":\"Sweep\",\"hint\":\"(alpha_dot, beta, "
-	  "beta_dot)\"}" },
+	  "every value (fixed).", .form = "{\"group\":\"Sweep\"}" },
 	{ .name = "transient_periods", .type = GB_F_INTEGER, .off = BIF(transient_periods),
 	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 0, .hi = 100000, .dflt = 300,
 	  .doc = "Forcing periods dropped at each value before the section points are kept.",
@@ -101,7 +99,7 @@ const gb_fdesc gb_bifurcation_rows[] = {
 	{ .name = "integrator", .type = GB_F_CUSTOM, .off = BIF(integ),
 	  .custom = &gb_fc_integrator, .arg = &gb_bif_rules, .doc = "A method and its "
 	  "tolerances (no error-targeted mode, no estimate field). Default dop853, rtol "
-	  "1e-8, atol rtol / 100.", .form = "{\"group\":\"Integrator\"}" },
+	  "1e-8, atol rtol / 100.", .form = "{\"label\":\"Integrator\"}" },
 	{ .name = NULL }
 };
 

@@ -149,18 +149,19 @@ extern const gb_fdesc gb_model_rows[];     /* the fields of "model" (gb_model of
 	{ .name = "mode", .type = GB_F_ENUM, .off = offsetof(T, M.mode), \
 	  .names = gb_sweep_modes, .dflt = (mode_dflt), .doc = "follow: each value starts " \
 	  "from the last state of the previous one (one attractor's branch); fixed: each " \
-	  "value starts from the same initial state (values run in parallel)." }, \
+	  "value starts from the same initial state (values run in parallel).", \
+	  .form = "{\"group\":\"Sweep\"}" }, \
 	{ .name = "from", .type = GB_F_NUMBER, .off = offsetof(T, M.from), \
 	  .flags = GB_FD_NO_CANON, .dflt = (from_dflt), .given_off = offsetof(T, M.has_from), \
 	  .doc = "First value (the default is gamma's; other parameters need from and to). " \
-	  "Not with values." }, \
+	  "Not with values.", .form = "{\"group\":\"Sweep\"}" }, \
 	{ .name = "to", .type = GB_F_NUMBER, .off = offsetof(T, M.to), \
 	  .flags = GB_FD_NO_CANON, .dflt = (to_dflt), .given_off = offsetof(T, M.has_to), \
-	  .doc = "Last value, included. Not with values." }, \
+	  .doc = "Last value, included. Not with values.", .form = "{\"group\":\"Sweep\"}" }, \
 	{ .name = "count", .type = GB_F_INTEGER, .off = offsetof(T, M.count_in), \
 	  .flags = GB_FD_NO_CANON | GB_FD_MIN | GB_FD_MAX, .lo = 1, .hi = GB_SWEEP_COUNT_MAX, \
 	  .dflt = (count_dflt), .doc = "Evenly spaced values from from to to (1 needs " \
-	  "from = to). Not with values." }, \
+	  "from = to). Not with values.", .form = "{\"group\":\"Sweep\"}" }, \
 	{ .name = "values", .type = GB_F_CUSTOM, .off = offsetof(T, M), \
 	  .custom = &gb_fc_values, .doc = "The values, listed (instead of from, to, count)." }
 

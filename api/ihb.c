@@ -187,8 +187,7 @@ static int gb_fc_from_job_canonical(const gb_fdesc *f, const void *spec, gb_strb
 
 static json_t *gb_fc_from_job_schema(const gb_fdesc *f)
 {
-	return json_pack("{s:s,s:s,s:{s:b}}", "type", "string", "pattern", "^[0-9a-f]{64}$",
-			 "x-gimbal-form", "hidden", 1);
+	return json_pack("{s:s,s:s}", "type", "string", "pattern", "^[0-9a-f]{64}$");
 }
 
 static const gb_fcustom gb_fc_from_job = { gb_fc_from_job_parse, gb_fc_from_job_canonical,
@@ -250,8 +249,7 @@ static const double gb_ihbj_initial[3] = { 1.0, 3.0, 0.0 };
 
 const gb_fdesc gb_ihb_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
-	{ .name = "model", .type = GB_F_CUSTOM, .off = IHB(model), .custom = &gb_fc_model,
-	  .form = "{\"group\":\"Model\"}" },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = IHB(model), .custom = &gb_fc_model },
 	{ .name = "q", .type = GB_F_INTEGER, .off = IHB(q), .flags = GB_FD_MIN | GB_FD_MAX,
 	  .lo = 1, .hi = GB_SHOOTING_Q_MAX, .dflt = 1, .doc = "Subharmonic order: the period "
 	  "is q T.", .form = "{\"group\":\"Periodic solution\",\"label\":\"q (period q T)\"}" },
@@ -296,22 +294,24 @@ const gb_fdesc gb_ihb_rows[] = {
 	  "\"placeholder\":\"from the guess\"}" },
 	{ .name = "initial", .type = GB_F_STATE, .off = IHB(initial),
 	  .dflt_state = gb_ihbj_initial, .doc = "Start of the guess's trajectory.",
-	  .form = "{\"group\":\"Guess\",\"hint\":\"(alpha_dot, beta, beta_dot)\"}" },
+	  .form = "{\"group\":\"Guess\"}" },
 	{ .name = "coefficients", .type = GB_F_CUSTOM, .custom = &gb_fc_coef,
 	  .doc = "A guess by its Fourier coefficients (x2's periodic part; x3 is x2's "
 	  "derivative), for method ihb." },
 	{ .name = "from_job", .type = GB_F_CUSTOM, .custom = &gb_fc_from_job,
 	  .flags = GB_FD_NO_CANON, .doc = "An earlier ihb job's id: its coefficients (and its "
 	  "q and winding, unless given) become the guess; the canonical spec holds the "
-	  "coefficients. Not with coefficients." },
+	  "coefficients. Not with coefficients.", .form = "{\"group\":\"Guess\","
+	  "\"more\":true,\"hint\":\"id of an earlier ihb job\"}" },
 	{ .name = "continuation", .type = GB_F_OBJECT, .sub = gb_ihbj_cont_rows,
 	  .given_off = IHB(cont), .check = gb_ihbj_check_cont, .doc = "The solution's branch "
 	  "in a parameter by pseudo-arclength continuation, with its folds and period "
-	  "doublings, switching branches at each period doubling up to max_period." },
+	  "doublings, switching branches at each period doubling up to max_period.",
+	  .form = "{\"label\":\"Continuation\",\"toggle\":true}" },
 	{ .name = "integrator", .type = GB_F_CUSTOM, .off = IHB(integ),
 	  .custom = &gb_fc_integrator, .arg = &gb_ihbj_rules, .doc = "For the trajectories "
 	  "and the monodromy matrix. Default dop853, rtol 1e-12, atol rtol / 100.",
-	  .form = "{\"group\":\"Integrator\"}" },
+	  .form = "{\"label\":\"Integrator\"}" },
 	{ .name = NULL }
 };
 

@@ -104,28 +104,33 @@ static double default_h(const gb_fdesc *f, const gb_fctx *c)
 #define ROW_RTOL \
 	{ .name = "rtol", .type = GB_F_NUMBER, .off = offsetof(gb_integrator, ode.rtol), \
 	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = GB_INT_RTOL_MIN, .hi = GB_INT_RTOL_MAX, \
-	  .dflt = GB_INT_RTOL_DEFAULT, .doc = "Relative tolerance." }
+	  .dflt = GB_INT_RTOL_DEFAULT, .doc = "Relative tolerance (default 1e-10 with a " \
+	  "method named; without any method field the kind's default applies).", \
+	  .form = "{\"placeholder\":\"\"}" }
 #define ROW_ATOL \
 	{ .name = "atol", .type = GB_F_NUMBER, .off = offsetof(gb_integrator, ode.atol), \
 	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0, .hi = GB_INT_ATOL_MAX, \
-	  .dflt = GB_INT_ATOL_DEFAULT, .doc = "Absolute tolerance." }
+	  .dflt = GB_INT_ATOL_DEFAULT, .doc = "Absolute tolerance.", \
+	  .form = "{\"placeholder\":\"\"}" }
 #define ROW_HMAX \
 	{ .name = "hmax", .type = GB_F_NUMBER, .off = offsetof(gb_integrator, ode.hmax), \
 	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_OPTIONAL, .lo = 0, \
 	  .given_off = offsetof(gb_integrator, has_hmax), .check = check_hmax, \
-	  .doc = "Largest step; no limit when omitted. The job's horizon / hmax at most 1e9." }
+	  .doc = "Largest step; no limit when omitted. The job's horizon / hmax at most 1e9.", \
+	  .form = "{\"more\":true}" }
 #define ROW_H \
 	{ .name = "h", .type = GB_F_NUMBER, .off = offsetof(gb_integrator, ode.h), \
 	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN, .lo = 0, .dflt_rule = default_h, \
 	  .dflt_doc = "T / 2000", .check = check_h, .doc = "Step, in (0, T] (T = 2 pi / " \
-	  "eta); the job's horizon / h at most 1e9." }
+	  "eta); the job's horizon / h at most 1e9.", \
+	  .form = "{\"label\":\"h (rk4)\",\"placeholder\":\"T/2000\"}" }
 #define ROW_ESTIMATE \
 	{ .name = "estimate", .type = GB_F_ENUM, .off = offsetof(gb_integrator, estimate), \
 	  .names = gb_estimate_names, .dflt = GB_ESTIMATE_PREFIX, .doc = "Global error " \
 	  "estimate from a companion run at a hundredth of the tolerance (fixed steps: half " \
 	  "the step): 'full' over the whole horizon (about 1.8x the cost with dop853), " \
 	  "'prefix' over max(4 T, t_end/4) extrapolated to t_end, 'none' for local error " \
-	  "estimates only." }
+	  "estimates only.", .form = "{\"more\":true}" }
 
 static const gb_fdesc rows_error[] = { ROW_ERROR, { .name = NULL } };
 static const gb_fdesc rows_adaptive_est[] = {

@@ -99,15 +99,14 @@ static const double gb_lya_initial[3] = { 1.0, 3.0, 0.0 };
 
 const gb_fdesc gb_lyapunov_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
-	{ .name = "model", .type = GB_F_CUSTOM, .off = LYA(model), .custom = &gb_fc_model,
-	  .form = "{\"group\":\"Model\"}" },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = LYA(model), .custom = &gb_fc_model },
 	{ .name = "sweep", .type = GB_F_OBJECT, .sub = gb_lya_sweep_rows,
 	  .given_off = LYA(has_sweep), .doc = "A sweep over one model parameter (the paper's "
 	  "Figs 4 and 5); absent: the model's point alone.",
-	  .form = "{\"group\":\"Sweep (Figs 4, 5)\",\"toggle\":true}" },
+	  .form = "{\"label\":\"Sweep (Figs 4, 5)\",\"toggle\":true}" },
 	{ .name = "initial", .type = GB_F_STATE, .off = LYA(initial),
 	  .dflt_state = gb_lya_initial, .doc = "The state at tau = 0.",
-	  .form = "{\"group\":\"Averaging\",\"hint\":\"(alpha_dot, beta, beta_dot)\"}" },
+	  .form = "{\"group\":\"Averaging\"}" },
 	{ .name = "transient_periods", .type = GB_F_INTEGER, .off = LYA(transient_periods),
 	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 0, .hi = 100000, .dflt = 300,
 	  .doc = "Forcing periods integrated before the averaging.",
@@ -128,7 +127,7 @@ const gb_fdesc gb_lyapunov_rows[] = {
 	{ .name = "integrator", .type = GB_F_CUSTOM, .off = LYA(integ),
 	  .custom = &gb_fc_integrator, .arg = &gb_lya_rules, .doc = "A method and its "
 	  "tolerances (no error-targeted mode, no estimate field). Default dop853, rtol "
-	  "1e-9, atol rtol / 100.", .form = "{\"group\":\"Integrator\"}" },
+	  "1e-9, atol rtol / 100.", .form = "{\"label\":\"Integrator\"}" },
 	{ .name = NULL }
 };
 

@@ -110,7 +110,8 @@ static const gb_fdesc gb_sim_spectrum_rows[] = {
 	  .hi = GB_SPECTRUM_MAX_SAMPLES, .dflt_rule = gb_sim_samples_default,
 	  .dflt_doc = "the power of two giving at least 256 samples per forcing period over "
 	  "[transient, t_end]", .doc = "Evenly spaced samples of the signal (by dense "
-	  "output), at least 8 per forcing period.", .form = "{\"hidden\":true}" },
+	  "output), at least 8 per forcing period.",
+	  .form = "{\"more\":true,\"placeholder\":\"automatic\"}" },
 	{ .name = "max_bins", .type = GB_F_INTEGER, .off = SPEC(spectrum.max_bins),
 	  .flags = GB_FD_AS_SIZE | GB_FD_MIN | GB_FD_MAX, .lo = 16,
 	  .hi = GB_SPECTRUM_MAX_BINS_LIMIT, .dflt = GB_SPECTRUM_MAX_BINS_DEFAULT,
@@ -129,7 +130,7 @@ static const gb_fdesc gb_sim_output_rows[] = {
 	  .doc = "The power spectrum (Welch, Hann window) of one state component over "
 	  "[transient, t_end]; absent: none. Needs at least 8 samples per forcing period and "
 	  "segments of at least 12 forcing periods.",
-	  .form = "{\"group\":\"Power spectrum\",\"toggle\":true}" },
+	  .form = "{\"label\":\"Power spectrum\",\"toggle\":true}" },
 	{ .name = NULL }
 };
 
@@ -137,11 +138,10 @@ static const double gb_sim_initial[3] = { 1.0, 3.0, 0.0 };
 
 const gb_fdesc gb_simulate_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
-	{ .name = "model", .type = GB_F_CUSTOM, .off = SPEC(model), .custom = &gb_fc_model,
-	  .form = "{\"group\":\"Model\"}" },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = SPEC(model), .custom = &gb_fc_model },
 	{ .name = "initial", .type = GB_F_STATE, .off = SPEC(initial),
 	  .dflt_state = gb_sim_initial, .doc = "The state at tau = 0.",
-	  .form = "{\"group\":\"Run\",\"hint\":\"(alpha_dot, beta, beta_dot)\"}" },
+	  .form = "{\"group\":\"Run\"}" },
 	{ .name = "t_end", .type = GB_F_NUMBER, .off = SPEC(t_end),
 	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0, .hi = GB_SIM_T_END_MAX,
 	  .dflt_rule = gb_sim_t_end_default, .dflt_doc = "20 T (T = 2 pi / eta)",
@@ -156,10 +156,10 @@ const gb_fdesc gb_simulate_rows[] = {
 	  .check = gb_sim_check_integrator, .doc = "Default: {\"error\": 1e-6}, an "
 	  "error-targeted run. Give a method (with its tolerances or step) to choose it "
 	  "yourself; a method field given without a method means dopri5.",
-	  .form = "{\"group\":\"Integrator\"}" },
+	  .form = "{\"label\":\"Integrator\"}" },
 	{ .name = "output", .type = GB_F_OBJECT, .sub = gb_sim_output_rows,
 	  .flags = GB_FD_ABSENT_EMPTY, .doc = "What the result holds besides the section.",
-	  .form = "{\"group\":\"Run\"}" },
+	  .form = "{\"inline\":true}" },
 	{ .name = NULL }
 };
 

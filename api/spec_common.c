@@ -192,7 +192,7 @@ static int gb_fc_model_canonical(const gb_fdesc *f, const void *spec, gb_strbuf 
 static json_t *gb_fc_model_schema(const gb_fdesc *f)
 {
 	(void)f;
-	return json_pack("{s:s}", "$ref", "#/components/schemas/Model");
+	return json_pack("{s:[{s:s}]}", "allOf", "$ref", "#/components/schemas/Model");
 }
 
 const gb_fcustom gb_fc_model = { gb_fc_model_parse, gb_fc_model_canonical,
@@ -220,6 +220,7 @@ int gb_desc_shared_schemas(json_t *schemas)
 		json_object_set_new(v, "default",
 				    json_real(*GB_FD_AT(&m, gb_model_rows[i].off, double)));
 	}
+	json_object_set_new(model, "x-gimbal-form", json_pack("{s:s}", "label", "Model"));
 	if (json_object_set_new(schemas, "Model", model) != 0)
 		return -1;
 	snprintf(doc, sizeof doc, "(alpha_dot, beta, beta_dot) at tau = 0: |alpha_dot|, "
@@ -227,6 +228,8 @@ int gb_desc_shared_schemas(json_t *schemas)
 		 GB_MODEL_VALUE_MAX, GB_MODEL_BETA_MAX);
 	v = json_pack("{s:s,s:i,s:i,s:{s:s},s:s}", "type", "array", "minItems", 3, "maxItems", 3,
 		      "items", "type", "number", "description", doc);
+	json_object_set_new(v, "x-gimbal-form", json_pack("{s:s}", "hint", "(alpha_dot, beta, "
+							  "beta_dot)"));
 	if (v == NULL || json_object_set_new(schemas, "State", v) != 0)
 		return -1;
 	return gb_integrator_schemas(schemas);

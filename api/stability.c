@@ -182,13 +182,12 @@ static int gb_stab_chart_work(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb
 #define STAB(m) offsetof(gb_stab_job, m)
 #define AXIS(ax, what) \
 	{ .name = "from", .type = GB_F_NUMBER, .off = STAB(ax.from), .flags = GB_FD_REQUIRED, \
-	  .doc = "First " what ".", .form = "{\"label\":\"" what " from\"}" }, \
+	  .doc = "First " what "." }, \
 	{ .name = "to", .type = GB_F_NUMBER, .off = STAB(ax.to), .flags = GB_FD_REQUIRED, \
-	  .doc = "Last " what ", >= from.", .form = "{\"label\":\"" what " to\"}" }, \
+	  .doc = "Last " what ", >= from." }, \
 	{ .name = "count", .type = GB_F_INTEGER, .off = STAB(ax.count), \
 	  .flags = GB_FD_REQUIRED | GB_FD_AS_SIZE | GB_FD_MIN | GB_FD_MAX, .lo = 1, \
-	  .hi = GB_STAB_CHART_COUNT_MAX, .doc = "Evenly spaced values (1: from = to).", \
-	  .form = "{\"label\":\"" what " count\"}" }, \
+	  .hi = GB_STAB_CHART_COUNT_MAX, .doc = "Evenly spaced values (1: from = to)." }, \
 	{ .name = NULL }
 
 static const gb_fdesc gb_stab_gamma_rows[] = { AXIS(gamma, "gamma") };
@@ -218,14 +217,14 @@ static const gb_fdesc gb_stab_integrator_rows[] = {
 const gb_fdesc gb_stability_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
 	{ .name = "model", .type = GB_F_CUSTOM, .off = STAB(model), .custom = &gb_fc_model,
-	  .check = gb_stab_check_model, .form = "{\"group\":\"Model\"}" },
+	  .check = gb_stab_check_model },
 	{ .name = "integrator", .type = GB_F_OBJECT, .sub = gb_stab_integrator_rows,
 	  .flags = GB_FD_ABSENT_EMPTY, .doc = "The method of the Floquet multipliers.",
-	  .form = "{\"group\":\"Integrator\"}" },
+	  .form = "{\"label\":\"Integrator\"}" },
 	{ .name = "chart", .type = GB_F_OBJECT, .sub = gb_stab_chart_rows,
 	  .given_off = STAB(has_chart), .check = gb_stab_chart_work, .doc = "Optional: the "
 	  "forced verdicts of both equilibria over a gamma x eta grid (rows are tasks).",
-	  .form = "{\"group\":\"Chart over gamma x eta\",\"toggle\":true}" },
+	  .form = "{\"label\":\"Chart over gamma x eta\",\"toggle\":true}" },
 	{ .name = NULL }
 };
 
