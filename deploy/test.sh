@@ -3,10 +3,14 @@
 # then in the AddressSanitizer + UndefinedBehaviorSanitizer build (the integration tests
 # fail on any sanitizer report in the daemon's output); then the dashboard's browser test
 # (headless chromium) against the release build, which leaves its screenshots in
-# build/browser/. Installs the missing Debian packages first (deploy/install-deps.sh).
+# build/browser/. Installs the missing Debian packages first (deploy/install-deps.sh), then
+# the pinned node modules (tests/node_modules.sh: npm ci).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 deploy/install-deps.sh --browser
+# The pinned node modules (tests/browser/package-lock.json): the browser test's, and the
+# OpenAPI validators that the contract test and every integration test use.
+bash tests/node_modules.sh
 jobs=$(nproc 2>/dev/null || echo 2)
 
 cmake --preset release >/dev/null
