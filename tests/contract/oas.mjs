@@ -94,7 +94,7 @@ export function eachSchema(parts, s, fn) {
   for (const [k, v] of Object.entries(s.properties || {})) eachSchema([...parts, "properties", k], v, fn);
 }
 
-function get(doc, parts) {
+export function get(doc, parts) {
   let o = doc;
   for (const p of parts) o = o == null ? undefined : o[p];
   return o;

@@ -16,10 +16,22 @@ to unittest.
 A Daemon registers its own cleanup with the TestCase it is given (and with atexit), so a
 daemon never outlives a test, even a failed one. Header names in the returned dicts are
 lower case.
+
+Every response that request(), json(), raw() and events() receive is checked against the
+daemon's own /v1/openapi.json (fetched once per daemon) by tests/contract/
+response_validator.mjs, one node process per Python process: the status and content type
+must be declared for the path and method, and a JSON body must validate against the
+declared schema. A mismatch fails the test (the path, the status and the schema errors);
+one in another thread fails the test at the daemon's cleanup. The total is printed to
+stderr at exit (by operation too with GIMBAL_IT_CONTRACT_SUMMARY=1; appended as a JSON
+line to the file $GIMBAL_IT_CONTRACT_LOG when set). The node modules are tests/browser/package-lock.json's: run
+`bash tests/node_modules.sh` once (deploy/test.sh does). GIMBAL_IT_CONTRACT=0 turns the
+check off (for debugging only).
 """
 
 import argparse
 import atexit
+import hashlib
 import http.client
 import json
 import os
@@ -63,6 +75,107 @@ def long_spec(t_end=5000.0, h=0.0002):
 
 
 _LISTEN_RE = re.compile(rb"gimbal: listening on http://(\S+):(\d+)")
+
+# --- the contract: every response against the served OpenAPI document ----------------
+
+_ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+_VALIDATOR = os.path.join(_ROOT, "tests", "contract", "response_validator.mjs")
+_NODE_MODULES = os.path.join(_ROOT, "tests", "browser", "node_modules")
+_NEEDED = ("ajv", "ajv-draft-04", "ajv-formats", "@openapi-contrib/openapi-schema-to-json-schema")
+CONTRACT = os.environ.get("GIMBAL_IT_CONTRACT", "1") != "0"
+
+
+def contract_problem():
+    """Why the response validation cannot run, or None."""
+    node = shutil.which("node")
+    if node is None:
+        return "no 'node' on PATH (Node.js 20 or later)"
+    for name in _NEEDED:
+        if not os.path.exists(os.path.join(_NODE_MODULES, name, "package.json")):
+            return ("the node module %s is missing from tests/browser/node_modules; run "
+                    "'bash tests/node_modules.sh' (npm ci of tests/browser/package-lock.json)"
+                    % name)
+    return None
+
+
+class _Contract:
+    """The one response_validator.mjs process of this Python process."""
+
+    lock = threading.Lock()
+    proc = None
+    loaded = set()
+    count = 0
+    failed = 0
+    seen = {}                                   # operation -> responses validated
+
+    @classmethod
+    def _ask(cls, msg):
+        line = (json.dumps(msg) + "\n").encode()
+        with cls.lock:
+            if cls.proc is None or cls.proc.poll() is not None:
+                why = contract_problem()
+                if why is not None:
+                    raise AssertionError("harness: cannot validate responses: " + why)
+                cls.proc = subprocess.Popen(["node", _VALIDATOR], stdin=subprocess.PIPE,
+                                            stdout=subprocess.PIPE, cwd=_ROOT)
+                cls.loaded = set()
+            if msg.get("doc") is not None:
+                if msg["doc_key"] in cls.loaded:
+                    return {"ok": True}
+            cls.proc.stdin.write(line)
+            cls.proc.stdin.flush()
+            out = cls.proc.stdout.readline()
+            if not out:
+                raise AssertionError("harness: tests/contract/response_validator.mjs exited "
+                                     "(rc %r)" % cls.proc.poll())
+            ans = json.loads(out)
+            if msg.get("doc") is not None and ans.get("ok"):
+                cls.loaded.add(msg["doc_key"])
+            return ans
+
+    @classmethod
+    def load(cls, key, text):
+        ans = cls._ask({"doc_key": key, "doc": text})
+        if not ans.get("ok"):
+            raise AssertionError("harness: the served OpenAPI document does not compile:\n"
+                                 + "\n".join(ans.get("errors", [])))
+
+    @classmethod
+    def check(cls, key, method, path, status, ctype, body):
+        ans = cls._ask({"doc_key": key, "method": method, "path": path, "status": status,
+                        "content_type": ctype, "body": body})
+        op = ans.get("operation", "%s %s -> %s" % (method, path, status))
+        if ans.get("kind"):
+            op += " (%s)" % ans["kind"]
+        with cls.lock:
+            cls.count += 1
+            cls.seen[op] = cls.seen.get(op, 0) + 1
+            if not ans.get("ok"):
+                cls.failed += 1
+        return ans
+
+    @classmethod
+    def report(cls):
+        if cls.count or cls.failed:
+            sys.stderr.write("harness: %d responses validated against the served OpenAPI "
+                             "document, %d mismatched\n" % (cls.count, cls.failed))
+            log = os.environ.get("GIMBAL_IT_CONTRACT_LOG")
+            if log:                             # one JSON line per process, to sum runs
+                with open(log, "a") as f:
+                    f.write(json.dumps({"argv": sys.argv[0], "count": cls.count,
+                                        "failed": cls.failed, "seen": cls.seen}) + "\n")
+            if os.environ.get("GIMBAL_IT_VERBOSE") or os.environ.get("GIMBAL_IT_CONTRACT_SUMMARY"):
+                for op in sorted(cls.seen):
+                    sys.stderr.write("harness:   %5d  %s\n" % (cls.seen[op], op))
+        if cls.proc is not None and cls.proc.poll() is None:
+            try:
+                cls.proc.stdin.close()
+                cls.proc.wait(5)
+            except Exception:
+                cls.proc.kill()
+
+
+atexit.register(_Contract.report)
 _live = set()
 
 
@@ -91,6 +204,8 @@ class Daemon:
         self.port = None
         self.stdout_lines = []
         self.starts = 0
+        self.doc_key = None                 # the served OpenAPI document, once fetched
+        self.contract_errors = []           # mismatches seen outside the main thread
         if test is not None:
             test.addCleanup(self._cleanup_for_test, test)
 
@@ -144,7 +259,51 @@ class Daemon:
         elif host == "::":
             host = "::1"
         self.host = host
+        if CONTRACT and self.doc_key is None:
+            self._load_contract()
         return self
+
+    # --- the contract ----------------------------------------------------------------
+
+    def _token_header(self):
+        if "--token" in self.extra:
+            i = self.extra.index("--token")
+            if i + 1 < len(self.extra):
+                return {"Authorization": "Bearer " + self.extra[i + 1]}
+        return {}
+
+    def _load_contract(self):
+        """Fetch this daemon's /v1/openapi.json and hand it to the validator."""
+        conn = http.client.HTTPConnection(self.host, self.port, timeout=30)
+        try:
+            conn.request("GET", "/v1/openapi.json", headers=self._token_header())
+            resp = conn.getresponse()
+            data = resp.read()
+            ctype = resp.getheader("Content-Type", "")
+        finally:
+            conn.close()
+        if resp.status != 200:
+            raise AssertionError("GET /v1/openapi.json -> %d %r" % (resp.status, data[:300]))
+        key = hashlib.sha256(data).hexdigest()
+        _Contract.load(key, data.decode("utf-8"))
+        self.doc_key = key
+        self._validate("GET", "/v1/openapi.json", resp.status, ctype, data)
+
+    def _validate(self, method, path, status, ctype, data):
+        """Check one response against the served document; raise on a mismatch."""
+        if not CONTRACT or self.doc_key is None:
+            return
+        if isinstance(data, bytes):
+            data = data.decode("utf-8", "replace")
+        ans = _Contract.check(self.doc_key, method, path, status, ctype or "", data)
+        if ans.get("ok"):
+            return
+        msg = ("response does not match the served OpenAPI document: %s %s -> %d (%s)\n  %s"
+               % (method, path, status, ctype or "no content type",
+                  "\n  ".join(ans.get("errors", []))))
+        if threading.current_thread() is not threading.main_thread():
+            self.contract_errors.append(msg)
+        raise AssertionError(msg)
 
     def running(self):
         return self.proc is not None and self.proc.poll() is None
@@ -202,6 +361,10 @@ class Daemon:
         if os.environ.get("GIMBAL_IT_VERBOSE"):
             sys.stderr.write("--- gimbal stderr ---\n%s\n" % self.all_stderr())
         self.check_sanitizers()
+        if self.contract_errors:
+            errs, self.contract_errors = self.contract_errors, []
+            raise AssertionError("%d response(s) in other threads did not match the served "
+                                 "OpenAPI document:\n%s" % (len(errs), "\n".join(errs[:5])))
         if rc not in (None, 0):
             raise AssertionError("gimbal exited %r on the final SIGTERM\n%s"
                                  % (rc, self.all_stderr()[-3000:]))
@@ -249,9 +412,11 @@ class Daemon:
             conn.request(method, path, body=body, headers=h)
             resp = conn.getresponse()
             data = resp.read()
-            return resp.status, {k.lower(): v for k, v in resp.getheaders()}, data
+            hdr = {k.lower(): v for k, v in resp.getheaders()}
         finally:
             conn.close()
+        self._validate(method, path, resp.status, hdr.get("content-type"), data)
+        return resp.status, hdr, data
 
     def json(self, method, path, body=None, headers=None, timeout=30.0):
         """request() and parse the body as JSON (None when the body is empty)."""
@@ -323,9 +488,13 @@ class Daemon:
             resp = http.client.HTTPResponse(sock, method="POST")
             resp.begin()
             data = resp.read()
-            return resp.status, {k.lower(): v for k, v in resp.getheaders()}, data, sent
+            hdr = {k.lower(): v for k, v in resp.getheaders()}
         finally:
             sock.close()
+        line = head.split(b"\r\n", 1)[0].decode("latin-1").split()
+        if len(line) >= 2:
+            self._validate(line[0], line[1], resp.status, hdr.get("content-type"), data)
+        return resp.status, hdr, data, sent
 
     def events(self, job_id, timeout=60.0):
         """
@@ -339,8 +508,12 @@ class Daemon:
                          headers={"Accept": "text/event-stream"})
             resp = conn.getresponse()
             hdr = {k.lower(): v for k, v in resp.getheaders()}
+            path = "/v1/jobs/%s/events" % job_id
             if resp.status != 200:
+                data = resp.read()
+                self._validate("GET", path, resp.status, hdr.get("content-type"), data)
                 return resp.status, hdr, [], time.monotonic() - t0
+            self._validate("GET", path, resp.status, hdr.get("content-type"), b"")
             out = []
             ev, data = None, []
             while True:
@@ -563,4 +736,10 @@ def main():
     if not os.access(GIMBAL, os.X_OK):
         sys.stderr.write("harness: %s is not an executable (pass --gimbal PATH)\n" % GIMBAL)
         sys.exit(2)
+    if CONTRACT:
+        why = contract_problem()
+        if why is not None:
+            sys.stderr.write("harness: every response is validated against the served OpenAPI "
+                             "document, but %s\n" % why)
+            sys.exit(2)
     unittest.main(argv=[sys.argv[0]] + rest, verbosity=2)
