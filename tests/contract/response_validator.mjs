@@ -23,7 +23,7 @@
 // x-undeclared-requests: {"unknown-path": {status: Response}, "unknown-method": ...,
 // "options": ...}; HEAD is checked as GET without its body.
 import readline from "node:readline";
-import { compileDoc, ajvMessages, get, pointerParts, resolve } from "./oas.mjs";
+import { compileDoc, schemaErrors, pointerParts, resolve } from "./oas.mjs";
 
 const docs = new Map();
 
@@ -81,26 +81,6 @@ function mediaMatches(declared, sent) {
 }
 
 const isJson = (mt) => /^application\/([a-z0-9.+-]*\+)?json$/.test(parseMediaType(mt).essence);
-
-// Errors of value against the schema at parts; when the schema is a oneOf whose branches
-// each fix "kind" (the result kinds), the errors of the branch of the body's kind.
-function schemaErrors(c, parts, value) {
-  const validate = c.validatorAt(parts);
-  if (validate(value)) return [];
-  const schema = resolve(c.doc, get(c.doc, parts));
-  if (schema && Array.isArray(schema.oneOf) && value && typeof value === "object" && "kind" in value) {
-    for (const br of schema.oneOf) {
-      const target = br.$ref ? resolve(c.doc, br) : br;
-      const kinds = target && target.properties && target.properties.kind && target.properties.kind.enum;
-      if (br.$ref && Array.isArray(kinds) && kinds.includes(value.kind)) {
-        const v2 = c.validatorAt(pointerParts(br.$ref));
-        if (v2(value)) return ajvMessages(validate.errors);   // the branch holds: another clause failed
-        return [`(as ${br.$ref}, kind ${value.kind})`, ...ajvMessages(v2.errors, 25)];
-      }
-    }
-  }
-  return ajvMessages(validate.errors, 25);
-}
 
 // The response declared for status among responses: [key, response, pointer parts of
 // the (resolved) response] or null.

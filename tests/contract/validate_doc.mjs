@@ -14,7 +14,7 @@
 // usage: node tests/contract/validate_doc.mjs build/release/openapi.json
 //        node tests/contract/validate_doc.mjs http://127.0.0.1:8080/v1/openapi.json
 import { readFile } from "node:fs/promises";
-import { need, needEsm, compileDoc, eachSchema, ajvMessages, ptr, resolve } from "./oas.mjs";
+import { need, needEsm, compileDoc, eachSchema, schemaErrors, ptr, resolve } from "./oas.mjs";
 
 async function load(src) {
   if (/^https?:\/\//.test(src)) {
@@ -74,14 +74,14 @@ async function main() {
   if (c) {
     const check = (where, parts, value) => {
       examples++;
-      let validate;
+      let errs;
       try {
-        validate = c.validatorAt(parts);
+        errs = schemaErrors(c, parts, value);
       } catch (e) {
         fail(`example ${where}`, [`schema ${ptr(parts)} does not compile: ${e.message}`]);
         return;
       }
-      if (!validate(value)) fail(`example ${where} against ${ptr(parts)}`, ajvMessages(validate.errors));
+      if (errs.length) fail(`example ${where} against ${ptr(parts)}`, errs);
     };
     for (const [parts, s] of c.schemas) {
       eachSchema(parts, s, (p, sub) => {
@@ -117,6 +117,6 @@ async function main() {
 }
 
 main().catch((e) => {
-  console.error(String(e.stack || e));
+  console.error(/^tests\/contract:/.test(e.message || "") ? e.message : String(e.stack || e));
   process.exit(1);
 });
