@@ -7,9 +7,9 @@
 //      path parameters declared, unique operationIds, ...
 //   2. @seriousme/openapi-schema-validator: strict, against the official OpenAPI 3.0
 //      JSON schema (every Schema Object keyword checked, no unknown fields).
-//   3. Every example: a Schema Object's example against that schema, a media type's or
-//      parameter's example and each of its examples' value against its schema (with
-//      OpenAPI 3.0.3 semantics: oas.mjs).
+//   3. Every example: a Schema Object's example (and default) against that schema, a
+//      media type's or parameter's example and each of its examples' value against its
+//      schema (with OpenAPI 3.0.3 semantics: oas.mjs).
 //
 // usage: node tests/contract/validate_doc.mjs build/release/openapi.json
 //        node tests/contract/validate_doc.mjs http://127.0.0.1:8080/v1/openapi.json
@@ -85,10 +85,11 @@ async function main() {
     };
     for (const [parts, s] of c.schemas) {
       eachSchema(parts, s, (p, sub) => {
-        if (sub.$ref || !("example" in sub)) return;
-        // The example of a Schema Object inside another is checked against the
-        // compiled top-level position through its own pointer.
-        check(ptr([...p, "example"]), p, sub.example);
+        if (sub.$ref) return;
+        // The example (and the default, which 3.0.3 also wants to conform) of a Schema
+        // Object inside another is checked against it through its own pointer.
+        if ("example" in sub) check(ptr([...p, "example"]), p, sub.example);
+        if ("default" in sub) check(ptr([...p, "default"]), p, sub.default);
       });
     }
     for (const [parts, h] of c.holders) {
@@ -113,7 +114,7 @@ async function main() {
     process.exit(1);
   }
   console.log(`${src}: valid OpenAPI ${doc.openapi} (swagger-parser, ` +
-    `@seriousme/openapi-schema-validator); ${examples} example(s) match their schemas`);
+    `@seriousme/openapi-schema-validator); ${examples} example(s) and default(s) match their schemas`);
 }
 
 main().catch((e) => {
