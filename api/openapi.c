@@ -7,7 +7,7 @@
  *   specs      the spec schemas of every kind (components.schemas.<Kind>Spec, Model,
  *              State, the integrators, ...), from the field descriptions of api/
  *   examples   server/openapi_examples.json: {"<kind>": {"summary", "spec", "result"}}
- *              taken from real runs (tests/openapi/make_examples.py), placed as the
+ *              taken from real runs (tests/contract/make_examples.py), placed as the
  *              request body's and the result response's examples and as the examples
  *              of the kind's spec and result schemas
  *

@@ -7,3 +7,21 @@ foreach(dir core api server integration figures)
     add_subdirectory(${dir})
   endif()
 endforeach()
+
+# The OpenAPI examples (server/openapi_examples.json) against real runs: every stored
+# example spec is run again with `gimbal run --no-cache` and its result compared with the
+# stored one, wall-clock fields aside (tests/contract/make_examples.py --check; without
+# --check the script rewrites the file). Registered here rather than in a
+# tests/contract/CMakeLists.txt of its own, which another branch may add.
+#
+#   ctest --preset release -R examples_check --output-on-failure
+if(TARGET gimbal)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME examples_check
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/contract/make_examples.py
+                   --check --gimbal ${CMAKE_BINARY_DIR}/gimbal)
+  set_tests_properties(examples_check PROPERTIES
+                       LABELS unit
+                       TIMEOUT 60
+                       ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
+endif()
