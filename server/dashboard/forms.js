@@ -13,7 +13,7 @@
  *   object with properties     a fieldset of its own; its fields' pointers are nested
  *                              ("/output/spectrum/segments"); inside another object's
  *                              fieldset it is a nested fieldset
- *   oneOf of object schemas    one fieldset with the union of their properties, in
+ *   oneOf / anyOf of objects   one fieldset with the union of their properties, in
  *                              first-seen order, and the union of their enums
  *   other arrays, "kind"       not form fields
  * Properties keep the order of the schema's `properties`. A field's placeholder is
@@ -200,8 +200,9 @@
 				const p = base + "/" + escapeKey(name);
 				let { schema: s, hints: h } = resolve(doc, raw);
 				if (h.hidden) continue;
-				if (Array.isArray(s.oneOf) && !s.properties) {
-					const u = union(doc, s.oneOf);
+				const alts = Array.isArray(s.oneOf) ? s.oneOf : s.anyOf;
+				if (Array.isArray(alts) && !s.properties) {
+					const u = union(doc, alts);
 					if (Object.keys(u.properties).length > 0) {
 						h = Object.assign({}, u[HINT], h);
 						s = Object.assign({}, s, { type: "object", properties: u.properties });

@@ -155,7 +155,7 @@ test("each kind's form is built from the served OpenAPI document", async () => {
 	const want = {
 		simulate: ["Model", "Run", "Integrator", "Power spectrum"],
 		bifurcation: ["Model", "Sweep", "Integrator"],
-		lyapunov: ["Model", "Averaging", "Integrator", "Sweep (Figs 4, 5)"],
+		lyapunov: ["Model", "Sweep (Figs 4, 5)", "Averaging", "Integrator"],
 		stability: ["Model", "Integrator", "Chart over gamma x eta"],
 		ihb: ["Model", "Periodic solution", "Guess", "Integrator", "Continuation"],
 	};
