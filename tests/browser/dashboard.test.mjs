@@ -157,7 +157,7 @@ test("each kind's form is built from the served OpenAPI document", async () => {
 		bifurcation: ["Model", "Sweep", "Integrator"],
 		lyapunov: ["Model", "Sweep (Figs 4, 5)", "Averaging", "Integrator"],
 		stability: ["Model", "Integrator", "Chart over gamma x eta"],
-		ihb: ["Model", "Periodic solution", "Guess", "Integrator", "Continuation"],
+		ihb: ["Model", "Periodic solution", "Guess", "Continuation", "Integrator"],
 	};
 	for (const [kind, ls] of Object.entries(want)) {
 		await page.selectOption("#kind", kind);
