@@ -122,6 +122,12 @@ int gb_openapi_document(const char *base, size_t base_len, const char *specs,
 			size_t specs_len, const char *examples, size_t examples_len,
 			char **out, size_t *out_len, gb_problem *p);
 
+/*
+ * The fields of a kind as a Markdown table (pointer, type, default, range, meaning),
+ * made from its field descriptions; malloc'd, or NULL for an unknown kind or ENOMEM.
+ */
+char *gb_fields_markdown(const char *kind);
+
 /* The kinds this build can run, NULL-terminated. */
 extern const char *const gb_job_kinds[];
 

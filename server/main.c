@@ -3,8 +3,10 @@
  * Exit status: 0 success, 1 failure, 2 bad usage.
  */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
+#include "api/api.h"
 #include "core/version.h"
 #include "server/cmd.h"
 #include "tests/bench/bench.h"
@@ -19,8 +21,31 @@ static const char gb_usage[] =
 	"  run SPEC.json|- [--db PATH] [--no-cache] [--workers N]\n"
 	"                                         run one job, print its result JSON\n"
 	"  bench integrators [--json] [--quick]   speed against error of every method\n"
+	"  fields [KIND]                          the fields of a job kind (all: no KIND)\n"
 	"  version                                print the versions\n"
 	"  help                                   print this text\n";
+
+/* gimbal fields [KIND]: the field tables, from the descriptions of api/. */
+static int gb_fields_main(int argc, char **argv)
+{
+	size_t i;
+	int rc = 0;
+
+	for (i = 0; gb_job_kinds[i] != NULL; i++) {
+		char *t;
+
+		if (argc > 0 && strcmp(argv[0], gb_job_kinds[i]) != 0)
+			continue;
+		t = gb_fields_markdown(gb_job_kinds[i]);
+		if (t == NULL)
+			return 1;
+		printf("%s%s", rc++ ? "\n" : "", t);
+		free(t);
+	}
+	if (rc == 0)
+		fprintf(stderr, "gimbal fields: unknown kind '%s'\n", argc > 0 ? argv[0] : "");
+	return rc ? 0 : 2;
+}
 
 int main(int argc, char **argv)
 {
@@ -36,6 +61,8 @@ int main(int argc, char **argv)
 		return gb_run_main(argc - 2, argv + 2);
 	if (strcmp(cmd, "bench") == 0)
 		return gb_bench_main(argc - 2, argv + 2);
+	if (strcmp(cmd, "fields") == 0)
+		return gb_fields_main(argc - 2, argv + 2);
 	if (strcmp(cmd, "version") == 0 || strcmp(cmd, "--version") == 0) {
 		printf("gimbal %s (core %s)\n", GB_VERSION, gb_core_version());
 		return 0;

@@ -218,8 +218,30 @@ static void test_schemas(void)
 	json_decref(schemas);
 }
 
+/* gimbal fields: the tables from the same description. */
+static void test_fields_markdown(void)
+{
+	char *t = gb_fields_markdown("simulate"), *u = gb_fields_markdown("nope");
+	size_t i;
+
+	GB_CHECK(t != NULL && strstr(t, "| `/t_end` | number | 20 T (T = 2 pi / eta) | (0, "
+				      "10000000] |") != NULL &&
+		 strstr(t, "| `/output/spectrum/segments` | integer | `8` | [1, 4096] |"),
+		 "simulate's table: %s", t ? t : "(null)");
+	GB_CHECK(u == NULL, "no table for an unknown kind");
+	for (i = 0; gb_job_kinds[i] != NULL; i++) {
+		char *k = gb_fields_markdown(gb_job_kinds[i]);
+
+		GB_CHECK(k != NULL && strstr(k, "| `/model/gamma` |") != NULL, "%s's table",
+			 gb_job_kinds[i]);
+		free(k);
+	}
+	free(t);
+}
+
 int main(int argc, char **argv)
 {
+	test_fields_markdown();
 	test_corpus(argc > 1 ? argv[1] : "tests/api/corpus");
 	test_model_rows();
 	test_method_families();
