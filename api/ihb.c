@@ -69,6 +69,7 @@ typedef struct gb_ihbj {
 	double cont_from, cont_to; /* its bounds */
 	long cont_points;          /* max_points per branch and side */
 	long cont_period;          /* max_period: switching up to this period */
+	double cont_step;          /* max_step: largest arclength step */
 	int cont_ihb;              /* "on": 0 shooting, 1 ihb */
 } gb_ihbj;
 
@@ -238,6 +239,10 @@ static const gb_fdesc gb_ihbj_cont_rows[] = {
 	{ .name = "max_period", .type = GB_F_INTEGER, .off = IHB(cont_period),
 	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 1, .hi = GB_CONT_Q_MAX, .dflt = 4,
 	  .doc = "Branches are switched onto at period doublings up to this period (in T)." },
+	{ .name = "max_step", .type = GB_F_NUMBER, .off = IHB(cont_step),
+	  .flags = GB_FD_MIN | GB_FD_MAX | GB_FD_OMIT_DEFAULT, .lo = 1e-6, .hi = 1,
+	  .dflt = GB_CONT_DS_MAX_DEFAULT, .doc = "Largest arclength step in (state, "
+	  "parameter) space: smaller resolves a branch more finely (max_points bounds it)." },
 	{ .name = "on", .type = GB_F_ENUM, .off = IHB(cont_ihb), .names = gb_ihbj_cont_ons,
 	  .flags = GB_FD_OMIT_DEFAULT, .dflt = 0, .doc = "The equations continued: "
 	  "shooting (robust through folds, switches branches) or ihb (method ihb, gamma "
@@ -518,6 +523,7 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 		h.winding = o->ihb.winding;
 		h.start = o->ihb.coef;      /* its first 2 (2 N + 1): u1, u2 */
 		h.max_points = (int)j->cont_points;
+		h.ds_max = j->cont_step;
 		h.tol = j->tol;
 		h.method = j->integ.method;
 		h.ode = j->integ.ode;
@@ -536,6 +542,7 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 	memcpy(s.x0, j->shooting ? o->sh.section : o->ihb.section, sizeof s.x0);
 	s.max_points = (int)j->cont_points;
 	s.max_q = (int)j->cont_period;
+	s.ds_max = j->cont_step;
 	s.tol = j->tol;
 	s.method = j->integ.method;
 	s.ode = j->integ.ode;

@@ -22,7 +22,6 @@
 #define CN_NEWTON_MAX 8        /* corrector iterations */
 #define CN_DY_MAX 1.0          /* a larger Newton step is a failed corrector */
 #define CN_DS_MIN 1e-7         /* smallest arclength step */
-#define CN_DS_MAX 0.05         /* the default largest step */
 #define CN_COS_MAX 0.906       /* cos 25 degrees: the largest turn of the tangent */
 #define CN_LOC_MAX 40          /* secant steps of a location */
 #define CN_MU_TOL 1e-10        /* a located multiplier's distance to +-1 */
@@ -434,7 +433,7 @@ static gb_status cn_follow(cn_ctx *c, int bi, gb_cont_point *buf, int cap, int o
 {
 	const gb_cont_branch *br = &c->res->br[bi];
 	const gb_cont_spec *s = c->s;
-	double ds_max = s->ds_max > 0 ? s->ds_max : CN_DS_MAX, ds = fmin(0.01, ds_max), J[12],
+	double ds_max = s->ds_max > 0 ? s->ds_max : GB_CONT_DS_MAX_DEFAULT, ds = fmin(0.01, ds_max), J[12],
 	       half_max = 0;
 	gb_status rc;
 	int i;

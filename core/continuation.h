@@ -75,6 +75,8 @@ typedef enum gb_cont_end {
 				       * traversed twice (a period-doubling bubble closes) */
 } gb_cont_end;
 
+#define GB_CONT_DS_MAX_DEFAULT 0.05   /* the largest arclength step, by default */
+
 typedef struct gb_cont_spec {
 	gb_model model;                 /* parameters; the continued one holds the start */
 	int parameter;                  /* index of the continued field (gb_model_field) */
@@ -86,7 +88,7 @@ typedef struct gb_cont_spec {
 	int max_points;                 /* per branch and side, 2..GB_CONT_POINTS_MAX */
 	int max_q;                      /* switch at period doublings up to period max_q T
 					 * (q or less: no switching), <= GB_CONT_Q_MAX */
-	double ds_max;                  /* largest arclength step (0: 0.05) */
+	double ds_max;                  /* largest arclength step (0: the default) */
 	double tol;                     /* corrector: max-norm of the Newton step, > 0 */
 	const gb_stepper_type *method;  /* for the flow and the variational equations */
 	gb_ode_opts ode;                /* its tolerances */

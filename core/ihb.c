@@ -801,7 +801,6 @@ out:
  */
 #define HC_NEWTON_MAX 8      /* corrector iterations */
 #define HC_DS_MIN 1e-7       /* smallest arclength step */
-#define HC_DS_MAX 0.05       /* the default largest step */
 #define HC_COS_MAX 0.906     /* cos 25 degrees: the largest turn of the tangent */
 #define HC_LOC_MAX 40        /* secant steps of a location */
 #define HC_MU_TOL 1e-10      /* a located multiplier's distance to +-1 */
@@ -1103,7 +1102,7 @@ static gb_status hc_side(hc_ctx *c, const double *y0, const double *t0, gb_cont_
 	const gb_ihb_cont_spec *s = c->s;
 	const size_t n = c->n;
 	double *buf = malloc(7 * n * sizeof *buf), *y, *t, *yn, *tn, *ep, *work;
-	double ds_max = s->ds_max > 0 ? s->ds_max : HC_DS_MAX, ds = ds_max / 5;
+	double ds_max = s->ds_max > 0 ? s->ds_max : GB_CONT_DS_MAX_DEFAULT, ds = ds_max / 5;
 	gb_status rc = GB_OK;
 	gb_error err = {0};
 	size_t i;

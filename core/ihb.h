@@ -159,7 +159,7 @@ typedef struct gb_ihb_cont_spec {
 	const double *start;            /* 2 (2 N + 1): u1, u2 at the start (a solution or
 					 * near one: corrected at fixed gamma first), borrowed */
 	int max_points;                 /* per side, 2..GB_CONT_POINTS_MAX */
-	double ds_max;                  /* largest arclength step (0: 0.05) */
+	double ds_max;                  /* largest arclength step (0: the default) */
 	double dp_max;                  /* largest |dgamma| per step (0: (to - from) / 25) */
 	double tol;                     /* corrector: max-norm of the Newton step, > 0 */
 	int oversample;                 /* as in gb_ihb_spec (0: 4) */
