@@ -59,6 +59,10 @@ static const struct { const char *spec; const char *pointer; } bads[] = {
 	{"{'kind':'ihb','continuation':{'from':2,'to':3,'max_period':17}}",
 	 "/continuation/max_period"},
 	{"{'kind':'ihb','continuation':{'from':2,'to':3,'step':1}}", "/continuation/step"},
+	{"{'kind':'ihb','continuation':{'from':2,'to':3,'max_step':0}}",
+	 "/continuation/max_step"},
+	{"{'kind':'ihb','continuation':{'from':2,'to':3,'max_step':2}}",
+	 "/continuation/max_step"},
 	{"{'kind':'ihb','continuation':[]}", "/continuation"},
 	{"{'kind':'ihb','continuation':{'from':2,'to':3,'on':'galerkin'}}", "/continuation/on"},
 	{"{'kind':'ihb','method':'shooting','continuation':{'from':2,'to':3,'on':'ihb'}}",
@@ -169,6 +173,58 @@ static void test_continuation(void)
 	json_decref(r);
 }
 
+/*
+ * "max_step": the largest arclength step reaches the core: R- from gamma 2.9 over
+ * [2.87, 3.0] (shooting, 1T only) takes more points with 0.01 than with the default 0.05
+ * (measured 71 against 61), and the fold is on both; the default is left out of the
+ * canonical text (so the ids of continuation jobs from before the field stay), 0.01 is
+ * written.
+ */
+static void test_max_step(void)
+{
+#define GB_MS_BASE "{'kind':'ihb','method':'shooting','model':{'gamma':2.9}," \
+	"'q':1,'continuation':{'from':2.87,'to':3.0,'max_period':1%s}}"
+	char spec[3][512];
+	gb_job *job[3];
+	json_t *r[2];
+	gb_problem p;
+	int k;
+
+	snprintf(spec[0], sizeof spec[0], GB_MS_BASE, "");
+	snprintf(spec[1], sizeof spec[1], GB_MS_BASE, ",'max_step':0.05");
+	snprintf(spec[2], sizeof spec[2], GB_MS_BASE, ",'max_step':0.01");
+	for (k = 0; k < 3; k++) {
+		const char *t = q(spec[k]);
+
+		job[k] = gb_job_parse(t, strlen(t), &p);
+		GB_CHECK(job[k] != NULL, "parse %s: %s", spec[k], job[k] ? "" : p.detail);
+	}
+	if (job[0] && job[1] && job[2]) {
+		GB_CHECK(strcmp(gb_job_canonical(job[0]), gb_job_canonical(job[1])) == 0 &&
+			 strstr(gb_job_canonical(job[0]), "max_step") == NULL,
+			 "the default max_step is not written: %s", gb_job_canonical(job[1]));
+		GB_CHECK(strstr(gb_job_canonical(job[2]), "\"max_step\":0.01,") != NULL,
+			 "max_step 0.01 written: %s", gb_job_canonical(job[2]));
+	}
+	for (k = 0; k < 3; k++)
+		gb_job_free(job[k]);
+	r[0] = run(q(spec[0]));
+	r[1] = run(q(spec[2]));
+	if (r[0] && r[1]) {
+		json_t *b0 = json_object_get(r[0], "branch"), *b1 = json_object_get(r[1], "branch");
+		json_int_t n0 = json_integer_value(json_object_get(b0, "points"));
+		json_int_t n1 = json_integer_value(json_object_get(b1, "points"));
+
+		GB_CHECK(n1 > n0 && n0 > 10, "max_step 0.01: %lld points, default: %lld",
+			 (long long)n1, (long long)n0);
+		GB_CHECK(json_array_size(json_object_get(r[0], "bifurcations")) >= 1 &&
+			 json_array_size(json_object_get(r[1], "bifurcations")) >= 1,
+			 "the fold on both branches");
+	}
+	json_decref(r[0]);
+	json_decref(r[1]);
+}
+
 int main(void)
 {
 	size_t i;
@@ -179,6 +235,7 @@ int main(void)
 	double te, d = 0;
 	int k;
 
+	test_max_step();
 	for (i = 0; i < sizeof bads / sizeof bads[0]; i++) {
 		const char *t = q(bads[i].spec);
 		gb_job *job = gb_job_parse(t, strlen(t), &p);
