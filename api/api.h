@@ -114,13 +114,12 @@ gb_status gb_job_reduce(const gb_job *job, gb_task_result *const *results, char 
 /*
  * The served OpenAPI document (api/openapi.c): base (server/openapi.json: paths and the
  * non-spec schemas) with the spec schemas of every kind made from the field descriptions
- * of api/ (specs, when not NULL, adds further schemas first: a transition aid), and the
- * examples ({"<kind>": {"summary", "spec", "result"}}, NULL: none). *out is malloc'd
- * indented JSON text with a final newline (*out_len bytes). Returns 0, or -1 with p filled.
+ * of api/, and the examples ({"<kind>": {"summary", "spec", "result"}}, NULL: none).
+ * *out is malloc'd indented JSON text with a final newline (*out_len bytes). Returns 0,
+ * or -1 with p filled.
  */
-int gb_openapi_document(const char *base, size_t base_len, const char *specs,
-			size_t specs_len, const char *examples, size_t examples_len,
-			char **out, size_t *out_len, gb_problem *p);
+int gb_openapi_document(const char *base, size_t base_len, const char *examples,
+			size_t examples_len, char **out, size_t *out_len, gb_problem *p);
 
 /*
  * The fields of a kind as a Markdown table (pointer, type, default, range, meaning),

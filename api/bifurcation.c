@@ -3,11 +3,7 @@
  * points tau = n T after a transient, their period (1, 2, 4, ..., 64 or 0) and winding,
  * and optionally the largest Lyapunov exponent.
  *
- *   {"kind":"bifurcation", "model":{..}, "parameter":"gamma",
- *    "from":2.5, "to":3.1, "count":61  |  "values":[..],
- *    "mode":"follow"|"fixed", "initial":[1,3,0], "transient_periods":300,
- *    "sample_periods":64, "wrap":true, "period_tol":1e-6, "lyapunov":false,
- *    "integrator":{"method":"dop853","rtol":1e-8,"atol":1e-10}}
+ * Its fields: gb_bifurcation_rows below (`gimbal fields bifurcation`).
  *
  * Tasks: in fixed mode every value is a task (the server spreads them over its workers);
  * in follow mode the values form one task, each starting from the last section state of

@@ -94,18 +94,3 @@ int gb_field_number(const json_t *v, const char *ptr, double *out, gb_problem *p
 	return 0;
 }
 
-int gb_field_number_opt(const json_t *obj, const char *base, const char *key, double dflt,
-			double *out, int *given, gb_problem *p)
-{
-	char ptr[sizeof p->pointer];
-	const json_t *v = json_object_get(obj, key);
-
-	if (given != NULL)
-		*given = v != NULL;
-	if (v == NULL) {
-		*out = dflt;
-		return 0;
-	}
-	gb_pointer_join(ptr, sizeof ptr, base, key);
-	return gb_field_number(v, ptr, out, p);
-}

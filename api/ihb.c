@@ -2,14 +2,7 @@
  * ihb.c: the ihb job: one periodic solution of period q T by incremental harmonic
  * balance (core/ihb.h) or by shooting (core/shooting.h), with its stability.
  *
- *   {"kind":"ihb", "model":{..}, "q":1, "method":"ihb"|"shooting",
- *    "harmonics":N (omitted: grown 64, 96, 144, ... until the truncation estimate is
- *    at most truncation_tol), "truncation_tol":1e-6, "winding":w (omitted: from the guess),
- *    "initial":[1,3,0], "transient_periods":300, "guess":"trajectory"|"shooting",
- *    "coefficients":{"x1":[a0,a1,b1,..],"x2":[..]}, "tol":1e-10, "max_points":512,
- *    "hill_harmonics":96, "integrator":{"method":"dop853","rtol":1e-12,"atol":1e-14},
- *    "continuation":{"parameter":"gamma","from":2.86,"to":3.08,"max_points":200,
- *                    "max_period":4, "on":"shooting"|"ihb"}}
+ * Its fields: gb_ihb_rows below (`gimbal fields ihb`).
  *
  * The guess: the trajectory from initial over q T after transient_periods, Fourier
  * transformed; with "guess":"shooting" first Newton on the stroboscopic map from there

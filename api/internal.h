@@ -79,12 +79,6 @@ int gb_field_check_keys(const json_t *obj, const char *base, const char *const k
  */
 int gb_field_number(const json_t *v, const char *ptr, double *out, gb_problem *p);
 
-/*
- * Look up key in obj; when absent *out = dflt and *given = 0; else read it as with
- * gb_field_number. base is obj's pointer. given may be NULL.
- */
-int gb_field_number_opt(const json_t *obj, const char *base, const char *key, double dflt,
-			double *out, int *given, gb_problem *p);
 
 /* ---- gb_enc: result encoding with Jansson ---------------------------------------- */
 
@@ -120,16 +114,6 @@ gb_status gb_enc_set_reals(json_t *obj, const char *base, const char *key, const
 /* root[key] when an object or absent (*out NULL); 422 invalid-type at base/key otherwise. */
 int gb_spec_object(const json_t *root, const char *base, const char *key,
 		   const json_t **out, gb_problem *p);
-/* "model": the paper's values as defaults, then gb_model_check (422 invalid-physics). */
-int gb_spec_parse_model(const json_t *root, gb_model *m, gb_problem *p);
-/* root[key], a state (alpha_dot, beta, beta_dot): x holds the default on entry; checked
- * with gb_model_check_state (422 out-of-range with the component's pointer). */
-int gb_spec_parse_state(const json_t *root, const char *key, const gb_model *m, double x[3],
-			gb_problem *p);
-/* Canonical pieces: sep "key":number; "model":{...} in key order; sep "key":[x1,x2,x3]. */
-void gb_spec_canon_num(gb_strbuf *b, const char *sep, const char *key, double d);
-void gb_spec_canon_model(const gb_model *m, gb_strbuf *b);
-void gb_spec_canon_state(gb_strbuf *b, const char *sep, const char *key, const double x[3]);
 
 struct gb_fctx;
 
@@ -165,14 +149,6 @@ gb_status gb_integrator_encode(json_t *acc, const char *base, const gb_integrato
 			       gb_problem *p);
 /* The integrator schemas of every family into schemas; 0 or -1. */
 int gb_integrator_schemas(json_t *schemas);
-
-/* Optional integer in [lo, hi] (an integral real accepted), boolean, enum of names. */
-int gb_spec_int_opt(const json_t *obj, const char *base, const char *key, long dflt,
-		    long lo, long hi, long *out, gb_problem *p);
-int gb_spec_bool_opt(const json_t *obj, const char *base, const char *key, int dflt,
-		     int *out, gb_problem *p);
-int gb_spec_enum_opt(const json_t *obj, const char *base, const char *key,
-		     const char *const names[], int dflt, int *out, gb_problem *p);
 
 /* A sweep over a model parameter (sweep.c; its rows: GB_SWEEP_ROWS in desc.h). */
 #define GB_SWEEP_COUNT_MAX 2001
@@ -245,8 +221,6 @@ typedef struct gb_simulate_job {
 
 /* Validate a simulate spec (kind already checked) into sj; 0, or p filled. */
 int gb_simulate_job_parse(const json_t *root, gb_simulate_job *sj, gb_problem *p);
-/* Append the canonical text of sj to b. */
-void gb_simulate_job_canonical(const gb_simulate_job *sj, gb_strbuf *b);
 /* The result document of res (a successful run of sj) into *doc (caller decrefs). */
 gb_status gb_simulate_result_encode(const gb_simulate_job *sj, const gb_simulate_result *res,
 				    json_t **doc, gb_problem *p);

@@ -3,11 +3,7 @@
  * method (core/lyapunov.h), at one parameter point or over a sweep (the paper's Figs 4
  * and 5).
  *
- *   {"kind":"lyapunov", "model":{..}, "initial":[1,3,0], "transient_periods":300,
- *    "periods":500, "renormalize":T/32, "blocks":10,
- *    "integrator":{"method":"dop853","rtol":1e-9,"atol":1e-11},
- *    "sweep":{"parameter":"gamma","from":..,"to":..,"count":.. | "values":[..],
- *             "mode":"follow"|"fixed"}}          (optional)
+ * Its fields: gb_lyapunov_rows below (`gimbal fields lyapunov`).
  *
  * Tasks: one, or with a sweep in fixed mode one per value.
  */

@@ -5,7 +5,8 @@
  *   base       server/openapi.json: paths, responses, the status, problem, list and
  *              result schemas (hand-written, checked by validators in CI)
  *   specs      the spec schemas of every kind (components.schemas.<Kind>Spec, Model,
- *              State, the integrators, ...), from the field descriptions of api/
+ *              State, the integrators, JobSpec), from the field descriptions of api/
+ *              (desc.h), never written by hand
  *   examples   server/openapi_examples.json: {"<kind>": {"summary", "spec", "result"}}
  *              taken from real runs (tests/contract/make_examples.py), placed as the
  *              request body's and the result response's examples and as the examples
@@ -162,12 +163,11 @@ static int gb_oa_example(json_t *doc, const char *kind, json_t *ex, gb_problem *
 	return 0;
 }
 
-int gb_openapi_document(const char *base, size_t base_len, const char *specs,
-			size_t specs_len, const char *examples, size_t examples_len,
-			char **out, size_t *out_len, gb_problem *p)
+int gb_openapi_document(const char *base, size_t base_len, const char *examples,
+			size_t examples_len, char **out, size_t *out_len, gb_problem *p)
 {
 	static const char *const schemas_path[] = { "components", "schemas", NULL };
-	json_t *doc = NULL, *sp = NULL, *ex = NULL, *schemas, *from, *v;
+	json_t *doc = NULL, *ex = NULL, *schemas, *v;
 	json_error_t jerr;
 	const char *key;
 	char *text;
@@ -181,21 +181,6 @@ int gb_openapi_document(const char *base, size_t base_len, const char *specs,
 		goto cleanup;
 	}
 	schemas = gb_oa_path(doc, schemas_path);
-	if (specs != NULL) {
-		sp = json_loadb(specs, specs_len, JSON_REJECT_DUPLICATES, &jerr);
-		from = json_object_get(sp, "schemas");
-		if (!json_is_object(from)) {
-			gb_problem_set(p, 500, "openapi", "OpenAPI document", "",
-				       "specs: %d:%d: %s", jerr.line, jerr.column,
-				       sp ? "no \"schemas\" object" : jerr.text);
-			goto cleanup;
-		}
-		json_object_foreach(from, key, v)
-			if (json_object_set(schemas, key, v) != 0) {
-				gb_oa_fail(p, "out of memory");
-				goto cleanup;
-			}
-	}
 	if (gb_openapi_spec_schemas(schemas, p))
 		goto cleanup;
 	if (examples != NULL) {
@@ -219,7 +204,6 @@ int gb_openapi_document(const char *base, size_t base_len, const char *specs,
 	rc = 0;
 cleanup:
 	json_decref(doc);
-	json_decref(sp);
 	json_decref(ex);
 	return rc;
 }

@@ -174,7 +174,3 @@ int gb_simulate_job_parse(const json_t *root, gb_simulate_job *sj, gb_problem *p
 	return 0;
 }
 
-void gb_simulate_job_canonical(const gb_simulate_job *sj, gb_strbuf *b)
-{
-	gb_desc_canonical(gb_simulate_rows, "simulate", sj, b);
-}

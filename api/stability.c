@@ -1,16 +1,7 @@
 /*
- * stability.c: the stability job (issue 4): spec, canonical text, tasks and result.
+ * stability.c: the stability job: its fields, tasks and result.
  *
- *   {"kind":"stability",
- *    "model": {J11 .. eta},                      default: the paper's, gamma 2.7
- *    "integrator": {"method": "dop853"|"dopri5", default dop853
- *                   "rtol": 1e-14 .. 1e-6},      default 1e-12 (atol = rtol)
- *    "chart": {"gamma": {"from", "to", "count"}, optional: the forced verdicts over a
- *              "eta":   {"from", "to", "count"}}  grid, count 1..201, from <= to
- *   }
- *
- * Validation order as in simulate_spec.c: unknown keys first (document order), then
- * model, integrator, chart; inside an object its fields in the order listed. The work is
+ * Its fields: gb_stability_rows below (`gimbal fields stability`). The work is
  * bounded at submission: every Floquet computation of the job needs rho T <= 700
  * (core/stability.h) and a chart at most GB_STAB_CHART_WORK_MAX summed rho T.
  *

@@ -1,14 +1,7 @@
 /*
  * sweep.c: a sweep over one model parameter, shared by the bifurcation and lyapunov
- * kinds, and the shared integer/boolean/string fields of such specs.
- *
- *   "parameter": a model field (default "gamma"),
- *   "values": [v, ...]  or  "from", "to", "count"  (2 <= count <= 2001),
- *   "mode": "follow" (each value starts from the last state of the previous one: one
- *           attractor's branch) | "fixed" (each value starts from the same initial state)
- *
- * Canonical text always lists the values ("values":[...]), so that from/to/count and the
- * same explicit list are one job. Each value is checked with gb_model_check.
+ * kinds: the values row (an explicit list, or made from from, to and count), each value
+ * checked with gb_model_check. The rows themselves: GB_SWEEP_ROWS in desc.h.
  */
 #include "api/desc.h"
 
@@ -17,70 +10,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-
-int gb_spec_int_opt(const json_t *obj, const char *base, const char *key, long dflt,
-		    long lo, long hi, long *out, gb_problem *p)
-{
-	char ptr[96];
-	double d;
-
-	if (gb_field_number_opt(obj, base, key, (double)dflt, &d, NULL, p))
-		return -1;
-	snprintf(ptr, sizeof ptr, "%s/%s", base, key);
-	if (d != floor(d))
-		return gb_problem_set(p, 422, "invalid-type", NULL, ptr,
-				      "%s = %.17g must be an integer", key, d);
-	if (!(d >= (double)lo && d <= (double)hi))
-		return gb_problem_set(p, 422, "out-of-range", NULL, ptr,
-				      "%s = %.17g must be in [%ld, %ld]", key, d, lo, hi);
-	*out = (long)d;
-	return 0;
-}
-
-int gb_spec_bool_opt(const json_t *obj, const char *base, const char *key, int dflt,
-		     int *out, gb_problem *p)
-{
-	const json_t *v = json_object_get(obj, key);
-	char ptr[96];
-
-	*out = dflt;
-	if (v == NULL)
-		return 0;
-	if (!json_is_boolean(v)) {
-		snprintf(ptr, sizeof ptr, "%s/%s", base, key);
-		return gb_problem_set(p, 422, "invalid-type", NULL, ptr,
-				      "%s must be true or false, not %s", ptr, gb_json_type_name(v));
-	}
-	*out = json_is_true(v);
-	return 0;
-}
-
-int gb_spec_enum_opt(const json_t *obj, const char *base, const char *key,
-		     const char *const names[], int dflt, int *out, gb_problem *p)
-{
-	const json_t *v = json_object_get(obj, key);
-	char ptr[96], list[256] = "";
-	size_t i, n = 0;
-
-	*out = dflt;
-	if (v == NULL)
-		return 0;
-	snprintf(ptr, sizeof ptr, "%s/%s", base, key);
-	for (i = 0; names[i] != NULL && n < sizeof list; i++)
-		n += (size_t)snprintf(list + n, sizeof list - n, "%s\"%s\"", i ? ", " : "",
-				      names[i]);
-	if (!json_is_string(v))
-		return gb_problem_set(p, 422, "invalid-type", NULL, ptr,
-				      "%s must be one of %s, not %s", ptr, list,
-				      gb_json_type_name(v));
-	for (i = 0; names[i] != NULL; i++)
-		if (strcmp(json_string_value(v), names[i]) == 0) {
-			*out = (int)i;
-			return 0;
-		}
-	return gb_problem_set(p, 422, "out-of-range", NULL, ptr, "%s must be one of %s, not "
-			      "\"%.60s\"", ptr, list, json_string_value(v));
-}
 
 /* Every value must give a valid body: checked here, with the value's pointer. */
 static int gb_sweep_check_values(const gb_sweep *sw, const gb_model *base_model,

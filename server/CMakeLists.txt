@@ -10,14 +10,10 @@ target_link_libraries(gimbal_openapi_gen PRIVATE gimbal_api)
 set(GB_OPENAPI_JSON ${CMAKE_BINARY_DIR}/openapi.json)
 set(GB_OPENAPI_INPUTS ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json
     ${CMAKE_CURRENT_SOURCE_DIR}/openapi_examples.json)
-set(GB_OPENAPI_EXTRA "")
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/openapi_specs.json)
-  set(GB_OPENAPI_EXTRA ${CMAKE_CURRENT_SOURCE_DIR}/openapi_specs.json)
-endif()
 add_custom_command(
   OUTPUT ${GB_OPENAPI_JSON}
-  COMMAND gimbal_openapi_gen ${GB_OPENAPI_INPUTS} ${GB_OPENAPI_JSON} ${GB_OPENAPI_EXTRA}
-  DEPENDS gimbal_openapi_gen ${GB_OPENAPI_INPUTS} ${GB_OPENAPI_EXTRA}
+  COMMAND gimbal_openapi_gen ${GB_OPENAPI_INPUTS} ${GB_OPENAPI_JSON}
+  DEPENDS gimbal_openapi_gen ${GB_OPENAPI_INPUTS}
   COMMENT "Putting the OpenAPI document together"
   VERBATIM)
 add_executable(gimbal_embed tools/embed.c)

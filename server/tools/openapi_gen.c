@@ -3,7 +3,7 @@
  * (gb_openapi_document: server/openapi.json, the spec schemas from api/'s field
  * descriptions, the examples of server/openapi_examples.json) and writes it as JSON.
  *
- * usage: gimbal_openapi_gen BASE.json EXAMPLES.json OUTPUT.json [SPECS.json]
+ * usage: gimbal_openapi_gen BASE.json EXAMPLES.json OUTPUT.json
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -43,26 +43,23 @@ static char *gb_gen_read(const char *path, size_t *len)
 
 int main(int argc, char **argv)
 {
-	char *base = NULL, *ex = NULL, *specs = NULL, *doc = NULL;
-	size_t nb = 0, ne = 0, ns = 0, nd = 0;
+	char *base = NULL, *ex = NULL, *doc = NULL;
+	size_t nb = 0, ne = 0, nd = 0;
 	gb_problem p = {0};
 	FILE *out = NULL;
 	int rc = 1;
 
-	if (argc != 4 && argc != 5) {
-		fprintf(stderr, "usage: %s BASE.json EXAMPLES.json OUTPUT.json [SPECS.json]\n",
-			argv[0]);
+	if (argc != 4) {
+		fprintf(stderr, "usage: %s BASE.json EXAMPLES.json OUTPUT.json\n", argv[0]);
 		return 2;
 	}
 	base = gb_gen_read(argv[1], &nb);
 	ex = gb_gen_read(argv[2], &ne);
-	if (argc == 5)
-		specs = gb_gen_read(argv[4], &ns);
-	if (base == NULL || ex == NULL || (argc == 5 && specs == NULL)) {
+	if (base == NULL || ex == NULL) {
 		fprintf(stderr, "%s: cannot read an input\n", argv[0]);
 		goto done;
 	}
-	if (gb_openapi_document(base, nb, specs, ns, ex, ne, &doc, &nd, &p)) {
+	if (gb_openapi_document(base, nb, ex, ne, &doc, &nd, &p)) {
 		fprintf(stderr, "%s: %s\n", argv[0], p.detail);
 		goto done;
 	}
@@ -76,11 +73,10 @@ int main(int argc, char **argv)
 done:
 	if (out != NULL)
 		fclose(out);
-	if (rc != 0 && argc >= 4)
+	if (rc != 0 && argc == 4)
 		remove(argv[3]);
 	free(base);
 	free(ex);
-	free(specs);
 	free(doc);
 	return rc;
 }
