@@ -298,20 +298,14 @@ static int gb_fc_integrator_parse(const json_t *root, const char *base, const gb
 	const gb_integrator_rules *r = f->arg;
 	gb_integrator *in = GB_FD_AT(c->spec, f->off, gb_integrator);
 	const json_t *obj;
-	json_t *empty = NULL;
+	json_t *empty;
 	int rc;
 
 	(void)base;
 	memset(in, 0, sizeof *in);
-	if (gb_spec_object(root, "", "integrator", &obj, p))
+	/* An absent integrator reads as {}: one path for defaults and values. */
+	if (gb_spec_object_or_empty(root, "integrator", &obj, &empty, p))
 		return -1;
-	if (obj == NULL) {
-		/* An absent integrator reads as {}: one path for defaults and values. */
-		empty = json_object();
-		if (empty == NULL)
-			return gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
-		obj = empty;
-	}
 	c->horizon = r->horizon(c);
 	c->horizon_ptr = r->horizon_ptr;
 	rc = parse_obj(obj, r, c, in, p);

@@ -111,6 +111,11 @@ gb_status gb_enc_set_reals(json_t *obj, const char *base, const char *key, const
 
 /* ---- shared parts of specs (spec_common.c, integrator.c) -------------------------- */
 
+/* root[key] when an object, else a new empty object in *empty (the caller decrefs it):
+ * absent reads as {}, one path for defaults and values; 422 invalid-type at /key when
+ * not an object. */
+int gb_spec_object_or_empty(const json_t *root, const char *key, const json_t **out,
+			    json_t **empty, gb_problem *p);
 /* root[key] when an object or absent (*out NULL); 422 invalid-type at base/key otherwise. */
 int gb_spec_object(const json_t *root, const char *base, const char *key,
 		   const json_t **out, gb_problem *p);

@@ -11,6 +11,21 @@
 
 #include "core/model.h"
 
+int gb_spec_object_or_empty(const json_t *root, const char *key, const json_t **out,
+			    json_t **empty, gb_problem *p)
+{
+	*empty = NULL;
+	if (gb_spec_object(root, "", key, out, p))
+		return -1;
+	if (*out != NULL)
+		return 0;
+	*empty = json_object();
+	if (*empty == NULL)
+		return gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+	*out = *empty;
+	return 0;
+}
+
 int gb_spec_object(const json_t *root, const char *base, const char *key,
 		   const json_t **out, gb_problem *p)
 {
@@ -32,17 +47,11 @@ static int gb_spec_parse_model(const json_t *root, gb_model *m, gb_problem *p)
 	const json_t *obj;
 	gb_error err = {0};
 	char ptr[sizeof err.field + 1];
-	json_t *empty = NULL;
+	json_t *empty;
 	int rc;
 
-	if (gb_spec_object(root, "", "model", &obj, p))
+	if (gb_spec_object_or_empty(root, "model", &obj, &empty, p))
 		return -1;
-	if (obj == NULL) {
-		empty = json_object();
-		if (empty == NULL)
-			return gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
-		obj = empty;
-	}
 	rc = gb_desc_parse(gb_model_rows, obj, "/model", &c, p);
 	json_decref(empty);
 	if (rc)

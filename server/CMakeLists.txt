@@ -17,6 +17,7 @@ add_custom_command(
   COMMENT "Putting the OpenAPI document together"
   VERBATIM)
 add_executable(gimbal_embed tools/embed.c)
+target_include_directories(gimbal_embed PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimbal_embed PRIVATE PkgConfig::JANSSON)
 set(GB_OPENAPI_C ${CMAKE_CURRENT_BINARY_DIR}/openapi_json.c)
 add_custom_command(
@@ -29,6 +30,7 @@ add_custom_command(
 # The dashboard (server/dashboard/) is embedded at build time too, so that the program
 # serves the page it was built with from any working directory (server/static.h).
 add_executable(gimbal_embed_files tools/embed_files.c)
+target_include_directories(gimbal_embed_files PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimbal_embed_files PRIVATE PkgConfig::GNUTLS)
 file(GLOB GB_DASHBOARD_FILES LIST_DIRECTORIES false CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/*.html ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/*.css

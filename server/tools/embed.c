@@ -11,36 +11,8 @@
 
 #include <jansson.h>
 
-/* Read all of path into a malloc'd buffer. NULL on failure. */
-static unsigned char *gb_embed_read(const char *path, size_t *len)
-{
-	FILE *f = fopen(path, "rb");
-	unsigned char *data = NULL, *p;
-	size_t size = 0, n;
+#include "server/tools/read_file.h"
 
-	*len = 0;
-	if (f == NULL)
-		return NULL;
-	for (;;) {
-		if (*len == size) {
-			size = size ? size * 2 : 65536;
-			p = realloc(data, size);
-			if (p == NULL)
-				break;
-			data = p;
-		}
-		n = fread(data + *len, 1, size - *len, f);
-		*len += n;
-		if (n == 0)
-			break;
-	}
-	if (ferror(f) || *len == 0) {
-		free(data);
-		data = NULL;
-	}
-	fclose(f);
-	return data;
-}
 
 int main(int argc, char **argv)
 {
@@ -55,7 +27,7 @@ int main(int argc, char **argv)
 		fprintf(stderr, "usage: %s INPUT.json OUTPUT.c SYMBOL\n", argv[0]);
 		return 2;
 	}
-	data = gb_embed_read(argv[1], &len);
+	data = gb_tool_read(argv[1], &len);
 	if (data == NULL) {
 		fprintf(stderr, "%s: cannot read\n", argv[1]);
 		goto done;

@@ -15,6 +15,8 @@
 #include <gnutls/crypto.h>
 #include <gnutls/gnutls.h>
 
+#include "server/tools/read_file.h"
+
 /* Extension -> Content-Type. */
 static const char *const gb_types[][2] = {
 	{".html", "text/html; charset=utf-8"},
@@ -26,40 +28,6 @@ static const char *const gb_types[][2] = {
 	{".txt", "text/plain; charset=utf-8"},
 };
 
-/* Read all of path into a malloc'd buffer (at least one byte allocated). NULL on
- * failure. */
-static unsigned char *gb_embed_read(const char *path, size_t *len)
-{
-	FILE *f = fopen(path, "rb");
-	unsigned char *data = NULL, *p;
-	size_t size = 0, n;
-
-	*len = 0;
-	if (f == NULL)
-		return NULL;
-	for (;;) {
-		if (*len == size) {
-			size = size ? size * 2 : 65536;
-			p = realloc(data, size);
-			if (p == NULL) {
-				free(data);
-				data = NULL;
-				break;
-			}
-			data = p;
-		}
-		n = fread(data + *len, 1, size - *len, f);
-		*len += n;
-		if (n == 0)
-			break;
-	}
-	if (ferror(f)) {
-		free(data);
-		data = NULL;
-	}
-	fclose(f);
-	return data;
-}
 
 /* The Content-Type of name, or NULL when its name is not allowed. */
 static const char *gb_embed_type(const char *name)
@@ -85,7 +53,7 @@ static int gb_embed_one(FILE *out, const char *path, size_t k, char etag[33])
 	unsigned char *data, digest[32];
 	size_t len = 0, i;
 
-	data = gb_embed_read(path, &len);
+	data = gb_tool_read(path, &len);
 	if (data == NULL) {
 		fprintf(stderr, "%s: cannot read\n", path);
 		return -1;

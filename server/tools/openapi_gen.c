@@ -10,36 +10,8 @@
 
 #include "api/api.h"
 
-/* Read all of path into a malloc'd buffer. NULL on failure. */
-static char *gb_gen_read(const char *path, size_t *len)
-{
-	FILE *f = fopen(path, "rb");
-	char *data = NULL, *p;
-	size_t size = 0, n;
+#include "server/tools/read_file.h"
 
-	*len = 0;
-	if (f == NULL)
-		return NULL;
-	for (;;) {
-		if (*len == size) {
-			size = size ? size * 2 : 65536;
-			p = realloc(data, size);
-			if (p == NULL)
-				break;
-			data = p;
-		}
-		n = fread(data + *len, 1, size - *len, f);
-		*len += n;
-		if (n == 0)
-			break;
-	}
-	if (ferror(f) || *len == 0) {
-		free(data);
-		data = NULL;
-	}
-	fclose(f);
-	return data;
-}
 
 int main(int argc, char **argv)
 {
@@ -53,8 +25,8 @@ int main(int argc, char **argv)
 		fprintf(stderr, "usage: %s BASE.json EXAMPLES.json OUTPUT.json\n", argv[0]);
 		return 2;
 	}
-	base = gb_gen_read(argv[1], &nb);
-	ex = gb_gen_read(argv[2], &ne);
+	base = (char *)gb_tool_read(argv[1], &nb);
+	ex = (char *)gb_tool_read(argv[2], &ne);
 	if (base == NULL || ex == NULL) {
 		fprintf(stderr, "%s: cannot read an input\n", argv[0]);
 		goto done;
