@@ -80,18 +80,49 @@ static gb_status gb_sim_enc_method(json_t *acc, const gb_stepper_type *m,
 static const char *gb_sim_estimate_kind(const gb_global_error *g)
 {
 	if (g->done == GB_ESTIMATE_FULL)
-		return "global: the difference to a companion run at a hundredth of the "
-		       "tolerance (fixed steps: half the step, Richardson), on every section "
-		       "point of the whole horizon, times 1.25";
+		return g->checked
+		       ? "global: on every section point of the whole horizon, the difference to "
+			 "a companion run at a hundredth of the tolerance (fixed steps: half the "
+			 "step, Richardson) plus the companion's difference to a check run of an "
+			 "independent method (global.check), times 1.25"
+		       : "global: the difference to a companion run at a hundredth of the "
+			 "tolerance (fixed steps: half the step, Richardson), on every section "
+			 "point of the whole horizon, times 1.25 (not checked: see global)";
 	if (g->done == GB_ESTIMATE_PREFIX)
 		return g->exponential
-		       ? "global: the difference to a companion run at a hundredth of the "
-			 "tolerance over the prefix [0, t_prefix], extrapolated to t_end at the "
-			 "exponential rate measured over the prefix, times 1.25"
+		       ? (g->checked
+			  ? "global: the difference to a companion run at a hundredth of the "
+			    "tolerance plus the companion's difference to a check run of an "
+			    "independent method, over the prefix [0, t_prefix], extrapolated to "
+			    "t_end at the exponential rate measured over the prefix, times 1.25"
+			  : "global: the difference to a companion run at a hundredth of the "
+			    "tolerance over the prefix [0, t_prefix], extrapolated to t_end at the "
+			    "exponential rate measured over the prefix, times 1.25")
 		       : "global: the difference to a companion run at a hundredth of the "
 			 "tolerance over the prefix [0, t_prefix], extrapolated linearly to t_end, "
 			 "times 1.25";
 	return "sum of local error estimates (max norm), not propagated";
+}
+
+static const char *const gb_sim_horizon_bases[] = {
+	[GB_HORIZON_AT] = "measured", [GB_HORIZON_BEFORE] = "at_most",
+	[GB_HORIZON_EXTRAPOLATED] = "extrapolated",
+};
+
+/* accuracy.global.check: the check run, when made. */
+static gb_status gb_sim_enc_check(json_t *o, const gb_global_error *g, gb_problem *p)
+{
+	const char *b = "/accuracy/global/check";
+	json_t *c = json_object();
+	gb_status rc = gb_enc_set_new(o, "/accuracy/global", "check", c, p);
+
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(c, b, "method", json_string(g->check_method->name), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(c, b, "rtol", g->check_rtol, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(c, b, "difference", g->check, p);
+	return rc;
 }
 
 /* accuracy.global: how the global estimate was made, and the predictability horizon. */
@@ -102,13 +133,18 @@ static gb_status gb_sim_enc_global(json_t *acc, const gb_simulate_job *sj,
 	const char *b = "/accuracy/global";
 	json_t *o = json_object();
 	gb_status rc = gb_enc_set_new(acc, "/accuracy", "global", o, p);
-	int beyond = isfinite(g->horizon) && g->horizon <= sj->spec.t_end;
+	int beyond = (isfinite(g->horizon) && g->horizon <= sj->spec.t_end) ||
+		     g->prefix > GB_HORIZON_ERROR;
 
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(o, b, "extent", json_string(g->done == GB_ESTIMATE_FULL
 			? "full" : "prefix"), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(o, b, "measured", g->prefix, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(o, b, "companion_difference", g->companion, p);
+	if (rc == GB_OK && g->checked)
+		rc = gb_sim_enc_check(o, g, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(o, b, "t_prefix", g->t_prefix, p);
 	if (rc == GB_OK)
@@ -121,6 +157,9 @@ static gb_status gb_sim_enc_global(json_t *acc, const gb_simulate_job *sj,
 		rc = isfinite(g->horizon)
 		     ? gb_enc_set_real(o, b, "predictability_horizon", g->horizon, p)
 		     : gb_enc_set_new(o, b, "predictability_horizon", json_null(), p);
+	if (rc == GB_OK && isfinite(g->horizon))
+		rc = gb_enc_set_new(o, b, "horizon_basis",
+				    json_string(gb_sim_horizon_bases[g->horizon_kind]), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(o, b, "beyond_horizon", json_boolean(beyond), p);
 	if (rc == GB_OK && beyond)
@@ -152,6 +191,11 @@ static gb_status gb_sim_enc_stiffness(json_t *acc, const gb_ode_stats *st, gb_pr
 	return rc;
 }
 
+static const char *const gb_sim_unmet_reasons[] = {
+	[GB_UNMET_NONE] = "unchecked", [GB_UNMET_HORIZON] = "horizon",
+	[GB_UNMET_TOLERANCE] = "tolerance", [GB_UNMET_ATTEMPTS] = "attempts",
+};
+
 static gb_status gb_sim_enc_accuracy(json_t *doc, const gb_simulate_job *sj,
 				     const gb_simulate_result *res, gb_problem *p)
 {
@@ -169,6 +213,9 @@ static gb_status gb_sim_enc_accuracy(json_t *doc, const gb_simulate_job *sj,
 		rc = gb_enc_set_real(acc, b, "requested_error", sj->spec.target_error, p);
 	if (rc == GB_OK && targeted)
 		rc = gb_enc_set_new(acc, b, "target_met", json_boolean(res->target_met), p);
+	if (rc == GB_OK && targeted && !res->target_met)
+		rc = gb_enc_set_new(acc, b, "unmet_reason",
+				    json_string(gb_sim_unmet_reasons[res->unmet]), p);
 	if (rc == GB_OK && targeted)
 		rc = gb_sim_enc_count(acc, b, "attempts", (unsigned long)res->attempts, p);
 	if (rc == GB_OK && targeted)
@@ -176,7 +223,8 @@ static gb_status gb_sim_enc_accuracy(json_t *doc, const gb_simulate_job *sj,
 			"dop853, the fastest method of this build at every error from 1e-3 to "
 			"1e-12 on the work-precision benchmark (gimbal bench integrators), with "
 			"rtol = error / 10 and atol = rtol / 100, tightened until the measured "
-			"global error is at most the request (at most 4 runs)"), p);
+			"global error, checked against an independent method, is at most the "
+			"request (at most 4 runs)"), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(acc, b, "method", json_string(m->name), p);
 	if (rc == GB_OK)

@@ -363,26 +363,117 @@ fail:
 }
 
 /*
- * The companion run of the global error estimate (see simulate.h): the main run probed
- * its section states over the first np sections; run again finer, compare, extrapolate.
+ * One run of the estimate (companion or check): c integrated from 0 with its states at
+ * the first np section times into fine and its end state into end; its evaluations
+ * added to *nfe.
+ */
+static gb_status estimate_run(const gb_simulate_spec *c, const prog_map *pm, long np,
+			      double *fine, double end[3], unsigned long *nfe, gb_error *err)
+{
+	gb_simulate_result r;
+	gb_status rc = integrate(c, pm, np, fine, &r, err);
+
+	if (rc != GB_OK)
+		return rc;
+	*nfe += r.stats.nfe;
+	memcpy(end, r.x + 3 * (r.n - 1), 3 * sizeof(double));
+	gb_simulate_result_clear(&r);
+	return GB_OK;
+}
+
+/* d[n] = fac max_i |a_i - b_i| over the np section states and the end (d[np]). */
+static void state_diffs(const double *a, const double *b, const double *a_end,
+			const double *b_end, long np, double fac, double *d)
+{
+	long n;
+	int i;
+
+	for (n = 0; n <= np; n++) {
+		const double *u = n < np ? a + 3 * n : a_end, *v = n < np ? b + 3 * n : b_end;
+		double e = 0;
+
+		if (u == NULL) {
+			d[n] = 0;
+			continue;
+		}
+		for (i = 0; i < 3; i++)
+			e = fmax(e, fabs(u[i] - v[i]));
+		d[n] = fac * e;
+	}
+}
+
+/*
+ * The check run's spec (see simulate.h) from the companion's c: an independent method
+ * at the companion's rtol, not below GB_CHECK_RTOL_MIN.
+ */
+static gb_simulate_spec check_spec_of(const gb_simulate_spec *c)
+{
+	gb_simulate_spec k = *c;
+
+	k.method = c->method == &gb_stepper_dop853 ? &gb_stepper_rk8pd : &gb_stepper_dop853;
+	k.ode.rtol = c->method->adaptive ? fmax(c->ode.rtol, GB_CHECK_RTOL_MIN)
+					 : GB_CHECK_RTOL_MIN;
+	k.ode.atol = k.ode.rtol / 100;
+	k.ode.h = 0;
+	return k;
+}
+
+/*
+ * The running maxima of e over the np sections (and the end, e[np], when with_end): the
+ * max, the max up to section np / 2, and the first section (1-based) above
+ * GB_HORIZON_ERROR (0: none; np + 1: only the end).
+ */
+static void error_stats(const double *e, long np, int with_end, double *emax, double *ehalf,
+			long *first)
+{
+	long n;
+
+	*emax = 0;
+	*ehalf = 0;
+	*first = 0;
+	for (n = 1; n <= np; n++) {
+		*emax = fmax(*emax, e[n - 1]);
+		if (n == np / 2)
+			*ehalf = *emax;
+		if (e[n - 1] > GB_HORIZON_ERROR && *first == 0)
+			*first = n;
+	}
+	if (with_end) {
+		*emax = fmax(*emax, e[np]);
+		if (e[np] > GB_HORIZON_ERROR && *first == 0)
+			*first = np + 1;
+	}
+}
+
+/*
+ * The global error estimate (see simulate.h): the main run probed its section states
+ * over the first np sections (and gives x_end when the companion goes to t_end); run the
+ * companion, and the check run when check_below >= GB_GLOBAL_MARGIN times the
+ * companion's difference (FULL; INFINITY: always) or on exponential growth (PREFIX);
+ * compare, extrapolate.
  */
 static gb_status estimate(const gb_simulate_spec *spec, int kind, const double *probe,
-			  long np, const double *x_end, const prog_map *pm, gb_global_error *g,
-			  gb_error *err)
+			  long np, const double *x_end, double check_below, const prog_map *pm,
+			  gb_global_error *g, gb_error *err)
 {
-	gb_simulate_spec c = *spec;
-	gb_simulate_result r;
-	double T = gb_model_period(&spec->model), *fine = NULL, emax = 0, ehalf = 0, t0;
-	double fac = 1;
-	long n;
+	gb_simulate_spec c = *spec, k;
+	double T = gb_model_period(&spec->model), *fine = NULL, *fine2 = NULL, *d = NULL;
+	double *d2 = NULL, end[3], end2[3], emax, ehalf, t0 = now_s(), fac = 1;
+	prog_map pk = { pm->fn, pm->ctx, pm->lo + pm->span, 0 };  /* the check: cancel only */
+	long n, first;
+	int check;
 	gb_status rc;
 
 	memset(g, 0, sizeof *g);
 	g->horizon = INFINITY;
-	fine = malloc(3 * (size_t)np * sizeof *fine);
-	if (fine == NULL)
-		return gb_error_set(err, GB_ENOMEM, "", "out of memory for the error estimate");
-	t0 = now_s();
+	fine = malloc(3 * ((size_t)np + 1) * sizeof *fine);
+	fine2 = malloc(3 * ((size_t)np + 1) * sizeof *fine2);
+	d = malloc(2 * ((size_t)np + 1) * sizeof *d);
+	if (fine == NULL || fine2 == NULL || d == NULL) {
+		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the error estimate");
+		goto out;
+	}
+	d2 = d + np + 1;
 	/* x_end given: the companion goes to t_end and the end states are compared too. */
 	c.t_end = x_end != NULL ? spec->t_end : (double)np * T;
 	c.transient = 0;
@@ -396,32 +487,38 @@ static gb_status estimate(const gb_simulate_spec *spec, int kind, const double *
 		c.ode.h = spec->ode.h / 2;
 		fac = 1 / (1 - pow(2.0, -c.method->order));   /* Richardson */
 	}
-	rc = integrate(&c, pm, np, fine, &r, err);
+	rc = estimate_run(&c, pm, np, fine, end, &g->nfe, err);
 	if (rc != GB_OK)
 		goto out;
-	g->nfe = r.stats.nfe;
-	if (x_end != NULL) {
-		int i;
-
-		for (i = 0; i < 3; i++)
-			emax = fmax(emax, fac * fabs(x_end[i] - r.x[3 + i]));
+	state_diffs(probe, fine, x_end, end, np, fac, d);
+	error_stats(d, np, x_end != NULL, &emax, &ehalf, &first);
+	g->companion = emax;
+	if (kind == GB_ESTIMATE_FULL)
+		check = GB_GLOBAL_MARGIN * emax <= check_below;
+	else
+		check = spec->t_end > c.t_end && np >= 2 && ehalf > 0 && emax > 4 * ehalf;
+	if (check && emax <= GB_HORIZON_ERROR) {
+		k = check_spec_of(&c);
+		rc = estimate_run(&k, &pk, np, fine2, end2, &g->nfe, err);
+		if (rc != GB_OK)
+			goto out;
+		state_diffs(fine, fine2, x_end != NULL ? end : NULL, end2, np, 1, d2);
+		for (n = 0; n <= np; n++) {
+			g->check = fmax(g->check, d2[n]);
+			d[n] += d2[n];
+		}
+		g->checked = 1;
+		g->check_method = k.method;
+		g->check_rtol = k.ode.rtol;
+		error_stats(d, np, x_end != NULL, &emax, &ehalf, &first);
 	}
-	gb_simulate_result_clear(&r);
-	for (n = 1; n <= np; n++) {
-		double e = 0;
-		int i;
-
-		for (i = 0; i < 3; i++)
-			e = fmax(e, fabs(probe[3 * (n - 1) + i] - fine[3 * (n - 1) + i]));
-		e *= fac;
-		emax = fmax(emax, e);
-		if (n == np / 2)
-			ehalf = emax;
-		if (kind == GB_ESTIMATE_FULL && e > 0.1 && !isfinite(g->horizon))
-			g->horizon = (double)n * T;
-	}
-	if (x_end != NULL && emax > 0.1 && !isfinite(g->horizon))
+	if (first > 0 && first <= np) {
+		g->horizon = (double)first * T;
+		g->horizon_kind = GB_HORIZON_AT;
+	} else if (first > np) {
 		g->horizon = spec->t_end;
+		g->horizon_kind = GB_HORIZON_BEFORE;
+	}
 	g->done = kind;
 	g->prefix = emax;
 	g->t_prefix = c.t_end;
@@ -433,7 +530,10 @@ static gb_status estimate(const gb_simulate_spec *spec, int kind, const double *
 
 			g->exponential = 1;
 			g->rate = log(emax / ehalf) / dt;
-			g->horizon = g->t_prefix + (emax < 0.1 ? log(0.1 / emax) / g->rate : 0);
+			if (g->horizon_kind == GB_HORIZON_NONE) {
+				g->horizon = g->t_prefix + log(GB_HORIZON_ERROR / emax) / g->rate;
+				g->horizon_kind = GB_HORIZON_EXTRAPOLATED;
+			}
 			g->value = GB_GLOBAL_MARGIN * emax *
 				   exp(fmin(700, g->rate * (spec->t_end - g->t_prefix)));
 		}
@@ -441,6 +541,8 @@ static gb_status estimate(const gb_simulate_spec *spec, int kind, const double *
 out:
 	g->wall_s = now_s() - t0;
 	free(fine);
+	free(fine2);
+	free(d);
 	return rc;
 }
 
@@ -461,8 +563,8 @@ static long estimate_sections(const gb_simulate_spec *spec, int kind)
 }
 
 static gb_status run_with_estimate(const gb_simulate_spec *spec, gb_progress_fn progress,
-				   void *ctx, double lo, double span, gb_simulate_result *res,
-				   gb_error *err)
+				   void *ctx, double lo, double span, double check_below,
+				   gb_simulate_result *res, gb_error *err)
 {
 	long np = estimate_sections(spec, spec->estimate);
 	double w_main = np >= 0 ? 0.6 : 1.0, T = gb_model_period(&spec->model);
@@ -482,7 +584,7 @@ static gb_status run_with_estimate(const gb_simulate_spec *spec, gb_progress_fn 
 			     (spec->estimate == GB_ESTIMATE_FULL || np <= 4);
 
 		rc = estimate(spec, spec->estimate, probe, np, to_end ? res->x + 3 * (res->n - 1)
-			      : NULL, &pc, &res->global, err);
+			      : NULL, check_below, &pc, &res->global, err);
 		if (rc != GB_OK)
 			gb_simulate_result_clear(res);
 	}
@@ -545,7 +647,7 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 		rc = check_spec(&s, err);
 		if (rc != GB_OK)
 			return rc;
-		rc = run_with_estimate(&s, progress, ctx, 0, 1, res, err);
+		rc = run_with_estimate(&s, progress, ctx, 0, 1, INFINITY, res, err);
 		if (rc == GB_OK)
 			rc = make_spectrum(&s, res, err);
 		res->nfe_total = res->stats.nfe + res->global.nfe;
@@ -564,7 +666,7 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 		double lo = 1 - pow(0.5, attempt - 1), span = attempt == 4 ? 1 - lo : pow(0.5, attempt);
 		double est;
 
-		rc = run_with_estimate(&s, progress, ctx, lo, span, res, err);
+		rc = run_with_estimate(&s, progress, ctx, lo, span, target, res, err);
 		if (rc != GB_OK)
 			return rc;
 		res->attempts = attempt;
@@ -572,12 +674,15 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 		res->nfe_total = nfe_before;
 		res->wall_total = now_s() - t0;
 		est = res->global.value;
-		res->target_met = est <= target;
-		/* Met; or out of tolerance or runs; or chaos: the run outlives twice its
-		 * predictability horizon, which a 100-fold tighter tolerance moves out by only
-		 * ln(100) / lambda. */
-		if (res->target_met || s.ode.rtol <= 1e-13 || attempt == 4 ||
-		    res->global.horizon < 0.5 * s.t_end) {
+		res->target_met = res->global.checked && est <= target;
+		/* Met; or chaos: the run outlives twice its predictability horizon, which a
+		 * 100-fold tighter tolerance moves out by only ln(100) / lambda; or out of
+		 * tolerance or runs. */
+		res->unmet = res->target_met ? GB_UNMET_NONE
+			     : res->global.horizon < 0.5 * s.t_end ? GB_UNMET_HORIZON
+			     : s.ode.rtol <= 1e-13 ? GB_UNMET_TOLERANCE
+			     : attempt == 4 ? GB_UNMET_ATTEMPTS : GB_UNMET_NONE;
+		if (res->target_met || res->unmet != GB_UNMET_NONE) {
 			rc = make_spectrum(&s, res, err);
 			if (rc == GB_OK)
 				res->wall_total = now_s() - t0;

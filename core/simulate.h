@@ -19,22 +19,42 @@
  * half the step, with Richardson's factor 1/(1 - 2^-p)), compared with the main run on
  * the section points. Two extents:
  *   GB_ESTIMATE_FULL    over the whole horizon: the error at every section point is
- *                       measured (the companion's own error is ~1/30 of it or less), and
- *                       the predictability horizon is the first section time where it
- *                       exceeds 0.1 rad (beyond it no pointwise error holds: chaos);
- *                       costs about 1.8x the main run with dop853,
+ *                       measured, and checked (below); costs about 3x the main run with
+ *                       dop853,
  *   GB_ESTIMATE_PREFIX  over [0, t_p], t_p = max(4 T, t_end / 4) rounded to a section
  *                       time, extrapolated to t_end: linearly, or exponentially at the
  *                       measured rate when the running maximum of the error grew more
- *                       than 4-fold over the second half of the prefix. Cheap, but a
- *                       slowly chaotic orbit can hide its growth from a short prefix.
+ *                       than 4-fold over the second half of the prefix (then checked).
+ *                       Cheap, but a slowly chaotic orbit can hide its growth from a
+ *                       short prefix.
+ *
+ * The check run. On a regular orbit the companion's own error is ~1/30 of the main run's
+ * or less; on a chaotic one it is not (gamma 2.6 from (1, 3, 0), dop853 at rtol 1e-9 and
+ * 1e-11 over 20 T: 3.5e-7 and 3.5e-8, a tenth, and at rtol <= 1e-13 the roundoff amplified
+ * by exp(lambda t) is a floor of some 1e-9 for every method). So the companion is itself
+ * compared with a run of an independent method, the check run (rk8pd for dop853, dop853
+ * for the others, at the companion's rtol but not below GB_CHECK_RTOL_MIN; fixed-step
+ * mains: dop853 at GB_CHECK_RTOL_MIN), on the same points, and the error at a point is
+ *   e_n = |main - companion|_n + |companion - check|_n     (triangle inequality),
+ * the second term bounding the companion's error by its disagreement with an
+ * independent run of at least its accuracy. Made in FULL, in PREFIX when the growth was
+ * exponential, and in error mode for the run that would meet the target; not when the
+ * measured error already exceeds GB_HORIZON_ERROR (nothing left to check).
+ *
+ * The predictability horizon is the first compared section time whose error exceeds
+ * GB_HORIZON_ERROR = 0.1 rad (GB_HORIZON_AT: it was crossed in the period before), the
+ * run's end when only the end state was compared (GB_HORIZON_BEFORE: crossed at or before
+ * it), or in PREFIX, where the exponentially extrapolated error reaches 0.1 rad
+ * (GB_HORIZON_EXTRAPOLATED). A measured error above 0.1 rad always sets it: a chaotic run
+ * whose error has saturated at the size of the attractor is beyond its horizon however
+ * slowly the error grew over the prefix.
  *
  * Error-targeted mode (target_error > 0): the core picks the method and tolerances
  * (dop853, the fastest method of this build at every error from 1e-3 to 1e-12 in
  * `gimbal bench integrators`), starting from rtol = target / 10, measures the error with
- * GB_ESTIMATE_FULL and tightens the tolerances until it is at most the target (at most
- * 4 runs, down to rtol 1e-13), or stops when the run outlives twice its
- * predictability horizon (chaos), saying so (target_met = 0).
+ * GB_ESTIMATE_FULL and tightens the tolerances until the checked estimate is at most the
+ * target (at most 4 runs, down to rtol 1e-13), or stops when the run outlives twice its
+ * predictability horizon (chaos), saying so (target_met = 0, unmet says why).
  *
  * Ownership: gb_simulate_run fills a caller-owned result; free its arrays with
  * gb_simulate_result_clear (safe on a zeroed or already cleared result).
@@ -103,18 +123,43 @@ typedef struct gb_simulate_spec {
  * 18 to 400 times less error in `gimbal bench integrators`; 1.25 covers a ratio of 4.
  */
 #define GB_GLOBAL_MARGIN 1.25
+/* The error at which a run has lost its pointwise meaning: the predictability horizon. */
+#define GB_HORIZON_ERROR 0.1
+/* The tightest rtol of the check run (rk8pd's roundoff grows below it). */
+#define GB_CHECK_RTOL_MIN 1e-13
+
+typedef enum gb_horizon_kind {
+	GB_HORIZON_NONE = 0,      /* not reached (horizon = INFINITY) */
+	GB_HORIZON_AT,            /* the first section time with an error above 0.1 */
+	GB_HORIZON_BEFORE,        /* the error was above 0.1 here, first crossed at or before */
+	GB_HORIZON_EXTRAPOLATED   /* PREFIX: where the extrapolated error reaches 0.1 */
+} gb_horizon_kind;
+
+/* Why the error-targeted mode stopped short of its target. */
+typedef enum gb_unmet_kind {
+	GB_UNMET_NONE = 0,        /* met, or not in error mode */
+	GB_UNMET_HORIZON,         /* chaos: the run outlives twice its predictability horizon */
+	GB_UNMET_TOLERANCE,       /* rtol is at its floor 1e-13 */
+	GB_UNMET_ATTEMPTS         /* 4 runs made */
+} gb_unmet_kind;
 
 typedef struct gb_global_error {
 	int done;            /* a gb_estimate_kind: the estimate made (0: none) */
 	double value;        /* estimated max error over the section points up to t_end,
-			      * GB_GLOBAL_MARGIN included */
-	double prefix;       /* measured max error over the section points in [0, t_p] */
+			      * GB_GLOBAL_MARGIN included (and the check, when made) */
+	double prefix;       /* measured max error over the section points in [0, t_p]:
+			      * max_n e_n (see the check run) */
+	double companion;    /* max_n |main - companion|_n alone (Richardson's factor in) */
+	int checked;         /* the check run was made */
+	const gb_stepper_type *check_method;  /* its method (NULL: none) */
+	double check_rtol;   /* its rtol */
+	double check;        /* max_n |companion - check|_n */
 	double t_prefix;     /* t_p (t_end for FULL) */
 	int exponential;     /* PREFIX: the error grew exponentially over the prefix */
 	double rate;         /* its growth rate per tau unit, when exponential */
-	double horizon;      /* predictability horizon: FULL, the first section time with
-			      * an error above 0.1; PREFIX, where the extrapolated error
-			      * reaches 0.1; INFINITY when not reached */
+	double horizon;      /* predictability horizon (see above); INFINITY when not
+			      * reached */
+	int horizon_kind;    /* a gb_horizon_kind: how horizon was found */
 	unsigned long nfe;   /* RHS evaluations of the companion run */
 	double wall_s;       /* its wall time */
 } gb_global_error;
@@ -141,7 +186,8 @@ typedef struct gb_simulate_result {
 	const gb_stepper_type *method;  /* the method used (the picked one in error mode) */
 	gb_ode_opts ode;          /* the tolerances or step used */
 	int attempts;             /* error mode: main runs made (1 otherwise) */
-	int target_met;           /* error mode: the estimate is at most the target */
+	int target_met;           /* error mode: the checked estimate is at most the target */
+	int unmet;                /* error mode: a gb_unmet_kind, why not met */
 	gb_global_error global;   /* the global error estimate (global.done = 0: none) */
 	unsigned long nfe_total;  /* RHS evaluations of the whole call: every attempt and
 				   * companion run */
