@@ -8,7 +8,17 @@
  *     periodic gamma = 2.7 orbit to 1e-8 (RK4's error at that step is ~1e-10);
  *   - structure: section times are exactly n T, samples evenly spaced from transient
  *     to t_end, max_points of them; a dense sample equals a run stopped at that time;
- *   - cancellation returns GB_ECANCELED and leaves nothing to free.
+ *   - cancellation returns GB_ECANCELED and leaves nothing to free;
+ *   - the predictability horizon of a saturated chaotic run (the dashboard's fig8-chaos
+ *     preset: gamma 3.07 from R+, 812 T, dop853 rtol 1e-9, prefix estimate, whose error
+ *     saturates before the prefix sees exponential growth): flagged, at the first
+ *     section where the error to an independent rk8pd run at rtol 1e-12 exceeds 0.1 rad
+ *     (within 2 T), and the same with or without the transient;
+ *   - the error mode on a chaotic run (gamma 2.6 from (1, 3, 0), error 1e-8): at 15 T,
+ *     where independent runs (dop853 and rk8pd at rtol 1e-13) agree to 1e-9, the target
+ *     is met and the estimate covers the distance to both; at 20 T and 25 T, where the
+ *     independent runs scatter by 4e-9 and 4e-6 (roundoff amplified by exp(lambda t)),
+ *     the target is not claimed unless the estimate covers both distances.
  */
 #include <math.h>
 #include <string.h>
@@ -134,11 +144,128 @@ static void check_cancel(void)
 		 strcmp(err.field, "model") == 0, "invalid body refused before running");
 }
 
+/* The max over the shared section points of the component-wise distance. */
+static double section_dist(const gb_simulate_result *a, const gb_simulate_result *b,
+			   size_t from, size_t to)
+{
+	double d = 0;
+	size_t i;
+
+	for (i = 3 * from; i < 3 * to && i < 3 * a->n_section && i < 3 * b->n_section; i++)
+		d = fmax(d, fabs(a->section_x[i] - b->section_x[i]));
+	return d;
+}
+
+static void chaos_init(gb_simulate_spec *s, double gamma, const double x0[3], double periods)
+{
+	spec_init(s, periods);
+	s->model.gamma = gamma;
+	memcpy(s->initial, x0, sizeof s->initial);
+	s->max_points = 2;
+}
+
+static void check_horizon_saturated(void)
+{
+	static const double rplus[3] = { 0.048136916199, 0.183213636404, 0.133947413728 };
+	gb_simulate_spec s;
+	gb_simulate_result r, r0, ref;
+	double T, h;
+	size_t n, first = 0;
+
+	chaos_init(&s, 3.07, rplus, 812);
+	T = gb_model_period(&s.model);
+	s.transient = 300 * T;
+	s.method = &gb_stepper_dop853;
+	s.ode.rtol = 1e-9;
+	s.ode.atol = 1e-11;
+	s.estimate = GB_ESTIMATE_PREFIX;
+	GB_CHECK(gb_simulate_run(&s, NULL, NULL, &r, NULL) == GB_OK, "fig8-chaos run");
+	h = r.global.horizon;
+	printf("fig8-chaos: measured %.3g over [0, %.0f T] (linear growth), horizon %.6g T "
+	       "(kind %d), estimate %.3g\n", r.global.prefix, r.global.t_prefix / T, h / T,
+	       r.global.horizon_kind, r.global.value);
+	GB_CHECK(r.global.prefix > GB_HORIZON_ERROR && !r.global.exponential,
+		 "saturated error (%.3g) without exponential growth over the prefix",
+		 r.global.prefix);
+	GB_CHECK(isfinite(h) && h <= r.global.t_prefix && r.global.horizon_kind == GB_HORIZON_AT,
+		 "horizon at a measured section time inside the prefix (%.6g T)", h / T);
+	GB_CHECK_ABS(h / T, round(h / T), 1e-9, "the horizon is a section time");
+	/* The same steps without the transient, all sections kept: the same horizon; and
+	 * against an independent run, the error first exceeds 0.1 rad there. The full
+	 * estimate over the prefix compares the same points. */
+	s.transient = 0;
+	s.t_end = r.global.t_prefix;
+	s.estimate = GB_ESTIMATE_FULL;
+	GB_CHECK(gb_simulate_run(&s, NULL, NULL, &r0, NULL) == GB_OK, "run from 0");
+	GB_CHECK(r0.global.horizon == h, "horizon %.6g T without the transient (%.6g T)",
+		 r0.global.horizon / T, h / T);
+	s.method = &gb_stepper_rk8pd;
+	s.ode.rtol = 1e-12;
+	s.ode.atol = 1e-14;
+	s.estimate = GB_ESTIMATE_NONE;
+	GB_CHECK(gb_simulate_run(&s, NULL, NULL, &ref, NULL) == GB_OK, "rk8pd reference");
+	for (n = 1; n < r0.n_section && first == 0; n++)
+		if (section_dist(&r0, &ref, n, n + 1) > GB_HORIZON_ERROR)
+			first = n;
+	printf("fig8-chaos: error to rk8pd rtol 1e-12 first above 0.1 at %zu T\n", first);
+	GB_CHECK(first > 0 && fabs((double)first - h / T) <= 2,
+		 "independent horizon %zu T within 2 T of %.6g T", first, h / T);
+	gb_simulate_result_clear(&r);
+	gb_simulate_result_clear(&r0);
+	gb_simulate_result_clear(&ref);
+}
+
+/* Error mode at 1e-8 over `periods` against dop853 and rk8pd at rtol 1e-13. */
+static void chaos_error_mode(double periods, int expect_met, double max_scatter,
+			     double min_scatter)
+{
+	static const double x0[3] = { 1, 3, 0 };
+	gb_simulate_spec s;
+	gb_simulate_result e, a, b;
+	double da, db, sc;
+
+	chaos_init(&s, 2.6, x0, periods);
+	s.method = &gb_stepper_dop853;
+	s.ode.rtol = 1e-13;
+	s.ode.atol = 1e-15;
+	GB_CHECK(gb_simulate_run(&s, NULL, NULL, &a, NULL) == GB_OK, "dop853 reference");
+	s.method = &gb_stepper_rk8pd;
+	GB_CHECK(gb_simulate_run(&s, NULL, NULL, &b, NULL) == GB_OK, "rk8pd reference");
+	s.target_error = 1e-8;
+	GB_CHECK(gb_simulate_run(&s, NULL, NULL, &e, NULL) == GB_OK, "error mode");
+	da = section_dist(&e, &a, 0, e.n_section);
+	db = section_dist(&e, &b, 0, e.n_section);
+	sc = section_dist(&a, &b, 0, a.n_section);
+	printf("chaos %g T, error 1e-8: met %d (unmet %d) after %d runs, rtol %.2g, estimate "
+	       "%.3g (companion %.3g, check %.3g); distance to dop853 1e-13 %.3g, rk8pd 1e-13 "
+	       "%.3g; their scatter %.3g\n", periods, e.target_met, e.unmet, e.attempts,
+	       e.ode.rtol, e.global.value, e.global.companion, e.global.check, da, db, sc);
+	GB_CHECK(sc <= max_scatter && sc >= min_scatter, "the independent runs scatter by %.3g, "
+		 "in [%.3g, %.3g]", sc, min_scatter, max_scatter);
+	if (expect_met >= 0)
+		GB_CHECK(e.target_met == expect_met, "target met %d, expected %d", e.target_met,
+			 expect_met);
+	if (e.target_met)
+		GB_CHECK(e.global.checked && e.global.value <= 1e-8 && e.global.value >= da &&
+			 e.global.value >= db, "a met target is checked (%d) and covers the "
+			 "distances %.3g and %.3g (estimate %.3g)", e.global.checked, da, db,
+			 e.global.value);
+	else
+		GB_CHECK(e.unmet != GB_UNMET_NONE, "an unmet target says why");
+	gb_simulate_result_clear(&e);
+	gb_simulate_result_clear(&a);
+	gb_simulate_result_clear(&b);
+}
+
 int main(void)
 {
 	check_invariants();
 	check_rk4_agrees();
 	check_structure();
 	check_cancel();
+	check_horizon_saturated();
+	chaos_error_mode(15, 1, 1e-9, 0);
+	chaos_error_mode(20, -1, 1e-8, 1e-9);
+	chaos_error_mode(25, 0, 1e-4, 1e-7);
 	return gb_test_done();
 }
