@@ -25,6 +25,7 @@ typedef struct gb_lya_job {
 	gb_sweep sweep;           /* its values (one value, the model's, without) */
 	double initial[3];        /* start state */
 	long transient_periods;   /* before averaging */
+	long align_periods;       /* QR steps not averaged, after the transient */
 	long periods;             /* averaging length */
 	double renormalize;       /* QR interval, tau */
 	long blocks;              /* error blocks */
@@ -35,7 +36,7 @@ static double gb_lya_horizon(const gb_fctx *c)
 {
 	const gb_lya_job *j = c->spec;
 
-	return (double)(j->transient_periods + j->periods) * c->T;
+	return (double)(j->transient_periods + j->align_periods + j->periods) * c->T;
 }
 
 static const gb_integrator_rules gb_lya_rules = {
@@ -44,17 +45,18 @@ static const gb_integrator_rules gb_lya_rules = {
 	.horizon_ptr = "/periods",
 };
 
-/* The work of one job: values x (transient + periods). */
+/* The work of one job: values x (transient + align + periods). */
 static int gb_lya_check_work(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
 {
 	const gb_lya_job *j = c->spec;
 	size_t nv = j->has_sweep ? j->sweep.count : 1;
 
-	if ((double)nv * (double)(j->transient_periods + j->periods) > GB_LYA_WORK_MAX)
+	long per = j->transient_periods + j->align_periods + j->periods;
+
+	if ((double)nv * (double)per > GB_LYA_WORK_MAX)
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/periods",
 				      "%zu values x %ld periods is more than the %g periods one "
-				      "job may integrate", nv, j->transient_periods + j->periods,
-				      GB_LYA_WORK_MAX);
+				      "job may integrate", nv, per, GB_LYA_WORK_MAX);
 	return 0;
 }
 
@@ -107,10 +109,16 @@ const gb_fdesc gb_lyapunov_rows[] = {
 	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 0, .hi = 100000, .dflt = 300,
 	  .doc = "Forcing periods integrated before the averaging.",
 	  .form = "{\"group\":\"Averaging\"}" },
+	{ .name = "align_periods", .type = GB_F_INTEGER, .off = LYA(align_periods),
+	  .flags = GB_FD_MIN | GB_FD_MAX | GB_FD_OMIT_DEFAULT, .lo = 0, .hi = 100000,
+	  .dflt = 10, .doc = "Forcing periods after the transient with the QR steps but not "
+	  "averaged: the tangent frame turns onto the Lyapunov directions, so that its "
+	  "start-up neither biases the exponents nor inflates their errors (see bias).",
+	  .form = "{\"group\":\"Averaging\"}" },
 	{ .name = "periods", .type = GB_F_INTEGER, .off = LYA(periods),
 	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 1, .hi = 1000000, .dflt = 500,
 	  .doc = "Forcing periods averaged (values x (transient_periods + periods) at most "
-	  "5e6).", .form = "{\"group\":\"Averaging\"}" },
+	  "5e6, align_periods included).", .form = "{\"group\":\"Averaging\"}" },
 	{ .name = "blocks", .type = GB_F_INTEGER, .off = LYA(blocks),
 	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 2, .hi = 1000, .dflt = 10,
 	  .check = gb_lya_check_work, .doc = "Blocks of the averaging whose spread gives "
@@ -198,6 +206,7 @@ static gb_status gb_lya_task(const void *spec, size_t i, gb_progress_fn progress
 	s.model = j->model;
 	memcpy(s.initial, j->initial, sizeof s.initial);
 	s.transient_periods = j->transient_periods;
+	s.align_periods = j->align_periods;
 	s.periods = j->periods;
 	s.renormalize = j->renormalize;
 	s.blocks = (int)j->blocks;
@@ -247,8 +256,13 @@ static gb_status gb_lya_acc(json_t *doc, const gb_lya_job *j, const gb_lyapunov_
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(acc, a, "error_estimate_kind", json_string(
 			"error: the standard error of the exponent over equal blocks of the "
-			"averaging time (sd / sqrt(blocks)); sum_rule compares the sum of the "
-			"exponents with the mean divergence integrated separately"), p);
+			"averaging time (sd / sqrt(blocks)), the statistical error; bias: half the "
+			"first half's mean less the second half's, an estimate of the start-up "
+			"bias left after align_periods (noise of about error on a fluctuating "
+			"orbit); sum_rule compares the sum of the exponents with the mean "
+			"divergence integrated separately"), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(acc, a, "align_periods", json_integer(j->align_periods), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(cost, "/cost", "wall_s", wall, p);
 	if (rc == GB_OK)
@@ -267,6 +281,7 @@ static gb_status gb_lya_reduce(const void *spec, void *const *outs, size_t n, ch
 	size_t nv = j->has_sweep ? j->sweep.count : 1, t, k, v = 0;
 	gb_lyapunov_result *all = calloc(nv, sizeof *all);
 	double *ex = calloc(3 * nv, sizeof *ex), *er = calloc(3 * nv, sizeof *er);
+	double *bi = calloc(3 * nv, sizeof *bi);
 	double *wi = calloc(nv, sizeof *wi), *su = calloc(nv, sizeof *su);
 	double *dv = calloc(nv, sizeof *dv);
 	json_t *doc = json_object();
@@ -274,7 +289,7 @@ static gb_status gb_lya_reduce(const void *spec, void *const *outs, size_t n, ch
 	double wall = 0;
 	gb_status rc = GB_OK;
 
-	if (!all || !ex || !er || !wi || !su || !dv || !doc) {
+	if (!all || !ex || !er || !bi || !wi || !su || !dv || !doc) {
 		rc = GB_ENOMEM;
 		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 		goto out;
@@ -288,6 +303,7 @@ static gb_status gb_lya_reduce(const void *spec, void *const *outs, size_t n, ch
 			all[v] = *r;
 			memcpy(ex + 3 * v, r->exponents, 3 * sizeof(double));
 			memcpy(er + 3 * v, r->error, 3 * sizeof(double));
+			memcpy(bi + 3 * v, r->bias, 3 * sizeof(double));
 			wi[v] = r->winding;
 			su[v] = r->sum;
 			dv[v] = r->divergence;
@@ -298,7 +314,7 @@ static gb_status gb_lya_reduce(const void *spec, void *const *outs, size_t n, ch
 	}
 	rc = gb_enc_set_new(doc, "", "kind", json_string("lyapunov"), p);
 	if (rc == GB_OK && j->has_sweep) {
-		json_t *a = NULL, *b = NULL;
+		json_t *a = NULL, *b = NULL, *c = NULL;
 
 		rc = gb_enc_set_new(doc, "", "parameter",
 				    json_string(gb_model_field_names[j->sweep.parameter]), p);
@@ -312,6 +328,10 @@ static gb_status gb_lya_reduce(const void *spec, void *const *outs, size_t n, ch
 			rc = gb_enc_rows3(er, nv, "/error", &b, p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(doc, "", "error", b, p);
+		if (rc == GB_OK)
+			rc = gb_enc_rows3(bi, nv, "/bias", &c, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(doc, "", "bias", c, p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_reals(doc, "", "winding", wi, nv, p);
 		if (rc == GB_OK) {
@@ -329,6 +349,8 @@ static gb_status gb_lya_reduce(const void *spec, void *const *outs, size_t n, ch
 		rc = gb_enc_set_reals(doc, "", "exponents", ex, 3, p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_reals(doc, "", "error", er, 3, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_reals(doc, "", "bias", bi, 3, p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_real(doc, "", "winding", wi[0], p);
 		if (rc == GB_OK)
@@ -351,6 +373,7 @@ out:
 	free(all);
 	free(ex);
 	free(er);
+	free(bi);
 	free(wi);
 	free(su);
 	free(dv);

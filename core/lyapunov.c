@@ -54,20 +54,21 @@ static int qr_step(double *y, double logr[3])
 	return 0;
 }
 
-/* Sort the exponents (and their errors) largest first. */
-static void sort3(double e[3], double s[3])
+/* Sort the exponents largest first, their errors and biases with them. */
+static void sort3(double e[3], double s[3], double b[3])
 {
-	int i, j;
+	int i, j, k;
 
 	for (i = 1; i < 3; i++)
 		for (j = i; j > 0 && e[j] > e[j - 1]; j--) {
-			double t = e[j];
+			double *v[3] = { e, s, b };
 
-			e[j] = e[j - 1];
-			e[j - 1] = t;
-			t = s[j];
-			s[j] = s[j - 1];
-			s[j - 1] = t;
+			for (k = 0; k < 3; k++) {
+				double t = v[k][j];
+
+				v[k][j] = v[k][j - 1];
+				v[k][j - 1] = t;
+			}
 		}
 }
 
@@ -83,6 +84,8 @@ static gb_status check(const gb_lyapunov_spec *s, gb_error *err)
 		return rc;
 	if (s->transient_periods < 0)
 		return gb_error_set(err, GB_EINVAL, "transient_periods", "must be >= 0");
+	if (s->align_periods < 0)
+		return gb_error_set(err, GB_EINVAL, "align_periods", "must be >= 0");
 	if (s->periods < 1)
 		return gb_error_set(err, GB_EINVAL, "periods", "must be >= 1");
 	if (!(s->renormalize >= 0) || !isfinite(s->renormalize))
@@ -115,8 +118,10 @@ gb_status gb_lyapunov_run(const gb_lyapunov_spec *s, gb_progress_fn progress, vo
 	gb_ode_system sys;
 	gb_ode *ode = NULL;
 	double T, dt, t0, t_end, y[NY], logr[3] = { 0, 0, 0 }, bsum[3] = { 0, 0, 0 };
-	double bsq[3] = { 0, 0, 0 }, beta0, wall0 = now_s(), last = wall0, t_switch;
-	long q, M, j, B, b = 0, jb0 = 0;
+	double bmean[3] = { 0, 0, 0 }, bm2[3] = { 0, 0, 0 }, half[3] = { 0, 0, 0 };
+	double beta0 = 0, div0 = 0;
+	double wall0 = now_s(), last = wall0, t_switch;
+	long q, M, MA, j, B, b = 0, jb0 = 0;
 	double frac_tr;
 	gb_status rc;
 	int i;
@@ -129,10 +134,12 @@ gb_status gb_lyapunov_run(const gb_lyapunov_spec *s, gb_progress_fn progress, vo
 	q = s->renormalize > 0 ? lround(fmax(1.0, T / s->renormalize)) : 32;
 	dt = T / (double)q;
 	M = s->periods * q;
+	MA = s->align_periods * q;     /* the alignment's intervals, before the averaging */
 	B = s->blocks > 0 ? s->blocks : 10;
 	if (B > M)
 		B = M;
-	frac_tr = (double)s->transient_periods / (double)(s->transient_periods + 4 * s->periods);
+	frac_tr = (double)s->transient_periods /
+		  (double)(s->transient_periods + 4 * (s->align_periods + s->periods));
 	/* The transient: the state alone, on the section's steps. */
 	if (s->transient_periods > 0) {
 		gb_section_spec ss;
@@ -157,7 +164,7 @@ gb_status gb_lyapunov_run(const gb_lyapunov_spec *s, gb_progress_fn progress, vo
 		memcpy(y, s->initial, 3 * sizeof(double));
 	}
 	t0 = (double)s->transient_periods * T;
-	t_end = (double)(s->transient_periods + s->periods) * T;
+	t_end = (double)(s->transient_periods + s->align_periods + s->periods) * T;
 	{
 		double x0[3] = { y[0], y[1], y[2] };
 
@@ -173,11 +180,15 @@ gb_status gb_lyapunov_run(const gb_lyapunov_spec *s, gb_progress_fn progress, vo
 		gb_error_set(err, rc, "initial", "the right-hand side is not finite");
 		goto out;
 	}
-	beta0 = y[1];
 	t_switch = gb_torque_switch_after(&s->torque, var.piece);
-	for (j = 1; j <= M; j++) {
-		/* stop times as multiples of dt from tau = 0, never sums */
-		double t_qr = j == M ? t_end : (double)(s->transient_periods * q + j) * dt;
+	for (j = 1 - MA; j <= M; j++) {
+		/* j <= 0: the alignment; stop times as multiples of dt from tau = 0, never sums */
+		double t_qr = j == M ? t_end
+				     : (double)((s->transient_periods + s->align_periods) * q + j) * dt;
+		if (j == 1) {                    /* the averaging starts here */
+			beta0 = gb_ode_x(ode)[1];
+			div0 = gb_ode_x(ode)[12];
+		}
 
 		while (gb_ode_t(ode) < t_qr) {
 			double t;
@@ -206,22 +217,28 @@ gb_status gb_lyapunov_run(const gb_lyapunov_spec *s, gb_progress_fn progress, vo
 						  "a tangent vector vanished at tau = %.17g", t_qr);
 				goto out;
 			}
-			for (i = 0; i < 3; i++) {
+			for (i = 0; i < 3 && j >= 1; i++) {
 				logr[i] += l[i];
 				bsum[i] += l[i];
+				if (j <= M / 2)
+					half[i] += l[i];
 			}
 		}
 		rc = gb_ode_set_state(ode, y);
 		if (rc != GB_OK)
 			goto out;
 		/* close block b when its share of the M intervals is done */
-		if (j == (b + 1) * M / B) {
+		if (j >= 1 && j == (b + 1) * M / B) {
 			double len = (double)(j - jb0) * dt;
 
+			/* Welford's update of the block values' mean and squared deviations:
+			 * no cancellation against the mean (a periodic orbit's blocks agree to
+			 * 1e-12, below the 1e-8 that sum(lam^2) / B - mean^2 resolves) */
 			for (i = 0; i < 3; i++) {
-				double lam = bsum[i] / len;
+				double lam = bsum[i] / len, dl = lam - bmean[i];
 
-				bsq[i] += lam * lam;
+				bmean[i] += dl / (double)(b + 1);
+				bm2[i] += dl * (lam - bmean[i]);
 				bsum[i] = 0;
 			}
 			jb0 = j;
@@ -232,7 +249,8 @@ gb_status gb_lyapunov_run(const gb_lyapunov_spec *s, gb_progress_fn progress, vo
 
 			if (w - last >= 0.005) {
 				last = w;
-				if (progress(frac_tr + (1 - frac_tr) * (double)j / (double)M, ctx)) {
+				if (progress(frac_tr + (1 - frac_tr) * (double)(j + MA) /
+					     (double)(M + MA), ctx)) {
 					rc = gb_error_set(err, GB_ECANCELED, "", "cancelled");
 					goto out;
 				}
@@ -240,25 +258,26 @@ gb_status gb_lyapunov_run(const gb_lyapunov_spec *s, gb_progress_fn progress, vo
 		}
 	}
 	{
-		double tot = t_end - t0, mean[3], se[3];
+		double tot = t_end - (t0 + (double)s->align_periods * T), mean[3], se[3], bias[3];
+		double l1 = (double)(M / 2) * dt, l2 = tot - l1;
 
 		for (i = 0; i < 3; i++) {
-			double var_b;
-
 			mean[i] = logr[i] / tot;
 			/* block means have equal lengths (up to one interval): their mean is the
-			 * overall exponent; the spread of the block values gives the error */
-			var_b = bsq[i] / (double)B - mean[i] * mean[i];
-			se[i] = B > 1 ? sqrt(fmax(0, var_b) * (double)B / (double)(B - 1) /
-					     (double)B) : INFINITY;
+			 * overall exponent; the spread of the block values gives the error,
+			 * sd / sqrt(B) with the sample sd */
+			se[i] = B > 1 ? sqrt(bm2[i] / (double)(B - 1) / (double)B) : INFINITY;
+			/* the first half's mean against the second's (see lyapunov.h) */
+			bias[i] = l1 > 0 ? 0.5 * (half[i] / l1 - (logr[i] - half[i]) / l2) : 0;
 		}
-		sort3(mean, se);
+		sort3(mean, se, bias);
 		for (i = 0; i < 3; i++) {
 			res->exponents[i] = mean[i];
 			res->error[i] = se[i];
+			res->bias[i] = bias[i];
 		}
 		res->sum = mean[0] + mean[1] + mean[2];
-		res->divergence = gb_ode_x(ode)[12] / tot;
+		res->divergence = (gb_ode_x(ode)[12] - div0) / tot;
 		res->winding = (y[1] - beta0) / (2 * M_PI * (double)s->periods);
 		memcpy(res->end, y, 3 * sizeof(double));
 		res->renormalize = dt;

@@ -5,9 +5,21 @@
  * the state on the same steps and re-orthonormalised by modified Gram-Schmidt every
  * `renormalize` tau units (steps land there), the logarithms of the diagonal of R summed.
  *
+ * Alignment: the QR frame starts as the identity and needs a while to turn onto the
+ * Lyapunov directions; the logarithms of that start-up, a few units whatever the length,
+ * would bias every mean by O(1) / (averaging time) and, all of it in the first block,
+ * dominate the spread of the block means (gamma 2.9, a period-1 orbit: a standard error
+ * of 9.6e-5 from 500 periods, all of it start-up, against 1e-9 without). So the frame is
+ * first carried `align_periods` periods with the QR steps but without summing them.
+ *
  * Error: the averaging time is split into `blocks` equal blocks; each exponent's error is
- * the standard error of its block means (sd / sqrt(blocks)), which covers the finite-
- * time fluctuation and, for periodic orbits, the slow convergence of the sum.
+ * the standard error of its block means (sd / sqrt(blocks)): the statistical error of
+ * the finite-time fluctuation. Apart from it, bias estimates the start-up bias left in
+ * the mean: half the difference between the means over the first and the second half of
+ * the averaging, which for a start-up contribution C (in log units) is
+ * (2 C / tot - 0) / 2 = C / tot, the bias of the whole mean; on a fluctuating (chaotic)
+ * orbit it is noise of about the standard error. |bias| well above 2 errors says a
+ * start-up is left (a longer align_periods or periods removes it).
  *
  * Sum rule: the sum of the exponents equals the time mean of the divergence trace J of the
  * flow; the divergence is integrated as an extra component, independent of the QR step,
@@ -25,6 +37,7 @@ typedef struct gb_lyapunov_spec {
 	gb_model model;                 /* parameters (checked) */
 	double initial[3];              /* state at tau = 0 */
 	long transient_periods;         /* periods integrated before averaging (state only) */
+	long align_periods;             /* then periods with the QR steps, not averaged */
 	long periods;                   /* averaging length, in forcing periods, >= 1 */
 	double renormalize;             /* QR interval in tau (0: T / 32); T must be a
 					 * multiple: rounded to T / round(T / renormalize) */
@@ -37,6 +50,7 @@ typedef struct gb_lyapunov_spec {
 typedef struct gb_lyapunov_result {
 	double exponents[3];    /* largest first, per tau unit */
 	double error[3];        /* standard errors from the blocks */
+	double bias[3];         /* start-up bias estimate: (first half - second half) / 2 */
 	double divergence;      /* time mean of trace J over the averaging */
 	double sum;             /* exponents[0] + exponents[1] + exponents[2] */
 	double winding;         /* mean turns of beta per forcing period over the averaging */
