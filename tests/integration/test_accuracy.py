@@ -14,6 +14,10 @@ every component of every section point. Then the service's section points for th
 the task (gamma 2.7, initial (1, 3, 0), t_end 20 T, dopri5 rtol 1e-10 atol 1e-12) must agree
 with the reference to 1e-7 (absolute, per component).
 
+Honesty (issue 10): the saturated fig8-chaos run is flagged beyond a measured horizon,
+and the Lyapunov exponents of the periodic gamma 2.9 orbit match its shooting multipliers
+with an error free of the QR start-up (which, unaligned, is the reported bias).
+
     python3 tests/integration/test_accuracy.py --gimbal build/it/gimbal
 """
 
@@ -195,6 +199,73 @@ class Convergence(unittest.TestCase):
             self.assertGreaterEqual(r["accuracy"]["error_estimate"], e)
         self.assertLess(errs[1], errs[0] / 100)
         self.assertLess(errs[1], 1e-9)
+
+
+RPLUS = [0.048136916199, 0.183213636404, 0.133947413728]
+
+
+class Honesty(unittest.TestCase):
+    """The accuracy blocks do not overclaim (issue 10), through the service (so every
+    new field is validated against the served OpenAPI document)."""
+
+    def result(self, d, spec, timeout=120):
+        _, _, doc = d.submit(spec)
+        final = d.wait_final(doc["id"], timeout)
+        self.assertEqual(final["status"], "done", final)
+        st, _, r = d.json("GET", "/v1/jobs/%s/result" % doc["id"])
+        self.assertEqual(st, 200)
+        return r
+
+    def test_saturated_chaos_beyond_horizon(self):
+        """The dashboard's fig8-chaos preset: its error saturates (0.23 rad) without
+        exponential growth over the prefix; flagged beyond a measured horizon."""
+        d = harness.Daemon(self, workers=2).start()
+        T = harness.T_PERIOD
+        r = self.result(d, {"kind": "simulate", "model": {"gamma": 3.07}, "initial": RPLUS,
+                            "transient": 300 * T, "t_end": 812 * T,
+                            "integrator": {"method": "dop853", "rtol": 1e-9, "atol": 1e-11},
+                            "output": {"max_points": 2}})
+        g = r["accuracy"]["global"]
+        print("\n  fig8-chaos: measured %.3g, horizon %.6g T (%s), beyond %s"
+              % (g["measured"], g["predictability_horizon"] / T, g["horizon_basis"],
+                 g["beyond_horizon"]))
+        self.assertGreater(g["measured"], 0.1)
+        self.assertEqual(g["extrapolation"], "linear")
+        self.assertTrue(g["beyond_horizon"])
+        self.assertEqual(g["horizon_basis"], "measured")
+        self.assertLessEqual(g["predictability_horizon"], g["t_prefix"])
+        self.assertIn("note", g)
+
+    def test_periodic_lyapunov_against_shooting(self):
+        """gamma 2.9, a rotating 1T orbit: the two largest exponents against ln|mu|/T of
+        the multipliers of the service's shooting (an independent computation: Newton on
+        the period map, eigenvalues of its monodromy) within 3 errors + |bias| + 1e-9
+        (the shooting's multipliers at its default tolerances; the smallest, 7e-13, is
+        below the eigenvalue solver's resolution next to 0.38 and not compared); the
+        error free of the start-up (below 1e-9; 1e-4 with align_periods 0)."""
+        d = harness.Daemon(self, workers=2).start()
+        T = harness.T_PERIOD
+        ly = self.result(d, {"kind": "lyapunov", "model": {"gamma": 2.9}, "initial": [1, 3, 0]})
+        raw = self.result(d, {"kind": "lyapunov", "model": {"gamma": 2.9},
+                              "initial": [1, 3, 0], "align_periods": 0})
+        sh = self.result(d, {"kind": "ihb", "model": {"gamma": 2.9}, "q": 1,
+                             "initial": [1, 3, 0], "method": "shooting"})
+        self.assertEqual(ly["accuracy"]["align_periods"], 10)
+        for i in range(2):
+            re, im = sh["floquet_multipliers"][i]
+            want = math.log(math.hypot(re, im)) / T
+            lam, err, bias = ly["exponents"][i], ly["error"][i], ly["bias"][i]
+            tol = 3 * err + abs(bias) + 1e-9
+            print("  exponent %d: %.12f (error %.1e, bias %+.1e), shooting %.12f, "
+                  "unaligned %.8f (error %.1e, bias %+.1e)" % (i, lam, err, bias, want,
+                  raw["exponents"][i], raw["error"][i], raw["bias"][i]))
+            self.assertLess(abs(lam - want), tol)
+            self.assertLess(err, 1e-9)
+            self.assertLess(abs(bias), 1e-9)
+            # unaligned: the start-up is the bias, and it is the distance to the reference
+            self.assertGreater(abs(raw["bias"][i]), 1e-5)
+            self.assertLess(abs(raw["exponents"][i] - want - raw["bias"][i]),
+                            0.1 * abs(raw["bias"][i]))
 
 
 if __name__ == "__main__":
