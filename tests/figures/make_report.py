@@ -286,6 +286,15 @@ def main():
     census = []
     for k, ic in enumerate(grid):
         census.append((ic, R.add("census_ic%02d" % k, bif(census_g, ic, mode="fixed"))))
+    # the coarse-step census of (g): 180 starts at gamma 2.7, RK4 h = T/50 against dop853
+    rk_grid = [(a_, -math.pi + k * math.pi / 6, c_) for a_ in (-2.0, -1.0, 0.0, 1.0, 2.0)
+               for k in range(12) for c_ in (-2.0, 0.0, 2.0)]
+    rk_census = {}
+    for tag, integ in RK_CENSUS_RUNS:
+        rk_census[tag] = [(ic, R.add("rkcensus_%s_ic%03d" % (tag, k),
+                                     bif([RK_CENSUS_G], rnd(ic, 6), mode="fixed",
+                                         **({"integrator": integ} if integ else {}))))
+                          for k, ic in enumerate(rk_grid)]
     R.add("stability_unforced", {"kind": "stability", "model": {"gamma": 0.0}})
     R.add("stability_3.03", {"kind": "stability", "model": {"gamma": 3.03}})
     R.add("stability_chart", {"kind": "stability", "model": {"gamma": 0.0},
@@ -846,6 +855,7 @@ def main():
     w("## (g) Coarse fixed-step RK4 against the converged result")
     w("")
     rk = rk_section(R, w, B, rk_n, anchor, n_up)
+    rkc = rk_census_section(R, w, rk_census)
 
     # ---- checks ----
     w("## Checked numbers")
@@ -871,7 +881,7 @@ def main():
 
     # summary
     summ = summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum,
-                   rk, lyap_bad)
+                   rk, lyap_bad, rkc)
     md[summary_at:summary_at] = summ
     with open(args.out, "w") as f:
         f.write("\n".join(md))
@@ -1052,6 +1062,129 @@ def rk_section(R, w, B, rk_n, anchor, n_up):
     return out
 
 
+RK_CENSUS_G = 2.7
+RK_CENSUS_SAME = 0.25    # section points within this of a converged attractor: the same,
+                         # shifted by the step (a quarter of the orbits' size, about 1)
+RK_CENSUS_RUNS = (("dop853", None), ("rk4T50", {"method": "rk4", "h": T / 50}),
+                  ("rk4T100", {"method": "rk4", "h": T / 100}))
+
+
+def rk_census_clusters(R, starts):
+    """The attractors the starts reach: [key, [start...], [spec...]], largest first, and
+    the number of failed jobs."""
+    cl, failed = [], 0
+    for ic, name in starts:
+        r = R.res[name]
+        if r.get("_failed"):
+            failed += 1
+            continue
+        k = census_key(r, 0)
+        for c in cl:
+            if same_orbit(c[0], k, tol=1e-2):
+                c[1].append(ic)
+                c[2].append(name)
+                break
+        else:
+            cl.append([k, [ic], [name]])
+    cl.sort(key=lambda c: -len(c[1]))
+    return cl, failed
+
+
+def cycle_distance(a, b):
+    """The max-norm distance of two cycles of section points, beta modulo 2 pi, at the
+    best alignment of their phases."""
+    p = len(a)
+    return min(max(max(abs(a[k][0] - b[(k + s) % p][0]),
+                       abs(math.remainder(a[k][1] - b[(k + s) % p][1], 2 * math.pi)),
+                       abs(a[k][2] - b[(k + s) % p][2])) for k in range(p))
+               for s in range(p))
+
+
+def rk_census_match(key, ref):
+    """The converged attractor of ref of the same class (period and winding) as key, a
+    coarse-step one, and the distance of their section points; (None, None) when the
+    converged integration has no attractor of that class."""
+    best = (None, None)
+    for c in ref:
+        k = c[0]
+        if k[:3] != key[:3] or describe_key(k).startswith("the equilibrium"):
+            continue      # the exact start on the unstable equilibrium is no attractor
+        d = 0.0 if key[0] == "N" else cycle_distance(k[3], key[3])
+        if best[1] is None or d < best[1]:
+            best = (c, d)
+    return best
+
+
+def rk_census_section(R, w, rk_census):
+    n = len(rk_census["dop853"])
+    w("### A census with a coarse step: gamma = %g, h = T/50" % RK_CENSUS_G)
+    w("")
+    w("The %d starts (alpha_dot in {-2, -1, 0, 1, 2}, beta = -pi + k pi/6 for k = 0..11, "
+      "beta_dot in {-2, 0, 2}), each a fixed-mode bifurcation job at gamma = %g (300 "
+      "transient periods, 64 section points), once with dop853 at rtol 1e-8 (the "
+      "converged reference) and with RK4 at h = T/50 and T/100 (specs "
+      "`rkcensus_dop853_ic000` .. `rkcensus_rk4T100_ic%03d`). Attractors are grouped by period, winding and "
+      "section points (within 1e-2); each coarse-step attractor is set beside the "
+      "converged attractor of its class with the distance of their section points (max "
+      "norm, beta modulo 2 pi, at the best phase)." % (
+          n, RK_CENSUS_G, n - 1))
+    w("")
+    ref, ref_failed = rk_census_clusters(R, rk_census["dop853"])
+    out = {"n": n, "runs": {}}
+    w("| run | attractor | starts | against dop853 | example spec |")
+    w("| --- | --- | --- | --- | --- |")
+    for tag, _ in RK_CENSUS_RUNS:
+        cl, failed = rk_census_clusters(R, rk_census[tag])
+        label = "dop853 rtol 1e-8" if tag == "dop853" else "RK4 h = T/%s" % tag[4:]
+        spurious = 0
+        rows = []
+        moved = []
+        for c in cl:
+            m, d = (c, 0.0) if tag == "dop853" else rk_census_match(c[0], ref)
+            if tag == "dop853":
+                st = "itself"
+            elif describe_key(c[0]).startswith("the equilibrium"):
+                st = "the same exact start"
+            elif m is None:
+                spurious += len(c[1])
+                st = "**spurious**: the converged integration has no attractor of its class"
+            elif d > RK_CENSUS_SAME:
+                spurious += len(c[1])
+                st = ("**spurious**: the converged attractor of its class is %.3g away" % d)
+            else:
+                st = "the converged attractor of its class, %.3g away" % d
+                moved.append((len(c[1]), d))
+            rows.append((describe_key(c[0]), len(c[1]), st, c[2][0]))
+        for d, cnt, st, ex in rows:
+            w("| %s | %s | %d of %d | %s | %s |" % (label, d, cnt, n, st, sref(ex)))
+        if failed:
+            w("| %s | the job fails (non-finite state) | %d of %d | | |" % (label, failed, n))
+        out["runs"][tag] = {"clusters": [(describe_key(c[0]), len(c[1])) for c in cl],
+                            "failed": failed, "spurious": spurious, "moved": moved}
+    w("")
+    parts = []
+    for tag, _ in RK_CENSUS_RUNS[1:]:
+        rk = out["runs"][tag]
+        moved = sum(cnt for cnt, _ in rk["moved"])
+        parts.append("with h = T/%s, %d of the %d starts end on spurious attractors%s, %d on "
+                     "a shifted true one%s, and %d jobs fail (a non-finite state)" % (
+                         tag[4:], rk["spurious"], n,
+                         " (%s)" % "; ".join("%s: %d starts" % c for c in rk["clusters"]
+                                             if not c[0].startswith("the equilibrium"))
+                         if rk["spurious"] else "", moved,
+                         " (by %s)" % ", ".join("%.2g" % d for _, d in rk["moved"])
+                         if moved else "", rk["failed"]))
+    spur = any(out["runs"][t]["spurious"] for t, _ in RK_CENSUS_RUNS[1:])
+    w("A class is an attractor's period and winding; a coarse-step attractor is the "
+      "converged one shifted by the step when its section points lie within %g of it. "
+      "%s%s." % (RK_CENSUS_SAME, "; ".join(parts)[0].upper() + "; ".join(parts)[1:],
+                 ": a coarse step does not only shift the true attractors, it makes others, "
+                 "so a census (or a diagram followed from one start) made with it shows "
+                 "motions the model has not" if spur else ""))
+    w("")
+    return out
+
+
 def extent_rows(rows, wc, anchor):
     i = min(range(len(rows)), key=lambda k: abs(rows[k]["g"] - anchor))
     lo = hi = i
@@ -1063,7 +1196,7 @@ def extent_rows(rows, wc, anchor):
 
 
 def summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum, rk,
-            lyap_bad):
+            lyap_bad, rkc):
     s = []
     a = s.append
     a("- **Coexisting attractors (Figs 2, 3).** gimbal finds two rotating attractors, R+ "
@@ -1148,14 +1281,28 @@ def summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum
             n = sum(1 for r in b2.rows if (r["period"], gj.winding_class(r["winding"])) !=
                     (b1.at(r["g"])["period"], gj.winding_class(b1.at(r["g"])["winding"])))
             base.append("%s %d of %d" % ("R+" if tag == "plus" else "R-", n, len(b2.rows)))
+    rkr = rkc["runs"]["rk4T50"]
+    rk100 = rkc["runs"]["rk4T100"]
+    census_txt = ("In the census at gamma = %g with h = T/50, %d of %d starts end on "
+                  "attractors the converged integration does not have (%s), so a coarse "
+                  "step can make motions the model has not; with h = T/100, %d of them "
+                  "end on spurious ones and %d on the true attractor shifted by the step" % (
+                      RK_CENSUS_G, rkr["spurious"], rkc["n"],
+                      "; ".join("%s: %d" % c for c in rkr["clusters"]
+                                if not c[0].startswith("the equilibrium")),
+                      rk100["spurious"], sum(cnt for cnt, _ in rk100["moved"]))
+                  if rkr["spurious"] else
+                  "In the census at gamma = %g with h = T/50 every start ends on a shifted "
+                  "true attractor" % RK_CENSUS_G)
     a("- **Coarse RK4 (g).** Converged references: %s. %s. At 3.03: %s. A coarse step "
       "moves the bifurcation points and the branch ends and, at T/100, misclassifies many "
       "values; no step puts chaos at 3.03, the coarsest steps blow up or fall onto "
       "another attractor instead (down sweeps through the chaotic band differ even "
-      "between the two converged tolerances: %s values). The paper's claims are not "
-      "explained by a coarse RK4 step." % ("; ".join("%s branch on [%.3f, %.3f]" % ("R+" if e["tag"] == "plus" else "R-",
+      "between the two converged tolerances: %s values). %s. Whether that explains "
+      "the paper's figures cannot be decided from the paper, which does not give its "
+      "step." % ("; ".join("%s branch on [%.3f, %.3f]" % ("R+" if e["tag"] == "plus" else "R-",
                                                            e["lo"], e["hi"]) for e in refs[::2]),
-                 "; ".join(parts), "; ".join(coarse), ", ".join(base) or "-"))
+                 "; ".join(parts), "; ".join(coarse), ", ".join(base) or "-", census_txt))
     a("")
     return s
 
