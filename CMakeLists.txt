@@ -37,6 +37,14 @@ pkg_check_modules(MHD REQUIRED IMPORTED_TARGET libmicrohttpd)
 pkg_check_modules(SQLITE REQUIRED IMPORTED_TARGET sqlite3)
 pkg_check_modules(GNUTLS REQUIRED IMPORTED_TARGET gnutls)
 find_package(Threads REQUIRED)
+# The dense solves of harmonic balance (core/ihb.c): LAPACK through LAPACKE, on OpenBLAS.
+pkg_check_modules(LAPACKE IMPORTED_TARGET lapacke)
+pkg_check_modules(OPENBLAS IMPORTED_TARGET openblas)
+if(NOT LAPACKE_FOUND OR NOT OPENBLAS_FOUND)
+  message(FATAL_ERROR "gimbal needs LAPACKE and OpenBLAS (found by pkg-config as lapacke "
+          "and openblas): on Debian 12, apt-get install liblapacke-dev libopenblas-dev "
+          "(or bash deploy/install-deps.sh)")
+endif()
 
 add_subdirectory(core)
 add_subdirectory(api)

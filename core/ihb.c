@@ -27,11 +27,13 @@
 #include <string.h>
 #include <time.h>
 
+#include <gsl/gsl_complex_math.h>
 #include <gsl/gsl_eigen.h>
 #include <gsl/gsl_fft_halfcomplex.h>
 #include <gsl/gsl_fft_real.h>
 #include <gsl/gsl_linalg.h>
 #include <gsl/gsl_matrix.h>
+#include <lapacke.h>
 
 #include "core/shooting.h"
 
@@ -41,6 +43,38 @@ static double hb_now(void)
 
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/*
+ * b := A^-1 b by LU, A (n square, row-major, tda n) overwritten. LAPACK (dgetrf, dgetrs
+ * on OpenBLAS) reads A's storage as its transpose in column-major order, so it factors
+ * A^T and solves with trans = 'T'; ipiv holds n. ref: GSL's LU on its reference CBLAS
+ * instead (the former path, kept for gimbal bench ihb; perm of size n). 0, or -1 when A
+ * is singular or the solution is not finite.
+ */
+static int hb_lu(gsl_matrix *A, int *ipiv, gsl_permutation *perm, double *b, int ref)
+{
+	const size_t n = A->size1;
+	size_t i;
+
+	if (ref) {
+		gsl_vector_view bv = gsl_vector_view_array(b, n);
+		int sgn;
+
+		if (gsl_linalg_LU_decomp(A, perm, &sgn) != 0 ||
+		    gsl_linalg_LU_svx(A, perm, &bv.vector) != 0)
+			return -1;
+	} else {
+		if (LAPACKE_dgetrf_work(LAPACK_COL_MAJOR, (lapack_int)n, (lapack_int)n, A->data,
+					(lapack_int)A->tda, ipiv) != 0 ||
+		    LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'T', (lapack_int)n, 1, A->data,
+					(lapack_int)A->tda, ipiv, b, (lapack_int)n) != 0)
+			return -1;
+	}
+	for (i = 0; i < n; i++)
+		if (!isfinite(b[i]))
+			return -1;
+	return 0;
 }
 
 /* Workspace of one solve at N harmonics. */
@@ -319,28 +353,29 @@ typedef struct hb_newton {
 	double residual, step, wall_solve;
 } hb_newton;
 
-static gb_status hb_solve(hb_ws *w, double *z, double tol, int max_iter,
+static gb_status hb_solve(hb_ws *w, double *z, double tol, int max_iter, int ref,
 			  gb_progress_fn progress, void *ctx, hb_newton *out, gb_error *err)
 {
 	const size_t n = 2 * (size_t)w->L;
 	gsl_matrix *A = gsl_matrix_alloc(n, n);
 	gsl_permutation *perm = gsl_permutation_alloc(n);
-	gsl_vector *dz = gsl_vector_alloc(n), *b = gsl_vector_alloc(n);
-	double *R = malloc(n * sizeof *R), *zt = malloc(n * sizeof *zt);
+	int *ipiv = malloc(n * sizeof *ipiv);
+	double *R = malloc(n * sizeof *R), *zt = malloc(n * sizeof *zt),
+	       *dz = malloc(n * sizeof *dz);
 	double norm = INFINITY;
 	gb_status rc = GB_OK;
 	int it;
 	size_t i;
 
 	memset(out, 0, sizeof *out);
-	if (!A || !perm || !dz || !b || !R || !zt) {
+	if (!A || !perm || !ipiv || !dz || !R || !zt) {
 		rc = gb_error_set(err, GB_ENOMEM, "harmonics", "out of memory for N = %d", w->N);
 		goto out;
 	}
 	norm = hb_residual(w, z, R);
 	for (it = 0; it < max_iter && !(norm <= tol); it++) {
 		double lam = 1, nt = INFINITY, t0, dn = 0;
-		int sgn, h;
+		int h;
 
 		if (progress != NULL && progress((double)it / max_iter, ctx) != 0) {
 			rc = gb_error_set(err, GB_ECANCELED, "", "cancelled");
@@ -352,21 +387,20 @@ static gb_status hb_solve(hb_ws *w, double *z, double tol, int max_iter,
 		}
 		hb_assemble(w, A);
 		for (i = 0; i < n; i++)
-			gsl_vector_set(b, i, -R[i]);
+			dz[i] = -R[i];
 		t0 = hb_now();
-		if (gsl_linalg_LU_decomp(A, perm, &sgn) != 0 ||
-		    gsl_linalg_LU_solve(A, perm, b, dz) != 0) {
+		if (hb_lu(A, ipiv, perm, dz, ref) != 0) {
 			rc = gb_error_set(err, GB_ENOCONV, "", "the incremental matrix is singular "
 					  "at iteration %d", it);
 			goto out;
 		}
 		out->wall_solve += hb_now() - t0;
 		for (i = 0; i < n; i++)
-			dn += gsl_vector_get(dz, i) * gsl_vector_get(dz, i);
+			dn += dz[i] * dz[i];
 		dn = sqrt(dn);
 		for (h = 0; h <= GB_SHOOTING_HALVINGS; h++, lam *= 0.5) {
 			for (i = 0; i < n; i++)
-				zt[i] = z[i] + lam * gsl_vector_get(dz, i);
+				zt[i] = z[i] + lam * dz[i];
 			nt = hb_residual(w, zt, R);
 			if (nt < norm)
 				break;
@@ -392,10 +426,10 @@ static gb_status hb_solve(hb_ws *w, double *z, double tol, int max_iter,
 				  "after %d iterations at N = %d", norm, tol, out->iterations, w->N);
 out:
 	out->residual = rc == GB_ENOMEM ? INFINITY : norm;
+	free(dz);
 	free(zt);
 	free(R);
-	gsl_vector_free(b);
-	gsl_vector_free(dz);
+	free(ipiv);
 	gsl_permutation_free(perm);
 	gsl_matrix_free(A);
 	return rc;
@@ -491,18 +525,19 @@ static void hb_sort_mult(double m[3][2])
  * H[J] - D on Nh harmonics; one per family lambda + i k w0, the one nearest the real
  * axis (the central harmonics of the truncated matrix are the accurate ones).
  */
-static gb_status hb_hill(hb_ws *w, int Nh, int q, double mult[3][2], gb_error *err)
+static gb_status hb_hill(hb_ws *w, int Nh, int ref, double mult[3][2], gb_error *err)
 {
 	const size_t Lh = 2 * (size_t)Nh + 1, n = 3 * Lh, M = (size_t)w->M;
 	gsl_matrix *A = gsl_matrix_alloc(n, n);
 	gsl_vector_complex *ev = gsl_vector_complex_alloc(n);
-	gsl_eigen_nonsymm_workspace *ew = gsl_eigen_nonsymm_alloc(n);
+	gsl_eigen_nonsymm_workspace *ew = ref ? gsl_eigen_nonsymm_alloc(n) : NULL;
 	size_t *idx = malloc(n * sizeof *idx), i, k, got = 0;
+	double *wr = malloc(2 * n * sizeof *wr), *wk = NULL;
 	double lam[3][2], Tq = 2 * M_PI / w->w0;
 	gb_status rc = GB_OK;
 	int e;
 
-	if (!A || !ev || !ew || !idx) {
+	if (!A || !ev || (ref && !ew) || !idx || !wr) {
 		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
 		goto out;
 	}
@@ -516,10 +551,31 @@ static gb_status hb_hill(hb_ws *w, int Nh, int q, double mult[3][2], gb_error *e
 					       hb_H(w, (int)r, (int)c) -
 						       (e % 4 == 0 ? hb_D(w, (int)r, (int)c) : 0));
 	}
-	gsl_eigen_nonsymm_params(0, 1, ew);
-	if (gsl_eigen_nonsymm(A, ev, ew) != 0) {
-		rc = gb_error_set(err, GB_ENOCONV, "", "Hill's eigenvalue solver failed");
-		goto out;
+	if (ref) {
+		gsl_eigen_nonsymm_params(0, 1, ew);
+		if (gsl_eigen_nonsymm(A, ev, ew) != 0) {
+			rc = gb_error_set(err, GB_ENOCONV, "", "Hill's eigenvalue solver failed");
+			goto out;
+		}
+	} else {
+		/* dgeev (balanced, no vectors) on the storage read as A^T: the same spectrum. */
+		double q1;
+		lapack_int lw = -1, nn = (lapack_int)n;
+
+		if (LAPACKE_dgeev_work(LAPACK_COL_MAJOR, 'N', 'N', nn, A->data, nn, wr, wr + n,
+				       NULL, 1, NULL, 1, &q1, lw) != 0 ||
+		    (wk = malloc((size_t)q1 * sizeof *wk)) == NULL) {
+			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
+			goto out;
+		}
+		lw = (lapack_int)q1;
+		if (LAPACKE_dgeev_work(LAPACK_COL_MAJOR, 'N', 'N', nn, A->data, nn, wr, wr + n,
+				       NULL, 1, NULL, 1, wk, lw) != 0) {
+			rc = gb_error_set(err, GB_ENOCONV, "", "Hill's eigenvalue solver failed");
+			goto out;
+		}
+		for (i = 0; i < n; i++)
+			gsl_vector_complex_set(ev, i, gsl_complex_rect(wr[i], wr[n + i]));
 	}
 	hb_sort_im(ev, idx, n);
 	for (i = 0; i < n && got < 3; i++) {
@@ -549,10 +605,12 @@ static gb_status hb_hill(hb_ws *w, int Nh, int q, double mult[3][2], gb_error *e
 			mult[k][1] = 0;   /* a real multiplier stays real */
 	}
 	hb_sort_mult(mult);
-	(void)q;
 out:
+	free(wk);
+	free(wr);
 	free(idx);
-	gsl_eigen_nonsymm_free(ew);
+	if (ew != NULL)
+		gsl_eigen_nonsymm_free(ew);
 	gsl_vector_complex_free(ev);
 	gsl_matrix_free(A);
 	return rc;
@@ -632,7 +690,8 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 			goto out;
 		}
 		hb_fit(s->guess, s->guess_N, zh, Nh);
-		rc = hb_solve(&wh, zh, s->tol, s->max_iter, NULL, NULL, &nw, err);
+		rc = hb_solve(&wh, zh, s->tol, s->max_iter, s->reference_solver, NULL, NULL, &nw,
+			      err);
 		res->iterations_total += nw.iterations;
 		res->wall_solve_s += nw.wall_solve;
 		res->samples += wh.samples;
@@ -648,7 +707,8 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 			goto out;
 		}
 	}
-	rc = hb_solve(&ws, z, s->tol, s->max_iter, progress, ctx, &nw, err);
+	rc = hb_solve(&ws, z, s->tol, s->max_iter, s->reference_solver, progress, ctx, &nw,
+		      err);
 	res->iterations = nw.iterations;
 	res->iterations_total += nw.iterations;
 	res->residual = nw.residual;
@@ -687,7 +747,7 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		res->hill_N = s->hill_N ? s->hill_N : GB_IHB_HILL_N_DEFAULT;
 		if (res->hill_N > s->N)
 			res->hill_N = s->N;
-		rc = hb_hill(&ws, res->hill_N, s->q, res->hill, err);
+		rc = hb_hill(&ws, res->hill_N, s->reference_solver, res->hill, err);
 		res->wall_hill_s = hb_now() - t0;
 		if (rc != GB_OK)
 			goto out;
@@ -811,7 +871,7 @@ typedef struct hc_ctx {
 	hb_ws ws;                   /* the harmonic-balance workspace (with dg) */
 	size_t n;                   /* unknowns 2 L + 1 */
 	gsl_matrix *A;              /* n x n augmented matrix */
-	gsl_permutation *perm;      /* its LU pivots */
+	int *ipiv;                  /* its LU pivots */
 	gsl_vector *b, *dy;         /* right-hand side and solution */
 	double *R;                  /* 2 L residual */
 	double *coef;               /* 3 L coefficients of the current point */
@@ -845,16 +905,8 @@ static double hc_assemble(hc_ctx *c, const double *y, const double *cv)
 /* Solve the assembled system for b into dy; 0, or -1 when singular. */
 static int hc_lu(hc_ctx *c)
 {
-	int sgn;
-	size_t i;
-
-	if (gsl_linalg_LU_decomp(c->A, c->perm, &sgn) != 0 ||
-	    gsl_linalg_LU_solve(c->A, c->perm, c->b, c->dy) != 0)
-		return -1;
-	for (i = 0; i < c->n; i++)
-		if (!isfinite(gsl_vector_get(c->dy, i)))
-			return -1;
-	return 0;
+	gsl_vector_memcpy(c->dy, c->b);
+	return hb_lu(c->A, c->ipiv, NULL, c->dy->data, 0);
 }
 
 /* Newton on R(y) = 0, cv . y = v from y (in place); iterations, or -1 on failure. */
@@ -1260,7 +1312,7 @@ gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, vo
 	if (rc == GB_OK) {
 		c.ws.dg = malloc(2 * (size_t)c.ws.M * sizeof *c.ws.dg);
 		c.A = gsl_matrix_alloc(c.n, c.n);
-		c.perm = gsl_permutation_alloc(c.n);
+		c.ipiv = malloc(c.n * sizeof *c.ipiv);
 		c.b = gsl_vector_alloc(c.n);
 		c.dy = gsl_vector_alloc(c.n);
 		c.R = malloc(2 * (size_t)L * sizeof *c.R);
@@ -1269,7 +1321,7 @@ gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, vo
 		p0 = malloc((size_t)s->max_points * sizeof *p0);
 		p1 = malloc((size_t)s->max_points * sizeof *p1);
 	}
-	if (rc != GB_OK || !c.ws.dg || !c.A || !c.perm || !c.b || !c.dy || !c.R || !c.coef ||
+	if (rc != GB_OK || !c.ws.dg || !c.A || !c.ipiv || !c.b || !c.dy || !c.R || !c.coef ||
 	    !y0 || !p0 || !p1) {
 		rc = gb_error_set(err, GB_ENOMEM, "harmonics", "out of memory for N = %d", s->N);
 		goto out;
@@ -1317,7 +1369,7 @@ out:
 	free(c.R);
 	gsl_vector_free(c.dy);
 	gsl_vector_free(c.b);
-	gsl_permutation_free(c.perm);
+	free(c.ipiv);
 	gsl_matrix_free(c.A);
 	hb_ws_clear(&c.ws);
 	return rc;

@@ -10,6 +10,7 @@ set -euo pipefail
 pkgs=(
   build-essential cmake pkg-config        # toolchain
   libgsl-dev                              # core: numerics
+  liblapacke-dev libopenblas-dev          # core: dense LU and eigenvalues of ihb
   libjansson-dev                          # api: JSON
   libmicrohttpd-dev libsqlite3-dev        # server: HTTP, store
   libgnutls28-dev                         # server: SHA-256 (gnutls_hash_fast)
