@@ -35,7 +35,9 @@
 #include "core/ihb.h"
 #include "core/shooting.h"
 
-#define GB_IHBJ_AUTO_N0 64        /* first N of the automatic growth */
+#define GB_IHBJ_AUTO_N0 64        /* first N of the automatic growth, per T of the period
+				   * (64 q, at most GB_IHBJ_AUTO_N0_MAX) */
+#define GB_IHBJ_AUTO_N0_MAX 256
 #define GB_IHBJ_AUTO_NMAX 1024    /* its last */
 #define GB_IHBJ_POINTS_MAX 20000  /* orbit samples */
 #define GB_IHBJ_CONT_NMAX 512     /* harmonics of a continuation on the ihb equations */
@@ -332,6 +334,9 @@ typedef struct gb_ihbj_out {
 	double *orbit;             /* 3 max_points samples over q T */
 	gb_cont_result cont;       /* the branches (with continuation) */
 	int trials;                /* values of N tried (automatic) */
+	int shooting_tries;        /* Newton runs of the shooting (method or guess) */
+	int guess_fallback;        /* 1: the shooting guess found only shorter orbits, the
+				    * trajectory guess was used */
 	unsigned long nfe;         /* RHS evaluations of every trajectory */
 	double wall_s;             /* all of the task */
 } gb_ihbj_out;
@@ -354,6 +359,7 @@ static gb_status gb_ihbj_shoot(const gb_ihbj *j, gb_ihbj_out *o, gb_error *err)
 {
 	gb_shooting_spec s;
 	gb_status rc = GB_OK;
+	int period;
 
 	memset(&s, 0, sizeof s);
 	s.model = j->model;
@@ -374,36 +380,26 @@ static gb_status gb_ihbj_shoot(const gb_ihbj *j, gb_ihbj_out *o, gb_error *err)
 	s.max_iter = 50;
 	s.method = j->integ.method;
 	s.ode = j->integ.ode;
-	rc = gb_shooting_run(&s, NULL, NULL, &o->sh, err);
+	/* An orbit of minimal period q T, or GB_ENOCONV (Newton found only shorter ones). */
+	rc = gb_shooting_run_minimal(&s, NULL, NULL, &o->sh, &period, &o->shooting_tries, err);
 	o->nfe += o->sh.stats.nfe;
 	return rc;
 }
 
 /* The ihb method: the guess, then one N or the automatic growth. */
-/* *g := a copy of the 2 (2 N + 1) coefficients coef (the next guess), reallocated. */
-static gb_status gb_ihbj_keep(double **g, const double *coef, long N, gb_error *err)
-{
-	size_t n = 2 * (size_t)(2 * N + 1);
-	double *next = realloc(*g, n * sizeof *next);
-
-	if (next == NULL)
-		return gb_error_set(err, GB_ENOMEM, "", "out of memory");
-	memcpy(next, coef, n * sizeof *next);
-	*g = next;
-	return GB_OK;
-}
-
 static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ctx,
 			     gb_ihbj_out *o, gb_error *err)
 {
 	int N = j->harmonics ? (int)j->harmonics : GB_IHBJ_AUTO_N0, gN;
+	/* The trajectory guess at the automatic growth's largest N, cut to each N. */
+	const int NG = j->harmonics ? N : GB_IHBJ_AUTO_NMAX;
 	double *g = NULL;
 	long w = j->winding;
 	gb_ode_stats st = {0};
 	gb_ihb_spec s;
 	gb_status rc = GB_OK;
 
-	gN = j->coef != NULL ? (int)j->coef_N : N;
+	gN = j->coef != NULL ? (int)j->coef_N : NG;
 	if (j->coef != NULL) {
 		g = malloc(2 * (size_t)(2 * gN + 1) * sizeof *g);
 		if (g != NULL)
@@ -415,10 +411,17 @@ static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ct
 		memcpy(x0, j->initial, sizeof x0);
 		if (j->guess_shooting) {
 			rc = gb_ihbj_shoot(j, o, err);
-			if (rc != GB_OK)
+			if (rc == GB_ENOCONV && o->sh.section != NULL &&
+			    gb_shooting_min_period(o->sh.section, (int)j->q, GB_PERIOD_TOL) < j->q) {
+				/* Only shorter orbits near the shooting guess: the trajectory's. */
+				o->guess_fallback = 1;
+				rc = GB_OK;
+			} else if (rc != GB_OK) {
 				return rc;
-			memcpy(x0, o->sh.section, sizeof x0);
-			tp = 0;
+			} else {
+				memcpy(x0, o->sh.section, sizeof x0);
+				tp = 0;
+			}
 		}
 		g = malloc(2 * (size_t)(2 * gN + 1) * sizeof *g);
 		if (g != NULL)
@@ -441,52 +444,34 @@ static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ct
 	s.hill_N = (int)j->hill_harmonics;
 	s.method = j->integ.method;
 	s.ode = j->integ.ode;
-	for (;;) {
-		/* The estimates by halving and the stability only for the last N. */
-		s.halving = s.no_stability = j->harmonics == 0 && N < GB_IHBJ_AUTO_NMAX;
-		if (j->harmonics)
-			s.halving = 1;
+	s.guess = g;
+	s.guess_N = gN;
+	if (j->harmonics) {
 		s.N = N;
-		s.guess = g;
-		s.guess_N = gN;
-		gb_ihb_result_clear(&o->ihb);
+		s.halving = 1;
 		rc = gb_ihb_run(&s, progress, ctx, &o->ihb, err);
-		o->trials++;
+		o->trials = 1;
 		o->nfe += o->ihb.stats.nfe;
-		if (rc != GB_OK || j->harmonics || N >= GB_IHBJ_AUTO_NMAX)
-			break;
-		if (o->ihb.tail <= j->truncation_tol && !s.no_stability)
-			break;
-		if (o->ihb.tail <= j->truncation_tol) {
-			/* Found: solve once more at this N with the estimates and stability,
-			 * from the solution itself (one residual evaluation). */
-			rc = gb_ihbj_keep(&g, o->ihb.coef, N, err);
-			if (rc != GB_OK)
-				break;
-			gN = N;
-			s.N = N;
-			s.guess = g;
-			s.guess_N = gN;
-			s.halving = 1;
-			s.no_stability = 0;
-			gb_ihb_result_clear(&o->ihb);
-			rc = gb_ihb_run(&s, progress, ctx, &o->ihb, err);
-			o->nfe += o->ihb.stats.nfe;
-			break;
-		}
-		/* Grow by 3/2 (even), starting from this solution. */
-		rc = gb_ihbj_keep(&g, o->ihb.coef, N, err);
-		if (rc != GB_OK)
-			break;
-		gN = N;
-		N = (3 * N / 2 + 1) / 2 * 2;
-		if (N > GB_IHBJ_AUTO_NMAX)
-			N = GB_IHBJ_AUTO_NMAX;
+		if (rc == GB_OK && o->ihb.period < j->q)
+			rc = gb_error_set(err, GB_ENOCONV, "guess", "the solution at N = %d is the "
+					  "%d T orbit traversed %ld times (its section points repeat "
+					  "after %d T), not an orbit of period %ld T: try guess "
+					  "\"shooting\" or another initial state, or omit harmonics "
+					  "(the automatic N restarts from the guess)", N,
+					  o->ihb.period, j->q / o->ihb.period, o->ihb.period, j->q);
+	} else {
+		gb_ihb_auto_spec a;
+
+		memset(&a, 0, sizeof a);
+		a.base = s;
+		a.truncation_tol = j->truncation_tol;
+		a.N0 = (int)(GB_IHBJ_AUTO_N0 * j->q);
+		if (a.N0 > GB_IHBJ_AUTO_N0_MAX)
+			a.N0 = GB_IHBJ_AUTO_N0_MAX;
+		a.N_max = GB_IHBJ_AUTO_NMAX;
+		rc = gb_ihb_run_auto(&a, progress, ctx, &o->ihb, &o->trials, err);
+		o->nfe += o->ihb.stats.nfe;
 	}
-	if (rc == GB_OK && !j->harmonics && !(o->ihb.tail <= j->truncation_tol))
-		rc = gb_error_set(err, GB_ENOCONV, "truncation_tol", "the truncation estimate "
-				  "%.3g at N = %d is above truncation_tol = %.3g", o->ihb.tail, N,
-				  j->truncation_tol);
 out:
 	free(g);
 	return rc;
@@ -579,6 +564,17 @@ static gb_status gb_ihbj_task(const void *spec, size_t i, gb_progress_fn progres
 	}
 	if (rc == GB_OK && j->cont)
 		rc = gb_ihbj_cont(j, progress, ctx, o, &err);
+	if (rc == GB_ENOCONV) {
+		/* A refusal: what was found is not the solution asked for (err says why and
+		 * what to change; its field names the member to change). */
+		char ptr[sizeof err.field + 1] = "";
+
+		if (err.field[0] != '\0')
+			snprintf(ptr, sizeof ptr, "/%s", err.field);
+		gb_ihbj_out_free(o);
+		gb_problem_set(p, 422, "job-failed", NULL, ptr, "%s", err.msg);
+		return rc;
+	}
 	if (rc != GB_OK) {
 		gb_ihbj_out_free(o);
 		return gb_core_failed(rc, &err, p);

@@ -505,6 +505,22 @@ static void hb_sort_im(const gsl_vector_complex *ev, size_t *idx, size_t n)
 		}
 }
 
+/* How many eigenvalues of ev lie at z + i k w0 (k any integer, z's own included). */
+static int hb_family(const gsl_vector_complex *ev, size_t n, gsl_complex z, double w0)
+{
+	size_t i;
+	int c = 0;
+
+	for (i = 0; i < n; i++) {
+		gsl_complex y = gsl_vector_complex_get(ev, i);
+
+		if (fabs(GSL_REAL(y) - GSL_REAL(z)) <= 1e-4 + 1e-3 * fabs(GSL_REAL(z)) &&
+		    fabs(remainder(GSL_IMAG(y) - GSL_IMAG(z), w0)) <= 1e-3 * w0)
+			c++;
+	}
+	return c;
+}
+
 static void hb_sort_mult(double m[3][2])
 {
 	int i, j, k;
@@ -535,7 +551,7 @@ static gb_status hb_hill(hb_ws *w, int Nh, int ref, double mult[3][2], gb_error 
 	double *wr = malloc(2 * n * sizeof *wr), *wk = NULL;
 	double lam[3][2], Tq = 2 * M_PI / w->w0;
 	gb_status rc = GB_OK;
-	int e;
+	int e, pass = 0;
 
 	if (!A || !ev || (ref && !ew) || !idx || !wr) {
 		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
@@ -578,10 +594,16 @@ static gb_status hb_hill(hb_ws *w, int Nh, int ref, double mult[3][2], gb_error 
 			gsl_vector_complex_set(ev, i, gsl_complex_rect(wr[i], wr[n + i]));
 	}
 	hb_sort_im(ev, idx, n);
+again:
 	for (i = 0; i < n && got < 3; i++) {
 		gsl_complex z = gsl_vector_complex_get(ev, idx[i]);
 		int same = 0;
 
+		/* A Floquet exponent recurs shifted by i k w0 across the spectrum; an
+		 * eigenvalue of the truncation's edge stands alone (when too few families
+		 * remain, the second pass takes every eigenvalue). */
+		if (pass == 0 && hb_family(ev, n, z, w->w0) < 2)
+			continue;
 		for (k = 0; k < got; k++)
 			if (fabs(GSL_REAL(z) - lam[k][0]) <= 1e-4 + 1e-3 * fabs(lam[k][0]) &&
 			    fabs(remainder(GSL_IMAG(z) - lam[k][1], w->w0)) <= 1e-3 * w->w0)
@@ -591,6 +613,11 @@ static gb_status hb_hill(hb_ws *w, int Nh, int ref, double mult[3][2], gb_error 
 		lam[got][0] = GSL_REAL(z);
 		lam[got][1] = GSL_IMAG(z);
 		got++;
+	}
+	if (got < 3 && pass == 0) {
+		pass = 1;
+		got = 0;
+		goto again;
 	}
 	if (got < 3) {
 		rc = gb_error_set(err, GB_ENOCONV, "", "Hill's matrix gave %zu families", got);
@@ -652,6 +679,29 @@ static void hb_fit(const double *g, int Ng, double *z, int N)
 			z[c * L + i] = i < Lg ? g[c * Lg + i] : 0;
 }
 
+/* The minimal period (gb_shooting_min_period) of the solution z (2 L) on w. */
+static int hb_z_period(const hb_ws *w, const gb_model *m, int q, const double *z)
+{
+	gb_ihb_result r;
+	double sec[3 * GB_SHOOTING_Q_MAX];
+	int n, d = q;
+
+	memset(&r, 0, sizeof r);
+	r.q = q;
+	r.N = w->N;
+	r.winding = w->w;
+	r.w0 = w->w0;
+	r.coef = malloc(3 * (size_t)w->L * sizeof *r.coef);
+	if (r.coef == NULL)
+		return q;
+	hb_coef3(w, z, r.coef);
+	for (n = 0; n < q; n++)
+		gb_ihb_eval(&r, n * gb_model_period(m), sec + 3 * n);
+	d = gb_shooting_min_period(sec, q, GB_PERIOD_TOL);
+	free(r.coef);
+	return d;
+}
+
 gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		     gb_ihb_result *res, gb_error *err)
 {
@@ -695,7 +745,11 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		res->iterations_total += nw.iterations;
 		res->wall_solve_s += nw.wall_solve;
 		res->samples += wh.samples;
-		if (rc == GB_OK) {
+		if (rc == GB_OK && hb_z_period(&wh, &s->model, s->q, zh) < s->q) {
+			/* A shorter orbit at N / 2: neither an estimate nor a start. */
+			free(zh);
+			zh = NULL;
+		} else if (rc == GB_OK) {
 			hb_fit(zh, Nh, z, s->N);   /* the N / 2 solution starts the N solve */
 		} else if (rc == GB_ENOCONV) {
 			/* N / 2 harmonics may hold no solution near the guess (the orbits here
@@ -717,6 +771,7 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 	hb_coef3(&ws, z, res->coef);
 	for (n = 0; n < s->q; n++)
 		gb_ihb_eval(res, n * gb_model_period(&s->model), res->section + 3 * n);
+	res->period = gb_shooting_min_period(res->section, s->q, GB_PERIOD_TOL);
 	if (rc != GB_OK)
 		goto out;
 	for (k = 0; k < 3; k++)
@@ -773,6 +828,162 @@ out:
 	free(z);
 	hb_ws_clear(&wh);
 	hb_ws_clear(&ws);
+	return rc;
+}
+
+/* The next N from the decay of the harmonics of coef (3 L at N): see ihb.h. */
+static int hb_next_N(const double *coef, int N, double tail, double tol)
+{
+	const int L = 2 * N + 1, e = N / 8 > 0 ? N / 8 : 1;
+	double B[8] = {0}, sx = 0, sy = 0, sxx = 0, sxy = 0, slope, want;
+	int j, k, b, nb = 0, Nn;
+
+	if (N >= 16 && isfinite(tail) && tail > 0) {
+		for (j = 1; j <= N; j++) {
+			double a = 0;
+
+			for (k = 0; k < 3; k++)
+				a = fmax(a, hypot(coef[k * L + 2 * j - 1], coef[k * L + 2 * j]));
+			b = (j - 1) / e;
+			if (b < 8)
+				B[b] += a;
+		}
+		for (b = 4; b < 8; b++)
+			if (B[b] > 0) {
+				double x = (b + 0.5) * e, y = log(B[b]);
+
+				sx += x;
+				sy += y;
+				sxx += x * x;
+				sxy += x * y;
+				nb++;
+			}
+		slope = nb >= 2 ? (nb * sxy - sx * sy) / (nb * sxx - sx * sx) : 0;
+		if (slope < 0) {   /* ln rho */
+			want = N + 8.0 / 7.0 * log(tol / (3 * tail)) / slope;
+			if (want < 9.0 * N / 8)
+				want = 9.0 * N / 8;
+			if (want > 3.0 * N)
+				want = 3.0 * N;
+			Nn = (int)ceil(want / 8) * 8;
+			return Nn;
+		}
+	}
+	return (3 * N / 2 + 1) / 2 * 2;
+}
+
+gb_status gb_ihb_run_auto(const gb_ihb_auto_spec *a, gb_progress_fn progress, void *ctx,
+			  gb_ihb_result *res, int *trials, gb_error *err)
+{
+	gb_ihb_spec s = a->base;
+	gb_ihb_result r;
+	double *prev = NULL;             /* the last solution of minimal period q: u1, u2 */
+	int N = a->N0, prevN = 0, q = a->base.q;
+	gb_status rc = GB_OK;
+	gb_error e1 = {0};
+	char why[2 * sizeof err->msg] = "";
+
+	memset(res, 0, sizeof *res);
+	*trials = 0;
+	if (a->N0 < 1 || a->N_max < a->N0 || a->N_max > GB_IHB_N_MAX || !(a->truncation_tol > 0))
+		return gb_error_set(err, GB_EINVAL, "harmonics", "need 1 <= N0 <= N_max <= %d and "
+				    "truncation_tol > 0", GB_IHB_N_MAX);
+	for (;;) {
+		int k, ok = 0, last = N >= a->N_max;
+
+		s.N = N;
+		s.halving = 0;
+		s.no_stability = 1;
+		for (k = 0; k < 2 && !ok; k++) {
+			/* From the last solution, then (or without one) from the guess. */
+			const int from_prev = k == 0 && prev != NULL;
+
+			if (k == 1 && (prev == NULL || a->legacy))
+				break;
+			s.guess = from_prev ? prev : a->base.guess;
+			s.guess_N = from_prev ? prevN : a->base.guess_N;
+			memset(&e1, 0, sizeof e1);
+			rc = gb_ihb_run(&s, progress, ctx, &r, &e1);
+			++*trials;
+			res->iterations_total += r.iterations_total;
+			res->samples += r.samples;
+			res->wall_solve_s += r.wall_solve_s;
+			if (rc == GB_ECANCELED || rc == GB_ENOMEM || rc == GB_EINVAL) {
+				gb_ihb_result_clear(&r);
+				*err = e1;
+				goto fail;
+			}
+			if (rc == GB_OK && (a->legacy || r.period == q)) {
+				ok = 1;
+				break;
+			}
+			if (a->legacy) {   /* the former growth ends at the first failure */
+				gb_ihb_result_clear(&r);
+				*err = e1;
+				goto fail;
+			}
+			if (rc == GB_OK)
+				snprintf(why, sizeof why, "at N = %d the solution is the %d T orbit "
+					 "traversed %d times (its section points repeat after %d T)",
+					 N, r.period, q / r.period, r.period);
+			else
+				snprintf(why, sizeof why, "at N = %d: %s", N, e1.msg);
+			gb_ihb_result_clear(&r);
+		}
+		if (ok) {
+			size_t n2 = 2 * (size_t)(2 * N + 1);
+			double *next = realloc(prev, n2 * sizeof *next);
+			double tail = r.tail;
+
+			if (next == NULL) {
+				gb_ihb_result_clear(&r);
+				rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
+				goto fail;
+			}
+			prev = next;
+			memcpy(prev, r.coef, n2 * sizeof *prev);
+			prevN = N;
+			if (tail <= a->truncation_tol || last) {
+				/* Once more at this N with the estimates and stability. */
+				int tot = res->iterations_total;
+				unsigned long smp = res->samples;
+				double ws = res->wall_solve_s;
+
+				gb_ihb_result_clear(&r);
+				s.guess = prev;
+				s.guess_N = N;
+				s.halving = 1;
+				s.no_stability = a->base.no_stability;
+				rc = gb_ihb_run(&s, progress, ctx, res, err);
+				++*trials;
+				res->iterations_total += tot;
+				res->samples += smp;
+				res->wall_solve_s += ws;
+				free(prev);
+				if (rc == GB_OK && !(tail <= a->truncation_tol))
+					rc = gb_error_set(err, GB_ENOCONV, "truncation_tol", "the truncation "
+							  "estimate %.3g at N = %d (the largest) is above "
+							  "truncation_tol = %.3g: give a larger tolerance, or "
+							  "harmonics", tail, N, a->truncation_tol);
+				return rc;
+			}
+			N = a->legacy ? (3 * N / 2 + 1) / 2 * 2
+				      : hb_next_N(r.coef, N, tail, a->truncation_tol);
+			gb_ihb_result_clear(&r);
+		} else {
+			if (last)
+				break;
+			N = (3 * N / 2 + 1) / 2 * 2;
+		}
+		if (N > a->N_max)
+			N = a->N_max;
+	}
+	free(prev);
+	return gb_error_set(err, GB_ENOCONV, "harmonics", "no N from %d to %d gave a solution of "
+			    "minimal period %d T (%s): give harmonics, or another guess or "
+			    "initial state", a->N0, a->N_max, q, why);
+fail:
+	free(prev);
 	return rc;
 }
 

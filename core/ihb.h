@@ -85,6 +85,9 @@ typedef struct gb_ihb_result {
 	int iterations_total;           /* with the N / 2 solve */
 	double tail;                    /* truncation estimate from the highest harmonics */
 	double halving;                 /* max distance to the N / 2 solution (-1: none) */
+	int period;                     /* minimal period of the section states in T
+					 * (gb_shooting_min_period): q, or a divisor d of q when
+					 * the solution is the d T orbit traversed q / d times */
 	double mult[3][2];              /* monodromy multipliers, largest first */
 	double hill[3][2];              /* Hill's multipliers, largest first */
 	int hill_N;                     /* harmonics of the Hill matrix */
@@ -106,6 +109,38 @@ typedef struct gb_ihb_result {
 gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		     gb_ihb_result *res, gb_error *err);
 void gb_ihb_result_clear(gb_ihb_result *res);
+
+/*
+ * The automatic choice of N: solutions at growing N until the tail estimate meets
+ * truncation_tol, then once more at that N with the halving estimate and stability.
+ *
+ * Each N is solved from the last solution found (of minimal period q) or, when there is
+ * none or that Newton fails or lands on a shorter orbit (minimal period below q, the q T
+ * equations also hold the shorter orbits traversed q / d times), from the guess itself.
+ * A solution whose tail is above the tolerance gives the next N from the decay of its
+ * harmonics: with the geometric ratio rho per harmonic fitted to the amplitudes of the
+ * upper half (the largest over the three components, summed in blocks of N / 8), the
+ * tail falls as rho^(7 N / 8) (the estimate's last eighth), so
+ *   N' = N + (8 / 7) ln(truncation_tol / (3 tail)) / ln rho
+ * (rounded up to a multiple of 8, at least 9 N / 8, at most 3 N); without a decay, or
+ * when N failed, N' = 3 N / 2. The growth ends at N_max: GB_ENOCONV (err->field
+ * "harmonics") when no N gave a solution of minimal period q, or "truncation_tol" when
+ * the last one's tail is above the tolerance (the result then holds that solution).
+ *
+ * legacy: the former growth instead (x 3/2 from N0, each N from the last, stopping at
+ * the first failure, shorter orbits accepted), kept for gimbal bench ihb.
+ */
+typedef struct gb_ihb_auto_spec {
+	gb_ihb_spec base;               /* N, halving, no_stability are set here; guess,
+					 * guess_N the guess */
+	double truncation_tol;          /* > 0 */
+	int N0, N_max;                  /* first and last N (N0 <= N_max <= GB_IHB_N_MAX) */
+	int legacy;                     /* 1: the former growth (benchmark) */
+} gb_ihb_auto_spec;
+
+/* Fills res as gb_ihb_run; *trials the solves made (N values and restarts). */
+gb_status gb_ihb_run_auto(const gb_ihb_auto_spec *s, gb_progress_fn progress, void *ctx,
+			  gb_ihb_result *res, int *trials, gb_error *err);
 
 /* The solution at time tau (any real) into x. */
 void gb_ihb_eval(const gb_ihb_result *r, double tau, double x[3]);

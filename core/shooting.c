@@ -310,3 +310,115 @@ void gb_shooting_result_clear(gb_shooting_result *res)
 	free(res->section);
 	memset(res, 0, sizeof *res);
 }
+
+int gb_shooting_min_period(const double *section, int q, double tol)
+{
+	int d, n, k;
+
+	for (d = 1; d < q; d++) {
+		int same = 1;
+
+		if (q % d != 0)
+			continue;
+		for (n = 0; same && n + d < q; n++)
+			for (k = 0; k < 3; k++) {
+				double e = section[3 * (n + d) + k] - section[3 * n + k];
+
+				if (k == 1)
+					e = remainder(e, 2 * M_PI);
+				if (!(fabs(e) <= tol))
+					same = 0;
+			}
+		if (same)
+			return d;
+	}
+	return q;
+}
+
+/* A unit null vector of Phi - mu I (mu real): the largest cross product of two rows. */
+static void sh_nullvec(const double phi[9], double mu, double v[3])
+{
+	double a[9], best = -1;
+	int i, j, k;
+
+	for (k = 0; k < 9; k++)
+		a[k] = phi[k] - (k % 4 == 0 ? mu : 0.0);
+	v[0] = v[1] = v[2] = 0;
+	for (i = 0; i < 3; i++)
+		for (j = i + 1; j < 3; j++) {
+			const double *r = a + 3 * i, *t = a + 3 * j;
+			double x[3] = { r[1] * t[2] - r[2] * t[1], r[2] * t[0] - r[0] * t[2],
+					r[0] * t[1] - r[1] * t[0] };
+			double nx = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+
+			if (nx > best) {
+				best = nx;
+				for (k = 0; k < 3; k++)
+					v[k] = nx > 0 ? x[k] / nx : 0;
+			}
+		}
+}
+
+gb_status gb_shooting_run_minimal(const gb_shooting_spec *s, gb_progress_fn progress,
+				  void *ctx, gb_shooting_result *res, int *period, int *tries,
+				  gb_error *err)
+{
+	static const double scales[2] = { 0.02, 0.1 };
+	gb_shooting_spec t;
+	gb_shooting_result r;
+	gb_ode_stats acc;
+	double x0[3], phi[9], mult[3][2], scale;
+	gb_status rc;
+	int k, sg, sc;
+
+	*tries = 1;
+	rc = gb_shooting_run(s, progress, ctx, res, err);
+	*period = rc == GB_OK ? gb_shooting_min_period(res->section, res->q, GB_PERIOD_TOL) : s->q;
+	if (rc != GB_OK || *period == s->q)
+		return rc;
+	memcpy(x0, res->section, sizeof x0);
+	memcpy(phi, res->monodromy, sizeof phi);
+	memcpy(mult, res->mult, sizeof mult);
+	acc = res->stats;
+	scale = fmax(1.0, fmax(fabs(x0[0]), fabs(x0[2])));
+	t = *s;
+	for (k = 0; k < 3; k++) {
+		double v[3];
+
+		if (mult[k][1] != 0)
+			continue;
+		sh_nullvec(phi, mult[k][0], v);
+		for (sc = 0; sc < 2; sc++)
+			for (sg = -1; sg <= 1; sg += 2) {
+				int i, d;
+
+				for (i = 0; i < 3; i++)
+					t.guess[i] = x0[i] + sg * scales[sc] * scale * v[i];
+				memset(&r, 0, sizeof r);
+				++*tries;
+				rc = gb_shooting_run(&t, progress, ctx, &r, err);
+				acc.nfe += r.stats.nfe;
+				acc.accepted += r.stats.accepted;
+				acc.rejected += r.stats.rejected;
+				if (rc == GB_ECANCELED || rc == GB_ENOMEM) {
+					gb_shooting_result_clear(&r);
+					return rc;
+				}
+				d = rc == GB_OK ? gb_shooting_min_period(r.section, r.q, GB_PERIOD_TOL) : 0;
+				if (d == s->q) {
+					gb_shooting_result_clear(res);
+					*res = r;
+					res->stats = acc;
+					*period = d;
+					return GB_OK;
+				}
+				gb_shooting_result_clear(&r);
+			}
+	}
+	res->stats = acc;
+	return gb_error_set(err, GB_ENOCONV, "initial", "Newton on the %d T map found the %d T "
+			    "orbit traversed %d times (its section points repeat after %d T), "
+			    "and no restart displaced along its eigenvectors found an orbit of "
+			    "minimal period %d T: try another initial state (or q = %d)", s->q,
+			    *period, s->q / *period, *period, s->q, *period);
+}

@@ -95,6 +95,30 @@ gb_status gb_shooting_orbit(const gb_model *m, const gb_stepper_type *method,
 			    const gb_ode_opts *opts, const double x0[3], int q, int n, double *out,
 			    gb_error *err);
 
+/*
+ * The minimal period of q section states x_n at t0 + n T (3 q values, beta unwrapped), in
+ * T: the smallest divisor d of q with |x_(n+d) - x_n| <= tol (max-norm, beta modulo
+ * 2 pi) for every n < q - d; q when no divisor makes them repeat. A q T solution whose
+ * minimal period d is below q is the d T orbit traversed q / d times.
+ */
+#define GB_PERIOD_TOL 1e-6         /* the distance under which section states repeat */
+int gb_shooting_min_period(const double *section, int q, double tol);
+
+/*
+ * gb_shooting_run, made to return an orbit of minimal period q T: when Newton lands on a
+ * shorter orbit (minimal period d < q, gb_shooting_min_period with GB_PERIOD_TOL; a q T orbit
+ * born at a period doubling lies along an eigenvector of the shorter one), Newton is
+ * restarted from that orbit's state displaced along each real eigenvector of its
+ * monodromy (largest multiplier first, both signs, by 0.02 and 0.1 of the state's
+ * scale) until one lands on an orbit of minimal period q. *period gets the minimal
+ * period of the orbit returned; *tries the Newton runs. Returns as gb_shooting_run, and
+ * GB_ENOCONV (err->field "initial") when every restart found a shorter orbit (the result
+ * then holds the first one).
+ */
+gb_status gb_shooting_run_minimal(const gb_shooting_spec *s, gb_progress_fn progress,
+				  void *ctx, gb_shooting_result *res, int *period, int *tries,
+				  gb_error *err);
+
 /* Eigenvalues of a real 3x3 matrix, by modulus, largest first. GB_OK or GB_ENOCONV. */
 gb_status gb_shooting_eigen3(const double a[9], double mult[3][2]);
 

@@ -11,8 +11,10 @@
  *     the guess from a trajectory sampled from the shooting solution; IHB converges to it;
  *   - Hill's method and the monodromy give the same stability in every case, and at the
  *     largest N the monodromy's mu_1 matches shooting's (1T: 1e-3 relative; 2T, whose
- *     section is still 1e-3 off at N = 256: 5 per cent) and Hill's on 64 harmonics
- *     (1T: 2 per cent; 2T, 64 harmonics of Omega / 2, not converged: 60 per cent);
+ *     mu_1 = 0.0028 is near 0 and whose section is still 1e-3 off at N = 256: 1e-3
+ *     absolute) and Hill's on 64 harmonics (1T: 2 per cent; 2T, 64 harmonics of
+ *     Omega / 2, not converged: 0.01 absolute; its value is not resolved, the result's
+ *     multiplier_error says so);
  *   - gamma = 3.0648 from (-2, -3, -2): the R+ 4T orbit (winding 4 per 4T, inside the
  *     scan's 4T window [3.0638, 3.0658]) at N = 256, 320, 384 harmonics of Omega / 4
  *     (64, 80, 96 of Omega: the 4T orbit needs 4x the harmonics of the 1T; measured
@@ -152,6 +154,8 @@ int main(void)
 	/* 4T: 384 harmonics of Omega / 4 are 96 of Omega, where the 1T orbit is still 1e-2
 	 * off; the distance falls exponentially but from 320 to 384 only by about 1.8. */
 	series_opts opts4 = { 1.5, 1, 1 };
+	/* 2T: mu_1 = 0.0028 is near 0, so it is checked absolutely. */
+	series_opts opts2 = { 4, 0, 1 };
 	int i;
 
 	gb_model_init_paper(&m);
@@ -179,7 +183,7 @@ int main(void)
 		 GB_OK, "transient");
 	shoot(&m, end + 3, 2, &sr);
 	GB_CHECK(sr.winding == 0 && sr.stable, "2T reference: winding %ld", sr.winding);
-	check_series("2T gamma 2.7", &m, a, 300, 2, N2, 2, &sr, 0.05, 0.6, &default_opts);
+	check_series("2T gamma 2.7", &m, a, 300, 2, N2, 2, &sr, 1e-3, 0.01, &opts2);
 	gb_shooting_result_clear(&sr);
 
 	/* R+ 4T (winding 4 per 4T) at gamma = 3.0648, inside the scan's 4T window. */
