@@ -335,6 +335,8 @@ typedef struct gb_ihbj_out {
 	gb_cont_result cont;       /* the branches (with continuation) */
 	int trials;                /* values of N tried (automatic) */
 	int shooting_tries;        /* Newton runs of the shooting (method or guess) */
+	double pcheck[GB_CONT_BIF_MAX];  /* on "ihb": each bifurcation's parameter located
+					  * again on the shooting equations (NAN: not found) */
 	int guess_fallback;        /* 1: the shooting guess found only shorter orbits, the
 				    * trajectory guess was used */
 	unsigned long nfe;         /* RHS evaluations of every trajectory */
@@ -477,6 +479,55 @@ out:
 	return rc;
 }
 
+/*
+ * Each bifurcation of a continuation on the IHB equations located again on the shooting
+ * equations (the independent check of its parameter): the shooting continuation
+ * (core/continuation.h, no switching) from the branch point before it over
+ * gamma +- (2 |gamma - gamma_before| + 0.002) within [from, to]; its bifurcation of the
+ * same type nearest gives pcheck (NAN when there is none).
+ */
+static gb_status gb_ihbj_cont_check(const gb_ihbj *j, gb_ihbj_out *o, gb_error *err)
+{
+	const gb_cont_result *cr = &o->cont;
+	int k, i;
+
+	for (k = 0; k < cr->nbif; k++) {
+		const gb_cont_bif *f = &cr->bif[k];
+		const gb_cont_point *b = &cr->br[f->branch].pt[f->between];
+		double g = f->at.p, d = 2 * fabs(g - b->p) + 0.002, best = NAN;
+		gb_cont_spec s;
+		gb_cont_result r;
+		gb_error e = {0};
+
+		memset(&s, 0, sizeof s);
+		s.model = j->model;
+		s.model.gamma = b->p;
+		s.parameter = j->cont_parameter;
+		s.from = fmax(j->cont_from, fmin(g, b->p) - d);
+		s.to = fmin(j->cont_to, fmax(g, b->p) + d);
+		s.q = (int)j->q;
+		s.winding = o->ihb.winding;
+		memcpy(s.x0, b->x, sizeof s.x0);
+		s.max_points = 60;
+		s.max_q = (int)j->q;
+		s.tol = j->tol;
+		s.method = j->integ.method;
+		s.ode = j->integ.ode;
+		if (s.from < s.to && gb_cont_run(&s, NULL, NULL, &r, &e) == GB_OK)
+			for (i = 0; i < r.nbif; i++)
+				if (r.bif[i].type == f->type && r.bif[i].located &&
+				    (isnan(best) || fabs(r.bif[i].at.p - g) < fabs(best - g)))
+					best = r.bif[i].at.p;
+		if (s.from < s.to) {
+			o->nfe += r.stats.nfe;
+			gb_cont_result_clear(&r);
+		}
+		o->pcheck[k] = best;
+	}
+	(void)err;
+	return GB_OK;
+}
+
 /* The branches from the solution's section point. */
 static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *ctx,
 			      gb_ihbj_out *o, gb_error *err)
@@ -508,6 +559,8 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 		rc = gb_ihb_cont_run(&h, progress, ctx, &o->cont, err);
 		o->nfe += o->cont.stats.nfe;
 		o->wall_s += o->cont.wall_s;
+		if (rc == GB_OK)
+			rc = gb_ihbj_cont_check(j, o, err);
 		return rc;
 	}
 	memset(&s, 0, sizeof s);
@@ -766,8 +819,8 @@ static gb_status gb_ihbj_enc_branch(const gb_cont_result *cr, int bi, const char
 }
 
 /* One bifurcation as an object into *out. */
-static gb_status gb_ihbj_enc_bif(const gb_cont_result *cr, int fi, const char *base,
-				 json_t **out, gb_problem *p)
+static gb_status gb_ihbj_enc_bif(const gb_cont_result *cr, const double *pcheck, int fi,
+				 const char *base, json_t **out, gb_problem *p)
 {
 	const gb_cont_bif *f = &cr->bif[fi];
 	const gb_cont_branch *br = &cr->br[f->branch];
@@ -811,12 +864,21 @@ static gb_status gb_ihbj_enc_bif(const gb_cont_result *cr, int fi, const char *b
 		rc = gb_enc_set_new(o, base, "location_steps", json_integer(f->iterations), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(o, base, "located", json_boolean(f->located), p);
+	if (rc == GB_OK && pcheck != NULL) {
+		double c = pcheck[fi];
+
+		rc = gb_ihbj_opt_real(o, base, "parameter_shooting", isnan(c) ? -1 : c, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(o, base, "parameter_error", isnan(c) ? json_null() :
+					    json_real(fabs(c - f->at.p)), p);
+	}
 	return rc;
 }
 
 /* branch, branches, bifurcations and the continuation's accuracy and cost. */
-static gb_status gb_ihbj_enc_cont(const gb_ihbj *j, const gb_cont_result *cr, json_t *doc,
-				  json_t *acc, json_t *cost, gb_problem *p)
+static gb_status gb_ihbj_enc_cont(const gb_ihbj *j, const gb_cont_result *cr,
+				  const double *pcheck, json_t *doc, json_t *acc, json_t *cost,
+				  gb_problem *p)
 {
 	json_t *brs = json_array(), *bifs = json_array(), *o = NULL;
 	gb_status rc;
@@ -838,7 +900,7 @@ static gb_status gb_ihbj_enc_cont(const gb_ihbj *j, const gb_cont_result *cr, js
 	}
 	for (k = 0; rc == GB_OK && k < cr->nbif; k++) {
 		snprintf(ptr, sizeof ptr, "/bifurcations/%d", k);
-		rc = gb_ihbj_enc_bif(cr, k, ptr, &o, p);
+		rc = gb_ihbj_enc_bif(cr, j->cont_ihb ? pcheck : NULL, k, ptr, &o, p);
 		if (rc == GB_OK && json_array_append_new(bifs, o) != 0)
 			rc = GB_ENOMEM;
 		else if (rc != GB_OK)
@@ -884,6 +946,14 @@ static gb_status gb_ihbj_enc_cont(const gb_ihbj *j, const gb_cont_result *cr, js
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(c, "/accuracy/continuation", "dropped",
 					    json_integer(cr->dropped), p);
+		if (rc == GB_OK && j->cont_ihb)
+			rc = gb_enc_set_new(c, "/accuracy/continuation", "parameter_error_kind",
+					    json_string(
+				"each bifurcation's parameter_error: |gamma - gamma_shooting|, "
+				"gamma_shooting (parameter_shooting) the same bifurcation located "
+				"again by continuation on the shooting equations from the branch point "
+				"before it (null when none was found there); the IHB gamma carries "
+				"the truncation error of its N"), p);
 	}
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(cost, "/cost", "continuation_s", cr->wall_s, p);
@@ -982,6 +1052,23 @@ static gb_status gb_ihbj_reduce(const void *spec, void *const *outs, size_t n, c
 				"plus its geometric continuation (tail; null when they do not decay), "
 				"and the distance to the N / 2 solution (halving; an upper bound)"), p);
 		if (rc == GB_OK)
+			rc = gb_ihbj_opt_real(acc, "/accuracy", "multiplier_error", r->mult_error, p);
+		if (rc == GB_OK)
+			rc = gb_ihbj_opt_real(acc, "/accuracy", "hill_error", r->hill_error, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(acc, "/accuracy", "multipliers_trusted", json_string(
+				r->mult_error >= 0 && !(r->hill_error < r->mult_error)
+				? "floquet_multipliers" : "hill"), p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(acc, "/accuracy", "multiplier_error_kind", json_string(
+				r->mult_error >= 0 ?
+				"max |mu - mu_ref| over the best pairing of the three, mu_ref the "
+				"multipliers of the orbit refined by shooting from the section state "
+				"(Newton to 1e-11 on the q T map); multipliers_trusted names the "
+				"result field with the smaller error" :
+				"the shooting refinement failed: multiplier_error null, hill_error "
+				"against the monodromy's multipliers"), p);
+		if (rc == GB_OK)
 			rc = gb_enc_set_new(acc, "/accuracy", "coefficient_layout", json_string(
 				"[a0, a1, b1, ..., aN, bN] of u(tau) = a0 + sum a_j cos(j w0 tau) + b_j "
 				"sin(j w0 tau), w0 = eta / q; x2 = winding w0 tau + u2; x3 = x2'"), p);
@@ -1021,7 +1108,7 @@ static gb_status gb_ihbj_reduce(const void *spec, void *const *outs, size_t n, c
 	if (rc == GB_OK && j->shooting)
 		rc = gb_enc_set_new(cost, "/cost", "iterations", json_integer(s->iterations), p);
 	if (rc == GB_OK && j->cont)
-		rc = gb_ihbj_enc_cont(j, &o->cont, doc, acc, cost, p);
+		rc = gb_ihbj_enc_cont(j, &o->cont, o->pcheck, doc, acc, cost, p);
 	if (rc == GB_OK)
 		rc = gb_enc_dump(doc, result, len, p);
 	json_decref(doc);

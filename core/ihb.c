@@ -679,6 +679,25 @@ static void hb_fit(const double *g, int Ng, double *z, int N)
 			z[c * L + i] = i < Lg ? g[c * Lg + i] : 0;
 }
 
+/* The distance of two sets of three multipliers: max |a_k - b_p(k)| over the best
+ * pairing p. */
+static double hb_mult_dist(double a[3][2], double b[3][2])
+{
+	static const int P[6][3] = { {0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1},
+				     {2, 1, 0} };
+	double best = INFINITY;
+	int p, k;
+
+	for (p = 0; p < 6; p++) {
+		double d = 0;
+
+		for (k = 0; k < 3; k++)
+			d = fmax(d, hypot(a[k][0] - b[P[p][k]][0], a[k][1] - b[P[p][k]][1]));
+		best = fmin(best, d);
+	}
+	return best;
+}
+
 /* The minimal period (gb_shooting_min_period) of the solution z (2 L) on w. */
 static int hb_z_period(const hb_ws *w, const gb_model *m, int q, const double *z)
 {
@@ -813,6 +832,35 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		rc = gb_error_set(err, GB_ENOCONV, "", "the eigenvalue solver failed");
 	if (rc != GB_OK)
 		goto out;
+	{
+		/* The reference multipliers: the orbit refined by shooting. */
+		gb_shooting_spec sh;
+		gb_shooting_result sr;
+		gb_error e2 = {0};
+
+		memset(&sh, 0, sizeof sh);
+		sh.model = s->model;
+		sh.q = s->q;
+		memcpy(sh.guess, res->section, sizeof sh.guess);
+		sh.winding_given = 1;
+		sh.winding = s->winding;
+		sh.tol = 1e-11;
+		sh.max_iter = 20;
+		sh.method = s->method;
+		sh.ode = s->ode;
+		if (gb_shooting_run(&sh, NULL, NULL, &sr, &e2) == GB_OK) {
+			memcpy(res->mult_ref, sr.mult, sizeof res->mult_ref);
+			res->mult_error = hb_mult_dist(res->mult, sr.mult);
+			res->hill_error = hb_mult_dist(res->hill, sr.mult);
+		} else {
+			res->mult_error = -1;
+			res->hill_error = hb_mult_dist(res->hill, res->mult);
+		}
+		res->stats.nfe += sr.stats.nfe;
+		res->stats.accepted += sr.stats.accepted;
+		res->stats.rejected += sr.stats.rejected;
+		gb_shooting_result_clear(&sr);
+	}
 	res->stable = res->hill_stable = 1;
 	for (k = 0; k < 3; k++) {
 		if (!(hypot(res->mult[k][0], res->mult[k][1]) < 1))

@@ -28,7 +28,10 @@
  * the N solution's when the series converges).
  *
  * Stability: the monodromy along the solution (the variational equations integrated over
- * q T from the solution's state at tau = 0) and Hill's method: the eigenvalues lambda of
+ * q T from the solution's state at tau = 0), its error against the multipliers of the
+ * orbit refined by shooting from that state (Newton to 1e-11 on the q T map, the
+ * independent reference; the distance of two sets of three is the max over the best
+ * pairing), and Hill's method: the eigenvalues lambda of
  * the Hill matrix H[J] - D (3 (2 Nh + 1) square, Nh <= N harmonics) give multipliers
  * exp(lambda q T); of each family lambda + i k w0 the member with the smallest |Im| is
  * kept (families told apart by equal real parts and imaginary parts equal mod w0).
@@ -91,6 +94,13 @@ typedef struct gb_ihb_result {
 	double mult[3][2];              /* monodromy multipliers, largest first */
 	double hill[3][2];              /* Hill's multipliers, largest first */
 	int hill_N;                     /* harmonics of the Hill matrix */
+	double mult_error;              /* max |mu - mu_ref| of the monodromy's multipliers
+					 * against mu_ref, those of the orbit refined by
+					 * shooting from the section state (-1: the
+					 * refinement failed) */
+	double hill_error;              /* the same of Hill's (against the monodromy's
+					 * when the refinement failed) */
+	double mult_ref[3][2];          /* mu_ref (zero when the refinement failed) */
 	int stable;                     /* monodromy: every |mu| < 1 */
 	int hill_stable;                /* Hill: every |mu| < 1 */
 	unsigned long samples;          /* right-hand side and Jacobian evaluations */

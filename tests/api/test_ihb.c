@@ -90,6 +90,51 @@ static json_t *run(const char *spec)
 	return doc;
 }
 
+/* The max-norm distance of two section arrays of q states (beta modulo 2 pi). */
+static double sec_dist(json_t *a, json_t *b)
+{
+	double d = 0;
+	size_t n, k;
+
+	for (n = 0; n < json_array_size(a); n++)
+		for (k = 0; k < 3; k++) {
+			double e = json_number_value(json_array_get(json_array_get(a, n), k)) -
+				   json_number_value(json_array_get(json_array_get(b, n), k));
+
+			d = fmax(d, fabs(k == 1 ? remainder(e, 2 * M_PI) : e));
+		}
+	return d;
+}
+
+static double num(json_t *o, const char *k)
+{
+	return json_number_value(json_object_get(o, k));
+}
+
+/* The job's 422 refusal: its pointer, or "" when it ran. */
+static const char *refused(const char *spec, char *detail, size_t n)
+{
+	static char ptr[512];
+	gb_problem p;
+	gb_job *job = gb_job_parse(spec, strlen(spec), &p);
+	char *text = NULL;
+	size_t len = 0;
+
+	ptr[0] = '\0';
+	detail[0] = '\0';
+	if (job == NULL)
+		return "parse";
+	if (gb_job_run(job, NULL, NULL, &text, &len, &p) != GB_OK && p.status == 422) {
+		snprintf(ptr, sizeof ptr, "%s", p.pointer);
+		snprintf(detail, n, "%s", p.detail);
+	} else if (text == NULL) {
+		snprintf(ptr, sizeof ptr, "status %d", p.status);
+	}
+	free(text);
+	gb_job_free(job);
+	return ptr;
+}
+
 /*
  * "on": "ihb": R- at N = 128 over [3.078, 3.09] from gamma 3.08: one period doubling,
  * within 1e-3 of the shooting continuation's 3.0842 (test_ihb_cont: 3.08422642; N = 128
@@ -114,6 +159,16 @@ static void test_continuation_ihb(void)
 		 strcmp(json_string_value(json_object_get(f, "type")), "period_doubling") == 0,
 		 "one period doubling");
 	GB_CHECK_ABS(g, 3.0842, 1e-3, "period doubling on the ihb equations");
+	{
+		/* Its error: the same doubling on the shooting equations (test_ihb_cont:
+		 * 3.08422642). */
+		double gs = num(f, "parameter_shooting"), ge = num(f, "parameter_error");
+
+		printf("  parameter_shooting %.8f, parameter_error %.3g\n", gs, ge);
+		GB_CHECK_ABS(gs, 3.08422642, 1e-6, "the shooting check of the doubling");
+		GB_CHECK(fabs(ge - fabs(g - gs)) <= 1e-15 && ge <= 1e-3,
+			 "parameter_error %.3g = |gamma - gamma_shooting|", ge);
+	}
 	GB_CHECK(json_array_size(json_object_get(r, "branches")) == 0, "no switching");
 	st = json_object_get(json_object_get(r, "branch"), "stable");
 	GB_CHECK(json_is_true(json_array_get(st, 0)) &&
@@ -124,6 +179,107 @@ static void test_continuation_ihb(void)
 	GB_CHECK(m != NULL && strstr(json_string_value(m), "IHB equations") != NULL,
 		 "the method says ihb");
 	json_decref(r);
+}
+
+/*
+ * Issue 10, the quoted specs, each against shooting (the method's own job, Newton to
+ * 1e-10 on the q T map):
+ *   - gamma 3.059, q 2 from (0, 0, 0.6), guess shooting, automatic N: the stable 2T orbit
+ *     (before: the unstable 1T traversed twice, mu 1.537): two distinct section points,
+ *     within truncation_error + 1e-8 of shooting's, mu_1 within 1e-6;
+ *   - the same with harmonics 64 given: refused (422 at /guess, the 1T traversed twice);
+ *   - gamma 2.7, q 2 from (1, 3, 0), truncation_tol 1e-3 (before: no convergence at
+ *     N = 96): the 2T orbit within truncation_error + 1e-8;
+ *   - the 1T orbits at 3.03 (R-, from (-2, -3, -2)) and the unstable 1T at 2.7 (guess
+ *     shooting), truncation_tol 1e-7: truncation_error <= 1e-7 and the section within it
+ *     of shooting's; the monodromy's multipliers within their multiplier_error (+ 1e-8)
+ *     of shooting's, Hill's within hill_error + 1e-8, and floquet_multipliers trusted.
+ */
+static void test_issue10(void)
+{
+	static const struct {
+		const char *ihb, *sh;
+		double tt;
+		int q;
+	} cs[] = {
+		{ "{'kind':'ihb','model':{'gamma':3.059},'q':2,'initial':[0,0,0.6],"
+		  "'guess':'shooting','max_points':4}",
+		  "{'kind':'ihb','method':'shooting','model':{'gamma':3.059},'q':2,"
+		  "'initial':[0,0,0.6],'max_points':4}", 1e-6, 2 },
+		{ "{'kind':'ihb','model':{'gamma':2.7},'q':2,'initial':[1,3,0],"
+		  "'truncation_tol':1e-3,'max_points':4}",
+		  "{'kind':'ihb','method':'shooting','model':{'gamma':2.7},'q':2,"
+		  "'initial':[1,3,0],'max_points':4}", 1e-3, 2 },
+		{ "{'kind':'ihb','model':{'gamma':3.03},'initial':[-2,-3,-2],"
+		  "'truncation_tol':1e-7,'max_points':4}",
+		  "{'kind':'ihb','method':'shooting','model':{'gamma':3.03},"
+		  "'initial':[-2,-3,-2],'max_points':4}", 1e-7, 1 },
+		{ "{'kind':'ihb','model':{'gamma':2.7},'initial':[1,3,0],'guess':'shooting',"
+		  "'truncation_tol':1e-7,'max_points':4}",
+		  "{'kind':'ihb','method':'shooting','model':{'gamma':2.7},"
+		  "'initial':[1,3,0],'max_points':4}", 1e-7, 1 },
+	};
+	char detail[512];
+	const char *ptr;
+	size_t i;
+
+	for (i = 0; i < sizeof cs / sizeof cs[0]; i++) {
+		json_t *a = run(q(cs[i].ihb)), *b = run(q(cs[i].sh)), *acc, *sa, *sb;
+		double te, d, dm, dh, me, he;
+		int k;
+
+		if (a == NULL || b == NULL) {
+			json_decref(a);
+			json_decref(b);
+			continue;
+		}
+		acc = json_object_get(a, "accuracy");
+		sa = json_object_get(a, "section");
+		sb = json_object_get(b, "section");
+		te = num(a, "truncation_error");
+		d = sec_dist(sa, sb);
+		me = num(acc, "multiplier_error");
+		he = num(acc, "hill_error");
+		dm = dh = 0;
+		for (k = 0; k < 3; k++) {
+			json_t *x = json_array_get(json_object_get(a, "floquet_multipliers"), k),
+			       *h = json_array_get(json_object_get(a, "hill"), k),
+			       *y = json_array_get(json_object_get(b, "floquet_multipliers"), k);
+			double yr = json_number_value(json_array_get(y, 0)),
+			       yi = json_number_value(json_array_get(y, 1));
+
+			dm = fmax(dm, hypot(json_number_value(json_array_get(x, 0)) - yr,
+					    json_number_value(json_array_get(x, 1)) - yi));
+			dh = fmax(dh, hypot(json_number_value(json_array_get(h, 0)) - yr,
+					    json_number_value(json_array_get(h, 1)) - yi));
+		}
+		printf("issue 10 case %zu: N = %lld, |ihb - shooting| %.3g, truncation_error %.3g, "
+		       "|mu - shooting| %.3g (multiplier_error %.3g), |hill - shooting| %.3g "
+		       "(hill_error %.3g)\n", i,
+		       (long long)json_integer_value(json_object_get(acc, "harmonics")), d, te, dm,
+		       me, dh, he);
+		GB_CHECK(json_array_size(sa) == (size_t)cs[i].q, "case %zu: q section points", i);
+		if (cs[i].q == 2)
+			GB_CHECK(fabs(json_number_value(json_array_get(json_array_get(sa, 0), 0)) -
+				      json_number_value(json_array_get(json_array_get(sa, 1), 0))) >
+					 1e-3, "case %zu: two distinct section points (a 2T orbit)", i);
+		GB_CHECK(te <= cs[i].tt, "case %zu: truncation_error %.3g <= %.3g", i, te, cs[i].tt);
+		GB_CHECK(d <= te + 1e-8, "case %zu: the section within truncation_error of "
+			 "shooting (%.3g > %.3g)", i, d, te);
+		GB_CHECK(dm <= me + 1e-8, "case %zu: multipliers within multiplier_error of "
+			 "shooting (%.3g > %.3g)", i, dm, me);
+		GB_CHECK(dh <= he + 1e-8, "case %zu: Hill's within hill_error of shooting (%.3g > "
+			 "%.3g)", i, dh, he);
+		GB_CHECK(strcmp(json_string_value(json_object_get(acc, "multipliers_trusted")),
+				"floquet_multipliers") == 0, "case %zu: the monodromy trusted", i);
+		json_decref(a);
+		json_decref(b);
+	}
+	ptr = refused(q("{'kind':'ihb','model':{'gamma':3.059},'q':2,'initial':[0,0,0.6],"
+			"'harmonics':64,'max_points':4}"), detail, sizeof detail);
+	printf("issue 10, harmonics 64 given: refused at %s: %s\n", ptr, detail);
+	GB_CHECK(strcmp(ptr, "/guess") == 0 && strstr(detail, "1 T orbit traversed 2 times"),
+		 "the 1T orbit traversed twice refused at /guess (%s: %s)", ptr, detail);
 }
 
 static void test_continuation(void)
@@ -297,6 +453,7 @@ int main(void)
 	}
 	test_continuation();
 	test_continuation_ihb();
+	test_issue10();
 	a = run(q(s1));
 	b = run(q("{'kind':'ihb','method':'shooting','model':{'gamma':2.9},'initial':[-2,-3,-2],"
 		  "'max_points':5}"));
