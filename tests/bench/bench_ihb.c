@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "core/continuation.h"
 #include "core/ihb.h"
@@ -93,6 +94,97 @@ static void gb_bi_case(const char *name, double gamma, const double x0[3], int q
 	gb_shooting_result_clear(&sr);
 }
 
+static double gb_bi_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/*
+ * The automatic N (gb_ihb_run_auto, as the ihb job without harmonics): the former way
+ * (growth by 3/2 from 64 q, GSL's LU and eigenvalue solver on the reference CBLAS) and
+ * the current one (N from the decay of the harmonics, LAPACK on OpenBLAS), in the same
+ * run, from the same guess (the job's: 300 periods, then shooting when asked, sampled at
+ * N = 1024); both times include the final solve with the halving estimate, the monodromy
+ * and Hill's multipliers on 96 harmonics, not the guess (its time beside).
+ */
+static void gb_bi_auto(const char *name, double gamma, const double x0[3], int q, int shoot,
+		       double tt, int legacy)
+{
+	gb_model m;
+	gb_error err = {0};
+	double *g = malloc(2 * (2 * 1024 + 1) * sizeof *g), y0[3], t0 = gb_bi_now(), tg;
+	long w = 0, tp = 300;
+	int k;
+
+	if (g == NULL)
+		return;
+	gb_model_init_paper(&m);
+	m.gamma = gamma;
+	memcpy(y0, x0, sizeof y0);
+	if (shoot) {
+		gb_shooting_spec ss;
+		gb_shooting_result sr;
+		double end[6];
+		int per, tries;
+
+		memset(&ss, 0, sizeof ss);
+		if (gb_shooting_orbit(&m, &gb_stepper_dop853, &gb_bi_opts, x0, 300, 2, end, &err) !=
+		    GB_OK)
+			goto out;
+		ss.model = m;
+		ss.q = q;
+		memcpy(ss.guess, end + 3, sizeof ss.guess);
+		ss.tol = 1e-10;
+		ss.max_iter = 50;
+		ss.method = &gb_stepper_dop853;
+		ss.ode = gb_bi_opts;
+		if (gb_shooting_run_minimal(&ss, NULL, NULL, &sr, &per, &tries, &err) == GB_OK) {
+			memcpy(y0, sr.section, sizeof y0);
+			tp = 0;
+		}
+		gb_shooting_result_clear(&sr);
+	}
+	if (gb_ihb_guess_trajectory(&m, y0, tp, q, 1024, &gb_stepper_dop853, &gb_bi_opts, g, &w,
+				    NULL, &err) != GB_OK)
+		goto out;
+	tg = gb_bi_now() - t0;
+	printf("%s, truncation_tol %.0e (guess %.2f s):\n", name, tt, tg);
+	for (k = legacy ? 0 : 1; k < 2; k++) {
+		gb_ihb_auto_spec a;
+		gb_ihb_result r;
+		int trials = 0;
+		double t1 = gb_bi_now();
+		gb_status rc;
+
+		memset(&a, 0, sizeof a);
+		a.base.model = m;
+		a.base.q = q;
+		a.base.winding = w;
+		a.base.guess = g;
+		a.base.guess_N = 1024;
+		a.base.tol = 1e-10;
+		a.base.max_iter = 60;
+		a.base.method = &gb_stepper_dop853;
+		a.base.ode = gb_bi_opts;
+		a.base.reference_solver = k == 0;
+		a.truncation_tol = tt;
+		a.N0 = 64 * q > 256 ? 256 : 64 * q;
+		a.N_max = 1024;
+		a.legacy = k == 0;
+		rc = gb_ihb_run_auto(&a, NULL, NULL, &r, &trials, &err);
+		printf("  %-32s %7.2f s  N %4d  trials %d  tail %.2e  mu1 %+.6g  %s\n",
+		       k == 0 ? "former (x 3/2, GSL reference LU)" : "now (predicted N, LAPACK)",
+		       gb_bi_now() - t1, r.N, trials, r.tail, r.mult[0][0],
+		       rc == GB_OK ? (r.period == q ? "" : "SHORTER ORBIT") : err.msg);
+		gb_ihb_result_clear(&r);
+	}
+out:
+	free(g);
+}
+
 static void gb_bi_branch(const char *name, const double x0[3], long w, double to,
 			 const char *scan)
 {
@@ -137,14 +229,24 @@ static void gb_bi_branch(const char *name, const double x0[3], long w, double to
 
 int gb_bench_ihb(int argc, char **argv)
 {
-	double a[3] = { 1, 3, 0 }, b[3] = { -2, -3, -2 }, c[3] = { -2, -3, -3 };
+	double a[3] = { 1, 3, 0 }, b[3] = { -2, -3, -2 }, c[3] = { -2, -3, -3 },
+	       d[3] = { 0, 0, 0.6 };
 	int N1[] = { 64, 128, 192, 256, 384, 512 }, N2[] = { 128, 256, 384, 512, 768 };
 	int quick = argc > 0 && strcmp(argv[0], "--quick") == 0;
 
-	printf("gimbal bench ihb: dense LU (GSL, %s), M = 4 N rounded up to a power of two\n",
-	       "reference CBLAS");
+	printf("gimbal bench ihb: dense LU and Hill by LAPACK (OpenBLAS), M = 4 N rounded up to "
+	       "a power of two\n");
 	gb_bi_case("1T gamma 2.9 winding +1", 2.9, b, 1, N1, quick ? 3 : 6);
 	gb_bi_case("2T gamma 2.7 winding 0", 2.7, a, 2, N2, quick ? 2 : 5);
+	printf("\nautomatic N: the former way and the current one (targets: a 1T to 1e-6 in "
+	       "<= 1 s, a 2T in <= 3 s)\n");
+	gb_bi_auto("1T gamma 3.03 R- from (-2, -3, -2)", 3.03, b, 1, 0, 1e-6, 1);
+	gb_bi_auto("1T gamma 3.03 R- from (-2, -3, -2)", 3.03, b, 1, 0, 1e-7, !quick);
+	gb_bi_auto("unstable 1T gamma 2.7 (shooting guess)", 2.7, a, 1, 1, 1e-6, !quick);
+	gb_bi_auto("unstable 1T gamma 2.7 (shooting guess)", 2.7, a, 1, 1, 1e-7, !quick);
+	gb_bi_auto("2T gamma 2.7 from (1, 3, 0)", 2.7, a, 2, 0, 1e-6, !quick);
+	gb_bi_auto("2T gamma 3.059 R+ from (0, 0, 0.6) (shooting guess)", 3.059, d, 2, 1, 1e-6,
+		   !quick);
 	printf("\nbranches by continuation (shooting, pseudo-arclength; target: under 60 s)\n");
 	gb_bi_branch("R+ (winding +1)", c, 1, 3.08, "1T on [2.865, 3.053], 2T from 3.054, 4T from "
 		     "3.064, 8T at 3.066");

@@ -108,6 +108,33 @@ class Ihb(unittest.TestCase):
         self.assertEqual(st, 422)
         self.assertEqual(prob["pointer"], "/from_job")
 
+    def test_issue10(self):
+        # The 2T at gamma 2.7 from (1, 3, 0) to 1e-6 (before: no convergence at N = 96)
+        # against the shooting job; the 4T at 3.0648 with the shooting guess (before: no
+        # convergence at N = 64): 1e-6 is out of reach at N <= 1024, a 422 refusal naming
+        # truncation_tol (a failed job whose problem the contract validates).
+        two = self.submit({"kind": "ihb", "model": {"gamma": 2.7}, "q": 2,
+                           "initial": [1, 3, 0], "truncation_tol": 1e-6, "max_points": 4})
+        two_sh = self.submit({"kind": "ihb", "method": "shooting", "model": {"gamma": 2.7},
+                              "q": 2, "initial": [1, 3, 0], "max_points": 4})
+        four = self.submit({"kind": "ihb", "model": {"gamma": 3.0648}, "q": 4,
+                            "initial": [0, 0, 0.6], "guess": "shooting", "max_points": 4})
+        r = self.result(two, 120)
+        s = self.result(two_sh)
+        d = max(dist(a, b) for a, b in zip(r["section"], s["section"]))
+        print("\n  2T gamma 2.7 to 1e-6: N = %d, |ihb - shooting| %.2e, truncation error "
+              "%.2e" % (r["accuracy"]["harmonics"], d, r["truncation_error"]))
+        self.assertLessEqual(r["truncation_error"], 1e-6)
+        self.assertLessEqual(d, r["truncation_error"] + 1e-8)
+        self.assertGreater(dist(r["section"][0], r["section"][1]), 1e-3)
+        fin = self.d.wait_final(four, 120)
+        print("  4T gamma 3.0648, shooting guess, 1e-6: %s %s" % (
+            fin["status"], fin.get("error", fin.get("problem"))))
+        self.assertEqual(fin["status"], "failed", fin)
+        prob = fin.get("error") or fin.get("problem") or {}
+        self.assertEqual(prob.get("status"), 422, fin)
+        self.assertEqual(prob.get("pointer"), "/truncation_tol", fin)
+
     def test_solutions_and_continuation(self):
         # All jobs at once: the two workers share them.
         rot = self.submit({"kind": "ihb", "model": {"gamma": 2.9}, "q": 1,
