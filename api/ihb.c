@@ -259,8 +259,11 @@ const gb_fdesc gb_ihb_rows[] = {
 	  .form = "{\"group\":\"Periodic solution\"}" },
 	{ .name = "harmonics", .type = GB_F_INTEGER, .off = IHB(harmonics),
 	  .flags = GB_FD_OPTIONAL | GB_FD_MIN | GB_FD_MAX, .lo = 1, .hi = GB_IHB_N_MAX,
-	  .doc = "N, harmonics of eta / q kept; omitted: grown 64, 96, 144, ... (to 1024) "
-	  "until the tail estimate is at most truncation_tol.",
+	  .doc = "N, harmonics of eta / q kept; omitted: from 64 q (at most 256) to 1024, "
+	  "each next N predicted from the decay of the harmonics, until the tail estimate "
+	  "is at most truncation_tol (a failed N or a shorter orbit restarts from the guess "
+	  "at a larger N); a solution that is a shorter orbit traversed several times is "
+	  "refused.",
 	  .form = "{\"group\":\"Periodic solution\",\"label\":\"harmonics N\","
 	  "\"placeholder\":\"automatic\"}" },
 	{ .name = "guess", .type = GB_F_ENUM, .off = IHB(guess_shooting),

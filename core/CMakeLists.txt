@@ -3,5 +3,6 @@
 file(GLOB GB_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 add_library(gimbal_core STATIC ${GB_CORE_SOURCES})
 target_include_directories(gimbal_core PUBLIC ${PROJECT_SOURCE_DIR})
-# GSL first, so that GSL's own CBLAS calls keep resolving to libgslcblas.
+# Note: libopenblas is loaded before libgslcblas, so GSL's own CBLAS calls resolve to
+# OpenBLAS too (gb_ihb_spec.reference_solver is GSL's LU code, not its reference BLAS).
 target_link_libraries(gimbal_core PUBLIC PkgConfig::GSL PkgConfig::LAPACKE PkgConfig::OPENBLAS m)

@@ -68,9 +68,9 @@ typedef struct gb_ihb_spec {
 	int no_stability;               /* 1: neither monodromy nor Hill (mult, hill zero) */
 	int hill_N;                     /* harmonics of the Hill matrix (0: the default;
 					 * never more than N) */
-	int reference_solver;           /* 1: GSL's LU and eigenvalue solver on its
-					 * reference CBLAS (the former path, for the
-					 * benchmark); 0: LAPACK on OpenBLAS */
+	int reference_solver;           /* 1: GSL's LU and eigenvalue solver (the former
+					 * code, for the benchmark; its CBLAS calls now
+					 * resolve to OpenBLAS); 0: LAPACK on OpenBLAS */
 	const gb_stepper_type *method;  /* for the monodromy */
 	gb_ode_opts ode;                /* its tolerances */
 } gb_ihb_spec;

@@ -104,7 +104,8 @@ static double gb_bi_now(void)
 
 /*
  * The automatic N (gb_ihb_run_auto, as the ihb job without harmonics): the former way
- * (growth by 3/2 from 64 q, GSL's LU and eigenvalue solver on the reference CBLAS) and
+ * (growth by 3/2 from 64 q, GSL's LU and eigenvalue code, whose CBLAS calls now resolve
+ * to OpenBLAS, so the former wall of the reference CBLAS is not reproduced here) and
  * the current one (N from the decay of the harmonics, LAPACK on OpenBLAS), in the same
  * run, from the same guess (the job's: 300 periods, then shooting when asked, sampled at
  * N = 1024); both times include the final solve with the halving estimate, the monodromy
@@ -176,7 +177,7 @@ static void gb_bi_auto(const char *name, double gamma, const double x0[3], int q
 		a.legacy = k == 0;
 		rc = gb_ihb_run_auto(&a, NULL, NULL, &r, &trials, &err);
 		printf("  %-32s %7.2f s  N %4d  trials %d  tail %.2e  mu1 %+.6g  %s\n",
-		       k == 0 ? "former (x 3/2, GSL reference LU)" : "now (predicted N, LAPACK)",
+		       k == 0 ? "former (x 3/2, GSL's LU code)" : "now (predicted N, LAPACK)",
 		       gb_bi_now() - t1, r.N, trials, r.tail, r.mult[0][0],
 		       rc == GB_OK ? (r.period == q ? "" : "SHORTER ORBIT") : err.msg);
 		gb_ihb_result_clear(&r);
