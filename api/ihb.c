@@ -35,7 +35,9 @@
 #include "core/ihb.h"
 #include "core/shooting.h"
 
-#define GB_IHBJ_AUTO_N0 64        /* first N of the automatic growth */
+#define GB_IHBJ_AUTO_N0 64        /* first N of the automatic growth, per T of the period
+				   * (64 q, at most GB_IHBJ_AUTO_N0_MAX) */
+#define GB_IHBJ_AUTO_N0_MAX 256
 #define GB_IHBJ_AUTO_NMAX 1024    /* its last */
 #define GB_IHBJ_POINTS_MAX 20000  /* orbit samples */
 #define GB_IHBJ_CONT_NMAX 512     /* harmonics of a continuation on the ihb equations */
@@ -257,8 +259,11 @@ const gb_fdesc gb_ihb_rows[] = {
 	  .form = "{\"group\":\"Periodic solution\"}" },
 	{ .name = "harmonics", .type = GB_F_INTEGER, .off = IHB(harmonics),
 	  .flags = GB_FD_OPTIONAL | GB_FD_MIN | GB_FD_MAX, .lo = 1, .hi = GB_IHB_N_MAX,
-	  .doc = "N, harmonics of eta / q kept; omitted: grown 64, 96, 144, ... (to 1024) "
-	  "until the tail estimate is at most truncation_tol.",
+	  .doc = "N, harmonics of eta / q kept; omitted: from 64 q (at most 256) to 1024, "
+	  "each next N predicted from the decay of the harmonics, until the tail estimate "
+	  "is at most truncation_tol (a failed N or a shorter orbit restarts from the guess "
+	  "at a larger N); a solution that is a shorter orbit traversed several times is "
+	  "refused.",
 	  .form = "{\"group\":\"Periodic solution\",\"label\":\"harmonics N\","
 	  "\"placeholder\":\"automatic\"}" },
 	{ .name = "guess", .type = GB_F_ENUM, .off = IHB(guess_shooting),
@@ -332,6 +337,11 @@ typedef struct gb_ihbj_out {
 	double *orbit;             /* 3 max_points samples over q T */
 	gb_cont_result cont;       /* the branches (with continuation) */
 	int trials;                /* values of N tried (automatic) */
+	int shooting_tries;        /* Newton runs of the shooting (method or guess) */
+	double pcheck[GB_CONT_BIF_MAX];  /* on "ihb": each bifurcation's parameter located
+					  * again on the shooting equations (NAN: not found) */
+	int guess_fallback;        /* 1: the shooting guess found only shorter orbits, the
+				    * trajectory guess was used */
 	unsigned long nfe;         /* RHS evaluations of every trajectory */
 	double wall_s;             /* all of the task */
 } gb_ihbj_out;
@@ -354,6 +364,7 @@ static gb_status gb_ihbj_shoot(const gb_ihbj *j, gb_ihbj_out *o, gb_error *err)
 {
 	gb_shooting_spec s;
 	gb_status rc = GB_OK;
+	int period;
 
 	memset(&s, 0, sizeof s);
 	s.model = j->model;
@@ -374,36 +385,26 @@ static gb_status gb_ihbj_shoot(const gb_ihbj *j, gb_ihbj_out *o, gb_error *err)
 	s.max_iter = 50;
 	s.method = j->integ.method;
 	s.ode = j->integ.ode;
-	rc = gb_shooting_run(&s, NULL, NULL, &o->sh, err);
+	/* An orbit of minimal period q T, or GB_ENOCONV (Newton found only shorter ones). */
+	rc = gb_shooting_run_minimal(&s, NULL, NULL, &o->sh, &period, &o->shooting_tries, err);
 	o->nfe += o->sh.stats.nfe;
 	return rc;
 }
 
 /* The ihb method: the guess, then one N or the automatic growth. */
-/* *g := a copy of the 2 (2 N + 1) coefficients coef (the next guess), reallocated. */
-static gb_status gb_ihbj_keep(double **g, const double *coef, long N, gb_error *err)
-{
-	size_t n = 2 * (size_t)(2 * N + 1);
-	double *next = realloc(*g, n * sizeof *next);
-
-	if (next == NULL)
-		return gb_error_set(err, GB_ENOMEM, "", "out of memory");
-	memcpy(next, coef, n * sizeof *next);
-	*g = next;
-	return GB_OK;
-}
-
 static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ctx,
 			     gb_ihbj_out *o, gb_error *err)
 {
 	int N = j->harmonics ? (int)j->harmonics : GB_IHBJ_AUTO_N0, gN;
+	/* The trajectory guess at the automatic growth's largest N, cut to each N. */
+	const int NG = j->harmonics ? N : GB_IHBJ_AUTO_NMAX;
 	double *g = NULL;
 	long w = j->winding;
 	gb_ode_stats st = {0};
 	gb_ihb_spec s;
 	gb_status rc = GB_OK;
 
-	gN = j->coef != NULL ? (int)j->coef_N : N;
+	gN = j->coef != NULL ? (int)j->coef_N : NG;
 	if (j->coef != NULL) {
 		g = malloc(2 * (size_t)(2 * gN + 1) * sizeof *g);
 		if (g != NULL)
@@ -415,10 +416,17 @@ static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ct
 		memcpy(x0, j->initial, sizeof x0);
 		if (j->guess_shooting) {
 			rc = gb_ihbj_shoot(j, o, err);
-			if (rc != GB_OK)
+			if (rc == GB_ENOCONV && o->sh.section != NULL &&
+			    gb_shooting_min_period(o->sh.section, (int)j->q, GB_PERIOD_TOL) < j->q) {
+				/* Only shorter orbits near the shooting guess: the trajectory's. */
+				o->guess_fallback = 1;
+				rc = GB_OK;
+			} else if (rc != GB_OK) {
 				return rc;
-			memcpy(x0, o->sh.section, sizeof x0);
-			tp = 0;
+			} else {
+				memcpy(x0, o->sh.section, sizeof x0);
+				tp = 0;
+			}
 		}
 		g = malloc(2 * (size_t)(2 * gN + 1) * sizeof *g);
 		if (g != NULL)
@@ -441,55 +449,86 @@ static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ct
 	s.hill_N = (int)j->hill_harmonics;
 	s.method = j->integ.method;
 	s.ode = j->integ.ode;
-	for (;;) {
-		/* The estimates by halving and the stability only for the last N. */
-		s.halving = s.no_stability = j->harmonics == 0 && N < GB_IHBJ_AUTO_NMAX;
-		if (j->harmonics)
-			s.halving = 1;
+	s.guess = g;
+	s.guess_N = gN;
+	if (j->harmonics) {
 		s.N = N;
-		s.guess = g;
-		s.guess_N = gN;
-		gb_ihb_result_clear(&o->ihb);
+		s.halving = 1;
 		rc = gb_ihb_run(&s, progress, ctx, &o->ihb, err);
-		o->trials++;
+		o->trials = 1;
 		o->nfe += o->ihb.stats.nfe;
-		if (rc != GB_OK || j->harmonics || N >= GB_IHBJ_AUTO_NMAX)
-			break;
-		if (o->ihb.tail <= j->truncation_tol && !s.no_stability)
-			break;
-		if (o->ihb.tail <= j->truncation_tol) {
-			/* Found: solve once more at this N with the estimates and stability,
-			 * from the solution itself (one residual evaluation). */
-			rc = gb_ihbj_keep(&g, o->ihb.coef, N, err);
-			if (rc != GB_OK)
-				break;
-			gN = N;
-			s.N = N;
-			s.guess = g;
-			s.guess_N = gN;
-			s.halving = 1;
-			s.no_stability = 0;
-			gb_ihb_result_clear(&o->ihb);
-			rc = gb_ihb_run(&s, progress, ctx, &o->ihb, err);
-			o->nfe += o->ihb.stats.nfe;
-			break;
-		}
-		/* Grow by 3/2 (even), starting from this solution. */
-		rc = gb_ihbj_keep(&g, o->ihb.coef, N, err);
-		if (rc != GB_OK)
-			break;
-		gN = N;
-		N = (3 * N / 2 + 1) / 2 * 2;
-		if (N > GB_IHBJ_AUTO_NMAX)
-			N = GB_IHBJ_AUTO_NMAX;
+		if (rc == GB_OK && o->ihb.period < j->q)
+			rc = gb_error_set(err, GB_ENOCONV, "guess", "the solution at N = %d is the "
+					  "%d T orbit traversed %ld times (its section points repeat "
+					  "after %d T), not an orbit of period %ld T: try guess "
+					  "\"shooting\" or another initial state, or omit harmonics "
+					  "(the automatic N restarts from the guess)", N,
+					  o->ihb.period, j->q / o->ihb.period, o->ihb.period, j->q);
+	} else {
+		gb_ihb_auto_spec a;
+
+		memset(&a, 0, sizeof a);
+		a.base = s;
+		a.truncation_tol = j->truncation_tol;
+		a.N0 = (int)(GB_IHBJ_AUTO_N0 * j->q);
+		if (a.N0 > GB_IHBJ_AUTO_N0_MAX)
+			a.N0 = GB_IHBJ_AUTO_N0_MAX;
+		a.N_max = GB_IHBJ_AUTO_NMAX;
+		rc = gb_ihb_run_auto(&a, progress, ctx, &o->ihb, &o->trials, err);
+		o->nfe += o->ihb.stats.nfe;
 	}
-	if (rc == GB_OK && !j->harmonics && !(o->ihb.tail <= j->truncation_tol))
-		rc = gb_error_set(err, GB_ENOCONV, "truncation_tol", "the truncation estimate "
-				  "%.3g at N = %d is above truncation_tol = %.3g", o->ihb.tail, N,
-				  j->truncation_tol);
 out:
 	free(g);
 	return rc;
+}
+
+/*
+ * Each bifurcation of a continuation on the IHB equations located again on the shooting
+ * equations (the independent check of its parameter): the shooting continuation
+ * (core/continuation.h, no switching) from the branch point before it over
+ * gamma +- (2 |gamma - gamma_before| + 0.002) within [from, to]; its bifurcation of the
+ * same type nearest gives pcheck (NAN when there is none).
+ */
+static gb_status gb_ihbj_cont_check(const gb_ihbj *j, gb_ihbj_out *o, gb_error *err)
+{
+	const gb_cont_result *cr = &o->cont;
+	int k, i;
+
+	for (k = 0; k < cr->nbif; k++) {
+		const gb_cont_bif *f = &cr->bif[k];
+		const gb_cont_point *b = &cr->br[f->branch].pt[f->between];
+		double g = f->at.p, d = 2 * fabs(g - b->p) + 0.002, best = NAN;
+		gb_cont_spec s;
+		gb_cont_result r;
+		gb_error e = {0};
+
+		memset(&s, 0, sizeof s);
+		s.model = j->model;
+		s.model.gamma = b->p;
+		s.parameter = j->cont_parameter;
+		s.from = fmax(j->cont_from, fmin(g, b->p) - d);
+		s.to = fmin(j->cont_to, fmax(g, b->p) + d);
+		s.q = (int)j->q;
+		s.winding = o->ihb.winding;
+		memcpy(s.x0, b->x, sizeof s.x0);
+		s.max_points = 60;
+		s.max_q = (int)j->q;
+		s.tol = j->tol;
+		s.method = j->integ.method;
+		s.ode = j->integ.ode;
+		if (s.from < s.to && gb_cont_run(&s, NULL, NULL, &r, &e) == GB_OK)
+			for (i = 0; i < r.nbif; i++)
+				if (r.bif[i].type == f->type && r.bif[i].located &&
+				    (isnan(best) || fabs(r.bif[i].at.p - g) < fabs(best - g)))
+					best = r.bif[i].at.p;
+		if (s.from < s.to) {
+			o->nfe += r.stats.nfe;
+			gb_cont_result_clear(&r);
+		}
+		o->pcheck[k] = best;
+	}
+	(void)err;
+	return GB_OK;
 }
 
 /* The branches from the solution's section point. */
@@ -523,6 +562,8 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 		rc = gb_ihb_cont_run(&h, progress, ctx, &o->cont, err);
 		o->nfe += o->cont.stats.nfe;
 		o->wall_s += o->cont.wall_s;
+		if (rc == GB_OK)
+			rc = gb_ihbj_cont_check(j, o, err);
 		return rc;
 	}
 	memset(&s, 0, sizeof s);
@@ -579,6 +620,17 @@ static gb_status gb_ihbj_task(const void *spec, size_t i, gb_progress_fn progres
 	}
 	if (rc == GB_OK && j->cont)
 		rc = gb_ihbj_cont(j, progress, ctx, o, &err);
+	if (rc == GB_ENOCONV) {
+		/* A refusal: what was found is not the solution asked for (err says why and
+		 * what to change; its field names the member to change). */
+		char ptr[sizeof err.field + 1] = "";
+
+		if (err.field[0] != '\0')
+			snprintf(ptr, sizeof ptr, "/%s", err.field);
+		gb_ihbj_out_free(o);
+		gb_problem_set(p, 422, "job-failed", NULL, ptr, "%s", err.msg);
+		return rc;
+	}
 	if (rc != GB_OK) {
 		gb_ihbj_out_free(o);
 		return gb_core_failed(rc, &err, p);
@@ -770,8 +822,8 @@ static gb_status gb_ihbj_enc_branch(const gb_cont_result *cr, int bi, const char
 }
 
 /* One bifurcation as an object into *out. */
-static gb_status gb_ihbj_enc_bif(const gb_cont_result *cr, int fi, const char *base,
-				 json_t **out, gb_problem *p)
+static gb_status gb_ihbj_enc_bif(const gb_cont_result *cr, const double *pcheck, int fi,
+				 const char *base, json_t **out, gb_problem *p)
 {
 	const gb_cont_bif *f = &cr->bif[fi];
 	const gb_cont_branch *br = &cr->br[f->branch];
@@ -815,12 +867,21 @@ static gb_status gb_ihbj_enc_bif(const gb_cont_result *cr, int fi, const char *b
 		rc = gb_enc_set_new(o, base, "location_steps", json_integer(f->iterations), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(o, base, "located", json_boolean(f->located), p);
+	if (rc == GB_OK && pcheck != NULL) {
+		double c = pcheck[fi];
+
+		rc = gb_ihbj_opt_real(o, base, "parameter_shooting", isnan(c) ? -1 : c, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(o, base, "parameter_error", isnan(c) ? json_null() :
+					    json_real(fabs(c - f->at.p)), p);
+	}
 	return rc;
 }
 
 /* branch, branches, bifurcations and the continuation's accuracy and cost. */
-static gb_status gb_ihbj_enc_cont(const gb_ihbj *j, const gb_cont_result *cr, json_t *doc,
-				  json_t *acc, json_t *cost, gb_problem *p)
+static gb_status gb_ihbj_enc_cont(const gb_ihbj *j, const gb_cont_result *cr,
+				  const double *pcheck, json_t *doc, json_t *acc, json_t *cost,
+				  gb_problem *p)
 {
 	json_t *brs = json_array(), *bifs = json_array(), *o = NULL;
 	gb_status rc;
@@ -842,7 +903,7 @@ static gb_status gb_ihbj_enc_cont(const gb_ihbj *j, const gb_cont_result *cr, js
 	}
 	for (k = 0; rc == GB_OK && k < cr->nbif; k++) {
 		snprintf(ptr, sizeof ptr, "/bifurcations/%d", k);
-		rc = gb_ihbj_enc_bif(cr, k, ptr, &o, p);
+		rc = gb_ihbj_enc_bif(cr, j->cont_ihb ? pcheck : NULL, k, ptr, &o, p);
 		if (rc == GB_OK && json_array_append_new(bifs, o) != 0)
 			rc = GB_ENOMEM;
 		else if (rc != GB_OK)
@@ -888,6 +949,14 @@ static gb_status gb_ihbj_enc_cont(const gb_ihbj *j, const gb_cont_result *cr, js
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(c, "/accuracy/continuation", "dropped",
 					    json_integer(cr->dropped), p);
+		if (rc == GB_OK && j->cont_ihb)
+			rc = gb_enc_set_new(c, "/accuracy/continuation", "parameter_error_kind",
+					    json_string(
+				"each bifurcation's parameter_error: |gamma - gamma_shooting|, "
+				"gamma_shooting (parameter_shooting) the same bifurcation located "
+				"again by continuation on the shooting equations from the branch point "
+				"before it (null when none was found there); the IHB gamma carries "
+				"the truncation error of its N"), p);
 	}
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(cost, "/cost", "continuation_s", cr->wall_s, p);
@@ -986,6 +1055,23 @@ static gb_status gb_ihbj_reduce(const void *spec, void *const *outs, size_t n, c
 				"plus its geometric continuation (tail; null when they do not decay), "
 				"and the distance to the N / 2 solution (halving; an upper bound)"), p);
 		if (rc == GB_OK)
+			rc = gb_ihbj_opt_real(acc, "/accuracy", "multiplier_error", r->mult_error, p);
+		if (rc == GB_OK)
+			rc = gb_ihbj_opt_real(acc, "/accuracy", "hill_error", r->hill_error, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(acc, "/accuracy", "multipliers_trusted", json_string(
+				r->mult_error >= 0 && !(r->hill_error < r->mult_error)
+				? "floquet_multipliers" : "hill"), p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(acc, "/accuracy", "multiplier_error_kind", json_string(
+				r->mult_error >= 0 ?
+				"max |mu - mu_ref| over the best pairing of the three, mu_ref the "
+				"multipliers of the orbit refined by shooting from the section state "
+				"(Newton to 1e-11 on the q T map); multipliers_trusted names the "
+				"result field with the smaller error" :
+				"the shooting refinement failed: multiplier_error null, hill_error "
+				"against the monodromy's multipliers"), p);
+		if (rc == GB_OK)
 			rc = gb_enc_set_new(acc, "/accuracy", "coefficient_layout", json_string(
 				"[a0, a1, b1, ..., aN, bN] of u(tau) = a0 + sum a_j cos(j w0 tau) + b_j "
 				"sin(j w0 tau), w0 = eta / q; x2 = winding w0 tau + u2; x3 = x2'"), p);
@@ -1025,7 +1111,7 @@ static gb_status gb_ihbj_reduce(const void *spec, void *const *outs, size_t n, c
 	if (rc == GB_OK && j->shooting)
 		rc = gb_enc_set_new(cost, "/cost", "iterations", json_integer(s->iterations), p);
 	if (rc == GB_OK && j->cont)
-		rc = gb_ihbj_enc_cont(j, &o->cont, doc, acc, cost, p);
+		rc = gb_ihbj_enc_cont(j, &o->cont, o->pcheck, doc, acc, cost, p);
 	if (rc == GB_OK)
 		rc = gb_enc_dump(doc, result, len, p);
 	json_decref(doc);

@@ -27,11 +27,13 @@
 #include <string.h>
 #include <time.h>
 
+#include <gsl/gsl_complex_math.h>
 #include <gsl/gsl_eigen.h>
 #include <gsl/gsl_fft_halfcomplex.h>
 #include <gsl/gsl_fft_real.h>
 #include <gsl/gsl_linalg.h>
 #include <gsl/gsl_matrix.h>
+#include <lapacke.h>
 
 #include "core/shooting.h"
 
@@ -41,6 +43,38 @@ static double hb_now(void)
 
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/*
+ * b := A^-1 b by LU, A (n square, row-major, tda n) overwritten. LAPACK (dgetrf, dgetrs
+ * on OpenBLAS) reads A's storage as its transpose in column-major order, so it factors
+ * A^T and solves with trans = 'T'; ipiv holds n. ref: GSL's LU on its reference CBLAS
+ * instead (the former path, kept for gimbal bench ihb; perm of size n). 0, or -1 when A
+ * is singular or the solution is not finite.
+ */
+static int hb_lu(gsl_matrix *A, int *ipiv, gsl_permutation *perm, double *b, int ref)
+{
+	const size_t n = A->size1;
+	size_t i;
+
+	if (ref) {
+		gsl_vector_view bv = gsl_vector_view_array(b, n);
+		int sgn;
+
+		if (gsl_linalg_LU_decomp(A, perm, &sgn) != 0 ||
+		    gsl_linalg_LU_svx(A, perm, &bv.vector) != 0)
+			return -1;
+	} else {
+		if (LAPACKE_dgetrf_work(LAPACK_COL_MAJOR, (lapack_int)n, (lapack_int)n, A->data,
+					(lapack_int)A->tda, ipiv) != 0 ||
+		    LAPACKE_dgetrs_work(LAPACK_COL_MAJOR, 'T', (lapack_int)n, 1, A->data,
+					(lapack_int)A->tda, ipiv, b, (lapack_int)n) != 0)
+			return -1;
+	}
+	for (i = 0; i < n; i++)
+		if (!isfinite(b[i]))
+			return -1;
+	return 0;
 }
 
 /* Workspace of one solve at N harmonics. */
@@ -319,28 +353,29 @@ typedef struct hb_newton {
 	double residual, step, wall_solve;
 } hb_newton;
 
-static gb_status hb_solve(hb_ws *w, double *z, double tol, int max_iter,
+static gb_status hb_solve(hb_ws *w, double *z, double tol, int max_iter, int ref,
 			  gb_progress_fn progress, void *ctx, hb_newton *out, gb_error *err)
 {
 	const size_t n = 2 * (size_t)w->L;
 	gsl_matrix *A = gsl_matrix_alloc(n, n);
 	gsl_permutation *perm = gsl_permutation_alloc(n);
-	gsl_vector *dz = gsl_vector_alloc(n), *b = gsl_vector_alloc(n);
-	double *R = malloc(n * sizeof *R), *zt = malloc(n * sizeof *zt);
+	int *ipiv = malloc(n * sizeof *ipiv);
+	double *R = malloc(n * sizeof *R), *zt = malloc(n * sizeof *zt),
+	       *dz = malloc(n * sizeof *dz);
 	double norm = INFINITY;
 	gb_status rc = GB_OK;
 	int it;
 	size_t i;
 
 	memset(out, 0, sizeof *out);
-	if (!A || !perm || !dz || !b || !R || !zt) {
+	if (!A || !perm || !ipiv || !dz || !R || !zt) {
 		rc = gb_error_set(err, GB_ENOMEM, "harmonics", "out of memory for N = %d", w->N);
 		goto out;
 	}
 	norm = hb_residual(w, z, R);
 	for (it = 0; it < max_iter && !(norm <= tol); it++) {
 		double lam = 1, nt = INFINITY, t0, dn = 0;
-		int sgn, h;
+		int h;
 
 		if (progress != NULL && progress((double)it / max_iter, ctx) != 0) {
 			rc = gb_error_set(err, GB_ECANCELED, "", "cancelled");
@@ -352,21 +387,20 @@ static gb_status hb_solve(hb_ws *w, double *z, double tol, int max_iter,
 		}
 		hb_assemble(w, A);
 		for (i = 0; i < n; i++)
-			gsl_vector_set(b, i, -R[i]);
+			dz[i] = -R[i];
 		t0 = hb_now();
-		if (gsl_linalg_LU_decomp(A, perm, &sgn) != 0 ||
-		    gsl_linalg_LU_solve(A, perm, b, dz) != 0) {
+		if (hb_lu(A, ipiv, perm, dz, ref) != 0) {
 			rc = gb_error_set(err, GB_ENOCONV, "", "the incremental matrix is singular "
 					  "at iteration %d", it);
 			goto out;
 		}
 		out->wall_solve += hb_now() - t0;
 		for (i = 0; i < n; i++)
-			dn += gsl_vector_get(dz, i) * gsl_vector_get(dz, i);
+			dn += dz[i] * dz[i];
 		dn = sqrt(dn);
 		for (h = 0; h <= GB_SHOOTING_HALVINGS; h++, lam *= 0.5) {
 			for (i = 0; i < n; i++)
-				zt[i] = z[i] + lam * gsl_vector_get(dz, i);
+				zt[i] = z[i] + lam * dz[i];
 			nt = hb_residual(w, zt, R);
 			if (nt < norm)
 				break;
@@ -392,10 +426,10 @@ static gb_status hb_solve(hb_ws *w, double *z, double tol, int max_iter,
 				  "after %d iterations at N = %d", norm, tol, out->iterations, w->N);
 out:
 	out->residual = rc == GB_ENOMEM ? INFINITY : norm;
+	free(dz);
 	free(zt);
 	free(R);
-	gsl_vector_free(b);
-	gsl_vector_free(dz);
+	free(ipiv);
 	gsl_permutation_free(perm);
 	gsl_matrix_free(A);
 	return rc;
@@ -471,6 +505,22 @@ static void hb_sort_im(const gsl_vector_complex *ev, size_t *idx, size_t n)
 		}
 }
 
+/* How many eigenvalues of ev lie at z + i k w0 (k any integer, z's own included). */
+static int hb_family(const gsl_vector_complex *ev, size_t n, gsl_complex z, double w0)
+{
+	size_t i;
+	int c = 0;
+
+	for (i = 0; i < n; i++) {
+		gsl_complex y = gsl_vector_complex_get(ev, i);
+
+		if (fabs(GSL_REAL(y) - GSL_REAL(z)) <= 1e-4 + 1e-3 * fabs(GSL_REAL(z)) &&
+		    fabs(remainder(GSL_IMAG(y) - GSL_IMAG(z), w0)) <= 1e-3 * w0)
+			c++;
+	}
+	return c;
+}
+
 static void hb_sort_mult(double m[3][2])
 {
 	int i, j, k;
@@ -491,18 +541,19 @@ static void hb_sort_mult(double m[3][2])
  * H[J] - D on Nh harmonics; one per family lambda + i k w0, the one nearest the real
  * axis (the central harmonics of the truncated matrix are the accurate ones).
  */
-static gb_status hb_hill(hb_ws *w, int Nh, int q, double mult[3][2], gb_error *err)
+static gb_status hb_hill(hb_ws *w, int Nh, int ref, double mult[3][2], gb_error *err)
 {
 	const size_t Lh = 2 * (size_t)Nh + 1, n = 3 * Lh, M = (size_t)w->M;
 	gsl_matrix *A = gsl_matrix_alloc(n, n);
 	gsl_vector_complex *ev = gsl_vector_complex_alloc(n);
-	gsl_eigen_nonsymm_workspace *ew = gsl_eigen_nonsymm_alloc(n);
+	gsl_eigen_nonsymm_workspace *ew = ref ? gsl_eigen_nonsymm_alloc(n) : NULL;
 	size_t *idx = malloc(n * sizeof *idx), i, k, got = 0;
+	double *wr = malloc(2 * n * sizeof *wr), *wk = NULL;
 	double lam[3][2], Tq = 2 * M_PI / w->w0;
 	gb_status rc = GB_OK;
-	int e;
+	int e, pass = 0;
 
-	if (!A || !ev || !ew || !idx) {
+	if (!A || !ev || (ref && !ew) || !idx || !wr) {
 		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
 		goto out;
 	}
@@ -516,16 +567,43 @@ static gb_status hb_hill(hb_ws *w, int Nh, int q, double mult[3][2], gb_error *e
 					       hb_H(w, (int)r, (int)c) -
 						       (e % 4 == 0 ? hb_D(w, (int)r, (int)c) : 0));
 	}
-	gsl_eigen_nonsymm_params(0, 1, ew);
-	if (gsl_eigen_nonsymm(A, ev, ew) != 0) {
-		rc = gb_error_set(err, GB_ENOCONV, "", "Hill's eigenvalue solver failed");
-		goto out;
+	if (ref) {
+		gsl_eigen_nonsymm_params(0, 1, ew);
+		if (gsl_eigen_nonsymm(A, ev, ew) != 0) {
+			rc = gb_error_set(err, GB_ENOCONV, "", "Hill's eigenvalue solver failed");
+			goto out;
+		}
+	} else {
+		/* dgeev (balanced, no vectors) on the storage read as A^T: the same spectrum. */
+		double q1;
+		lapack_int lw = -1, nn = (lapack_int)n;
+
+		if (LAPACKE_dgeev_work(LAPACK_COL_MAJOR, 'N', 'N', nn, A->data, nn, wr, wr + n,
+				       NULL, 1, NULL, 1, &q1, lw) != 0 ||
+		    (wk = malloc((size_t)q1 * sizeof *wk)) == NULL) {
+			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
+			goto out;
+		}
+		lw = (lapack_int)q1;
+		if (LAPACKE_dgeev_work(LAPACK_COL_MAJOR, 'N', 'N', nn, A->data, nn, wr, wr + n,
+				       NULL, 1, NULL, 1, wk, lw) != 0) {
+			rc = gb_error_set(err, GB_ENOCONV, "", "Hill's eigenvalue solver failed");
+			goto out;
+		}
+		for (i = 0; i < n; i++)
+			gsl_vector_complex_set(ev, i, gsl_complex_rect(wr[i], wr[n + i]));
 	}
 	hb_sort_im(ev, idx, n);
+again:
 	for (i = 0; i < n && got < 3; i++) {
 		gsl_complex z = gsl_vector_complex_get(ev, idx[i]);
 		int same = 0;
 
+		/* A Floquet exponent recurs shifted by i k w0 across the spectrum; an
+		 * eigenvalue of the truncation's edge stands alone (when too few families
+		 * remain, the second pass takes every eigenvalue). */
+		if (pass == 0 && hb_family(ev, n, z, w->w0) < 2)
+			continue;
 		for (k = 0; k < got; k++)
 			if (fabs(GSL_REAL(z) - lam[k][0]) <= 1e-4 + 1e-3 * fabs(lam[k][0]) &&
 			    fabs(remainder(GSL_IMAG(z) - lam[k][1], w->w0)) <= 1e-3 * w->w0)
@@ -535,6 +613,11 @@ static gb_status hb_hill(hb_ws *w, int Nh, int q, double mult[3][2], gb_error *e
 		lam[got][0] = GSL_REAL(z);
 		lam[got][1] = GSL_IMAG(z);
 		got++;
+	}
+	if (got < 3 && pass == 0) {
+		pass = 1;
+		got = 0;
+		goto again;
 	}
 	if (got < 3) {
 		rc = gb_error_set(err, GB_ENOCONV, "", "Hill's matrix gave %zu families", got);
@@ -549,10 +632,12 @@ static gb_status hb_hill(hb_ws *w, int Nh, int q, double mult[3][2], gb_error *e
 			mult[k][1] = 0;   /* a real multiplier stays real */
 	}
 	hb_sort_mult(mult);
-	(void)q;
 out:
+	free(wk);
+	free(wr);
 	free(idx);
-	gsl_eigen_nonsymm_free(ew);
+	if (ew != NULL)
+		gsl_eigen_nonsymm_free(ew);
 	gsl_vector_complex_free(ev);
 	gsl_matrix_free(A);
 	return rc;
@@ -594,6 +679,48 @@ static void hb_fit(const double *g, int Ng, double *z, int N)
 			z[c * L + i] = i < Lg ? g[c * Lg + i] : 0;
 }
 
+/* The distance of two sets of three multipliers: max |a_k - b_p(k)| over the best
+ * pairing p. */
+static double hb_mult_dist(double a[3][2], double b[3][2])
+{
+	static const int P[6][3] = { {0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1},
+				     {2, 1, 0} };
+	double best = INFINITY;
+	int p, k;
+
+	for (p = 0; p < 6; p++) {
+		double d = 0;
+
+		for (k = 0; k < 3; k++)
+			d = fmax(d, hypot(a[k][0] - b[P[p][k]][0], a[k][1] - b[P[p][k]][1]));
+		best = fmin(best, d);
+	}
+	return best;
+}
+
+/* The minimal period (gb_shooting_min_period) of the solution z (2 L) on w. */
+static int hb_z_period(const hb_ws *w, const gb_model *m, int q, const double *z)
+{
+	gb_ihb_result r;
+	double sec[3 * GB_SHOOTING_Q_MAX];
+	int n, d = q;
+
+	memset(&r, 0, sizeof r);
+	r.q = q;
+	r.N = w->N;
+	r.winding = w->w;
+	r.w0 = w->w0;
+	r.coef = malloc(3 * (size_t)w->L * sizeof *r.coef);
+	if (r.coef == NULL)
+		return q;
+	hb_coef3(w, z, r.coef);
+	for (n = 0; n < q; n++)
+		gb_ihb_eval(&r, n * gb_model_period(m), sec + 3 * n);
+	d = gb_shooting_min_period(sec, q, GB_PERIOD_TOL);
+	free(r.coef);
+	return d;
+}
+
 gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		     gb_ihb_result *res, gb_error *err)
 {
@@ -632,11 +759,16 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 			goto out;
 		}
 		hb_fit(s->guess, s->guess_N, zh, Nh);
-		rc = hb_solve(&wh, zh, s->tol, s->max_iter, NULL, NULL, &nw, err);
+		rc = hb_solve(&wh, zh, s->tol, s->max_iter, s->reference_solver, NULL, NULL, &nw,
+			      err);
 		res->iterations_total += nw.iterations;
 		res->wall_solve_s += nw.wall_solve;
 		res->samples += wh.samples;
-		if (rc == GB_OK) {
+		if (rc == GB_OK && hb_z_period(&wh, &s->model, s->q, zh) < s->q) {
+			/* A shorter orbit at N / 2: neither an estimate nor a start. */
+			free(zh);
+			zh = NULL;
+		} else if (rc == GB_OK) {
 			hb_fit(zh, Nh, z, s->N);   /* the N / 2 solution starts the N solve */
 		} else if (rc == GB_ENOCONV) {
 			/* N / 2 harmonics may hold no solution near the guess (the orbits here
@@ -648,7 +780,8 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 			goto out;
 		}
 	}
-	rc = hb_solve(&ws, z, s->tol, s->max_iter, progress, ctx, &nw, err);
+	rc = hb_solve(&ws, z, s->tol, s->max_iter, s->reference_solver, progress, ctx, &nw,
+		      err);
 	res->iterations = nw.iterations;
 	res->iterations_total += nw.iterations;
 	res->residual = nw.residual;
@@ -657,6 +790,7 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 	hb_coef3(&ws, z, res->coef);
 	for (n = 0; n < s->q; n++)
 		gb_ihb_eval(res, n * gb_model_period(&s->model), res->section + 3 * n);
+	res->period = gb_shooting_min_period(res->section, s->q, GB_PERIOD_TOL);
 	if (rc != GB_OK)
 		goto out;
 	for (k = 0; k < 3; k++)
@@ -687,7 +821,7 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		res->hill_N = s->hill_N ? s->hill_N : GB_IHB_HILL_N_DEFAULT;
 		if (res->hill_N > s->N)
 			res->hill_N = s->N;
-		rc = hb_hill(&ws, res->hill_N, s->q, res->hill, err);
+		rc = hb_hill(&ws, res->hill_N, s->reference_solver, res->hill, err);
 		res->wall_hill_s = hb_now() - t0;
 		if (rc != GB_OK)
 			goto out;
@@ -698,6 +832,35 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		rc = gb_error_set(err, GB_ENOCONV, "", "the eigenvalue solver failed");
 	if (rc != GB_OK)
 		goto out;
+	{
+		/* The reference multipliers: the orbit refined by shooting. */
+		gb_shooting_spec sh;
+		gb_shooting_result sr;
+		gb_error e2 = {0};
+
+		memset(&sh, 0, sizeof sh);
+		sh.model = s->model;
+		sh.q = s->q;
+		memcpy(sh.guess, res->section, sizeof sh.guess);
+		sh.winding_given = 1;
+		sh.winding = s->winding;
+		sh.tol = 1e-11;
+		sh.max_iter = 20;
+		sh.method = s->method;
+		sh.ode = s->ode;
+		if (gb_shooting_run(&sh, NULL, NULL, &sr, &e2) == GB_OK) {
+			memcpy(res->mult_ref, sr.mult, sizeof res->mult_ref);
+			res->mult_error = hb_mult_dist(res->mult, sr.mult);
+			res->hill_error = hb_mult_dist(res->hill, sr.mult);
+		} else {
+			res->mult_error = -1;
+			res->hill_error = hb_mult_dist(res->hill, res->mult);
+		}
+		res->stats.nfe += sr.stats.nfe;
+		res->stats.accepted += sr.stats.accepted;
+		res->stats.rejected += sr.stats.rejected;
+		gb_shooting_result_clear(&sr);
+	}
 	res->stable = res->hill_stable = 1;
 	for (k = 0; k < 3; k++) {
 		if (!(hypot(res->mult[k][0], res->mult[k][1]) < 1))
@@ -713,6 +876,162 @@ out:
 	free(z);
 	hb_ws_clear(&wh);
 	hb_ws_clear(&ws);
+	return rc;
+}
+
+/* The next N from the decay of the harmonics of coef (3 L at N): see ihb.h. */
+static int hb_next_N(const double *coef, int N, double tail, double tol)
+{
+	const int L = 2 * N + 1, e = N / 8 > 0 ? N / 8 : 1;
+	double B[8] = {0}, sx = 0, sy = 0, sxx = 0, sxy = 0, slope, want;
+	int j, k, b, nb = 0, Nn;
+
+	if (N >= 16 && isfinite(tail) && tail > 0) {
+		for (j = 1; j <= N; j++) {
+			double a = 0;
+
+			for (k = 0; k < 3; k++)
+				a = fmax(a, hypot(coef[k * L + 2 * j - 1], coef[k * L + 2 * j]));
+			b = (j - 1) / e;
+			if (b < 8)
+				B[b] += a;
+		}
+		for (b = 4; b < 8; b++)
+			if (B[b] > 0) {
+				double x = (b + 0.5) * e, y = log(B[b]);
+
+				sx += x;
+				sy += y;
+				sxx += x * x;
+				sxy += x * y;
+				nb++;
+			}
+		slope = nb >= 2 ? (nb * sxy - sx * sy) / (nb * sxx - sx * sx) : 0;
+		if (slope < 0) {   /* ln rho */
+			want = N + 8.0 / 7.0 * log(tol / (3 * tail)) / slope;
+			if (want < 9.0 * N / 8)
+				want = 9.0 * N / 8;
+			if (want > 3.0 * N)
+				want = 3.0 * N;
+			Nn = (int)ceil(want / 8) * 8;
+			return Nn;
+		}
+	}
+	return (3 * N / 2 + 1) / 2 * 2;
+}
+
+gb_status gb_ihb_run_auto(const gb_ihb_auto_spec *a, gb_progress_fn progress, void *ctx,
+			  gb_ihb_result *res, int *trials, gb_error *err)
+{
+	gb_ihb_spec s = a->base;
+	gb_ihb_result r;
+	double *prev = NULL;             /* the last solution of minimal period q: u1, u2 */
+	int N = a->N0, prevN = 0, q = a->base.q;
+	gb_status rc = GB_OK;
+	gb_error e1 = {0};
+	char why[2 * sizeof err->msg] = "";
+
+	memset(res, 0, sizeof *res);
+	*trials = 0;
+	if (a->N0 < 1 || a->N_max < a->N0 || a->N_max > GB_IHB_N_MAX || !(a->truncation_tol > 0))
+		return gb_error_set(err, GB_EINVAL, "harmonics", "need 1 <= N0 <= N_max <= %d and "
+				    "truncation_tol > 0", GB_IHB_N_MAX);
+	for (;;) {
+		int k, ok = 0, last = N >= a->N_max;
+
+		s.N = N;
+		s.halving = 0;
+		s.no_stability = 1;
+		for (k = 0; k < 2 && !ok; k++) {
+			/* From the last solution, then (or without one) from the guess. */
+			const int from_prev = k == 0 && prev != NULL;
+
+			if (k == 1 && (prev == NULL || a->legacy))
+				break;
+			s.guess = from_prev ? prev : a->base.guess;
+			s.guess_N = from_prev ? prevN : a->base.guess_N;
+			memset(&e1, 0, sizeof e1);
+			rc = gb_ihb_run(&s, progress, ctx, &r, &e1);
+			++*trials;
+			res->iterations_total += r.iterations_total;
+			res->samples += r.samples;
+			res->wall_solve_s += r.wall_solve_s;
+			if (rc == GB_ECANCELED || rc == GB_ENOMEM || rc == GB_EINVAL) {
+				gb_ihb_result_clear(&r);
+				*err = e1;
+				goto fail;
+			}
+			if (rc == GB_OK && (a->legacy || r.period == q)) {
+				ok = 1;
+				break;
+			}
+			if (a->legacy) {   /* the former growth ends at the first failure */
+				gb_ihb_result_clear(&r);
+				*err = e1;
+				goto fail;
+			}
+			if (rc == GB_OK)
+				snprintf(why, sizeof why, "at N = %d the solution is the %d T orbit "
+					 "traversed %d times (its section points repeat after %d T)",
+					 N, r.period, q / r.period, r.period);
+			else
+				snprintf(why, sizeof why, "at N = %d: %s", N, e1.msg);
+			gb_ihb_result_clear(&r);
+		}
+		if (ok) {
+			size_t n2 = 2 * (size_t)(2 * N + 1);
+			double *next = realloc(prev, n2 * sizeof *next);
+			double tail = r.tail;
+
+			if (next == NULL) {
+				gb_ihb_result_clear(&r);
+				rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
+				goto fail;
+			}
+			prev = next;
+			memcpy(prev, r.coef, n2 * sizeof *prev);
+			prevN = N;
+			if (tail <= a->truncation_tol || last) {
+				/* Once more at this N with the estimates and stability. */
+				int tot = res->iterations_total;
+				unsigned long smp = res->samples;
+				double ws = res->wall_solve_s;
+
+				gb_ihb_result_clear(&r);
+				s.guess = prev;
+				s.guess_N = N;
+				s.halving = 1;
+				s.no_stability = a->base.no_stability;
+				rc = gb_ihb_run(&s, progress, ctx, res, err);
+				++*trials;
+				res->iterations_total += tot;
+				res->samples += smp;
+				res->wall_solve_s += ws;
+				free(prev);
+				if (rc == GB_OK && !(tail <= a->truncation_tol))
+					rc = gb_error_set(err, GB_ENOCONV, "truncation_tol", "the truncation "
+							  "estimate %.3g at N = %d (the largest) is above "
+							  "truncation_tol = %.3g: give a larger tolerance, or "
+							  "harmonics", tail, N, a->truncation_tol);
+				return rc;
+			}
+			N = a->legacy ? (3 * N / 2 + 1) / 2 * 2
+				      : hb_next_N(r.coef, N, tail, a->truncation_tol);
+			gb_ihb_result_clear(&r);
+		} else {
+			if (last)
+				break;
+			N = (3 * N / 2 + 1) / 2 * 2;
+		}
+		if (N > a->N_max)
+			N = a->N_max;
+	}
+	free(prev);
+	return gb_error_set(err, GB_ENOCONV, "harmonics", "no N from %d to %d gave a solution of "
+			    "minimal period %d T (%s): give harmonics, or another guess or "
+			    "initial state", a->N0, a->N_max, q, why);
+fail:
+	free(prev);
 	return rc;
 }
 
@@ -811,7 +1130,7 @@ typedef struct hc_ctx {
 	hb_ws ws;                   /* the harmonic-balance workspace (with dg) */
 	size_t n;                   /* unknowns 2 L + 1 */
 	gsl_matrix *A;              /* n x n augmented matrix */
-	gsl_permutation *perm;      /* its LU pivots */
+	int *ipiv;                  /* its LU pivots */
 	gsl_vector *b, *dy;         /* right-hand side and solution */
 	double *R;                  /* 2 L residual */
 	double *coef;               /* 3 L coefficients of the current point */
@@ -845,16 +1164,8 @@ static double hc_assemble(hc_ctx *c, const double *y, const double *cv)
 /* Solve the assembled system for b into dy; 0, or -1 when singular. */
 static int hc_lu(hc_ctx *c)
 {
-	int sgn;
-	size_t i;
-
-	if (gsl_linalg_LU_decomp(c->A, c->perm, &sgn) != 0 ||
-	    gsl_linalg_LU_solve(c->A, c->perm, c->b, c->dy) != 0)
-		return -1;
-	for (i = 0; i < c->n; i++)
-		if (!isfinite(gsl_vector_get(c->dy, i)))
-			return -1;
-	return 0;
+	gsl_vector_memcpy(c->dy, c->b);
+	return hb_lu(c->A, c->ipiv, NULL, c->dy->data, 0);
 }
 
 /* Newton on R(y) = 0, cv . y = v from y (in place); iterations, or -1 on failure. */
@@ -1260,7 +1571,7 @@ gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, vo
 	if (rc == GB_OK) {
 		c.ws.dg = malloc(2 * (size_t)c.ws.M * sizeof *c.ws.dg);
 		c.A = gsl_matrix_alloc(c.n, c.n);
-		c.perm = gsl_permutation_alloc(c.n);
+		c.ipiv = malloc(c.n * sizeof *c.ipiv);
 		c.b = gsl_vector_alloc(c.n);
 		c.dy = gsl_vector_alloc(c.n);
 		c.R = malloc(2 * (size_t)L * sizeof *c.R);
@@ -1269,7 +1580,7 @@ gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, vo
 		p0 = malloc((size_t)s->max_points * sizeof *p0);
 		p1 = malloc((size_t)s->max_points * sizeof *p1);
 	}
-	if (rc != GB_OK || !c.ws.dg || !c.A || !c.perm || !c.b || !c.dy || !c.R || !c.coef ||
+	if (rc != GB_OK || !c.ws.dg || !c.A || !c.ipiv || !c.b || !c.dy || !c.R || !c.coef ||
 	    !y0 || !p0 || !p1) {
 		rc = gb_error_set(err, GB_ENOMEM, "harmonics", "out of memory for N = %d", s->N);
 		goto out;
@@ -1317,7 +1628,7 @@ out:
 	free(c.R);
 	gsl_vector_free(c.dy);
 	gsl_vector_free(c.b);
-	gsl_permutation_free(c.perm);
+	free(c.ipiv);
 	gsl_matrix_free(c.A);
 	hb_ws_clear(&c.ws);
 	return rc;
