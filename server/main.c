@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <cblas.h>      /* OpenBLAS's: openblas_set_num_threads */
+
 #include "api/api.h"
 #include "core/version.h"
 #include "server/cmd.h"
@@ -50,6 +52,14 @@ static int gb_fields_main(int argc, char **argv)
 int main(int argc, char **argv)
 {
 	const char *cmd = argc > 1 ? argv[1] : NULL;
+
+	/*
+	 * One thread per LAPACK call: the workers already use every core (one task each),
+	 * OpenBLAS's own threads would oversubscribe them, and its results depend on its
+	 * thread count (measured: the truncation error of an ihb job differs in the 11th
+	 * digit between 1 and 2 threads), so a result would depend on the machine's cores.
+	 */
+	openblas_set_num_threads(1);
 
 	if (cmd == NULL) {
 		fputs(gb_usage, stderr);
