@@ -442,7 +442,31 @@ def main():
             R.add("rk4_T%d_%s_3.03" % (N, tag),
                   bif([3.03], rnd(B[tag].at(3.03)["state"]), mode="fixed", lyapunov=True,
                       integrator={"method": "rk4", "h": T / N}))
-    R.run([n for n in R.specs if n not in R.res], "cascades, Lyapunov, RK4")
+    # harmonic balance (Figs 9 to 12): solutions on each branch, their shooting twins,
+    # and the branch diagrams by continuation
+    ihb_specs = {}
+    for tag, sols in IHB_SOLUTIONS.items():
+        for q, g, n, tol in sols:
+            st = rnd(B[tag].at(g)["state"])
+            base = {"kind": "ihb", "model": {"gamma": g}, "q": q, "initial": st,
+                    "max_points": 8}
+            spec = dict(base, guess="shooting", **({"harmonics": n} if n else
+                                                   {"truncation_tol": tol}))
+            ihb_specs[(tag, q, g)] = (
+                R.add("ihb_%s_q%d_%g" % (tag, q, g), spec),
+                R.add("shooting_%s_q%d_%g" % (tag, q, g), dict(base, method="shooting")))
+    for tag in ("plus", "minus"):
+        st = rnd(B[tag].at(IHB_CONT_START)["state"])
+        R.add("ihbcont_%s" % tag, {"kind": "ihb", "method": "shooting", "q": 1,
+                                   "model": {"gamma": IHB_CONT_START}, "initial": st,
+                                   "max_points": 2, "continuation": {
+                                       "from": 2.86, "to": 3.1, "max_period": 4}})
+    st = rnd(B["minus"].at(3.08)["state"])
+    R.add("ihbcont_minus_on_ihb", {"kind": "ihb", "q": 1, "harmonics": 192,
+                                   "model": {"gamma": 3.08}, "initial": st, "max_points": 2,
+                                   "continuation": {"from": 3.078, "to": 3.09,
+                                                    "on": "ihb"}})
+    R.run([n for n in R.specs if n not in R.res], "cascades, Lyapunov, RK4, IHB")
     F = {}
     for tag, (nm, lo) in fine.items():
         if R.ok(nm):
@@ -857,6 +881,11 @@ def main():
     rk = rk_section(R, w, B, rk_n, anchor, n_up)
     rkc = rk_census_section(R, w, rk_census)
 
+    # ---- (h) harmonic balance ----
+    w("## (h) Harmonic balance: Figs 9 to 12")
+    w("")
+    ihb_section(R, w, ihb_specs, casc_txt)
+
     # ---- checks ----
     w("## Checked numbers")
     w("")
@@ -1183,6 +1212,104 @@ def rk_census_section(R, w, rk_census):
                  "motions the model has not" if spur else ""))
     w("")
     return out
+
+
+IHB_SOLUTIONS = {   # (q, gamma, harmonics or None for automatic, truncation_tol), the
+                    # dashboard presets' gammas; 4T with the presets' N (automatic N to
+                    # 1e-6 is refused there: above the largest N); R-'s 2T at 1e-5 (1e-6
+                    # needs more than the largest N, 1024)
+    "plus": [(1, 3.0, None, 1e-6), (2, 3.059, None, 1e-6), (4, 3.0648, 320, None)],
+    "minus": [(1, 3.082, None, 1e-6), (2, 3.0898, None, 1e-5), (4, 3.0964, 320, None)],
+}
+IHB_CONT_START = 2.95
+
+
+def mod(z):
+    return math.hypot(z[0], z[1])
+
+
+def ihb_section(R, w, ihb_specs, casc_txt):
+    w("### Periodic solutions (Figs 9, 10)")
+    w("")
+    w("Each solution by incremental harmonic balance (`ihb`, automatic harmonics to the "
+      "truncation_tol of its spec where no N is given, the guess by shooting from the "
+      "branch's state at that gamma), beside the same orbit by shooting (`method: "
+      "shooting`, Newton on the q-th stroboscopic iterate with the variational "
+      "equations). 'distance': max-norm between the two section points (beta modulo "
+      "2 pi); the multipliers are moduli, largest first; Hill's are from the Hill matrix "
+      "of the IHB solution, with the error the service states for them "
+      "(`accuracy.hill_error`) and which set it says to trust.")
+    w("")
+    w("| branch | q | gamma | N | truncation error | distance to shooting | |mu|max "
+      "(monodromy) | |mu|max (shooting) | |mu|max (Hill) +- error | trusted | stable | "
+      "specs |")
+    w("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    for (tag, q, g), (ni, ns) in ihb_specs.items():
+        name = "R+" if tag == "plus" else "R-"
+        ri, rs = R.res[ni], R.res[ns]
+        refs = "%s, %s" % (sref(ni), sref(ns))
+        if ri.get("_failed") or rs.get("_failed"):
+            bad = ri if ri.get("_failed") else rs
+            w("| %s | %d | %g | | refused: %s | | | | | | | %s |" % (
+                name, q, g, bad["problem"].get("detail", "")[:160], refs))
+            continue
+        a = ri["accuracy"]
+        d = max(abs(ri["section"][0][0] - rs["section"][0][0]),
+                abs(math.remainder(ri["section"][0][1] - rs["section"][0][1], 2 * math.pi)),
+                abs(ri["section"][0][2] - rs["section"][0][2]))
+        d = min(d, min(cycle_distance([tuple(x) for x in ri["section"]],
+                                      [tuple(x) for x in rs["section"]]), d))
+        w("| %s | %d | %g | %d (%s) | %.2g | %.2g | %.6f | %.6f | %.4g +- %.2g | %s | %s | %s |" % (
+            name, q, g, a["harmonics"], "given" if a.get("harmonics_chosen") == "given" else
+            "automatic to %g" % a["truncation_tol"], ri["truncation_error"],
+            d, mod(ri["floquet_multipliers"][0]), mod(rs["floquet_multipliers"][0]),
+            mod(ri["hill"][0]), a.get("hill_error", float("nan")),
+            a.get("multipliers_trusted", "-"), "yes" if ri["stable"] else "no", refs))
+    w("")
+    w("### Branch diagrams (Figs 11, 12)")
+    w("")
+    w("Each 1T branch continued from gamma = %g over [2.86, 3.1] by pseudo-arclength "
+      "continuation on the shooting equations, switching onto the 2T and 4T branches at "
+      "the period doublings (`continuation.max_period` 4); the located folds and "
+      "doublings beside the bifurcation diagram's cascade of (b)." % IHB_CONT_START)
+    w("")
+    w("| branch | bifurcation | gamma | on branch (period) | located | spec |")
+    w("| --- | --- | --- | --- | --- | --- |")
+    for tag in ("plus", "minus"):
+        nm = "ihbcont_%s" % tag
+        r = R.res[nm]
+        name = "R+" if tag == "plus" else "R-"
+        if r.get("_failed"):
+            w("| %s | the job fails: %s | | | | %s |" % (name, r["problem"].get("detail"),
+                                                      sref(nm)))
+            continue
+        brs = [r["branch"]] + r.get("branches", [])
+        for b in r["bifurcations"]:
+            br = brs[b["branch"]] if b.get("branch") is not None else None
+            w("| %s | %s | %.6f | %s | %s | %s |" % (
+                name, b["type"].replace("_", " "), b["parameter"],
+                "%dT" % br["q"] if br else "-", "yes" if b.get("located") else "no",
+                sref(nm)))
+    w("")
+    for tag in ("plus", "minus"):
+        if tag in casc_txt:
+            w("- The diagram's cascade of %s (b): %s" % ("R+" if tag == "plus" else "R-",
+                                                        casc_txt[tag]))
+    w("")
+    nm = "ihbcont_minus_on_ihb"
+    r = R.res[nm]
+    if not r.get("_failed"):
+        for b in r["bifurcations"]:
+            w("On the IHB equations (N = 192, %s): %s at gamma = %.6f, the same point by "
+              "shooting at %s (stated error on gamma %s)." % (
+                  sref(nm), b["type"].replace("_", " "), b["parameter"],
+                  "%.6f" % b["parameter_shooting"] if b.get("parameter_shooting") is not None
+                  else "-", "%.2g" % b["parameter_error"]
+                  if b.get("parameter_error") is not None else "-"))
+    else:
+        w("On the IHB equations (%s): the job fails: %s" % (sref(nm),
+                                                            r["problem"].get("detail")))
+    w("")
 
 
 def extent_rows(rows, wc, anchor):
