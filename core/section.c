@@ -50,24 +50,66 @@ static double sec_dist(const double *a, const double *b)
 	return fmax(d1, fmax(d2, d3));
 }
 
-int gb_section_period(const double *x, long n, double tol, double *residual)
+/* Max distance of the pairs p apart over the whole sample; stops once above stop. */
+static double sec_repeat(const double *x, long n, long p, double stop)
+{
+	double dmax = 0;
+	long i;
+
+	for (i = 0; i + p < n && dmax <= stop; i++)
+		dmax = fmax(dmax, sec_dist(x + 3 * i, x + 3 * (i + p)));
+	return dmax;
+}
+
+void gb_section_classify(const double *x, long n, double tol, gb_section_class *c)
 {
 	double best = INFINITY;
-	long p, i;
+	long p;
 
-	for (p = 1; p <= GB_SECTION_PERIOD_MAX && 2 * p <= n; p *= 2) {
-		double dmax = 0;
+	memset(c, 0, sizeof *c);
+	c->period_max = (int)(n / 2 < GB_SECTION_PERIOD_MAX ? n / 2 : GB_SECTION_PERIOD_MAX);
+	c->reason = c->period_max > 0 ? GB_SECTION_NONE : GB_SECTION_TOO_SHORT;
+	/* every p in turn, smallest first: the first that repeats has no divisor that does */
+	for (p = 1; p <= c->period_max; p++) {
+		/* past both tol and the best so far, the exact maximum is not needed */
+		double d = sec_repeat(x, n, p, fmax(tol, best));
 
-		for (i = 0; i + p < n; i++)
-			dmax = fmax(dmax, sec_dist(x + 3 * i, x + 3 * (i + p)));
-		if (dmax < tol) {
-			*residual = dmax;
-			return (int)p;
+		if (d < tol) {
+			c->period = (int)p;
+			c->best = (int)p;
+			c->reason = GB_SECTION_FOUND;
+			c->residual = d;
+			c->turns = lround((x[3 * p + 1] - x[1]) / (2 * M_PI));
+			return;
 		}
-		best = fmin(best, dmax);
+		if (d < best) {
+			best = d;
+			c->best = (int)p;
+		}
 	}
-	*residual = isfinite(best) ? best : 0;
-	return 0;
+	c->residual = isfinite(best) ? best : 0;
+}
+
+int gb_section_period(const double *x, long n, double tol, double *residual)
+{
+	gb_section_class c;
+
+	gb_section_classify(x, n, tol, &c);
+	*residual = c.residual;
+	return c.period;
+}
+
+const char *gb_section_reason_str(gb_section_reason r)
+{
+	switch (r) {
+	case GB_SECTION_FOUND:
+		return "found";
+	case GB_SECTION_NONE:
+		return "none-up-to-limit";
+	case GB_SECTION_TOO_SHORT:
+		return "sample-too-short";
+	}
+	return "unknown";
 }
 
 gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void *ctx,
@@ -154,7 +196,9 @@ gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void
 	}
 	res->n = k;
 	memcpy(res->end, res->x + 3 * (k - 1), 3 * sizeof(double));
-	res->period = gb_section_period(res->x, k, res->period_tol, &res->residual);
+	gb_section_classify(res->x, k, res->period_tol, &res->cls);
+	res->period = res->cls.period;
+	res->residual = res->cls.residual;
 	{
 		/* over a whole number of periods, or a period-2 orbit's alternation biases it */
 		long m = res->period > 0 ? (k - 1) / res->period * res->period : k - 1;

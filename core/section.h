@@ -3,14 +3,22 @@
  * a bifurcation diagram needs from it: the section points after a transient, the
  * period on the section, and the winding of beta.
  *
- * Period: the smallest p in 1, 2, 4, ..., 64 with |P_{i+p} - P_i| < tol for every pair
- * of samples (beta compared modulo 2 pi: a rotating orbit advances beta by 2 pi w per
- * period and is periodic only modulo 2 pi), checked only when the samples hold at least
- * two repetitions of p (n >= 2 p); 0 when none. The max-norm distance is in the state's
- * units (rad, rad per tau unit).
+ * Period: the smallest p in 1, 2, 3, ..., p_max with |P_{i+p} - P_i| < tol for every
+ * pair of samples p apart over the whole sample (beta compared modulo 2 pi: a rotating
+ * orbit advances beta by 2 pi w per period and is periodic only modulo 2 pi); 0 when
+ * none. p_max = min(64, n / 2): a candidate is checked only when the samples hold at
+ * least two repetitions of it (n >= 2 p), so that every point of one cycle is seen
+ * again. Being the smallest, the period found has no divisor that also repeats. The
+ * max-norm distance is in the state's units (rad, rad per tau unit). Cost: at most
+ * n p_max distances, nothing beside the integration.
  *
  * Winding: (beta_m - beta_0) / (2 pi m), the mean turns of beta per period, over the
- * largest m <= n - 1 that is a multiple of the period found (m = n - 1 when none).
+ * largest m <= n - 1 that is a multiple of the period found (m = n - 1 when none). At a
+ * period p it is the fraction turns / p exactly (within tol / (2 pi p)), turns the whole
+ * number of turns of beta over the p periods (beta_p - beta_0 = 2 pi turns + O(tol):
+ * the increment over one forcing period depends on the state modulo 2 pi only, so it
+ * is the same integer from every sample). The fraction is not reduced: 15 / 20 is a
+ * period-20 orbit, 3 / 4 a period-4 one.
  */
 #ifndef GB_SECTION_H
 #define GB_SECTION_H
@@ -34,16 +42,39 @@ typedef struct gb_section_spec {
 	double period_tol;              /* period detection tolerance (0: the default) */
 } gb_section_spec;
 
+/* Why a sample has the period it has. */
+typedef enum gb_section_reason {
+	GB_SECTION_FOUND = 0,     /* a period p <= p_max repeats within tol */
+	GB_SECTION_NONE,          /* no p in 1..p_max does: chaos, quasi-periodic motion, a
+				   * period above p_max or a transient not settled (see
+				   * the residual and best) */
+	GB_SECTION_TOO_SHORT      /* n < 2: no period is detectable at all (p_max = 0) */
+} gb_section_reason;
+
+/* The classification of n section points. */
+typedef struct gb_section_class {
+	int period;               /* the smallest period, 1..p_max, or 0 */
+	int period_max;           /* p_max = min(GB_SECTION_PERIOD_MAX, n / 2) */
+	gb_section_reason reason; /* why period is what it is */
+	double residual;          /* max distance at the period found; at 0, the smallest
+				   * max distance over the candidates (how far from periodic) */
+	int best;                 /* at 0, the candidate with that smallest distance (0 when
+				   * none was checked); at a period, the period */
+	long turns;               /* at a period p: turns of beta over p periods (the
+				   * winding is turns / p); 0 at 0 */
+} gb_section_class;
+
 typedef struct gb_section_result {
 	long n;                /* section points */
 	double *x;             /* 3 n states at tau = (transient + k) T, k = 0..n-1, beta
 				* not wrapped */
 	double end[3];         /* the last of them (to start the next value of a sweep) */
-	int period;            /* 1, 2, 4, ..., 64, or 0 */
+	int period;            /* 1, 2, 3, ..., 64, or 0 (cls.period) */
 	double period_tol;     /* the tolerance used */
 	double residual;       /* max distance at the period found; at 0, the smallest max
-				* distance over the candidates tried (how far from periodic) */
+				* distance over the candidates tried (cls.residual) */
 	double winding;        /* mean turns of beta per period over the samples */
+	gb_section_class cls;  /* the whole classification: p_max, reason, turns */
 	gb_ode_stats stats;    /* cost and local errors */
 	double wall_s;         /* wall time */
 } gb_section_result;
@@ -58,9 +89,15 @@ gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void
 void gb_section_result_clear(gb_section_result *res);
 
 /*
- * The period of n section points x (3 n doubles) at tolerance tol (see above), and the
- * residual; pure.
+ * Classify n section points x (3 n doubles, beta not wrapped) at tolerance tol (see
+ * above) into a caller-owned c; pure, allocates nothing, thread-safe.
  */
+void gb_section_classify(const double *x, long n, double tol, gb_section_class *c);
+
+/* The period of gb_section_classify, and its residual; pure. */
 int gb_section_period(const double *x, long n, double tol, double *residual);
+
+/* A stable name of a reason: "found", "none-up-to-limit", "sample-too-short". */
+const char *gb_section_reason_str(gb_section_reason r);
 
 #endif
