@@ -1,7 +1,9 @@
 /*
  * bifurcation.c: the bifurcation job. For each value of a model parameter, the section
- * points tau = n T after a transient, their period (1, 2, 4, ..., 64 or 0) and winding,
- * and optionally the largest Lyapunov exponent.
+ * points tau = n T after a transient, their period (the smallest of 1, 2, 3, ..., 64 that
+ * repeats, or 0 with the reason), their winding (the mean, and at a period p the whole
+ * turns of beta over the p periods as the fraction turns / p) and optionally the largest
+ * Lyapunov exponent.
  *
  * Its fields: gb_bifurcation_rows below (`gimbal fields bifurcation`).
  *
@@ -123,6 +125,8 @@ typedef struct gb_bif_point {
 	double *x;              /* 3 n section states (beta as integrated) */
 	long n;                 /* their number */
 	int period;             /* 1, 2, .., 64 or 0 */
+	gb_section_reason reason; /* why period is what it is */
+	long turns;             /* turns of beta over period forcing periods (0 at 0) */
 	double residual;        /* periodicity residual */
 	double winding;         /* turns of beta per period */
 	double lmax, lerr;      /* largest exponent and its error (when asked) */
@@ -193,6 +197,8 @@ static gb_status gb_bif_value(const gb_bif_job *j, double v, const double x0[3],
 	pt->x = r.x;
 	pt->n = r.n;
 	pt->period = r.period;
+	pt->reason = r.cls.reason;
+	pt->turns = r.cls.turns;
 	pt->residual = r.residual;
 	pt->winding = r.winding;
 	pt->nfe = r.stats.nfe;
@@ -298,9 +304,10 @@ static gb_status gb_bif_enc_acc(json_t *doc, const gb_bif_job *j, double errsum,
 			"tolerance in the test suite"), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(acc, a, "period_rule", json_string(
-			"smallest p in 1, 2, 4, ..., 64 with |P(i+p) - P(i)| < period_tol for all "
-			"sample pairs (max norm, beta modulo 2 pi), needing sample_periods >= 2 p; "
-			"0 when none"), p);
+			"smallest p in 1, 2, 3, ..., period_max with |P(i+p) - P(i)| < period_tol "
+			"for every sample pair p apart (max norm, beta modulo 2 pi), so no divisor "
+			"of p repeats; period_max = min(64, floor(sample_periods / 2)), two "
+			"repetitions of p in the sample; 0 when none (period_reason says why)"), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(cost, "/cost", "wall_s", wall, p);
 	if (rc == GB_OK)
@@ -320,15 +327,14 @@ static gb_status gb_bif_reduce(const void *spec, void *const *outs, size_t n, ch
 	double *resid = calloc(nv, sizeof *resid), *wind = calloc(nv, sizeof *wind);
 	double *lmax = calloc(nv, sizeof *lmax), *lerr = calloc(nv, sizeof *lerr);
 	json_t *doc = json_object(), *pts = json_array(), *per = json_array();
+	json_t *why = json_array(), *num = json_array(), *den = json_array();
 	unsigned long nfe = 0, steps = 0;
 	double wall = 0, errsum = 0;
 	gb_status rc = GB_OK;
 
-	if (!resid || !wind || !lmax || !lerr || !doc || !pts || !per) {
+	if (!resid || !wind || !lmax || !lerr || !doc || !pts || !per || !why || !num || !den) {
 		rc = GB_ENOMEM;
 		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
-		json_decref(pts);
-		json_decref(per);
 		goto out;
 	}
 	for (t = 0; rc == GB_OK && t < n; t++) {
@@ -355,7 +361,11 @@ static gb_status gb_bif_reduce(const void *spec, void *const *outs, size_t n, ch
 			rc = gb_enc_rows3(w, (size_t)pt->n, base, &rows, p);
 			free(w);
 			if (rc == GB_OK && (json_array_append_new(pts, rows) != 0 ||
-					    json_array_append_new(per, json_integer(pt->period)) != 0)) {
+					    json_array_append_new(per, json_integer(pt->period)) != 0 ||
+					    json_array_append_new(why, json_string(
+						    gb_section_reason_str(pt->reason))) != 0 ||
+					    json_array_append_new(num, json_integer(pt->turns)) != 0 ||
+					    json_array_append_new(den, json_integer(pt->period)) != 0)) {
 				rc = GB_ENOMEM;
 				gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 			}
@@ -369,31 +379,35 @@ static gb_status gb_bif_reduce(const void *spec, void *const *outs, size_t n, ch
 			errsum += pt->err_sum;
 		}
 	}
-	if (rc != GB_OK) {
-		json_decref(pts);
-		json_decref(per);
+	if (rc != GB_OK)
 		goto out;
-	}
 	rc = gb_enc_set_new(doc, "", "kind", json_string("bifurcation"), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(doc, "", "parameter",
 				    json_string(gb_model_field_names[j->sweep.parameter]), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_reals(doc, "", "values", j->sweep.values, nv, p);
+	/* each array moves into doc (and is no longer ours) once set */
 	if (rc == GB_OK)
-		rc = gb_enc_set_new(doc, "", "points", pts, p);
-	else
-		json_decref(pts);
+		rc = gb_enc_set_new(doc, "", "points", json_incref(pts), p);
 	if (rc == GB_OK)
-		rc = gb_enc_set_new(doc, "", "period", per, p);
-	else
-		json_decref(per);
+		rc = gb_enc_set_new(doc, "", "period", json_incref(per), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "period_reason", json_incref(why), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "period_max", json_integer(
+			j->sample_periods / 2 < GB_SECTION_PERIOD_MAX ? j->sample_periods / 2
+								 : GB_SECTION_PERIOD_MAX), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(doc, "", "period_tol", j->period_tol, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_reals(doc, "", "residual", resid, nv, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_reals(doc, "", "winding", wind, nv, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "winding_numerator", json_incref(num), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "winding_denominator", json_incref(den), p);
 	if (rc == GB_OK && j->lyapunov) {
 		rc = gb_enc_set_reals(doc, "", "lyapunov_max", lmax, nv, p);
 		if (rc == GB_OK)
@@ -405,6 +419,11 @@ static gb_status gb_bif_reduce(const void *spec, void *const *outs, size_t n, ch
 		rc = gb_enc_dump(doc, result, len, p);
 out:
 	json_decref(doc);
+	json_decref(pts);
+	json_decref(per);
+	json_decref(why);
+	json_decref(num);
+	json_decref(den);
 	free(resid);
 	free(wind);
 	free(lmax);
