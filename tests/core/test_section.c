@@ -2,7 +2,20 @@
  * test_section.c: the section, its period and the Floquet multipliers, checked against
  * each other and across integrators:
  *   - period detection on synthetic points (exact periods 1, 2, 4; rotating orbits with
- *     beta advancing 2 pi per period; a non-periodic sequence gives 0);
+ *     beta advancing 2 pi per period; a non-periodic sequence gives 0); every period p
+ *     of 1..64 found as p from 2 p points (and not from 2 p - 1: p_max = n / 2), none
+ *     of its divisors taken; period 6 made of a 2- and a 3-cycle; a period above p_max
+ *     and a noisy orbit give 0 with the reason; the turns of a rotating period 3;
+ *   - the windows of periods other than powers of two, at the paper's parameters from
+ *     (1, 3, 0) (verified beside this test by 5000-period simulate runs from six starts,
+ *     dop853 rtol 1e-10, and by shooting: multipliers 0.136, -0.481, 0.026): gamma 2.52
+ *     period 3, winding -2 / 3; 2.75 period 5, winding 0 / 5; 2.85 period 20, winding
+ *     15 / 20; found after 300 and after 2000 transient periods, at period_tol 1e-6 and
+ *     1e-3 (nothing smaller repeats within 1e-3), with two integrators, the orbit
+ *     closing after p T and stable;
+ *   - a chaotic value, gamma 2.6: period 0 (none up to 64 over 128 points, the nearest
+ *     repetition more than 1e-2 away) and a positive largest Lyapunov exponent (more
+ *     than 3 standard errors above 0, 1000 periods);
  *   - at gamma = 2.9 (period 1, rotating: winding -1) and gamma = 2.7 (period 2) from
  *     (1, 3, 0) after 300 periods: the orbit found on the section closes after p T
  *     (defect below 1e-6, the detection tolerance) and its Floquet multipliers are all
@@ -10,12 +23,13 @@
  *     the two smallest, 1e-8 and below, are resolved only to eps |mu_1|, so no product
  *     identity is checked here: test_lyapunov checks the exponents against ln |mu| / T);
  *   - the classification (period and winding) is the same with dop853 at rtol 1e-9 and
- *     dopri5 at rtol 1e-11 at five values of gamma.
+ *     dopri5 at rtol 1e-11 at eight values of gamma.
  */
 #include <math.h>
 #include <string.h>
 
 #include "core/floquet.h"
+#include "core/lyapunov.h"
 #include "core/section.h"
 #include "tests/test.h"
 
@@ -45,7 +59,83 @@ static void check_synthetic(void)
 	GB_CHECK(gb_section_period(x, 3, 1e-6, &r) == 0, "too few points for any period");
 }
 
-static void run(double gamma, const gb_stepper_type *m, double rtol, gb_section_result *r)
+/* Point i of a pseudo-random cycle of length p: distinct phases, |x| < 1. */
+static void cycle_point(long i, long p, double *x)
+{
+	unsigned long h = (unsigned long)(i % p) * 2654435761UL + 12345UL;
+
+	x[0] = (double)(h % 1000) / 1000.0 - 0.5;
+	x[1] = (double)(h / 1000 % 1000) / 500.0 - 1.0 + 2 * M_PI * (double)(i / p) * 7;
+	x[2] = (double)(h / 1000000 % 1000) / 1000.0;
+}
+
+static void check_every_period(void)
+{
+	static double x[3 * 200];
+	gb_section_class c;
+	long p, i;
+
+	for (p = 1; p <= GB_SECTION_PERIOD_MAX; p++) {
+		for (i = 0; i < 2 * p; i++)
+			cycle_point(i, p, x + 3 * i);
+		gb_section_classify(x, 2 * p, 1e-9, &c);
+		GB_CHECK(c.period == p && c.reason == GB_SECTION_FOUND && c.turns == 7 &&
+			 c.period_max == p, "period %ld from %ld points: got %d (p_max %d, turns "
+			 "%ld)", p, 2 * p, c.period, c.period_max, c.turns);
+		if (p > 1) {
+			gb_section_classify(x, 2 * p - 1, 1e-9, &c);
+			GB_CHECK(c.period == 0 && c.reason == GB_SECTION_NONE &&
+				 c.period_max == p - 1, "period %ld not from %ld points (got %d)",
+				 p, 2 * p - 1, c.period);
+		}
+	}
+	/* 6 = lcm(2, 3): neither the 2-cycle nor the 3-cycle alone repeats */
+	for (i = 0; i < 64; i++) {
+		x[3 * i] = (i % 2) ? 0.25 : -0.25;
+		x[3 * i + 1] = (i % 3) * 0.5;
+		x[3 * i + 2] = 0;
+	}
+	gb_section_classify(x, 64, 1e-6, &c);
+	GB_CHECK(c.period == 6 && c.period_max == 32, "period 6 (got %d)", c.period);
+	/* a rotating period 3 that turns beta -2 times over its three periods */
+	for (i = 0; i < 64; i++) {
+		x[3 * i] = 0.1 * (double)(i % 3);
+		x[3 * i + 1] = -0.2 + 0.3 * (double)(i % 3) - 2 * M_PI * 2 * (double)(i / 3);
+		x[3 * i + 2] = 0;
+	}
+	gb_section_classify(x, 64, 1e-6, &c);
+	GB_CHECK(c.period == 3 && c.turns == -2, "period 3, turns -2 (got %d, %ld)", c.period,
+		 c.turns);
+	/* period 40 from 64 points: above p_max = 32; from 80 points: found */
+	for (i = 0; i < 80; i++)
+		cycle_point(i, 40, x + 3 * i);
+	gb_section_classify(x, 64, 1e-9, &c);
+	GB_CHECK(c.period == 0 && c.reason == GB_SECTION_NONE && c.period_max == 32,
+		 "period 40 is not detectable from 64 points (got %d)", c.period);
+	GB_CHECK(strcmp(gb_section_reason_str(c.reason), "none-up-to-limit") == 0, "reason");
+	gb_section_classify(x, 80, 1e-9, &c);
+	GB_CHECK(c.period == 40 && c.period_max == 40, "period 40 from 80 points");
+	/* a period 20 with noise 1e-8: found at 1e-6; with noise 1e-4: none, residual ~1e-4 */
+	for (i = 0; i < 128; i++) {
+		cycle_point(i, 20, x + 3 * i);
+		x[3 * i + 2] += 1e-8 * sin(1.0 + 3.7 * (double)i);
+	}
+	gb_section_classify(x, 128, 1e-6, &c);
+	GB_CHECK(c.period == 20 && c.residual < 2e-8, "noisy period 20 (got %d)", c.period);
+	for (i = 0; i < 128; i++)
+		x[3 * i + 2] += 1e-4 * sin(2.0 + 1.3 * (double)i);
+	gb_section_classify(x, 128, 1e-6, &c);
+	GB_CHECK(c.period == 0 && c.best % 20 == 0 && c.residual > 1e-5 && c.residual < 3e-4,
+		 "period 20 under noise 1e-4 at 1e-6: none, the best candidate a multiple of 20 "
+		 "(%d, %.2g)", c.best, c.residual);
+	gb_section_classify(x, 1, 1e-6, &c);
+	GB_CHECK(c.period == 0 && c.reason == GB_SECTION_TOO_SHORT && c.period_max == 0,
+		 "one point: no period detectable");
+	GB_CHECK(strcmp(gb_section_reason_str(c.reason), "sample-too-short") == 0, "reason");
+}
+
+static void run_long(double gamma, const gb_stepper_type *m, double rtol, long transient,
+		     long samples, gb_section_result *r)
 {
 	gb_section_spec s;
 	gb_error err;
@@ -55,8 +145,8 @@ static void run(double gamma, const gb_stepper_type *m, double rtol, gb_section_
 	s.model.gamma = gamma;
 	s.initial[0] = 1;
 	s.initial[1] = 3;
-	s.transient_periods = 300;
-	s.sample_periods = 64;
+	s.transient_periods = transient;
+	s.sample_periods = samples;
 	s.method = m;
 	s.ode.rtol = rtol;
 	s.ode.atol = rtol / 100;
@@ -64,8 +154,14 @@ static void run(double gamma, const gb_stepper_type *m, double rtol, gb_section_
 		 err.msg);
 }
 
-static void check_floquet(double gamma, int want_period, double want_winding)
+static void run(double gamma, const gb_stepper_type *m, double rtol, gb_section_result *r)
 {
+	run_long(gamma, m, rtol, 300, 64, r);
+}
+
+static void check_floquet(double gamma, int want_period, long want_turns)
+{
+	double want_winding = (double)want_turns / want_period;
 	gb_section_result r;
 	gb_floquet_result f;
 	gb_model m;
@@ -80,6 +176,17 @@ static void check_floquet(double gamma, int want_period, double want_winding)
 	GB_CHECK(r.period == want_period, "gamma %g: period %d (want %d)", gamma, r.period,
 		 want_period);
 	GB_CHECK_ABS(r.winding, want_winding, 1e-9, "gamma %g: winding", gamma);
+	GB_CHECK(r.cls.turns == want_turns && r.cls.reason == GB_SECTION_FOUND &&
+		 r.cls.period_max == 32, "gamma %g: winding %ld / %d (want %ld / %d)", gamma,
+		 r.cls.turns, r.period, want_turns, want_period);
+	{
+		gb_section_class c;
+
+		/* nothing shorter nearly repeats: the same period at a tolerance 1000x looser */
+		gb_section_classify(r.x, r.n, 1e-3, &c);
+		GB_CHECK(c.period == want_period, "gamma %g: period %d at period_tol 1e-3", gamma,
+			 c.period);
+	}
 	gb_model_init_paper(&m);
 	m.gamma = gamma;
 	T = gb_model_period(&m);
@@ -103,10 +210,10 @@ static void check_floquet(double gamma, int want_period, double want_winding)
 
 static void check_two_integrators(void)
 {
-	const double g[5] = { 2.55, 2.65, 2.7, 2.9, 3.05 };
+	const double g[8] = { 2.52, 2.55, 2.65, 2.7, 2.75, 2.85, 2.9, 3.05 };
 	int i;
 
-	for (i = 0; i < 5; i++) {
+	for (i = 0; i < 8; i++) {
 		gb_section_result a, b;
 
 		run(g[i], &gb_stepper_dop853, 1e-9, &a);
@@ -120,11 +227,68 @@ static void check_two_integrators(void)
 	}
 }
 
+/* The windows are attractors, not transients: the same after 2000 transient periods. */
+static void check_settled(void)
+{
+	const double g[3] = { 2.52, 2.75, 2.85 };
+	const int want[3] = { 3, 5, 20 };
+	int i;
+
+	for (i = 0; i < 3; i++) {
+		gb_section_result r;
+
+		run_long(g[i], &gb_stepper_dop853, 1e-10, 2000, 128, &r);
+		printf("gamma %.2f after 2000 T: period %d (residual %.2e, p_max %d), winding "
+		       "%ld / %d\n", g[i], r.period, r.residual, r.cls.period_max, r.cls.turns,
+		       r.period);
+		GB_CHECK(r.period == want[i] && r.residual < 1e-6, "gamma %g after 2000 T: period "
+			 "%d (want %d)", g[i], r.period, want[i]);
+		gb_section_result_clear(&r);
+	}
+}
+
+/* gamma 2.6: no period up to 64, and chaos by its exponent. */
+static void check_chaos(void)
+{
+	gb_section_result r;
+	gb_lyapunov_spec ls;
+	gb_lyapunov_result lr;
+	gb_error err;
+
+	run_long(2.6, &gb_stepper_dop853, 1e-10, 300, 128, &r);
+	printf("gamma 2.60: period %d (%s, p_max %d), nearest repetition %d at %.3g\n",
+	       r.period, gb_section_reason_str(r.cls.reason), r.cls.period_max, r.cls.best,
+	       r.residual);
+	GB_CHECK(r.period == 0 && r.cls.reason == GB_SECTION_NONE && r.cls.period_max == 64 &&
+		 r.residual > 1e-2, "gamma 2.6: no period up to 64 (got %d, residual %.3g)",
+		 r.period, r.residual);
+	memset(&ls, 0, sizeof ls);
+	gb_model_init_paper(&ls.model);
+	ls.model.gamma = 2.6;
+	memcpy(ls.initial, r.x, sizeof ls.initial);   /* a section time: phase 0 */
+	ls.periods = 1000;
+	ls.method = &gb_stepper_dop853;
+	ls.ode.rtol = 1e-10;
+	ls.ode.atol = 1e-12;
+	GB_CHECK(gb_lyapunov_run(&ls, NULL, NULL, &lr, &err) == GB_OK, "lyapunov: %s", err.msg);
+	printf("  largest exponent %+.5f +- %.1e\n", lr.exponents[0], lr.error[0]);
+	GB_CHECK(lr.exponents[0] > 3 * lr.error[0] && lr.exponents[0] > 1e-3,
+		 "gamma 2.6: a positive largest exponent (%g +- %g)", lr.exponents[0],
+		 lr.error[0]);
+	gb_section_result_clear(&r);
+}
+
 int main(void)
 {
 	check_synthetic();
-	check_floquet(2.9, 1, -1.0);
-	check_floquet(2.7, 2, 0.0);
+	check_every_period();
+	check_floquet(2.9, 1, -1);
+	check_floquet(2.7, 2, 0);
+	check_floquet(2.52, 3, -2);
+	check_floquet(2.75, 5, 0);
+	check_floquet(2.85, 20, 15);
+	check_settled();
+	check_chaos();
 	check_two_integrators();
 	return gb_test_done();
 }
