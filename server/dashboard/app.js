@@ -852,7 +852,9 @@
 				} });
 			p.kind = "bif";
 			p.add({ name: "", kind: "points", x: X, y: Y, color: "#0b3d91", size: 1.8,
-				label: (j) => "period " + (per[I[j]] || "none") + ", winding " + fmt(wind[I[j]] || 0) });
+				label: (j) => "period " + (per[I[j]] || "none") + ", winding " + fmt(wind[I[j]] || 0) +
+					(per[I[j]] && res.winding_denominator ? " (" + res.winding_numerator[I[j]] + "/" +
+						res.winding_denominator[I[j]] + ")" : "") });
 			p.draw();
 		};
 		ctl.append(selectBox("y", NAMES.map((n, k) => [String(k), n]), "1", (s) => { comp = Number(s); draw(); }));

@@ -197,6 +197,24 @@ static void check_tasks(void)
 			GB_CHECK(wrapped, "beta wrapped into (-pi, pi]");
 		}
 		GB_CHECK(json_object_get(doc, "lyapunov_max") == NULL, "no exponent unless asked");
+		/* the winding as a fraction at a period, the reason at 0, p_max = 16 / 2 */
+		GB_CHECK(json_integer_value(json_object_get(doc, "period_max")) == 8, "period_max 8");
+		GB_CHECK(json_integer_value(json_array_get(json_object_get(doc,
+			 "winding_numerator"), 3)) == -1 && json_integer_value(json_array_get(
+			 json_object_get(doc, "winding_denominator"), 3)) == 1, "2.9 winds -1/1");
+		GB_CHECK(json_integer_value(json_array_get(json_object_get(doc,
+			 "winding_numerator"), 1)) == 0 && json_integer_value(json_array_get(
+			 json_object_get(doc, "winding_denominator"), 1)) == 2, "2.7 winds 0/2");
+		for (i = 0; i < 4; i++) {
+			json_int_t pi = json_integer_value(json_array_get(per, i));
+			const char *why = json_string_value(json_array_get(json_object_get(doc,
+							   "period_reason"), i));
+
+			GB_CHECK(why && strcmp(why, pi > 0 ? "found" : "none-up-to-limit") == 0 &&
+				 json_integer_value(json_array_get(json_object_get(doc,
+				 "winding_denominator"), i)) == pi, "value %zu: reason %s, "
+				 "denominator = period %d", i, why ? why : "(none)", (int)pi);
+		}
 		json_decref(doc);
 	}
 	free(t1);
