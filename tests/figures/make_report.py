@@ -104,6 +104,7 @@ class Branch:
                 key = round(g, 9)
                 rows.setdefault(key, {
                     "g": g, "period": r["period"][i], "winding": r["winding"][i],
+                    "num": r["winding_numerator"][i], "den": r["winding_denominator"][i],
                     "lmax": (r.get("lyapunov_max") or [None] * len(r["values"]))[i],
                     "lerr": (r.get("lyapunov_max_error") or [None] * len(r["values"]))[i],
                     "state": r["points"][i][-1], "points": r["points"][i], "spec": name})
@@ -116,6 +117,25 @@ class Branch:
 def wlabel(w):
     c = gj.winding_class(w)
     return "%+d" % c if c is not None else "diffusive"
+
+
+def wfrac_class(p, num, den):
+    """The winding of a period-p orbit as a class: the integer turns per period when
+    whole, else the fraction 'num/den' (turns of beta over the p periods, over p)."""
+    if p <= 0 or den <= 0:
+        return None
+    return num // den if num % den == 0 else "%+d/%d" % (num, den)
+
+
+def wclass(r):
+    """A row's winding class: the exact fraction at a period, else the mean's class."""
+    if r["period"] > 0 and r.get("den"):
+        return wfrac_class(r["period"], r["num"], r["den"])
+    return gj.winding_class(r["winding"])
+
+
+def wtext(c):
+    return "diffusive" if c is None else c if isinstance(c, str) else "%+d" % c
 
 
 def rowclass(r):
@@ -139,11 +159,10 @@ def runs(rows, key):
     return out
 
 
-def intervals_table(rows, minlen=3):
+def intervals_table(rows, minlen=3, digits=4):
     """Major runs (>= minlen values of the same period and winding class) as intervals;
     what lies between them summarised as a band."""
-    rr = runs(rows, lambda r: (r["period"], gj.winding_class(r["winding"])
-                               if r["period"] > 0 else None))
+    rr = runs(rows, lambda r: (r["period"], wclass(r) if r["period"] > 0 else None))
     lines = ["| gamma from | to | values | what | winding | largest exponent (min .. max) |",
              "| --- | --- | --- | --- | --- | --- |"]
     band = []
@@ -163,12 +182,12 @@ def intervals_table(rows, minlen=3):
         else:
             what = "mixed band: %d of %d values no period (no exponents computed)" % (n0, n)
         if per:
-            desc = ", ".join("P%d at %.4f" % (r["period"], r["g"]) for r in per[:8])
+            desc = ", ".join("P%d at %.*f" % (r["period"], digits, r["g"]) for r in per[:8])
             if len(per) > 8:
                 desc += ", ... (%d periodic values in all)" % len(per)
             what += "; short periodic windows: " + desc
-        lines.append("| %.4f | %.4f | %d | %s | %.2f .. %.2f | %s |" % (
-            band[0]["g"], band[-1]["g"], n, what, min(ws), max(ws),
+        lines.append("| %.*f | %.*f | %d | %s | %.2f .. %.2f | %s |" % (
+            digits, band[0]["g"], digits, band[-1]["g"], n, what, min(ws), max(ws),
             ("%.4f .. %.4f" % (min(ls), max(ls))) if ls else "-"))
         del band[:]
 
@@ -176,9 +195,9 @@ def intervals_table(rows, minlen=3):
         if p > 0 and len(rs) >= minlen:
             flush_band()
             ls = [r["lmax"] for r in rs if r["lmax"] is not None]
-            lines.append("| %.4f | %.4f | %d | period %d (%dT) | %s | %s |" % (
-                rs[0]["g"], rs[-1]["g"], len(rs), p, p, "%+d" % wc if wc is not None
-                else "diffusive", ("%.4f .. %.4f" % (min(ls), max(ls))) if ls else "-"))
+            lines.append("| %.*f | %.*f | %d | period %d (%dT) | %s | %s |" % (
+                digits, rs[0]["g"], digits, rs[-1]["g"], len(rs), p, p, wtext(wc),
+                ("%.4f .. %.4f" % (min(ls), max(ls))) if ls else "-"))
         else:
             band.extend(rs)
     flush_band()
@@ -186,8 +205,10 @@ def intervals_table(rows, minlen=3):
 
 
 def cascade(rows, start_g, wc=None):
-    """From start_g upward: the first gamma of each new (larger) period, and the first
-    value with no period and a positive exponent (chaos), staying on winding class wc.
+    """From start_g upward: the first gamma of each new period that doubles the last
+    (other periods, windows or slow transients, are passed over),
+    and the first value with no period and a positive exponent (chaos), staying on
+    winding class wc.
     Values with no period and an exponent <= 0 (unresolved: near a doubling point the
     multiplier is near -1 and the transient slow) are passed over."""
     seq = []
@@ -195,7 +216,8 @@ def cascade(rows, start_g, wc=None):
     for r in rows:
         if r["g"] < start_g - 1e-12:
             continue
-        if wc is not None and r["period"] > 0 and gj.winding_class(r["winding"]) != wc:
+        c = wclass(r)
+        if wc is not None and r["period"] > 0 and isinstance(c, int) and c != wc:
             break
         p = r["period"]
         if p == 0:
@@ -203,7 +225,7 @@ def cascade(rows, start_g, wc=None):
                 seq.append((0, r))
                 break
             continue
-        if p > top:
+        if p > top and (top == 0 or p == 2 * top):
             seq.append((p, r))
             top = p
     return seq
@@ -223,7 +245,8 @@ def census_key(res, i):
     pts = res["points"][i]
     if p > 0:
         cyc = [(q[0], gj.wrap(q[1]), q[2]) for q in pts[-p:]]
-        return ("P", p, gj.winding_class(w), cyc)
+        return ("P", p, wfrac_class(p, res["winding_numerator"][i],
+                                    res["winding_denominator"][i]), cyc)
     return ("N", 0, gj.winding_class(w), None)
 
 
@@ -250,7 +273,7 @@ def describe_key(k):
         what = "rotating" if wc not in (0, None) else "oscillating"
         pt = cyc[0]
         return "period %d, winding %s, %s; section point (%.4f, %.4f, %.4f)" % (
-            p, "%+d" % wc if wc is not None else "?", what, pt[0], pt[1], pt[2])
+            p, wtext(wc) if wc is not None else "?", what, pt[0], pt[1], pt[2])
     if wc is None:
         return "no period found, winding diffusive (tumbling)"
     if wc == 0:
@@ -298,7 +321,18 @@ def main():
                                             "estimate": "none"},
                              "output": {"max_points": 2, "spectrum": {"component": 2,
                                                                       "segments": 2}}})
-    R.run(list(R.specs), "census, stability")
+    # the windows of periods other than powers of two, from (1, 3, 0): fine fixed-mode
+    # scans across each, and a long run at the window's value
+    windows = [(2.52, 3, (2.515, 2.530, 76)), (2.75, 5, (2.740, 2.755, 76)),
+               (2.85, 20, (2.8499, 2.8501, 41))]
+    for g, _, sc in windows:
+        R.add("window_scan_%g" % g, bif(sc, [1.0, 3.0, 0.0], mode="fixed",
+                                        transient_periods=1000, sample_periods=128))
+        R.add("window_%g" % g, bif([g], [1.0, 3.0, 0.0], mode="fixed",
+                                   transient_periods=3000, sample_periods=128,
+                                   integrator={"method": "dop853", "rtol": 1e-10,
+                                               "atol": 1e-12}))
+    R.run(list(R.specs), "census, stability, windows")
     have_spectrum = R.ok("spectrum_probe") and "spectrum" in R.res["spectrum_probe"]
 
     # clusters per gamma
@@ -513,9 +547,12 @@ def main():
       "J33 0.35, k1 = k2 = 0.15, eta 0.12; T = 2 pi / eta = %.4f), the checked equations "
       "of `../shared/design/MODEL.md`. Unless stated otherwise: dop853 at rtol 1e-8, "
       "atol 1e-10; 300 transient and 64 sample periods per value; a period is the "
-      "smallest p in 1, 2, 4, ..., 64 (at most half the sample) with every section pair "
-      "p apart within 1e-6 (beta modulo 2 pi); the winding is the mean number of turns "
-      "of beta per forcing period. 'Chaos' below means: no period found *and* a positive "
+      "smallest p in 1, 2, 3, ..., 64 (at most half the sample: 32 with 64 samples) with "
+      "every section pair p apart within 1e-6 (beta modulo 2 pi), so that no divisor of p "
+      "repeats; the winding is the mean number of turns of beta per forcing period, "
+      "written at a period q as the fraction (turns of beta over the q periods) / q when "
+      "it is not whole (not reduced: +15/20 is a period-20 orbit). 'Chaos' below means: "
+      "no period found *and* a positive "
       "largest exponent; 'no period, exponent <= 0' is called unresolved (a period above "
       "the detectable one, a quasi-periodic motion or a slow transient)." % T)
     w("")
@@ -628,6 +665,7 @@ def main():
         w("")
         md.extend(intervals_table(rows))
         w("")
+    window_txt = windows_section(R, w, md, windows, clusters, census_g, B)
 
     # ---- (b) cascades ----
     w("## (b) The period-doubling route to chaos")
@@ -871,7 +909,7 @@ def main():
 
     # summary
     summ = summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum,
-                   rk, lyap_bad)
+                   rk, lyap_bad, window_txt)
     md[summary_at:summary_at] = summ
     with open(args.out, "w") as f:
         f.write("\n".join(md))
@@ -1052,6 +1090,75 @@ def rk_section(R, w, B, rk_n, anchor, n_up):
     return out
 
 
+def pow2(p):
+    return p > 0 and p & (p - 1) == 0
+
+
+def windows_section(R, w, md, windows, clusters, census_g, B):
+    """Periods other than 1, 2, 4, ...: where the census and the sweeps find them, the
+    fine scans across the three windows of the issue and a long run in each."""
+    w("### Windows of periods other than powers of two")
+    w("")
+    w("Every period up to 64 is detected (not only 1, 2, 4, ..., 64), so windows of "
+      "other periods show up. In the census:")
+    w("")
+    for gi, g in enumerate(census_g):
+        for c in clusters[gi]:
+            if c[0][0] == "P" and not pow2(c[0][1]):
+                w("- gamma %g: %d of the starts end on a %s." % (g, len(c[1]),
+                                                                describe_key(c[0])))
+    w("")
+    for tag, name in (("plus", "R+"), ("minus", "R-")):
+        odd = [r for r in B[tag].rows if r["period"] > 0 and not pow2(r["period"])]
+        w("- Along the %s branch (down and up sweeps): %d values of a period other than a "
+          "power of two%s." % (name, len(odd), (": " + ", ".join(
+              "P%d at %.3f" % (r["period"], r["g"]) for r in odd[:12]) +
+              (", ..." if len(odd) > 12 else "")) if odd else ""))
+    w("")
+    w("Fine fixed-mode scans from (1, 3, 0) across the windows at gamma 2.52, 2.75 and 2.85 "
+      "(1000 transient and 128 sample periods, so periods up to 64 are detectable; "
+      "dop853 rtol 1e-8), and a long run at each of these values (3000 transient and 128 "
+      "sample periods, dop853 rtol 1e-10):")
+    w("")
+    txt = []
+    for g, want, sc in windows:
+        nm, vn = "window_scan_%g" % g, "window_%g" % g
+        r, rv = R.res[nm], R.res[vn]
+        if r.get("_failed") or rv.get("_failed"):
+            w("- %s or %s failed." % (sref(nm), sref(vn)))
+            continue
+        rows = Branch([(nm, r)]).rows
+        # the run of the period wanted that holds g (or is nearest to it)
+        wins = [rs for (k, rs) in runs(rows, lambda x: (x["period"], wclass(x)))
+                if k[0] == want]
+        win = min(wins, key=lambda rs: min(abs(x["g"] - g) for x in rs)) if wins else []
+        p, num, den = rv["period"][0], rv["winding_numerator"][0], rv["winding_denominator"][0]
+        w("- gamma %g (%s): period %d, winding %d/%d (mean %+.4f), residual %.1e "
+          "(period_max %d)%s. Scan %s: period %d on %s." % (
+              g, sref(vn), p, num, den, rv["winding"][0], rv["residual"][0],
+              rv["period_max"], "" if p == want else " (the issue expected %d)" % want,
+              sref(nm), want, ("%d of %d values, %.6f .. %.6f (step %.1e)" % (
+                  len(win), len(rows), win[0]["g"], win[-1]["g"], (sc[1] - sc[0]) / (sc[2] - 1)))
+              if win else "no value"))
+        w("")
+        md.extend(intervals_table(rows, minlen=1, digits=6))
+        w("")
+        R.check(vn, "period[0]", p, 0)
+        R.check(vn, "winding_numerator[0]", num, 0)
+        R.check(vn, "winding_denominator[0]", den, 0)
+        txt.append("%d at %g (winding %d/%d)" % (p, g, num, den))
+    w("Cross-checks outside this report (tests/core/test_section.c): the same periods "
+      "after 300 and 2000 transient periods, with dop853 and dopri5, and the orbit "
+      "closing after p T with its Floquet multipliers inside the unit circle. The "
+      "period-20 orbit at 2.85 repeats within about 3e-7 at any tolerance (rtol 1e-8 to "
+      "1e-12: the round-off amplified along it), and its nearest shorter repetition is "
+      "period 4 at 1.7e-2, so a period_tol between 1e-6 and 1e-2 finds 20. Its window is "
+      "narrow (the scan above): it sits just above the cascade of the period-4 orbit "
+      "(winding 3/4: 4T, 8T, 16T), among non-periodic values.")
+    w("")
+    return txt
+
+
 def extent_rows(rows, wc, anchor):
     i = min(range(len(rows)), key=lambda k: abs(rows[k]["g"] - anchor))
     lo = hi = i
@@ -1063,19 +1170,20 @@ def extent_rows(rows, wc, anchor):
 
 
 def summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum, rk,
-            lyap_bad):
+            lyap_bad, window_txt=()):
     s = []
     a = s.append
     a("- **Coexisting attractors (Figs 2, 3).** gimbal finds two rotating attractors, R+ "
       "and R- (period 1 at first, beta advancing by +2 pi or -2 pi per forcing period), "
       "coexisting on gamma in [%.3f, %.3f]; R+ exists on [%.3f, %.3f], R- on [%.3f, %.3f]. "
       "Below about %.3f every start of the census ends on one tumbling/oscillating set O "
-      "(winding near 0: chaotic over most of the range, with a period-2 window). The "
+      "(winding near 0: chaotic over most of the range, with a period-2 window%s). The "
       "paper's two attractors over the whole of [2.5, 3.1] are not found: **disagrees** "
       "for gamma below %.3f (see (a))." % (
           lo_c, hi_c, ext["plus"][0]["g"], ext["plus"][1]["g"], ext["minus"][0]["g"],
           ext["minus"][1]["g"], min(ext["plus"][0]["g"], ext["minus"][0]["g"]),
-          lo_c))
+          " and narrow windows of other periods: period %s" % ", ".join(window_txt)
+          if window_txt else "", lo_c))
     parts = []
     for tag, name in (("plus", "R+"), ("minus", "R-"), ("osc", "O")):
         if tag in casc_txt:
