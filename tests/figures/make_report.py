@@ -1437,12 +1437,13 @@ def summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum
       "and R- (period 1 at first, beta advancing by +2 pi or -2 pi per forcing period), "
       "coexisting on gamma in [%.3f, %.3f]; R+ exists on [%.3f, %.3f], R- on [%.3f, %.3f]. "
       "Below about %.3f every start of the census ends on one tumbling/oscillating set O "
-      "(winding near 0: chaotic over most of the range, with a period-2 window%s). The "
+      "(chaotic over most of the range with a winding near 0, with a period-2 window%s). The "
       "paper's two attractors over the whole of [2.5, 3.1] are not found: **disagrees** "
       "for gamma below %.3f (see (a))." % (
           lo_c, hi_c, ext["plus"][0]["g"], ext["plus"][1]["g"], ext["minus"][0]["g"],
           ext["minus"][1]["g"], min(ext["plus"][0]["g"], ext["minus"][0]["g"]),
-          " and narrow windows of other periods: period %s" % ", ".join(window_txt)
+          " and narrow windows of other periods, not all of them oscillating: period %s" %
+          ", ".join(window_txt)
           if window_txt else "", lo_c))
     parts = []
     for tag, name in (("plus", "R+"), ("minus", "R-"), ("osc", "O")):
