@@ -922,7 +922,7 @@ def main():
     # ---- (h) harmonic balance ----
     w("## (h) Harmonic balance: Figs 9 to 12")
     w("")
-    ihb_section(R, w, ihb_specs, casc_txt)
+    ihbr = ihb_section(R, w, ihb_specs, casc_txt)
 
     # ---- checks ----
     w("## Checked numbers")
@@ -948,7 +948,7 @@ def main():
 
     # summary
     summ = summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum,
-                   rk, lyap_bad, rkc, window_txt)
+                   rk, lyap_bad, rkc, window_txt, ihbr)
     md[summary_at:summary_at] = summ
     with open(args.out, "w") as f:
         f.write("\n".join(md))
@@ -1267,6 +1267,7 @@ def mod(z):
 
 
 def ihb_section(R, w, ihb_specs, casc_txt):
+    out = {"solutions": [], "bifurcations": [], "on_ihb": None}
     w("### Periodic solutions (Figs 9, 10)")
     w("")
     w("Each solution by incremental harmonic balance (`ihb`, automatic harmonics to the "
@@ -1290,6 +1291,7 @@ def ihb_section(R, w, ihb_specs, casc_txt):
             bad = ri if ri.get("_failed") else rs
             w("| %s | %d | %g | | refused: %s | | | | | | | %s |" % (
                 name, q, g, bad["problem"].get("detail", "")[:160], refs))
+            out["solutions"].append({"name": name, "q": q, "g": g, "refused": True})
             continue
         a = ri["accuracy"]
         d = max(abs(ri["section"][0][0] - rs["section"][0][0]),
@@ -1303,6 +1305,10 @@ def ihb_section(R, w, ihb_specs, casc_txt):
             d, mod(ri["floquet_multipliers"][0]), mod(rs["floquet_multipliers"][0]),
             mod(ri["hill"][0]), a.get("hill_error", float("nan")),
             a.get("multipliers_trusted", "-"), "yes" if ri["stable"] else "no", refs))
+        out["solutions"].append({"name": name, "q": q, "g": g, "refused": False,
+                                 "distance": d, "trunc": ri["truncation_error"],
+                                 "given": a.get("harmonics_chosen") == "given",
+                                 "N": a["harmonics"]})
     w("")
     w("### Branch diagrams (Figs 11, 12)")
     w("")
@@ -1324,6 +1330,7 @@ def ihb_section(R, w, ihb_specs, casc_txt):
         brs = [r["branch"]] + r.get("branches", [])
         for b in r["bifurcations"]:
             br = brs[b["branch"]] if b.get("branch") is not None else None
+            out["bifurcations"].append((name, b["type"], b["parameter"]))
             w("| %s | %s | %.6f | %s | %s | %s |" % (
                 name, b["type"].replace("_", " "), b["parameter"],
                 "%dT" % br["q"] if br else "-", "yes" if b.get("located") else "no",
@@ -1338,6 +1345,7 @@ def ihb_section(R, w, ihb_specs, casc_txt):
     r = R.res[nm]
     if not r.get("_failed"):
         for b in r["bifurcations"]:
+            out["on_ihb"] = b
             w("On the IHB equations (N = 192, %s): %s at gamma = %.6f, the same point by "
               "shooting at %s (stated error on gamma %s)." % (
                   sref(nm), b["type"].replace("_", " "), b["parameter"],
@@ -1348,6 +1356,7 @@ def ihb_section(R, w, ihb_specs, casc_txt):
         w("On the IHB equations (%s): the job fails: %s" % (sref(nm),
                                                             r["problem"].get("detail")))
     w("")
+    return out
 
 
 def pow2(p):
@@ -1430,7 +1439,7 @@ def extent_rows(rows, wc, anchor):
 
 
 def summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum, rk,
-            lyap_bad, rkc, window_txt=()):
+            lyap_bad, rkc, window_txt=(), ihbr=None):
     s = []
     a = s.append
     a("- **Coexisting attractors (Figs 2, 3).** gimbal finds two rotating attractors, R+ "
@@ -1539,6 +1548,31 @@ def summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum
       "step." % ("; ".join("%s branch on [%.3f, %.3f]" % ("R+" if e["tag"] == "plus" else "R-",
                                                            e["lo"], e["hi"]) for e in refs[::2]),
                  "; ".join(parts), "; ".join(coarse), ", ".join(base) or "-", census_txt))
+    if ihbr:
+        auto = [x for x in ihbr["solutions"] if not x["refused"] and not x["given"]]
+        given = [x for x in ihbr["solutions"] if not x["refused"] and x["given"]]
+        refused = [x for x in ihbr["solutions"] if x["refused"]]
+        pd = [x for x in ihbr["bifurcations"] if x[1] == "period_doubling"]
+        oi = ihbr["on_ihb"]
+        a("- **Harmonic balance (Figs 9 to 12, (h)).** The IHB solutions with automatic "
+          "harmonics agree with shooting to %s on the section (%s); with the presets' N "
+          "the 4T solutions are %s away (truncation errors %s: more harmonics needed)%s. "
+          "Continuation of the two 1T branches finds the folds and period doublings of "
+          "the diagram (doublings at %s, against the cascades of (b))%s. The paper's "
+          "IHB figures **agree in kind**: its solutions and branches exist, at the "
+          "gammas given here." % (
+              "%.1g" % max(x["distance"] for x in auto) if auto else "-",
+              ", ".join("%s %dT at %g, N %d" % (x["name"], x["q"], x["g"], x["N"])
+                        for x in auto),
+              " and ".join("%.2g" % x["distance"] for x in given),
+              " and ".join("%.2g" % x["trunc"] for x in given),
+              "; refused (named reason): %s" % ", ".join(
+                  "%s %dT at %g" % (x["name"], x["q"], x["g"]) for x in refused)
+              if refused else "",
+              ", ".join("%s %.4f" % (x[0], x[2]) for x in pd),
+              "; on the IHB equations the first R- doubling at %.6f, %.1g from shooting's"
+              % (oi["parameter"], abs(oi["parameter"] - oi["parameter_shooting"]))
+              if oi and oi.get("parameter_shooting") is not None else ""))
     a("")
     return s
 
