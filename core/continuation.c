@@ -326,32 +326,6 @@ static gb_status cn_locate(cn_ctx *c, int q, long w, const gb_cont_point *a,
 	return GB_OK;
 }
 
-/* The unit null vector of Phi - mu I (rank 2): the largest cross product of two rows. */
-static void cn_eigvec(const double phi[9], double mu, double v[3])
-{
-	double a[9], best = -1, cr[3], n;
-	int i, j, k;
-
-	for (i = 0; i < 9; i++)
-		a[i] = phi[i] - (i % 4 == 0 ? mu : 0.0);
-	v[0] = 1;
-	v[1] = v[2] = 0;
-	for (i = 0; i < 3; i++)
-		for (j = i + 1; j < 3; j++) {
-			const double *r = a + 3 * i, *s = a + 3 * j;
-
-			cr[0] = r[1] * s[2] - r[2] * s[1];
-			cr[1] = r[2] * s[0] - r[0] * s[2];
-			cr[2] = r[0] * s[1] - r[1] * s[0];
-			n = sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
-			if (n > best) {
-				best = n;
-				for (k = 0; k < 3; k++)
-					v[k] = n > 0 ? cr[k] / n : v[k];
-			}
-		}
-}
-
 /* Find and locate the bifurcations between consecutive points a, b of branch bi. */
 static gb_status cn_detect(cn_ctx *c, int bi, const gb_cont_point *a, const gb_cont_point *b,
 			   int between)
@@ -394,7 +368,7 @@ static gb_status cn_detect(cn_ctx *c, int bi, const gb_cont_point *a, const gb_c
 		m = cn_nearest(&f->at, target);
 		f->mult[0] = f->at.mult[m][0];
 		f->mult[1] = f->at.mult[m][1];
-		cn_eigvec(f->at.monodromy, f->mult[0], f->vec);
+		gb_shooting_nullvec(f->at.monodromy, f->mult[0], f->vec);
 		f->located = hypot(f->mult[0] - target, f->mult[1]) <= 1e-6;
 		f->at.s = a->s + (b->s - a->s) * (sb != 0 ? cn_dot4(a->tan, (double[4]){
 				f->at.x[0] - ya[0], f->at.x[1] - ya[1], f->at.x[2] - ya[2],

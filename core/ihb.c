@@ -1282,30 +1282,6 @@ static int hc_nearest(const gb_cont_point *pt, double target)
 	return best;
 }
 
-/* A unit null vector of Phi - mu I (mu real): the largest cross product of two rows. */
-static void hc_nullvec(const double phi[9], double mu, double v[3])
-{
-	double a[9], best = -1;
-	int i, j, k;
-
-	for (k = 0; k < 9; k++)
-		a[k] = phi[k] - (k % 4 == 0 ? mu : 0.0);
-	v[0] = v[1] = v[2] = 0;
-	for (i = 0; i < 3; i++)
-		for (j = i + 1; j < 3; j++) {
-			const double *r = a + 3 * i, *s = a + 3 * j;
-			double x[3] = { r[1] * s[2] - r[2] * s[1], r[2] * s[0] - r[0] * s[2],
-					r[0] * s[1] - r[1] * s[0] };
-			double nx = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
-
-			if (nx > best) {
-				best = nx;
-				for (k = 0; k < 3; k++)
-					v[k] = nx > 0 ? x[k] / nx : 0;
-			}
-		}
-}
-
 /*
  * Locate the sign change of det(Phi + I) (pd) or det(Phi - I) between the points ya
  * and yb (Illinois on the chord parameter; each trial corrected on the hyperplane
@@ -1366,7 +1342,7 @@ static void hc_locate(hc_ctx *c, const double *ya, const double *yb,
 	k = hc_nearest(&f->at, target);
 	f->mult[0] = f->at.mult[k][0];
 	f->mult[1] = f->at.mult[k][1];
-	hc_nullvec(f->at.monodromy, f->mult[0], f->vec);
+	gb_shooting_nullvec(f->at.monodromy, f->mult[0], f->vec);
 	f->located = hypot(f->mult[0] - target, f->mult[1]) <= 1e-6;
 }
 

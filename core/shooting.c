@@ -335,26 +335,27 @@ int gb_shooting_min_period(const double *section, int q, double tol)
 	return q;
 }
 
-/* A unit null vector of Phi - mu I (mu real): the largest cross product of two rows. */
-static void sh_nullvec(const double phi[9], double mu, double v[3])
+void gb_shooting_nullvec(const double phi[9], double mu, double v[3])
 {
-	double a[9], best = -1;
+	double a[9], best = -1, cr[3], n;
 	int i, j, k;
 
-	for (k = 0; k < 9; k++)
-		a[k] = phi[k] - (k % 4 == 0 ? mu : 0.0);
-	v[0] = v[1] = v[2] = 0;
+	for (i = 0; i < 9; i++)
+		a[i] = phi[i] - (i % 4 == 0 ? mu : 0.0);
+	v[0] = 1;
+	v[1] = v[2] = 0;
 	for (i = 0; i < 3; i++)
 		for (j = i + 1; j < 3; j++) {
 			const double *r = a + 3 * i, *t = a + 3 * j;
-			double x[3] = { r[1] * t[2] - r[2] * t[1], r[2] * t[0] - r[0] * t[2],
-					r[0] * t[1] - r[1] * t[0] };
-			double nx = sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
 
-			if (nx > best) {
-				best = nx;
+			cr[0] = r[1] * t[2] - r[2] * t[1];
+			cr[1] = r[2] * t[0] - r[0] * t[2];
+			cr[2] = r[0] * t[1] - r[1] * t[0];
+			n = sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]);
+			if (n > best) {
+				best = n;
 				for (k = 0; k < 3; k++)
-					v[k] = nx > 0 ? x[k] / nx : 0;
+					v[k] = n > 0 ? cr[k] / n : v[k];
 			}
 		}
 }
@@ -387,7 +388,7 @@ gb_status gb_shooting_run_minimal(const gb_shooting_spec *s, gb_progress_fn prog
 
 		if (mult[k][1] != 0)
 			continue;
-		sh_nullvec(phi, mult[k][0], v);
+		gb_shooting_nullvec(phi, mult[k][0], v);
 		for (sc = 0; sc < 2; sc++)
 			for (sg = -1; sg <= 1; sg += 2) {
 				int i, d;

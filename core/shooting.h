@@ -122,4 +122,11 @@ gb_status gb_shooting_run_minimal(const gb_shooting_spec *s, gb_progress_fn prog
 /* Eigenvalues of a real 3x3 matrix, by modulus, largest first. GB_OK or GB_ENOCONV. */
 gb_status gb_shooting_eigen3(const double a[9], double mult[3][2]);
 
+/*
+ * A unit null vector of Phi - mu I (3 x 3, row-major; mu a real eigenvalue of Phi, so
+ * the matrix has rank 2): the largest cross product of two of its rows. (1, 0, 0) when
+ * every cross product vanishes.
+ */
+void gb_shooting_nullvec(const double phi[9], double mu, double v[3]);
+
 #endif
