@@ -347,21 +347,7 @@ def main():
     # clusters per gamma
     clusters = {}   # gi -> list of [key, [ic...], [spec...]]
     for gi, g in enumerate(census_g):
-        cl = []
-        for ic, name in census:
-            r = R.res[name]
-            if r.get("_failed"):
-                continue
-            k = census_key(r, gi)
-            for c in cl:
-                if same_orbit(c[0], k):
-                    c[1].append(ic)
-                    c[2].append(name)
-                    break
-            else:
-                cl.append([k, [ic], [name]])
-        cl.sort(key=lambda c: -len(c[1]))
-        clusters[gi] = cl
+        clusters[gi] = census_clusters(R, census, gi)[0]
 
     def rep(g, wc):
         """A census start that reaches the rotating period-1 orbit of winding wc at g."""
@@ -1136,18 +1122,19 @@ RK_CENSUS_RUNS = (("dop853", None), ("rk4T50", {"method": "rk4", "h": T / 50}),
                   ("rk4T100", {"method": "rk4", "h": T / 100}))
 
 
-def rk_census_clusters(R, starts):
-    """The attractors the starts reach: [key, [start...], [spec...]], largest first, and
-    the number of failed jobs."""
+def census_clusters(R, starts, gi=0, tol=1e-3):
+    """The attractors the starts reach at value gi of their jobs: [key, [start...],
+    [spec...]], largest first (section points the same within tol), and the number of
+    failed jobs."""
     cl, failed = [], 0
     for ic, name in starts:
         r = R.res[name]
         if r.get("_failed"):
             failed += 1
             continue
-        k = census_key(r, 0)
+        k = census_key(r, gi)
         for c in cl:
-            if same_orbit(c[0], k, tol=1e-2):
+            if same_orbit(c[0], k, tol=tol):
                 c[1].append(ic)
                 c[2].append(name)
                 break
@@ -1196,12 +1183,12 @@ def rk_census_section(R, w, rk_census):
       "norm, beta modulo 2 pi, at the best phase)." % (
           n, RK_CENSUS_G, n - 1))
     w("")
-    ref, ref_failed = rk_census_clusters(R, rk_census["dop853"])
+    ref, ref_failed = census_clusters(R, rk_census["dop853"], tol=1e-2)
     out = {"n": n, "runs": {}}
     w("| run | attractor | starts | against dop853 | example spec |")
     w("| --- | --- | --- | --- | --- |")
     for tag, _ in RK_CENSUS_RUNS:
-        cl, failed = rk_census_clusters(R, rk_census[tag])
+        cl, failed = census_clusters(R, rk_census[tag], tol=1e-2)
         label = "dop853 rtol 1e-8" if tag == "dop853" else "RK4 h = T/%s" % tag[4:]
         spurious = 0
         rows = []
