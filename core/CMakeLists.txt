@@ -3,6 +3,10 @@
 file(GLOB GB_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
 add_library(gimbal_core STATIC ${GB_CORE_SOURCES})
 target_include_directories(gimbal_core PUBLIC ${PROJECT_SOURCE_DIR})
-# Note: libopenblas is loaded before libgslcblas, so GSL's own CBLAS calls resolve to
-# OpenBLAS too (gb_ihb_spec.reference_solver is GSL's LU code, not its reference BLAS).
-target_link_libraries(gimbal_core PUBLIC PkgConfig::GSL PkgConfig::LAPACKE PkgConfig::OPENBLAS m)
+# GSL's own CBLAS (libgslcblas) is kept as a dependency ahead of OpenBLAS, so that GSL's
+# routines call it and not OpenBLAS's cblas_*: OpenBLAS's kernels round differently with
+# the alignment of their arrays (results moved in the last digits between builds), so it
+# serves only the LAPACK calls of core/ihb.c, whose arrays are 64-byte aligned there.
+# (--as-needed would drop libgslcblas: gimbal calls no cblas_* itself.)
+target_link_libraries(gimbal_core PUBLIC PkgConfig::GSL "-Wl,--push-state,--no-as-needed"
+                      gslcblas "-Wl,--pop-state" PkgConfig::LAPACKE PkgConfig::OPENBLAS m)

@@ -52,6 +52,73 @@ static double hb_now(void)
  * instead (the former path, kept for gimbal bench ihb; perm of size n). 0, or -1 when A
  * is singular or the solution is not finite.
  */
+/*
+ * Storage for LAPACK on 64-byte boundaries. OpenBLAS's kernels take other paths (another
+ * order of the sums, other rounding) for other alignments of their arrays, and malloc's
+ * 16-byte alignment varies with the heap's history: without this the same job's
+ * multipliers differed in the 13th digit between the release and the asan build
+ * (their allocators), and could between the daemon and `gimbal run`.
+ */
+#define HB_ALIGN 64
+
+static double *hb_vec_alloc(size_t n)
+{
+	size_t bytes = (n * sizeof(double) + HB_ALIGN - 1) / HB_ALIGN * HB_ALIGN;
+
+	return aligned_alloc(HB_ALIGN, bytes > 0 ? bytes : HB_ALIGN);
+}
+
+/* A gsl_matrix (n1 x n2, tda n2) on aligned storage; free with hb_matrix_free. */
+static gsl_matrix *hb_matrix_alloc(size_t n1, size_t n2)
+{
+	gsl_matrix *m = malloc(sizeof *m);
+	double *d = m != NULL ? hb_vec_alloc(n1 * n2) : NULL;
+
+	if (d == NULL) {
+		free(m);
+		return NULL;
+	}
+	m->size1 = n1;
+	m->size2 = n2;
+	m->tda = n2;
+	m->data = d;
+	m->block = NULL;
+	m->owner = 0;
+	return m;
+}
+
+static void hb_matrix_free(gsl_matrix *m)
+{
+	if (m != NULL)
+		free(m->data);
+	free(m);
+}
+
+/* A gsl_vector of n on aligned storage; free with hb_vector_free. */
+static gsl_vector *hb_vector_alloc(size_t n)
+{
+	gsl_vector *v = malloc(sizeof *v);
+	double *d = v != NULL ? hb_vec_alloc(n) : NULL;
+
+	if (d == NULL) {
+		free(v);
+		return NULL;
+	}
+	v->size = n;
+	v->stride = 1;
+	v->data = d;
+	v->block = NULL;
+	v->owner = 0;
+	return v;
+}
+
+static void hb_vector_free(gsl_vector *v)
+{
+	if (v != NULL)
+		free(v->data);
+	free(v);
+}
+
 static int hb_lu(gsl_matrix *A, int *ipiv, gsl_permutation *perm, double *b, int ref)
 {
 	const size_t n = A->size1;
@@ -357,11 +424,11 @@ static gb_status hb_solve(hb_ws *w, double *z, double tol, int max_iter, int ref
 			  gb_progress_fn progress, void *ctx, hb_newton *out, gb_error *err)
 {
 	const size_t n = 2 * (size_t)w->L;
-	gsl_matrix *A = gsl_matrix_alloc(n, n);
+	gsl_matrix *A = hb_matrix_alloc(n, n);
 	gsl_permutation *perm = gsl_permutation_alloc(n);
 	int *ipiv = malloc(n * sizeof *ipiv);
 	double *R = malloc(n * sizeof *R), *zt = malloc(n * sizeof *zt),
-	       *dz = malloc(n * sizeof *dz);
+	       *dz = hb_vec_alloc(n);
 	double norm = INFINITY;
 	gb_status rc = GB_OK;
 	int it;
@@ -431,7 +498,7 @@ out:
 	free(R);
 	free(ipiv);
 	gsl_permutation_free(perm);
-	gsl_matrix_free(A);
+	hb_matrix_free(A);
 	return rc;
 }
 
@@ -544,11 +611,11 @@ static void hb_sort_mult(double m[3][2])
 static gb_status hb_hill(hb_ws *w, int Nh, int ref, double mult[3][2], gb_error *err)
 {
 	const size_t Lh = 2 * (size_t)Nh + 1, n = 3 * Lh, M = (size_t)w->M;
-	gsl_matrix *A = gsl_matrix_alloc(n, n);
+	gsl_matrix *A = hb_matrix_alloc(n, n);
 	gsl_vector_complex *ev = gsl_vector_complex_alloc(n);
 	gsl_eigen_nonsymm_workspace *ew = ref ? gsl_eigen_nonsymm_alloc(n) : NULL;
 	size_t *idx = malloc(n * sizeof *idx), i, k, got = 0;
-	double *wr = malloc(2 * n * sizeof *wr), *wk = NULL;
+	double *wr = hb_vec_alloc(2 * n), *wk = NULL;
 	double lam[3][2], Tq = 2 * M_PI / w->w0;
 	gb_status rc = GB_OK;
 	int e, pass = 0;
@@ -580,7 +647,7 @@ static gb_status hb_hill(hb_ws *w, int Nh, int ref, double mult[3][2], gb_error 
 
 		if (LAPACKE_dgeev_work(LAPACK_COL_MAJOR, 'N', 'N', nn, A->data, nn, wr, wr + n,
 				       NULL, 1, NULL, 1, &q1, lw) != 0 ||
-		    (wk = malloc((size_t)q1 * sizeof *wk)) == NULL) {
+		    (wk = hb_vec_alloc((size_t)q1)) == NULL) {
 			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
 			goto out;
 		}
@@ -639,7 +706,7 @@ out:
 	if (ew != NULL)
 		gsl_eigen_nonsymm_free(ew);
 	gsl_vector_complex_free(ev);
-	gsl_matrix_free(A);
+	hb_matrix_free(A);
 	return rc;
 }
 
@@ -1546,10 +1613,10 @@ gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, vo
 	rc = hb_ws_init(&c.ws, &c.m, s->q, s->N, s->winding, s->oversample ? s->oversample : 4);
 	if (rc == GB_OK) {
 		c.ws.dg = malloc(2 * (size_t)c.ws.M * sizeof *c.ws.dg);
-		c.A = gsl_matrix_alloc(c.n, c.n);
+		c.A = hb_matrix_alloc(c.n, c.n);
 		c.ipiv = malloc(c.n * sizeof *c.ipiv);
-		c.b = gsl_vector_alloc(c.n);
-		c.dy = gsl_vector_alloc(c.n);
+		c.b = hb_vector_alloc(c.n);
+		c.dy = hb_vector_alloc(c.n);
 		c.R = malloc(2 * (size_t)L * sizeof *c.R);
 		c.coef = malloc(3 * (size_t)L * sizeof *c.coef);
 		y0 = malloc(4 * c.n * sizeof *y0);
@@ -1602,10 +1669,10 @@ out:
 	free(y0);
 	free(c.coef);
 	free(c.R);
-	gsl_vector_free(c.dy);
-	gsl_vector_free(c.b);
+	hb_vector_free(c.dy);
+	hb_vector_free(c.b);
 	free(c.ipiv);
-	gsl_matrix_free(c.A);
+	hb_matrix_free(c.A);
 	hb_ws_clear(&c.ws);
 	return rc;
 }

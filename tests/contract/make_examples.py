@@ -14,7 +14,7 @@ harmonics), so that the document stays readable.
     python3 tests/contract/make_examples.py --check     # the ctest test examples_check
 
 --check writes nothing: it re-runs every stored example spec and compares the new result
-with the stored one, ignoring only the wall-clock fields (VARYING below: the only fields
+with the stored one (reals to a relative REL_TOL, below), ignoring only the wall-clock fields (VARYING below: the only fields
 that differed between two runs of each example), and exits 1 on any other difference, on
 a stored spec that is not the one this script would write (regenerate), or on a kind
 without an example.
@@ -105,9 +105,24 @@ def drop(doc, paths):
     return doc
 
 
+# Reals are compared to this relative tolerance, everything else exactly. The
+# integrations are bitwise reproducible, but the values that pass through LAPACK on
+# OpenBLAS (ihb's multipliers, the stability chart's eigenvalues) move in the last digits
+# with the memory alignment of their arrays (measured: the asan build's allocator gives
+# relative differences up to 2e-13 in hill_error and multiplier_error, 1e-15 in a chart
+# modulus); 1e-9 leaves four orders of margin and still catches any change of method.
+REL_TOL = 1e-9
+
+
+def same_number(a, b):
+    if isinstance(a, bool) or isinstance(b, bool) or isinstance(a, int) and isinstance(b, int):
+        return a == b
+    return abs(a - b) <= REL_TOL * max(abs(a), abs(b))
+
+
 def differences(a, b, where=""):
     """Pointers (and values) at which a and b differ: types, keys, order of keys, values
-    (exactly: the same build computes the same bits)."""
+    (integers and strings exactly, reals to REL_TOL)."""
     out = []
     if isinstance(a, dict) and isinstance(b, dict):
         if list(a) != list(b) and set(a) == set(b):
@@ -123,6 +138,10 @@ def differences(a, b, where=""):
             out.append("%s: %d items stored, %d now" % (where, len(a), len(b)))
         for i, (x, y) in enumerate(zip(a, b)):
             out += differences(x, y, "%s/%d" % (where, i))
+    elif (isinstance(a, (int, float)) and isinstance(b, (int, float)) and
+          not isinstance(a, bool) and not isinstance(b, bool)):
+        if not same_number(a, b):
+            out.append("%s: stored %s, now %s" % (where or "/", json.dumps(a), json.dumps(b)))
     elif type(a) is not type(b) or a != b:
         out.append("%s: stored %s, now %s" % (where or "/", json.dumps(a), json.dumps(b)))
     return out
