@@ -1,0 +1,77 @@
+/*
+ * batch.h: many trajectories of the model in lockstep, the section of each (the
+ * per-value work of a bifurcation diagram, L values at once).
+ *
+ * L lanes, each with its own parameters (gb_model) and start, are advanced with the
+ * tableau of dop853 (core/dop853.c) in structure-of-arrays form: a group of W lanes
+ * (W = 4 doubles with AVX2 or the baseline, 8 with AVX-512) shares every stage's
+ * arithmetic and the right-hand side, with a vector sin/cos of beta and of eta tau
+ * (gb_batch_sincos). Steps are per lane: each lane has its own time, step size and
+ * error control, the controller of gb_ode (Hairer's PI control of DOP853, the same
+ * initial step, landing exactly on every tau = n T with the 1.01 rule), so a lane takes
+ * the steps gb_section_run with dop853 would take up to rounding (the RHS's sines differ
+ * by an ulp or so, so a near-threshold accept decision can differ and the lanes then
+ * agree to the tolerance's global error, not bitwise). A lane that has all its section
+ * points idles (its step is h = 0, the state unchanged) until the group is done.
+ *
+ * The path is chosen at run time (__builtin_cpu_supports): AVX-512F, AVX2, or the
+ * baseline (the same code compiled for plain x86-64, SSE2). No path contracts a*b+c
+ * into an FMA (ISO C, -ffp-contract=off), so every path gives bitwise the same results.
+ *
+ * No torque (m = 0). Thread-safety: pure apart from the caller's buffers; no global state.
+ */
+#ifndef GB_BATCH_H
+#define GB_BATCH_H
+
+#include <stddef.h>
+
+#include "core/model.h"
+#include "core/status.h"
+
+typedef enum gb_batch_isa {
+	GB_BATCH_AUTO = 0,     /* the widest the CPU supports */
+	GB_BATCH_BASELINE,     /* x86-64 baseline (SSE2), 4 lanes a group */
+	GB_BATCH_AVX2,         /* AVX2, 4 lanes a group */
+	GB_BATCH_AVX512        /* AVX-512F, 8 lanes a group */
+} gb_batch_isa;
+
+typedef struct gb_batch_opts {
+	double rtol;           /* relative tolerance, > 0 */
+	double atol;           /* absolute tolerance, > 0 */
+	gb_batch_isa isa;      /* path (AUTO: detect) */
+} gb_batch_opts;
+
+typedef struct gb_batch_stats {
+	unsigned long accepted;  /* accepted steps, summed over the lanes */
+	unsigned long rejected;  /* rejected steps, summed over the lanes */
+	unsigned long group_steps; /* vector steps taken (one per group iteration) */
+	gb_batch_isa isa;        /* the path used */
+} gb_batch_stats;
+
+/* 1 when the CPU can run that path (AUTO and BASELINE always). */
+int gb_batch_isa_supported(gb_batch_isa isa);
+/* "baseline", "avx2", "avx512", "auto". */
+const char *gb_batch_isa_str(gb_batch_isa isa);
+
+/*
+ * Section points of L trajectories: lane l starts at initial[l] at tau = 0 with
+ * models[l] (each checked), drops transient_periods (>= 0) periods T_l = 2 pi / eta_l
+ * and keeps sample_periods (>= 1) points at tau = (transient + k) T_l into
+ * out[(l * sample_periods + k) * 3 + i] (beta not wrapped), as gb_section_run does.
+ * stats may be NULL. Allocates a few kB of workspace per call. Returns GB_OK, GB_EINVAL
+ * with err->field (a bad model, state, count or tolerance; a path the CPU lacks),
+ * GB_ENOMEM, GB_ESTEP (step size underflow in some lane) or GB_ENONFINITE.
+ */
+gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3], size_t L,
+			       long transient_periods, long sample_periods,
+			       const gb_batch_opts *opts, double *out, gb_batch_stats *stats,
+			       gb_error *err);
+
+/*
+ * sin and cos of n values (any finite double; |x| > 1e5 goes to libm lane by lane) with
+ * the path isa (AUTO: detect); the vector routine the stepper uses, for tests. Within
+ * about 1 ulp of libm (tests/core/test_batch.c measures it).
+ */
+gb_status gb_batch_sincos(const double *x, size_t n, gb_batch_isa isa, double *s, double *c);
+
+#endif
