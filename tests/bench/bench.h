@@ -18,4 +18,7 @@ int gb_bench_analyses(int argc, char **argv);
 /* `gimbal bench ihb [--quick]` (bench_ihb.c). */
 int gb_bench_ihb(int argc, char **argv);
 
+/* `gimbal bench batch [--quick]` (bench_batch.c). */
+int gb_bench_batch(int argc, char **argv);
+
 #endif
