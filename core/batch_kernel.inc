@@ -87,18 +87,20 @@ static void BK_NAME(sincos_array)(const double *x, size_t n, double *s, double *
 	}
 }
 
-/* The right-hand side of gb_model_rhs_g with no torque, lane by lane. */
+/*
+ * The right-hand side of gb_model_rhs_g with no torque, lane by lane, given
+ * sf = sin(eta tau).
+ */
 static inline __attribute__((always_inline)) void
-BK_NAME(rhs)(const BK_NAME(par) *p, const BK_NAME(vd) *t, const BK_NAME(vd) x[3],
-	     BK_NAME(vd) dx[3])
+BK_NAME(rhs_sf)(const BK_NAME(par) *p, const BK_NAME(vd) *sf, const BK_NAME(vd) x[3],
+		BK_NAME(vd) dx[3])
 {
 	typedef BK_NAME(vd) vd;
-	vd s, c, sf, cf, et = p->eta * *t;
+	vd s, c;
 	vd sb2, cb2, K, B, Z, J, rA, u, v, g;
 
 	BK_NAME(sincos)(&x[1], &s, &c);
-	BK_NAME(sincos)(&et, &sf, &cf);
-	g = 1.0 + p->gamma * sf;
+	g = 1.0 + p->gamma * *sf;
 	sb2 = 2 * s * c;
 	cb2 = c * c - s * s;
 	K = p->J22 * s * s + p->J33 * c * c - p->J23 * sb2;
@@ -112,6 +114,45 @@ BK_NAME(rhs)(const BK_NAME(par) *p, const BK_NAME(vd) *t, const BK_NAME(vd) x[3]
 	dx[1] = x[2];
 	dx[2] = (K * v + B * u) * rA;
 }
+
+/* The right-hand side at times t (one vector sincos of eta t). */
+static inline __attribute__((always_inline)) void
+BK_NAME(rhs)(const BK_NAME(par) *p, const BK_NAME(vd) *t, const BK_NAME(vd) x[3],
+	     BK_NAME(vd) dx[3])
+{
+	BK_NAME(vd) et = p->eta * *t, sf, cf;
+
+	BK_NAME(sincos)(&et, &sf, &cf);
+	BK_NAME(rhs_sf)(p, &sf, x, dx);
+}
+
+/*
+ * sin(eta ts) inside a step from sin and cos of eta t at its start (s0, c0), as
+ * gb_forcing_sin does: angle addition with the Taylor polynomials of d = eta (ts - t),
+ * |d| <= 1/8 (truncation d^11 / 11! below 1e-18); the caller checks the bound.
+ */
+static inline __attribute__((always_inline)) void
+BK_NAME(forcing)(const BK_NAME(par) *p, const BK_NAME(vd) *s0, const BK_NAME(vd) *c0,
+		 const BK_NAME(vd) *t, const BK_NAME(vd) *ts, BK_NAME(vd) *sf)
+{
+	typedef BK_NAME(vd) vd;
+	vd d = p->eta * (*ts - *t), d2 = d * d, sd, cd;
+
+	sd = d * (1 - d2 / 6 * (1 - d2 / 20 * (1 - d2 / 42 * (1 - d2 / 72 * (1 - d2 / 110)))));
+	cd = 1 - d2 / 2 * (1 - d2 / 12 * (1 - d2 / 30 * (1 - d2 / 56 * (1 - d2 / 90 *
+							(1 - d2 / 132)))));
+	*sf = *s0 * cd + *c0 * sd;
+}
+
+/* The RHS at stage time ts: by angle addition when near (the whole step), else direct. */
+#define BK_STAGE(tsv, yv, kv) do {                                              \
+		if (near) {                                                     \
+			BK_NAME(forcing)(p, &s0, &c0, &t, &(tsv), &sf);         \
+			BK_NAME(rhs_sf)(p, &sf, yv, kv);                        \
+		} else {                                                        \
+			BK_NAME(rhs)(p, &(tsv), yv, kv);                        \
+		}                                                               \
+	} while (0)
 
 /* y = x + h (sum of coefficient times stage), component by component. */
 #define BK_Y(expr) do { for (i = 0; i < 3; i++) y[i] = x[i] + h * (expr); } while (0)
@@ -128,47 +169,51 @@ BK_NAME(step)(const BK_NAME(par) *p, const BK_NAME(vd) *tp, const BK_NAME(vd) *h
 	      BK_NAME(vd) e3[3], BK_NAME(vd) e5[3])
 {
 	typedef BK_NAME(vd) vd;
-	vd k[13][3], y[3], ts, t = *tp, h = *hp;
-	int i;
+	vd k[13][3], y[3], ts, t = *tp, h = *hp, et = p->eta * t, s0, c0, sf, eh = p->eta * h;
+	int i, near = 1;
+
+	BK_NAME(sincos)(&et, &s0, &c0);
+	for (i = 0; i < BK_W; i++)
+		near &= fabs(eh[i]) <= 0.125;
 
 	BK_Y(a21 * k1[i]);
 	ts = t + c2 * h;
-	BK_NAME(rhs)(p, &ts, y, k[2]);
+	BK_STAGE(ts, y, k[2]);
 	BK_Y(a31 * k1[i] + a32 * k[2][i]);
 	ts = t + c3 * h;
-	BK_NAME(rhs)(p, &ts, y, k[3]);
+	BK_STAGE(ts, y, k[3]);
 	BK_Y(a41 * k1[i] + a43 * k[3][i]);
 	ts = t + c4 * h;
-	BK_NAME(rhs)(p, &ts, y, k[4]);
+	BK_STAGE(ts, y, k[4]);
 	BK_Y(a51 * k1[i] + a53 * k[3][i] + a54 * k[4][i]);
 	ts = t + c5 * h;
-	BK_NAME(rhs)(p, &ts, y, k[5]);
+	BK_STAGE(ts, y, k[5]);
 	BK_Y(a61 * k1[i] + a64 * k[4][i] + a65 * k[5][i]);
 	ts = t + c6 * h;
-	BK_NAME(rhs)(p, &ts, y, k[6]);
+	BK_STAGE(ts, y, k[6]);
 	BK_Y(a71 * k1[i] + a74 * k[4][i] + a75 * k[5][i] + a76 * k[6][i]);
 	ts = t + c7 * h;
-	BK_NAME(rhs)(p, &ts, y, k[7]);
+	BK_STAGE(ts, y, k[7]);
 	BK_Y(a81 * k1[i] + a84 * k[4][i] + a85 * k[5][i] + a86 * k[6][i] + a87 * k[7][i]);
 	ts = t + c8 * h;
-	BK_NAME(rhs)(p, &ts, y, k[8]);
+	BK_STAGE(ts, y, k[8]);
 	BK_Y(a91 * k1[i] + a94 * k[4][i] + a95 * k[5][i] + a96 * k[6][i] + a97 * k[7][i] +
 	     a98 * k[8][i]);
 	ts = t + c9 * h;
-	BK_NAME(rhs)(p, &ts, y, k[9]);
+	BK_STAGE(ts, y, k[9]);
 	BK_Y(a101 * k1[i] + a104 * k[4][i] + a105 * k[5][i] + a106 * k[6][i] +
 	     a107 * k[7][i] + a108 * k[8][i] + a109 * k[9][i]);
 	ts = t + c10 * h;
-	BK_NAME(rhs)(p, &ts, y, k[10]);
+	BK_STAGE(ts, y, k[10]);
 	BK_Y(a111 * k1[i] + a114 * k[4][i] + a115 * k[5][i] + a116 * k[6][i] +
 	     a117 * k[7][i] + a118 * k[8][i] + a119 * k[9][i] + a1110 * k[10][i]);
 	ts = t + c11 * h;
-	BK_NAME(rhs)(p, &ts, y, k[11]);
+	BK_STAGE(ts, y, k[11]);
 	BK_Y(a121 * k1[i] + a124 * k[4][i] + a125 * k[5][i] + a126 * k[6][i] +
 	     a127 * k[7][i] + a128 * k[8][i] + a129 * k[9][i] + a1210 * k[10][i] +
 	     a1211 * k[11][i]);
 	ts = t + h;
-	BK_NAME(rhs)(p, &ts, y, k[12]);
+	BK_STAGE(ts, y, k[12]);
 	for (i = 0; i < 3; i++) {
 		vd b = b1 * k1[i] + b6 * k[6][i] + b7 * k[7][i] + b8 * k[8][i] +
 		       b9 * k[9][i] + b10 * k[10][i] + b11 * k[11][i] + b12 * k[12][i];
@@ -178,9 +223,10 @@ BK_NAME(step)(const BK_NAME(par) *p, const BK_NAME(vd) *tp, const BK_NAME(vd) *h
 		e5[i] = er1 * k1[i] + er6 * k[6][i] + er7 * k[7][i] + er8 * k[8][i] +
 			er9 * k[9][i] + er10 * k[10][i] + er11 * k[11][i] + er12 * k[12][i];
 	}
-	BK_NAME(rhs)(p, &ts, xn, fn);
+	BK_STAGE(ts, xn, fn);
 }
 #undef BK_Y
+#undef BK_STAGE
 
 /* Hairer's initial step of gb_ode (ode.c), lane by lane; one vector RHS evaluation. */
 static void BK_NAME(initial_step)(const BK_NAME(par) *p, const BK_NAME(vd) x[3],

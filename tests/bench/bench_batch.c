@@ -8,8 +8,10 @@
  * trajectory after another; the batched one is gb_batch_section_run on every path the
  * CPU supports. Both at rtol 1e-8 and 1e-10 (atol rtol / 100), with the same controller,
  * so equal tolerance is equal error: the error printed (max over the lanes and points of
- * |x - x_ref|, x_ref the scalar run at rtol 1e-13) confirms it. Times are medians of 3
- * runs of the whole set, divided by L; the ratio is scalar / batched per trajectory.
+ * |x - x_ref|, x_ref the scalar run at rtol 1e-13) confirms it. Times are the minimum
+ * of 5 runs of the whole set (the machine is shared: the minimum is the run least
+ * disturbed by others), the stepper's runs interleaved, divided by L; the ratio is
+ * scalar / batched per trajectory.
  */
 #include <math.h>
 #include <stdio.h>
@@ -30,13 +32,6 @@ static double now(void)
 
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int cmp_double(const void *a, const void *b)
-{
-	double x = *(const double *)a, y = *(const double *)b;
-
-	return (x > y) - (x < y);
 }
 
 /* All L trajectories with the scalar stepper; seconds, or -1 on failure. */
@@ -122,39 +117,44 @@ int gb_bench_batch(int argc, char **argv)
 	printf("%-9s %-8s %9s %11s %12s %10s %8s\n", "rtol", "stepper", "error", "steps/traj",
 	       "ms/traj", "vs scalar", "idle");
 	for (it = 0; it < 2; it++) {
-		double ws[3], wscalar;
+		double wmin[4] = { INFINITY, INFINITY, INFINITY, INFINITY }, err[4] = { 0 };
+		unsigned long lsteps[4] = { 0 }, gsteps[4] = { 0 };
 		gb_batch_isa isa;
 
-		for (rep = 0; rep < 3; rep++)
-			ws[rep] = run_scalar(m, (const double (*)[3])x0, L, tols[it], out, &steps);
-		qsort(ws, 3, sizeof *ws, cmp_double);
-		wscalar = ws[1];
-		if (wscalar < 0)
-			goto done;
-		printf("%-9.0e %-8s %9.2e %11.0f %12.3f %10s %8s\n", tols[it], "scalar",
-		       max_diff(out, ref, n), (double)steps / (double)L, 1e3 * wscalar / (double)L,
-		       "1.00", "-");
+		for (rep = 0; rep < 5; rep++) {
+			double w = run_scalar(m, (const double (*)[3])x0, L, tols[it], out, &steps);
+
+			if (w < 0)
+				goto done;
+			wmin[0] = fmin(wmin[0], w);
+			err[0] = max_diff(out, ref, n);
+			lsteps[0] = steps;
+			for (isa = GB_BATCH_BASELINE; isa <= GB_BATCH_AVX512; isa++) {
+				gb_batch_stats st;
+
+				if (!gb_batch_isa_supported(isa))
+					continue;
+				w = run_batch(m, (const double (*)[3])x0, L, tols[it], isa, out, &st);
+				if (w < 0)
+					goto done;
+				wmin[isa] = fmin(wmin[isa], w);
+				err[isa] = max_diff(out, ref, n);
+				lsteps[isa] = st.accepted + st.rejected;
+				gsteps[isa] = st.group_steps;
+			}
+		}
+		printf("%-9.0e %-8s %9.2e %11.0f %12.3f %10s %8s\n", tols[it], "scalar", err[0],
+		       (double)lsteps[0] / (double)L, 1e3 * wmin[0] / (double)L, "1.00", "-");
 		for (isa = GB_BATCH_BASELINE; isa <= GB_BATCH_AVX512; isa++) {
-			gb_batch_stats st;
-			double w;
-			size_t width = isa == GB_BATCH_AVX512 ? 8 : 4;
+			double width = isa == GB_BATCH_AVX512 ? 8 : 4;
 
 			if (!gb_batch_isa_supported(isa))
 				continue;
-			for (rep = 0; rep < 3; rep++)
-				ws[rep] = run_batch(m, (const double (*)[3])x0, L, tols[it], isa, out,
-						    &st);
-			qsort(ws, 3, sizeof *ws, cmp_double);
-			w = ws[1];
-			if (w < 0)
-				goto done;
 			/* idle: lane-steps spent waiting for the group's slowest lane */
 			printf("%-9.0e %-8s %9.2e %11.0f %12.3f %9.2fx %7.1f%%\n", tols[it],
-			       gb_batch_isa_str(isa), max_diff(out, ref, n),
-			       (double)(st.accepted + st.rejected) / (double)L,
-			       1e3 * w / (double)L, wscalar / w,
-			       100.0 * (1.0 - (double)(st.accepted + st.rejected) /
-					((double)st.group_steps * (double)width)));
+			       gb_batch_isa_str(isa), err[isa], (double)lsteps[isa] / (double)L,
+			       1e3 * wmin[isa] / (double)L, wmin[0] / wmin[isa],
+			       100.0 * (1.0 - (double)lsteps[isa] / ((double)gsteps[isa] * width)));
 		}
 	}
 	rc = 0;
