@@ -5,8 +5,9 @@
  * L lanes, each with its own parameters (gb_model) and start, are advanced with the
  * tableau of dop853 (core/dop853.c) in structure-of-arrays form: a group of W lanes
  * (W = 4 doubles with AVX2 or the baseline, 8 with AVX-512) shares every stage's
- * arithmetic and the right-hand side, with a vector sin/cos of beta and of eta tau
- * (gb_batch_sincos). Steps are per lane: each lane has its own time, step size and
+ * arithmetic and the right-hand side, with a vector sin/cos of beta at every stage
+ * (gb_batch_sincos) and of eta tau once a step (the stages' sin(eta tau) by angle
+ * addition, as gb_forcing does, while |eta h| <= 1/8). Steps are per lane: each lane has its own time, step size and
  * error control, the controller of gb_ode (Hairer's PI control of DOP853, the same
  * initial step, landing exactly on every tau = n T with the 1.01 rule), so a lane takes
  * the steps gb_section_run with dop853 would take up to rounding (the RHS's sines differ
