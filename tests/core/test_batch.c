@@ -153,9 +153,9 @@ static void check_lanes(void)
 	GB_CHECK(gb_batch_section_run(m, (const double (*)[3])x0, 1, TR, NS, &o, out, &st,
 				      NULL) == GB_OK, "one lane");
 	for (l = 0; l < NL; l++) {
-		int p, pb;
-		double d = 0, r;
+		double d = 0;
 		size_t i;
+		int p;
 
 		GB_CHECK(scalar_run(&m[l], x0[l], TR, NS, o.rtol, o.atol,
 				    ref + 3 * NS * l, &p) == 0, "scalar run %d", l);
@@ -165,8 +165,6 @@ static void check_lanes(void)
 			printf("gamma 2.9 alone: max |batch - scalar| %.3g\n", d);
 			GB_CHECK(d <= 1e-6, "gamma 2.9 alone: lane = scalar within 1e-6 (%.3g)", d);
 		}
-		(void)r;
-		(void)pb;
 	}
 	GB_CHECK(gb_batch_section_run(m, (const double (*)[3])x0, NL, TR, NS, &o, out, &st,
 				      NULL) == GB_OK, "12 lanes");
