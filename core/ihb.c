@@ -1055,7 +1055,7 @@ gb_status gb_ihb_guess_trajectory(const gb_model *m, const double x0[3],
 				  const gb_stepper_type *method, const gb_ode_opts *opts,
 				  double *coef, long *winding, gb_ode_stats *stats, gb_error *err)
 {
-	gb_ode_system sys = { hb_plain_rhs, 3, (void *)m, NULL };
+	gb_ode_system sys = { hb_plain_rhs, 3, (void *)m, NULL, NULL };
 	hb_ws ws;
 	gb_ode *ode = NULL;
 	double T = gb_model_period(m), t1, h, w0 = m->eta / q, x2end, *p = NULL;

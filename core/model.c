@@ -325,3 +325,99 @@ void gb_model_equilibrium(int i, double x[3])
 	x[1] = (i == 1) ? M_PI : 0;
 	x[2] = 0;
 }
+
+/* Coefficient k of the Cauchy product of the series a and b. */
+static double conv(const double *a, const double *b, int k)
+{
+	double s = 0;
+	int j;
+
+	for (j = 0; j <= k; j++)
+		s += a[j] * b[k - j];
+	return s;
+}
+
+/*
+ * With w(tau) = x2 (or 2 x2), sin w and cos w obey (sin w)' = cos w w', (cos w)' =
+ * -sin w w', so k S_k = sum_{j=1..k} j w_j C_{k-j} and k C_k = -sum j w_j S_{k-j}.
+ * The quotient q = N / A obeys A_0 q_k = N_k - sum_{j=1..k} A_j q_{k-j}.
+ */
+void gb_model_series(const gb_model *m, double tau, const double x[3], const double *mq,
+		     int order, double *coef)
+{
+	enum { L = GB_MODEL_SERIES_MAX_ORDER + 1 };
+	double x1[L], x2[L], x3[L], s[L], c[L], S2[L], C2[L], sf[L], K[L], B[L], Z[L], J[L];
+	double A[L], P13[L], P33[L], P11[L], u[L], v[L], f1[L], f3[L];
+	double K0 = 0.5 * (m->J22 + m->J33), Kc = 0.5 * (m->J33 - m->J22);
+	double es = sin(m->eta * tau), ec = cos(m->eta * tau), ep = 1;
+	int k, j;
+
+	if (order > GB_MODEL_SERIES_MAX_ORDER)
+		order = GB_MODEL_SERIES_MAX_ORDER;
+	x1[0] = x[0];
+	x2[0] = x[1];
+	x3[0] = x[2];
+	for (k = 0; k < order; k++) {
+		double N1, N3, q1, q3;
+
+		if (k == 0) {
+			s[0] = sin(x[1]);
+			c[0] = cos(x[1]);
+			S2[0] = 2 * s[0] * c[0];
+			C2[0] = c[0] * c[0] - s[0] * s[0];
+		} else {
+			double as = 0, ac = 0, aS = 0, aC = 0;
+
+			for (j = 1; j <= k; j++) {
+				double w = j * x2[j];
+
+				as += w * c[k - j];
+				ac += w * s[k - j];
+				aS += w * C2[k - j];
+				aC += w * S2[k - j];
+			}
+			s[k] = as / k;
+			c[k] = -ac / k;
+			S2[k] = 2 * aS / k;
+			C2[k] = -2 * aC / k;
+			ep *= m->eta / k;
+		}
+		switch (k % 4) {          /* d^k/dtau^k sin(eta tau) / k! */
+		case 0: sf[k] = ep * es; break;
+		case 1: sf[k] = ep * ec; break;
+		case 2: sf[k] = -ep * es; break;
+		default: sf[k] = -ep * ec; break;
+		}
+		K[k] = (k == 0 ? K0 : 0) + Kc * C2[k] - m->J23 * S2[k];
+		Z[k] = (m->J22 - m->J33) * S2[k] - 2 * m->J23 * C2[k];
+		B[k] = m->J12 * s[k] + m->J13 * c[k];
+		J[k] = m->J12 * c[k] - m->J13 * s[k];
+		A[k] = m->J11 * K[k] - conv(B, B, k);
+		P13[k] = conv(x1, x3, k);
+		P33[k] = conv(x3, x3, k);
+		P11[k] = conv(x1, x1, k);
+		u[k] = -conv(Z, P13, k) + conv(J, P33, k) - m->k1 * x1[k];
+		/* g s = s + gamma sf s */
+		v[k] = 0.5 * conv(Z, P11, k) +
+		       m->J11 * (s[k] + m->gamma * conv(sf, s, k) - (mq != NULL ? mq[k] : 0)) -
+		       m->k2 * x3[k];
+		N1 = m->J11 * u[k] + conv(B, v, k);
+		N3 = conv(K, v, k) + conv(B, u, k);
+		q1 = N1;
+		q3 = N3;
+		for (j = 1; j <= k; j++) {
+			q1 -= A[j] * f1[k - j];
+			q3 -= A[j] * f3[k - j];
+		}
+		f1[k] = q1 / A[0];
+		f3[k] = q3 / A[0];
+		x1[k + 1] = f1[k] / (k + 1);
+		x2[k + 1] = x3[k] / (k + 1);
+		x3[k + 1] = f3[k] / (k + 1);
+	}
+	for (k = 0; k <= order; k++) {
+		coef[3 * k] = x1[k];
+		coef[3 * k + 1] = x2[k];
+		coef[3 * k + 2] = x3[k];
+	}
+}

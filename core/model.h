@@ -129,6 +129,19 @@ void gb_model_jacobian(const gb_model *m, double tau, const double x[3], double 
 void gb_model_rhs_jac_g(const gb_model *m, double g, double sf, const double x[3],
 			double mtorque, double dx[3], double jac[9], double dgamma[3]);
 
+/*
+ * Taylor coefficients of the solution through (tau, x) up to `order` (1 ..
+ * GB_MODEL_SERIES_MAX_ORDER): coef[3 k + i] = x_i^(k)(tau) / k!, by automatic
+ * differentiation of the right-hand side: sin and cos of beta and of 2 beta by their
+ * coupled recurrences, products by Cauchy convolutions, the division by A by the
+ * division recurrence, sin(eta tau) as its known series. mq holds the Taylor
+ * coefficients of the torque m at tau (order + 1 of them), NULL for m = 0. O(order^2)
+ * operations, no allocation (work arrays on the stack).
+ */
+#define GB_MODEL_SERIES_MAX_ORDER 40
+void gb_model_series(const gb_model *m, double tau, const double x[3], const double *mq,
+		     int order, double *coef);
+
 /* Invariants of the free system (see above). */
 double gb_model_momentum(const gb_model *m, const double x[3]);
 double gb_model_energy(const gb_model *m, const double x[3]);

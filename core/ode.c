@@ -48,11 +48,11 @@ struct gb_ode {
 static const gb_stepper_type *const steppers[] = {
 	&gb_stepper_rk4, &gb_stepper_dopri5, &gb_stepper_dop853,
 	&gb_stepper_rk8pd, &gb_stepper_rkf45, &gb_stepper_rkck, &gb_stepper_msadams,
-	&gb_stepper_msbdf, NULL
+	&gb_stepper_msbdf, &gb_stepper_taylor, NULL
 };
 
 const char *const gb_stepper_names[] = {
-	"rk4", "dopri5", "dop853", "rk8pd", "rkf45", "rkck", "msadams", "msbdf", NULL
+	"rk4", "dopri5", "dop853", "rk8pd", "rkf45", "rkck", "msadams", "msbdf", "taylor", NULL
 };
 
 const gb_stepper_type *gb_stepper_find(const char *name)
@@ -81,6 +81,12 @@ gb_ode *gb_ode_new(const gb_stepper_type *type, const gb_ode_system *sys,
 				isfinite(opts->atol))) {
 		gb_error_set(err, GB_EINVAL, "integrator/rtol",
 			     "rtol and atol must be positive and finite");
+		return NULL;
+	}
+	if (type->needs_series && sys->series == NULL) {
+		gb_error_set(err, GB_EINVAL, "integrator/method", "the method %s needs the Taylor "
+			     "series of the right-hand side, which this analysis does not provide",
+			     type->name);
 		return NULL;
 	}
 	if (!type->adaptive && !(opts->h > 0 && isfinite(opts->h))) {

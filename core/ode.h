@@ -28,12 +28,20 @@ typedef int (*gb_rhs_fn)(double t, const double *x, double *dxdt, void *params);
  */
 typedef int (*gb_jac_fn)(double t, const double *x, double *dfdx, double *dfdt, void *params);
 
+/*
+ * Taylor coefficients of the solution through (t, x) up to `order`: coef[k * dim + i] =
+ * x_i^(k)(t) / k!, k = 0..order (coef[i] = x[i]). Same return convention as gb_rhs_fn.
+ */
+typedef int (*gb_series_fn)(double t, const double *x, int order, double *coef, void *params);
+
 typedef struct gb_ode_system {
 	gb_rhs_fn f;      /* right-hand side */
 	size_t dim;       /* dimension of x */
 	void *params;     /* passed to f and jac, borrowed */
 	gb_jac_fn jac;    /* Jacobian, NULL when not available (implicit methods then use
 			   * finite differences) */
+	gb_series_fn series; /* Taylor coefficients, NULL when not available (the taylor
+			      * method needs them) */
 } gb_ode_system;
 
 typedef struct gb_ode_opts {
@@ -89,7 +97,8 @@ typedef struct gb_stepper_type {
 	 * accepted step from *t towards t_stop, never past it (ending exactly on t_stop when
 	 * it gets there), with *h the trial step in and the next one out; x updated, xerr the
 	 * local error estimate of the step; *nfe and *rejected increased. Dense output is
-	 * then the driver's cubic Hermite interpolant. Returns 0, > 0 when the method failed
+	 * then the method's own when dense is set (data of the last step, prepare_dense
+	 * NULL), else the driver's cubic Hermite interpolant. Returns 0, > 0 when the method failed
 	 * (step size underflow, non-finite values), < 0 for a fatal RHS failure.
 	 */
 	int (*evolve)(void *state, const gb_ode_system *sys, double *t, double t_stop,
@@ -102,11 +111,14 @@ typedef struct gb_stepper_type {
 	 */
 	double (*stiffness)(const void *state);
 	double stiff_limit;
+	int needs_series;   /* 1 when the method needs sys->series (gb_ode_new checks) */
 } gb_stepper_type;
 
 extern const gb_stepper_type gb_stepper_rk4;
 extern const gb_stepper_type gb_stepper_dopri5;
 extern const gb_stepper_type gb_stepper_dop853;
+/* Taylor series of adaptive order and step from sys->series (taylor.c). */
+extern const gb_stepper_type gb_stepper_taylor;
 /* GSL's odeiv2 methods, run by GSL's own control and evolve loop (gsl_steppers.c). */
 extern const gb_stepper_type gb_stepper_rk8pd;
 extern const gb_stepper_type gb_stepper_rkf45;

@@ -117,7 +117,7 @@ gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void
 {
 	sec_params par = { &s->model, &s->torque, gb_torque_piece(&s->torque, 0.0),
 			   { 0, 0, 0, 1, 0 } };
-	gb_ode_system sys = { sec_rhs, 3, &par, NULL };
+	gb_ode_system sys = { sec_rhs, 3, &par, NULL, NULL };
 	gb_ode *ode = NULL;
 	double T, t0 = now_s(), last = t0, t_switch;
 	long ntot, n = 1, k = 0;

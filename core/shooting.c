@@ -93,7 +93,7 @@ gb_status gb_shooting_orbit(const gb_model *m, const gb_stepper_type *method,
 			    const gb_ode_opts *opts, const double x0[3], int q, int n, double *out,
 			    gb_error *err)
 {
-	gb_ode_system sys = { sh_rhs, 3, (void *)m, NULL };
+	gb_ode_system sys = { sh_rhs, 3, (void *)m, NULL, NULL };
 	gb_ode *ode = gb_ode_new(method, &sys, opts, err);
 	double h = q * gb_model_period(m) / (n - 1);
 	gb_status rc;

@@ -37,6 +37,32 @@ static int sim_rhs(double t, const double *x, double *dxdt, void *params)
 	return 0;
 }
 
+/* Taylor coefficients (the taylor method): the torque's series on the current piece. */
+static int sim_series(double t, const double *x, int order, double *coef, void *params)
+{
+	const sim_params *p = params;
+	const gb_torque *q = p->torque;
+	double mq[GB_MODEL_SERIES_MAX_ORDER + 1] = { 0 };
+	int k;
+
+	if (order > GB_MODEL_SERIES_MAX_ORDER)
+		return -1;
+	if (p->piece >= 0 && q->kind == GB_TORQUE_PERIODIC) {
+		double ss = q->amplitude * sin(q->omega * t), cc = q->amplitude * cos(q->omega * t);
+		double ep = 1;
+
+		for (k = 0; k <= order; k++) {   /* d^k/dt^k a sin(omega t) / k! */
+			if (k > 0)
+				ep *= q->omega / k;
+			mq[k] = ep * ((k % 4 == 0) ? ss : (k % 4 == 1) ? cc : (k % 4 == 2) ? -ss : -cc);
+		}
+	} else {
+		mq[0] = gb_torque_value(q, p->piece, t);   /* constant on the piece */
+	}
+	gb_model_series(p->model, t, x, mq, order, coef);
+	return 0;
+}
+
 /* Jacobian for implicit methods: gb_model_jacobian, and d f / d tau through g(tau). */
 static int sim_jac(double t, const double *x, double *dfdx, double *dfdt, void *params)
 {
@@ -190,7 +216,7 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 	const gb_model *m = &spec->model;
 	sim_params par = { m, &spec->torque, gb_torque_piece(&spec->torque, 0.0),
 			   { m->eta, 0, 0, 1, 0 } };
-	gb_ode_system sys = { sim_rhs, 3, &par, sim_jac };
+	gb_ode_system sys = { sim_rhs, 3, &par, sim_jac, sim_series };
 	gb_ode *ode = NULL;
 	double T, t_end, t0_wall, last_report, dt_sample, t_switch, dt_spec = 0;
 	long n_first, n_last, n_sec, n;

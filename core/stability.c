@@ -628,7 +628,7 @@ gb_status gb_stability_floquet(const gb_model *m, int eq, const gb_floquet_opts 
 			       gb_error *err)
 {
 	gb_stab_lin lin = { m, { 0, 0, 0 } };
-	gb_ode_system sys = { gb_stab_lin_rhs, 9, &lin, NULL };
+	gb_ode_system sys = { gb_stab_lin_rhs, 9, &lin, NULL, NULL };
 	gb_ode_opts opts = { .rtol = o->rtol, .atol = o->rtol };
 	double M[9] = { 1, 0, 0, 0, 1, 0, 0, 0, 1 }, M2[9], P[9], C[9], lsM = 0, ls2 = 0;
 	gb_ode *ode = NULL;

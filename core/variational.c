@@ -40,7 +40,7 @@ size_t gb_variational_dim(const gb_variational *v)
 
 gb_ode_system gb_variational_system(gb_variational *v)
 {
-	gb_ode_system s = { var_rhs, gb_variational_dim(v), v, NULL };
+	gb_ode_system s = { var_rhs, gb_variational_dim(v), v, NULL, NULL };
 
 	gb_forcing_init(&v->forcing, v->model->eta);
 	return s;

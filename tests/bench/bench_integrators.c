@@ -242,7 +242,7 @@ static double bare_rhs_loop(const gb_model *m, long n, double *sink)
 static double iface_rhs_loop(const gb_model *m, long n, double *sink)
 {
 	rhs_params p = { m };
-	gb_ode_system sys = { rhs_fn, 3, &p, NULL };
+	gb_ode_system sys = { rhs_fn, 3, &p, NULL, NULL };
 	double x[3] = { 1, 3, 0.2 }, dx[3], acc = 0, t = 0;
 	volatile gb_rhs_fn f = sys.f;    /* called through the pointer, as steppers do */
 	double t0 = now();
@@ -302,7 +302,7 @@ static double bare_rk4_loop(const gb_model *m, long n, double h, double *sink)
 static double driver_rk4_loop(const gb_model *m, long n, double h, double *sink)
 {
 	rhs_params p = { m };
-	gb_ode_system sys = { rhs_fn, 3, &p, NULL };
+	gb_ode_system sys = { rhs_fn, 3, &p, NULL, NULL };
 	gb_ode_opts o = { .h = h };
 	gb_ode *ode = gb_ode_new(&gb_stepper_rk4, &sys, &o, NULL);
 	double x[3] = { 1, 3, 0 }, t0, t1 = (double)n * h;

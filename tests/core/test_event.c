@@ -29,7 +29,7 @@ static double g_v(double t, const double *x, void *ctx)
 
 static void check_oscillator(int direction)
 {
-	gb_ode_system sys = { osc, 2, NULL, NULL };
+	gb_ode_system sys = { osc, 2, NULL, NULL, NULL };
 	gb_ode_opts o = { .rtol = 1e-13, .atol = 1e-15 };
 	gb_ode *ode = gb_ode_new(&gb_stepper_dop853, &sys, &o, NULL);
 	double x0[2] = { 1, 0 }, buf[2], xc[2], tc, emax = 0;
@@ -67,7 +67,7 @@ static double g_bdot(double t, const double *x, void *ctx)
 static void check_model(void)
 {
 	gb_model m;
-	gb_ode_system sys = { model_rhs, 3, &m, NULL };
+	gb_ode_system sys = { model_rhs, 3, &m, NULL, NULL };
 	gb_ode_opts o = { .rtol = 1e-12, .atol = 1e-14 };
 	gb_ode *ode;
 	double x0[3] = { 1, 3, 0.1 }, buf[3], xc[3], tc, prev = 0.1;

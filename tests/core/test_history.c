@@ -85,7 +85,7 @@ static int dde_rhs(double t, const double *x, double *dx, void *params)
 static void run(const gb_stepper_type *type, double tol)
 {
 	dde d = { NULL, 0 };
-	gb_ode_system sys = { dde_rhs, 1, &d, NULL };
+	gb_ode_system sys = { dde_rhs, 1, &d, NULL, NULL };
 	gb_ode_opts o = { .rtol = 1e-10, .atol = 1e-12, .hmax = 1.0 };
 	gb_ode *ode = gb_ode_new(type, &sys, &o, NULL);
 	double x0 = 1, emax = 0;

@@ -68,7 +68,7 @@ static gb_status run(const gb_stepper_type *type, const gb_ode_system *sys, gb_o
 
 static void check_oscillator(void)
 {
-	gb_ode_system sys = { osc, 2, NULL, NULL };
+	gb_ode_system sys = { osc, 2, NULL, NULL, NULL };
 	gb_ode_opts o = { .rtol = 1e-10, .atol = 1e-12 };
 	double x[2] = { 1, 0 };
 	gb_ode_stats st;
@@ -110,7 +110,7 @@ static double rk4_error(const gb_ode_system *sys, double h, double t1, const dou
 
 static void check_rk4_order(void)
 {
-	gb_ode_system sys = { expsin, 1, NULL, NULL };
+	gb_ode_system sys = { expsin, 1, NULL, NULL, NULL };
 	double x0 = 1, ref = exp(sin(5.0));
 	double e1 = rk4_error(&sys, 0.05, 5.0, &x0, &ref);
 	double e2 = rk4_error(&sys, 0.025, 5.0, &x0, &ref);
@@ -123,7 +123,7 @@ static void check_rk4_order(void)
 	/* The model over one forcing period from (1, 3, 0). */
 	{
 		gb_model m;
-		gb_ode_system ms = { model_rhs, 3, &m, NULL };
+		gb_ode_system ms = { model_rhs, 3, &m, NULL, NULL };
 		gb_ode_opts o = { .rtol = 1e-13, .atol = 1e-15 };
 		double x[3] = { 1, 3, 0 }, r[3], T;
 
@@ -149,7 +149,7 @@ static void check_rk4_order(void)
  */
 static void check_dop853(void)
 {
-	gb_ode_system sys = { osc, 2, NULL, NULL };
+	gb_ode_system sys = { osc, 2, NULL, NULL, NULL };
 	gb_ode_opts o = { .rtol = 1e-10, .atol = 1e-12 };
 	double x[2] = { 1, 0 }, y[2] = { 1, 0 };
 	gb_ode_stats st, st5;
@@ -172,7 +172,7 @@ static void check_dop853(void)
 static void check_gsl(void)
 {
 	const char *names[] = { "rk8pd", "rkf45", "rkck", "msadams", "msbdf" };
-	gb_ode_system sys = { osc, 2, NULL, NULL };
+	gb_ode_system sys = { osc, 2, NULL, NULL, NULL };
 	gb_ode_opts o = { .rtol = 1e-10, .atol = 1e-12 };
 	size_t i;
 
@@ -207,7 +207,7 @@ static int stiff(double t, const double *x, double *dx, void *p)
 
 static void check_stiff(void)
 {
-	gb_ode_system sys = { stiff, 1, NULL, NULL };
+	gb_ode_system sys = { stiff, 1, NULL, NULL, NULL };
 	gb_ode_opts o = { .rtol = 1e-8, .atol = 1e-10 };
 	double a = 1, b = 1;
 	gb_ode_stats sa, sb;
@@ -224,7 +224,7 @@ static void check_stiff(void)
 /* Dense output inside every step against the exact oscillator. */
 static void check_dense(const gb_stepper_type *type, gb_ode_opts o, double tol)
 {
-	gb_ode_system sys = { osc, 2, NULL, NULL };
+	gb_ode_system sys = { osc, 2, NULL, NULL, NULL };
 	double x[2] = { 1, 0 }, emax = 0;
 	gb_ode *ode = gb_ode_new(type, &sys, &o, NULL);
 

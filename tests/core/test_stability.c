@@ -223,7 +223,7 @@ static int model_rhs(double t, const double *x, double *dx, void *p)
 /* Distance from the equilibrium after n periods, from distance d0 along (1, 1, 1). */
 static double simulate_distance(gb_model *m, int eq, double d0, int n)
 {
-	gb_ode_system sys = { model_rhs, 3, m, NULL };
+	gb_ode_system sys = { model_rhs, 3, m, NULL, NULL };
 	gb_ode_opts o = { .rtol = 1e-11, .atol = 1e-16 };
 	gb_ode *ode = gb_ode_new(&gb_stepper_dop853, &sys, &o, NULL);
 	double x0[3], x[3], t1 = n * gb_model_period(m), d;

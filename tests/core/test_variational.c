@@ -26,7 +26,7 @@ static int model_rhs(double t, const double *x, double *dx, void *p)
 
 static void flow(gb_model *m, const double x0[3], double t1, double out[3])
 {
-	gb_ode_system sys = { model_rhs, 3, m, NULL };
+	gb_ode_system sys = { model_rhs, 3, m, NULL, NULL };
 	gb_ode_opts o = { .h = t1 / 20000 };
 	gb_ode *ode = gb_ode_new(&gb_stepper_rk4, &sys, &o, NULL);
 
