@@ -326,21 +326,12 @@ void gb_model_equilibrium(int i, double x[3])
 	x[2] = 0;
 }
 
-/* Coefficient k of the Cauchy product of the series a and b. */
-static double conv(const double *a, const double *b, int k)
-{
-	double s = 0;
-	int j;
-
-	for (j = 0; j <= k; j++)
-		s += a[j] * b[k - j];
-	return s;
-}
-
 /*
  * With w(tau) = x2 (or 2 x2), sin w and cos w obey (sin w)' = cos w w', (cos w)' =
  * -sin w w', so k S_k = sum_{j=1..k} j w_j C_{k-j} and k C_k = -sum j w_j S_{k-j}.
- * The quotient q = N / A obeys A_0 q_k = N_k - sum_{j=1..k} A_j q_{k-j}.
+ * The quotient q = N / A obeys A_0 q_k = N_k - sum_{j=1..k} A_j q_{k-j}. Products are
+ * Cauchy convolutions (a b)_k = sum_{j=0..k} a_j b_{k-j}; those of one order that do not
+ * depend on each other share one loop (four loops per order instead of seventeen).
  */
 void gb_model_series(const gb_model *m, double tau, const double x[3], const double *mq,
 		     int order, double *coef)
@@ -358,7 +349,8 @@ void gb_model_series(const gb_model *m, double tau, const double x[3], const dou
 	x2[0] = x[1];
 	x3[0] = x[2];
 	for (k = 0; k < order; k++) {
-		double N1, N3, q1, q3;
+		double BB = 0, p13 = 0, p33 = 0, p11 = 0, sfs = 0, zp13 = 0, jp33 = 0, zp11 = 0;
+		double Bv, Kv, Bu, q1, q3;
 
 		if (k == 0) {
 			s[0] = sin(x[1]);
@@ -392,25 +384,40 @@ void gb_model_series(const gb_model *m, double tau, const double x[3], const dou
 		Z[k] = (m->J22 - m->J33) * S2[k] - 2 * m->J23 * C2[k];
 		B[k] = m->J12 * s[k] + m->J13 * c[k];
 		J[k] = m->J12 * c[k] - m->J13 * s[k];
-		A[k] = m->J11 * K[k] - conv(B, B, k);
-		P13[k] = conv(x1, x3, k);
-		P33[k] = conv(x3, x3, k);
-		P11[k] = conv(x1, x1, k);
-		u[k] = -conv(Z, P13, k) + conv(J, P33, k) - m->k1 * x1[k];
-		/* g s = s + gamma sf s */
-		v[k] = 0.5 * conv(Z, P11, k) +
-		       m->J11 * (s[k] + m->gamma * conv(sf, s, k) - (mq != NULL ? mq[k] : 0)) -
-		       m->k2 * x3[k];
-		N1 = m->J11 * u[k] + conv(B, v, k);
-		N3 = conv(K, v, k) + conv(B, u, k);
-		q1 = N1;
-		q3 = N3;
-		for (j = 1; j <= k; j++) {
-			q1 -= A[j] * f1[k - j];
-			q3 -= A[j] * f3[k - j];
+		for (j = 0; j <= k; j++) {
+			BB += B[j] * B[k - j];
+			p13 += x1[j] * x3[k - j];
+			p33 += x3[j] * x3[k - j];
+			p11 += x1[j] * x1[k - j];
+			sfs += sf[j] * s[k - j];
 		}
-		f1[k] = q1 / A[0];
-		f3[k] = q3 / A[0];
+		A[k] = m->J11 * K[k] - BB;
+		P13[k] = p13;
+		P33[k] = p33;
+		P11[k] = p11;
+		for (j = 0; j <= k; j++) {
+			zp13 += Z[j] * P13[k - j];
+			jp33 += J[j] * P33[k - j];
+			zp11 += Z[j] * P11[k - j];
+		}
+		u[k] = -zp13 + jp33 - m->k1 * x1[k];
+		/* g s = s + gamma sf s */
+		v[k] = 0.5 * zp11 + m->J11 * (s[k] + m->gamma * sfs - (mq != NULL ? mq[k] : 0)) -
+		       m->k2 * x3[k];
+		Bv = B[0] * v[k];
+		Kv = K[0] * v[k];
+		Bu = B[0] * u[k];
+		q1 = 0;
+		q3 = 0;
+		for (j = 1; j <= k; j++) {
+			Bv += B[j] * v[k - j];
+			Kv += K[j] * v[k - j];
+			Bu += B[j] * u[k - j];
+			q1 += A[j] * f1[k - j];
+			q3 += A[j] * f3[k - j];
+		}
+		f1[k] = (m->J11 * u[k] + Bv - q1) / A[0];
+		f3[k] = (Kv + Bu - q3) / A[0];
 		x1[k + 1] = f1[k] / (k + 1);
 		x2[k + 1] = x3[k] / (k + 1);
 		x3[k + 1] = f3[k] / (k + 1);

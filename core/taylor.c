@@ -33,6 +33,7 @@ typedef struct taylor_state {
 	double rtol;     /* relative tolerance */
 	double atol;     /* absolute tolerance */
 	double hmax;     /* largest step, 0 for none */
+	double safety;   /* exp(-0.7 / (p - 1)) */
 	double h;        /* length of the last accepted step (for dense output) */
 	double *coef;    /* its series, (p + 1) * dim, coef[k * dim + i] */
 } taylor_state;
@@ -50,6 +51,7 @@ static void *taylor_alloc(size_t dim, const gb_ode_opts *opts)
 	s->rtol = opts->rtol;
 	s->atol = opts->atol;
 	s->hmax = opts->hmax;
+	s->safety = exp(-0.7 / (s->p - 1));
 	s->coef = calloc((size_t)(s->p + 1) * dim, sizeof *s->coef);
 	if (s->coef == NULL) {
 		free(s);
@@ -102,7 +104,7 @@ static int taylor_evolve(void *state, const gb_ode_system *sys, double *t, doubl
 	taylor_state *s = state;
 	double span = t_stop - *t, hs, ep;
 	size_t i, n = s->dim;
-	int rc, last = 0;
+	int rc, k, last = 0;
 
 	(void)rejected;          /* a step is never rejected, only failed */
 	rc = sys->series(*t, x, s->p, s->coef, sys->params);
@@ -112,8 +114,7 @@ static int taylor_evolve(void *state, const gb_ode_system *sys, double *t, doubl
 	for (i = 0; i < (size_t)(s->p + 1) * n; i++)
 		if (!isfinite(s->coef[i]))
 			return 1;
-	hs = fmin(taylor_radius(s, x, s->p - 1), taylor_radius(s, x, s->p)) *
-	     exp(-0.7 / (s->p - 1));
+	hs = fmin(taylor_radius(s, x, s->p - 1), taylor_radius(s, x, s->p)) * s->safety;
 	if (!isfinite(hs))      /* a polynomial solution: the series is exact */
 		hs = span;
 	if (s->hmax > 0)        /* the driver's trial *h is not used: the series sets h */
@@ -125,7 +126,8 @@ static int taylor_evolve(void *state, const gb_ode_system *sys, double *t, doubl
 	if (hs <= 1e-14 * fmax(fabs(*t), 1.0))
 		return 1;
 	taylor_eval(s, hs, x);
-	ep = pow(hs, s->p);
+	for (ep = 1, k = 0; k < s->p; k++)
+		ep *= hs;
 	for (i = 0; i < n; i++)
 		xerr[i] = s->coef[(size_t)s->p * n + i] * ep;
 	s->h = hs;
