@@ -42,7 +42,7 @@ static const char *const fixed_only[] = {"h", NULL};
 const char *const gb_estimate_names[] = { "none", "prefix", "full", NULL };
 /* The methods of each family (tests/api check them against gb_stepper_names). */
 const char *const gb_adaptive_names[] = {
-	"dopri5", "dop853", "rk8pd", "rkf45", "rkck", "msadams", "msbdf", NULL
+	"dopri5", "dop853", "rk8pd", "rkf45", "rkck", "msadams", "msbdf", "taylor", NULL
 };
 const char *const gb_fixed_names[] = { "rk4", NULL };
 
@@ -98,7 +98,9 @@ static double default_h(const gb_fdesc *f, const gb_fctx *c)
 #define ROW_ADAPTIVE_METHOD ROW_METHOD(gb_adaptive_names, 0, "dopri5, dop853: this " \
 	"project's Dormand-Prince pairs; rk8pd, rkf45, rkck, msadams, msbdf: GSL's odeiv2 " \
 	"methods run by GSL's own control and evolve loop (msbdf for stiff, strongly damped " \
-	"parameters). A tolerance given without a method means dopri5.")
+	"parameters); taylor: Taylor series of the model's own equations, of adaptive " \
+	"order (ceil(-ln rtol) + 1) and step, with dense output from the series (simulate " \
+	"jobs only). A tolerance given without a method means dopri5.")
 #define ROW_FIXED_METHOD ROW_METHOD(gb_fixed_names, 0, "The classical Runge-Kutta method " \
 	"of order 4 with a fixed step.")
 #define ROW_RTOL \

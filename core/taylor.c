@@ -4,8 +4,14 @@
  * Experimental Mathematics 14, 2005), on the series the system provides (sys->series:
  * for the model, gb_model_series, automatic differentiation of the right-hand side).
  *
- * Order from the tolerance: p = ceil(-ln(tol) / 2) + 1 with tol = rtol, within [6, 30]
- * (p = 15 at 1e-12). Step from the last two coefficients, in the weighted max norm of
+ * Order from the tolerance: p = ceil(-ln(tol)) + 1 with tol = rtol, within [6, 30]
+ * (p = 25 at 1e-10, 29 at 1e-12). Jorba and Zou's p = -ln(tol) / 2 + 1 minimises the
+ * cost when a step costs ~p^2; here the step is limited by the radius of convergence of
+ * the series (the steps barely change with the tolerance: some 1800-2300 over 20 T on the
+ * periodic case, against 1200-16000 for rk8pd) and a step has a large part linear in p
+ * (the driver, the step-size norms, Horner), so twice that order ran faster in `gimbal
+ * bench integrators`: median speed-up over rk8pd at equal error (1e-6..1e-12) 1.7 -> 2.9
+ * on the periodic case, 1.8 -> 2.0 on the chaotic one. Step from the last two coefficients, in the weighted max norm of
  * the driver's weights w_i = atol + rtol |x_i|:
  *   rho_j = (1 / max_i |c_{j,i}| / w_i)^(1/j),  j = p-1, p,
  *   h = min(rho_{p-1}, rho_p) exp(-0.7 / (p - 1))        (Jorba and Zou's safety factor),
@@ -45,7 +51,7 @@ static void *taylor_alloc(size_t dim, const gb_ode_opts *opts)
 
 	if (s == NULL)
 		return NULL;
-	p = ceil(-log(opts->rtol) / 2) + 1;
+	p = ceil(-log(opts->rtol)) + 1;
 	s->p = (int)fmin(TAYLOR_ORDER_MAX, fmax(TAYLOR_ORDER_MIN, p));
 	s->dim = dim;
 	s->rtol = opts->rtol;
@@ -145,10 +151,11 @@ static void taylor_dense(const void *state, double theta, double *xout)
 
 const gb_stepper_type gb_stepper_taylor = {
 	.name = "taylor",
-	.order = 15,             /* nominal (rtol 1e-12); the actual order follows rtol */
+	.order = 25,             /* nominal (rtol 1e-10, the API's default); the actual
+				  * order follows rtol */
 	.adaptive = 1,
 	.fsal = 0,
-	.dense_order = 15,
+	.dense_order = 25,
 	.alloc = taylor_alloc,
 	.apply = NULL,
 	.dense = taylor_dense,

@@ -175,7 +175,7 @@ test("each kind's form is built from the served OpenAPI document", async () => {
 	assert.equal(await page.locator('.field[data-field="/output/max_points"]').count(), 1);
 	assert.equal(await page.textContent('.field[data-field="/integrator/h"] label'), "h (rk4)");
 	const methods = await page.$$eval("#f_integrator_method option", (os) => os.map((o) => o.value));
-	assert.deepEqual(methods, ["", "dopri5", "dop853", "rk8pd", "rkf45", "rkck", "msadams", "msbdf", "rk4"],
+	assert.deepEqual(methods, ["", "dopri5", "dop853", "rk8pd", "rkf45", "rkck", "msadams", "msbdf", "taylor", "rk4"],
 		"the union of the integrators' methods");
 	assert.equal(await page.locator('#fields details.more-fields .field[data-field="/model/J11"]').count(), 1);
 	await page.selectOption("#kind", "stability");
