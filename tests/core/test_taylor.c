@@ -4,12 +4,12 @@
  *     derivative of f along the solution, by central differences (rel 1e-6);
  *   - the series summed over a short step against dop853 at rtol 1e-14 (abs 1e-12);
  *   - invariants: energy with k1 = k2 = gamma = 0 and momentum with k1 = 0 over 100 T at
- *     rtol 1e-12 (relative drift 1e-9 bound: the local tolerance accumulated; measured 3e-11),
- *     and energy at rtol 1e-8 (bound 1e-5, measured 1.7e-6);
+ *     rtol 1e-12 (relative drift 1e-9 bound: the local tolerance accumulated; measured 1.1e-11 for energy, 1.2e-10 for momentum),
+ *     and energy at rtol 1e-8 (bound 1e-5, measured 1.5e-6);
  *   - agreement with dop853 at rtol 1e-12 on the periodic case (gamma 2.9 from (1, 3, 0))
  *     within 1e-9 on the section points over 20 T, through gb_simulate_run, and on the
- *     dense samples within 5e-9 (dop853's dense output is of order 7: 1.9e-9 of it is
- *     dop853's, since taylor against dop853 at 1e-14 differs by 2.4e-10, bound 1e-9);
+ *     dense samples within 5e-9 (dop853's dense output is of order 7: most of the 2.0e-9 is
+ *     dop853's, since taylor against dop853 at 1e-14 differs by 3.7e-10, bound 1e-9);
  *   - section times are exactly n T; dense output inside a step against dop853's;
  *   - the periodic control torque's series (simulate) against dop853;
  *   - an analysis without a series refuses the method.
