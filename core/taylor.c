@@ -10,8 +10,9 @@
  * the series (the steps barely change with the tolerance: some 1800-2300 over 20 T on the
  * periodic case, against 1200-16000 for rk8pd) and a step has a large part linear in p
  * (the driver, the step-size norms, Horner), so twice that order ran faster in `gimbal
- * bench integrators`: median speed-up over rk8pd at equal error (1e-6..1e-12) 1.7 -> 2.9
- * on the periodic case, 1.8 -> 2.0 on the chaotic one. Step from the last two coefficients, in the weighted max norm of
+ * bench integrators`: median speed-up over rk8pd at equal error (errors 1e-6..1e-12)
+ * 1.66 -> 1.69..1.84 on the periodic case, 1.84 -> 2.02..2.13 on the chaotic one (two
+ * runs each on a shared machine; single runs scatter by some 30%). Step from the last two coefficients, in the weighted max norm of
  * the driver's weights w_i = atol + rtol |x_i|:
  *   rho_j = (1 / max_i |c_{j,i}| / w_i)^(1/j),  j = p-1, p,
  *   h = min(rho_{p-1}, rho_p) exp(-0.7 / (p - 1))        (Jorba and Zou's safety factor),
