@@ -22,6 +22,28 @@
 
 static const gb_ode_opts gb_bi_opts = { .rtol = 1e-12, .atol = 1e-14 };
 
+/* The shooting spec of the benches: q T from the section state after 300 periods from x0,
+ * Newton to 1e-10 with dop853 at gb_bi_opts. */
+static gb_status gb_bi_shooting_spec(const gb_model *m, const double x0[3], int q,
+				     gb_shooting_spec *ss, gb_error *err)
+{
+	double end[6];
+	gb_status rc = gb_shooting_orbit(m, &gb_stepper_dop853, &gb_bi_opts, x0, 300, 2, end,
+					 err);
+
+	memset(ss, 0, sizeof *ss);
+	if (rc != GB_OK)
+		return rc;
+	ss->model = *m;
+	ss->q = q;
+	memcpy(ss->guess, end + 3, sizeof ss->guess);
+	ss->tol = 1e-10;
+	ss->max_iter = 50;
+	ss->method = &gb_stepper_dop853;
+	ss->ode = gb_bi_opts;
+	return GB_OK;
+}
+
 static void gb_bi_case(const char *name, double gamma, const double x0[3], int q,
 		       const int *Ns, int nN)
 {
@@ -29,21 +51,12 @@ static void gb_bi_case(const char *name, double gamma, const double x0[3], int q
 	gb_shooting_spec ss;
 	gb_shooting_result sr;
 	gb_error err = {0};
-	double end[6];
 	int i, k;
 
 	gb_model_init_paper(&m);
 	m.gamma = gamma;
-	if (gb_shooting_orbit(&m, &gb_stepper_dop853, &gb_bi_opts, x0, 300, 2, end, &err) != GB_OK)
+	if (gb_bi_shooting_spec(&m, x0, q, &ss, &err) != GB_OK)
 		return;
-	memset(&ss, 0, sizeof ss);
-	ss.model = m;
-	ss.q = q;
-	memcpy(ss.guess, end + 3, sizeof ss.guess);
-	ss.tol = 1e-10;
-	ss.max_iter = 50;
-	ss.method = &gb_stepper_dop853;
-	ss.ode = gb_bi_opts;
 	if (gb_shooting_run(&ss, NULL, NULL, &sr, &err) != GB_OK) {
 		printf("%s: shooting failed: %s\n", name, err.msg);
 		gb_shooting_result_clear(&sr);
@@ -128,20 +141,10 @@ static void gb_bi_auto(const char *name, double gamma, const double x0[3], int q
 	if (shoot) {
 		gb_shooting_spec ss;
 		gb_shooting_result sr;
-		double end[6];
 		int per, tries;
 
-		memset(&ss, 0, sizeof ss);
-		if (gb_shooting_orbit(&m, &gb_stepper_dop853, &gb_bi_opts, x0, 300, 2, end, &err) !=
-		    GB_OK)
+		if (gb_bi_shooting_spec(&m, x0, q, &ss, &err) != GB_OK)
 			goto out;
-		ss.model = m;
-		ss.q = q;
-		memcpy(ss.guess, end + 3, sizeof ss.guess);
-		ss.tol = 1e-10;
-		ss.max_iter = 50;
-		ss.method = &gb_stepper_dop853;
-		ss.ode = gb_bi_opts;
 		if (gb_shooting_run_minimal(&ss, NULL, NULL, &sr, &per, &tries, &err) == GB_OK) {
 			memcpy(y0, sr.section, sizeof y0);
 			tp = 0;
