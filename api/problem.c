@@ -30,6 +30,7 @@ static const struct {
 	{"out-of-memory", "Out of memory"},
 	{"job-failed", "Job failed"},
 	{"cancelled", "Job cancelled"},
+	{"store-full", "No room in the store"},
 };
 
 const char *gb_problem_title(const char *type)

@@ -57,6 +57,8 @@ GB_UINT_SETTER(gb_set_timeout, timeout, unsigned, 1, 86400, "timeout")
 GB_UINT_SETTER(gb_set_per_client, max_per_client, unsigned, 1, 65536,
 	       "max-connections-per-client")
 GB_UINT_SETTER(gb_set_deadline, request_deadline, unsigned, 1, 86400, "request-deadline")
+GB_UINT_SETTER(gb_set_store_max, store_max_bytes, unsigned long long, 0, 1ULL << 50,
+	       "store-max-bytes")
 
 static int gb_set_text(char *dst, size_t size, const char *v, const char *what,
 		       char *err, size_t errsize)
@@ -138,6 +140,7 @@ static const gb_opt gb_opts[] = {
 	{ "--host", "GIMBAL_HOST", gb_set_hosts },
 	{ "--max-connections-per-client", "GIMBAL_MAX_CONNECTIONS_PER_CLIENT", gb_set_per_client },
 	{ "--request-deadline", "GIMBAL_REQUEST_DEADLINE", gb_set_deadline },
+	{ "--store-max-bytes", "GIMBAL_STORE_MAX_BYTES", gb_set_store_max },
 };
 
 #define GB_NOPTS (sizeof gb_opts / sizeof gb_opts[0])
@@ -167,7 +170,11 @@ const char *gb_config_usage(void)
 	       "                         (GIMBAL_MAX_CONNECTIONS_PER_CLIENT, 3/4 of the limit)\n"
 	       "  --request-deadline SECONDS\n"
 	       "                         time the whole request head and body may take\n"
-	       "                         (GIMBAL_REQUEST_DEADLINE, 30)\n";
+	       "                         (GIMBAL_REQUEST_DEADLINE, 30)\n"
+	       "  --store-max-bytes BYTES\n"
+	       "                         cap of the store file; a result past it fails its\n"
+	       "                         job with 507 store-full, as a full disk does\n"
+	       "                         (GIMBAL_STORE_MAX_BYTES, 0: no cap)\n";
 }
 
 const char *gb_config_db_default(void)

@@ -35,6 +35,8 @@ typedef struct gb_config {
 					  * address may hold (0 = 3/4 of max_connections) */
 	unsigned request_deadline;       /* --request-deadline: seconds the whole request head
 					  * and body may take to arrive */
+	unsigned long long store_max_bytes; /* --store-max-bytes: cap of the store file
+					  * (0: none but the disk's) */
 } gb_config;
 
 /*

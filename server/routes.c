@@ -85,6 +85,11 @@ static enum MHD_Result gb_store_trouble(gb_server *srv, struct MHD_Connection *c
 					const char *url)
 {
 	gb_log("store: %s", gb_store_errmsg(srv->store));
+	if (gb_store_full(srv->store))
+		return gb_http_problem(srv, c, 507, "store-full", "No room in the store", url,
+				       "the job store has no room for this job (the disk is "
+				       "full, or the store reached --store-max-bytes): free "
+				       "space or raise the cap, then try again");
 	return gb_http_problem(srv, c, 500, "store-error", "Store error", url,
 			       "the job store could not be read or written; try again");
 }

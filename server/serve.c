@@ -105,6 +105,10 @@ int gb_serve_main(int argc, char **argv)
 		fprintf(stderr, "gimbal serve: %s\n", err);
 		goto done;
 	}
+	if (gb_store_set_max_bytes(srv.store, cfg.store_max_bytes) != GB_STORE_OK) {
+		fprintf(stderr, "gimbal serve: %s\n", gb_store_errmsg(srv.store));
+		goto done;
+	}
 	crashed = gb_crash_read(cfg.db, &ncrashed);
 	if (gb_store_recover(srv.store, GB_MAX_ATTEMPTS, GB_MAX_INTERRUPTS,
 			     (const char (*)[GB_ID_LEN + 1])crashed, ncrashed, &requeued,
@@ -133,6 +137,10 @@ int gb_serve_main(int argc, char **argv)
 	}
 	srv.pool = gb_pool_new(cfg.db, cfg.workers, srv.queue, &metrics, err, sizeof err);
 	if (srv.pool == NULL) {
+		fprintf(stderr, "gimbal serve: %s\n", err);
+		goto done;
+	}
+	if (gb_pool_set_store_max_bytes(srv.pool, cfg.store_max_bytes, err, sizeof err) != 0) {
 		fprintf(stderr, "gimbal serve: %s\n", err);
 		goto done;
 	}

@@ -30,6 +30,7 @@
 struct gb_store {
 	sqlite3 *db;        /* the connection */
 	char err[256];      /* message of the last error */
+	int code;           /* SQLite's primary result code of the last error (0: none) */
 };
 
 static const char *const gb_state_names[GB_STATE_COUNT] = {
@@ -92,6 +93,7 @@ void gb_row_clear(gb_row *r)
 static int gb_store_fail(gb_store *s, const char *what)
 {
 	snprintf(s->err, sizeof s->err, "%.60s: %.180s", what, sqlite3_errmsg(s->db));
+	s->code = sqlite3_errcode(s->db);
 	return GB_STORE_ERROR;
 }
 
@@ -134,6 +136,36 @@ static int gb_store_step_write(gb_store *s, sqlite3_stmt *st)
 	if (sqlite3_step(st) != SQLITE_DONE)
 		return gb_store_fail(s, "write");
 	return sqlite3_changes(s->db) > 0 ? GB_STORE_OK : GB_STORE_NONE;
+}
+
+int gb_store_full(const gb_store *s)
+{
+	return s != NULL && s->code == SQLITE_FULL;
+}
+
+int gb_store_set_max_bytes(gb_store *s, unsigned long long bytes)
+{
+	sqlite3_stmt *st = NULL;
+	long long page = 0, pages;
+	char sql[96];
+	int rc;
+
+	if (bytes == 0)
+		return GB_STORE_OK;
+	rc = gb_store_prep(s, "PRAGMA page_size", &st);
+	if (rc != GB_STORE_OK)
+		return rc;
+	if (sqlite3_step(st) == SQLITE_ROW)
+		page = sqlite3_column_int64(st, 0);
+	sqlite3_finalize(st);
+	if (page <= 0) {
+		snprintf(s->err, sizeof s->err, "page_size: not known");
+		return GB_STORE_ERROR;
+	}
+	/* At least one page; SQLite keeps the file's current size when that is larger. */
+	pages = (long long)(bytes / (unsigned long long)page);
+	snprintf(sql, sizeof sql, "PRAGMA max_page_count=%lld", pages > 0 ? pages : 1);
+	return gb_store_exec(s, sql);
 }
 
 static char *gb_store_dup_col(sqlite3_stmt *st, int col)

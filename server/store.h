@@ -68,6 +68,14 @@ gb_store *gb_store_new(const char *path, char *err, size_t errsize);
 void gb_store_free(gb_store *s);
 /* The message of the last GB_STORE_ERROR; never NULL. */
 const char *gb_store_errmsg(const gb_store *s);
+/* 1 when the last error was a full store (SQLITE_FULL: the disk, or the cap below). */
+int gb_store_full(const gb_store *s);
+/*
+ * Cap this connection's database file at about bytes (0: no cap but the disk's), by
+ * SQLite's max_page_count (a per-connection setting: every connection of the daemon
+ * sets it). A write past it fails as a full disk would (gb_store_full), rolled back.
+ */
+int gb_store_set_max_bytes(gb_store *s, unsigned long long bytes);
 
 /*
  * After the daemon died: of the rows left `running`, those named in crashed (the jobs

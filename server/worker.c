@@ -102,6 +102,19 @@ gb_pool *gb_pool_new(const char *path, int n, gb_queue *q, gb_metrics *m,
 	return p;
 }
 
+int gb_pool_set_store_max_bytes(gb_pool *p, unsigned long long bytes, char *err,
+				size_t errsize)
+{
+	int i;
+
+	for (i = 0; i < p->n; i++)
+		if (gb_store_set_max_bytes(p->slots[i].store, bytes) != GB_STORE_OK) {
+			snprintf(err, errsize, "%s", gb_store_errmsg(p->slots[i].store));
+			return -1;
+		}
+	return 0;
+}
+
 int gb_pool_size(const gb_pool *p)
 {
 	return p->n;
@@ -163,9 +176,13 @@ int gb_pool_cancel(gb_pool *p, const char *id)
 }
 
 /* Write the end of a run; retried, since a lost write leaves the row running until
- * the next start. */
-static void gb_slot_finish(gb_slot *s, const char *id, gb_state st, const char *result,
-			   size_t len, const char *error, double progress)
+ * the next start. A result the store has no room for (a full disk, or --store-max-bytes)
+ * is not retried: the job ends failed with a 507 store-full problem instead (a small
+ * write, which the room freed by the rolled-back one usually takes), so it is neither
+ * lost in `running` nor rerun after every start. Returns the state stored (st, or
+ * failed), or -1 when nothing could be stored. */
+static int gb_slot_finish(gb_slot *s, const char *id, gb_state st, const char *result,
+			  size_t len, const char *error, double progress)
 {
 	struct timespec pause = { 0, 100 * 1000 * 1000 };
 	int rc = GB_STORE_ERROR, i;
@@ -176,10 +193,30 @@ static void gb_slot_finish(gb_slot *s, const char *id, gb_state st, const char *
 		rc = st == GB_STATE_QUEUED ? gb_store_requeue(s->store, id)
 					   : gb_store_finish(s->store, id, st, result, len, error,
 							     progress);
+		if (rc == GB_STORE_ERROR && st == GB_STATE_DONE && gb_store_full(s->store)) {
+			char instance[16 + GB_ID_LEN], *text;
+			gb_problem prob;
+
+			gb_log("job %.12s: no room in the store for its %zu-byte result: %s", id,
+			       len, gb_store_errmsg(s->store));
+			snprintf(instance, sizeof instance, "/v1/jobs/%s", id);
+			gb_problem_set(&prob, 507, "store-full", NULL, NULL,
+				       "the result (%zu bytes) does not fit in the store (the disk "
+				       "is full, or the store reached --store-max-bytes): free "
+				       "space or raise the cap, then submit the job again", len);
+			text = gb_problem_json(&prob, instance);
+			st = GB_STATE_FAILED;
+			rc = gb_store_finish(s->store, id, st, NULL, 0,
+					     text != NULL ? text : "{\"status\":507}", progress);
+			free(text);
+		}
 	}
-	if (rc == GB_STORE_ERROR)
+	if (rc == GB_STORE_ERROR) {
 		gb_log("job %.12s: cannot store its end (%s): %s", id, gb_state_str(st),
 		       gb_store_errmsg(s->store));
+		return -1;
+	}
+	return (int)st;
 }
 
 /* gb_tasks_ops.run: task i of the job, with its problem (malloc'd) as the error. */
@@ -265,7 +302,11 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 	}
 	if (end == GB_STATE_FAILED || end == GB_STATE_CANCELLED)
 		error = gb_problem_json(&prob, instance);
-	gb_slot_finish(s, r->id, end, result, len, error, o->progress);
+	if (gb_slot_finish(s, r->id, end, result, len, error, o->progress) ==
+	    (int)GB_STATE_FAILED && end == GB_STATE_DONE) {
+		end = GB_STATE_FAILED;
+		snprintf(prob.detail, sizeof prob.detail, "no room in the store for the result");
+	}
 	gb_crash_ended(r->id);
 	if (end != GB_STATE_QUEUED)
 		gb_metrics_completed(r->pool->metrics, end, dt);

@@ -44,6 +44,9 @@ void gb_pool_stop(gb_pool *p);
 /* Stop, then free. NULL is a no-op. */
 void gb_pool_free(gb_pool *p);
 
+/* Cap every worker's store connection (gb_store_set_max_bytes); 0 or -1 with err. */
+int gb_pool_set_store_max_bytes(gb_pool *p, unsigned long long bytes, char *err,
+				size_t errsize);
 int gb_pool_size(const gb_pool *p);
 /* 1 with *progress when a worker here is running id, else 0. */
 int gb_pool_progress(gb_pool *p, const char *id, double *progress);

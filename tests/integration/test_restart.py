@@ -5,6 +5,10 @@ test_restart.py: nothing accepted is lost.
 - kill -9 with one job running and one queued behind it (--workers 1); a new daemon on
   the same database runs both to `done`;
 - SIGTERM with a job running exits 0 promptly, and the job completes after a restart;
+- a result the store has no room for (a full disk; here --store-max-bytes, which fails
+  SQLite's writes with SQLITE_FULL exactly as a full disk does) fails its job with a 507
+  store-full problem, the daemon goes on serving and running jobs that fit, the job is not
+  rerun after a restart, and the store passes its integrity check;
 - results persist across a clean restart (GET result gives the same bytes, POST is
   cached); SIGTERM exits 0; `PRAGMA integrity_check` on the database is "ok" once the
   daemon has stopped.
@@ -171,6 +175,42 @@ class Restart(unittest.TestCase):
         self.assertEqual(d.proc.wait(10), 0)
         d.kill9()
         integrity(self, d.db)
+
+
+class StoreFull(unittest.TestCase):
+    def test_full_store_fails_the_job_and_the_daemon_goes_on(self):
+        # A 1 MiB cap: the 1.66 MB result below cannot fit, the 167 KB one can.
+        cap = 1 << 20
+        d = harness.Daemon(self, workers=1, extra=["--store-max-bytes", str(cap)]).start()
+        big = {"kind": "simulate", "t_end": 5000.0, "output": {"max_points": 20000}}
+        _, _, a = d.submit(big)
+        fa = d.wait_final(a["id"], timeout=60)
+        self.assertEqual(fa["status"], "failed", fa)
+        err = fa.get("error") or {}
+        self.assertEqual(err.get("status"), 507, fa)
+        self.assertTrue(err.get("type", "").endswith("/store-full"), fa)
+        self.assertIn("store-max-bytes", err.get("detail", ""))
+        st, _, _ = d.json("GET", "/v1/jobs/%s/result" % a["id"])
+        self.assertNotEqual(st, 200)
+        # the daemon goes on: health, and a job that fits runs to done
+        st, _, _ = d.json("GET", "/healthz")
+        self.assertEqual(st, 200)
+        _, _, b = d.submit(SHORT)
+        fb = d.wait_final(b["id"], timeout=60)
+        self.assertEqual(fb["status"], "done", fb)
+        st, _, r = d.json("GET", "/v1/jobs/%s/result" % b["id"])
+        self.assertEqual((st, r["kind"]), (200, "simulate"))
+        self.assertEqual(d.stop(), 0)
+        integrity(self, d.db)
+        # after a restart the failed job stays failed (not rerun), the done one is served
+        d.start()
+        self.assertEqual(d.status(a["id"])["status"], "failed")
+        st, _, r2 = d.json("GET", "/v1/jobs/%s/result" % b["id"])
+        self.assertEqual((st, r2), (200, r))
+        self.assertEqual(d.stop(), 0)
+        integrity(self, d.db)
+        print("\n  store capped at %d bytes: the big job failed 507 store-full, the small "
+              "one done; store file %d bytes" % (cap, os.path.getsize(d.db)))
 
 
 if __name__ == "__main__":

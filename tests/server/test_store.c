@@ -6,12 +6,22 @@
  * job, and put_done of `gimbal run`), for sizes 0, 1, a page, an overflow chain and
  * 12 MB; the rows' state rules (finish of a row not running writes nothing, put_done of
  * a done row keeps the stored bytes); and the result of a job not done is no bytes.
+ *
+ * I/O faults (test_faults): a shim VFS over SQLite's default one fails the k-th write,
+ * either from then on (a disk that fills up: SQLITE_FULL) or that write alone (a
+ * transient SQLITE_IOERR), for every k of a fault-free run of a scripted job life. Each
+ * call either succeeds or returns GB_STORE_ERROR (full ones flagged by gb_store_full);
+ * afterwards, on a fresh connection without faults, the file passes integrity_check,
+ * every call that succeeded is there with its exact bytes, no call that failed left a
+ * trace, and the store takes the same script again.
  */
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+
+#include <sqlite3.h>
 
 #include "server/store.h"
 #include "tests/test.h"
@@ -110,6 +120,363 @@ static void test_not_done(gb_store *s)
 		 "unknown id: NONE");
 }
 
+/* ---- the fault-injecting VFS ---------------------------------------------------- */
+
+static sqlite3_vfs *gb_base_vfs;
+static long gb_writes;     /* writes seen since the fault was armed */
+static long gb_fail_at;    /* the write that fails first (0: none) */
+static int gb_fail_sticky; /* 1: every write from gb_fail_at on fails (a full disk) */
+
+typedef struct gb_ffile {
+	sqlite3_file base;     /* pMethods: the shim's */
+	sqlite3_file *inner;   /* the default VFS's file, allocated just after */
+} gb_ffile;
+
+#define GB_INNER(f) (((gb_ffile *)(f))->inner)
+
+static int gb_f_close(sqlite3_file *f)
+{
+	return GB_INNER(f)->pMethods->xClose(GB_INNER(f));
+}
+static int gb_f_read(sqlite3_file *f, void *b, int n, sqlite3_int64 o)
+{
+	return GB_INNER(f)->pMethods->xRead(GB_INNER(f), b, n, o);
+}
+static int gb_f_write(sqlite3_file *f, const void *b, int n, sqlite3_int64 o)
+{
+	if (gb_fail_at > 0) {
+		gb_writes++;
+		if (gb_writes == gb_fail_at || (gb_fail_sticky && gb_writes > gb_fail_at))
+			return gb_fail_sticky ? SQLITE_FULL : SQLITE_IOERR_WRITE;
+	}
+	return GB_INNER(f)->pMethods->xWrite(GB_INNER(f), b, n, o);
+}
+static int gb_f_truncate(sqlite3_file *f, sqlite3_int64 size)
+{
+	return GB_INNER(f)->pMethods->xTruncate(GB_INNER(f), size);
+}
+/* No fsync: durability is test_restart's; this test is about consistency, and a few
+ * thousand fsyncs would only cost time. */
+static int gb_f_sync(sqlite3_file *f, int flags)
+{
+	(void)f;
+	(void)flags;
+	return SQLITE_OK;
+}
+static int gb_f_size(sqlite3_file *f, sqlite3_int64 *size)
+{
+	return GB_INNER(f)->pMethods->xFileSize(GB_INNER(f), size);
+}
+static int gb_f_lock(sqlite3_file *f, int l)
+{
+	return GB_INNER(f)->pMethods->xLock(GB_INNER(f), l);
+}
+static int gb_f_unlock(sqlite3_file *f, int l)
+{
+	return GB_INNER(f)->pMethods->xUnlock(GB_INNER(f), l);
+}
+static int gb_f_check(sqlite3_file *f, int *out)
+{
+	return GB_INNER(f)->pMethods->xCheckReservedLock(GB_INNER(f), out);
+}
+static int gb_f_fcntl(sqlite3_file *f, int op, void *arg)
+{
+	return GB_INNER(f)->pMethods->xFileControl(GB_INNER(f), op, arg);
+}
+static int gb_f_sector(sqlite3_file *f)
+{
+	return GB_INNER(f)->pMethods->xSectorSize(GB_INNER(f));
+}
+static int gb_f_dev(sqlite3_file *f)
+{
+	return GB_INNER(f)->pMethods->xDeviceCharacteristics(GB_INNER(f));
+}
+static int gb_f_shm_map(sqlite3_file *f, int i, int sz, int ext, void volatile **pp)
+{
+	return GB_INNER(f)->pMethods->xShmMap(GB_INNER(f), i, sz, ext, pp);
+}
+static int gb_f_shm_lock(sqlite3_file *f, int off, int n, int flags)
+{
+	return GB_INNER(f)->pMethods->xShmLock(GB_INNER(f), off, n, flags);
+}
+static void gb_f_shm_barrier(sqlite3_file *f)
+{
+	GB_INNER(f)->pMethods->xShmBarrier(GB_INNER(f));
+}
+static int gb_f_shm_unmap(sqlite3_file *f, int del)
+{
+	return GB_INNER(f)->pMethods->xShmUnmap(GB_INNER(f), del);
+}
+
+/* Version 2 methods (WAL's shared memory); no xFetch, so SQLite does not memory-map
+ * writes past the shim. */
+static const sqlite3_io_methods gb_f_methods = {
+	2, gb_f_close, gb_f_read, gb_f_write, gb_f_truncate, gb_f_sync, gb_f_size,
+	gb_f_lock, gb_f_unlock, gb_f_check, gb_f_fcntl, gb_f_sector, gb_f_dev,
+	gb_f_shm_map, gb_f_shm_lock, gb_f_shm_barrier, gb_f_shm_unmap, NULL, NULL
+};
+
+static int gb_v_open(sqlite3_vfs *v, const char *name, sqlite3_file *f, int flags,
+		     int *out)
+{
+	gb_ffile *ff = (gb_ffile *)f;
+	int rc;
+
+	(void)v;
+	ff->inner = (sqlite3_file *)(ff + 1);
+	ff->base.pMethods = NULL;
+	rc = gb_base_vfs->xOpen(gb_base_vfs, name, ff->inner, flags, out);
+	if (rc == SQLITE_OK && ff->inner->pMethods != NULL)
+		ff->base.pMethods = &gb_f_methods;
+	return rc;
+}
+static int gb_v_delete(sqlite3_vfs *v, const char *name, int sync)
+{
+	(void)v;
+	return gb_base_vfs->xDelete(gb_base_vfs, name, sync);
+}
+static int gb_v_access(sqlite3_vfs *v, const char *name, int flags, int *out)
+{
+	(void)v;
+	return gb_base_vfs->xAccess(gb_base_vfs, name, flags, out);
+}
+static int gb_v_full(sqlite3_vfs *v, const char *name, int n, char *out)
+{
+	(void)v;
+	return gb_base_vfs->xFullPathname(gb_base_vfs, name, n, out);
+}
+static int gb_v_random(sqlite3_vfs *v, int n, char *out)
+{
+	(void)v;
+	return gb_base_vfs->xRandomness(gb_base_vfs, n, out);
+}
+static int gb_v_sleep(sqlite3_vfs *v, int us)
+{
+	(void)v;
+	return gb_base_vfs->xSleep(gb_base_vfs, us);
+}
+static int gb_v_time(sqlite3_vfs *v, double *t)
+{
+	(void)v;
+	return gb_base_vfs->xCurrentTime(gb_base_vfs, t);
+}
+static int gb_v_err(sqlite3_vfs *v, int n, char *out)
+{
+	(void)v;
+	return gb_base_vfs->xGetLastError(gb_base_vfs, n, out);
+}
+
+static sqlite3_vfs gb_fault_vfs = {
+	1, 0, 1024, NULL, "gimbal-fault", NULL, gb_v_open, gb_v_delete, gb_v_access,
+	gb_v_full, NULL, NULL, NULL, NULL, gb_v_random, gb_v_sleep, gb_v_time, gb_v_err,
+	NULL, NULL, NULL, NULL
+};
+
+/* Install the shim as the default VFS (gb_store_new opens through the default). */
+static int gb_fault_install(void)
+{
+	gb_base_vfs = sqlite3_vfs_find(NULL);
+	if (gb_base_vfs == NULL)
+		return -1;
+	gb_fault_vfs.szOsFile = (int)sizeof(gb_ffile) + gb_base_vfs->szOsFile;
+	gb_fault_vfs.mxPathname = gb_base_vfs->mxPathname;
+	return sqlite3_vfs_register(&gb_fault_vfs, 1) == SQLITE_OK ? 0 : -1;
+}
+
+/* ---- the script and its check ---------------------------------------------------- */
+
+enum { GB_OP_SUBMIT_A, GB_OP_CLAIM_A, GB_OP_FINISH_A, GB_OP_SUBMIT_B, GB_OP_CLAIM_B,
+       GB_OP_FAIL_B, GB_OP_PUT_C, GB_OP_SUBMIT_D, GB_OP_CANCEL_D, GB_NOPS };
+
+/* The job life: each call's return into ok[] (1 OK, 0 ERROR); a call whose row a
+ * failed call did not make is still tried (it must then do nothing harmful). Counts
+ * calls that returned an error other than NONE into *errors; *full those flagged full. */
+static void gb_script(gb_store *s, const char *bigA, size_t nA, const char *bigC, size_t nC,
+		      int ok[GB_NOPS], int *errors, int *full)
+{
+	char a[GB_ID_LEN + 1], b[GB_ID_LEN + 1], c[GB_ID_LEN + 1], d[GB_ID_LEN + 1];
+	char *spec = NULL;
+	int att, rc[GB_NOPS], i;
+	gb_submit how;
+
+	gb_id(a, 1);
+	gb_id(b, 2);
+	gb_id(c, 3);
+	gb_id(d, 4);
+	rc[GB_OP_SUBMIT_A] = gb_store_submit(s, a, "simulate", "{\"a\":1}", 7, &how);
+	rc[GB_OP_CLAIM_A] = gb_store_claim(s, a, &spec, &att);
+	free(spec);
+	spec = NULL;
+	rc[GB_OP_FINISH_A] = gb_store_finish(s, a, GB_STATE_DONE, bigA, nA, NULL, 1);
+	rc[GB_OP_SUBMIT_B] = gb_store_submit(s, b, "basin", "{\"b\":2}", 7, &how);
+	rc[GB_OP_CLAIM_B] = gb_store_claim(s, b, &spec, &att);
+	free(spec);
+	rc[GB_OP_FAIL_B] = gb_store_finish(s, b, GB_STATE_FAILED, NULL, 0,
+					   "{\"status\":500}", 0.5);
+	rc[GB_OP_PUT_C] = gb_store_put_done(s, c, "ihb", "{\"c\":3}", 7,
+					    "2026-01-01T00:00:00Z", bigC, nC);
+	rc[GB_OP_SUBMIT_D] = gb_store_submit(s, d, "simulate", "{\"d\":4}", 7, &how);
+	rc[GB_OP_CANCEL_D] = gb_store_cancel(s, d, GB_STATE_QUEUED, "{\"status\":409}");
+	for (i = 0; i < GB_NOPS; i++) {
+		ok[i] = rc[i] == GB_STORE_OK;
+		if (rc[i] == GB_STORE_ERROR) {
+			(*errors)++;
+			*full += gb_store_full(s);
+		}
+	}
+}
+
+/* The state row id must be in given what the calls that succeeded did. */
+static gb_state gb_expect(const int ok[GB_NOPS], int submit, int claim, int end,
+			  gb_state final, int *exists)
+{
+	*exists = ok[submit];
+	if (!ok[submit])
+		return GB_STATE_QUEUED;
+	if (claim >= 0 && !ok[claim])
+		return GB_STATE_QUEUED;
+	if (!ok[end])
+		return claim >= 0 ? GB_STATE_RUNNING : GB_STATE_QUEUED;
+	return final;
+}
+
+static int gb_integrity_ok(const char *db)
+{
+	sqlite3 *h = NULL;
+	sqlite3_stmt *st = NULL;
+	int ok = 0;
+
+	if (sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL) == SQLITE_OK &&
+	    sqlite3_prepare_v2(h, "PRAGMA integrity_check", -1, &st, NULL) == SQLITE_OK &&
+	    sqlite3_step(st) == SQLITE_ROW)
+		ok = strcmp((const char *)sqlite3_column_text(st, 0), "ok") == 0 &&
+		     sqlite3_step(st) == SQLITE_DONE;
+	sqlite3_finalize(st);
+	sqlite3_close(h);
+	return ok;
+}
+
+static void gb_unlink_db(const char *db)
+{
+	char side[96];
+
+	unlink(db);
+	snprintf(side, sizeof side, "%s-wal", db);
+	unlink(side);
+	snprintf(side, sizeof side, "%s-shm", db);
+	unlink(side);
+}
+
+/* One faulty run: fail write k (sticky or not) of the script on a fresh store. */
+static void gb_fault_case(const char *db, long k, int sticky, const char *bigA, size_t nA,
+			  const char *bigC, size_t nC, int *errors, int *full)
+{
+	static const int submit[4] = { GB_OP_SUBMIT_A, GB_OP_SUBMIT_B, GB_OP_PUT_C,
+				       GB_OP_SUBMIT_D };
+	static const int claim[4] = { GB_OP_CLAIM_A, GB_OP_CLAIM_B, -1, -1 };
+	static const int end[4] = { GB_OP_FINISH_A, GB_OP_FAIL_B, GB_OP_PUT_C,
+				    GB_OP_CANCEL_D };
+	static const gb_state final[4] = { GB_STATE_DONE, GB_STATE_FAILED, GB_STATE_DONE,
+					   GB_STATE_CANCELLED };
+	char err[256], id[GB_ID_LEN + 1];
+	int ok[GB_NOPS], j, e0 = *errors, ok2[GB_NOPS], e2 = 0, f2 = 0;
+	gb_store *s;
+
+	gb_unlink_db(db);
+	gb_fail_at = 0;
+	s = gb_store_new(db, err, sizeof err);
+	GB_CHECK(s != NULL, "fault %ld: store opens (%s)", k, s ? "" : err);
+	if (s == NULL)
+		return;
+	gb_writes = 0;
+	gb_fail_at = k;
+	gb_fail_sticky = sticky;
+	gb_script(s, bigA, nA, bigC, nC, ok, errors, full);
+	gb_fail_at = 0;
+	gb_store_free(s);
+	GB_CHECK(*errors > e0 || !sticky, "fault %ld (full): some call reports it", k);
+	GB_CHECK(gb_integrity_ok(db), "fault %ld (%s): integrity_check ok", k,
+		 sticky ? "full" : "transient");
+	s = gb_store_new(db, err, sizeof err);
+	GB_CHECK(s != NULL, "fault %ld: store reopens (%s)", k, s ? "" : err);
+	if (s == NULL)
+		return;
+	for (j = 0; j < 4; j++) {
+		gb_row row = { 0 };
+		int exists, rc;
+		gb_state want = gb_expect(ok, submit[j], claim[j], end[j], final[j], &exists);
+
+		gb_id(id, j + 1);
+		rc = gb_store_get(s, id, 0, &row);
+		if (!exists) {
+			GB_CHECK(rc == GB_STORE_NONE, "fault %ld: job %d, never submitted, "
+				 "absent (rc %d)", k, j + 1, rc);
+		} else {
+			GB_CHECK(rc == GB_STORE_OK && row.state == want, "fault %ld (%s): job %d "
+				 "%s, want %s", k, sticky ? "full" : "transient", j + 1,
+				 rc == GB_STORE_OK ? gb_state_str(row.state) : "missing",
+				 gb_state_str(want));
+		}
+		gb_row_clear(&row);
+		if (exists && want == GB_STATE_DONE)
+			gb_check_result(s, id, j == 0 ? bigA : bigC, j == 0 ? nA : nC,
+					"after a fault");
+	}
+	/* The store takes the script again (rows it made are skipped or redone). */
+	gb_store_free(s);
+	gb_unlink_db(db);
+	s = gb_store_new(db, err, sizeof err);
+	if (s != NULL)
+		gb_script(s, bigA, nA, bigC, nC, ok2, &e2, &f2);
+	GB_CHECK(s != NULL && e2 == 0, "fault %ld: a fresh store runs the script", k);
+	gb_store_free(s);
+}
+
+static void test_faults(const char *db)
+{
+	size_t nA = 100000, nC = 30000;
+	char *bigA = gb_bytes(nA, 77), *bigC = gb_bytes(nC, 78);
+	int ok[GB_NOPS], errors = 0, full = 0, sticky;
+	long total, k, cases = 0;
+	char err[256];
+	gb_store *s;
+
+	GB_CHECK(bigA != NULL && bigC != NULL && gb_fault_install() == 0, "shim installed");
+	if (bigA == NULL || bigC == NULL)
+		goto done;
+	/* the fault-free run, to count its writes (the fault armed past the end) */
+	gb_unlink_db(db);
+	gb_fail_at = 0;
+	s = gb_store_new(db, err, sizeof err);
+	GB_CHECK(s != NULL, "store opens (%s)", s ? "" : err);
+	if (s == NULL)
+		goto done;
+	gb_writes = 0;
+	gb_fail_at = 1L << 40;
+	gb_script(s, bigA, nA, bigC, nC, ok, &errors, &full);
+	total = gb_writes;
+	gb_fail_at = 0;
+	gb_store_free(s);
+	GB_CHECK(errors == 0 && total > 10, "fault-free script: %d errors, %ld writes", errors,
+		 total);
+	for (sticky = 1; sticky >= 0; sticky--) {
+		int e = 0, f = 0;
+
+		for (k = 1; k <= total; k++, cases++)
+			gb_fault_case(db, k, sticky, bigA, nA, bigC, nC, &e, &f);
+		if (sticky)
+			GB_CHECK(f == e && e > 0, "a full disk: all %d failed calls flagged full "
+				 "(%d)", e, f);
+		printf("# %s faults at each of %ld writes: %d calls failed (%d flagged full), "
+		       "store consistent after each\n", sticky ? "sticky SQLITE_FULL" :
+		       "transient SQLITE_IOERR", total, e, f);
+	}
+done:
+	gb_unlink_db(db);
+	free(bigA);
+	free(bigC);
+}
+
 int main(void)
 {
 	char path[] = "/tmp/gimbal-test-store-XXXXXX", db[64], side[80], err[256];
@@ -130,6 +497,8 @@ int main(void)
 		test_not_done(s);
 	}
 	gb_store_free(s);
+	snprintf(side, sizeof side, "%s-f.db", path);
+	test_faults(side);
 	unlink(db);
 	snprintf(side, sizeof side, "%s-wal", db);
 	unlink(side);
