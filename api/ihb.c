@@ -1079,6 +1079,12 @@ static gb_status gb_ihbj_reduce(const void *spec, void *const *outs, size_t n, c
 			rc = gb_enc_set_new(acc, "/accuracy", "hill_harmonics",
 					    json_integer(r->hill_N), p);
 		if (rc == GB_OK)
+			rc = gb_enc_set_new(acc, "/accuracy", "hill_method", json_string(
+				r->hill_arnoldi ? "arnoldi" : "spectrum"), p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_real(acc, "/accuracy", "hill_liouville_defect",
+					     r->hill_liouville, p);
+		if (rc == GB_OK)
 			rc = gb_enc_set_real(acc, "/accuracy", "truncation_tol", j->truncation_tol, p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(acc, "/accuracy", "harmonics_chosen",

@@ -651,23 +651,297 @@ static void hb_sort_mult(double m[3][2])
 }
 
 /*
+ * The three Floquet exponents among the nev eigenvalues ev of a Hill matrix: one per
+ * family lambda + i k w0, the member nearest the real axis (the central harmonics of the
+ * truncated matrix are the accurate ones). Pass 0 takes only eigenvalues with another
+ * member of their family among ev (an eigenvalue of the truncation's edge stands alone);
+ * when that leaves fewer than 3 families, pass 1 takes every eigenvalue. Returns the
+ * families found (<= 3) into lam; idx holds nev.
+ */
+static size_t hb_hill_pick(const gsl_vector_complex *ev, size_t nev, double w0, size_t *idx,
+			   double lam[3][2])
+{
+	size_t i, k, got = 0;
+	int pass;
+
+	hb_sort_im(ev, idx, nev);
+	for (pass = 0; pass < 2 && got < 3; pass++) {
+		got = 0;
+		for (i = 0; i < nev && got < 3; i++) {
+			gsl_complex z = gsl_vector_complex_get(ev, idx[i]);
+			int same = 0;
+
+			if (pass == 0 && hb_family(ev, nev, z, w0) < 2)
+				continue;
+			for (k = 0; k < got; k++)
+				if (fabs(GSL_REAL(z) - lam[k][0]) <= 1e-4 + 1e-3 * fabs(lam[k][0]) &&
+				    fabs(remainder(GSL_IMAG(z) - lam[k][1], w0)) <= 1e-3 * w0)
+					same = 1;
+			if (same)
+				continue;
+			lam[got][0] = GSL_REAL(z);
+			lam[got][1] = GSL_IMAG(z);
+			got++;
+		}
+	}
+	return got;
+}
+
+/* The whole spectrum of the n x n matrix in a's storage by LAPACK's dgeev (balanced, no
+ * vectors; the storage read as A^T: the same spectrum) into ev. a is overwritten. */
+static gb_status hb_dgeev_all(double *a, size_t n, gsl_vector_complex *ev, gb_error *err)
+{
+	double q1, *wr = hb_vec_alloc(2 * n), *wk = NULL;
+	lapack_int lw = -1, nn = (lapack_int)n;
+	gb_status rc = GB_OK;
+	size_t i;
+
+	if (wr == NULL ||
+	    LAPACKE_dgeev_work(LAPACK_COL_MAJOR, 'N', 'N', nn, a, nn, wr, wr + n, NULL, 1,
+			       NULL, 1, &q1, lw) != 0 ||
+	    (wk = hb_vec_alloc((size_t)q1)) == NULL) {
+		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
+		goto out;
+	}
+	lw = (lapack_int)q1;
+	if (LAPACKE_dgeev_work(LAPACK_COL_MAJOR, 'N', 'N', nn, a, nn, wr, wr + n, NULL, 1,
+			       NULL, 1, wk, lw) != 0) {
+		rc = gb_error_set(err, GB_ENOCONV, "", "Hill's eigenvalue solver failed");
+		goto out;
+	}
+	for (i = 0; i < n; i++)
+		gsl_vector_complex_set(ev, i, gsl_complex_rect(wr[i], wr[n + i]));
+out:
+	free(wk);
+	free(wr);
+	return rc;
+}
+
+/*
+ * Hill's exponents by shift-and-invert Arnoldi, for a Hill matrix too large for one
+ * uninterruptible dgeev (13 n^3 flops: 0.4 s at n = 579, the default 96 harmonics).
+ *
+ * The exponents wanted are the family members nearest the real axis, |Im| <= w0 / 2,
+ * and the accurate ones are the central ones, near 0: the eigenvalues of (A - sigma)^-1
+ * (sigma = 0) largest in modulus. Arnoldi on that operator (one LU of A - sigma, by the
+ * cancellable core/lu.c; one solve per step; modified Gram-Schmidt twice) from a fixed
+ * start vector, m steps; every few steps the Ritz values theta of the m x m Hessenberg
+ * matrix (dgeev with vectors) give mu = sigma + 1 / theta, each kept when its residual
+ * |h(m+1,m)| |y_m| (an eigenpair of the operator to that backward error) bounds the
+ * error of mu, |d mu| ~ |d theta| / |theta|^2, by HB_ARN_TOL (1 + |mu|). The converged
+ * set is handed to the same pick as the full spectrum (hb_hill_pick), and the answer is
+ * taken when the three families agree to HB_ARN_TOL between two checks and their real
+ * parts sum to the mean trace of the Jacobian within HB_ARN_TRACE (Liouville: the
+ * product of the multipliers is exp(T mean tr J); the truncation moves the sum only a
+ * little, a missing or wrong family moves it by the family's real part). Cost: one LU
+ * (2/3 n^3) and m (~60) solves and Gram-Schmidt sweeps, ~1/10 of dgeev at n = 579;
+ * progress is called between steps. *fallback is set to 1 (and nothing computed) when
+ * the criterion is not met by HB_ARN_MMAX steps: the caller then takes the whole
+ * spectrum.
+ */
+#define HB_ARN_MMAX 200
+
+/* The caller's progress held at one fraction (the LU's own fractions are not the job's). */
+typedef struct hb_hold {
+	gb_progress_fn fn;
+	void *ctx;
+	double frac;
+} hb_hold;
+
+static int hb_hold_fn(double f, void *ctx)
+{
+	const hb_hold *h = ctx;
+
+	(void)f;
+	return h->fn != NULL ? h->fn(h->frac, h->ctx) : 0;
+}
+
+#define HB_ARN_TOL 1e-10
+#define HB_ARN_TRACE 1e-2
+
+static gb_status hb_hill_arnoldi(const double *a, size_t n, double w0, double trace,
+				 gb_progress_fn progress, void *ctx, double frac,
+				 double lam[3][2], int *fallback, gb_error *err)
+{
+	const size_t mmax = n < HB_ARN_MMAX ? n : HB_ARN_MMAX;
+	double *B = hb_vec_alloc(n * n), *V = hb_vec_alloc((mmax + 1) * n);
+	double *H = calloc((mmax + 1) * mmax, sizeof *H);
+	double *Hm = hb_vec_alloc(mmax * mmax), *wr = hb_vec_alloc(2 * mmax);
+	double *Y = hb_vec_alloc(mmax * mmax), prev[3][2] = { { 0 } };
+	int *ipiv = malloc(n * sizeof *ipiv), have_prev = 0;
+	hb_hold hold = { progress, ctx, frac };
+	size_t *idx = malloc(mmax * sizeof *idx), i, j, m, next = 30;
+	gsl_vector_complex *ev = gsl_vector_complex_alloc(mmax);
+	gb_status rc = GB_OK;
+
+	*fallback = 0;
+	if (!B || !V || !H || !Hm || !wr || !Y || !ipiv || !idx || !ev) {
+		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
+		goto out;
+	}
+	memcpy(B, a, n * n * sizeof *B);   /* sigma = 0: A itself (as A^T: same spectrum) */
+	rc = gb_lu_factor((int)n, B, (int)n, ipiv, hb_hold_fn, &hold);
+	if (rc == GB_ENOCONV) {            /* 0 is an exponent (a multiplier exactly 1) */
+		*fallback = 1;
+		rc = GB_OK;
+		goto out;
+	}
+	if (rc != GB_OK) {
+		if (rc == GB_ECANCELED)
+			gb_error_set(err, rc, "", "cancelled");
+		goto out;
+	}
+	for (i = 0; i < n; i++)            /* a fixed start: results do not vary by run */
+		V[i] = 1.0 + 0.5 * sin(0.7 * (double)i + 0.3);
+	{
+		double nv = 0;
+
+		for (i = 0; i < n; i++)
+			nv += V[i] * V[i];
+		nv = sqrt(nv);
+		for (i = 0; i < n; i++)
+			V[i] /= nv;
+	}
+	for (m = 0; m < mmax;) {
+		double *w = V + (m + 1) * n, hn = 0, h0 = 0;
+		size_t pass;
+
+		if (progress != NULL && progress(frac, ctx) != 0) {
+			rc = gb_error_set(err, GB_ECANCELED, "", "cancelled");
+			goto out;
+		}
+		memcpy(w, V + m * n, n * sizeof *w);
+		rc = gb_lu_solve((int)n, B, (int)n, ipiv, 0, w, NULL, NULL);
+		if (rc != GB_OK) {
+			if (rc == GB_ECANCELED)
+				gb_error_set(err, rc, "", "cancelled");
+			goto out;
+		}
+		for (i = 0; i < n; i++)
+			h0 += w[i] * w[i];
+		for (pass = 0; pass < 2; pass++)
+			for (j = 0; j <= m; j++) {
+				const double *v = V + j * n;
+				double d = 0;
+
+				for (i = 0; i < n; i++)
+					d += v[i] * w[i];
+				for (i = 0; i < n; i++)
+					w[i] -= d * v[i];
+				H[j * mmax + m] += d;
+			}
+		for (i = 0; i < n; i++)
+			hn += w[i] * w[i];
+		hn = sqrt(hn);
+		H[(m + 1) * mmax + m] = hn;
+		m++;
+		if (hn > 1e-13 * sqrt(h0))
+			for (i = 0; i < n; i++)
+				w[i] /= hn;
+		if (m < next && m < mmax && hn > 1e-13 * sqrt(h0))
+			continue;
+		next = next + next / 2;
+		{
+			/* Ritz pairs of the leading m x m block (column-major copy for LAPACK) */
+			lapack_int mm = (lapack_int)m;
+			size_t nev = 0, k, got;
+			double cur[3][2], dsum = 0, dchg = 0;
+
+			for (j = 0; j < m; j++)
+				for (i = 0; i < m; i++)
+					Hm[j * m + i] = H[i * mmax + j];
+			if (LAPACKE_dgeev(LAPACK_COL_MAJOR, 'N', 'V', mm, Hm, mm, wr, wr + m, NULL,
+					  1, Y, mm) != 0) {
+				rc = gb_error_set(err, GB_ENOCONV, "", "Hill's Ritz values failed");
+				goto out;
+			}
+			for (k = 0; k < m; k++) {
+				double tr = wr[k], ti = wr[m + k], yl, t2, res;
+
+				if (ti > 0)        /* columns k, k + 1: re, im of the pair */
+					yl = hypot(Y[k * m + m - 1], Y[(k + 1) * m + m - 1]);
+				else if (ti < 0)
+					yl = hypot(Y[(k - 1) * m + m - 1], Y[k * m + m - 1]);
+				else
+					yl = fabs(Y[k * m + m - 1]);
+				res = hn * yl;
+				t2 = tr * tr + ti * ti;
+				if (!(t2 > 0))
+					continue;
+				{
+					double mr = tr / t2, mi = -ti / t2; /* mu = 1 / theta */
+
+					if (res / t2 <= HB_ARN_TOL * (1 + hypot(mr, mi)))
+						gsl_vector_complex_set(ev, nev++,
+								       gsl_complex_rect(mr, mi));
+				}
+			}
+			got = hb_hill_pick(ev, nev, w0, idx, cur);
+			if (got < 3)
+				goto more;
+			for (k = 0; k < 3; k++)
+				dsum += cur[k][0];
+			if (have_prev)
+				for (k = 0; k < 3; k++)
+					dchg = fmax(dchg, hypot(cur[k][0] - prev[k][0],
+								cur[k][1] - prev[k][1]) /
+								  (1 + hypot(cur[k][0], cur[k][1])));
+			memcpy(prev, cur, sizeof cur);
+			if (have_prev && dchg <= 1e3 * HB_ARN_TOL) {
+				/* settled: the answer, or (Liouville fails) an under-resolved
+				 * matrix, for the whole spectrum at once */
+				if (fabs(dsum - trace) <= HB_ARN_TRACE * (1 + fabs(trace)))
+					memcpy(lam, cur, sizeof cur);
+				else
+					*fallback = 1;
+				goto out;
+			}
+			have_prev = 1;
+		more:
+			if (!(hn > 1e-13 * sqrt(h0)))
+				break;     /* an invariant subspace, and not enough in it */
+		}
+	}
+	*fallback = 1;
+out:
+	gsl_vector_complex_free(ev);
+	free(idx);
+	free(ipiv);
+	free(Y);
+	free(wr);
+	free(Hm);
+	free(H);
+	free(V);
+	free(B);
+	return rc;
+}
+
+/*
  * Hill's multipliers from the Jacobian samples of the last hb_eval: the eigenvalues of
  * H[J] - D on Nh harmonics; one per family lambda + i k w0, the one nearest the real
- * axis (the central harmonics of the truncated matrix are the accurate ones).
+ * axis (hb_hill_pick). Small matrices (13 n^3 < 1e8 flops: a few ms) and the
+ * reference solver take the whole spectrum in one call (dgeev; GSL's nonsymm for ref);
+ * larger ones go by shift-and-invert Arnoldi (hb_hill_arnoldi), cancellable, with the
+ * whole spectrum as its fallback. *arnoldi tells which was used; *defect is
+ * |sum Re lambda - mean tr J| of the exponents taken (Liouville's formula holds for the
+ * exact exponents: a large defect says the Hill matrix is under-resolved, which is also
+ * when Arnoldi falls back: the whole spectrum's pick then fails it too).
  */
-static gb_status hb_hill(hb_ws *w, int Nh, int ref, double mult[3][2], gb_error *err)
+static gb_status hb_hill(hb_ws *w, int Nh, int ref, gb_progress_fn progress, void *ctx,
+			 double frac, double mult[3][2], int *arnoldi, double *defect,
+			 gb_error *err)
 {
 	const size_t Lh = 2 * (size_t)Nh + 1, n = 3 * Lh, M = (size_t)w->M;
 	gsl_matrix *A = hb_matrix_alloc(n, n);
 	gsl_vector_complex *ev = gsl_vector_complex_alloc(n);
 	gsl_eigen_nonsymm_workspace *ew = ref ? gsl_eigen_nonsymm_alloc(n) : NULL;
-	size_t *idx = malloc(n * sizeof *idx), i, k, got = 0;
-	double *wr = hb_vec_alloc(2 * n), *wk = NULL;
-	double lam[3][2], Tq = 2 * M_PI / w->w0;
+	size_t *idx = malloc(n * sizeof *idx), k, got;
+	double lam[3][2], Tq = 2 * M_PI / w->w0, trace = 0;
 	gb_status rc = GB_OK;
-	int e, pass = 0;
+	int e, fallback = 1;
 
-	if (!A || !ev || (ref && !ew) || !idx || !wr) {
+	*arnoldi = 0;
+	if (!A || !ev || (ref && !ew) || !idx) {
 		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
 		goto out;
 	}
@@ -681,62 +955,35 @@ static gb_status hb_hill(hb_ws *w, int Nh, int ref, double mult[3][2], gb_error 
 					       hb_H(w, (int)r, (int)c) -
 						       (e % 4 == 0 ? hb_D(w, (int)r, (int)c) : 0));
 	}
-	if (ref) {
-		gsl_eigen_nonsymm_params(0, 1, ew);
-		if (gsl_eigen_nonsymm(A, ev, ew) != 0) {
-			rc = gb_error_set(err, GB_ENOCONV, "", "Hill's eigenvalue solver failed");
+	for (e = 0; e < 9; e += 4)         /* mean trace of J over the period */
+		for (k = 0; k < M; k++)
+			trace += w->jac[(size_t)e * M + k] / (double)M;
+	if (!ref && 13.0 * (double)n * (double)n * (double)n >= 1e8) {
+		rc = hb_hill_arnoldi(A->data, n, w->w0, trace, progress, ctx, frac, lam,
+				     &fallback, err);
+		if (rc != GB_OK)
+			goto out;
+		*arnoldi = !fallback;
+	}
+	if (fallback) {
+		if (ref) {
+			gsl_eigen_nonsymm_params(0, 1, ew);
+			if (gsl_eigen_nonsymm(A, ev, ew) != 0) {
+				rc = gb_error_set(err, GB_ENOCONV, "",
+						  "Hill's eigenvalue solver failed");
+				goto out;
+			}
+		} else if ((rc = hb_dgeev_all(A->data, n, ev, err)) != GB_OK) {
 			goto out;
 		}
-	} else {
-		/* dgeev (balanced, no vectors) on the storage read as A^T: the same spectrum. */
-		double q1;
-		lapack_int lw = -1, nn = (lapack_int)n;
-
-		if (LAPACKE_dgeev_work(LAPACK_COL_MAJOR, 'N', 'N', nn, A->data, nn, wr, wr + n,
-				       NULL, 1, NULL, 1, &q1, lw) != 0 ||
-		    (wk = hb_vec_alloc((size_t)q1)) == NULL) {
-			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
+		got = hb_hill_pick(ev, n, w->w0, idx, lam);
+		if (got < 3) {
+			rc = gb_error_set(err, GB_ENOCONV, "", "Hill's matrix gave %zu families",
+					  got);
 			goto out;
 		}
-		lw = (lapack_int)q1;
-		if (LAPACKE_dgeev_work(LAPACK_COL_MAJOR, 'N', 'N', nn, A->data, nn, wr, wr + n,
-				       NULL, 1, NULL, 1, wk, lw) != 0) {
-			rc = gb_error_set(err, GB_ENOCONV, "", "Hill's eigenvalue solver failed");
-			goto out;
-		}
-		for (i = 0; i < n; i++)
-			gsl_vector_complex_set(ev, i, gsl_complex_rect(wr[i], wr[n + i]));
 	}
-	hb_sort_im(ev, idx, n);
-again:
-	for (i = 0; i < n && got < 3; i++) {
-		gsl_complex z = gsl_vector_complex_get(ev, idx[i]);
-		int same = 0;
-
-		/* A Floquet exponent recurs shifted by i k w0 across the spectrum; an
-		 * eigenvalue of the truncation's edge stands alone (when too few families
-		 * remain, the second pass takes every eigenvalue). */
-		if (pass == 0 && hb_family(ev, n, z, w->w0) < 2)
-			continue;
-		for (k = 0; k < got; k++)
-			if (fabs(GSL_REAL(z) - lam[k][0]) <= 1e-4 + 1e-3 * fabs(lam[k][0]) &&
-			    fabs(remainder(GSL_IMAG(z) - lam[k][1], w->w0)) <= 1e-3 * w->w0)
-				same = 1;
-		if (same)
-			continue;
-		lam[got][0] = GSL_REAL(z);
-		lam[got][1] = GSL_IMAG(z);
-		got++;
-	}
-	if (got < 3 && pass == 0) {
-		pass = 1;
-		got = 0;
-		goto again;
-	}
-	if (got < 3) {
-		rc = gb_error_set(err, GB_ENOCONV, "", "Hill's matrix gave %zu families", got);
-		goto out;
-	}
+	*defect = fabs(lam[0][0] + lam[1][0] + lam[2][0] - trace);
 	for (k = 0; k < 3; k++) {
 		double r = exp(lam[k][0] * Tq), ph = lam[k][1] * Tq;
 
@@ -747,8 +994,6 @@ again:
 	}
 	hb_sort_mult(mult);
 out:
-	free(wk);
-	free(wr);
 	free(idx);
 	if (ew != NULL)
 		gsl_eigen_nonsymm_free(ew);
@@ -946,7 +1191,8 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		res->hill_N = s->hill_N ? s->hill_N : GB_IHB_HILL_N_DEFAULT;
 		if (res->hill_N > s->N)
 			res->hill_N = s->N;
-		rc = hb_hill(&ws, res->hill_N, s->reference_solver, res->hill, err);
+		rc = hb_hill(&ws, res->hill_N, s->reference_solver, progress, ctx, f2,
+			     res->hill, &res->hill_arnoldi, &res->hill_liouville, err);
 		res->wall_hill_s = hb_now() - t0;
 		if (rc != GB_OK)
 			goto out;

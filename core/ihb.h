@@ -36,15 +36,22 @@
  * the Hill matrix H[J] - D (3 (2 Nh + 1) square, Nh <= N harmonics) give multipliers
  * exp(lambda q T); of each family lambda + i k w0 the member with the smallest |Im| is
  * kept (families told apart by equal real parts and imaginary parts equal mod w0).
+ * Those members are the eigenvalues nearest 0 of a well-resolved Hill matrix: above
+ * 13 n^3 = 1e8 flops (n = 3 (2 Nh + 1) >= 198) they are found by shift-and-invert
+ * Arnoldi (one cancellable LU, ~60 solves; ~1/10 of dgeev's time at the default 96
+ * harmonics), accepted when the three families are stable between two checks and their
+ * real parts sum to the mean trace of the Jacobian (Liouville) within 1e-2 (1 + |tr|);
+ * otherwise, and for smaller matrices, from the whole spectrum (LAPACK dgeev).
  *
  * Cancel: progress is called between Newton steps, every 64 rows of the assembly, between
  * the pieces of the LU and its solves (~10 ms each on one core at N = 2048, where one
  * factorisation takes tens of seconds), every GB_SHOOTING_CHECK_STEPS steps of the
  * guess's, the monodromy's and the refinement's integrations, and between the solves of
  * gb_ihb_run_auto and the points of the continuation; a nonzero return ends the call
- * with GB_ECANCELED within one such piece. Not inside Hill's eigenvalues: one LAPACK
- * dgeev of 3 (2 Nh + 1) (0.1-0.5 s at the default 96 harmonics, seconds at 256), checked
- * before and after.
+ * with GB_ECANCELED within one such piece, and between Hill's Arnoldi steps and the
+ * pieces of its LU. Not inside a whole-spectrum dgeev: below 1e8 flops (a few ms), or the
+ * fallback of an under-resolved Hill matrix (hill_liouville large: 0.1-0.5 s at 96
+ * harmonics, seconds at 256), checked before and after.
  *
  * Thread-safety: no shared state (GSL's FFT tables are made per call).
  */
@@ -104,6 +111,15 @@ typedef struct gb_ihb_result {
 	double mult[3][2];              /* monodromy multipliers, largest first */
 	double hill[3][2];              /* Hill's multipliers, largest first */
 	int hill_N;                     /* harmonics of the Hill matrix */
+	int hill_arnoldi;               /* 1: its exponents by shift-and-invert Arnoldi, 0:
+					 * from the whole spectrum (small matrices, the
+					 * reference solver, or Arnoldi's fallback) */
+	double hill_liouville;          /* |sum of the real parts of Hill's exponents - the
+					 * mean trace of the Jacobian| (0 for the exact
+					 * exponents, by Liouville's formula; Arnoldi needs
+					 * <= 1e-2 (1 + |mean trace|), else it falls back to
+					 * the whole spectrum, whose pick is then as far off:
+					 * Hill under-resolved, raise its harmonics) */
 	double mult_error;              /* max |mu - mu_ref| of the monodromy's multipliers
 					 * against mu_ref, those of the orbit refined by
 					 * shooting from the section state (-1: the

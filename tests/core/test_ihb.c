@@ -140,6 +140,42 @@ static void check_series(const char *what, const gb_model *m, const double x0[3]
 			GB_CHECK_REL(mh, sr->mult[0][0], tol_hill,
 				     "%s: Hill's mu_1 against shooting", what);
 		}
+		if (i == nN - 1) {
+			/* Hill by Arnoldi (387 x 387 at 64 harmonics) against the whole
+			 * spectrum of the same matrix by GSL's nonsymm (reference_solver: also
+			 * GSL's LU for the solve, so the orbit differs by rounding only):
+			 * the same three exponents, to 1e-8 (the Ritz values are kept at
+			 * 1e-10 (1 + |mu|) backward error; the matrix is not normal). */
+			gb_ihb_result r2;
+			double dh = 0, n3;
+			int k;
+
+			s.reference_solver = 1;
+			GB_CHECK(gb_ihb_run(&s, NULL, NULL, &r2, &err) == GB_OK,
+				 "%s N %d (reference): %s", what, N, err.msg);
+			/* up to conjugation: a multiplier near the negative axis is the
+			 * family member at Im = +w0/2 or at -w0/2, the truncation's two
+			 * nearly equal candidates (phase pi -/+ 1e-5 at 1T gamma 2.9) */
+			for (k = 0; k < 3; k++)
+				dh = fmax(dh, hypot(r.hill[k][0] - r2.hill[k][0],
+						    fabs(r.hill[k][1]) - fabs(r2.hill[k][1])));
+			printf("%s: Hill (%d harmonics) by %s, Liouville defect %.2e (whole "
+			       "spectrum %.2e), |mu - mu(whole spectrum)| %.2e (%.4f s vs %.4f s)\n",
+			       what, r.hill_N, r.hill_arnoldi ? "Arnoldi" : "the spectrum",
+			       r.hill_liouville, r2.hill_liouville, dh,
+			       r.wall_hill_s, r2.wall_hill_s);
+			/* Arnoldi on every matrix above 1e8 flops, unless Liouville's check
+			 * fails (an under-resolved Hill matrix: the 2T and 4T cases at 64
+			 * harmonics, where the whole spectrum's pick fails it as much) */
+			n3 = 3.0 * (2 * r.hill_N + 1);
+			GB_CHECK(r.hill_arnoldi == (13 * n3 * n3 * n3 >= 1e8 && r.hill_liouville <=
+						     1e-2 * 2) && r2.hill_arnoldi == 0,
+				 "%s: Hill by Arnoldi (%d), the reference by the spectrum (%d)", what,
+				 r.hill_arnoldi, r2.hill_arnoldi);
+			GB_CHECK(dh <= 1e-8, "%s: Arnoldi's Hill multipliers equal the whole "
+				 "spectrum's (%.3g <= 1e-8)", what, dh);
+			gb_ihb_result_clear(&r2);
+		}
 		prev = d;
 		gb_ihb_result_clear(&r);
 		free(g);

@@ -144,6 +144,27 @@ class Cancel(unittest.TestCase):
             self.assertEqual(final["status"], "cancelled", final)
             self.assertLess(latency, 2.0)
 
+    def test_cancel_in_hill(self):
+        # Hill's matrix at 256 harmonics (1539 x 1539): by Arnoldi, one cancellable LU and
+        # its steps (the whole spectrum was one dgeev of seconds, deaf to a DELETE). The
+        # solve's progress ends at 0.85, where Hill starts and holds it.
+        d = harness.Daemon(self, workers=1).start()
+        spec = {"kind": "ihb", "harmonics": 256, "hill_harmonics": 256}
+        _, _, doc = d.submit(spec)
+        job = doc["id"]
+        run = d.wait_until(job, lambda s: s["status"] != "running" or s["progress"] >= 0.845,
+                           60, "progress 0.85 (Hill's stage)")
+        self.assertEqual(run["status"], "running", run)
+        t0 = time.monotonic()
+        st, _, body = d.request("DELETE", "/v1/jobs/" + job)
+        self.assertIn(st, (200, 202, 204), body)
+        final = d.wait_final(job, timeout=10)
+        latency = time.monotonic() - t0
+        print("\n  %s: cancelled %.1f ms after the DELETE (progress %.3g before)"
+              % (json.dumps(spec), 1e3 * latency, run["progress"]))
+        self.assertEqual(final["status"], "cancelled", final)
+        self.assertLess(latency, 2.0)
+
     def test_sigterm_big_ihb(self):
         d = harness.Daemon(self, workers=2).start()
         ids = [d.submit(spec)[2]["id"] for spec in self.BIG]
