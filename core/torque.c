@@ -14,6 +14,8 @@ gb_status gb_torque_check(const gb_torque *q, gb_error *err)
 		return gb_error_set(err, GB_EINVAL, "torque/t_on", "t_on must be >= 0 and finite");
 	if (q->kind == GB_TORQUE_PERIODIC && !isfinite(q->omega))
 		return gb_error_set(err, GB_EINVAL, "torque/omega", "omega must be finite");
+	if (q->kind == GB_TORQUE_PERIODIC && !isfinite(q->phase))
+		return gb_error_set(err, GB_EINVAL, "torque/phase", "phase must be finite");
 	if (q->kind == GB_TORQUE_SQUARE && !(q->frequency > 0 && isfinite(q->frequency)))
 		return gb_error_set(err, GB_EINVAL, "torque/frequency",
 				    "frequency must be positive and finite");
@@ -63,7 +65,7 @@ double gb_torque_value(const gb_torque *q, long k, double tau)
 	case GB_TORQUE_CONSTANT:
 		return q->amplitude;
 	case GB_TORQUE_PERIODIC:
-		return q->amplitude * sin(q->omega * tau);
+		return q->amplitude * sin(q->omega * tau + q->phase);
 	case GB_TORQUE_SQUARE:
 		return (k % 2 == 0) ? q->amplitude : -q->amplitude;
 	}
@@ -77,10 +79,11 @@ void gb_torque_series(const gb_torque *q, long k, double tau, int order, double 
 	for (j = 0; j <= order; j++)
 		mq[j] = 0;
 	if (k >= 0 && q->kind == GB_TORQUE_PERIODIC) {
-		double ss = q->amplitude * sin(q->omega * tau), cc = q->amplitude * cos(q->omega * tau);
+		double th = q->omega * tau + q->phase;
+		double ss = q->amplitude * sin(th), cc = q->amplitude * cos(th);
 		double ep = 1;
 
-		for (j = 0; j <= order; j++) {   /* d^j/dtau^j a sin(omega tau) / j! */
+		for (j = 0; j <= order; j++) {   /* d^j/dtau^j a sin(omega tau + phase) / j! */
 			if (j > 0)
 				ep *= q->omega / j;
 			mq[j] = ep * ((j % 4 == 0) ? ss : (j % 4 == 1) ? cc : (j % 4 == 2) ? -ss : -cc);

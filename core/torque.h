@@ -18,7 +18,9 @@
 typedef enum gb_torque_kind {
 	GB_TORQUE_NONE = 0,   /* m = 0 */
 	GB_TORQUE_CONSTANT,   /* m = amplitude for tau >= t_on (section 8's gamma2) */
-	GB_TORQUE_PERIODIC,   /* m = amplitude sin(omega tau) for tau >= t_on (section 9) */
+	GB_TORQUE_PERIODIC,   /* m = amplitude sin(omega tau + phase) for tau >= t_on
+			       * (section 9; the phase is of absolute time tau, not of
+			       * tau - t_on) */
 	GB_TORQUE_SQUARE      /* m = +-amplitude, `frequency` cycles per tau unit, starting
 			       * with + at t_on (section 10's dither) */
 } gb_torque_kind;
@@ -27,6 +29,7 @@ typedef struct gb_torque {
 	gb_torque_kind kind;  /* which law */
 	double amplitude;     /* gamma2, in the units of MODEL.md's m */
 	double omega;         /* angular frequency of the periodic torque */
+	double phase;         /* phase of the periodic torque, radians (zeroed: 0) */
 	double frequency;     /* square wave: cycles per tau unit (> 0) */
 	double t_on;          /* the torque acts from this time on (0: from the start) */
 } gb_torque;
@@ -48,8 +51,8 @@ double gb_torque_value(const gb_torque *q, long k, double tau);
 
 /*
  * Taylor coefficients of m about tau on piece k, mq[j] = m^(j)(tau) / j!, j = 0..order
- * (the taylor method's series of the model takes them): a sin(omega tau) by its known
- * derivatives, a constant piece as mq[0] alone.
+ * (the taylor method's series of the model takes them): a sin(omega tau + phase) by its
+ * known derivatives, a constant piece as mq[0] alone.
  */
 void gb_torque_series(const gb_torque *q, long k, double tau, int order, double *mq);
 
