@@ -131,10 +131,23 @@ double gb_desc_default(const gb_fdesc *f, const gb_fctx *c);
 
 /* ---- shared rows (spec_common.c, integrator.c, sweep.c) ----------------------------- */
 
-extern const gb_fcustom gb_fc_model;       /* "model": off -> gb_model; sets c->T */
+extern const gb_fcustom gb_fc_model;       /* "model": off -> gb_model; sets c->T;
+					    * arg: a gb_model_arg (NULL: no torque) */
 extern const gb_fcustom gb_fc_integrator;  /* off -> gb_integrator; arg -> rules */
 extern const gb_fcustom gb_fc_values;      /* sweep "values": off -> gb_sweep */
-extern const gb_fdesc gb_model_rows[];     /* the fields of "model" (gb_model offsets) */
+extern const gb_fdesc gb_model_rows[];     /* the fields of "model" (gb_model offsets),
+					    * its torque apart (gb_model_arg) */
+
+/*
+ * The model row's arg: where the kind keeps model.torque (parsed once, with the model,
+ * in spec_common.c) as a gb_torque of its spec struct. A kind whose model row has no
+ * arg takes no torque: a given model.torque is refused (422 invalid-combination at
+ * /model/torque, naming the kind). Absent torque: kind GB_TORQUE_NONE, nothing written
+ * in the canonical text (the ids of specs from before torques stay).
+ */
+typedef struct gb_model_arg {
+	size_t torque_off;     /* offset of the gb_torque in the kind's struct */
+} gb_model_arg;
 
 /*
  * The rows of a sweep over one model parameter, in a kind's struct T at member M (a

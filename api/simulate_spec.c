@@ -135,10 +135,12 @@ static const gb_fdesc gb_sim_output_rows[] = {
 };
 
 static const double gb_sim_initial[3] = { 1.0, 3.0, 0.0 };
+static const gb_model_arg gb_sim_model_arg = { SPEC(torque) };
 
 const gb_fdesc gb_simulate_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
-	{ .name = "model", .type = GB_F_CUSTOM, .off = SPEC(model), .custom = &gb_fc_model },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = SPEC(model), .custom = &gb_fc_model,
+	  .arg = &gb_sim_model_arg },
 	{ .name = "initial", .type = GB_F_STATE, .off = SPEC(initial),
 	  .dflt_state = gb_sim_initial, .doc = "The state at tau = 0.",
 	  .form = "{\"group\":\"Run\"}" },
