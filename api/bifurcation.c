@@ -45,6 +45,7 @@
 
 typedef struct gb_bif_job {
 	gb_model model;            /* the base parameters */
+	gb_torque torque;          /* model.torque (GB_TORQUE_NONE: none) */
 	gb_sweep sweep;            /* the swept parameter and its values */
 	double initial[3];         /* start of the first (follow) or of every (fixed) value */
 	long transient_periods;    /* dropped periods per value */
@@ -86,9 +87,12 @@ static const double gb_bif_initial[3] = { 1.0, 3.0, 0.0 };
 
 #define BIF(m) offsetof(gb_bif_job, m)
 
+static const gb_model_arg gb_bif_model_arg = { BIF(torque) };
+
 const gb_fdesc gb_bifurcation_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
 	{ .name = "model", .type = GB_F_CUSTOM, .off = BIF(model), .custom = &gb_fc_model,
+	  .arg = &gb_bif_model_arg,
 	  .doc = "The base parameters; the swept one takes each value in turn." },
 	GB_SWEEP_ROWS(gb_bif_job, sweep, 0, 2.5, 3.1, 61),
 	{ .name = "initial", .type = GB_F_STATE, .off = BIF(initial),
@@ -136,7 +140,8 @@ static void gb_bif_clear(void *spec)
 static int gb_bif_batched(const gb_bif_job *j)
 {
 	return !j->sweep.follow && j->integ.method == &gb_stepper_dop853 &&
-	       j->integ.ode.hmax == 0 && j->integ.ode.h == 0 && j->integ.ode.max_steps == 0;
+	       j->integ.ode.hmax == 0 && j->integ.ode.h == 0 && j->integ.ode.max_steps == 0 &&
+	       j->torque.kind == GB_TORQUE_NONE;
 }
 
 static size_t gb_bif_ntasks(const void *spec)
@@ -201,9 +206,18 @@ static int gb_bif_progress(double f, void *ctx)
 	return b->fn(((double)b->k + b->lo + b->share * f) / (double)b->n, b->ctx);
 }
 
-/* The largest exponent at model m over sample_periods from pt's first sample, into pt. */
-static gb_status gb_bif_lyapunov(const gb_bif_job *j, const gb_model *m, gb_progress_fn fn,
-				 void *ctx, gb_bif_point *pt, gb_problem *p)
+/*
+ * The largest exponent at model m (torque q) over sample_periods from pt's first sample,
+ * into pt. Without a torque the run starts from the first sample at tau = 0 (a section
+ * time: the forcing's phase is 0 there). A torque is not periodic in T in general (its
+ * own omega, its t_on, a square wave's switches), so with one the run starts where the
+ * value's section run started (x0 at tau = 0) and repeats its transient on the same
+ * steps, reaching the first sample at its own time: the exponent is of the trajectory
+ * the section points are of, at the cost of the transient once more.
+ */
+static gb_status gb_bif_lyapunov(const gb_bif_job *j, const gb_model *m, const gb_torque *q,
+				 const double x0[3], gb_progress_fn fn, void *ctx,
+				 gb_bif_point *pt, gb_problem *p)
 {
 	gb_lyapunov_spec ls;
 	gb_lyapunov_result lr;
@@ -212,8 +226,14 @@ static gb_status gb_bif_lyapunov(const gb_bif_job *j, const gb_model *m, gb_prog
 
 	memset(&ls, 0, sizeof ls);
 	ls.model = *m;
-	memcpy(ls.initial, pt->x, sizeof ls.initial);   /* a section time: phase 0 */
-	ls.transient_periods = 0;
+	ls.torque = *q;
+	if (q->kind == GB_TORQUE_NONE) {
+		memcpy(ls.initial, pt->x, sizeof ls.initial);   /* a section time: phase 0 */
+		ls.transient_periods = 0;
+	} else {
+		memcpy(ls.initial, x0, sizeof ls.initial);
+		ls.transient_periods = j->transient_periods;
+	}
 	ls.periods = j->sample_periods;
 	ls.method = j->integ.method;
 	ls.ode = j->integ.ode;
@@ -239,7 +259,8 @@ static gb_status gb_bif_value(const gb_bif_job *j, double v, const double x0[3],
 
 	memset(&s, 0, sizeof s);
 	s.model = j->model;
-	*gb_model_field(&s.model, j->sweep.parameter) = v;
+	s.torque = j->torque;
+	gb_sweep_apply(j->sweep.parameter, v, &s.model, &s.torque);
 	memcpy(s.initial, x0, sizeof s.initial);
 	s.transient_periods = j->transient_periods;
 	s.sample_periods = j->sample_periods;
@@ -265,7 +286,8 @@ static gb_status gb_bif_value(const gb_bif_job *j, double v, const double x0[3],
 	r.x = NULL;                 /* now owned by pt */
 	if (j->lyapunov) {
 		bp->lo = 0.5;
-		return gb_bif_lyapunov(j, &s.model, bp->fn ? gb_bif_progress : NULL, bp, pt, p);
+		return gb_bif_lyapunov(j, &s.model, &s.torque, x0, bp->fn ? gb_bif_progress : NULL,
+				       bp, pt, p);
 	}
 	return GB_OK;
 }
@@ -304,6 +326,7 @@ static gb_status gb_bif_group(const gb_bif_job *j, gb_bif_out *o, gb_progress_fn
 			      void *ctx, gb_problem *p)
 {
 	gb_model m[GB_BIF_GROUP];
+	gb_torque q[GB_BIF_GROUP];
 	double x0[GB_BIF_GROUP][3], *out, wall, share = j->lyapunov ? 0.5 : 1.0;
 	gb_batch_lane ln[GB_BIF_GROUP];
 	gb_bif_gprog gp = { progress, ctx, 0, share };
@@ -315,7 +338,8 @@ static gb_status gb_bif_group(const gb_bif_job *j, gb_bif_out *o, gb_progress_fn
 
 	for (k = 0; k < o->count; k++) {
 		m[k] = j->model;
-		*gb_model_field(&m[k], j->sweep.parameter) = j->sweep.values[o->first + k];
+		q[k] = j->torque;
+		gb_sweep_apply(j->sweep.parameter, j->sweep.values[o->first + k], &m[k], &q[k]);
 		memcpy(x0[k], j->initial, sizeof x0[k]);
 	}
 	out = malloc(o->count * ns * 3 * sizeof *out);
@@ -363,8 +387,8 @@ static gb_status gb_bif_group(const gb_bif_job *j, gb_bif_out *o, gb_progress_fn
 		if (j->lyapunov) {
 			gp.a = share + (1 - share) * (double)k / (double)o->count;
 			gp.b = (1 - share) / (double)o->count;
-			rc = gb_bif_lyapunov(j, &m[k], progress != NULL ? gb_bif_gprogress : NULL,
-					     &gp, pt, p);
+			rc = gb_bif_lyapunov(j, &m[k], &q[k], x0[k],
+					     progress != NULL ? gb_bif_gprogress : NULL, &gp, pt, p);
 		}
 	}
 done:
@@ -514,7 +538,7 @@ static gb_status gb_bif_enc_head(json_t *doc, const gb_bif_job *j, gb_problem *p
 
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(doc, "", "parameter",
-				    json_string(gb_model_field_names[j->sweep.parameter]), p);
+				    json_string(gb_sweep_parameter_names[j->sweep.parameter]), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_reals(doc, "", "values", j->sweep.values, j->sweep.count, p);
 	return rc;

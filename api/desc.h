@@ -67,6 +67,7 @@ typedef struct gb_fctx {
 	void *spec;          /* the kind's struct being filled */
 	double T;            /* forcing period of the parsed model (0 before it) */
 	const gb_model *model; /* the parsed model (NULL before it) */
+	const gb_torque *torque; /* the parsed model's torque (NULL: the kind takes none) */
 	double horizon;      /* integrator rows: the job's horizon (tau) */
 	const char *horizon_ptr; /* ... and the field blamed for a too long run */
 } gb_fctx;
@@ -150,15 +151,17 @@ typedef struct gb_model_arg {
 } gb_model_arg;
 
 /*
- * The rows of a sweep over one model parameter, in a kind's struct T at member M (a
+ * The rows of a sweep over one model (or torque) parameter, in a kind's struct T at member M (a
  * gb_sweep): parameter (default gamma), mode, from, to (defaults for gamma only: other
  * parameters need from and to, or values), count, values. The canonical text lists the
  * values, so that from/to/count and the same explicit list are one job.
  */
 #define GB_SWEEP_ROWS(T, M, mode_dflt, from_dflt, to_dflt, count_dflt) \
 	{ .name = "parameter", .type = GB_F_ENUM, .off = offsetof(T, M.parameter), \
-	  .names = gb_model_field_names, .nnames = GB_MODEL_NFIELDS, .dflt = 8, \
-	  .doc = "The model field swept.", .form = "{\"group\":\"Sweep\"}" }, \
+	  .names = gb_sweep_parameter_names, .nnames = GB_SWEEP_NPARAMS, .dflt = 8, \
+	  .doc = "The model field swept, or a parameter of model.torque: torque.value " \
+	  "(a constant torque), torque.amplitude (periodic or square), torque.omega " \
+	  "(periodic).", .form = "{\"group\":\"Sweep\"}" }, \
 	{ .name = "mode", .type = GB_F_ENUM, .off = offsetof(T, M.mode), \
 	  .names = gb_sweep_modes, .dflt = (mode_dflt), .doc = "follow: each value starts " \
 	  "from the last state of the previous one (one attractor's branch); fixed: each " \

@@ -219,6 +219,20 @@ typedef struct gb_sweep {
 extern const char *const gb_sweep_modes[];
 void gb_sweep_clear(gb_sweep *sw);
 
+/*
+ * The parameters a sweep may take: the model's fields (gb_model_field_names, indices
+ * 0 .. GB_MODEL_NFIELDS - 1), then the torque's "torque.value" (a constant torque),
+ * "torque.amplitude" (periodic or square) and "torque.omega" (periodic), which need that
+ * type in model.torque.
+ */
+#define GB_SWEEP_TORQUE_VALUE GB_MODEL_NFIELDS
+#define GB_SWEEP_TORQUE_AMPLITUDE (GB_MODEL_NFIELDS + 1)
+#define GB_SWEEP_TORQUE_OMEGA (GB_MODEL_NFIELDS + 2)
+#define GB_SWEEP_NPARAMS (GB_MODEL_NFIELDS + 3)
+extern const char *const gb_sweep_parameter_names[GB_SWEEP_NPARAMS + 1];
+/* Value v of parameter (a gb_sweep's) into the model or the torque. */
+void gb_sweep_apply(int parameter, double v, gb_model *m, gb_torque *q);
+
 /* ---- the OpenAPI schemas of specs (openapi.c, desc.c) ----------------------------- */
 
 /* Put the spec schemas of every kind (and the shared ones) into schemas; 0 or -1. */

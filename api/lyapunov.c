@@ -27,6 +27,7 @@
 
 typedef struct gb_lya_job {
 	gb_model model;           /* base parameters */
+	gb_torque torque;         /* model.torque (GB_TORQUE_NONE: none) */
 	int has_sweep;            /* a sweep was given */
 	gb_sweep sweep;           /* its values (one value, the model's, without) */
 	double initial[3];        /* start state */
@@ -109,10 +110,12 @@ static const gb_fdesc gb_lya_sweep_rows[] = {
 };
 
 static const double gb_lya_initial[3] = { 1.0, 3.0, 0.0 };
+static const gb_model_arg gb_lya_model_arg = { LYA(torque) };
 
 const gb_fdesc gb_lyapunov_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
-	{ .name = "model", .type = GB_F_CUSTOM, .off = LYA(model), .custom = &gb_fc_model },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = LYA(model), .custom = &gb_fc_model,
+	  .arg = &gb_lya_model_arg },
 	{ .name = "sweep", .type = GB_F_OBJECT, .sub = gb_lya_sweep_rows,
 	  .given_off = LYA(has_sweep), .doc = "A sweep over one model parameter (the paper's "
 	  "Figs 4 and 5); absent: the model's point alone.",
@@ -223,6 +226,7 @@ static gb_status gb_lya_task(const void *spec, size_t i, gb_progress_fn progress
 		goto nomem;
 	memset(&s, 0, sizeof s);
 	s.model = j->model;
+	s.torque = j->torque;
 	memcpy(s.initial, j->initial, sizeof s.initial);
 	s.transient_periods = j->transient_periods;
 	s.align_periods = j->align_periods;
@@ -241,8 +245,8 @@ static gb_status gb_lya_task(const void *spec, size_t i, gb_progress_fn progress
 			goto nomem;
 		for (k = 0; k < o->count; k++) {
 			ls[k] = s;
-			*gb_model_field(&ls[k].model, j->sweep.parameter) =
-				j->sweep.values[o->first + k];
+			gb_sweep_apply(j->sweep.parameter, j->sweep.values[o->first + k],
+				       &ls[k].model, &ls[k].torque);
 		}
 		bp.n = 1;
 		rc = gb_batch_lyapunov_run(ls, o->count, GB_BATCH_AUTO,
@@ -254,7 +258,8 @@ static gb_status gb_lya_task(const void *spec, size_t i, gb_progress_fn progress
 	for (k = 0; !batched && k < o->count && rc == GB_OK; k++) {
 		bp.k = k;
 		if (j->has_sweep)
-			*gb_model_field(&s.model, j->sweep.parameter) = j->sweep.values[o->first + k];
+			gb_sweep_apply(j->sweep.parameter, j->sweep.values[o->first + k], &s.model,
+				       &s.torque);
 		rc = gb_lyapunov_run(&s, progress ? gb_lya_progress : NULL, &bp, &o->r[k], &err);
 		if (rc != GB_OK)
 			gb_core_failed(rc, &err, p);
@@ -355,7 +360,7 @@ static gb_status gb_lya_reduce(const void *spec, void *const *outs, size_t n, ch
 		json_t *a = NULL, *b = NULL, *c = NULL;
 
 		rc = gb_enc_set_new(doc, "", "parameter",
-				    json_string(gb_model_field_names[j->sweep.parameter]), p);
+				    json_string(gb_sweep_parameter_names[j->sweep.parameter]), p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_reals(doc, "", "values", j->sweep.values, nv, p);
 		if (rc == GB_OK)

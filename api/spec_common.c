@@ -51,7 +51,7 @@ int gb_spec_object(const json_t *root, const char *base, const char *key,
  *   periodic  m = amplitude sin(omega tau + phase)    for tau >= t_on (omega default eta)
  *   square    m = +-amplitude, frequency cycles per tau unit, + first, from t_on
  */
-#define GB_TORQUE_KINDS "simulate"  /* the kinds whose model row takes a torque */
+#define GB_TORQUE_KINDS "simulate, bifurcation and lyapunov"  /* whose model rows take one */
 #define GB_TORQUE_T_ON_MAX 1e7       /* the longest run of any kind */
 #define GB_TORQUE_FREQUENCY_MAX 1e4  /* 2e4 switches per tau unit: every one is a stop */
 
@@ -271,12 +271,13 @@ static int gb_fc_model_parse(const json_t *root, const char *base, const gb_fdes
 	gb_model *m = GB_FD_AT(c->spec, f->off, gb_model);
 	const gb_model_arg *a = f->arg;
 	const char *kind = json_string_value(json_object_get(root, "kind"));
+	gb_torque *q = a ? GB_FD_AT(c->spec, a->torque_off, gb_torque) : NULL;
 
 	(void)base;
-	if (gb_spec_parse_model(root, m, a ? GB_FD_AT(c->spec, a->torque_off, gb_torque) : NULL,
-				kind ? kind : "given", p))
+	if (gb_spec_parse_model(root, m, q, kind ? kind : "given", p))
 		return -1;
 	c->model = m;
+	c->torque = q;
 	c->T = gb_model_period(m);
 	return 0;
 }

@@ -1,7 +1,9 @@
 /*
- * sweep.c: a sweep over one model parameter, shared by the bifurcation and lyapunov
- * kinds: the values row (an explicit list, or made from from, to and count), each value
- * checked with gb_model_check. The rows themselves: GB_SWEEP_ROWS in desc.h.
+ * sweep.c: a sweep over one model parameter or one of model.torque's (torque.value,
+ * torque.amplitude, torque.omega), shared by the bifurcation and lyapunov kinds: the
+ * values row (an explicit list, or made from from, to and count), each value checked
+ * with gb_model_check (a torque's against its field's bounds, the torque's type against
+ * the parameter). The rows themselves: GB_SWEEP_ROWS in desc.h.
  */
 #include "api/desc.h"
 
@@ -11,21 +13,82 @@
 #include <string.h>
 
 
-/* Every value must give a valid body: checked here, with the value's pointer. */
-static int gb_sweep_check_values(const gb_sweep *sw, const gb_model *base_model,
-				 const char *base, gb_problem *p)
+const char *const gb_sweep_parameter_names[GB_SWEEP_NPARAMS + 1] = {
+	"J11", "J12", "J13", "J22", "J23", "J33", "k1", "k2", "gamma", "eta",
+	"torque.value", "torque.amplitude", "torque.omega", NULL
+};
+
+void gb_sweep_apply(int parameter, double v, gb_model *m, gb_torque *q)
 {
+	if (parameter < GB_MODEL_NFIELDS)
+		*gb_model_field(m, parameter) = v;
+	else if (parameter == GB_SWEEP_TORQUE_OMEGA)
+		q->omega = v;
+	else
+		q->amplitude = v;    /* torque.value and torque.amplitude */
+}
+
+/* The torque type a torque parameter needs: 1 when q has it. */
+static int gb_sweep_torque_fits(int parameter, const gb_torque *q)
+{
+	if (q == NULL)
+		return 0;
+	if (parameter == GB_SWEEP_TORQUE_VALUE)
+		return q->kind == GB_TORQUE_CONSTANT;
+	if (parameter == GB_SWEEP_TORQUE_AMPLITUDE)
+		return q->kind == GB_TORQUE_PERIODIC || q->kind == GB_TORQUE_SQUARE;
+	return q->kind == GB_TORQUE_PERIODIC;
+}
+
+/*
+ * Every value must give a valid body (model parameters: gb_model_check) or a valid
+ * torque (the bounds of model.torque's fields): checked here, with the value's pointer.
+ */
+static int gb_sweep_check_values(const gb_sweep *sw, const gb_model *base_model,
+				 const gb_torque *base_torque, const char *base,
+				 gb_problem *p)
+{
+	static const char *const need[] = { "a constant", "a periodic or square",
+					    "a periodic" };
+	static const char *const have[] = { "none", "a constant one", "a periodic one",
+					    "a square one" };
 	size_t i;
 
+	if (sw->parameter >= GB_MODEL_NFIELDS &&
+	    !gb_sweep_torque_fits(sw->parameter, base_torque)) {
+		char ptr[96];
+
+		gb_pointer_join(ptr, sizeof ptr, base, "parameter");
+		return gb_problem_set(p, 422, "invalid-combination", NULL, ptr,
+				      "a sweep over %s needs %s model.torque (the model has %s)",
+				      gb_sweep_parameter_names[sw->parameter],
+				      need[sw->parameter - GB_MODEL_NFIELDS],
+				      base_torque ? have[base_torque->kind] : "none: this kind "
+				      "takes no torque");
+	}
 	for (i = 0; i < sw->count; i++) {
 		gb_model m = *base_model;
 		gb_error err = {0};
 		char ptr[96];
+		const char *type = "invalid-physics";
+		int bad;
 
 		if (!isfinite(sw->values[i]))
 			return -1;
-		*gb_model_field(&m, sw->parameter) = sw->values[i];
-		if (gb_model_check(&m, &err) == GB_OK)
+		if (sw->parameter < GB_MODEL_NFIELDS) {
+			*gb_model_field(&m, sw->parameter) = sw->values[i];
+			bad = gb_model_check(&m, &err) != GB_OK;
+		} else {   /* the bounds of model.torque's value, amplitude and omega */
+			double v = sw->values[i];
+
+			type = "out-of-range";
+			bad = !(fabs(v) <= GB_MODEL_VALUE_MAX) ||
+			      (sw->parameter == GB_SWEEP_TORQUE_OMEGA && v < 0);
+			snprintf(err.msg, sizeof err.msg, "must be in [%g, %g]",
+				 sw->parameter == GB_SWEEP_TORQUE_OMEGA ? 0 : -GB_MODEL_VALUE_MAX,
+				 GB_MODEL_VALUE_MAX);
+		}
+		if (!bad)
 			continue;
 		if (sw->listed) {
 			char b2[80];
@@ -35,8 +98,8 @@ static int gb_sweep_check_values(const gb_sweep *sw, const gb_model *base_model,
 		} else {
 			snprintf(ptr, sizeof ptr, "%s/%s", base, i == 0 ? "from" : "to");
 		}
-		return gb_problem_set(p, 422, "invalid-physics", NULL, ptr,
-				      "at %s = %.17g: %s", gb_model_field_names[sw->parameter],
+		return gb_problem_set(p, 422, type, NULL, ptr,
+				      "at %s = %.17g: %s", gb_sweep_parameter_names[sw->parameter],
 				      sw->values[i], err.msg);
 	}
 	return 0;
@@ -52,7 +115,7 @@ static int gb_fc_values_parse(const json_t *obj, const char *base, const gb_fdes
 {
 	gb_sweep *sw = GB_FD_AT(c->spec, f->off, gb_sweep);
 	const json_t *vals = json_object_get(obj, "values");
-	const char *pname = gb_model_field_names[sw->parameter];
+	const char *pname = gb_sweep_parameter_names[sw->parameter];
 	char ptr[96];
 	size_t i;
 	int k;
@@ -106,7 +169,7 @@ static int gb_fc_values_parse(const json_t *obj, const char *base, const gb_fdes
 			sw->values[i] = sw->count == 1 ? sw->from : (i + 1 == sw->count ? sw->to :
 				sw->from + (sw->to - sw->from) * (double)i / (double)(sw->count - 1));
 	}
-	return gb_sweep_check_values(sw, c->model, base, p);
+	return gb_sweep_check_values(sw, c->model, c->torque, base, p);
 }
 
 static int gb_fc_values_canonical(const gb_fdesc *f, const void *spec, gb_strbuf *b)
