@@ -11,8 +11,8 @@
  * in follow mode the values form one task, each starting from the last section state of
  * the previous (one attractor's branch).
  *
- * Batched fixed mode: with dop853, no hmax (the batch has none) and no torque (the
- * batch has m = 0 only; the kind has no torque yet), a task is a group of GB_BIF_GROUP
+ * Batched fixed mode: with dop853 and no hmax (the batch has none), with or without a
+ * torque (each lane its own, of the model's kind: a torque sweep's values), a task is a group of GB_BIF_GROUP
  * consecutive values integrated in lockstep by gb_batch_section_run (core/batch.h:
  * SIMD across trajectories, per-lane step control, the path picked at run time), then
  * classified per value by gb_section_result_finish, the step gb_section_run ends with.
@@ -140,8 +140,7 @@ static void gb_bif_clear(void *spec)
 static int gb_bif_batched(const gb_bif_job *j)
 {
 	return !j->sweep.follow && j->integ.method == &gb_stepper_dop853 &&
-	       j->integ.ode.hmax == 0 && j->integ.ode.h == 0 && j->integ.ode.max_steps == 0 &&
-	       j->torque.kind == GB_TORQUE_NONE;
+	       j->integ.ode.hmax == 0 && j->integ.ode.h == 0 && j->integ.ode.max_steps == 0;
 }
 
 static size_t gb_bif_ntasks(const void *spec)
@@ -352,6 +351,7 @@ static gb_status gb_bif_group(const gb_bif_job *j, gb_bif_out *o, gb_progress_fn
 	bo.progress = progress != NULL ? gb_bif_gprogress : NULL;
 	bo.progress_ctx = &gp;
 	bo.lanes = ln;
+	bo.torques = j->torque.kind != GB_TORQUE_NONE ? q : NULL;
 	wall = gb_bif_now();
 	rc = gb_batch_section_run(m, (const double (*)[3])x0, o->count, j->transient_periods,
 				  j->sample_periods, &bo, out, &st, &err);

@@ -155,8 +155,13 @@ gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3
 		rc = gb_model_check(&models[l], err);
 		if (rc == GB_OK)
 			rc = gb_model_check_state(&models[l], initial[l], "initial", err);
+		if (rc == GB_OK && opts->torques != NULL)
+			rc = gb_torque_check(&opts->torques[l], err);
 		if (rc != GB_OK)
 			return rc;
+		if (opts->torques != NULL && opts->torques[l].kind != opts->torques[0].kind)
+			return gb_error_set(err, GB_EINVAL, "torque", "the lanes' torques must be "
+					    "of one kind");
 	}
 	rc = batch_pick(opts->isa, &st.isa, err);
 	if (rc != GB_OK)
@@ -174,18 +179,18 @@ gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3
 		switch (st.isa) {
 #if GB_BATCH_X86
 		case GB_BATCH_AVX512:
-			rc = bk_avx512_group(models, initial, l, L, transient_periods,
+			rc = bk_avx512_group(models, initial, opts->torques, l, L, transient_periods,
 					     sample_periods, opts->rtol, opts->atol, out, &st,
 					     opts->lanes, &pg);
 			break;
 		case GB_BATCH_AVX2:
-			rc = bk_avx2_group(models, initial, l, L, transient_periods,
+			rc = bk_avx2_group(models, initial, opts->torques, l, L, transient_periods,
 					   sample_periods, opts->rtol, opts->atol, out, &st,
 					   opts->lanes, &pg);
 			break;
 #endif
 		default:
-			rc = bk_base_group(models, initial, l, L, transient_periods,
+			rc = bk_base_group(models, initial, opts->torques, l, L, transient_periods,
 					   sample_periods, opts->rtol, opts->atol, out, &st,
 					   opts->lanes, &pg);
 			break;
@@ -195,6 +200,9 @@ gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3
 		*stats = st;
 	if (rc == GB_ECANCELED)
 		return gb_error_set(err, rc, "", "cancelled");
+	if (rc == GB_ENONFINITE)
+		return gb_error_set(err, rc, "torque", "a lane's right-hand side is not finite "
+				    "after a switch of its torque");
 	if (rc != GB_OK)
 		return gb_error_set(err, rc, "integrator", "a lane's step size underflowed");
 	return GB_OK;

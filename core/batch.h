@@ -23,8 +23,16 @@
  * results, and a lane the same numbers whatever lanes share its vector or its call
  * (tests/core/test_batch.c checks both).
  *
- * No torque (m = 0). Thread-safety: pure apart from the caller's buffers; no global state
- * (but for the CPU detection of __builtin_cpu_init, idempotent).
+ * Torques (opts->torques, one per lane, of one kind; NULL: none): a lane stops on its
+ * torque's switch times as gb_section_run does (t_on, the square wave's half periods:
+ * each a landing point of the step control like tau = n T) and evaluates f afresh there
+ * (gb_ode_refresh: one more RHS evaluation); the torque of the lane's current piece
+ * enters the RHS as in gb_model_rhs_g (a periodic one by a vector sincos of omega tau +
+ * phase at every stage, within an ulp of libm's sin). Without one (m = 0) a lane's
+ * numbers are those of the build before torques, bit for bit.
+ *
+ * Thread-safety: pure apart from the caller's buffers; no global state (but for the CPU
+ * detection of __builtin_cpu_init, idempotent).
  */
 #ifndef GB_BATCH_H
 #define GB_BATCH_H
@@ -33,6 +41,7 @@
 
 #include "core/model.h"
 #include "core/status.h"
+#include "core/torque.h"
 
 typedef enum gb_batch_isa {
 	GB_BATCH_AUTO = 0,     /* the widest the CPU supports */
@@ -68,6 +77,7 @@ typedef struct gb_batch_opts {
 	gb_progress_fn progress;
 	void *progress_ctx;     /* its context */
 	gb_batch_lane *lanes;   /* NULL, or L counters the run fills (lane order) */
+	const gb_torque *torques; /* NULL (no torque), or L torques of one kind (lane order) */
 } gb_batch_opts;
 
 typedef struct gb_batch_stats {

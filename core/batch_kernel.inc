@@ -10,9 +10,16 @@ typedef double BK_NAME(vd) __attribute__((vector_size(BK_W * 8)));
 typedef long long BK_NAME(vl) __attribute__((vector_size(BK_W * 8)));
 typedef unsigned long long BK_NAME(vu) __attribute__((vector_size(BK_W * 8)));
 
-/* The parameters of a group, one lane each. */
+/*
+ * The parameters of a group, one lane each, and the torque: mon is the level of each
+ * lane's current torque piece (0 before t_on, the constant value, the square wave's
+ * +-amplitude, a periodic torque's amplitude), updated at the lane's switches; with
+ * mper a periodic torque m = mon sin(momega tau + mphase) (the same kind in every lane).
+ */
 typedef struct BK_NAME(par) {
 	BK_NAME(vd) J11, J12, J13, J22, J23, J33, k1, k2, gamma, eta;
+	BK_NAME(vd) mon, momega, mphase;
+	int mper;
 } BK_NAME(par);
 
 /*
@@ -88,12 +95,30 @@ static void BK_NAME(sincos_array)(const double *x, size_t n, double *s, double *
 }
 
 /*
- * The right-hand side of gb_model_rhs_g with no torque, lane by lane, given
- * sf = sin(eta tau).
+ * The torque at times ts, lane by lane, as gb_torque_value on the lane's piece:
+ * amplitude sin(omega ts + phase) for a periodic one (a vector sincos, within an ulp of
+ * libm's sin), else the piece's level.
  */
 static inline __attribute__((always_inline)) void
-BK_NAME(rhs_sf)(const BK_NAME(par) *p, const BK_NAME(vd) *sf, const BK_NAME(vd) x[3],
-		BK_NAME(vd) dx[3])
+BK_NAME(torque)(const BK_NAME(par) *p, const BK_NAME(vd) *ts, BK_NAME(vd) *m)
+{
+	if (p->mper) {
+		BK_NAME(vd) a = p->momega * *ts + p->mphase, s, c;
+
+		BK_NAME(sincos)(&a, &s, &c);
+		*m = p->mon * s;
+	} else {
+		*m = p->mon;
+	}
+}
+
+/*
+ * The right-hand side of gb_model_rhs_g, lane by lane, given sf = sin(eta tau) and the
+ * torque mt (m = 0: the operations of the run without one, bit for bit).
+ */
+static inline __attribute__((always_inline)) void
+BK_NAME(rhs_sf)(const BK_NAME(par) *p, const BK_NAME(vd) *sf, const BK_NAME(vd) *mt,
+		const BK_NAME(vd) x[3], BK_NAME(vd) dx[3])
 {
 	typedef BK_NAME(vd) vd;
 	vd s, c;
@@ -109,7 +134,7 @@ BK_NAME(rhs_sf)(const BK_NAME(par) *p, const BK_NAME(vd) *sf, const BK_NAME(vd) 
 	J = p->J12 * c - p->J13 * s;
 	rA = 1.0 / (p->J11 * K - B * B);
 	u = -Z * x[0] * x[2] + J * x[2] * x[2] - p->k1 * x[0];
-	v = 0.5 * Z * x[0] * x[0] + p->J11 * (g * s - 0.0) - p->k2 * x[2];
+	v = 0.5 * Z * x[0] * x[0] + p->J11 * (g * s - *mt) - p->k2 * x[2];
 	dx[0] = (p->J11 * u + B * v) * rA;
 	dx[1] = x[2];
 	dx[2] = (K * v + B * u) * rA;
@@ -120,10 +145,11 @@ static inline __attribute__((always_inline)) void
 BK_NAME(rhs)(const BK_NAME(par) *p, const BK_NAME(vd) *t, const BK_NAME(vd) x[3],
 	     BK_NAME(vd) dx[3])
 {
-	BK_NAME(vd) et = p->eta * *t, sf, cf;
+	BK_NAME(vd) et = p->eta * *t, sf, cf, mt;
 
 	BK_NAME(sincos)(&et, &sf, &cf);
-	BK_NAME(rhs_sf)(p, &sf, x, dx);
+	BK_NAME(torque)(p, t, &mt);
+	BK_NAME(rhs_sf)(p, &sf, &mt, x, dx);
 }
 
 /*
@@ -158,7 +184,8 @@ BK_NAME(forcing)(const BK_NAME(par) *p, const BK_NAME(vd) *s0, const BK_NAME(vd)
 			BK_NAME(sincos)(&etd_, &sd_, &cd_);                     \
 			sf = (vd)(((vu)sf & nearm) | ((vu)sd_ & ~nearm));       \
 		}                                                               \
-		BK_NAME(rhs_sf)(p, &sf, yv, kv);                                \
+		BK_NAME(torque)(p, &(tsv), &mt);                                \
+		BK_NAME(rhs_sf)(p, &sf, &mt, yv, kv);                           \
 	} while (0)
 
 /* y = x + h (sum of coefficient times stage), component by component. */
@@ -177,7 +204,7 @@ BK_NAME(step)(const BK_NAME(par) *p, const BK_NAME(vd) *tp, const BK_NAME(vd) *h
 {
 	typedef BK_NAME(vd) vd;
 	typedef BK_NAME(vu) vu;
-	vd k[13][3], y[3], ts, t = *tp, h = *hp, et = p->eta * t, s0, c0, sf, eh = p->eta * h;
+	vd k[13][3], y[3], ts, t = *tp, h = *hp, et = p->eta * t, s0, c0, sf, mt, eh = p->eta * h;
 	vu nearm = (vu)((vd)((vu)eh & 0x7fffffffffffffffULL) <= 0.125);   /* per lane */
 	int i, near = 1;
 
@@ -287,9 +314,9 @@ static void BK_NAME(initial_step)(const BK_NAME(par) *p, const BK_NAME(vd) x[3],
  * L - 1 and write nothing): gb_section_run's loop around gb_ode's controller, per lane.
  */
 static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[3],
-				size_t base, size_t L, long transient, long sample,
-				double rtol, double atol, double *out, gb_batch_stats *st,
-				gb_batch_lane *lanes, bk_prog *pg)
+				const gb_torque *torques, size_t base, size_t L, long transient,
+				long sample, double rtol, double atol, double *out,
+				gb_batch_stats *st, gb_batch_lane *lanes, bk_prog *pg)
 {
 	typedef BK_NAME(vd) vd;
 	const double beta = 0.04, safe = 0.9, facc1 = 1 / 0.2, facc2 = 1 / 10.0;
@@ -297,9 +324,9 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 	const long ntot = transient + sample - 1;
 	BK_NAME(par) p;
 	vd x[3], f[3], xn[3], fn[3], e3[3], e5[3], tv, hv;
-	double T[BK_W], t[BK_W], hc[BK_W], facold[BK_W], span[BK_W];
-	long n[BK_W], kk[BK_W];
-	int lastrej[BK_W], done[BK_W], last[BK_W], i, l, ndone = 0;
+	double T[BK_W], t[BK_W], hc[BK_W], facold[BK_W], span[BK_W], tsw[BK_W], stop[BK_W];
+	long n[BK_W], kk[BK_W], piece[BK_W];
+	int lastrej[BK_W], done[BK_W], last[BK_W], refresh[BK_W], i, l, ndone = 0, nref;
 	gb_batch_lane ln[BK_W];
 	unsigned long poll = 0;
 	gb_status rc = GB_OK;
@@ -318,6 +345,23 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 		p.k2[l] = m->k2;
 		p.gamma[l] = m->gamma;
 		p.eta[l] = m->eta;
+		if (torques != NULL) {   /* the lane's torque: its piece at tau = 0 */
+			const gb_torque *q = &torques[g];
+
+			piece[l] = gb_torque_piece(q, 0.0);
+			tsw[l] = gb_torque_switch_after(q, piece[l]);
+			p.mon[l] = q->kind == GB_TORQUE_PERIODIC ? (piece[l] >= 0 ? q->amplitude : 0)
+				   : gb_torque_value(q, piece[l], 0.0);
+			p.momega[l] = q->omega;
+			p.mphase[l] = q->phase;
+			p.mper = q->kind == GB_TORQUE_PERIODIC;
+		} else {
+			piece[l] = 0;
+			tsw[l] = INFINITY;
+			p.mon[l] = p.momega[l] = p.mphase[l] = 0;
+			p.mper = 0;
+		}
+		refresh[l] = 0;
 		for (i = 0; i < 3; i++)
 			x[i][l] = initial[g][i];
 		T[l] = gb_model_period(m);
@@ -348,13 +392,14 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 	BK_NAME(initial_step)(&p, x, f, span, rtol, atol, hc);
 	while (ndone < BK_W) {
 		for (l = 0; l < BK_W; l++) {
-			double ts = (double)n[l] * T[l], h;
+			double ts = fmin((double)n[l] * T[l], tsw[l]), h;   /* gb_section_run's */
 
 			tv[l] = t[l];
 			if (done[l]) {
 				hv[l] = 0;
 				continue;
 			}
+			stop[l] = ts;
 			span[l] = ts - t[l];
 			h = fmin(hc[l], span[l]);
 			last[l] = t[l] + 1.01 * h >= ts;
@@ -427,7 +472,18 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 				t[l] += h;
 				continue;
 			}
-			t[l] = (double)n[l] * T[l];
+			t[l] = stop[l];
+			if (t[l] == tsw[l]) {    /* onto the torque's next piece: f afresh */
+				const gb_torque *q = &torques[base + (size_t)l];
+
+				piece[l]++;
+				tsw[l] = gb_torque_switch_after(q, piece[l]);
+				p.mon[l] = q->kind == GB_TORQUE_PERIODIC ? q->amplitude
+					   : gb_torque_value(q, piece[l], t[l]);
+				refresh[l] = 1;
+			}
+			if (t[l] != (double)n[l] * T[l])
+				continue;
 			if (n[l] >= transient) {
 				double *o = out + ((base + (size_t)l) * (size_t)sample +
 						   (size_t)kk[l]++) * 3;
@@ -438,6 +494,27 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 			if (++n[l] > ntot) {
 				done[l] = 1;
 				ndone++;
+			}
+		}
+		/* gb_ode_refresh in the lanes that switched: one evaluation each, at their t */
+		for (l = 0, nref = 0; l < BK_W; l++)
+			nref += refresh[l];
+		if (nref > 0) {
+			for (l = 0; l < BK_W; l++)
+				tv[l] = t[l];
+			BK_NAME(rhs)(&p, &tv, x, fn);
+			for (l = 0; l < BK_W; l++) {
+				if (!refresh[l])
+					continue;
+				refresh[l] = 0;
+				ln[l].nfe++;
+				for (i = 0; i < 3; i++) {
+					if (!isfinite(fn[i][l])) {
+						rc = GB_ENONFINITE;
+						goto out;
+					}
+					f[i][l] = fn[i][l];
+				}
 			}
 		}
 		if (pg->fn != NULL && ++poll % 64 == 0) {
