@@ -112,6 +112,14 @@ BK_NAME(torque)(const BK_NAME(par) *p, const BK_NAME(vd) *ts, BK_NAME(vd) *m)
 	}
 }
 
+/* The level (par.mon) of torque q on its piece k: see BK_NAME(par). */
+static inline double BK_NAME(level)(const gb_torque *q, long k)
+{
+	if (q->kind == GB_TORQUE_PERIODIC)
+		return k >= 0 ? q->amplitude : 0;
+	return gb_torque_value(q, k, 0.0);     /* constant on the piece */
+}
+
 /*
  * The right-hand side of gb_model_rhs_g, lane by lane, given sf = sin(eta tau) and the
  * torque mt (m = 0: the operations of the run without one, bit for bit).
@@ -350,8 +358,7 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 
 			piece[l] = gb_torque_piece(q, 0.0);
 			tsw[l] = gb_torque_switch_after(q, piece[l]);
-			p.mon[l] = q->kind == GB_TORQUE_PERIODIC ? (piece[l] >= 0 ? q->amplitude : 0)
-				   : gb_torque_value(q, piece[l], 0.0);
+			p.mon[l] = BK_NAME(level)(q, piece[l]);
 			p.momega[l] = q->omega;
 			p.mphase[l] = q->phase;
 			p.mper = q->kind == GB_TORQUE_PERIODIC;
@@ -478,8 +485,7 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 
 				piece[l]++;
 				tsw[l] = gb_torque_switch_after(q, piece[l]);
-				p.mon[l] = q->kind == GB_TORQUE_PERIODIC ? q->amplitude
-					   : gb_torque_value(q, piece[l], t[l]);
+				p.mon[l] = BK_NAME(level)(q, piece[l]);
 				refresh[l] = 1;
 			}
 			if (t[l] != (double)n[l] * T[l])

@@ -73,7 +73,7 @@ static double gb_bt_now(void)
 int gb_batch_lyapunov_supported(const gb_lyapunov_spec *s)
 {
 	return s->method == &gb_stepper_dop853 && s->ode.h == 0 && s->ode.hmax == 0 &&
-	       s->ode.max_steps == 0 && s->torque.kind == GB_TORQUE_NONE;
+	       s->ode.max_steps == 0;
 }
 
 /* The specs must agree in everything but model and initial state. */
@@ -84,15 +84,20 @@ static gb_status bt_check(const gb_lyapunov_spec *specs, size_t L, gb_error *err
 
 	if (!gb_batch_lyapunov_supported(a))
 		return gb_error_set(err, GB_EINVAL, "integrator/method", "the batched run needs "
-				    "dop853 with rtol and atol only, and no torque");
+				    "dop853 with rtol and atol only");
 	for (l = 0; l < L; l++) {
 		const gb_lyapunov_spec *b = &specs[l];
 		gb_status rc = gb_model_check(&b->model, err);
 
 		if (rc == GB_OK)
 			rc = gb_model_check_state(&b->model, b->initial, "initial", err);
+		if (rc == GB_OK)
+			rc = gb_torque_check(&b->torque, err);
 		if (rc != GB_OK)
 			return rc;
+		if (b->torque.kind != a->torque.kind)
+			return gb_error_set(err, GB_EINVAL, "torque", "the batched lanes' torques "
+					    "must be of one kind");
 		if (b->transient_periods != a->transient_periods ||
 		    b->align_periods != a->align_periods || b->periods != a->periods ||
 		    b->renormalize != a->renormalize || b->blocks != a->blocks ||

@@ -24,8 +24,12 @@
  * and cancel as in the tangent part (checked after every vector step, reported every
  * 5 ms).
  *
+ * Torques: each lane its own (of one kind in the batch: a torque sweep's values), with
+ * gb_lyapunov_run's stops on its switch times (in the transient and the tangent run) and
+ * f afresh after each; a periodic torque by a vector sincos at every stage.
+ *
  * Limits: the method is dop853 with rtol and atol only (ode.h = 0, hmax = 0, max_steps
- * = 0), no torque, and the L specs equal in everything but model and initial state.
+ * = 0), and the L specs equal in everything but model, torque and initial state.
  * Thread-safety: pure apart from the caller's buffers.
  */
 #ifndef GB_BATCH_TANGENT_H
@@ -36,7 +40,7 @@
 #include "core/batch.h"
 #include "core/lyapunov.h"
 
-/* 1 when gb_batch_lyapunov_run accepts this spec (dop853, rtol/atol only, no torque). */
+/* 1 when gb_batch_lyapunov_run accepts this spec (dop853, rtol/atol only). */
 int gb_batch_lyapunov_supported(const gb_lyapunov_spec *s);
 
 /*

@@ -24,17 +24,28 @@ typedef struct BK_NAME(tlane) {
 	double beta0, div0;       /* beta and D where the averaging starts */
 	gb_ode_stats st;          /* the lane's cost */
 	gb_lya_acc acc;           /* its sums */
+	const gb_torque *tq;      /* its torque (kind GB_TORQUE_NONE: none) */
+	long piece;               /* the torque's piece the lane is on */
+	double tsw, t_stop;       /* the torque's next switch; the stop of the step */
 } BK_NAME(tlane);
+
+/* Lane l onto the torque piece containing t (its level into p->mon). */
+static void BK_NAME(tpiece)(BK_NAME(par) *p, BK_NAME(tlane) *a, int l, double t)
+{
+	a->piece = gb_torque_piece(a->tq, t);
+	a->tsw = gb_torque_switch_after(a->tq, a->piece);
+	p->mon[l] = BK_NAME(level)(a->tq, a->piece);
+}
 
 /*
  * The fused RHS of lyapunov.c, lane by lane: the model's RHS and Jacobian (the
- * operations of gb_model_rhs_jac_g, no torque), Phi' = J Phi with J's middle row
+ * operations of gb_model_rhs_jac_g with the torque mt), Phi' = J Phi with J's middle row
  * (0, 0, 1), D' = trace J; sf = sin(eta tau). n = 3: the state's RHS alone (the
  * operations of gb_model_rhs_g), n = 13 all; a constant after inlining.
  */
 static inline __attribute__((always_inline)) void
-BK_NAME(trhs)(const BK_NAME(par) *p, const BK_NAME(vd) *sf, const BK_NAME(vd) *y,
-	      BK_NAME(vd) *dy, int n)
+BK_NAME(trhs)(const BK_NAME(par) *p, const BK_NAME(vd) *sf, const BK_NAME(vd) *mt,
+	      const BK_NAME(vd) *y, BK_NAME(vd) *dy, int n)
 {
 	typedef BK_NAME(vd) vd;
 	vd s, c, sb2, cb2, K, B, Z, Jb, A, dZ, dA, rA, u, v, f1, f3, g;
@@ -54,7 +65,7 @@ BK_NAME(trhs)(const BK_NAME(par) *p, const BK_NAME(vd) *sf, const BK_NAME(vd) *y
 	dA = p->J11 * Z - 2 * B * Jb;
 	rA = 1.0 / A;
 	u = -Z * x1 * x3 + Jb * x3 * x3 - p->k1 * x1;
-	v = 0.5 * Z * x1 * x1 + p->J11 * (g * s - 0.0) - p->k2 * x3;
+	v = 0.5 * Z * x1 * x1 + p->J11 * (g * s - *mt) - p->k2 * x3;
 	f1 = (p->J11 * u + B * v) * rA;
 	f3 = (K * v + B * u) * rA;
 	dy[0] = f1;
@@ -112,9 +123,10 @@ BK_NAME(tforcing)(const BK_NAME(par) *p, const BK_NAME(vd) *s0, const BK_NAME(vd
 }
 
 #define BT_STAGE(tsv, yv, kv) do {                                              \
-		BK_NAME(vd) sf_;                                                \
+		BK_NAME(vd) sf_, mt_;                                           \
 		BK_NAME(tforcing)(p, &s0, &c0, &t, &(tsv), &near, allnear, &sf_); \
-		BK_NAME(trhs)(p, &sf_, yv, kv, n);                                 \
+		BK_NAME(torque)(p, &(tsv), &mt_);                               \
+		BK_NAME(trhs)(p, &sf_, &mt_, yv, kv, n);                        \
 	} while (0)
 
 #define BT_Y(expr) do { for (i = 0; i < n; i++) y[i] = x[i] + h * (expr); } while (0)
@@ -208,13 +220,14 @@ static void BK_NAME(tstep3)(const BK_NAME(par) *p, const BK_NAME(vd) *tp,
 static void BK_NAME(tf)(const BK_NAME(par) *p, const BK_NAME(vd) *t, const BK_NAME(vd) *y,
 			BK_NAME(vd) *f, int n)
 {
-	BK_NAME(vd) et = p->eta * *t, sf, cf;
+	BK_NAME(vd) et = p->eta * *t, sf, cf, mt;
 
 	BK_NAME(sincos)(&et, &sf, &cf);
+	BK_NAME(torque)(p, t, &mt);
 	if (n == 3)
-		BK_NAME(trhs)(p, &sf, y, f, 3);
+		BK_NAME(trhs)(p, &sf, &mt, y, f, 3);
 	else
-		BK_NAME(trhs)(p, &sf, y, f, BT_N);
+		BK_NAME(trhs)(p, &sf, &mt, y, f, BT_N);
 }
 
 /* Weighted RMS norm of v over the lane's n variables with the scale of x (ode.c). */
@@ -278,7 +291,8 @@ static void BK_NAME(tinit)(const BK_NAME(par) *p, BK_NAME(tlane) *ln,
 	int i, l;
 
 	for (l = 0; l < BK_W; l++) {
-		double d0 = BK_NAME(twnorm)(y, y, l, n, rtol, atol), span = ln[l].t_qr - ln[l].t;
+		double d0 = BK_NAME(twnorm)(y, y, l, n, rtol, atol);
+		double span = fmin(ln[l].t_qr, ln[l].tsw) - ln[l].t;   /* gb_ode's t_stop - t */
 
 		d1[l] = BK_NAME(twnorm)(f, y, l, n, rtol, atol);
 		h0[l] = (d0 < 1e-5 || d1[l] < 1e-5) ? 1e-6 : 0.01 * d0 / d1[l];
@@ -311,7 +325,7 @@ static void BK_NAME(tinit)(const BK_NAME(par) *p, BK_NAME(tlane) *ln,
  * frac), frac the slowest lane's share done, every 5 ms; nonzero cancels. *bad gets
  * the failing lane.
  */
-static gb_status BK_NAME(tgroup)(const BK_NAME(par) *p, BK_NAME(tlane) *ln,
+static gb_status BK_NAME(tgroup)(BK_NAME(par) *p, BK_NAME(tlane) *ln,
 				 BK_NAME(vd) *y, int n, double rtol, double atol,
 				 int (*prog)(double, void *), void *pctx, double flo,
 				 double fspan, int *bad)
@@ -354,15 +368,17 @@ static gb_status BK_NAME(tgroup)(const BK_NAME(par) *p, BK_NAME(tlane) *ln,
 			}
 		}
 		for (l = 0; l < BK_W; l++) {
-			double span = ln[l].t_qr - ln[l].t, h;
+			/* the QR time or the torque's next switch, as the scalar run */
+			double stop = fmin(ln[l].t_qr, ln[l].tsw), span = stop - ln[l].t, h;
 
 			tv[l] = ln[l].t;
 			if (ln[l].done) {
 				hv[l] = 0;
 				continue;
 			}
+			ln[l].t_stop = stop;
 			h = fmin(ln[l].hc, span);
-			ln[l].last = ln[l].t + 1.01 * h >= ln[l].t_qr;
+			ln[l].last = ln[l].t + 1.01 * h >= stop;
 			if (ln[l].last)
 				h = span;
 			if (h <= 1e-14 * fmax(fabs(ln[l].t), 1.0)) {
@@ -457,7 +473,15 @@ static gb_status BK_NAME(tgroup)(const BK_NAME(par) *p, BK_NAME(tlane) *ln,
 				a->t += h;
 				continue;
 			}
-			a->t = a->t_qr;
+			a->t = a->t_stop;
+			if (a->t == a->tsw) {          /* the torque's next piece: f afresh */
+				a->piece++;
+				a->tsw = gb_torque_switch_after(a->tq, a->piece);
+				p->mon[l] = BK_NAME(level)(a->tq, a->piece);
+				a->needf = 1;
+			}
+			if (a->t != a->t_qr)
+				continue;
 			if (n == 3) {                  /* a section time of the transient */
 				if (++a->j > a->Mtr)
 					a->done = 1;
@@ -509,6 +533,7 @@ static gb_status BK_NAME(trun)(const gb_lyapunov_spec *specs, size_t base, size_
 	int i, l;
 
 	memset(ln, 0, sizeof ln);
+	p.mper = s0->torque.kind == GB_TORQUE_PERIODIC;
 	for (l = 0; l < BK_W; l++) {
 		size_t g = base + (size_t)l < L ? base + (size_t)l : L - 1;
 		const gb_model *m = &specs[g].model;
@@ -526,6 +551,10 @@ static gb_status BK_NAME(trun)(const gb_lyapunov_spec *specs, size_t base, size_
 		p.eta[l] = m->eta;
 		for (i = 0; i < BT_N; i++)
 			y[i][l] = i < 3 ? specs[g].initial[i] : 0;
+		a->tq = &specs[g].torque;
+		BK_NAME(tpiece)(&p, a, l, 0.0);
+		p.momega[l] = a->tq->omega;
+		p.mphase[l] = a->tq->phase;
 		a->T = gb_model_period(m);
 		a->Mtr = s0->transient_periods;
 		a->j = 1;
@@ -562,6 +591,7 @@ static gb_status BK_NAME(trun)(const gb_lyapunov_spec *specs, size_t base, size_
 		a->lastrej = 0;
 		a->needf = 0;
 		a->done = base + (size_t)l >= L;
+		BK_NAME(tpiece)(&p, a, l, a->t0);    /* as gb_lyapunov_run at t0 */
 		for (i = 3; i < BT_N; i++)
 			y[i][l] = 0;
 		y[3][l] = y[7][l] = y[11][l] = 1;

@@ -18,8 +18,9 @@
  *     bitwise the same results (what makes a sweep's results independent of its
  *     workers);
  *   - a progress callback that returns nonzero cancels (GB_ECANCELED), in the
- *     transient and in the tangent part; an unsupported spec (a torque, a method other
- *     than dop853) is GB_EINVAL.
+ *     transient and in the tangent part; an unsupported spec (torques of two kinds in
+ *     one batch, a method other than dop853) is GB_EINVAL (torques themselves:
+ *     test_batch_torque.c).
  */
 #include <math.h>
 #include <string.h>
@@ -125,7 +126,7 @@ int main(void)
 	/* unsupported */
 	s[1].torque.kind = GB_TORQUE_CONSTANT;
 	GB_CHECK(gb_batch_lyapunov_run(s, 2, GB_BATCH_AUTO, NULL, NULL, rp, &err) == GB_EINVAL,
-		 "a torque");
+		 "torques of two kinds (none and constant)");
 	s[1].torque.kind = GB_TORQUE_NONE;
 	s[0].method = &gb_stepper_dopri5;
 	GB_CHECK(gb_batch_lyapunov_run(s, 2, GB_BATCH_AUTO, NULL, NULL, rp, &err) == GB_EINVAL,

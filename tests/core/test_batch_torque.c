@@ -1,6 +1,7 @@
 /*
- * test_batch_torque.c: the batched stepper (core/batch.h) with torques against
- * gb_section_run, lane by lane (the second method is the scalar run itself).
+ * test_batch_torque.c: the batched stepper (core/batch.h) and the batched Lyapunov run
+ * (core/batch_tangent.h) with torques against gb_section_run and gb_lyapunov_run, lane
+ * by lane (the second method is the scalar run itself).
  *
  * 8 lanes at gamma 2.9 (a period-1 orbit of the printed model: the runs do not part
  * exponentially, so lane and scalar run agree to the tolerance's global error), dop853
@@ -23,6 +24,8 @@
 #include <string.h>
 
 #include "core/batch.h"
+#include "core/batch_tangent.h"
+#include "core/lyapunov.h"
 #include "core/section.h"
 #include "tests/test.h"
 
@@ -109,6 +112,57 @@ static void check_kind(const char *what, const gb_torque *q)
 	}
 }
 
+/*
+ * The batched Lyapunov run with torques against gb_lyapunov_run lane by lane: the same
+ * lanes (gamma 2.9), 20 transient + 5 aligning + 40 averaged periods, rtol 1e-10; the
+ * exponents within 1e-9 (a periodic orbit, or a torus under Omega != eta: the runs do
+ * not part, so they agree to the integration error; measured 4e-13 .. 1.9e-12), the RHS
+ * evaluations within 1%.
+ */
+static void check_lyapunov(const char *what, const gb_torque *q)
+{
+	gb_lyapunov_spec s[L];
+	gb_lyapunov_result rb[L], rs;
+	gb_error err = { 0 };
+	double dmax = 0, nb = 0, ns = 0;
+	int l, i;
+
+	memset(s, 0, sizeof s);
+	for (l = 0; l < L; l++) {
+		gb_model_init_paper(&s[l].model);
+		s[l].model.gamma = 2.9;
+		s[l].initial[0] = 1;
+		s[l].initial[1] = 3;
+		s[l].transient_periods = 20;
+		s[l].align_periods = 5;
+		s[l].periods = 40;
+		s[l].method = &gb_stepper_dop853;
+		s[l].ode.rtol = 1e-10;
+		s[l].ode.atol = 1e-12;
+		s[l].torque = q[l];
+	}
+	GB_CHECK(gb_batch_lyapunov_supported(&s[0]), "%s: batched lyapunov supported", what);
+	if (gb_batch_lyapunov_run(s, L, GB_BATCH_AUTO, NULL, NULL, rb, &err) != GB_OK) {
+		GB_CHECK(0, "%s: batched lyapunov: %s", what, err.msg);
+		return;
+	}
+	for (l = 0; l < L; l++) {
+		if (gb_lyapunov_run(&s[l], NULL, NULL, &rs, &err) != GB_OK) {
+			GB_CHECK(0, "%s: scalar lyapunov lane %d: %s", what, l, err.msg);
+			continue;
+		}
+		for (i = 0; i < 3; i++)
+			dmax = fmax(dmax, fabs(rb[l].exponents[i] - rs.exponents[i]));
+		nb += (double)rb[l].stats.nfe;
+		ns += (double)rs.stats.nfe;
+	}
+	GB_CHECK(dmax <= 1e-9, "%s: batched exponents within 1e-9 of the scalar runs' (%.3g)",
+		 what, dmax);
+	GB_CHECK_REL(nb, ns, 1e-2, "%s: lyapunov RHS evaluations within 1%%", what);
+	printf("%s: lyapunov, batched - scalar exponents %.3g; RHS evaluations %.0f, scalar "
+	       "%.0f\n", what, dmax, nb, ns);
+}
+
 int main(void)
 {
 	gb_torque q[L];
@@ -122,13 +176,18 @@ int main(void)
 		q[l] = (gb_torque){ .kind = GB_TORQUE_CONSTANT, .amplitude = 0.02 * l, .t_on = 3.7 };
 	check_kind("constant from t_on 3.7", q);
 	for (l = 0; l < L; l++)
+		q[l].t_on = 300.7;     /* inside the transient of the lyapunov runs */
+	check_lyapunov("constant from t_on 300.7", q);
+	for (l = 0; l < L; l++)
 		q[l] = (gb_torque){ .kind = GB_TORQUE_PERIODIC, .amplitude = 0.05 * l,
 				    .omega = 0.31, .phase = 0.4 };
 	check_kind("periodic, Omega 0.31 != eta", q);
+	check_lyapunov("periodic, Omega 0.31 != eta", q);
 	for (l = 0; l < L; l++)
 		q[l] = (gb_torque){ .kind = GB_TORQUE_SQUARE, .amplitude = 0.01 * l,
 				    .frequency = 0.7, .t_on = 1 };
 	check_kind("square, 0.7 cycles per tau", q);
+	check_lyapunov("square, 0.7 cycles per tau", q);
 
 	/* amplitude 0 (constant, no t_on: no stop) is no torque, bit for bit */
 	init(m, x0);
