@@ -8,12 +8,27 @@
  *   - problems with the pointer of the field (/model/torque/amplitude, ...), and 422
  *     invalid-combination at /model/torque naming the kind for kinds that take none;
  *   - simulate: a constant torque m = value with value 0 is the run without a torque, byte
- *     for byte (m enters as - J11 m: adding 0 changes no rounding); a torque changes it.
+ *     for byte (m enters as - J11 m: adding 0 changes no rounding); a torque changes it;
+ *     with k1 = 0 the momentum p (MODEL.md: dp/dtau = -k1 x1) is conserved under each
+ *     torque kind: invariants.p's drift <= 1e-8 relative over 40 T at rtol 1e-11
+ *     (measured 6e-10 .. 1.7e-9: the integration error, deterministic);
+ *   - a torque scan where chaos exists: a lyapunov sweep over torque.value at gamma 2.822
+ *     from the chaotic state of set O (contract13.md: +0.0243 per tau): lambda1 > 3 of
+ *     its errors above 0 at torque 0, and below 0 by more than 3 errors + 1e-3 at 0.02
+ *     and 0.05 (measured: +0.024 +- 0.002 at 0; -0.057 and -0.145 beyond, periodic
+ *     orbits whose error is ~1e-14), on the batched path; the same sweep's tasks run in
+ *     reverse order and reduced give the same text up to cost (results do not depend on
+ *     which worker ran which task), and its value 0.05 through the scalar path (hmax
+ *     given) agrees within 1e-6;
+ *   - a bifurcation sweep over torque.amplitude of a periodic torque (Omega = eta) and
+ *     one over torque.value: period 0 (chaos) at 0, a periodic orbit at 0.05.
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include <jansson.h>
 
 #include "api/api.h"
 #include "tests/test.h"
@@ -196,10 +211,160 @@ static void check_simulate(void)
 	free(r2);
 }
 
+static json_t *run_json(const char *spec)
+{
+	char *t = run(spec);
+	json_t *d = t ? json_loads(t, 0, NULL) : NULL;
+
+	free(t);
+	return d;
+}
+
+static double at(const json_t *d, const char *key, size_t i, size_t k)
+{
+	const json_t *row = json_array_get(json_object_get(d, key), i);
+
+	return json_is_array(row) ? json_number_value(json_array_get(row, k))
+				  : json_number_value(row);
+}
+
+static void check_invariant(void)
+{
+	static const char *const tq[] = {
+		"{'type':'constant','value':0.05,'t_on':7}",
+		"{'type':'periodic','amplitude':0.05,'omega':0.3,'phase':1}",
+		"{'type':'square','amplitude':0.05,'frequency':2}",
+	};
+	size_t i;
+
+	for (i = 0; i < 3; i++) {
+		char spec[1024];
+		json_t *d, *pinv;
+
+		snprintf(spec, sizeof spec, "{'kind':'simulate','model':{'gamma':2.822,'k1':0,"
+			 "'torque':%s},'initial':[0.12065719425,0.371906306461,0.284287959965],"
+			 "'t_end':2094.3951023931954,'integrator':{'method':'dop853','rtol':1e-11,"
+			 "'atol':1e-11},'output':{'max_points':10}}", tq[i]);
+		d = run_json(spec);
+		pinv = json_object_get(json_object_get(d, "invariants"), "p");
+		GB_CHECK(json_is_number(json_object_get(pinv, "max_rel_drift")) &&
+			 json_number_value(json_object_get(pinv, "max_rel_drift")) <= 1e-8,
+			 "k1 = 0, torque %s: momentum drift %.3g <= 1e-8", tq[i],
+			 json_number_value(json_object_get(pinv, "max_rel_drift")));
+		printf("k1 = 0, torque %s: momentum drift (relative) %.3g\n", tq[i],
+		       json_number_value(json_object_get(pinv, "max_rel_drift")));
+		json_decref(d);
+	}
+}
+
+/* The result text of job's tasks run in reverse order, then reduced. */
+static char *run_reversed(const gb_job *job)
+{
+	size_t n = gb_job_ntasks(job), i, len;
+	gb_task_result **res = calloc(n, sizeof *res);
+	gb_problem p;
+	char *text = NULL;
+	int ok = res != NULL;
+
+	for (i = n; ok && i-- > 0;)
+		ok = gb_job_run_task(job, i, NULL, NULL, &res[i], &p) == GB_OK;
+	if (ok && gb_job_reduce(job, res, &text, &len, &p) != GB_OK)
+		text = NULL;
+	for (i = 0; res != NULL && i < n; i++)
+		gb_task_result_free(res[i]);
+	free(res);
+	return text;
+}
+
+static size_t before_cost(const char *t)
+{
+	const char *c = strstr(t, "\"cost\":");
+
+	return c ? (size_t)(c - t) : strlen(t);
+}
+
+#define CHAOS_INITIAL "'initial':[0.12065719425,0.371906306461,0.284287959965]"
+#define CHAOS_SCAN "{'kind':'lyapunov','model':{'gamma':2.822,'torque':{'type':'constant'," \
+	"'value':0}}," CHAOS_INITIAL ",'transient_periods':200,'periods':400," \
+	"'sweep':{'parameter':'torque.value','mode':'fixed','values':[0,0.02,0.05]}"
+
+static void check_chaos_scan(void)
+{
+	gb_problem p;
+	gb_job *j = parse_q(CHAOS_SCAN "}", &p);
+	char *t1 = NULL, *t2 = NULL;
+	json_t *d = NULL, *ds = NULL;
+	size_t len, i;
+
+	GB_CHECK(j != NULL, "the torque scan parses (%s)", p.detail);
+	if (j == NULL)
+		return;
+	GB_CHECK(gb_job_run(j, NULL, NULL, &t1, &len, &p) == GB_OK, "torque scan (%s)",
+		 p.detail);
+	t2 = run_reversed(j);
+	GB_CHECK(t1 && t2 && before_cost(t1) == before_cost(t2) &&
+		 memcmp(t1, t2, before_cost(t1)) == 0, "tasks in reverse order: the same result");
+	d = t1 ? json_loads(t1, 0, NULL) : NULL;
+	GB_CHECK(d && strcmp(json_string_value(json_object_get(d, "parameter")),
+			     "torque.value") == 0, "result parameter torque.value");
+	for (i = 0; d && i < 3; i++) {
+		double v = at(d, "values", i, 0), l1 = at(d, "exponents", i, 0);
+		double e1 = at(d, "error", i, 0);
+
+		printf("torque %.2f: lambda1 %+.4f +- %.4f\n", v, l1, e1);
+		if (i == 0)
+			GB_CHECK(l1 > 3 * e1 && l1 > 0, "chaos at torque 0: lambda1 %.4g +- %.2g",
+				 l1, e1);
+		else
+			GB_CHECK(l1 < -(3 * e1 + 1e-3), "torque %.2f: lambda1 %.4g +- %.2g < 0", v,
+				 l1, e1);
+	}
+	/* value 0.05 on the scalar path (hmax above T never binds: gb_lyapunov_run's run) */
+	ds = run_json("{'kind':'lyapunov','model':{'gamma':2.822,'torque':{'type':'constant',"
+		      "'value':0.05}}," CHAOS_INITIAL ",'transient_periods':200,'periods':400,"
+		      "'integrator':{'method':'dop853','rtol':1e-8,'atol':1e-10,'hmax':1000}}");
+	GB_CHECK(d && ds && fabs(at(ds, "exponents", 0, 0) - at(d, "exponents", 2, 0)) <= 1e-6,
+		 "torque 0.05: batched %.9g, scalar %.9g", at(d, "exponents", 2, 0),
+		 at(ds, "exponents", 0, 0));
+	json_decref(d);
+	json_decref(ds);
+	free(t1);
+	free(t2);
+	gb_job_free(j);
+}
+
+static void check_bifurcation(void)
+{
+	static const char *const specs[] = {
+		"{'kind':'bifurcation','model':{'gamma':2.822,'torque':{'type':'periodic',"
+		"'amplitude':0}}," CHAOS_INITIAL ",'parameter':'torque.amplitude','values':[0,0.05],"
+		"'mode':'fixed','transient_periods':300,'sample_periods':64}",
+		"{'kind':'bifurcation','model':{'gamma':2.822,'torque':{'type':'constant',"
+		"'value':0}}," CHAOS_INITIAL ",'parameter':'torque.value','values':[0,0.05],"
+		"'mode':'follow','transient_periods':300,'sample_periods':64}",
+	};
+	size_t i;
+
+	for (i = 0; i < 2; i++) {
+		json_t *d = run_json(specs[i]);
+		double p0 = at(d, "period", 0, 0), p1 = at(d, "period", 1, 0);
+
+		GB_CHECK(d && p0 == 0 && p1 >= 1, "bifurcation %s: period 0 at 0 (%g), periodic "
+			 "at 0.05 (%g)", i ? "torque.value (follow)" : "torque.amplitude (fixed)",
+			 p0, p1);
+		printf("bifurcation %s: periods %g at 0, %g at 0.05\n", i ? "torque.value" :
+		       "torque.amplitude", p0, p1);
+		json_decref(d);
+	}
+}
+
 int main(void)
 {
 	check_canonical();
 	check_problems();
 	check_simulate();
+	check_invariant();
+	check_chaos_scan();
+	check_bifurcation();
 	return gb_test_done();
 }
