@@ -32,4 +32,7 @@ int gb_bench_http(int argc, char **argv);
 /* `gimbal bench basins [--quick] [--big]` (bench_basin.c). */
 int gb_bench_basin(int argc, char **argv);
 
+/* `gimbal bench control [--quick]` (bench_control.c). */
+int gb_bench_control(int argc, char **argv);
+
 #endif
