@@ -375,10 +375,12 @@ int gb_desc_shared_schemas(json_t *schemas)
 	}
 	json_object_set_new(model, "x-gimbal-form", json_pack("{s:s}", "label", "Model"));
 	if (gb_torque_schemas(schemas) != 0 ||
-	    json_object_set_new(props, "torque", json_pack("{s:[{s:s}],s:s,s:{s:b}}", "allOf",
-							    "$ref", "#/components/schemas/Torque",
+	    json_object_set_new(props, "torque", json_pack("{s:[{s:s}],s:s,s:{s:s,s:b,s:b}}",
+							    "allOf", "$ref",
+							    "#/components/schemas/Torque",
 							    "description", GB_TORQUE_DOC,
-							    "x-gimbal-form", "more", 1)) != 0 ||
+							    "x-gimbal-form", "label", "Torque m(tau)",
+							    "toggle", 1, "more", 1)) != 0 ||
 	    json_object_set_new(schemas, "Model", model) != 0)
 		return -1;
 	snprintf(doc, sizeof doc, "(alpha_dot, beta, beta_dot) at tau = 0: |alpha_dot|, "
