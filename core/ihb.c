@@ -161,6 +161,7 @@ typedef struct hb_ws {
 	long w;                  /* winding */
 	double w0;               /* base frequency eta / q */
 	double *sf;              /* M: sin(eta t_k) */
+	double *mt;              /* M: the torque m(t_k) (NULL: no torque) */
 	double *x;               /* 3 M: x1, x2, x3 samples */
 	double *f;               /* 2 M: f1, f3 samples */
 	double *jac;             /* 9 M: J entry e = 3 i + l at sample k: jac[e M + k] */
@@ -175,6 +176,7 @@ typedef struct hb_ws {
 static void hb_ws_clear(hb_ws *w)
 {
 	free(w->sf);
+	free(w->mt);
 	free(w->x);
 	free(w->f);
 	free(w->jac);
@@ -196,8 +198,12 @@ static int hb_pow2(int n)
 	return p;
 }
 
-static gb_status hb_ws_init(hb_ws *w, const gb_model *m, int q, int N, long winding,
-			    int oversample)
+/*
+ * torque (NULL or none: no torque) is sampled at the M times t_k = k q T / M; it must
+ * fit the q T period (hb_check), so the samples are those of a q T-periodic m.
+ */
+static gb_status hb_ws_init(hb_ws *w, const gb_model *m, const gb_torque *torque, int q,
+			    int N, long winding, int oversample)
 {
 	size_t M;
 	int k;
@@ -224,6 +230,20 @@ static gb_status hb_ws_init(hb_ws *w, const gb_model *m, int q, int N, long wind
 	}
 	for (k = 0; k < w->M; k++)   /* eta t_k = q 2 pi k / M: exact in the argument */
 		w->sf[k] = sin(2 * M_PI * (double)k * q / w->M);
+	if (torque != NULL && torque->kind != GB_TORQUE_NONE) {
+		double h = q * gb_model_period(m) / w->M;
+
+		w->mt = malloc(M * sizeof *w->mt);
+		if (w->mt == NULL) {
+			hb_ws_clear(w);
+			return GB_ENOMEM;
+		}
+		for (k = 0; k < w->M; k++) {
+			double t = h * k;
+
+			w->mt[k] = gb_torque_value(torque, gb_torque_piece(torque, t), t);
+		}
+	}
 	return GB_OK;
 }
 
@@ -286,7 +306,8 @@ static void hb_eval(hb_ws *w, const double *z)
 		int e;
 
 		w->x[M + k] = xs[1];
-		gb_model_rhs_jac_g(w->m, 1.0 + w->m->gamma * w->sf[k], w->sf[k], xs, 0.0, dx, J,
+		gb_model_rhs_jac_g(w->m, 1.0 + w->m->gamma * w->sf[k], w->sf[k], xs,
+				   w->mt != NULL ? w->mt[k] : 0.0, dx, J,
 				   w->dg != NULL ? dg : NULL);
 		if (w->dg != NULL) {
 			w->dg[k] = dg[0];
@@ -780,7 +801,49 @@ static gb_status hb_check(const gb_ihb_spec *s, gb_error *err)
 		return gb_error_set(err, GB_EINVAL, "hill_harmonics",
 				    "hill harmonics in 0..%d and a method are needed",
 				    GB_IHB_HILL_N_MAX);
+	return gb_ihb_torque_check(&s->model, &s->torque, s->q, s->N, NULL, err);
+}
+
+gb_status gb_ihb_torque_check(const gb_model *m, const gb_torque *torque, int q, int N,
+			      long *harmonic, gb_error *err)
+{
+	gb_torque on;
+	long k = 0;
+	gb_status rc;
+
+	if (harmonic != NULL)
+		*harmonic = 0;
+	if (torque == NULL || torque->kind == GB_TORQUE_NONE)
+		return GB_OK;
+	rc = gb_torque_check(torque, err);
+	if (rc != GB_OK)
+		return rc;
+	if (torque->kind == GB_TORQUE_SQUARE)
+		return gb_error_set(err, GB_EINVAL, "torque/type", "a square-wave torque has "
+				    "harmonics without end (amplitude 4 A / (pi j) at every odd "
+				    "j): harmonic balance with a finite N would solve another "
+				    "system; use simulate or shooting for it");
+	on = *torque;
+	on.t_on = 0;
+	rc = gb_shooting_torque_fits(&on, q * gb_model_period(m), 0, &k, err);
+	if (rc != GB_OK)
+		return rc;
+	if (k > N)
+		return gb_error_set(err, GB_EINVAL, "harmonics", "the torque is harmonic %ld of "
+				    "the base frequency eta / %d (omega q / eta = %ld), above the "
+				    "%d harmonics kept: keep at least %ld", k, q, k, N, k);
+	if (harmonic != NULL)
+		*harmonic = k;
 	return GB_OK;
+}
+
+/* The torque the orbit feels: on at every tau (a periodic orbit has no switch-on). */
+static gb_torque hb_torque_on(const gb_torque *torque)
+{
+	gb_torque on = *torque;
+
+	on.t_on = 0;
+	return on;
 }
 
 /* z (2 (2 N + 1)) from the 2 (2 Ng + 1) values g: padded with zeros or cut. */
@@ -840,6 +903,7 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 {
 	hb_ws ws = {0}, wh = {0};
 	hb_newton nw;
+	gb_torque torque;
 	double t_start = hb_now(), *z = NULL, *zh = NULL, *xs = NULL, xe[3], phi[9];
 	int over = s->oversample ? s->oversample : 4, L, n, k;
 	/* Progress: the N / 2 solve, the N solve, the monodromy, the refinement. */
@@ -853,6 +917,7 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 	rc = hb_check(s, err);
 	if (rc != GB_OK)
 		return rc;
+	torque = hb_torque_on(&s->torque);
 	L = 2 * s->N + 1;
 	res->q = s->q;
 	res->N = s->N;
@@ -862,7 +927,7 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 	res->coef = malloc(3 * (size_t)L * sizeof *res->coef);
 	res->section = malloc(3 * (size_t)s->q * sizeof *res->section);
 	if (z == NULL || res->coef == NULL || res->section == NULL ||
-	    hb_ws_init(&ws, &s->model, s->q, s->N, s->winding, over) != GB_OK) {
+	    hb_ws_init(&ws, &s->model, &torque, s->q, s->N, s->winding, over) != GB_OK) {
 		rc = gb_error_set(err, GB_ENOMEM, "harmonics", "out of memory for N = %d", s->N);
 		goto out;
 	}
@@ -872,7 +937,8 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		int Nh = s->N / 2;
 
 		zh = malloc(2 * (size_t)(2 * Nh + 1) * sizeof *zh);
-		if (zh == NULL || hb_ws_init(&wh, &s->model, s->q, Nh, s->winding, over) != GB_OK) {
+		if (zh == NULL ||
+		    hb_ws_init(&wh, &s->model, &torque, s->q, Nh, s->winding, over) != GB_OK) {
 			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
 			goto out;
 		}
@@ -953,8 +1019,8 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 	}
 	sp.lo = f2;
 	sp.hi = 0.9;
-	rc = gb_shooting_map(&s->model, s->method, &s->ode, 0.0, res->section, s->q, NULL, xe,
-			     phi, &res->stats, spf, &sp, err);
+	rc = gb_shooting_map_torque(&s->model, &torque, s->method, &s->ode, 0.0, res->section,
+				    s->q, NULL, xe, phi, &res->stats, spf, &sp, err);
 	if (rc == GB_OK && gb_shooting_eigen3(phi, res->mult) != GB_OK)
 		rc = gb_error_set(err, GB_ENOCONV, "", "the eigenvalue solver failed");
 	if (rc != GB_OK)
@@ -975,6 +1041,7 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		sh.max_iter = 20;
 		sh.method = s->method;
 		sh.ode = s->ode;
+		sh.torque = torque;
 		sp.lo = 0.9;
 		sp.hi = 1;
 		rc = gb_shooting_run(&sh, spf, &sp, &sr, &e2);
@@ -1188,9 +1255,17 @@ void gb_ihb_result_clear(gb_ihb_result *res)
 	memset(res, 0, sizeof *res);
 }
 
+typedef struct hb_plain {
+	const gb_model *m;        /* borrowed */
+	const gb_torque *torque;  /* borrowed, never NULL */
+	long piece;               /* its piece, maintained at the switches */
+} hb_plain;
+
 static int hb_plain_rhs(double t, const double *x, double *dx, void *params)
 {
-	gb_model_rhs(params, t, x, 0.0, dx);
+	const hb_plain *p = params;
+
+	gb_model_rhs(p->m, t, x, gb_torque_value(p->torque, p->piece, t), dx);
 	return 0;
 }
 
@@ -1200,7 +1275,21 @@ gb_status gb_ihb_guess_trajectory(const gb_model *m, const double x0[3],
 				  double *coef, long *winding, gb_ode_stats *stats,
 				  gb_progress_fn progress, void *ctx, gb_error *err)
 {
-	gb_ode_system sys = { hb_plain_rhs, 3, (void *)m, NULL, NULL };
+	return gb_ihb_guess_trajectory_torque(m, NULL, x0, transient_periods, q, N, method,
+					      opts, coef, winding, stats, progress, ctx, err);
+}
+
+gb_status gb_ihb_guess_trajectory_torque(const gb_model *m, const gb_torque *torque,
+					 const double x0[3], long transient_periods, int q,
+					 int N, const gb_stepper_type *method,
+					 const gb_ode_opts *opts, double *coef, long *winding,
+					 gb_ode_stats *stats, gb_progress_fn progress, void *ctx,
+					 gb_error *err)
+{
+	gb_torque none, on;
+	hb_plain pl = { m, NULL, 0 };
+	gb_ode_system sys = { hb_plain_rhs, 3, &pl, NULL, NULL };
+	double t_switch;
 	long steps = 0;
 	hb_ws ws;
 	gb_ode *ode = NULL;
@@ -1208,7 +1297,12 @@ gb_status gb_ihb_guess_trajectory(const gb_model *m, const double x0[3],
 	gb_status rc;
 	int k, M;
 
-	if (hb_ws_init(&ws, m, q, N, 0, 4) != GB_OK)
+	memset(&none, 0, sizeof none);
+	on = hb_torque_on(torque != NULL ? torque : &none);
+	pl.torque = &on;
+	pl.piece = gb_torque_piece(&on, 0.0);
+	t_switch = gb_torque_switch_after(&on, pl.piece);
+	if (hb_ws_init(&ws, m, NULL, q, N, 0, 4) != GB_OK)
 		return gb_error_set(err, GB_ENOMEM, "", "out of memory");
 	M = ws.M;
 	t1 = (double)transient_periods * T;
@@ -1226,10 +1320,16 @@ gb_status gb_ihb_guess_trajectory(const gb_model *m, const double x0[3],
 
 		while (rc == GB_OK && gb_ode_t(ode) < tk) {
 			if (progress != NULL && ++steps % GB_SHOOTING_CHECK_STEPS == 0 &&
-			    progress(gb_ode_t(ode) / (t1 + q * T), ctx) != 0)
+			    progress(gb_ode_t(ode) / (t1 + q * T), ctx) != 0) {
 				rc = GB_ECANCELED;
-			else
-				rc = gb_ode_step(ode, tk);
+			} else {
+				rc = gb_ode_step(ode, fmin(tk, t_switch));
+				if (rc == GB_OK && gb_ode_t(ode) == t_switch) {
+					pl.piece++;
+					t_switch = gb_torque_switch_after(&on, pl.piece);
+					rc = gb_ode_refresh(ode);
+				}
+			}
 		}
 		if (rc == GB_OK && k < M) {
 			p[k] = gb_ode_x(ode)[0];
@@ -1723,7 +1823,8 @@ gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, vo
 	c.dp_max = s->dp_max > 0 ? s->dp_max : (s->to - s->from) / 25;
 	c.progress = progress;
 	c.pctx = ctx;
-	rc = hb_ws_init(&c.ws, &c.m, s->q, s->N, s->winding, s->oversample ? s->oversample : 4);
+	rc = hb_ws_init(&c.ws, &c.m, NULL, s->q, s->N, s->winding,
+			s->oversample ? s->oversample : 4);
 	if (rc == GB_OK) {
 		c.ws.dg = malloc(2 * (size_t)c.ws.M * sizeof *c.ws.dg);
 		c.A = hb_matrix_alloc(c.n, c.n);

@@ -55,6 +55,7 @@
 #include "core/model.h"
 #include "core/ode.h"
 #include "core/status.h"
+#include "core/torque.h"
 
 #define GB_IHB_N_MAX 2048        /* harmonics */
 #define GB_IHB_ITER_MAX 200      /* Newton iterations */
@@ -83,6 +84,8 @@ typedef struct gb_ihb_spec {
 					 * resolve to OpenBLAS); 0: LAPACK on OpenBLAS */
 	const gb_stepper_type *method;  /* for the monodromy */
 	gb_ode_opts ode;                /* its tolerances */
+	gb_torque torque;               /* open-loop torque (zeroed: none), as
+					 * gb_ihb_torque_check allows */
 } gb_ihb_spec;
 
 typedef struct gb_ihb_result {
@@ -119,6 +122,24 @@ typedef struct gb_ihb_result {
 	double wall_hill_s;             /* of it in Hill's eigenvalues */
 	gb_ode_stats stats;             /* the monodromy integration */
 } gb_ihb_result;
+
+/*
+ * The open-loop torque m(tau) of MODEL.md (core/torque.h) enters the residual through
+ * its samples: f(x, tau) with m(t_k) at every sample time, the Jacobian unchanged in
+ * form (m does not depend on x; it enters v, hence the beta-derivative's -f A'/A terms,
+ * through the samples of f). Allowed: a constant (a constant term of v), and a periodic
+ * A sin(omega tau + P) whose period divides q T, omega = k eta / q with k a whole
+ * number <= N (harmonic k of the base w0 = eta / q: omega / eta = p / q' rational needs
+ * q a multiple of q'). The orbit is that of the system with the torque acting at every
+ * tau: a periodic orbit has no switch-on, so t_on is not used (the guess's trajectory,
+ * the monodromy and the shooting reference all take the same always-on torque). A
+ * square wave is refused (its harmonics do not end), as is a periodic torque whose
+ * frequency ratio omega q / eta is not whole (irrational, or q too small).
+ * GB_OK, or GB_EINVAL with err->field "torque/..." or "harmonics" and the reason;
+ * *harmonic (may be NULL) gets k (0 for a constant).
+ */
+gb_status gb_ihb_torque_check(const gb_model *m, const gb_torque *torque, int q, int N,
+			      long *harmonic, gb_error *err);
 
 /*
  * Solve. Fills a caller-owned result (free with gb_ihb_result_clear, also after a
@@ -178,6 +199,15 @@ gb_status gb_ihb_guess_trajectory(const gb_model *m, const double x0[3],
 				  const gb_stepper_type *method, const gb_ode_opts *opts,
 				  double *coef, long *winding, gb_ode_stats *stats,
 				  gb_progress_fn progress, void *ctx, gb_error *err);
+
+/* The same with the torque (NULL: none) acting at every tau (its t_on not used, as in
+ * gb_ihb_run), stopping on its switches. */
+gb_status gb_ihb_guess_trajectory_torque(const gb_model *m, const gb_torque *torque,
+					 const double x0[3], long transient_periods, int q,
+					 int N, const gb_stepper_type *method,
+					 const gb_ode_opts *opts, double *coef, long *winding,
+					 gb_ode_stats *stats, gb_progress_fn progress, void *ctx,
+					 gb_error *err);
 
 /*
  * Continuation on the IHB equations: the branch of the q T solution through the spec's

@@ -45,21 +45,55 @@ gb_status gb_shooting_map(const gb_model *m, const gb_stepper_type *method,
 			  double *section, double x_end[3], double phi[9], gb_ode_stats *stats,
 			  gb_progress_fn progress, void *ctx, gb_error *err)
 {
+	return gb_shooting_map_torque(m, NULL, method, opts, t0, x0, q, section, x_end, phi,
+				      stats, progress, ctx, err);
+}
+
+/*
+ * One step towards t1 that stops on the torque's next switch: there the piece advances
+ * and the stepper restarts (its derivative cache holds the old piece's torque).
+ */
+static gb_status sh_step(gb_ode *ode, const gb_torque *torque, long *piece,
+			 double *t_switch, double t1)
+{
+	gb_status rc = gb_ode_step(ode, fmin(t1, *t_switch));
+
+	if (rc == GB_OK && gb_ode_t(ode) == *t_switch) {
+		++*piece;
+		*t_switch = gb_torque_switch_after(torque, *piece);
+		rc = gb_ode_refresh(ode);
+	}
+	return rc;
+}
+
+gb_status gb_shooting_map_torque(const gb_model *m, const gb_torque *torque,
+				 const gb_stepper_type *method, const gb_ode_opts *opts,
+				 double t0, const double x0[3], int q, double *section,
+				 double x_end[3], double phi[9], gb_ode_stats *stats,
+				 gb_progress_fn progress, void *ctx, gb_error *err)
+{
+	gb_torque none;
 	gb_variational var;
 	gb_ode_system sys;
 	gb_ode *ode;
-	double y[12], T = gb_model_period(m);
+	double y[12], T = gb_model_period(m), t_switch;
 	gb_status rc;
 	int n, k = 0;
 
+	memset(&none, 0, sizeof none);
+	if (torque == NULL)
+		torque = &none;
 	memset(&var, 0, sizeof var);
 	var.model = m;
+	var.torque = torque;
+	var.piece = gb_torque_piece(torque, t0);
 	gb_variational_init(&var, x0, y);
 	sys = gb_variational_system(&var);
 	ode = gb_ode_new(method, &sys, opts, err);
 	if (ode == NULL)
 		return err ? err->code : GB_ENOMEM;
 	rc = gb_ode_reset(ode, t0, y);
+	t_switch = gb_torque_switch_after(torque, var.piece);
 	for (n = 0; rc == GB_OK && n < q; n++) {
 		double t1 = t0 + (double)(n + 1) * T;
 
@@ -70,7 +104,7 @@ gb_status gb_shooting_map(const gb_model *m, const gb_stepper_type *method,
 			    progress((n + (gb_ode_t(ode) - t1 + T) / T) / q, ctx) != 0)
 				rc = GB_ECANCELED;
 			else
-				rc = gb_ode_step(ode, t1);
+				rc = sh_step(ode, torque, &var.piece, &t_switch, t1);
 		}
 		if (rc == GB_OK && progress != NULL && progress((n + 1.0) / q, ctx) != 0)
 			rc = GB_ECANCELED;
@@ -94,9 +128,67 @@ out:
 	return rc;
 }
 
+/* A whole number r of cycles per period, within the relative tolerance; -1 if not. */
+static long sh_whole(double r)
+{
+	double k = nearbyint(r);
+
+	if (!(fabs(r - k) <= GB_SHOOTING_TORQUE_RATIO_TOL * fmax(1.0, fabs(r))) || k < 1 ||
+	    k > 1e9)
+		return -1;
+	return (long)k;
+}
+
+gb_status gb_shooting_torque_fits(const gb_torque *torque, double P, double t0,
+				  long *harmonic, gb_error *err)
+{
+	long k = 0;
+
+	if (harmonic != NULL)
+		*harmonic = 0;
+	if (torque == NULL || torque->kind == GB_TORQUE_NONE)
+		return GB_OK;
+	if (torque->t_on > t0)
+		return gb_error_set(err, GB_EINVAL, "torque/t_on", "t_on = %.17g is after the "
+				    "section time %.17g: the map from there is not that of a "
+				    "periodic system", torque->t_on, t0);
+	if (torque->kind == GB_TORQUE_PERIODIC && torque->omega != 0) {
+		double r = fabs(torque->omega) * P / (2 * M_PI);
+
+		k = sh_whole(r);
+		if (k < 0)
+			return gb_error_set(err, GB_EINVAL, "torque/omega", "the torque's period "
+					    "2 pi / omega = %.17g does not divide the orbit's period "
+					    "%.17g (omega P / 2 pi = %.17g, not a whole number): the "
+					    "torqued system has no periodic orbit of that period",
+					    2 * M_PI / fabs(torque->omega), P, r);
+	} else if (torque->kind == GB_TORQUE_SQUARE) {
+		double r = torque->frequency * P;
+
+		k = sh_whole(r);
+		if (k < 0)
+			return gb_error_set(err, GB_EINVAL, "torque/frequency", "the square "
+					    "wave's period 1 / frequency = %.17g does not divide the "
+					    "orbit's period %.17g (frequency P = %.17g, not a whole "
+					    "number): the torqued system has no periodic orbit of "
+					    "that period", 1 / torque->frequency, P, r);
+	}
+	if (harmonic != NULL)
+		*harmonic = k;
+	return GB_OK;
+}
+
+typedef struct sh_plain {
+	const gb_model *m;        /* borrowed */
+	const gb_torque *torque;  /* borrowed, never NULL */
+	long piece;               /* its piece, maintained at the switches */
+} sh_plain;
+
 static int sh_rhs(double t, const double *x, double *dx, void *params)
 {
-	gb_model_rhs(params, t, x, 0.0, dx);
+	const sh_plain *p = params;
+
+	gb_model_rhs(p->m, t, x, gb_torque_value(p->torque, p->piece, t), dx);
 	return 0;
 }
 
@@ -104,13 +196,30 @@ gb_status gb_shooting_orbit(const gb_model *m, const gb_stepper_type *method,
 			    const gb_ode_opts *opts, const double x0[3], int q, int n, double *out,
 			    gb_progress_fn progress, void *ctx, gb_error *err)
 {
-	gb_ode_system sys = { sh_rhs, 3, (void *)m, NULL, NULL };
-	gb_ode *ode = gb_ode_new(method, &sys, opts, err);
-	double h = q * gb_model_period(m) / (n - 1);
+	return gb_shooting_orbit_torque(m, NULL, method, opts, x0, q, n, out, progress, ctx,
+					err);
+}
+
+gb_status gb_shooting_orbit_torque(const gb_model *m, const gb_torque *torque,
+				   const gb_stepper_type *method, const gb_ode_opts *opts,
+				   const double x0[3], int q, int n, double *out,
+				   gb_progress_fn progress, void *ctx, gb_error *err)
+{
+	gb_torque none;
+	sh_plain pl = { m, torque, 0 };
+	gb_ode_system sys = { sh_rhs, 3, &pl, NULL, NULL };
+	gb_ode *ode;
+	double h = q * gb_model_period(m) / (n - 1), t_switch;
 	gb_status rc;
 	long steps = 0;
 	int k;
 
+	memset(&none, 0, sizeof none);
+	if (torque == NULL)
+		pl.torque = torque = &none;
+	pl.piece = gb_torque_piece(torque, 0.0);
+	t_switch = gb_torque_switch_after(torque, pl.piece);
+	ode = gb_ode_new(method, &sys, opts, err);
 	if (ode == NULL)
 		return err ? err->code : GB_ENOMEM;
 	rc = gb_ode_reset(ode, 0.0, x0);
@@ -120,7 +229,7 @@ gb_status gb_shooting_orbit(const gb_model *m, const gb_stepper_type *method,
 			    progress(gb_ode_t(ode) / ((n - 1) * h), ctx) != 0)
 				rc = GB_ECANCELED;
 			else
-				rc = gb_ode_step(ode, k * h);
+				rc = sh_step(ode, torque, &pl.piece, &t_switch, k * h);
 		}
 		if (rc == GB_OK)
 			memcpy(out + 3 * k, gb_ode_x(ode), 3 * sizeof(double));
@@ -227,7 +336,12 @@ static gb_status sh_check(const gb_shooting_spec *s, gb_error *err)
 				    GB_SHOOTING_ITER_MAX);
 	if (s->method == NULL)
 		return gb_error_set(err, GB_EINVAL, "integrator", "no integration method");
-	return GB_OK;
+	rc = gb_torque_check(&s->torque, err);
+	if (rc == GB_OK)
+		rc = gb_shooting_torque_fits(&s->torque, s->q * gb_model_period(&s->model),
+					     (double)s->t0_periods * gb_model_period(&s->model),
+					     NULL, err);
+	return rc;
 }
 
 gb_status gb_shooting_run(const gb_shooting_spec *s, gb_progress_fn progress, void *ctx,
@@ -255,8 +369,9 @@ gb_status gb_shooting_run(const gb_shooting_spec *s, gb_progress_fn progress, vo
 	span.ctx = ctx;
 	span.lo = 0;
 	span.hi = 1.0 / s->max_iter;
-	rc = gb_shooting_map(&s->model, s->method, &s->ode, t0, x, s->q, res->section, xe, phi,
-			     &res->stats, gb_progress_span_of(&span), &span, err);
+	rc = gb_shooting_map_torque(&s->model, &s->torque, s->method, &s->ode, t0, x, s->q,
+				    res->section, xe, phi, &res->stats,
+				    gb_progress_span_of(&span), &span, err);
 	if (rc != GB_OK)
 		goto out;
 	res->winding = s->winding_given ? s->winding
@@ -282,9 +397,10 @@ gb_status gb_shooting_run(const gb_shooting_spec *s, gb_progress_fn progress, vo
 				xt[i] = x[i] + lam * dx[i];
 			span.lo = (double)it / s->max_iter;
 			span.hi = (it + 1.0) / s->max_iter;
-			rc = gb_shooting_map(&s->model, s->method, &s->ode, t0, xt, s->q,
-					     res->section, xet, phit, &res->stats,
-					     gb_progress_span_of(&span), &span, err);
+			rc = gb_shooting_map_torque(&s->model, &s->torque, s->method, &s->ode,
+						    t0, xt, s->q, res->section, xet, phit,
+						    &res->stats, gb_progress_span_of(&span),
+						    &span, err);
 			if (rc == GB_ECANCELED)
 				goto out;
 			if (rc == GB_OK)

@@ -28,6 +28,7 @@
 #include "core/model.h"
 #include "core/ode.h"
 #include "core/status.h"
+#include "core/torque.h"
 
 #define GB_SHOOTING_Q_MAX 64       /* largest period multiple */
 #define GB_SHOOTING_ITER_MAX 200   /* largest max_iter */
@@ -44,6 +45,8 @@ typedef struct gb_shooting_spec {
 	int max_iter;                   /* Newton iterations, 1..GB_SHOOTING_ITER_MAX */
 	const gb_stepper_type *method;  /* integration method of the variational equations */
 	gb_ode_opts ode;                /* its tolerances */
+	gb_torque torque;               /* open-loop torque (zeroed: none); it must repeat
+					 * with period q T from t0 on (gb_shooting_torque_fits) */
 } gb_shooting_spec;
 
 typedef struct gb_shooting_result {
@@ -90,6 +93,30 @@ gb_status gb_shooting_map(const gb_model *m, const gb_stepper_type *method,
 			  gb_progress_fn progress, void *ctx, gb_error *err);
 
 /*
+ * The same with the open-loop torque (NULL: none). The integration stops on every
+ * switch of the torque (core/torque.h) and restarts the step there, so no step
+ * straddles a discontinuity of a square wave or of the switch-on.
+ */
+gb_status gb_shooting_map_torque(const gb_model *m, const gb_torque *torque,
+				 const gb_stepper_type *method, const gb_ode_opts *opts,
+				 double t0, const double x0[3], int q, double *section,
+				 double x_end[3], double phi[9], gb_ode_stats *stats,
+				 gb_progress_fn progress, void *ctx, gb_error *err);
+
+/*
+ * Whether the torque repeats with period P (> 0) from t0 on, so that the flow over P
+ * from t0 is a map of a periodic system: none; else t_on <= t0 and: constant; periodic
+ * with |omega| P / (2 pi) a whole number (within GB_SHOOTING_TORQUE_RATIO_TOL of it,
+ * relative; omega = 0 is the zero torque); square with frequency P a whole number
+ * (same tolerance). GB_OK, or
+ * GB_EINVAL with err->field "torque/..." and a message saying why. *harmonic (may be
+ * NULL) gets that whole number (the torque's cycles per P; 0 for a constant).
+ */
+#define GB_SHOOTING_TORQUE_RATIO_TOL 1e-12
+gb_status gb_shooting_torque_fits(const gb_torque *torque, double P, double t0,
+				  long *harmonic, gb_error *err);
+
+/*
  * The orbit from (0, x0) sampled at n equally spaced times tau_k = k q T / (n - 1),
  * k = 0..n-1 (n >= 2), into out (3 n; steps land on every sample). progress and the
  * returns as gb_shooting_map.
@@ -97,6 +124,12 @@ gb_status gb_shooting_map(const gb_model *m, const gb_stepper_type *method,
 gb_status gb_shooting_orbit(const gb_model *m, const gb_stepper_type *method,
 			    const gb_ode_opts *opts, const double x0[3], int q, int n, double *out,
 			    gb_progress_fn progress, void *ctx, gb_error *err);
+
+/* The same with the open-loop torque (NULL: none), stopping on its switches. */
+gb_status gb_shooting_orbit_torque(const gb_model *m, const gb_torque *torque,
+				   const gb_stepper_type *method, const gb_ode_opts *opts,
+				   const double x0[3], int q, int n, double *out,
+				   gb_progress_fn progress, void *ctx, gb_error *err);
 
 /*
  * The minimal period of q section states x_n at t0 + n T (3 q values, beta unwrapped), in
