@@ -44,6 +44,8 @@ typedef struct gb_stab_axis {
 
 typedef struct gb_stab_job {
 	gb_model model;                 /* the spec's parameters, checked */
+	double mt;                      /* the constant torque holding the equilibria (0:
+					 * none) */
 	const gb_stepper_type *method;  /* dop853 or dopri5 */
 	int method_ix;                  /* its index in gb_stab_methods */
 	double rtol;                    /* atol = rtol */
@@ -71,7 +73,7 @@ static int gb_stab_physics(const gb_model *m, const char *ptr, gb_problem *p)
 /* The forced linearisation's growth over one period is bounded (core/stability.h). */
 static int gb_stab_check_model(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
 {
-	double growth = gb_stability_growth(c->model);
+	double growth = gb_stability_growth(c->model, 0);
 
 	if (!(growth <= GB_STABILITY_GROWTH_MAX))
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/model",
@@ -149,7 +151,7 @@ static int gb_stab_chart_work(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb
 	worst.eta = sj->eta.from;
 	if (!sj->has_chart)
 		return 0;
-	g = gb_stability_growth(&worst);
+	g = gb_stability_growth(&worst, 0);
 	if (!(g <= GB_STABILITY_GROWTH_MAX))
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/chart/eta/from",
 				      "at |gamma| = %.6g and eta = %.6g the forced linearisation "
@@ -160,7 +162,7 @@ static int gb_stab_chart_work(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb
 		for (j = 0; j < sj->eta.count; j++) {
 			gb_model m = gb_stab_chart_model(sj, i, j);
 
-			sum += GB_MODEL_NEQUILIBRIA * gb_stability_growth(&m);
+			sum += GB_MODEL_NEQUILIBRIA * gb_stability_growth(&m, 0);
 		}
 	if (!(sum <= GB_STAB_CHART_WORK_MAX))
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/chart",
@@ -287,12 +289,12 @@ static int gb_stab_progress(double f, void *ctx)
 	return pg->fn != NULL ? pg->fn(pg->lo + pg->span * f, pg->ctx) : 0;
 }
 
-static gb_status gb_stab_floquet_run(const gb_model *m, int e, const gb_floquet_opts *o,
-				     gb_stab_prog *pg, gb_floquet *f, gb_stab_task *t,
-				     gb_problem *p)
+static gb_status gb_stab_floquet_run(const gb_model *m, double mt, int e,
+				     const gb_floquet_opts *o, gb_stab_prog *pg, gb_floquet *f,
+				     gb_stab_task *t, gb_problem *p)
 {
 	gb_error err = { 0 };
-	gb_status rc = gb_stability_floquet(m, e, o, gb_stab_progress, pg, f, &err);
+	gb_status rc = gb_stability_floquet(m, mt, e, o, gb_stab_progress, pg, f, &err);
 
 	if (rc != GB_OK)
 		return gb_core_failed(rc, &err, p);
@@ -315,16 +317,17 @@ static gb_status gb_stab_task_equilibria(const gb_stab_job *sj, gb_progress_fn p
 	for (e = 0; e < GB_MODEL_NEQUILIBRIA && rc == GB_OK; e++) {
 		gb_stab_eq *q = &t->eq[e];
 
-		rc = gb_stability_eigen_run(&sj->model, e, &q->eig, &err);
+		rc = gb_stability_eigen_run(&sj->model, sj->mt, e, &q->eig, &err);
 		if (rc == GB_OK)
-			rc = gb_stability_lyapunov(&sj->model, e, &q->lyap, &err);
+			rc = gb_stability_lyapunov(&sj->model, sj->mt, e, &q->lyap, &err);
 		if (rc != GB_OK)
 			return gb_core_failed(rc, &err, p);
 		pg.lo = 0.5 * e;
-		rc = gb_stab_floquet_run(&sj->model, e, &o, &pg, &q->flo, t, p);
+		rc = gb_stab_floquet_run(&sj->model, sj->mt, e, &o, &pg, &q->flo, t, p);
 		pg.lo += 0.25;
 		if (rc == GB_OK)
-			rc = gb_stab_floquet_run(&sj->model, e, &oc, &pg, &q->companion, t, p);
+			rc = gb_stab_floquet_run(&sj->model, sj->mt, e, &oc, &pg, &q->companion,
+						 t, p);
 	}
 	return rc;
 }
@@ -352,7 +355,7 @@ static gb_status gb_stab_task_row(const gb_stab_job *sj, size_t i, gb_progress_f
 		for (e = 0; e < GB_MODEL_NEQUILIBRIA && rc == GB_OK; e++) {
 			gb_floquet f;
 
-			rc = gb_stab_floquet_run(&m, e, &o, &pg, &f, t, p);
+			rc = gb_stab_floquet_run(&m, 0, e, &o, &pg, &f, t, p);
 			t->verdict[(size_t)e * n + j] = (int)f.verdict;
 			t->modulus[(size_t)e * n + j] = f.modulus_max;
 		}
@@ -644,7 +647,7 @@ static void gb_stab_mu_test(const gb_floquet *f, char *buf, size_t size)
 		 GB_VERDICT_STABLE ? "inside the unit circle" : "on it, within the tolerance");
 }
 
-static gb_status gb_stab_enc_equilibrium(json_t *arr, int e, const gb_stab_eq *q,
+static gb_status gb_stab_enc_equilibrium(json_t *arr, int e, double mt, const gb_stab_eq *q,
 					 gb_problem *p)
 {
 	char eb[32], ptr[64], text[512];
@@ -655,7 +658,7 @@ static gb_status gb_stab_enc_equilibrium(json_t *arr, int e, const gb_stab_eq *q
 	gb_pointer_index(eb, sizeof eb, "/equilibria", (size_t)e);
 	if (o == NULL || json_array_append_new(arr, o) != 0)
 		return gb_stab_nomem(p);
-	gb_model_equilibrium(e, x);
+	gb_stability_equilibrium(mt, e, x);
 	rc = gb_stab_enc_text(o, eb, "name", gb_stab_eq_names[e], p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_reals(o, eb, "state", x, 3, p);
@@ -891,7 +894,7 @@ static gb_status gb_stab_reduce(const void *spec, void *const *outs, size_t n, c
 	else
 		json_decref(arr);
 	for (e = 0; rc == GB_OK && e < GB_MODEL_NEQUILIBRIA; e++)
-		rc = gb_stab_enc_equilibrium(arr, e, &t0->eq[e], p);
+		rc = gb_stab_enc_equilibrium(arr, e, sj->mt, &t0->eq[e], p);
 	if (rc == GB_OK && sj->has_chart)
 		rc = gb_stab_enc_chart(doc, sj, outs, n, p);
 	if (rc == GB_OK)

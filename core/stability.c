@@ -217,25 +217,56 @@ cleanup:
 	return rc;
 }
 
-/* The unforced Jacobian at equilibrium eq. */
-static void gb_stab_jacobian0(const gb_model *m, int eq, double A[9])
+gb_status gb_stability_torque_check(const gb_model *m, double mt, gb_error *err)
+{
+	if (!isfinite(mt))
+		return gb_error_set(err, GB_EINVAL, "torque/value", "the torque must be finite");
+	if (mt == 0)
+		return GB_OK;
+	if (m->gamma != 0)
+		return gb_error_set(err, GB_EINVAL, "torque", "with the support vibrating "
+				    "(gamma = %.10g) a torque m = %.10g leaves no equilibrium: "
+				    "x1 = x3 = 0 needs (1 + gamma sin(eta tau)) sin beta = m at "
+				    "every tau, which no constant beta meets unless m = 0; its "
+				    "periodic orbits are the ihb kind's (or shooting's)", m->gamma,
+				    mt);
+	if (!(fabs(mt) <= 1))
+		return gb_error_set(err, GB_EINVAL, "torque/value", "a torque |m| = %.17g > 1 "
+				    "exceeds the largest gravity moment (sin beta = m has no "
+				    "root): no equilibrium, the body is driven round", fabs(mt));
+	return GB_OK;
+}
+
+void gb_stability_equilibrium(double mt, int eq, double x[3])
+{
+	double b = asin(mt);
+
+	x[0] = x[2] = 0;
+	x[1] = eq == 1 ? M_PI - b : b;
+}
+
+/* The unforced Jacobian at equilibrium eq with torque mt. */
+static void gb_stab_jacobian0(const gb_model *m, double mt, int eq, double A[9])
 {
 	gb_model m0 = *m;
 	double x[3];
 
 	m0.gamma = 0;
-	gb_model_equilibrium(eq, x);
-	gb_model_jacobian(&m0, 0, x, 0, A, NULL);
+	gb_stability_equilibrium(mt, eq, x);
+	gb_model_jacobian(&m0, 0, x, mt, A, NULL);
 }
 
-gb_status gb_stability_eigen_run(const gb_model *m, int eq, gb_stability_eigen *out,
-				 gb_error *err)
+gb_status gb_stability_eigen_run(const gb_model *m, double mt, int eq,
+				 gb_stability_eigen *out, gb_error *err)
 {
 	gb_status rc;
 	int i, any_out = 0, all_in = 1;
 
 	memset(out, 0, sizeof *out);
-	gb_stab_jacobian0(m, eq, out->A);
+	rc = gb_stability_torque_check(m, mt, err);
+	if (rc != GB_OK)
+		return rc;
+	gb_stab_jacobian0(m, mt, eq, out->A);
 	rc = gb_stability_eigenvalues(out->A, out->lambda);
 	if (rc != GB_OK)
 		return gb_error_set(err, rc, "", "the eigenvalues of the linearisation at "
@@ -258,17 +289,22 @@ gb_status gb_stability_eigen_run(const gb_model *m, int eq, gb_stability_eigen *
 
 /* ---- the paper's Lyapunov functions --------------------------------------------- */
 
-void gb_stability_paper_V(const gb_model *m, int eq, double V[9])
+void gb_stability_paper_V(const gb_model *m, double mt, int eq, double V[9])
 {
 	/* Hanging: +E (a minimum of the potential); inverted: -E, in which the potential's
-	 * maximum becomes the positive x2^2 term (derivation in the file comment). */
-	double s = eq == 1 ? 1.0 : -1.0;
+	 * maximum becomes the positive x2^2 term (derivation in the file comment). With a
+	 * torque, E_m's quadratic part at beta* (K, B at beta*, U'' = -J11 cos beta*):
+	 * at mt = 0 these are exactly the paper's entries (K = J33, B = -+J13, cos = -+1). */
+	double s = eq == 1 ? 1.0 : -1.0, x[3];
+	gb_beta_fns f;
 
+	gb_stability_equilibrium(mt, eq, x);
+	gb_model_beta_fns(m, x[1], &f);
 	memset(V, 0, 9 * sizeof *V);
-	V[0] = 0.5 * s * m->J33;
-	V[4] = 0.5 * m->J11;
+	V[0] = 0.5 * s * f.K;
+	V[4] = -0.5 * s * m->J11 * f.c;
 	V[8] = 0.5 * s * m->J11;
-	V[2] = V[6] = 0.5 * m->J13;
+	V[2] = V[6] = -0.5 * s * f.B;
 }
 
 /* S A + A^T S, symmetrised against rounding. */
@@ -392,24 +428,37 @@ static gb_status gb_stab_lyap_null(gb_lyapunov_check *c)
 	return GB_OK;
 }
 
-/* The paper's third derivative on y1 = y3 = 0, coefficient of y2^2 (sign s: + at 0). */
-static double gb_stab_paper_V3(const gb_model *m, double s)
+/*
+ * The third derivative on y1 = y3 = 0, coefficient of y2^2 (sign s: + at the inverted
+ * one). Vdot = s (k1 y1^2 + k2 y3^2), so V^(3) = 2 s (k1 y1'^2 + k2 y3'^2) on that line
+ * (the terms with y1, y3 vanish), with y1' = B J11 c y2 / A and y3' = K J11 c y2 / A
+ * (c = cos beta*): 2 s (k1 B^2 + k2 K^2) (J11 c / A)^2, the paper's
+ * 2 s (k1 J13^2 + k2 J33^2) (a J11)^2 at mt = 0.
+ */
+static double gb_stab_paper_V3(const gb_model *m, double mt, int eq, double s)
 {
-	double aJ = m->J11 / (m->J11 * m->J33 - m->J13 * m->J13);
+	double x[3], aJ;
+	gb_beta_fns f;
 
-	return 2 * s * (m->k1 * m->J13 * m->J13 + m->k2 * m->J33 * m->J33) * aJ * aJ;
+	gb_stability_equilibrium(mt, eq, x);
+	gb_model_beta_fns(m, x[1], &f);
+	aJ = m->J11 * f.c / f.A;
+	return 2 * s * (m->k1 * f.B * f.B + m->k2 * f.K * f.K) * aJ * aJ;
 }
 
-gb_status gb_stability_lyapunov(const gb_model *m, int eq, gb_lyapunov_check *out,
-				gb_error *err)
+gb_status gb_stability_lyapunov(const gb_model *m, double mt, int eq,
+				gb_lyapunov_check *out, gb_error *err)
 {
 	double S[GB_STABILITY_KMAX + 1][9], nV, nA, val[3], vec[3][3], s = eq == 1 ? -1 : 1;
 	gb_status rc;
 	int k;
 
 	memset(out, 0, sizeof *out);
-	gb_stab_jacobian0(m, eq, out->A);
-	gb_stability_paper_V(m, eq, out->V);
+	rc = gb_stability_torque_check(m, mt, err);
+	if (rc != GB_OK)
+		return rc;
+	gb_stab_jacobian0(m, mt, eq, out->A);
+	gb_stability_paper_V(m, mt, eq, out->V);
 	nV = gb_stab_maxabs(out->V, 9);
 	nA = gb_stab_maxabs(out->A, 9);
 	memcpy(S[0], out->V, sizeof S[0]);
@@ -430,7 +479,7 @@ gb_status gb_stability_lyapunov(const gb_model *m, int eq, gb_lyapunov_check *ou
 					   fabs(out->Vdot[k] - out->paper_Vdot[k]) / (nV * nA));
 	out->paper_holds = out->paper_residual <= GB_STABILITY_FORM_TOL;
 	out->V3_y2 = S[3][4];
-	out->paper_V3_y2 = gb_stab_paper_V3(m, s);
+	out->paper_V3_y2 = gb_stab_paper_V3(m, mt, eq, s);
 	rc = gb_stab_eig_sym(out->V, val, vec);
 	if (rc == GB_OK) {
 		memcpy(out->V_eig, val, sizeof val);
@@ -457,6 +506,7 @@ gb_status gb_stability_lyapunov(const gb_model *m, int eq, gb_lyapunov_check *ou
 typedef struct gb_stab_lin {
 	const gb_model *m;   /* borrowed */
 	double x[3];         /* the equilibrium */
+	double mt;           /* the constant torque holding it */
 } gb_stab_lin;
 
 /* Phi' = J(tau) Phi with J at the fixed equilibrium (the state never moves). */
@@ -465,12 +515,12 @@ static int gb_stab_lin_rhs(double t, const double *y, double *dy, void *params)
 	const gb_stab_lin *l = params;
 	double J[9];
 
-	gb_model_jacobian(l->m, t, l->x, 0, J, NULL);
+	gb_model_jacobian(l->m, t, l->x, l->mt, J, NULL);
 	gb_stab_mul(J, y, dy);
 	return 0;
 }
 
-double gb_stability_growth(const gb_model *m)
+double gb_stability_growth(const gb_model *m, double mt)
 {
 	double T = gb_model_period(m), J[9], x[3], rho = 0;
 	int eq, q;
@@ -478,16 +528,17 @@ double gb_stability_growth(const gb_model *m)
 	/* J is affine in g(tau) = 1 + gamma sin(eta tau), and the norm convex: its largest
 	 * value is at an extreme of sin, tau = T/4 or 3T/4. */
 	for (eq = 0; eq < GB_MODEL_NEQUILIBRIA; eq++) {
-		gb_model_equilibrium(eq, x);
+		gb_stability_equilibrium(mt, eq, x);
 		for (q = 1; q <= 3; q += 2) {
-			gb_model_jacobian(m, q * T / 4, x, 0, J, NULL);
+			gb_model_jacobian(m, q * T / 4, x, mt, J, NULL);
 			rho = fmax(rho, gb_stab_norm_inf(J));
 		}
 	}
 	return rho * T;
 }
 
-static double gb_stab_trace_integral(const gb_model *m, const double x[3], double T)
+static double gb_stab_trace_integral(const gb_model *m, const double x[3], double mt,
+				     double T)
 {
 	double J[9], s = 0, h = T / GB_STAB_SIMPSON_PANELS;
 	int i;
@@ -495,7 +546,7 @@ static double gb_stab_trace_integral(const gb_model *m, const double x[3], doubl
 	for (i = 0; i <= 2 * GB_STAB_SIMPSON_PANELS; i++) {
 		double w = (i == 0 || i == 2 * GB_STAB_SIMPSON_PANELS) ? 1 : (i % 2 ? 4 : 2);
 
-		gb_model_jacobian(m, 0.5 * h * i, x, 0, J, NULL);
+		gb_model_jacobian(m, 0.5 * h * i, x, mt, J, NULL);
 		s += w * (J[0] + J[4] + J[8]);
 	}
 	return s * h / 6;
@@ -623,11 +674,11 @@ static gb_status gb_stab_piece(gb_ode *ode, double t0, double t1, double P[9])
 	return rc;
 }
 
-gb_status gb_stability_floquet(const gb_model *m, int eq, const gb_floquet_opts *o,
-			       gb_progress_fn progress, void *ctx, gb_floquet *out,
-			       gb_error *err)
+gb_status gb_stability_floquet(const gb_model *m, double mt, int eq,
+			       const gb_floquet_opts *o, gb_progress_fn progress, void *ctx,
+			       gb_floquet *out, gb_error *err)
 {
-	gb_stab_lin lin = { m, { 0, 0, 0 } };
+	gb_stab_lin lin = { m, { 0, 0, 0 }, mt };
 	gb_ode_system sys = { gb_stab_lin_rhs, 9, &lin, NULL, NULL };
 	gb_ode_opts opts = { .rtol = o->rtol, .atol = o->rtol };
 	double M[9] = { 1, 0, 0, 0, 1, 0, 0, 0, 1 }, M2[9], P[9], C[9], lsM = 0, ls2 = 0;
@@ -640,9 +691,13 @@ gb_status gb_stability_floquet(const gb_model *m, int eq, const gb_floquet_opts 
 		err = &local;
 	memset(out, 0, sizeof *out);
 	memcpy(M2, M, sizeof M2);
-	gb_model_equilibrium(eq, lin.x);
+	rc = gb_stability_torque_check(m, mt, err);
+	if (rc != GB_OK)
+		goto cleanup;
+	rc = GB_EINVAL;
+	gb_stability_equilibrium(mt, eq, lin.x);
 	out->T = gb_model_period(m);
-	out->growth = gb_stability_growth(m);
+	out->growth = gb_stability_growth(m, mt);
 	if (!(out->growth <= GB_STABILITY_GROWTH_MAX)) {
 		gb_error_set(err, rc, "model", "the forced linearisation may grow by e^%.4g over "
 			     "one period (rho T, rho = max ||J||), more than e^%g: shorten the "
@@ -702,7 +757,7 @@ gb_status gb_stability_floquet(const gb_model *m, int eq, const gb_floquet_opts 
 			     gb_status_str(rc));
 		goto cleanup;
 	}
-	out->trace_integral = gb_stab_trace_integral(m, lin.x, out->T);
+	out->trace_integral = gb_stab_trace_integral(m, lin.x, mt, out->T);
 	out->liouville_residual = fabs(expm1(out->log_det - out->trace_integral));
 	out->verdict = out->modulus_max > 1 + GB_STABILITY_FLOQUET_TOL ? GB_VERDICT_UNSTABLE
 		       : out->modulus_max < 1 - GB_STABILITY_FLOQUET_TOL ? GB_VERDICT_STABLE

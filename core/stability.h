@@ -11,6 +11,17 @@
  *                          is T-periodic (T = 2 pi / eta): the equilibria stay equilibria
  *                          under the support vibration since sin x2 = 0 there
  *
+ * A constant torque m (MODEL.md's v = ... - J11 m; the argument mt below, 0 for none)
+ * moves the equilibria: x1 = x3 = 0 and v = J11 (g(tau) sin beta - m) = 0. With
+ * gamma = 0 that is sin beta = m: for |m| <= 1 the inverted one at beta = asin m and the
+ * hanging one at pi - asin m (they meet at pi / 2 when |m| = 1: a saddle-node, the
+ * linearisation then singular). With the support vibrating (gamma != 0) no constant beta
+ * meets (1 + gamma sin(eta tau)) sin beta = m at every tau unless m = 0: every function
+ * here then refuses (GB_EINVAL, gb_stability_torque_check); the torqued system's periodic
+ * orbits are harmonic balance's (core/ihb.h) and shooting's. The energy with the torque's
+ * potential, E_m = E + J11 m beta, has dE_m/dtau = -k1 x1^2 - k2 x3^2 (gamma = 0), so the
+ * Lyapunov argument below carries over with V the quadratic part of +-E_m at beta*.
+ *
  * Conventions: a quadratic form q is stored as a symmetric row-major 3x3 matrix S with
  * q(y) = y^T S y. Complex numbers are pairs {re, im}.
  *
@@ -54,6 +65,17 @@ typedef enum gb_verdict {
 /* "stable", "marginal", "unstable". */
 const char *gb_verdict_name(gb_verdict v);
 
+/*
+ * GB_OK when the constant torque mt leaves the two equilibria (above); GB_EINVAL with
+ * err->field "torque" (gamma != 0, mt != 0) or "torque/value" (|mt| > 1, not finite)
+ * and the reason.
+ */
+gb_status gb_stability_torque_check(const gb_model *m, double mt, gb_error *err);
+
+/* The equilibrium eq (0: inverted, beta = asin mt; 1: hanging, pi - asin mt) held by the
+ * constant torque mt (|mt| <= 1; 0 gives (0, 0, 0) and (0, pi, 0)). */
+void gb_stability_equilibrium(double mt, int eq, double x[3]);
+
 /* ---- 1. the unforced linearisation ---------------------------------------------- */
 
 typedef struct gb_stability_eigen {
@@ -65,11 +87,12 @@ typedef struct gb_stability_eigen {
 } gb_stability_eigen;
 
 /*
- * Equilibrium eq (0: (0, 0, 0), 1: (0, pi, 0)) of a model that passed gb_model_check
- * (m->gamma is ignored). Returns GB_OK, or GB_ENOCONV when GSL's QR does not converge.
+ * Equilibrium eq (0: (0, 0, 0), 1: (0, pi, 0), moved by the torque mt) of a model that
+ * passed gb_model_check (m->gamma is ignored unless mt != 0). Returns GB_OK, GB_EINVAL
+ * (gb_stability_torque_check), or GB_ENOCONV when GSL's QR does not converge.
  */
-gb_status gb_stability_eigen_run(const gb_model *m, int eq, gb_stability_eigen *out,
-				 gb_error *err);
+gb_status gb_stability_eigen_run(const gb_model *m, double mt, int eq,
+				 gb_stability_eigen *out, gb_error *err);
 
 /* Eigenvalues of the real 3x3 matrix a (row-major), sorted as above (GSL's
  * gsl_eigen_nonsymm with balancing). GB_OK, GB_ENOMEM or GB_ENOCONV. */
@@ -95,7 +118,8 @@ typedef struct gb_lyapunov_check {
 	double Vdot[9];         /* dV/dtau along y' = A y: V A + A^T V */
 	double Vdot_eig[3];     /* its eigenvalues, ascending */
 	double paper_Vdot[9];   /* the paper's claim: diag(-k1, 0, -k2) at (0, pi, 0),
-				 * diag(k1, 0, k2) at (0, 0, 0) */
+				 * diag(k1, 0, k2) at (0, 0, 0) (also with a torque:
+				 * dE_m/dtau is the same) */
 	double paper_residual;  /* max |Vdot - paper_Vdot| / (||V|| ||A||) */
 	int paper_holds;        /* paper_residual <= GB_STABILITY_FORM_TOL */
 	int Vdot_sign;          /* -1 negative semidefinite, +1 positive semidefinite, 0 neither
@@ -114,19 +138,26 @@ typedef struct gb_lyapunov_check {
 	double form_tol[GB_STABILITY_KMAX + 1]; /* the zero threshold used at each order */
 	double V3_y2;           /* S_3[1][1]: V''' = V3_y2 y2^2 on the line y1 = y3 = 0 */
 	double paper_V3_y2;     /* the paper's value, -+2 (k1 J13^2 + k2 J33^2) (a J11)^2
-				 * (minus at pi, plus at 0), with m g0 h = J11 */
+				 * (minus at pi, plus at 0), with m g0 h = J11; with a
+				 * torque its closed form -+2 (k1 B^2 + k2 K^2)
+				 * (J11 cos beta* / A)^2 at beta* */
 	gb_lyapunov_verdict verdict;
 } gb_lyapunov_check;
 
 /*
- * The paper's V at equilibrium eq (see stability.c for the derivation), checked as
- * described above. Returns GB_OK, or GB_ENOCONV when an eigen-solver fails.
+ * The paper's V at equilibrium eq (see stability.c for the derivation; with the torque
+ * mt, the quadratic part of +-E_m there), checked as described above. Returns GB_OK,
+ * GB_EINVAL (gb_stability_torque_check), or GB_ENOCONV when an eigen-solver fails.
  */
-gb_status gb_stability_lyapunov(const gb_model *m, int eq, gb_lyapunov_check *out,
-				gb_error *err);
+gb_status gb_stability_lyapunov(const gb_model *m, double mt, int eq,
+				gb_lyapunov_check *out, gb_error *err);
 
-/* The paper's V matrix at equilibrium eq (V(y) = y^T V y). */
-void gb_stability_paper_V(const gb_model *m, int eq, double V[9]);
+/*
+ * The paper's V matrix at equilibrium eq (V(y) = y^T V y); with the torque mt (|mt| <= 1)
+ * V = s (1/2 K y1^2 + 1/2 J11 y3^2 - B y1 y3 - 1/2 J11 cos(beta*) y2^2), K, B at beta*,
+ * s = +1 hanging, -1 inverted: the paper's at mt = 0.
+ */
+void gb_stability_paper_V(const gb_model *m, double mt, int eq, double V[9]);
 
 /* ---- 3. Floquet multipliers of the forced linearisation ------------------------- */
 
@@ -154,11 +185,13 @@ typedef struct gb_floquet {
 	unsigned long steps;     /* accepted + rejected steps */
 } gb_floquet;
 
-/* rho T for the equilibria of m (the same for both): the work and range bound. */
-double gb_stability_growth(const gb_model *m);
+/* rho T for the equilibria of m held by the torque mt (the same for both at mt = 0):
+ * the work and range bound. */
+double gb_stability_growth(const gb_model *m, double mt);
 
 /*
- * The monodromy matrix M = Phi(T) of y' = J(tau) y at equilibrium eq, integrated in
+ * The monodromy matrix M = Phi(T) of y' = J(tau) y at equilibrium eq (held by the
+ * constant torque mt: then gamma = 0, J constant and M = expm(A T)), integrated in
  * pieces (each growing by at most e^2), as the products M = Phi_N ... Phi_1,
  * M2 = C2(Phi_N) ... C2(Phi_1) (second compound matrices, Cauchy-Binet) and
  * det M = prod det Phi_k, all kept with a separate log scale. The multipliers:
@@ -166,13 +199,13 @@ double gb_stability_growth(const gb_model *m);
  * mu3 = det M / (mu1 mu2): each accurate relative to itself, where the eigenvalues of
  * M alone lose the small multipliers to rounding once M is ill-conditioned.
  *
- * Returns GB_OK; GB_EINVAL (err->field "model") when growth > GB_STABILITY_GROWTH_MAX
+ * Returns GB_OK; GB_EINVAL (gb_stability_torque_check; err->field "model") when growth > GB_STABILITY_GROWTH_MAX
  * or the method is not adaptive; GB_ECANCELED; GB_ENOMEM; GB_ESTEP / GB_ENONFINITE
  * from the integrator; GB_ENOCONV from the eigen-solver. progress is called once per
  * piece with the fraction of the period done.
  */
-gb_status gb_stability_floquet(const gb_model *m, int eq, const gb_floquet_opts *o,
-			       gb_progress_fn progress, void *ctx, gb_floquet *out,
-			       gb_error *err);
+gb_status gb_stability_floquet(const gb_model *m, double mt, int eq,
+			       const gb_floquet_opts *o, gb_progress_fn progress, void *ctx,
+			       gb_floquet *out, gb_error *err);
 
 #endif

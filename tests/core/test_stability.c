@@ -24,7 +24,8 @@
  *     gamma 2.7 (hanging destabilised by the vibration), and gamma 20, eta 10 (the
  *     inverted position stabilised by fast vibration: Kapitza's pendulum).
  *   - the marginal case k1 = 0 (alpha_dot = const is an equilibrium family): eigenvalue
- *     0, multiplier 1, the Lyapunov argument inconclusive.
+ *     0, multiplier 1, the Lyapunov argument inconclusive;
+ *   - a constant torque (test_torque, its own list of references below).
  */
 #include <math.h>
 #include <stdio.h>
@@ -33,6 +34,7 @@
 #include <gsl/gsl_linalg.h>
 #include <gsl/gsl_poly.h>
 
+#include "core/shooting.h"
 #include "core/stability.h"
 #include "tests/test.h"
 
@@ -63,7 +65,7 @@ static void test_jacobian(const gb_model *m0)
 	for (eq = 0; eq < 2; eq++) {
 		gb_stability_eigen e;
 
-		gb_stability_eigen_run(&m, eq, &e, NULL);
+		gb_stability_eigen_run(&m, 0, eq, &e, NULL);
 		closed_form(&m, eq, 1, C);
 		for (i = 0; i < 9; i++)
 			GB_CHECK_ABS(e.A[i], C[i], 1e-14, "unforced A[%d] at eq %d", i, eq);
@@ -125,7 +127,7 @@ static void test_eigenvalues(const gb_model *m0)
 			gb_stability_eigen e;
 			double z[3][2];
 
-			GB_CHECK(gb_stability_eigen_run(&m, eq, &e, NULL) == GB_OK, "eigen runs");
+			GB_CHECK(gb_stability_eigen_run(&m, 0, eq, &e, NULL) == GB_OK, "eigen runs");
 			GB_CHECK(char_roots(e.A, z) == GSL_SUCCESS, "polynomial roots");
 			for (i = 0; i < 3; i++) {
 				GB_CHECK_ABS(e.lambda[i][0], z[i][0], 1e-10, "re lambda %d, eq %d, "
@@ -177,7 +179,7 @@ static void test_lyapunov(const gb_model *m)
 		gb_lyapunov_check c;
 		double h = 1e-4, h3 = 1e-3, f[5], d3;
 
-		GB_CHECK(gb_stability_lyapunov(m, eq, &c, NULL) == GB_OK, "lyapunov runs");
+		GB_CHECK(gb_stability_lyapunov(m, 0, eq, &c, NULL) == GB_OK, "lyapunov runs");
 		for (s = 0; s < 3; s++) {
 			double fd = (V_along(c.V, c.A, h, ys[s]) - V_along(c.V, c.A, -h, ys[s])) /
 				    (2 * h);
@@ -276,7 +278,7 @@ static void test_floquet(const gb_model *m0)
 			gb_floquet f;
 			double lp = 0, d0 = 1e-6, d;
 
-			GB_CHECK(gb_stability_floquet(&m, eq, &o, NULL, NULL, &f, NULL) == GB_OK,
+			GB_CHECK(gb_stability_floquet(&m, 0, eq, &o, NULL, NULL, &f, NULL) == GB_OK,
 				 "floquet runs");
 			for (i = 0; i < 3; i++)
 				lp += log(hypot(f.mu[i][0], f.mu[i][1]));
@@ -313,8 +315,8 @@ static void test_unforced_limit(const gb_model *m0)
 		gb_floquet f;
 		double T = gb_model_period(&m), z[3][2];
 
-		gb_stability_eigen_run(&m, eq, &e, NULL);
-		GB_CHECK(gb_stability_floquet(&m, eq, &o, NULL, NULL, &f, NULL) == GB_OK,
+		gb_stability_eigen_run(&m, 0, eq, &e, NULL);
+		GB_CHECK(gb_stability_floquet(&m, 0, eq, &o, NULL, NULL, &f, NULL) == GB_OK,
 			 "floquet at gamma 0");
 		for (i = 0; i < 3; i++) {
 			double r = exp(e.lambda[i][0] * T);
@@ -346,13 +348,13 @@ static void test_marginal(const gb_model *m0)
 
 	m.k1 = 0;
 	m.gamma = 0.2;
-	gb_stability_eigen_run(&m, 1, &e, NULL);
+	gb_stability_eigen_run(&m, 0, 1, &e, NULL);
 	GB_CHECK(e.verdict == GB_VERDICT_MARGINAL, "k1 = 0: eigenvalue 0, marginal (%g)",
 		 e.max_re);
-	gb_stability_lyapunov(&m, 1, &c, NULL);
+	gb_stability_lyapunov(&m, 0, 1, &c, NULL);
 	GB_CHECK(c.null_dim == 2 && c.verdict == GB_LYAP_INCONCLUSIVE,
 		 "k1 = 0: Vdot = -k2 y3^2 vanishes on a plane; the argument is inconclusive");
-	GB_CHECK(gb_stability_floquet(&m, 1, &o, NULL, NULL, &f, NULL) == GB_OK, "floquet k1 0");
+	GB_CHECK(gb_stability_floquet(&m, 0, 1, &o, NULL, NULL, &f, NULL) == GB_OK, "floquet k1 0");
 	GB_CHECK_ABS(f.modulus_max, 1, 1e-10, "k1 = 0: multiplier 1 (alpha_dot = const)");
 	GB_CHECK(f.verdict == GB_VERDICT_MARGINAL, "k1 = 0: forced verdict marginal");
 }
@@ -371,14 +373,150 @@ static void test_errors(const gb_model *m0)
 	gb_error err = { 0 };
 	gb_floquet f;
 
-	GB_CHECK(gb_stability_floquet(&m, 0, &o, cancel_now, NULL, &f, &err) == GB_ECANCELED,
+	GB_CHECK(gb_stability_floquet(&m, 0, 0, &o, cancel_now, NULL, &f, &err) == GB_ECANCELED,
 		 "cancel");
-	GB_CHECK(gb_stability_floquet(&m, 0, &rk4, NULL, NULL, &f, &err) == GB_EINVAL,
+	GB_CHECK(gb_stability_floquet(&m, 0, 0, &rk4, NULL, NULL, &f, &err) == GB_EINVAL,
 		 "a fixed-step method is refused");
 	m.eta = 0.001;
-	GB_CHECK(gb_stability_growth(&m) > GB_STABILITY_GROWTH_MAX, "slow forcing: growth");
-	GB_CHECK(gb_stability_floquet(&m, 0, &o, NULL, NULL, &f, &err) == GB_EINVAL &&
+	GB_CHECK(gb_stability_growth(&m, 0) > GB_STABILITY_GROWTH_MAX, "slow forcing: growth");
+	GB_CHECK(gb_stability_floquet(&m, 0, 0, &o, NULL, NULL, &f, &err) == GB_EINVAL &&
 		 strcmp(err.field, "model") == 0, "too slow a forcing is refused");
+}
+
+/*
+ * A constant torque mt with gamma = 0 (core/stability.h): the equilibria move to
+ * beta = asin mt and pi - asin mt. References: the right-hand side with the torque
+ * vanishes there (1e-15); the Jacobian against a central difference of gb_model_rhs with
+ * the torque (h = 1e-6: truncation ~1e-12, rounding ~1e-10; 1e-8 absolute); the
+ * eigenvalues against the characteristic polynomial's roots (1e-10); the Floquet
+ * multipliers against exp(lambda T) (gamma = 0, J constant: M = expm(A T); 1e-9
+ * relative); V against half the Hessian of E_m = E + J11 mt beta by central second
+ * differences (h = 1e-4: 1e-6 absolute), Vdot = s diag(k1, 0, k2) (the energy's rate),
+ * V''' on y1 = y3 = 0 against the closed form (1e-10 relative); the verdicts against a
+ * direct integration with the torque started 1e-6 away (grows / decays over 20 T).
+ * Refused: mt != 0 with gamma != 0 (no equilibrium), |mt| > 1.
+ */
+static double energy_m(const gb_model *m, double mt, const double x[3])
+{
+	return gb_model_energy(m, x) + m->J11 * mt * x[1];
+}
+
+static void test_torque(const gb_model *m0)
+{
+	static const double mts[] = { 0.3, -0.6 };
+	gb_model m = *m0;
+	gb_ode_opts o = { .rtol = 1e-11, .atol = 1e-16 };
+	gb_floquet_opts fo = { &gb_stepper_dop853, 1e-12 };
+	gb_error err;
+	size_t s;
+	int eq, i, j;
+
+	m.gamma = 0;
+	for (s = 0; s < sizeof mts / sizeof mts[0]; s++) {
+		double mt = mts[s];
+		gb_torque tq;
+
+		memset(&tq, 0, sizeof tq);
+		tq.kind = GB_TORQUE_CONSTANT;
+		tq.amplitude = mt;
+		for (eq = 0; eq < 2; eq++) {
+			gb_stability_eigen e;
+			gb_lyapunov_check c;
+			gb_floquet f;
+			double x[3], dx[3], z[3][2], H[9], out[6], x0[3], d;
+			const double h = 1e-6, hh = 1e-4, sg = eq == 1 ? -1 : 1;
+
+			gb_stability_equilibrium(mt, eq, x);
+			GB_CHECK_ABS(sin(x[1]), mt, 1e-15, "sin beta* = mt (eq %d)", eq);
+			gb_model_rhs(&m, 0.7, x, mt, dx);
+			for (i = 0; i < 3; i++)
+				GB_CHECK_ABS(dx[i], 0, 1e-15, "f(x*) = 0 with the torque, eq %d", eq);
+			GB_CHECK(gb_stability_eigen_run(&m, mt, eq, &e, NULL) == GB_OK, "eigen");
+			for (j = 0; j < 3; j++) {
+				double xp[3], xm[3], fp[3], fm[3];
+
+				memcpy(xp, x, sizeof xp);
+				memcpy(xm, x, sizeof xm);
+				xp[j] += h;
+				xm[j] -= h;
+				gb_model_rhs(&m, 0, xp, mt, fp);
+				gb_model_rhs(&m, 0, xm, mt, fm);
+				for (i = 0; i < 3; i++)
+					GB_CHECK_ABS(e.A[3 * i + j], (fp[i] - fm[i]) / (2 * h), 1e-8,
+						     "torque %g: A[%d][%d] by differences, eq %d", mt,
+						     i, j, eq);
+			}
+			GB_CHECK(char_roots(e.A, z) == GSL_SUCCESS, "polynomial roots");
+			for (i = 0; i < 3; i++) {
+				GB_CHECK_ABS(e.lambda[i][0], z[i][0], 1e-10, "torque: re lambda %d", i);
+				GB_CHECK_ABS(e.lambda[i][1], z[i][1], 1e-10, "torque: im lambda %d", i);
+			}
+			GB_CHECK(e.verdict == (eq == 1 ? GB_VERDICT_STABLE : GB_VERDICT_UNSTABLE),
+				 "torque %g: eq %d verdict %s", mt, eq, gb_verdict_name(e.verdict));
+			GB_CHECK(gb_stability_floquet(&m, mt, eq, &fo, NULL, NULL, &f, NULL) == GB_OK,
+				 "floquet with a torque");
+			for (i = 0; i < 3; i++) {
+				double r = exp(e.lambda[i][0] * f.T), ph = e.lambda[i][1] * f.T;
+				double want[2] = { r * cos(ph), r * sin(ph) }, best = INFINITY;
+				int k;
+
+				for (k = 0; k < 3; k++)
+					best = fmin(best, hypot(f.mu[k][0] - want[0],
+								f.mu[k][1] - want[1]));
+				GB_CHECK(best <= 1e-9 * r, "torque %g, eq %d: mu = exp(lambda T) "
+					 "(%.3g of %.3g)", mt, eq, best, r);
+			}
+			GB_CHECK(gb_stability_lyapunov(&m, mt, eq, &c, NULL) == GB_OK, "lyapunov");
+			for (i = 0; i < 3; i++)
+				for (j = 0; j < 3; j++) {
+					double a[3], v[4];
+					int k, pi, pj;
+
+					for (k = 0; k < 4; k++) {
+						pi = k < 2 ? 1 : -1;
+						pj = k % 2 ? -1 : 1;
+						memcpy(a, x, sizeof a);
+						a[i] += pi * hh;
+						a[j] += pj * hh;
+						v[k] = energy_m(&m, mt, a);
+					}
+					H[3 * i + j] = (v[0] - v[1] - v[2] + v[3]) / (4 * hh * hh);
+					GB_CHECK_ABS(c.V[3 * i + j], -0.5 * sg * H[3 * i + j], 1e-6,
+						     "torque %g: V[%d][%d] = +-E_m's Hessian / 2, eq %d",
+						     mt, i, j, eq);
+				}
+			GB_CHECK(c.paper_holds, "torque: Vdot = -+diag(k1, 0, k2) (residual %.3g)",
+				 c.paper_residual);
+			GB_CHECK_REL(c.V3_y2, c.paper_V3_y2, 1e-10, "torque %g: V''' closed form, "
+				     "eq %d", mt, eq);
+			GB_CHECK(c.verdict == (eq == 1 ? GB_LYAP_ASYMPTOTICALLY_STABLE
+					       : GB_LYAP_UNSTABLE), "torque: Lyapunov verdict eq %d",
+				 eq);
+			for (i = 0; i < 3; i++)
+				x0[i] = x[i] + 1e-6 / sqrt(3.0);
+			GB_CHECK(gb_shooting_orbit_torque(&m, &tq, &gb_stepper_dop853, &o, x0, 20,
+							  2, out, NULL, NULL, NULL) == GB_OK,
+				 "direct integration");
+			d = 0;
+			for (i = 0; i < 3; i++)
+				d = hypot(d, out[3 + i] - x[i]);
+			GB_CHECK(eq == 1 ? d < 1e-7 : d > 1e-5, "torque %g, eq %d: the direct "
+				 "integration %s (%.3g from 1e-6)", mt, eq, eq == 1 ? "decays"
+				 : "grows", d);
+		}
+	}
+	memset(&err, 0, sizeof err);
+	GB_CHECK(gb_stability_torque_check(&m, 1.2, &err) == GB_EINVAL &&
+		 strcmp(err.field, "torque/value") == 0, "|mt| > 1 refused");
+	m.gamma = 0.5;
+	memset(&err, 0, sizeof err);
+	{
+		gb_stability_eigen e;
+
+		GB_CHECK(gb_stability_eigen_run(&m, 0.1, 0, &e, &err) == GB_EINVAL &&
+			 strcmp(err.field, "torque") == 0, "gamma != 0 with a torque refused");
+		printf("refused: %s\n", err.msg);
+	}
 }
 
 int main(void)
@@ -393,5 +531,6 @@ int main(void)
 	test_unforced_limit(&m);
 	test_marginal(&m);
 	test_errors(&m);
+	test_torque(&m);
 	return gb_test_done();
 }
