@@ -44,8 +44,9 @@ typedef struct gb_stab_axis {
 
 typedef struct gb_stab_job {
 	gb_model model;                 /* the spec's parameters, checked */
-	double mt;                      /* the constant torque holding the equilibria (0:
-					 * none) */
+	gb_torque torque;               /* model.torque (GB_TORQUE_NONE: none) */
+	double mt;                      /* the constant torque it amounts to, holding the
+					 * equilibria (0: none; gb_stab_check_model) */
 	const gb_stepper_type *method;  /* dop853 or dopri5 */
 	int method_ix;                  /* its index in gb_stab_methods */
 	double rtol;                    /* atol = rtol */
@@ -70,10 +71,56 @@ static int gb_stab_physics(const gb_model *m, const char *ptr, gb_problem *p)
 	return gb_problem_set(p, 422, "invalid-physics", NULL, ptr ? ptr : own, "%s", err.msg);
 }
 
+/*
+ * model.torque: the equilibria it leaves (core/stability.h). A constant torque m, or a
+ * periodic one with omega = 0 (m = amplitude sin(phase)), or any with amplitude 0, is the
+ * constant mt; with gamma = 0 and |mt| <= 1 the equilibria are (0, asin mt, 0) and
+ * (0, pi - asin mt, 0), the system's after t_on (an equilibrium does not depend on when
+ * the torque came on). A time-varying torque, or one with the support vibrating, leaves
+ * none: 422 with the reason (its periodic orbits are the ihb kind's).
+ */
+static int gb_stab_check_torque(gb_fctx *c, gb_problem *p)
+{
+	gb_stab_job *sj = c->spec;
+	const gb_torque *q = &sj->torque;
+	gb_error err = { 0 };
+	char ptr[sizeof err.field + 8];
+
+	sj->mt = 0;
+	if (q->kind == GB_TORQUE_NONE || q->amplitude == 0)
+		return 0;
+	if (q->kind == GB_TORQUE_CONSTANT)
+		sj->mt = q->amplitude;
+	else if (q->kind == GB_TORQUE_PERIODIC && q->omega == 0)
+		sj->mt = q->amplitude * sin(q->phase);
+	else
+		return gb_problem_set(p, 422, "invalid-combination", NULL, "/model/torque",
+				      "a %s torque leaves no equilibrium: x1 = x3 = 0 needs "
+				      "(1 + gamma sin(eta tau)) sin beta = m(tau) at every tau, which "
+				      "no constant beta meets for a time-varying m; the torqued "
+				      "system's periodic orbits (and their Floquet multipliers) are "
+				      "the ihb kind's", q->kind == GB_TORQUE_PERIODIC ? "periodic"
+				      : "square-wave");
+	if (gb_stability_torque_check(c->model, sj->mt, &err) != GB_OK) {
+		snprintf(ptr, sizeof ptr, "/model/%s", err.field[0] ? err.field : "torque");
+		if (strcmp(ptr, "/model/torque/value") == 0 && q->kind != GB_TORQUE_CONSTANT)
+			snprintf(ptr, sizeof ptr, "/model/torque/amplitude");
+		return gb_problem_set(p, 422, strcmp(err.field, "torque") == 0
+				      ? "invalid-combination" : "out-of-range", NULL, ptr, "%s",
+				      err.msg);
+	}
+	return 0;
+}
+
 /* The forced linearisation's growth over one period is bounded (core/stability.h). */
 static int gb_stab_check_model(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
 {
-	double growth = gb_stability_growth(c->model, 0);
+	const gb_stab_job *sj = c->spec;
+	double growth;
+
+	if (gb_stab_check_torque(c, p))
+		return -1;
+	growth = gb_stability_growth(c->model, sj->mt);
 
 	if (!(growth <= GB_STABILITY_GROWTH_MAX))
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/model",
@@ -151,6 +198,11 @@ static int gb_stab_chart_work(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb
 	worst.eta = sj->eta.from;
 	if (!sj->has_chart)
 		return 0;
+	if (sj->mt != 0)
+		return gb_problem_set(p, 422, "invalid-combination", NULL, "/chart",
+				      "a chart varies gamma, and with the torque m = %.10g the "
+				      "equilibria exist only at gamma = 0: drop the chart or the "
+				      "torque", sj->mt);
 	g = gb_stability_growth(&worst, 0);
 	if (!(g <= GB_STABILITY_GROWTH_MAX))
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/chart/eta/from",
@@ -207,10 +259,12 @@ static const gb_fdesc gb_stab_integrator_rows[] = {
 	{ .name = NULL }
 };
 
+static const gb_model_arg gb_stab_model_arg = { STAB(torque) };
+
 const gb_fdesc gb_stability_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
 	{ .name = "model", .type = GB_F_CUSTOM, .off = STAB(model), .custom = &gb_fc_model,
-	  .check = gb_stab_check_model },
+	  .arg = &gb_stab_model_arg, .check = gb_stab_check_model },
 	{ .name = "integrator", .type = GB_F_OBJECT, .sub = gb_stab_integrator_rows,
 	  .flags = GB_FD_ABSENT_EMPTY, .doc = "The method of the Floquet multipliers.",
 	  .form = "{\"label\":\"Integrator\"}" },
@@ -691,6 +745,26 @@ static gb_status gb_stab_enc_equilibrium(json_t *arr, int e, double mt, const gb
 	return rc;
 }
 
+/* "torque": the constant torque that holds the equilibria, and what it does. */
+static gb_status gb_stab_enc_torque(json_t *doc, const gb_stab_job *sj, gb_problem *p)
+{
+	json_t *o = json_object();
+	char text[512];
+	gb_status rc;
+
+	if (o == NULL || json_object_set_new(doc, "torque", o) != 0)
+		return gb_stab_nomem(p);
+	rc = gb_enc_set_real(o, "/torque", "value", sj->mt, p);
+	snprintf(text, sizeof text, "the equilibria of the system with the constant torque "
+		 "m = %.10g (from t_on on; gamma = 0): x1 = x3 = 0 and sin beta = m, beta = "
+		 "asin m (inverted) and pi - asin m (hanging); the Lyapunov function is the "
+		 "quadratic part of -+(E + J11 m beta), whose rate is -k1 x1^2 - k2 x3^2 as "
+		 "without the torque", sj->mt);
+	if (rc == GB_OK)
+		rc = gb_stab_enc_text(o, "/torque", "equilibria", text, p);
+	return rc;
+}
+
 /* Largest relative difference of a multiplier between the run and its companion. */
 static double gb_stab_mu_diff(const gb_floquet *a, const gb_floquet *b)
 {
@@ -889,6 +963,8 @@ static gb_status gb_stab_reduce(const void *spec, void *const *outs, size_t n, c
 		goto cleanup;
 	}
 	rc = gb_stab_enc_text(doc, "", "kind", "stability", p);
+	if (rc == GB_OK && sj->torque.kind != GB_TORQUE_NONE)
+		rc = gb_stab_enc_torque(doc, sj, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(doc, "", "equilibria", arr, p);
 	else
