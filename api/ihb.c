@@ -22,6 +22,16 @@
  * equations instead (gb_ihb_cont_run: the solution's coefficients at its N and gamma),
  * without branch switching (max_period is then unused); "on" appears in the canonical
  * text only when it is "ihb", so that the jobs from before it keep their identity.
+ *
+ * model.torque: the orbit is that of the system with the torque acting at every tau (a
+ * periodic orbit has no switch-on, so t_on is not used; the guess's transient, the
+ * shooting, the monodromy and the orbit's samples all take the always-on torque). The
+ * torque must repeat with the period q T: a constant; a periodic one with omega q / eta
+ * a whole number k (omega / eta = p / q' rational needs q a multiple of q'), for method
+ * ihb also k <= N (harmonic k of eta / q; the automatic N starts at or above it); a
+ * square wave with frequency q T whole, for method shooting only (its harmonics do not
+ * end: harmonic balance at finite N would solve another system). Everything else, and
+ * a continuation with a torque (its equations take none yet), is 422 with the reason.
  */
 #include "api/desc.h"
 
@@ -44,6 +54,9 @@
 
 typedef struct gb_ihbj {
 	gb_model model;            /* parameters */
+	gb_torque torque;          /* model.torque (GB_TORQUE_NONE: none) */
+	gb_torque torque_on;       /* the same acting at every tau (t_on 0): the orbit's */
+	long torque_harmonic;      /* its cycles per q T (0: constant or none) */
 	long q;                    /* period q T */
 	int shooting;              /* method: 0 ihb, 1 shooting */
 	long harmonics;            /* N, 0: automatic */
@@ -253,10 +266,12 @@ static const gb_fdesc gb_ihbj_cont_rows[] = {
 };
 
 static const double gb_ihbj_initial[3] = { 1.0, 3.0, 0.0 };
+static const gb_model_arg gb_ihbj_model_arg = { IHB(torque) };
 
 const gb_fdesc gb_ihb_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
-	{ .name = "model", .type = GB_F_CUSTOM, .off = IHB(model), .custom = &gb_fc_model },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = IHB(model), .custom = &gb_fc_model,
+	  .arg = &gb_ihbj_model_arg },
 	{ .name = "q", .type = GB_F_INTEGER, .off = IHB(q), .flags = GB_FD_MIN | GB_FD_MAX,
 	  .lo = 1, .hi = GB_SHOOTING_Q_MAX, .dflt = 1, .doc = "Subharmonic order: the period "
 	  "is q T.", .form = "{\"group\":\"Periodic solution\",\"label\":\"q (period q T)\"}" },
@@ -325,11 +340,61 @@ const gb_fdesc gb_ihb_rows[] = {
 	{ .name = NULL }
 };
 
+/* The first N of the automatic growth: 64 q, at most 256, at least the torque's
+ * harmonic. */
+static int gb_ihbj_auto_N0(const gb_ihbj *j)
+{
+	long n = GB_IHBJ_AUTO_N0 * j->q;
+
+	if (n > GB_IHBJ_AUTO_N0_MAX)
+		n = GB_IHBJ_AUTO_N0_MAX;
+	if (n < j->torque_harmonic)
+		n = j->torque_harmonic;
+	return (int)n;
+}
+
+/* model.torque against the period and the method (see the file comment). */
+static int gb_ihbj_check_torque(gb_ihbj *j, gb_problem *p)
+{
+	gb_error err = { 0 };
+	char ptr[sizeof err.field + 8];
+	gb_status rc;
+
+	j->torque_on = j->torque;
+	j->torque_on.t_on = 0;
+	j->torque_harmonic = 0;
+	if (j->torque.kind == GB_TORQUE_NONE)
+		return 0;
+	if (j->cont)
+		return gb_problem_set(p, 422, "invalid-combination", NULL, "/continuation",
+				      "continuation does not take model.torque (yet): its "
+				      "equations are those of the free system");
+	if (j->shooting)
+		rc = gb_shooting_torque_fits(&j->torque_on, (double)j->q *
+					     gb_model_period(&j->model), 0,
+					     &j->torque_harmonic, &err);
+	else
+		rc = gb_ihb_torque_check(&j->model, &j->torque, (int)j->q,
+					 j->harmonics ? (int)j->harmonics : GB_IHBJ_AUTO_NMAX,
+					 &j->torque_harmonic, &err);
+	if (rc == GB_OK)
+		return 0;
+	if (strcmp(err.field, "harmonics") == 0)
+		snprintf(ptr, sizeof ptr, "/harmonics");
+	else
+		snprintf(ptr, sizeof ptr, "/model/%s",
+			 strncmp(err.field, "torque", 6) == 0 ? err.field : "torque");
+	return gb_problem_set(p, 422, strcmp(err.field, "harmonics") == 0 ? "out-of-range"
+			      : "invalid-combination", NULL, ptr, "%s", err.msg);
+}
+
 static int gb_ihbj_parse(const json_t *root, void *spec, gb_problem *p)
 {
 	gb_fctx c = { .root = root, .spec = spec };
 
-	return gb_desc_parse(gb_ihb_rows, root, "", &c, p);
+	if (gb_desc_parse(gb_ihb_rows, root, "", &c, p))
+		return -1;
+	return gb_ihbj_check_torque(spec, p);
 }
 
 static void gb_ihbj_clear(void *spec)
@@ -383,9 +448,10 @@ static gb_status gb_ihbj_shoot(const gb_ihbj *j, gb_progress_fn progress, void *
 	if (j->transient_periods > 0) {
 		double ends[6];
 
-		rc = gb_shooting_orbit(&j->model, j->integ.method, &j->integ.ode, j->initial,
-				       (int)j->transient_periods, 2, ends,
-				       gb_progress_span_of(&sp), &sp, err);
+		rc = gb_shooting_orbit_torque(&j->model, &j->torque_on, j->integ.method,
+					      &j->integ.ode, j->initial,
+					      (int)j->transient_periods, 2, ends,
+					      gb_progress_span_of(&sp), &sp, err);
 		memcpy(s.guess, ends + 3, sizeof s.guess);
 	}
 	if (rc != GB_OK)
@@ -396,6 +462,7 @@ static gb_status gb_ihbj_shoot(const gb_ihbj *j, gb_progress_fn progress, void *
 	s.max_iter = 50;
 	s.method = j->integ.method;
 	s.ode = j->integ.ode;
+	s.torque = j->torque_on;
 	/* An orbit of minimal period q T, or GB_ENOCONV (Newton found only shorter ones). */
 	sp.lo = 0.1;
 	sp.hi = 1;
@@ -446,9 +513,10 @@ static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ct
 		}
 		g = malloc(2 * (size_t)(2 * gN + 1) * sizeof *g);
 		if (g != NULL)
-			rc = gb_ihb_guess_trajectory(&j->model, x0, tp, (int)j->q, gN, j->integ.method,
-						     &j->integ.ode, g, &w, &st,
-						     gb_progress_span_of(&sp), &sp, err);
+			rc = gb_ihb_guess_trajectory_torque(&j->model, &j->torque_on, x0, tp,
+							    (int)j->q, gN, j->integ.method,
+							    &j->integ.ode, g, &w, &st,
+							    gb_progress_span_of(&sp), &sp, err);
 		o->nfe += st.nfe;
 		if (j->winding_given)
 			w = j->winding;
@@ -468,6 +536,7 @@ static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ct
 	s.ode = j->integ.ode;
 	s.guess = g;
 	s.guess_N = gN;
+	s.torque = j->torque_on;
 	sp.lo = 0.1;
 	sp.hi = 1;
 	progress = gb_progress_span_of(&sp);
@@ -491,9 +560,7 @@ static gb_status gb_ihbj_ihb(const gb_ihbj *j, gb_progress_fn progress, void *ct
 		memset(&a, 0, sizeof a);
 		a.base = s;
 		a.truncation_tol = j->truncation_tol;
-		a.N0 = (int)(GB_IHBJ_AUTO_N0 * j->q);
-		if (a.N0 > GB_IHBJ_AUTO_N0_MAX)
-			a.N0 = GB_IHBJ_AUTO_N0_MAX;
+		a.N0 = gb_ihbj_auto_N0(j);
 		a.N_max = GB_IHBJ_AUTO_NMAX;
 		rc = gb_ihb_run_auto(&a, progress, ctx, &o->ihb, &o->trials, err);
 		o->nfe += o->ihb.stats.nfe;
@@ -636,9 +703,9 @@ static gb_status gb_ihbj_task(const void *spec, size_t i, gb_progress_fn progres
 			rc = gb_error_set(&err, GB_ENOMEM, "", "out of memory");
 	}
 	if (rc == GB_OK && j->shooting) {
-		rc = gb_shooting_orbit(&j->model, j->integ.method, &j->integ.ode, o->sh.section,
-				       (int)j->q, (int)j->max_points, o->orbit, progress, ctx,
-				       &err);
+		rc = gb_shooting_orbit_torque(&j->model, &j->torque_on, j->integ.method,
+					      &j->integ.ode, o->sh.section, (int)j->q,
+					      (int)j->max_points, o->orbit, progress, ctx, &err);
 		o->wall_s = o->sh.wall_s;
 	} else if (rc == GB_OK) {
 		double h = (double)j->q * gb_model_period(&j->model) / (double)(j->max_points - 1);

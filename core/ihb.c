@@ -1323,12 +1323,7 @@ gb_status gb_ihb_guess_trajectory_torque(const gb_model *m, const gb_torque *tor
 			    progress(gb_ode_t(ode) / (t1 + q * T), ctx) != 0) {
 				rc = GB_ECANCELED;
 			} else {
-				rc = gb_ode_step(ode, fmin(tk, t_switch));
-				if (rc == GB_OK && gb_ode_t(ode) == t_switch) {
-					pl.piece++;
-					t_switch = gb_torque_switch_after(&on, pl.piece);
-					rc = gb_ode_refresh(ode);
-				}
+				rc = gb_shooting_step(ode, &on, &pl.piece, &t_switch, tk);
 			}
 		}
 		if (rc == GB_OK && k < M) {

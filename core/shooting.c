@@ -49,16 +49,15 @@ gb_status gb_shooting_map(const gb_model *m, const gb_stepper_type *method,
 				      stats, progress, ctx, err);
 }
 
-/*
- * One step towards t1 that stops on the torque's next switch: there the piece advances
- * and the stepper restarts (its derivative cache holds the old piece's torque).
- */
-static gb_status sh_step(gb_ode *ode, const gb_torque *torque, long *piece,
-			 double *t_switch, double t1)
+gb_status gb_shooting_step(gb_ode *ode, const gb_torque *torque, long *piece,
+			   double *t_switch, double t1)
 {
-	gb_status rc = gb_ode_step(ode, fmin(t1, *t_switch));
+	double sliver = GB_SHOOTING_SLIVER * fmax(fabs(t1), 1.0);
+	int onto = *t_switch <= t1 + sliver;
+	double stop = onto && *t_switch >= t1 - sliver ? t1 : fmin(t1, *t_switch);
+	gb_status rc = gb_ode_step(ode, stop);
 
-	if (rc == GB_OK && gb_ode_t(ode) == *t_switch) {
+	if (rc == GB_OK && onto && gb_ode_t(ode) == stop) {
 		++*piece;
 		*t_switch = gb_torque_switch_after(torque, *piece);
 		rc = gb_ode_refresh(ode);
@@ -104,7 +103,7 @@ gb_status gb_shooting_map_torque(const gb_model *m, const gb_torque *torque,
 			    progress((n + (gb_ode_t(ode) - t1 + T) / T) / q, ctx) != 0)
 				rc = GB_ECANCELED;
 			else
-				rc = sh_step(ode, torque, &var.piece, &t_switch, t1);
+				rc = gb_shooting_step(ode, torque, &var.piece, &t_switch, t1);
 		}
 		if (rc == GB_OK && progress != NULL && progress((n + 1.0) / q, ctx) != 0)
 			rc = GB_ECANCELED;
@@ -229,7 +228,7 @@ gb_status gb_shooting_orbit_torque(const gb_model *m, const gb_torque *torque,
 			    progress(gb_ode_t(ode) / ((n - 1) * h), ctx) != 0)
 				rc = GB_ECANCELED;
 			else
-				rc = sh_step(ode, torque, &pl.piece, &t_switch, k * h);
+				rc = gb_shooting_step(ode, torque, &pl.piece, &t_switch, k * h);
 		}
 		if (rc == GB_OK)
 			memcpy(out + 3 * k, gb_ode_x(ode), 3 * sizeof(double));

@@ -104,6 +104,19 @@ gb_status gb_shooting_map_torque(const gb_model *m, const gb_torque *torque,
 				 gb_progress_fn progress, void *ctx, gb_error *err);
 
 /*
+ * One step of ode towards t1 that stops on the torque's next switch *t_switch (piece
+ * *piece): there the piece advances, *t_switch moves to the one after, and the stepper
+ * restarts (gb_ode_refresh: its derivative cache holds the old piece's torque). A switch
+ * within GB_SHOOTING_SLIVER |t1| of t1 (a square wave's switch on a section time, each
+ * computed its own way) is taken at t1: stopping at both would leave a step too short
+ * for the integrator (GB_ESTEP), and the torque moves by a negligible time. Returns as
+ * gb_ode_step.
+ */
+#define GB_SHOOTING_SLIVER 1e-12
+gb_status gb_shooting_step(gb_ode *ode, const gb_torque *torque, long *piece,
+			   double *t_switch, double t1);
+
+/*
  * Whether the torque repeats with period P (> 0) from t0 on, so that the flow over P
  * from t0 is a map of a periodic system: none; else t_on <= t0 and: constant; periodic
  * with |omega| P / (2 pi) a whole number (within GB_SHOOTING_TORQUE_RATIO_TOL of it,
