@@ -78,8 +78,12 @@ typedef struct task_out {
 /* One trajectory of true integration. */
 typedef struct lane {
 	long id;                /* which start */
-	double x[3];            /* current section state */
-	double hist[3 * GB_BASIN_HIST];  /* last samples, oldest first */
+	double x[3];            /* current section state (beta reduced into [-pi, pi]) */
+	double off;             /* the whole turns 2 pi k taken out of x[1] by that
+				 * reduction: added back to the samples kept, so the history's
+				 * beta is unwrapped across rounds and the turns over a period
+				 * that spans two rounds are counted (period 2 and up) */
+	double hist[3 * GB_BASIN_HIST];  /* last samples, oldest first, beta unwrapped */
 	int nh;                 /* samples held */
 	long periods;           /* periods integrated */
 	int last;               /* attractor of the last sample's capture, or -1 */
@@ -97,6 +101,8 @@ typedef struct rejected {
 struct gb_basin {
 	gb_basin_spec s;        /* the spec, defaults filled */
 	gb_batch_opts bo;       /* the batched stepper's options */
+	gb_torque tq[2 * GB_BASIN_LANES]; /* s.torque once per lane of a batched call (the
+				 * stepper takes one per lane; bo.torques points here) */
 	long n[3];              /* counts */
 	long N;                 /* cells */
 	double o[3], h[3];      /* lattice origin and spacing */
@@ -391,6 +397,7 @@ static gb_status declare_periodic(gb_basin *b, const double *hist, int nh, int p
 	sp.method = &gb_stepper_dop853;
 	sp.ode.rtol = 1e-10;
 	sp.ode.atol = 1e-12;
+	sp.torque = b->s.torque;
 	rc = gb_shooting_run(&sp, NULL, NULL, &sr, NULL);
 	memset(&t, 0, sizeof t);
 	t.type = GB_BASIN_PERIODIC;
@@ -529,6 +536,7 @@ static int lane_sample(const gb_basin *b, lane *p, const double *y)
 	else
 		p->nh++;
 	memcpy(p->hist + 3 * (p->nh - 1), y, 3 * sizeof *y);
+	p->hist[3 * (p->nh - 1) + 1] += p->off;
 	p->periods++;
 	a = attr_near(b, y, b->s.capture);
 	p->hits = a >= 0 && a == p->last ? p->hits + 1 : (a >= 0);
@@ -587,7 +595,12 @@ static gb_status true_run(gb_basin *b, const double (*x0)[3], const double (*img
 				lane_sample(b, p, img[next]);
 				memcpy(p->x, img[next], sizeof p->x);
 			}
-			p->x[1] = remainder(p->x[1], TWO_PI);
+			{
+				double r = remainder(p->x[1], TWO_PI);
+
+				p->off = p->x[1] - r;
+				p->x[1] = r;   /* as before the offset: the same start, bit for bit */
+			}
 			next++;
 		}
 		for (l = 0; l < nl; l++)
@@ -665,7 +678,12 @@ static gb_status true_run(gb_basin *b, const double (*x0)[3], const double (*img
 				done++;
 			} else {
 				memcpy(p->x, p->hist + 3 * (p->nh - 1), sizeof p->x);
-				p->x[1] = remainder(p->x[1], TWO_PI);
+				{
+					double r = remainder(p->x[1], TWO_PI);
+
+					p->off = p->x[1] - r;
+					p->x[1] = r;   /* as before the offset: the same start, bit for bit */
+				}
 				ln[keep++] = *p;
 			}
 		}
@@ -745,7 +763,13 @@ static gb_status spec_check(gb_basin_spec *s, gb_error *err)
 		return gb_error_set(err, GB_EINVAL, "max_iter", "must be in 2 .. 10000");
 	if (s->task_cells < 0 || s->task_cells > 10000000)
 		return gb_error_set(err, GB_EINVAL, "task_cells", "must be in 0 .. 1e7");
-	return GB_OK;
+	/* The map is the flow over one T from tau = 0, restarted there every round: the
+	 * torque must repeat with T from 0 on (t_on 0, whole cycles per T). */
+	rc = gb_torque_check(&s->torque, err);
+	if (rc == GB_OK)
+		rc = gb_shooting_torque_fits(&s->torque, gb_model_period(&s->model), 0, NULL,
+					     err);
+	return rc;
 }
 
 gb_basin *gb_basin_new(const gb_basin_spec *spec, gb_error *err)
@@ -764,6 +788,11 @@ gb_basin *gb_basin_new(const gb_basin_spec *spec, gb_error *err)
 		return NULL;
 	}
 	b->bo = (gb_batch_opts){ .rtol = b->s.rtol, .atol = b->s.atol, .isa = b->s.isa };
+	if (b->s.torque.kind != GB_TORQUE_NONE) {
+		for (a = 0; a < 2 * GB_BASIN_LANES; a++)
+			b->tq[a] = b->s.torque;
+		b->bo.torques = b->tq;
+	}
 	b->N = 1;
 	for (a = 0; a < 3; a++) {
 		const gb_basin_axis *x = &b->s.axis[a];

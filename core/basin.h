@@ -70,7 +70,11 @@
  * so a cell's trajectory is the same in any block; every ISA path gives bitwise the same
  * numbers (batch.h). Results are therefore identical for any task order and worker count.
  *
- * Section phase: tau = 0 only (the batched stepper starts at tau = 0). No torque (m = 0).
+ * Section phase: tau = 0 only (the batched stepper starts at tau = 0). Torque: the spec's
+ * open-loop torque (core/torque.h) in every integration (the batched stepper's lanes,
+ * the shooting of candidates); the map must stay that of a T-periodic system, so the
+ * torque must repeat with T from tau = 0 on (gb_shooting_torque_fits with t0 = 0: t_on
+ * 0; a constant, omega = k eta, or a square wave of k / T cycles per tau unit).
  * Cancel: the progress callback is called between batched calls (at most 2
  * GB_BASIN_LANES node images, or GB_BASIN_LANES trajectories over GB_BASIN_ROUND_PERIODS
  * periods: a few ms each), after every round of the interpolated map and every 65536
@@ -89,6 +93,7 @@
 #include "core/batch.h"
 #include "core/model.h"
 #include "core/status.h"
+#include "core/torque.h"
 
 #define GB_BASIN_CELLS_MAX 100000000L /* cells of one grid */
 #define GB_BASIN_ATTR_MAX 250         /* attractors of one map */
@@ -135,6 +140,7 @@ typedef struct gb_basin_spec {
 	int lazy;                    /* MICM: skip phase 1, make every node on demand */
 	long task_cells;             /* cells per image task and per settle task (0: 8192
 				      * and 2048); the labels do not depend on it */
+	gb_torque torque;            /* open-loop torque (zeroed: none), T-periodic from 0 */
 } gb_basin_spec;
 
 typedef struct gb_basin_attractor {
