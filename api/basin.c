@@ -7,8 +7,15 @@
  *
  * Its fields: gb_basin_rows below (`gimbal fields basin`). What the core does not support
  * yet is refused: an integrator other than dop853 with rtol/atol (the core's batched
- * stepper), hmax, a section phase other than 0 and torques (no such fields), given
- * attractors (no such field).
+ * stepper), hmax, a section phase other than 0 (no such field), given attractors (no
+ * such field).
+ *
+ * model.torque: the map is that of the torqued system over one T from tau = 0 (the core
+ * restarts every settling round there), so the torque must repeat with T from 0 on:
+ * t_on 0, and a constant, a periodic one with omega T / (2 pi) whole (omega = k eta) or
+ * a square wave with frequency T whole; anything else is 422 with the reason at its
+ * field (gb_shooting_torque_fits). It acts in every integration of the job (the batched
+ * lanes, the shooting of candidates, the sample check).
  *
  * Tasks. The core's work is phases: image tasks (parallel), the interpolated map
  * (sequential), rounds of settle tasks (parallel) each ended by a reduce (sequential),
@@ -62,6 +69,7 @@
 
 #include "core/basin.h"
 #include "core/fractal.h"
+#include "core/shooting.h"
 
 #define GB_BSN_TASKS 4                /* crew tasks of a job */
 #define GB_BSN_SMALL 4096             /* cells: one crew task below */
@@ -105,6 +113,7 @@ typedef struct gb_bsn_crew {
 
 typedef struct gb_bsn_job {
 	gb_model model;
+	gb_torque torque;           /* model.torque (GB_TORQUE_NONE: none), T-periodic */
 	gb_basin_axis axis[3];      /* x1, beta, beta_dot */
 	int method;                 /* GB_BSN_*, resolved (never auto after parse) */
 	gb_integrator integ;
@@ -296,10 +305,31 @@ static const gb_fdesc gb_bsn_grid_rows[] = {
 	{ .name = NULL }
 };
 
+/* model.torque: T-periodic from tau = 0 (see the file comment). */
+static int gb_bsn_check_torque(gb_fctx *c, const gb_fdesc *f, const char *ptr,
+			       gb_problem *p)
+{
+	const gb_bsn_job *j = c->spec;
+	gb_error err = { 0 };
+	char at[sizeof err.field + 8];
+
+	(void)f;
+	(void)ptr;
+	if (gb_shooting_torque_fits(&j->torque, c->T, 0, NULL, &err) == GB_OK)
+		return 0;
+	snprintf(at, sizeof at, "/model/%s", err.field[0] ? err.field : "torque");
+	return gb_problem_set(p, 422, "invalid-combination", NULL, at, "the basin's map is "
+			      "the flow over one period T from tau = 0: %s", err.msg);
+}
+
+static const gb_model_arg gb_bsn_model_arg = { BSN(torque) };
+
 const gb_fdesc gb_basin_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
 	{ .name = "model", .type = GB_F_CUSTOM, .off = BSN(model), .custom = &gb_fc_model,
-	  .doc = "The parameters (no torque yet)." },
+	  .arg = &gb_bsn_model_arg, .check = gb_bsn_check_torque, .doc = "The parameters; "
+	  "a torque must repeat with the forcing period T from tau = 0 (t_on 0; constant, "
+	  "omega a whole multiple of eta, or a square wave of whole cycles per T)." },
 	{ .name = "grid", .type = GB_F_OBJECT, .off = 0, .sub = gb_bsn_grid_rows,
 	  .flags = GB_FD_ABSENT_EMPTY, .doc = "The cells: each of x1, beta, beta_dot a fixed "
 	  "value or a range; a section scene fixes one axis." },
@@ -431,6 +461,7 @@ static void gb_bsn_spec(const gb_bsn_job *j, gb_basin_spec *s)
 	s->isa = GB_BATCH_AUTO;
 	s->capture = j->capture;
 	s->max_periods = j->max_periods;
+	s->torque = j->torque;
 }
 
 /* Is cell c (of labels l, shape n) next to a cell of another label (face neighbours)? */

@@ -157,9 +157,9 @@ gb_status gb_shooting_torque_fits(const gb_torque *torque, double P, double t0,
 		k = sh_whole(r);
 		if (k < 0)
 			return gb_error_set(err, GB_EINVAL, "torque/omega", "the torque's period "
-					    "2 pi / omega = %.17g does not divide the orbit's period "
-					    "%.17g (omega P / 2 pi = %.17g, not a whole number): the "
-					    "torqued system has no periodic orbit of that period",
+					    "2 pi / omega = %.17g does not divide the period "
+					    "P = %.17g (omega P / 2 pi = %.17g, not a whole number): "
+					    "the torqued system does not repeat with P",
 					    2 * M_PI / fabs(torque->omega), P, r);
 	} else if (torque->kind == GB_TORQUE_SQUARE) {
 		double r = torque->frequency * P;
@@ -168,9 +168,9 @@ gb_status gb_shooting_torque_fits(const gb_torque *torque, double P, double t0,
 		if (k < 0)
 			return gb_error_set(err, GB_EINVAL, "torque/frequency", "the square "
 					    "wave's period 1 / frequency = %.17g does not divide the "
-					    "orbit's period %.17g (frequency P = %.17g, not a whole "
-					    "number): the torqued system has no periodic orbit of "
-					    "that period", 1 / torque->frequency, P, r);
+					    "period P = %.17g (frequency P = %.17g, not a whole "
+					    "number): the torqued system does not repeat with P",
+					    1 / torque->frequency, P, r);
 	}
 	if (harmonic != NULL)
 		*harmonic = k;

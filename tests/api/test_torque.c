@@ -127,9 +127,7 @@ static const bad bads[] = {
 	  "/model/k9", NULL },
 	{ "{'kind':'simulate','model':{'torque':{'type':'ramp'},'J11':-1}}", "invalid-physics",
 	  "/model/J11", NULL },
-	/* kinds that take no torque yet (stability and ihb do: tests/api/test_torque_kinds.c) */
-	{ "{'kind':'basin','model':{'torque':{'type':'constant','value':0.1}}}",
-	  "invalid-combination", "/model/torque", "basin" },
+	/* stability, ihb and basin take a torque: tests/api/test_torque_kinds.c */
 };
 
 static void check_problems(void)

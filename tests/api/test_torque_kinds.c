@@ -19,7 +19,13 @@
  *     - square wave: ihb refuses it (/model/torque/type), shooting finds its orbit and
  *       the orbit's last sample returns to the section point (1e-8);
  *     - a torque harmonic above N refused (/harmonics), continuation with a torque
- *       refused (/continuation).
+ *       refused (/continuation);
+ *   basin, gamma 2.9 with a constant torque 0.0002 on a 15 x 15 scene (x1 = 0):
+ *     - the rotating pair, both verified; the job's check integrates every cell again
+ *       (check_cells = cells) and agrees on >= 97 %; micm and direct give the fractions
+ *       to 0.03; the torque moves them by more than 0.1 against the job without it (the
+ *       independent scalar reference is tests/core/test_basin_torque.c's);
+ *     - refused: t_on > 0, omega = eta / 2 (the map would not be T-periodic).
  */
 #include <math.h>
 #include <stdio.h>
@@ -271,9 +277,70 @@ static void check_ihb(void)
 		"/continuation", NULL);
 }
 
+/* ---- basin ---------------------------------------------------------------------- */
+
+#define BASIN(method, torque) "{'kind':'basin','model':{'gamma':2.9" torque "},'grid':" \
+	"{'x1':0,'beta':{'from':-3.141592653589793,'to':3.141592653589793,'count':15}," \
+	"'beta_dot':{'from':-3,'to':3,'count':15}},'method':'" method "','check_cells':225}"
+#define TQ ",'torque':{'type':'constant','value':0.0002}"
+
+/* The attractors' (winding, fraction) of a basin result, by winding -1 then +1. */
+static void basin_fractions(const json_t *doc, double frac[2], int *verified)
+{
+	const json_t *at = json_object_get(doc, "attractors");
+	size_t i;
+
+	frac[0] = frac[1] = 0;
+	*verified = 1;
+	for (i = 0; i < json_array_size(at); i++) {
+		const json_t *a = json_array_get(at, i);
+		double w = num(json_object_get(a, "winding"));
+
+		if (w == -1 || w == 1)
+			frac[w > 0] = num(json_object_get(a, "fraction"));
+		if (!json_is_true(json_object_get(a, "verified")))
+			*verified = 0;
+	}
+}
+
+static void check_basin(void)
+{
+	json_t *a = run(BASIN("direct", TQ)), *b = run(BASIN("micm", TQ)), *c = run(BASIN("direct", ""));
+	double fa[2], fb[2], fc[2];
+	int va, vb, vc;
+
+	GB_CHECK(a && b && c, "basin jobs run");
+	if (a && b && c) {
+		const json_t *chk = json_object_get(json_object_get(a, "accuracy"), "check");
+
+		basin_fractions(a, fa, &va);
+		basin_fractions(b, fb, &vb);
+		basin_fractions(c, fc, &vc);
+		printf("basin with torque 0.0002: R- %.3f R+ %.3f (micm %.3f %.3f; no torque "
+		       "%.3f %.3f); check %g\n", fa[0], fa[1], fb[0], fb[1], fc[0], fc[1],
+		       num(json_object_get(chk, "agreement")));
+		GB_CHECK(json_array_size(json_object_get(a, "attractors")) == 2 && va && vb,
+			 "the rotating pair, verified, with the torque");
+		GB_CHECK(num(json_object_get(chk, "agreement")) >= 0.97, "every cell integrated "
+			 "again agrees (%g)", num(json_object_get(chk, "agreement")));
+		GB_CHECK(fabs(fa[0] - fb[0]) <= 0.03 && fabs(fa[1] - fb[1]) <= 0.03,
+			 "micm = direct fractions to 0.03");
+		GB_CHECK(fabs(fa[0] - fc[0]) > 0.1, "the torque moves the basins (%.3f against "
+			 "%.3f)", fa[0], fc[0]);
+	}
+	json_decref(a);
+	json_decref(b);
+	json_decref(c);
+	refused("{'kind':'basin','model':{'torque':{'type':'constant','value':0.01,'t_on':3}}}",
+		"invalid-combination", "/model/torque/t_on", NULL);
+	refused("{'kind':'basin','model':{'torque':{'type':'periodic','amplitude':0.01,"
+		"'omega':0.06}}}", "invalid-combination", "/model/torque/omega", NULL);
+}
+
 int main(void)
 {
 	check_stability();
 	check_ihb();
+	check_basin();
 	return gb_test_done();
 }
