@@ -271,7 +271,9 @@ static const gb_model_arg gb_ihbj_model_arg = { IHB(torque) };
 const gb_fdesc gb_ihb_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
 	{ .name = "model", .type = GB_F_CUSTOM, .off = IHB(model), .custom = &gb_fc_model,
-	  .arg = &gb_ihbj_model_arg },
+	  .arg = &gb_ihbj_model_arg, .doc = "The parameters. A torque acts at every tau "
+	  "(t_on not used) and must repeat with q T: a constant, or omega q / eta whole (and "
+	  "<= harmonics for method ihb); a square wave for method shooting only." },
 	{ .name = "q", .type = GB_F_INTEGER, .off = IHB(q), .flags = GB_FD_MIN | GB_FD_MAX,
 	  .lo = 1, .hi = GB_SHOOTING_Q_MAX, .dflt = 1, .doc = "Subharmonic order: the period "
 	  "is q T.", .form = "{\"group\":\"Periodic solution\",\"label\":\"q (period q T)\"}" },

@@ -264,7 +264,10 @@ static const gb_model_arg gb_stab_model_arg = { STAB(torque) };
 const gb_fdesc gb_stability_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
 	{ .name = "model", .type = GB_F_CUSTOM, .off = STAB(model), .custom = &gb_fc_model,
-	  .arg = &gb_stab_model_arg, .check = gb_stab_check_model },
+	  .arg = &gb_stab_model_arg, .check = gb_stab_check_model, .doc = "The parameters. "
+	  "A constant torque m (gamma = 0, |m| <= 1) holds the equilibria at beta = asin m "
+	  "and pi - asin m; a time-varying torque or one with gamma != 0 leaves none (422: "
+	  "the torqued orbits are the ihb kind's)." },
 	{ .name = "integrator", .type = GB_F_OBJECT, .sub = gb_stab_integrator_rows,
 	  .flags = GB_FD_ABSENT_EMPTY, .doc = "The method of the Floquet multipliers.",
 	  .form = "{\"label\":\"Integrator\"}" },

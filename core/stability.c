@@ -289,17 +289,37 @@ gb_status gb_stability_eigen_run(const gb_model *m, double mt, int eq,
 
 /* ---- the paper's Lyapunov functions --------------------------------------------- */
 
+/*
+ * K, B, cos beta* and A at the equilibrium: without a torque the exact values at beta = 0
+ * and pi (K = J33, B = +-J13, cos = +-1; sin pi is not 0 in doubles), so the forms are the
+ * paper's to the bit; with one, gb_model_beta_fns at beta*.
+ */
+static void gb_stab_beta_fns(const gb_model *m, double mt, int eq, gb_beta_fns *f)
+{
+	double x[3];
+
+	if (mt != 0) {
+		gb_stability_equilibrium(mt, eq, x);
+		gb_model_beta_fns(m, x[1], f);
+		return;
+	}
+	memset(f, 0, sizeof *f);
+	f->K = m->J33;
+	f->B = eq == 1 ? -m->J13 : m->J13;
+	f->c = eq == 1 ? -1 : 1;
+	f->A = m->J11 * m->J33 - m->J13 * m->J13;
+}
+
 void gb_stability_paper_V(const gb_model *m, double mt, int eq, double V[9])
 {
 	/* Hanging: +E (a minimum of the potential); inverted: -E, in which the potential's
 	 * maximum becomes the positive x2^2 term (derivation in the file comment). With a
 	 * torque, E_m's quadratic part at beta* (K, B at beta*, U'' = -J11 cos beta*):
 	 * at mt = 0 these are exactly the paper's entries (K = J33, B = -+J13, cos = -+1). */
-	double s = eq == 1 ? 1.0 : -1.0, x[3];
+	double s = eq == 1 ? 1.0 : -1.0;
 	gb_beta_fns f;
 
-	gb_stability_equilibrium(mt, eq, x);
-	gb_model_beta_fns(m, x[1], &f);
+	gb_stab_beta_fns(m, mt, eq, &f);
 	memset(V, 0, 9 * sizeof *V);
 	V[0] = 0.5 * s * f.K;
 	V[4] = -0.5 * s * m->J11 * f.c;
@@ -437,11 +457,10 @@ static gb_status gb_stab_lyap_null(gb_lyapunov_check *c)
  */
 static double gb_stab_paper_V3(const gb_model *m, double mt, int eq, double s)
 {
-	double x[3], aJ;
+	double aJ;
 	gb_beta_fns f;
 
-	gb_stability_equilibrium(mt, eq, x);
-	gb_model_beta_fns(m, x[1], &f);
+	gb_stab_beta_fns(m, mt, eq, &f);
 	aJ = m->J11 * f.c / f.A;
 	return 2 * s * (m->k1 * f.B * f.B + m->k2 * f.K * f.K) * aJ * aJ;
 }
