@@ -64,6 +64,17 @@ static int gb_desc_in_bounds(const gb_fdesc *f, double d)
 	return 1;
 }
 
+int gb_desc_check_bounds(const gb_fdesc *f, double d, const char *ptr, gb_problem *p)
+{
+	char bounds[96];
+
+	if (gb_desc_in_bounds(f, d))
+		return 0;
+	gb_desc_bounds(f, bounds, sizeof bounds);
+	return gb_problem_set(p, 422, "out-of-range", NULL, ptr, "%s = %.17g must be %s "
+			      "(the bounds of %s)", ptr, d, bounds, f->name);
+}
+
 static void gb_desc_store_integer(const gb_fdesc *f, void *spec, double d)
 {
 	if (f->flags & GB_FD_AS_INT)

@@ -126,6 +126,9 @@ json_t *gb_desc_field_schema(const gb_fdesc *f);
  * default; bounds checked. */
 int gb_desc_read(const gb_fdesc *f, const json_t *obj, const char *base, gb_fctx *c,
 		 int *given, gb_problem *p);
+/* A value for row f read elsewhere (a scan's end) within f's bounds: 0, or 422
+ * out-of-range at ptr naming the bounds. */
+int gb_desc_check_bounds(const gb_fdesc *f, double d, const char *ptr, gb_problem *p);
 /* The row's default value as a double (dflt or dflt_rule). */
 double gb_desc_default(const gb_fdesc *f, const gb_fctx *c);
 
@@ -167,7 +170,7 @@ extern const gb_fdesc gb_model_rows[];     /* the fields of "model" (gb_model of
 
 /* The kinds' descriptions. */
 extern const gb_fdesc gb_simulate_rows[], gb_bifurcation_rows[], gb_lyapunov_rows[],
-	gb_stability_rows[], gb_ihb_rows[], gb_basin_rows[];
+	gb_stability_rows[], gb_ihb_rows[], gb_basin_rows[], gb_control_rows[];
 
 /* Append the schemas of the shared parts (Model, State, integrators) to schemas. */
 int gb_desc_shared_schemas(json_t *schemas);

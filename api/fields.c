@@ -111,6 +111,7 @@ static void gb_fl_prop(FILE *f, const json_t *schemas, const char *ptr, const js
 		       const char *family)
 {
 	const json_t *t = gb_fl_target(schemas, s), *any = json_object_get(s, "anyOf"), *alt;
+	const json_t *one = json_object_get(s, "oneOf");
 	const char *doc = json_string_value(json_object_get(s, "description"));
 	const char *tdoc = json_string_value(json_object_get(t, "description"));
 	size_t i;
@@ -122,6 +123,17 @@ static void gb_fl_prop(FILE *f, const json_t *schemas, const char *ptr, const js
 
 			gb_fl_props(f, schemas, gb_fl_target(schemas, alt), ptr,
 				    r && strrchr(r, '/') ? strrchr(r, '/') + 1 : NULL);
+		}
+		return;
+	}
+	if (json_is_array(one) && json_object_get(s, "discriminator") != NULL) {
+		/* a control strategy: each type's fields, the type named */
+		fprintf(f, "| `%s` | object | | | %s |\n", ptr, doc ? doc : "");
+		json_array_foreach(one, i, alt) {
+			const json_t *ty = json_object_get(json_object_get(alt, "properties"), "type");
+
+			gb_fl_props(f, schemas, alt, ptr,
+				    json_string_value(json_array_get(json_object_get(ty, "enum"), 0)));
 		}
 		return;
 	}

@@ -293,5 +293,6 @@ extern const gb_kind gb_kind_lyapunov;
 extern const gb_kind gb_kind_stability;
 extern const gb_kind gb_kind_ihb;
 extern const gb_kind gb_kind_basin;
+extern const gb_kind gb_kind_control;
 
 #endif

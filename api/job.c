@@ -16,7 +16,7 @@
 
 /* Kinds of the HTTP contract (API.md) that this build does not run yet. */
 static const char *const gb_job_kinds_future[] = {
-	"control", NULL
+	NULL
 };
 
 struct gb_job {
@@ -212,6 +212,61 @@ out:
 	return rc;
 }
 
+/*
+ * "target": {"from_job": id} of a control spec: replaced by the earlier ihb job's first
+ * section point as target.guess, and its q and winding where the target has none (so
+ * the canonical text, and the id, hold the numbers). The ihb job should be of the same
+ * model: its orbit is then the start of this job's shooting, which converges onto this
+ * model's orbit nearby. 0, or p filled.
+ */
+static int gb_job_control_target(json_t *root, gb_result_lookup_fn lookup, void *ctx,
+				 gb_problem *p)
+{
+	json_t *tg = json_object_get(root, "target"), *res = NULL, *sec, *x0;
+	const json_t *v = json_object_get(tg, "from_job");
+	char *text = NULL;
+	size_t len = 0;
+	int rc = -1;
+
+	if (v == NULL)
+		return 0;
+	if (!json_is_string(v) || !gb_job_is_id(json_string_value(v)))
+		return gb_problem_set(p, 422, "invalid-type", NULL, "/target/from_job",
+				      "from_job must be a job id (64 hex digits)");
+	if (json_object_get(tg, "guess") != NULL)
+		return gb_problem_set(p, 422, "invalid-combination", NULL, "/target/from_job",
+				      "give from_job or guess, not both");
+	if (lookup == NULL)
+		return 0;   /* refused by the kind's parser, which says what to give instead */
+	text = lookup(json_string_value(v), &len, ctx);
+	if (text != NULL)
+		res = json_loadb(text, len, 0, NULL);
+	sec = json_object_get(res, "section");
+	x0 = json_array_get(sec, 0);
+	if (res == NULL || !json_is_array(x0) || json_array_size(x0) != 3 ||
+	    strcmp(json_string_value(json_object_get(res, "kind")) ?
+		   json_string_value(json_object_get(res, "kind")) : "", "ihb") != 0) {
+		gb_problem_set(p, 422, "out-of-range", NULL, "/target/from_job",
+			       "no finished ihb job %.64s with a section point in this store",
+			       json_string_value(v));
+		goto out;
+	}
+	if (json_object_set(tg, "guess", x0) != 0) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		goto out;
+	}
+	if (json_object_get(tg, "q") == NULL && json_object_get(res, "q") != NULL)
+		json_object_set(tg, "q", json_object_get(res, "q"));
+	if (json_object_get(tg, "winding") == NULL && json_object_get(res, "winding") != NULL)
+		json_object_set(tg, "winding", json_object_get(res, "winding"));
+	json_object_del(tg, "from_job");
+	rc = 0;
+out:
+	json_decref(res);
+	free(text);
+	return rc;
+}
+
 gb_job *gb_job_parse(const char *text, size_t len, gb_problem *p)
 {
 	return gb_job_parse_ex(text, len, NULL, NULL, p);
@@ -237,6 +292,9 @@ gb_job *gb_job_parse_ex(const char *text, size_t len, gb_result_lookup_fn lookup
 	if (job->kind == NULL)
 		goto cleanup;
 	if (strcmp(job->kind->name, "ihb") == 0 && gb_job_from_job(root, lookup, ctx, p))
+		goto cleanup;
+	if (strcmp(job->kind->name, "control") == 0 &&
+	    gb_job_control_target(root, lookup, ctx, p))
 		goto cleanup;
 	job->spec = calloc(1, job->kind->spec_size);
 	if (job->spec == NULL) {

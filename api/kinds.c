@@ -9,10 +9,10 @@
 
 const gb_kind *const gb_kind_table[] = { &gb_kind_simulate, &gb_kind_bifurcation,
 					 &gb_kind_lyapunov, &gb_kind_stability, &gb_kind_ihb,
-					 &gb_kind_basin, NULL };
+					 &gb_kind_basin, &gb_kind_control, NULL };
 
 const char *const gb_job_kinds[] = { "simulate", "bifurcation", "lyapunov", "stability",
-				     "ihb", "basin", NULL };
+				     "ihb", "basin", "control", NULL };
 
 gb_status gb_core_failed(gb_status s, const gb_error *err, gb_problem *p)
 {
