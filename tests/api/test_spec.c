@@ -81,8 +81,8 @@ static const bad_spec bad_specs[] = {
 	{"{'model':{}}", 422, "missing-field", "/kind"},
 	{"{'kind':3}", 422, "invalid-type", "/kind"},
 	{"{'kind':'simulatE'}", 422, "unknown-kind", "/kind"},
-	{"{'kind':'control'}", 422, "unknown-kind", "/kind"},
-	{"{'kind':'control','model':{}}", 422, "unknown-kind", "/kind"},
+	{"{'kind':'control'}", 422, "missing-field", "/strategy"},
+	{"{'kind':'control','model':{},'strategy':3}", 422, "invalid-type", "/strategy"},
 	{"{" SIM "'foo':1}", 422, "unknown-field", "/foo"},
 	{"{'zzz':1,'aaa':2,'kind':'simulate'}", 422, "unknown-field", "/zzz"},
 	{"{" SIM "'a/b':1}", 422, "unknown-field", "/a~1b"},
@@ -232,9 +232,7 @@ static void test_details(void)
 {
 	gb_problem p;
 
-	gb_parse_q("{'kind':'control'}", &p);
-	GB_CHECK(strstr(p.detail, "not available in this version") != NULL,
-		 "future kind detail: %s", p.detail);
+	/* every kind of the contract runs now (control was the last "future" one) */
 	gb_parse_q("{'kind':'frobnicate'}", &p);
 	GB_CHECK(strstr(p.detail, "available: simulate") != NULL, "unknown kind lists kinds: %s",
 		 p.detail);

@@ -400,7 +400,7 @@ test("the form follows the served schema: a property added appears, one removed 
 		props.probe_rate = { type: "number", default: 0.25, description: "A member only this test's schema has.",
 			"x-gimbal-form": { group: "Probe", label: "probe rate", hint: "test only" } };
 		props.output.properties.spectrum.properties.window = { type: "string", enum: ["hann", "flat"] };
-		doc.components.schemas.Kind.enum.push("control");   /* a kind with no spec schema */
+		doc.components.schemas.Kind.enum.push("probe");   /* a kind with no spec schema (made up) */
 		await route.fulfill({ response: res, json: doc });
 	});
 	try {
@@ -431,8 +431,8 @@ test("the form follows the served schema: a property added appears, one removed 
 		assert.match(await err.textContent(), /probe_rate/);
 		await shot("form-from-schema.png", ".submit-panel");
 		/* a kind the document names without a spec schema is written as JSON */
-		await page.selectOption("#kind", "control");
-		assert.match(await page.textContent("#fields .note"), /No form for 'control'/);
+		await page.selectOption("#kind", "probe");
+		assert.match(await page.textContent("#fields .note"), /No form for 'probe'/);
 		assert.equal(await page.isChecked("#raw-use"), true);
 		/* a preset with a member the form no longer has goes to the JSON text */
 		await page.selectOption("#preset", "fig6a");
