@@ -407,6 +407,22 @@ static double gb_ctl_early_effort(const gb_control_result *r)
 	return m;
 }
 
+/* Whether the controlled system is T-periodic (else its section points need not
+ * repeat): a periodic torque with Omega a multiple of eta, a dither with a whole number
+ * of cycles per T (to 1e-9). */
+static int gb_ctl_t_periodic(const gb_ctl_job *j)
+{
+	double T = gb_model_period(&j->model), n;
+
+	if (j->strategy == GB_CTL_PERIODIC)
+		n = j->omega / j->model.eta;
+	else if (j->strategy == GB_CTL_DITHER && !j->averaged)
+		n = j->frequency * T;
+	else
+		return 1;
+	return n >= 1 - 1e-9 && fabs(n - round(n)) <= 1e-9 * n;
+}
+
 static void gb_ctl_judge(const gb_ctl_job *j, const gb_ctl_out *unc, const gb_ctl_out *ctl,
 			 const gb_ctl_target *tg, gb_ctl_verdict *v)
 {
@@ -451,8 +467,14 @@ static void gb_ctl_judge(const gb_ctl_job *j, const gb_ctl_out *unc, const gb_ct
 	if (r->settled)
 		gb_ctl_add(v, &len, "settled", 1, "the section points repeat from tau = %.6g "
 			   "on", r->settle_time);
-	else
+	else if (gb_ctl_t_periodic(j))
 		gb_ctl_add(v, &len, "settled", 0, "the section points do not repeat (to 1e-6)");
+	else
+		gb_ctl_add(v, &len, "settled", r->has_exponent, "the controlled system is not "
+			   "T-periodic (the %s's period does not divide T), so its section "
+			   "points need not repeat: %s", j->strategy == GB_CTL_DITHER ? "dither"
+			   : "torque", r->has_exponent ? "judged by the exponent" :
+			   "undecided without the exponent");
 	if (feedback) {
 		double early = gb_ctl_early_effort(r);
 
@@ -480,8 +502,9 @@ static void gb_ctl_judge(const gb_ctl_job *j, const gb_ctl_out *unc, const gb_ct
 	if (j->strategy == GB_CTL_ADAPTIVE) {
 		double drift = fabs(r->mu_drift) / fmax(1, fabs(r->mu_star));
 
-		gb_ctl_add(v, &len, "mu_settled", drift <= GB_CTL_MU_DRIFT, "mu settles to "
-			   "mu* = %.8g (drift %.3g over the last period, ripple %.3g)",
+		gb_ctl_add(v, &len, "mu_settled", drift <= GB_CTL_MU_DRIFT, "mu %s mu* = %.8g "
+			   "(drift %.3g over the last period, ripple %.3g)", drift <=
+			   GB_CTL_MU_DRIFT ? "settles to" : "does not settle: last period's mean",
 			   r->mu_star, r->mu_drift, r->mu_ripple);
 		if (ctl->has_mu_check)
 			gb_ctl_add(v, &len, "mu_star_attractor", ctl->mu_check_distance <=
