@@ -1,5 +1,5 @@
 # api tests: spec validation, canonical form and numbers, result encoding (label api).
-foreach(name spec result stability analyses ihb cancel basin)
+foreach(name spec result stability analyses ihb cancel basin control)
   add_executable(test_api_${name} test_${name}.c)
   target_link_libraries(test_api_${name} PRIVATE gimbal_api)
   add_test(NAME api_${name} COMMAND test_api_${name})
@@ -7,6 +7,7 @@ foreach(name spec result stability analyses ihb cancel basin)
 endforeach()
 target_link_libraries(test_api_analyses PRIVATE Threads::Threads)
 target_link_libraries(test_api_basin PRIVATE Threads::Threads PkgConfig::ZLIB)
+target_link_libraries(test_api_control PRIVATE Threads::Threads)
 
 # The field descriptions (api/desc.h) against the corpus of specs written by the
 # validators they replaced, and against the core's checks.
