@@ -9,7 +9,8 @@
  * minutes uncancelled: a long simulate, a bifurcation sweep, a long Lyapunov average, a
  * stability chart, ihb at the size limit (N = 2048: the guess, the assembly and the
  * blocked LU of 8194 unknowns, cancelled at two instants), the shooting method at q = 64,
- * and continuations on the ihb and the shooting equations.
+ * continuations on the ihb and the shooting equations, and control jobs (a delay
+ * system, a dither at the stop cap, a scan).
  *
  * The goal is 100 ms; the assertion is 1 s (a loaded 2-core machine and the asan build
  * stretch every piece between two checks several times), and each latency is printed.
@@ -172,6 +173,21 @@ int main(int argc, char **argv)
 		one("basin 303^2 direct (settling)", "{'kind':'basin','method':'direct','grid':"
 		    "{'beta':{'from':-3.14159,'to':3.14159,'count':303},'beta_dot':{'from':-3,"
 		    "'to':3,'count':303}}}", 2.0, 1);
+	/* control: delayed feedback (a delay system with its tangent history) 0.3 s in
+	 * (its target's shooting or the run) and 1.5 s in (the controlled run); a dither at
+	 * the stop cap (2e7 switches); a scan of 101 gains (its rows) */
+	one("control delayed feedback 1e5 periods", "{'kind':'control','model':{'gamma':"
+	    "3.077},'strategy':{'type':'delayed_feedback','gain':0.05},'periods':100000}",
+	    0.3, 1);
+	if (!quick)
+		one("control delayed feedback (the run)", "{'kind':'control','model':{'gamma':"
+		    "3.077},'strategy':{'type':'delayed_feedback','gain':0.05},'periods':"
+		    "100000}", 1.5, 1);
+	one("control dither 2e7 stops", "{'kind':'control','strategy':{'type':'dither',"
+	    "'frequency':600},'periods':300}", 0.3, 1);
+	one("control scan of 101 gains", "{'kind':'control','model':{'gamma':3.077},"
+	    "'strategy':{'type':'delayed_feedback'},'periods':10000,'scan':{'parameter':"
+	    "'gain','from':0,'to':0.5,'count':101}}", 0.3, 0);
 	/* The continuations: 0.5 s into the branch (its progress starts again from 0). */
 	one_ex("ihb N 128 continuation on ihb", "{'kind':'ihb','harmonics':128,'model':{"
 	       "'gamma':2.9},'initial':[-2,-3,-2],'continuation':{'from':2.86,'to':3.08,"
