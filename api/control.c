@@ -147,7 +147,7 @@ static void gb_ctl_core_spec(const gb_ctl_job *j0, int controlled, long sv,
 	s->transient_periods = 0;
 	s->max_points = j.has_scan ? 0 : (size_t)j.max_points;
 	s->last_periods = j.periods - j.transient_periods;
-	s->exponent = j.exponent;
+	s->exponent = j.exponent && !(controlled && j.strategy == GB_CTL_BANG);
 	s->exp_method = (gb_control_exp_method)j.exp_method;
 	s->exponent_periods = j.periods - j.transient_periods;
 	s->method = j.integ.method;

@@ -666,7 +666,8 @@ const gb_fdesc gb_control_rows[] = {
 	{ .name = "exponent", .type = GB_F_BOOL, .off = CTL(exponent), .dflt = 1,
 	  .doc = "The largest Lyapunov exponent of each run over the measured window (for "
 	  "the delay systems the exponent of the delay system itself, from a perturbed "
-	  "history). false: judged by the section points and the effort alone.",
+	  "history; bang_bang: the uncontrolled run's only, the relay's switching times "
+	  "depend on the state). false: judged by the section points and the effort alone.",
 	  .form = "{\"group\":\"Runs\"}" },
 	{ .name = "exponent_method", .type = GB_F_ENUM, .off = CTL(exp_method),
 	  .names = gb_ctl_exp_method_names, .dflt = 0, .flags = GB_FD_OMIT_DEFAULT,
@@ -707,8 +708,6 @@ int gb_ctl_parse(const json_t *root, void *spec, gb_problem *p)
 
 	if (gb_desc_parse(gb_control_rows, root, "", &c, p))
 		return -1;
-	if (j->strategy == GB_CTL_BANG)
-		j->exponent = 0;   /* the relay has none (core/control.h): one job either way */
 	if (gb_ctl_check_target(&c, NULL, "/target", p) || gb_ctl_check_scan(&c, NULL, "", p) ||
 	    gb_ctl_check_strategy(&c, NULL, "", p))
 		return -1;

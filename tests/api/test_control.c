@@ -9,7 +9,7 @@
  *     before tau = 0, a dither whose stops exceed the cap, a target for another
  *     strategy, a scan parameter the strategy lacks or out of its bounds, the work cap);
  *   - canonical text: defaults written (omega = eta), another type's rows never
- *     written, bang_bang's exponent folded to false, section_points clipped;
+ *     written, section_points clipped;
  *   - delayed feedback at 3.077, K 0.05, tau_d = T: the judgement says controlled; the
  *     target is the R+ 1T orbit, left by a period doubling (one real multiplier < -1,
  *     none > 1: not odd-number limited); the orbit reached equals an independent ihb
@@ -227,8 +227,8 @@ static void check_canonical(void)
 		 strstr(gb_job_canonical(a), "gain") == NULL &&
 		 strstr(gb_job_canonical(a), "\"type\":\"periodic_torque\"") != NULL,
 		 "the type's rows only: %s", a ? gb_job_canonical(a) : "");
-	GB_CHECK(c && d && strcmp(gb_job_canonical(c), gb_job_canonical(d)) == 0,
-		 "bang_bang has no exponent: one job");
+	GB_CHECK(c && d && strcmp(gb_job_canonical(c), gb_job_canonical(d)) != 0,
+		 "bang_bang: the exponent (of the uncontrolled run) is part of the job");
 	GB_CHECK(e && f && strcmp(gb_job_canonical(e), gb_job_canonical(f)) == 0,
 		 "section_points clipped to the window");
 	GB_CHECK(a && strstr(gb_job_canonical(a), "\"target\"") == NULL, "no target written");
