@@ -60,6 +60,7 @@
 #define GB_CTL_EARLY_PERIODS 5        /* "the first periods" of the effort trend */
 #define GB_CTL_TARGET_RTOL 1e-12      /* the shooting's tolerance (as the ihb kind's) */
 #define GB_CTL_REAL_IM 1e-9           /* |im| <= this |mu|: a real multiplier */
+#define GB_CTL_GUESS_TRIES 10         /* section states tried as the default guess */
 
 /* ---- what a task found ---------------------------------------------------------------- */
 
@@ -162,15 +163,51 @@ static double gb_ctl_dist(const double *a, const double *b)
 					    fabs(a[2] - b[2])));
 }
 
+/* One Newton run (minimal period q) from tg->guess into res; GB_OK, GB_ENOCONV-like
+ * failures as returned. */
+static gb_status gb_ctl_shoot(const gb_ctl_job *j, const gb_ode_opts *ode, gb_ctl_target *tg,
+			      gb_progress_fn progress, void *ctx, gb_shooting_result *res,
+			      gb_error *err)
+{
+	gb_shooting_spec s;
+	int period = 0, tries = 0;
+	gb_status rc;
+
+	memset(&s, 0, sizeof s);
+	memset(res, 0, sizeof *res);
+	s.model = j->model;
+	s.q = j->target_q;
+	s.t0_periods = 0;
+	memcpy(s.guess, tg->guess, sizeof s.guess);
+	s.winding_given = j->target_winding_given;
+	s.winding = j->target_winding;
+	s.tol = j->target_tol;
+	s.max_iter = j->target_max_iter;
+	s.method = &gb_stepper_dop853;
+	s.ode = *ode;
+	rc = gb_shooting_run_minimal(&s, progress, ctx, res, &period, &tries, err);
+	tg->tries += tries;
+	tg->stats.nfe += res->stats.nfe;
+	tg->stats.accepted += res->stats.accepted;
+	tg->stats.rejected += res->stats.rejected;
+	tg->wall_s += res->wall_s;
+	return rc;
+}
+
+/*
+ * The target: Newton from target.guess; without one, from the uncontrolled run's state
+ * at switch-on, and when Newton fails there from the section states after it, one
+ * period at a time (at most GB_CTL_GUESS_TRIES of them: a chaotic attractor passes near
+ * its embedded orbits, and one of the next states is near enough).
+ */
 static gb_status gb_ctl_target_run(const gb_ctl_job *j, gb_progress_fn progress, void *ctx,
 				   gb_ctl_target *tg, gb_error *err)
 {
-	gb_progress_span sp = { progress, ctx, 0, 0.3 };
-	gb_shooting_spec s;
+	gb_progress_span sp = { progress, ctx, 0, 0.2 };
 	gb_shooting_result res;
 	gb_ode_opts ode = j->integ.ode;
 	gb_status rc = GB_OK;
-	int period = 0, k;
+	int k, attempt, attempts = j->has_guess ? 1 : GB_CTL_GUESS_TRIES;
 
 	memset(tg, 0, sizeof *tg);
 	memset(&res, 0, sizeof res);
@@ -191,30 +228,31 @@ static gb_status gb_ctl_target_run(const gb_ctl_job *j, gb_progress_fn progress,
 			return rc;
 		memcpy(tg->guess, ends + 3, sizeof tg->guess);
 	}
-	memset(&s, 0, sizeof s);
-	s.model = j->model;
-	s.q = j->target_q;
-	s.t0_periods = 0;
-	memcpy(s.guess, tg->guess, sizeof s.guess);
-	s.winding_given = j->target_winding_given;
-	s.winding = j->target_winding;
-	s.tol = j->target_tol;
-	s.max_iter = j->target_max_iter;
-	s.method = &gb_stepper_dop853;
-	s.ode = ode;
-	sp.lo = 0.3;
-	sp.hi = 1;
-	rc = gb_shooting_run_minimal(&s, gb_progress_span_of(&sp), &sp, &res, &period,
-				     &tg->tries, err);
-	tg->stats = res.stats;
-	tg->wall_s = res.wall_s;
+	for (attempt = 0; attempt < attempts; attempt++) {
+		sp.lo = 0.2 + 0.8 * attempt / attempts;
+		sp.hi = 0.2 + 0.8 * (attempt + 1) / attempts;
+		if (attempt > 0) {   /* the next section state of the uncontrolled run */
+			double ends[6];
+
+			gb_shooting_result_clear(&res);
+			rc = gb_shooting_orbit(&j->model, j->integ.method, &j->integ.ode,
+					       tg->guess, 1, 2, ends, NULL, NULL, err);
+			if (rc != GB_OK)
+				return rc;
+			memcpy(tg->guess, ends + 3, sizeof tg->guess);
+		}
+		rc = gb_ctl_shoot(j, &ode, tg, gb_progress_span_of(&sp), &sp, &res, err);
+		if (rc == GB_OK || rc == GB_ECANCELED || rc == GB_ENOMEM)
+			break;
+	}
 	if (rc == GB_ECANCELED || rc == GB_ENOMEM) {
 		gb_shooting_result_clear(&res);
 		return rc;
 	}
 	if (rc != GB_OK) {
-		snprintf(tg->why, sizeof tg->why, "shooting from the guess found no orbit of "
-			 "minimal period %d T (%s: %.200s)", j->target_q, gb_status_str(rc),
+		snprintf(tg->why, sizeof tg->why, "shooting found no orbit of minimal period "
+			 "%d T from %s (%s: %.200s)", j->target_q, j->has_guess ? "the guess" :
+			 "the state at switch-on nor the next ones", gb_status_str(rc),
 			 err->msg[0] ? err->msg : "no convergence");
 		gb_shooting_result_clear(&res);
 		memset(err, 0, sizeof *err);

@@ -46,6 +46,7 @@ VARYING = {
     "basin": [("cost", "wall_s"), ("cost", "cells_per_second"), ("cost", "wall_image_s"),
               ("cost", "wall_map_s"), ("cost", "wall_settle_s"), ("cost", "wall_check_s"),
               ("cost", "wall_fractal_s")],
+    "control": [("cost", "wall_s")],
 }
 
 # (kind, summary, spec), in the order of gb_job_kinds (api/kinds.c).
@@ -86,6 +87,17 @@ EXAMPLES = [
       "grid": {"x1": 0, "beta": {"from": -math.pi, "to": math.pi, "count": 21},
                "beta_dot": {"from": -3, "to": 3, "count": 21}},
       "check_cells": 441}),
+    ("control",
+     "Delayed feedback (Pyragas, K 0.05, tau_d = T on beta_dot, as a torque on beta) at "
+     "the chaotic gamma 3.077 (R+): the target, the R+ 1T orbit left by a period "
+     "doubling, found by shooting; the controlled run reaches it with the effort falling "
+     "towards zero and a negative exponent of the delay system (short runs and few "
+     "samples, to keep the example small)",
+     {"kind": "control", "model": {"gamma": 3.077},
+      "initial": [0.085788274472, 0.295258439767, 0.221746301068],
+      "strategy": {"type": "delayed_feedback", "gain": 0.05, "t_on_periods": 20},
+      "periods": 120, "transient_periods": 60,
+      "output": {"max_points": 6, "section_points": 3}}),
 ]
 
 
