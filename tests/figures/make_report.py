@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Regenerate tests/figures/REPORT.md: the paper's Figs 2 to 8 and section 3, reproduced
+"""Regenerate tests/figures/REPORT.md: the paper's Figs 2 to 12, sections 3 and 8 to 13, reproduced
 with gimbal's own jobs.
 
     python3 tests/figures/make_report.py --gimbal build/release/gimbal
@@ -910,6 +910,11 @@ def main():
     w("")
     ihbr = ihb_section(R, w, ihb_specs, casc_txt)
 
+    # ---- (i) chaos control ----
+    w("## (i) Chaos control: sections 8 to 13, Figs 18 and 19")
+    w("")
+    ctlr = control_section(R, w)
+
     # ---- checks ----
     w("## Checked numbers")
     w("")
@@ -935,10 +940,319 @@ def main():
     # summary
     summ = summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum,
                    rk, lyap_bad, rkc, window_txt, ihbr)
+    summ.append("- **Chaos control (sections 8 to 13, Figs 18, 19, (i)).** At the paper's "
+                "periodic settings there is no chaos to control (the strategies move one "
+                "periodic orbit to another, or stay silent); at this model's chaotic "
+                "settings every strategy reaches a periodic orbit: a constant or periodic "
+                "torque (the exponent negative from a torque of about 0.01), dither "
+                "(approaching the averaged system as 1 / frequency), delayed feedback on "
+                "the R+ 1T orbit found by shooting (effort %s, non-invasive; a delay off by "
+                "1e-3 leaves a residual effort; the odd-number limitation reported "
+                "infeasible), adaptive control (mu* = 3, the R+ orbit's gamma) and the "
+                "bang-bang relay (silent once on the orbit): **agrees in kind**, at other "
+                "parameters than the paper's." % (
+                    "%.1g" % ctlr["df"]["effort"]["rms_last"] if "df" in ctlr else "n/a"))
     md[summary_at:summary_at] = summ
     with open(args.out, "w") as f:
         f.write("\n".join(md))
     sys.stderr.write("[%6.1fs] wrote %s\n" % (time.time() - R.t0, args.out))
+
+
+# ---------------------------------------------------------------------------------------
+# (i) Chaos control: sections 8 to 13, Figs 18 and 19
+
+CTL_P = {"model": {"gamma": 3.077}, "initial": [0.085788274472, 0.295258439767, 0.221746301068]}
+CTL_O = {"model": {"gamma": 2.822}, "initial": [0.12065719425, 0.371906306461, 0.284287959965]}
+
+
+def ctl(base, strategy, **kw):
+    s = {"kind": "control", "strategy": strategy, "periods": 200, "transient_periods": 100,
+         "output": {"max_points": 2, "section_points": 4}}
+    if isinstance(base, float):
+        s["model"] = {"gamma": base}
+        s["initial"] = [1.0, 3.0, 0.0]
+    else:
+        s.update(base)
+    s.update(kw)
+    return s
+
+
+def control_specs(R):
+    """The control jobs: the paper's settings (gamma 2.91, 3.03, 3.1 from (1, 3, 0)) and
+    the chaotic ones of this model (3.077 from P on R+, 2.822 from O)."""
+    n = {}
+    scan = lambda p, a, b, c: {"parameter": p, "from": a, "to": b, "count": c}
+    for g in (2.91, 3.1, 2.822):
+        base = CTL_O if g == 2.822 else g
+        n["fig18_%g" % g] = R.add("control_fig18_%g" % g, ctl(
+            base, {"type": "constant_torque"}, scan=scan("value", 0, 0.2, 21)))
+    for g in (2.91, 2.822):
+        base = CTL_O if g == 2.822 else g
+        n["fig19a_%g" % g] = R.add("control_fig19a_%g" % g, ctl(
+            base, {"type": "periodic_torque"}, scan=scan("amplitude", 0, 0.1, 21)))
+    # Fig 19b: Omega != eta (the paper gives no Omega): 2 eta
+    for g in (3.03, 2.822):
+        base = CTL_O if g == 2.822 else g
+        n["fig19b_%g" % g] = R.add("control_fig19b_%g" % g, ctl(
+            base, {"type": "periodic_torque", "omega": 0.24},
+            scan=scan("amplitude", 0, 1, 21)))
+    # section 10: the paper's dither (3.03, amplitude 0.2, "2000": both readings of the
+    # unit, cycles per tau and rad per tau), short runs (each switch is a stop);
+    # the chaotic O with amplitude 0.5 against the averaged system
+    n["dither_paper_2000"] = R.add("control_dither_paper_2000", ctl(
+        3.03, {"type": "dither", "amplitude": 0.2, "frequency": 2000, "t_on_periods": 10},
+        periods=30, transient_periods=10))
+    n["dither_paper_2000_2pi"] = R.add("control_dither_paper_2000_2pi", ctl(
+        3.03, {"type": "dither", "amplitude": 0.2, "frequency": 2000 / (2 * math.pi),
+               "t_on_periods": 10}, periods=30, transient_periods=10))
+    n["dither_avg"] = R.add("control_dither_avg", ctl(
+        CTL_O, {"type": "dither", "amplitude": 0.5, "averaged": True}, exponent=False))
+    for c in (400.3141, 1600.3141):
+        n["dither_%d" % c] = R.add("control_dither_%d" % c, ctl(
+            CTL_O, {"type": "dither", "amplitude": 0.5, "frequency": c / T}, exponent=False))
+    n["dither_scan"] = R.add("control_dither_scan", ctl(
+        CTL_O, {"type": "dither", "frequency": 1600.3141 / T},
+        scan=scan("amplitude", 0, 1, 11)))
+    # section 11: delayed feedback
+    n["df_paper"] = R.add("control_df_paper_2.91", ctl(
+        2.91, {"type": "delayed_feedback", "gain": 0.05}))
+    n["df"] = R.add("control_df", ctl(CTL_P, {"type": "delayed_feedback", "gain": 0.05}))
+    n["df_off"] = R.add("control_df_off", ctl(
+        CTL_P, {"type": "delayed_feedback", "gain": 0.05, "delay_periods": 1.001},
+        exponent=False))
+    n["df_scan"] = R.add("control_df_scan", ctl(
+        CTL_P, {"type": "delayed_feedback"}, scan=scan("gain", 0, 0.2, 21)))
+    n["df_odd"] = R.add("control_df_odd", ctl(
+        CTL_O, {"type": "delayed_feedback", "gain": 0.05}, exponent=False,
+        target={"guess": [0.0, math.pi, 0.0]}))
+    # section 12: adaptive (the sampled law on gamma toward the R+ 1T orbit's beta_dot(nT)
+    # at gamma 3, 0.2557); the paper's 3.03 the same
+    ad = {"type": "adaptive", "parameter": "gamma", "epsilon": 0.002, "x_s": 0.2557,
+          "output": "beta_dot", "sampled": True}
+    n["ad"] = R.add("control_adaptive", ctl(CTL_P, ad))
+    n["ad_paper"] = R.add("control_adaptive_paper_3.03", ctl(3.03, ad))
+    # section 13: bang-bang, the paper's form (e and u on x1)
+    bb = {"type": "bang_bang", "gain": 0.2, "threshold": 0.1, "output": "alpha_dot",
+          "channel": "x1"}
+    n["bb"] = R.add("control_bang_bang", ctl(CTL_P, bb))
+    n["bb_paper"] = R.add("control_bang_bang_paper_2.91", ctl(2.91, bb))
+    return n
+
+
+def fmt_exp(e, err):
+    return "n/a" if e is None else "%+.4f +- %.1g" % (e, err)
+
+
+def scan_line(r):
+    s = r["scan"]
+    neg = [v for v, e, er in zip(s["values"], s["exponent"], s["exponent_error"])
+           if e is not None and e + 2 * er < 0]
+    ctl_ = [v for v, c in zip(s["values"], s["controlled"]) if c]
+    u = r["uncontrolled"]
+    return {"unc": fmt_exp(u["exponent"], u["exponent_error"]),
+            "neg": "none" if not neg else "%d of %d, from %.4g" % (len(neg), len(s["values"]),
+                                                                min(neg)),
+            "ctl": "none" if not ctl_ else "%d of %d, first %.4g" % (len(ctl_),
+                                                                   len(s["values"]), ctl_[0]),
+            "min": min((e for e in s["exponent"] if e is not None), default=None)}
+
+
+def control_section(R, w):
+    n = control_specs(R)
+    R.run(list(n.values()), "control")
+    res = {k: R.res[v] for k, v in n.items()}
+    bad = [k for k, r in res.items() if r.get("_failed")]
+    out = {"failed": bad}
+    w("Chaos control by the paper's six strategies (`kind: control`, core/control.h, "
+      "CONTROL.md), at the paper's settings (gamma 2.91, 3.03, 3.1 from (1, 3, 0), where "
+      "this model is periodic: section (e)) and at chaotic settings of this model "
+      "(gamma 3.077 from P = (0.0858, 0.2953, 0.2217) on R+, largest exponent about "
+      "+0.009; gamma 2.822 from O = (0.1207, 0.3719, 0.2843) on the set O, about +0.024). "
+      "Every run: 100 periods uncontrolled, then 200 controlled; the exponents, effort and "
+      "judgement over the last 100 (the job's `judgement` checks, its `reason` quoted "
+      "where it says more). Scans: 21 values, one task each.")
+    w("")
+    if bad:
+        w("Refused or failed: %s." % ", ".join("%s (%s)" % (
+            sref(n[k]), res[k]["problem"].get("detail", "")[:160]) for k in bad))
+        w("")
+    w("### Figs 18, 19: constant and periodic torque (open loop)")
+    w("")
+    w("| figure | gamma | torque | uncontrolled exponent | exponent < 0 beyond 2 errors "
+      "at | judged controlled at | smallest exponent | spec |")
+    w("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    rows = [("18", "fig18_%g" % g, g, "constant, [0, 0.2]") for g in (2.91, 3.1, 2.822)]
+    rows += [("19a", "fig19a_%g" % g, g, "0.05 .. 0.1 sin(eta tau), [0, 0.1]")
+             for g in (2.91, 2.822)]
+    rows += [("19b", "fig19b_%g" % g, g, "A sin(2 eta tau), A in [0, 1]") for g in (3.03, 2.822)]
+    out["scans"] = {}
+    for fig, k, g, what in rows:
+        r = res[k]
+        if r.get("_failed"):
+            continue
+        s = scan_line(r)
+        out["scans"][k] = s
+        w("| %s | %g%s | %s | %s | %s | %s | %s | %s |" % (
+            fig, g, " (chaotic)" if g == 2.822 else " (paper)", what, s["unc"], s["neg"],
+            s["ctl"], "%.4f" % s["min"] if s["min"] is not None else "", sref(n[k])))
+        if k in ("fig18_3.1", "fig18_2.822"):
+            R.check(n[k], "uncontrolled.exponent", round(r["uncontrolled"]["exponent"], 4),
+                    0.002)
+    w("")
+    per = sorted({g for _, k, g, _ in rows if g != 2.822 and k in out["scans"] and
+                  res[k]["uncontrolled"]["exponent"] < 0})
+    cha = sorted({g for _, k, g, _ in rows if g != 2.822 and k in out["scans"] and
+                  res[k]["uncontrolled"]["exponent"] > 0})
+    w("What they show: at the paper's gamma %s the uncontrolled motion from (1, 3, 0) is "
+      "periodic already (a negative exponent without torque), so the figures' 'return "
+      "to regular behaviour' cannot be shown there: the torque only moves one periodic "
+      "orbit to another.%s At the chaotic 2.822 a constant torque from 0.01 on, a "
+      "periodic torque at Omega = eta and one at Omega = 2 eta (the paper gives no Omega "
+      "for Fig 19b; 2 eta keeps the controlled system T-periodic) make the exponent "
+      "negative, as the paper's Figs 18, 19 claim for its settings." % (
+          " and ".join("%g" % g for g in per),
+          (" At the paper's %s the motion is chaotic in this model too (above the R- "
+           "cascade, section (b)), and there Fig 18 is reproduced in kind: the constant "
+           "torque makes the exponent negative from the value the table gives." %
+           " and ".join("%g" % g for g in cha)) if cha else ""))
+    w("")
+    w("### Section 10: dither")
+    w("")
+    r1, r2 = res["dither_paper_2000"], res["dither_paper_2000_2pi"]
+    for k, lab in (("dither_paper_2000", "2000 cycles per tau"),
+                   ("dither_paper_2000_2pi", "2000 rad per tau (318 cycles)")):
+        r = res[k]
+        if r.get("_failed"):
+            w("- The paper's dither at 3.03, %s: refused: %s (%s)." % (
+                lab, r["problem"].get("detail", "")[:200], sref(n[k])))
+        else:
+            w("- The paper's dither at 3.03 (amplitude 0.2), %s: uncontrolled exponent %s; "
+              "%s; %d switches stepped onto (%s)." % (
+                  lab, fmt_exp(r["uncontrolled"]["exponent"],
+                               r["uncontrolled"]["exponent_error"]),
+                  r["judgement"]["reason"][:300], r["cost"]["stops_switch"], sref(n[k])))
+    avg = res["dither_avg"]
+    if not avg.get("_failed"):
+        x0 = avg["controlled"]["section"]["x"][-1]
+        ds = {}
+        for c in (400, 1600):
+            r = res["dither_%d" % c]
+            if r.get("_failed"):
+                continue
+            ds[c] = max(gj_dist(x, x0) for x in r["controlled"]["section"]["x"])
+        out["dither"] = ds
+        w("- At the chaotic 2.822 with amplitude 0.5 inside the nonlinearity: the averaged "
+          "system (J11 g cos(0.5) sin beta; %s) has a period-1 orbit; the dithered "
+          "system's last section points are %s from it at 400.3 cycles per T and %s at "
+          "1600.3 (a ratio of %.2f for 4 times the frequency: about 1 / frequency, the "
+          "averaging's order) (%s, %s, %s)." % (
+              avg["judgement"]["reason"][:120],
+              "%.3g" % ds.get(400, float("nan")), "%.3g" % ds.get(1600, float("nan")),
+              ds.get(400, 1) / ds.get(1600, 1), sref(n["dither_avg"]),
+              sref(n["dither_400"]), sref(n["dither_1600"])))
+    r = res["dither_scan"]
+    if not r.get("_failed"):
+        s = scan_line(r)
+        w("- An amplitude scan [0, 1] at 1600.3 cycles per T, 2.822: exponent < 0 beyond 2 "
+          "errors at %s (%s)." % (s["neg"], sref(n["dither_scan"])))
+    w("")
+    w("### Section 11: delayed feedback")
+    w("")
+    r = res["df"]
+    if not r.get("_failed"):
+        t = r["target"]
+        mu = t["multipliers"][0]
+        w("- At 3.077 (chaotic R+), K = 0.05 on beta_dot, tau_d = T, as a torque on beta: "
+          "the target, found by shooting from the state at switch-on, is the R+ 1T orbit "
+          "(winding %d) with largest multiplier %.4f%+.2gi (left by the period doubling at "
+          "3.054: a multiplier < -1, so not odd-number limited). Controlled: the delay "
+          "system's exponent %s, the effort over the last 100 periods %.2g against %.2g "
+          "after switch-on, the orbit reached %.2g from the target (%s)." % (
+              t["winding"], mu[0], mu[1], fmt_exp(r["controlled"]["exponent"],
+                                                  r["controlled"]["exponent_error"]),
+              r["effort"]["rms_last"], r["effort"]["early_rms"], t["distance"], sref(n["df"])))
+        R.check(n["df"], "judgement.controlled", r["judgement"]["controlled"], 0)
+        R.check(n["df"], "target.multipliers[0][0]", round(mu[0], 6), 1e-5)
+        out["df"] = r
+    r = res["df_off"]
+    if not r.get("_failed"):
+        w("- The same with tau_d = 1.001 T: a residual effort %.2g (the feedback does not "
+          "vanish on the target), the orbit reached %.2g from it (%s)." % (
+              r["effort"]["rms_last"], r["target"]["distance"], sref(n["df_off"])))
+    r = res["df_scan"]
+    if not r.get("_failed"):
+        s = scan_line(r)
+        w("- A gain scan [0, 0.2] at 3.077: exponent < 0 beyond 2 errors at %s; judged "
+          "controlled (non-invasive, on the target) at %s: Pyragas's window of gains (%s)."
+          % (s["neg"], s["ctl"], sref(n["df_scan"])))
+    r = res["df_odd"]
+    if not r.get("_failed"):
+        t = r["target"]
+        w("- The odd-number limitation: the target (0, pi, 0) at 2.822 has %d real "
+          "multiplier(s) > 1 (largest %.4g): the job answers infeasible without scanning "
+          "(%s)." % (t["real_above_one"], t["multipliers"][0][0], sref(n["df_odd"])))
+        R.check(n["df_odd"], "judgement.infeasible", r["judgement"]["infeasible"], 0)
+    r = res["df_paper"]
+    if not r.get("_failed"):
+        w("- At the paper's 2.91 (periodic here): %s (%s). Fig 21's 1T, 2T and 4T orbits "
+          "under feedback are not reproduced: there is no chaos to control at 2.91 in this "
+          "model." % (r["judgement"]["reason"][:400], sref(n["df_paper"])))
+    w("")
+    w("### Section 12: adaptive control")
+    w("")
+    for k, lab in (("ad", "3.077 (chaotic)"), ("ad_paper", "3.03 (the paper's; periodic)")):
+        r = res[k]
+        if r.get("_failed"):
+            continue
+        pp = r["parameter"]
+        w("- gamma adapted once per period, mu += T 0.002 (beta_dot(nT) - 0.2557) (0.2557: "
+          "the R+ 1T orbit's beta_dot on the section at gamma 3), from %s: mu* = %.7f "
+          "(drift %.2g), the uncontrolled system at fixed mu* keeps the attractor reached "
+          "(%.2g); judged %s (%s)." % (
+              lab, pp["mu_star"], pp["mu_drift"], pp.get("fixed_mu_star_distance") or 0,
+              "controlled" if r["judgement"]["controlled"] else "not controlled: " +
+              r["judgement"]["reason"][:200], sref(n[k])))
+        if k == "ad":
+            R.check(n[k], "parameter.mu_star", round(pp["mu_star"], 6), 1e-5)
+    w("")
+    w("What it shows: the sampled law is a one-dimensional map on mu whose fixed point is "
+      "the gamma at which the period-1 orbit passes the section at beta_dot = x_s; from "
+      "the chaotic R+ at 3.077 it steers gamma back to 3 (the R+ 1T orbit's value), the "
+      "attractor reached being the uncontrolled system's orbit at mu*. From (1, 3, 0) at "
+      "the paper's 3.03 the attractor is one whose section beta_dot the law cannot bring "
+      "to 0.2557 nearby, and mu runs away: x_s must be a value of the orbit wanted (the "
+      "paper does not say which it used).")
+    w("")
+    w("### Section 13: bang-bang control")
+    w("")
+    for k, lab in (("bb", "3.077 (chaotic)"), ("bb_paper", "2.91 (the paper's; periodic)")):
+        r = res[k]
+        if r.get("_failed"):
+            continue
+        sw = r["switching_fraction"]
+        w("- e = x1(tau) - x1(tau - T), u = -0.2 sgn(e) on x1' beyond delta = 0.1 (off at "
+          "0.05), at %s: switching fraction %.3g in the first controlled period, %.3g in "
+          "the last, max |e| over the last periods %.2g; judged %s (%s)." % (
+              lab, sw[0], sw[-1], r["e_max_last"], "controlled" if
+              r["judgement"]["controlled"] else "not controlled: " +
+              r["judgement"]["reason"][:200], sref(n[k])))
+        if k == "bb":
+            R.check(n[k], "judgement.controlled", r["judgement"]["controlled"], 0)
+    w("")
+    w("What it shows: read as a relay form of delayed feedback with a dead zone and "
+      "hysteresis (CONTROL.md: no source beyond the paper), the relay switches while the "
+      "motion is far from T-periodic and falls silent once |e| stays within delta, the "
+      "motion then the uncontrolled system's period-1 orbit (the control vanishes on it); "
+      "at the paper's 2.91 the motion is T-periodic already and the relay never switches "
+      "on. (The paper's u = K (F1 - x1_dot(t - T)) is not used: it needs the derivative "
+      "of the delayed state, and sgn(e) alone is its relay.)")
+    w("")
+    return out
+
+
+def gj_dist(a, b):
+    return max(abs(a[0] - b[0]), abs(math.remainder(a[1] - b[1], 2 * math.pi)),
+               abs(a[2] - b[2]))
 
 
 def spectrum_spec(g, x0):
