@@ -1064,8 +1064,8 @@ def control_section(R, w):
     bad = [k for k, r in res.items() if r.get("_failed")]
     out = {"failed": bad}
     w("Chaos control by the paper's six strategies (`kind: control`, core/control.h, "
-      "CONTROL.md), at the paper's settings (gamma 2.91, 3.03, 3.1 from (1, 3, 0), where "
-      "this model is periodic: section (e)) and at chaotic settings of this model "
+      "CONTROL.md), at the paper's settings (gamma 2.91, 3.03, 3.1 from (1, 3, 0); this "
+      "model is periodic at 2.91 and 3.03, section (e)) and at chaotic settings of it "
       "(gamma 3.077 from P = (0.0858, 0.2953, 0.2217) on R+, largest exponent about "
       "+0.009; gamma 2.822 from O = (0.1207, 0.3719, 0.2843) on the set O, about +0.024). "
       "Every run: 100 periods uncontrolled, then 200 controlled; the exponents, effort and "
@@ -1205,11 +1205,13 @@ def control_section(R, w):
         if r.get("_failed"):
             continue
         pp = r["parameter"]
+        dmu = pp.get("fixed_mu_star_distance")
         w("- gamma adapted once per period, mu += T 0.002 (beta_dot(nT) - 0.2557) (0.2557: "
           "the R+ 1T orbit's beta_dot on the section at gamma 3), from %s: mu* = %.7f "
-          "(drift %.2g), the uncontrolled system at fixed mu* keeps the attractor reached "
-          "(%.2g); judged %s (%s)." % (
-              lab, pp["mu_star"], pp["mu_drift"], pp.get("fixed_mu_star_distance") or 0,
+          "(drift %.2g), the uncontrolled system at fixed mu* %s the attractor reached "
+          "(distance %.2g); judged %s (%s)." % (
+              lab, pp["mu_star"], pp["mu_drift"], "keeps" if dmu is not None and
+              dmu <= 1e-5 else "does not keep", dmu if dmu is not None else float("nan"),
               "controlled" if r["judgement"]["controlled"] else "not controlled: " +
               r["judgement"]["reason"][:200], sref(n[k])))
         if k == "ad":
