@@ -112,6 +112,21 @@ gb_status gb_job_reduce(const gb_job *job, gb_task_result *const *results, char 
 			size_t *len, gb_problem *p);
 
 /*
+ * The work of a job as units that can run in other processes (`gimbal run --mpi`, the
+ * restart records): unit i is task i of a kind whose task outputs have a byte form,
+ * else the job is one unit (gb_job_run: its bytes are the result text). gb_job_run_unit:
+ * unit i's output as bytes (*bytes malloc'd, *len bytes; free()), or a problem as
+ * gb_job_run. gb_job_reduce_units: the result text from the n units' bytes in unit order:
+ * byte for byte gb_job_run's (the cost block aside: wall times are the units' own), for
+ * bytes made by this build; bytes of another build, or corrupt ones, are a 500 problem.
+ */
+size_t gb_job_nunits(const gb_job *job);
+gb_status gb_job_run_unit(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
+			  unsigned char **bytes, size_t *len, gb_problem *p);
+gb_status gb_job_reduce_units(const gb_job *job, const unsigned char *const *bytes,
+			      const size_t *lens, char **result, size_t *len, gb_problem *p);
+
+/*
  * The served OpenAPI document (api/openapi.c): base (server/openapi.json: paths and the
  * non-spec schemas) with the spec schemas of every kind made from the field descriptions
  * of api/, and the examples ({"<kind>": {"summary", "spec", "result"}}, NULL: none).

@@ -714,6 +714,72 @@ gb_status gb_bif_reduce_tree(const void *spec, void *const *outs, size_t n, char
 	return gb_bif_reduce_as(spec, outs, n, 0, result, len, p);
 }
 
+/* The output as bytes (wire.c): the gb_bif_out, then each point and its section states. */
+static gb_status gb_bif_encode(const void *spec, const void *out, gb_wire *w)
+{
+	const gb_bif_out *o = out;
+	size_t k;
+
+	(void)spec;
+	gb_wire_put(w, o, sizeof *o);
+	for (k = 0; k < o->count; k++) {
+		gb_wire_put(w, &o->pts[k], sizeof o->pts[k]);
+		if (o->pts[k].n > 0)
+			gb_wire_put(w, o->pts[k].x, 3 * (size_t)o->pts[k].n * sizeof(double));
+	}
+	return w->failed ? GB_ENOMEM : GB_OK;
+}
+
+static gb_status gb_bif_decode(const void *spec, size_t i, gb_wire_rd *r, void **out)
+{
+	const gb_bif_job *j = spec;
+	gb_bif_out *o = calloc(1, sizeof *o);
+	size_t k;
+
+	*out = NULL;
+	if (o == NULL)
+		return GB_ENOMEM;
+	if (gb_wire_get(r, o, sizeof *o)) {
+		free(o);
+		return GB_EINVAL;
+	}
+	o->pts = NULL;
+	if (o->count > j->sweep.count || o->first > j->sweep.count - o->count ||
+	    (!j->sweep.follow && o->first < i) || !gb_wire_has(r, o->count, sizeof *o->pts)) {
+		free(o);
+		return GB_EINVAL;
+	}
+	o->pts = calloc(o->count ? o->count : 1, sizeof *o->pts);
+	if (o->pts == NULL) {
+		free(o);
+		return GB_ENOMEM;
+	}
+	for (k = 0; k < o->count; k++) {
+		gb_bif_point *pt = &o->pts[k];
+
+		if (gb_wire_get(r, pt, sizeof *pt))
+			goto bad;
+		pt->x = NULL;
+		if (pt->n < 0 || !gb_wire_has(r, 3 * (size_t)pt->n, sizeof(double)))
+			goto bad;
+		if (pt->n == 0)
+			continue;
+		pt->x = malloc(3 * (size_t)pt->n * sizeof(double));
+		if (pt->x == NULL) {
+			gb_bif_out_free(o);
+			return GB_ENOMEM;
+		}
+		gb_wire_get(r, pt->x, 3 * (size_t)pt->n * sizeof(double));
+	}
+	*out = o;
+	return GB_OK;
+bad:
+	for (; k < o->count; k++)
+		o->pts[k].x = NULL;
+	gb_bif_out_free(o);
+	return GB_EINVAL;
+}
+
 const gb_kind gb_kind_bifurcation = {
 	.name = "bifurcation",
 	.spec_size = sizeof(gb_bif_job),
@@ -728,4 +794,7 @@ const gb_kind gb_kind_bifurcation = {
 	.run_task = gb_bif_task,
 	.free_task = gb_bif_out_free,
 	.reduce = gb_bif_reduce,
+	.task_size = sizeof(gb_bif_out),
+	.encode_task = gb_bif_encode,
+	.decode_task = gb_bif_decode,
 };

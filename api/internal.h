@@ -224,6 +224,30 @@ void gb_sweep_clear(gb_sweep *sw);
 /* Put the spec schemas of every kind (and the shared ones) into schemas; 0 or -1. */
 int gb_openapi_spec_schemas(json_t *schemas, gb_problem *p);
 
+/* ---- gb_wire: task outputs as bytes (wire.c) --------------------------------------- */
+
+typedef struct gb_wire {
+	unsigned char *s;   /* the bytes (malloc'd), NULL until the first put */
+	size_t len, cap;
+	int failed;         /* 1 after an allocation failure: the bytes are void */
+} gb_wire;
+
+typedef struct gb_wire_rd {
+	const unsigned char *s;
+	size_t len, at;     /* bytes, and where the next read starts */
+	int failed;         /* 1 after a read past the end */
+} gb_wire_rd;
+
+void gb_wire_init(gb_wire *w);
+void gb_wire_clear(gb_wire *w);
+/* Append n bytes of p; on failure sets w->failed and later puts do nothing. */
+void gb_wire_put(gb_wire *w, const void *p, size_t n);
+/* Read n bytes into p: 0, or -1 (and r->failed) past the end. */
+int gb_wire_get(gb_wire_rd *r, void *p, size_t n);
+/* 1 when count items of size bytes are left to read (a count read from the bytes is
+ * checked with it before allocating). */
+int gb_wire_has(const gb_wire_rd *r, size_t count, size_t size);
+
 /* ---- kinds ----------------------------------------------------------------------- */
 
 /*
@@ -254,7 +278,21 @@ typedef struct gb_kind {
 	/* The result text (with one final newline) from the n partial results in order. */
 	gb_status (*reduce)(const void *spec, void *const *outs, size_t n, char **result,
 			    size_t *len, gb_problem *p);
+	/* A task output as bytes and back (wire.c; NULL: the job is one unit, its result
+	 * text). task_size: sizeof the output struct, checked by the unit's header. decode
+	 * reads task i's output from r (counts checked against the bytes and the spec):
+	 * GB_OK, GB_EINVAL for bytes that are not such an output, GB_ENOMEM. */
+	size_t task_size;
+	gb_status (*encode_task)(const void *spec, const void *out, struct gb_wire *w);
+	gb_status (*decode_task)(const void *spec, size_t i, struct gb_wire_rd *r, void **out);
 } gb_kind;
+
+/* A job's kind and spec, a task result's data, and a decoded output as a task result
+ * (job.c; *out NULL and out freed on failure). */
+const gb_kind *gb_job_kind_of(const gb_job *job);
+const void *gb_job_spec_of(const gb_job *job);
+void *gb_task_result_data(gb_task_result *r);
+gb_status gb_task_result_wrap(const gb_job *job, void *data, gb_task_result **out);
 
 /* The kinds of this build (kinds.c), NULL-terminated, in gb_job_kinds order. */
 extern const gb_kind *const gb_kind_table[];

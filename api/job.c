@@ -333,6 +333,36 @@ gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, 
 	return GB_OK;
 }
 
+const gb_kind *gb_job_kind_of(const gb_job *job)
+{
+	return job->kind;
+}
+
+const void *gb_job_spec_of(const gb_job *job)
+{
+	return job->spec;
+}
+
+void *gb_task_result_data(gb_task_result *r)
+{
+	return r->data;
+}
+
+gb_status gb_task_result_wrap(const gb_job *job, void *data, gb_task_result **out)
+{
+	gb_task_result *r = calloc(1, sizeof *r);
+
+	*out = NULL;
+	if (r == NULL) {
+		job->kind->free_task(data);
+		return GB_ENOMEM;
+	}
+	r->kind = job->kind;
+	r->data = data;
+	*out = r;
+	return GB_OK;
+}
+
 void gb_task_result_free(gb_task_result *r)
 {
 	if (r == NULL)

@@ -418,6 +418,42 @@ out:
 	return rc;
 }
 
+/* The output as bytes (wire.c): the gb_lya_out, then its results (plain structs). */
+static gb_status gb_lya_encode(const void *spec, const void *out, gb_wire *w)
+{
+	const gb_lya_out *o = out;
+
+	(void)spec;
+	gb_wire_put(w, o, sizeof *o);
+	gb_wire_put(w, o->r, o->count * sizeof *o->r);
+	return w->failed ? GB_ENOMEM : GB_OK;
+}
+
+static gb_status gb_lya_decode(const void *spec, size_t i, gb_wire_rd *r, void **out)
+{
+	const gb_lya_job *j = spec;
+	size_t values = j->has_sweep ? j->sweep.count : 1;
+	gb_lya_out *o = calloc(1, sizeof *o);
+
+	(void)i;
+	*out = NULL;
+	if (o == NULL)
+		return GB_ENOMEM;
+	if (gb_wire_get(r, o, sizeof *o) || o->count == 0 || o->count > values ||
+	    o->first > values - o->count || !gb_wire_has(r, o->count, sizeof *o->r)) {
+		free(o);
+		return GB_EINVAL;
+	}
+	o->r = malloc(o->count * sizeof *o->r);
+	if (o->r == NULL) {
+		free(o);
+		return GB_ENOMEM;
+	}
+	gb_wire_get(r, o->r, o->count * sizeof *o->r);
+	*out = o;
+	return GB_OK;
+}
+
 const gb_kind gb_kind_lyapunov = {
 	.name = "lyapunov",
 	.spec_size = sizeof(gb_lya_job),
@@ -431,4 +467,7 @@ const gb_kind gb_kind_lyapunov = {
 	.run_task = gb_lya_task,
 	.free_task = gb_lya_out_free,
 	.reduce = gb_lya_reduce,
+	.task_size = sizeof(gb_lya_out),
+	.encode_task = gb_lya_encode,
+	.decode_task = gb_lya_decode,
 };

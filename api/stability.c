@@ -905,6 +905,62 @@ cleanup:
 	return rc;
 }
 
+/* The output as bytes (wire.c): the gb_stab_task (equilibria: plain structs), then a
+ * chart row's verdicts and moduli. */
+static gb_status gb_stab_encode(const void *spec, const void *out, gb_wire *w)
+{
+	const gb_stab_task *t = out;
+	size_t m = GB_MODEL_NEQUILIBRIA * t->n;
+
+	(void)spec;
+	gb_wire_put(w, t, sizeof *t);
+	if (t->verdict != NULL) {
+		gb_wire_put(w, t->verdict, m * sizeof *t->verdict);
+		gb_wire_put(w, t->modulus, m * sizeof *t->modulus);
+	}
+	return w->failed ? GB_ENOMEM : GB_OK;
+}
+
+static gb_status gb_stab_decode(const void *spec, size_t i, gb_wire_rd *r, void **out)
+{
+	const gb_stab_job *sj = spec;
+	gb_stab_task *t = calloc(1, sizeof *t);
+	int row;
+	size_t m;
+
+	*out = NULL;
+	if (t == NULL)
+		return GB_ENOMEM;
+	if (gb_wire_get(r, t, sizeof *t)) {
+		free(t);
+		return GB_EINVAL;
+	}
+	row = t->verdict != NULL;
+	t->verdict = NULL;
+	t->modulus = NULL;
+	if (row != (i > 0) || (row && t->n != sj->eta.count) || (!row && t->n != 0)) {
+		free(t);
+		return GB_EINVAL;
+	}
+	if (row) {
+		m = GB_MODEL_NEQUILIBRIA * t->n;
+		if (!gb_wire_has(r, m, sizeof *t->verdict + sizeof *t->modulus)) {
+			free(t);
+			return GB_EINVAL;
+		}
+		t->verdict = malloc(m * sizeof *t->verdict);
+		t->modulus = malloc(m * sizeof *t->modulus);
+		if (t->verdict == NULL || t->modulus == NULL) {
+			gb_stab_task_free(t);
+			return GB_ENOMEM;
+		}
+		gb_wire_get(r, t->verdict, m * sizeof *t->verdict);
+		gb_wire_get(r, t->modulus, m * sizeof *t->modulus);
+	}
+	*out = t;
+	return GB_OK;
+}
+
 const gb_kind gb_kind_stability = {
 	.name = "stability",
 	.spec_size = sizeof(gb_stab_job),
@@ -919,4 +975,7 @@ const gb_kind gb_kind_stability = {
 	.run_task = gb_stab_run_task,
 	.free_task = gb_stab_task_free,
 	.reduce = gb_stab_reduce,
+	.task_size = sizeof(gb_stab_task),
+	.encode_task = gb_stab_encode,
+	.decode_task = gb_stab_decode,
 };

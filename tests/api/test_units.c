@@ -1,0 +1,180 @@
+/*
+ * test_units.c: the job's work as portable units (api.h gb_job_nunits, wire.c). Reference:
+ * gb_job_run in one thread. For a fixed-mode bifurcation (batched and with the exponent),
+ * a Lyapunov sweep, a stability chart, a simulate and a basin job, every unit run on its
+ * own, its bytes copied into a fresh buffer (as an MPI message or a store row would
+ * carry them) and reduced, gives gb_job_run's text byte for byte once the cost block
+ * (wall times) is cut from both. Units run in reverse order, so that order cannot
+ * matter. Truncated bytes, one byte more, and a unit of another kind are refused with a
+ * 500 problem, never misread.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "api/api.h"
+#include "tests/test.h"
+
+/* s with ' replaced by " (static buffer: one spec at a time). */
+static const char *gb_q(const char *s)
+{
+	static char buf[4096];
+	size_t i;
+
+	for (i = 0; s[i] != '\0' && i + 1 < sizeof buf; i++)
+		buf[i] = s[i] == '\'' ? '"' : s[i];
+	buf[i] = '\0';
+	return buf;
+}
+
+/* The text with its "cost":{...} member (and the comma before it) cut, in place. */
+static void gb_cut_cost(char *s)
+{
+	char *c = strstr(s, ",\"cost\":{"), *e;
+	int depth = 0;
+
+	if (c == NULL)
+		return;
+	for (e = c + 8; *e != '\0'; e++) {
+		depth += *e == '{';
+		depth -= *e == '}';
+		if (depth == 0)
+			break;
+	}
+	if (*e == '\0')
+		return;
+	memmove(c, e + 1, strlen(e + 1) + 1);
+}
+
+/* Units of job in reverse order, reduced; the result text (malloc'd) or NULL. */
+static char *gb_by_units(const gb_job *job, unsigned char ***keep, size_t **keep_len,
+			 size_t *n_out)
+{
+	size_t n = gb_job_nunits(job), i, len = 0;
+	unsigned char **b = calloc(n, sizeof *b);
+	size_t *l = calloc(n, sizeof *l);
+	char *result = NULL;
+	gb_problem p;
+
+	for (i = n; i-- > 0;) {
+		unsigned char *bytes = NULL;
+
+		if (gb_job_run_unit(job, i, NULL, NULL, &bytes, &l[i], &p) != GB_OK) {
+			fprintf(stderr, "unit %zu: %s\n", i, p.detail);
+			goto out;
+		}
+		b[i] = malloc(l[i] ? l[i] : 1);   /* a copy, as a message carries them */
+		memcpy(b[i], bytes, l[i]);
+		free(bytes);
+	}
+	if (gb_job_reduce_units(job, (const unsigned char *const *)b, l, &result, &len,
+				&p) != GB_OK)
+		fprintf(stderr, "reduce: %s\n", p.detail);
+	GB_CHECK(result == NULL || strlen(result) == len, "reduced length");
+out:
+	*keep = b;
+	*keep_len = l;
+	*n_out = n;
+	return result;
+}
+
+static void gb_check_kind(const char *spec, size_t want_units, const gb_job *other)
+{
+	const char *text = gb_q(spec);
+	gb_problem p;
+	gb_job *job = gb_job_parse(text, strlen(text), &p);
+	unsigned char **b = NULL;
+	size_t *l = NULL, n = 0, len = 0, i;
+	char *ref = NULL, *got;
+
+	GB_CHECK(job != NULL, "parse %s", text);
+	if (job == NULL)
+		return;
+	GB_CHECK(gb_job_nunits(job) == want_units, "%s: %zu units, want %zu", gb_job_kind(job),
+		 gb_job_nunits(job), want_units);
+	GB_CHECK(gb_job_run(job, NULL, NULL, &ref, &len, &p) == GB_OK, "run %s",
+		 gb_job_kind(job));
+	got = gb_by_units(job, &b, &l, &n);
+	GB_CHECK(got != NULL, "%s by units", gb_job_kind(job));
+	if (ref != NULL && got != NULL) {
+		gb_cut_cost(ref);
+		gb_cut_cost(got);
+		GB_CHECK(strcmp(ref, got) == 0, "%s: units give the one-thread bytes (cost "
+			 "aside)\n  one: %.300s\n  units: %.300s", gb_job_kind(job), ref, got);
+	}
+	if (got != NULL && n > 1) {
+		char *r2 = NULL;
+		size_t keep = l[n - 1];
+
+		/* the last unit cut short by one byte, then one byte too many */
+		l[n - 1] = keep - 1;
+		GB_CHECK(gb_job_reduce_units(job, (const unsigned char *const *)b, l, &r2, &len,
+					     &p) != GB_OK && r2 == NULL && p.status == 500,
+			 "%s: truncated unit refused", gb_job_kind(job));
+		b[n - 1] = realloc(b[n - 1], keep + 1);
+		b[n - 1][keep] = 0;
+		l[n - 1] = keep + 1;
+		GB_CHECK(gb_job_reduce_units(job, (const unsigned char *const *)b, l, &r2, &len,
+					     &p) != GB_OK && r2 == NULL && p.status == 500,
+			 "%s: a unit with trailing bytes refused", gb_job_kind(job));
+		l[n - 1] = keep;
+		if (other != NULL) {
+			unsigned char *ob = NULL;
+			size_t ol = 0;
+
+			/* another kind's unit in place of unit 0 */
+			GB_CHECK(gb_job_run_unit(other, 0, NULL, NULL, &ob, &ol, &p) == GB_OK,
+				 "other unit");
+			free(b[0]);
+			b[0] = ob;
+			l[0] = ol;
+			GB_CHECK(gb_job_reduce_units(job, (const unsigned char *const *)b, l, &r2,
+						     &len, &p) != GB_OK && r2 == NULL &&
+				 strstr(p.detail, "another build") != NULL,
+				 "%s: a unit of another kind refused (%s)", gb_job_kind(job),
+				 p.detail);
+		}
+	}
+	for (i = 0; i < n; i++)
+		free(b[i]);
+	free(b);
+	free(l);
+	free(ref);
+	free(got);
+	gb_job_free(job);
+}
+
+int main(void)
+{
+	const char *lya = gb_q("{'kind':'lyapunov','model':{'gamma':2.6},'periods':60,"
+			       "'sweep':{'parameter':'gamma','from':2.6,'to':2.9,'count':11,"
+			       "'mode':'fixed'}}");
+	gb_problem p;
+	gb_job *other = gb_job_parse(lya, strlen(lya), &p);
+
+	GB_CHECK(other != NULL, "the other kind's job");
+	/* batched: groups of 8 values (3 tasks) */
+	gb_check_kind("{'kind':'bifurcation','parameter':'gamma','from':2.6,'to':3.0,"
+		      "'count':19,'mode':'fixed','initial':[1,3,0],'transient_periods':30,"
+		      "'sample_periods':16}", 3, other);
+	/* with the exponent (scalar runs after the batch) */
+	gb_check_kind("{'kind':'bifurcation','parameter':'gamma','from':2.7,'to':2.9,"
+		      "'count':10,'mode':'fixed','initial':[1,3,0],'transient_periods':30,"
+		      "'sample_periods':16,'lyapunov':true}", 2, other);
+	gb_check_kind("{'kind':'bifurcation','parameter':'gamma','values':[2.7,2.8,2.9],"
+		      "'mode':'follow','initial':[1,3,0],'transient_periods':30,"
+		      "'sample_periods':16}", 1, other);
+	gb_check_kind("{'kind':'lyapunov','model':{'gamma':2.6},'periods':60,"
+		      "'sweep':{'parameter':'gamma','from':2.6,'to':2.9,'count':11,"
+		      "'mode':'fixed'}}", 2, NULL);
+	gb_check_kind("{'kind':'stability','model':{'gamma':2.7},'chart':{'gamma':"
+		      "{'from':0,'to':3,'count':4},'eta':{'from':0.12,'to':0.24,'count':3}}}", 5,
+		      other);
+	gb_check_kind("{'kind':'simulate','model':{'gamma':2.7},'initial':[1,3,0],"
+		      "'t_end':60,'output':{'max_points':8}}", 1, NULL);
+	gb_check_kind("{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':0,'beta':"
+		      "{'from':-3.141592653589793,'to':3.141592653589793,'count':9},"
+		      "'beta_dot':{'from':-3,'to':3,'count':9}},'check_cells':20}", 1, NULL);
+	gb_job_free(other);
+	return gb_test_done();
+}
