@@ -16,6 +16,7 @@ pkgs=(
   zlib1g-dev                              # api: deflate of basin labels
   libmicrohttpd-dev libsqlite3-dev        # server: HTTP, store
   libgnutls28-dev                         # server: SHA-256 (gnutls_hash_fast)
+  openmpi-bin libopenmpi-dev              # gimbal run --mpi (optional at build; tests need it)
   curl sqlite3 python3                    # integration tests
 )
 for opt in "$@"; do

@@ -45,14 +45,23 @@ add_custom_command(
   VERBATIM)
 
 file(GLOB GB_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c)
-list(REMOVE_ITEM GB_SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.c)
+list(REMOVE_ITEM GB_SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.c
+     ${CMAKE_CURRENT_SOURCE_DIR}/mpirun.c)
 add_library(gimbal_server STATIC ${GB_SERVER_SOURCES} ${GB_OPENAPI_C} ${GB_DASHBOARD_C})
 target_include_directories(gimbal_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(gimbal_server PUBLIC gimbal_api PkgConfig::MHD PkgConfig::SQLITE
                       PkgConfig::GNUTLS Threads::Threads)
 
+# `gimbal run --mpi` in a library of its own, so that only the program links MPI.
+add_library(gimbal_mpi STATIC mpirun.c)
+target_link_libraries(gimbal_mpi PUBLIC gimbal_server)
+if(GB_HAVE_MPI)
+  target_compile_definitions(gimbal_mpi PRIVATE GB_HAVE_MPI=1)
+  target_link_libraries(gimbal_mpi PRIVATE gb_mpi_dep)
+endif()
+
 add_executable(gimbal main.c)
 target_compile_definitions(gimbal PRIVATE GB_VERSION="${PROJECT_VERSION}")
-target_link_libraries(gimbal PRIVATE gimbal_server gimbal_bench)
+target_link_libraries(gimbal PRIVATE gimbal_server gimbal_mpi gimbal_bench)
 # build/<preset>/gimbal, as the README says.
 set_target_properties(gimbal PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -11,5 +11,10 @@ int gb_serve_main(int argc, char **argv);
 /* gimbal run SPEC.json|- [--db PATH] [--no-cache] [--workers N]: one job (its tasks on N
  * threads), result bytes on stdout. */
 int gb_run_main(int argc, char **argv);
+/* gimbal run --mpi ... (under mpirun): one job's units over the MPI ranks
+ * (server/mpirun.c); without MPI at build time, a message and 2. */
+int gb_mpi_main(int argc, char **argv);
+/* 1 when this build has MPI. */
+int gb_mpi_available(void);
 
 #endif

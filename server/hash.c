@@ -6,26 +6,31 @@
 
 #include <gnutls/crypto.h>
 
-int gb_job_id_get(const gb_job *job, char out[GB_ID_LEN + 1])
+int gb_hash_bytes(const void *bytes, size_t n, char out[GB_ID_LEN + 1])
 {
 	static const char hex[] = "0123456789abcdef";
 	unsigned char digest[32];
-	char *input = gb_job_id_input(job);
-	int rc = -1;
 	size_t i;
 
 	out[0] = '\0';
-	if (input == NULL)
-		goto done;
-	if (gnutls_hash_fast(GNUTLS_DIG_SHA256, input, strlen(input), digest) != 0)
-		goto done;
+	if (gnutls_hash_fast(GNUTLS_DIG_SHA256, n ? bytes : "", n, digest) != 0)
+		return -1;
 	for (i = 0; i < sizeof digest; i++) {
 		out[2 * i] = hex[digest[i] >> 4];
 		out[2 * i + 1] = hex[digest[i] & 15];
 	}
 	out[GB_ID_LEN] = '\0';
-	rc = 0;
-done:
+	return 0;
+}
+
+int gb_job_id_get(const gb_job *job, char out[GB_ID_LEN + 1])
+{
+	char *input = gb_job_id_input(job);
+	int rc = -1;
+
+	out[0] = '\0';
+	if (input != NULL)
+		rc = gb_hash_bytes(input, strlen(input), out);
 	free(input);
 	return rc;
 }

@@ -35,10 +35,12 @@
 
 static const char gb_run_usage[] =
 	"usage: gimbal run SPEC.json|- [--db PATH] [--no-cache] [--workers N]\n"
+	"       mpirun -np N gimbal run --mpi SPEC.json|- [--db PATH] [--no-cache]\n"
 	"  Run one job spec without a daemon and print its result JSON on stdout.\n"
 	"  --db PATH    store to answer from and to write to (GIMBAL_DB, ./gimbal.db)\n"
 	"  --no-cache   compute and print without touching any store\n"
-	"  --workers N  threads that run the job's tasks (default: online cores)\n";
+	"  --workers N  threads that run the job's tasks (default: online cores)\n"
+	"  --mpi        the job's units over MPI ranks (gimbal run --mpi --help)\n";
 
 /* One job's tasks on a few threads. */
 typedef struct gb_runner {
@@ -251,6 +253,9 @@ int gb_run_main(int argc, char **argv)
 	size_t len;
 	gb_buf text;
 
+	for (a = 0; a < argc; a++)
+		if (strcmp(argv[a], "--mpi") == 0)
+			return gb_mpi_main(argc, argv);
 	gb_buf_init(&text, GB_RUN_MAX_SPEC);
 	memset(&p, 0, sizeof p);
 	workers = cores < 1 ? 1 : cores > GB_RUN_MAX_WORKERS ? GB_RUN_MAX_WORKERS : (int)cores;

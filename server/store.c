@@ -53,7 +53,14 @@ static const char gb_store_schema[] =
 	" result BLOB,"
 	" interrupts INTEGER NOT NULL DEFAULT 0);"
 	"CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status, seq);"
-	"CREATE INDEX IF NOT EXISTS jobs_kind ON jobs(kind, seq);";
+	"CREATE INDEX IF NOT EXISTS jobs_kind ON jobs(kind, seq);"
+	"CREATE TABLE IF NOT EXISTS tasks ("
+	" job TEXT NOT NULL,"
+	" task INTEGER NOT NULL,"
+	" hash TEXT NOT NULL,"
+	" output BLOB NOT NULL,"
+	" finished_at TEXT NOT NULL,"
+	" PRIMARY KEY (job, task));";
 
 /* The columns gb_store_row reads, in its order. */
 #define GB_ROW_COLS "seq, id, kind, status, progress, created_at, started_at, " \
@@ -673,6 +680,98 @@ int gb_store_put_done(gb_store *s, const char *id, const char *kind, const char 
 	else if (rc == GB_STORE_NONE)
 		rc = GB_STORE_OK;  /* already done: the stored bytes stand */
 done:
+	sqlite3_finalize(st);
+	return gb_store_end(s, rc);
+}
+
+/* ---- task records of distributed runs ------------------------------------------- */
+
+int gb_store_task_put(gb_store *s, const char *id, size_t task, const char *hash,
+		      const void *bytes, size_t len)
+{
+	char now[GB_TIME_LEN];
+	sqlite3_stmt *st = NULL;
+	int rc;
+
+	if (len > INT_MAX) {
+		snprintf(s->err, sizeof s->err, "task output of %zu bytes is too large", len);
+		return GB_STORE_ERROR;
+	}
+	rc = gb_store_begin(s);
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_prep(s, "INSERT OR REPLACE INTO tasks (job, task, hash, output, "
+			   "finished_at) VALUES (?1, ?2, ?3, ?4, ?5)", &st);
+	if (rc == GB_STORE_OK) {
+		sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+		sqlite3_bind_int64(st, 2, (sqlite3_int64)task);
+		sqlite3_bind_text(st, 3, hash, -1, SQLITE_STATIC);
+		sqlite3_bind_blob(st, 4, len ? bytes : "", (int)len, SQLITE_STATIC);
+		sqlite3_bind_text(st, 5, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+		rc = gb_store_step_write(s, st);
+	}
+	sqlite3_finalize(st);
+	return gb_store_end(s, rc);
+}
+
+int gb_store_task_each(gb_store *s, const char *id, gb_store_task_fn fn, void *ctx)
+{
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_prep(s, "SELECT task, hash, output FROM tasks WHERE job=?1 "
+			       "ORDER BY task", &st);
+	int step;
+
+	if (rc != GB_STORE_OK)
+		return rc;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	while ((step = sqlite3_step(st)) == SQLITE_ROW) {
+		sqlite3_int64 task = sqlite3_column_int64(st, 0);
+		const char *hash = (const char *)sqlite3_column_text(st, 1);
+		const void *out = sqlite3_column_blob(st, 2);
+		size_t len = (size_t)sqlite3_column_bytes(st, 2);
+
+		if (task < 0 || hash == NULL)
+			continue;
+		if (fn((size_t)task, hash, out, len, ctx) != 0)
+			break;
+	}
+	if (step != SQLITE_ROW && step != SQLITE_DONE)
+		rc = gb_store_fail(s, "read tasks");
+	sqlite3_finalize(st);
+	return rc;
+}
+
+int gb_store_task_count(gb_store *s, const char *id, long long *n)
+{
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_prep(s, "SELECT count(*) FROM tasks WHERE job=?1", &st);
+
+	*n = 0;
+	if (rc != GB_STORE_OK)
+		return rc;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	if (sqlite3_step(st) == SQLITE_ROW)
+		*n = sqlite3_column_int64(st, 0);
+	else
+		rc = gb_store_fail(s, "count tasks");
+	sqlite3_finalize(st);
+	return rc;
+}
+
+int gb_store_task_clear(gb_store *s, const char *id)
+{
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_begin(s);
+
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_prep(s, "DELETE FROM tasks WHERE job=?1", &st);
+	if (rc == GB_STORE_OK) {
+		sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+		rc = gb_store_step_write(s, st);
+		if (rc == GB_STORE_NONE)
+			rc = GB_STORE_OK;
+	}
 	sqlite3_finalize(st);
 	return gb_store_end(s, rc);
 }

@@ -132,4 +132,21 @@ int gb_store_result(gb_store *s, const char *id, gb_state *st, char **blob, size
 int gb_store_put_done(gb_store *s, const char *id, const char *kind, const char *spec,
 		      size_t spec_len, const char *started_at, const char *result, size_t len);
 
+/*
+ * Task records of a distributed run (`gimbal run --mpi`, server/mpirun.c): a row per
+ * finished task of job id with the SHA-256 of its output bytes (gb_job_run_unit) and the
+ * bytes, committed one task at a time, so that a run killed midway and started again
+ * redoes only the tasks without a row. The rows go once the job's result is stored.
+ * gb_store_task_each calls fn for every row of id in task order (stops when fn != 0;
+ * the bytes live until fn returns).
+ */
+int gb_store_task_put(gb_store *s, const char *id, size_t task, const char *hash,
+		      const void *bytes, size_t len);
+typedef int (*gb_store_task_fn)(size_t task, const char *hash, const void *bytes,
+				size_t len, void *ctx);
+int gb_store_task_each(gb_store *s, const char *id, gb_store_task_fn fn, void *ctx);
+/* Rows of id so far (the progress of a run launched elsewhere). */
+int gb_store_task_count(gb_store *s, const char *id, long long *n);
+int gb_store_task_clear(gb_store *s, const char *id);
+
 #endif

@@ -1,0 +1,832 @@
+/*
+ * mpirun.c: `mpirun -np N gimbal run --mpi SPEC.json|- [--db PATH] [--no-cache]`: one
+ * job's units (api.h gb_job_nunits: a sweep's value groups, a chart's rows; one unit for
+ * a kind whose tasks share memory) over N MPI ranks, with the bytes of `gimbal run`.
+ *
+ * Roles. Rank 0 reads the spec, parses it (resolving from_job against its store) and
+ * broadcasts the canonical text, which every other rank parses to the same job. Rank 0
+ * is the master: its main thread hands out unit indices one at a time, on request
+ * (dynamic master/worker: a slow unit holds up only the rank running it), and a compute
+ * thread of its own takes units like any worker, so N ranks compute on N cores while the
+ * master's thread sleeps between messages (it polls with MPI_Iprobe and a backoff of 20
+ * us doubling to 1 ms, never a busy MPI wait that would take a core from the compute
+ * thread; a dispatch costs a message round trip, `gimbal bench mpi` measures it).
+ * Workers (ranks 1..N-1) ask, run the unit, send its bytes back with the next request.
+ *
+ * Identical bytes at any N. A unit's output depends on the spec and its index only
+ * (api.h); the master keeps every unit's bytes and reduces them in unit order with
+ * gb_job_reduce_units, the reduce of the daemon and of `gimbal run`: no reduction across
+ * ranks, no order of arrival in the numbers. Only the cost block differs (the units'
+ * own wall times).
+ *
+ * Restart. Each finished unit is a row of rank 0's store (the daemon's SQLite file, table
+ * tasks: job id, unit, SHA-256 of the bytes, the bytes), committed before the next unit
+ * is handed out, so a run killed midway and started again loads the rows whose hash
+ * matches their bytes and runs only the others; the bytes are the same because a unit's
+ * bytes do not depend on when it ran. The result is stored as a done job (gb_store_put_done,
+ * as `gimbal run`), which a daemon on the same file then serves, and the rows go. A job
+ * already done in the store is printed from it at once. --no-cache: no store, no restart.
+ *
+ * Failures. A failing unit fails the run with its problem (JSON on stderr, exit 1) once
+ * the units in flight have come back (their rows are kept). A lost rank: mpirun ends the
+ * other ranks with SIGTERM; rank 0 then says on stderr how many units are recorded and
+ * that the same command goes on from there, and exits (SIGINT and SIGTERM from a user,
+ * or from the daemon's launcher cancelling, end the run the same way: a unit is cut
+ * short at once, the rows already committed stay). Progress goes to stderr as units
+ * finish (at most twice a second, and the last).
+ *
+ * Without MPI at build time (no ompi-c / mpicc) `--mpi` says so and exits 2.
+ */
+#include "server/cmd.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#ifndef GB_HAVE_MPI
+
+int gb_mpi_main(int argc, char **argv)
+{
+	(void)argc;
+	(void)argv;
+	fprintf(stderr, "gimbal run: --mpi: this gimbal was built without MPI (install Open "
+		"MPI: apt-get install openmpi-bin libopenmpi-dev, or deploy/install-deps.sh, "
+		"and build again)\n");
+	return 2;
+}
+
+int gb_mpi_available(void)
+{
+	return 0;
+}
+
+#else
+
+#include <errno.h>
+#include <pthread.h>
+#include <signal.h>
+#include <stdint.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <mpi.h>
+
+#include "api/api.h"
+#include "server/buf.h"
+#include "server/clock.h"
+#include "server/config.h"
+#include "server/hash.h"
+#include "server/store.h"
+
+#define GB_MPI_MAX_SPEC (64u << 20)   /* bytes of spec read at most */
+
+enum { GB_TAG_READY = 1, GB_TAG_RESULT, GB_TAG_FAIL, GB_TAG_TASK, GB_TAG_STOP };
+
+static const char gb_mpi_usage[] =
+	"usage: mpirun -np N gimbal run --mpi SPEC.json|- [--db PATH] [--no-cache]\n"
+	"                                  [--empty-units K]\n"
+	"  Run one job's units over N MPI ranks (rank 0 hands them out and reduces) and print\n"
+	"  the result JSON on stdout: the bytes of `gimbal run` (the cost block aside).\n"
+	"  --db PATH       rank 0's store (GIMBAL_DB, ./gimbal.db): finished units are\n"
+	"                  recorded there, a killed run started again redoes only the rest,\n"
+	"                  and the result is stored as a done job\n"
+	"  --no-cache      no store (no restart records)\n"
+	"  --empty-units K no job: K empty units, to measure the master's dispatch rate\n"
+	"                  (prints {\"ranks\",\"units\",\"seconds\",\"units_per_second\"})\n";
+
+int gb_mpi_available(void)
+{
+	return 1;
+}
+
+/* ---- signals ------------------------------------------------------------------------ */
+
+static volatile sig_atomic_t gb_mpi_recorded;   /* units recorded in the store (rank 0) */
+static volatile sig_atomic_t gb_mpi_total;      /* units of the job */
+static volatile sig_atomic_t gb_mpi_is_master;
+static volatile sig_atomic_t gb_mpi_has_store;
+
+/* Decimal of v into buf (async-signal-safe); returns its length. */
+static size_t gb_mpi_itoa(long v, char *buf)
+{
+	char t[24];
+	size_t n = 0, i;
+
+	if (v < 0)
+		v = 0;
+	do {
+		t[n++] = (char)('0' + v % 10);
+		v /= 10;
+	} while (v > 0 && n < sizeof t);
+	for (i = 0; i < n; i++)
+		buf[i] = t[n - 1 - i];
+	return n;
+}
+
+static void gb_mpi_put(char *buf, size_t *n, const char *s)
+{
+	while (*s && *n < 510)
+		buf[(*n)++] = *s++;
+}
+
+/* SIGTERM (mpirun after a lost rank, a launcher cancelling) or SIGINT: say where the run
+ * stands and go; the store's committed rows are the restart point. */
+static void gb_mpi_on_signal(int sig)
+{
+	char buf[512];
+	size_t n = 0;
+
+	if (gb_mpi_is_master) {
+		gb_mpi_put(buf, &n, "gimbal run --mpi: stopped by signal ");
+		n += gb_mpi_itoa(sig, buf + n);
+		gb_mpi_put(buf, &n, " (mpirun ends every rank when one is lost, or the run was "
+			   "cancelled): ");
+		n += gb_mpi_itoa(gb_mpi_recorded, buf + n);
+		gb_mpi_put(buf, &n, " of ");
+		n += gb_mpi_itoa(gb_mpi_total, buf + n);
+		gb_mpi_put(buf, &n, gb_mpi_has_store
+			   ? " units recorded in the store; the same command runs the rest\n"
+			   : " units done, none recorded (--no-cache)\n");
+		if (write(2, buf, n) < 0)
+			n = 0;
+	}
+	_exit(128 + sig);
+}
+
+/* ---- the master's bookkeeping -------------------------------------------------------- */
+
+typedef struct gb_mpi_run {
+	const gb_job *job;
+	size_t n;                   /* units */
+	unsigned char **bytes;      /* [n] unit outputs (malloc'd), NULL until done */
+	size_t *lens;
+	size_t *todo;               /* units without output, in order */
+	size_t ntodo, next;         /* ... and the next to hand out */
+	size_t done;                /* units with output */
+	size_t from_store;          /* of them, loaded at the start */
+	gb_store *store;            /* NULL with --no-cache */
+	char id[GB_ID_LEN + 1];
+	int empty;                  /* --empty-units: no job, empty outputs */
+	int failed;                 /* a unit failed: hand out no more */
+	size_t failed_unit;
+	gb_problem prob;            /* its problem */
+	double t0, t_print;         /* start, last progress line */
+	int ranks;
+} gb_mpi_run;
+
+static double gb_mpi_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void gb_mpi_progress(gb_mpi_run *r, int last)
+{
+	double t = gb_mpi_now();
+
+	if (r->empty || (!last && t - r->t_print < 0.5))
+		return;
+	r->t_print = t;
+	fprintf(stderr, "gimbal run --mpi: %zu/%zu units done (%zu from the store), %d ranks, "
+		"%.1f s\n", r->done, r->n, r->from_store, r->ranks, t - r->t0);
+}
+
+/* A unit's bytes arrived: record (store row first, so that a kill after this point
+ * never loses it), keep. 0, or -1 when the store fails (the run stops). */
+static int gb_mpi_accept(gb_mpi_run *r, size_t u, unsigned char *bytes, size_t len)
+{
+	char hash[GB_ID_LEN + 1];
+
+	if (u >= r->n || r->bytes[u] != NULL) {
+		free(bytes);
+		return 0;   /* never handed out twice; ignore */
+	}
+	if (r->store != NULL && !r->empty) {
+		if (gb_hash_bytes(bytes, len, hash) != 0 ||
+		    gb_store_task_put(r->store, r->id, u, hash, bytes, len) != GB_STORE_OK) {
+			fprintf(stderr, "gimbal run --mpi: cannot record unit %zu: %s\n", u,
+				gb_store_errmsg(r->store));
+			free(bytes);
+			return -1;
+		}
+		gb_mpi_recorded = (sig_atomic_t)(r->done + 1);
+	}
+	r->bytes[u] = bytes != NULL ? bytes : malloc(1);
+	r->lens[u] = len;
+	r->done++;
+	gb_mpi_progress(r, r->done == r->n);
+	return 0;
+}
+
+static void gb_mpi_fail(gb_mpi_run *r, size_t u, const gb_problem *p)
+{
+	if (r->failed && r->failed_unit <= u)
+		return;     /* the first in unit order stands */
+	r->failed = 1;
+	r->failed_unit = u;
+	r->prob = *p;
+}
+
+/* The next unit to hand out, or SIZE_MAX. */
+static size_t gb_mpi_take(gb_mpi_run *r)
+{
+	if (r->failed || r->next >= r->ntodo)
+		return SIZE_MAX;
+	return r->todo[r->next++];
+}
+
+/* Store rows of an earlier run of this job whose hash holds. */
+static int gb_mpi_load_one(size_t task, const char *hash, const void *bytes, size_t len,
+			   void *ctx)
+{
+	gb_mpi_run *r = ctx;
+	char h[GB_ID_LEN + 1];
+
+	if (task >= r->n || r->bytes[task] != NULL)
+		return 0;
+	if (gb_hash_bytes(bytes, len, h) != 0 || strcmp(h, hash) != 0) {
+		fprintf(stderr, "gimbal run --mpi: the record of unit %zu does not match its "
+			"hash; running it again\n", task);
+		return 0;
+	}
+	r->bytes[task] = malloc(len ? len : 1);
+	if (r->bytes[task] == NULL)
+		return 1;
+	memcpy(r->bytes[task], bytes, len);
+	r->lens[task] = len;
+	r->done++;
+	r->from_store++;
+	return 0;
+}
+
+/* ---- the master's compute thread -------------------------------------------------------- */
+
+typedef struct gb_mpi_local {
+	pthread_mutex_t mu;
+	pthread_cond_t cv;
+	const gb_job *job;
+	int empty;
+	size_t unit;                /* SIZE_MAX: nothing to do */
+	int busy, stop, ready;      /* ready: result of unit waiting */
+	unsigned char *bytes;
+	size_t len;
+	gb_status rc;
+	gb_problem prob;
+} gb_mpi_local;
+
+static void *gb_mpi_local_main(void *arg)
+{
+	gb_mpi_local *l = arg;
+
+	pthread_mutex_lock(&l->mu);
+	for (;;) {
+		size_t u;
+
+		while (!l->stop && !l->busy)
+			pthread_cond_wait(&l->cv, &l->mu);
+		if (l->stop)
+			break;
+		u = l->unit;
+		pthread_mutex_unlock(&l->mu);
+		{
+			unsigned char *bytes = NULL;
+			size_t len = 0;
+			gb_problem p;
+			gb_status rc = GB_OK;
+
+			memset(&p, 0, sizeof p);
+			if (!l->empty)
+				rc = gb_job_run_unit(l->job, u, NULL, NULL, &bytes, &len, &p);
+			pthread_mutex_lock(&l->mu);
+			l->bytes = bytes;
+			l->len = len;
+			l->rc = rc;
+			l->prob = p;
+			l->ready = 1;
+			l->busy = 0;
+		}
+	}
+	pthread_mutex_unlock(&l->mu);
+	return NULL;
+}
+
+/* Give the local thread unit u (it is idle). */
+static void gb_mpi_local_give(gb_mpi_local *l, size_t u)
+{
+	pthread_mutex_lock(&l->mu);
+	l->unit = u;
+	l->busy = 1;
+	pthread_cond_signal(&l->cv);
+	pthread_mutex_unlock(&l->mu);
+}
+
+/* ---- messages ------------------------------------------------------------------------- */
+
+/* Send unit u (or STOP when u is SIZE_MAX) to rank. */
+static void gb_mpi_send_task(int rank, size_t u)
+{
+	uint64_t v = (uint64_t)u;
+
+	if (u == SIZE_MAX)
+		MPI_Send(NULL, 0, MPI_BYTE, rank, GB_TAG_STOP, MPI_COMM_WORLD);
+	else
+		MPI_Send(&v, 1, MPI_UINT64_T, rank, GB_TAG_TASK, MPI_COMM_WORLD);
+}
+
+/* A message [u64 unit][payload] of count bytes from status into *u, *payload (malloc'd). */
+static int gb_mpi_recv_msg(const MPI_Status *st, size_t *u, unsigned char **payload,
+			   size_t *len)
+{
+	int count = 0;
+	unsigned char *buf;
+	uint64_t v = 0;
+
+	MPI_Get_count(st, MPI_BYTE, &count);
+	buf = malloc(count > 0 ? (size_t)count : 1);
+	if (buf == NULL)
+		return -1;
+	MPI_Recv(buf, count, MPI_BYTE, st->MPI_SOURCE, st->MPI_TAG, MPI_COMM_WORLD,
+		 MPI_STATUS_IGNORE);
+	*u = SIZE_MAX;
+	*payload = NULL;
+	*len = 0;
+	if (count >= (int)sizeof v) {
+		memcpy(&v, buf, sizeof v);
+		*u = (size_t)v;
+		*len = (size_t)count - sizeof v;
+		memmove(buf, buf + sizeof v, *len);
+		*payload = buf;
+	} else {
+		free(buf);
+	}
+	return 0;
+}
+
+/* The master loop: every unit done (or failed, or the store failing), every worker
+ * told to stop. Returns 0, or -1 when the store failed. */
+static int gb_mpi_master(gb_mpi_run *r, gb_mpi_local *l)
+{
+	int nworkers = r->ranks - 1, stopped = 0, store_failed = 0;
+	int local_busy = 0, local_done = 0;
+	long backoff = 20;   /* us */
+
+	for (;;) {
+		int flag = 0, progressed = 0;
+		MPI_Status st;
+
+		/* the local thread */
+		pthread_mutex_lock(&l->mu);
+		if (l->ready) {
+			unsigned char *bytes = l->bytes;
+			size_t len = l->len, u = l->unit;
+			gb_status rc = l->rc;
+			gb_problem p = l->prob;
+
+			l->ready = 0;
+			l->bytes = NULL;
+			pthread_mutex_unlock(&l->mu);
+			local_busy = 0;
+			if (rc == GB_OK) {
+				if (gb_mpi_accept(r, u, bytes, len) != 0)
+					store_failed = r->failed = 1;
+			} else {
+				free(bytes);
+				gb_mpi_fail(r, u, &p);
+			}
+			progressed = 1;
+		} else {
+			pthread_mutex_unlock(&l->mu);
+		}
+		if (!local_busy && !local_done) {
+			size_t u = gb_mpi_take(r);
+
+			if (u == SIZE_MAX) {
+				local_done = 1;
+			} else {
+				gb_mpi_local_give(l, u);
+				local_busy = 1;
+			}
+			progressed = 1;
+		}
+		/* the workers */
+		MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
+		if (flag) {
+			unsigned char *payload = NULL;
+			size_t u = SIZE_MAX, len = 0;
+
+			if (gb_mpi_recv_msg(&st, &u, &payload, &len) != 0) {
+				fprintf(stderr, "gimbal run --mpi: out of memory\n");
+				MPI_Abort(MPI_COMM_WORLD, 1);
+			}
+			if (st.MPI_TAG == GB_TAG_RESULT) {
+				if (gb_mpi_accept(r, u, payload, len) != 0)
+					store_failed = r->failed = 1;
+				payload = NULL;
+			} else if (st.MPI_TAG == GB_TAG_FAIL) {
+				gb_problem p;
+
+				memset(&p, 0, sizeof p);
+				if (payload != NULL && len == sizeof p)
+					memcpy(&p, payload, sizeof p);
+				else
+					gb_problem_set(&p, 500, "job-failed", NULL, "",
+						       "unit %zu failed on rank %d", u,
+						       st.MPI_SOURCE);
+				gb_mpi_fail(r, u, &p);
+			}
+			free(payload);
+			{
+				size_t next = gb_mpi_take(r);
+
+				gb_mpi_send_task(st.MPI_SOURCE, next);
+				stopped += next == SIZE_MAX;
+			}
+			progressed = 1;
+		}
+		if (local_done && !local_busy && stopped == nworkers)
+			break;
+		if (progressed) {
+			backoff = 20;
+		} else {
+			struct timespec ts = { 0, backoff * 1000L };
+
+			nanosleep(&ts, NULL);
+			if (backoff < 1000)
+				backoff *= 2;
+		}
+	}
+	return store_failed ? -1 : 0;
+}
+
+/* A worker: ask, run, answer with the bytes (and so ask again), until STOP. */
+static void gb_mpi_worker(const gb_job *job, int empty)
+{
+	MPI_Send(NULL, 0, MPI_BYTE, 0, GB_TAG_READY, MPI_COMM_WORLD);
+	for (;;) {
+		MPI_Status st;
+		uint64_t v = 0;
+		unsigned char *bytes = NULL, *msg;
+		size_t len = 0;
+		gb_problem p;
+		gb_status rc = GB_OK;
+
+		MPI_Recv(&v, 1, MPI_UINT64_T, 0, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+		if (st.MPI_TAG != GB_TAG_TASK)
+			break;
+		memset(&p, 0, sizeof p);
+		if (!empty)
+			rc = gb_job_run_unit(job, (size_t)v, NULL, NULL, &bytes, &len, &p);
+		if (rc != GB_OK) {
+			free(bytes);
+			bytes = NULL;
+			len = sizeof p;
+		}
+		msg = malloc(sizeof v + len);
+		if (msg == NULL || len > (size_t)INT32_MAX - sizeof v) {
+			fprintf(stderr, "gimbal run --mpi: rank: unit %llu: output too large or out "
+				"of memory\n", (unsigned long long)v);
+			MPI_Abort(MPI_COMM_WORLD, 1);
+			return;
+		}
+		memcpy(msg, &v, sizeof v);
+		if (rc == GB_OK && len > 0)
+			memcpy(msg + sizeof v, bytes, len);
+		else if (rc != GB_OK)
+			memcpy(msg + sizeof v, &p, sizeof p);
+		MPI_Send(msg, (int)(sizeof v + len), MPI_BYTE, 0,
+			 rc == GB_OK ? GB_TAG_RESULT : GB_TAG_FAIL, MPI_COMM_WORLD);
+		free(msg);
+		free(bytes);
+	}
+}
+
+/* ---- the command -------------------------------------------------------------------- */
+
+static int gb_mpi_read(const char *path, gb_buf *b)
+{
+	FILE *f = strcmp(path, "-") == 0 ? stdin : fopen(path, "rb");
+	char chunk[65536];
+	size_t n;
+	int rc = 0;
+
+	if (f == NULL) {
+		fprintf(stderr, "gimbal run --mpi: cannot open %s\n", path);
+		return -1;
+	}
+	while (rc == 0 && (n = fread(chunk, 1, sizeof chunk, f)) > 0)
+		rc = gb_buf_add(b, chunk, n);
+	if (rc != 0 || ferror(f)) {
+		fprintf(stderr, "gimbal run --mpi: cannot read %s\n", path);
+		rc = -1;
+	}
+	if (f != stdin)
+		fclose(f);
+	return rc;
+}
+
+static void gb_mpi_problem(const gb_problem *p)
+{
+	char *text = gb_problem_json(p, NULL);
+
+	fprintf(stderr, "%s\n", text ? text : p->detail);
+	free(text);
+}
+
+static char *gb_mpi_lookup(const char *id, size_t *len, void *ctx)
+{
+	char err[256];
+	gb_store *store = gb_store_new(ctx, err, sizeof err);
+	char *blob = NULL;
+	gb_state st;
+
+	if (store == NULL)
+		return NULL;
+	if (gb_store_result(store, id, &st, &blob, len) != GB_STORE_OK || st != GB_STATE_DONE) {
+		free(blob);
+		blob = NULL;
+	}
+	gb_store_free(store);
+	return blob;
+}
+
+/* Rank 0 before the units: the job's canonical text to broadcast (*canon malloc'd;
+ * *canon NULL: nothing to run, *rc the exit status, already printed). */
+static void gb_mpi_prepare(const char *spec, const char *db, int no_cache, gb_job **job,
+			   gb_store **store, char id[GB_ID_LEN + 1], int *rc)
+{
+	char err[512], *result = NULL;
+	gb_problem p;
+	gb_state st;
+	size_t len;
+	gb_buf text;
+
+	*rc = 1;
+	gb_buf_init(&text, GB_MPI_MAX_SPEC);
+	if (gb_mpi_read(spec, &text) != 0)
+		goto out;
+	*job = gb_job_parse_ex(text.data ? text.data : "", text.len,
+			       no_cache ? NULL : gb_mpi_lookup, (void *)db, &p);
+	if (*job == NULL) {
+		gb_mpi_problem(&p);
+		*rc = 2;
+		goto out;
+	}
+	if (gb_job_id_get(*job, id) != 0) {
+		fprintf(stderr, "gimbal run --mpi: cannot compute the job id\n");
+		goto fail;
+	}
+	if (!no_cache) {
+		*store = gb_store_new(db, err, sizeof err);
+		if (*store == NULL) {
+			fprintf(stderr, "gimbal run --mpi: %s (--no-cache runs without a store)\n",
+				err);
+			goto fail;
+		}
+		if (gb_store_result(*store, id, &st, &result, &len) == GB_STORE_OK &&
+		    st == GB_STATE_DONE) {
+			*rc = fwrite(result, 1, len, stdout) != len || fflush(stdout) != 0;
+			free(result);
+			goto fail;   /* done: nothing to run */
+		}
+		free(result);
+	}
+	*rc = 0;
+	goto out;
+fail:
+	gb_job_free(*job);
+	*job = NULL;
+	gb_store_free(*store);
+	*store = NULL;
+out:
+	gb_buf_clear(&text);
+}
+
+/* Rank 0 after the units: reduce, store, print. The exit status. */
+static int gb_mpi_finish(gb_mpi_run *r, const char *started)
+{
+	char *result = NULL, *stored = NULL;
+	size_t len = 0, stored_len = 0;
+	gb_problem p;
+	gb_state st;
+	int rc = 1;
+
+	if (r->empty) {
+		double t = gb_mpi_now() - r->t0;
+
+		printf("{\"ranks\":%d,\"units\":%zu,\"seconds\":%.6f,\"units_per_second\":%.1f}\n",
+		       r->ranks, r->n, t, t > 0 ? (double)r->n / t : 0.0);
+		return 0;
+	}
+	if (gb_job_reduce_units(r->job, (const unsigned char *const *)r->bytes, r->lens,
+				&result, &len, &p) != GB_OK) {
+		gb_mpi_problem(&p);
+		if (r->store != NULL && strstr(p.detail, "another build") != NULL &&
+		    gb_store_task_clear(r->store, r->id) == GB_STORE_OK)
+			fprintf(stderr, "gimbal run --mpi: the recorded units were removed; run "
+				"again to compute them with this build\n");
+		return 1;
+	}
+	if (r->store != NULL) {
+		if (gb_store_put_done(r->store, r->id, gb_job_kind(r->job),
+				      gb_job_canonical(r->job), gb_job_canonical_len(r->job),
+				      started, result, len) != GB_STORE_OK) {
+			fprintf(stderr, "gimbal run --mpi: warning: the result was not stored: %s\n",
+				gb_store_errmsg(r->store));
+		} else {
+			gb_store_task_clear(r->store, r->id);
+			/* a daemon on the same store may have finished first: its bytes stand */
+			if (gb_store_result(r->store, r->id, &st, &stored, &stored_len) ==
+			    GB_STORE_OK && st == GB_STATE_DONE) {
+				free(result);
+				result = stored;
+				len = stored_len;
+			} else {
+				free(stored);
+			}
+		}
+	}
+	if (fwrite(result, 1, len, stdout) == len && fflush(stdout) == 0)
+		rc = 0;
+	else
+		fprintf(stderr, "gimbal run --mpi: cannot write the result\n");
+	free(result);
+	return rc;
+}
+
+/* The value of --empty-units; 0, or -1. */
+static int gb_mpi_count(const char *s, size_t *k)
+{
+	char *end;
+	long long v = strtoll(s, &end, 10);
+
+	if (s[0] < '0' || s[0] > '9' || *end != '\0' || v < 1 || v > 100000000LL) {
+		fprintf(stderr, "gimbal run --mpi: --empty-units must be an integer in "
+			"[1, 1e8], not '%s'\n", s);
+		return -1;
+	}
+	*k = (size_t)v;
+	return 0;
+}
+
+int gb_mpi_main(int argc, char **argv)
+{
+	const char *spec = NULL, *db = gb_config_db_default();
+	char started[GB_TIME_LEN];
+	int rank = 0, size = 1, provided = 0, no_cache = 0, a, rc = 0;
+	size_t empty = 0, i;
+	gb_mpi_run r;
+	gb_mpi_local l;
+	gb_job *job = NULL;
+	gb_store *store = NULL;
+	char *canon = NULL;
+	uint64_t clen = 0;
+	int32_t go = 1;
+	pthread_t th;
+	gb_problem p;
+
+	for (a = 0; a < argc; a++) {
+		if (strcmp(argv[a], "--mpi") == 0) {
+			continue;
+		} else if (strcmp(argv[a], "--help") == 0 || strcmp(argv[a], "-h") == 0) {
+			fputs(gb_mpi_usage, stdout);
+			return 0;
+		} else if (strcmp(argv[a], "--no-cache") == 0) {
+			no_cache = 1;
+		} else if (strcmp(argv[a], "--db") == 0 && a + 1 < argc) {
+			db = argv[++a];
+		} else if (strncmp(argv[a], "--db=", 5) == 0) {
+			db = argv[a] + 5;
+		} else if (strcmp(argv[a], "--empty-units") == 0 && a + 1 < argc) {
+			if (gb_mpi_count(argv[++a], &empty) != 0)
+				return 2;
+		} else if (spec == NULL && (argv[a][0] != '-' || strcmp(argv[a], "-") == 0)) {
+			spec = argv[a];
+		} else {
+			fprintf(stderr, "gimbal run --mpi: unexpected argument '%s'\n%s", argv[a],
+				gb_mpi_usage);
+			return 2;
+		}
+	}
+	if ((spec == NULL && empty == 0) || db[0] == '\0') {
+		fputs(gb_mpi_usage, stderr);
+		return 2;
+	}
+	if (MPI_Init_thread(NULL, NULL, MPI_THREAD_FUNNELED, &provided) != MPI_SUCCESS) {
+		fprintf(stderr, "gimbal run --mpi: MPI_Init_thread failed\n");
+		return 1;
+	}
+	MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+	MPI_Comm_size(MPI_COMM_WORLD, &size);
+	gb_mpi_is_master = rank == 0;
+	signal(SIGTERM, gb_mpi_on_signal);
+	signal(SIGINT, gb_mpi_on_signal);
+
+	/* rank 0 parses and checks the store; everyone gets the canonical text */
+	memset(&r, 0, sizeof r);
+	if (rank == 0 && empty == 0) {
+		gb_mpi_prepare(spec, db, no_cache, &job, &store, r.id, &rc);
+		go = job != NULL;
+		if (go) {
+			clen = gb_job_canonical_len(job);
+			canon = malloc(clen + 1);
+			if (canon == NULL) {
+				fprintf(stderr, "gimbal run --mpi: out of memory\n");
+				MPI_Abort(MPI_COMM_WORLD, 1);
+			}
+			memcpy(canon, gb_job_canonical(job), clen + 1);
+		}
+	}
+	MPI_Bcast(&go, 1, MPI_INT32_T, 0, MPI_COMM_WORLD);
+	if (!go)
+		goto finalize;
+	if (empty == 0) {
+		MPI_Bcast(&clen, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+		if (rank != 0 && (canon = malloc(clen + 1)) == NULL)
+			MPI_Abort(MPI_COMM_WORLD, 1);
+		MPI_Bcast(canon, (int)clen, MPI_BYTE, 0, MPI_COMM_WORLD);
+		canon[clen] = '\0';
+		if (rank != 0) {
+			job = gb_job_parse(canon, clen, &p);
+			if (job == NULL) {
+				fprintf(stderr, "gimbal run --mpi: rank %d cannot parse the job: %s\n",
+					rank, p.detail);
+				MPI_Abort(MPI_COMM_WORLD, 1);
+			}
+		}
+	}
+	if (rank != 0) {
+		gb_mpi_worker(job, empty > 0);
+		goto finalize;
+	}
+
+	/* the master */
+	r.job = job;
+	r.empty = empty > 0;
+	r.n = r.empty ? empty : gb_job_nunits(job);
+	r.store = store;
+	r.ranks = size;
+	r.bytes = calloc(r.n, sizeof *r.bytes);
+	r.lens = calloc(r.n, sizeof *r.lens);
+	r.todo = calloc(r.n, sizeof *r.todo);
+	if (r.bytes == NULL || r.lens == NULL || r.todo == NULL) {
+		fprintf(stderr, "gimbal run --mpi: out of memory\n");
+		MPI_Abort(MPI_COMM_WORLD, 1);
+	}
+	gb_mpi_total = (sig_atomic_t)r.n;
+	gb_mpi_has_store = store != NULL;
+	if (store != NULL && gb_store_task_each(store, r.id, gb_mpi_load_one, &r) !=
+	    GB_STORE_OK)
+		fprintf(stderr, "gimbal run --mpi: cannot read the recorded units (%s); running "
+			"all of them\n", gb_store_errmsg(store));
+	gb_mpi_recorded = (sig_atomic_t)r.done;
+	for (i = 0; i < r.n; i++)
+		if (r.bytes[i] == NULL)
+			r.todo[r.ntodo++] = i;
+	r.t0 = gb_mpi_now();
+	if (r.from_store > 0)
+		fprintf(stderr, "gimbal run --mpi: %zu of %zu units recorded by an earlier run; "
+			"running the other %zu\n", r.from_store, r.n, r.ntodo);
+	gb_clock_rfc3339(started);
+
+	memset(&l, 0, sizeof l);
+	pthread_mutex_init(&l.mu, NULL);
+	pthread_cond_init(&l.cv, NULL);
+	l.job = job;
+	l.empty = r.empty;
+	l.unit = SIZE_MAX;
+	if (pthread_create(&th, NULL, gb_mpi_local_main, &l) != 0) {
+		fprintf(stderr, "gimbal run --mpi: cannot start the compute thread\n");
+		MPI_Abort(MPI_COMM_WORLD, 1);
+	}
+	rc = gb_mpi_master(&r, &l) != 0 ? 1 : 0;
+	pthread_mutex_lock(&l.mu);
+	l.stop = 1;
+	pthread_cond_signal(&l.cv);
+	pthread_mutex_unlock(&l.mu);
+	pthread_join(th, NULL);
+	pthread_mutex_destroy(&l.mu);
+	pthread_cond_destroy(&l.cv);
+	if (rc == 0 && r.failed) {
+		fprintf(stderr, "gimbal run --mpi: unit %zu failed (%zu of %zu done%s):\n",
+			r.failed_unit, r.done, r.n, store ? ", recorded" : "");
+		gb_mpi_problem(&r.prob);
+		rc = 1;
+	} else if (rc == 0) {
+		rc = gb_mpi_finish(&r, started);
+	}
+	for (i = 0; i < r.n; i++)
+		free(r.bytes[i]);
+	free(r.bytes);
+	free(r.lens);
+	free(r.todo);
+finalize:
+	free(canon);
+	gb_job_free(job);
+	gb_store_free(store);
+	MPI_Finalize();
+	return rc;
+}
+
+#endif
