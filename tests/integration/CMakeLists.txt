@@ -18,7 +18,8 @@ if(TARGET gimbal)
       tasks 150
       analyses 120
       ihb 180
-      basin 120)
+      basin 120
+      mpi 240)
   list(LENGTH GB_INTEGRATION_TESTS n)
   math(EXPR last "${n} - 1")
   foreach(i RANGE 0 ${last} 2)
@@ -33,4 +34,6 @@ if(TARGET gimbal)
                          TIMEOUT ${timeout}
                          ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
   endforeach()
+  # without MPI at build time the file exits 77 with a message (skipped)
+  set_tests_properties(integration_mpi PROPERTIES SKIP_RETURN_CODE 77)
 endif()

@@ -1,0 +1,235 @@
+#!/usr/bin/env python3
+"""
+test_mpi.py: `mpirun -np N gimbal run --mpi` gives the bytes of the one-process run.
+
+Reference: `gimbal run --no-cache SPEC` (one process, its threads). Compared: the result
+bytes with the cost block cut (its wall times are the units' own), exactly.
+
+- a fixed-mode bifurcation (5 units), a Lyapunov sweep (3 units) and a basin job (one
+  unit) at np 1, 2 and 3 (--oversubscribe): the one-process bytes; the result lands in
+  the store as a done job (the stored bytes are the printed ones, `gimbal run --db` on that
+  store prints them from the cache) and the unit rows are gone;
+- a lost rank midway (rank 1 killed with SIGKILL once 2 of 8 units are recorded): mpirun
+  ends the run, rank 0 says how many units are recorded; the same command at np 2 loads
+  them (stderr says so), runs only the rest, and prints the one-process bytes;
+- a failing unit (rk4 with h = 1.5 diverges at gamma 3): exit 1, the problem of that
+  unit on stderr as the one-process run reports it; the units that finished are recorded.
+
+Root-safe (OMPI_ALLOW_RUN_AS_ROOT, OMPI_ALLOW_RUN_AS_ROOT_CONFIRM) with inherited
+OMPI_*, PMIX_* and PMI_* variables stripped. Exits 77 (ctest: skipped) with a message
+only when this gimbal was built without MPI; mpirun missing in a build with MPI fails.
+
+    python3 tests/integration/test_mpi.py --gimbal build/release/gimbal
+"""
+
+import json
+import os
+import shutil
+import signal
+import sqlite3
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import harness  # noqa: E402
+
+BIF = {"kind": "bifurcation", "parameter": "gamma", "from": 2.6, "to": 3.0, "count": 40,
+       "mode": "fixed", "initial": [1, 3, 0], "transient_periods": 40,
+       "sample_periods": 16}
+LYA = {"kind": "lyapunov", "model": {"gamma": 2.6}, "periods": 100,
+       "sweep": {"parameter": "gamma", "from": 2.6, "to": 2.9, "count": 20,
+                 "mode": "fixed"}}
+BASIN = {"kind": "basin", "model": {"gamma": 2.9},
+         "grid": {"x1": 0, "beta": {"from": -3.141592653589793, "to": 3.141592653589793,
+                                    "count": 13},
+                  "beta_dot": {"from": -3, "to": 3, "count": 13}},
+         "check_cells": 50}
+# 8 units of about 0.3 s each (one core)
+LONG = {"kind": "lyapunov", "model": {"gamma": 2.6}, "periods": 300,
+        "sweep": {"parameter": "gamma", "from": 2.6, "to": 2.9, "count": 64,
+                  "mode": "fixed"}}
+# units 0 and 1 (gamma <= 2) finish, unit 2 (gamma 3) diverges
+FAIL = {"kind": "lyapunov", "model": {"gamma": 1.0}, "periods": 20,
+        "integrator": {"method": "rk4", "h": 1.5},
+        "sweep": {"mode": "fixed", "parameter": "gamma",
+                  "values": [0.5 + 0.1 * i for i in range(16)] + [3.0] * 8}}
+
+
+def mpi_env():
+    env = {k: v for k, v in os.environ.items()
+           if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
+    env.update({"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+                "OMPI_MCA_btl_vader_single_copy_mechanism": "none",
+                "OMPI_MCA_btl": "self,vader"})
+    return env
+
+
+def cut_cost(b):
+    """The result bytes without their ,"cost":{...} member."""
+    i = b.find(b',"cost":{')
+    if i < 0:
+        return b
+    depth = 0
+    for j in range(i + 8, len(b)):
+        depth += (b[j:j + 1] == b"{") - (b[j:j + 1] == b"}")
+        if depth == 0:
+            return b[:i] + b[j + 1:]
+    raise AssertionError("unbalanced cost block")
+
+
+def mpirun_cmd(n, args):
+    return ["mpirun", "--oversubscribe", "-np", str(n), harness.GIMBAL, "run",
+            "--mpi"] + list(args)
+
+
+class Mpi(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="gimbal-mpi-")
+        self.addCleanup(shutil.rmtree, self.tmp, True)
+
+    def write(self, name, doc):
+        path = os.path.join(self.tmp, name)
+        with open(path, "w") as f:
+            json.dump(doc, f)
+        return path
+
+    def reference(self, spec):
+        p = harness.run_cli(["run", "--no-cache", spec], timeout=120)
+        self.assertEqual(p.returncode, 0, p.stderr[-500:])
+        return p.stdout
+
+    def mpirun(self, n, args, timeout=120):
+        return subprocess.run(mpirun_cmd(n, args), stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, timeout=timeout, env=mpi_env(),
+                              stdin=subprocess.DEVNULL)
+
+    def stored(self, db):
+        con = sqlite3.connect(db)
+        try:
+            jobs = con.execute("SELECT status, result FROM jobs").fetchall()
+            tasks = con.execute("SELECT count(*) FROM tasks").fetchone()[0]
+        finally:
+            con.close()
+        return jobs, tasks
+
+    def test_np_1_2_3_give_the_one_process_bytes(self):
+        for name, doc in (("bifurcation", BIF), ("lyapunov", LYA), ("basin", BASIN)):
+            spec = self.write(name + ".json", doc)
+            ref = self.reference(spec)
+            for n in (1, 2, 3):
+                with self.subTest(kind=name, np=n):
+                    db = os.path.join(self.tmp, "%s-%d.db" % (name, n))
+                    p = self.mpirun(n, [spec, "--db", db])
+                    self.assertEqual(p.returncode, 0, p.stderr[-800:])
+                    self.assertEqual(cut_cost(p.stdout), cut_cost(ref),
+                                     "%s at np %d differs from the one-process run"
+                                     % (name, n))
+                    self.assertIn(b"units done", p.stderr)
+                    jobs, tasks = self.stored(db)
+                    self.assertEqual(len(jobs), 1)
+                    self.assertEqual(jobs[0][0], "done")
+                    self.assertEqual(bytes(jobs[0][1]), p.stdout)
+                    self.assertEqual(tasks, 0, "unit rows left after the result")
+                    if n == 2:   # the store serves it like any job
+                        q = harness.run_cli(["run", spec, "--db", db])
+                        self.assertEqual(q.returncode, 0)
+                        self.assertEqual(q.stdout, p.stdout)
+
+    def test_lost_rank_then_restart(self):
+        spec = self.write("long.json", LONG)
+        db = os.path.join(self.tmp, "long.db")
+        ref = self.reference(spec)
+        proc = subprocess.Popen(mpirun_cmd(3, [spec, "--db", db]), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, env=mpi_env(),
+                                stdin=subprocess.DEVNULL, start_new_session=True)
+        try:
+            deadline = time.time() + 90
+            recorded = 0
+            while time.time() < deadline and proc.poll() is None:
+                try:
+                    con = sqlite3.connect(db, timeout=5)
+                    recorded = con.execute("SELECT count(*) FROM tasks").fetchone()[0]
+                    con.close()
+                except sqlite3.Error:
+                    pass
+                if recorded >= 2:
+                    break
+                time.sleep(0.02)
+            self.assertGreaterEqual(recorded, 2, "no units recorded")
+            self.assertIsNone(proc.poll(), "the run ended before the kill")
+            victim = self.rank_pid(proc.pid, 1)
+            self.assertIsNotNone(victim, "rank 1 not found")
+            os.kill(victim, signal.SIGKILL)
+            out, err = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+        self.assertNotEqual(proc.returncode, 0)
+        self.assertEqual(out, b"", "a result from a run that lost a rank")
+        self.assertIn(b"units recorded in the store; the same command runs the rest", err)
+        _, tasks = self.stored(db)
+        self.assertGreaterEqual(tasks, 2)
+        self.assertLess(tasks, 8)
+        p = self.mpirun(2, [spec, "--db", db])
+        self.assertEqual(p.returncode, 0, p.stderr[-800:])
+        self.assertIn(("%d of 8 units recorded by an earlier run; running the other %d"
+                       % (tasks, 8 - tasks)).encode(), p.stderr)
+        self.assertEqual(cut_cost(p.stdout), cut_cost(ref),
+                         "the restarted run differs from the one-process run")
+
+    @staticmethod
+    def rank_pid(mpirun_pid, rank):
+        """The pid of MPI rank `rank` among mpirun's children."""
+        for name in os.listdir("/proc"):
+            if not name.isdigit():
+                continue
+            try:
+                with open("/proc/%s/stat" % name) as f:
+                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+                if ppid != mpirun_pid:
+                    continue
+                with open("/proc/%s/environ" % name, "rb") as f:
+                    env = f.read().split(b"\0")
+            except (OSError, ValueError, IndexError):
+                continue
+            if ("OMPI_COMM_WORLD_RANK=%d" % rank).encode() in env:
+                return int(name)
+        return None
+
+    def test_failing_unit_fails_the_run(self):
+        spec = self.write("fail.json", FAIL)
+        db = os.path.join(self.tmp, "fail.db")
+        one = harness.run_cli(["run", "--no-cache", "--workers", "1", spec])
+        self.assertEqual(one.returncode, 1)
+        want = json.loads(one.stderr.strip().splitlines()[-1])
+        p = self.mpirun(3, [spec, "--db", db])
+        self.assertEqual(p.returncode, 1, p.stderr[-800:])
+        self.assertEqual(p.stdout, b"")
+        self.assertIn(b"unit 2 failed", p.stderr)
+        # mpirun adds its own lines after rank 0's
+        got = json.loads([ln for ln in p.stderr.splitlines()
+                          if ln.startswith(b'{"type"')][-1])
+        self.assertEqual(got, want, "the failing unit's problem")
+        self.assertEqual(got["type"].rsplit("/", 1)[1], "job-failed")
+        jobs, tasks = self.stored(db)
+        self.assertEqual(jobs, [])
+        self.assertLessEqual(tasks, 2)
+
+
+if __name__ == "__main__":
+    g = next((sys.argv[i + 1] for i, a in enumerate(sys.argv[:-1]) if a == "--gimbal"),
+             harness.GIMBAL)
+    probe = subprocess.run([g, "run", "--mpi", "--help"], stdout=subprocess.PIPE,
+                           stderr=subprocess.PIPE)
+    if probe.returncode == 2 and b"built without MPI" in probe.stderr:
+        sys.stderr.write("test_mpi: SKIPPED: this gimbal was built without MPI "
+                         "(deploy/install-deps.sh installs Open MPI)\n")
+        sys.exit(77)
+    if shutil.which("mpirun") is None:
+        sys.stderr.write("test_mpi: gimbal has MPI but mpirun is not on PATH\n")
+        sys.exit(1)
+    harness.main()
