@@ -64,6 +64,11 @@ def mpi_env():
     env.update({"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
                 "OMPI_MCA_btl_vader_single_copy_mechanism": "none",
                 "OMPI_MCA_btl": "self,vader"})
+    # Under the sanitizer build: Open MPI keeps allocations to the end and unloads its
+    # plugins first, so LeakSanitizer reports them from unknown modules that no
+    # suppression can name; leak checks of the units (api) are test_api_units'.
+    # Address and undefined-behaviour errors still abort the rank.
+    env["ASAN_OPTIONS"] = (env.get("ASAN_OPTIONS", "") + ":detect_leaks=0").lstrip(":")
     return env
 
 
