@@ -57,6 +57,7 @@ GB_UINT_SETTER(gb_set_timeout, timeout, unsigned, 1, 86400, "timeout")
 GB_UINT_SETTER(gb_set_per_client, max_per_client, unsigned, 1, 65536,
 	       "max-connections-per-client")
 GB_UINT_SETTER(gb_set_deadline, request_deadline, unsigned, 1, 86400, "request-deadline")
+GB_UINT_SETTER(gb_set_launch_min, launch_min_units, size_t, 1, 100000000, "launch-min-units")
 
 static int gb_set_text(char *dst, size_t size, const char *v, const char *what,
 		       char *err, size_t errsize)
@@ -123,6 +124,11 @@ static int gb_set_hosts(gb_config *c, const char *v, char *err, size_t errsize)
 	return gb_set_list(c->hosts, sizeof c->hosts, v, "host", err, errsize);
 }
 
+static int gb_set_launcher(gb_config *c, const char *v, char *err, size_t errsize)
+{
+	return gb_set_text(c->launcher, sizeof c->launcher, v, "launcher", err, errsize);
+}
+
 static const gb_opt gb_opts[] = {
 	{ "--bind", "GIMBAL_BIND", gb_set_bind },
 	{ "--port", "GIMBAL_PORT", gb_set_port },
@@ -138,6 +144,8 @@ static const gb_opt gb_opts[] = {
 	{ "--host", "GIMBAL_HOST", gb_set_hosts },
 	{ "--max-connections-per-client", "GIMBAL_MAX_CONNECTIONS_PER_CLIENT", gb_set_per_client },
 	{ "--request-deadline", "GIMBAL_REQUEST_DEADLINE", gb_set_deadline },
+	{ "--launcher", "GIMBAL_LAUNCHER", gb_set_launcher },
+	{ "--launch-min-units", "GIMBAL_LAUNCH_MIN_UNITS", gb_set_launch_min },
 };
 
 #define GB_NOPTS (sizeof gb_opts / sizeof gb_opts[0])
@@ -167,7 +175,13 @@ const char *gb_config_usage(void)
 	       "                         (GIMBAL_MAX_CONNECTIONS_PER_CLIENT, 3/4 of the limit)\n"
 	       "  --request-deadline SECONDS\n"
 	       "                         time the whole request head and body may take\n"
-	       "                         (GIMBAL_REQUEST_DEADLINE, 30)\n";
+	       "                         (GIMBAL_REQUEST_DEADLINE, 30)\n"
+	       "  --launcher CMD         run jobs of at least --launch-min-units units as\n"
+	       "                         CMD GIMBAL run --mpi --db DB SPEC (sh syntax, e.g.\n"
+	       "                         'mpirun -np 64' or deploy/launch-slurm.sh; GIMBAL_LAUNCHER,\n"
+	       "                         none: every job runs on the workers)\n"
+	       "  --launch-min-units N   units from which a job is launched\n"
+	       "                         (GIMBAL_LAUNCH_MIN_UNITS, 64)\n";
 }
 
 const char *gb_config_db_default(void)
@@ -218,6 +232,7 @@ static void gb_config_defaults(gb_config *c)
 	c->max_connections = 256;
 	c->timeout = 60;
 	c->request_deadline = 30;
+	c->launch_min_units = 64;
 }
 
 /* The token from c->token_file's first line (trailing blanks and CR/LF dropped). */

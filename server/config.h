@@ -35,6 +35,10 @@ typedef struct gb_config {
 					  * address may hold (0 = 3/4 of max_connections) */
 	unsigned request_deadline;       /* --request-deadline: seconds the whole request head
 					  * and body may take to arrive */
+	char launcher[1024];             /* --launcher / GIMBAL_LAUNCHER: command (sh syntax)
+					  * that runs big jobs, "" for none (server/launch.h) */
+	size_t launch_min_units;         /* --launch-min-units / GIMBAL_LAUNCH_MIN_UNITS: units
+					  * (gb_job_nunits) from which a job goes to it */
 } gb_config;
 
 /*

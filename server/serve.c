@@ -132,10 +132,15 @@ int gb_serve_main(int argc, char **argv)
 		goto done;
 	}
 	srv.pool = gb_pool_new(cfg.db, cfg.workers, srv.queue, &metrics, err, sizeof err);
-	if (srv.pool == NULL) {
+	if (srv.pool == NULL || gb_pool_set_launcher(srv.pool, cfg.launcher,
+						     cfg.launch_min_units, cfg.db, err,
+						     sizeof err) != 0) {
 		fprintf(stderr, "gimbal serve: %s\n", err);
 		goto done;
 	}
+	if (cfg.launcher[0] != '\0')
+		gb_log("jobs of %zu units or more run through the launcher: %s",
+		       cfg.launch_min_units, cfg.launcher);
 	srv.sse = gb_sse_new(&srv);
 	if (srv.sse == NULL || gb_http_start(&srv, err, sizeof err) != 0) {
 		fprintf(stderr, "gimbal serve: %s\n", srv.sse ? err : "cannot start the ticker");

@@ -31,6 +31,7 @@
 #include "core/version.h"
 #include "server/clock.h"
 #include "server/crash.h"
+#include "server/launch.h"
 #include "server/log.h"
 #include "server/store.h"
 #include "server/tasks.h"
@@ -56,6 +57,7 @@ struct gb_pool {
 	int n;                     /* workers */
 	int started;               /* threads running (0 before start, after stop) */
 	atomic_ulong changes;      /* bumped on every state change */
+	gb_launcher launcher;      /* big jobs' launcher (cmd "" for none) */
 };
 
 /* A job published in the scheduler: what its callbacks need. Freed by gb_run_finish. */
@@ -65,6 +67,7 @@ typedef struct gb_run {
 	gb_job *job;               /* parsed from the stored spec (owned) */
 	double t0;                 /* when it was published, gb_clock_s */
 	size_t n;                  /* its tasks */
+	int launched;              /* run by the launcher: one task that waits for it */
 } gb_run;
 
 static void gb_pool_wake(void *queue)
@@ -100,6 +103,12 @@ gb_pool *gb_pool_new(const char *path, int n, gb_queue *q, gb_metrics *m,
 		}
 	}
 	return p;
+}
+
+int gb_pool_set_launcher(gb_pool *p, const char *cmd, size_t min_units, const char *db,
+			 char *err, size_t errsize)
+{
+	return gb_launcher_init(&p->launcher, cmd, min_units, db, err, errsize);
 }
 
 int gb_pool_size(const gb_pool *p)
@@ -187,10 +196,22 @@ static int gb_run_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn p
 		       void *pctx, void **out, void **err)
 {
 	gb_run *r = ctx;
+	gb_slot *s = worker;
 	gb_problem scratch, *p = calloc(1, sizeof *p);
 	gb_task_result *res = NULL;
 	gb_status rc;
 
+	if (r->launched) {
+		rc = gb_launch_run(&r->pool->launcher, r->id, r->job, s->store, progress, pctx,
+				   p != NULL ? p : &scratch);
+		if (rc == GB_OK) {
+			free(p);
+			*out = NULL;
+			return 0;
+		}
+		*err = p;
+		return (int)rc;
+	}
 	rc = gb_job_run_task(r->job, i, progress, pctx, &res, p != NULL ? p : &scratch);
 	if (rc == GB_OK && res == NULL) {
 		rc = GB_EINTERNAL;
@@ -246,7 +267,17 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 	size_t len = 0;
 
 	snprintf(instance, sizeof instance, "/v1/jobs/%s", r->id);
-	if (o->end == GB_TASKS_DONE) {
+	if (o->end == GB_TASKS_DONE && r->launched) {
+		gb_state st;
+
+		/* the launched run stored the result as done: read it back */
+		if (gb_store_result(s->store, r->id, &st, &result, &len) == GB_STORE_OK &&
+		    st == GB_STATE_DONE)
+			end = GB_STATE_DONE;
+		else
+			gb_problem_set(&prob, 500, "job-failed", NULL, NULL, "the launched run "
+				       "ended without storing a result");
+	} else if (o->end == GB_TASKS_DONE) {
 		if (gb_run_reduce(r, o, &result, &len, &prob) == GB_OK)
 			end = GB_STATE_DONE;
 	} else if (o->end == GB_TASKS_FAILED) {
@@ -321,6 +352,10 @@ static gb_run *gb_slot_parse(gb_slot *s, const char *id, const char *spec,
 	memcpy(r->id, id, sizeof r->id);
 	r->job = job;
 	r->n = gb_job_ntasks(job);
+	if (gb_launcher_wants(&s->pool->launcher, job)) {
+		r->launched = 1;
+		r->n = 1;
+	}
 	r->t0 = gb_clock_s();
 	job = NULL;
 cleanup:
@@ -356,8 +391,12 @@ static void gb_slot_take(gb_slot *s, const char *id)
 		gb_slot_refuse(s, id, &prob);
 		goto cleanup;
 	}
-	gb_log("job %.12s: running (attempt %d, %zu task%s)", id, attempts, r->n,
-	       r->n == 1 ? "" : "s");
+	if (r->launched)
+		gb_log("job %.12s: running (attempt %d) through the launcher (%zu units): %s", id,
+		       attempts, gb_job_nunits(r->job), p->launcher.cmd);
+	else
+		gb_log("job %.12s: running (attempt %d, %zu task%s)", id, attempts, r->n,
+		       r->n == 1 ? "" : "s");
 	/* Published and the claim flag dropped under one lock, so a DELETE meanwhile finds
 	 * the job in one place or the other, and its stop is passed on. */
 	pthread_mutex_lock(&p->mu);

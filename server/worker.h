@@ -44,6 +44,10 @@ void gb_pool_stop(gb_pool *p);
 /* Stop, then free. NULL is a no-op. */
 void gb_pool_free(gb_pool *p);
 
+/* Jobs of at least min_units units run through the launcher cmd (server/launch.h) on
+ * the store db; cmd NULL or "": none. Before gb_pool_start. 0, or -1 with a message. */
+int gb_pool_set_launcher(gb_pool *p, const char *cmd, size_t min_units, const char *db,
+			 char *err, size_t errsize);
 int gb_pool_size(const gb_pool *p);
 /* 1 with *progress when a worker here is running id, else 0. */
 int gb_pool_progress(gb_pool *p, const char *id, double *progress);

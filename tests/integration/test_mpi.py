@@ -14,6 +14,11 @@ bytes with the cost block cut (its wall times are the units' own), exactly.
   them (stderr says so), runs only the rest, and prints the one-process bytes;
 - a failing unit (rk4 with h = 1.5 diverges at gamma 3): exit 1, the problem of that
   unit on stderr as the one-process run reports it; the units that finished are recorded.
+- `gimbal serve --launcher 'mpirun ... -np 3' --launch-min-units 4`: a posted job of 8
+  units runs through the launcher as an ordinary job (running with 0 < progress < 1 from
+  the recorded units, then done) and its result is the one-process run's bytes (cost
+  aside); a job of 3 units runs on the workers; DELETE of a launched job ends it
+  cancelled within 5 s and kills the launched run (its ranks are gone).
 
 Root-safe (OMPI_ALLOW_RUN_AS_ROOT, OMPI_ALLOW_RUN_AS_ROOT_CONFIRM) with inherited
 OMPI_*, PMIX_* and PMI_* variables stripped. Exits 77 (ctest: skipped) with a message
@@ -101,10 +106,17 @@ class Mpi(unittest.TestCase):
             json.dump(doc, f)
         return path
 
+    _refs = {}
+
     def reference(self, spec):
-        p = harness.run_cli(["run", "--no-cache", spec], timeout=120)
-        self.assertEqual(p.returncode, 0, p.stderr[-500:])
-        return p.stdout
+        """The one-process result of the spec file (computed once per spec text)."""
+        with open(spec, "rb") as f:
+            key = f.read()
+        if key not in Mpi._refs:
+            p = harness.run_cli(["run", "--no-cache", spec], timeout=120)
+            self.assertEqual(p.returncode, 0, p.stderr[-500:])
+            Mpi._refs[key] = p.stdout
+        return Mpi._refs[key]
 
     def mpirun(self, n, args, timeout=120):
         return subprocess.run(mpirun_cmd(n, args), stdout=subprocess.PIPE,
@@ -223,6 +235,80 @@ class Mpi(unittest.TestCase):
         jobs, tasks = self.stored(db)
         self.assertEqual(jobs, [])
         self.assertLessEqual(tasks, 2)
+
+    def test_launcher(self):
+        # the daemon strips OMPI_* from the launched run: root-safety and the container
+        # settings go on the mpirun command line; leak checks off as in mpi_env
+        launcher = ("env ASAN_OPTIONS=detect_leaks=0 mpirun --allow-run-as-root "
+                    "--oversubscribe --mca btl self,vader "
+                    "--mca btl_vader_single_copy_mechanism none -np 3")
+        d = harness.Daemon(self, workers=2, tmpdir=self.tmp,
+                           extra=["--launcher", launcher, "--launch-min-units", "4"])
+        d.start()
+        ref = self.reference(self.write("long.json", LONG))
+        _, _, doc = d.submit(LONG)
+        job = doc["id"]
+        run = d.wait_until(job, lambda s: s["status"] == "running" and s["progress"] > 0,
+                           60, "running with progress > 0")
+        self.assertLess(run["progress"], 1)
+        self.assertEqual(d.wait_final(job, 120)["status"], "done")
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % job)
+        self.assertEqual(st, 200)
+        self.assertEqual(cut_cost(body), cut_cost(ref),
+                         "the launched job's result differs from the local run's")
+        self.assertIn("through the launcher (8 units)", d.stderr_text())
+        # below the size: the workers
+        small_ref = self.reference(self.write("lya.json", LYA))
+        _, _, doc = d.submit(LYA)
+        self.assertEqual(d.wait_final(doc["id"], 60)["status"], "done")
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % doc["id"])
+        self.assertEqual(cut_cost(body), cut_cost(small_ref))
+        self.assertNotIn("through the launcher (3 units)", d.stderr_text())
+        # cancel kills the launched run
+        other = json.loads(json.dumps(LONG))
+        other["periods"] = 301
+        _, _, doc = d.submit(other)
+        job = doc["id"]
+        d.wait_until(job, lambda s: s["status"] == "running", 60, "running")
+        time.sleep(0.5)
+        pids = self.launched_pids(d.proc.pid)
+        self.assertTrue(pids, "no launched process under the daemon")
+        st, _, _ = d.request("DELETE", "/v1/jobs/%s" % job)
+        self.assertIn(st, (200, 202, 204))
+        t0 = time.time()
+        self.assertEqual(d.wait_final(job, 10)["status"], "cancelled")
+        self.assertLess(time.time() - t0, 5.0)
+        for pid in pids:
+            self.assertFalse(os.path.exists("/proc/%d" % pid) and
+                             "zombie" not in self.proc_state(pid),
+                             "launched process %d still alive" % pid)
+
+    @staticmethod
+    def proc_state(pid):
+        try:
+            with open("/proc/%d/status" % pid) as f:
+                return f.read().lower()
+        except OSError:
+            return "zombie"
+
+    @staticmethod
+    def launched_pids(root):
+        """Every descendant of root."""
+        children = {}
+        for name in os.listdir("/proc"):
+            if name.isdigit():
+                try:
+                    with open("/proc/%s/stat" % name) as f:
+                        ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+                except (OSError, ValueError, IndexError):
+                    continue
+                children.setdefault(ppid, []).append(int(name))
+        out, todo = [], [root]
+        while todo:
+            for c in children.get(todo.pop(), []):
+                out.append(c)
+                todo.append(c)
+        return out
 
 
 if __name__ == "__main__":
