@@ -32,4 +32,7 @@ int gb_bench_http(int argc, char **argv);
 /* `gimbal bench basins [--quick] [--big]` (bench_basin.c). */
 int gb_bench_basin(int argc, char **argv);
 
+/* `gimbal bench mpi [--json] [--quick]` (bench_mpi.c): dispatch rate, efficiency at N=2. */
+int gb_bench_mpi(int argc, char **argv);
+
 #endif

@@ -7,7 +7,7 @@
 int gb_bench_main(int argc, char **argv)
 {
 	if (argc < 1 || strcmp(argv[0], "--help") == 0 || strcmp(argv[0], "help") == 0) {
-		fputs("usage: gimbal bench integrators|analyses|ihb|lu|batch|http|basins [--json] [--quick]\n"
+		fputs("usage: gimbal bench integrators|analyses|ihb|lu|batch|http|basins|mpi [--json] [--quick]\n"
 		      "  integrators  work-precision of every method on three cases, and the raw\n"
 		      "               cost of an RHS evaluation against a bare loop, and the\n"
 		      "               batched dop853's time per trajectory beside the scalar's\n"
@@ -25,7 +25,10 @@ int gb_bench_main(int argc, char **argv)
 		      "  http         the daemon under 100 keep-alive connections: req/s and\n"
 		      "               p50/p99 of a stored result, a cached POST and /healthz\n"
 		      "  basins       cells per second of basin maps (MICM, lazy, direct) on\n"
-		      "               section scenes and a 3-D grid, 1 and 2 workers\n", stdout);
+		      "               section scenes and a 3-D grid, 1 and 2 workers\n"
+		      "  mpi          gimbal run --mpi: the master's dispatch rate (empty units,\n"
+		      "               2..16 oversubscribed ranks) and the parallel efficiency at\n"
+		      "               N = 2 beside threads\n", stdout);
 		return argc < 1 ? 2 : 0;
 	}
 	if (strcmp(argv[0], "integrators") == 0)
@@ -47,6 +50,8 @@ int gb_bench_main(int argc, char **argv)
 		return gb_bench_http(argc - 1, argv + 1);
 	if (strcmp(argv[0], "basins") == 0)
 		return gb_bench_basin(argc - 1, argv + 1);
+	if (strcmp(argv[0], "mpi") == 0)
+		return gb_bench_mpi(argc - 1, argv + 1);
 	if (strcmp(argv[0], "analyses") == 0)
 		return gb_bench_analyses(argc - 1, argv + 1);
 	fprintf(stderr, "gimbal bench: unknown benchmark '%s'\n", argv[0]);

@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Slurm batch script for one gimbal job over MPI ranks (deploy/launch-slurm.sh submits
+# it; by hand: sbatch deploy/gimbal-mpi.sbatch /path/to/gimbal run --mpi --db DB SPEC).
+# The arguments are the gimbal command line; srun starts one rank per task, rank 0 hands
+# out the units and writes the store. Adjust the resources to the site.
+#SBATCH --job-name=gimbal
+#SBATCH --ntasks=64
+#SBATCH --cpus-per-task=1
+#SBATCH --time=04:00:00
+#SBATCH --output=gimbal-%j.log
+set -euo pipefail
+# Open MPI through Slurm's PMIx (Debian's Open MPI 4 has it); `mpirun "$@"` also works
+# inside an allocation.
+exec srun --mpi=pmix "$@"
