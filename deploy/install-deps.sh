@@ -18,6 +18,7 @@ pkgs=(
   libgnutls28-dev                         # server: SHA-256 (gnutls_hash_fast)
   openmpi-bin libopenmpi-dev              # gimbal run --mpi (optional at build; tests need it)
   curl sqlite3 python3                    # integration tests
+  systemd                                 # systemd-analyze: deploy/gimbal.service's check
 )
 for opt in "$@"; do
   case "$opt" in

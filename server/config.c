@@ -129,6 +129,16 @@ static int gb_set_launcher(gb_config *c, const char *v, char *err, size_t errsiz
 	return gb_set_text(c->launcher, sizeof c->launcher, v, "launcher", err, errsize);
 }
 
+static int gb_set_log_format(gb_config *c, const char *v, char *err, size_t errsize)
+{
+	if (strcmp(v, "json") != 0 && strcmp(v, "text") != 0) {
+		snprintf(err, errsize, "log-format must be text or json, not '%s'", v);
+		return -1;
+	}
+	c->log_json = strcmp(v, "json") == 0;
+	return 0;
+}
+
 static const gb_opt gb_opts[] = {
 	{ "--bind", "GIMBAL_BIND", gb_set_bind },
 	{ "--port", "GIMBAL_PORT", gb_set_port },
@@ -146,6 +156,7 @@ static const gb_opt gb_opts[] = {
 	{ "--request-deadline", "GIMBAL_REQUEST_DEADLINE", gb_set_deadline },
 	{ "--launcher", "GIMBAL_LAUNCHER", gb_set_launcher },
 	{ "--launch-min-units", "GIMBAL_LAUNCH_MIN_UNITS", gb_set_launch_min },
+	{ "--log-format", "GIMBAL_LOG_FORMAT", gb_set_log_format },
 };
 
 #define GB_NOPTS (sizeof gb_opts / sizeof gb_opts[0])
@@ -181,7 +192,10 @@ const char *gb_config_usage(void)
 	       "                         'mpirun -np 64' or deploy/launch-slurm.sh; GIMBAL_LAUNCHER,\n"
 	       "                         none: every job runs on the workers)\n"
 	       "  --launch-min-units N   units from which a job is launched\n"
-	       "                         (GIMBAL_LAUNCH_MIN_UNITS, 64)\n";
+	       "                         (GIMBAL_LAUNCH_MIN_UNITS, 64)\n"
+	       "  --log-format text|json stderr lines as text or JSON objects with job and\n"
+	       "                         request ids, one line per request (GIMBAL_LOG_FORMAT,\n"
+	       "                         text)\n";
 }
 
 const char *gb_config_db_default(void)

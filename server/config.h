@@ -37,6 +37,8 @@ typedef struct gb_config {
 					  * and body may take to arrive */
 	char launcher[1024];             /* --launcher / GIMBAL_LAUNCHER: command (sh syntax)
 					  * that runs big jobs, "" for none (server/launch.h) */
+	int log_json;                    /* --log-format / GIMBAL_LOG_FORMAT: json lines (1)
+					  * or text (0) on stderr (server/log.h) */
 	size_t launch_min_units;         /* --launch-min-units / GIMBAL_LAUNCH_MIN_UNITS: units
 					  * (gb_job_nunits) from which a job goes to it */
 } gb_config;

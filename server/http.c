@@ -294,6 +294,38 @@ static const char *gb_uri_problem(const char *u)
 	return need == 0 ? NULL : "bytes that are not UTF-8 (a truncated sequence)";
 }
 
+/* The request being handled on MHD's thread (for the status and job of its log line). */
+static _Thread_local gb_req *gb_http_current;
+
+void gb_http_note_job(const char *id)
+{
+	if (gb_http_current != NULL && id != NULL)
+		snprintf(gb_http_current->job, sizeof gb_http_current->job, "%.64s", id);
+}
+
+/* A request id: 16 hex digits, a per-process random half and a counter (MHD's thread
+ * only). */
+static void gb_http_new_rid(char out[17])
+{
+	static unsigned long long salt, next;
+
+	if (salt == 0) {
+		struct timespec ts;
+
+		clock_gettime(CLOCK_REALTIME, &ts);
+		salt = ((unsigned long long)ts.tv_nsec ^ ((unsigned long long)getpid() << 20) ^
+			(unsigned long long)ts.tv_sec) & 0xffffffffull;
+		salt |= 1;
+	}
+	static const char hex[] = "0123456789abcdef";
+	unsigned long long v = salt << 32 | (++next & 0xffffffffull);
+	int i;
+
+	for (i = 15; i >= 0; i--, v >>= 4)
+		out[i] = hex[v & 15];
+	out[16] = '\0';
+}
+
 /* The URI log callback: the request state, made with the raw target in hand. */
 static void *gb_http_uri(void *cls, const char *uri, struct MHD_Connection *c)
 {
@@ -305,6 +337,9 @@ static void *gb_http_uri(void *cls, const char *uri, struct MHD_Connection *c)
 		return NULL;
 	gb_buf_init(&req->body, srv->cfg->max_body);
 	req->bad_uri = gb_uri_problem(uri);
+	gb_http_new_rid(req->rid);
+	snprintf(req->path, sizeof req->path, "%s", uri ? uri : "");
+	req->t0 = gb_clock_s();
 	return req;
 }
 
@@ -493,6 +528,10 @@ enum MHD_Result gb_http_queue(gb_server *srv, struct MHD_Connection *c, unsigned
 		return MHD_NO;
 	}
 	gb_http_cors(srv, c, r);
+	if (gb_http_current != NULL) {
+		MHD_add_response_header(r, "X-Request-Id", gb_http_current->rid);
+		gb_http_current->status = status;
+	}
 	gb_conn_set_busy(srv, c, 1);
 	rc = MHD_queue_response(c, status, r);
 	MHD_destroy_response(r);
@@ -564,9 +603,10 @@ static enum MHD_Result gb_http_too_large(gb_server *srv, struct MHD_Connection *
 			       "the body exceeds the limit of %zu bytes", srv->cfg->max_body);
 }
 
-static enum MHD_Result gb_http_access(void *cls, struct MHD_Connection *c, const char *url,
-				      const char *method, const char *version,
-				      const char *data, size_t *data_size, void **ctx)
+static enum MHD_Result gb_http_access_in(void *cls, struct MHD_Connection *c,
+					 const char *url, const char *method,
+					 const char *version, const char *data,
+					 size_t *data_size, void **ctx)
 {
 	gb_server *srv = cls;
 	gb_req *req = *ctx;
@@ -610,6 +650,41 @@ static enum MHD_Result gb_http_access(void *cls, struct MHD_Connection *c, const
 	return gb_routes_dispatch(srv, c, url, method, req);
 }
 
+/* The access handler with the request made current (its status and job are noted). */
+static enum MHD_Result gb_http_access(void *cls, struct MHD_Connection *c, const char *url,
+				      const char *method, const char *version,
+				      const char *data, size_t *data_size, void **ctx)
+{
+	gb_req *req = *ctx;
+	enum MHD_Result rc;
+
+	if (req != NULL && req->method[0] == '\0')
+		snprintf(req->method, sizeof req->method, "%s", method ? method : "");
+	gb_http_current = req;
+	rc = gb_http_access_in(cls, c, url, method, version, data, data_size, ctx);
+	gb_http_current = NULL;
+	return rc;
+}
+
+/* The job id in a /v1/jobs/{id}... target, into job ("" when none). */
+static void gb_http_path_job(const char *path, char job[65])
+{
+	size_t i;
+
+	if (job[0] != '\0' || strncmp(path, "/v1/jobs/", 9) != 0)
+		return;
+	for (i = 0; i < 64; i++) {
+		char ch = path[9 + i];
+
+		if (!((ch >= '0' && ch <= '9') || (ch >= 'a' && ch <= 'f')))
+			return;
+	}
+	if (path[9 + 64] != '\0' && path[9 + 64] != '/' && path[9 + 64] != '?')
+		return;
+	memcpy(job, path + 9, 64);
+	job[64] = '\0';
+}
+
 static void gb_http_completed(void *cls, struct MHD_Connection *c, void **ctx,
 			      enum MHD_RequestTerminationCode toe)
 {
@@ -619,6 +694,11 @@ static void gb_http_completed(void *cls, struct MHD_Connection *c, void **ctx,
 	gb_conn_set_busy(cls, c, 0);
 	if (req == NULL)
 		return;
+	if (gb_log_json()) {
+		gb_http_path_job(req->path, req->job);
+		gb_log_request(req->rid, req->job, req->method, req->path, req->status,
+			       1e3 * (gb_clock_s() - req->t0));
+	}
 	gb_buf_clear(&req->body);
 	free(req);
 	*ctx = NULL;

@@ -29,6 +29,12 @@ typedef struct gb_req {
 	int started;        /* the access handler has seen the headers */
 	int answered;       /* a problem was queued from the headers alone */
 	const char *bad_uri; /* why the raw request target does not decode cleanly, or NULL */
+	char rid[17];       /* request id (X-Request-Id of the response, the access log) */
+	char method[16];    /* for the access log */
+	char path[256];     /* the request target, cut to fit */
+	char job[65];       /* the job the request named or created ("" for none) */
+	unsigned status;    /* status queued (0: none yet) */
+	double t0;          /* gb_clock_s when the request's target arrived */
 } gb_req;
 
 /* Start the daemon on srv->cfg's address. 0, or -1 with a message. */
@@ -37,6 +43,9 @@ int gb_http_start(gb_server *srv, char *err, size_t errsize);
 unsigned gb_http_port(gb_server *srv);
 /* Stop accepting connections; the ones open go on. */
 void gb_http_quiesce(gb_server *srv);
+/* The job id (64 hex) that the request being handled is about, for its access log
+ * line. Only on MHD's thread, inside a route. */
+void gb_http_note_job(const char *id);
 /* Stop the daemon (every suspended connection must have been resumed). */
 void gb_http_stop(gb_server *srv);
 

@@ -1,6 +1,91 @@
 /* metrics.c: Prometheus exposition of the counters in metrics.h. */
 #include "server/metrics.h"
 
+#include <stdio.h>
+#include <string.h>
+
+#include "api/api.h"
+
+/* Upper bounds of the buckets, seconds (the last, +Inf, is implied). */
+static const double gb_metrics_le[GB_METRICS_BUCKETS - 1] = {
+	0.01, 0.05, 0.1, 0.5, 1, 5, 10, 30, 60, 300, 1800, 3600
+};
+
+static void gb_histogram_init(gb_histogram *h)
+{
+	int i;
+
+	for (i = 0; i < GB_METRICS_BUCKETS; i++)
+		atomic_init(&h->bucket[i], 0);
+	atomic_init(&h->sum_us, 0);
+	atomic_init(&h->count, 0);
+}
+
+static void gb_histogram_add(gb_histogram *h, double seconds)
+{
+	int i = 0;
+
+	if (!(seconds >= 0))
+		seconds = 0;
+	while (i < GB_METRICS_BUCKETS - 1 && seconds > gb_metrics_le[i])
+		i++;
+	atomic_fetch_add(&h->bucket[i], 1);
+	atomic_fetch_add(&h->sum_us, (unsigned long long)(seconds * 1e6));
+	atomic_fetch_add(&h->count, 1);
+}
+
+/* The _bucket, _sum and _count lines of h (labels: "" or "kind=\"x\","). */
+static void gb_histogram_render(gb_buf *b, const char *name, const char *labels,
+				gb_histogram *h)
+{
+	unsigned long cum = 0;
+	int i;
+
+	for (i = 0; i < GB_METRICS_BUCKETS; i++) {
+		cum += atomic_load(&h->bucket[i]);
+		if (i < GB_METRICS_BUCKETS - 1)
+			gb_buf_printf(b, "%s_bucket{%sle=\"%g\"} %lu\n", name, labels,
+				      gb_metrics_le[i], cum);
+		else
+			gb_buf_printf(b, "%s_bucket{%sle=\"+Inf\"} %lu\n", name, labels, cum);
+	}
+	if (labels[0] != '\0') {
+		char l[64];
+		size_t n = strlen(labels);
+
+		/* "kind=\"x\"," without its comma */
+		snprintf(l, sizeof l, "%.*s", (int)(n - 1), labels);
+		gb_buf_printf(b, "%s_sum{%s} %.6f\n%s_count{%s} %lu\n", name, l,
+			      (double)atomic_load(&h->sum_us) * 1e-6, name, l,
+			      atomic_load(&h->count));
+	} else {
+		gb_buf_printf(b, "%s_sum %.6f\n%s_count %lu\n", name,
+			      (double)atomic_load(&h->sum_us) * 1e-6, name,
+			      atomic_load(&h->count));
+	}
+}
+
+/* The index of kind in gb_job_kinds, or the "other" slot. */
+static int gb_metrics_kind(const char *kind)
+{
+	int i;
+
+	for (i = 0; gb_job_kinds[i] != NULL && i < GB_METRICS_KINDS - 1; i++)
+		if (kind != NULL && strcmp(kind, gb_job_kinds[i]) == 0)
+			return i;
+	return GB_METRICS_KINDS - 1;
+}
+
+void gb_metrics_run_time(gb_metrics *m, const char *kind, double seconds)
+{
+	gb_histogram_add(&m->run_by_kind[gb_metrics_kind(kind)], seconds);
+}
+
+void gb_metrics_queue_wait(gb_metrics *m, double seconds)
+{
+	gb_histogram_add(&m->queue_wait, seconds);
+}
+
 void gb_metrics_init(gb_metrics *m)
 {
 	int i;
@@ -13,6 +98,9 @@ void gb_metrics_init(gb_metrics *m)
 		atomic_init(&m->http[i], 0);
 	atomic_init(&m->duration_us, 0);
 	atomic_init(&m->duration_count, 0);
+	for (i = 0; i < GB_METRICS_KINDS; i++)
+		gb_histogram_init(&m->run_by_kind[i]);
+	gb_histogram_init(&m->queue_wait);
 }
 
 void gb_metrics_http(gb_metrics *m, unsigned code)
@@ -75,6 +163,22 @@ int gb_metrics_render(gb_metrics *m, gb_buf *b, const gb_metrics_now *now)
 		      (double)atomic_load(&m->duration_us) * 1e-6);
 	gb_buf_printf(b, "gimbal_job_duration_seconds_count %lu\n",
 		      atomic_load(&m->duration_count));
+	gb_metrics_head(b, "gimbal_job_run_seconds", "histogram",
+			"Wall time of job runs that ended, by kind (from the claim to the end).");
+	for (i = 0; i < GB_METRICS_KINDS; i++) {
+		int known = i < GB_METRICS_KINDS - 1 && gb_job_kinds[i] != NULL;
+		char labels[48];
+
+		if (!known && i < GB_METRICS_KINDS - 1)
+			continue;       /* slots past the kinds of this build */
+		snprintf(labels, sizeof labels, "kind=\"%s\",", known ? gb_job_kinds[i]
+									: "other");
+		gb_histogram_render(b, "gimbal_job_run_seconds", labels, &m->run_by_kind[i]);
+	}
+	gb_metrics_head(b, "gimbal_job_queue_wait_seconds", "histogram",
+			"Time from entering the queue (submission, or the daemon's start for jobs "
+			"queued before it) to a worker's claim.");
+	gb_histogram_render(b, "gimbal_job_queue_wait_seconds", "", &m->queue_wait);
 	gb_metrics_head(b, "gimbal_http_requests_total", "counter",
 			"HTTP responses sent, by status code.");
 	for (i = 0; i < GB_HTTP_CODES; i++) {

@@ -13,6 +13,15 @@
 #include "server/store.h"
 
 #define GB_HTTP_CODES 600  /* status codes 0..599 are counted */
+#define GB_METRICS_BUCKETS 13 /* histogram buckets (le bounds, seconds), +Inf last */
+#define GB_METRICS_KINDS 8    /* kinds of gb_job_kinds, then "other" */
+
+/* A histogram: counts per bucket (not cumulative: render sums them), sum, count. */
+typedef struct gb_histogram {
+	atomic_ulong bucket[GB_METRICS_BUCKETS];
+	atomic_ullong sum_us;
+	atomic_ulong count;
+} gb_histogram;
 
 typedef struct gb_metrics {
 	atomic_ulong cache_hits;                   /* POSTs answered from the store */
@@ -21,6 +30,8 @@ typedef struct gb_metrics {
 	atomic_ulong http[GB_HTTP_CODES];          /* responses sent, by status code */
 	atomic_ullong duration_us;                 /* wall time of ended runs, microseconds */
 	atomic_ulong duration_count;               /* ended runs */
+	gb_histogram run_by_kind[GB_METRICS_KINDS]; /* wall time of ended runs, by kind */
+	gb_histogram queue_wait;                   /* queued -> claimed by a worker */
 } gb_metrics;
 
 /* All counters zero. Caller owns storage. */
@@ -29,6 +40,11 @@ void gb_metrics_http(gb_metrics *m, unsigned code);
 /* A job ended in state st after seconds of wall time (< 0: it never ran, as a queued job
  * cancelled, and is not counted in the duration). */
 void gb_metrics_completed(gb_metrics *m, gb_state st, double seconds);
+/* A run of kind (gb_job_kinds name; anything else counts as "other") ended after
+ * seconds: the histogram of job time by kind. */
+void gb_metrics_run_time(gb_metrics *m, const char *kind, double seconds);
+/* A job waited seconds in the queue before a worker claimed it. */
+void gb_metrics_queue_wait(gb_metrics *m, double seconds);
 /* The gauges and counters read at scrape time from elsewhere. */
 typedef struct gb_metrics_now {
 	size_t queue_depth;                  /* ids in the in-memory queue */

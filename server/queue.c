@@ -11,8 +11,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "server/clock.h"
+
 typedef struct gb_qid {
 	char id[GB_ID_LEN + 1];
+	double t;               /* gb_clock_s when pushed */
 } gb_qid;
 
 struct gb_queue {
@@ -85,6 +88,7 @@ int gb_queue_push(gb_queue *q, const char *id, int force)
 		goto done;
 	memcpy(q->ring[(q->head + q->count) % q->size].id, id, GB_ID_LEN);
 	q->ring[(q->head + q->count) % q->size].id[GB_ID_LEN] = '\0';
+	q->ring[(q->head + q->count) % q->size].t = gb_clock_s();
 	q->count++;
 	pthread_cond_signal(&q->ready);
 	rc = 0;
@@ -100,6 +104,12 @@ int gb_queue_pop(gb_queue *q, char out[GB_ID_LEN + 1])
 
 int gb_queue_pop_or(gb_queue *q, char out[GB_ID_LEN + 1], int (*ready)(void *ctx),
 		    void *ctx)
+{
+	return gb_queue_pop_or_wait(q, out, ready, ctx, NULL);
+}
+
+int gb_queue_pop_or_wait(gb_queue *q, char out[GB_ID_LEN + 1], int (*ready)(void *ctx),
+			 void *ctx, double *waited)
 {
 	int rc;
 
@@ -118,6 +128,8 @@ int gb_queue_pop_or(gb_queue *q, char out[GB_ID_LEN + 1], int (*ready)(void *ctx
 		}
 		if (q->count > 0) {
 			memcpy(out, q->ring[q->head].id, GB_ID_LEN + 1);
+			if (waited != NULL)
+				*waited = gb_clock_s() - q->ring[q->head].t;
 			q->head = (q->head + 1) % q->size;
 			q->count--;
 			rc = 0;

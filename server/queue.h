@@ -35,6 +35,10 @@ int gb_queue_pop(gb_queue *q, char out[GB_ID_LEN + 1]);
  */
 int gb_queue_pop_or(gb_queue *q, char out[GB_ID_LEN + 1], int (*ready)(void *ctx),
 		    void *ctx);
+/* The same; when an id is popped, *waited (if not NULL) is how long it was queued, in
+ * seconds. */
+int gb_queue_pop_or_wait(gb_queue *q, char out[GB_ID_LEN + 1], int (*ready)(void *ctx),
+			 void *ctx, double *waited);
 /* Make every waiting gb_queue_pop_or ask its ready again (other work has appeared). */
 void gb_queue_wake(gb_queue *q);
 /* Remove id if present. 1 if it was there, else 0. */

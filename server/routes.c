@@ -206,6 +206,7 @@ static enum MHD_Result gb_jobs_post(gb_server *srv, struct MHD_Connection *c, co
 				     "the job id could not be computed");
 		goto done;
 	}
+	gb_http_note_job(id);
 	got = gb_store_get(srv->store, id, 1, &row);
 	if (got == GB_STORE_OK && row.state != GB_STATE_FAILED &&
 	    row.state != GB_STATE_CANCELLED) {
@@ -234,8 +235,8 @@ static enum MHD_Result gb_jobs_post(gb_server *srv, struct MHD_Connection *c, co
 	if (what != GB_SUBMIT_EXISTING) {
 		/* Forced: the room was checked above and only this thread pushes. */
 		if (gb_queue_push(srv->queue, id, 1) != 0)
-			gb_log("job %.12s: stored but not queued (out of memory or shutting "
-			       "down); it runs after the next start", id);
+			gb_log_job(id, "stored but not queued (out of memory or shutting "
+			       "down); it runs after the next start");
 		atomic_fetch_add(&srv->metrics->submitted, 1);
 		gb_pool_touch(srv->pool);
 	}

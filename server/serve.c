@@ -93,6 +93,7 @@ int gb_serve_main(int argc, char **argv)
 	}
 	srv.cfg = &cfg;
 	srv.metrics = &metrics;
+	gb_log_set_json(cfg.log_json);
 	/* Jansson seeds its hash tables on first use; do it here, before any thread. */
 	json_object_seed(0);
 	gb_metrics_init(&metrics);

@@ -187,7 +187,7 @@ static void gb_slot_finish(gb_slot *s, const char *id, gb_state st, const char *
 							     progress);
 	}
 	if (rc == GB_STORE_ERROR)
-		gb_log("job %.12s: cannot store its end (%s): %s", id, gb_state_str(st),
+		gb_log_job(id, "cannot store its end (%s): %s", gb_state_str(st),
 		       gb_store_errmsg(s->store));
 }
 
@@ -298,10 +298,12 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 		error = gb_problem_json(&prob, instance);
 	gb_slot_finish(s, r->id, end, result, len, error, o->progress);
 	gb_crash_ended(r->id);
-	if (end != GB_STATE_QUEUED)
+	if (end != GB_STATE_QUEUED) {
 		gb_metrics_completed(r->pool->metrics, end, dt);
+		gb_metrics_run_time(r->pool->metrics, gb_job_kind(r->job), dt);
+	}
 	gb_pool_touch(r->pool);
-	gb_log("job %.12s: %s after %.3f s (%zu of %zu tasks done)%s%s", r->id,
+	gb_log_job(r->id, "%s after %.3f s (%zu of %zu tasks done)%s%s",
 	       end == GB_STATE_QUEUED ? "interrupted by shutdown, back to queued"
 				      : gb_state_str(end), dt, o->done, o->n,
 	       end == GB_STATE_FAILED ? ": " : "", end == GB_STATE_FAILED ? prob.detail : "");
@@ -364,7 +366,7 @@ cleanup:
 }
 
 /* Claim id and publish its tasks (this worker then helps with them like any other). */
-static void gb_slot_take(gb_slot *s, const char *id)
+static void gb_slot_take(gb_slot *s, const char *id, double waited)
 {
 	gb_pool *p = s->pool;
 	gb_problem prob = { 0 };
@@ -380,11 +382,12 @@ static void gb_slot_take(gb_slot *s, const char *id)
 	rc = gb_store_claim(s->store, id, &spec, &attempts);
 	if (rc != GB_STORE_OK) {
 		if (rc == GB_STORE_ERROR)
-			gb_log("job %.12s: cannot claim: %s", id, gb_store_errmsg(s->store));
+			gb_log_job(id, "cannot claim: %s", gb_store_errmsg(s->store));
 		goto cleanup;
 	}
 	gb_crash_running(id);
 	claimed = 1;
+	gb_metrics_queue_wait(p->metrics, waited);
 	gb_pool_touch(p);
 	r = gb_slot_parse(s, id, spec, &prob);
 	if (r == NULL) {
@@ -392,10 +395,10 @@ static void gb_slot_take(gb_slot *s, const char *id)
 		goto cleanup;
 	}
 	if (r->launched)
-		gb_log("job %.12s: running (attempt %d) through the launcher (%zu units): %s", id,
+		gb_log_job(id, "running (attempt %d) through the launcher (%zu units): %s",
 		       attempts, gb_job_nunits(r->job), p->launcher.cmd);
 	else
-		gb_log("job %.12s: running (attempt %d, %zu task%s)", id, attempts, r->n,
+		gb_log_job(id, "running (attempt %d, %zu task%s)", attempts, r->n,
 		       r->n == 1 ? "" : "s");
 	/* Published and the claim flag dropped under one lock, so a DELETE meanwhile finds
 	 * the job in one place or the other, and its stop is passed on. */
@@ -429,13 +432,15 @@ static void *gb_slot_main(void *arg)
 {
 	gb_slot *s = arg;
 	char id[GB_ID_LEN + 1];
+	double waited = 0;
 	int rc;
 
-	while ((rc = gb_queue_pop_or(s->pool->queue, id, gb_tasks_ready, s->pool->tasks)) >= 0)
+	while ((rc = gb_queue_pop_or_wait(s->pool->queue, id, gb_tasks_ready, s->pool->tasks,
+					  &waited)) >= 0)
 		if (rc == 1)
 			gb_tasks_run_one(s->pool->tasks, s);
 		else
-			gb_slot_take(s, id);
+			gb_slot_take(s, id, waited);
 	return NULL;
 }
 

@@ -26,3 +26,13 @@ if(TARGET gimbal)
                        TIMEOUT 60
                        ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# deploy/gimbal.service checked by systemd-analyze verify and scored by
+# systemd-analyze security --offline=true (tests/deploy/check_unit.sh; exits 77, skipped,
+# only where systemd-analyze is missing or cannot run).
+if(TARGET gimbal)
+  add_test(NAME deploy_unit
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check_unit.sh
+                   ${CMAKE_BINARY_DIR}/gimbal)
+  set_tests_properties(deploy_unit PROPERTIES LABELS unit TIMEOUT 60 SKIP_RETURN_CODE 77)
+endif()

@@ -19,7 +19,8 @@ if(TARGET gimbal)
       analyses 120
       ihb 180
       basin 120
-      mpi 240)
+      mpi 240
+      ops 60)
   list(LENGTH GB_INTEGRATION_TESTS n)
   math(EXPR last "${n} - 1")
   foreach(i RANGE 0 ${last} 2)
