@@ -6,6 +6,9 @@
  * job, and put_done of `gimbal run`), for sizes 0, 1, a page, an overflow chain and
  * 12 MB; the rows' state rules (finish of a row not running writes nothing, put_done of
  * a done row keeps the stored bytes); and the result of a job not done is no bytes.
+ * The task records of `gimbal run --mpi` (gb_store_task_*): the bytes and hash given
+ * come back per task in task order (a task written twice keeps its last bytes), counted
+ * per job, another job's rows apart, and cleared per job.
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -110,6 +113,61 @@ static void test_not_done(gb_store *s)
 		 "unknown id: NONE");
 }
 
+typedef struct gb_seen {
+	size_t n;
+	size_t task[8];
+	char hash[8][GB_ID_LEN + 1];
+	size_t len[8];
+	int same[8];
+	const char *want[8];
+} gb_seen;
+
+static int gb_seen_one(size_t task, const char *hash, const void *bytes, size_t len,
+		       void *ctx)
+{
+	gb_seen *v = ctx;
+
+	if (v->n < 8) {
+		v->task[v->n] = task;
+		snprintf(v->hash[v->n], sizeof v->hash[v->n], "%s", hash);
+		v->len[v->n] = len;
+		v->same[v->n] = task < 8 && v->want[task] != NULL &&
+				memcmp(bytes, v->want[task], len) == 0;
+	}
+	v->n++;
+	return 0;
+}
+
+static void test_tasks(gb_store *s)
+{
+	char a[GB_ID_LEN + 1], b[GB_ID_LEN + 1], *x = gb_bytes(5000, 7), *y = gb_bytes(3, 9);
+	gb_seen v;
+	long long n = -1;
+
+	memset(&v, 0, sizeof v);
+	gb_id(a, 901);
+	gb_id(b, 902);
+	GB_CHECK(gb_store_task_put(s, a, 3, "h3", x, 5000) == GB_STORE_OK, "put 3");
+	GB_CHECK(gb_store_task_put(s, a, 0, "h0", "old", 3) == GB_STORE_OK, "put 0");
+	GB_CHECK(gb_store_task_put(s, a, 0, "h0b", y, 3) == GB_STORE_OK, "put 0 again");
+	GB_CHECK(gb_store_task_put(s, b, 1, "hb", x, 10) == GB_STORE_OK, "put other job");
+	GB_CHECK(gb_store_task_count(s, a, &n) == GB_STORE_OK && n == 2, "count %lld", n);
+	v.want[0] = y;
+	v.want[3] = x;
+	GB_CHECK(gb_store_task_each(s, a, gb_seen_one, &v) == GB_STORE_OK, "each");
+	GB_CHECK(v.n == 2 && v.task[0] == 0 && v.task[1] == 3, "tasks in order (%zu)", v.n);
+	GB_CHECK(strcmp(v.hash[0], "h0b") == 0 && v.len[0] == 3 && v.same[0],
+		 "task 0: its last bytes");
+	GB_CHECK(strcmp(v.hash[1], "h3") == 0 && v.len[1] == 5000 && v.same[1],
+		 "task 3: its bytes");
+	GB_CHECK(gb_store_task_clear(s, a) == GB_STORE_OK, "clear");
+	GB_CHECK(gb_store_task_count(s, a, &n) == GB_STORE_OK && n == 0, "cleared (%lld)", n);
+	GB_CHECK(gb_store_task_count(s, b, &n) == GB_STORE_OK && n == 1, "other job kept");
+	GB_CHECK(gb_store_task_clear(s, a) == GB_STORE_OK, "clear of nothing");
+	free(x);
+	free(y);
+}
+
 int main(void)
 {
 	char path[] = "/tmp/gimbal-test-store-XXXXXX", db[64], side[80], err[256];
@@ -128,6 +186,7 @@ int main(void)
 	if (s != NULL) {
 		test_sizes(s);
 		test_not_done(s);
+		test_tasks(s);
 	}
 	gb_store_free(s);
 	unlink(db);
