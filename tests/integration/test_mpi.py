@@ -314,6 +314,11 @@ class Mpi(unittest.TestCase):
 if __name__ == "__main__":
     g = next((sys.argv[i + 1] for i, a in enumerate(sys.argv[:-1]) if a == "--gimbal"),
              harness.GIMBAL)
+    # the sanitizer build computes about 4 times slower: shorter units for the long job
+    # (still 8 of them, still long enough to be killed midway)
+    ldd = subprocess.run(["ldd", g], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
+    if b"libasan" in ldd.stdout:
+        LONG["periods"] = 100
     probe = subprocess.run([g, "run", "--mpi", "--help"], stdout=subprocess.PIPE,
                            stderr=subprocess.PIPE)
     if probe.returncode == 2 and b"built without MPI" in probe.stderr:
