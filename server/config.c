@@ -59,6 +59,7 @@ GB_UINT_SETTER(gb_set_per_client, max_per_client, unsigned, 1, 65536,
 GB_UINT_SETTER(gb_set_deadline, request_deadline, unsigned, 1, 86400, "request-deadline")
 GB_UINT_SETTER(gb_set_store_max, store_max_bytes, unsigned long long, 0, 1ULL << 50,
 	       "store-max-bytes")
+GB_UINT_SETTER(gb_set_launch_min, launch_min_units, size_t, 1, 100000000, "launch-min-units")
 
 static int gb_set_text(char *dst, size_t size, const char *v, const char *what,
 		       char *err, size_t errsize)
@@ -125,6 +126,21 @@ static int gb_set_hosts(gb_config *c, const char *v, char *err, size_t errsize)
 	return gb_set_list(c->hosts, sizeof c->hosts, v, "host", err, errsize);
 }
 
+static int gb_set_launcher(gb_config *c, const char *v, char *err, size_t errsize)
+{
+	return gb_set_text(c->launcher, sizeof c->launcher, v, "launcher", err, errsize);
+}
+
+static int gb_set_log_format(gb_config *c, const char *v, char *err, size_t errsize)
+{
+	if (strcmp(v, "json") != 0 && strcmp(v, "text") != 0) {
+		snprintf(err, errsize, "log-format must be text or json, not '%s'", v);
+		return -1;
+	}
+	c->log_json = strcmp(v, "json") == 0;
+	return 0;
+}
+
 static const gb_opt gb_opts[] = {
 	{ "--bind", "GIMBAL_BIND", gb_set_bind },
 	{ "--port", "GIMBAL_PORT", gb_set_port },
@@ -141,6 +157,9 @@ static const gb_opt gb_opts[] = {
 	{ "--max-connections-per-client", "GIMBAL_MAX_CONNECTIONS_PER_CLIENT", gb_set_per_client },
 	{ "--request-deadline", "GIMBAL_REQUEST_DEADLINE", gb_set_deadline },
 	{ "--store-max-bytes", "GIMBAL_STORE_MAX_BYTES", gb_set_store_max },
+	{ "--launcher", "GIMBAL_LAUNCHER", gb_set_launcher },
+	{ "--launch-min-units", "GIMBAL_LAUNCH_MIN_UNITS", gb_set_launch_min },
+	{ "--log-format", "GIMBAL_LOG_FORMAT", gb_set_log_format },
 };
 
 #define GB_NOPTS (sizeof gb_opts / sizeof gb_opts[0])
@@ -174,7 +193,16 @@ const char *gb_config_usage(void)
 	       "  --store-max-bytes BYTES\n"
 	       "                         cap of the store file; a result past it fails its\n"
 	       "                         job with 507 store-full, as a full disk does\n"
-	       "                         (GIMBAL_STORE_MAX_BYTES, 0: no cap)\n";
+	       "                         (GIMBAL_STORE_MAX_BYTES, 0: no cap)\n"
+	       "  --launcher CMD         run jobs of at least --launch-min-units units as\n"
+	       "                         CMD GIMBAL run --mpi --db DB SPEC (sh syntax, e.g.\n"
+	       "                         'mpirun -np 64' or deploy/launch-slurm.sh; GIMBAL_LAUNCHER,\n"
+	       "                         none: every job runs on the workers)\n"
+	       "  --launch-min-units N   units from which a job is launched\n"
+	       "                         (GIMBAL_LAUNCH_MIN_UNITS, 64)\n"
+	       "  --log-format text|json stderr lines as text or JSON objects with job and\n"
+	       "                         request ids, one line per request (GIMBAL_LOG_FORMAT,\n"
+	       "                         text)\n";
 }
 
 const char *gb_config_db_default(void)
@@ -225,6 +253,7 @@ static void gb_config_defaults(gb_config *c)
 	c->max_connections = 256;
 	c->timeout = 60;
 	c->request_deadline = 30;
+	c->launch_min_units = 64;
 }
 
 /* The token from c->token_file's first line (trailing blanks and CR/LF dropped). */

@@ -34,5 +34,7 @@ int gb_bench_basin(int argc, char **argv);
 
 /* `gimbal bench control [--quick]` (bench_control.c). */
 int gb_bench_control(int argc, char **argv);
+/* `gimbal bench mpi [--json] [--quick]` (bench_mpi.c): dispatch rate, efficiency at N=2. */
+int gb_bench_mpi(int argc, char **argv);
 
 #endif

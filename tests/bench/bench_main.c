@@ -7,7 +7,7 @@
 int gb_bench_main(int argc, char **argv)
 {
 	if (argc < 1 || strcmp(argv[0], "--help") == 0 || strcmp(argv[0], "help") == 0) {
-		fputs("usage: gimbal bench integrators|analyses|ihb|lu|batch|http|basins|control "
+		fputs("usage: gimbal bench integrators|analyses|ihb|lu|batch|http|basins|control|mpi "
 		      "[--json] [--quick]\n"
 		      "  integrators  work-precision of every method on three cases, and the raw\n"
 		      "               cost of an RHS evaluation against a bare loop, and the\n"
@@ -28,7 +28,11 @@ int gb_bench_main(int argc, char **argv)
 		      "  basins       cells per second of basin maps (MICM, lazy, direct) on\n"
 		      "               section scenes and a 3-D grid, 1 and 2 workers\n"
 		      "  control      a Lyapunov sweep of 100 constant torques (chaos at gamma\n"
-		      "               2.822 and where the torque ends it), exponents to 1e-3\n", stdout);
+		      "               2.822 and where the torque ends it), exponents to 1e-3\n"
+
+		      "  mpi          gimbal run --mpi: the master's dispatch rate (empty units,\n"
+		      "               2..16 oversubscribed ranks) and the parallel efficiency at\n"
+		      "               N = 2 beside threads\n", stdout);
 		return argc < 1 ? 2 : 0;
 	}
 	if (strcmp(argv[0], "integrators") == 0)
@@ -52,6 +56,8 @@ int gb_bench_main(int argc, char **argv)
 		return gb_bench_basin(argc - 1, argv + 1);
 	if (strcmp(argv[0], "control") == 0)
 		return gb_bench_control(argc - 1, argv + 1);
+	if (strcmp(argv[0], "mpi") == 0)
+		return gb_bench_mpi(argc - 1, argv + 1);
 	if (strcmp(argv[0], "analyses") == 0)
 		return gb_bench_analyses(argc - 1, argv + 1);
 	fprintf(stderr, "gimbal bench: unknown benchmark '%s'\n", argv[0]);

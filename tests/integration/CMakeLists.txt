@@ -19,7 +19,9 @@ if(TARGET gimbal)
       analyses 120
       ihb 180
       basin 120
-      control 240)
+      control 240
+      mpi 240
+      ops 60)
   list(LENGTH GB_INTEGRATION_TESTS n)
   math(EXPR last "${n} - 1")
   foreach(i RANGE 0 ${last} 2)
@@ -34,4 +36,6 @@ if(TARGET gimbal)
                          TIMEOUT ${timeout}
                          ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
   endforeach()
+  # without MPI at build time the file exits 77 with a message (skipped)
+  set_tests_properties(integration_mpi PROPERTIES SKIP_RETURN_CODE 77)
 endif()
