@@ -478,6 +478,8 @@ done:
 	gb_unlink_db(db);
 	free(bigA);
 	free(bigC);
+}
+
 typedef struct gb_seen {
 	size_t n;
 	size_t task[8];
