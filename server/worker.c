@@ -68,7 +68,42 @@ typedef struct gb_run {
 	double t0;                 /* when it was published, gb_clock_s */
 	size_t n;                  /* its tasks */
 	int launched;              /* run by the launcher: one task that waits for it */
+	int units;                 /* tasks run as units (their outputs as bytes), each
+				    * one that took GB_RECORD_MIN_S or more recorded in the
+				    * store's tasks table, so a restart redoes only the rest */
+	unsigned char **pre;       /* units: outputs recorded by an earlier attempt, by
+				    * task (NULL where none; taken by the task's run) */
+	size_t *prelen;            /* their lengths */
+	size_t npre;               /* how many were loaded */
 } gb_run;
+
+/* A unit's output as the scheduler keeps it. */
+typedef struct gb_unit_out {
+	unsigned char *bytes;
+	size_t len;
+} gb_unit_out;
+
+/*
+ * A task output is recorded when the task took at least this long: each record is a
+ * commit (an fsync with synchronous=FULL, a few ms on a disk), so a sweep of 601 short
+ * tasks is not slowed by 601 of them, while a long job's finished work survives a crash
+ * or a kill; a task shorter than this is cheaper to redo than to record.
+ */
+#define GB_RECORD_MIN_S 0.2
+
+static void gb_run_free(gb_run *r)
+{
+	size_t i;
+
+	if (r == NULL)
+		return;
+	for (i = 0; r->pre != NULL && i < r->n; i++)
+		free(r->pre[i]);
+	free(r->pre);
+	free(r->prelen);
+	gb_job_free(r->job);
+	free(r);
+}
 
 static void gb_pool_wake(void *queue)
 {
@@ -269,14 +304,112 @@ static void gb_run_free_out(void *out)
 	gb_task_result_free(out);
 }
 
+/* gb_tasks_ops.run of a job run as units: the recorded output of task i, or the unit
+ * run now (and recorded when it took GB_RECORD_MIN_S or more). */
+static int gb_run_unit_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn progress,
+			    void *pctx, void **out, void **err)
+{
+	gb_run *r = ctx;
+	gb_slot *s = worker;
+	gb_problem scratch, *p = calloc(1, sizeof *p);
+	gb_unit_out *u = calloc(1, sizeof *u);
+	double t0 = gb_clock_s();
+	gb_status rc;
+
+	if (p == NULL || u == NULL) {
+		free(u);
+		*err = p;
+		if (p != NULL)
+			gb_problem_set(p, 500, "out-of-memory", NULL, NULL, "out of memory");
+		return (int)GB_ENOMEM;
+	}
+	if (r->pre[i] != NULL) {   /* tasks are distinct: no other thread touches pre[i] */
+		u->bytes = r->pre[i];
+		u->len = r->prelen[i];
+		r->pre[i] = NULL;
+		progress(1.0, pctx);
+		free(p);
+		*out = u;
+		return 0;
+	}
+	rc = gb_job_run_unit(r->job, i, progress, pctx, &u->bytes, &u->len, p);
+	if (rc != GB_OK) {
+		free(u);
+		*err = p;
+		return (int)rc;
+	}
+	if (gb_clock_s() - t0 >= GB_RECORD_MIN_S) {
+		char hash[GB_ID_LEN + 1];
+
+		if (gb_hash_bytes(u->bytes, u->len, hash) != 0 ||
+		    gb_store_task_put(s->store, r->id, i, hash, u->bytes, u->len) !=
+			    GB_STORE_OK)
+			gb_log_job(r->id, "task %zu: not recorded (%s); a restart redoes it", i,
+				   gb_store_errmsg(s->store));
+	}
+	(void)scratch;
+	free(p);
+	*out = u;
+	return 0;
+}
+
+static void gb_run_free_unit_out(void *out)
+{
+	gb_unit_out *u = out;
+
+	if (u != NULL)
+		free(u->bytes);
+	free(u);
+}
+
+/* gb_store_task_each: an earlier attempt's output of a task, kept when its hash holds. */
+static int gb_run_load_one(size_t task, const char *hash, const void *bytes, size_t len,
+			   void *ctx)
+{
+	gb_run *r = ctx;
+	char h[GB_ID_LEN + 1];
+
+	if (task >= r->n || r->pre[task] != NULL || gb_hash_bytes(bytes, len, h) != 0 ||
+	    strcmp(h, hash) != 0)
+		return 0;
+	r->pre[task] = malloc(len > 0 ? len : 1);
+	if (r->pre[task] == NULL)
+		return 0;            /* out of memory: that task is run again */
+	memcpy(r->pre[task], bytes, len);
+	r->prelen[task] = len;
+	r->npre++;
+	return 0;
+}
+
 /* The result of a job whose tasks all succeeded: reduce them in task order. */
 static gb_status gb_run_reduce(gb_run *r, const gb_tasks_outcome *o, char **result,
 			       size_t *len, gb_problem *prob)
 {
-	gb_task_result **res = malloc(o->n * sizeof *res);
+	gb_task_result **res;
 	gb_status rc;
 	size_t i;
 
+	if (r->units) {
+		const unsigned char **b = malloc(o->n * sizeof *b);
+		size_t *l = malloc(o->n * sizeof *l);
+
+		rc = GB_ENOMEM;
+		if (b == NULL || l == NULL) {
+			gb_problem_set(prob, 500, "out-of-memory", NULL, NULL, "out of memory");
+		} else {
+			for (i = 0; i < o->n; i++) {
+				const gb_unit_out *u = o->outs[i];
+
+				b[i] = u->bytes;
+				l[i] = u->len;
+			}
+			rc = gb_job_reduce_units(r->job, b, l, result, len, prob);
+		}
+		free(b);
+		free(l);
+		goto check;
+	}
+	res = malloc(o->n * sizeof *res);
 	if (res == NULL) {
 		gb_problem_set(prob, 500, "out-of-memory", NULL, NULL, "out of memory");
 		return GB_ENOMEM;
@@ -285,6 +418,7 @@ static gb_status gb_run_reduce(gb_run *r, const gb_tasks_outcome *o, char **resu
 		res[i] = o->outs[i];
 	rc = gb_job_reduce(r->job, res, result, len, prob);
 	free(res);
+check:
 	if (rc == GB_OK && *result == NULL) {
 		rc = GB_EINTERNAL;
 		gb_problem_set(prob, 500, "job-failed", NULL, NULL, "the run gave no result");
@@ -339,6 +473,9 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 		snprintf(prob.detail, sizeof prob.detail, "no room in the store for the result");
 	}
 	gb_crash_ended(r->id);
+	if (r->units && end != GB_STATE_QUEUED &&
+	    gb_store_task_clear(s->store, r->id) != GB_STORE_OK)
+		gb_log_job(r->id, "its task records stay (%s)", gb_store_errmsg(s->store));
 	if (end != GB_STATE_QUEUED) {
 		gb_metrics_completed(r->pool->metrics, end, dt);
 		gb_metrics_run_time(r->pool->metrics, gb_job_kind(r->job), dt);
@@ -350,12 +487,15 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 	       end == GB_STATE_FAILED ? ": " : "", end == GB_STATE_FAILED ? prob.detail : "");
 	free(result);
 	free(error);
-	gb_job_free(r->job);
-	free(r);
+	gb_run_free(r);
 }
 
 static const gb_tasks_ops gb_run_ops = {
 	gb_run_task, gb_run_free_out, free, gb_run_finish
+};
+
+static const gb_tasks_ops gb_run_unit_ops = {
+	gb_run_unit_task, gb_run_free_unit_out, free, gb_run_finish
 };
 
 /* A claimed job that cannot run: store it failed with prob. */
@@ -398,6 +538,21 @@ static gb_run *gb_slot_parse(gb_slot *s, const char *id, const char *spec,
 	if (gb_launcher_wants(&s->pool->launcher, job)) {
 		r->launched = 1;
 		r->n = 1;
+	} else if (r->n > 1 && gb_job_nunits(job) == r->n) {
+		r->units = 1;
+		r->pre = calloc(r->n, sizeof *r->pre);
+		r->prelen = calloc(r->n, sizeof *r->prelen);
+		if (r->pre == NULL || r->prelen == NULL) {
+			gb_problem_set(prob, 500, "out-of-memory", NULL, NULL, "out of memory");
+			r->job = job;
+			job = NULL;
+			gb_run_free(r);
+			r = NULL;
+			goto cleanup;
+		}
+		if (gb_store_task_each(s->store, id, gb_run_load_one, r) != GB_STORE_OK)
+			gb_log_job(id, "task records not read (%s): every task runs",
+				   gb_store_errmsg(s->store));
 	}
 	r->t0 = gb_clock_s();
 	job = NULL;
@@ -444,7 +599,10 @@ static void gb_slot_take(gb_slot *s, const char *id, double waited)
 	/* Published and the claim flag dropped under one lock, so a DELETE meanwhile finds
 	 * the job in one place or the other, and its stop is passed on. */
 	pthread_mutex_lock(&p->mu);
-	rc = gb_tasks_add(p->tasks, id, r->n, &gb_run_ops, r);
+	if (r->npre > 0)
+		gb_log_job(id, "%zu of its %zu tasks were recorded by an earlier attempt: not "
+			   "run again", r->npre, r->n);
+	rc = gb_tasks_add(p->tasks, id, r->n, r->units ? &gb_run_unit_ops : &gb_run_ops, r);
 	if (rc == 0 && s->stop != 0)
 		gb_tasks_stop(p->tasks, id, s->stop);
 	s->claiming = 0;
@@ -463,9 +621,7 @@ cleanup:
 	pthread_mutex_lock(&p->mu);
 	s->claiming = 0;
 	pthread_mutex_unlock(&p->mu);
-	if (r != NULL)
-		gb_job_free(r->job);
-	free(r);
+	gb_run_free(r);
 	free(spec);
 }
 

@@ -18,8 +18,11 @@ another method, as FAILING's rk4, makes every value a task).
 - a failing task (one value whose integration blows up) fails the job with that task's
   problem, in the daemon and in `gimbal run`;
 - SIGTERM mid-sweep puts the job back to queued; kill -9 mid-sweep leaves it to be
-  re-queued by recovery; after each restart it runs again from its first task (task
-  results are not persisted) and ends done with the same bytes.
+  re-queued by recovery; after each restart it ends done with the same bytes;
+- finished tasks survive a kill -9: each task that took 0.2 s or more is recorded in the
+  store (its output bytes and their SHA-256), the restarted attempt takes the recorded
+  ones instead of running them (the log says how many), the result is the same bytes,
+  and the records are gone once the job is done.
 
     python3 tests/integration/test_tasks.py --gimbal build/it/gimbal
 """
@@ -29,6 +32,7 @@ import json
 import os
 import re
 import shutil
+import sqlite3
 import sys
 import tempfile
 import time
@@ -233,6 +237,43 @@ class Tasks(unittest.TestCase):
         self.assertEqual(no_wall(body), no_wall(self.run_cli(spec, 2)),
                          "the sweep run again after restarts differs from gimbal run")
         self.assertEqual(d.stop(), 0)
+
+    def test_kill9_keeps_finished_tasks(self):
+        db = os.path.join(self.tmp, "records.db")
+        d = self.daemon(1, db=db)
+        # 4 tasks (groups of 8 values) of 1564 periods each: ~0.5 s of CPU per task
+        spec = heavy(count=32, transient=1500)
+        _, _, doc = d.submit(spec)
+        job = doc["id"]
+        d.wait_until(job, lambda s: s["progress"] >= 0.55, 120, "progress >= 0.55")
+        con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
+        try:
+            recorded = con.execute("SELECT count(*) FROM tasks WHERE job=?",
+                                   (job,)).fetchone()[0]
+        finally:
+            con.close()
+        self.assertGreaterEqual(recorded, 2, "two finished tasks recorded before the kill")
+        d.kill9()
+        d.start()
+        final = d.wait_final(job, 120)
+        self.assertEqual(final["status"], "done", final)
+        log = d.stderr_text()
+        m = re.search(r"(\d+) of its 4 tasks were recorded by an earlier attempt", log)
+        self.assertIsNotNone(m, "the restart took the recorded tasks:\n" + log[-2000:])
+        self.assertGreaterEqual(int(m.group(1)), 2)
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % job)
+        self.assertEqual(st, 200)
+        self.assertEqual(no_wall(body), no_wall(self.run_cli(spec, 1)),
+                         "the sweep finished from its records differs from gimbal run")
+        self.assertEqual(d.stop(), 0)
+        con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
+        try:
+            left = con.execute("SELECT count(*) FROM tasks").fetchone()[0]
+        finally:
+            con.close()
+        self.assertEqual(left, 0, "the records go once the job is done")
+        print("\n  kill -9 at progress >= 0.55: %s of 4 tasks taken from the records, "
+              "same bytes as gimbal run" % m.group(1))
 
 
 if __name__ == "__main__":
