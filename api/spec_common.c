@@ -51,7 +51,7 @@ int gb_spec_object(const json_t *root, const char *base, const char *key,
  *   periodic  m = amplitude sin(omega tau + phase)    for tau >= t_on (omega default eta)
  *   square    m = +-amplitude, frequency cycles per tau unit, + first, from t_on
  */
-#define GB_TORQUE_KINDS "simulate, bifurcation and lyapunov"  /* whose model rows take one */
+#define GB_TORQUE_KINDS "simulate, bifurcation, lyapunov, stability, ihb and basin" /* take one */
 #define GB_TORQUE_T_ON_MAX 1e7       /* the longest run of any kind */
 #define GB_TORQUE_FREQUENCY_MAX 1e4  /* 2e4 switches per tau unit: every one is a stop */
 
@@ -201,7 +201,7 @@ static int gb_spec_parse_model(const json_t *root, gb_model *m, gb_torque *q,
 	if (tq != NULL && q == NULL) {
 		json_decref(empty);
 		return gb_problem_set(p, 422, "invalid-combination", NULL, "/model/torque",
-				      "the %s kind does not take model.torque (yet): the kinds "
+				      "the %s kind does not take model.torque: the kinds "
 				      "that do are " GB_TORQUE_KINDS, kind);
 	}
 	if (tq != NULL) {   /* the numbers by their table, the torque apart */
