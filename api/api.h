@@ -70,7 +70,9 @@ typedef char *(*gb_result_lookup_fn)(const char *id, size_t *len, void *ctx);
  * its q and winding, unless the spec gives them) become the spec's guess, so the
  * canonical text, and the id, hold the coefficients rather than the id. A missing or
  * unfinished job, or one without coefficients, is a 422 at /from_job; with lookup NULL
- * from_job is refused (422).
+ * from_job is refused (422). Likewise "attractors": {"from_job": id} of a basin spec: the
+ * earlier basin job's verified periodic attractors' points, inlined (422 at
+ * /attractors/from_job when it has none).
  */
 gb_job *gb_job_parse_ex(const char *text, size_t len, gb_result_lookup_fn lookup,
 			void *ctx, gb_problem *p);

@@ -7,8 +7,9 @@
  *
  * Its fields: gb_basin_rows below (`gimbal fields basin`). What the core does not support
  * yet is refused: an integrator other than dop853 with rtol/atol (the core's batched
- * stepper), hmax, a section phase other than 0 and torques (no such fields), given
- * attractors (no such field).
+ * stepper), hmax, a section phase other than 0 and torques (no such fields). Given
+ * attractors ("attractors") are verified at parse time (shooting, a few ms each), so a
+ * list that holds something other than stable periodic orbits is refused at once.
  *
  * Tasks. The core's work is phases: image tasks (parallel), the interpolated map
  * (sequential), rounds of settle tasks (parallel) each ended by a reduce (sequential),
@@ -111,6 +112,9 @@ typedef struct gb_bsn_job {
 	double capture;
 	long max_periods;
 	long check_cells;
+	int ngiven;                 /* attractors given */
+	gb_basin_attractor given[GB_BASIN_GIVEN_MAX]; /* verified (points refined, malloc'd) */
+	double *given_raw[GB_BASIN_GIVEN_MAX]; /* the points as given (the canonical text) */
 	gb_bsn_crew *crew;          /* shared by the crew tasks (made by parse) */
 } gb_bsn_job;
 
@@ -283,6 +287,137 @@ static int gb_bsn_check_integ(gb_fctx *c, const gb_fdesc *f, const char *ptr,
 	return 0;
 }
 
+/*
+ * "attractors": [{"points": [[x1, beta, beta_dot], ...]}, ...], each a periodic orbit of
+ * the model in map order, verified here on the true map (gb_basin_given_verify: the job is
+ * refused with 422 at /attractors/k/points when element k is not an attractor). {"from_job":
+ * id} was replaced by api/job.c with the earlier basin job's periodic attractors. After
+ * "model" in the rows (the model is read first).
+ */
+static int gb_fc_given_parse(const json_t *obj, const char *base, const gb_fdesc *f,
+			     gb_fctx *c, gb_problem *p)
+{
+	gb_bsn_job *j = c->spec;
+	const json_t *v = json_object_get(obj, f->name);
+	static const char *const keys[] = { "points", NULL };
+	char ptr[128], q[192];
+	size_t k, i;
+	int a;
+
+	gb_pointer_join(ptr, sizeof ptr, base, f->name);
+	if (v == NULL)
+		return 0;
+	if (!json_is_array(v) || json_array_size(v) < 1 ||
+	    json_array_size(v) > GB_BASIN_GIVEN_MAX)
+		return gb_problem_set(p, 422, json_is_array(v) ? "out-of-range" : "invalid-type",
+				      NULL, ptr, "%s must be an array of 1 to %d attractors "
+				      "{\"points\": [[x1, beta, beta_dot], ...]} (or {\"from_job\": "
+				      "id})", ptr, GB_BASIN_GIVEN_MAX);
+	for (k = 0; k < json_array_size(v); k++) {
+		const json_t *e = json_array_get(v, k), *pts;
+		gb_error err = {0};
+		double *x;
+		size_t np;
+
+		snprintf(q, sizeof q, "%s/%zu", ptr, k);
+		if (!json_is_object(e))
+			return gb_problem_set(p, 422, "invalid-type", NULL, q, "%s must be an "
+					      "object {\"points\": [...]}", q);
+		if (gb_field_check_keys(e, q, keys, p))
+			return -1;
+		snprintf(q, sizeof q, "%s/%zu/points", ptr, k);
+		pts = json_object_get(e, "points");
+		np = json_array_size(pts);
+		if (!json_is_array(pts) || np < 1 || np > GB_BASIN_GIVEN_PERIOD)
+			return gb_problem_set(p, 422, pts == NULL ? "missing-field" :
+					      "out-of-range", NULL, q, "%s must be an array of 1 "
+					      "to %d states [x1, beta, beta_dot] (one cycle of the "
+					      "orbit, in map order)", q, GB_BASIN_GIVEN_PERIOD);
+		x = malloc(3 * np * sizeof *x);
+		if (x == NULL)
+			return gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		j->given_raw[j->ngiven] = x;
+		for (i = 0; i < np; i++) {
+			const json_t *r = json_array_get(pts, i);
+			char rp[224];
+
+			snprintf(rp, sizeof rp, "%s/%zu", q, i);
+			if (!json_is_array(r) || json_array_size(r) != 3)
+				return gb_problem_set(p, 422, "invalid-type", NULL, rp, "%s must "
+						      "be a state [x1, beta, beta_dot]", rp);
+			for (a = 0; a < 3; a++) {
+				char ap[240];
+
+				snprintf(ap, sizeof ap, "%s/%d", rp, a);
+				if (gb_field_number(json_array_get(r, (size_t)a), ap, &x[3 * i + a],
+						    p))
+					return -1;
+			}
+		}
+		j->given[j->ngiven].npoints = (long)np;  /* the raw count, for canonical */
+		if (gb_basin_given_verify(&j->model, x, (int)np, &j->given[j->ngiven],
+					  &err) != GB_OK) {
+			j->given[j->ngiven].points = NULL;
+			if (err.code == GB_ENOMEM)
+				return gb_problem_set(p, 500, "out-of-memory", NULL, "",
+						      "out of memory");
+			return gb_problem_set(p, 422, "out-of-range", NULL, q, "attractor %zu "
+					      "(%s): %s", k, q, err.msg);
+		}
+		j->ngiven++;
+	}
+	return 0;
+}
+
+static int gb_fc_given_canonical(const gb_fdesc *f, const void *spec, gb_strbuf *b)
+{
+	const gb_bsn_job *j = spec;
+	int k, a;
+	long i;
+
+	if (j->ngiven == 0)
+		return 0;
+	gb_strbuf_add(b, "[");
+	for (k = 0; k < j->ngiven; k++) {
+		gb_strbuf_add(b, k ? ",{\"points\":[" : "{\"points\":[");
+		for (i = 0; i < j->given[k].npoints; i++) {
+			gb_strbuf_add(b, i ? ",[" : "[");
+			for (a = 0; a < 3; a++) {
+				if (a)
+					gb_strbuf_add(b, ",");
+				gb_strbuf_add_double(b, j->given_raw[k][3 * i + a]);
+			}
+			gb_strbuf_add(b, "]");
+		}
+		gb_strbuf_add(b, "]}");
+	}
+	gb_strbuf_add(b, "]");
+	return 1;
+}
+
+static json_t *gb_fc_given_schema(const gb_fdesc *f)
+{
+	json_t *state = json_pack("{s:s,s:{s:s},s:i,s:i}", "type", "array", "items", "type",
+				  "number", "minItems", 3, "maxItems", 3);
+	json_t *pts = json_pack("{s:s,s:o,s:i,s:i}", "type", "array", "items", state,
+				"minItems", 1, "maxItems", GB_BASIN_GIVEN_PERIOD);
+	json_t *one = json_pack("{s:s,s:b,s:[s],s:{s:o}}", "type", "object",
+				"additionalProperties", 0, "required", "points", "properties",
+				"points", pts);
+	json_t *list = json_pack("{s:s,s:o,s:i,s:i}", "type", "array", "items", one,
+				 "minItems", 1, "maxItems", GB_BASIN_GIVEN_MAX);
+	json_t *from = json_pack("{s:s,s:b,s:[s],s:{s:{s:s,s:s}}}", "type", "object",
+				 "additionalProperties", 0, "required", "from_job",
+				 "properties", "from_job", "type", "string", "pattern",
+				 "^[0-9a-f]{64}$");
+
+	return json_pack("{s:[o,o],s:{s:b}}", "oneOf", list, from, "x-gimbal-form",
+			 "hidden", 1);
+}
+
+static const gb_fcustom gb_fc_given = { gb_fc_given_parse, gb_fc_given_canonical,
+					gb_fc_given_schema };
+
 static const gb_fdesc gb_bsn_grid_rows[] = {
 	{ .name = "x1", .type = GB_F_CUSTOM, .off = BSN(axis[0]), .custom = &gb_fc_axis,
 	  .arg = &gb_bsn_dflt_axis[0], .doc = "x1 (rad): a fixed value or {from, to, count} "
@@ -303,6 +438,12 @@ const gb_fdesc gb_basin_rows[] = {
 	{ .name = "grid", .type = GB_F_OBJECT, .off = 0, .sub = gb_bsn_grid_rows,
 	  .flags = GB_FD_ABSENT_EMPTY, .doc = "The cells: each of x1, beta, beta_dot a fixed "
 	  "value or a range; a section scene fixes one axis." },
+	{ .name = "attractors", .type = GB_F_CUSTOM, .off = 0, .custom = &gb_fc_given,
+	  .doc = "Given attractors (e.g. a zoom window's, found on a larger region): a list "
+	  "of {points: [[x1, beta, beta_dot], ...]}, each one cycle of a stable periodic "
+	  "orbit in map order (verified by shooting; refused when not an attractor), or "
+	  "{from_job: id} of an earlier basin job (its periodic attractors, inlined). They "
+	  "are ids 1 .. n; attractors they miss are still found." },
 	{ .name = "method", .type = GB_F_ENUM, .off = BSN(method), .names = gb_bsn_methods,
 	  .dflt = GB_BSN_AUTO, .check = gb_bsn_check_method, .doc = "micm: node images of "
 	  "every grid node, the interpolated map, true integration where it matters; lazy: "
@@ -369,8 +510,17 @@ static void gb_bsn_clear(void *spec)
 {
 	gb_bsn_job *j = spec;
 
+	int k;
+
 	gb_bsn_crew_free(j->crew);
 	j->crew = NULL;
+	for (k = 0; k < GB_BASIN_GIVEN_MAX; k++) {
+		free(j->given[k].points);
+		j->given[k].points = NULL;
+		free(j->given_raw[k]);
+		j->given_raw[k] = NULL;
+	}
+	j->ngiven = 0;
 }
 
 static size_t gb_bsn_ntasks(const void *spec)
@@ -431,6 +581,8 @@ static void gb_bsn_spec(const gb_bsn_job *j, gb_basin_spec *s)
 	s->isa = GB_BATCH_AUTO;
 	s->capture = j->capture;
 	s->max_periods = j->max_periods;
+	s->ngiven = j->ngiven;
+	s->given = j->given;
 }
 
 /* Is cell c (of labels l, shape n) next to a cell of another label (face neighbours)? */
@@ -878,6 +1030,8 @@ static gb_status gb_bsn_enc_attr(json_t *doc, const gb_bsn_job *j, const gb_basi
 		}
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(o, base, "verified", json_boolean(t->verified), p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(o, base, "given", json_boolean(t->given), p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(o, base, "cells", json_integer((json_int_t)t->cells),
 					    p);

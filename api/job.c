@@ -156,6 +156,76 @@ static int gb_job_is_id(const char *s)
 }
 
 /*
+ * "attractors": {"from_job": id} of a basin spec: replaced by the earlier basin job's
+ * periodic, verified attractors as [{"points": [...]}, ...] in its order (so the
+ * canonical text, and the id, hold the numbers; the kind verifies them again for this
+ * spec's model). A parent without one is a 422 at /attractors/from_job. 0, or p filled.
+ */
+static int gb_job_basin_attractors(json_t *root, gb_result_lookup_fn lookup, void *ctx,
+				   gb_problem *p)
+{
+	json_t *at = json_object_get(root, "attractors"), *res = NULL, *list = NULL, *pa;
+	const json_t *v = json_object_get(at, "from_job");
+	const char *kind;
+	char *text = NULL;
+	size_t len = 0, k;
+	int rc = -1;
+
+	if (!json_is_object(at) || v == NULL)
+		return 0;
+	if (!json_is_string(v) || !gb_job_is_id(json_string_value(v)))
+		return gb_problem_set(p, 422, "invalid-type", NULL, "/attractors/from_job",
+				      "from_job must be a job id (64 hex digits)");
+	if (json_object_size(at) != 1)
+		return gb_problem_set(p, 422, "unknown-field", NULL, "/attractors",
+				      "attractors is a list or {\"from_job\": id} alone");
+	if (lookup == NULL)
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/attractors/from_job",
+				      "from_job needs the service's store (gimbal run without "
+				      "--no-cache, or POST /v1/jobs)");
+	text = lookup(json_string_value(v), &len, ctx);
+	if (text != NULL)
+		res = json_loadb(text, len, 0, NULL);
+	kind = json_string_value(json_object_get(res, "kind"));
+	pa = json_object_get(res, "attractors");
+	list = json_array();
+	if (list == NULL) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		goto out;
+	}
+	for (k = 0; kind != NULL && strcmp(kind, "basin") == 0 && k < json_array_size(pa);
+	     k++) {
+		const json_t *a = json_array_get(pa, k);
+		const char *type = json_string_value(json_object_get(a, "type"));
+
+		if (type == NULL || strcmp(type, "periodic") != 0 ||
+		    !json_is_true(json_object_get(a, "verified")))
+			continue;
+		if (json_array_append_new(list, json_pack("{s:O}", "points",
+							  json_object_get(a, "points")))) {
+			gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+			goto out;
+		}
+	}
+	if (json_array_size(list) == 0) {
+		gb_problem_set(p, 422, "out-of-range", NULL, "/attractors/from_job",
+			       "no finished basin job %.64s with a verified periodic attractor "
+			       "in this store", json_string_value(v));
+		goto out;
+	}
+	if (json_object_set(root, "attractors", list) != 0) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		goto out;
+	}
+	rc = 0;
+out:
+	json_decref(list);
+	json_decref(res);
+	free(text);
+	return rc;
+}
+
+/*
  * "from_job" of an ihb spec: replaced by the earlier job's coefficients {x1, x2}, and
  * its q and winding where the spec has none. 0, or p filled.
  */
@@ -235,6 +305,9 @@ gb_job *gb_job_parse_ex(const char *text, size_t len, gb_result_lookup_fn lookup
 	}
 	job->kind = gb_job_parse_kind(root, p);
 	if (job->kind == NULL)
+		goto cleanup;
+	if (strcmp(job->kind->name, "basin") == 0 &&
+	    gb_job_basin_attractors(root, lookup, ctx, p))
 		goto cleanup;
 	if (strcmp(job->kind->name, "ihb") == 0 && gb_job_from_job(root, lookup, ctx, p))
 		goto cleanup;

@@ -745,6 +745,10 @@ static gb_status spec_check(gb_basin_spec *s, gb_error *err)
 		return gb_error_set(err, GB_EINVAL, "max_iter", "must be in 2 .. 10000");
 	if (s->task_cells < 0 || s->task_cells > 10000000)
 		return gb_error_set(err, GB_EINVAL, "task_cells", "must be in 0 .. 1e7");
+	if (s->ngiven < 0 || s->ngiven > GB_BASIN_GIVEN_MAX ||
+	    (s->ngiven > 0 && s->given == NULL))
+		return gb_error_set(err, GB_EINVAL, "attractors", "0 to %d given attractors",
+				    GB_BASIN_GIVEN_MAX);
 	return GB_OK;
 }
 
@@ -795,7 +799,113 @@ gb_basin *gb_basin_new(const gb_basin_spec *spec, gb_error *err)
 	}
 	for (c = 0; c < b->N; c++)
 		b->label[c] = LBL_NONE;
+	for (a = 0; a < b->s.ngiven; a++) {
+		gb_basin_attractor t = b->s.given[a];
+		int id;
+
+		t.points = malloc(3 * (size_t)t.npoints * sizeof *t.points);
+		if (t.points == NULL) {
+			gb_error_set(err, GB_ENOMEM, "", "out of memory");
+			gb_basin_free(b);
+			return NULL;
+		}
+		memcpy(t.points, b->s.given[a].points, 3 * (size_t)t.npoints * sizeof *t.points);
+		t.given = 1;
+		t.cells = 0;
+		t.fraction = 0;
+		if (attr_push(b, &t, &id, err) != GB_OK) {
+			gb_basin_free(b);
+			return NULL;
+		}
+	}
+	b->s.given = NULL;      /* borrowed: copied above */
 	return b;
+}
+
+gb_status gb_basin_given_verify(const gb_model *m, const double *points, int p,
+				gb_basin_attractor *out, gb_error *err)
+{
+	gb_shooting_spec sp;
+	gb_shooting_result sr;
+	gb_basin_attractor t;
+	gb_status rc;
+	int k, j;
+
+	rc = gb_model_check(m, err);
+	if (rc != GB_OK)
+		return rc;
+	if (p < 1 || p > GB_BASIN_GIVEN_PERIOD)
+		return gb_error_set(err, GB_EINVAL, "", "an orbit of 1 to %d points, not %d",
+				    GB_BASIN_GIVEN_PERIOD, p);
+	for (k = 0; k < 3 * p; k++)
+		if (!isfinite(points[k]) || fabs(points[k]) > GB_MODEL_VALUE_MAX)
+			return gb_error_set(err, GB_EINVAL, "", "point %d is not a finite "
+					    "state", k / 3);
+	for (k = 1; k < p; k++)
+		for (j = 0; j < k; j++)
+			if (dist_state(points + 3 * k, points + 3 * j) < GB_BASIN_GIVEN_TOL)
+				return gb_error_set(err, GB_EINVAL, "", "points %d and %d are the "
+						    "same state: give one cycle of the orbit",
+						    j, k);
+	memset(&sp, 0, sizeof sp);
+	sp.model = *m;
+	sp.q = p;
+	memcpy(sp.guess, points, sizeof sp.guess);
+	sp.winding_given = 0;
+	sp.tol = 1e-10;
+	sp.max_iter = 30;
+	sp.method = &gb_stepper_dop853;
+	sp.ode.rtol = 1e-10;
+	sp.ode.atol = 1e-12;
+	rc = gb_shooting_run(&sp, NULL, NULL, &sr, NULL);
+	if (rc == GB_ENOMEM) {
+		gb_shooting_result_clear(&sr);
+		return gb_error_set(err, GB_ENOMEM, "", "out of memory");
+	}
+	if (rc != GB_OK) {
+		gb_shooting_result_clear(&sr);
+		return gb_error_set(err, GB_EINVAL, "", "not a periodic orbit of period %d: "
+				    "shooting from its first point did not converge (%s)", p,
+				    gb_status_str(rc));
+	}
+	for (k = 0; k < p; k++)
+		if (dist_state(sr.section + 3 * k, points + 3 * k) > GB_BASIN_GIVEN_TOL) {
+			double d = dist_state(sr.section + 3 * k, points + 3 * k);
+
+			gb_shooting_result_clear(&sr);
+			return gb_error_set(err, GB_EINVAL, "", "not a periodic orbit of period "
+					    "%d: point %d is %.3g (max norm) from the orbit "
+					    "shooting found (more than %g)", p, k, d,
+					    GB_BASIN_GIVEN_TOL);
+		}
+	if (!sr.stable) {
+		double mu = hypot(sr.mult[0][0], sr.mult[0][1]);
+
+		gb_shooting_result_clear(&sr);
+		return gb_error_set(err, GB_EINVAL, "", "not an attractor: the orbit of period "
+				    "%d is unstable (largest multiplier modulus %.6g)", p, mu);
+	}
+	memset(&t, 0, sizeof t);
+	t.type = GB_BASIN_PERIODIC;
+	t.period = p;
+	t.turns = sr.winding;
+	t.winding = (double)sr.winding / p;
+	t.npoints = p;
+	t.points = malloc(3 * (size_t)p * sizeof *t.points);
+	if (t.points == NULL) {
+		gb_shooting_result_clear(&sr);
+		return gb_error_set(err, GB_ENOMEM, "", "out of memory");
+	}
+	memcpy(t.points, sr.section, 3 * (size_t)p * sizeof *t.points);
+	for (k = 0; k < p; k++)
+		t.points[3 * k + 1] = remainder(t.points[3 * k + 1], TWO_PI);
+	t.mult_max = hypot(sr.mult[0][0], sr.mult[0][1]);
+	t.residual = sr.residual;
+	t.verified = 1;
+	t.given = 1;
+	gb_shooting_result_clear(&sr);
+	*out = t;
+	return GB_OK;
 }
 
 static void outs_clear(gb_basin *b)

@@ -66,6 +66,12 @@
  * pending cells in cell order, so the labels do not depend on the tasks' order, their
  * number or the number of workers.
  *
+ * Given attractors (spec.given, e.g. those of a larger region for a zoom window, whose
+ * attractors may lie outside it): attractors 0 .. ngiven - 1 before anything runs, so
+ * trajectories are captured by them as by found ones and a group or a candidate on one of
+ * them is that one (the same-orbit test); attractors the given ones miss are still found
+ * and follow them.
+ *
  * Each lane of the batched stepper has its own step control and no lane reads another,
  * so a cell's trajectory is the same in any block; every ISA path gives bitwise the same
  * numbers (batch.h). Results are therefore identical for any task order and worker count.
@@ -104,6 +110,9 @@
 #define GB_BASIN_TASK_CELLS 2048      /* cells per settle task (default) */
 #define GB_BASIN_IMAGE_TASK_CELLS 8192 /* cells per image task (default) */
 #define GB_BASIN_HIST 32              /* section samples kept for period detection */
+#define GB_BASIN_GIVEN_MAX 32         /* attractors given in a spec */
+#define GB_BASIN_GIVEN_PERIOD 16      /* points of a given orbit, at most */
+#define GB_BASIN_GIVEN_TOL 1e-2       /* given points vs the refined orbit (max norm) */
 
 typedef enum gb_basin_method {
 	GB_BASIN_MICM = 0,     /* interpolated map, true integration where it matters */
@@ -121,6 +130,8 @@ typedef struct gb_basin_axis {
 	long count;            /* points, >= 1 */
 } gb_basin_axis;
 
+struct gb_basin_attractor;
+
 typedef struct gb_basin_spec {
 	gb_model model;              /* parameters (checked) */
 	gb_basin_axis axis[3];       /* x1, beta, beta_dot */
@@ -135,6 +146,10 @@ typedef struct gb_basin_spec {
 	int lazy;                    /* MICM: skip phase 1, make every node on demand */
 	long task_cells;             /* cells per image task and per settle task (0: 8192
 				      * and 2048); the labels do not depend on it */
+	int ngiven;                  /* attractors given, 0 .. GB_BASIN_GIVEN_MAX */
+	const struct gb_basin_attractor *given; /* ngiven verified attractors (made by
+				      * gb_basin_given_verify; copied by gb_basin_new): they
+				      * are attractors 0 .. ngiven - 1, found ones follow */
 } gb_basin_spec;
 
 typedef struct gb_basin_attractor {
@@ -148,6 +163,7 @@ typedef struct gb_basin_attractor {
 	double residual;       /* shooting's closing residual (periodic) */
 	int verified;          /* 1: shooting converged, every |mu| < 1 (or a recurrent set
 				* that revisited itself) */
+	int given;             /* 1: given in the spec (gb_basin_given_verify) */
 	long cells;            /* cells labelled with it */
 	double fraction;       /* cells / all cells */
 } gb_basin_attractor;
@@ -214,6 +230,20 @@ void gb_basin_result_clear(gb_basin_result *res);
 /* Every phase in order on the calling thread. Returns as the phases. */
 gb_status gb_basin_run(const gb_basin_spec *spec, gb_progress_fn progress, void *ctx,
 		       gb_basin_result *res, gb_error *err);
+
+/*
+ * A given attractor: p states (1 <= p <= GB_BASIN_GIVEN_PERIOD) of a periodic orbit of the
+ * map of model m in map order (P(x_k) = x_{k+1 mod p}, beta modulo 2 pi), checked on the
+ * true map: shooting (core/shooting.h, q = p, the winding inferred from P^p of x_0, dop853
+ * at rtol 1e-10) from x_0 must converge, every multiplier must lie inside the unit circle,
+ * and each refined point must be within GB_BASIN_GIVEN_TOL (max norm, beta modulo 2 pi) of
+ * the given one (so p is the orbit's least period: no point repeats an earlier one). Fills
+ * *out (points refined, beta in [-pi, pi); verified = given = 1; free out->points). A few
+ * ms a period; no callback. Returns GB_OK; GB_EINVAL with err->msg saying which test
+ * failed (out untouched); GB_ENOMEM.
+ */
+gb_status gb_basin_given_verify(const gb_model *m, const double *points, int p,
+				struct gb_basin_attractor *out, gb_error *err);
 
 /* The state of cell index (its grid point). */
 void gb_basin_cell_state(const gb_basin *b, long index, double x[3]);

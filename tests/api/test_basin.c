@@ -13,7 +13,10 @@
  *     order on one thread (gb_job_run), on two threads (tasks 0, 2 and 1, 3), and run
  *     again on the same job (the crew is reset by the reduce);
  *   - cancel: a progress function that says stop gives 409 cancelled, and the same job
- *     runs to the same result afterwards.
+ *     runs to the same result afterwards;
+ *   - given attractors: refusals by element (not an orbit, unstable, repeated points,
+ *     from_job without a store); a zoom window against its parent's attractors through
+ *     from_job (check_zoom).
  */
 #include <math.h>
 #include <pthread.h>
@@ -24,6 +27,8 @@
 #include <zlib.h>
 
 #include "api/api.h"
+#include "core/model.h"
+#include "core/section.h"
 #include "tests/test.h"
 
 static const char *q(const char *s)
@@ -72,7 +77,24 @@ static const bad bads[] = {
 	{"{'kind':'basin','max_periods':5}", 422, "/max_periods"},
 	{"{'kind':'basin','check_cells':-1}", 422, "/check_cells"},
 	{"{'kind':'basin','phase':0.5}", 422, "/phase"},
-	{"{'kind':'basin','attractors':[[0,0,0]]}", 422, "/attractors"},
+	{"{'kind':'basin','attractors':[[0,0,0]]}", 422, "/attractors/0"},
+	{"{'kind':'basin','attractors':[]}", 422, "/attractors"},
+	{"{'kind':'basin','attractors':[{'points':[[0,0]]}]}", 422, "/attractors/0/points/0"},
+	{"{'kind':'basin','attractors':[{'points':[[0,0,0]],'period':1}]}", 422,
+	 "/attractors/0/period"},
+	/* the hanging equilibrium is an unstable orbit at gamma 2.9 (basin.h) */
+	{"{'kind':'basin','model':{'gamma':2.9},'attractors':[{'points':[[0,0,0]]}]}", 422,
+	 "/attractors/0/points"},
+	/* R+ (period 1) given as a period-2 orbit: its points repeat */
+	{"{'kind':'basin','model':{'gamma':2.9},'attractors':[{'points':[[0.1332869,0.4182723,"
+	 "0.3280094],[0.1332869,0.4182723,0.3280094]]}]}", 422, "/attractors/0/points"},
+	/* a second element that is no periodic orbit: refused by its index */
+	{"{'kind':'basin','model':{'gamma':2.9},'attractors':[{'points':[[0.1332869,0.4182723,"
+	 "0.3280094]]},{'points':[[1,2,1]]}]}", 422, "/attractors/1/points"},
+	{"{'kind':'basin','attractors':{'from_job':'xyz'}}", 422, "/attractors/from_job"},
+	/* gb_job_parse has no store to look the job up in */
+	{"{'kind':'basin','attractors':{'from_job':'aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa"
+	 "aaaaaaaaaaaaaaaaaaaa'}}", 422, "/attractors/from_job"},
 	{"{'kind':'basin','model':{'J11':-1}}", 422, "/model/J11"},
 };
 
@@ -329,11 +351,198 @@ static void check_workers(void)
 	gb_job_free(j);
 }
 
+/* ---- given attractors: a zoom window against its parent's ------------------------ */
+
+static const char zoom_id[] =
+	"0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef";
+static char *zoom_parent;            /* the parent job's result text */
+
+static char *zoom_lookup(const char *id, size_t *len, void *ctx)
+{
+	(void)ctx;
+	if (zoom_parent == NULL || strcmp(id, zoom_id) != 0)
+		return NULL;
+	*len = strlen(zoom_parent);
+	return strdup(zoom_parent);
+}
+
+/* The labels of a result (ncells bytes into out); the count or -1. */
+static long labels_of(const json_t *d, unsigned char *out, long cap)
+{
+	static unsigned char z[65536];
+	const json_t *lab = json_object_get(d, "labels");
+	uLongf nc = (uLongf)cap;
+	long nz = unbase64(json_string_value(json_object_get(lab, "data")), z, sizeof z);
+
+	if (nz <= 0 || uncompress(out, &nc, z, (uLong)nz) != Z_OK)
+		return -1;
+	return (long)nc;
+}
+
+/* The zoom window's spec, with more members (more: "" or "\"k\":v,"). */
+static void zoom_spec(char *out, size_t cap, const char *more)
+{
+	snprintf(out, cap, "{\"kind\":\"basin\",\"model\":{\"gamma\":2.9},\"grid\":"
+		 "{\"x1\":0,\"beta\":{\"from\":1,\"to\":2,\"count\":15},\"beta_dot\":"
+		 "{\"from\":-1,\"to\":0,\"count\":15}},\"check_cells\":0,%s\"attractors\":"
+		 "{\"from_job\":\"%s\"}}", more, zoom_id);
+}
+
+/*
+ * The zoom window beta in [1, 2], beta_dot in [-1, 0] (x1 = 0, 15 x 15, gamma 2.9) holds
+ * neither R+ nor R-. Its attractors come from the parent job (the 21 x 21 scene over the
+ * whole beta circle) through from_job: the canonical text holds their points, they are
+ * ids 1 and 2 as in the parent (same winding, points within 1e-8: shooting refines the
+ * parent's refined points again), marked given; no cell is unknown. The reference is
+ * direct scalar integration (gb_section_run, dop853 at rtol 1e-10, 200 periods) of every
+ * 7th cell: the label is the attractor whose point the last section point is within
+ * 1e-4 of; off the window's boundary every such label must agree, and >= 90 % overall.
+ * A second method (direct, the same given attractors) labels the same cells (>= 97 %,
+ * every interior cell). Finally, the parent's attractors under another model (gamma 0.5,
+ * where R+- do not exist) are refused at /attractors/0/points.
+ */
+static void check_zoom(void)
+{
+	const char *parent = "{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':0,"
+		"'beta':{'from':-3.141592653589793,'to':3.141592653589793,'count':21},"
+		"'beta_dot':{'from':-3,'to':3,'count':21}},'check_cells':0}";
+	char spec[1024], *t = NULL;
+	json_t *pd = run(parent, &zoom_parent), *zd = NULL, *dd = NULL, *pat, *zat;
+	unsigned char lz[225], ld[225];
+	long n, k, agree = 0, inner = 0, inner_agree = 0, same = 0, sampled = 0;
+	gb_problem p;
+	gb_job *j;
+	size_t i;
+
+	GB_CHECK(pd != NULL, "the parent scene runs");
+	if (pd == NULL)
+		return;
+	json_decref(pd);
+	pd = json_loads(zoom_parent, 0, NULL);
+	zoom_spec(spec, sizeof spec, "");
+	j = gb_job_parse_ex(spec, strlen(spec), zoom_lookup, NULL, &p);
+	GB_CHECK(j != NULL, "from_job resolved (%s)", j ? "" : p.detail);
+	if (j == NULL)
+		goto out;
+	GB_CHECK(strstr(gb_job_canonical(j), "\"attractors\":[{\"points\":[[") != NULL &&
+		 strstr(gb_job_canonical(j), "from_job") == NULL,
+		 "the canonical text holds the parent's points: %s", gb_job_canonical(j));
+	if (gb_job_run(j, NULL, NULL, &t, NULL, &p) == GB_OK)
+		zd = json_loads(t, 0, NULL);
+	free(t);
+	gb_job_free(j);
+	GB_CHECK(zd != NULL, "the zoom runs (%s)", zd ? "" : p.detail);
+	if (zd == NULL)
+		goto out;
+	pat = json_object_get(pd, "attractors");
+	zat = json_object_get(zd, "attractors");
+	GB_CHECK(json_array_size(pat) == 2 && json_array_size(zat) == 2,
+		 "two attractors in the parent and in the zoom (%zu, %zu)",
+		 json_array_size(pat), json_array_size(zat));
+	for (i = 0; i < json_array_size(zat) && i < json_array_size(pat); i++) {
+		json_t *a = json_array_get(zat, i), *b = json_array_get(pat, i);
+		int c;
+
+		GB_CHECK(json_is_true(json_object_get(a, "given")) &&
+			 !json_is_true(json_object_get(b, "given")), "zoom attractor %zu given", i);
+		GB_CHECK(json_number_value(json_object_get(a, "winding")) ==
+			 json_number_value(json_object_get(b, "winding")),
+			 "id %zu: the parent's winding", i + 1);
+		for (c = 0; c < 3; c++)
+			GB_CHECK_ABS(json_number_value(json_array_get(json_array_get(
+				json_object_get(a, "points"), 0), (size_t)c)),
+				json_number_value(json_array_get(json_array_get(
+				json_object_get(b, "points"), 0), (size_t)c)), 1e-8,
+				"id %zu: the parent's point, component %d", i + 1, c);
+	}
+	GB_CHECK(json_number_value(json_object_get(zd, "unknown_share")) == 0,
+		 "no cell of the window is unknown");
+	n = labels_of(zd, lz, sizeof lz);
+	GB_CHECK(n == 225, "225 labels");
+	if (n != 225)
+		goto out;
+	for (k = 0; k < n; k += 7) {
+		gb_section_spec ss;
+		gb_section_result sr;
+		long ib = k / 15, id = k % 15;
+		double x[3] = { 0, 1 + ib / 14.0, -1 + id / 14.0 }, *y;
+		int lab = 0, edge = 0;
+
+		memset(&ss, 0, sizeof ss);
+		gb_model_init_paper(&ss.model);
+		ss.model.gamma = 2.9;
+		memcpy(ss.initial, x, sizeof x);
+		ss.transient_periods = 199;
+		ss.sample_periods = 1;
+		ss.method = &gb_stepper_dop853;
+		ss.ode.rtol = 1e-10;
+		ss.ode.atol = 1e-12;
+		if (gb_section_run(&ss, NULL, NULL, &sr, NULL) != GB_OK) {
+			GB_CHECK(0, "cell %ld integrates", k);
+			gb_section_result_clear(&sr);
+			continue;
+		}
+		y = sr.end;
+		for (i = 0; i < json_array_size(zat); i++) {
+			const json_t *pt = json_array_get(json_object_get(json_array_get(zat, i),
+									  "points"), 0);
+			double d0 = fabs(y[0] - json_number_value(json_array_get(pt, 0)));
+			double d1 = fabs(remainder(y[1] - json_number_value(json_array_get(pt, 1)),
+						   2 * M_PI));
+			double d2 = fabs(y[2] - json_number_value(json_array_get(pt, 2)));
+
+			if (fmax(d0, fmax(d1, d2)) < 1e-4)
+				lab = (int)i + 1;
+		}
+		gb_section_result_clear(&sr);
+		edge = (ib > 0 && lz[k - 15] != lz[k]) || (ib < 14 && lz[k + 15] != lz[k]) ||
+		       (id > 0 && lz[k - 1] != lz[k]) || (id < 14 && lz[k + 1] != lz[k]);
+		sampled++;
+		agree += lab == lz[k];
+		inner += !edge;
+		inner_agree += !edge && lab == lz[k];
+	}
+	GB_CHECK(inner > 0 && inner_agree == inner, "off the boundary the zoom's labels are "
+		 "the direct integration's (%ld of %ld)", inner_agree, inner);
+	GB_CHECK(agree >= 0.9 * sampled, "the zoom's labels agree with direct integration on "
+		 ">= 90 %% of %ld sampled cells (%ld)", sampled, agree);
+	/* a second method against the same given attractors */
+	zoom_spec(spec, sizeof spec, "\"method\":\"direct\",");
+	j = gb_job_parse_ex(spec, strlen(spec), zoom_lookup, NULL, &p);
+	t = NULL;
+	if (j != NULL && gb_job_run(j, NULL, NULL, &t, NULL, &p) == GB_OK)
+		dd = json_loads(t, 0, NULL);
+	free(t);
+	gb_job_free(j);
+	GB_CHECK(dd != NULL && labels_of(dd, ld, sizeof ld) == 225, "the direct zoom runs");
+	if (dd != NULL) {
+		for (k = 0; k < 225; k++)
+			same += lz[k] == ld[k];
+		GB_CHECK(same >= 0.97 * 225, "direct and lazy MICM zooms agree on >= 97 %% of "
+			 "the cells (%ld)", same);
+	}
+	/* another model: the parent's orbits are not its attractors */
+	t = (char *)q("{'kind':'basin','model':{'gamma':0.5},'attractors':{'from_job':"
+		      "'0123456789abcdef0123456789abcdef0123456789abcdef0123456789abcdef'}}");
+	j = gb_job_parse_ex(t, strlen(t), zoom_lookup, NULL, &p);
+	GB_CHECK(j == NULL && p.status == 422 && strcmp(p.pointer, "/attractors/0/points") == 0,
+		 "the parent's attractors under gamma 0.5 are refused at /attractors/0/points "
+		 "(%d %s: %s)", j ? 0 : p.status, j ? "" : p.pointer, j ? "" : p.detail);
+	gb_job_free(j);
+out:
+	json_decref(pd);
+	json_decref(zd);
+	json_decref(dd);
+	free(zoom_parent);
+	zoom_parent = NULL;
+}
+
 int main(void)
 {
 	check_bad();
 	check_canonical();
 	check_scene();
 	check_workers();
+	check_zoom();
 	return gb_test_done();
 }
