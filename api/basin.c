@@ -7,7 +7,8 @@
  *
  * Its fields: gb_basin_rows below (`gimbal fields basin`). What the core does not support
  * yet is refused: an integrator other than dop853 with rtol/atol (the core's batched
- * stepper), hmax, a section phase other than 0 and torques (no such fields). Given
+ * stepper), hmax, a section phase other than 0 (gb_bsn_check_phase says why) and
+ * torques (no such field). Given
  * attractors ("attractors") are verified at parse time (shooting, a few ms each), so a
  * list that holds something other than stable periodic orbits is refused at once.
  *
@@ -112,6 +113,7 @@ typedef struct gb_bsn_job {
 	double capture;
 	long max_periods;
 	long check_cells;
+	double phase;               /* section phase tau / T (only 0: refused otherwise) */
 	int ngiven;                 /* attractors given */
 	gb_basin_attractor given[GB_BASIN_GIVEN_MAX]; /* verified (points refined, malloc'd) */
 	double *given_raw[GB_BASIN_GIVEN_MAX]; /* the points as given (the canonical text) */
@@ -418,6 +420,25 @@ static json_t *gb_fc_given_schema(const gb_fdesc *f)
 static const gb_fcustom gb_fc_given = { gb_fc_given_parse, gb_fc_given_canonical,
 					gb_fc_given_schema };
 
+/*
+ * The section phase. The batched stepper starts every lane at tau = 0 and lands on
+ * tau = n T, shooting's section times are whole periods, and the settling restarts each
+ * round at tau = 0: a section at tau = phase T needs a start time in all three (the
+ * batched kernel's lanes, core/batch_kernel.inc, and gb_shooting_spec.t0), so it is
+ * refused until they have one.
+ */
+static int gb_bsn_check_phase(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
+{
+	const gb_bsn_job *j = c->spec;
+
+	if (j->phase != 0)
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/phase", "basin jobs map "
+				      "the section at tau = 0 only (phase 0), not %.17g: the "
+				      "batched stepper starts every lane at tau = 0 and shooting "
+				      "at whole periods", j->phase);
+	return 0;
+}
+
 static const gb_fdesc gb_bsn_grid_rows[] = {
 	{ .name = "x1", .type = GB_F_CUSTOM, .off = BSN(axis[0]), .custom = &gb_fc_axis,
 	  .arg = &gb_bsn_dflt_axis[0], .doc = "x1 (rad): a fixed value or {from, to, count} "
@@ -450,6 +471,11 @@ const gb_fdesc gb_basin_rows[] = {
 	  "MICM making only the node images the trajectories come near; direct: every cell "
 	  "integrated; auto: micm for a 3-D grid, lazy for a section scene.",
 	  .form = "{\"group\":\"Basin\"}" },
+	{ .name = "phase", .type = GB_F_NUMBER, .off = BSN(phase),
+	  .flags = GB_FD_MIN | GB_FD_MAX | GB_FD_MAX_OPEN | GB_FD_OMIT_DEFAULT, .lo = 0,
+	  .hi = 1, .dflt = 0, .check = gb_bsn_check_phase, .doc = "Section phase: the map "
+	  "samples at tau = (phase + n) T. Only 0 for now (the batched stepper starts at "
+	  "tau = 0): any other value is refused.", .form = "{\"group\":\"Basin\"}" },
 	{ .name = "capture", .type = GB_F_NUMBER, .off = BSN(capture),
 	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0, .hi = 1, .dflt = 1e-2,
 	  .doc = "A trajectory within this of a known attractor's point (max norm, beta "

@@ -77,6 +77,8 @@ static const bad bads[] = {
 	{"{'kind':'basin','max_periods':5}", 422, "/max_periods"},
 	{"{'kind':'basin','check_cells':-1}", 422, "/check_cells"},
 	{"{'kind':'basin','phase':0.5}", 422, "/phase"},
+	{"{'kind':'basin','phase':1}", 422, "/phase"},
+	{"{'kind':'basin','phase':-0.1}", 422, "/phase"},
 	{"{'kind':'basin','attractors':[[0,0,0]]}", 422, "/attractors/0"},
 	{"{'kind':'basin','attractors':[]}", 422, "/attractors"},
 	{"{'kind':'basin','attractors':[{'points':[[0,0]]}]}", 422, "/attractors/0/points/0"},
@@ -126,6 +128,9 @@ static void check_canonical(void)
 		 "auto is lazy on a section scene");
 	GB_CHECK(c && strstr(gb_job_canonical(c), "\"method\":\"micm\"") != NULL,
 		 "auto is micm on a 3-D grid: %s", c ? gb_job_canonical(c) : "");
+	GB_CHECK(a && strstr(gb_job_canonical(a), "phase") == NULL,
+		 "phase 0 (the default) is left out of the canonical text: the ids of "
+		 "earlier jobs hold");
 	GB_CHECK(a && strstr(gb_job_canonical(a), "\"x1\":0") != NULL,
 		 "a fixed axis is a number: %s", a ? gb_job_canonical(a) : "");
 	gb_job_free(a);
