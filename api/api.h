@@ -107,6 +107,9 @@ gb_status gb_job_run(const gb_job *job, gb_progress_fn progress, void *ctx,
  */
 typedef struct gb_task_result gb_task_result;
 size_t gb_job_ntasks(const gb_job *job);
+/* 1 when each task's progress is the whole job's fraction (the tasks of a crew that
+ * share one computation: basin), 0 when it is the task's own (the job's is the mean). */
+int gb_job_shared_progress(const gb_job *job);
 gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
 			  gb_task_result **out, gb_problem *p);
 void gb_task_result_free(gb_task_result *r);

@@ -26,8 +26,10 @@
  * result is the same for any number of workers (tests/api/test_basin.c). The first
  * failure (a cancel, out of memory) is kept and every crew task returns it. The reduce
  * encodes the crew's result and resets the crew (a job run again computes again).
- * Progress: each crew task reports the job's fraction (phase weights below); the
- * scheduler's mean over tasks lags when fewer than GB_BSN_TASKS workers run the job.
+ * Progress: each crew task reports the whole job's fraction (phase weights and
+ * gb_bsn_progress below), the largest so far, and the kind says so (shared_progress), so
+ * the scheduler takes the largest report rather than the mean over the crew tasks (which
+ * lagged at 1/4 on one worker and jumped at the end).
  *
  * Labels: one byte a cell, 0 unknown (no attractor: an unstable orbit on a node, a
  * failure), k the attractor of id k (ids from 1; the core keeps at most 250), in the
@@ -93,7 +95,8 @@ typedef struct gb_bsn_crew {
 	gb_basin *b;
 	size_t ntask, next, done;   /* the current parallel phase */
 	double lo, width;           /* its share of the job's progress */
-	double frac;                /* the job's fraction so far */
+	double frac;                /* the job's fraction so far (the largest reported) */
+	double part[GB_BSN_TASKS];  /* each crew task's core task in flight: its fraction */
 	gb_status fail;             /* GB_CREW_FAILED: the first failure ... */
 	gb_problem prob;            /* ... and its problem */
 	gb_basin_result res;        /* GB_CREW_DONE */
@@ -577,22 +580,51 @@ static double gb_bsn_now(void)
 #define GB_BSN_W_SETTLE 0.85
 #define GB_BSN_W_CHECK 0.95
 
-/* A core call's progress inside [lo, lo + width] of the job. */
+/*
+ * A core call's progress as the job's fraction. A sequential step's (slot -1) is
+ * lo + width f. A core task of a parallel phase run by crew task `slot` records its own f
+ * in part[slot], and the job's fraction is the phase's lo + width (done + the parts of
+ * the core tasks in flight) / ntask, whichever crew task reports it. Every report goes
+ * through the crew's frac, the largest so far: the fraction never goes back (a core task
+ * taken while an earlier one is still running, a round that needs more work than the
+ * last), and each crew task reports the whole job's (the kind's shared_progress: the
+ * scheduler takes the largest, so fewer workers than crew tasks do not make it lag).
+ */
 typedef struct gb_bsn_prog {
 	gb_progress_fn fn;
 	void *ctx;
 	double lo, width;
+	gb_bsn_crew *w;             /* the crew */
+	int slot;                   /* the crew task running a core task, or -1 */
 } gb_bsn_prog;
 
 static int gb_bsn_progress(double f, void *ctx)
 {
 	gb_bsn_prog *g = ctx;
+	gb_bsn_crew *w = g->w;
+	double F;
+	int k;
 
-	if (f < 0)
+	if (!(f >= 0))
 		f = 0;
 	if (f > 1)
 		f = 1;
-	return g->fn != NULL ? g->fn(g->lo + g->width * f, g->ctx) : 0;
+	pthread_mutex_lock(&w->mu);
+	if (g->slot >= 0) {
+		double sum = (double)w->done;
+
+		w->part[g->slot] = f;
+		for (k = 0; k < GB_BSN_TASKS; k++)
+			sum += w->part[k];
+		F = w->lo + w->width * sum / (double)w->ntask;
+	} else {
+		F = g->lo + g->width * f;
+	}
+	if (F > w->frac)
+		w->frac = F;
+	F = w->frac;
+	pthread_mutex_unlock(&w->mu);
+	return g->fn != NULL ? g->fn(F, g->ctx) : 0;
 }
 
 static void gb_bsn_spec(const gb_bsn_job *j, gb_basin_spec *s)
@@ -708,7 +740,7 @@ static gb_status gb_bsn_fractal(gb_bsn_crew *w, gb_bsn_prog *g, gb_problem *p)
 static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 			     gb_progress_fn fn, void *ctx, gb_problem *p)
 {
-	gb_bsn_prog g = { fn, ctx, 0, 0 };
+	gb_bsn_prog g = { fn, ctx, 0, 0, w, -1 };
 	gb_error err = {0};
 	gb_status rc = GB_OK;
 	size_t n;
@@ -775,6 +807,8 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 	rc = gb_bsn_fractal(w, &g, p);
 	if (rc != GB_OK)
 		return rc;
+	if (fn != NULL)
+		(void)gb_bsn_progress(1, &g);   /* the end (a stop here is too late to matter) */
 	w->wall_s = gb_bsn_now() - w->t0;
 	w->phase = GB_CREW_DONE;
 	return GB_OK;
@@ -790,6 +824,8 @@ static void gb_bsn_leave(gb_bsn_crew *w)
 		gb_basin_result_clear(&w->res);
 		memset(&w->res, 0, sizeof w->res);
 		w->phase = GB_CREW_NEW;
+		w->frac = 0;
+		memset(w->part, 0, sizeof w->part);
 	}
 }
 
@@ -800,7 +836,6 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 	gb_bsn_crew *w = j->crew;
 	gb_status rc = GB_OK;
 
-	(void)i;
 	*out = NULL;
 	pthread_mutex_lock(&w->mu);
 	w->active++;
@@ -818,8 +853,8 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 					  w->next < w->ntask)) {
 			size_t k = w->next++;
 			double lo = w->lo, width = w->width, ntask = (double)w->ntask;
-			gb_bsn_prog g = { progress, ctx, lo + width * (double)w->done / ntask,
-					  width / ntask };
+			gb_bsn_prog g = { progress, ctx, lo, width, w,
+					  ph == GB_CREW_NEW ? -1 : (int)(i % GB_BSN_TASKS) };
 			gb_error err = {0};
 			int last = 0;
 
@@ -841,9 +876,12 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 				*p = w->prob;   /* another task failed meanwhile */
 				rc = w->fail;
 			}
+			if (ph != GB_CREW_NEW)
+				w->part[g.slot] = 0;
 			if (rc == GB_OK && ph != GB_CREW_NEW) {
 				w->done++;
-				w->frac = w->lo + w->width * (double)w->done / ntask;
+				if (w->lo + w->width * (double)w->done / ntask > w->frac)
+					w->frac = w->lo + w->width * (double)w->done / ntask;
 				last = w->done == w->ntask;
 				if (last)
 					w->phase = GB_CREW_SEQ;
@@ -1287,4 +1325,5 @@ const gb_kind gb_kind_basin = {
 	.run_task = gb_bsn_task,
 	.free_task = gb_bsn_free_task,
 	.reduce = gb_bsn_reduce,
+	.shared_progress = 1,
 };

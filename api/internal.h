@@ -254,6 +254,7 @@ typedef struct gb_kind {
 	/* The result text (with one final newline) from the n partial results in order. */
 	gb_status (*reduce)(const void *spec, void *const *outs, size_t n, char **result,
 			    size_t *len, gb_problem *p);
+	int shared_progress;    /* 1: each task reports the job's fraction (a crew) */
 } gb_kind;
 
 /* The kinds of this build (kinds.c), NULL-terminated, in gb_job_kinds order. */

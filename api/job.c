@@ -380,6 +380,11 @@ size_t gb_job_ntasks(const gb_job *job)
 	return job->kind->ntasks != NULL ? job->kind->ntasks(job->spec) : 1;
 }
 
+int gb_job_shared_progress(const gb_job *job)
+{
+	return job->kind->shared_progress;
+}
+
 gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
 			  gb_task_result **out, gb_problem *p)
 {
@@ -437,17 +442,25 @@ gb_status gb_job_reduce(const gb_job *job, gb_task_result *const *results, char 
 	return rc;
 }
 
-/* Progress of task i of n, mapped into the job's [0, 1]. */
+/* Progress of task i of n, mapped into the job's [0, 1] (a crew's tasks report the job's
+ * fraction already: passed on, never below the largest so far). */
 typedef struct task_prog {
 	gb_progress_fn fn;   /* the caller's */
 	void *ctx;
 	size_t i, n;
+	int shared;          /* gb_job_shared_progress */
+	double max;          /* shared: the largest fraction passed on */
 } task_prog;
 
 static int task_progress(double f, void *ctx)
 {
 	task_prog *t = ctx;
 
+	if (t->shared) {
+		if (f > t->max)
+			t->max = f;
+		return t->fn(t->max, t->ctx);
+	}
 	return t->fn((double)t->i / (double)t->n + f / (double)t->n, t->ctx);
 }
 
@@ -456,7 +469,7 @@ gb_status gb_job_run(const gb_job *job, gb_progress_fn progress, void *ctx, char
 {
 	size_t i, n = gb_job_ntasks(job), dummy = 0;
 	gb_task_result **res = calloc(n, sizeof *res);
-	task_prog tp = { progress, ctx, 0, n };
+	task_prog tp = { progress, ctx, 0, n, gb_job_shared_progress(job), 0 };
 	gb_status rc = GB_OK;
 
 	*result = NULL;

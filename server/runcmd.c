@@ -106,8 +106,14 @@ static void gb_runner_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 	gb_queue_close(r->idle);
 }
 
+/* gb_tasks_ops.shared_progress: the kind's. */
+static int gb_runner_shared(void *ctx)
+{
+	return gb_job_shared_progress(((const gb_runner *)ctx)->job);
+}
+
 static const gb_tasks_ops gb_runner_ops = {
-	gb_runner_task, gb_runner_free_out, free, gb_runner_finish
+	gb_runner_task, gb_runner_free_out, free, gb_runner_finish, gb_runner_shared
 };
 
 static void gb_runner_wake(void *idle)

@@ -46,6 +46,8 @@ struct gb_tjob {
 	void *err;                  /* its error (when failed) */
 	unsigned stop;              /* stop flags received */
 	int settling;               /* finish was called or is being called */
+	int shared;                 /* ops->shared_progress said 1: tasks report the job's */
+	double shared_max;          /* then: the largest fraction reported */
 };
 
 struct gb_tasks {
@@ -111,6 +113,10 @@ static double gb_tjob_progress(const gb_tjob *j)
 	double sum = (double)j->done + j->lost, p;
 	const gb_trun *r;
 
+	if (j->shared) {
+		p = (double)j->done / (double)j->n;
+		return p > j->shared_max ? p : j->shared_max;
+	}
 	for (r = j->runs; r != NULL; r = r->next)
 		sum += r->fraction;
 	p = sum / (double)j->n;
@@ -138,6 +144,7 @@ int gb_tasks_add(gb_tasks *s, const char *key, size_t n, const gb_tasks_ops *ops
 	j->ops = ops;
 	j->ctx = ctx;
 	j->n = n;
+	j->shared = ops->shared_progress != NULL && ops->shared_progress(ctx) != 0;
 	j->key = strdup(key);
 	j->outs = calloc(n, sizeof *j->outs);
 	if (j->key == NULL || j->outs == NULL)
@@ -184,6 +191,8 @@ static int gb_tasks_on_progress(double fraction, void *pctx)
 	pthread_mutex_lock(&s->mu);
 	if (fraction >= 0 && fraction <= 1)
 		r->fraction = fraction;
+	if (r->job->shared && r->fraction > r->job->shared_max)
+		r->job->shared_max = r->fraction;
 	stop = r->job->stop != 0 || r->job->failed;
 	pthread_mutex_unlock(&s->mu);
 	return stop;

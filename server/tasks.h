@@ -81,6 +81,12 @@ typedef struct gb_tasks_ops {
 	/* The job is settled: called once, as described above. The scheduler does not touch
 	 * ctx after finish returns, so finish may free it. */
 	void (*finish)(void *ctx, void *worker, const gb_tasks_outcome *o);
+	/* Optional (NULL: 0), asked once by gb_tasks_add: 1 when every task reports the
+	 * fraction of the whole job rather than its own (a crew of tasks sharing one
+	 * computation, such as a basin job's): the job's progress is then the largest
+	 * fraction any of its tasks has reported, never less than done / n, and never goes
+	 * back; 0: the mean (done + the running tasks' fractions) / n. */
+	int (*shared_progress)(void *ctx);
 } gb_tasks_ops;
 
 /* A scheduler with no job. wake(wake_ctx) is called when work appears (NULL: never).

@@ -321,8 +321,14 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 	free(r);
 }
 
+/* gb_tasks_ops.shared_progress: the kind's (a basin job's crew reports the job's). */
+static int gb_run_shared(void *ctx)
+{
+	return gb_job_shared_progress(((const gb_run *)ctx)->job);
+}
+
 static const gb_tasks_ops gb_run_ops = {
-	gb_run_task, gb_run_free_out, free, gb_run_finish
+	gb_run_task, gb_run_free_out, free, gb_run_finish, gb_run_shared
 };
 
 /* A claimed job that cannot run: store it failed with prob. */

@@ -11,7 +11,8 @@
  *     (every cell: check_cells >= 441) agreeing;
  *   - a 65 x 65 scene (4 crew tasks): the same text up to "cost" with the tasks run in
  *     order on one thread (gb_job_run), on two threads (tasks 0, 2 and 1, 3), and run
- *     again on the same job (the crew is reset by the reduce);
+ *     again on the same job (the crew is reset by the reduce), its progress never going
+ *     back and reaching the end on one thread (shared progress);
  *   - cancel: a progress function that says stop gives 409 cancelled, and the same job
  *     runs to the same result afterwards;
  *   - given attractors: refusals by element (not an orbit, unstable, repeated points,
@@ -320,6 +321,22 @@ static int stop_after(double f, void *ctx)
 	return ++*n > 3;
 }
 
+/* Progress reports of gb_job_run: how many, how many went back, the last. */
+typedef struct prog_log {
+	long n, back;
+	double last;
+} prog_log;
+
+static int prog_record(double f, void *ctx)
+{
+	prog_log *g = ctx;
+
+	g->back += g->n > 0 && f < g->last;
+	g->n++;
+	g->last = f;
+	return 0;
+}
+
 static void check_workers(void)
 {
 	static const char *spec = "{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':0,"
@@ -337,7 +354,17 @@ static void check_workers(void)
 	GB_CHECK(gb_job_ntasks(j) == 4, "4 crew tasks, got %zu", gb_job_ntasks(j));
 	GB_CHECK(gb_job_run(j, NULL, NULL, &t1, &len, &p) == GB_OK, "one thread");
 	t2 = run_two_workers(j);
-	GB_CHECK(gb_job_run(j, NULL, NULL, &t3, &len, &p) == GB_OK, "again on one thread");
+	{
+		prog_log lg = { 0, 0, 0 };
+
+		GB_CHECK(gb_job_run(j, prog_record, &lg, &t3, &len, &p) == GB_OK,
+			 "again on one thread");
+		GB_CHECK(lg.n > 10 && lg.back == 0, "progress never goes back (%ld of %ld "
+			 "reports lower than the one before)", lg.back, lg.n);
+		GB_CHECK(lg.last == 1, "progress does not lag: one thread running the 4 "
+			 "crew tasks in order (the first does all the work) reports %g last "
+			 "(1; the mean over tasks gave 1/4)", lg.last);
+	}
 	GB_CHECK(t1 && t2 && before_cost(t1) == before_cost(t2) &&
 		 memcmp(t1, t2, before_cost(t1)) == 0, "1 and 2 workers: the same result");
 	GB_CHECK(t1 && t3 && before_cost(t1) == before_cost(t3) &&

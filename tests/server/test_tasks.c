@@ -15,8 +15,8 @@
  * fails the job with its error, drops the pending tasks and stops the running ones;
  * stop (DELETE) ends a job whose tasks run for seconds within 100 ms; stop of a job
  * with nothing running, stop_all, and jobs born stopped; progress = (done + running
- * fractions) / n; a job whose tasks all succeed is done even when a stop came late;
- * the counters.
+ * fractions) / n, or the largest report for shared progress (never back); a job whose
+ * tasks all succeed is done even when a stop came late; the counters.
  */
 #include <pthread.h>
 #include <stdatomic.h>
@@ -41,6 +41,7 @@ typedef struct fake_job {
 	int ms_spread;           /* plus (i * 7) % (ms_spread + 1) ms */
 	long fail_at;            /* task that fails at once, -1: none */
 	int deaf;                /* tasks never call progress (ignore stops) */
+	int shared;              /* shared_progress: tasks report the job's fraction */
 	atomic_int *gate;        /* when set: tasks report 0.5, wait until *gate != 0 */
 	atomic_int started;      /* tasks started */
 	atomic_int stopped;      /* tasks that stopped because progress said so */
@@ -158,7 +159,12 @@ static void fake_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 	pthread_mutex_unlock(&j->mu);
 }
 
-static const gb_tasks_ops fake_ops = { fake_run, free, free, fake_finish };
+static int fake_shared(void *ctx)
+{
+	return ((const fake_job *)ctx)->shared;
+}
+
+static const gb_tasks_ops fake_ops = { fake_run, free, free, fake_finish, fake_shared };
 
 /* Wait (at most timeout seconds) for finish; 1 when it came. */
 static int fake_wait(fake_job *j, double timeout)
@@ -466,6 +472,55 @@ static void test_progress(void)
 	fake_clear(&j);
 }
 
+/*
+ * A job whose tasks report the whole job's fraction (shared_progress, a basin crew): on one
+ * worker the first task's 0.5 is the job's 0.5 (the mean would say 0.125), and when the
+ * gate opens and the task starts again from 0 (k / ms) the job's progress stays at 0.5
+ * or more, never less than any earlier sample, until it settles.
+ */
+static void test_shared_progress(void)
+{
+	atomic_int gate;
+	double p = -1, last = 0, until;
+	int back = 0, samples = 0;
+	fake_job j;
+	pool pl;
+
+	atomic_init(&gate, 0);
+	fake_init(&j, 11, 4, 20);
+	j.gate = &gate;
+	j.shared = 1;
+	pool_start(&pl, 1);
+	pool_submit(&pl, &j);
+	until = now_s() + 5;
+	while (now_s() < until && !(gb_tasks_progress(pl.t, j.key, &p) && p == 0.5))
+		sleep_ms(1);
+	GB_CHECK_ABS(p, 0.5, 0, "shared progress: the task's report is the job's, not / n");
+	last = p;
+	atomic_store(&gate, 1);
+	until = now_s() + 5;
+	while (now_s() < until) {
+		int settled;
+
+		pthread_mutex_lock(&j.mu);
+		settled = j.finished;
+		pthread_mutex_unlock(&j.mu);
+		if (settled || !gb_tasks_progress(pl.t, j.key, &p))
+			break;
+		back += p < last;
+		last = p;
+		samples++;
+		sleep_ms(1);
+	}
+	GB_CHECK(samples > 5 && back == 0, "shared progress never goes back (%d of %d "
+		 "samples lower than the one before)", back, samples);
+	GB_CHECK(fake_wait(&j, 5), "the job finishes");
+	GB_CHECK(j.o.end == GB_TASKS_DONE && j.o.progress == 1, "done at progress 1 (%g)",
+		 j.o.progress);
+	pool_stop(&pl);
+	fake_clear(&j);
+}
+
 static void test_done_despite_late_stop(void)
 {
 	fake_job j;
@@ -496,6 +551,7 @@ int main(void)
 	test_stop_idle_and_stop_all();
 	test_stop_all_running();
 	test_progress();
+	test_shared_progress();
 	test_done_despite_late_stop();
 	return gb_test_done();
 }
