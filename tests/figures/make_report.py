@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Regenerate tests/figures/REPORT.md: the paper's Figs 2 to 8 and section 3, reproduced
+"""Regenerate tests/figures/REPORT.md: the paper's Figs 2 to 17 and section 3, reproduced
 with gimbal's own jobs.
 
     python3 tests/figures/make_report.py --gimbal build/release/gimbal
@@ -910,6 +910,11 @@ def main():
     w("")
     ihbr = ihb_section(R, w, ihb_specs, casc_txt)
 
+    # ---- (i) basins ----
+    w("## (i) Basins of attraction: Figs 13 to 17")
+    w("")
+    basin_summ = basin_section(R, w)
+
     # ---- checks ----
     w("## Checked numbers")
     w("")
@@ -935,10 +940,241 @@ def main():
     # summary
     summ = summary(R, B, F, ext, lo_c, hi_c, casc_txt, reps303, examples, have_spectrum,
                    rk, lyap_bad, rkc, window_txt, ihbr)
+    if basin_summ:
+        summ.insert(len(summ) - 1 if summ and summ[-1] == "" else len(summ), basin_summ)
     md[summary_at:summary_at] = summ
     with open(args.out, "w") as f:
         f.write("\n".join(md))
     sys.stderr.write("[%6.1fs] wrote %s\n" % (time.time() - R.t0, args.out))
+
+
+# ---------------------------------------------------------------------------------------
+# Basins (Figs 13-17)
+
+BASIN_FIGS = [  # figure, gamma, the sections x1 = alpha_dot of its caption
+    (13, 2.7, (-2.0, 0.0, 2.0)),
+    (14, 2.85, (-1.0, 0.0, 1.0)),
+    (15, 2.89, (-1.0, 0.0, 1.0)),
+    (16, 2.91, (-2.0, 0.0, 2.0)),
+]
+BASIN_N = 61
+BASIN_BETA = (-math.pi, math.pi)
+BASIN_BDOT = (-3.0, 3.0)
+BASIN_ZOOM_BLOCK = 8      # the zoom window: the parent's 8 x 8-cell block of most boundary
+
+
+def basin_spec(g, x1, brange=BASIN_BETA, drange=BASIN_BDOT, attractors=None):
+    s = {"kind": "basin", "model": {"gamma": g},
+         "grid": {"x1": x1,
+                  "beta": {"from": brange[0], "to": brange[1], "count": BASIN_N},
+                  "beta_dot": {"from": drange[0], "to": drange[1], "count": BASIN_N}},
+         "check_cells": 500}
+    if attractors:
+        s["attractors"] = attractors
+    return s
+
+
+def basin_labels(r):
+    import base64
+    import zlib
+    return zlib.decompress(base64.b64decode(r["labels"]["data"]))
+
+
+def basin_attr_text(a):
+    p = a["points"][0]
+    kind = ("P%d, winding %+d" % (a["period"], round(a["winding"]))
+            if a["type"] == "periodic" else "recurrent")
+    return "%d: %s%s at (%.3f, %.3f, %.3f)%s" % (
+        a["id"], kind, "" if a["verified"] else " (unverified)", p[0], p[1], p[2],
+        ", given" if a.get("given") else "")
+
+
+def basin_row(R, w, fig, g, x1, nm, img):
+    r = R.res[nm]
+    if not R.ok(nm):
+        w("| %d | %.2f | %+.0f | failed: %s | | | | | %s |" % (
+            fig, g, x1, r.get("problem", {}).get("detail", "?"), sref(nm)))
+        return
+    fr = r.get("fractal") or {}
+    at = "; ".join(basin_attr_text(a) for a in r["attractors"])
+    fracs = ", ".join("%d: %.3f +- %.3f" % (a["id"], a["fraction"], a["fraction_uncertainty"])
+                      for a in r["attractors"])
+
+    def num(v, f="%.2f"):
+        return f % v if isinstance(v, (int, float)) else "-"
+
+    w("| %d | %.2f | %+.0f | %s | %s | %.3f | %s +- %s | %s / %s | %s | %.3f | %s, [png](%s) |" % (
+        fig, g, x1, at, fracs, r["boundary_share"], num(fr.get("uncertainty_exponent")),
+        num(fr.get("uncertainty_exponent_error")), num(fr.get("Sb"), "%.3f"),
+        num(fr.get("Sbb"), "%.3f"), ("fractal" if fr.get("fractal") else "not fractal")
+        + " (%s)" % fr.get("verdict", "-"), r["accuracy"]["check"]["agreement"] or 0,
+        sref(nm), img))
+
+
+def basin_image(R, nm, fname, brange, drange):
+    r = R.res[nm]
+    if not R.ok(nm):
+        return None
+    pts = [(gj.wrap(p[1]), p[2]) for a in r["attractors"] for p in a["points"]]
+    pngplot.basin_png(os.path.join(HERE, fname), basin_labels(r), BASIN_N, BASIN_N,
+                      brange, drange, pts)
+    return fname
+
+
+def basin_zoom_window(r):
+    """The BASIN_ZOOM_BLOCK-cell square of the scene holding most boundary cells."""
+    lab, n, m = basin_labels(r), BASIN_N, BASIN_ZOOM_BLOCK
+    edge = [[0] * n for _ in range(n)]
+    for j in range(n):
+        for k in range(n):
+            c = lab[j * n + k]
+            edge[j][k] = int(any(0 <= j + dj < n and 0 <= k + dk < n and
+                                 lab[(j + dj) * n + k + dk] != c
+                                 for dj, dk in ((1, 0), (-1, 0), (0, 1), (0, -1))))
+    best = None
+    for j in range(0, n - m):
+        for k in range(0, n - m):
+            s = sum(edge[j + a][k + b] for a in range(m) for b in range(m))
+            if best is None or s > best[0]:
+                best = (s, j, k)
+    hb = (BASIN_BETA[1] - BASIN_BETA[0]) / (n - 1)
+    hd = (BASIN_BDOT[1] - BASIN_BDOT[0]) / (n - 1)
+    _, j, k = best
+    return ((round(BASIN_BETA[0] + j * hb, 6), round(BASIN_BETA[0] + (j + m) * hb, 6)),
+            (round(BASIN_BDOT[0] + k * hd, 6), round(BASIN_BDOT[0] + (k + m) * hd, 6)))
+
+
+def basin_section(R, w):
+    names = []
+    for fig, g, xs in BASIN_FIGS:
+        for x1 in xs:
+            names.append((fig, g, x1, R.add("basin_fig%d_x1_%+.0f" % (fig, x1),
+                                            basin_spec(g, x1))))
+    R.run([n[3] for n in names], "basin scenes")
+    parent = "basin_fig16_x1_+0"
+    zoom = None
+    if R.ok(parent):
+        pr = R.res[parent]
+        zb, zd = basin_zoom_window(pr)
+        given = [{"points": a["points"]} for a in pr["attractors"]
+                 if a["type"] == "periodic" and a["verified"]]
+        zoom = R.add("basin_fig17_zoom", basin_spec(2.91, 0.0, zb, zd, given))
+        R.run([zoom], "basin zoom")
+    w("The paper maps the basins of the stroboscopic map by MICM on a 303^3 grid of "
+      "(x1, beta, beta_dot) and shows sections x1 = alpha_dot (its alpha) = -2, 0, 2 "
+      "(Figs 13, 16) and -1, 0, 1 (Figs 14, 15, as captioned), with two period-1T "
+      "attractors, a 'left-side' and a 'right-side' one, in every figure, and a fractal "
+      "boundary enlarged in Fig. 17 at gamma = 2.91. Here each section is a basin job of "
+      "its own, a %d x %d scene over beta in [-pi, pi] (periodic) and beta_dot in [%g, %g] "
+      "(the paper does not state its region; lazy MICM: only the 3-D node images the "
+      "scene's trajectories come near are integrated), with the attractors found and "
+      "verified by shooting, the fractal measures of the label array (uncertainty exponent "
+      "alpha by box counting, basin entropy Sb and boundary basin entropy Sbb), and 500 "
+      "sampled cells checked by true integration (agreement)." % (
+          BASIN_N, BASIN_N, BASIN_BDOT[0], BASIN_BDOT[1]))
+    w("")
+    w("| Fig | gamma | x1 | attractors (id: type, point on the section) | fractions "
+      "(+- boundary share of that basin) | boundary share | alpha | Sb / Sbb | boundary "
+      "| check agreement | spec, map |")
+    w("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    imgs = []
+    for fig, g, x1, nm in names:
+        img = basin_image(R, nm, "fig%d_basin_x1_%+.0f.png" % (fig, x1), BASIN_BETA,
+                          BASIN_BDOT)
+        basin_row(R, w, fig, g, x1, nm, img)
+        imgs.append((fig, x1, img))
+    if zoom is not None:
+        zr = R.res[zoom]
+        zimg = basin_image(R, zoom, "fig17_basin_zoom.png", zb, zd)
+        basin_row(R, w, 17, 2.91, 0.0, zoom, zimg)
+    w("")
+    w("Maps (beta from -pi at the left to pi at the right, beta_dot from %g at the bottom "
+      "to %g at the top; white: unknown; blue: attractor 1, orange: 2, green: 3, ...; "
+      "black crosses: the attractors' section points, beta wrapped, all x1):" % (
+          BASIN_BDOT[0], BASIN_BDOT[1]))
+    w("")
+    for fig, x1, img in imgs:
+        if img:
+            w("- Fig %d, x1 = %+.0f: ![fig %d x1 %+.0f](%s)" % (fig, x1, fig, x1, img))
+    w("")
+    # what the numerics find against the paper
+    found = {}
+    for fig, g, x1, nm in names:
+        if R.ok(nm):
+            for a in R.res[nm]["attractors"]:
+                if a["verified"]:
+                    found.setdefault(fig, set()).add(
+                        ("P%d winding %+d" % (a["period"], round(a["winding"])))
+                        if a["type"] == "periodic" else "a recurrent set (no period <= 16)")
+    both = []
+    for fig, g, xs in BASIN_FIGS:
+        kinds = sorted(found.get(fig, ()))
+        two = "P1 winding +1" in kinds and "P1 winding -1" in kinds
+        if two:
+            both.append(fig)
+        w("- Fig %d (gamma %.2f): verified attractors over its three sections: %s; the "
+          "paper: two period-1T attractors: **%s**." % (
+              fig, g, ", ".join(kinds) or "none", "agrees" if two else "disagrees"))
+    w("- The paper's two period-1T attractors are read as the rotating pair R+ and R- "
+      "(period 1, winding +1 and -1: beta turns once a period one way or the other; their "
+      "section points lie left and right of beta = 0). They coexist only from gamma about "
+      "2.896 (section (a): R+ from 2.865, R- from 2.896); below, the census of (a) ends "
+      "every start on the oscillating set O (period 2 at 2.7, chaotic at 2.85), and the "
+      "basin maps find the same: one attractor over the whole scene, so no boundary. Their "
+      "points do not depend on x1, but the sections do (x1 is the initial alpha_dot). A "
+      "label that is an unverified period-1 point at (0, 0, 0) is the hanging equilibrium "
+      "sitting on a grid node (beta = beta_dot = 0 and x1 = 0 are grid values): its "
+      "trajectory never leaves it and shooting did not converge there, so the core keeps "
+      "it unverified (one cell); it is no attractor (the equilibria are unstable under the "
+      "vibration, section (f)).")
+    if zoom is not None and R.ok(zoom):
+        zr = R.res[zoom]
+        w("- Fig. 17 (the zoom): the window beta in [%.4f, %.4f], beta_dot in [%.4f, %.4f], "
+          "the %d x %d-cell block of the gamma = 2.91, x1 = 0 scene with the most boundary "
+          "cells, mapped at %d x %d against the parent's verified attractors given in the "
+          "spec (%s): unknown share %.3f (%s), boundary share %.3f, alpha %s, Sbb %s: %s." % (
+              zb[0], zb[1], zd[0], zd[1], BASIN_ZOOM_BLOCK, BASIN_ZOOM_BLOCK, BASIN_N,
+              BASIN_N, sref(zoom), zr["unknown_share"],
+              "the window holds an attractor's point" if any(
+                  zb[0] <= gj.wrap(p[1]) <= zb[1] and zd[0] <= p[2] <= zd[1]
+                  for a in zr["attractors"] for p in a["points"])
+              else "no attractor's point lies in the window, and yet no cell is 'unknown'"
+              if zr["unknown_share"] == 0 else "no attractor's point lies in the window",
+              zr["boundary_share"],
+              "%.2f +- %.2f" % (zr["fractal"]["uncertainty_exponent"],
+                                zr["fractal"]["uncertainty_exponent_error"])
+              if zr.get("fractal") and zr["fractal"].get("uncertainty_exponent") is not None
+              else "-", "%.3f" % zr["fractal"]["Sbb"] if zr.get("fractal") and
+              zr["fractal"].get("Sbb") is not None else "-",
+              "fractal" if (zr.get("fractal") or {}).get("fractal") else "not fractal"))
+        if zimg:
+            w("")
+            w("  ![fig 17 zoom](%s)" % zimg)
+    w("- Resolution: %d^2 cells a section (the paper: 303^3); the fractal measures of a "
+      "61-cell scene use boxes of 3 to 5 cells, so alpha and Sbb are coarse: the verdicts "
+      "are the kind's rule (fractal when Sbb > log 2, or alpha + 2 error < 0.8)." % BASIN_N)
+    w("")
+    for nm in ("basin_fig13_x1_+0", "basin_fig16_x1_+0"):
+        if R.ok(nm):
+            r = R.res[nm]
+            for i, a in enumerate(r["attractors"][:2]):
+                R.check(nm, "attractors[%d].winding" % i, a["winding"], 0)
+                R.check(nm, "attractors[%d].fraction" % i, round(a["fraction"], 4), 0.01)
+    if zoom is not None and R.ok(zoom):
+        R.check(zoom, "unknown_share", round(R.res[zoom]["unknown_share"], 4), 0.01)
+        R.check(zoom, "attractors[0].given", "True", 0)
+    zr = R.res.get(zoom) if zoom is not None and R.ok(zoom) else None
+    return ("- **Basins (Figs 13 to 17, (i)).** %d x %d section scenes at the captions' "
+            "x1: the paper's two period-1T attractors (read as R+ and R-) are found only in "
+            "Fig%s %s; at gamma 2.7, 2.85 (and R- at 2.89) there is one attractor, as in the "
+            "census of (a): **disagrees** below 2.896. At 2.91 the boundary is extended "
+            "(boundary share about %.2f) with alpha below 1 (fractal by the kind's rule in "
+            "some sections, Sbb < log 2); the Fig. 17 zoom mapped against the parent's "
+            "attractors has unknown share %s (no 'unknown' window): **agrees in kind**."
+            % (BASIN_N, BASIN_N, "s" if len(both) > 1 else "",
+               ", ".join(str(f) for f in both) or "none",
+               R.res["basin_fig16_x1_+0"]["boundary_share"] if R.ok("basin_fig16_x1_+0")
+               else float("nan"), "%.3f" % zr["unknown_share"] if zr else "-"))
 
 
 def spectrum_spec(g, x0):

@@ -79,3 +79,51 @@ def bifurcation_png(path, points, lyap, grange, lrange=(-0.1, 0.05)):
         pix[y * W + x] = 0
         prev = (x, y)
     _png(path, pix, W, H)
+
+
+# Basin maps: an RGB image, a colour per label (0: unknown, white), the attractors'
+# points on top as black crosses.
+BASIN_COLOURS = [(255, 255, 255), (150, 185, 240), (245, 175, 130), (160, 215, 150),
+                 (215, 160, 215), (225, 215, 120), (140, 210, 210), (200, 200, 200)]
+
+
+def _png_rgb(path, pix, w, h):
+    raw = b"".join(b"\x00" + bytes(pix[3 * y * w:3 * (y + 1) * w]) for y in range(h))
+
+    def chunk(tag, data):
+        c = struct.pack(">I", len(data)) + tag + data
+        return c + struct.pack(">I", zlib.crc32(tag + data) & 0xffffffff)
+
+    with open(path, "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n")
+        f.write(chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)))
+        f.write(chunk(b"IDAT", zlib.compress(raw, 9)))
+        f.write(chunk(b"IEND", b""))
+
+
+def basin_png(path, labels, nb, nd, brange, drange, points, scale=4):
+    """labels: nb * nd bytes (beta slowest, beta_dot fastest; 0 unknown, k attractor k);
+    beta left to right over brange, beta_dot bottom to top over drange; points: (beta,
+    beta_dot) of the attractors, drawn where they fall inside the window."""
+    w, h = nb * scale, nd * scale
+    pix = bytearray(3 * w * h)
+    for j in range(nb):
+        for k in range(nd):
+            c = BASIN_COLOURS[min(labels[j * nd + k], len(BASIN_COLOURS) - 1)]
+            for yy in range((nd - 1 - k) * scale, (nd - k) * scale):
+                for xx in range(j * scale, (j + 1) * scale):
+                    o = 3 * (yy * w + xx)
+                    pix[o:o + 3] = bytes(c)
+    b0, b1 = brange
+    d0, d1 = drange
+    for b, d in points:
+        if not (b0 <= b <= b1 and d0 <= d <= d1):
+            continue
+        x = int(round((b - b0) / (b1 - b0) * (w - 1)))
+        y = int(round((d1 - d) / (d1 - d0) * (h - 1)))
+        for t in range(-4, 5):
+            for xx, yy in ((x + t, y), (x, y + t)):
+                if 0 <= xx < w and 0 <= yy < h:
+                    o = 3 * (yy * w + xx)
+                    pix[o:o + 3] = b"\x00\x00\x00"
+    _png_rgb(path, pix, w, h)
