@@ -191,9 +191,9 @@ static int gb_tasks_on_progress(double fraction, void *pctx)
 	pthread_mutex_lock(&s->mu);
 	if (fraction >= 0 && fraction <= 1)
 		r->fraction = fraction;
+	stop = r->job->stop != 0 || r->job->failed;
 	if (r->job->shared && r->fraction > r->job->shared_max)
 		r->job->shared_max = r->fraction;
-	stop = r->job->stop != 0 || r->job->failed;
 	pthread_mutex_unlock(&s->mu);
 	return stop;
 }
