@@ -744,7 +744,8 @@
 		const kind = res.kind || doc.kind;
 		const main = el("div", { class: "plots" });
 		const side = [];
-		if (kind === "simulate") renderSimulate(main, side, doc, res);
+		if (kind === "basin" && window.GbBasin) window.GbBasin.render(main, side, doc, res, window.gimbalDashboard);
+		else if (kind === "simulate") renderSimulate(main, side, doc, res);
 		else if (kind === "bifurcation") renderBifurcation(main, side, doc, res);
 		else if (kind === "lyapunov") renderLyapunov(main, side, doc, res);
 		else if (kind === "stability") renderStability(main, side, doc, res);

@@ -15,4 +15,4 @@ cd "$root/tests/browser"
 bash "$root/tests/node_modules.sh"
 
 GIMBAL="$gimbal" GB_BROWSER_ARTIFACTS="$root/build/browser" \
-  node --test --test-reporter=spec dashboard.test.mjs
+  node --test --test-reporter=spec dashboard.test.mjs basin.test.mjs
