@@ -910,8 +910,8 @@ def main():
     w("")
     ihbr = ihb_section(R, w, ihb_specs, casc_txt)
 
-    # ---- (i) basins ----
-    w("## (i) Basins of attraction: Figs 13 to 17")
+    # ---- (j) basins ----
+    w("## (j) Basins of attraction: Figs 13 to 17")
     w("")
     basin_summ = basin_section(R, w)
 
@@ -1164,7 +1164,7 @@ def basin_section(R, w):
         R.check(zoom, "unknown_share", round(R.res[zoom]["unknown_share"], 4), 0.01)
         R.check(zoom, "attractors[0].given", "True", 0)
     zr = R.res.get(zoom) if zoom is not None and R.ok(zoom) else None
-    return ("- **Basins (Figs 13 to 17, (i)).** %d x %d section scenes at the captions' "
+    return ("- **Basins (Figs 13 to 17, (j)).** %d x %d section scenes at the captions' "
             "x1: the paper's two period-1T attractors (read as R+ and R-) are found only in "
             "Fig%s %s; at gamma 2.7, 2.85 (and R- at 2.89) there is one attractor, as in the "
             "census of (a): **disagrees** below 2.896. At 2.91 the boundary is extended "
