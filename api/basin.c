@@ -7,8 +7,10 @@
  *
  * Its fields: gb_basin_rows below (`gimbal fields basin`). What the core does not support
  * yet is refused: an integrator other than dop853 with rtol/atol (the core's batched
- * stepper), hmax, a section phase other than 0 (no such field), given attractors (no
- * such field).
+ * stepper), hmax, a section phase other than 0 (gb_bsn_check_phase says why). Given
+ * attractors ("attractors") are verified at parse time (shooting, a few ms each, with
+ * the job's torque), so a list that holds something other than stable periodic orbits
+ * is refused at once.
  *
  * model.torque: the map is that of the torqued system over one T from tau = 0 (the core
  * restarts every settling round there), so the torque must repeat with T from 0 on:
@@ -31,8 +33,10 @@
  * result is the same for any number of workers (tests/api/test_basin.c). The first
  * failure (a cancel, out of memory) is kept and every crew task returns it. The reduce
  * encodes the crew's result and resets the crew (a job run again computes again).
- * Progress: each crew task reports the job's fraction (phase weights below); the
- * scheduler's mean over tasks lags when fewer than GB_BSN_TASKS workers run the job.
+ * Progress: each crew task reports the whole job's fraction (phase weights and
+ * gb_bsn_progress below), the largest so far, and the kind says so (shared_progress), so
+ * the scheduler takes the largest report rather than the mean over the crew tasks (which
+ * lagged at 1/4 on one worker and jumped at the end).
  *
  * Labels: one byte a cell, 0 unknown (no attractor: an unstable orbit on a node, a
  * failure), k the attractor of id k (ids from 1; the core keeps at most 250), in the
@@ -99,7 +103,8 @@ typedef struct gb_bsn_crew {
 	gb_basin *b;
 	size_t ntask, next, done;   /* the current parallel phase */
 	double lo, width;           /* its share of the job's progress */
-	double frac;                /* the job's fraction so far */
+	double frac;                /* the job's fraction so far (the largest reported) */
+	double part[GB_BSN_TASKS];  /* each crew task's core task in flight: its fraction */
 	gb_status fail;             /* GB_CREW_FAILED: the first failure ... */
 	gb_problem prob;            /* ... and its problem */
 	gb_basin_result res;        /* GB_CREW_DONE */
@@ -120,6 +125,10 @@ typedef struct gb_bsn_job {
 	double capture;
 	long max_periods;
 	long check_cells;
+	double phase;               /* section phase tau / T (only 0: refused otherwise) */
+	int ngiven;                 /* attractors given */
+	gb_basin_attractor given[GB_BASIN_GIVEN_MAX]; /* verified (points refined, malloc'd) */
+	double *given_raw[GB_BASIN_GIVEN_MAX]; /* the points as given (the canonical text) */
 	gb_bsn_crew *crew;          /* shared by the crew tasks (made by parse) */
 } gb_bsn_job;
 
@@ -292,6 +301,156 @@ static int gb_bsn_check_integ(gb_fctx *c, const gb_fdesc *f, const char *ptr,
 	return 0;
 }
 
+/*
+ * "attractors": [{"points": [[x1, beta, beta_dot], ...]}, ...], each a periodic orbit of
+ * the model in map order, verified here on the true map (gb_basin_given_verify: the job is
+ * refused with 422 at /attractors/k/points when element k is not an attractor). {"from_job":
+ * id} was replaced by api/job.c with the earlier basin job's periodic attractors. After
+ * "model" in the rows (the model is read first).
+ */
+static int gb_fc_given_parse(const json_t *obj, const char *base, const gb_fdesc *f,
+			     gb_fctx *c, gb_problem *p)
+{
+	gb_bsn_job *j = c->spec;
+	const json_t *v = json_object_get(obj, f->name);
+	static const char *const keys[] = { "points", NULL };
+	char ptr[128], q[192];
+	size_t k, i;
+	int a;
+
+	gb_pointer_join(ptr, sizeof ptr, base, f->name);
+	if (v == NULL)
+		return 0;
+	if (!json_is_array(v) || json_array_size(v) < 1 ||
+	    json_array_size(v) > GB_BASIN_GIVEN_MAX)
+		return gb_problem_set(p, 422, json_is_array(v) ? "out-of-range" : "invalid-type",
+				      NULL, ptr, "%s must be an array of 1 to %d attractors "
+				      "{\"points\": [[x1, beta, beta_dot], ...]} (or {\"from_job\": "
+				      "id})", ptr, GB_BASIN_GIVEN_MAX);
+	for (k = 0; k < json_array_size(v); k++) {
+		const json_t *e = json_array_get(v, k), *pts;
+		gb_error err = {0};
+		double *x;
+		size_t np;
+
+		snprintf(q, sizeof q, "%s/%zu", ptr, k);
+		if (!json_is_object(e))
+			return gb_problem_set(p, 422, "invalid-type", NULL, q, "%s must be an "
+					      "object {\"points\": [...]}", q);
+		if (gb_field_check_keys(e, q, keys, p))
+			return -1;
+		snprintf(q, sizeof q, "%s/%zu/points", ptr, k);
+		pts = json_object_get(e, "points");
+		np = json_array_size(pts);
+		if (!json_is_array(pts) || np < 1 || np > GB_BASIN_GIVEN_PERIOD)
+			return gb_problem_set(p, 422, pts == NULL ? "missing-field" :
+					      "out-of-range", NULL, q, "%s must be an array of 1 "
+					      "to %d states [x1, beta, beta_dot] (one cycle of the "
+					      "orbit, in map order)", q, GB_BASIN_GIVEN_PERIOD);
+		x = malloc(3 * np * sizeof *x);
+		if (x == NULL)
+			return gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		j->given_raw[j->ngiven] = x;
+		for (i = 0; i < np; i++) {
+			const json_t *r = json_array_get(pts, i);
+			char rp[224];
+
+			snprintf(rp, sizeof rp, "%s/%zu", q, i);
+			if (!json_is_array(r) || json_array_size(r) != 3)
+				return gb_problem_set(p, 422, "invalid-type", NULL, rp, "%s must "
+						      "be a state [x1, beta, beta_dot]", rp);
+			for (a = 0; a < 3; a++) {
+				char ap[240];
+
+				snprintf(ap, sizeof ap, "%s/%d", rp, a);
+				if (gb_field_number(json_array_get(r, (size_t)a), ap, &x[3 * i + a],
+						    p))
+					return -1;
+			}
+		}
+		j->given[j->ngiven].npoints = (long)np;  /* the raw count, for canonical */
+		if (gb_basin_given_verify(&j->model, &j->torque, x, (int)np, &j->given[j->ngiven],
+					  &err) != GB_OK) {
+			j->given[j->ngiven].points = NULL;
+			if (err.code == GB_ENOMEM)
+				return gb_problem_set(p, 500, "out-of-memory", NULL, "",
+						      "out of memory");
+			return gb_problem_set(p, 422, "out-of-range", NULL, q, "attractor %zu "
+					      "(%s): %s", k, q, err.msg);
+		}
+		j->ngiven++;
+	}
+	return 0;
+}
+
+static int gb_fc_given_canonical(const gb_fdesc *f, const void *spec, gb_strbuf *b)
+{
+	const gb_bsn_job *j = spec;
+	int k, a;
+	long i;
+
+	if (j->ngiven == 0)
+		return 0;
+	gb_strbuf_add(b, "[");
+	for (k = 0; k < j->ngiven; k++) {
+		gb_strbuf_add(b, k ? ",{\"points\":[" : "{\"points\":[");
+		for (i = 0; i < j->given[k].npoints; i++) {
+			gb_strbuf_add(b, i ? ",[" : "[");
+			for (a = 0; a < 3; a++) {
+				if (a)
+					gb_strbuf_add(b, ",");
+				gb_strbuf_add_double(b, j->given_raw[k][3 * i + a]);
+			}
+			gb_strbuf_add(b, "]");
+		}
+		gb_strbuf_add(b, "]}");
+	}
+	gb_strbuf_add(b, "]");
+	return 1;
+}
+
+static json_t *gb_fc_given_schema(const gb_fdesc *f)
+{
+	json_t *state = json_pack("{s:s,s:{s:s},s:i,s:i}", "type", "array", "items", "type",
+				  "number", "minItems", 3, "maxItems", 3);
+	json_t *pts = json_pack("{s:s,s:o,s:i,s:i}", "type", "array", "items", state,
+				"minItems", 1, "maxItems", GB_BASIN_GIVEN_PERIOD);
+	json_t *one = json_pack("{s:s,s:b,s:[s],s:{s:o}}", "type", "object",
+				"additionalProperties", 0, "required", "points", "properties",
+				"points", pts);
+	json_t *list = json_pack("{s:s,s:o,s:i,s:i}", "type", "array", "items", one,
+				 "minItems", 1, "maxItems", GB_BASIN_GIVEN_MAX);
+	json_t *from = json_pack("{s:s,s:b,s:[s],s:{s:{s:s,s:s}}}", "type", "object",
+				 "additionalProperties", 0, "required", "from_job",
+				 "properties", "from_job", "type", "string", "pattern",
+				 "^[0-9a-f]{64}$");
+
+	return json_pack("{s:[o,o],s:{s:b}}", "oneOf", list, from, "x-gimbal-form",
+			 "hidden", 1);
+}
+
+static const gb_fcustom gb_fc_given = { gb_fc_given_parse, gb_fc_given_canonical,
+					gb_fc_given_schema };
+
+/*
+ * The section phase. The batched stepper starts every lane at tau = 0 and lands on
+ * tau = n T, shooting's section times are whole periods, and the settling restarts each
+ * round at tau = 0: a section at tau = phase T needs a start time in all three (the
+ * batched kernel's lanes, core/batch_kernel.inc, and gb_shooting_spec.t0), so it is
+ * refused until they have one.
+ */
+static int gb_bsn_check_phase(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
+{
+	const gb_bsn_job *j = c->spec;
+
+	if (j->phase != 0)
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/phase", "basin jobs map "
+				      "the section at tau = 0 only (phase 0), not %.17g: the "
+				      "batched stepper starts every lane at tau = 0 and shooting "
+				      "at whole periods", j->phase);
+	return 0;
+}
+
 static const gb_fdesc gb_bsn_grid_rows[] = {
 	{ .name = "x1", .type = GB_F_CUSTOM, .off = BSN(axis[0]), .custom = &gb_fc_axis,
 	  .arg = &gb_bsn_dflt_axis[0], .doc = "x1 (rad): a fixed value or {from, to, count} "
@@ -333,12 +492,23 @@ const gb_fdesc gb_basin_rows[] = {
 	{ .name = "grid", .type = GB_F_OBJECT, .off = 0, .sub = gb_bsn_grid_rows,
 	  .flags = GB_FD_ABSENT_EMPTY, .doc = "The cells: each of x1, beta, beta_dot a fixed "
 	  "value or a range; a section scene fixes one axis." },
+	{ .name = "attractors", .type = GB_F_CUSTOM, .off = 0, .custom = &gb_fc_given,
+	  .doc = "Given attractors (e.g. a zoom window's, found on a larger region): a list "
+	  "of {points: [[x1, beta, beta_dot], ...]}, each one cycle of a stable periodic "
+	  "orbit in map order (verified by shooting; refused when not an attractor), or "
+	  "{from_job: id} of an earlier basin job (its periodic attractors, inlined). They "
+	  "are ids 1 .. n; attractors they miss are still found." },
 	{ .name = "method", .type = GB_F_ENUM, .off = BSN(method), .names = gb_bsn_methods,
 	  .dflt = GB_BSN_AUTO, .check = gb_bsn_check_method, .doc = "micm: node images of "
 	  "every grid node, the interpolated map, true integration where it matters; lazy: "
 	  "MICM making only the node images the trajectories come near; direct: every cell "
 	  "integrated; auto: micm for a 3-D grid, lazy for a section scene.",
 	  .form = "{\"group\":\"Basin\"}" },
+	{ .name = "phase", .type = GB_F_NUMBER, .off = BSN(phase),
+	  .flags = GB_FD_MIN | GB_FD_MAX | GB_FD_MAX_OPEN | GB_FD_OMIT_DEFAULT, .lo = 0,
+	  .hi = 1, .dflt = 0, .check = gb_bsn_check_phase, .doc = "Section phase: the map "
+	  "samples at tau = (phase + n) T. Only 0 for now (the batched stepper starts at "
+	  "tau = 0): any other value is refused.", .form = "{\"group\":\"Basin\"}" },
 	{ .name = "capture", .type = GB_F_NUMBER, .off = BSN(capture),
 	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0, .hi = 1, .dflt = 1e-2,
 	  .doc = "A trajectory within this of a known attractor's point (max norm, beta "
@@ -399,8 +569,17 @@ static void gb_bsn_clear(void *spec)
 {
 	gb_bsn_job *j = spec;
 
+	int k;
+
 	gb_bsn_crew_free(j->crew);
 	j->crew = NULL;
+	for (k = 0; k < GB_BASIN_GIVEN_MAX; k++) {
+		free(j->given[k].points);
+		j->given[k].points = NULL;
+		free(j->given_raw[k]);
+		j->given_raw[k] = NULL;
+	}
+	j->ngiven = 0;
 }
 
 static size_t gb_bsn_ntasks(const void *spec)
@@ -431,22 +610,51 @@ static double gb_bsn_now(void)
 #define GB_BSN_W_SETTLE 0.85
 #define GB_BSN_W_CHECK 0.95
 
-/* A core call's progress inside [lo, lo + width] of the job. */
+/*
+ * A core call's progress as the job's fraction. A sequential step's (slot -1) is
+ * lo + width f. A core task of a parallel phase run by crew task `slot` records its own f
+ * in part[slot], and the job's fraction is the phase's lo + width (done + the parts of
+ * the core tasks in flight) / ntask, whichever crew task reports it. Every report goes
+ * through the crew's frac, the largest so far: the fraction never goes back (a core task
+ * taken while an earlier one is still running, a round that needs more work than the
+ * last), and each crew task reports the whole job's (the kind's shared_progress: the
+ * scheduler takes the largest, so fewer workers than crew tasks do not make it lag).
+ */
 typedef struct gb_bsn_prog {
 	gb_progress_fn fn;
 	void *ctx;
 	double lo, width;
+	gb_bsn_crew *w;             /* the crew */
+	int slot;                   /* the crew task running a core task, or -1 */
 } gb_bsn_prog;
 
 static int gb_bsn_progress(double f, void *ctx)
 {
 	gb_bsn_prog *g = ctx;
+	gb_bsn_crew *w = g->w;
+	double F;
+	int k;
 
-	if (f < 0)
+	if (!(f >= 0))
 		f = 0;
 	if (f > 1)
 		f = 1;
-	return g->fn != NULL ? g->fn(g->lo + g->width * f, g->ctx) : 0;
+	pthread_mutex_lock(&w->mu);
+	if (g->slot >= 0) {
+		double sum = (double)w->done;
+
+		w->part[g->slot] = f;
+		for (k = 0; k < GB_BSN_TASKS; k++)
+			sum += w->part[k];
+		F = w->lo + w->width * sum / (double)w->ntask;
+	} else {
+		F = g->lo + g->width * f;
+	}
+	if (F > w->frac)
+		w->frac = F;
+	F = w->frac;
+	pthread_mutex_unlock(&w->mu);
+	return g->fn != NULL ? g->fn(F, g->ctx) : 0;
 }
 
 static void gb_bsn_spec(const gb_bsn_job *j, gb_basin_spec *s)
@@ -462,6 +670,8 @@ static void gb_bsn_spec(const gb_bsn_job *j, gb_basin_spec *s)
 	s->capture = j->capture;
 	s->max_periods = j->max_periods;
 	s->torque = j->torque;
+	s->ngiven = j->ngiven;
+	s->given = j->given;
 }
 
 /* Is cell c (of labels l, shape n) next to a cell of another label (face neighbours)? */
@@ -561,7 +771,7 @@ static gb_status gb_bsn_fractal(gb_bsn_crew *w, gb_bsn_prog *g, gb_problem *p)
 static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 			     gb_progress_fn fn, void *ctx, gb_problem *p)
 {
-	gb_bsn_prog g = { fn, ctx, 0, 0 };
+	gb_bsn_prog g = { fn, ctx, 0, 0, w, -1 };
 	gb_error err = {0};
 	gb_status rc = GB_OK;
 	size_t n;
@@ -628,6 +838,8 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 	rc = gb_bsn_fractal(w, &g, p);
 	if (rc != GB_OK)
 		return rc;
+	if (fn != NULL)
+		(void)gb_bsn_progress(1, &g);   /* the end (a stop here is too late to matter) */
 	w->wall_s = gb_bsn_now() - w->t0;
 	w->phase = GB_CREW_DONE;
 	return GB_OK;
@@ -643,6 +855,8 @@ static void gb_bsn_leave(gb_bsn_crew *w)
 		gb_basin_result_clear(&w->res);
 		memset(&w->res, 0, sizeof w->res);
 		w->phase = GB_CREW_NEW;
+		w->frac = 0;
+		memset(w->part, 0, sizeof w->part);
 	}
 }
 
@@ -653,7 +867,6 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 	gb_bsn_crew *w = j->crew;
 	gb_status rc = GB_OK;
 
-	(void)i;
 	*out = NULL;
 	pthread_mutex_lock(&w->mu);
 	w->active++;
@@ -671,8 +884,8 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 					  w->next < w->ntask)) {
 			size_t k = w->next++;
 			double lo = w->lo, width = w->width, ntask = (double)w->ntask;
-			gb_bsn_prog g = { progress, ctx, lo + width * (double)w->done / ntask,
-					  width / ntask };
+			gb_bsn_prog g = { progress, ctx, lo, width, w,
+					  ph == GB_CREW_NEW ? -1 : (int)(i % GB_BSN_TASKS) };
 			gb_error err = {0};
 			int last = 0;
 
@@ -694,9 +907,12 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 				*p = w->prob;   /* another task failed meanwhile */
 				rc = w->fail;
 			}
+			if (ph != GB_CREW_NEW)
+				w->part[g.slot] = 0;
 			if (rc == GB_OK && ph != GB_CREW_NEW) {
 				w->done++;
-				w->frac = w->lo + w->width * (double)w->done / ntask;
+				if (w->lo + w->width * (double)w->done / ntask > w->frac)
+					w->frac = w->lo + w->width * (double)w->done / ntask;
 				last = w->done == w->ntask;
 				if (last)
 					w->phase = GB_CREW_SEQ;
@@ -909,6 +1125,8 @@ static gb_status gb_bsn_enc_attr(json_t *doc, const gb_bsn_job *j, const gb_basi
 		}
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(o, base, "verified", json_boolean(t->verified), p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(o, base, "given", json_boolean(t->given), p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(o, base, "cells", json_integer((json_int_t)t->cells),
 					    p);
@@ -1138,4 +1356,5 @@ const gb_kind gb_kind_basin = {
 	.run_task = gb_bsn_task,
 	.free_task = gb_bsn_free_task,
 	.reduce = gb_bsn_reduce,
+	.shared_progress = 1,
 };

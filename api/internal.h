@@ -299,6 +299,7 @@ typedef struct gb_kind {
 	size_t task_size;
 	gb_status (*encode_task)(const void *spec, const void *out, struct gb_wire *w);
 	gb_status (*decode_task)(const void *spec, size_t i, struct gb_wire_rd *r, void **out);
+	int shared_progress;    /* 1: each task reports the job's fraction (a crew) */
 } gb_kind;
 
 /* A job's kind and spec, a task result's data, and a decoded output as a task result
