@@ -30,8 +30,9 @@
  * a whole number k (omega / eta = p / q' rational needs q a multiple of q'), for method
  * ihb also k <= N (harmonic k of eta / q; the automatic N starts at or above it); a
  * square wave with frequency q T whole, for method shooting only (its harmonics do not
- * end: harmonic balance at finite N would solve another system). Everything else, and
- * a continuation with a torque (its equations take none yet), is 422 with the reason.
+ * end: harmonic balance at finite N would solve another system). The continuation takes
+ * the same torque on both its equations (in eta only a constant one: T moves along the
+ * branch). Everything else is 422 with the reason.
  */
 #include "api/desc.h"
 
@@ -367,10 +368,12 @@ static int gb_ihbj_check_torque(gb_ihbj *j, gb_problem *p)
 	j->torque_harmonic = 0;
 	if (j->torque.kind == GB_TORQUE_NONE)
 		return 0;
-	if (j->cont)
-		return gb_problem_set(p, 422, "invalid-combination", NULL, "/continuation",
-				      "continuation does not take model.torque (yet): its "
-				      "equations are those of the free system");
+	if (j->cont && j->torque.kind != GB_TORQUE_CONSTANT &&
+	    strcmp(gb_model_field_names[j->cont_parameter], "eta") == 0)
+		return gb_problem_set(p, 422, "invalid-combination", NULL,
+				      "/continuation/parameter", "a time-varying torque fits the "
+				      "period only at the start's eta: continuing in eta would move "
+				      "T under it");
 	if (j->shooting)
 		rc = gb_shooting_torque_fits(&j->torque_on, (double)j->q *
 					     gb_model_period(&j->model), 0,
@@ -608,6 +611,7 @@ static gb_status gb_ihbj_cont_check(const gb_ihbj *j, gb_progress_fn progress, v
 		s.tol = j->tol;
 		s.method = j->integ.method;
 		s.ode = j->integ.ode;
+		s.torque = j->torque_on;
 		crc = s.from < s.to ? gb_cont_run(&s, progress, ctx, &r, &e) : GB_EINVAL;
 		if (crc == GB_ECANCELED) {
 			gb_cont_result_clear(&r);
@@ -655,6 +659,7 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 		h.tol = j->tol;
 		h.method = j->integ.method;
 		h.ode = j->integ.ode;
+		h.torque = j->torque_on;
 		rc = gb_ihb_cont_run(&h, progress, ctx, &o->cont, err);
 		o->nfe += o->cont.stats.nfe;
 		o->wall_s += o->cont.wall_s;
@@ -676,6 +681,7 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 	s.tol = j->tol;
 	s.method = j->integ.method;
 	s.ode = j->integ.ode;
+	s.torque = j->torque_on;
 	rc = gb_cont_run(&s, progress, ctx, &o->cont, err);
 	o->nfe += o->cont.stats.nfe;
 	o->wall_s += o->cont.wall_s;

@@ -95,17 +95,17 @@ static gb_status cn_eval(cn_ctx *c, int q, long w, const double y[4], double F[3
 	if (c->stopped)
 		return GB_ECANCELED;
 	*c->pp = y[3];
-	rc = gb_shooting_map(&c->m, c->s->method, &c->s->ode, 0.0, y, q, sec, xe, phi,
-			     &c->res->stats, chk, c, err);
+	rc = gb_shooting_map_torque(&c->m, &c->s->torque, c->s->method, &c->s->ode, 0.0, y,
+				    q, sec, xe, phi, &c->res->stats, chk, c, err);
 	if (rc == GB_OK) {
 		*c->pp = y[3] + h;
-		rc = gb_shooting_orbit(&c->m, c->s->method, &c->s->ode, y, q, 2, xp, chk, c,
-				       err);
+		rc = gb_shooting_orbit_torque(&c->m, &c->s->torque, c->s->method, &c->s->ode, y,
+					      q, 2, xp, chk, c, err);
 	}
 	if (rc == GB_OK) {
 		*c->pp = y[3] - h;
-		rc = gb_shooting_orbit(&c->m, c->s->method, &c->s->ode, y, q, 2, xm, chk, c,
-				       err);
+		rc = gb_shooting_orbit_torque(&c->m, &c->s->torque, c->s->method, &c->s->ode, y,
+					      q, 2, xm, chk, c, err);
 	}
 	*c->pp = y[3];
 	c->res->maps += 3;
@@ -690,7 +690,17 @@ static gb_status cn_check(const gb_cont_spec *s, gb_error *err)
 		return gb_error_set(err, GB_EINVAL, "continuation/ds_max", "ds_max must be >= 0");
 	if (s->method == NULL)
 		return gb_error_set(err, GB_EINVAL, "integrator", "no integration method");
-	return GB_OK;
+	rc = gb_torque_check(&s->torque, err);
+	if (rc == GB_OK)
+		rc = gb_shooting_torque_fits(&s->torque, s->q * gb_model_period(&s->model), 0,
+					     NULL, err);
+	if (rc == GB_OK && s->torque.kind != GB_TORQUE_NONE &&
+	    s->torque.kind != GB_TORQUE_CONSTANT &&
+	    strcmp(gb_model_field_names[s->parameter], "eta") == 0)
+		rc = gb_error_set(err, GB_EINVAL, "continuation/parameter", "a time-varying "
+				  "torque fits the period only at the start's eta: continuing in "
+				  "eta would move T under it");
+	return rc;
 }
 
 gb_status gb_cont_run(const gb_cont_spec *s, gb_progress_fn progress, void *ctx,

@@ -54,6 +54,7 @@
 #include "core/model.h"
 #include "core/ode.h"
 #include "core/status.h"
+#include "core/torque.h"
 
 #define GB_CONT_Q_MAX 16          /* longest period q T of any branch */
 #define GB_CONT_BRANCH_MAX 8      /* branches (the first and the switched ones) */
@@ -92,6 +93,10 @@ typedef struct gb_cont_spec {
 	double tol;                     /* corrector: max-norm of the Newton step, > 0 */
 	const gb_stepper_type *method;  /* for the flow and the variational equations */
 	gb_ode_opts ode;                /* its tolerances */
+	gb_torque torque;               /* open-loop torque (zeroed: none) in every map: it
+					 * must repeat with q T from tau = 0 (core/shooting.h's
+					 * gb_shooting_torque_fits), and a time-varying one
+					 * rules out continuing in eta (T would move under it) */
 } gb_cont_spec;
 
 typedef struct gb_cont_point {

@@ -1378,6 +1378,7 @@ typedef struct hc_ctx {
 	const gb_ihb_cont_spec *s;  /* the spec */
 	gb_model m;                 /* working copy; m.gamma follows y */
 	hb_ws ws;                   /* the harmonic-balance workspace (with dg) */
+	gb_torque torque;           /* the spec's, acting at every tau (hb_torque_on) */
 	size_t n;                   /* unknowns 2 L + 1 */
 	gsl_matrix *A;              /* n x n augmented matrix */
 	int *ipiv;                  /* its LU pivots */
@@ -1519,8 +1520,8 @@ static gb_status hc_fill(hc_ctx *c, const double *y, gb_cont_point *pt, gb_error
 		pt->tail = fmax(pt->tail, hb_tail(c->coef + k * L, c->ws.N));
 	pt->p = y[c->n - 1];
 	c->m.gamma = pt->p;
-	rc = gb_shooting_map(&c->m, c->s->method, &c->s->ode, 0.0, pt->x, q, NULL, xe,
-			     pt->monodromy, &c->res->stats, hc_check_fn, c, err);
+	rc = gb_shooting_map_torque(&c->m, &c->torque, c->s->method, &c->s->ode, 0.0, pt->x, q,
+				    NULL, xe, pt->monodromy, &c->res->stats, hc_check_fn, c, err);
 	c->res->maps++;
 	if (rc != GB_OK)
 		return rc;
@@ -1759,7 +1760,7 @@ static gb_status hc_check(const gb_ihb_cont_spec *s, gb_error *err)
 				    ">= 0 and a method");
 	if (s->oversample != 0 && (s->oversample < 4 || s->oversample > 64))
 		return gb_error_set(err, GB_EINVAL, "oversample", "oversample must be in 4..64");
-	return GB_OK;
+	return gb_ihb_torque_check(&s->model, &s->torque, s->q, s->N, NULL, err);
 }
 
 /* The two sides into br[0]: side 0 reversed, then side 1 without its start. */
@@ -1818,7 +1819,8 @@ gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, vo
 	c.dp_max = s->dp_max > 0 ? s->dp_max : (s->to - s->from) / 25;
 	c.progress = progress;
 	c.pctx = ctx;
-	rc = hb_ws_init(&c.ws, &c.m, NULL, s->q, s->N, s->winding,
+	c.torque = hb_torque_on(&s->torque);
+	rc = hb_ws_init(&c.ws, &c.m, &c.torque, s->q, s->N, s->winding,
 			s->oversample ? s->oversample : 4);
 	if (rc == GB_OK) {
 		c.ws.dg = malloc(2 * (size_t)c.ws.M * sizeof *c.ws.dg);

@@ -257,6 +257,8 @@ typedef struct gb_ihb_cont_spec {
 	int oversample;                 /* as in gb_ihb_spec (0: 4) */
 	const gb_stepper_type *method;  /* for the monodromy */
 	gb_ode_opts ode;                /* its tolerances */
+	gb_torque torque;               /* open-loop torque (zeroed: none), as in
+					 * gb_ihb_spec (gb_ihb_torque_check at N) */
 } gb_ihb_cont_spec;
 
 gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, void *ctx,

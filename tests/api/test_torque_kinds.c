@@ -18,8 +18,11 @@
  *       shooting as above; with q = 1: refused (/model/torque/omega);
  *     - square wave: ihb refuses it (/model/torque/type), shooting finds its orbit and
  *       the orbit's last sample returns to the section point (1e-8);
- *     - a torque harmonic above N refused (/harmonics), continuation with a torque
- *       refused (/continuation);
+ *     - a torque harmonic above N refused (/harmonics), continuation in eta with a
+ *       periodic torque refused (/continuation/parameter);
+ *     - continuation in gamma with the constant torque, on the shooting and on the ihb
+ *       equations: branch points (first, middle, last) are the torqued orbits shooting
+ *       finds at their gamma (1e-8);
  *   basin, gamma 2.9 with a constant torque 0.0002 on a 15 x 15 scene (x1 = 0):
  *     - the rotating pair, both verified; the job's check integrates every cell again
  *       (check_cells = cells) and agrees on >= 97 %; micm and direct give the fractions
@@ -235,6 +238,51 @@ static void ihb_vs_shooting(const char *what, const char *s_ihb, const char *s_s
 	json_decref(b);
 }
 
+/*
+ * Continuation in gamma of the torqued orbit (constant 0.1, from gamma 0.5 over
+ * [0.4, 0.6]) on the shooting or the ihb equations: the first, middle and last points of
+ * the branch are each the orbit shooting finds at that gamma with the torque, from that
+ * point (1e-8 on the section; without the torque beta would sit near pi, 0.1 away).
+ */
+static void check_continuation(const char *what, const char *on)
+{
+	char spec[1024];
+	json_t *d;
+	const json_t *br, *par, *sec;
+	size_t n, k;
+
+	snprintf(spec, sizeof spec, IHB(",'harmonics':32,'continuation':{'from':0.4,'to':0.6,"
+					"'max_points':10%s}", CONST01), on);
+	d = run(spec);
+	br = d ? json_object_get(d, "branch") : NULL;
+	par = json_object_get(br, "parameter");
+	sec = json_object_get(br, "section");
+	n = json_array_size(par);
+	GB_CHECK(n >= 3 && json_array_size(sec) == n, "%s: a branch (%zu points)", what, n);
+	for (k = 0; n >= 3 && k < 3; k++) {
+		size_t i = k == 0 ? 0 : k == 1 ? n / 2 : n - 1;
+		const json_t *x = json_array_get(json_array_get(sec, i), 0);
+		json_t *r, *want;
+		char s2[1024];
+
+		snprintf(s2, sizeof s2, "{'kind':'ihb','method':'shooting','model':{'gamma':%.17g,"
+			 "'torque':" CONST01 "},'initial':[%.17g,%.17g,%.17g],'transient_periods':"
+			 "0,'max_points':3}", num(json_array_get(par, i)),
+			 num(json_array_get(x, 0)), num(json_array_get(x, 1)),
+			 num(json_array_get(x, 2)));
+		r = run(s2);
+		want = json_array();
+		json_array_append(want, (json_t *)x);
+		GB_CHECK(r && states_dist(json_object_get(r, "section"), want) <= 1e-8,
+			 "%s: branch point %zu (gamma %.6g) is shooting's torqued orbit (%.3g)",
+			 what, i, num(json_array_get(par, i)),
+			 r ? states_dist(json_object_get(r, "section"), want) : INFINITY);
+		json_decref(want);
+		json_decref(r);
+	}
+	json_decref(d);
+}
+
 static void check_ihb(void)
 {
 	json_t *a, *b;
@@ -273,8 +321,10 @@ static void check_ihb(void)
 		NULL);
 	refused(IHB(",'harmonics':3", "{'type':'periodic','amplitude':0.1,'omega':0.6}"),
 		"out-of-range", "/harmonics", "harmonic 5");
-	refused(IHB(",'continuation':{'from':0.4,'to':0.6}", CONST01), "invalid-combination",
-		"/continuation", NULL);
+	refused(IHB(",'harmonics':32,'q':2,'continuation':{'parameter':'eta','from':0.1,"
+		    "'to':0.14}", PER), "invalid-combination", "/continuation/parameter", "eta");
+	check_continuation("shooting", "");
+	check_continuation("ihb", ",'on':'ihb'");
 }
 
 /* ---- basin ---------------------------------------------------------------------- */
