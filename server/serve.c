@@ -93,6 +93,7 @@ int gb_serve_main(int argc, char **argv)
 	}
 	srv.cfg = &cfg;
 	srv.metrics = &metrics;
+	gb_log_set_json(cfg.log_json);
 	/* Jansson seeds its hash tables on first use; do it here, before any thread. */
 	json_object_seed(0);
 	gb_metrics_init(&metrics);
@@ -103,6 +104,10 @@ int gb_serve_main(int argc, char **argv)
 	srv.store = gb_store_new(cfg.db, err, sizeof err);
 	if (srv.store == NULL) {
 		fprintf(stderr, "gimbal serve: %s\n", err);
+		goto done;
+	}
+	if (gb_store_set_max_bytes(srv.store, cfg.store_max_bytes) != GB_STORE_OK) {
+		fprintf(stderr, "gimbal serve: %s\n", gb_store_errmsg(srv.store));
 		goto done;
 	}
 	crashed = gb_crash_read(cfg.db, &ncrashed);
@@ -132,10 +137,19 @@ int gb_serve_main(int argc, char **argv)
 		goto done;
 	}
 	srv.pool = gb_pool_new(cfg.db, cfg.workers, srv.queue, &metrics, err, sizeof err);
-	if (srv.pool == NULL) {
+	if (srv.pool == NULL || gb_pool_set_launcher(srv.pool, cfg.launcher,
+						     cfg.launch_min_units, cfg.db, err,
+						     sizeof err) != 0) {
 		fprintf(stderr, "gimbal serve: %s\n", err);
 		goto done;
 	}
+	if (gb_pool_set_store_max_bytes(srv.pool, cfg.store_max_bytes, err, sizeof err) != 0) {
+		fprintf(stderr, "gimbal serve: %s\n", err);
+		goto done;
+	}
+	if (cfg.launcher[0] != '\0')
+		gb_log("jobs of %zu units or more run through the launcher: %s",
+		       cfg.launch_min_units, cfg.launcher);
 	srv.sse = gb_sse_new(&srv);
 	if (srv.sse == NULL || gb_http_start(&srv, err, sizeof err) != 0) {
 		fprintf(stderr, "gimbal serve: %s\n", srv.sse ? err : "cannot start the ticker");

@@ -68,6 +68,14 @@ gb_store *gb_store_new(const char *path, char *err, size_t errsize);
 void gb_store_free(gb_store *s);
 /* The message of the last GB_STORE_ERROR; never NULL. */
 const char *gb_store_errmsg(const gb_store *s);
+/* 1 when the last error was a full store (SQLITE_FULL: the disk, or the cap below). */
+int gb_store_full(const gb_store *s);
+/*
+ * Cap this connection's database file at about bytes (0: no cap but the disk's), by
+ * SQLite's max_page_count (a per-connection setting: every connection of the daemon
+ * sets it). A write past it fails as a full disk would (gb_store_full), rolled back.
+ */
+int gb_store_set_max_bytes(gb_store *s, unsigned long long bytes);
 
 /*
  * After the daemon died: of the rows left `running`, those named in crashed (the jobs
@@ -131,5 +139,22 @@ int gb_store_result(gb_store *s, const char *id, gb_state *st, char **blob, size
  * turn an existing row that is not done into done. started_at is the start of the run. */
 int gb_store_put_done(gb_store *s, const char *id, const char *kind, const char *spec,
 		      size_t spec_len, const char *started_at, const char *result, size_t len);
+
+/*
+ * Task records of a distributed run (`gimbal run --mpi`, server/mpirun.c): a row per
+ * finished task of job id with the SHA-256 of its output bytes (gb_job_run_unit) and the
+ * bytes, committed one task at a time, so that a run killed midway and started again
+ * redoes only the tasks without a row. The rows go once the job's result is stored.
+ * gb_store_task_each calls fn for every row of id in task order (stops when fn != 0;
+ * the bytes live until fn returns).
+ */
+int gb_store_task_put(gb_store *s, const char *id, size_t task, const char *hash,
+		      const void *bytes, size_t len);
+typedef int (*gb_store_task_fn)(size_t task, const char *hash, const void *bytes,
+				size_t len, void *ctx);
+int gb_store_task_each(gb_store *s, const char *id, gb_store_task_fn fn, void *ctx);
+/* Rows of id so far (the progress of a run launched elsewhere). */
+int gb_store_task_count(gb_store *s, const char *id, long long *n);
+int gb_store_task_clear(gb_store *s, const char *id);
 
 #endif

@@ -31,6 +31,7 @@
 #include "core/version.h"
 #include "server/clock.h"
 #include "server/crash.h"
+#include "server/launch.h"
 #include "server/log.h"
 #include "server/store.h"
 #include "server/tasks.h"
@@ -56,6 +57,7 @@ struct gb_pool {
 	int n;                     /* workers */
 	int started;               /* threads running (0 before start, after stop) */
 	atomic_ulong changes;      /* bumped on every state change */
+	gb_launcher launcher;      /* big jobs' launcher (cmd "" for none) */
 };
 
 /* A job published in the scheduler: what its callbacks need. Freed by gb_run_finish. */
@@ -65,6 +67,7 @@ typedef struct gb_run {
 	gb_job *job;               /* parsed from the stored spec (owned) */
 	double t0;                 /* when it was published, gb_clock_s */
 	size_t n;                  /* its tasks */
+	int launched;              /* run by the launcher: one task that waits for it */
 } gb_run;
 
 static void gb_pool_wake(void *queue)
@@ -100,6 +103,25 @@ gb_pool *gb_pool_new(const char *path, int n, gb_queue *q, gb_metrics *m,
 		}
 	}
 	return p;
+}
+
+int gb_pool_set_store_max_bytes(gb_pool *p, unsigned long long bytes, char *err,
+				size_t errsize)
+{
+	int i;
+
+	for (i = 0; i < p->n; i++)
+		if (gb_store_set_max_bytes(p->slots[i].store, bytes) != GB_STORE_OK) {
+			snprintf(err, errsize, "%s", gb_store_errmsg(p->slots[i].store));
+			return -1;
+		}
+	return 0;
+}
+
+int gb_pool_set_launcher(gb_pool *p, const char *cmd, size_t min_units, const char *db,
+			 char *err, size_t errsize)
+{
+	return gb_launcher_init(&p->launcher, cmd, min_units, db, err, errsize);
 }
 
 int gb_pool_size(const gb_pool *p)
@@ -163,9 +185,13 @@ int gb_pool_cancel(gb_pool *p, const char *id)
 }
 
 /* Write the end of a run; retried, since a lost write leaves the row running until
- * the next start. */
-static void gb_slot_finish(gb_slot *s, const char *id, gb_state st, const char *result,
-			   size_t len, const char *error, double progress)
+ * the next start. A result the store has no room for (a full disk, or --store-max-bytes)
+ * is not retried: the job ends failed with a 507 store-full problem instead (a small
+ * write, which the room freed by the rolled-back one usually takes), so it is neither
+ * lost in `running` nor rerun after every start. Returns the state stored (st, or
+ * failed), or -1 when nothing could be stored. */
+static int gb_slot_finish(gb_slot *s, const char *id, gb_state st, const char *result,
+			  size_t len, const char *error, double progress)
 {
 	struct timespec pause = { 0, 100 * 1000 * 1000 };
 	int rc = GB_STORE_ERROR, i;
@@ -176,10 +202,30 @@ static void gb_slot_finish(gb_slot *s, const char *id, gb_state st, const char *
 		rc = st == GB_STATE_QUEUED ? gb_store_requeue(s->store, id)
 					   : gb_store_finish(s->store, id, st, result, len, error,
 							     progress);
+		if (rc == GB_STORE_ERROR && st == GB_STATE_DONE && gb_store_full(s->store)) {
+			char instance[16 + GB_ID_LEN], *text;
+			gb_problem prob;
+
+			gb_log_job(id, "no room in the store for its %zu-byte result: %s", len,
+				   gb_store_errmsg(s->store));
+			snprintf(instance, sizeof instance, "/v1/jobs/%s", id);
+			gb_problem_set(&prob, 507, "store-full", NULL, NULL,
+				       "the result (%zu bytes) does not fit in the store (the disk "
+				       "is full, or the store reached --store-max-bytes): free "
+				       "space or raise the cap, then submit the job again", len);
+			text = gb_problem_json(&prob, instance);
+			st = GB_STATE_FAILED;
+			rc = gb_store_finish(s->store, id, st, NULL, 0,
+					     text != NULL ? text : "{\"status\":507}", progress);
+			free(text);
+		}
 	}
-	if (rc == GB_STORE_ERROR)
-		gb_log("job %.12s: cannot store its end (%s): %s", id, gb_state_str(st),
+	if (rc == GB_STORE_ERROR) {
+		gb_log_job(id, "cannot store its end (%s): %s", gb_state_str(st),
 		       gb_store_errmsg(s->store));
+		return -1;
+	}
+	return (int)st;
 }
 
 /* gb_tasks_ops.run: task i of the job, with its problem (malloc'd) as the error. */
@@ -187,10 +233,22 @@ static int gb_run_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn p
 		       void *pctx, void **out, void **err)
 {
 	gb_run *r = ctx;
+	gb_slot *s = worker;
 	gb_problem scratch, *p = calloc(1, sizeof *p);
 	gb_task_result *res = NULL;
 	gb_status rc;
 
+	if (r->launched) {
+		rc = gb_launch_run(&r->pool->launcher, r->id, r->job, s->store, progress, pctx,
+				   p != NULL ? p : &scratch);
+		if (rc == GB_OK) {
+			free(p);
+			*out = NULL;
+			return 0;
+		}
+		*err = p;
+		return (int)rc;
+	}
 	rc = gb_job_run_task(r->job, i, progress, pctx, &res, p != NULL ? p : &scratch);
 	if (rc == GB_OK && res == NULL) {
 		rc = GB_EINTERNAL;
@@ -246,7 +304,17 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 	size_t len = 0;
 
 	snprintf(instance, sizeof instance, "/v1/jobs/%s", r->id);
-	if (o->end == GB_TASKS_DONE) {
+	if (o->end == GB_TASKS_DONE && r->launched) {
+		gb_state st;
+
+		/* the launched run stored the result as done: read it back */
+		if (gb_store_result(s->store, r->id, &st, &result, &len) == GB_STORE_OK &&
+		    st == GB_STATE_DONE)
+			end = GB_STATE_DONE;
+		else
+			gb_problem_set(&prob, 500, "job-failed", NULL, NULL, "the launched run "
+				       "ended without storing a result");
+	} else if (o->end == GB_TASKS_DONE) {
 		if (gb_run_reduce(r, o, &result, &len, &prob) == GB_OK)
 			end = GB_STATE_DONE;
 	} else if (o->end == GB_TASKS_FAILED) {
@@ -265,12 +333,18 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 	}
 	if (end == GB_STATE_FAILED || end == GB_STATE_CANCELLED)
 		error = gb_problem_json(&prob, instance);
-	gb_slot_finish(s, r->id, end, result, len, error, o->progress);
+	if (gb_slot_finish(s, r->id, end, result, len, error, o->progress) ==
+	    (int)GB_STATE_FAILED && end == GB_STATE_DONE) {
+		end = GB_STATE_FAILED;
+		snprintf(prob.detail, sizeof prob.detail, "no room in the store for the result");
+	}
 	gb_crash_ended(r->id);
-	if (end != GB_STATE_QUEUED)
+	if (end != GB_STATE_QUEUED) {
 		gb_metrics_completed(r->pool->metrics, end, dt);
+		gb_metrics_run_time(r->pool->metrics, gb_job_kind(r->job), dt);
+	}
 	gb_pool_touch(r->pool);
-	gb_log("job %.12s: %s after %.3f s (%zu of %zu tasks done)%s%s", r->id,
+	gb_log_job(r->id, "%s after %.3f s (%zu of %zu tasks done)%s%s",
 	       end == GB_STATE_QUEUED ? "interrupted by shutdown, back to queued"
 				      : gb_state_str(end), dt, o->done, o->n,
 	       end == GB_STATE_FAILED ? ": " : "", end == GB_STATE_FAILED ? prob.detail : "");
@@ -321,6 +395,10 @@ static gb_run *gb_slot_parse(gb_slot *s, const char *id, const char *spec,
 	memcpy(r->id, id, sizeof r->id);
 	r->job = job;
 	r->n = gb_job_ntasks(job);
+	if (gb_launcher_wants(&s->pool->launcher, job)) {
+		r->launched = 1;
+		r->n = 1;
+	}
 	r->t0 = gb_clock_s();
 	job = NULL;
 cleanup:
@@ -329,7 +407,7 @@ cleanup:
 }
 
 /* Claim id and publish its tasks (this worker then helps with them like any other). */
-static void gb_slot_take(gb_slot *s, const char *id)
+static void gb_slot_take(gb_slot *s, const char *id, double waited)
 {
 	gb_pool *p = s->pool;
 	gb_problem prob = { 0 };
@@ -345,19 +423,24 @@ static void gb_slot_take(gb_slot *s, const char *id)
 	rc = gb_store_claim(s->store, id, &spec, &attempts);
 	if (rc != GB_STORE_OK) {
 		if (rc == GB_STORE_ERROR)
-			gb_log("job %.12s: cannot claim: %s", id, gb_store_errmsg(s->store));
+			gb_log_job(id, "cannot claim: %s", gb_store_errmsg(s->store));
 		goto cleanup;
 	}
 	gb_crash_running(id);
 	claimed = 1;
+	gb_metrics_queue_wait(p->metrics, waited);
 	gb_pool_touch(p);
 	r = gb_slot_parse(s, id, spec, &prob);
 	if (r == NULL) {
 		gb_slot_refuse(s, id, &prob);
 		goto cleanup;
 	}
-	gb_log("job %.12s: running (attempt %d, %zu task%s)", id, attempts, r->n,
-	       r->n == 1 ? "" : "s");
+	if (r->launched)
+		gb_log_job(id, "running (attempt %d) through the launcher (%zu units): %s",
+		       attempts, gb_job_nunits(r->job), p->launcher.cmd);
+	else
+		gb_log_job(id, "running (attempt %d, %zu task%s)", attempts, r->n,
+		       r->n == 1 ? "" : "s");
 	/* Published and the claim flag dropped under one lock, so a DELETE meanwhile finds
 	 * the job in one place or the other, and its stop is passed on. */
 	pthread_mutex_lock(&p->mu);
@@ -390,13 +473,15 @@ static void *gb_slot_main(void *arg)
 {
 	gb_slot *s = arg;
 	char id[GB_ID_LEN + 1];
+	double waited = 0;
 	int rc;
 
-	while ((rc = gb_queue_pop_or(s->pool->queue, id, gb_tasks_ready, s->pool->tasks)) >= 0)
+	while ((rc = gb_queue_pop_or_wait(s->pool->queue, id, gb_tasks_ready, s->pool->tasks,
+					  &waited)) >= 0)
 		if (rc == 1)
 			gb_tasks_run_one(s->pool->tasks, s);
 		else
-			gb_slot_take(s, id);
+			gb_slot_take(s, id, waited);
 	return NULL;
 }
 
