@@ -400,6 +400,7 @@ typedef struct gb_ctl_verdict {
 	double distance;          /* to the target (NAN: none) */
 	char reason[1536];        /* in words */
 	json_t *checks;           /* [{name, passed, detail}] (may be NULL) */
+	int oom;                  /* a check could not be appended */
 } gb_ctl_verdict;
 
 static int gb_ctl_exp_sign(const gb_control_result *r)
@@ -429,9 +430,10 @@ static void gb_ctl_add(gb_ctl_verdict *v, size_t *len, const char *name, int pas
 	if (*len < sizeof v->reason)
 		*len += (size_t)snprintf(v->reason + *len, sizeof v->reason - *len, "%s%s",
 					 *len ? "; " : "", detail);
-	if (v->checks != NULL)
-		json_array_append_new(v->checks, json_pack("{s:s,s:b,s:s}", "name", name,
-							   "passed", passed, "detail", detail));
+	if (v->checks != NULL &&
+	    json_array_append_new(v->checks, json_pack("{s:s,s:b,s:s}", "name", name,
+							"passed", passed, "detail", detail)) != 0)
+		v->oom = 1;
 }
 
 /* The largest RMS of the first periods after switch-on. */
@@ -665,8 +667,10 @@ static gb_status gb_ctl_enc_target(const gb_ctl_job *j, const gb_ctl_target *tg,
 
 			snprintf(ptr, sizeof ptr, "/target/multipliers/%d", k);
 			rc = gb_enc_reals(tg->mult[k], 2, ptr, &c, p);
-			if (rc == GB_OK && json_array_append_new(mu, c) != 0)
+			if (rc == GB_OK && json_array_append_new(mu, c) != 0) {
+				gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 				rc = GB_ENOMEM;
+			}
 		}
 	}
 	if (rc == GB_OK)
@@ -694,6 +698,10 @@ static gb_status gb_ctl_enc_judgement(const gb_ctl_verdict *v, json_t *doc, gb_p
 	const char *b = "/judgement";
 	gb_status rc = gb_enc_set_new(doc, "", "judgement", o, p);
 
+	if (rc == GB_OK && v->oom) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(o, b, "controlled", json_boolean(v->controlled), p);
 	if (rc == GB_OK)
@@ -841,10 +849,14 @@ static gb_status gb_ctl_enc_scan(const gb_ctl_job *j, void *const *outs, json_t 
 				rc = GB_ENONFINITE;
 				break;
 			}
-			json_array_append_new(arr[k], has[k] ? json_real(x[k]) : json_null());
+			if (json_array_append_new(arr[k], has[k] ? json_real(x[k]) : json_null()))
+				rc = GB_ENOMEM;
 		}
-		json_array_append_new(ctl, json_boolean(v.controlled));
-		json_array_append_new(set, json_boolean(row->ran && r->settled));
+		if (json_array_append_new(ctl, json_boolean(v.controlled)) ||
+		    json_array_append_new(set, json_boolean(row->ran && r->settled)))
+			rc = GB_ENOMEM;
+		if (rc == GB_ENOMEM)
+			gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 		if (v.controlled) {
 			nctl++;
 			if (lo < 0)

@@ -86,6 +86,11 @@ static const char *const specs[] = {
 	"{\"kind\":\"basin\",\"model\":{\"gamma\":2.9},\"check_cells\":4,\"grid\":{"
 	"\"beta\":{\"from\":-3.14159,\"to\":3.14159,\"count\":7},"
 	"\"beta_dot\":{\"from\":-3,\"to\":3,\"count\":7}}}",
+	"{\"kind\":\"control\",\"strategy\":{\"type\":\"delayed_feedback\",\"t_on_periods\":1},"
+	"\"periods\":4,\"transient_periods\":2,\"output\":{\"max_points\":5}}",
+	"{\"kind\":\"control\",\"strategy\":{\"type\":\"adaptive\",\"t_on_periods\":1},"
+	"\"periods\":3,\"transient_periods\":1,\"scan\":{\"parameter\":\"epsilon\",\"from\":0,"
+	"\"to\":0.01,\"count\":2}}",
 };
 
 int main(void)
