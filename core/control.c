@@ -54,7 +54,11 @@ typedef struct ctl {
 	int w_on;                   /* the tangent runs */
 	long piece;                 /* dither: the square wave's piece */
 	gb_torque sq;               /* dither: the square wave */
-	int mode;                   /* bang-bang: -1, 0, +1 (u = K mode) */
+	int mode;                   /* bang-bang: -1, 0, +1 (e' = K mode while on) */
+	double *sw_t;               /* bang-bang: the relay's switch times, ascending */
+	long sw_n, sw_cap;          /* switches logged, room */
+	long sw_p[GB_CONTROL_RELAY_DEPTH + 1]; /* per lag k: the first logged switch whose
+					 * echo sw_t + k tau_d is still ahead */
 	long nterms_on;             /* delayed feedback: terms of the sum that are on */
 	long nterms;                /* its cap */
 	double *ep_t, *ep_L;        /* scale epochs: start times and sums of logs */
@@ -311,6 +315,82 @@ static int feedback(ctl *c, double t, const double *z, double *F, double *dF)
 	return 0;
 }
 
+/* ---- the relay (bang-bang) ---- */
+
+/* The output's rate of the field without control at (t, x), and its rate per unit u. */
+static void out_rate(ctl *c, double t, const double *x, double *f, double *g)
+{
+	field_in in;
+	double dx[3], jac[9], du[3];
+	int o = c->st->output;
+
+	in.sf = sin(c->m.eta * t);
+	in.g = 1 + c->m.gamma * in.sf;
+	in.mt = 0;
+	in.cd = 1;
+	in.sd = 0;
+	in.uc = 0;
+	field(c, x, &in, dx, jac, NULL, du);
+	*f = dx[o];
+	*g = du[o];
+}
+
+/*
+ * y'(s) at a past time s: the rate of the history's interpolant (the dense output's
+ * derivative); before tau = 0, the field's at the initial state. -1 when the history
+ * failed.
+ */
+static int ydot_past(ctl *c, double s, double *yd)
+{
+	double zp[32], g;
+
+	if (s < 0) {
+		if (past(c, s, zp) != 0)
+			return -1;
+		out_rate(c, s, zp, yd, &g);
+		return 0;
+	}
+	if (gb_history_eval_rate(c->hist, s, (size_t)c->st->output, yd) != GB_OK) {
+		c->hist_bad++;
+		return -1;
+	}
+	return 0;
+}
+
+/*
+ * The relay's u at t, state z, when on: e' = y'(t) - y'(t - tau_d) = K mode with
+ * mode = -sgn(e) at the switch-on, so u = [y'(t - tau_d) - f_y(x) + K mode] / g_y, f_y
+ * and g_y the output's rate without control and per unit u.
+ */
+static int relay_u(ctl *c, double t, const double *z, double *u)
+{
+	double f, g, yd;
+
+	if (ydot_past(c, t - c->st->delay, &yd) != 0)
+		return -1;
+	out_rate(c, t, z, &f, &g);
+	*u = (yd - f + c->st->gain * (double)c->mode) / g;
+	return 0;
+}
+
+/* Log a switch of the relay at t (to mode m): its echoes are stops. */
+static gb_status relay_log(ctl *c, double t, int m)
+{
+	if (c->sw_n == c->sw_cap) {
+		long ncap = c->sw_cap ? 2 * c->sw_cap : 256;
+		double *nt = realloc(c->sw_t, (size_t)ncap * sizeof *nt);
+
+		if (nt == NULL)
+			return GB_ENOMEM;
+		c->sw_t = nt;
+		c->sw_cap = ncap;
+	}
+	(void)m;
+	c->sw_t[c->sw_n] = t;
+	c->sw_n++;
+	return GB_OK;
+}
+
 /* ---- the right-hand side ---- */
 
 static int ctl_rhs(double t, const double *z, double *dz, void *p)
@@ -331,8 +411,9 @@ static int ctl_rhs(double t, const double *z, double *dz, void *p)
 		if (feedback(c, t, z, &F, &dF) != 0)
 			return -1;
 		in.uc = F;
-	} else if (c->on && st->kind == GB_CONTROL_BANG_BANG) {
-		in.uc = st->gain * (double)c->mode;
+	} else if (c->on && st->kind == GB_CONTROL_BANG_BANG && c->mode != 0) {
+		if (relay_u(c, t, z, &in.uc) != 0)
+			return -1;
 	}
 	field(c, z, &in, dx, c->w_on && !two ? jac : NULL, adaptive ? dmu : NULL, du);
 	for (i = 0; i < 3; i++)
@@ -479,6 +560,14 @@ gb_status gb_control_check(const gb_control_spec *s, gb_error *err)
 			if (!(st->threshold > 0) || !isfinite(st->threshold))
 				return gb_error_set(err, GB_EINVAL, "strategy/threshold",
 						    "delta must be > 0");
+			int o = st->output, ch = (int)st->channel;
+
+			if (!((o == 0 && (ch == GB_CONTROL_CHANNEL_ALPHA || ch == GB_CONTROL_CHANNEL_X1)) ||
+			      (o == 2 && (ch == GB_CONTROL_CHANNEL_BETA || ch == GB_CONTROL_CHANNEL_X3))))
+				return gb_error_set(err, GB_EINVAL, "strategy/channel",
+						    "the relay needs a channel whose control reaches the "
+						    "output's rate everywhere: alpha_dot with alpha or x1, "
+						    "beta_dot with beta or x3");
 			if (!(st->release >= 0 && st->release < 1))
 				return gb_error_set(err, GB_EINVAL, "strategy/release",
 						    "must be in [0, 1)");
@@ -565,7 +654,11 @@ static double signal(run *r, double t, const double *z)
 			return NAN;
 		return F;
 	case GB_CONTROL_BANG_BANG:
-		return st->gain * (double)c->mode;
+		if (c->mode == 0)
+			return 0;
+		if (relay_u(c, t, z, &F) != 0)
+			return NAN;
+		return F;
 	default:
 		return in.mt;
 	}
@@ -829,6 +922,8 @@ static gb_status switch_on(run *r)
 		if (past(c, r->t_on - st->delay, zp) != 0)
 			return GB_EINTERNAL;
 		c->mode = relay_want(c, 0, r->z[o] - zp[o]);
+		if (relay_log(c, r->t_on, c->mode) != GB_OK)
+			return GB_ENOMEM;
 	}
 	if (c->has_w) {
 		double w0 = 1 / sqrt((double)c->nx);
@@ -889,8 +984,14 @@ static double next_stop(const run *r)
 		stop = fmin(stop, gb_torque_switch_after(&c->sq, c->piece));
 	if (c->w_on && r->j_r <= r->n_r)
 		stop = fmin(stop, r->t_on + (double)r->j_r * r->dt_r);
-	if (c->on && st->kind == GB_CONTROL_BANG_BANG)
+	if (c->on && st->kind == GB_CONTROL_BANG_BANG) {
+		int k;
+
 		stop = fmin(stop, r->ev_t);
+		for (k = 1; k <= GB_CONTROL_RELAY_DEPTH; k++)
+			if (c->sw_p[k] < c->sw_n)
+				stop = fmin(stop, c->sw_t[c->sw_p[k]] + (double)k * st->delay);
+	}
 	return stop;
 }
 
@@ -952,6 +1053,23 @@ static gb_status at_stops(run *r, double b)
 			r->ev_t = INFINITY;
 			r->res->stops_switch++;
 			fchg = 1;
+			rc = relay_log(c, b, c->mode);
+			if (rc != GB_OK)
+				return rc;
+		}
+		if (st->kind == GB_CONTROL_BANG_BANG) {   /* echoes of past switches */
+			int k;
+
+			for (k = 1; k <= GB_CONTROL_RELAY_DEPTH; k++)
+				while (c->sw_p[k] < c->sw_n &&
+				       (c->sw_t[c->sw_p[k]] + (double)k * st->delay <= b ||
+					at(b, c->sw_t[c->sw_p[k]] + (double)k * st->delay))) {
+					if (at(b, c->sw_t[c->sw_p[k]] + (double)k * st->delay)) {
+						fchg = 1;
+						r->res->stops_delay++;
+					}
+					c->sw_p[k]++;
+				}
 		}
 	}
 	if (zchg) {
@@ -1080,7 +1198,10 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 		goto out;
 	}
 	if (c->delay) {
-		c->hist = gb_history_new((size_t)c->n, (double)c->nterms * st->delay, 0, phi_const,
+		double span = st->kind == GB_CONTROL_BANG_BANG ? GB_CONTROL_RELAY_DEPTH + 1.0
+							       : (double)c->nterms;
+
+		c->hist = gb_history_new((size_t)c->n, span * st->delay, 0, phi_const,
 					 r, err);
 		if (c->hist == NULL) {
 			rc = err ? err->code : GB_ENOMEM;
@@ -1111,13 +1232,15 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 		if (rc != GB_OK)
 			goto out;
 	}
-	while (gb_ode_t(r->ode) < r->t_end) {
+	while (gb_ode_t(r->ode) < r->t_end && !at(gb_ode_t(r->ode), r->t_end)) {
 		double a = gb_ode_t(r->ode), stop = next_stop(r), b;
 
 		memcpy(r->zb, gb_ode_x(r->ode), (size_t)c->n * sizeof(double));
 		rc = gb_ode_step(r->ode, stop);
 		if (rc != GB_OK) {
-			fail(err, rc, r, "integration failed");
+			fail(err, rc, r, st->kind == GB_CONTROL_BANG_BANG
+			     ? "integration failed (a relay that chatters: more switches than steps "
+			       "can follow; a larger threshold or gain)" : "integration failed");
 			goto out;
 		}
 		b = gb_ode_t(r->ode);
@@ -1128,6 +1251,22 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 			if (relay_scan(r, a, b, &tc, &nm) != 0) {
 				rc = gb_error_set(err, GB_EINTERNAL, "", "relay: history failed");
 				goto out;
+			}
+			if (tc < b && tc - a <= 1e-9 * fmax(1, fabs(a))) {
+				/* the switch is at the step's start (a step to it would
+				 * underflow): take the step again in the new mode */
+				rc = gb_ode_reset(r->ode, a, r->zb);
+				if (rc == GB_OK)
+					rc = relay_log(c, a, nm);
+				if (rc != GB_OK)
+					goto out;
+				c->mode = nm;
+				r->res->events++;
+				r->res->stops_switch++;
+				rc = gb_ode_refresh(r->ode);
+				if (rc != GB_OK)
+					goto out;
+				continue;
 			}
 			if (tc < b) {           /* take the step again, up to the switch */
 				r->ev_t = tc;
@@ -1235,6 +1374,7 @@ out:
 		gb_history_free(c->hist);
 		free(c->ep_t);
 		free(c->ep_L);
+		free(c->sw_t);
 		free(r);
 	}
 	if (rc != GB_OK)

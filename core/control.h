@@ -30,13 +30,23 @@
  *                    either sign moves mu back). sampled = 1: the discrete law, mu += T
  *                    epsilon G(y(nT) - target) at each section time (mu then constant on
  *                    each period). u is mu - mu(0).
- *   BANG_BANG        e = y(tau) - y(tau - tau_d) (tau_d = T for the paper); a relay
- *                    with a dead zone and hysteresis: it switches on, u = -K sgn(e),
- *                    when |e| rises to threshold delta, and off (u = 0) when |e| falls
- *                    to release delta (release in [0, 1), 0: 0.5; without hysteresis a
- *                    relay on a dead zone chatters in a sliding mode). The switch
- *                    times are located to 1e-12 tau by bisection on the dense output
- *                    and the history, and are stops (no step straddles one).
+ *   BANG_BANG        e = y(tau) - y(tau - tau_d) (tau_d = T for the paper), y = x[output]
+ *                    (0 or 2: a rate the control reaches), the paper's Lyapunov
+ *                    function V = e^2 made to decrease: while the relay is on,
+ *                    u = [y'(tau - tau_d) - f_y(x) - K sgn(e)] / g_y (f_y the output's
+ *                    rate without control, g_y its rate per unit u on the channel), so
+ *                    that e' = -K sgn(e): the mismatch of the rates is cancelled (the
+ *                    paper's K (F1 - x1'(t - T))) and e is driven at rate K to the
+ *                    dead zone. A dead zone with hysteresis: on when |e| rises to
+ *                    threshold delta, off (u = 0) when |e| falls to release delta
+ *                    (release in [0, 1), 0: 0.5; without hysteresis a relay on a dead
+ *                    zone chatters in a sliding mode). y'(tau - tau_d) is the rate of
+ *                    the history's interpolant (gb_history_eval_rate: the dense
+ *                    output's derivative, to about the tolerance over the step). The
+ *                    switch times are located to 1e-12 tau by bisection on the dense
+ *                    output and the history, and they and their echoes (switch +
+ *                    k tau_d, k <= GB_CONTROL_RELAY_DEPTH: the jumps of y' that the law
+ *                    sends down the delay) are stops. u -> 0 on a T-periodic orbit.
  *
  * Delay systems (DELAYED_FEEDBACK, BANG_BANG) are integrated as delay differential
  * equations on core/history: hmax <= tau_d; steps land on t_on + k tau_d (k >= 0, the
@@ -227,6 +237,7 @@ typedef struct gb_control_result {
 #define GB_CONTROL_MEMORY_TERMS_MAX 400  /* and at most this many terms */
 #define GB_CONTROL_TWO_TRAJ_D0 1e-8      /* distance of the second trajectory */
 #define GB_CONTROL_EVENT_TOL 1e-12       /* relay switch times, tau */
+#define GB_CONTROL_RELAY_DEPTH 16        /* echoes of a relay switch that are stops */
 
 /*
  * Check a spec: GB_OK or GB_EINVAL with err->field ("strategy/gain", "periods", ...).

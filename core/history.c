@@ -185,3 +185,63 @@ gb_status gb_history_eval(const gb_history *h, double t, double *x)
 	}
 	return GB_OK;
 }
+
+gb_status gb_history_eval_rate(const gb_history *h, double t, size_t i, double *v)
+{
+	size_t lo = 0, hi, s, n = h->dim;
+	double th, len, wsum = 0, p = 0, num = 0, c[NODES];
+	const double *val;
+	int j, on = -1;
+
+	if (i >= n || h->count == 0 || t > gb_history_t_end(h) || t < h->ta[slot(h, 0)])
+		return GB_EINVAL;
+	hi = h->count - 1;
+	while (lo < hi) {
+		size_t mid = (lo + hi + 1) / 2;
+
+		if (h->ta[slot(h, mid)] <= t)
+			lo = mid;
+		else
+			hi = mid - 1;
+	}
+	s = slot(h, lo);
+	val = h->val + s * NODES * n;
+	len = h->tb[s] - h->ta[s];
+	if (!(len > 0))
+		return GB_EINVAL;
+	th = (t - h->ta[s]) / len;
+	for (j = 0; j < NODES; j++) {
+		double d = th - h->node[j], wj = (j % 2 ? -1.0 : 1.0) *
+			   ((j == 0 || j == NODES - 1) ? 0.5 : 1.0);
+
+		if (d == 0) {
+			on = j;
+			break;
+		}
+		c[j] = wj / d;
+		wsum += c[j];
+		p += c[j] * val[(size_t)j * n + i];
+	}
+	if (on < 0) {                    /* p'(th) = sum c_j (p - v_j) / (th - th_j) / sum c_j */
+		p /= wsum;
+		for (j = 0; j < NODES; j++)
+			num += c[j] * (p - val[(size_t)j * n + i]) / (th - h->node[j]);
+		*v = num / wsum / len;
+		return GB_OK;
+	}
+	/* on node k: p'(th_k) = -sum_{j != k} (w_j / w_k) (v_k - v_j) / (th_k - th_j) */
+	{
+		double wk = (on % 2 ? -1.0 : 1.0) * ((on == 0 || on == NODES - 1) ? 0.5 : 1.0);
+
+		for (j = 0; j < NODES; j++) {
+			double wj = (j % 2 ? -1.0 : 1.0) * ((j == 0 || j == NODES - 1) ? 0.5 : 1.0);
+
+			if (j == on)
+				continue;
+			num += (wj / wk) * (val[(size_t)on * n + i] - val[(size_t)j * n + i]) /
+			       (h->node[on] - h->node[j]);
+		}
+		*v = -num / len;
+	}
+	return GB_OK;
+}

@@ -45,6 +45,14 @@ gb_status gb_history_push(gb_history *h, gb_ode *ode);
  */
 gb_status gb_history_eval(const gb_history *h, double t, double *x);
 
+/*
+ * The rate of component i at t: the derivative of the step's interpolant (the dense
+ * output's, exactly; Schneider and Werner's formula for the barycentric form), on the
+ * step that contains t (right-continuous at a step boundary, as gb_history_eval).
+ * Returns GB_EINVAL as gb_history_eval, and also before t0 (phi has no rate here).
+ */
+gb_status gb_history_eval_rate(const gb_history *h, double t, size_t i, double *v);
+
 /* Time up to which the history is known (t0 before any push). */
 double gb_history_t_end(const gb_history *h);
 

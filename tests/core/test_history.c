@@ -6,7 +6,9 @@
  * the state and 40 points inside each unit interval agree with the polynomials over
  * [0, 10]: at rtol 1e-10, dopri5 to 1e-9 and dop853 to 1e-11 (measured 2.7e-11 and
  * 3.8e-13: the history reproduces each dense output exactly, what is left is the
- * integrator's own error).
+ * integrator's own error). The rate of the history (the interpolant's derivative) is
+ * checked against x' = -x(t - 1) to 100 times those tolerances (a derivative of the
+ * dense output loses about one order of h against the value).
  */
 #include <math.h>
 #include <string.h>
@@ -107,6 +109,22 @@ static void run(const gb_stepper_type *type, double tol)
 
 		GB_CHECK(gb_history_eval(d.hist, t, &x) == GB_OK, "history at %g", t);
 		emax = fmax(emax, fabs(x - exact(t)));
+	}
+	/* the rate of the interpolant (gb_history_eval_rate) against x'(t) = -x(t - 1),
+	 * on nodes and between them (t = 9 + k / 40 hits step ends and interiors) */
+	{
+		double rmax = 0;
+
+		for (k = 0; k <= 40; k++) {
+			double t = 9 + k / 40.0, v;
+
+			GB_CHECK(gb_history_eval_rate(d.hist, t, 0, &v) == GB_OK, "rate at %g", t);
+			rmax = fmax(rmax, fabs(v + exact(t - 1)));
+		}
+		printf("%s: rate of the history max error %.3g over [9, 10]\n", type->name, rmax);
+		GB_CHECK(rmax < 100 * tol, "%s: rate error %.3g < %.3g", type->name, rmax, 100 * tol);
+		GB_CHECK(gb_history_eval_rate(d.hist, 11.0, 0, &rmax) == GB_EINVAL, "future rate");
+		GB_CHECK(gb_history_eval_rate(d.hist, 9.5, 1, &rmax) == GB_EINVAL, "bad component");
 	}
 	printf("%s on x' = -x(t-1): max error %.3g over [0, 10], %lu steps\n", type->name, emax,
 	       gb_ode_get_stats(ode)->accepted);
