@@ -1,0 +1,417 @@
+/*
+ * test_control.c: the checks of issue 13 on core/control, each against an independent
+ * reference, at the paper's model (gb_model_init_paper) with dop853 at rtol 1e-10,
+ * atol 1e-12 unless said:
+ *
+ *   - delayed feedback (y = beta_dot on the beta axis, tau_d = T, K = 0.03, on after
+ *     20 T, 100 controlled periods) at gamma 3.069 (chaotic, +0.008) stabilises the
+ *     period-1 orbit of the R+ branch left by its period doubling (multiplier -1.82,
+ *     found here by core/shooting): the effort falls from 3e-5 to the integrator's
+ *     floor (1.5e-10 measured; checked < 1e-8), the last section point equals the
+ *     shooting orbit (1e-11 measured; checked 1e-8), the delay system's exponent is
+ *     negative (-0.0106 +- 3.5e-4) and the same by the two-trajectory method (within 3
+ *     combined errors); with tau_d = 1.001 T an effort of 1.2e-3 remains (checked
+ *     > 1e-4);
+ *   - the delay system's exponent with K = 0 (its history, stops and DDE tangent all
+ *     running) equals core/lyapunov's and ln|mu_1| / T of the Floquet multiplier at
+ *     gamma 3.041 (a stable period-1 orbit, mu_1 = -0.437) to 1e-6;
+ *   - the saddle period-1 orbit at gamma 2.866 (left of the fold at 2.8642: one real
+ *     multiplier 1.69 > 1, the odd-number limitation) is not stabilised for any K of
+ *     -0.1 .. 0.3, from 1e-6 off it: small gains leave it for the node (1e-3 away or
+ *     more), larger ones slow its escape but the delay system's exponent stays
+ *     positive (K 0.3: +0.00133 +- 6e-7; K 1 slows it to 1e-6 -> 2.6e-6 in 60 periods,
+ *     too slow for 60 periods to resolve the exponent's sign: +7e-4 +- 7e-4, so not
+ *     in the list);
+ *   - square-wave dither in sin(beta + d), amplitude 0.2, against the averaged system
+ *     (cos(0.2) sin beta) over 4 periods from the stable period-1 orbit at 3.001: the
+ *     max-norm error at 4 T is below 0.1 / f (f in cycles per tau unit: the O(1/f)
+ *     ripple of beta_dot) and falls at order 1 (measured 0.97 .. 1.0; checked in
+ *     [0.9, 1.1]) for f = 200 .. 1600 cycles per T;
+ *   - adaptive (gamma, once per period, G linear, y = beta_dot at the section,
+ *     epsilon 0.003) from the chaotic start at 3.069 with target the section value of
+ *     the period-1 orbit at 3.041: mu settles to 3.041 (1e-8), and the uncontrolled
+ *     system at the mu reached, from the controlled run's end, has the same section
+ *     points (1e-8) and they are the shooting orbit's at 3.041;
+ *   - bang-bang (y = alpha_dot on the alpha axis, tau_d = T, K = 0.01, delta 1e-3) at
+ *     3.069: the switching fraction of the last quarter is below a third of the first
+ *     period's, and |e| <= delta over the last quarter (to 1e-8, 100 times rtol: the
+ *     switch time is located on one integration and the step to it is another);
+ *   - the checks of gb_control_check and a cancel.
+ * Runs take 0.05 .. 0.5 s each (measured on a shared machine).
+ */
+#include <math.h>
+#include <string.h>
+
+#include "core/control.h"
+#include "core/lyapunov.h"
+#include "core/shooting.h"
+#include "tests/test.h"
+
+static const double X_CHAOS[3] = { 0.085788274472, 0.295258439767, 0.221746301068 };
+
+static void spec_init(gb_control_spec *s, double gamma)
+{
+	memset(s, 0, sizeof *s);
+	gb_model_init_paper(&s->model);
+	s->model.gamma = gamma;
+	s->method = &gb_stepper_dop853;
+	s->ode.rtol = 1e-10;
+	s->ode.atol = 1e-12;
+}
+
+/* The period-1 orbit near guess at gamma by shooting (dop853, rtol 1e-11). */
+static int shoot(double gamma, const double guess[3], double x[3], double mult[3][2])
+{
+	gb_shooting_spec s;
+	gb_shooting_result r;
+	gb_status rc;
+
+	memset(&s, 0, sizeof s);
+	memset(&r, 0, sizeof r);
+	gb_model_init_paper(&s.model);
+	s.model.gamma = gamma;
+	s.q = 1;
+	memcpy(s.guess, guess, sizeof s.guess);
+	s.tol = 1e-11;
+	s.max_iter = 50;
+	s.method = &gb_stepper_dop853;
+	s.ode.rtol = 1e-11;
+	s.ode.atol = 1e-12;
+	rc = gb_shooting_run(&s, NULL, NULL, &r, NULL);
+	if (rc == GB_OK) {
+		memcpy(x, r.section, 3 * sizeof(double));
+		memcpy(mult, r.mult, sizeof r.mult);
+	}
+	gb_shooting_result_clear(&r);
+	return rc == GB_OK;
+}
+
+/* Max-norm distance with beta modulo 2 pi. */
+static double dist(const double *a, const double *b)
+{
+	double db = remainder(a[1] - b[1], 2 * M_PI);
+
+	return fmax(fabs(a[0] - b[0]), fmax(fabs(db), fabs(a[2] - b[2])));
+}
+
+static const double *last_section(const gb_control_result *r)
+{
+	return r->section_x + 3 * (r->n_section - 1);
+}
+
+static void df_spec(gb_control_spec *s, double gamma, double K, double delay_periods)
+{
+	double T;
+
+	spec_init(s, gamma);
+	T = gb_model_period(&s->model);
+	memcpy(s->initial, X_CHAOS, sizeof s->initial);
+	s->strategy.kind = GB_CONTROL_DELAYED_FEEDBACK;
+	s->strategy.t_on = 20 * T;
+	s->strategy.gain = K;
+	s->strategy.delay = delay_periods * T;
+	s->strategy.output = 2;
+	s->strategy.channel = GB_CONTROL_CHANNEL_BETA;
+	s->periods = 100;
+}
+
+static void test_pyragas(void)
+{
+	const double guess[3] = { 0.0387, 0.1508, 0.1086 };
+	double upo[3], mult[3][2];
+	gb_control_spec s;
+	gb_control_result r, r2;
+	gb_status rc;
+
+	GB_CHECK(shoot(3.069, guess, upo, mult), "shooting the period-1 orbit at 3.069");
+	GB_CHECK(mult[0][1] == 0 && mult[0][0] < -1 && fabs(mult[1][0]) < 1,
+		 "a flip orbit: one real multiplier below -1 (%g)", mult[0][0]);
+	df_spec(&s, 3.069, 0.03, 1.0);
+	s.exponent = 1;
+	rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+	GB_CHECK(rc == GB_OK, "delayed feedback run");
+	if (rc != GB_OK)
+		return;
+	printf("pyragas K 0.03: effort first %.3g last %.3g, distance %.3g, exponent %.5f +- "
+	       "%.2g, settled at %.0f T, %lu steps, %lu delay stops\n", r.effort_rms[0],
+	       r.effort_rms_last, dist(last_section(&r), upo), r.exponent, r.exponent_error,
+	       r.settle_time / gb_model_period(&s.model), r.stats.accepted, r.stops_delay);
+	GB_CHECK(r.effort_rms_last < 1e-8, "effort at the floor: %.3g", r.effort_rms_last);
+	GB_CHECK(r.effort_rms_last < 1e-4 * r.effort_rms[0], "effort fell 1e4-fold");
+	GB_CHECK(dist(last_section(&r), upo) < 1e-8, "the orbit reached is the shooting orbit");
+	GB_CHECK(r.settled, "settled");
+	GB_CHECK(r.has_exponent && r.exponent + 3 * r.exponent_error < 0,
+		 "the delay system's exponent is negative: %g +- %g", r.exponent, r.exponent_error);
+	GB_CHECK(r.stops_delay >= 100, "steps landed on t_on + k tau_d");
+
+	s.exp_method = GB_CONTROL_EXP_TWO_TRAJ;
+	rc = gb_control_run(&s, NULL, NULL, &r2, NULL);
+	GB_CHECK(rc == GB_OK, "two-trajectory run");
+	if (rc == GB_OK) {
+		double tol = 3 * hypot(r.exponent_error, r2.exponent_error);
+
+		printf("pyragas two trajectories: %.5f +- %.2g\n", r2.exponent, r2.exponent_error);
+		GB_CHECK_ABS(r2.exponent, r.exponent, tol, "two trajectories = tangent");
+	}
+	gb_control_result_clear(&r2);
+	gb_control_result_clear(&r);
+
+	/* tau_d off by 1e-3: not the orbit's period, the control is no longer non-invasive */
+	df_spec(&s, 3.069, 0.03, 1.001);
+	rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+	GB_CHECK(rc == GB_OK, "delay off run");
+	if (rc == GB_OK) {
+		printf("pyragas tau_d = 1.001 T: effort last %.3g, distance %.3g\n",
+		       r.effort_rms_last, dist(last_section(&r), upo));
+		GB_CHECK(r.effort_rms_last > 1e-4, "a residual effort remains: %.3g",
+			 r.effort_rms_last);
+	}
+	gb_control_result_clear(&r);
+}
+
+static void test_exponent_k0(void)
+{
+	const double guess[3] = { 0.0553, 0.2062, 0.1520 };
+	double orb[3], mult[3][2], T;
+	gb_control_spec s;
+	gb_control_result r;
+	gb_lyapunov_spec ls;
+	gb_lyapunov_result lr;
+	gb_status rc;
+
+	GB_CHECK(shoot(3.041, guess, orb, mult), "shooting at 3.041");
+	df_spec(&s, 3.041, 0.0, 1.0);
+	memcpy(s.initial, orb, sizeof s.initial);
+	T = gb_model_period(&s.model);
+	s.strategy.t_on = 2 * T;
+	s.periods = 40;
+	s.exponent = 1;
+	rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+	GB_CHECK(rc == GB_OK, "K = 0 delay run");
+	memset(&ls, 0, sizeof ls);
+	ls.model = s.model;
+	memcpy(ls.initial, orb, sizeof ls.initial);
+	ls.align_periods = 22;
+	ls.periods = 20;
+	ls.method = s.method;
+	ls.ode = s.ode;
+	GB_CHECK(gb_lyapunov_run(&ls, NULL, NULL, &lr, NULL) == GB_OK, "core/lyapunov");
+	if (rc == GB_OK) {
+		double floq = log(hypot(mult[0][0], mult[0][1])) / T;
+
+		printf("K = 0: delay system %.9f +- %.2g, lyapunov %.9f, ln|mu|/T %.9f\n",
+		       r.exponent, r.exponent_error, lr.exponents[0], floq);
+		GB_CHECK_ABS(r.exponent, lr.exponents[0], 1e-6, "K = 0: = core/lyapunov");
+		GB_CHECK_ABS(r.exponent, floq, 1e-6, "K = 0: = ln|mu_1| / T");
+	}
+	gb_control_result_clear(&r);
+}
+
+static void test_odd_number(void)
+{
+	const double guess[3] = { 0.0717, 0.2649, 0.2093 };
+	const double K[] = { -0.1, -0.03, 0.01, 0.03, 0.1, 0.3 };
+	double saddle[3], mult[3][2];
+	size_t i;
+
+	GB_CHECK(shoot(2.866, guess, saddle, mult), "shooting the saddle at 2.866");
+	GB_CHECK(mult[0][1] == 0 && mult[0][0] > 1 && fabs(mult[1][0]) < 1 &&
+		 fabs(mult[2][0]) < 1, "one real multiplier above 1 (%g): odd", mult[0][0]);
+	for (i = 0; i < sizeof K / sizeof K[0]; i++) {
+		gb_control_spec s;
+		gb_control_result r;
+		gb_status rc;
+
+		df_spec(&s, 2.866, K[i], 1.0);
+		memcpy(s.initial, saddle, sizeof s.initial);
+		s.initial[2] += 1e-6;
+		s.strategy.t_on = gb_model_period(&s.model);
+		s.periods = 60;
+		s.exponent = 1;
+		rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+		GB_CHECK(rc == GB_OK, "odd-number run K %g", K[i]);
+		if (rc == GB_OK) {
+			double d = dist(last_section(&r), saddle);
+
+			printf("odd number K %g: distance %.3g, effort last %.3g, exponent %.3g +- "
+			       "%.2g\n", K[i], d, r.effort_rms_last, r.exponent, r.exponent_error);
+			/* left for another attractor, or still near the saddle and moving
+			 * away from it: the delay system's exponent there is positive */
+			GB_CHECK(d > 1e-3 || (d > 2e-6 && r.exponent - 3 * r.exponent_error > 0),
+				 "K %g: not stabilised", K[i]);
+		}
+		gb_control_result_clear(&r);
+	}
+}
+
+static void test_dither(void)
+{
+	const double x0[3] = { 0.100005818137, 0.332397161497, 0.253107040264 };
+	const int nc[] = { 200, 400, 800, 1600 };
+	double avg[3], e[4], T;
+	gb_control_spec s;
+	gb_control_result r;
+	int i;
+
+	spec_init(&s, 3.001);
+	s.ode.rtol = 1e-12;
+	T = gb_model_period(&s.model);
+	memcpy(s.initial, x0, sizeof s.initial);
+	s.strategy.kind = GB_CONTROL_DITHER;
+	s.strategy.amplitude = 0.2;
+	s.strategy.where = GB_DITHER_NONLINEARITY;
+	s.strategy.averaged = 1;
+	s.strategy.frequency = 1;
+	s.periods = 4;
+	GB_CHECK(gb_control_run(&s, NULL, NULL, &r, NULL) == GB_OK, "averaged run");
+	memcpy(avg, last_section(&r), sizeof avg);
+	gb_control_result_clear(&r);
+	s.strategy.averaged = 0;
+	for (i = 0; i < 4; i++) {
+		double f = nc[i] / T;
+
+		s.strategy.frequency = f;
+		GB_CHECK(gb_control_run(&s, NULL, NULL, &r, NULL) == GB_OK, "dither %g", f);
+		e[i] = dist(last_section(&r), avg);
+		printf("dither f %.4g (%d per T): |dithered - averaged| %.3g, %lu switches\n", f,
+		       nc[i], e[i], r.stops_switch);
+		GB_CHECK(e[i] < 0.1 / f, "f %g: error %.3g < 0.1 / f", f, e[i]);
+		GB_CHECK(r.stops_switch >= (unsigned long)(8 * nc[i] - 1), "a stop per half cycle");
+		if (i > 0) {
+			double order = log2(e[i - 1] / e[i]);
+
+			GB_CHECK(order > 0.9 && order < 1.1, "order %.3g in [0.9, 1.1]", order);
+		}
+		gb_control_result_clear(&r);
+	}
+}
+
+static void test_adaptive(void)
+{
+	const double guess[3] = { 0.0553, 0.2062, 0.1520 };
+	double orb[3], mult[3][2];
+	gb_control_spec s, u;
+	gb_control_result r, ru;
+	gb_status rc;
+
+	GB_CHECK(shoot(3.041, guess, orb, mult), "shooting at 3.041");
+	spec_init(&s, 3.069);
+	memcpy(s.initial, X_CHAOS, sizeof s.initial);
+	s.strategy.kind = GB_CONTROL_ADAPTIVE;
+	s.strategy.t_on = 20 * gb_model_period(&s.model);
+	s.strategy.parameter = GB_CONTROL_PARAM_GAMMA;
+	s.strategy.G = GB_CONTROL_G_LINEAR;
+	s.strategy.epsilon = 0.003;
+	s.strategy.output = 2;
+	s.strategy.target = orb[2];
+	s.strategy.sampled = 1;
+	s.periods = 200;
+	rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+	GB_CHECK(rc == GB_OK, "adaptive run");
+	if (rc != GB_OK)
+		return;
+	printf("adaptive: mu* %.12f drift %.3g, distance to the orbit at 3.041 %.3g\n",
+	       r.mu_star, r.mu_drift, dist(last_section(&r), orb));
+	GB_CHECK_ABS(r.mu_star, 3.041, 1e-8, "mu settles to mu* = 3.041");
+	GB_CHECK(fabs(r.mu_drift) < 1e-9 && r.mu_ripple == 0, "mu settled");
+	GB_CHECK(dist(last_section(&r), orb) < 1e-8, "the orbit at 3.041 reached");
+	/* the uncontrolled system at mu*, from where the controlled run ended */
+	spec_init(&u, r.mu_star);
+	memcpy(u.initial, r.end, sizeof u.initial);
+	u.periods = 5;
+	rc = gb_control_run(&u, NULL, NULL, &ru, NULL);
+	GB_CHECK(rc == GB_OK, "uncontrolled at mu*");
+	if (rc == GB_OK) {
+		size_t i;
+		double dmax = 0;
+
+		for (i = 0; i < ru.n_section; i++)
+			dmax = fmax(dmax, dist(ru.section_x + 3 * i, last_section(&r)));
+		printf("adaptive: uncontrolled at mu* stays within %.3g of the point reached\n",
+		       dmax);
+		GB_CHECK(dmax < 1e-8, "the uncontrolled system at mu* has the attractor reached");
+	}
+	gb_control_result_clear(&ru);
+	gb_control_result_clear(&r);
+}
+
+static void test_bang_bang(void)
+{
+	gb_control_spec s;
+	gb_control_result r;
+	gb_status rc;
+
+	spec_init(&s, 3.069);
+	memcpy(s.initial, X_CHAOS, sizeof s.initial);
+	s.strategy.kind = GB_CONTROL_BANG_BANG;
+	s.strategy.t_on = 20 * gb_model_period(&s.model);
+	s.strategy.gain = 0.01;
+	s.strategy.threshold = 1e-3;
+	s.strategy.delay = gb_model_period(&s.model);
+	s.strategy.output = 0;
+	s.strategy.channel = GB_CONTROL_CHANNEL_ALPHA;
+	s.periods = 100;
+	rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+	GB_CHECK(rc == GB_OK, "bang-bang run");
+	if (rc == GB_OK) {
+		long k, k0 = r.n_periods - r.last_periods;
+		double tail = 0;
+
+		for (k = k0; k < r.n_periods; k++)
+			tail += r.switching[k];
+		tail /= (double)r.last_periods;
+		printf("bang-bang: switching first %.4f, last quarter %.4f, max |e| there %.6g, "
+		       "%lu switches\n", r.switching[0], tail, r.e_max_last, r.stops_switch);
+		GB_CHECK(tail < r.switching[0] / 3, "the switching fraction decays");
+		GB_CHECK(r.e_max_last <= 1e-3 + 1e-8, "|e| within delta: %.12g", r.e_max_last);
+	}
+	gb_control_result_clear(&r);
+}
+
+static int cancel_after(double f, void *ctx)
+{
+	int *n = ctx;
+
+	(void)f;
+	return ++*n >= 3;
+}
+
+static void test_checks(void)
+{
+	gb_control_spec s;
+	gb_control_result r;
+	gb_error err;
+	int n = 0;
+
+	df_spec(&s, 3.069, 0.03, 1.0);
+	s.strategy.memory = 1.0;
+	GB_CHECK(gb_control_check(&s, &err) == GB_EINVAL && !strcmp(err.field, "strategy/memory"),
+		 "R = 1 refused");
+	df_spec(&s, 3.069, 0.03, 1.0);
+	s.strategy.t_on = 1.5 * gb_model_period(&s.model);
+	GB_CHECK(gb_control_check(&s, &err) == GB_EINVAL, "t_on not a whole period refused");
+	df_spec(&s, 3.069, 0.03, 1.0);
+	s.strategy.kind = GB_CONTROL_BANG_BANG;
+	s.strategy.threshold = 1e-3;
+	s.strategy.output = 0;
+	s.strategy.channel = GB_CONTROL_CHANNEL_X3;
+	GB_CHECK(gb_control_check(&s, &err) == GB_EINVAL && !strcmp(err.field, "strategy/channel"),
+		 "a relay channel that does not reach the output refused");
+	df_spec(&s, 3.069, 0.03, 1.0);
+	s.strategy.memory = 0.9;       /* 350 terms of the ETDAS sum per evaluation */
+	GB_CHECK(gb_control_run(&s, cancel_after, &n, &r, &err) == GB_ECANCELED &&
+		 r.section_x == NULL, "cancelled, nothing to free");
+	GB_CHECK(n == 3, "stopped at the first non-zero return");
+}
+
+int main(void)
+{
+	test_checks();
+	test_pyragas();
+	test_exponent_k0();
+	test_odd_number();
+	test_dither();
+	test_adaptive();
+	test_bang_bang();
+	return gb_test_done();
+}
