@@ -207,6 +207,76 @@ static void test_exponent_k0(void)
 	gb_control_result_clear(&r);
 }
 
+/*
+ * A constant and a periodic torque against core/lyapunov with the same torque (its
+ * own tangent code and core/torque.c's m): the sign convention and the non-delay
+ * tangent at once. Chaotic start at 3.069, torques 0.01 and 0.05 sin(eta tau) from
+ * t_on = 20 T; 40 periods averaged after 20 of alignment (start at t_on). The constant
+ * torque leaves the motion chaotic (+0.009 +- 0.003): the two runs part after some
+ * periods, so they agree within 3 combined errors; the periodic torque makes it
+ * periodic (-0.105277 both, errors 2e-13): checked to 1e-8.
+ */
+static void test_torques(void)
+{
+	int i;
+
+	for (i = 0; i < 2; i++) {
+		gb_control_spec s;
+		gb_control_result r;
+		gb_lyapunov_spec ls;
+		gb_lyapunov_result lr;
+		double T;
+		gb_status rc;
+
+		spec_init(&s, 3.069);
+		T = gb_model_period(&s.model);
+		memcpy(s.initial, X_CHAOS, sizeof s.initial);
+		s.strategy.t_on = 20 * T;
+		if (i == 0) {
+			s.strategy.kind = GB_CONTROL_CONSTANT_TORQUE;
+			s.strategy.value = 0.01;
+		} else {
+			s.strategy.kind = GB_CONTROL_PERIODIC_TORQUE;
+			s.strategy.amplitude = 0.05;
+			s.strategy.omega = s.model.eta;
+		}
+		s.periods = 60;
+		s.exponent_periods = 40;
+		s.exponent = 1;
+		rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+		GB_CHECK(rc == GB_OK, "torque run %d", i);
+		memset(&ls, 0, sizeof ls);
+		ls.model = s.model;
+		memcpy(ls.initial, X_CHAOS, sizeof ls.initial);
+		ls.transient_periods = 20;
+		ls.align_periods = 20;
+		ls.periods = 40;
+		ls.renormalize = T / 16;
+		ls.method = s.method;
+		ls.ode = s.ode;
+		ls.torque.kind = i == 0 ? GB_TORQUE_CONSTANT : GB_TORQUE_PERIODIC;
+		ls.torque.amplitude = i == 0 ? 0.01 : 0.05;
+		ls.torque.omega = s.model.eta;
+		ls.torque.t_on = 20 * T;
+		GB_CHECK(gb_lyapunov_run(&ls, NULL, NULL, &lr, NULL) == GB_OK, "lyapunov %d", i);
+		if (rc == GB_OK) {
+			printf("torque %s: control %.6f +- %.2g, lyapunov %.6f +- %.2g\n",
+			       i == 0 ? "constant 0.01" : "periodic 0.05", r.exponent,
+			       r.exponent_error, lr.exponents[0], lr.error[0]);
+			if (i == 0)
+				GB_CHECK_ABS(r.exponent, lr.exponents[0],
+					     3 * hypot(r.exponent_error, lr.error[0]),
+					     "constant torque: = core/lyapunov (chaos: 3 errors)");
+			else
+				GB_CHECK_ABS(r.exponent, lr.exponents[0], 1e-8,
+					     "periodic torque: = core/lyapunov (a stable orbit)");
+			if (i == 1)
+				GB_CHECK(r.exponent < -0.05, "0.05 sin(eta tau) regularises 3.069");
+		}
+		gb_control_result_clear(&r);
+	}
+}
+
 static void test_odd_number(void)
 {
 	const double guess[3] = { 0.0717, 0.2649, 0.2093 };
@@ -409,6 +479,7 @@ int main(void)
 	test_checks();
 	test_pyragas();
 	test_exponent_k0();
+	test_torques();
 	test_odd_number();
 	test_dither();
 	test_adaptive();
