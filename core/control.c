@@ -31,7 +31,6 @@
 #include "core/model_inline.h"
 #include "core/torque.h"
 
-#define CHECK_STEPS 64        /* steps between two calls of progress */
 #define SEG_POINTS 8          /* points of the segment norm */
 #define BISECT_MAX 60         /* relay switch location */
 #define SCAN_POINTS 4         /* points of a step scanned for a relay switch */

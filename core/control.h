@@ -29,7 +29,12 @@
  *                    sin y, y (1 - y), the first three made odd so that an error of
  *                    either sign moves mu back). sampled = 1: the discrete law, mu += T
  *                    epsilon G(y(nT) - target) at each section time (mu then constant on
- *                    each period). u is mu - mu(0).
+ *                    each period). u is mu - mu(0). What is checked (test_control) is the
+ *                    sampled law; the continuous law on the instantaneous y settles only
+ *                    where the mean of G(y - target) over the orbit reached vanishes at
+ *                    the wanted mu (from the chaos at 3.069, with y = alpha_dot and the
+ *                    mean of alpha_dot of the orbit at 3.041 as target, mu wandered by
+ *                    0.004 .. 0.012 per period and did not settle).
  *   BANG_BANG        e = y(tau) - y(tau - tau_d) (tau_d = T for the paper), y = x[output]
  *                    (0 or 2: a rate the control reaches), the paper's Lyapunov
  *                    function V = e^2 made to decrease: while the relay is on,
@@ -86,8 +91,10 @@
  * settle_period periods before (0: 1; tau_d / T for delayed feedback), in max-norm with
  * beta modulo 2 pi; settled = 0 when none.
  *
- * Cancel: progress is polled every 64 steps and at every section time, and a located
- * switch is at most 60 bisection steps, so a cancel is seen within a few milliseconds.
+ * Cancel: progress is called at every section time and after any step that ends 5 ms
+ * or more after its last call; one step costs at most a few milliseconds (the longest:
+ * delayed feedback with memory, 400 terms of the sum per evaluation, about 6 ms), and a
+ * located switch at most 60 bisection steps, so a cancel is seen well within 100 ms.
  *
  * Ownership: gb_control_run fills a caller-owned result; gb_control_result_clear frees
  * its arrays (safe on a zeroed or cleared result). Thread-safety: no shared state.
