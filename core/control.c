@@ -553,8 +553,9 @@ gb_status gb_control_check(const gb_control_spec *s, gb_error *err)
 		if ((int)st->channel < 0 || st->channel > GB_CONTROL_CHANNEL_X3)
 			return gb_error_set(err, GB_EINVAL, "strategy/channel", "unknown");
 		if (st->kind == GB_CONTROL_DELAYED_FEEDBACK &&
-		    !(st->memory >= 0 && st->memory < 1))
-			return gb_error_set(err, GB_EINVAL, "strategy/memory", "R must be in [0, 1)");
+		    !(st->memory >= 0 && st->memory <= GB_CONTROL_MEMORY_MAX))
+			return gb_error_set(err, GB_EINVAL, "strategy/memory",
+					    "R must be in [0, %g]", GB_CONTROL_MEMORY_MAX);
 		if (st->kind == GB_CONTROL_BANG_BANG) {
 			if (!(st->threshold > 0) || !isfinite(st->threshold))
 				return gb_error_set(err, GB_EINVAL, "strategy/threshold",

@@ -22,7 +22,8 @@
  *                    (Pyragas; R > 0: Socolar's extended form), y = x[output], u = F on
  *                    the channel; F = 0 before t_on. Unrolled,
  *                    F(tau) = K sum_k R^k [y(tau - (k+1) tau_d) - y(tau - k tau_d)] over
- *                    k >= 0 with tau - k tau_d >= t_on, cut where R^k < 1e-16.
+ *                    k >= 0 with tau - k tau_d >= t_on, cut where R^k < 1e-16 (R <=
+ *                    GB_CONTROL_MEMORY_MAX = 0.9: at most 350 terms).
  *   ADAPTIVE         mu' = epsilon G(y - target), y = x[output], from t_on, mu one of
  *                    gamma, k1, k2 (starting at the model's value); G(s) = s, s|s|,
  *                    sgn(s) sqrt|s|, sin s, s (1 - s) (the paper's y, y^2, y^(1/2),
@@ -33,8 +34,9 @@
  *                    sampled law; the continuous law on the instantaneous y settles only
  *                    where the mean of G(y - target) over the orbit reached vanishes at
  *                    the wanted mu (from the chaos at 3.069, with y = alpha_dot and the
- *                    mean of alpha_dot of the orbit at 3.041 as target, mu wandered by
- *                    0.004 .. 0.012 per period and did not settle).
+ *                    mean of alpha_dot of the orbit at 3.041 as target, mu rippled by
+ *                    0.004 .. 0.012 over a period and ended anywhere in 3.017 .. 3.074
+ *                    by epsilon and G).
  *   BANG_BANG        e = y(tau) - y(tau - tau_d) (tau_d = T for the paper), y = x[output]
  *                    (0 or 2: a rate the control reaches), the paper's Lyapunov
  *                    function V = e^2 made to decrease: while the relay is on,
@@ -163,7 +165,7 @@ typedef struct gb_control_strategy {
 	double gain;                   /* DELAYED_FEEDBACK, BANG_BANG: K */
 	double delay;                  /* DELAYED_FEEDBACK, BANG_BANG: tau_d, tau units
 					* (> 0; the api gives delay_periods T) */
-	double memory;                 /* DELAYED_FEEDBACK: R in [0, 1) */
+	double memory;                 /* DELAYED_FEEDBACK: R in [0, GB_CONTROL_MEMORY_MAX] */
 	int output;                    /* y = x[output], 0..2 (alpha_dot, beta, beta_dot) */
 	gb_control_channel channel;    /* DELAYED_FEEDBACK, BANG_BANG: where u acts */
 	gb_control_param parameter;    /* ADAPTIVE: mu */
@@ -242,6 +244,9 @@ typedef struct gb_control_result {
 /* Defaults and limits used by parsers. */
 #define GB_CONTROL_MEMORY_EPS 1e-16      /* the ETDAS sum is cut where R^k is below */
 #define GB_CONTROL_MEMORY_TERMS_MAX 400  /* and at most this many terms */
+#define GB_CONTROL_MEMORY_MAX 0.9        /* largest R: 0.9^400 = 5e-19, so the cut is
+					  * always the 1e-16 one (at R = 0.99 the 400
+					  * terms would leave 0.018 of the sum out) */
 #define GB_CONTROL_TWO_TRAJ_D0 1e-8      /* distance of the second trajectory */
 #define GB_CONTROL_EVENT_TOL 1e-12       /* relay switch times, tau */
 #define GB_CONTROL_RELAY_DEPTH 16        /* echoes of a relay switch that are stops */
