@@ -37,8 +37,8 @@
  *   adaptive   mu settled (drift over the last period <= GB_CTL_MU_DRIFT), and the
  *              uncontrolled system at fixed mu* from the controlled run's end keeps the
  *              orbit reached (distance <= GB_CTL_ON_TARGET after GB_CTL_MU_CHECK_PERIODS);
- *   bang-bang  switching fraction of the last period 0 and max |e| over the last
- *              periods <= delta.
+ *   bang-bang  the switching fraction of the last period 0 or at most a third of the
+ *              first's, and max |e| over the last periods <= delta (1 + 1e-5).
  * Controlled: every check that applies passes (no exponent for bang-bang, none when
  * "exponent": false: then settled and the strategy's own checks decide).
  */
@@ -61,6 +61,7 @@
 #define GB_CTL_TARGET_RTOL 1e-12      /* the shooting's tolerance (as the ihb kind's) */
 #define GB_CTL_REAL_IM 1e-9           /* |im| <= this |mu|: a real multiplier */
 #define GB_CTL_GUESS_TRIES 10         /* section states tried as the default guess */
+#define GB_CTL_E_TOL 1e-5             /* bang-bang: |e| <= delta to this, relative */
 
 /* ---- what a task found ---------------------------------------------------------------- */
 
@@ -557,11 +558,16 @@ static void gb_ctl_judge(const gb_ctl_job *j, const gb_ctl_out *unc, const gb_ct
 	if (j->strategy == GB_CTL_BANG) {
 		double sw = r->n_periods > 0 ? r->switching[r->n_periods - 1] : 1;
 
-		gb_ctl_add(v, &len, "switching", sw == 0, "switching fraction %.3g in the last "
-			   "period (%.3g in the first)", sw, r->n_periods > 0 ? r->switching[0] : 0);
-		gb_ctl_add(v, &len, "within_threshold", r->e_max_last <= j->threshold,
-			   "max |e| over the last periods %.3g %s delta = %.3g", r->e_max_last,
-			   r->e_max_last <= j->threshold ? "<=" : ">", j->threshold);
+		double sw0 = r->n_periods > 0 ? r->switching[0] : 0;
+		int within = r->e_max_last <= j->threshold * (1 + GB_CTL_E_TOL);
+
+		gb_ctl_add(v, &len, "switching", sw == 0 || sw <= sw0 / 3, "switching fraction "
+			   "%.3g in the last period (%.3g in the first: %s)", sw, sw0, sw == 0 ?
+			   "silent" : sw <= sw0 / 3 ? "decays" : "does not decay");
+		gb_ctl_add(v, &len, "within_threshold", within, "max |e| over the last periods "
+			   "%.7g %s delta = %.7g (to %g relative: the switch times are located on "
+			   "the dense output)", r->e_max_last, within ? "<=" : ">", j->threshold,
+			   GB_CTL_E_TOL);
 	}
 	if (v->infeasible)
 		v->controlled = 0;

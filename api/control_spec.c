@@ -34,6 +34,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "core/control.h"
 #include "core/shooting.h"
 
 const char *const gb_ctl_strategy_names[] = {
@@ -128,6 +129,11 @@ static int gb_ctl_check_strategy(gb_fctx *c, const gb_fdesc *f, const char *ptr,
 					      "before tau = 0, where no output is defined: give "
 					      "t_on_periods >= %.0f (tau_d = %.17g T)", ceil(d), d);
 	}
+	if (j->strategy == GB_CTL_BANG && j->output == 1)
+		return gb_problem_set(p, 422, "out-of-range", NULL, "/strategy/output",
+				      "the bang-bang law sets the rate of its output: give "
+				      "alpha_dot or beta_dot (beta's rate is beta_dot, which the "
+				      "control does not set directly)");
 	if (j->strategy == GB_CTL_DITHER) {
 		double F = j->has_scan && j->scan_param == GB_CTL_SP_FREQUENCY ?
 			   gb_ctl_scan_max(j) : j->frequency;
@@ -219,8 +225,9 @@ static const gb_fdesc gb_ctl_rows_delayed[] = {
 	ROW_NUM("delay_periods", delay_periods, BOUNDED | GB_FD_MIN_OPEN, 0, 1000, 1,
 		"tau_d / T: q for a period-q target (then F vanishes on it). At most periods "
 		"and at most t_on_periods."),
-	ROW_NUM("memory", memory, GB_FD_MIN | GB_FD_MAX | GB_FD_MAX_OPEN, 0, 1, 0,
-		"R in [0, 1) of the extended form (0: Pyragas's)."),
+	ROW_NUM("memory", memory, BOUNDED, 0, GB_CONTROL_MEMORY_MAX, 0,
+		"R of the extended form (0: Pyragas's), at most 0.9 (the core sums the "
+		"unrolled series, cut where R^k < 1e-16, within 400 terms)."),
 	ROW_ENUM("output", output, gb_ctl_component_names, 2, "The output y fed back."),
 	ROW_ENUM("channel", channel, gb_ctl_channel_names, 0, "Where F acts: beta: a "
 		 "torque on the beta axis (v += J11 F, so F = -m); alpha: a torque on the "
@@ -252,8 +259,9 @@ static const gb_fdesc gb_ctl_rows_adaptive[] = {
 static const gb_fdesc gb_ctl_rows_bang[] = {
 	ROW_TYPE,
 	ROW_NUM("gain", gain, BOUNDED, -GB_CTL_GAIN_MAX, GB_CTL_GAIN_MAX, 0.5,
-		"K of the relay u = -K sgn(e) when |e| > threshold, 0 otherwise, with "
-		"e = y(tau) - y(tau - tau_d)."),
+		"K of the paper's law on V = e^2, e = y(tau) - y(tau - tau_d): while the relay "
+		"is on, u cancels the mismatch of the rates and drives e' = -K sgn(e) (the "
+		"paper's K (F1 - x1'(t - T))); off (u = 0) inside the dead zone."),
 	ROW_NUM("threshold", threshold, BOUNDED | GB_FD_MIN_OPEN, 0, 1000, 0.05, "delta, "
 		"the dead zone of the relay: it switches on when |e| rises to delta."),
 	ROW_NUM("release", release, BOUNDED | GB_FD_MIN_OPEN | GB_FD_MAX_OPEN, 0, 1, 0.5,
@@ -263,7 +271,7 @@ static const gb_fdesc gb_ctl_rows_bang[] = {
 		"tau_d / T (the paper's e = x(tau) - x(tau - T)). At most periods and at "
 		"most t_on_periods."),
 	ROW_ENUM("output", output, gb_ctl_component_names, 0, "The component y of e (the "
-		 "paper's x1)."),
+		 "paper's x1): alpha_dot or beta_dot, a rate the control reaches."),
 	ROW_ENUM("channel", channel, gb_ctl_channel_names, 2, "Where u acts: x1: added "
 		 "to x1' (the paper's x1' = F1 + u); x3: to x3'; beta, alpha: a torque on "
 		 "that axis."),
