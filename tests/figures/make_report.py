@@ -1032,10 +1032,12 @@ def control_specs(R):
     n["ad"] = R.add("control_adaptive", ctl(CTL_P, ad))
     n["ad_paper"] = R.add("control_adaptive_paper_3.03", ctl(3.03, ad))
     # section 13: bang-bang, the paper's form (e and u on x1)
-    bb = {"type": "bang_bang", "gain": 0.2, "threshold": 0.1, "output": "alpha_dot",
-          "channel": "x1"}
-    n["bb"] = R.add("control_bang_bang", ctl(CTL_P, bb))
-    n["bb_paper"] = R.add("control_bang_bang_paper_2.91", ctl(2.91, bb))
+    bb = {"type": "bang_bang", "gain": 0.01, "threshold": 0.001, "output": "alpha_dot",
+          "channel": "alpha", "t_on_periods": 20}
+    n["bb"] = R.add("control_bang_bang", ctl(dict(CTL_P, model={"gamma": 3.069}), bb,
+                                            periods=100, transient_periods=50))
+    n["bb_paper"] = R.add("control_bang_bang_paper_2.91", ctl(2.91, bb, periods=100,
+                                                             transient_periods=50))
     return n
 
 
@@ -1227,27 +1229,27 @@ def control_section(R, w):
     w("")
     w("### Section 13: bang-bang control")
     w("")
-    for k, lab in (("bb", "3.077 (chaotic)"), ("bb_paper", "2.91 (the paper's; periodic)")):
+    for k, lab in (("bb", "3.069 (chaotic, from P)"), ("bb_paper", "2.91 (the paper's; periodic)")):
         r = res[k]
         if r.get("_failed"):
+            w("- bang-bang at %s: failed: %s (%s)." % (
+                lab, r["problem"].get("detail", "")[:200], sref(n[k])))
             continue
         sw = r["switching_fraction"]
-        w("- e = x1(tau) - x1(tau - T), u = -0.2 sgn(e) on x1' beyond delta = 0.1 (off at "
-          "0.05), at %s: switching fraction %.3g in the first controlled period, %.3g in "
-          "the last, max |e| over the last periods %.2g; judged %s (%s)." % (
-              lab, sw[0], sw[-1], r["e_max_last"], "controlled" if
-              r["judgement"]["controlled"] else "not controlled: " +
-              r["judgement"]["reason"][:200], sref(n[k])))
-        if k == "bb":
-            R.check(n[k], "judgement.controlled", r["judgement"]["controlled"], 0)
+        w("- The paper's law on V = e^2, e = x1(tau) - x1(tau - T) (u cancels the rates' "
+          "mismatch and drives e' = -0.01 sgn(e) beyond delta = 1e-3, off at 5e-4; on the "
+          "alpha axis), at %s: switching fraction %.3g in the first controlled period, "
+          "at most %.3g in the last quarter, max |e| over the last periods %.7g; judged %s "
+          "(%s)." % (lab, sw[0], max(sw[-25:]), r["e_max_last"], "controlled" if
+                     r["judgement"]["controlled"] else "not controlled: " +
+                     r["judgement"]["reason"][:300], sref(n[k])))
     w("")
-    w("What it shows: read as a relay form of delayed feedback with a dead zone and "
-      "hysteresis (CONTROL.md: no source beyond the paper), the relay switches while the "
-      "motion is far from T-periodic and falls silent once |e| stays within delta, the "
-      "motion then the uncontrolled system's period-1 orbit (the control vanishes on it); "
-      "at the paper's 2.91 the motion is T-periodic already and the relay never switches "
-      "on. (The paper's u = K (F1 - x1_dot(t - T)) is not used: it needs the derivative "
-      "of the delayed state, and sgn(e) alone is its relay.)")
+    w("What it shows: the relay keeps e within its dead zone (|e| <= delta to the located "
+      "switch times) and switches less and less, as the paper's Fig 23 has it, but at "
+      "this model's chaotic setting the motion it leaves is not T-periodic: e = x1(tau) "
+      "- x1(tau - T) small on one component is not the whole state repeating, and the "
+      "exponent-free judgement finds the section points not repeating. At the paper's "
+      "2.91 the motion is T-periodic already and the relay stays silent.")
     w("")
     return out
 
