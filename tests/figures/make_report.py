@@ -948,9 +948,10 @@ def main():
                 "(approaching the averaged system as 1 / frequency), delayed feedback on "
                 "the R+ 1T orbit found by shooting (effort %s, non-invasive; a delay off by "
                 "1e-3 leaves a residual effort; the odd-number limitation reported "
-                "infeasible), adaptive control (mu* = 3, the R+ orbit's gamma) and the "
-                "bang-bang relay (silent once on the orbit): **agrees in kind**, at other "
-                "parameters than the paper's." % (
+                "infeasible) and adaptive control (mu* = 3, the R+ orbit's gamma); the "
+                "bang-bang relay keeps |e| within delta with its switching decaying but "
+                "leaves a motion that is not T-periodic: **agrees in kind** (bang-bang: "
+                "in part), at other parameters than the paper's." % (
                     "%.1g" % ctlr["df"]["effort"]["rms_last"] if "df" in ctlr else "n/a"))
     md[summary_at:summary_at] = summ
     with open(args.out, "w") as f:
