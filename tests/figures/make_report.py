@@ -943,7 +943,7 @@ def main():
     summ.append("- **Chaos control (sections 8 to 13, Figs 18, 19, (i)).** At the paper's "
                 "periodic settings there is no chaos to control (the strategies move one "
                 "periodic orbit to another, or stay silent); at this model's chaotic "
-                "settings every strategy reaches a periodic orbit: a constant or periodic "
+                "settings every strategy but bang-bang reaches a periodic orbit: a constant or periodic "
                 "torque (the exponent negative from a torque of about 0.01), dither "
                 "(approaching the averaged system as 1 / frequency), delayed feedback on "
                 "the R+ 1T orbit found by shooting (effort %s, non-invasive; a delay off by "
