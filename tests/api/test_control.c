@@ -514,8 +514,8 @@ static void check_dither(void)
 	double d1, d2;
 
 	GB_CHECK(avg && json_is_true(json_object_get(avg, "settled")), "averaged: settled");
-	/* a whole number of cycles per T and the last switch meets t_end: a stop the core
-	 * refuses (left to core/control.c); 0.3141 off it */
+	/* 0.3141 off a whole number of cycles per T (whole numbers failed at t_end in an
+	 * earlier core/control.c; the dithered system is then not T-periodic either way) */
 	d1 = dither_distance(400.3141, avg);
 	d2 = dither_distance(1600.3141, avg);
 	GB_CHECK(d2 < 5e-3 && d2 < 0.5 * d1, "dithered -> averaged: %g at 400 cycles per T, %g "
