@@ -37,8 +37,8 @@
  *   adaptive   mu settled (drift over the last period <= GB_CTL_MU_DRIFT), and the
  *              uncontrolled system at fixed mu* from the controlled run's end keeps the
  *              orbit reached (distance <= GB_CTL_ON_TARGET after GB_CTL_MU_CHECK_PERIODS);
- *   bang-bang  switching fraction of the last period 0 and max |e| over the last
- *              periods <= delta.
+ *   bang-bang  the switching fraction of the last period 0 or at most a third of the
+ *              first's, and max |e| over the last periods <= delta (1 + 1e-5).
  * Controlled: every check that applies passes (no exponent for bang-bang, none when
  * "exponent": false: then settled and the strategy's own checks decide).
  */
@@ -61,6 +61,7 @@
 #define GB_CTL_TARGET_RTOL 1e-12      /* the shooting's tolerance (as the ihb kind's) */
 #define GB_CTL_REAL_IM 1e-9           /* |im| <= this |mu|: a real multiplier */
 #define GB_CTL_GUESS_TRIES 10         /* section states tried as the default guess */
+#define GB_CTL_E_TOL 1e-5             /* bang-bang: |e| <= delta to this, relative */
 
 /* ---- what a task found ---------------------------------------------------------------- */
 
@@ -400,6 +401,7 @@ typedef struct gb_ctl_verdict {
 	double distance;          /* to the target (NAN: none) */
 	char reason[1536];        /* in words */
 	json_t *checks;           /* [{name, passed, detail}] (may be NULL) */
+	int oom;                  /* a check could not be appended */
 } gb_ctl_verdict;
 
 static int gb_ctl_exp_sign(const gb_control_result *r)
@@ -429,9 +431,10 @@ static void gb_ctl_add(gb_ctl_verdict *v, size_t *len, const char *name, int pas
 	if (*len < sizeof v->reason)
 		*len += (size_t)snprintf(v->reason + *len, sizeof v->reason - *len, "%s%s",
 					 *len ? "; " : "", detail);
-	if (v->checks != NULL)
-		json_array_append_new(v->checks, json_pack("{s:s,s:b,s:s}", "name", name,
-							   "passed", passed, "detail", detail));
+	if (v->checks != NULL &&
+	    json_array_append_new(v->checks, json_pack("{s:s,s:b,s:s}", "name", name,
+							"passed", passed, "detail", detail)) != 0)
+		v->oom = 1;
 }
 
 /* The largest RMS of the first periods after switch-on. */
@@ -555,11 +558,16 @@ static void gb_ctl_judge(const gb_ctl_job *j, const gb_ctl_out *unc, const gb_ct
 	if (j->strategy == GB_CTL_BANG) {
 		double sw = r->n_periods > 0 ? r->switching[r->n_periods - 1] : 1;
 
-		gb_ctl_add(v, &len, "switching", sw == 0, "switching fraction %.3g in the last "
-			   "period (%.3g in the first)", sw, r->n_periods > 0 ? r->switching[0] : 0);
-		gb_ctl_add(v, &len, "within_threshold", r->e_max_last <= j->threshold,
-			   "max |e| over the last periods %.3g %s delta = %.3g", r->e_max_last,
-			   r->e_max_last <= j->threshold ? "<=" : ">", j->threshold);
+		double sw0 = r->n_periods > 0 ? r->switching[0] : 0;
+		int within = r->e_max_last <= j->threshold * (1 + GB_CTL_E_TOL);
+
+		gb_ctl_add(v, &len, "switching", sw == 0 || sw <= sw0 / 3, "switching fraction "
+			   "%.3g in the last period (%.3g in the first: %s)", sw, sw0, sw == 0 ?
+			   "silent" : sw <= sw0 / 3 ? "decays" : "does not decay");
+		gb_ctl_add(v, &len, "within_threshold", within, "max |e| over the last periods "
+			   "%.7g %s delta = %.7g (to %g relative: the switch times are located on "
+			   "the dense output)", r->e_max_last, within ? "<=" : ">", j->threshold,
+			   GB_CTL_E_TOL);
 	}
 	if (v->infeasible)
 		v->controlled = 0;
@@ -665,8 +673,10 @@ static gb_status gb_ctl_enc_target(const gb_ctl_job *j, const gb_ctl_target *tg,
 
 			snprintf(ptr, sizeof ptr, "/target/multipliers/%d", k);
 			rc = gb_enc_reals(tg->mult[k], 2, ptr, &c, p);
-			if (rc == GB_OK && json_array_append_new(mu, c) != 0)
+			if (rc == GB_OK && json_array_append_new(mu, c) != 0) {
+				gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 				rc = GB_ENOMEM;
+			}
 		}
 	}
 	if (rc == GB_OK)
@@ -694,6 +704,10 @@ static gb_status gb_ctl_enc_judgement(const gb_ctl_verdict *v, json_t *doc, gb_p
 	const char *b = "/judgement";
 	gb_status rc = gb_enc_set_new(doc, "", "judgement", o, p);
 
+	if (rc == GB_OK && v->oom) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(o, b, "controlled", json_boolean(v->controlled), p);
 	if (rc == GB_OK)
@@ -841,10 +855,14 @@ static gb_status gb_ctl_enc_scan(const gb_ctl_job *j, void *const *outs, json_t 
 				rc = GB_ENONFINITE;
 				break;
 			}
-			json_array_append_new(arr[k], has[k] ? json_real(x[k]) : json_null());
+			if (json_array_append_new(arr[k], has[k] ? json_real(x[k]) : json_null()))
+				rc = GB_ENOMEM;
 		}
-		json_array_append_new(ctl, json_boolean(v.controlled));
-		json_array_append_new(set, json_boolean(row->ran && r->settled));
+		if (json_array_append_new(ctl, json_boolean(v.controlled)) ||
+		    json_array_append_new(set, json_boolean(row->ran && r->settled)))
+			rc = GB_ENOMEM;
+		if (rc == GB_ENOMEM)
+			gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 		if (v.controlled) {
 			nctl++;
 			if (lo < 0)

@@ -22,21 +22,38 @@
  *                    (Pyragas; R > 0: Socolar's extended form), y = x[output], u = F on
  *                    the channel; F = 0 before t_on. Unrolled,
  *                    F(tau) = K sum_k R^k [y(tau - (k+1) tau_d) - y(tau - k tau_d)] over
- *                    k >= 0 with tau - k tau_d >= t_on, cut where R^k < 1e-16.
+ *                    k >= 0 with tau - k tau_d >= t_on, cut where R^k < 1e-16 (R <=
+ *                    GB_CONTROL_MEMORY_MAX = 0.9: at most 350 terms).
  *   ADAPTIVE         mu' = epsilon G(y - target), y = x[output], from t_on, mu one of
  *                    gamma, k1, k2 (starting at the model's value); G(s) = s, s|s|,
  *                    sgn(s) sqrt|s|, sin s, s (1 - s) (the paper's y, y^2, y^(1/2),
  *                    sin y, y (1 - y), the first three made odd so that an error of
  *                    either sign moves mu back). sampled = 1: the discrete law, mu += T
  *                    epsilon G(y(nT) - target) at each section time (mu then constant on
- *                    each period). u is mu - mu(0).
- *   BANG_BANG        e = y(tau) - y(tau - tau_d) (tau_d = T for the paper); a relay
- *                    with a dead zone and hysteresis: it switches on, u = -K sgn(e),
- *                    when |e| rises to threshold delta, and off (u = 0) when |e| falls
- *                    to release delta (release in [0, 1), 0: 0.5; without hysteresis a
- *                    relay on a dead zone chatters in a sliding mode). The switch
- *                    times are located to 1e-12 tau by bisection on the dense output
- *                    and the history, and are stops (no step straddles one).
+ *                    each period). u is mu - mu(0). What is checked (test_control) is the
+ *                    sampled law; the continuous law on the instantaneous y settles only
+ *                    where the mean of G(y - target) over the orbit reached vanishes at
+ *                    the wanted mu (from the chaos at 3.069, with y = alpha_dot and the
+ *                    mean of alpha_dot of the orbit at 3.041 as target, mu rippled by
+ *                    0.004 .. 0.012 over a period and ended anywhere in 3.017 .. 3.074
+ *                    by epsilon and G).
+ *   BANG_BANG        e = y(tau) - y(tau - tau_d) (tau_d = T for the paper), y = x[output]
+ *                    (0 or 2: a rate the control reaches), the paper's Lyapunov
+ *                    function V = e^2 made to decrease: while the relay is on,
+ *                    u = [y'(tau - tau_d) - f_y(x) - K sgn(e)] / g_y (f_y the output's
+ *                    rate without control, g_y its rate per unit u on the channel), so
+ *                    that e' = -K sgn(e): the mismatch of the rates is cancelled (the
+ *                    paper's K (F1 - x1'(t - T))) and e is driven at rate K to the
+ *                    dead zone. A dead zone with hysteresis: on when |e| rises to
+ *                    threshold delta, off (u = 0) when |e| falls to release delta
+ *                    (release in [0, 1), 0: 0.5; without hysteresis a relay on a dead
+ *                    zone chatters in a sliding mode). y'(tau - tau_d) is the rate of
+ *                    the history's interpolant (gb_history_eval_rate: the dense
+ *                    output's derivative, to about the tolerance over the step). The
+ *                    switch times are located to 1e-12 tau by bisection on the dense
+ *                    output and the history, and they and their echoes (switch +
+ *                    k tau_d, k <= GB_CONTROL_RELAY_DEPTH: the jumps of y' that the law
+ *                    sends down the delay) are stops. u -> 0 on a T-periodic orbit.
  *
  * Delay systems (DELAYED_FEEDBACK, BANG_BANG) are integrated as delay differential
  * equations on core/history: hmax <= tau_d; steps land on t_on + k tau_d (k >= 0, the
@@ -76,8 +93,10 @@
  * settle_period periods before (0: 1; tau_d / T for delayed feedback), in max-norm with
  * beta modulo 2 pi; settled = 0 when none.
  *
- * Cancel: progress is polled every 64 steps and at every section time, and a located
- * switch is at most 60 bisection steps, so a cancel is seen within a few milliseconds.
+ * Cancel: progress is called at every section time and after any step that ends 5 ms
+ * or more after its last call; one step costs at most a few milliseconds (the longest:
+ * delayed feedback with memory, 400 terms of the sum per evaluation, about 6 ms), and a
+ * located switch at most 60 bisection steps, so a cancel is seen well within 100 ms.
  *
  * Ownership: gb_control_run fills a caller-owned result; gb_control_result_clear frees
  * its arrays (safe on a zeroed or cleared result). Thread-safety: no shared state.
@@ -146,7 +165,7 @@ typedef struct gb_control_strategy {
 	double gain;                   /* DELAYED_FEEDBACK, BANG_BANG: K */
 	double delay;                  /* DELAYED_FEEDBACK, BANG_BANG: tau_d, tau units
 					* (> 0; the api gives delay_periods T) */
-	double memory;                 /* DELAYED_FEEDBACK: R in [0, 1) */
+	double memory;                 /* DELAYED_FEEDBACK: R in [0, GB_CONTROL_MEMORY_MAX] */
 	int output;                    /* y = x[output], 0..2 (alpha_dot, beta, beta_dot) */
 	gb_control_channel channel;    /* DELAYED_FEEDBACK, BANG_BANG: where u acts */
 	gb_control_param parameter;    /* ADAPTIVE: mu */
@@ -225,8 +244,12 @@ typedef struct gb_control_result {
 /* Defaults and limits used by parsers. */
 #define GB_CONTROL_MEMORY_EPS 1e-16      /* the ETDAS sum is cut where R^k is below */
 #define GB_CONTROL_MEMORY_TERMS_MAX 400  /* and at most this many terms */
+#define GB_CONTROL_MEMORY_MAX 0.9        /* largest R: 0.9^400 = 5e-19, so the cut is
+					  * always the 1e-16 one (at R = 0.99 the 400
+					  * terms would leave 0.018 of the sum out) */
 #define GB_CONTROL_TWO_TRAJ_D0 1e-8      /* distance of the second trajectory */
 #define GB_CONTROL_EVENT_TOL 1e-12       /* relay switch times, tau */
+#define GB_CONTROL_RELAY_DEPTH 16        /* echoes of a relay switch that are stops */
 
 /*
  * Check a spec: GB_OK or GB_EINVAL with err->field ("strategy/gain", "periods", ...).
