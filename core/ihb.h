@@ -36,15 +36,22 @@
  * the Hill matrix H[J] - D (3 (2 Nh + 1) square, Nh <= N harmonics) give multipliers
  * exp(lambda q T); of each family lambda + i k w0 the member with the smallest |Im| is
  * kept (families told apart by equal real parts and imaginary parts equal mod w0).
+ * Those members are the eigenvalues nearest 0 of a well-resolved Hill matrix: above
+ * 13 n^3 = 1e8 flops (n = 3 (2 Nh + 1) >= 198) they are found by shift-and-invert
+ * Arnoldi (one cancellable LU, ~60 solves; ~1/10 of dgeev's time at the default 96
+ * harmonics), accepted when the three families are stable between two checks and their
+ * real parts sum to the mean trace of the Jacobian (Liouville) within 1e-2 (1 + |tr|);
+ * otherwise, and for smaller matrices, from the whole spectrum (LAPACK dgeev).
  *
  * Cancel: progress is called between Newton steps, every 64 rows of the assembly, between
  * the pieces of the LU and its solves (~10 ms each on one core at N = 2048, where one
  * factorisation takes tens of seconds), every GB_SHOOTING_CHECK_STEPS steps of the
  * guess's, the monodromy's and the refinement's integrations, and between the solves of
  * gb_ihb_run_auto and the points of the continuation; a nonzero return ends the call
- * with GB_ECANCELED within one such piece. Not inside Hill's eigenvalues: one LAPACK
- * dgeev of 3 (2 Nh + 1) (0.1-0.5 s at the default 96 harmonics, seconds at 256), checked
- * before and after.
+ * with GB_ECANCELED within one such piece, and between Hill's Arnoldi steps and the
+ * pieces of its LU. Not inside a whole-spectrum dgeev: below 1e8 flops (a few ms), or the
+ * fallback of an under-resolved Hill matrix (hill_liouville large: 0.1-0.5 s at 96
+ * harmonics, seconds at 256), checked before and after.
  *
  * Thread-safety: no shared state (GSL's FFT tables are made per call).
  */
@@ -55,6 +62,7 @@
 #include "core/model.h"
 #include "core/ode.h"
 #include "core/status.h"
+#include "core/torque.h"
 
 #define GB_IHB_N_MAX 2048        /* harmonics */
 #define GB_IHB_ITER_MAX 200      /* Newton iterations */
@@ -83,6 +91,8 @@ typedef struct gb_ihb_spec {
 					 * resolve to OpenBLAS); 0: LAPACK on OpenBLAS */
 	const gb_stepper_type *method;  /* for the monodromy */
 	gb_ode_opts ode;                /* its tolerances */
+	gb_torque torque;               /* open-loop torque (zeroed: none), as
+					 * gb_ihb_torque_check allows */
 } gb_ihb_spec;
 
 typedef struct gb_ihb_result {
@@ -104,6 +114,15 @@ typedef struct gb_ihb_result {
 	double mult[3][2];              /* monodromy multipliers, largest first */
 	double hill[3][2];              /* Hill's multipliers, largest first */
 	int hill_N;                     /* harmonics of the Hill matrix */
+	int hill_arnoldi;               /* 1: its exponents by shift-and-invert Arnoldi, 0:
+					 * from the whole spectrum (small matrices, the
+					 * reference solver, or Arnoldi's fallback) */
+	double hill_liouville;          /* |sum of the real parts of Hill's exponents - the
+					 * mean trace of the Jacobian| (0 for the exact
+					 * exponents, by Liouville's formula; Arnoldi needs
+					 * <= 1e-2 (1 + |mean trace|), else it falls back to
+					 * the whole spectrum, whose pick is then as far off:
+					 * Hill under-resolved, raise its harmonics) */
 	double mult_error;              /* max |mu - mu_ref| of the monodromy's multipliers
 					 * against mu_ref, those of the orbit refined by
 					 * shooting from the section state (-1: the
@@ -119,6 +138,24 @@ typedef struct gb_ihb_result {
 	double wall_hill_s;             /* of it in Hill's eigenvalues */
 	gb_ode_stats stats;             /* the monodromy integration */
 } gb_ihb_result;
+
+/*
+ * The open-loop torque m(tau) of MODEL.md (core/torque.h) enters the residual through
+ * its samples: f(x, tau) with m(t_k) at every sample time, the Jacobian unchanged in
+ * form (m does not depend on x; it enters v, hence the beta-derivative's -f A'/A terms,
+ * through the samples of f). Allowed: a constant (a constant term of v), and a periodic
+ * A sin(omega tau + P) whose period divides q T, omega = k eta / q with k a whole
+ * number <= N (harmonic k of the base w0 = eta / q: omega / eta = p / q' rational needs
+ * q a multiple of q'). The orbit is that of the system with the torque acting at every
+ * tau: a periodic orbit has no switch-on, so t_on is not used (the guess's trajectory,
+ * the monodromy and the shooting reference all take the same always-on torque). A
+ * square wave is refused (its harmonics do not end), as is a periodic torque whose
+ * frequency ratio omega q / eta is not whole (irrational, or q too small).
+ * GB_OK, or GB_EINVAL with err->field "torque/..." or "harmonics" and the reason;
+ * *harmonic (may be NULL) gets k (0 for a constant).
+ */
+gb_status gb_ihb_torque_check(const gb_model *m, const gb_torque *torque, int q, int N,
+			      long *harmonic, gb_error *err);
 
 /*
  * Solve. Fills a caller-owned result (free with gb_ihb_result_clear, also after a
@@ -178,6 +215,15 @@ gb_status gb_ihb_guess_trajectory(const gb_model *m, const double x0[3],
 				  const gb_stepper_type *method, const gb_ode_opts *opts,
 				  double *coef, long *winding, gb_ode_stats *stats,
 				  gb_progress_fn progress, void *ctx, gb_error *err);
+
+/* The same with the torque (NULL: none) acting at every tau (its t_on not used, as in
+ * gb_ihb_run), stopping on its switches. */
+gb_status gb_ihb_guess_trajectory_torque(const gb_model *m, const gb_torque *torque,
+					 const double x0[3], long transient_periods, int q,
+					 int N, const gb_stepper_type *method,
+					 const gb_ode_opts *opts, double *coef, long *winding,
+					 gb_ode_stats *stats, gb_progress_fn progress, void *ctx,
+					 gb_error *err);
 
 /*
  * Continuation on the IHB equations: the branch of the q T solution through the spec's
