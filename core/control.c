@@ -365,6 +365,10 @@ static int relay_u(ctl *c, double t, const double *z, double *u)
 {
 	double f, g, yd;
 
+	if (!c->st->rates) {            /* the plain relay */
+		*u = c->st->gain * (double)c->mode;
+		return 0;
+	}
 	if (ydot_past(c, t - c->st->delay, &yd) != 0)
 		return -1;
 	out_rate(c, t, z, &f, &g);
@@ -562,7 +566,8 @@ gb_status gb_control_check(const gb_control_spec *s, gb_error *err)
 						    "delta must be > 0");
 			int o = st->output, ch = (int)st->channel;
 
-			if (!((o == 0 && (ch == GB_CONTROL_CHANNEL_ALPHA || ch == GB_CONTROL_CHANNEL_X1)) ||
+			if (st->rates &&
+			    !((o == 0 && (ch == GB_CONTROL_CHANNEL_ALPHA || ch == GB_CONTROL_CHANNEL_X1)) ||
 			      (o == 2 && (ch == GB_CONTROL_CHANNEL_BETA || ch == GB_CONTROL_CHANNEL_X3))))
 				return gb_error_set(err, GB_EINVAL, "strategy/channel",
 						    "the relay needs a channel whose control reaches the "
@@ -988,7 +993,7 @@ static double next_stop(const run *r)
 		int k;
 
 		stop = fmin(stop, r->ev_t);
-		for (k = 1; k <= GB_CONTROL_RELAY_DEPTH; k++)
+		for (k = 1; st->rates && k <= GB_CONTROL_RELAY_DEPTH; k++)
 			if (c->sw_p[k] < c->sw_n)
 				stop = fmin(stop, c->sw_t[c->sw_p[k]] + (double)k * st->delay);
 	}
@@ -1057,7 +1062,7 @@ static gb_status at_stops(run *r, double b)
 			if (rc != GB_OK)
 				return rc;
 		}
-		if (st->kind == GB_CONTROL_BANG_BANG) {   /* echoes of past switches */
+		if (st->kind == GB_CONTROL_BANG_BANG && st->rates) {   /* echoes of switches */
 			int k;
 
 			for (k = 1; k <= GB_CONTROL_RELAY_DEPTH; k++)

@@ -37,23 +37,27 @@
  *                    mean of alpha_dot of the orbit at 3.041 as target, mu rippled by
  *                    0.004 .. 0.012 over a period and ended anywhere in 3.017 .. 3.074
  *                    by epsilon and G).
- *   BANG_BANG        e = y(tau) - y(tau - tau_d) (tau_d = T for the paper), y = x[output]
- *                    (0 or 2: a rate the control reaches), the paper's Lyapunov
- *                    function V = e^2 made to decrease: while the relay is on,
- *                    u = [y'(tau - tau_d) - f_y(x) - K sgn(e)] / g_y (f_y the output's
- *                    rate without control, g_y its rate per unit u on the channel), so
- *                    that e' = -K sgn(e): the mismatch of the rates is cancelled (the
- *                    paper's K (F1 - x1'(t - T))) and e is driven at rate K to the
- *                    dead zone. A dead zone with hysteresis: on when |e| rises to
+ *   BANG_BANG        e = y(tau) - y(tau - tau_d) (tau_d = T for the paper), y = x[output];
+ *                    a relay on a dead zone with hysteresis: on when |e| rises to
  *                    threshold delta, off (u = 0) when |e| falls to release delta
  *                    (release in [0, 1), 0: 0.5; without hysteresis a relay on a dead
- *                    zone chatters in a sliding mode). y'(tau - tau_d) is the rate of
- *                    the history's interpolant (gb_history_eval_rate: the dense
- *                    output's derivative, to about the tolerance over the step). The
- *                    switch times are located to 1e-12 tau by bisection on the dense
- *                    output and the history, and they and their echoes (switch +
- *                    k tau_d, k <= GB_CONTROL_RELAY_DEPTH: the jumps of y' that the law
- *                    sends down the delay) are stops. u -> 0 on a T-periodic orbit.
+ *                    zone chatters in a sliding mode). While on:
+ *                    rates = 0: u = -K sgn(e) on the channel (the plain relay);
+ *                    rates = 1: the paper's V = e^2 made to decrease, u = [y'(tau -
+ *                      tau_d) - f_y(x) - K sgn(e)] / g_y (f_y the output's rate
+ *                      without control, g_y its rate per unit u; so y = alpha_dot with
+ *                      channel alpha or x1, or beta_dot with beta or x3), so that
+ *                      e' = -K sgn(e): the mismatch of the rates is cancelled (the
+ *                      paper's K (F1 - x1'(t - T))) and e is driven at rate K into the
+ *                      dead zone; u -> 0 on a T-periodic orbit. y'(tau - tau_d) is the
+ *                      rate of the history's interpolant (gb_history_eval_rate); the
+ *                      system is then a neutral DDE: the switches' echoes (switch +
+ *                      k tau_d, k <= GB_CONTROL_RELAY_DEPTH) are stops, and a relay
+ *                      that chatters ends the run with GB_ESTEP (gamma 3.077, K 0.2,
+ *                      delta 0.1 does; 3.069, K 0.01, delta 1e-3 holds, see
+ *                      test_control).
+ *                    The switch times are located to 1e-12 tau by bisection on the
+ *                    dense output and the history, and are stops.
  *
  * Delay systems (DELAYED_FEEDBACK, BANG_BANG) are integrated as delay differential
  * equations on core/history: hmax <= tau_d; steps land on t_on + k tau_d (k >= 0, the
@@ -175,6 +179,8 @@ typedef struct gb_control_strategy {
 	int sampled;                   /* ADAPTIVE: 1 = once per period at the section */
 	double threshold;              /* BANG_BANG: delta > 0 */
 	double release;                /* BANG_BANG: off at release delta, [0, 1); 0: 0.5 */
+	int rates;                     /* BANG_BANG: 1 = the paper's law (rates cancelled),
+					* 0 = the plain relay u = -K sgn(e) */
 } gb_control_strategy;
 
 typedef struct gb_control_spec {

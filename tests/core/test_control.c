@@ -32,8 +32,8 @@
  *     the period-1 orbit at 3.041: mu settles to 3.041 (1e-8), and the uncontrolled
  *     system at the mu reached, from the controlled run's end, has the same section
  *     points (1e-8) and they are the shooting orbit's at 3.041;
- *   - bang-bang (y = alpha_dot on the alpha axis, tau_d = T, K = 0.01, delta 1e-3) at
- *     3.069: the switching fraction of the last quarter is below a third of the first
+ *   - bang-bang by the paper's law (rates = 1; y = alpha_dot on the alpha axis,
+ *     tau_d = T, K = 0.01, delta 1e-3) at 3.069 (the plain relay is tests/api's): the switching fraction of the last quarter is below a third of the first
  *     period's, and |e| <= delta over the last quarter (to 1e-8, 100 times rtol: the
  *     switch time is located on one integration and the step to it is another);
  *   - the checks of gb_control_check and a cancel.
@@ -420,6 +420,7 @@ static void test_bang_bang(void)
 	s.strategy.delay = gb_model_period(&s.model);
 	s.strategy.output = 0;
 	s.strategy.channel = GB_CONTROL_CHANNEL_ALPHA;
+	s.strategy.rates = 1;
 	s.periods = 100;
 	rc = gb_control_run(&s, NULL, NULL, &r, NULL);
 	GB_CHECK(rc == GB_OK, "bang-bang run");
@@ -465,6 +466,8 @@ static void test_checks(void)
 	s.strategy.threshold = 1e-3;
 	s.strategy.output = 0;
 	s.strategy.channel = GB_CONTROL_CHANNEL_X3;
+	GB_CHECK(gb_control_check(&s, &err) == GB_OK, "the plain relay on any channel");
+	s.strategy.rates = 1;
 	GB_CHECK(gb_control_check(&s, &err) == GB_EINVAL && !strcmp(err.field, "strategy/channel"),
 		 "a relay channel that does not reach the output refused");
 	df_spec(&s, 3.069, 0.03, 1.0);
