@@ -15,7 +15,7 @@
 	"use strict";
 
 	const { Plot, download, csvCell, fmt } = window.GbPlot;
-	const { PRESETS } = window.GbForms;
+	const { PRESETS, VIEWS } = window.GbForms;
 	const { build: buildForms } = window.GbFormSchema;
 	/* kind -> form (forms.js), from the service's /v1/openapi.json */
 	let FORMS = {};
@@ -36,6 +36,9 @@
 		cursor: null,             /* next page of the list */
 		extra: [],                /* rows of further pages */
 		plots: [],
+		specs: new Map(),         /* id -> canonical spec (jobs list's key parameters) */
+		ticked: new Set(),        /* ids ticked for an overlay */
+		overlay: null,            /* {ids, names} of the overlay shown */
 	};
 
 	/* ---------------- the service ------------------------------------------------- */
@@ -442,8 +445,83 @@
 		return bar;
 	}
 
+	/* The parameters that tell one job from another, as short text, from its spec. */
+	function keyParams(kind, spec) {
+		if (!spec || typeof spec !== "object") return "";
+		const m = spec.model || {}, out = [];
+		const range = (o, name) => {
+			const v = Array.isArray(o.values) ? o.values : null;
+			if (v && v.length > 1) return (name || o.parameter || "gamma") + " " + fmt(v[0]) + ".." + fmt(v[v.length - 1]) + " x" + v.length;
+			if (v) return (name || o.parameter || "gamma") + " " + fmt(v[0]);
+			if ("from" in o) return (name || o.parameter || "gamma") + " " + fmt(o.from) + ".." + fmt(o.to) + " x" + o.count;
+			return "";
+		};
+		const integ = (it) => !it ? "" : it.method ? it.method + (it.rtol !== undefined ? " " + fmt(it.rtol) : it.h !== undefined ? " h " + fmt(it.h) : "") :
+			it.error !== undefined ? "error " + fmt(it.error) : "";
+		const x0 = (x) => Array.isArray(x) ? "from (" + x.map((v) => fmt(Number(v))).join(", ") + ")" : "";
+		const T = 2 * Math.PI / (m.eta || 0.12);
+		if (kind === "bifurcation") {
+			out.push(range(spec), spec.mode || "", x0(spec.initial));
+		} else if (kind === "lyapunov") {
+			out.push(spec.sweep ? range(spec.sweep) : "gamma " + fmt(m.gamma), (spec.periods || "") + (spec.periods ? " T" : ""), x0(spec.initial));
+		} else if (kind === "simulate") {
+			out.push("gamma " + fmt(m.gamma), "tau " + fmt(spec.transient || 0) + ".." + fmt(spec.t_end) +
+				" (" + fmt((spec.t_end - (spec.transient || 0)) / T) + " T kept)", integ(spec.integrator));
+		} else if (kind === "ihb") {
+			out.push("gamma " + fmt(m.gamma), "q " + spec.q, spec.method || "", spec.harmonics ? "N " + spec.harmonics : "");
+			if (spec.continuation) out.push("continued " + fmt(spec.continuation.from) + ".." + fmt(spec.continuation.to));
+		} else if (kind === "stability") {
+			out.push(spec.chart ? "chart " + range(spec.chart.gamma || {}, "gamma") : "gamma " + fmt(m.gamma));
+		} else if (kind === "basin") {
+			out.push("gamma " + fmt(m.gamma), spec.method || "", spec.grid ? "grid " + JSON.stringify(spec.grid).slice(0, 30) : "");
+		} else {
+			if (m.gamma !== undefined) out.push("gamma " + fmt(m.gamma));
+			if (spec.strategy && spec.strategy.type) out.push(spec.strategy.type);
+		}
+		if (m.torque && m.torque.type) out.push("torque " + m.torque.type);
+		return out.filter((t) => t).join(", ");
+	}
+
+	/* The canonical specs of listed jobs, fetched once each (a spec never changes), a few
+	 * at a time; each row's key parameters are filled in when its spec arrives. */
+	const specQueue = [];
+	let specBusy = 0;
+	function wantSpec(id) {
+		if (state.specs.has(id) || specQueue.includes(id)) return;
+		specQueue.push(id);
+		pumpSpecs();
+	}
+	function pumpSpecs() {
+		while (specBusy < 4 && specQueue.length) {
+			const id = specQueue.shift();
+			specBusy++;
+			api("GET", "/v1/jobs/" + id).then((r) => {
+				if (r.status === 200 && r.doc && r.doc.spec) {
+					state.specs.set(id, r.doc.spec);
+					for (const td of document.querySelectorAll('#jobs tr[data-id="' + id + '"] td.params'))
+						td.textContent = keyParams(r.doc.kind, r.doc.spec);
+				}
+			}).catch(() => {}).finally(() => { specBusy--; pumpSpecs(); });
+		}
+	}
+
+	function updateOverlayButton() {
+		const n = state.ticked.size;
+		$("overlay").disabled = n < 1;
+		$("overlay").textContent = n > 0 ? "Overlay the ticked jobs (" + n + ")" : "Overlay the ticked jobs";
+	}
+
 	function jobRow(doc) {
 		const tr = el("tr", { "data-id": doc.id, class: doc.id === state.open ? "selected" : "" });
+		const tick = el("input", { type: "checkbox", class: "tick", "aria-label": "overlay " + doc.id.slice(0, 8) });
+		tick.checked = state.ticked.has(doc.id);
+		tick.addEventListener("change", () => {
+			if (tick.checked) state.ticked.add(doc.id); else state.ticked.delete(doc.id);
+			updateOverlayButton();
+		});
+		if (doc.spec) state.specs.set(doc.id, doc.spec);
+		const spec = state.specs.get(doc.id);
+		if (!spec) wantSpec(doc.id);
 		const st = el("td", { class: "st " + doc.status }, el("span", { text: doc.status + (doc.cached ? " (cached)" : "") }));
 		if (doc.status === "running" || doc.status === "queued") st.append(progressBar(doc));
 		const actions = el("td", { class: "acts" });
@@ -455,8 +533,10 @@
 			c.addEventListener("click", () => cancel(doc.id));
 			actions.append(c);
 		}
-		tr.append(el("td", { text: doc.kind }), el("td", { class: "mono", text: doc.id.slice(0, 12), title: doc.id }),
-			st, el("td", { text: when(doc.created_at) }), actions);
+		tr.append(el("td", {}, tick), el("td", { class: "kind", text: doc.kind }),
+			el("td", { class: "params", text: spec ? keyParams(doc.kind, spec) : "" }),
+			el("td", { class: "mono", text: doc.id.slice(0, 10), title: doc.id }),
+			st, el("td", { class: "when", text: when(doc.created_at) }), actions);
 		tr.addEventListener("dblclick", () => openJob(doc.id));
 		return tr;
 	}
@@ -476,7 +556,7 @@
 				api("GET", "/v1/jobs?status=running&limit=500"),
 			]);
 			if (list.status !== 200) {
-				$("jobs").replaceChildren(el("tr", {}, el("td", { colspan: 5, class: "form-error",
+				$("jobs").replaceChildren(el("tr", {}, el("td", { colspan: 7, class: "form-error",
 					text: (list.doc && list.doc.detail) || "HTTP " + list.status })));
 				return;
 			}
@@ -589,6 +669,7 @@
 		if (name === "end") {
 			refreshList();
 			if (state.open === id) openJob(id);
+			else if (state.overlay && state.overlay.ids.includes(id)) renderOverlay();
 		}
 	}
 
@@ -617,6 +698,9 @@
 	async function openJob(id) {
 		const seq = ++openSeq;
 		state.open = id;
+		state.overlay = null;
+		overlaySeq++;
+		delete $("result").dataset.overlay;
 		for (const tr of document.querySelectorAll("#jobs tr"))
 			tr.classList.toggle("selected", tr.dataset.id === id);
 		const r = await api("GET", "/v1/jobs/" + id);
@@ -679,6 +763,7 @@
 		const dl = el("dl", { class: "kv" });
 		const add = (o, depth) => {
 			for (const [k, v] of Object.entries(o || {})) {
+				if (v === undefined) continue;
 				if (v !== null && typeof v === "object" && !Array.isArray(v)) {
 					dl.append(el("dt", { class: "d" + depth, text: k }), el("dd", {}));
 					add(v, depth + 1);
@@ -758,16 +843,118 @@
 		$("result").dataset.ready = kind;
 	}
 
+	/*
+	 * Units. The model is dimensionless (MODEL.md): tau = omega_n t, the forcing period
+	 * T = 2 pi / eta in tau; angles in rad, rates in rad per unit tau; gamma is the
+	 * support's acceleration amplitude in g0; exponents are per unit tau.
+	 */
+	const UNIT = { alpha_dot: "rad / tau", beta: "rad", beta_dot: "rad / tau", tau: "dimensionless time",
+		gamma: "g0", eta: "omega / omega_n", k1: "k1 / omega_n", k2: "k2 / omega_n" };
+	function withUnit(name, extra) {
+		const u = UNIT[name];
+		return name + (extra ? " " + extra : "") + (u ? " [" + u + "]" : "");
+	}
+	const EXP_UNIT = "lambda [1 / tau]";
+
+	/* Lines printed under an exported plot: the job, its key parameters, the model's
+	 * parameters, the integrator, the units. */
+	function captionOf(doc, extra) {
+		const spec = doc.spec || {}, m = spec.model || {};
+		const model = Object.entries(m).filter(([, v]) => typeof v !== "object").map(([k, v]) => k + " " + fmt(v)).join(", ");
+		const it = spec.integrator ? Object.entries(spec.integrator).map(([k, v]) => k + " " + (typeof v === "number" ? fmt(v) : v)).join(", ") : "";
+		return [
+			"gimbal " + doc.kind + " job " + doc.id.slice(0, 12) + ": " + keyParams(doc.kind, spec),
+			model ? "model: " + model : "",
+			it ? "integrator: " + it : "",
+			extra || "",
+			"units: tau = omega_n t (dimensionless), T = 2 pi / eta = " + fmt(2 * Math.PI / (m.eta || 0.12)) +
+				"; angles rad, rates rad / tau, exponents 1 / tau, gamma in g0",
+		];
+	}
+
+	/* Colours of periods 1, 2, 4, 8, other and none (chaos or not settled). */
+	const PERIOD_PALETTE = ["#0b3d91", "#1a7f37", "#bf8700", "#8250df", "#0a7ea4", "#cf222e"];
+	const PERIOD_NAMES = ["1T", "2T", "4T", "8T", "other period", "no period"];
+	function periodClass(p) {
+		return p === 1 ? 0 : p === 2 ? 1 : p === 4 ? 2 : p === 8 ? 3 : p > 0 ? 4 : 5;
+	}
+	/* Colours of the winding per period: +1 (R+), -1 (R-), other. */
+	const WIND_PALETTE = ["#0b3d91", "#cf222e", "#8c959f"];
+	const WIND_NAMES = ["winding +1 (R+)", "winding -1 (R-)", "other winding"];
+	function windClass(w) {
+		return Math.abs(w - 1) < 0.01 ? 0 : Math.abs(w + 1) < 0.01 ? 1 : 2;
+	}
+
+	/* The simulate spec of a run at parameter value v from state x0 (a point of a diagram):
+	 * 200 forcing periods dropped, 20 kept at 200 samples a period, dop853 at 1e-9. */
+	function simulateSpecAt(spec, pname, v, x0) {
+		const model = Object.assign({}, (spec && spec.model) || {});
+		model[pname] = v;
+		const T = 2 * Math.PI / (model.eta || 0.12);
+		return { kind: "simulate", model, initial: x0.map((x) => Number(x.toPrecision(12))), transient: 200 * T, t_end: 220 * T,
+			integrator: { method: "dop853", rtol: 1e-9, atol: 1e-11 }, output: { max_points: 4000 } };
+	}
+
+	/* A click on a diagram at parameter value x: a bar offering a simulate job there,
+	 * started from the state of the computed value nearest x (states(i) of values[i]). */
+	function pickHandler(doc, pname, values, states) {
+		return (x, y, plot, px, py) => {
+			if (!values.length) return;
+			let best = 0;
+			for (let i = 1; i < values.length; i++) if (Math.abs(values[i] - x) < Math.abs(values[best] - x)) best = i;
+			const x0 = states(best);
+			if (!x0) return;
+			const v = values[best];
+			const spec = simulateSpecAt(doc.spec, pname, v, x0);
+			const run = el("button", { type: "button", class: "small", text: "Simulate here" });
+			run.addEventListener("click", () => submitSpec(spec, run));
+			const form = el("button", { type: "button", class: "small", text: "Into the form" });
+			form.addEventListener("click", () => { $("preset").value = ""; loadSpec(spec); plot.pick.hidden = true; });
+			const close = el("button", { type: "button", class: "small", text: "x" });
+			close.addEventListener("click", () => { plot.pick.hidden = true; });
+			plot.showPick(px, py, el("span", { text: pname + " = " + fmt(v) + " (the computed value nearest the click) " }), run, form, close);
+		};
+	}
+
+	/* Submit spec as a job and open it (the pick bar's button, the views). */
+	async function submitSpec(spec, button) {
+		if (button) button.disabled = true;
+		try {
+			const r = await api("POST", "/v1/jobs", spec);
+			if (r.status === 200 || r.status === 202) {
+				remember(r.doc);
+				watch(r.doc.id);
+				openJob(r.doc.id);
+				refreshList();
+				return r.doc;
+			}
+			alert((r.doc && r.doc.detail) || "HTTP " + r.status);
+		} finally {
+			if (button) button.disabled = false;
+		}
+		return null;
+	}
+
+	/* Samples per forcing period of a simulate result. */
+	function samplesPerPeriod(doc, res) {
+		const t = res.t || [], m = (doc.spec && doc.spec.model) || {};
+		if (t.length < 2) return 0;
+		return (t.length - 1) / ((t[t.length - 1] - t[0]) / (2 * Math.PI / (m.eta || 0.12)));
+	}
+
 	function renderSimulate(main, side, doc, res) {
 		const t = res.t || [], x = res.x || [], P = res.poincare || [];
-		const thHolder = el("div", {}), ctl = el("div", { class: "plot-controls" }), holder = el("div", {});
-		main.append(ctl, thHolder, holder);
-		let cx = 1, cy = 2, wrap = true;
+		const thHolder = el("div", {}), ctl = el("div", { class: "plot-controls" }), holder = el("div", {}), pmHolder = el("div", {});
+		main.append(ctl, thHolder, holder, pmHolder);
+		const spp = samplesPerPeriod(doc, res);
+		/* below about 60 samples a period the chords between samples cross and a periodic
+		 * orbit looks chaotic: draw the section points alone unless asked */
+		let cx = 1, cy = 2, wrap = true, traj = spp >= 60;
 		const history = () => {
 			thHolder.replaceChildren();
 			state.plots = state.plots.filter((p) => p.kind !== "history");
-			const th = plotBox(thHolder, { title: "Time history", xlabel: "tau", ylabel: "state",
-				file: "time-history-" + doc.id.slice(0, 8) });
+			const th = plotBox(thHolder, { title: "Time history", xlabel: withUnit("tau"), ylabel: "state [rad, rad / tau]",
+				file: "time-history-" + doc.id.slice(0, 8), caption: () => captionOf(doc) });
 			th.kind = "history";
 			NAMES.forEach((n, k) => {
 				const y = columns(x, k);
@@ -779,43 +966,71 @@
 			});
 			th.draw();
 		};
+		const f = (k) => (rows) => {
+			const c = columns(rows, k);
+			if (k === 1 && wrap)
+				for (let i = 0; i < c.length; i++) c[i] = wrapAngle(c[i]);
+			return c;
+		};
+		const axis = (k) => withUnit(NAMES[k], k === 1 && wrap ? "(wrapped)" : "");
+		const pt = res.poincare_t || [];
 		const phase = () => {
 			holder.replaceChildren();
 			state.plots = state.plots.filter((p) => p.kind !== "phase");
-			const pp = plotBox(holder, { title: "Phase portrait and Poincaré section", xlabel: NAMES[cx] + (cx === 1 && wrap ? " (wrapped)" : ""),
-				ylabel: NAMES[cy] + (cy === 1 && wrap ? " (wrapped)" : ""), tall: true, file: "phase-" + doc.id.slice(0, 8) });
+			const pp = plotBox(holder, { title: traj ? "Phase portrait and Poincaré section" : "Poincaré section (trajectory hidden: " +
+				fmt(spp) + " samples a period)", xlabel: axis(cx), ylabel: axis(cy), tall: true, file: "phase-" + doc.id.slice(0, 8),
+				caption: () => captionOf(doc, fmt(spp) + " samples per forcing period") });
 			pp.kind = "phase";
-			const f = (k) => (rows) => {
-				const c = columns(rows, k);
-				if (k === 1 && wrap) {
-					/* break the line where beta wraps */
-					for (let i = 0; i < c.length; i++) c[i] = wrapAngle(c[i]);
-				}
-				return c;
-			};
-			const X = f(cx)(x), Y = f(cy)(x);
-			if (wrap && (cx === 1 || cy === 1))
-				for (let i = 1; i < X.length; i++)
-					if (Math.abs(X[i] - X[i - 1]) > Math.PI || Math.abs(Y[i] - Y[i - 1]) > Math.PI) { X[i - 1] = NaN; }
-			pp.add({ name: "trajectory", kind: "line", x: X, y: Y, color: "#8c959f", width: 0.8, monotoneX: false });
-			const pt = res.poincare_t || [];
+			if (traj) {
+				const X = f(cx)(x), Y = f(cy)(x);
+				if (wrap && (cx === 1 || cy === 1))
+					for (let i = 1; i < X.length; i++)
+						if (Math.abs(X[i] - X[i - 1]) > Math.PI || Math.abs(Y[i] - Y[i - 1]) > Math.PI) { X[i - 1] = NaN; }
+				pp.add({ name: "trajectory", kind: "line", x: X, y: Y, color: "#8c959f", width: 0.8, monotoneX: false });
+			}
 			pp.add({ name: "Poincaré (tau = nT)", kind: "points", x: f(cx)(P), y: f(cy)(P), color: "#cf222e", size: 5,
 				label: (i) => pt[i] !== undefined ? "tau = " + fmt(pt[i]) : "" });
 			pp.draw();
 		};
+		/* the Poincaré map on its own: beta_n+1 against beta_n (the return map) */
+		const pmap = () => {
+			pmHolder.replaceChildren();
+			state.plots = state.plots.filter((p) => p.kind !== "pmap");
+			if (P.length < 2) return;
+			const b = f(cy)(P);
+			const pm = plotBox(pmHolder, { title: "Poincaré map of " + NAMES[cy] + ": value at (n+1) T against value at n T",
+				xlabel: withUnit(NAMES[cy], "(n T)"), ylabel: withUnit(NAMES[cy], "((n+1) T)"), file: "poincare-map-" + doc.id.slice(0, 8),
+				caption: () => captionOf(doc) });
+			pm.kind = "pmap";
+			const X = b.slice(0, b.length - 1), Y = b.slice(1);
+			let lo = Infinity, hi = -Infinity;
+			for (const v of b) { if (v < lo) lo = v; if (v > hi) hi = v; }
+			pm.add({ name: "identity", kind: "line", x: [lo, hi], y: [lo, hi], color: "#8c959f", width: 0.8, dash: [4, 3] });
+			pm.add({ name: "(x_n, x_n+1)", kind: "points", x: X, y: Y, color: "#cf222e", size: 4,
+				label: (i) => pt[i] !== undefined ? "n T = " + fmt(pt[i]) : "" });
+			pm.draw();
+		};
 		const opts = NAMES.map((n, k) => [String(k), n]);
 		ctl.append(el("span", { class: "inline", text: "phase portrait:" }), selectBox("x", opts, String(cx), (v) => { cx = Number(v); phase(); }),
-			selectBox("y", opts, String(cy), (v) => { cy = Number(v); phase(); }));
+			selectBox("y", opts, String(cy), (v) => { cy = Number(v); phase(); pmap(); }));
 		const wcb = el("input", { type: "checkbox" });
 		wcb.checked = wrap;
-		wcb.addEventListener("change", () => { wrap = wcb.checked; history(); phase(); });
+		wcb.addEventListener("change", () => { wrap = wcb.checked; history(); phase(); pmap(); });
 		ctl.append(el("label", { class: "inline" }, wcb, " wrap beta into (-pi, pi]"));
+		const tcb = el("input", { type: "checkbox", class: "show-trajectory" });
+		tcb.checked = traj;
+		tcb.addEventListener("change", () => { traj = tcb.checked; phase(); });
+		ctl.append(el("label", { class: "inline", title: fmt(spp) + " samples per forcing period" }, tcb, " trajectory (" + fmt(Math.round(spp)) + " samples / T)"));
 		history();
 		phase();
+		pmap();
 		const sp = res.spectrum;
 		if (sp && sp.f_eta && sp.psd) {
-			const ps = plotBox(main, { title: "Power spectrum of " + (sp.component_name || "x" + (sp.component + 1)) + " (Welch)",
-				xlabel: "frequency / (eta / 2 pi)", ylabel: "PSD", logY: true, file: "spectrum-" + doc.id.slice(0, 8) });
+			const cname = sp.component_name || NAMES[sp.component] || "x" + (sp.component + 1);
+			const u = UNIT[cname] ? "(" + UNIT[cname] + ")^2 tau" : "";
+			const ps = plotBox(main, { title: "Power spectrum of " + cname + " (Welch)",
+				xlabel: "frequency / (eta / 2 pi) [multiples of the forcing frequency]", ylabel: "PSD" + (u ? " [" + u + "]" : ""),
+				logY: true, logX: true, logToggle: true, file: "spectrum-" + doc.id.slice(0, 8), caption: () => captionOf(doc) });
 			ps.add({ name: "PSD", kind: "line", x: sp.f_eta, y: sp.psd, color: COLORS[0],
 				label: (i) => "f = " + fmt(sp.f[i]) + " cycles/tau" });
 			const s = {};
@@ -823,49 +1038,71 @@
 				if (!Array.isArray(sp[k]) || sp[k].length <= 8) s[k] = sp[k];
 			side.push(kvBlock("Spectrum", s));
 		}
-		const info = { samples: t.length, poincare_points: P.length };
+		const info = { samples: t.length, samples_per_period: Number(fmt(spp)), poincare_points: P.length };
 		side.push(kvBlock("Run", info));
 		if (nonEmpty(res.invariants)) side.push(kvBlock("Invariants", res.invariants));
 	}
 
+	/* The section points of a bifurcation result as arrays for a points series. */
+	function diagramPoints(res, comp) {
+		const v = res.values || [], pts = res.points || [];
+		let n = 0;
+		for (const row of pts) n += row.length;
+		const X = new Float64Array(n), Y = new Float64Array(n), I = new Int32Array(n);
+		let k = 0;
+		pts.forEach((row, i) => {
+			for (const s of row) { X[k] = v[i]; Y[k] = s[comp]; I[k] = i; k++; }
+		});
+		return { X, Y, I, n };
+	}
+
 	function renderBifurcation(main, side, doc, res) {
 		const v = res.values || [], pts = res.points || [], per = res.period || [], wind = res.winding || [];
-		let comp = 1;
+		let comp = 1, colorBy = "period";
 		const ctl = el("div", { class: "plot-controls" });
 		const holder = el("div", {});
 		main.append(ctl, holder);
 		const pname = res.parameter || "gamma";
+		const pick = pickHandler(doc, pname, v, (i) => pts[i] && pts[i].length ? pts[i][pts[i].length - 1] : null);
 		const draw = () => {
 			holder.replaceChildren();
 			state.plots = state.plots.filter((p) => p.kind !== "bif");
-			let n = 0;
-			for (const row of pts) n += row.length;
-			const X = new Float64Array(n), Y = new Float64Array(n), I = new Int32Array(n);
-			let k = 0;
-			pts.forEach((row, i) => {
-				for (const s of row) { X[k] = v[i]; Y[k] = s[comp]; I[k] = i; k++; }
-			});
-			const p = plotBox(holder, { title: "Bifurcation diagram (" + n + " section points)", xlabel: pname,
-				ylabel: NAMES[comp], tall: true, file: "bifurcation-" + doc.id.slice(0, 8),
+			const { X, Y, I, n } = diagramPoints(res, comp);
+			const p = plotBox(holder, { title: "Bifurcation diagram (" + n + " section points; click a value to simulate there)",
+				xlabel: withUnit(pname), ylabel: withUnit(NAMES[comp], comp === 1 ? "on the section" : ""), tall: true,
+				file: "bifurcation-" + doc.id.slice(0, 8), onPick: pick, caption: () => captionOf(doc, "colour: " + colorBy),
 				csv: () => {
 					const rows = [pname + ",point," + NAMES.join(",") + ",period,winding"];
 					pts.forEach((row, i) => row.forEach((s, j) => rows.push([v[i], j, s[0], s[1], s[2], per[i], wind[i]].join(","))));
 					return rows.join("\n") + "\n";
 				} });
 			p.kind = "bif";
-			p.add({ name: "", kind: "points", x: X, y: Y, color: "#0b3d91", size: 1.8,
+			const series = { name: "", kind: "points", x: X, y: Y, color: "#0b3d91", size: 1.8,
 				label: (j) => "period " + (per[I[j]] || "none") + ", winding " + fmt(wind[I[j]] || 0) +
 					(per[I[j]] && res.winding_denominator ? " (" + res.winding_numerator[I[j]] + "/" +
-						res.winding_denominator[I[j]] + ")" : "") });
+						res.winding_denominator[I[j]] + ")" : "") };
+			if (colorBy !== "single") {
+				const cls = new Uint8Array(n), used = new Set();
+				const of = colorBy === "period" ? (i) => periodClass(per[i]) : (i) => windClass(wind[i]);
+				for (let j = 0; j < n; j++) { cls[j] = of(I[j]); used.add(cls[j]); }
+				const pal = colorBy === "period" ? PERIOD_PALETTE : WIND_PALETTE, names = colorBy === "period" ? PERIOD_NAMES : WIND_NAMES;
+				Object.assign(series, { cls, palette: pal,
+					legendItems: pal.map((c, k) => ({ name: names[k], color: c })).filter((_, k) => used.has(k)) });
+			}
+			p.add(series);
 			p.draw();
 		};
-		ctl.append(selectBox("y", NAMES.map((n, k) => [String(k), n]), "1", (s) => { comp = Number(s); draw(); }));
+		ctl.append(selectBox("y", NAMES.map((n, k) => [String(k), n]), "1", (s) => { comp = Number(s); draw(); }),
+			selectBox("colour by", [["period", "period"], ["winding", "attractor (winding)"], ["single", "one colour"]], colorBy,
+				(s) => { colorBy = s; draw(); }));
 		draw();
 		if (res.lyapunov_max) {
-			const lp = plotBox(main, { title: "Largest Lyapunov exponent", xlabel: pname, ylabel: "lambda_1",
-				file: "lyapunov-max-" + doc.id.slice(0, 8) });
-			lp.add({ name: "zero", kind: "line", x: [v[0], v[v.length - 1]], y: [0, 0], color: "#8c959f", width: 0.8 });
+			const lp = plotBox(main, { title: "Largest Lyapunov exponent (bars: +- its error)", xlabel: withUnit(pname), ylabel: EXP_UNIT,
+				file: "lyapunov-max-" + doc.id.slice(0, 8), onPick: pick, caption: () => captionOf(doc) });
+			lp.add({ name: "zero", kind: "line", x: [Math.min(...v), Math.max(...v)], y: [0, 0], color: "#8c959f", width: 0.8 });
 			lp.add({ name: "lambda_1", kind: "line", x: v, y: res.lyapunov_max, color: COLORS[1] });
+			if (res.lyapunov_max_error)
+				lp.add({ name: "", kind: "errors", x: v, y: res.lyapunov_max, e: res.lyapunov_max_error, color: COLORS[1], width: 0.8 });
 			lp.add({ name: "", kind: "points", x: v, y: res.lyapunov_max, color: COLORS[1], size: 3,
 				label: (i) => res.lyapunov_max_error ? "± " + fmt(res.lyapunov_max_error[i]) : "" });
 		}
@@ -886,22 +1123,33 @@
 		const ex = res.exponents || [], er = res.error || [];
 		if (Array.isArray(res.values)) {
 			const v = res.values, pname = res.parameter || "gamma";
-			const p = plotBox(main, { title: "Lyapunov exponents", xlabel: pname, ylabel: "lambda", tall: true,
-				file: "lyapunov-" + doc.id.slice(0, 8),
+			const spec = doc.spec || {};
+			/* a follow sweep carries no states: a click simulates from the job's start */
+			const pick = pickHandler(doc, pname, v, () => Array.isArray(spec.initial) ? spec.initial : null);
+			const p = plotBox(main, { title: "Lyapunov exponents (bars: +- their errors)", xlabel: withUnit(pname), ylabel: EXP_UNIT, tall: true,
+				file: "lyapunov-" + doc.id.slice(0, 8), onPick: pick, caption: () => captionOf(doc),
 				csv: () => {
 					const rows = [pname + ",lambda1,lambda2,lambda3,err1,err2,err3,winding"];
 					v.forEach((g, i) => rows.push([g, ...ex[i], ...(er[i] || []), (res.winding || [])[i]].join(",")));
 					return rows.join("\n") + "\n";
 				} });
-			p.add({ name: "zero", kind: "line", x: [v[0], v[v.length - 1]], y: [0, 0], color: "#8c959f", width: 0.8 });
+			p.add({ name: "zero", kind: "line", x: [Math.min(...v), Math.max(...v)], y: [0, 0], color: "#8c959f", width: 0.8 });
 			for (let k = 0; k < 3; k++) {
 				const y = ex.map((r) => r[k]);
 				p.add({ name: "lambda_" + (k + 1), kind: "line", x: v, y, color: COLORS[k] });
+				p.add({ name: "", kind: "errors", x: v, y, e: er.map((r) => (r || [])[k]), color: COLORS[k], width: 0.8 });
 				p.add({ name: "", kind: "points", x: v, y, color: COLORS[k], size: 3,
 					label: (i) => "± " + fmt((er[i] || [])[k]) + ", winding " + fmt((res.winding || [])[i] || 0) });
 			}
+			/* the largest alone, where its error bars can be seen */
+			const lp = plotBox(main, { title: "Largest exponent with its error", xlabel: withUnit(pname), ylabel: EXP_UNIT,
+				file: "lyapunov-max-" + doc.id.slice(0, 8), onPick: pick, caption: () => captionOf(doc) });
+			const y0 = ex.map((r) => r[0]);
+			lp.add({ name: "zero", kind: "line", x: [Math.min(...v), Math.max(...v)], y: [0, 0], color: "#8c959f", width: 0.8 });
+			lp.add({ name: "lambda_1", kind: "line", x: v, y: y0, color: COLORS[0] });
+			lp.add({ name: "", kind: "errors", x: v, y: y0, e: er.map((r) => (r || [])[0]), color: COLORS[0], width: 1 });
 		} else {
-			const tbl = el("table", { class: "small-table" }, el("tr", {}, el("th", { text: "" }), el("th", { text: "exponent" }),
+			const tbl = el("table", { class: "small-table" }, el("tr", {}, el("th", { text: "" }), el("th", { text: "exponent [1 / tau]" }),
 				el("th", { text: "± error" })));
 			ex.forEach((x, k) => tbl.append(el("tr", {}, el("td", { text: "lambda_" + (k + 1) }), el("td", { text: fmt(x) }),
 				el("td", { text: fmt(er[k]) }))));
@@ -915,30 +1163,123 @@
 		return Array.isArray(z) ? fmt(z[0]) + (z[1] ? (z[1] > 0 ? " + " : " - ") + fmt(Math.abs(z[1])) + "i" : "") : fmt(z);
 	}
 
+	const Q_COLORS = { 1: "#0b3d91", 2: "#1a7f37", 4: "#bf8700", 8: "#8250df" };
+
+	/*
+	 * The series of a continuation's branches in component comp: per branch its stable
+	 * runs solid and its unstable runs dashed (one line per section state, q of them),
+	 * then the folds and period doublings as labelled marks. color: one colour for all
+	 * (an overlay) or null (by q).
+	 */
+	function branchSeries(res, comp, color, prefix) {
+		const out = [], all = [res.branch].concat(res.branches || []).filter((b) => b);
+		const seen = new Set();
+		all.forEach((b) => {
+			const c = color || Q_COLORS[b.q] || "#0a7ea4";
+			for (const stable of [true, false]) {
+				/* a segment between two points is solid when both are stable, dashed
+				 * otherwise; the segments of one style form one line, broken by NaN */
+				for (let j = 0; j < b.q; j++) {
+					const X = [], Y = [], y = (i) => b.section[i][j] ? b.section[i][j][comp] : NaN;
+					let last = -2;
+					for (let i = 0; i + 1 < b.points; i++) {
+						if ((b.stable[i] && b.stable[i + 1]) !== stable) continue;
+						if (last !== i) {
+							if (X.length) { X.push(NaN); Y.push(NaN); }
+							X.push(b.parameter[i]); Y.push(y(i));
+						}
+						X.push(b.parameter[i + 1]); Y.push(y(i + 1));
+						last = i + 1;
+					}
+					if (!X.length) continue;
+					const key = (prefix || "") + b.q + "T " + (stable ? "stable" : "unstable");
+					const name = j === 0 && !seen.has(key) ? key : "";
+					if (name) seen.add(key);
+					out.push({ name, kind: "line", x: X, y: Y, color: c, width: stable ? 1.8 : 1.2, dash: stable ? null : [5, 4],
+						monotoneX: false, label: () => b.q + "T branch, " + (stable ? "stable" : "unstable") });
+				}
+			}
+		});
+		const bif = res.bifurcations || [];
+		if (bif.length) {
+			const short = { fold: "fold", period_doubling: "PD", branch_point: "BP" };
+			out.push({ name: prefix ? "" : "folds and period doublings (PD)", kind: "marks", color: "#cf222e", size: 5,
+				x: bif.map((f) => f.parameter), y: bif.map((f) => f.section && f.section[0] ? f.section[0][comp] : NaN),
+				text: bif.map((f) => (short[f.type] || f.type) + " " + fmt(Number(f.parameter.toFixed(4))) + (f.located ? "" : "?")),
+				label: (i) => bif[i].type + " at " + fmt(bif[i].parameter) + " on the " + bif[i].q + "T branch, multiplier " +
+					complexText(bif[i].multiplier) + (bif[i].located ? "" : " (not located)") });
+		}
+		return out;
+	}
+
+	/* A continuation's branch diagram, its largest multiplier, its bifurcations' table. */
+	function renderBranches(main, side, doc, res) {
+		const cont = (doc.spec && doc.spec.continuation) || {}, pname = cont.parameter || "gamma";
+		let comp = 1;
+		const ctl = el("div", { class: "plot-controls" }), holder = el("div", {});
+		main.append(ctl, holder);
+		const all = [res.branch].concat(res.branches || []).filter((b) => b);
+		const values = [], states = [];
+		for (const b of all) for (let i = 0; i < b.points; i++) { values.push(b.parameter[i]); states.push(b.section[i][0]); }
+		const pick = pickHandler(doc, pname, values, (i) => states[i]);
+		const draw = () => {
+			holder.replaceChildren();
+			state.plots = state.plots.filter((p) => p.kind !== "branches");
+			const p = plotBox(holder, { title: "Branch diagram (continuation): stable solid, unstable dashed", xlabel: withUnit(pname),
+				ylabel: withUnit(NAMES[comp], "on the section"), tall: true, file: "branches-" + doc.id.slice(0, 8), onPick: pick,
+				caption: () => captionOf(doc, "branches by pseudo-arclength continuation on the " + (cont.on || "shooting") + " equations"),
+				csv: () => {
+					const rows = ["branch,q,point,j," + pname + "," + NAMES.join(",") + ",stable,max_multiplier"];
+					all.forEach((b, k) => { for (let i = 0; i < b.points; i++) b.section[i].forEach((x, j) =>
+						rows.push([k, b.q, i, j, b.parameter[i], x[0], x[1], x[2], b.stable[i], b.max_multiplier[i]].join(","))); });
+					return rows.join("\n") + "\n";
+				} });
+			p.kind = "branches";
+			for (const s of branchSeries(res, comp, null)) p.add(s);
+			p.draw();
+		};
+		ctl.append(selectBox("y", NAMES.map((n, k) => [String(k), n]), "1", (s) => { comp = Number(s); draw(); }));
+		draw();
+		const mp = plotBox(main, { title: "Largest Floquet multiplier |mu| along the branches", xlabel: withUnit(pname), ylabel: "max |mu|",
+			logY: true, file: "branch-multipliers-" + doc.id.slice(0, 8), caption: () => captionOf(doc) });
+		mp.add({ name: "|mu| = 1", kind: "line", x: [Math.min(...values), Math.max(...values)], y: [1, 1], color: "#8c959f", width: 0.8, dash: [4, 3] });
+		for (const b of all)
+			mp.add({ name: b.q + "T", kind: "line", x: b.parameter, y: b.max_multiplier, color: Q_COLORS[b.q] || "#0a7ea4", monotoneX: false });
+		const tbl = el("table", { class: "small-table bifurcations" }, el("tr", {}, el("th", { text: "type" }), el("th", { text: pname }),
+			el("th", { text: "on" }), el("th", { text: "located" })));
+		for (const f of res.bifurcations || [])
+			tbl.append(el("tr", {}, el("td", { text: f.type.replace("_", " ") }), el("td", { text: fmt(f.parameter) }),
+				el("td", { text: f.q + "T" }), el("td", { text: f.located ? "yes" : "no" })));
+		side.push(el("section", { class: "block" }, el("h3", { text: "Bifurcations" }), tbl));
+	}
+
 	/* A periodic solution: its orbit over q T with the section points, its harmonics. */
 	function renderIhb(main, side, doc, res) {
+		if (res.branch) renderBranches(main, side, doc, res);
 		const orbit = (res.orbit && res.orbit.x) || [], S = res.section || [];
 		const n = orbit.length, tauEnd = (res.orbit && res.orbit.tau_end) || 0;
 		const tau = Float64Array.from({ length: n }, (_, i) => n > 1 ? tauEnd * i / (n - 1) : 0);
-		const th = plotBox(main, { title: "Periodic solution over " + (res.q || 1) + " T", xlabel: "tau", ylabel: "state",
-			file: "ihb-orbit-" + doc.id.slice(0, 8) });
-		NAMES.forEach((nm, k) => {
-			const y = columns(orbit, k);
-			if (k === 1) for (let i = 0; i < n; i++) y[i] = wrapAngle(y[i]);
-			if (k === 1) for (let i = 1; i < n; i++) if (Math.abs(y[i] - y[i - 1]) > Math.PI) y[i - 1] = NaN;
-			th.add({ name: nm + (k === 1 ? " (wrapped)" : ""), kind: "line", x: tau, y, color: COLORS[k] });
-		});
-		const pp = plotBox(main, { title: "Phase portrait and its section points", xlabel: "beta (wrapped)", ylabel: "beta_dot",
-			tall: true, file: "ihb-phase-" + doc.id.slice(0, 8) });
+		if (n > 2) {
+			const th = plotBox(main, { title: "Periodic solution over " + (res.q || 1) + " T", xlabel: withUnit("tau"), ylabel: "state [rad, rad / tau]",
+				file: "ihb-orbit-" + doc.id.slice(0, 8), caption: () => captionOf(doc) });
+			NAMES.forEach((nm, k) => {
+				const y = columns(orbit, k);
+				if (k === 1) for (let i = 0; i < n; i++) y[i] = wrapAngle(y[i]);
+				if (k === 1) for (let i = 1; i < n; i++) if (Math.abs(y[i] - y[i - 1]) > Math.PI) y[i - 1] = NaN;
+				th.add({ name: nm + (k === 1 ? " (wrapped)" : ""), kind: "line", x: tau, y, color: COLORS[k] });
+			});
+		}
+		const pp = plotBox(main, { title: "Phase portrait and its section points", xlabel: withUnit("beta", "(wrapped)"), ylabel: withUnit("beta_dot"),
+			tall: !res.branch, file: "ihb-phase-" + doc.id.slice(0, 8), caption: () => captionOf(doc) });
 		const X = columns(orbit, 1).map(wrapAngle), Y = columns(orbit, 2);
 		for (let i = 1; i < X.length; i++) if (Math.abs(X[i] - X[i - 1]) > Math.PI) X[i - 1] = NaN;
-		pp.add({ name: res.method || "ihb", kind: "line", x: X, y: Y, color: "#8c959f", monotoneX: false });
+		if (n > 2) pp.add({ name: res.method || "ihb", kind: "line", x: X, y: Y, color: "#8c959f", monotoneX: false });
 		pp.add({ name: "section (tau = nT)", kind: "points", x: columns(S, 1).map(wrapAngle), y: columns(S, 2), color: "#cf222e", size: 6 });
 		const c = res.coefficients;
 		if (c && Array.isArray(c.x2) && c.x2.length > 2) {
 			const amp = (a) => { const out = []; for (let k = 1; 2 * k < a.length; k++) out.push(Math.hypot(a[2 * k - 1], a[2 * k])); return out; };
-			const hp = plotBox(main, { title: "Harmonic amplitudes (of eta / q)", xlabel: "harmonic k", ylabel: "amplitude", logY: true,
-				file: "ihb-harmonics-" + doc.id.slice(0, 8) });
+			const hp = plotBox(main, { title: "Harmonic amplitudes (of eta / q)", xlabel: "harmonic k", ylabel: "amplitude [rad, rad / tau]", logY: true,
+				logToggle: true, file: "ihb-harmonics-" + doc.id.slice(0, 8), caption: () => captionOf(doc) });
 			for (const [nm, key, col] of [["x1", "x1", COLORS[0]], ["x2", "x2", COLORS[1]]])
 				if (Array.isArray(c[key])) {
 					const a = amp(c[key]);
@@ -988,6 +1329,169 @@
 					}
 				});
 			}
+		}
+	}
+
+	/* ---------------- overlays: several jobs in one plot ------------------------ */
+
+	const OVERLAY_COLORS = ["#0b3d91", "#cf222e", "#1a7f37", "#8250df", "#bf8700", "#0a7ea4"];
+
+	/*
+	 * What one finished job adds to each plot of an overlay, in colour c under name:
+	 * diagram (parameter against a section component: bifurcation points, continuation
+	 * branches), exponent (the largest Lyapunov exponent with its error bars), phase
+	 * (beta against beta_dot: a trajectory with its section points, an IHB orbit drawn
+	 * as the paper's "o"), history (beta_dot over tau).
+	 */
+	function layersOf(doc, res, comp, c, name) {
+		const L = { diagram: [], exponent: [], phase: [], history: [], param: null };
+		const kind = res.kind || doc.kind;
+		const expo = (v, y, e) => {
+			L.exponent.push({ name, kind: "line", x: v, y, color: c });
+			if (e) L.exponent.push({ name: "", kind: "errors", x: v, y, e, color: c, width: 0.8 });
+			L.exponent.push({ name: "", kind: "points", x: v, y, color: c, size: 3, label: (i) => name + (e ? ", ± " + fmt(e[i]) : "") });
+		};
+		if (kind === "bifurcation") {
+			const { X, Y } = diagramPoints(res, comp);
+			L.param = res.parameter || "gamma";
+			L.diagram.push({ name, kind: "points", x: X, y: Y, color: c, size: 1.8, label: () => name });
+			if (res.lyapunov_max) expo(res.values, res.lyapunov_max, res.lyapunov_max_error);
+		} else if (kind === "lyapunov" && Array.isArray(res.values)) {
+			L.param = res.parameter || "gamma";
+			expo(res.values, res.exponents.map((r) => r[0]), (res.error || []).map((r) => (r || [])[0]));
+		} else if (kind === "ihb") {
+			if (res.branch) {
+				L.param = ((doc.spec || {}).continuation || {}).parameter || "gamma";
+				for (const s of branchSeries(res, comp, c, name + ": ")) L.diagram.push(s);
+			}
+			const orbit = (res.orbit && res.orbit.x) || [];
+			if (orbit.length > 2) {
+				const X = columns(orbit, 1).map(wrapAngle), Y = columns(orbit, 2);
+				for (let i = 1; i < X.length; i++) if (Math.abs(X[i] - X[i - 1]) > Math.PI) X[i - 1] = NaN;
+				L.phase.push({ name: "", kind: "line", x: X, y: Y, color: c, width: 0.8, monotoneX: false });
+				const step = Math.max(1, Math.floor(orbit.length / (48 * (res.q || 1)))), ox = [], oy = [];
+				for (let i = 0; i < orbit.length; i += step) if (isFinite(X[i])) { ox.push(X[i]); oy.push(Y[i]); }
+				L.phase.push({ name: name + " (o: orbit samples)", kind: "marks", shape: "circle", x: ox, y: oy, color: c, size: 3.5, text: null });
+			}
+			const S = res.section || [];
+			L.phase.push({ name: "", kind: "points", x: columns(S, 1).map(wrapAngle), y: columns(S, 2), color: c, size: 7,
+				label: () => name + ": section point" });
+		} else if (kind === "simulate") {
+			const x = res.x || [], t = res.t || [], P = res.poincare || [];
+			const X = columns(x, 1).map(wrapAngle), Y = columns(x, 2);
+			for (let i = 1; i < X.length; i++) if (Math.abs(X[i] - X[i - 1]) > Math.PI) X[i - 1] = NaN;
+			if (samplesPerPeriod(doc, res) >= 60)
+				L.phase.push({ name: name + " (trajectory)", kind: "line", x: X, y: Y, color: c, width: 0.8, monotoneX: false });
+			L.phase.push({ name: name + " (section)", kind: "points", x: columns(P, 1).map(wrapAngle), y: columns(P, 2), color: c, size: 5 });
+			L.history.push({ name, kind: "line", x: t, y: columns(x, 2), color: c });
+		}
+		return L;
+	}
+
+	/* The overlay of state.overlay's jobs in the result panel; jobs not finished yet are
+	 * listed with their progress and drawn when they end. */
+	let overlaySeq = 0;
+	async function renderOverlay() {
+		const ov = state.overlay;
+		if (!ov) return;
+		const seq = ++overlaySeq;
+		state.open = null;
+		const box = $("result");
+		delete box.dataset.ready;
+		box.dataset.id = "";
+		const docs = await Promise.all(ov.ids.map((id) => api("GET", "/v1/jobs/" + id).then((r) => r.status === 200 ? r.doc : null)));
+		const results = await Promise.all(docs.map((d) => d && d.status === "done" ?
+			api("GET", "/v1/jobs/" + d.id + "/result").then((r) => r.status === 200 ? r.doc : null) : null));
+		if (seq !== overlaySeq || state.overlay !== ov) return;
+		const list = el("table", { class: "small-table overlay-jobs" });
+		docs.forEach((d, k) => {
+			const c = OVERLAY_COLORS[k % OVERLAY_COLORS.length], sw = el("i", { class: "swatch" });
+			sw.style.background = c;
+			const st = d ? el("span", { class: "st " + d.status, text: d.status }) : el("span", { text: "not found" });
+			if (d && !FINAL.includes(d.status)) { st.append(progressBar(d)); watch(d.id); }
+			list.append(el("tr", { "data-id": ov.ids[k] }, el("td", {}, sw), el("td", { text: ov.names[k] }),
+				el("td", { class: "mono", text: ov.ids[k].slice(0, 10) }), el("td", {}, st),
+				el("td", { class: "note", text: d ? keyParams(d.kind, d.spec) : "" })));
+		});
+		const close = el("button", { type: "button", class: "small", text: "Close the overlay" });
+		close.addEventListener("click", () => { state.overlay = null; box.replaceChildren(el("p", { class: "note", text: "Open a job from the list." })); });
+		const head = el("div", { class: "job-head" }, el("strong", { text: "Overlay of " + ov.ids.length + " jobs" }),
+			el("span", { class: "job-tools" }, close));
+		const ctl = el("div", { class: "plot-controls" }), plots = el("div", { class: "plots" });
+		box.replaceChildren(head, list, ctl, plots);
+		state.plots = [];
+		let comp = ov.comp === undefined ? 1 : ov.comp;
+		const draw = () => {
+			plots.replaceChildren();
+			state.plots = [];
+			const L = { diagram: [], exponent: [], phase: [], history: [] };
+			let pname = null;
+			docs.forEach((d, k) => {
+				if (!d || !results[k]) return;
+				const l = layersOf(d, results[k], comp, OVERLAY_COLORS[k % OVERLAY_COLORS.length], ov.names[k]);
+				for (const key of Object.keys(L)) L[key].push(...l[key]);
+				pname = pname || l.param;
+			});
+			const caption = () => docs.filter((d) => d).map((d, k) => ov.names[k] + ": " + d.kind + " " + d.id.slice(0, 10) + ", " +
+				keyParams(d.kind, d.spec)).concat(["units: tau = omega_n t (dimensionless); angles rad, rates rad / tau, exponents 1 / tau, gamma in g0"]);
+			const P = (key, opts) => {
+				if (!L[key].length) return;
+				const p = plotBox(plots, Object.assign({ file: "overlay-" + key, caption }, opts));
+				p.kind = "overlay-" + key;
+				for (const s of L[key]) p.add(s);
+			};
+			const pn = pname || "gamma";
+			P("diagram", { title: "Bifurcation diagram and branches (" + docs.length + " jobs)", xlabel: withUnit(pn),
+				ylabel: withUnit(NAMES[comp], "on the section"), tall: true });
+			P("exponent", { title: "Largest Lyapunov exponent (bars: +- error)", xlabel: withUnit(pn), ylabel: EXP_UNIT });
+			P("phase", { title: "Phase portraits and section points", xlabel: withUnit("beta", "(wrapped)"), ylabel: withUnit("beta_dot"), tall: true });
+			P("history", { title: "beta_dot over time", xlabel: withUnit("tau"), ylabel: withUnit("beta_dot") });
+			for (const p of state.plots) p.draw();
+		};
+		ctl.append(selectBox("y", NAMES.map((n, k) => [String(k), n]), String(comp), (v) => { comp = ov.comp = Number(v); draw(); }));
+		draw();
+		const pending = docs.filter((d) => d && !FINAL.includes(d.status)).length;
+		box.dataset.overlay = String(results.filter((r) => r).length);
+		if (pending === 0) box.dataset.ready = "overlay";
+	}
+
+	function showOverlay(ids, names) {
+		state.overlay = { ids, names };
+		for (const tr of document.querySelectorAll("#jobs tr")) tr.classList.remove("selected");
+		renderOverlay();
+	}
+
+	function viewOptions() {
+		const s = $("view");
+		s.replaceChildren(new Option("(none)", ""), ...VIEWS.map((v) => new Option(v.label, v.id)));
+		s.addEventListener("change", () => {
+			const v = VIEWS.find((x) => x.id === s.value);
+			$("view-note").textContent = v ? (v.note ? v.note + " " : "") + v.jobs.length + " jobs (a job run before is a cache hit)." : "";
+		});
+		$("view-run").addEventListener("click", () => {
+			const v = VIEWS.find((x) => x.id === s.value);
+			if (v) runView(v);
+		});
+	}
+
+	/* Submit every job of a view (cached ones answer at once) and overlay them. */
+	async function runView(v) {
+		$("view-run").disabled = true;
+		try {
+			const ids = [];
+			for (const j of v.jobs) {
+				const r = await api("POST", "/v1/jobs", j.spec);
+				if (r.status !== 200 && r.status !== 202) {
+					$("view-note").textContent = v.label + ": " + ((r.doc && r.doc.detail) || "HTTP " + r.status);
+					return;
+				}
+				remember(r.doc);
+				ids.push(r.doc.id);
+			}
+			showOverlay(ids, v.jobs.map((j) => j.name));
+			refreshList();
+		} finally {
+			$("view-run").disabled = false;
 		}
 	}
 
@@ -1121,6 +1625,14 @@
 	function init() {
 		readSettings();
 		presetOptions();
+		viewOptions();
+		$("overlay").addEventListener("click", () => {
+			const ids = [...state.ticked];
+			showOverlay(ids, ids.map((id) => {
+				const d = state.jobs.get(id) || {};
+				return (d.kind || "job") + " " + id.slice(0, 6);
+			}));
+		});
 		$("settings").addEventListener("submit", applySettings);
 		$("kind").addEventListener("change", () => { renderForm($("kind").value); $("preset").value = ""; $("preset-note").textContent = ""; });
 		$("job-form").addEventListener("submit", submit);
@@ -1129,7 +1641,7 @@
 		$("f-status").addEventListener("change", () => { state.extra = []; refreshList(); });
 		$("f-kind").addEventListener("change", () => { state.extra = []; refreshList(); });
 		$("more").addEventListener("click", moreJobs);
-		window.gimbalDashboard = { state, openJob, refreshList, loadSpec, formSpec };
+		window.gimbalDashboard = { state, openJob, refreshList, loadSpec, formSpec, showOverlay, keyParams };
 		start();
 	}
 

@@ -16,6 +16,12 @@
 	const RPLUS = [0.048136916199, 0.183213636404, 0.133947413728];
 	const RMINUS = [-0.025422445442, -0.203854887925, -0.142379956646];
 
+	/* The report's continuation specs (tests/figures/specs/ihbcont_*.json), as they are. */
+	const CONT_PLUS = { kind: "ihb", method: "shooting", model: { gamma: 2.95 }, q: 1, max_points: 2,
+		initial: [0.138368065702, 0.428467378894, 0.33282589323], continuation: { from: 2.86, to: 3.1, max_period: 4 } };
+	const CONT_MINUS = { kind: "ihb", method: "shooting", model: { gamma: 2.95 }, q: 1, max_points: 2,
+		initial: [-0.02624247587, -0.440256497296, -0.31429401542], continuation: { from: 2.86, to: 3.1, max_period: 4 } };
+
 	const PRESETS = [
 		{ id: "fig2", label: "Fig. 2: bifurcation diagram, one attractor",
 			note: "gamma 2.5..3.1 followed from (1, 3, 0); 201 values x 64 section points (about 20 s).",
@@ -25,18 +31,18 @@
 			note: "A small version of Fig. 2 that takes a second or two.",
 			spec: { kind: "bifurcation", parameter: "gamma", from: 2.5, to: 3.1, count: 31, mode: "follow",
 				initial: [1, 3, 0], transient_periods: 40, sample_periods: 32 } },
-		{ id: "fig3", label: "Fig. 3: bifurcation diagram, the other attractor",
-			note: "The same sweep followed from (-2, -3, -2).",
-			spec: { kind: "bifurcation", parameter: "gamma", from: 2.5, to: 3.1, count: 201, mode: "follow",
-				initial: [-2, -3, -2], transient_periods: 200, sample_periods: 64 } },
+		{ id: "fig3", label: "Fig. 3: bifurcation diagram, the other attractor (R-)",
+			note: "The second rotating attractor R- (winding -1) exists on gamma 2.896..3.100 only (tests/figures/REPORT.md): the sweep follows it down from 3.1, started on it, and falls onto R+ below 2.896, then onto the tumbling set. A sweep up from gamma 2.5 cannot reach R- (it lands on R+, as Fig. 2's does).",
+			spec: { kind: "bifurcation", parameter: "gamma", from: 3.1, to: 2.5, count: 201, mode: "follow",
+				initial: RMINUS, transient_periods: 200, sample_periods: 64 } },
 		{ id: "fig4", label: "Fig. 4: Lyapunov exponents, attractor of Fig. 2",
 			note: "The three exponents over gamma 2.5..3.1 (61 values, follow mode from (1, 3, 0)).",
 			spec: { kind: "lyapunov", initial: [1, 3, 0], transient_periods: 100, periods: 300,
 				sweep: { parameter: "gamma", from: 2.5, to: 3.1, count: 61, mode: "follow" } } },
-		{ id: "fig5", label: "Fig. 5: Lyapunov exponents, attractor of Fig. 3",
-			note: "The same from (-2, -3, -2).",
-			spec: { kind: "lyapunov", initial: [-2, -3, -2], transient_periods: 100, periods: 300,
-				sweep: { parameter: "gamma", from: 2.5, to: 3.1, count: 61, mode: "follow" } } },
+		{ id: "fig5", label: "Fig. 5: Lyapunov exponents, attractor of Fig. 3 (R-)",
+			note: "Followed down from gamma 3.1 on R-, as Fig. 3 (R- exists on 2.896..3.100 only).",
+			spec: { kind: "lyapunov", initial: RMINUS, transient_periods: 100, periods: 300,
+				sweep: { parameter: "gamma", from: 3.1, to: 2.5, count: 61, mode: "follow" } } },
 		{ id: "fig4-bif", label: "Figs 2 + 4 together: diagram with the largest exponent",
 			note: "A bifurcation sweep with lyapunov: true (the exponent plotted under the diagram).",
 			spec: { kind: "bifurcation", parameter: "gamma", from: 2.5, to: 3.1, count: 121, mode: "follow",
@@ -51,14 +57,14 @@
 		{ id: "fig7c", label: "Fig. 7(c): 4T (gamma 3.096)", spec: portrait(3.096, RMINUS, 20) },
 		{ id: "fig7d", label: "Fig. 7(d): chaos (gamma 3.1)", spec: portrait(3.1, RMINUS, 200) },
 		{ id: "fig8", label: "Fig. 8: time history and power spectrum (gamma 3.03)",
-			note: "512 periods after 300 dropped; Welch PSD of beta_dot in 8 segments. The paper calls this motion chaotic; gimbal finds it periodic (tests/figures/REPORT.md, (e)), so the spectrum shows lines.",
+			note: "256 periods after 300 dropped, 128 samples a period (a 1T orbit looks like one closed curve, not a tangle of chords); Welch PSD of beta_dot in 8 segments. The paper calls this motion chaotic; gimbal finds it periodic (tests/figures/REPORT.md, (e)), so the spectrum shows lines.",
 			spec: { kind: "simulate", model: { gamma: 3.03 }, initial: [-2, -3, 3], transient: 300 * T,
-				t_end: 812 * T, integrator: dop(1e-9), output: { max_points: 20000,
+				t_end: 556 * T, integrator: dop(1e-9), output: { max_points: 256 * 128,
 					spectrum: { component: 2, segments: 8 } } } },
 		{ id: "fig8-chaos", label: "Fig. 8 beside chaos: the spectrum at gamma 3.07 (attractor of Fig. 2)",
 			note: "gimbal finds gamma 3.03 periodic (tests/figures/REPORT.md, (e)): its spectrum is lines at the harmonics of eta. This is a chaotic run for contrast: a broadband spectrum.",
 			spec: { kind: "simulate", model: { gamma: 3.07 }, initial: RPLUS, transient: 300 * T,
-				t_end: 812 * T, integrator: dop(1e-9), output: { max_points: 20000,
+				t_end: 556 * T, integrator: dop(1e-9), output: { max_points: 256 * 128,
 					spectrum: { component: 2, segments: 8 } } } },
 		{ id: "fig9a", label: "Fig. 9(a): IHB, 1T of the attractor of Fig. 2 (gamma 3.0)",
 			note: "Incremental harmonic balance with N = 96 harmonics; compare with Fig. 6(a).",
@@ -75,10 +81,46 @@
 			spec: { kind: "ihb", model: { gamma: 3.0898 }, q: 2, harmonics: 256, guess: "shooting", initial: RMINUS, max_points: 2048 } },
 		{ id: "fig10c", label: "Fig. 10(c): IHB, 4T (gamma 3.0964)",
 			spec: { kind: "ihb", model: { gamma: 3.0964 }, q: 4, harmonics: 320, guess: "shooting", initial: RMINUS, max_points: 2048 } },
+		{ id: "fig11", label: "Fig. 11: branch diagram, R+ (continuation, compare Fig. 2)",
+			note: "The 1T orbit of R+ at gamma 2.95 continued over 2.86..3.1 by pseudo-arclength on the shooting equations, switching onto the 2T and 4T branches at the period doublings (tests/figures/specs/ihbcont_plus.json; about 5 s). Stable parts solid, unstable dashed; folds and doublings labelled.",
+			spec: CONT_PLUS },
+		{ id: "fig12", label: "Fig. 12: branch diagram, R- (continuation, compare Fig. 3)",
+			note: "The same for R- (tests/figures/specs/ihbcont_minus.json).",
+			spec: CONT_MINUS },
+		{ id: "fig12-ihb", label: "Fig. 12 on the IHB equations: R- near its first doubling",
+			note: "Continuation on the harmonic-balance equations themselves (N = 192, gamma 3.078..3.09; tests/figures/specs/ihbcont_minus_on_ihb.json): the period doubling at 3.084223, 3e-6 from shooting's.",
+			spec: { kind: "ihb", model: { gamma: 3.08 }, q: 1, harmonics: 192, max_points: 2,
+				initial: [-0.025557110792, -0.205927904987, -0.143875517766],
+				continuation: { from: 3.078, to: 3.09, on: "ihb" } } },
 		{ id: "stab", label: "Section 3: stability of the equilibria (gamma 0..3.1 chart)",
 			spec: { kind: "stability", model: { gamma: 0 },
 				chart: { gamma: { from: 0, to: 3.1, count: 63 }, eta: { from: 0.12, to: 0.12, count: 1 } } } },
 	];
 
-	global.GbForms = { PRESETS, T };
+	/*
+	 * Views: several jobs drawn in one overlay (app.js), each spec one of the presets'
+	 * (so a job already run is a cache hit). name: the job's name in the legend.
+	 */
+	const spec = (id) => PRESETS.find((p) => p.id === id).spec;
+	const VIEWS = [
+		{ id: "figs23", label: "Figs 2 + 3: both branches in one diagram",
+			note: "R+ (Fig. 2, swept up from 2.5) and R- (Fig. 3, followed down from 3.1), coloured by job; they coexist on gamma 2.896..3.078.",
+			jobs: [{ name: "R+ (Fig. 2)", spec: spec("fig2") }, { name: "R- (Fig. 3)", spec: spec("fig3") }] },
+		{ id: "figs45", label: "Figs 4 + 5: the largest exponent of both branches",
+			jobs: [{ name: "R+ (Fig. 4)", spec: spec("fig4") }, { name: "R- (Fig. 5)", spec: spec("fig5") }] },
+		{ id: "fig11-on-2", label: "Fig. 11 over Fig. 2: branches on the bifurcation diagram",
+			jobs: [{ name: "diagram (Fig. 2)", spec: spec("fig2") }, { name: "branches R+ (Fig. 11)", spec: CONT_PLUS }] },
+		{ id: "fig12-on-3", label: "Fig. 12 over Fig. 3: branches on the bifurcation diagram",
+			jobs: [{ name: "diagram (Fig. 3)", spec: spec("fig3") }, { name: "branches R- (Fig. 12)", spec: CONT_MINUS }] },
+		{ id: "fig9a-on-6a", label: "Fig. 9(a): the IHB orbit on the integrated trajectory (gamma 3.0)",
+			jobs: [{ name: "integrated (Fig. 6(a))", spec: spec("fig6a") }, { name: "IHB (Fig. 9(a))", spec: spec("fig9a") }] },
+		{ id: "fig9b-on-6b", label: "Fig. 9(b): 2T, IHB on integration (gamma 3.059)",
+			jobs: [{ name: "integrated", spec: portrait(3.059, RPLUS, 20) }, { name: "IHB", spec: spec("fig9b") }] },
+		{ id: "fig10a-on-7a", label: "Fig. 10(a): IHB on integration, R- (gamma 3.082)",
+			jobs: [{ name: "integrated (Fig. 7(a))", spec: spec("fig7a") }, { name: "IHB (Fig. 10(a))", spec: spec("fig10a") }] },
+		{ id: "fig10b-on-7b", label: "Fig. 10(b): 2T, IHB on integration, R- (gamma 3.0898)",
+			jobs: [{ name: "integrated", spec: portrait(3.0898, RMINUS, 20) }, { name: "IHB", spec: spec("fig10b") }] },
+	];
+
+	global.GbForms = { PRESETS, VIEWS, T };
 })(window);
