@@ -12,8 +12,13 @@
  * bifurcation diagram is drawn (the canvas's pixels are read); bad specs put the
  * service's error next to the field its pointer names; a running job's progress arrives
  * live over the event stream and Cancel stops it; the same page hosted on another origin
- * works against the service through CORS. The tests leave screenshots in build/browser/
- * (the CI artifact), one of each kind's form among them.
+ * works against the service through CORS. The paper's figures: the presets of Figs 2 and
+ * 3 follow R+ and R- (windings +1 and -1 where the report has both attractors), both
+ * branches drawn together in one overlay, an IHB branch diagram (Fig. 11) with its stable
+ * and unstable parts styled apart and its folds and doublings labelled, exports (SVG, PNG
+ * at 2x with legend and parameters), a click on a diagram opening a simulate job there,
+ * the jobs list's key parameters, progress drawn while a sweep runs. The tests leave
+ * screenshots in build/browser/ (the CI artifact), one of each kind's form among them.
  */
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
@@ -99,6 +104,37 @@ async function inkOf(selector) {
 		}
 		return n;
 	});
+}
+
+/* How many pixels of the canvas are within 40 (per channel) of the colour "#rrggbb". */
+async function pixelsOf(selector, hex) {
+	return page.$eval(selector, (c, hex) => {
+		const want = [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16));
+		const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+		let n = 0;
+		for (let i = 0; i < d.length; i += 4)
+			if (Math.abs(d[i] - want[0]) < 40 && Math.abs(d[i + 1] - want[1]) < 40 && Math.abs(d[i + 2] - want[2]) < 40) n++;
+		return n;
+	}, hex);
+}
+
+/* Submit a spec and wait until its job is done; its id. */
+async function runJob(spec) {
+	const r = await api("POST", "/v1/jobs", spec);
+	assert.ok(r.status === 200 || r.status === 202, JSON.stringify(r.doc));
+	for (let i = 0; i < 600; i++) {
+		const s = await api("GET", "/v1/jobs/" + r.doc.id);
+		if (s.doc.status === "done") return r.doc.id;
+		assert.ok(!["failed", "cancelled"].includes(s.doc.status), JSON.stringify(s.doc.error));
+		await new Promise((res) => setTimeout(res, 100));
+	}
+	throw new Error("job " + r.doc.id + " did not finish in 60 s");
+}
+
+/* The preset's spec (presets.js) with changes. */
+async function presetSpec(id, changes) {
+	const spec = await page.evaluate((pid) => window.GbForms.PRESETS.find((p) => p.id === pid).spec, id);
+	return Object.assign(JSON.parse(JSON.stringify(spec)), changes || {});
 }
 
 async function api(method, p, body) {
@@ -211,6 +247,13 @@ test("every preset fits its form: the form sends the preset's spec", async () =>
 			assert.deepEqual(at(got, p), v, id + ": " + p);
 	}
 	await page.selectOption("#preset", "");
+	/* phase portraits sampled densely enough that a 1T orbit is one closed curve (Fig. 8's
+	 * old 39 samples a period joined by chords looked chaotic) */
+	const sparse = await page.evaluate(() => window.GbForms.PRESETS.filter((p) => p.spec.kind === "simulate").map((p) => {
+		const T = 2 * Math.PI / ((p.spec.model || {}).eta || 0.12);
+		return [p.id, p.spec.output.max_points / ((p.spec.t_end - p.spec.transient) / T)];
+	}).filter(([, n]) => n < 100));
+	assert.deepEqual(sparse, [], "presets with fewer than 100 samples a period");
 	assert.deepEqual(consoleErrors, []);
 });
 
@@ -327,11 +370,11 @@ test("the page hosted on another origin works against the service (CORS)", async
 		assert.equal(dialogs.length, 1, "one confirmation: " + dialogs);
 		assert.ok(dialogs[0].includes(new URL(base).origin), dialogs[0]);
 		await page.waitForSelector("#jobs tr[data-id]");
-		const kinds = await page.$$eval("#jobs tr[data-id] td:first-child", (ts) => ts.map((t) => t.textContent));
+		const kinds = await page.$$eval("#jobs tr[data-id] td.kind", (ts) => ts.map((t) => t.textContent));
 		assert.ok(kinds.includes("bifurcation"), "the list came from the service: " + kinds);
 		await page.selectOption("#f-kind", "bifurcation");
 		await page.selectOption("#f-status", "done");
-		await page.waitForFunction(() => [...document.querySelectorAll("#jobs tr[data-id] td:first-child")]
+		await page.waitForFunction(() => [...document.querySelectorAll("#jobs tr[data-id] td.kind")]
 			.every((t) => t.textContent === "bifurcation"));
 		await page.click("#jobs tr[data-id] button");
 		await page.waitForSelector('#result[data-ready="bifurcation"]', { state: "attached" });
@@ -464,5 +507,135 @@ test("without the OpenAPI document the page falls back to the JSON text", async 
 		await page.unroute("**/v1/openapi.json");
 	}
 	assert.deepEqual(expected, []);
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("Figs 2 and 3 follow R+ and R-, and both branches are drawn in one overlay", async () => {
+	await page.goto(base + "/");
+	await page.waitForSelector('#fields[data-source="schema"]');
+	/* the presets at 7 values (step 0.1): R+ and R- coexist on gamma 2.896..3.078
+	 * (tests/figures/REPORT.md), so at 2.9 and 3.0 Fig. 2 winds +1 and Fig. 3 -1 */
+	const plus = await runJob(await presetSpec("fig2", { count: 7 }));
+	const minus = await runJob(await presetSpec("fig3", { count: 7 }));
+	const rp = (await api("GET", "/v1/jobs/" + plus + "/result")).doc;
+	const rm = (await api("GET", "/v1/jobs/" + minus + "/result")).doc;
+	for (const g of [2.9, 3.0]) {
+		const i = rp.values.findIndex((v) => Math.abs(v - g) < 1e-9), j = rm.values.findIndex((v) => Math.abs(v - g) < 1e-9);
+		assert.ok(Math.abs(rp.winding[i] - 1) < 1e-6, "Fig. 2 at " + g + ": winding " + rp.winding[i]);
+		assert.ok(Math.abs(rm.winding[j] + 1) < 1e-6, "Fig. 3 at " + g + ": winding " + rm.winding[j]);
+		assert.ok(Math.abs(rp.points[i][0][1] - rm.points[j][0][1]) > 0.3, "different section points at " + g);
+	}
+	/* tick both in the list and overlay them */
+	await page.evaluate(() => window.gimbalDashboard.refreshList());
+	for (const id of [plus, minus]) await page.check('#jobs tr[data-id="' + id + '"] input.tick');
+	assert.match(await page.textContent('#jobs tr[data-id="' + plus + '"] td.params'), /gamma 2\.5\.\.3\.1 x7, follow, from \(1, 3, 0\)/);
+	await page.click("#overlay");
+	await page.waitForSelector('#result[data-ready="overlay"]', { state: "attached" });
+	assert.equal(await page.getAttribute("#result", "data-overlay"), "2");
+	const canvas = "#result .plot-canvas";
+	const blue = await pixelsOf(canvas, "#0b3d91"), red = await pixelsOf(canvas, "#cf222e");
+	assert.ok(blue > 40 && red > 40, "both jobs' points drawn, in their colours (" + blue + " and " + red + " pixels)");
+	assert.deepEqual(await page.$$eval("#result .plot-legend span", (s) => s.map((x) => x.textContent)).then((a) => a.slice(0, 2)),
+		["bifurcation " + plus.slice(0, 6), "bifurcation " + minus.slice(0, 6)]);
+	await shot("overlay-branches.png", "#result");
+	/* the view of the presets submits both jobs (here the small ones are not the view's:
+	 * only the page's view list is checked) */
+	const views = await page.$$eval("#view option", (os) => os.map((o) => o.value));
+	assert.ok(views.includes("figs23"), "a view with both branches: " + views);
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("an IHB branch diagram (Fig. 11): stable and unstable styled apart, folds and doublings labelled", async () => {
+	const id = await runJob(await presetSpec("fig11"));
+	await page.evaluate((i) => window.gimbalDashboard.openJob(i), id);
+	await page.waitForSelector('#result[data-ready="ihb"]', { state: "attached" });
+	const res = (await api("GET", "/v1/jobs/" + id + "/result")).doc;
+	const got = await page.evaluate(() => {
+		const p = window.gimbalDashboard.state.plots.find((q) => q.kind === "branches");
+		return p.series.map((s) => ({ kind: s.kind, name: s.name, dash: s.dash || null, x: s.kind === "marks" ? Array.from(s.x) : null,
+			text: s.text ? Array.from(s.text) : null, n: s.x.length }));
+	});
+	const lines = got.filter((s) => s.kind === "line");
+	assert.ok(lines.some((s) => s.dash === null && s.n > 10), "a stable (solid) part");
+	assert.ok(lines.some((s) => Array.isArray(s.dash) && s.n > 10), "an unstable (dashed) part");
+	for (const q of [1, 2, 4]) assert.ok(lines.some((s) => s.name.startsWith(q + "T ")), "the " + q + "T branch in the legend");
+	const marks = got.find((s) => s.kind === "marks");
+	assert.deepEqual(marks.x, res.bifurcations.map((b) => b.parameter), "one mark per bifurcation, at its parameter");
+	assert.ok(marks.text.some((t) => /^fold 2\.864/.test(t)), "the fold labelled: " + marks.text);
+	assert.ok(marks.text.some((t) => /^PD 3\.054/.test(t)), "the first doubling labelled: " + marks.text);
+	assert.equal(await page.locator("#result table.bifurcations tr").count(), res.bifurcations.length + 1);
+	assert.ok(await inkOf("#result .plot-canvas >> nth=0") > 300);
+	await shot("fig11-branches.png", "#result");
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("exports: SVG with the legend and parameters, PNG at twice the pixels", async () => {
+	/* the overlay of the previous tests' jobs is not needed: open the Fig. 11 job again */
+	const plot = "#result .plot >> nth=0";
+	const [svg] = await Promise.all([page.waitForEvent("download"), page.click(plot + ' >> .plot-bar button:text-is("SVG")')]);
+	const text = fs.readFileSync(await svg.path(), "utf8");
+	assert.match(text, /^<\?xml[^>]*>\s*<svg xmlns="http:\/\/www\.w3\.org\/2000\/svg"/);
+	assert.ok((text.match(/<path /g) || []).length > 10, "vector paths");
+	assert.match(text, /stroke-dasharray/, "the unstable parts dashed in the SVG too");
+	assert.match(text, />1T stable</, "the legend in the picture");
+	assert.match(text, />gimbal ihb job [0-9a-f]{12}: gamma 2\.95, q 1, shooting/, "the parameters in the picture");
+	assert.match(text, /units: tau = omega_n t/);
+	assert.match(text, />gamma \[g0\]</, "units on the axis");
+	fs.writeFileSync(path.join(ARTIFACTS, "fig11-branches.svg"), text);
+	const [png] = await Promise.all([page.waitForEvent("download"), page.click(plot + ' >> .plot-bar button:text-is("PNG")')]);
+	const b = fs.readFileSync(await png.path());
+	assert.deepEqual([...b.subarray(1, 4)], [0x50, 0x4e, 0x47]);
+	const cssW = await page.$eval("#result .plot-canvas", (c) => c.clientWidth);
+	assert.equal(b.readUInt32BE(16), 2 * cssW, "twice the CSS width");
+	const cssH = await page.$eval("#result .plot-canvas", (c) => c.clientHeight);
+	assert.ok(b.readUInt32BE(20) > 2 * cssH, "taller than 2x the plot: the legend and parameters under it");
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("a click on a diagram opens a simulate job at that parameter value", async () => {
+	const id = await runJob(await presetSpec("fig2-quick", { count: 21, transient_periods: 20 }));
+	await page.evaluate((i) => window.gimbalDashboard.openJob(i), id);
+	await page.waitForSelector('#result[data-ready="bifurcation"]', { state: "attached" });
+	const res = (await api("GET", "/v1/jobs/" + id + "/result")).doc;
+	const canvas = page.locator("#result .plot-canvas").first();
+	const box = await canvas.boundingBox();
+	/* the x pixel of a computed value (on R+) from the plot's own frame */
+	const k = res.values.findIndex((v) => v > 2.97), g = res.values[k];
+	const px = await page.evaluate((x) => {
+		const p = window.gimbalDashboard.state.plots.find((q) => q.kind === "bif");
+		return p.frame().px(x);
+	}, g);
+	await page.mouse.click(box.x + px + 1, box.y + box.height / 2);
+	await page.waitForSelector("#result .plot-pick:not([hidden])");
+	assert.match(await page.textContent("#result .plot-pick"), new RegExp("gamma = " + String(Number(g.toPrecision(5))).replace(".", "\\.") + " "));
+	await page.click('#result .plot-pick button:text-is("Simulate here")');
+	await page.waitForSelector('#result[data-ready="simulate"]', { state: "attached", timeout: 60000 });
+	const sim = await api("GET", "/v1/jobs/" + (await page.getAttribute("#result", "data-id")));
+	assert.equal(sim.doc.kind, "simulate");
+	assert.equal(sim.doc.spec.model.gamma, g);
+	const last = res.points[k][res.points[k].length - 1];
+	sim.doc.spec.initial.forEach((x, j) => assert.ok(Math.abs(x - last[j]) < 1e-9, "starts from the diagram's state at " + g));
+	/* and the Poincaré map is drawn on its own */
+	assert.ok(await page.evaluate(() => window.gimbalDashboard.state.plots.some((p) => p.kind === "pmap")));
+	assert.deepEqual(consoleErrors, []);
+});
+
+test("a sweep's progress is drawn while it runs", async () => {
+	const r = await api("POST", "/v1/jobs", { kind: "bifurcation", parameter: "gamma", from: 2.5, to: 3.1, count: 301, mode: "follow",
+		initial: [1, 3, 0], transient_periods: 300, sample_periods: 64 });
+	await page.evaluate((i) => window.gimbalDashboard.openJob(i), r.doc.id);
+	await page.waitForFunction(() => {
+		const bar = document.querySelector("#result .bar > i");
+		return bar && parseFloat(bar.style.width) > 0;
+	}, null, { timeout: 30000 });
+	const widths = [];
+	for (let k = 0; k < 5; k++) {
+		widths.push(await page.$eval("#result .bar > i", (i) => parseFloat(i.style.width)));
+		await page.waitForTimeout(250);
+	}
+	for (let k = 1; k < widths.length; k++) assert.ok(widths[k] >= widths[k - 1], "never backwards: " + widths);
+	await shot("sweep-progress.png", "#result");
+	await api("DELETE", "/v1/jobs/" + r.doc.id);
+	await page.waitForSelector('#result .job-status:text-matches("cancelled")', { timeout: 20000 });
 	assert.deepEqual(consoleErrors, []);
 });
