@@ -621,12 +621,24 @@ static gb_status gb_ihbj_task(const void *spec, size_t i, gb_progress_fn progres
 	gb_error err = {0};
 	gb_status rc;
 	long k;
+	/* With continuation the solution and its orbit report into the first tenth and the
+	 * continuation (most of the work: 4.4 s of 4.4 s for Fig. 11's) into the rest, so the
+	 * job's progress does not reach 1 before the branches are started. */
+	gb_progress_span sp = { progress, ctx, 0, j->cont ? 0.1 : 1 }, cp = { progress, ctx, 0.1, 1 };
+	gb_progress_fn cont_progress = progress;
+	void *cont_ctx = ctx;
 
 	(void)i;
 	*out = NULL;
 	if (o == NULL) {
 		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 		return GB_ENOMEM;
+	}
+	if (j->cont) {
+		cont_progress = gb_progress_span_of(&cp);
+		cont_ctx = &cp;
+		progress = gb_progress_span_of(&sp);
+		ctx = &sp;
 	}
 	rc = j->shooting ? gb_ihbj_shoot(j, progress, ctx, o, &err)
 			 : gb_ihbj_ihb(j, progress, ctx, o, &err);
@@ -653,7 +665,7 @@ static gb_status gb_ihbj_task(const void *spec, size_t i, gb_progress_fn progres
 		o->wall_s = o->ihb.wall_s + o->sh.wall_s;
 	}
 	if (rc == GB_OK && j->cont)
-		rc = gb_ihbj_cont(j, progress, ctx, o, &err);
+		rc = gb_ihbj_cont(j, cont_progress, cont_ctx, o, &err);
 	if (rc == GB_ENOCONV) {
 		/* A refusal: what was found is not the solution asked for (err says why and
 		 * what to change; its field names the member to change). */

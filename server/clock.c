@@ -20,6 +20,40 @@ char *gb_clock_rfc3339(char out[GB_TIME_LEN])
 	return out;
 }
 
+int64_t gb_clock_wall_ms(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_REALTIME, &ts);
+	return (int64_t)ts.tv_sec * 1000 + ts.tv_nsec / 1000000;
+}
+
+/* Days from 1970-01-01 to y-m-d (proleptic Gregorian; Howard Hinnant's days_from_civil),
+ * so that no timegm (a GNU extension) is needed. */
+static int64_t gb_clock_days(int64_t y, unsigned m, unsigned d)
+{
+	int64_t era;
+	unsigned yoe, doy, doe;
+
+	y -= m <= 2;
+	era = (y >= 0 ? y : y - 399) / 400;
+	yoe = (unsigned)(y - era * 400);
+	doy = (153 * (m + (m > 2 ? -3 : 9)) + 2) / 5 + d - 1;
+	doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+	return era * 146097 + (int64_t)doe - 719468;
+}
+
+int64_t gb_clock_parse_ms(const char *text)
+{
+	unsigned Y, M, D, h, m, s, ms;
+	char z;
+
+	if (text == NULL || sscanf(text, "%4u-%2u-%2uT%2u:%2u:%2u.%3u%c", &Y, &M, &D, &h, &m, &s,
+				   &ms, &z) != 8 || z != 'Z' || M < 1 || M > 12 || D < 1 || D > 31)
+		return -1;
+	return ((gb_clock_days(Y, M, D) * 24 + h) * 60 + m) * 60000 + (int64_t)s * 1000 + ms;
+}
+
 int64_t gb_clock_ms(void)
 {
 	struct timespec ts;

@@ -12,6 +12,11 @@
 
 /* Now as RFC 3339 UTC with milliseconds into out (GB_TIME_LEN bytes). Returns out. */
 char *gb_clock_rfc3339(char out[GB_TIME_LEN]);
+/* Wall milliseconds since the Unix epoch. */
+int64_t gb_clock_wall_ms(void);
+/* The wall milliseconds of a timestamp as gb_clock_rfc3339 writes it, or -1 when text
+ * is not one. */
+int64_t gb_clock_parse_ms(const char *text);
 /* Monotonic milliseconds since an arbitrary origin. */
 int64_t gb_clock_ms(void);
 /* Monotonic seconds, as a double, since an arbitrary origin. */

@@ -13,6 +13,13 @@
  * scheduler (tasks.h); the reduce takes the results in task order, so the bytes do not
  * depend on N. A failing task fails the run with the first failure reported (the first
  * in task order when N is 1) and the other tasks stop.
+ *
+ * Progress goes to stderr while the tasks run (--progress): on a terminal a bar redrawn
+ * in place five times a second (fraction, elapsed time, time left at the mean rate so
+ * far), otherwise plain lines, one per tenth of the work and none in a run's first two
+ * seconds, so that a quick run (and a failing one, whose problem document is always the
+ * last line of stderr) prints nothing else. The fraction is the scheduler's, which never
+ * goes back.
  */
 #include "server/cmd.h"
 
@@ -20,10 +27,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "api/api.h"
 #include "server/buf.h"
+#include "server/clock.h"
 #include "server/config.h"
 #include "server/hash.h"
 #include "server/queue.h"
@@ -33,12 +42,20 @@
 #define GB_RUN_MAX_SPEC (64u << 20)  /* bytes of spec read at most */
 #define GB_RUN_MAX_WORKERS 1024      /* threads at most */
 
+#define GB_RUN_BAR_MS 200             /* bar redraws at most this often */
+#define GB_RUN_LINES_QUIET_MS 2000     /* lines mode: nothing in a run's first 2 s */
+
 static const char gb_run_usage[] =
-	"usage: gimbal run SPEC.json|- [--db PATH] [--no-cache] [--workers N]\n"
+	"usage: gimbal run SPEC.json|- [--db PATH] [--no-cache] [--workers N] [--progress MODE]\n"
 	"  Run one job spec without a daemon and print its result JSON on stdout.\n"
-	"  --db PATH    store to answer from and to write to (GIMBAL_DB, ./gimbal.db)\n"
-	"  --no-cache   compute and print without touching any store\n"
-	"  --workers N  threads that run the job's tasks (default: online cores)\n";
+	"  --db PATH        store to answer from and to write to (GIMBAL_DB, ./gimbal.db)\n"
+	"  --no-cache       compute and print without touching any store\n"
+	"  --workers N      threads that run the job's tasks (default: online cores)\n"
+	"  --progress MODE  progress on stderr: bar (redrawn in place), lines (one per 10 %,\n"
+	"                   after the first 2 s), none; default auto: bar on a terminal,\n"
+	"                   lines otherwise\n";
+
+enum { GB_RUN_PROGRESS_NONE, GB_RUN_PROGRESS_BAR, GB_RUN_PROGRESS_LINES };
 
 /* One job's tasks on a few threads. */
 typedef struct gb_runner {
@@ -126,14 +143,101 @@ static void *gb_runner_main(void *arg)
 	return NULL;
 }
 
-/* Run job on up to workers threads, the calling one included (as gb_job_run). */
-static gb_status gb_run_tasks(const gb_job *job, int workers, char **result, size_t *len,
-			      gb_problem *p)
+/* The progress reporter: a thread of its own that reads the scheduler's fraction. */
+typedef struct gb_runprog {
+	gb_tasks *tasks;       /* borrowed: the runner's scheduler */
+	int mode;              /* GB_RUN_PROGRESS_* */
+	pthread_mutex_t mu;    /* guards stop */
+	pthread_cond_t wake;   /* signalled to stop */
+	int stop;              /* the run has ended */
+	int64_t t0;            /* start, monotonic ms */
+	int drawn;             /* a bar is on the terminal's line */
+	int tenth;             /* lines mode: the last tenth printed */
+} gb_runprog;
+
+/* Seconds as "12.3 s" or "4 min 05 s". */
+static void gb_run_secs(char *out, size_t n, double s)
+{
+	if (s < 60)
+		snprintf(out, n, "%.1f s", s);
+	else
+		snprintf(out, n, "%d min %02d s", (int)(s / 60), (int)s % 60);
+}
+
+/* One report of fraction f at elapsed ms (final: the run ended). */
+static void gb_run_report(gb_runprog *g, double f, int64_t ms, int final)
+{
+	char el[32], left[48] = "";
+	double s = (double)ms / 1000.0;
+	int k, width = 30, fill = (int)(f * width + 0.5);
+
+	gb_run_secs(el, sizeof el, s);
+	if (!final && f >= 0.01 && f < 1 && s >= 1.0) {
+		char t[32];
+
+		gb_run_secs(t, sizeof t, s * (1 - f) / f);
+		snprintf(left, sizeof left, ", about %s left", t);
+	}
+	if (g->mode == GB_RUN_PROGRESS_BAR) {
+		fputs("\rgimbal run: [", stderr);
+		for (k = 0; k < width; k++)
+			fputc(k < fill ? '#' : '.', stderr);
+		fprintf(stderr, "] %5.1f%%  %s%s\033[K%s", 100 * f, el, left, final ? "\n" : "");
+		g->drawn = !final;
+	} else {
+		fprintf(stderr, "gimbal run: %3.0f%% after %s%s%s\n", 100 * f, el, left,
+			final ? (f >= 1 ? ", done" : ", stopped") : "");
+	}
+	fflush(stderr);
+}
+
+static void *gb_runprog_main(void *arg)
+{
+	gb_runprog *g = arg;
+	struct timespec until;
+	int64_t last = -GB_RUN_BAR_MS, now;
+	double f = 0, seen;
+	int stop;
+
+	for (;;) {
+		clock_gettime(CLOCK_REALTIME, &until);
+		until.tv_nsec += 100 * 1000000L;
+		if (until.tv_nsec >= 1000000000L) {
+			until.tv_sec++;
+			until.tv_nsec -= 1000000000L;
+		}
+		pthread_mutex_lock(&g->mu);
+		if (!g->stop)
+			pthread_cond_timedwait(&g->wake, &g->mu, &until);
+		stop = g->stop;
+		pthread_mutex_unlock(&g->mu);
+		if (stop)
+			break;
+		if (gb_tasks_progress(g->tasks, "run", &seen) && seen > f)
+			f = seen;
+		now = gb_clock_ms() - g->t0;
+		if (g->mode == GB_RUN_PROGRESS_BAR && now - last >= GB_RUN_BAR_MS) {
+			gb_run_report(g, f, now, 0);
+			last = now;
+		} else if (g->mode == GB_RUN_PROGRESS_LINES && now >= GB_RUN_LINES_QUIET_MS &&
+			   (int)(f * 10) > g->tenth && f < 1) {
+			g->tenth = (int)(f * 10);
+			gb_run_report(g, f, now, 0);
+		}
+	}
+	return NULL;
+}
+
+/* Run job on up to workers threads, the calling one included (as gb_job_run), with
+ * progress on stderr in mode. */
+static gb_status gb_run_tasks(const gb_job *job, int workers, int mode, char **result,
+			      size_t *len, gb_problem *p)
 {
 	gb_runner r = { .job = job, .rc = GB_ENOMEM };
 	size_t n = gb_job_ntasks(job);
-	pthread_t *threads = NULL;
-	int started = 0, i;
+	pthread_t *threads = NULL, reporter;
+	int started = 0, i, reporting = 0;
+	gb_runprog g;
 
 	gb_problem_set(&r.prob, 500, "out-of-memory", NULL, "", "out of memory");
 	if ((size_t)workers > n)
@@ -144,6 +248,15 @@ static gb_status gb_run_tasks(const gb_job *job, int workers, char **result, siz
 	if (r.tasks == NULL || threads == NULL ||
 	    gb_tasks_add(r.tasks, "run", n, &gb_runner_ops, &r) != 0)
 		goto cleanup;
+	memset(&g, 0, sizeof g);
+	g.tasks = r.tasks;
+	g.mode = mode;
+	g.t0 = gb_clock_ms();
+	pthread_mutex_init(&g.mu, NULL);
+	pthread_cond_init(&g.wake, NULL);
+	/* No reporter (it could not start) costs the progress only. */
+	reporting = mode != GB_RUN_PROGRESS_NONE &&
+		    pthread_create(&reporter, NULL, gb_runprog_main, &g) == 0;
 	/* A thread that cannot start leaves its share to the others. */
 	for (i = 1; i < workers; i++)
 		if (pthread_create(&threads[started], NULL, gb_runner_main, &r) == 0)
@@ -151,6 +264,18 @@ static gb_status gb_run_tasks(const gb_job *job, int workers, char **result, siz
 	gb_runner_main(&r);
 	for (i = 0; i < started; i++)
 		pthread_join(threads[i], NULL);
+	if (reporting) {
+		pthread_mutex_lock(&g.mu);
+		g.stop = 1;
+		pthread_cond_signal(&g.wake);
+		pthread_mutex_unlock(&g.mu);
+		pthread_join(reporter, NULL);
+		/* close the bar's line, or the lines, with the end */
+		if (g.drawn || (mode == GB_RUN_PROGRESS_LINES && g.tenth > 0))
+			gb_run_report(&g, r.rc == GB_OK ? 1.0 : 0.0, gb_clock_ms() - g.t0, 1);
+	}
+	pthread_cond_destroy(&g.wake);
+	pthread_mutex_destroy(&g.mu);
 cleanup:
 	free(threads);
 	gb_tasks_free(r.tasks);
@@ -174,6 +299,24 @@ static int gb_run_workers(const char *s, int *workers)
 		return -1;
 	}
 	*workers = (int)v;
+	return 0;
+}
+
+/* The value of --progress; 0, or -1 with a message. */
+static int gb_run_progress_mode(const char *s, int *mode)
+{
+	if (strcmp(s, "bar") == 0)
+		*mode = GB_RUN_PROGRESS_BAR;
+	else if (strcmp(s, "lines") == 0)
+		*mode = GB_RUN_PROGRESS_LINES;
+	else if (strcmp(s, "none") == 0)
+		*mode = GB_RUN_PROGRESS_NONE;
+	else if (strcmp(s, "auto") == 0)
+		*mode = -1;
+	else {
+		fprintf(stderr, "gimbal run: --progress is bar, lines, none or auto, not '%s'\n", s);
+		return -1;
+	}
 	return 0;
 }
 
@@ -243,7 +386,7 @@ int gb_run_main(int argc, char **argv)
 	const char *spec = NULL, *db = gb_config_db_default();
 	char id[GB_ID_LEN + 1], err[512], started[GB_TIME_LEN], *result = NULL;
 	long cores = sysconf(_SC_NPROCESSORS_ONLN);
-	int no_cache = 0, rc = 2, a, workers;
+	int no_cache = 0, rc = 2, a, workers, progress = -1;
 	gb_store *store = NULL;
 	gb_job *job = NULL;
 	gb_problem p;
@@ -269,6 +412,12 @@ int gb_run_main(int argc, char **argv)
 				return 2;
 		} else if (strncmp(argv[a], "--workers=", 10) == 0) {
 			if (gb_run_workers(argv[a] + 10, &workers) != 0)
+				return 2;
+		} else if (strcmp(argv[a], "--progress") == 0 && a + 1 < argc) {
+			if (gb_run_progress_mode(argv[++a], &progress) != 0)
+				return 2;
+		} else if (strncmp(argv[a], "--progress=", 11) == 0) {
+			if (gb_run_progress_mode(argv[a] + 11, &progress) != 0)
 				return 2;
 		} else if (spec == NULL && (argv[a][0] != '-' || strcmp(argv[a], "-") == 0)) {
 			spec = argv[a];
@@ -309,7 +458,13 @@ int gb_run_main(int argc, char **argv)
 		result = NULL;
 	}
 	gb_clock_rfc3339(started);
-	if (gb_run_tasks(job, workers, &result, &len, &p) != GB_OK) {
+	if (progress < 0) {
+		const char *term = getenv("TERM");
+
+		progress = isatty(STDERR_FILENO) && !(term && strcmp(term, "dumb") == 0) ?
+			   GB_RUN_PROGRESS_BAR : GB_RUN_PROGRESS_LINES;
+	}
+	if (gb_run_tasks(job, workers, progress, &result, &len, &p) != GB_OK) {
 		gb_run_problem(&p);
 		goto done;
 	}

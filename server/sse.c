@@ -40,6 +40,7 @@ typedef struct gb_stream {
 	int linked;                      /* in the hub's list */
 	unsigned long seen;              /* pool change counter at the last look */
 	double sent;                     /* last progress sent, -1 before any */
+	int64_t started_wall;            /* the job's started_at (wall ms), -1 unknown */
 	int64_t sent_ms;                 /* when it was sent */
 	int64_t wrote_ms;                /* last time anything was handed to MHD */
 } gb_stream;
@@ -94,6 +95,31 @@ static int gb_stream_progress_due(gb_stream *s, int64_t now, double *p)
 	       gb_pool_progress(s->hub->srv->pool, s->id, p) && *p != s->sent;
 }
 
+/*
+ * The time members of a progress event: "elapsed_s" since the job started (its stored
+ * started_at, so a stream opened late agrees with one opened early) and "eta_s", the
+ * time left at the mean rate so far, elapsed (1 - p) / p: null until 1 % is done and a
+ * second has passed (an estimate from less says nothing). Progress never goes back
+ * (server/tasks.c keeps each task's largest fraction), so neither does elapsed / p.
+ */
+static void gb_stream_eta(const gb_stream *s, gb_buf *b, double p)
+{
+	double elapsed;
+
+	if (s->started_wall < 0)
+		return;
+	elapsed = (double)(gb_clock_wall_ms() - s->started_wall) / 1000.0;
+	if (elapsed < 0)
+		elapsed = 0;
+	gb_buf_puts(b, ",\"elapsed_s\":");
+	gb_buf_double(b, (double)(int64_t)(elapsed * 10 + 0.5) / 10);
+	gb_buf_puts(b, ",\"eta_s\":");
+	if (p >= 0.01 && elapsed >= 1.0 && p < 1)
+		gb_buf_double(b, (double)(int64_t)(elapsed * (1 - p) / p * 10 + 0.5) / 10);
+	else
+		gb_buf_puts(b, p >= 1 ? "0" : "null");
+}
+
 /* Anything to send? The ticker's test; called with hub->mu held. */
 static int gb_stream_due(gb_stream *s, int64_t now)
 {
@@ -127,6 +153,7 @@ static void gb_stream_fill(gb_stream *s)
 			s->ended = 1;
 			return;
 		}
+		s->started_wall = row.state == GB_STATE_RUNNING ? gb_clock_parse_ms(row.started_at) : -1;
 		if (!s->started)
 			gb_stream_status(s, "status", &row);
 		s->started = 1;
@@ -142,6 +169,7 @@ static void gb_stream_fill(gb_stream *s)
 		gb_buf_init(&tmp, 0);
 		gb_buf_puts(&tmp, "{\"progress\":");
 		gb_buf_double(&tmp, p);
+		gb_stream_eta(s, &tmp, p);
 		gb_buf_puts(&tmp, "}");
 		if (!tmp.failed)
 			gb_stream_event(s, "progress", tmp.data, tmp.len);
@@ -309,6 +337,7 @@ enum MHD_Result gb_sse_open(gb_server *srv, struct MHD_Connection *c, const char
 	memcpy(s->id, id, sizeof s->id);
 	gb_buf_init(&s->out, 1u << 20);
 	s->sent = -1;
+	s->started_wall = -1;
 	s->wrote_ms = gb_clock_ms();
 	r = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, 16384, gb_stream_read, s,
 					      gb_stream_free);

@@ -174,7 +174,10 @@ int gb_tasks_ready(void *arg)
 	return j != NULL;
 }
 
-/* The progress function of every task: record, and ask to stop once the job stops. */
+/* The progress function of every task: record, and ask to stop once the job stops.
+ * A task's fraction never goes back (a kind whose estimate of the work grows as it goes,
+ * a continuation finding another branch, would otherwise show 0.17 then 0.12): the
+ * record keeps the largest fraction reported, so the job's progress is monotone. */
 static int gb_tasks_on_progress(double fraction, void *pctx)
 {
 	gb_trun *r = pctx;
@@ -182,7 +185,7 @@ static int gb_tasks_on_progress(double fraction, void *pctx)
 	int stop;
 
 	pthread_mutex_lock(&s->mu);
-	if (fraction >= 0 && fraction <= 1)
+	if (fraction >= 0 && fraction <= 1 && fraction > r->fraction)
 		r->fraction = fraction;
 	stop = r->job->stop != 0 || r->job->failed;
 	pthread_mutex_unlock(&s->mu);

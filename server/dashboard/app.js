@@ -659,7 +659,10 @@
 		try { doc = JSON.parse(data.join("\n")); } catch (e) { return; }
 		const job = state.jobs.get(id) || { id };
 		if (name === "progress") {
-			job.progress = doc.progress;
+			/* never backwards on the page either (a stream reopened, an old event) */
+			job.progress = Math.max(doc.progress, job.status === "running" ? job.progress || 0 : 0);
+			job.elapsed_s = doc.elapsed_s;
+			job.eta_s = doc.eta_s;
 			if (job.status === "queued") job.status = "running";
 		} else {
 			Object.assign(job, doc);
@@ -680,7 +683,26 @@
 			bar.setAttribute("aria-valuenow", Math.round(p * 100));
 		}
 		const s = document.querySelector('#result[data-id="' + id + '"] .job-status');
-		if (s) s.textContent = job.status + (job.status === "running" ? " " + (100 * (job.progress || 0)).toFixed(0) + "%" : "");
+		if (s) s.textContent = job.status + (job.status === "running" ? " " + progressText(job) : "");
+	}
+
+	/* "42% · 3.1 s, about 4 s left · near gamma 2.93 (value 85 of 201)": the fraction,
+	 * the stream's elapsed time and estimate, and for a sweep the value its fraction
+	 * points at (the tasks of a sweep are its values, and a follow sweep goes through them
+	 * in order at about equal cost: near, not exactly). */
+	function progressText(job) {
+		const p = Math.max(0, Math.min(1, Number(job.progress) || 0));
+		let t = (100 * p).toFixed(0) + "%";
+		if (typeof job.elapsed_s === "number") t += " · " + fmt(job.elapsed_s) + " s";
+		if (typeof job.eta_s === "number") t += ", about " + fmt(Math.round(job.eta_s)) + " s left";
+		const spec = state.specs.get(job.id);
+		const v = spec && (Array.isArray(spec.values) ? spec.values : spec.sweep && Array.isArray(spec.sweep.values) ? spec.sweep.values : null);
+		if (v && v.length > 1) {
+			const i = Math.min(v.length - 1, Math.floor(p * v.length));
+			t += " · near " + (spec.parameter || (spec.sweep && spec.sweep.parameter) || "gamma") + " " + fmt(v[i]) +
+				" (value " + (i + 1) + " of " + v.length + ")";
+		}
+		return t;
 	}
 
 	async function cancel(id) {
@@ -713,6 +735,7 @@
 			return;
 		}
 		const doc = r.doc;
+		if (doc.spec) state.specs.set(doc.id, doc.spec);
 		remember(doc);
 		const head = el("div", { class: "job-head" },
 			el("strong", { text: doc.kind }), " ",

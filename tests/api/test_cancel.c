@@ -35,8 +35,9 @@ static double now(void)
 
 typedef struct flag {
 	double at;        /* the instant the stop is asked from */
-	double after;     /* > 0: instead, that long after the fraction first drops (the
-			   * next phase, as a continuation after its solve, started) */
+	double after;     /* > 0: instead, that long after the fraction first reaches 0.1
+			   * (a continuation's part: api/ihb.c reports the solution into
+			   * [0, 0.1] and the continuation after it into [0.1, 1]) */
 	double f;         /* the last fraction */
 	double fmax;      /* the largest fraction reported before it */
 	long calls;       /* calls of progress */
@@ -54,7 +55,7 @@ static int on_progress(double f, void *ctx)
 	if (t - g->last > g->gap && t < g->at)
 		g->gap = t - g->last;
 	g->last = t;
-	if (g->after > 0 && f < g->f - 0.5) {
+	if (g->after > 0 && f >= 0.1) {
 		g->at = t + g->after;
 		g->after = 0;
 	}
@@ -172,7 +173,7 @@ int main(int argc, char **argv)
 		one("basin 303^2 direct (settling)", "{'kind':'basin','method':'direct','grid':"
 		    "{'beta':{'from':-3.14159,'to':3.14159,'count':303},'beta_dot':{'from':-3,"
 		    "'to':3,'count':303}}}", 2.0, 1);
-	/* The continuations: 0.5 s into the branch (its progress starts again from 0). */
+	/* The continuations: 0.5 s into the branch (its progress from 0.1 on). */
 	one_ex("ihb N 128 continuation on ihb", "{'kind':'ihb','harmonics':128,'model':{"
 	       "'gamma':2.9},'initial':[-2,-3,-2],'continuation':{'from':2.86,'to':3.08,"
 	       "'on':'ihb','max_points':2000,'max_step':0.002}}", 0, 0.5, 1);

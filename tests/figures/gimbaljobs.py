@@ -44,7 +44,9 @@ class Runner:
         proc = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         if proc.returncode != 0 or not proc.stdout.strip():
             try:
-                prob = json.loads(proc.stderr.decode("utf-8", "replace"))
+                # the problem document is the last line (progress lines come first)
+                lines = proc.stderr.decode("utf-8", "replace").strip().splitlines()
+                prob = json.loads(lines[-1] if lines else "")
             except ValueError:
                 prob = {"detail": proc.stderr.decode("utf-8", "replace")[:500]}
             return {"_failed": True, "problem": prob, "returncode": proc.returncode}

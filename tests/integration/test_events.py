@@ -3,8 +3,11 @@
 test_events.py: GET /v1/jobs/{id}/events (Server-Sent Events).
 
 A job of a few seconds streams `progress` events (0 <= progress <= 1, non-decreasing) and
-a final `end` event with status done, then the server closes the stream. The stream of a
-job that is already done gives `status` and `end` at once and closes.
+a final `end` event with status done, then the server closes the stream. Each progress
+event carries elapsed_s (since the job started, non-decreasing) and eta_s (null, or >= 0).
+An ihb continuation, whose own estimate of the work grows as it finds branches (it used to
+go 0.17 -> 0.12 -> 1), streams non-decreasing progress too. The stream of a job that is
+already done gives `status` and `end` at once and closes.
 
     python3 tests/integration/test_events.py --gimbal build/it/gimbal
 """
@@ -46,24 +49,46 @@ class Events(unittest.TestCase):
         names = [e for e, _, _ in events]
         print("\n  %d events in %.2f s: %s" % (len(events), took,
                                                  " ".join(sorted(set(names)))))
-        progress = []
+        progress, elapsed = [], []
         for e, data, _ in events:
             self.assertIn(e, ("status", "progress", "end"), "unknown event %r" % e)
             if e == "progress":
-                p = json.loads(data)["progress"]
+                ev = json.loads(data)
+                p = ev["progress"]
                 self.assertTrue(isinstance(p, (int, float)) and 0 <= p <= 1, p)
                 progress.append(p)
+                self.assertGreaterEqual(ev["elapsed_s"], 0, ev)
+                self.assertTrue(ev["eta_s"] is None or ev["eta_s"] >= 0, ev)
+                elapsed.append(ev["elapsed_s"])
             elif e == "status":
                 harness.check_status_doc(self, json.loads(data), "status event", with_spec=False)
         self.assertGreaterEqual(len(progress), 1, "no progress event: %r" % names)
         for a, b in zip(progress, progress[1:]):
             self.assertLessEqual(a, b, "progress went down: %r" % progress)
+        for a, b in zip(elapsed, elapsed[1:]):
+            self.assertLessEqual(a, b, "elapsed_s went down: %r" % elapsed)
         self.assertEqual(names[-1], "end", "last event is not end: %r" % names)
         self.assertEqual(names.count("end"), 1)
         self.assertEqual(end_status(self, events[-1][1]), "done")
         print("  progress: %d events, %.3f .. %.3f" % (len(progress), progress[0], progress[-1]))
         # the stream closed because the job ended
         self.assertEqual(self.d.status(job)["status"], "done")
+
+    def test_continuation_progress_never_goes_back(self):
+        # Fig. 11's branches (tests/figures/specs/ihbcont_plus.json, max_points 3 for a
+        # fresh id): about 5 s, branches switched onto at two doublings
+        spec = {"kind": "ihb", "method": "shooting", "model": {"gamma": 2.95}, "q": 1,
+                "max_points": 3, "initial": [0.138368065702, 0.428467378894, 0.33282589323],
+                "continuation": {"from": 2.86, "to": 3.1, "max_period": 4}}
+        _, _, doc = self.d.submit(spec)
+        st, _, events, _ = self.d.events(doc["id"], timeout=120)
+        self.assertEqual(st, 200)
+        progress = [json.loads(d)["progress"] for e, d, _ in events if e == "progress"]
+        self.assertGreaterEqual(len(progress), 3, progress)
+        for a, b in zip(progress, progress[1:]):
+            self.assertLessEqual(a, b, "progress went down: %r" % progress)
+        self.assertEqual(end_status(self, events[-1][1]), "done")
+        print("\n  continuation progress: %s" % " ".join("%.3f" % p for p in progress[::max(1, len(progress) // 8)]))
 
     def test_two_watchers_of_one_job(self):
         spec = harness.long_spec(1500.0)

@@ -7,14 +7,20 @@ test_run.py: `gimbal run spec.json` and the daemon give the same bytes and share
 - the reverse: `gimbal run` on a fresh database first, then a daemon on that database:
   POST is a cache hit and GET result equals the run's stdout;
 - `gimbal run --no-cache` computes the same numbers without a database;
-- a bad spec: exit status 2, stdout empty, a problem document on stderr.
+- a bad spec: exit status 2, stdout empty, a problem document on stderr;
+- progress on stderr: plain lines when stderr is a pipe (one per tenth, none in the first
+  2 s, the last "100% ..., done"), a bar redrawn in place on a terminal (a pty), none with
+  --progress none; the fractions never go back and stdout is the same bytes in each mode.
 
     python3 tests/integration/test_run.py --gimbal build/it/gimbal
 """
 
 import json
 import os
+import pty
+import re
 import shutil
+import subprocess
 import sys
 import tempfile
 import unittest
@@ -143,6 +149,59 @@ class Run(unittest.TestCase):
             self.assertEqual(prob["status"], status, prob)
             if pointer:
                 self.assertEqual(prob.get("pointer"), pointer, prob)
+
+    # A follow sweep of about 4 s on one thread (41 values x 264 periods).
+    SLOW = {"kind": "bifurcation", "parameter": "gamma", "from": 2.5, "to": 3.1, "count": 41,
+            "mode": "follow", "initial": [1, 3, 0], "transient_periods": 200,
+            "sample_periods": 64}
+
+    def test_progress_lines_bar_none(self):
+        spec = self.write("slow.json", json.dumps(self.SLOW))
+        args = ["run", spec, "--no-cache", "--workers", "1"]
+        p = self.run_ok(args)
+        lines = p.stderr.decode().strip().splitlines()
+        print("\n  lines: %s" % " | ".join(lines))
+        self.assertGreaterEqual(len(lines), 2, lines)
+        fr = []
+        for ln in lines:
+            m = re.match(r"^gimbal run: +(\d+)% after ([\d.]+) s", ln)
+            self.assertIsNotNone(m, ln)
+            fr.append(int(m.group(1)))
+            self.assertGreaterEqual(float(m.group(2)), 2.0, "a line in the first 2 s: " + ln)
+        self.assertEqual(fr, sorted(fr), "progress went back: %r" % fr)
+        self.assertTrue(lines[-1].startswith("gimbal run: 100% after") and lines[-1].endswith(", done"), lines[-1])
+        # a bar on a terminal: stderr a pty
+        master, slave = pty.openpty()
+        q = subprocess.run([harness.GIMBAL] + args, stdout=subprocess.PIPE, stderr=slave, timeout=60)
+        os.close(slave)
+        out = b""
+        while True:
+            try:
+                chunk = os.read(master, 65536)
+            except OSError:
+                break
+            if not chunk:
+                break
+            out += chunk
+        os.close(master)
+        self.assertEqual(q.returncode, 0)
+        bars = [b for b in out.decode().split("\r") if b.startswith("gimbal run: [")]
+        self.assertGreaterEqual(len(bars), 5, "bar redraws: %r" % out[:300])
+        pct = [float(re.search(r"\] +([\d.]+)%", b).group(1)) for b in bars]
+        self.assertEqual(pct, sorted(pct), "the bar went back")
+        self.assertEqual(pct[-1], 100.0)
+        self.assertTrue(out.decode().endswith("\n"), "the bar's line is ended")
+        # none: nothing on stderr; every mode prints the same result bytes
+        r = self.run_ok(args + ["--progress", "none"])
+        self.assertEqual(r.stderr, b"")
+        def numbers(b):
+            doc = json.loads(b)
+            doc.pop("cost")          # wall times differ from run to run
+            return doc
+        self.assertEqual(numbers(r.stdout), numbers(p.stdout))
+        self.assertEqual(numbers(q.stdout), numbers(p.stdout))
+        bad = harness.run_cli(args + ["--progress", "loud"])
+        self.assertEqual(bad.returncode, 2)
 
     def test_missing_file_fails(self):
         p = harness.run_cli(["run", os.path.join(self.tmp, "nope.json"), "--no-cache"])

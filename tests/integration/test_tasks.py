@@ -209,7 +209,8 @@ class Tasks(unittest.TestCase):
                                  "--workers", str(w)], timeout=60)
             self.assertEqual(p.returncode, 1, p.stderr[-500:])
             self.assertEqual(p.stdout, b"")
-            self.assertIn("non-finite", json.loads(p.stderr)["detail"])
+            # the problem document is stderr's last line (progress lines may come first)
+            self.assertIn("non-finite", json.loads(p.stderr.strip().splitlines()[-1])["detail"])
 
     def test_sigterm_and_kill9_mid_sweep(self):
         db = os.path.join(self.tmp, "restart.db")
