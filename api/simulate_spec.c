@@ -146,11 +146,11 @@ const gb_fdesc gb_simulate_rows[] = {
 	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0, .hi = GB_SIM_T_END_MAX,
 	  .dflt_rule = gb_sim_t_end_default, .dflt_doc = "20 T (T = 2 pi / eta)",
 	  .doc = "End of the run, in tau units.",
-	  .form = "{\"group\":\"Run\",\"hint\":\"tau units\",\"placeholder\":\"20 T\"}" },
+	  .form = "{\"group\":\"Run\",\"hint\":\"tau units, or 20 T (forcing periods)\",\"placeholder\":\"20 T\"}" },
 	{ .name = "transient", .type = GB_F_NUMBER, .off = SPEC(transient),
 	  .flags = GB_FD_MIN, .lo = 0, .dflt = 0, .check = gb_sim_check_transient,
 	  .doc = "Time before which no output or section point is kept; < t_end.",
-	  .form = "{\"group\":\"Run\"}" },
+	  .form = "{\"group\":\"Run\",\"hint\":\"tau units, or 300 T (forcing periods)\"}" },
 	{ .name = "integrator", .type = GB_F_CUSTOM, .off = offsetof(gb_simulate_job, integ),
 	  .custom = &gb_fc_integrator, .arg = &gb_sim_integrator_rules,
 	  .check = gb_sim_check_integrator, .doc = "Default: {\"error\": 1e-6}, an "

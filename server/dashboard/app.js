@@ -237,6 +237,14 @@
 	function numeric(text) {
 		const t = text.trim();
 		if (t === "") return undefined;
+		/* "300 T": forcing periods, sent in tau (T = 2 pi / eta, eta from the form or the
+		 * paper's 0.12), the README's one time convention */
+		const m = /^(\S+)\s*T$/.exec(t);
+		if (m && isFinite(Number(m[1]))) {
+			const etaBox = document.getElementById(inputId("/model/eta"));
+			const eta = etaBox && isFinite(Number(etaBox.value)) && Number(etaBox.value) > 0 ? Number(etaBox.value) : 0.12;
+			return Number(m[1]) * 2 * Math.PI / eta;
+		}
 		const n = Number(t);
 		return t !== "" && isFinite(n) ? n : t;
 	}

@@ -213,6 +213,13 @@ test("each kind's form is built from the served OpenAPI document", async () => {
 	assert.equal(await page.getAttribute("#f_model_gamma", "placeholder"), "2.7");
 	assert.equal(await page.getAttribute("#f_t_end", "placeholder"), "20 T");
 	assert.equal(await page.getAttribute("#f_integrator_error", "placeholder"), "1e-6");
+	/* a time in forcing periods: "300 T" is sent as 300 T in tau (T = 2 pi / eta) */
+	await page.fill("#f_transient", "300 T");
+	await page.fill("#f_model_eta", "0.2");
+	assert.equal(await page.evaluate(() => window.gimbalDashboard.formSpec().transient), 300 * 2 * Math.PI / 0.2);
+	await page.fill("#f_model_eta", "");
+	assert.equal(await page.evaluate(() => window.gimbalDashboard.formSpec().transient), 300 * 2 * Math.PI / 0.12);
+	await page.fill("#f_transient", "");
 	assert.equal(await page.getAttribute("#f_initial_1", "placeholder"), "3");
 	assert.equal(await page.locator('.field[data-field="/output/max_points"]').count(), 1);
 	assert.equal(await page.textContent('.field[data-field="/integrator/h"] label'), "h (rk4)");

@@ -18,7 +18,8 @@ if(TARGET gimbal)
       tasks 150
       analyses 120
       ihb 180
-      basin 120)
+      basin 120
+      readme 120)
   list(LENGTH GB_INTEGRATION_TESTS n)
   math(EXPR last "${n} - 1")
   foreach(i RANGE 0 ${last} 2)
