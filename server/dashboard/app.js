@@ -263,6 +263,9 @@
 			if (cb.checked) setAt(spec, cb.dataset.toggle, {});
 		for (const f of fieldsOf(formKind)) {
 			if (toggledOff(f.p)) continue;
+			/* a field not on the page (an event of the form left before a kind's switch
+			 * rendered its fields) holds nothing */
+			if (!$(inputId(f.p, f.type === "state" ? 0 : undefined))) continue;
 			let v;
 			if (f.type === "state") {
 				const xs = [0, 1, 2].map((i) => $(inputId(f.p, i)).value.trim());
@@ -484,7 +487,13 @@
 			out.push("gamma " + fmt(m.gamma), spec.method || "", spec.grid ? "grid " + JSON.stringify(spec.grid).slice(0, 30) : "");
 		} else {
 			if (m.gamma !== undefined) out.push("gamma " + fmt(m.gamma));
-			if (spec.strategy && spec.strategy.type) out.push(spec.strategy.type);
+			const st = spec.strategy;
+			if (st && st.type) {
+				const keys = { constant_torque: ["value"], periodic_torque: ["amplitude", "omega"], dither: ["amplitude", "frequency", "where"],
+					delayed_feedback: ["gain", "delay_periods"], adaptive: ["parameter", "epsilon", "G"], bang_bang: ["gain", "threshold"] }[st.type] || [];
+				out.push(st.type + keys.filter((k) => st[k] !== undefined).map((k) => " " + k + " " + (typeof st[k] === "number" ? fmt(st[k]) : st[k])).join(""));
+			}
+			if (spec.scan) out.push("scan " + range(spec.scan, spec.scan.parameter));
 		}
 		if (m.torque && m.torque.type) out.push("torque " + m.torque.type);
 		return out.filter((t) => t).join(", ");
@@ -865,6 +874,7 @@
 		else if (kind === "lyapunov") renderLyapunov(main, side, doc, res);
 		else if (kind === "stability") renderStability(main, side, doc, res);
 		else if (kind === "ihb") renderIhb(main, side, doc, res);
+		else if (kind === "control") renderControl(main, side, doc, res);
 		else main.append(el("pre", { class: "raw", text: JSON.stringify(res, null, 1).slice(0, 20000) }));
 		const dl = el("button", { type: "button", class: "small", text: "Download result JSON" });
 		dl.addEventListener("click", () => download(new Blob([JSON.stringify(res)], { type: "application/json" }),
@@ -1363,6 +1373,136 @@
 		}
 	}
 
+	/* ---------------- control ---------------------------------------------------- */
+
+	/*
+	 * A control job (CONTROL.md; api/control.c). Single run: the uncontrolled and the
+	 * controlled run overlaid (time history of beta_dot with the switch-on marked, section
+	 * points), the control signal, the effort per period over time (log scale: it falls
+	 * towards zero when the orbit is reached), the exponents before and after with their
+	 * errors, the judgement with its checks, and the strategy's own block (target orbit,
+	 * adapted parameter, switching fraction). Scan mode: the largest exponent against the
+	 * strategy parameter with its error bars (Figs 18, 19) and the effort beside it.
+	 */
+	function renderControl(main, side, doc, res) {
+		const spec = doc.spec || {}, st = spec.strategy || {};
+		const T = res.period || 2 * Math.PI / ((spec.model || {}).eta || 0.12);
+		const cap = () => captionOf(doc, "strategy " + JSON.stringify(st));
+		if (res.scan && Array.isArray(res.scan.values)) {
+			const sc = res.scan, v = sc.values, pname = (spec.scan && spec.scan.parameter) || sc.parameter || "value";
+			const p = plotBox(main, { title: "Largest Lyapunov exponent against " + pname + " (" + (st.type || "") + "; bars: +- error)",
+				xlabel: pname + " (strategy)", ylabel: EXP_UNIT, tall: true, file: "control-scan-" + doc.id.slice(0, 8), caption: cap,
+				csv: () => ["value,exponent,exponent_error,effort_rms"].concat(v.map((x, i) =>
+					[x, (sc.exponent || [])[i], (sc.exponent_error || [])[i], (sc.effort_rms || [])[i]].join(","))).join("\n") + "\n" });
+			p.kind = "control-scan";
+			p.add({ name: "zero", kind: "line", x: [Math.min(...v), Math.max(...v)], y: [0, 0], color: "#8c959f", width: 0.8 });
+			if (sc.exponent) {
+				p.add({ name: "lambda_1", kind: "line", x: v, y: sc.exponent, color: COLORS[1] });
+				if (sc.exponent_error) p.add({ name: "", kind: "errors", x: v, y: sc.exponent, e: sc.exponent_error, color: COLORS[1], width: 0.8 });
+				p.add({ name: "", kind: "points", x: v, y: sc.exponent, color: COLORS[1], size: 3,
+					label: (i) => (sc.exponent_error ? "± " + fmt(sc.exponent_error[i]) : "") });
+			}
+			if (sc.effort_rms) {
+				const e = plotBox(main, { title: "Control effort (RMS over the last periods) against " + pname, xlabel: pname + " (strategy)",
+					ylabel: "effort RMS", logY: true, logToggle: true, file: "control-scan-effort-" + doc.id.slice(0, 8), caption: cap });
+				e.add({ name: "effort RMS", kind: "line", x: v, y: sc.effort_rms, color: COLORS[0] });
+			}
+			const rest = {};
+			for (const [k, x] of Object.entries(sc)) if (!Array.isArray(x)) rest[k] = x;
+			if (Object.keys(rest).length) side.push(kvBlock("Scan", rest));
+		} else {
+			const U = res.uncontrolled || {}, C = res.controlled || {};
+			const tOn = res.t_on;
+			/* time history: beta_dot of both runs, the switch-on marked */
+			const th = plotBox(main, { title: "Uncontrolled and controlled: beta_dot over time", xlabel: withUnit("tau"), ylabel: withUnit("beta_dot"),
+				file: "control-history-" + doc.id.slice(0, 8), caption: cap });
+			th.kind = "control-history";
+			for (const [run, name, color] of [[U, "uncontrolled", "#8c959f"], [C, "controlled", COLORS[1]]])
+				if (run.history && run.history.t) th.add({ name, kind: "line", x: run.history.t, y: columns(run.history.x, 2), color });
+			if (typeof tOn === "number") {
+				const ys = (C.history && C.history.x ? columns(C.history.x, 2) : []).concat(U.history && U.history.x ? Array.from(columns(U.history.x, 2)) : []);
+				const lo = Math.min(...ys), hi = Math.max(...ys);
+				if (isFinite(lo)) th.add({ name: "switch-on", kind: "line", x: [tOn, tOn], y: [lo, hi], color: "#bf8700", dash: [4, 3], width: 1 });
+			}
+			/* section points of both */
+			const pp = plotBox(main, { title: "Section points (tau = nT) of the last periods", xlabel: withUnit("beta", "(wrapped)"),
+				ylabel: withUnit("beta_dot"), file: "control-section-" + doc.id.slice(0, 8), caption: cap });
+			pp.kind = "control-section";
+			for (const [run, name, color, size] of [[U, "uncontrolled", "#8c959f", 4], [C, "controlled", COLORS[1], 6]])
+				if (run.section && run.section.x) pp.add({ name, kind: "points", x: columns(run.section.x, 1).map(wrapAngle),
+					y: columns(run.section.x, 2), color, size });
+			/* the control signal */
+			if (res.signal && res.signal.t) {
+				const sp = plotBox(main, { title: "Control signal", xlabel: withUnit("tau"), ylabel: "u (units of m or of the channel)",
+					file: "control-signal-" + doc.id.slice(0, 8), caption: cap });
+				sp.add({ name: "u", kind: "line", x: res.signal.t, y: res.signal.u, color: COLORS[0] });
+			}
+			/* effort per period over time */
+			const pe = res.effort && res.effort.per_period;
+			if (pe && Array.isArray(pe.rms)) {
+				const t0 = typeof tOn === "number" ? tOn : 0;
+				const x = pe.rms.map((_, k) => t0 + (k + 1) * T);
+				const ep = plotBox(main, { title: "Control effort per period after switch-on", xlabel: withUnit("tau"), ylabel: "effort",
+					logY: true, logToggle: true, file: "control-effort-" + doc.id.slice(0, 8), caption: cap });
+				ep.kind = "control-effort";
+				ep.add({ name: "RMS per period", kind: "line", x, y: pe.rms, color: COLORS[0] });
+				if (Array.isArray(pe.max)) ep.add({ name: "max per period", kind: "line", x, y: pe.max, color: COLORS[3], dash: [4, 3] });
+			}
+			/* a strategy's own series over time */
+			const par = res.parameter;
+			if (par && typeof par === "object") {
+				const t = par.t || par.tau, mu = par.mu || par.value || par.values;
+				if (Array.isArray(t) && Array.isArray(mu)) {
+					const mp = plotBox(main, { title: "The adapted parameter mu over time", xlabel: withUnit("tau"), ylabel: "mu",
+						file: "control-parameter-" + doc.id.slice(0, 8), caption: cap });
+					mp.add({ name: "mu", kind: "line", x: t, y: mu, color: COLORS[2] });
+				}
+				const rest = {};
+				for (const [k, x] of Object.entries(par)) if (!Array.isArray(x)) rest[k] = x;
+				side.push(kvBlock("Parameter", rest));
+			}
+			const sf = res.switching_fraction;
+			const sfa = Array.isArray(sf) ? sf : sf && Array.isArray(sf.per_period) ? sf.per_period : null;
+			if (sfa) {
+				const fp = plotBox(main, { title: "Switching fraction per period (bang-bang)", xlabel: "period after switch-on", ylabel: "fraction on",
+					file: "control-switching-" + doc.id.slice(0, 8), caption: cap });
+				fp.add({ name: "switching fraction", kind: "line", x: sfa.map((_, k) => k + 1), y: sfa, color: COLORS[4] });
+			}
+			/* exponents before and after */
+			const tbl = el("table", { class: "small-table control-exponents" }, el("tr", {}, el("th", { text: "" }),
+				el("th", { text: "largest exponent [1 / tau]" }), el("th", { text: "± error" })));
+			for (const [run, name] of [[U, "uncontrolled"], [C, "controlled"]])
+				tbl.append(el("tr", {}, el("td", { text: name }), el("td", { text: run.exponent === undefined || run.exponent === null ? "-" : fmt(run.exponent) }),
+					el("td", { text: run.exponent_error === undefined || run.exponent_error === null ? "" : fmt(run.exponent_error) })));
+			main.append(el("section", { class: "block" }, el("h3", { text: "Exponents" }), tbl));
+			if (res.effort) {
+				const e = {};
+				for (const [k, x] of Object.entries(res.effort)) if (typeof x !== "object") e[k] = x;
+				side.push(kvBlock("Effort", Object.assign(e, { settled: res.settled, settle_time: res.settle_time })));
+			}
+			if (res.target) {
+				const t = {};
+				for (const [k, x] of Object.entries(res.target)) if (k !== "multipliers" && k !== "section") t[k] = x;
+				if (res.target.multipliers) t.multipliers = res.target.multipliers.map(complexText).join(", ");
+				side.push(kvBlock("Target", t));
+			}
+		}
+		const j = res.judgement;
+		if (j) {
+			const box = el("section", { class: "block judgement " + (j.controlled ? "ok" : "bad") },
+				el("h3", { text: "Judgement" }),
+				el("p", { class: "verdict", text: (j.controlled ? "controlled" : j.infeasible ? "infeasible" : "not controlled") }),
+				el("p", { class: "note", text: j.reason || "" }));
+			if (Array.isArray(j.checks)) {
+				const tb = el("table", { class: "small-table" });
+				for (const c of j.checks)
+					tb.append(el("tr", {}, el("td", { text: c.passed ? "yes" : "no" }), el("td", { text: c.name }), el("td", { class: "note", text: c.detail || "" })));
+				box.append(tb);
+			}
+			main.prepend(box);
+		}
+	}
+
 	/* ---------------- overlays: several jobs in one plot ------------------------ */
 
 	const OVERLAY_COLORS = ["#0b3d91", "#cf222e", "#1a7f37", "#8250df", "#bf8700", "#0a7ea4"];
@@ -1407,6 +1547,20 @@
 			const S = res.section || [];
 			L.phase.push({ name: "", kind: "points", x: columns(S, 1).map(wrapAngle), y: columns(S, 2), color: c, size: 7,
 				label: () => name + ": section point" });
+		} else if (kind === "control") {
+			if (res.scan && Array.isArray(res.scan.values)) {
+				L.param = ((doc.spec || {}).scan || {}).parameter || "value";
+				expo(res.scan.values, res.scan.exponent || [], res.scan.exponent_error);
+			} else {
+				for (const [run, tag, w] of [[res.uncontrolled, " uncontrolled", 0.6], [res.controlled, " controlled", 1.2]]) {
+					if (!run || !run.history) continue;
+					L.history.push({ name: name + tag, kind: "line", x: run.history.t, y: columns(run.history.x, 2), color: c, width: w,
+						dash: tag === " uncontrolled" ? [3, 3] : null });
+					if (run.section && run.section.x)
+						L.phase.push({ name: name + tag + " (section)", kind: "points", x: columns(run.section.x, 1).map(wrapAngle),
+							y: columns(run.section.x, 2), color: c, size: tag === " controlled" ? 6 : 3 });
+				}
+			}
 		} else if (kind === "simulate") {
 			const x = res.x || [], t = res.t || [], P = res.poincare || [];
 			const X = columns(x, 1).map(wrapAngle), Y = columns(x, 2);

@@ -16,6 +16,14 @@
 	const RPLUS = [0.048136916199, 0.183213636404, 0.133947413728];
 	const RMINUS = [-0.025422445442, -0.203854887925, -0.142379956646];
 
+	/* Chaotic starts of the project's own scans (contract of issue 13, REPORT.md). */
+	const O_START = [0.12065719425, 0.371906306461, 0.284287959965];     /* gamma 2.822, set O */
+	const R_CHAOS = [0.085788274472, 0.295258439767, 0.221746301068];    /* gamma 3.077, R+ */
+	/* A Lyapunov sweep over a torque parameter: 51 values, each from x0 (fixed mode). */
+	const torqueSweep = (gamma, x0, torque, parameter, from, to) => ({
+		kind: "lyapunov", model: { gamma, torque }, initial: x0, transient_periods: 100, periods: 300,
+		sweep: { parameter, mode: "fixed", from, to, count: 51 } });
+
 	/* The report's continuation specs (tests/figures/specs/ihbcont_*.json), as they are. */
 	const CONT_PLUS = { kind: "ihb", method: "shooting", model: { gamma: 2.95 }, q: 1, max_points: 2,
 		initial: [0.138368065702, 0.428467378894, 0.33282589323], continuation: { from: 2.86, to: 3.1, max_period: 4 } };
@@ -92,6 +100,27 @@
 			spec: { kind: "ihb", model: { gamma: 3.08 }, q: 1, harmonics: 192, max_points: 2,
 				initial: [-0.025557110792, -0.205927904987, -0.143875517766],
 				continuation: { from: 3.078, to: 3.09, on: "ihb" } } },
+		/* Figs 18, 19: the largest exponent against an open-loop torque, as Lyapunov sweeps
+		 * over model.torque (a constant torque, a periodic one). The paper's gamma 2.91 and
+		 * 3.03 are periodic in this model (tests/figures/REPORT.md); the chaotic settings
+		 * are the project's own (set O at 2.822, R+ at 3.077; R- at the paper's 3.1). */
+		{ id: "fig18-chaos", label: "Fig. 18, chaotic setting: exponent against a constant torque (gamma 2.822, set O)",
+			note: "The chaotic set O at gamma 2.822 (exponent +0.024 per tau without torque) against m = 0..0.01 (51 values, each from the same start): chaos ends at the first torque step.",
+			spec: torqueSweep(2.822, O_START, { type: "constant", value: 0 }, "torque.value", 0, 0.01) },
+		{ id: "fig18a", label: "Fig. 18(a) at the paper's gamma 2.91: constant torque",
+			note: "gamma 2.91 is periodic in this model (REPORT.md): the exponent stays below zero.",
+			spec: torqueSweep(2.91, [1, 3, 0], { type: "constant", value: 0 }, "torque.value", 0, 0.1) },
+		{ id: "fig18b", label: "Fig. 18(b) at the paper's gamma 3.1: constant torque (R-, chaotic here)",
+			spec: torqueSweep(3.1, RMINUS, { type: "constant", value: 0 }, "torque.value", 0, 0.1) },
+		{ id: "fig19a-chaos", label: "Fig. 19(a), chaotic setting: periodic torque, Omega = eta (gamma 2.822)",
+			spec: torqueSweep(2.822, O_START, { type: "periodic", amplitude: 0, omega: 0.12 }, "torque.amplitude", 0, 0.1) },
+		{ id: "fig19a", label: "Fig. 19(a) at the paper's gamma 2.91: periodic torque, Omega = eta",
+			spec: torqueSweep(2.91, [1, 3, 0], { type: "periodic", amplitude: 0, omega: 0.12 }, "torque.amplitude", 0, 0.1) },
+		{ id: "fig19b-chaos", label: "Fig. 19(b), chaotic setting: periodic torque, Omega = 0.2 (gamma 3.077, R+)",
+			note: "The paper does not give its Omega != eta: 0.2 here (5/3 eta).",
+			spec: torqueSweep(3.077, R_CHAOS, { type: "periodic", amplitude: 0, omega: 0.2 }, "torque.amplitude", 0, 1) },
+		{ id: "fig19b", label: "Fig. 19(b) at the paper's gamma 3.03: periodic torque, Omega = 0.2",
+			spec: torqueSweep(3.03, [-2, -3, 3], { type: "periodic", amplitude: 0, omega: 0.2 }, "torque.amplitude", 0, 1) },
 		{ id: "stab", label: "Section 3: stability of the equilibria (gamma 0..3.1 chart)",
 			spec: { kind: "stability", model: { gamma: 0 },
 				chart: { gamma: { from: 0, to: 3.1, count: 63 }, eta: { from: 0.12, to: 0.12, count: 1 } } } },

@@ -162,7 +162,7 @@ before(async () => {
 		if (i >= 0) expected.splice(i, 1);
 		else consoleErrors.push(m.text());
 	});
-	page.on("pageerror", (e) => consoleErrors.push("page error: " + e.message));
+	page.on("pageerror", (e) => consoleErrors.push("page error: " + e.message + " " + String(e.stack).split("\n").slice(1, 3).join(" ")));
 	page.on("requestfailed", (r) => {
 		/* a request cut short by leaving the page (an event stream, a list poll) is no failure */
 		if ((r.failure() || {}).errorText !== "net::ERR_ABORTED") consoleErrors.push("request failed: " + r.url() + " " + (r.failure() || {}).errorText);

@@ -52,6 +52,13 @@ const FIGURES = [
 	{ name: "fig11-on-fig02", view: "fig11-on-2", plots: [0] },
 	{ name: "fig12-on-fig03", view: "fig12-on-3", plots: [0] },
 	{ name: "section3-stability-chart", preset: "stab", plots: [0] },
+	{ name: "fig18-constant-torque-chaotic-2.822", preset: "fig18-chaos", plots: [1] },
+	{ name: "fig18a-constant-torque-2.91", preset: "fig18a", plots: [1] },
+	{ name: "fig18b-constant-torque-3.1", preset: "fig18b", plots: [1] },
+	{ name: "fig19a-periodic-torque-chaotic-2.822", preset: "fig19a-chaos", plots: [1] },
+	{ name: "fig19a-periodic-torque-2.91", preset: "fig19a", plots: [1] },
+	{ name: "fig19b-periodic-torque-chaotic-3.077", preset: "fig19b-chaos", plots: [1] },
+	{ name: "fig19b-periodic-torque-3.03", preset: "fig19b", plots: [1] },
 ];
 
 function startDaemon(tmp) {
@@ -82,6 +89,8 @@ try {
 	for (const f of FIGURES) {
 		if (only && !only.test(f.name)) continue;
 		const t0 = Date.now();
+		/* the next data-ready is this figure's (openJob and the overlay set it when drawn) */
+		await page.evaluate(() => { const r = document.getElementById("result"); delete r.dataset.ready; r.replaceChildren(); });
 		if (f.preset) {
 			await page.selectOption("#preset", f.preset);
 			await page.click("#submit");
