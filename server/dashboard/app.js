@@ -890,7 +890,8 @@
 	 * support's acceleration amplitude in g0; exponents are per unit tau.
 	 */
 	const UNIT = { alpha_dot: "rad / tau", beta: "rad", beta_dot: "rad / tau", tau: "dimensionless time",
-		gamma: "g0", eta: "omega / omega_n", k1: "k1 / omega_n", k2: "k2 / omega_n" };
+		gamma: "g0", eta: "omega / omega_n", k1: "k1 / omega_n", k2: "k2 / omega_n",
+		"torque.value": "m, dimensionless", "torque.amplitude": "m, dimensionless", "torque.omega": "1 / tau" };
 	function withUnit(name, extra) {
 		const u = UNIT[name];
 		return name + (extra ? " " + extra : "") + (u ? " [" + u + "]" : "");
@@ -1388,8 +1389,12 @@
 		const spec = doc.spec || {}, st = spec.strategy || {};
 		const T = res.period || 2 * Math.PI / ((spec.model || {}).eta || 0.12);
 		const cap = () => captionOf(doc, "strategy " + JSON.stringify(st));
+		/* null (no exponent: a relay, a row not run) as NaN, which the plots skip */
+		const num = (a) => Array.isArray(a) ? a.map((x) => x === null ? NaN : x) : a;
 		if (res.scan && Array.isArray(res.scan.values)) {
-			const sc = res.scan, v = sc.values, pname = (spec.scan && spec.scan.parameter) || sc.parameter || "value";
+			const sc = Object.assign({}, res.scan, { exponent: num(res.scan.exponent), exponent_error: num(res.scan.exponent_error),
+				effort_rms: num(res.scan.effort_rms) });
+			const v = sc.values, pname = (spec.scan && spec.scan.parameter) || sc.parameter || "value";
 			const p = plotBox(main, { title: "Largest Lyapunov exponent against " + pname + " (" + (st.type || "") + "; bars: +- error)",
 				xlabel: pname + " (strategy)", ylabel: EXP_UNIT, tall: true, file: "control-scan-" + doc.id.slice(0, 8), caption: cap,
 				csv: () => ["value,exponent,exponent_error,effort_rms"].concat(v.map((x, i) =>
@@ -1420,7 +1425,7 @@
 			for (const [run, name, color] of [[U, "uncontrolled", "#8c959f"], [C, "controlled", COLORS[1]]])
 				if (run.history && run.history.t) th.add({ name, kind: "line", x: run.history.t, y: columns(run.history.x, 2), color });
 			if (typeof tOn === "number") {
-				const ys = (C.history && C.history.x ? columns(C.history.x, 2) : []).concat(U.history && U.history.x ? Array.from(columns(U.history.x, 2)) : []);
+				const ys = (C.history && C.history.x ? Array.from(columns(C.history.x, 2)) : []).concat(U.history && U.history.x ? Array.from(columns(U.history.x, 2)) : []);
 				const lo = Math.min(...ys), hi = Math.max(...ys);
 				if (isFinite(lo)) th.add({ name: "switch-on", kind: "line", x: [tOn, tOn], y: [lo, hi], color: "#bf8700", dash: [4, 3], width: 1 });
 			}
@@ -1451,7 +1456,8 @@
 			/* a strategy's own series over time */
 			const par = res.parameter;
 			if (par && typeof par === "object") {
-				const t = par.t || par.tau, mu = par.mu || par.value || par.values;
+				/* mu at the run's samples (those of the signal) */
+				const t = par.t || par.tau || (res.signal && res.signal.t), mu = par.mu || par.value || par.values;
 				if (Array.isArray(t) && Array.isArray(mu)) {
 					const mp = plotBox(main, { title: "The adapted parameter mu over time", xlabel: withUnit("tau"), ylabel: "mu",
 						file: "control-parameter-" + doc.id.slice(0, 8), caption: cap });
@@ -1469,6 +1475,7 @@
 				fp.add({ name: "switching fraction", kind: "line", x: sfa.map((_, k) => k + 1), y: sfa, color: COLORS[4] });
 			}
 			/* exponents before and after */
+			/* the adapted parameter's value under the exponents' table */
 			const tbl = el("table", { class: "small-table control-exponents" }, el("tr", {}, el("th", { text: "" }),
 				el("th", { text: "largest exponent [1 / tau]" }), el("th", { text: "± error" })));
 			for (const [run, name] of [[U, "uncontrolled"], [C, "controlled"]])

@@ -646,3 +646,39 @@ test("a sweep's progress is drawn while it runs", async () => {
 	await page.waitForSelector('#result .job-status:text-matches("cancelled")', { timeout: 20000 });
 	assert.deepEqual(consoleErrors, []);
 });
+
+test("control (issue 13): a delayed feedback run's plots and judgement, and an exponent scan", async () => {
+	const kinds = await page.$$eval("#kind option", (os) => os.map((o) => o.value));
+	assert.ok(kinds.includes("control"), "the control kind in the form: " + kinds);
+	/* section 11's preset, shorter: K = 0.05 on beta_dot at gamma 3.077 (R+, chaotic) */
+	const id = await runJob(await presetSpec("ctl-sec11", { periods: 60, transient_periods: 30 }));
+	await page.evaluate((i) => window.gimbalDashboard.openJob(i), id);
+	await page.waitForSelector('#result[data-ready="control"]', { state: "attached" });
+	const res = (await api("GET", "/v1/jobs/" + id + "/result")).doc;
+	const kindsOf = await page.evaluate(() => window.gimbalDashboard.state.plots.map((p) => [p.kind, p.series.map((s) => s.name)]));
+	const hist = kindsOf.find(([k]) => k === "control-history");
+	assert.ok(hist && hist[1].includes("uncontrolled") && hist[1].includes("controlled"), "both runs overlaid: " + JSON.stringify(kindsOf));
+	const eff = kindsOf.find(([k]) => k === "control-effort");
+	assert.ok(eff, "the effort over time");
+	const rms = res.effort.per_period.rms;
+	assert.ok(rms[rms.length - 1] < rms[0], "the effort falls: " + rms[0] + " -> " + rms[rms.length - 1]);
+	assert.match(await page.textContent("#result .judgement .verdict"), res.judgement.controlled ? /^controlled/ : /not controlled|infeasible/);
+	assert.match(await page.textContent("#result table.control-exponents"), /uncontrolled/);
+	await shot("control-delayed-feedback.png", "#result");
+	/* Fig. 18's scan, small: 5 torque values */
+	const sid = await runJob(await presetSpec("ctl-fig18", { periods: 100, transient_periods: 30,
+		scan: { parameter: "value", from: 0, to: 0.008, count: 5 } }));
+	await page.evaluate((i) => window.gimbalDashboard.openJob(i), sid);
+	await page.waitForSelector('#result[data-ready="control"]', { state: "attached" });
+	const sres = (await api("GET", "/v1/jobs/" + sid + "/result")).doc;
+	const scan = await page.evaluate(() => {
+		const p = window.gimbalDashboard.state.plots.find((q) => q.kind === "control-scan");
+		return p && p.series.map((s) => ({ kind: s.kind, n: s.x.length, y: Array.from(s.y) }));
+	});
+	assert.ok(scan, "an exponent-against-parameter plot");
+	const line = scan.find((s) => s.kind === "line" && s.n === 5);
+	assert.deepEqual(line.y, sres.scan.exponent, "the scan's exponents drawn");
+	assert.ok(scan.some((s) => s.kind === "errors"), "with error bars");
+	await shot("control-scan.png", "#result");
+	assert.deepEqual(consoleErrors, []);
+});

@@ -59,11 +59,21 @@ const FIGURES = [
 	{ name: "fig19a-periodic-torque-2.91", preset: "fig19a", plots: [1] },
 	{ name: "fig19b-periodic-torque-chaotic-3.077", preset: "fig19b-chaos", plots: [1] },
 	{ name: "fig19b-periodic-torque-3.03", preset: "fig19b", plots: [1] },
+	{ name: "control-fig18-constant-torque-scan", preset: "ctl-fig18", plots: [0] },
+	{ name: "control-fig19a-periodic-torque-scan", preset: "ctl-fig19a", plots: [0] },
+	{ name: "control-fig19b-periodic-torque-scan", preset: "ctl-fig19b", plots: [0] },
+	{ name: "control-sec8-constant-torque", preset: "ctl-sec8", plots: [0, 3] },
+	{ name: "control-sec9-periodic-torque", preset: "ctl-sec9", plots: [0, 3] },
+	{ name: "control-sec10-dither", preset: "ctl-sec10", plots: [0, 1] },
+	{ name: "control-sec11-delayed-feedback", preset: "ctl-sec11", plots: [0, 3] },
+	{ name: "control-sec11-gain-scan", preset: "ctl-sec11-scan", plots: [0, 1] },
+	{ name: "control-sec12-adaptive", preset: "ctl-sec12", plots: [0, 4] },
+	{ name: "control-sec13-bang-bang", preset: "ctl-sec13", plots: [0, 4] },
 ];
 
-function startDaemon(tmp) {
+function startDaemon(tmp, db) {
 	return new Promise((resolve, reject) => {
-		const p = spawn(GIMBAL, ["serve", "--port", "0", "--db", path.join(tmp, "gimbal.db"), "--workers", "2"],
+		const p = spawn(GIMBAL, ["serve", "--port", "0", "--db", db || path.join(tmp, "gimbal.db"), "--workers", "2"],
 			{ stdio: ["ignore", "pipe", "pipe"] });
 		let out = "";
 		p.stdout.on("data", (d) => {
@@ -76,8 +86,9 @@ function startDaemon(tmp) {
 }
 
 const only = process.env.GB_FIGURES ? new RegExp(process.env.GB_FIGURES) : null;
+/* GB_FIGURES_DB: a store to keep (a second run answers from its cache) */
 const tmp = fs.mkdtempSync(path.join(os.tmpdir(), "gimbal-figures-"));
-const daemon = await startDaemon(tmp);
+const daemon = await startDaemon(tmp, process.env.GB_FIGURES_DB);
 const browser = await chromium.launch({ executablePath: process.env.GB_CHROMIUM || "/usr/bin/chromium", headless: true, args: ARGS });
 const page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
 page.setDefaultTimeout(600000);
@@ -105,6 +116,8 @@ try {
 		await page.evaluate((keep) => {
 			document.querySelectorAll("#result .plot-holder").forEach((h, i) => { h.style.display = keep.includes(i) ? "" : "none"; });
 			document.querySelectorAll("#result .plots > .block, #result .plot-controls").forEach((b) => { b.style.display = "none"; });
+			const main = document.querySelector("#result .plots");
+			if (main) main.style.alignSelf = "start";     /* not stretched to the side column */
 		}, f.plots);
 		await page.waitForTimeout(300);
 		await page.locator("#result .plots").screenshot({ path: path.join(OUT, f.name + ".png"), timeout: 20000 });
