@@ -19,6 +19,7 @@ if(TARGET gimbal)
       analyses 120
       ihb 180
       basin 120
+      readme 120
       control 240
       mpi 240
       ops 60)
