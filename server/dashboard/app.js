@@ -272,7 +272,10 @@
 				if (xs.every((x) => x === "")) continue;
 				v = xs.map((x) => numeric(x) === undefined ? null : numeric(x));
 			} else if (f.type === "bool") {
+				/* only a box moved off its default is sent: a union's box (dither's
+				 * "averaged" in a control strategy) is unknown to the other members */
 				v = $(inputId(f.p)).checked;
+				if (v === !!f.def) continue;
 			} else if (f.type === "sel") {
 				const s = $(inputId(f.p)).value;
 				if (s === "") continue;

@@ -650,6 +650,15 @@ test("a sweep's progress is drawn while it runs", async () => {
 test("control (issue 13): a delayed feedback run's plots and judgement, and an exponent scan", async () => {
 	const kinds = await page.$$eval("#kind option", (os) => os.map((o) => o.value));
 	assert.ok(kinds.includes("control"), "the control kind in the form: " + kinds);
+	/* every control preset submits from the form (a union's boxes are not sent) */
+	for (const pid of ["ctl-fig18", "ctl-sec10", "ctl-sec12"]) {
+		await page.selectOption("#preset", pid);
+		const spec = await page.evaluate(() => window.gimbalDashboard.formSpec());
+		assert.ok(!("averaged" in spec.strategy) && !("sampled" in spec.strategy), pid + ": " + JSON.stringify(spec.strategy));
+		const r = await api("POST", "/v1/jobs", spec);
+		assert.ok(r.status === 200 || r.status === 202, pid + ": " + JSON.stringify(r.doc));
+		await api("DELETE", "/v1/jobs/" + r.doc.id);
+	}
 	/* section 11's preset, shorter: K = 0.05 on beta_dot at gamma 3.077 (R+, chaotic) */
 	const id = await runJob(await presetSpec("ctl-sec11", { periods: 60, transient_periods: 30 }));
 	await page.evaluate((i) => window.gimbalDashboard.openJob(i), id);

@@ -152,7 +152,8 @@ class Cancel(unittest.TestCase):
         spec = {"kind": "ihb", "harmonics": 256, "hill_harmonics": 256}
         _, _, doc = d.submit(spec)
         job = doc["id"]
-        run = d.wait_until(job, lambda s: s["status"] != "running" or s["progress"] >= 0.845,
+        # (queued at first: wait through it too, or a poll before the claim ends the wait)
+        run = d.wait_until(job, lambda s: s["status"] not in ("queued", "running") or s["progress"] >= 0.845,
                            60, "progress 0.85 (Hill's stage)")
         self.assertEqual(run["status"], "running", run)
         t0 = time.monotonic()
