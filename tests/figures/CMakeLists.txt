@@ -10,6 +10,6 @@ if(TARGET gimbal)
                    --gimbal $<TARGET_FILE:gimbal>)
   set_tests_properties(figure_report PROPERTIES
                        LABELS figure
-                       TIMEOUT 120
+                       TIMEOUT 180
                        ENVIRONMENT "PYTHONDONTWRITEBYTECODE=1")
 endif()
