@@ -161,7 +161,23 @@ typedef struct gb_runprog {
 	int64_t t0;            /* start, monotonic ms */
 	int drawn;             /* a bar is on the terminal's line */
 	int tenth;             /* lines mode: the last tenth printed */
+	int64_t quiet_ms;      /* lines mode: nothing before this (GB_RUN_LINES_QUIET_MS) */
+	int64_t bar_ms;        /* bar mode: redraws at most this often (GB_RUN_BAR_MS) */
 } gb_runprog;
+
+/* A non-negative whole number of ms from the environment variable name, else dflt (the
+ * tests shorten the pauses so that their checks do not depend on the machine's speed). */
+static int64_t gb_run_env_ms(const char *name, int64_t dflt)
+{
+	const char *v = getenv(name);
+	char *end;
+	long long x;
+
+	if (v == NULL || v[0] < '0' || v[0] > '9')
+		return dflt;
+	x = strtoll(v, &end, 10);
+	return (*end == '\0' && x >= 0 && x <= 3600000) ? (int64_t)x : dflt;
+}
 
 /* Seconds as "12.3 s" or "4 min 05 s". */
 static void gb_run_secs(char *out, size_t n, double s)
@@ -203,13 +219,15 @@ static void *gb_runprog_main(void *arg)
 {
 	gb_runprog *g = arg;
 	struct timespec until;
-	int64_t last = -GB_RUN_BAR_MS, now;
+	int64_t last = -g->bar_ms, now, tick = g->bar_ms < 100 ? g->bar_ms : 100;
 	double f = 0, seen;
 	int stop;
 
+	if (tick < 1)
+		tick = 1;
 	for (;;) {
 		clock_gettime(CLOCK_REALTIME, &until);
-		until.tv_nsec += 100 * 1000000L;
+		until.tv_nsec += (long)tick * 1000000L;
 		if (until.tv_nsec >= 1000000000L) {
 			until.tv_sec++;
 			until.tv_nsec -= 1000000000L;
@@ -224,10 +242,10 @@ static void *gb_runprog_main(void *arg)
 		if (gb_tasks_progress(g->tasks, "run", &seen) && seen > f)
 			f = seen;
 		now = gb_clock_ms() - g->t0;
-		if (g->mode == GB_RUN_PROGRESS_BAR && now - last >= GB_RUN_BAR_MS) {
+		if (g->mode == GB_RUN_PROGRESS_BAR && now - last >= g->bar_ms) {
 			gb_run_report(g, f, now, 0);
 			last = now;
-		} else if (g->mode == GB_RUN_PROGRESS_LINES && now >= GB_RUN_LINES_QUIET_MS &&
+		} else if (g->mode == GB_RUN_PROGRESS_LINES && now >= g->quiet_ms &&
 			   (int)(f * 10) > g->tenth && f < 1) {
 			g->tenth = (int)(f * 10);
 			gb_run_report(g, f, now, 0);
@@ -260,6 +278,8 @@ static gb_status gb_run_tasks(const gb_job *job, int workers, int mode, char **r
 	g.tasks = r.tasks;
 	g.mode = mode;
 	g.t0 = gb_clock_ms();
+	g.quiet_ms = gb_run_env_ms("GIMBAL_PROGRESS_QUIET_MS", GB_RUN_LINES_QUIET_MS);
+	g.bar_ms = gb_run_env_ms("GIMBAL_PROGRESS_BAR_MS", GB_RUN_BAR_MS);
 	pthread_mutex_init(&g.mu, NULL);
 	pthread_cond_init(&g.wake, NULL);
 	/* No reporter (it could not start) costs the progress only. */
