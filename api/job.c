@@ -155,6 +155,34 @@ static int gb_job_is_id(const char *s)
 	return i == 64;
 }
 
+/* A from_job member v at ptr: 0 when it is a job id, else 422 invalid-type. */
+static int gb_job_from_id(const json_t *v, const char *ptr, gb_problem *p)
+{
+	if (json_is_string(v) && gb_job_is_id(json_string_value(v)))
+		return 0;
+	return gb_problem_set(p, 422, "invalid-type", NULL, ptr,
+			      "from_job must be a job id (64 hex digits)");
+}
+
+/* The stored result of job id v as a tree (NULL when the store has none, or it does
+ * not parse); lookup is not NULL. */
+static json_t *gb_job_fetch(const json_t *v, gb_result_lookup_fn lookup, void *ctx)
+{
+	size_t len = 0;
+	char *text = lookup(json_string_value(v), &len, ctx);
+	json_t *res = text != NULL ? json_loadb(text, len, 0, NULL) : NULL;
+
+	free(text);
+	return res;
+}
+
+/* dst[key] = src[key] when dst has none and src has one (q and winding of a parent). */
+static void gb_job_inherit(json_t *dst, const json_t *src, const char *key)
+{
+	if (json_object_get(dst, key) == NULL && json_object_get(src, key) != NULL)
+		json_object_set(dst, key, json_object_get(src, key));
+}
+
 /*
  * "attractors": {"from_job": id} of a basin spec: replaced by the earlier basin job's
  * periodic, verified attractors as [{"points": [...]}, ...] in its order (so the
@@ -167,15 +195,13 @@ static int gb_job_basin_attractors(json_t *root, gb_result_lookup_fn lookup, voi
 	json_t *at = json_object_get(root, "attractors"), *res = NULL, *list = NULL, *pa;
 	const json_t *v = json_object_get(at, "from_job");
 	const char *kind;
-	char *text = NULL;
-	size_t len = 0, k;
+	size_t k;
 	int rc = -1;
 
 	if (!json_is_object(at) || v == NULL)
 		return 0;
-	if (!json_is_string(v) || !gb_job_is_id(json_string_value(v)))
-		return gb_problem_set(p, 422, "invalid-type", NULL, "/attractors/from_job",
-				      "from_job must be a job id (64 hex digits)");
+	if (gb_job_from_id(v, "/attractors/from_job", p))
+		return -1;
 	if (json_object_size(at) != 1)
 		return gb_problem_set(p, 422, "unknown-field", NULL, "/attractors",
 				      "attractors is a list or {\"from_job\": id} alone");
@@ -183,9 +209,7 @@ static int gb_job_basin_attractors(json_t *root, gb_result_lookup_fn lookup, voi
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/attractors/from_job",
 				      "from_job needs the service's store (gimbal run without "
 				      "--no-cache, or POST /v1/jobs)");
-	text = lookup(json_string_value(v), &len, ctx);
-	if (text != NULL)
-		res = json_loadb(text, len, 0, NULL);
+	res = gb_job_fetch(v, lookup, ctx);
 	kind = json_string_value(json_object_get(res, "kind"));
 	pa = json_object_get(res, "attractors");
 	list = json_array();
@@ -221,7 +245,6 @@ static int gb_job_basin_attractors(json_t *root, gb_result_lookup_fn lookup, voi
 out:
 	json_decref(list);
 	json_decref(res);
-	free(text);
 	return rc;
 }
 
@@ -234,15 +257,12 @@ static int gb_job_from_job(json_t *root, gb_result_lookup_fn lookup, void *ctx,
 {
 	const json_t *v = json_object_get(root, "from_job");
 	json_t *res = NULL, *coef, *c = NULL;
-	char *text = NULL;
-	size_t len = 0;
 	int rc = -1;
 
 	if (v == NULL)
 		return 0;
-	if (!json_is_string(v) || !gb_job_is_id(json_string_value(v)))
-		return gb_problem_set(p, 422, "invalid-type", NULL, "/from_job",
-				      "from_job must be a job id (64 hex digits)");
+	if (gb_job_from_id(v, "/from_job", p))
+		return -1;
 	if (json_object_get(root, "coefficients") != NULL)
 		return gb_problem_set(p, 422, "invalid-combination", NULL, "/from_job",
 				      "give from_job or coefficients, not both");
@@ -250,9 +270,7 @@ static int gb_job_from_job(json_t *root, gb_result_lookup_fn lookup, void *ctx,
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/from_job",
 				      "from_job needs the service's store (gimbal run without "
 				      "--no-cache, or POST /v1/jobs)");
-	text = lookup(json_string_value(v), &len, ctx);
-	if (text != NULL)
-		res = json_loadb(text, len, 0, NULL);
+	res = gb_job_fetch(v, lookup, ctx);
 	coef = json_object_get(res, "coefficients");
 	if (res == NULL || !json_is_object(coef) || json_object_get(coef, "x1") == NULL ||
 	    json_object_get(coef, "x2") == NULL) {
@@ -269,16 +287,13 @@ static int gb_job_from_job(json_t *root, gb_result_lookup_fn lookup, void *ctx,
 		goto out;
 	}
 	c = NULL;
-	if (json_object_get(root, "q") == NULL && json_object_get(res, "q") != NULL)
-		json_object_set(root, "q", json_object_get(res, "q"));
-	if (json_object_get(root, "winding") == NULL && json_object_get(res, "winding") != NULL)
-		json_object_set(root, "winding", json_object_get(res, "winding"));
+	gb_job_inherit(root, res, "q");
+	gb_job_inherit(root, res, "winding");
 	json_object_del(root, "from_job");
 	rc = 0;
 out:
 	json_decref(c);
 	json_decref(res);
-	free(text);
 	return rc;
 }
 
@@ -294,23 +309,18 @@ static int gb_job_control_target(json_t *root, gb_result_lookup_fn lookup, void 
 {
 	json_t *tg = json_object_get(root, "target"), *res = NULL, *sec, *x0;
 	const json_t *v = json_object_get(tg, "from_job");
-	char *text = NULL;
-	size_t len = 0;
 	int rc = -1;
 
 	if (v == NULL)
 		return 0;
-	if (!json_is_string(v) || !gb_job_is_id(json_string_value(v)))
-		return gb_problem_set(p, 422, "invalid-type", NULL, "/target/from_job",
-				      "from_job must be a job id (64 hex digits)");
+	if (gb_job_from_id(v, "/target/from_job", p))
+		return -1;
 	if (json_object_get(tg, "guess") != NULL)
 		return gb_problem_set(p, 422, "invalid-combination", NULL, "/target/from_job",
 				      "give from_job or guess, not both");
 	if (lookup == NULL)
 		return 0;   /* refused by the kind's parser, which says what to give instead */
-	text = lookup(json_string_value(v), &len, ctx);
-	if (text != NULL)
-		res = json_loadb(text, len, 0, NULL);
+	res = gb_job_fetch(v, lookup, ctx);
 	sec = json_object_get(res, "section");
 	x0 = json_array_get(sec, 0);
 	if (res == NULL || !json_is_array(x0) || json_array_size(x0) != 3 ||
@@ -325,15 +335,12 @@ static int gb_job_control_target(json_t *root, gb_result_lookup_fn lookup, void 
 		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 		goto out;
 	}
-	if (json_object_get(tg, "q") == NULL && json_object_get(res, "q") != NULL)
-		json_object_set(tg, "q", json_object_get(res, "q"));
-	if (json_object_get(tg, "winding") == NULL && json_object_get(res, "winding") != NULL)
-		json_object_set(tg, "winding", json_object_get(res, "winding"));
+	gb_job_inherit(tg, res, "q");
+	gb_job_inherit(tg, res, "winding");
 	json_object_del(tg, "from_job");
 	rc = 0;
 out:
 	json_decref(res);
-	free(text);
 	return rc;
 }
 
