@@ -534,23 +534,6 @@ static void gb_mpi_problem(const gb_problem *p)
 	free(text);
 }
 
-static char *gb_mpi_lookup(const char *id, size_t *len, void *ctx)
-{
-	char err[256];
-	gb_store *store = gb_store_new(ctx, err, sizeof err);
-	char *blob = NULL;
-	gb_state st;
-
-	if (store == NULL)
-		return NULL;
-	if (gb_store_result(store, id, &st, &blob, len) != GB_STORE_OK || st != GB_STATE_DONE) {
-		free(blob);
-		blob = NULL;
-	}
-	gb_store_free(store);
-	return blob;
-}
-
 /* Rank 0 before the units: the job's canonical text to broadcast (*canon malloc'd;
  * *canon NULL: nothing to run, *rc the exit status, already printed). */
 static void gb_mpi_prepare(const char *spec, const char *db, int no_cache, gb_job **job,
@@ -567,7 +550,7 @@ static void gb_mpi_prepare(const char *spec, const char *db, int no_cache, gb_jo
 	if (gb_mpi_read(spec, &text) != 0)
 		goto out;
 	*job = gb_job_parse_ex(text.data ? text.data : "", text.len,
-			       no_cache ? NULL : gb_mpi_lookup, (void *)db, &p);
+			       no_cache ? NULL : gb_store_lookup_done, (void *)db, &p);
 	if (*job == NULL) {
 		gb_mpi_problem(&p);
 		*rc = 2;

@@ -391,24 +391,6 @@ static int gb_run_print(const char *bytes, size_t len)
 	return 0;
 }
 
-/* The result text of a finished job in the store at db (a path), for from_job. */
-static char *gb_run_lookup(const char *id, size_t *len, void *ctx)
-{
-	char err[256];
-	gb_store *store = gb_store_new(ctx, err, sizeof err);
-	char *blob = NULL;
-	gb_state st;
-
-	if (store == NULL)
-		return NULL;
-	if (gb_store_result(store, id, &st, &blob, len) != GB_STORE_OK || st != GB_STATE_DONE) {
-		free(blob);
-		blob = NULL;
-	}
-	gb_store_free(store);
-	return blob;
-}
-
 int gb_run_main(int argc, char **argv)
 {
 	const char *spec = NULL, *db = gb_config_db_default();
@@ -467,7 +449,7 @@ int gb_run_main(int argc, char **argv)
 		goto done;
 	}
 	job = gb_job_parse_ex(text.data ? text.data : "", text.len,
-			      no_cache ? NULL : gb_run_lookup, (void *)db, &p);
+			      no_cache ? NULL : gb_store_lookup_done, (void *)db, &p);
 	if (job == NULL) {
 		gb_run_problem(&p);
 		goto done;

@@ -807,3 +807,20 @@ int gb_store_task_clear(gb_store *s, const char *id)
 	sqlite3_finalize(st);
 	return gb_store_end(s, rc);
 }
+
+char *gb_store_lookup_done(const char *id, size_t *len, void *path)
+{
+	char err[256];
+	gb_store *store = gb_store_new(path, err, sizeof err);
+	char *blob = NULL;
+	gb_state st;
+
+	if (store == NULL)
+		return NULL;
+	if (gb_store_result(store, id, &st, &blob, len) != GB_STORE_OK || st != GB_STATE_DONE) {
+		free(blob);
+		blob = NULL;
+	}
+	gb_store_free(store);
+	return blob;
+}

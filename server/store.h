@@ -134,6 +134,10 @@ int gb_store_count(gb_store *s, long long counts[GB_STATE_COUNT]);
 /* The state of id and, when done, its result bytes (*blob malloc'd, *len bytes; the
  * caller frees). NONE for an unknown id. */
 int gb_store_result(gb_store *s, const char *id, gb_state *st, char **blob, size_t *len);
+/* The result text of the done job id in the store file at path (opened and closed for
+ * the call; malloc'd, *len bytes), or NULL: the from_job lookup of `gimbal run` and
+ * `gimbal run --mpi` (a gb_result_lookup_fn with the path as its context). */
+char *gb_store_lookup_done(const char *id, size_t *len, void *path);
 
 /* Store a result computed outside the daemon (`gimbal run`): insert the row as done, or
  * turn an existing row that is not done into done. started_at is the start of the run. */
