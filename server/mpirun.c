@@ -197,15 +197,12 @@ static void gb_mpi_progress(gb_mpi_run *r, int last)
  * never loses it), keep. 0, or -1 when the store fails (the run stops). */
 static int gb_mpi_accept(gb_mpi_run *r, size_t u, unsigned char *bytes, size_t len)
 {
-	char hash[GB_ID_LEN + 1];
-
 	if (u >= r->n || r->bytes[u] != NULL) {
 		free(bytes);
 		return 0;   /* never handed out twice; ignore */
 	}
 	if (r->store != NULL && !r->empty) {
-		if (gb_hash_bytes(bytes, len, hash) != 0 ||
-		    gb_store_task_put(r->store, r->id, u, hash, bytes, len) != GB_STORE_OK) {
+		if (gb_store_task_record(r->store, r->id, u, bytes, len) != GB_STORE_OK) {
 			fprintf(stderr, "gimbal run --mpi: cannot record unit %zu: %s\n", u,
 				gb_store_errmsg(r->store));
 			free(bytes);

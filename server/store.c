@@ -824,3 +824,15 @@ char *gb_store_lookup_done(const char *id, size_t *len, void *path)
 	gb_store_free(store);
 	return blob;
 }
+
+int gb_store_task_record(gb_store *s, const char *id, size_t task, const void *bytes,
+			 size_t len)
+{
+	char hash[GB_ID_LEN + 1];
+
+	if (gb_hash_bytes(bytes, len, hash) != 0) {
+		snprintf(s->err, sizeof s->err, "task %zu: cannot hash its output", task);
+		return GB_STORE_ERROR;
+	}
+	return gb_store_task_put(s, id, task, hash, bytes, len);
+}

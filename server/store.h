@@ -154,6 +154,9 @@ int gb_store_put_done(gb_store *s, const char *id, const char *kind, const char 
  */
 int gb_store_task_put(gb_store *s, const char *id, size_t task, const char *hash,
 		      const void *bytes, size_t len);
+/* The same with the hash computed here (gb_hash_bytes of the bytes). */
+int gb_store_task_record(gb_store *s, const char *id, size_t task, const void *bytes,
+			 size_t len);
 typedef int (*gb_store_task_fn)(size_t task, const char *hash, const void *bytes,
 				size_t len, void *ctx);
 int gb_store_task_each(gb_store *s, const char *id, gb_store_task_fn fn, void *ctx);

@@ -311,7 +311,7 @@ static int gb_run_unit_task(void *ctx, void *worker, size_t i, gb_tasks_progress
 {
 	gb_run *r = ctx;
 	gb_slot *s = worker;
-	gb_problem scratch, *p = calloc(1, sizeof *p);
+	gb_problem *p = calloc(1, sizeof *p);
 	gb_unit_out *u = calloc(1, sizeof *u);
 	double t0 = gb_clock_s();
 	gb_status rc;
@@ -338,16 +338,10 @@ static int gb_run_unit_task(void *ctx, void *worker, size_t i, gb_tasks_progress
 		*err = p;
 		return (int)rc;
 	}
-	if (gb_clock_s() - t0 >= GB_RECORD_MIN_S) {
-		char hash[GB_ID_LEN + 1];
-
-		if (gb_hash_bytes(u->bytes, u->len, hash) != 0 ||
-		    gb_store_task_put(s->store, r->id, i, hash, u->bytes, u->len) !=
-			    GB_STORE_OK)
-			gb_log_job(r->id, "task %zu: not recorded (%s); a restart redoes it", i,
-				   gb_store_errmsg(s->store));
-	}
-	(void)scratch;
+	if (gb_clock_s() - t0 >= GB_RECORD_MIN_S &&
+	    gb_store_task_record(s->store, r->id, i, u->bytes, u->len) != GB_STORE_OK)
+		gb_log_job(r->id, "task %zu: not recorded (%s); a restart redoes it", i,
+			   gb_store_errmsg(s->store));
 	free(p);
 	*out = u;
 	return 0;
