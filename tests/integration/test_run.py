@@ -23,6 +23,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -175,18 +176,27 @@ class Run(unittest.TestCase):
         self.assertEqual(fr, sorted(fr), "progress went back: %r" % fr)
         self.assertTrue(lines[-1].startswith("gimbal run: 100% after") and lines[-1].endswith(", done"), lines[-1])
         # a bar on a terminal: stderr a pty
+        # (the pty is drained while the run goes on: a full pty buffer would block the
+        # child's stderr and stall the run)
         master, slave = pty.openpty()
+        got = []
+
+        def drain():
+            while True:
+                try:
+                    chunk = os.read(master, 65536)
+                except OSError:
+                    break
+                if not chunk:
+                    break
+                got.append(chunk)
+
+        reader = threading.Thread(target=drain, daemon=True)
+        reader.start()
         q = subprocess.run([harness.GIMBAL] + args, stdout=subprocess.PIPE, stderr=slave, timeout=60)
         os.close(slave)
-        out = b""
-        while True:
-            try:
-                chunk = os.read(master, 65536)
-            except OSError:
-                break
-            if not chunk:
-                break
-            out += chunk
+        reader.join(10)
+        out = b"".join(got)
         os.close(master)
         self.assertEqual(q.returncode, 0)
         bars = [b for b in out.decode().split("\r") if b.startswith("gimbal run: [")]
