@@ -37,6 +37,7 @@
 #include <time.h>
 
 #include "core/batch.h"
+#include "core/batch_tangent.h"
 #include "core/lyapunov.h"
 #include "core/section.h"
 
@@ -214,6 +215,35 @@ static int gb_bif_progress(double f, void *ctx)
  * steps, reaching the first sample at its own time: the exponent is of the trajectory
  * the section points are of, at the cost of the transient once more.
  */
+static void gb_bif_lyapunov_spec(const gb_bif_job *j, const gb_model *m, const gb_torque *q,
+				 const double x0[3], const gb_bif_point *pt,
+				 gb_lyapunov_spec *ls)
+{
+	memset(ls, 0, sizeof *ls);
+	ls->model = *m;
+	ls->torque = *q;
+	if (q->kind == GB_TORQUE_NONE) {
+		memcpy(ls->initial, pt->x, sizeof ls->initial);   /* a section time: phase 0 */
+		ls->transient_periods = 0;
+	} else {
+		memcpy(ls->initial, x0, sizeof ls->initial);
+		ls->transient_periods = j->transient_periods;
+	}
+	ls->periods = j->sample_periods;
+	ls->method = j->integ.method;
+	ls->ode = j->integ.ode;
+}
+
+/* The exponent of lr into pt, its cost added to the value's. */
+static void gb_bif_lyapunov_take(const gb_lyapunov_result *lr, gb_bif_point *pt)
+{
+	pt->lmax = lr->exponents[0];
+	pt->lerr = lr->error[0];
+	pt->nfe += lr->stats.nfe;
+	pt->steps += lr->stats.accepted + lr->stats.rejected;
+	pt->wall_s += lr->wall_s;
+}
+
 static gb_status gb_bif_lyapunov(const gb_bif_job *j, const gb_model *m, const gb_torque *q,
 				 const double x0[3], gb_progress_fn fn, void *ctx,
 				 gb_bif_point *pt, gb_problem *p)
@@ -223,27 +253,11 @@ static gb_status gb_bif_lyapunov(const gb_bif_job *j, const gb_model *m, const g
 	gb_error err = {0};
 	gb_status rc;
 
-	memset(&ls, 0, sizeof ls);
-	ls.model = *m;
-	ls.torque = *q;
-	if (q->kind == GB_TORQUE_NONE) {
-		memcpy(ls.initial, pt->x, sizeof ls.initial);   /* a section time: phase 0 */
-		ls.transient_periods = 0;
-	} else {
-		memcpy(ls.initial, x0, sizeof ls.initial);
-		ls.transient_periods = j->transient_periods;
-	}
-	ls.periods = j->sample_periods;
-	ls.method = j->integ.method;
-	ls.ode = j->integ.ode;
+	gb_bif_lyapunov_spec(j, m, q, x0, pt, &ls);
 	rc = gb_lyapunov_run(&ls, fn, ctx, &lr, &err);
 	if (rc != GB_OK)
 		return gb_core_failed(rc, &err, p);
-	pt->lmax = lr.exponents[0];
-	pt->lerr = lr.error[0];
-	pt->nfe += lr.stats.nfe;
-	pt->steps += lr.stats.accepted + lr.stats.rejected;
-	pt->wall_s += lr.wall_s;
+	gb_bif_lyapunov_take(&lr, pt);
 	return GB_OK;
 }
 
@@ -314,12 +328,51 @@ static double gb_bif_now(void)
 }
 
 /*
+ * The exponents of a batched task's values (o's points classified, their first samples
+ * in pt->x): one gb_batch_lyapunov_run over the group's lanes (each lane's numbers its
+ * own: batch_tangent.h), from each value's spec as gb_bif_lyapunov builds it, so the
+ * lanes take the scalar run's steps up to rounding. Progress: the second part of the
+ * task (gp from share to 1).
+ */
+static gb_status gb_bif_group_lyapunov(const gb_bif_job *j, gb_bif_out *o, const gb_model *m,
+				       const gb_torque *q, const double (*x0)[3], double share,
+				       gb_bif_gprog *gp, gb_problem *p)
+{
+	gb_lyapunov_spec ls[GB_BIF_GROUP];
+	gb_lyapunov_result lr[GB_BIF_GROUP];
+	gb_progress_fn fn = gp->fn != NULL ? gb_bif_gprogress : NULL;
+	gb_error err = {0};
+	gb_status rc = GB_OK;
+	size_t k;
+
+	for (k = 0; k < o->count; k++)
+		gb_bif_lyapunov_spec(j, &m[k], &q[k], x0[k], &o->pts[k], &ls[k]);
+	if (!gb_batch_lyapunov_supported(&ls[0])) {
+		gp->b = (1 - share) / (double)o->count;
+		for (k = 0; k < o->count && rc == GB_OK; k++) {
+			gp->a = share + gp->b * (double)k;
+			rc = gb_bif_lyapunov(j, &m[k], &q[k], x0[k], fn, gp, &o->pts[k], p);
+		}
+		return rc;
+	}
+	gp->a = share;
+	gp->b = 1 - share;
+	rc = gb_batch_lyapunov_run(ls, o->count, GB_BATCH_AUTO, fn, gp, lr, &err);
+	if (rc != GB_OK)
+		return gb_core_failed(rc, &err, p);
+	for (k = 0; k < o->count; k++)
+		gb_bif_lyapunov_take(&lr[k], &o->pts[k]);
+	return GB_OK;
+}
+
+/*
  * A batched task: the values of o (at most GB_BIF_GROUP), every one from j->initial, in
  * one gb_batch_section_run; each value classified as gb_section_run does and, with
- * lyapunov, its exponent by the scalar run from its first sample. Cost per value: its
- * lane's counters (gb_batch_lane: what the lane computed, idling not counted) and an
- * equal share of the batch's wall time. Progress: the batch is the first half of the
- * task with lyapunov (all of it without), then the values' exponents in turn.
+ * lyapunov, the exponents of the group in one batched tangent run from the first
+ * samples (gb_bif_group_lyapunov). Cost per value: its lane's counters (gb_batch_lane:
+ * what the lane computed, idling not counted) and an equal share of the batch's wall
+ * time. Progress: the sections are the first half of the task with lyapunov (all of it
+ * without), the exponents the second.
  */
 static gb_status gb_bif_group(const gb_bif_job *j, gb_bif_out *o, gb_progress_fn progress,
 			      void *ctx, gb_problem *p)
@@ -384,13 +437,9 @@ static gb_status gb_bif_group(const gb_bif_job *j, gb_bif_out *o, gb_progress_fn
 		pt->steps = ln[k].accepted + ln[k].rejected;
 		pt->err_sum = ln[k].err_sum;
 		pt->wall_s = wall / (double)o->count;
-		if (j->lyapunov) {
-			gp.a = share + (1 - share) * (double)k / (double)o->count;
-			gp.b = (1 - share) / (double)o->count;
-			rc = gb_bif_lyapunov(j, &m[k], &q[k], x0[k],
-					     progress != NULL ? gb_bif_gprogress : NULL, &gp, pt, p);
-		}
 	}
+	if (j->lyapunov)
+		rc = gb_bif_group_lyapunov(j, o, m, q, (const double (*)[3])x0, share, &gp, p);
 done:
 	free(out);
 	return rc;
@@ -480,11 +529,11 @@ static gb_status gb_bif_enc_acc(json_t *doc, const gb_bif_job *j, double errsum,
 		return rc;
 	rc = gb_integrator_encode(acc, a, &j->integ, p);
 	if (rc == GB_OK && gb_bif_batched(j) && o0 != NULL) {
-		char b[160];
+		char b[224];
 
 		snprintf(b, sizeof b, "dop853 (batched, %d lanes %s): groups of %d values in "
-			 "lockstep, per-lane step control", o0->width, gb_batch_isa_str(o0->isa),
-			 GB_BIF_GROUP);
+			 "lockstep, per-lane step control%s", o0->width, gb_batch_isa_str(o0->isa),
+			 GB_BIF_GROUP, j->lyapunov ? "; the exponents too (batched tangent)" : "");
 		rc = gb_enc_set_new(acc, a, "batched", json_string(b), p);
 	}
 	if (rc == GB_OK)
