@@ -36,3 +36,8 @@ if(TARGET gimbal)
                    ${CMAKE_BINARY_DIR}/gimbal)
   set_tests_properties(deploy_unit PROPERTIES LABELS unit TIMEOUT 60 SKIP_RETURN_CODE 77)
 endif()
+
+# docs/MODEL.md against the shared design page it copies (tests/docs/check_model.sh;
+# skipped, 77, where ../shared is not beside the checkout).
+add_test(NAME docs_model COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_model.sh)
+set_tests_properties(docs_model PROPERTIES LABELS unit TIMEOUT 30 SKIP_RETURN_CODE 77)
