@@ -69,6 +69,17 @@ class Report:
         return value
 
 
+def clip(s, n):
+    """s whole when it has at most n characters; else cut at the last clause boundary
+    ('; ' or ': ' or ', ') before n and marked with ' (...)', never inside a word."""
+    if len(s) <= n:
+        return s
+    cut = max(s.rfind(sep, 0, n) for sep in ("; ", ": ", ", "))
+    if cut <= 0:
+        cut = s.rfind(" ", 0, n)
+    return s[:cut if cut > 0 else n] + " (...)"
+
+
 def sref(name):
     return "`specs/%s.json`" % name
 
@@ -1134,13 +1145,13 @@ def control_section(R, w):
         r = res[k]
         if r.get("_failed"):
             w("- The paper's dither at 3.03, %s: refused: %s (%s)." % (
-                lab, r["problem"].get("detail", "")[:200], sref(n[k])))
+                lab, clip(r["problem"].get("detail", ""), 200), sref(n[k])))
         else:
             w("- The paper's dither at 3.03 (amplitude 0.2), %s: uncontrolled exponent %s; "
               "%s; %d switches stepped onto (%s)." % (
                   lab, fmt_exp(r["uncontrolled"]["exponent"],
                                r["uncontrolled"]["exponent_error"]),
-                  r["judgement"]["reason"][:300], r["cost"]["stops_switch"], sref(n[k])))
+                  clip(r["judgement"]["reason"], 300), r["cost"]["stops_switch"], sref(n[k])))
     avg = res["dither_avg"]
     if not avg.get("_failed"):
         x0 = avg["controlled"]["section"]["x"][-1]
@@ -1156,7 +1167,7 @@ def control_section(R, w):
           "system's last section points are %s from it at 400.3 cycles per T and %s at "
           "1600.3 (a ratio of %.2f for 4 times the frequency: about 1 / frequency, the "
           "averaging's order) (%s, %s, %s)." % (
-              avg["judgement"]["reason"][:120],
+              clip(avg["judgement"]["reason"], 120),
               "%.3g" % ds.get(400, float("nan")), "%.3g" % ds.get(1600, float("nan")),
               ds.get(400, 1) / ds.get(1600, 1), sref(n["dither_avg"]),
               sref(n["dither_400"]), sref(n["dither_1600"])))
@@ -1206,7 +1217,7 @@ def control_section(R, w):
     if not r.get("_failed"):
         w("- At the paper's 2.91 (periodic here): %s (%s). Fig 21's 1T, 2T and 4T orbits "
           "under feedback are not reproduced: there is no chaos to control at 2.91 in this "
-          "model." % (r["judgement"]["reason"][:400], sref(n["df_paper"])))
+          "model." % (clip(r["judgement"]["reason"], 400), sref(n["df_paper"])))
     w("")
     w("### Section 12: adaptive control")
     w("")
@@ -1223,7 +1234,7 @@ def control_section(R, w):
               lab, pp["mu_star"], pp["mu_drift"], "keeps" if dmu is not None and
               dmu <= 1e-5 else "does not keep", dmu if dmu is not None else float("nan"),
               "controlled" if r["judgement"]["controlled"] else "not controlled: " +
-              r["judgement"]["reason"][:200], sref(n[k])))
+              clip(r["judgement"]["reason"], 200), sref(n[k])))
         if k == "ad":
             R.check(n[k], "parameter.mu_star", round(pp["mu_star"], 6), 1e-5)
     w("")
@@ -1241,7 +1252,7 @@ def control_section(R, w):
         r = res[k]
         if r.get("_failed"):
             w("- bang-bang at %s: failed: %s (%s)." % (
-                lab, r["problem"].get("detail", "")[:200], sref(n[k])))
+                lab, clip(r["problem"].get("detail", ""), 200), sref(n[k])))
             continue
         sw = r["switching_fraction"]
         w("- The paper's law on V = e^2, e = x1(tau) - x1(tau - T) (u cancels the rates' "
@@ -1250,7 +1261,7 @@ def control_section(R, w):
           "at most %.3g in the last quarter, max |e| over the last periods %.7g; judged %s "
           "(%s)." % (lab, sw[0], max(sw[-25:]), r["e_max_last"], "controlled" if
                      r["judgement"]["controlled"] else "not controlled: " +
-                     r["judgement"]["reason"][:300], sref(n[k])))
+                     clip(r["judgement"]["reason"], 300), sref(n[k])))
     w("")
     w("What it shows: the relay keeps e within its dead zone (|e| <= delta to the located "
       "switch times) and switches less and less, as the paper's Fig 23 has it, but at "
@@ -1508,7 +1519,7 @@ def spectrum_cells(R, sn):
         return " - | - |"
     r = R.res[sn]
     if r.get("_failed"):
-        return " failed | %s |" % r["problem"].get("detail", "")[:60]
+        return " failed | %s |" % clip(r["problem"].get("detail", ""), 60)
     s = r["spectrum"]
     osh = {o["order"]: o["share"] for o in s.get("order_shares", [])}
     return " %s | %.3g |" % (", ".join("%.2g" % osh[q] if q in osh else "-"
@@ -1609,7 +1620,7 @@ def rk_section(R, w, B, rk_n, anchor, n_up):
             allrows = list(br.rows)
             if dn is not None:
                 if dn.get("_failed"):
-                    diff_dn = "failed (%s)" % dn["problem"].get("detail", "")[:80]
+                    diff_dn = "failed (%s)" % clip(dn["problem"].get("detail", ""), 80)
                 else:
                     bd = Branch([(nms[1], dn)])
                     allrows = Branch([(nms[0], up), (nms[1], dn)]).rows
@@ -1831,7 +1842,7 @@ def ihb_section(R, w, ihb_specs, casc_txt):
         if ri.get("_failed") or rs.get("_failed"):
             bad = ri if ri.get("_failed") else rs
             w("| %s | %d | %g | | refused: %s | | | | | | | %s |" % (
-                name, q, g, bad["problem"].get("detail", "")[:160], refs))
+                name, q, g, clip(bad["problem"].get("detail", ""), 160), refs))
             out["solutions"].append({"name": name, "q": q, "g": g, "refused": True})
             continue
         a = ri["accuracy"]
