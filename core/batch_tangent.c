@@ -135,6 +135,13 @@ gb_status gb_batch_lyapunov_run(const gb_lyapunov_spec *specs, size_t L, gb_batc
 				gb_progress_fn progress, void *ctx, gb_lyapunov_result *res,
 				gb_error *err)
 {
+	return gb_batch_lyapunov_run_sec(specs, L, isa, progress, ctx, res, NULL, err);
+}
+
+gb_status gb_batch_lyapunov_run_sec(const gb_lyapunov_spec *specs, size_t L,
+				    gb_batch_isa isa, gb_progress_fn progress, void *ctx,
+				    gb_lyapunov_result *res, double *sections, gb_error *err)
+{
 	double wall0 = gb_bt_now();
 	gb_status rc;
 	size_t l, w;
@@ -161,14 +168,14 @@ gb_status gb_batch_lyapunov_run(const gb_lyapunov_spec *specs, size_t L, gb_batc
 		switch (isa) {
 #if GB_BT_X86
 		case GB_BATCH_AVX512:
-			rc = bt_avx512_trun(specs, l, L, res, pf, &bp, &bad);
+			rc = bt_avx512_trun(specs, l, L, res, sections, pf, &bp, &bad);
 			break;
 		case GB_BATCH_AVX2:
-			rc = bt_avx2_trun(specs, l, L, res, pf, &bp, &bad);
+			rc = bt_avx2_trun(specs, l, L, res, sections, pf, &bp, &bad);
 			break;
 #endif
 		default:
-			rc = bt_base_trun(specs, l, L, res, pf, &bp, &bad);
+			rc = bt_base_trun(specs, l, L, res, sections, pf, &bp, &bad);
 			break;
 		}
 		if (rc == GB_ECANCELED)

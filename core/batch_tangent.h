@@ -57,4 +57,15 @@ gb_status gb_batch_lyapunov_run(const gb_lyapunov_spec *specs, size_t L, gb_batc
 				gb_progress_fn progress, void *ctx, gb_lyapunov_result *res,
 				gb_error *err);
 
+/*
+ * The same, and the state of every lane at every tau = k T, k = 0 .. n (n = transient +
+ * align + periods, equal in every lane), into sections[(l (n + 1) + k) 3 + i] (sections
+ * NULL: none): the landing points of the run (the transient's period ends, the QR times
+ * that are whole periods), as gb_section_run would give them with dop853 on this run's
+ * steps. The control kind's batched scan rows take their section points from here.
+ */
+gb_status gb_batch_lyapunov_run_sec(const gb_lyapunov_spec *specs, size_t L,
+				    gb_batch_isa isa, gb_progress_fn progress, void *ctx,
+				    gb_lyapunov_result *res, double *sections, gb_error *err);
+
 #endif

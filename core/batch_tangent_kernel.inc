@@ -27,6 +27,7 @@ typedef struct BK_NAME(tlane) {
 	const gb_torque *tq;      /* its torque (kind GB_TORQUE_NONE: none) */
 	long piece;               /* the torque's piece the lane is on */
 	double tsw, t_stop;       /* the torque's next switch; the stop of the step */
+	double *sec;              /* NULL, or the state at every tau = k T (3 a period) */
 } BK_NAME(tlane);
 
 /* Lane l onto the torque piece containing t (its level into p->mon). */
@@ -474,7 +475,13 @@ static gb_status BK_NAME(tgroup)(BK_NAME(par) *p, BK_NAME(tlane) *ln,
 				continue;
 			}
 			a->t = a->t_stop;
-			if (a->t == a->tsw) {          /* the torque's next piece: f afresh */
+			/* stops that coincide but for rounding (a square wave's switch on a QR
+			 * or section time: t_on + k half, j dt) are one, as the step between
+			 * them would be below the step floor */
+			if (fabs(a->t_qr - a->t) <= 1e-14 * fmax(fabs(a->t), 1.0))
+				a->t = a->t_qr;
+			if (fabs(a->tsw - a->t) <= 1e-14 * fmax(fabs(a->t), 1.0)) {
+				/* the torque's next piece: f afresh */
 				a->piece++;
 				a->tsw = gb_torque_switch_after(a->tq, a->piece);
 				p->mon[l] = BK_NAME(level)(a->tq, a->piece);
@@ -483,13 +490,23 @@ static gb_status BK_NAME(tgroup)(BK_NAME(par) *p, BK_NAME(tlane) *ln,
 			if (a->t != a->t_qr)
 				continue;
 			if (n == 3) {                  /* a section time of the transient */
+				if (a->sec != NULL)
+					for (i = 0; i < 3; i++)
+						a->sec[3 * a->j + i] = y[i][l];
 				if (++a->j > a->Mtr)
 					a->done = 1;
 				else
 					a->t_qr = (double)a->j * a->T;
-			} else if (BK_NAME(tqr)(a, y, l) != 0) {
-				*bad = l;
-				return GB_ENONFINITE;
+			} else {
+				long k = a->jbase + a->j;   /* QR times: (jbase + j) dt */
+
+				if (a->sec != NULL && k % a->q == 0)
+					for (i = 0; i < 3; i++)
+						a->sec[3 * (k / a->q) + i] = y[i][l];
+				if (BK_NAME(tqr)(a, y, l) != 0) {
+					*bad = l;
+					return GB_ENONFINITE;
+				}
 			}
 			ndone += a->done;
 		}
@@ -519,8 +536,8 @@ static gb_status BK_NAME(tgroup)(BK_NAME(par) *p, BK_NAME(tlane) *ln,
  * idle): the transient, then the tangent runs into res. prog gets the group's fraction.
  */
 static gb_status BK_NAME(trun)(const gb_lyapunov_spec *specs, size_t base, size_t L,
-			       gb_lyapunov_result *res, int (*prog)(double, void *),
-			       void *pctx, int *bad)
+			       gb_lyapunov_result *res, double *sections,
+			       int (*prog)(double, void *), void *pctx, int *bad)
 {
 	typedef BK_NAME(vd) vd;
 	const gb_lyapunov_spec *s0 = &specs[0];
@@ -562,6 +579,14 @@ static gb_status BK_NAME(trun)(const gb_lyapunov_spec *specs, size_t base, size_
 		a->facold = 1e-4;
 		a->st.h_min = INFINITY;
 		a->done = base + (size_t)l >= L || a->Mtr == 0;
+		if (sections != NULL && base + (size_t)l < L) {
+			size_t np = (size_t)(s0->transient_periods + s0->align_periods +
+					     s0->periods) + 1;
+
+			a->sec = sections + 3 * np * (base + (size_t)l);
+			for (i = 0; i < 3; i++)
+				a->sec[i] = y[i][l];
+		}
 	}
 	rc = BK_NAME(tgroup)(&p, ln, y, 3, s0->ode.rtol, s0->ode.atol, prog, pctx, 0, frac_tr,
 			     bad);

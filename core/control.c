@@ -26,6 +26,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/control_impl.h"
 #include "core/history.h"
 #include "core/lyapunov_impl.h"
 #include "core/model_inline.h"
@@ -777,8 +778,8 @@ static gb_status renormalize(run *r, double t, double *logr)
 	return gb_ode_set_state(r->ode, r->z);
 }
 
-/* The settle test over the section points from index i0 on (times >= t_on). */
-static void settle(const gb_control_spec *s, gb_control_result *res, long i_on)
+/* The settle test over the section points from index i_on on (control_impl.h). */
+void gb_control_settle(const gb_control_spec *s, gb_control_result *res, long i_on)
 {
 	long p = s->settle_period > 0 ? s->settle_period
 		: (s->strategy.kind == GB_CONTROL_DELAYED_FEEDBACK
@@ -1342,7 +1343,8 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 		res->effort_max_last = mx;
 		res->last_periods = r->L;
 	}
-	settle(s, res, r->n_on - s->transient_periods >= 0 ? r->n_on - s->transient_periods : 0);
+	gb_control_settle(s, res, r->n_on - s->transient_periods >= 0
+				  ? r->n_on - s->transient_periods : 0);
 	if (c->has_w) {
 		gb_lyapunov_result lr;
 

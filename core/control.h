@@ -110,6 +110,7 @@
 
 #include <stddef.h>
 
+#include "core/batch.h"
 #include "core/model.h"
 #include "core/ode.h"
 #include "core/status.h"
@@ -273,6 +274,27 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 			 gb_control_result *res, gb_error *err);
 
 void gb_control_result_clear(gb_control_result *res);
+
+/*
+ * The rows of an open-loop scan in lockstep (control_batch.c): constant torque,
+ * periodic torque, dither as a torque (where TORQUE), with the tangent exponent, no
+ * time history, dop853 with rtol and atol only (gb_control_batch_supported says 1),
+ * the L specs differing in the strategy's parameters (and model, start) only. Each
+ * spec's row is a lane of one batched tangent run (batch_tangent.h, path isa; AUTO the
+ * widest; *used, when not NULL, gets the path run): the same stops as the scalar run's
+ * tangent (t_on, every renormalisation, the square wave's switches), the full tangent
+ * frame where gb_control_run carries one vector, the effort in closed form (exact,
+ * where the scalar run integrates it to its tolerance). So a row's exponent agrees
+ * with gb_control_run's within the statistical errors, its section points to the
+ * integrator's tolerance while the trajectory is not chaotic; a row depends on its own
+ * spec alone, never on the other lanes. res[0 .. L-1] as gb_control_run fills it
+ * (wall_s the batch's shared out). Returns as gb_control_run, GB_EINVAL too for a spec
+ * the batch does not take; on failure nothing to free.
+ */
+int gb_control_batch_supported(const gb_control_spec *s);
+gb_status gb_control_batch_run(const gb_control_spec *specs, size_t L, gb_batch_isa isa,
+			       gb_progress_fn progress, void *ctx, gb_control_result *res,
+			       gb_batch_isa *used, gb_error *err);
 
 /* G(s) of the adaptive law. Pure. */
 double gb_control_g_eval(gb_control_g G, double s);

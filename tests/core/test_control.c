@@ -277,6 +277,109 @@ static void test_torques(void)
 	}
 }
 
+/*
+ * The batched scan rows (gb_control_batch_run) against the scalar runs
+ * (gb_control_run), row by row, at 3.069 from the chaotic start (t_on 20 T, 60
+ * controlled periods, the exponent over the last 40): a constant torque, a periodic
+ * torque at Omega = eta and a square-wave dither as a torque, a few values each.
+ * Exponents within 3 combined errors + 1e-3; section points up to switch-on within
+ * 1e-7 (the same uncontrolled trajectory on other steps: the tolerance's global error,
+ * amplified by the chaos over 20 periods), and the last one within 1e-7 where both
+ * exponents are negative (a stable orbit reached); the effort exact (constant:
+ * |m|; the scalar run's integrated RMS within 1e-7 relative, its max over the step
+ * ends at most the exact max); each lane the same bits run alone on the baseline path
+ * (4 lanes, SSE2) as in its group on the widest path.
+ */
+static void test_batch_rows(void)
+{
+	static const double val[3][4] = { { 0, 0.005, 0.01, 0.04 }, { 0, 0.02, 0.05, 0 },
+					  { 0.01, 0.05, 0, 0 } };
+	static const int nv[3] = { 4, 3, 2 };
+	int g;
+
+	for (g = 0; g < 3; g++) {
+		gb_control_spec s[4];
+		gb_control_result rs[4], rb[4], r1;
+		double T, dmax_tr = 0;
+		gb_batch_isa used = GB_BATCH_AUTO;
+		gb_error err = {0};
+		gb_status rc;
+		int k, n = nv[g];
+
+		for (k = 0; k < n; k++) {
+			gb_control_strategy *st = &s[k].strategy;
+
+			spec_init(&s[k], 3.069);
+			T = gb_model_period(&s[k].model);
+			memcpy(s[k].initial, X_CHAOS, sizeof s[k].initial);
+			st->t_on = 20 * T;
+			st->kind = g == 0 ? GB_CONTROL_CONSTANT_TORQUE : g == 1
+				   ? GB_CONTROL_PERIODIC_TORQUE : GB_CONTROL_DITHER;
+			st->value = val[g][k];
+			st->amplitude = val[g][k];
+			st->omega = s[k].model.eta;
+			st->frequency = 8 / T;
+			st->where = GB_DITHER_TORQUE;
+			s[k].periods = 60;
+			s[k].exponent_periods = 40;
+			s[k].exponent = 1;
+			GB_CHECK(gb_control_batch_supported(&s[k]), "group %d row %d batched", g, k);
+			rc = gb_control_run(&s[k], NULL, NULL, &rs[k], NULL);
+			GB_CHECK(rc == GB_OK, "scalar row %d %d", g, k);
+		}
+		rc = gb_control_batch_run(s, (size_t)n, GB_BATCH_AUTO, NULL, NULL, rb, &used, &err);
+		GB_CHECK(rc == GB_OK, "batched group %d: %s", g, err.msg);
+		if (rc != GB_OK)
+			continue;
+		for (k = 0; k < n; k++) {
+			const gb_control_result *a = &rs[k], *b = &rb[k];
+			double tol = 3 * hypot(a->exponent_error, b->exponent_error) + 1e-3;
+			double dl, dr, dm;
+			size_t i;
+
+			GB_CHECK(a->n_section == b->n_section && b->has_exponent, "row %d %d: counts",
+				 g, k);
+			if (a->n_section != b->n_section)
+				continue;
+			for (i = 0; i <= 20; i++)
+				dmax_tr = fmax(dmax_tr, dist(a->section_x + 3 * i, b->section_x + 3 * i));
+			dl = dist(last_section(a), last_section(b));
+			dr = fabs(a->effort_rms_last - b->effort_rms_last);
+			dm = b->effort_max_last - a->effort_max_last;
+			printf("batch row %d %d (%s): exponent scalar %.6f +- %.2g, batched %.6f +- "
+			       "%.2g; last section %.2g apart; effort rms %.3g (diff %.2g), max "
+			       "%.3g (batched - scalar %.2g)\n", g, k, gb_batch_isa_str(used),
+			       a->exponent, a->exponent_error, b->exponent, b->exponent_error, dl,
+			       b->effort_rms_last, dr, b->effort_max_last, dm);
+			GB_CHECK_ABS(b->exponent, a->exponent, tol, "row %d %d: exponent", g, k);
+			if (a->exponent + 3 * a->exponent_error < 0 &&
+			    b->exponent + 3 * b->exponent_error < 0)
+				GB_CHECK(dl <= 1e-7, "row %d %d: last section point %g apart", g, k, dl);
+			GB_CHECK(dr <= 1e-7 * fmax(b->effort_rms_last, 1e-300) || dr == 0,
+				 "row %d %d: effort rms", g, k);
+			GB_CHECK(dm >= -1e-15 && dm <= 1e-3 * fabs(val[g][k]) + 1e-15,
+				 "row %d %d: effort max", g, k);
+			if (g == 0)
+				GB_CHECK(fabs(b->effort_rms_last - val[g][k]) <= 1e-15 * val[g][k] &&
+					 b->effort_max_last == val[g][k], "constant: |m|");
+			/* the lane alone, on the baseline path: the same bits */
+			rc = gb_control_batch_run(&s[k], 1, GB_BATCH_BASELINE, NULL, NULL, &r1,
+						  NULL, NULL);
+			GB_CHECK(rc == GB_OK && r1.exponent == b->exponent &&
+				 r1.exponent_error == b->exponent_error && r1.n_section == b->n_section &&
+				 memcmp(r1.section_x, b->section_x, 3 * b->n_section *
+					sizeof(double)) == 0, "row %d %d: alone = in its group", g, k);
+			gb_control_result_clear(&r1);
+		}
+		printf("batch group %d: section points up to switch-on within %.2g\n", g, dmax_tr);
+		GB_CHECK(dmax_tr <= 1e-7, "group %d: sections up to switch-on", g);
+		for (k = 0; k < n; k++) {
+			gb_control_result_clear(&rs[k]);
+			gb_control_result_clear(&rb[k]);
+		}
+	}
+}
+
 static void test_odd_number(void)
 {
 	const double guess[3] = { 0.0717, 0.2649, 0.2093 };
@@ -483,6 +586,7 @@ int main(void)
 	test_pyragas();
 	test_exponent_k0();
 	test_torques();
+	test_batch_rows();
 	test_odd_number();
 	test_dither();
 	test_adaptive();
