@@ -6,8 +6,13 @@
  *
  * Tasks. Single mode: task 0 the uncontrolled run, task 1 the controlled run. Scan
  * mode: task 0 the uncontrolled run (the reference exponent), task 1 + i the controlled
- * run at the i-th scan value. Each task is one core call from the spec alone, so the
- * result does not depend on the number of workers or on the order tasks ran in.
+ * run at the i-th scan value; or, when the rows go batched (an open-loop strategy with
+ * the tangent exponent and dop853: gb_control_batch_supported), task 1 + g the values
+ * g G .. g G + G - 1 (G = GB_CTL_GROUP) as the lanes of one gb_control_batch_run, each
+ * lane's numbers its own. Each task is core calls from the spec alone, so the result
+ * does not depend on the number of workers or on the order tasks ran in. A task's
+ * output has a byte form (gb_ctl_encode: its runs' structs and arrays), so the runs of
+ * a control job are units of `gimbal run --mpi` and records of the daemon's restarts.
  *
  * Target analysis (delayed feedback only; every task that needs it does it itself, so
  * that no task waits for another: a shooting on one period costs a few of the run's
@@ -46,6 +51,7 @@
 
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -62,6 +68,7 @@
 #define GB_CTL_REAL_IM 1e-9           /* |im| <= this |mu|: a real multiplier */
 #define GB_CTL_GUESS_TRIES 10         /* section states tried as the default guess */
 #define GB_CTL_E_TOL 1e-5             /* bang-bang: |e| <= delta to this, relative */
+#define GB_CTL_GROUP 8                /* scan rows of a batched task (AVX-512's lanes) */
 
 /* ---- what a task found ---------------------------------------------------------------- */
 
@@ -91,23 +98,6 @@ typedef struct gb_ctl_out {
 	double mu_check_distance; /* ... its distance */
 	unsigned long mu_check_nfe;
 } gb_ctl_out;
-
-static void gb_ctl_out_free(void *p)
-{
-	gb_ctl_out *o = p;
-
-	if (o == NULL)
-		return;
-	gb_control_result_clear(&o->r);
-	free(o);
-}
-
-static size_t gb_ctl_ntasks(const void *spec)
-{
-	const gb_ctl_job *j = spec;
-
-	return j->has_scan ? 1 + (size_t)j->scan_count : 2;
-}
 
 /* ---- core specs ------------------------------------------------------------------------- */
 
@@ -351,11 +341,73 @@ static gb_status gb_ctl_mu_check(const gb_ctl_job *j, gb_ctl_out *o, gb_progress
 
 /* ---- tasks ---------------------------------------------------------------------------- */
 
-static gb_status gb_ctl_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
-			     void **out, gb_problem *p)
+/*
+ * A task's runs: task 0 the uncontrolled run; single mode task 1 the controlled run;
+ * scan mode task 1 + g scan rows [g G, g G + count) with G = GB_CTL_GROUP when the
+ * rows go batched (gb_ctl_batched), else one row a task. Run r is the uncontrolled one
+ * (r = 0) or the controlled one at scan row r - 1.
+ */
+typedef struct gb_ctl_task_out {
+	size_t first;             /* its first run */
+	size_t count;             /* runs */
+	int batched;              /* the runs were the lanes of one batched tangent run */
+	gb_batch_isa isa;         /* batched: the path */
+	gb_ctl_out *row;          /* count runs */
+} gb_ctl_task_out;
+
+static void gb_ctl_task_free(void *p)
+{
+	gb_ctl_task_out *t = p;
+	size_t k;
+
+	if (t == NULL)
+		return;
+	for (k = 0; t->row != NULL && k < t->count; k++)
+		gb_control_result_clear(&t->row[k].r);
+	free(t->row);
+	free(t);
+}
+
+/* Whether scan rows run batched: an open-loop strategy the batched rows take (from the
+ * spec alone, so the task list does not depend on the machine). */
+static int gb_ctl_batched(const gb_ctl_job *j)
+{
+	gb_control_spec s;
+
+	if (!j->has_scan || (j->strategy != GB_CTL_CONSTANT && j->strategy != GB_CTL_PERIODIC &&
+			     j->strategy != GB_CTL_DITHER))
+		return 0;
+	gb_ctl_core_spec(j, 1, 0, &s);
+	return gb_control_batch_supported(&s);
+}
+
+static size_t gb_ctl_ntasks(const void *spec)
 {
 	const gb_ctl_job *j = spec;
-	gb_ctl_out *o = calloc(1, sizeof *o);
+	size_t n = (size_t)j->scan_count;
+
+	if (!j->has_scan)
+		return 2;
+	return 1 + (gb_ctl_batched(j) ? (n + GB_CTL_GROUP - 1) / GB_CTL_GROUP : n);
+}
+
+/* The runs of task i: *first and *count. */
+static void gb_ctl_task_runs(const gb_ctl_job *j, size_t i, size_t *first, size_t *count)
+{
+	size_t n = (size_t)j->scan_count;
+
+	*first = i;
+	*count = 1;
+	if (i > 0 && gb_ctl_batched(j)) {
+		*first = 1 + (i - 1) * GB_CTL_GROUP;
+		*count = n - (*first - 1) < GB_CTL_GROUP ? n - (*first - 1) : GB_CTL_GROUP;
+	}
+}
+
+/* Run r (scalar) into o. */
+static gb_status gb_ctl_run_one(const gb_ctl_job *j, size_t i, gb_progress_fn progress,
+				void *ctx, gb_ctl_out *o, gb_problem *p)
+{
 	int controlled = i > 0, target = j->strategy == GB_CTL_DELAYED;
 	int mu_check = controlled && j->strategy == GB_CTL_ADAPTIVE;
 	gb_progress_span sp = { progress, ctx, 0, target ? 0.1 : 0 };
@@ -363,11 +415,6 @@ static gb_status gb_ctl_task(const void *spec, size_t i, gb_progress_fn progress
 	gb_error err = {0};
 	gb_status rc = GB_OK;
 
-	*out = NULL;
-	if (o == NULL) {
-		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
-		return GB_ENOMEM;
-	}
 	if (target)
 		rc = gb_ctl_target_run(j, gb_progress_span_of(&sp), &sp, &o->tg, &err);
 	if (rc == GB_OK && !(target && j->has_scan && controlled && o->tg.found && o->tg.odd)) {
@@ -382,12 +429,60 @@ static gb_status gb_ctl_task(const void *spec, size_t i, gb_progress_fn progress
 		sp.hi = 1;
 		rc = gb_ctl_mu_check(j, o, gb_progress_span_of(&sp), &sp, &err);
 	}
-	if (rc != GB_OK) {
+	if (rc != GB_OK)
 		gb_core_failed(rc, &err, p);
-		gb_ctl_out_free(o);
+	return rc;
+}
+
+/* Scan rows first - 1 .. first + count - 2 as the lanes of one batched run. */
+static gb_status gb_ctl_run_batch(const gb_ctl_job *j, gb_ctl_task_out *t,
+				  gb_progress_fn progress, void *ctx, gb_problem *p)
+{
+	gb_control_spec s[GB_CTL_GROUP];
+	gb_control_result r[GB_CTL_GROUP];
+	gb_error err = {0};
+	gb_status rc;
+	size_t k;
+
+	for (k = 0; k < t->count; k++)
+		gb_ctl_core_spec(j, 1, (long)(t->first + k) - 1, &s[k]);
+	rc = gb_control_batch_run(s, t->count, GB_BATCH_AUTO, progress, ctx, r, &t->isa, &err);
+	if (rc != GB_OK)
+		return gb_core_failed(rc, &err, p);
+	for (k = 0; k < t->count; k++) {
+		t->row[k].r = r[k];
+		t->row[k].ran = 1;
+	}
+	t->batched = 1;
+	return GB_OK;
+}
+
+static gb_status gb_ctl_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
+			     void **out, gb_problem *p)
+{
+	const gb_ctl_job *j = spec;
+	gb_ctl_task_out *t = calloc(1, sizeof *t);
+	gb_status rc = GB_OK;
+
+	*out = NULL;
+	if (t != NULL) {
+		gb_ctl_task_runs(j, i, &t->first, &t->count);
+		t->row = calloc(t->count, sizeof *t->row);
+	}
+	if (t == NULL || t->row == NULL) {
+		gb_ctl_task_free(t);
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
+	if (i > 0 && gb_ctl_batched(j))
+		rc = gb_ctl_run_batch(j, t, progress, ctx, p);
+	else
+		rc = gb_ctl_run_one(j, i, progress, ctx, &t->row[0], p);
+	if (rc != GB_OK) {
+		gb_ctl_task_free(t);
 		return rc;
 	}
-	*out = o;
+	*out = t;
 	return GB_OK;
 }
 
@@ -914,7 +1009,10 @@ static gb_status gb_ctl_enc_scan(const gb_ctl_job *j, void *const *outs, json_t 
 	return GB_OK;
 }
 
-static gb_status gb_ctl_enc_acc(const gb_ctl_job *j, void *const *outs, size_t n, json_t *doc,
+/* The accuracy and cost blocks: runs[0 .. n-1] the runs of ntasks tasks, t0 task 1's
+ * output (the path of the scan rows). */
+static gb_status gb_ctl_enc_acc(const gb_ctl_job *j, void *const *outs, size_t n,
+				size_t ntasks, const gb_ctl_task_out *t1, json_t *doc,
 				gb_problem *p)
 {
 	json_t *acc = json_object(), *cost = json_object(), *th = json_object();
@@ -958,6 +1056,16 @@ static gb_status gb_ctl_enc_acc(const gb_ctl_job *j, void *const *outs, size_t n
 				"exponent is negative (or positive) when beyond twice the larger of "
 				"the two"), p);
 	}
+	if (rc == GB_OK && t1 != NULL && t1->batched) {
+		char b[320];
+
+		snprintf(b, sizeof b, "dop853 (batched tangent, %d lanes %s): the scan's rows in "
+			 "groups of %d in lockstep, per-lane step control; the exponent from "
+			 "the full tangent frame, the effort in closed form; the uncontrolled "
+			 "run scalar", t1->isa == GB_BATCH_AVX512 ? 8 : 4,
+			 gb_batch_isa_str(t1->isa), GB_CTL_GROUP);
+		rc = gb_enc_set_new(acc, a, "batched", json_string(b), p);
+	}
 	if (rc == GB_OK && j->strategy == GB_CTL_DELAYED)
 		rc = gb_enc_set_new(acc, a, "target", json_pack("{s:s,s:f,s:f}", "method",
 				    "shooting: Newton on the q-th stroboscopic map of the "
@@ -987,7 +1095,7 @@ static gb_status gb_ctl_enc_acc(const gb_ctl_job *j, void *const *outs, size_t n
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(cost, c, "steps", json_integer((json_int_t)steps), p);
 	if (rc == GB_OK)
-		rc = gb_enc_set_new(cost, c, "tasks", json_integer((json_int_t)n), p);
+		rc = gb_enc_set_new(cost, c, "tasks", json_integer((json_int_t)ntasks), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(cost, c, "stops_delay", json_integer((json_int_t)sd), p);
 	if (rc == GB_OK)
@@ -997,11 +1105,34 @@ static gb_status gb_ctl_enc_acc(const gb_ctl_job *j, void *const *outs, size_t n
 	return rc;
 }
 
-static gb_status gb_ctl_reduce(const void *spec, void *const *outs, size_t n, char **result,
-			       size_t *len, gb_problem *p)
+/* The runs of the tasks' outputs in run order into runs[0 .. nruns-1]; -1 when one is
+ * missing or twice. */
+static int gb_ctl_flatten(void *const *outs, size_t n, void **runs, size_t nruns)
+{
+	size_t t, k;
+
+	for (t = 0; t < n; t++) {
+		const gb_ctl_task_out *o = outs[t];
+
+		for (k = 0; k < o->count; k++) {
+			if (o->first + k >= nruns || runs[o->first + k] != NULL)
+				return -1;
+			runs[o->first + k] = &o->row[k];
+		}
+	}
+	for (k = 0; k < nruns; k++)
+		if (runs[k] == NULL)
+			return -1;
+	return 0;
+}
+
+static gb_status gb_ctl_reduce(const void *spec, void *const *tasks, size_t ntasks,
+			       char **result, size_t *len, gb_problem *p)
 {
 	const gb_ctl_job *j = spec;
-	const gb_ctl_out *unc = outs[0];
+	size_t n = 1 + (j->has_scan ? (size_t)j->scan_count : 1);
+	void **outs = calloc(n, sizeof *outs);
+	const gb_ctl_out *unc;
 	double T = gb_model_period(&j->model);
 	json_t *doc = json_object();
 	gb_ctl_verdict v;
@@ -1009,12 +1140,22 @@ static gb_status gb_ctl_reduce(const void *spec, void *const *outs, size_t n, ch
 
 	memset(&v, 0, sizeof v);
 	v.checks = json_array();
-	if (doc == NULL || v.checks == NULL) {
+	if (doc == NULL || v.checks == NULL || outs == NULL) {
 		json_decref(doc);
 		json_decref(v.checks);
+		free(outs);
 		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 		return GB_ENOMEM;
 	}
+	if (gb_ctl_flatten(tasks, ntasks, outs, n) != 0) {
+		json_decref(doc);
+		json_decref(v.checks);
+		free(outs);
+		gb_problem_set(p, 500, "job-failed", NULL, "", "the control tasks' runs do not "
+			       "cover the job");
+		return GB_EINVAL;
+	}
+	unc = outs[0];
 	rc = gb_enc_set_new(doc, "", "kind", json_string("control"), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(doc, "", "mode", json_string(j->has_scan ? "scan" : "single"), p);
@@ -1055,12 +1196,132 @@ static gb_status gb_ctl_reduce(const void *spec, void *const *outs, size_t n, ch
 	if (rc == GB_OK)
 		rc = gb_ctl_enc_judgement(&v, doc, p);
 	if (rc == GB_OK)
-		rc = gb_ctl_enc_acc(j, outs, n, doc, p);
+		rc = gb_ctl_enc_acc(j, outs, n, ntasks, ntasks > 1 ? tasks[1] : NULL, doc, p);
 	if (rc == GB_OK)
 		rc = gb_enc_dump(doc, result, len, p);
 	json_decref(v.checks);
 	json_decref(doc);
+	free(outs);
 	return rc;
+}
+
+/* ---- task outputs as bytes (wire.c) ----------------------------------------------------- */
+
+/* The arrays of a run (in this order), with their lengths; mu and switching may be absent. */
+#define GB_CTL_NARR 9
+
+static void gb_ctl_arrays(gb_control_result *r, double ***a, size_t *len)
+{
+	a[0] = &r->section_t, len[0] = r->n_section;
+	a[1] = &r->section_x, len[1] = 3 * r->n_section;
+	a[2] = &r->t, len[2] = r->n;
+	a[3] = &r->x, len[3] = 3 * r->n;
+	a[4] = &r->u, len[4] = r->n;
+	a[5] = &r->mu, len[5] = r->n;
+	a[6] = &r->effort_rms, len[6] = (size_t)r->n_periods;
+	a[7] = &r->effort_max, len[7] = (size_t)r->n_periods;
+	a[8] = &r->switching, len[8] = (size_t)r->n_periods;
+}
+
+/*
+ * The output as bytes: the gb_ctl_task_out, then per run its gb_ctl_out and a word of
+ * which arrays follow (bit k: array k of gb_ctl_arrays), then those arrays.
+ */
+static gb_status gb_ctl_encode(const void *spec, const void *out, gb_wire *w)
+{
+	const gb_ctl_task_out *t = out;
+	size_t k;
+
+	(void)spec;
+	gb_wire_put(w, t, sizeof *t);
+	for (k = 0; k < t->count; k++) {
+		gb_ctl_out o = t->row[k];
+		double **a[GB_CTL_NARR];
+		size_t len[GB_CTL_NARR], m;
+		uint32_t has = 0;
+
+		gb_ctl_arrays(&o.r, a, len);
+		for (m = 0; m < GB_CTL_NARR; m++)
+			if (*a[m] != NULL && len[m] > 0)
+				has |= (uint32_t)1 << m;
+		gb_wire_put(w, &o, sizeof o);
+		gb_wire_put(w, &has, sizeof has);
+		for (m = 0; m < GB_CTL_NARR; m++)
+			if (has >> m & 1)
+				gb_wire_put(w, *a[m], len[m] * sizeof(double));
+	}
+	return w->failed ? GB_ENOMEM : GB_OK;
+}
+
+/* Run i from r into o (its counts checked against the spec); GB_EINVAL, GB_ENOMEM. */
+static gb_status gb_ctl_decode_run(const gb_ctl_job *j, size_t i, gb_wire_rd *r,
+				   gb_ctl_out *o)
+{
+	int controlled = i > 0;
+
+	double **a[GB_CTL_NARR];
+	size_t len[GB_CTL_NARR], m;
+	uint32_t has;
+
+	if (gb_wire_get(r, o, sizeof *o) || gb_wire_get(r, &has, sizeof has)) {
+		memset(o, 0, sizeof *o);
+		return GB_EINVAL;
+	}
+	gb_ctl_arrays(&o->r, a, len);
+	for (m = 0; m < GB_CTL_NARR; m++)
+		*a[m] = NULL;
+	if (o->r.n_section > (size_t)(j->t_on_periods + j->periods) + 1 ||
+	    o->r.n > (size_t)j->max_points || o->r.n_periods < 0 || o->r.n_periods > j->periods ||
+	    has >> GB_CTL_NARR != 0)
+		return GB_EINVAL;
+	for (m = 0; m < GB_CTL_NARR; m++) {
+		if (!(has >> m & 1))
+			continue;
+		if (len[m] == 0 || !gb_wire_has(r, len[m], sizeof(double)))
+			return GB_EINVAL;
+		*a[m] = malloc(len[m] * sizeof(double));
+		if (*a[m] == NULL)
+			return GB_ENOMEM;
+		gb_wire_get(r, *a[m], len[m] * sizeof(double));
+	}
+	/* what the encoders read must be there */
+	if ((o->r.n_section > 0 && (o->r.section_t == NULL || o->r.section_x == NULL)) ||
+	    (o->r.n > 0 && (o->r.t == NULL || o->r.x == NULL || o->r.u == NULL)) ||
+	    (o->r.n_periods > 0 && (o->r.effort_rms == NULL || o->r.effort_max == NULL)) ||
+	    (controlled && j->strategy == GB_CTL_BANG && o->ran && o->r.switching == NULL) ||
+	    (controlled && j->strategy == GB_CTL_ADAPTIVE && o->r.n > 0 && o->r.mu == NULL))
+		return GB_EINVAL;
+	return GB_OK;
+}
+
+static gb_status gb_ctl_decode(const void *spec, size_t i, gb_wire_rd *r, void **out)
+{
+	const gb_ctl_job *j = spec;
+	gb_ctl_task_out *t = calloc(1, sizeof *t);
+	size_t first, count, k;
+	gb_status rc = GB_OK;
+
+	*out = NULL;
+	if (t == NULL)
+		return GB_ENOMEM;
+	gb_ctl_task_runs(j, i, &first, &count);
+	if (gb_wire_get(r, t, sizeof *t) || t->first != first || t->count != count) {
+		free(t);
+		return GB_EINVAL;
+	}
+	t->row = calloc(count, sizeof *t->row);
+	if (t->row == NULL) {
+		free(t);
+		return GB_ENOMEM;
+	}
+	for (k = 0; k < count && rc == GB_OK; k++)
+		rc = gb_ctl_decode_run(j, first + k, r, &t->row[k]);
+	if (rc != GB_OK) {
+		gb_ctl_task_free(t);
+		return rc;
+	}
+	*out = t;
+	return GB_OK;
 }
 
 static void gb_ctl_clear(void *spec)
@@ -1081,6 +1342,9 @@ const gb_kind gb_kind_control = {
 	.clear = gb_ctl_clear,
 	.ntasks = gb_ctl_ntasks,
 	.run_task = gb_ctl_task,
-	.free_task = gb_ctl_out_free,
+	.free_task = gb_ctl_task_free,
 	.reduce = gb_ctl_reduce,
+	.task_size = sizeof(gb_ctl_task_out),
+	.encode_task = gb_ctl_encode,
+	.decode_task = gb_ctl_decode,
 };

@@ -384,7 +384,7 @@ static void check_scan(void)
 		return;
 	}
 	n = gb_job_ntasks(j);
-	GB_CHECK(n == 6, "scan: 1 + 5 tasks, not %zu", n);
+	GB_CHECK(n == 2, "scan: 1 + 1 task (the 5 rows batched), not %zu", n);
 	GB_CHECK(gb_job_run(j, NULL, NULL, &a, &la, &p) == GB_OK, "scan run: %s", p.detail);
 	res = calloc(n, sizeof *res);
 	for (k = 0; k < 2; k++) {

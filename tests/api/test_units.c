@@ -1,7 +1,8 @@
 /*
  * test_units.c: the job's work as portable units (api.h gb_job_nunits, wire.c). Reference:
  * gb_job_run in one thread. For a fixed-mode bifurcation (batched and with the exponent),
- * a Lyapunov sweep, a stability chart, a simulate and a basin job, every unit run on its
+ * a Lyapunov sweep, a stability chart, control scans (batched and scalar rows) and a
+ * single control run, a simulate and a basin job, every unit run on its
  * own, its bytes copied into a fresh buffer (as an MPI message or a store row would
  * carry them) and reduced, gives gb_job_run's text byte for byte once the cost block
  * (wall times) is cut from both. Units run in reverse order, so that order cannot
@@ -175,6 +176,21 @@ int main(void)
 	gb_check_kind("{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':0,'beta':"
 		      "{'from':-3.141592653589793,'to':3.141592653589793,'count':9},"
 		      "'beta_dot':{'from':-3,'to':3,'count':9}},'check_cells':20}", 1, NULL);
+	/* control scans: batched rows (groups of 8: 1 + 2 tasks), scalar rows (no exponent:
+	 * one row a task) with a bang-bang's switching arrays, a single run with a time
+	 * history */
+	gb_check_kind("{'kind':'control','model':{'gamma':2.822},'initial':[0.12065719425,"
+		      "0.371906306461,0.284287959965],'strategy':{'type':'constant_torque',"
+		      "'t_on_periods':4},'periods':16,'transient_periods':8,'scan':{'parameter':"
+		      "'value','from':0,'to':0.04,'count':10}}", 3, other);
+	gb_check_kind("{'kind':'control','model':{'gamma':2.822},'initial':[0.12065719425,"
+		      "0.371906306461,0.284287959965],'strategy':{'type':'bang_bang',"
+		      "'t_on_periods':4},'periods':8,'transient_periods':4,'exponent':false,"
+		      "'scan':{'parameter':'threshold','from':0.05,'to':0.1,'count':3}}", 4, other);
+	gb_check_kind("{'kind':'control','model':{'gamma':2.822},'initial':[0.12065719425,"
+		      "0.371906306461,0.284287959965],'strategy':{'type':'periodic_torque',"
+		      "'amplitude':0.02,'t_on_periods':4},'periods':12,'transient_periods':6,"
+		      "'output':{'max_points':16}}", 2, other);
 	gb_job_free(other);
 	return gb_test_done();
 }

@@ -191,7 +191,8 @@ class Control(unittest.TestCase):
         self.assertEqual(sans_cost(p.stdout.decode()), sans_cost(texts[0]))
         r = json.loads(texts[0])
         self.assertEqual(r["mode"], "scan")
-        self.assertEqual(r["cost"]["tasks"], 6)
+        self.assertEqual(r["cost"]["tasks"], 2)   # the uncontrolled run, 5 rows batched
+        self.assertIn("batched tangent", r["accuracy"]["batched"])
         self.assertGreater(r["scan"]["exponent"][0], 0)
         self.assertTrue(all(e < 0 for e in r["scan"]["exponent"][1:]))
 

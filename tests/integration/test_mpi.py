@@ -5,11 +5,12 @@ test_mpi.py: `mpirun -np N gimbal run --mpi` gives the bytes of the one-process 
 Reference: `gimbal run --no-cache SPEC` (one process, its threads). Compared: the result
 bytes with the cost block cut (its wall times are the units' own), exactly.
 
-- a fixed-mode bifurcation (5 units), a Lyapunov sweep (3 units) and a basin job (one
-  unit) at np 1, 2 and 3 (--oversubscribe): the one-process bytes; the result lands in
+- a fixed-mode bifurcation (5 units), a Lyapunov sweep (3 units), a basin job (one
+  unit) and two control scans (batched rows: 3 units; scalar rows: 5) at np 1, 2 and 3 (--oversubscribe): the one-process bytes; the result lands in
   the store as a done job (the stored bytes are the printed ones, `gimbal run --db` on that
   store prints them from the cache) and the unit rows are gone;
-- a lost rank midway (rank 1 killed with SIGKILL once 2 of 8 units are recorded): mpirun
+- a lost rank midway (rank 1 killed with SIGKILL once 2 of 8 units are recorded; a
+  Lyapunov sweep, and a control scan of scalar rows): mpirun
   ends the run, rank 0 says how many units are recorded; the same command at np 2 loads
   them (stderr says so), runs only the rest, and prints the one-process bytes;
 - a failing unit (rk4 with h = 1.5 diverges at gamma 3): exit 1, the problem of that
@@ -52,6 +53,20 @@ BASIN = {"kind": "basin", "model": {"gamma": 2.9},
                                     "count": 13},
                   "beta_dot": {"from": -3, "to": 3, "count": 13}},
          "check_cells": 50}
+# control scans: batched rows (groups of 8: 1 + 2 units), and scalar rows (no exponent:
+# a unit a row, 1 + 4 units)
+_O = {"model": {"gamma": 2.822}, "initial": [0.12065719425, 0.371906306461, 0.284287959965]}
+CONTROL = dict(_O, kind="control", strategy={"type": "constant_torque", "t_on_periods": 4},
+               periods=20, transient_periods=8,
+               scan={"parameter": "value", "from": 0, "to": 0.04, "count": 12})
+CONTROL_ROWS = dict(_O, kind="control", strategy={"type": "bang_bang", "t_on_periods": 4},
+                    periods=12, transient_periods=6, exponent=False,
+                    scan={"parameter": "threshold", "from": 0.05, "to": 0.1, "count": 4})
+# 8 units of about 0.3 s each (one core): the uncontrolled run and 7 scalar rows
+CONTROL_LONG = dict(_O, kind="control", strategy={"type": "constant_torque",
+                                                  "t_on_periods": 5},
+                    periods=1200, transient_periods=300, exponent=False,
+                    scan={"parameter": "value", "from": 0, "to": 0.04, "count": 7})
 # 8 units of about 0.3 s each (one core)
 LONG = {"kind": "lyapunov", "model": {"gamma": 2.6}, "periods": 300,
         "sweep": {"parameter": "gamma", "from": 2.6, "to": 2.9, "count": 64,
@@ -133,7 +148,8 @@ class Mpi(unittest.TestCase):
         return jobs, tasks
 
     def test_np_1_2_3_give_the_one_process_bytes(self):
-        for name, doc in (("bifurcation", BIF), ("lyapunov", LYA), ("basin", BASIN)):
+        for name, doc in (("bifurcation", BIF), ("lyapunov", LYA), ("basin", BASIN),
+                          ("control", CONTROL), ("control-rows", CONTROL_ROWS)):
             spec = self.write(name + ".json", doc)
             ref = self.reference(spec)
             for n in (1, 2, 3):
@@ -156,8 +172,14 @@ class Mpi(unittest.TestCase):
                         self.assertEqual(q.stdout, p.stdout)
 
     def test_lost_rank_then_restart(self):
-        spec = self.write("long.json", LONG)
-        db = os.path.join(self.tmp, "long.db")
+        self.lost_rank_then_restart("long", LONG)
+
+    def test_lost_rank_then_restart_control_scan(self):
+        self.lost_rank_then_restart("control-long", CONTROL_LONG)
+
+    def lost_rank_then_restart(self, name, doc):
+        spec = self.write(name + ".json", doc)
+        db = os.path.join(self.tmp, name + ".db")
         ref = self.reference(spec)
         proc = subprocess.Popen(mpirun_cmd(3, [spec, "--db", db]), stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, env=mpi_env(),

@@ -19,8 +19,8 @@ another method, as FAILING's rk4, makes every value a task).
   problem, in the daemon and in `gimbal run`;
 - SIGTERM mid-sweep puts the job back to queued; kill -9 mid-sweep leaves it to be
   re-queued by recovery; after each restart it ends done with the same bytes;
-- finished tasks survive a kill -9: each task that took 0.2 s or more is recorded in the
-  store (its output bytes and their SHA-256), the restarted attempt takes the recorded
+- finished tasks survive a kill -9 (the sweep, and a control scan of scalar rows): each
+  task that took 0.2 s or more is recorded in the store (its output bytes and their SHA-256), the restarted attempt takes the recorded
   ones instead of running them (the log says how many), the result is the same bytes,
   and the records are gone once the job is done.
 
@@ -240,10 +240,22 @@ class Tasks(unittest.TestCase):
         self.assertEqual(d.stop(), 0)
 
     def test_kill9_keeps_finished_tasks(self):
+        # 4 tasks (groups of 8 values) of 1564 periods each: ~0.5 s of CPU per task
+        self.kill9_keeps_finished_tasks(heavy(count=32, transient=1500), "sweep")
+
+    def test_kill9_keeps_finished_control_tasks(self):
+        # a control scan of scalar rows: the uncontrolled run and 3 values, 2005
+        # periods each (~0.5 s of CPU per task)
+        spec = {"kind": "control", "model": {"gamma": 2.822},
+                "initial": [0.12065719425, 0.371906306461, 0.284287959965],
+                "strategy": {"type": "constant_torque", "t_on_periods": 5},
+                "periods": 2000, "transient_periods": 500, "exponent": False,
+                "scan": {"parameter": "value", "from": 0, "to": 0.04, "count": 3}}
+        self.kill9_keeps_finished_tasks(spec, "control scan")
+
+    def kill9_keeps_finished_tasks(self, spec, what):
         db = os.path.join(self.tmp, "records.db")
         d = self.daemon(1, db=db)
-        # 4 tasks (groups of 8 values) of 1564 periods each: ~0.5 s of CPU per task
-        spec = heavy(count=32, transient=1500)
         _, _, doc = d.submit(spec)
         job = doc["id"]
         d.wait_until(job, lambda s: s["progress"] >= 0.55, 120, "progress >= 0.55")
@@ -265,7 +277,7 @@ class Tasks(unittest.TestCase):
         st, _, body = d.request("GET", "/v1/jobs/%s/result" % job)
         self.assertEqual(st, 200)
         self.assertEqual(no_wall(body), no_wall(self.run_cli(spec, 1)),
-                         "the sweep finished from its records differs from gimbal run")
+                         "the %s finished from its records differs from gimbal run" % what)
         self.assertEqual(d.stop(), 0)
         con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
         try:
@@ -273,8 +285,8 @@ class Tasks(unittest.TestCase):
         finally:
             con.close()
         self.assertEqual(left, 0, "the records go once the job is done")
-        print("\n  kill -9 at progress >= 0.55: %s of 4 tasks taken from the records, "
-              "same bytes as gimbal run" % m.group(1))
+        print("\n  %s, kill -9 at progress >= 0.55: %s of 4 tasks taken from the records, "
+              "same bytes as gimbal run" % (what, m.group(1)))
 
 
 if __name__ == "__main__":
