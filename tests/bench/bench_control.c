@@ -1,5 +1,5 @@
 /*
- * bench_control.c: `gimbal bench control [--quick]`, the open-loop control scan of
+ * bench_control.c: `gimbal bench control [--quick] [--rows]`, the open-loop control scan of
  * issue 13 (the paper's Fig. 18 as a job): a Lyapunov sweep over a constant torque,
  * 100 values of model.torque.value in [-0.002, 0.002] at gamma 2.822 from the chaotic
  * state of set O (contract13.md: +0.0243 per tau without a torque), with every
@@ -16,7 +16,8 @@
  * positive beyond 3 errors (chaos) and negative. The last length is then run again on
  * one thread (gb_job_run), side by side: the two texts must be identical up to the
  * cost block (results do not depend on the workers), and the wall and CPU times of the
- * two show what the second worker buys on this machine. Nothing here asserts a timing.
+ * two show what the second worker buys on this machine. Then the control kind's scan
+ * rows, batched against scalar (bench_rows). Nothing here asserts a timing.
  */
 #include <math.h>
 #include <pthread.h>
@@ -29,6 +30,7 @@
 #include <jansson.h>
 
 #include "api/api.h"
+#include "core/control.h"
 #include "tests/bench/bench.h"
 
 static double now(void)
@@ -36,6 +38,14 @@ static double now(void)
 	struct timespec ts;
 
 	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double thread_cpu_now(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
 	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -173,16 +183,104 @@ static double summarize(const char *text)
 	return emax;
 }
 
+/*
+ * The control kind's scan rows, batched against scalar (issue 11): L constant torques in
+ * [-0.002, 0.002] at 2.822 from set O's start, switched on at 300 T, the exponent over
+ * `periods` controlled periods, dop853 rtol 1e-8 atol 1e-10; each row by gb_control_run
+ * in turn, then all of them by one gb_control_batch_run, on this thread (its CPU
+ * clock), side by side. Printed: both CPU times and their ratio, the largest exponent
+ * error of each (the same averaging: the same statistical error), and how many rows
+ * agree within 3 combined errors + 1e-3.
+ */
+static int bench_rows(int L, long periods)
+{
+	gb_control_spec s[64];
+	gb_control_result rs[64], rb[64];
+	gb_batch_isa used = GB_BATCH_AUTO;
+	gb_error err = {0};
+	double c0, cs, cb, es = 0, eb = 0, dmax = 0;
+	int k, agree = 0, rc = 0;
+
+	for (k = 0; k < L; k++) {
+		gb_control_spec *q = &s[k];
+		double T;
+
+		memset(q, 0, sizeof *q);
+		gb_model_init_paper(&q->model);
+		q->model.gamma = 2.822;
+		q->initial[0] = 0.12065719425;
+		q->initial[1] = 0.371906306461;
+		q->initial[2] = 0.284287959965;
+		T = gb_model_period(&q->model);
+		q->strategy.kind = GB_CONTROL_CONSTANT_TORQUE;
+		q->strategy.value = -0.002 + 0.004 * (double)k / (double)(L - 1);
+		q->strategy.t_on = 300 * T;
+		q->periods = periods;
+		q->exponent_periods = periods;
+		q->exponent = 1;
+		q->method = &gb_stepper_dop853;
+		q->ode.rtol = 1e-8;
+		q->ode.atol = 1e-10;
+	}
+	c0 = thread_cpu_now();
+	for (k = 0; k < L && rc == 0; k++)
+		if (gb_control_run(&s[k], NULL, NULL, &rs[k], &err) != GB_OK)
+			rc = 1;
+	cs = thread_cpu_now() - c0;
+	if (rc != 0) {
+		fprintf(stderr, "bench control: scalar row %d: %s\n", k - 1, err.msg);
+		return 1;
+	}
+	c0 = thread_cpu_now();
+	if (gb_control_batch_run(s, (size_t)L, GB_BATCH_AUTO, NULL, NULL, rb, &used,
+				 &err) != GB_OK) {
+		fprintf(stderr, "bench control: batched rows: %s\n", err.msg);
+		for (k = 0; k < L; k++)
+			gb_control_result_clear(&rs[k]);
+		return 1;
+	}
+	cb = thread_cpu_now() - c0;
+	for (k = 0; k < L; k++) {
+		double d = fabs(rs[k].exponent - rb[k].exponent);
+
+		es = fmax(es, rs[k].exponent_error);
+		eb = fmax(eb, rb[k].exponent_error);
+		dmax = fmax(dmax, d);
+		if (d <= 3 * hypot(rs[k].exponent_error, rb[k].exponent_error) + 1e-3)
+			agree++;
+		else
+			printf("    m = %+.6f: scalar %.5f +- %.1e, batched %.5f +- %.1e (end states "
+			       "%.3g apart: the two trajectories parted)\n", s[k].strategy.value,
+			       rs[k].exponent, rs[k].exponent_error, rb[k].exponent,
+			       rb[k].exponent_error, fabs(rs[k].end[0] - rb[k].end[0]) +
+			       fabs(rs[k].end[2] - rb[k].end[2]));
+		gb_control_result_clear(&rs[k]);
+		gb_control_result_clear(&rb[k]);
+	}
+	printf("  control scan rows (the control kind's scan mode), %d constant torques in "
+	       "[-0.002, 0.002], t_on 300 T, %ld periods, dop853 rtol 1e-8, one thread:\n"
+	       "    scalar (gb_control_run each): CPU %.2f s, max exponent error %.2e\n"
+	       "    batched (%s, gb_control_batch_run): CPU %.2f s, max exponent error %.2e\n"
+	       "    CPU ratio scalar / batched %.2f; rows agreeing within 3 errors + 1e-3: "
+	       "%d of %d (max |difference| %.2e)\n", L, periods, cs, es,
+	       gb_batch_isa_str(used), cb, eb, cs / cb, agree, L, dmax);
+	return 0;
+}
+
 int gb_bench_control(int argc, char **argv)
 {
-	int quick = 0, a, count;
+	int quick = 0, rows = 0, a, count;
 	long periods;
 	char *t2 = NULL, *t1 = NULL;
 	gb_job *j = NULL;
 	double w, c, emax = INFINITY;
 
-	for (a = 0; a < argc; a++)
+	for (a = 0; a < argc; a++) {
 		quick |= strcmp(argv[a], "--quick") == 0;
+		rows |= strcmp(argv[a], "--rows") == 0;
+	}
+	if (rows)
+		return bench_rows(quick ? 8 : 16, quick ? 500 : 1000);
 	count = quick ? 20 : 100;
 	printf("bench control: lyapunov sweep of %d constant torques in [-0.002, 0.002], gamma "
 	       "2.822 (chaotic set O), 300 transient periods, dop853 rtol 1e-8 (batched "
@@ -228,5 +326,5 @@ int gb_bench_control(int argc, char **argv)
 	free(t1);
 	free(t2);
 	gb_job_free(j);
-	return 0;
+	return bench_rows(quick ? 8 : 16, quick ? 500 : 1000);
 }

@@ -28,7 +28,9 @@ int gb_bench_main(int argc, char **argv)
 		      "  basins       cells per second of basin maps (MICM, lazy, direct) on\n"
 		      "               section scenes and a 3-D grid, 1 and 2 workers\n"
 		      "  control      a Lyapunov sweep of 100 constant torques (chaos at gamma\n"
-		      "               2.822 and where the torque ends it), exponents to 1e-3\n"
+		      "               2.822 and where the torque ends it), exponents to 1e-3;\n"
+		      "               the control kind's scan rows batched against scalar\n"
+		      "               (--rows: that part alone)\n"
 
 		      "  mpi          gimbal run --mpi: the master's dispatch rate (empty units,\n"
 		      "               2..16 oversubscribed ranks) and the parallel efficiency at\n"
