@@ -244,12 +244,12 @@ class Tasks(unittest.TestCase):
         self.kill9_keeps_finished_tasks(heavy(count=32, transient=1500), "sweep")
 
     def test_kill9_keeps_finished_control_tasks(self):
-        # a control scan of scalar rows: the uncontrolled run and 3 values, 2005
-        # periods each (~0.5 s of CPU per task)
+        # a control scan of scalar rows: the uncontrolled run and 3 values, 1505
+        # periods each (~0.35 s of CPU per task)
         spec = {"kind": "control", "model": {"gamma": 2.822},
                 "initial": [0.12065719425, 0.371906306461, 0.284287959965],
                 "strategy": {"type": "constant_torque", "t_on_periods": 5},
-                "periods": 2000, "transient_periods": 500, "exponent": False,
+                "periods": 1500, "transient_periods": 400, "exponent": False,
                 "scan": {"parameter": "value", "from": 0, "to": 0.04, "count": 3}}
         self.kill9_keeps_finished_tasks(spec, "control scan")
 
