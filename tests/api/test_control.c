@@ -21,7 +21,9 @@
  *     1) is reported infeasible; in scan mode the rows are skipped (null exponents);
  *   - a constant-torque scan at 2.822 (5 values, 0 .. 0.2): positive exponent without
  *     torque, negative from 0.05 on; the text (less cost) the same from gb_job_run and
- *     from the tasks run on two threads in reverse order;
+ *     from the tasks run on two threads in reverse order; the same scan on the scalar
+ *     path (hmax 1000, never reached): exponents within 3 combined errors + 1e-3 of the
+ *     batched rows', the effort to 1e-7, accuracy.batched on the batched path only;
  *   - adaptive (the sampled law on gamma toward beta_dot(nT) = 0.2557, the R+ 1T
  *     orbit's at gamma 3): mu* = 3 to 1e-5, and the orbit reached equals the ihb job's at
  *     gamma 3 (shooting) to 1e-6;
@@ -427,6 +429,50 @@ static void check_scan(void)
 	gb_job_free(j);
 }
 
+/*
+ * The same scan on the scalar path (an hmax of 1000 tau, which no step reaches, takes
+ * the batch away): no accuracy.batched, one task a value, and each value's exponent
+ * within 3 combined errors + 1e-3 of the batched one's, the effort to 1e-7 relative.
+ */
+static void check_scan_paths(void)
+{
+#define SCAN_SPEC(extra) "{'kind':'control'," O_MODEL ",'strategy':{'type':" \
+	"'constant_torque','t_on_periods':50},'periods':100,'transient_periods':40,'scan':" \
+	"{'parameter':'value','from':0,'to':0.2,'count':5}" extra "}"
+	json_t *b, *s;
+	size_t k;
+
+	b = run(SCAN_SPEC(""));
+	s = run(SCAN_SPEC(",'integrator':{'hmax':1000}"));
+	GB_CHECK(b && s, "the scan on both paths");
+	if (b && s) {
+		const json_t *eb = at(b, "scan", "exponent"), *es = at(s, "scan", "exponent");
+		const json_t *rb = at(b, "scan", "exponent_error"), *rs = at(s, "scan",
+									      "exponent_error");
+		const json_t *fb = at(b, "scan", "effort_rms"), *fs = at(s, "scan", "effort_rms");
+
+		GB_CHECK(json_is_string(at(b, "accuracy", "batched")) &&
+			 at(s, "accuracy", "batched") == NULL, "accuracy.batched on the batched "
+			 "path only");
+		GB_CHECK(num(b, "cost/tasks") == 2 && num(s, "cost/tasks") == 6, "tasks: 2, 6");
+		for (k = 0; k < 5; k++) {
+			double x = json_number_value(json_array_get(eb, k));
+			double y = json_number_value(json_array_get(es, k));
+			double e = hypot(json_number_value(json_array_get(rb, k)),
+					 json_number_value(json_array_get(rs, k)));
+			double u = json_number_value(json_array_get(fb, k));
+			double v = json_number_value(json_array_get(fs, k));
+
+			GB_CHECK_ABS(x, y, 3 * e + 1e-3, "value %zu: batched exponent %g, scalar %g",
+				     k, x, y);
+			GB_CHECK_ABS(u, v, 1e-7 * fmax(u, 1e-300), "value %zu: effort", k);
+		}
+	}
+	json_decref(b);
+	json_decref(s);
+#undef SCAN_SPEC
+}
+
 /* ---- adaptive, bang-bang, dither --------------------------------------------------- */
 
 static void check_adaptive(void)
@@ -533,6 +579,7 @@ int main(void)
 	check_delay_off(rms);
 	check_odd_number();
 	check_scan();
+	check_scan_paths();
 	check_adaptive();
 	check_bang_bang();
 	check_dither();
