@@ -578,6 +578,17 @@ static void test_checks(void)
 	GB_CHECK(gb_control_run(&s, cancel_after, &n, &r, &err) == GB_ECANCELED &&
 		 r.section_x == NULL, "cancelled, nothing to free");
 	GB_CHECK(n == 3, "stopped at the first non-zero return");
+	/* the batched rows: not for a delay system; cancelled, nothing to free */
+	GB_CHECK(!gb_control_batch_supported(&s), "delayed feedback: no batched rows");
+	s.strategy.kind = GB_CONTROL_CONSTANT_TORQUE;
+	s.strategy.value = 0.01;
+	s.exponent = 1;
+	s.max_points = 0;
+	n = 0;
+	memset(&r, 0, sizeof r);
+	GB_CHECK(gb_control_batch_supported(&s) &&
+		 gb_control_batch_run(&s, 1, GB_BATCH_AUTO, cancel_after, &n, &r, NULL, &err) ==
+		 GB_ECANCELED && r.section_x == NULL && n == 3, "batched rows cancelled");
 }
 
 int main(void)
