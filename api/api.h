@@ -117,6 +117,30 @@ gb_status gb_job_reduce(const gb_job *job, gb_task_result *const *results, char 
 			size_t *len, gb_problem *p);
 
 /*
+ * What a running task reports besides its fraction, for the daemon's partial results
+ * (GET /v1/jobs/{id}/partial) and the stage of its event stream. item: one finished value
+ * of a sweep as a JSON object text (len bytes, no newline; borrowed for the call), with
+ * its "index" in the spec's values. stage: the named stage the task is in ("sweep",
+ * "transient", ...), and param (NULL: none) the parameter it is at ("gamma", or "period"
+ * for the forcing period reached) with value. Both are called from the task's thread, as
+ * often as values finish (never from a hot loop). Either may be NULL.
+ */
+typedef struct gb_task_sink {
+	void (*item)(const char *json, size_t len, void *ctx);
+	void (*stage)(const char *stage, const char *param, double value, void *ctx);
+	void *ctx;
+} gb_task_sink;
+
+/* gb_job_run_task and gb_job_run_unit with a sink (NULL: none, as those). The results
+ * are the same with or without one. */
+gb_status gb_job_run_task_sink(const gb_job *job, size_t i, gb_progress_fn progress,
+			       void *ctx, const gb_task_sink *sink, gb_task_result **out,
+			       gb_problem *p);
+gb_status gb_job_run_unit_sink(const gb_job *job, size_t i, gb_progress_fn progress,
+			       void *ctx, const gb_task_sink *sink, unsigned char **bytes,
+			       size_t *len, gb_problem *p);
+
+/*
  * The work of a job as units that can run in other processes (`gimbal run --mpi`, the
  * restart records): unit i is task i of a kind whose task outputs have a byte form,
  * else the job is one unit (gb_job_run: its bytes are the result text). gb_job_run_unit:

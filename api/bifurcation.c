@@ -449,6 +449,36 @@ nomem:
 	goto done;
 }
 
+static double gb_bif_beta(const gb_bif_job *j, double b);
+
+/* Value k of o as a partial result (gb_report_item): its index, value, period, winding,
+ * section points (beta as in the result) and largest exponent when asked. */
+static void gb_bif_report(const gb_bif_job *j, const gb_bif_out *o, size_t k,
+			  gb_progress_fn progress, void *ctx)
+{
+	const gb_bif_point *pt = &o->pts[k];
+	json_t *item = json_object(), *pts = json_array();
+	size_t v = o->first + k;
+	long q;
+
+	for (q = 0; item != NULL && pts != NULL && q < pt->n; q++)
+		if (json_array_append_new(pts, json_pack("[fff]", pt->x[3 * q],
+				gb_bif_beta(j, pt->x[3 * q + 1]), pt->x[3 * q + 2])) != 0)
+			goto out;
+	if (item == NULL || pts == NULL ||
+	    json_object_set_new(item, "index", json_integer((json_int_t)v)) != 0 ||
+	    json_object_set_new(item, "value", json_real(j->sweep.values[v])) != 0 ||
+	    json_object_set_new(item, "period", json_integer(pt->period)) != 0 ||
+	    json_object_set_new(item, "winding", json_real(pt->winding)) != 0 ||
+	    json_object_set(item, "points", pts) != 0 ||
+	    (j->lyapunov && json_object_set_new(item, "lyapunov_max", json_real(pt->lmax)) != 0))
+		goto out;
+	gb_report_item(progress, ctx, item);
+out:
+	json_decref(item);
+	json_decref(pts);
+}
+
 static gb_status gb_bif_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
 			     void **out, gb_problem *p)
 {
@@ -473,11 +503,15 @@ static gb_status gb_bif_task(const void *spec, size_t i, gb_progress_fn progress
 	if (o->pts == NULL)
 		goto nomem;
 	if (gb_bif_batched(j)) {
+		gb_report_stage(progress, ctx, "sweep", gb_sweep_parameter_names[j->sweep.parameter],
+				j->sweep.values[o->first]);
 		rc = gb_bif_group(j, o, progress, ctx, p);
 		if (rc != GB_OK) {
 			gb_bif_out_free(o);
 			return rc;
 		}
+		for (k = 0; k < o->count; k++)
+			gb_bif_report(j, o, k, progress, ctx);
 		*out = o;
 		return GB_OK;
 	}
@@ -485,7 +519,11 @@ static gb_status gb_bif_task(const void *spec, size_t i, gb_progress_fn progress
 	bp.n = o->count;
 	for (k = 0; k < o->count && rc == GB_OK; k++) {
 		bp.k = k;
+		gb_report_stage(progress, ctx, "sweep", gb_sweep_parameter_names[j->sweep.parameter],
+				j->sweep.values[o->first + k]);
 		rc = gb_bif_value(j, j->sweep.values[o->first + k], x, &bp, &o->pts[k], p);
+		if (rc == GB_OK)
+			gb_bif_report(j, o, k, progress, ctx);
 		if (rc == GB_OK && j->sweep.follow)  /* the branch goes on from here */
 			memcpy(x, o->pts[k].x + 3 * (o->pts[k].n - 1), sizeof x);
 	}

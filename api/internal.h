@@ -309,6 +309,20 @@ const void *gb_job_spec_of(const gb_job *job);
 void *gb_task_result_data(gb_task_result *r);
 gb_status gb_task_result_wrap(const gb_job *job, void *data, gb_task_result **out);
 
+/*
+ * A kind's task reporting to the sink of gb_job_run_task_sink, through the progress pair
+ * it was given (progress, ctx): job.c passes its own progress function when there is a
+ * sink, and these find the sink by it; with any other pair they do nothing, so a kind
+ * calls them unconditionally (once a value, not in a hot loop). gb_report_item dumps item
+ * (compact, 17 digits; a non-finite number drops the item); neither takes item's reference.
+ */
+void gb_report_item(gb_progress_fn progress, void *ctx, const json_t *item);
+void gb_report_stage(gb_progress_fn progress, void *ctx, const char *stage,
+		     const char *param, double value);
+/* gb_job_run with a sink (the one unit of a kind without a byte form). */
+gb_status gb_job_run_sink(const gb_job *job, gb_progress_fn progress, void *ctx,
+			  const gb_task_sink *sink, char **result, size_t *len, gb_problem *p);
+
 /* The kinds of this build (kinds.c), NULL-terminated, in gb_job_kinds order. */
 extern const gb_kind *const gb_kind_table[];
 

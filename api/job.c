@@ -450,9 +450,54 @@ int gb_job_shared_progress(const gb_job *job)
 	return job->kind->shared_progress;
 }
 
+/* The progress pair a kind's task gets when there is a sink: the caller's, and the sink
+ * (gb_report_item and gb_report_stage know it by gb_report_progress). */
+typedef struct gb_report {
+	gb_progress_fn fn;           /* the caller's (may be NULL) */
+	void *ctx;
+	const gb_task_sink *sink;    /* never NULL */
+} gb_report;
+
+static int gb_report_progress(double f, void *ctx)
+{
+	const gb_report *r = ctx;
+
+	return r->fn != NULL ? r->fn(f, r->ctx) : 0;
+}
+
+void gb_report_item(gb_progress_fn progress, void *ctx, const json_t *item)
+{
+	const gb_report *r = ctx;
+	char *text;
+
+	if (progress != gb_report_progress || r->sink->item == NULL || item == NULL)
+		return;
+	text = json_dumps(item, JSON_COMPACT | JSON_REAL_PRECISION(17));
+	if (text != NULL)
+		r->sink->item(text, strlen(text), r->sink->ctx);
+	free(text);
+}
+
+void gb_report_stage(gb_progress_fn progress, void *ctx, const char *stage,
+		     const char *param, double value)
+{
+	const gb_report *r = ctx;
+
+	if (progress == gb_report_progress && r->sink->stage != NULL)
+		r->sink->stage(stage, param, value, r->sink->ctx);
+}
+
 gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
 			  gb_task_result **out, gb_problem *p)
 {
+	return gb_job_run_task_sink(job, i, progress, ctx, NULL, out, p);
+}
+
+gb_status gb_job_run_task_sink(const gb_job *job, size_t i, gb_progress_fn progress,
+			       void *ctx, const gb_task_sink *sink, gb_task_result **out,
+			       gb_problem *p)
+{
+	gb_report rep = { progress, ctx, sink };
 	gb_task_result *r;
 	gb_status rc;
 
@@ -467,7 +512,10 @@ gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, 
 		return GB_ENOMEM;
 	}
 	r->kind = job->kind;
-	rc = job->kind->run_task(job->spec, i, progress, ctx, &r->data, p);
+	if (sink != NULL)
+		rc = job->kind->run_task(job->spec, i, gb_report_progress, &rep, &r->data, p);
+	else
+		rc = job->kind->run_task(job->spec, i, progress, ctx, &r->data, p);
 	if (rc != GB_OK) {
 		free(r);
 		return rc;
@@ -562,6 +610,12 @@ static int task_progress(double f, void *ctx)
 gb_status gb_job_run(const gb_job *job, gb_progress_fn progress, void *ctx, char **result,
 		     size_t *len, gb_problem *p)
 {
+	return gb_job_run_sink(job, progress, ctx, NULL, result, len, p);
+}
+
+gb_status gb_job_run_sink(const gb_job *job, gb_progress_fn progress, void *ctx,
+			  const gb_task_sink *sink, char **result, size_t *len, gb_problem *p)
+{
 	size_t i, n = gb_job_ntasks(job), dummy = 0;
 	gb_task_result **res = calloc(n, sizeof *res);
 	task_prog tp = { progress, ctx, 0, n, gb_job_shared_progress(job), 0 };
@@ -577,7 +631,8 @@ gb_status gb_job_run(const gb_job *job, gb_progress_fn progress, void *ctx, char
 	}
 	for (i = 0; i < n && rc == GB_OK; i++) {
 		tp.i = i;
-		rc = gb_job_run_task(job, i, progress ? task_progress : NULL, &tp, &res[i], p);
+		rc = gb_job_run_task_sink(job, i, progress ? task_progress : NULL, &tp, sink,
+					  &res[i], p);
 	}
 	if (rc == GB_OK)
 		rc = gb_job_reduce(job, res, result, len, p);

@@ -202,6 +202,24 @@ static int gb_lya_progress(double f, void *ctx)
 	return b->fn(((double)b->k + f) / (double)b->n, b->ctx);
 }
 
+/* Value k of a sweep's o as a partial result (gb_report_item): index, value, the
+ * exponents with their errors, and the winding. */
+static void gb_lya_report(const gb_lya_job *j, const gb_lya_out *o, size_t k,
+			  gb_progress_fn progress, void *ctx)
+{
+	const gb_lyapunov_result *r = &o->r[k];
+	json_t *item;
+
+	if (!j->has_sweep)
+		return;
+	item = json_pack("{s:I,s:f,s:[fff],s:[fff],s:f}", "index", (json_int_t)(o->first + k),
+			 "value", j->sweep.values[o->first + k], "exponents", r->exponents[0],
+			 r->exponents[1], r->exponents[2], "error", r->error[0], r->error[1],
+			 r->error[2], "winding", r->winding);
+	gb_report_item(progress, ctx, item);
+	json_decref(item);
+}
+
 static gb_status gb_lya_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
 			     void **out, gb_problem *p)
 {
@@ -249,21 +267,31 @@ static gb_status gb_lya_task(const void *spec, size_t i, gb_progress_fn progress
 				       &ls[k].model, &ls[k].torque);
 		}
 		bp.n = 1;
+		gb_report_stage(progress, ctx, "sweep", gb_sweep_parameter_names[j->sweep.parameter],
+				j->sweep.values[o->first]);
 		rc = gb_batch_lyapunov_run(ls, o->count, GB_BATCH_AUTO,
 					   progress ? gb_lya_progress : NULL, &bp, o->r, &err);
 		free(ls);
 		if (rc != GB_OK)
 			gb_core_failed(rc, &err, p);
+		for (k = 0; rc == GB_OK && k < o->count; k++)
+			gb_lya_report(j, o, k, progress, ctx);
 	}
 	for (k = 0; !batched && k < o->count && rc == GB_OK; k++) {
 		bp.k = k;
-		if (j->has_sweep)
+		if (j->has_sweep) {
 			gb_sweep_apply(j->sweep.parameter, j->sweep.values[o->first + k], &s.model,
 				       &s.torque);
+			gb_report_stage(progress, ctx, "sweep",
+					gb_sweep_parameter_names[j->sweep.parameter],
+					j->sweep.values[o->first + k]);
+		}
 		rc = gb_lyapunov_run(&s, progress ? gb_lya_progress : NULL, &bp, &o->r[k], &err);
 		if (rc != GB_OK)
 			gb_core_failed(rc, &err, p);
-		else if (j->has_sweep && j->sweep.follow)  /* on along the branch */
+		else
+			gb_lya_report(j, o, k, progress, ctx);
+		if (rc == GB_OK && j->has_sweep && j->sweep.follow)  /* on along the branch */
 			memcpy(s.initial, o->r[k].end, sizeof s.initial);
 	}
 	if (rc != GB_OK) {

@@ -424,6 +424,36 @@ static gb_status gb_stab_task_row(const gb_stab_job *sj, size_t i, gb_progress_f
 	return rc;
 }
 
+/* Chart row i (task 1 + i) as a partial result (gb_report_item): its index, gamma, and
+ * per equilibrium the verdicts and largest moduli over eta, as the result's chart. */
+static void gb_stab_report(const gb_stab_job *sj, size_t i, const gb_stab_task *t,
+			   gb_progress_fn progress, void *ctx)
+{
+	json_t *item = json_pack("{s:I,s:f,s:[],s:[]}", "index", (json_int_t)i, "value",
+				 gb_stab_axis_value(&sj->gamma, i), "verdict", "modulus_max");
+	size_t j;
+	int e;
+
+	for (e = 0; item != NULL && e < GB_MODEL_NEQUILIBRIA; e++) {
+		json_t *v = json_array(), *m = json_array();
+
+		for (j = 0; v != NULL && m != NULL && j < t->n; j++)
+			if (json_array_append_new(v, json_integer(t->verdict[(size_t)e * t->n + j])) ||
+			    json_array_append_new(m, json_real(t->modulus[(size_t)e * t->n + j])))
+				break;
+		if (v == NULL || m == NULL || j < t->n ||
+		    json_array_append(json_object_get(item, "verdict"), v) ||
+		    json_array_append(json_object_get(item, "modulus_max"), m)) {
+			json_decref(item);
+			item = NULL;
+		}
+		json_decref(v);
+		json_decref(m);
+	}
+	gb_report_item(progress, ctx, item);
+	json_decref(item);
+}
+
 static gb_status gb_stab_run_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
 			      void **out, gb_problem *p)
 {
@@ -437,12 +467,19 @@ static gb_status gb_stab_run_task(const void *spec, size_t i, gb_progress_fn pro
 		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 		return GB_ENOMEM;
 	}
+	if (i == 0)
+		gb_report_stage(progress, ctx, "equilibria", NULL, 0);
+	else
+		gb_report_stage(progress, ctx, "chart", "gamma",
+				gb_stab_axis_value(&sj->gamma, i - 1));
 	rc = i == 0 ? gb_stab_task_equilibria(sj, progress, ctx, t, p)
 	     : gb_stab_task_row(sj, i - 1, progress, ctx, t, p);
 	if (rc != GB_OK) {
 		gb_stab_task_free(t);
 		return rc;
 	}
+	if (i > 0)
+		gb_stab_report(sj, i - 1, t, progress, ctx);
 	t->wall_s = gb_stab_now() - t0;
 	*out = t;
 	return GB_OK;

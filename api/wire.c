@@ -100,6 +100,13 @@ size_t gb_job_nunits(const gb_job *job)
 gb_status gb_job_run_unit(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
 			  unsigned char **bytes, size_t *len, gb_problem *p)
 {
+	return gb_job_run_unit_sink(job, i, progress, ctx, NULL, bytes, len, p);
+}
+
+gb_status gb_job_run_unit_sink(const gb_job *job, size_t i, gb_progress_fn progress,
+			       void *ctx, const gb_task_sink *sink, unsigned char **bytes,
+			       size_t *len, gb_problem *p)
+{
 	const gb_kind *k = gb_job_kind_of(job);
 	gb_task_result *r = NULL;
 	uint32_t head[3];
@@ -115,11 +122,11 @@ gb_status gb_job_run_unit(const gb_job *job, size_t i, gb_progress_fn progress, 
 			gb_problem_set(p, 500, "job-failed", NULL, "", "no unit %zu", i);
 			return GB_EINVAL;
 		}
-		rc = gb_job_run(job, progress, ctx, &text, len, p);
+		rc = gb_job_run_sink(job, progress, ctx, sink, &text, len, p);
 		*bytes = (unsigned char *)text;
 		return rc;
 	}
-	rc = gb_job_run_task(job, i, progress, ctx, &r, p);
+	rc = gb_job_run_task_sink(job, i, progress, ctx, sink, &r, p);
 	if (rc != GB_OK)
 		return rc;
 	gb_wire_init(&w);

@@ -62,6 +62,23 @@ int gb_doc_status(gb_buf *b, const gb_row *r, double progress, int cached, int w
 	return b->failed ? -1 : 0;
 }
 
+int gb_doc_note(gb_buf *b, const gb_tasks_note *n)
+{
+	gb_buf_puts(b, ",\"stage\":");
+	if (n->stage[0] == '\0') {
+		gb_buf_puts(b, "null");
+	} else {
+		gb_buf_json_str(b, n->stage);
+		if (n->param[0] != '\0') {
+			gb_buf_puts(b, ",\"parameter\":");
+			gb_buf_json_str(b, n->param);
+			gb_buf_puts(b, ",\"value\":");
+			gb_buf_double(b, n->value);
+		}
+	}
+	return b->failed ? -1 : 0;
+}
+
 char *gb_doc_problem(const gb_problem *p, const char *instance, const char *key,
 		     const char *value)
 {

@@ -8,6 +8,7 @@
 #include "api/api.h"
 #include "server/buf.h"
 #include "server/store.h"
+#include "server/tasks.h"
 
 /*
  * Append the status document of r to b: id, kind, status, progress, cached, the three
@@ -16,6 +17,11 @@
  * stored problem, or null). 0, or -1 on ENOMEM.
  */
 int gb_doc_status(gb_buf *b, const gb_row *r, double progress, int cached, int with_spec);
+
+/* Append the members of a job's stage (a leading comma each): "stage" (null before the
+ * job's tasks reported one) and, when it has one, "parameter" and "value" (the swept
+ * parameter, or "period" for the forcing period reached). 0, or -1 on ENOMEM. */
+int gb_doc_note(gb_buf *b, const gb_tasks_note *n);
 
 /* The problem as JSON text (malloc'd; caller frees), with instance when not NULL and
  * one more string member key: value when key is not NULL ("job_status" for a job in

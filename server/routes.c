@@ -32,7 +32,7 @@
 /* What a path names. */
 typedef enum gb_route {
 	GB_R_NONE, GB_R_STATIC, GB_R_HEALTH, GB_R_METRICS, GB_R_OPENAPI,
-	GB_R_JOBS, GB_R_JOB, GB_R_RESULT, GB_R_EVENTS
+	GB_R_JOBS, GB_R_JOB, GB_R_RESULT, GB_R_EVENTS, GB_R_PARTIAL
 } gb_route;
 
 /* The route of url, with the job id (if any) copied into id. */
@@ -68,6 +68,8 @@ static gb_route gb_route_match(const char *url, char id[GB_ID_LEN + 1], int *bad
 		return GB_R_RESULT;
 	if (strcmp(slash, "/events") == 0)
 		return GB_R_EVENTS;
+	if (strcmp(slash, "/partial") == 0)
+		return GB_R_PARTIAL;
 	return GB_R_NONE;
 }
 
@@ -413,6 +415,67 @@ static enum MHD_Result gb_job_result(gb_server *srv, struct MHD_Connection *c,
 	return gb_http_queue(srv, c, status, r);
 }
 
+/*
+ * GET /v1/jobs/{id}/partial?from=k: the finished values of a running sweep, items k on,
+ * in the order they finished (each names its index in the spec's values), with the
+ * job's stage; next is the from of the following call. A queued or ended job has none
+ * (an ended one's values are in its result); nor has a kind without partial values.
+ */
+static enum MHD_Result gb_job_partial(gb_server *srv, struct MHD_Connection *c,
+				      const char *url, const char *id)
+{
+	const char *fs = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "from");
+	gb_tasks_note note = { "", "", 0 };
+	size_t from = 0, len = 0, count = 0;
+	char *items = NULL, *end;
+	int truncated = 0, got;
+	double progress;
+	gb_row row;
+	gb_buf b;
+
+	if (fs != NULL) {
+		unsigned long long v = strtoull(fs, &end, 10);
+
+		if (fs[0] < '0' || fs[0] > '9' || *end != '\0' || v > (1ull << 40))
+			return gb_bad_param(srv, c, url, "from", "must be a whole number >= 0 "
+					    "(the next of the previous answer)");
+		from = (size_t)v;
+	}
+	got = gb_store_get(srv->store, id, 0, &row);
+	if (got == GB_STORE_NONE)
+		return gb_unknown_job(srv, c, url);
+	if (got != GB_STORE_OK)
+		return gb_store_trouble(srv, c, url);
+	progress = gb_server_progress(srv, &row);
+	if (row.state == GB_STATE_RUNNING &&
+	    gb_pool_partial(srv->pool, id, from, &items, &len, &count, &truncated,
+			    &note) < 0) {
+		gb_row_clear(&row);
+		return gb_http_problem(srv, c, 500, "out-of-memory", "Out of memory", url,
+				       "the partial results could not be copied; try again");
+	}
+	if (items == NULL)
+		count = from;
+	gb_buf_init(&b, 0);
+	gb_buf_puts(&b, "{\"id\":");
+	gb_buf_json_str(&b, row.id);
+	gb_buf_puts(&b, ",\"kind\":");
+	gb_buf_json_str(&b, row.kind);
+	gb_buf_puts(&b, ",\"status\":");
+	gb_buf_json_str(&b, gb_state_str(row.state));
+	gb_buf_puts(&b, ",\"progress\":");
+	gb_buf_double(&b, progress);
+	gb_doc_note(&b, &note);
+	gb_buf_printf(&b, ",\"from\":%zu,\"next\":%zu,\"truncated\":%s,\"items\":[",
+		      from, count > from ? count : from, truncated ? "true" : "false");
+	if (items != NULL)
+		gb_buf_add(&b, items, len);
+	gb_buf_puts(&b, "]}");
+	free(items);
+	gb_row_clear(&row);
+	return gb_http_queue(srv, c, 200, gb_http_response_buf("application/json", &b));
+}
+
 /* DELETE /v1/jobs/{id} */
 static enum MHD_Result gb_job_delete(gb_server *srv, struct MHD_Connection *c,
 				     const char *url, const char *id)
@@ -605,6 +668,8 @@ enum MHD_Result gb_routes_dispatch(gb_server *srv, struct MHD_Connection *c, con
 		return gb_job_result(srv, c, url, id);
 	case GB_R_EVENTS:
 		return gb_sse_open(srv, c, id, url);
+	case GB_R_PARTIAL:
+		return gb_job_partial(srv, c, url, id);
 	case GB_R_NONE:
 		break;
 	}

@@ -92,7 +92,7 @@ static void gb_stream_status(gb_stream *s, const char *name, const gb_row *row)
 static int gb_stream_progress_due(gb_stream *s, int64_t now, double *p)
 {
 	return now - s->sent_ms >= GB_SSE_TICK_MS &&
-	       gb_pool_progress(s->hub->srv->pool, s->id, p) && *p != s->sent;
+	       gb_pool_progress(s->hub->srv->pool, s->id, p) && *p > s->sent;
 }
 
 /*
@@ -166,9 +166,13 @@ static void gb_stream_fill(gb_stream *s)
 			return;
 	}
 	if (gb_stream_progress_due(s, now, &p)) {
+		gb_tasks_note note = { "", "", 0 };
+
 		gb_buf_init(&tmp, 0);
+		gb_pool_note(srv->pool, s->id, &note);
 		gb_buf_puts(&tmp, "{\"progress\":");
 		gb_buf_double(&tmp, p);
+		gb_doc_note(&tmp, &note);
 		gb_stream_eta(s, &tmp, p);
 		gb_buf_puts(&tmp, "}");
 		if (!tmp.failed)

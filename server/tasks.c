@@ -16,6 +16,7 @@
 #include "server/tasks.h"
 
 #include <pthread.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -48,6 +49,12 @@ struct gb_tjob {
 	int settling;               /* finish was called or is being called */
 	int shared;                 /* ops->shared_progress said 1: tasks report the job's */
 	double shared_max;          /* then: the largest fraction reported */
+	char *plog;                 /* the partial log: items back to back (malloc'd) */
+	size_t plen, pcap;          /* its bytes, and bytes allocated */
+	size_t *poff;               /* item k starts at plog + poff[k] (malloc'd) */
+	size_t pn, pncap;           /* items, and offsets allocated */
+	int ptrunc;                 /* an item was dropped (cap or ENOMEM) */
+	gb_tasks_note note;         /* the last stage reported */
 };
 
 struct gb_tasks {
@@ -238,6 +245,8 @@ static void gb_tjob_settle(gb_tasks *s, gb_tjob *j, void *worker)
 	if (j->err != NULL && j->ops->free_err != NULL)
 		j->ops->free_err(j->err);
 	free(j->outs);
+	free(j->plog);
+	free(j->poff);
 	free(j->key);
 	free(j);
 }
@@ -322,6 +331,115 @@ int gb_tasks_progress(gb_tasks *s, const char *key, double *progress)
 	j = gb_tasks_find(s, key);
 	if (j != NULL)
 		*progress = gb_tjob_progress(j);
+	pthread_mutex_unlock(&s->mu);
+	return j != NULL;
+}
+
+/* Append item to j's log; with mu held. */
+static void gb_tjob_log(gb_tjob *j, const char *item, size_t len)
+{
+	if (j->plen + len > GB_TASKS_PARTIAL_MAX) {
+		j->ptrunc = 1;
+		return;
+	}
+	if (j->plen + len > j->pcap) {
+		size_t cap = j->pcap ? j->pcap : 4096;
+		char *t;
+
+		while (cap < j->plen + len)
+			cap *= 2;
+		if ((t = realloc(j->plog, cap)) == NULL) {
+			j->ptrunc = 1;
+			return;
+		}
+		j->plog = t;
+		j->pcap = cap;
+	}
+	if (j->pn == j->pncap) {
+		size_t cap = j->pncap ? 2 * j->pncap : 64, *t = realloc(j->poff, cap * sizeof *t);
+
+		if (t == NULL) {
+			j->ptrunc = 1;
+			return;
+		}
+		j->poff = t;
+		j->pncap = cap;
+	}
+	memcpy(j->plog + j->plen, item, len);
+	j->poff[j->pn++] = j->plen;
+	j->plen += len;
+}
+
+void gb_tasks_item(void *pctx, const char *item, size_t len)
+{
+	gb_trun *r = pctx;
+	gb_tasks *s = r->job->owner;
+
+	pthread_mutex_lock(&s->mu);
+	gb_tjob_log(r->job, item, len);
+	pthread_mutex_unlock(&s->mu);
+}
+
+void gb_tasks_stage(void *pctx, const char *stage, const char *param, double value)
+{
+	gb_trun *r = pctx;
+	gb_tasks *s = r->job->owner;
+	gb_tasks_note *n = &r->job->note;
+
+	pthread_mutex_lock(&s->mu);
+	snprintf(n->stage, sizeof n->stage, "%s", stage != NULL ? stage : "");
+	snprintf(n->param, sizeof n->param, "%s", param != NULL ? param : "");
+	n->value = param != NULL ? value : 0;
+	pthread_mutex_unlock(&s->mu);
+}
+
+int gb_tasks_partial(gb_tasks *s, const char *key, size_t from, char **text, size_t *len,
+		     size_t *count, int *truncated, gb_tasks_note *note)
+{
+	size_t k, n = 0, at = 0;
+	gb_tjob *j;
+	char *t;
+
+	pthread_mutex_lock(&s->mu);
+	j = gb_tasks_find(s, key);
+	if (j == NULL) {
+		pthread_mutex_unlock(&s->mu);
+		return 0;
+	}
+	if (from > j->pn)
+		from = j->pn;
+	if (from < j->pn)
+		n = j->plen - j->poff[from] + (j->pn - from - 1);
+	t = malloc(n + 1);
+	if (t != NULL) {
+		for (k = from; k < j->pn; k++) {
+			size_t end = k + 1 < j->pn ? j->poff[k + 1] : j->plen;
+
+			if (k > from)
+				t[at++] = ',';
+			memcpy(t + at, j->plog + j->poff[k], end - j->poff[k]);
+			at += end - j->poff[k];
+		}
+		t[at] = '\0';
+		*text = t;
+		*len = at;
+		*count = j->pn;
+		*truncated = j->ptrunc;
+		if (note != NULL)
+			*note = j->note;
+	}
+	pthread_mutex_unlock(&s->mu);
+	return t != NULL ? 1 : -1;
+}
+
+int gb_tasks_note_get(gb_tasks *s, const char *key, gb_tasks_note *note)
+{
+	gb_tjob *j;
+
+	pthread_mutex_lock(&s->mu);
+	j = gb_tasks_find(s, key);
+	if (j != NULL)
+		*note = j->note;
 	pthread_mutex_unlock(&s->mu);
 	return j != NULL;
 }

@@ -126,6 +126,36 @@ int gb_tasks_stop(gb_tasks *s, const char *key, unsigned flags);
 /* Stop every published job with flags, and every job published from now on. */
 void gb_tasks_stop_all(gb_tasks *s, unsigned flags);
 
+/*
+ * What a running task reports besides its fraction, kept with its job until it settles:
+ * pctx is the one its progress function was given. gb_tasks_item appends item (len bytes,
+ * one JSON value, copied) to the job's partial log, in the order reported: up to
+ * GB_TASKS_PARTIAL_MAX bytes a job, past which items are dropped and the log says
+ * truncated. gb_tasks_stage records the stage the job is in (the last one reported by
+ * any of its tasks): stage and param are copied (truncated to fit), param NULL for none.
+ */
+#define GB_TASKS_PARTIAL_MAX ((size_t)64 << 20)
+void gb_tasks_item(void *pctx, const char *item, size_t len);
+void gb_tasks_stage(void *pctx, const char *stage, const char *param, double value);
+
+/* A job's last reported stage. */
+typedef struct gb_tasks_note {
+	char stage[32];     /* "" before any report */
+	char param[32];     /* "" for none */
+	double value;       /* the parameter's value (param != "") */
+} gb_tasks_note;
+
+/*
+ * The partial log of job key from item index from on: 1 with *text the items from..count-1
+ * joined by "," (malloc'd, NUL-terminated, *len bytes; "" when none), *count the items
+ * logged so far and *truncated whether any were dropped; 0 when no such job is published
+ * (nothing allocated), -1 on ENOMEM. note (may be NULL) gets the job's stage.
+ */
+int gb_tasks_partial(gb_tasks *s, const char *key, size_t from, char **text, size_t *len,
+		     size_t *count, int *truncated, gb_tasks_note *note);
+/* 1 with *note the job's last stage, or 0 when no such job is published. */
+int gb_tasks_note_get(gb_tasks *s, const char *key, gb_tasks_note *note);
+
 /* Tasks running now, and tasks that succeeded since gb_tasks_new. */
 void gb_tasks_counts(gb_tasks *s, size_t *running, unsigned long *completed);
 

@@ -204,6 +204,17 @@ int gb_pool_progress(gb_pool *p, const char *id, double *progress)
 	return found;
 }
 
+int gb_pool_partial(gb_pool *p, const char *id, size_t from, char **text, size_t *len,
+		    size_t *count, int *truncated, gb_tasks_note *note)
+{
+	return gb_tasks_partial(p->tasks, id, from, text, len, count, truncated, note);
+}
+
+int gb_pool_note(gb_pool *p, const char *id, gb_tasks_note *note)
+{
+	return gb_tasks_note_get(p->tasks, id, note);
+}
+
 int gb_pool_cancel(gb_pool *p, const char *id)
 {
 	gb_slot *s;
@@ -263,6 +274,18 @@ static int gb_slot_finish(gb_slot *s, const char *id, gb_state st, const char *r
 	return (int)st;
 }
 
+/* The sink of a task (api.h): its items and stages go to the scheduler's job, found by
+ * the task's progress context. */
+static void gb_run_item(const char *json, size_t len, void *pctx)
+{
+	gb_tasks_item(pctx, json, len);
+}
+
+static void gb_run_stage(const char *stage, const char *param, double value, void *pctx)
+{
+	gb_tasks_stage(pctx, stage, param, value);
+}
+
 /* gb_tasks_ops.run: task i of the job, with its problem (malloc'd) as the error. */
 static int gb_run_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn progress,
 		       void *pctx, void **out, void **err)
@@ -270,6 +293,7 @@ static int gb_run_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn p
 	gb_run *r = ctx;
 	gb_slot *s = worker;
 	gb_problem scratch, *p = calloc(1, sizeof *p);
+	gb_task_sink sink = { gb_run_item, gb_run_stage, pctx };
 	gb_task_result *res = NULL;
 	gb_status rc;
 
@@ -284,7 +308,8 @@ static int gb_run_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn p
 		*err = p;
 		return (int)rc;
 	}
-	rc = gb_job_run_task(r->job, i, progress, pctx, &res, p != NULL ? p : &scratch);
+	rc = gb_job_run_task_sink(r->job, i, progress, pctx, &sink, &res,
+				  p != NULL ? p : &scratch);
 	if (rc == GB_OK && res == NULL) {
 		rc = GB_EINTERNAL;
 		gb_problem_set(p != NULL ? p : &scratch, 500, "job-failed", NULL, NULL,
@@ -313,6 +338,7 @@ static int gb_run_unit_task(void *ctx, void *worker, size_t i, gb_tasks_progress
 	gb_slot *s = worker;
 	gb_problem *p = calloc(1, sizeof *p);
 	gb_unit_out *u = calloc(1, sizeof *u);
+	gb_task_sink sink = { gb_run_item, gb_run_stage, pctx };
 	double t0 = gb_clock_s();
 	gb_status rc;
 
@@ -332,7 +358,7 @@ static int gb_run_unit_task(void *ctx, void *worker, size_t i, gb_tasks_progress
 		*out = u;
 		return 0;
 	}
-	rc = gb_job_run_unit(r->job, i, progress, pctx, &u->bytes, &u->len, p);
+	rc = gb_job_run_unit_sink(r->job, i, progress, pctx, &sink, &u->bytes, &u->len, p);
 	if (rc != GB_OK) {
 		free(u);
 		*err = p;

@@ -25,6 +25,7 @@
 
 #include "server/metrics.h"
 #include "server/queue.h"
+#include "server/tasks.h"
 
 #define GB_MAX_ATTEMPTS 3  /* crashes of the worker by one job before it ends failed */
 #define GB_MAX_INTERRUPTS 25 /* outside kills of the daemon while it ran one job (no crash
@@ -54,6 +55,13 @@ int gb_pool_set_launcher(gb_pool *p, const char *cmd, size_t min_units, const ch
 int gb_pool_size(const gb_pool *p);
 /* 1 with *progress when a worker here is running id, else 0. */
 int gb_pool_progress(gb_pool *p, const char *id, double *progress);
+/* The partial log of id while a worker here runs it (gb_tasks_partial: the finished
+ * values a sweep's tasks reported, from item index from on): 1, 0 when not running here,
+ * -1 on ENOMEM. */
+int gb_pool_partial(gb_pool *p, const char *id, size_t from, char **text, size_t *len,
+		    size_t *count, int *truncated, gb_tasks_note *note);
+/* 1 with *note the stage id's tasks last reported, when it is running here, else 0. */
+int gb_pool_note(gb_pool *p, const char *id, gb_tasks_note *note);
 /* Ask the job id to stop: its running tasks stop through their progress callback, the
  * others are dropped, and it ends cancelled. 1 if it is running here, else 0. */
 int gb_pool_cancel(gb_pool *p, const char *id);
