@@ -9,6 +9,14 @@ An ihb continuation, whose own estimate of the work grows as it finds branches (
 go 0.17 -> 0.12 -> 1), streams non-decreasing progress too. The stream of a job that is
 already done gives `status` and `end` at once and closes.
 
+A sweep's finished values while it runs (GET /v1/jobs/{id}/partial?from=k): a follow
+bifurcation sweep lists values before it is done, each once and in order, each equal to
+what the result holds for it (the same doubles: points, period, winding); its progress
+events name the stage "sweep" and the swept gamma, which never goes back on an upward
+sweep. A fixed lyapunov sweep's items (groups run on two workers, in any order) are
+the result's exponents. A bad `from` is a 400 naming it, an unknown id 404, an ended job
+has no items.
+
     python3 tests/integration/test_events.py --gimbal build/it/gimbal
 """
 
@@ -89,6 +97,86 @@ class Events(unittest.TestCase):
             self.assertLessEqual(a, b, "progress went down: %r" % progress)
         self.assertEqual(end_status(self, events[-1][1]), "done")
         print("\n  continuation progress: %s" % " ".join("%.3f" % p for p in progress[::max(1, len(progress) // 8)]))
+
+    def poll_partial(self, job, every=0.1, timeout=120):
+        """Poll /partial from the last next until the job ends: (items, items seen while
+        running, progress events)."""
+        items, early, nxt = [], 0, 0
+        out = []
+        watcher = threading.Thread(target=lambda: out.append(self.d.events(job, timeout)))
+        watcher.start()
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            st, _, doc = self.d.json("GET", "/v1/jobs/%s/partial?from=%d" % (job, nxt))
+            self.assertEqual(st, 200, doc)
+            self.assertEqual(doc["from"], nxt)
+            self.assertGreaterEqual(doc["next"], nxt)
+            self.assertEqual(doc["next"] - nxt, len(doc["items"]), doc["next"])
+            self.assertFalse(doc["truncated"])
+            items += doc["items"]
+            if doc["status"] == "running":
+                early += len(doc["items"])
+            nxt = doc["next"]
+            if doc["status"] in harness.FINAL:
+                break
+            time.sleep(every)
+        watcher.join(timeout)
+        self.assertTrue(out, "the event stream did not end")
+        progress = [json.loads(d) for e, d, _ in out[0][2] if e == "progress"]
+        return items, early, progress
+
+    def test_partial_values_of_a_running_sweep(self):
+        values = [2.5 + 0.015 * k for k in range(41)]
+        spec = {"kind": "bifurcation", "parameter": "gamma", "from": 2.5, "to": 3.1,
+                "count": 41, "mode": "follow", "transient_periods": 100,
+                "sample_periods": 16}
+        _, _, doc = self.d.submit(spec)
+        items, early, progress = self.poll_partial(doc["id"])
+        self.assertEqual(self.d.status(doc["id"])["status"], "done")
+        _, _, res = self.d.json("GET", "/v1/jobs/%s/result" % doc["id"])
+        print("\n  follow sweep: %d items, %d of them while running; %d progress events"
+              % (len(items), early, len(progress)))
+        self.assertGreater(early, 0, "no value was listed before the sweep ended")
+        # a follow sweep is one task: every value once, in order (a value finished
+        # between the last poll and the end is in the result only)
+        self.assertEqual([it["index"] for it in items], list(range(len(items))))
+        for it in items:
+            k = it["index"]
+            self.assertEqual(it["value"], res["values"][k])
+            self.assertAlmostEqual(it["value"], values[k], delta=1e-12)
+            self.assertEqual(it["points"], res["points"][k], "points of value %d" % k)
+            self.assertEqual(it["period"], res["period"][k])
+            self.assertEqual(it["winding"], res["winding"][k])
+        sweep = [p for p in progress if p.get("stage") == "sweep"]
+        self.assertGreater(len(sweep), 0, progress[:3])
+        for a, b in zip(sweep, sweep[1:]):
+            self.assertEqual(a["parameter"], "gamma")
+            self.assertLessEqual(a["value"], b["value"], "gamma went back: %r" % sweep)
+            self.assertLessEqual(a["progress"], b["progress"])
+        self.assertTrue(all(2.5 <= p["value"] <= 3.1 for p in sweep), sweep)
+        # ended: no items; bad from: 400; unknown job: 404
+        st, _, d = self.d.json("GET", "/v1/jobs/%s/partial" % doc["id"])
+        self.assertEqual((st, d["status"], d["items"], d["next"]), (200, "done", [], 0))
+        st, hdr, body = self.d.request("GET", "/v1/jobs/%s/partial?from=-1" % doc["id"])
+        harness.check_problem(self, st, hdr, body, 400)
+        self.assertEqual(json.loads(body).get("parameter"), "from")
+        st, _, _ = self.d.json("GET", "/v1/jobs/%s/partial" % ("0" * 64))
+        self.assertEqual(st, 404)
+
+    def test_partial_values_of_a_fixed_lyapunov_sweep(self):
+        spec = {"kind": "lyapunov", "transient_periods": 50, "periods": 200,
+                "sweep": {"parameter": "gamma", "from": 2.5, "to": 3.1, "count": 32,
+                          "mode": "fixed"}}
+        _, _, doc = self.d.submit(spec)
+        items, early, progress = self.poll_partial(doc["id"], every=0.05)
+        _, _, res = self.d.json("GET", "/v1/jobs/%s/result" % doc["id"])
+        print("\n  fixed lyapunov sweep: %d items, %d while running" % (len(items), early))
+        idx = [it["index"] for it in items]
+        self.assertEqual(len(idx), len(set(idx)), "a value listed twice")
+        for it in items:
+            k = it["index"]
+            self.assertEqual(it["value"], res["values"][k])
+            self.assertEqual(it["exponents"], res["exponents"][k], "value %d" % k)
 
     def test_two_watchers_of_one_job(self):
         spec = harness.long_spec(1500.0)

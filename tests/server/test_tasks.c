@@ -43,6 +43,7 @@ typedef struct fake_job {
 	int deaf;                /* tasks never call progress (ignore stops) */
 	int shared;              /* shared_progress: tasks report the job's fraction */
 	atomic_int *gate;        /* when set: tasks report 0.5, wait until *gate != 0 */
+	int items;               /* tasks log {"i":i} and stage "sweep" at i first */
 	atomic_int started;      /* tasks started */
 	atomic_int stopped;      /* tasks that stopped because progress said so */
 	pthread_mutex_t mu;      /* guards the fields below */
@@ -112,6 +113,13 @@ static int fake_run(void *ctx, void *worker, size_t i, gb_tasks_progress_fn prog
 		if (*err != NULL)
 			snprintf(*err, 64, "task %zu failed", i);
 		return 1;
+	}
+	if (j->items) {
+		char item[32];
+
+		snprintf(item, sizeof item, "{\"i\":%zu}", i);
+		gb_tasks_item(pctx, item, strlen(item));
+		gb_tasks_stage(pctx, "sweep", "gamma", (double)i);
 	}
 	while (j->gate != NULL && atomic_load(j->gate) == 0) {
 		if (progress(0.5, pctx)) {
@@ -540,6 +548,67 @@ static void test_done_despite_late_stop(void)
 	fake_clear(&j);
 }
 
+/*
+ * The partial log: two tasks of four held at a gate on two workers have logged one item
+ * each ({"i":0} and {"i":1}, in whichever order they ran); from = 1 gives the second
+ * alone, from past the end none; the stage is the last one reported; after the job
+ * settles it has no log (0).
+ */
+static void test_partial_log(void)
+{
+	char *text = NULL;
+	size_t len = 0, count = 0;
+	gb_tasks_note note;
+	atomic_int gate;
+	int trunc = 1, got = 0;
+	double until;
+	fake_job j;
+	pool pl;
+
+	atomic_init(&gate, 0);
+	fake_init(&j, 12, 4, 1);
+	j.gate = &gate;
+	j.items = 1;
+	pool_start(&pl, 2);
+	pool_submit(&pl, &j);
+	until = now_s() + 5;
+	while (now_s() < until) {
+		got = gb_tasks_partial(pl.t, j.key, 0, &text, &len, &count, &trunc, &note);
+		if (got == 1 && count == 2)
+			break;
+		if (got == 1)
+			free(text);
+		text = NULL;
+		sleep_ms(1);
+	}
+	GB_CHECK(got == 1 && count == 2 && text != NULL, "two items logged (%d, %zu)", got,
+		 count);
+	if (text != NULL) {
+		GB_CHECK(strcmp(text, "{\"i\":0},{\"i\":1}") == 0 ||
+			 strcmp(text, "{\"i\":1},{\"i\":0}") == 0, "items joined: %s", text);
+		GB_CHECK(len == strlen(text) && !trunc, "length %zu, not truncated", len);
+		GB_CHECK(strcmp(note.stage, "sweep") == 0 && strcmp(note.param, "gamma") == 0 &&
+			 (note.value == 0 || note.value == 1), "stage %s %s %g", note.stage,
+			 note.param, note.value);
+		free(text);
+	}
+	text = NULL;
+	GB_CHECK(gb_tasks_partial(pl.t, j.key, 1, &text, &len, &count, &trunc, NULL) == 1 &&
+		 text != NULL && len == 7 && count == 2, "from 1: one item (%zu bytes)", len);
+	free(text);
+	text = NULL;
+	GB_CHECK(gb_tasks_partial(pl.t, j.key, 9, &text, &len, &count, &trunc, NULL) == 1 &&
+		 text != NULL && len == 0 && text[0] == '\0', "from past the end: none");
+	free(text);
+	atomic_store(&gate, 1);
+	GB_CHECK(fake_wait(&j, 5), "the job finishes");
+	GB_CHECK(gb_tasks_partial(pl.t, j.key, 0, &text, &len, &count, &trunc, NULL) == 0,
+		 "a settled job has no log");
+	GB_CHECK(!gb_tasks_note_get(pl.t, j.key, &note), "nor a stage");
+	pool_stop(&pl);
+	fake_clear(&j);
+}
+
 int main(void)
 {
 	atomic_init(&wakes, 0);
@@ -553,5 +622,6 @@ int main(void)
 	test_progress();
 	test_shared_progress();
 	test_done_despite_late_stop();
+	test_partial_log();
 	return gb_test_done();
 }
