@@ -94,6 +94,35 @@ static double gb_desc_load_integer(const gb_fdesc *f, const void *spec)
 	return (double)*GB_FD_AT(spec, f->off, const long);
 }
 
+/*
+ * A time given as {"periods": n} (GB_FD_TIME) at ptr: *d = n T, n finite and >= 0, as
+ * the double n * 2 * pi / eta (rounded in that order, as README's 300 T =
+ * 15707.963267948966 and the dashboard's "300 T" are), so the tau a user computes that
+ * way is the same spec.
+ */
+static int gb_desc_periods(const json_t *v, const char *ptr, const gb_fctx *c, double *d,
+			   gb_problem *p)
+{
+	static const char *const known[] = { "periods", NULL };
+	double eta = c->model != NULL ? c->model->eta : 0, n;
+	char sub[272];
+
+	if (gb_field_check_keys(v, ptr, known, p))
+		return -1;
+	gb_pointer_join(sub, sizeof sub, ptr, "periods");
+	if (json_object_get(v, "periods") == NULL)
+		return gb_problem_set(p, 422, "missing-field", NULL, sub, "a time in forcing "
+				      "periods is {\"periods\": n}; or give the time in tau as a "
+				      "number");
+	if (gb_field_number(json_object_get(v, "periods"), sub, &n, p))
+		return -1;
+	if (!(n >= 0) || !(eta > 0))
+		return gb_problem_set(p, 422, "out-of-range", NULL, sub, "periods = %.17g must "
+				      "be >= 0", n);
+	*d = n * 2 * M_PI / eta;
+	return 0;
+}
+
 int gb_desc_read(const gb_fdesc *f, const json_t *obj, const char *base, gb_fctx *c,
 		 int *given, gb_problem *p)
 {
@@ -107,6 +136,9 @@ int gb_desc_read(const gb_fdesc *f, const json_t *obj, const char *base, gb_fctx
 		if (f->flags & GB_FD_OPTIONAL)
 			return 0;
 		d = gb_desc_default(f, c);
+	} else if ((f->flags & GB_FD_TIME) && json_is_object(v)) {
+		if (gb_desc_periods(v, ptr, c, &d, p))
+			return -1;
 	} else if (gb_field_number(v, ptr, &d, p)) {
 		return -1;
 	}
@@ -423,6 +455,9 @@ json_t *gb_desc_field_schema(const gb_fdesc *f)
 		}
 		if (!f->dflt_rule && !(f->flags & (GB_FD_OPTIONAL | GB_FD_REQUIRED)))
 			json_object_set_new(s, "default", gb_desc_num(f->dflt, integer));
+		if (f->flags & GB_FD_TIME)   /* tau, or {"periods": n} (the shared Periods) */
+			s = json_pack("{s:[o,{s:s}]}", "oneOf", s, "$ref",
+				      "#/components/schemas/Periods");
 		break;
 	case GB_F_BOOL:
 		s = json_pack("{s:s,s:b}", "type", "boolean", "default", f->dflt != 0);

@@ -56,9 +56,13 @@ enum {
 				       * (else absent: not present, not written) */
 	GB_FD_AS_INT = 1u << 9,     /* GB_F_INTEGER: an int member (else long) */
 	GB_FD_AS_SIZE = 1u << 10,   /* GB_F_INTEGER: a size_t member (else long) */
-	GB_FD_CORE_BOUNDS = 1u << 11 /* the bounds are the core's check (gb_model_check):
+	GB_FD_CORE_BOUNDS = 1u << 11, /* the bounds are the core's check (gb_model_check):
 				      * stated in the schema, enforced there, with its
 				      * problem (tests/api check that the two agree) */
+	GB_FD_TIME = 1u << 12       /* GB_F_NUMBER, a time in tau that may also be given in
+				     * forcing periods, {"periods": n} = n T (the model's T);
+				     * stored, bounded and written as tau, so both forms are
+				     * one canonical spec and one job id */
 };
 
 /* What defaults and checks may read while a spec is parsed. */

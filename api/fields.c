@@ -137,6 +137,27 @@ static void gb_fl_prop(FILE *f, const json_t *schemas, const char *ptr, const js
 		}
 		return;
 	}
+	if (json_is_array(one) && json_object_get(s, "discriminator") == NULL &&
+	    json_is_string(json_object_get(json_array_get(one, 0), "type"))) {
+		/* a time (GB_FD_TIME): tau as the first alternative, or {"periods": n} */
+		const json_t *num = json_array_get(one, 0);
+
+		fprintf(f, "| `%s` | ", ptr);
+		gb_fl_type(f, num, num);
+		fputs(" or `{\"periods\": n}`", f);
+		fputs(" | ", f);
+		gb_fl_default(f, num, doc);
+		fputs(" | ", f);
+		gb_fl_range(f, num);
+		fprintf(f, " | %s%s%s", family ? "(" : "", family ? family : "", family ? ") " : "");
+		if (doc != NULL) {
+			const char *rule = strstr(doc, " Default: ");
+
+			fprintf(f, "%.*s", rule ? (int)(rule - doc) : (int)strlen(doc), doc);
+		}
+		fputs(" |\n", f);
+		return;
+	}
 	if (json_object_get(t, "properties") != NULL && t != json_object_get(schemas, "State")) {
 		if (json_object_get(s, "description") || json_object_get(t, "description"))
 			fprintf(f, "| `%s` | object | | | %s |\n", ptr, doc ? doc : tdoc);

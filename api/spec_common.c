@@ -65,8 +65,9 @@ static double gb_torque_omega_default(const gb_fdesc *f, const gb_fctx *c)
 #define GB_TQ_TYPE { .name = "type", .type = GB_F_KIND, .doc = "The torque's law." }
 #define GB_TQ_T_ON \
 	{ .name = "t_on", .type = GB_F_NUMBER, .off = GB_TQ(t_on), \
-	  .flags = GB_FD_MIN | GB_FD_MAX, .lo = 0, .hi = GB_TORQUE_T_ON_MAX, .dflt = 0, \
-	  .doc = "Switch-on time in tau units (m = 0 before it)." }
+	  .flags = GB_FD_MIN | GB_FD_MAX | GB_FD_TIME, .lo = 0, .hi = GB_TORQUE_T_ON_MAX, \
+	  .dflt = 0, .doc = "Switch-on time in tau units, or {\"periods\": n} for n T (m = 0 " \
+	  "before it)." }
 #define GB_TQ_AMPLITUDE(name_, doc_) \
 	{ .name = name_, .type = GB_F_NUMBER, .off = GB_TQ(amplitude), \
 	  .flags = GB_FD_REQUIRED | GB_FD_MIN | GB_FD_MAX, .lo = -GB_MODEL_VALUE_MAX, \
@@ -374,6 +375,13 @@ int gb_desc_shared_schemas(json_t *schemas)
 				    json_real(*GB_FD_AT(&m, gb_model_rows[i].off, double)));
 	}
 	json_object_set_new(model, "x-gimbal-form", json_pack("{s:s}", "label", "Model"));
+	if (json_object_set_new(schemas, "Periods", json_pack(
+		"{s:s,s:[s],s:b,s:{s:{s:s,s:i}},s:s}", "type", "object", "required", "periods",
+		"additionalProperties", 0, "properties", "periods", "type", "number", "minimum", 0,
+		"description", "A time in forcing periods: {\"periods\": n} is n T, T = 2 pi / "
+		"eta of the spec's model, in every field that takes a time in tau. The service "
+		"stores the tau value, so both forms are one canonical spec and one job id.")) != 0)
+		return -1;
 	if (gb_torque_schemas(schemas) != 0 ||
 	    json_object_set_new(props, "torque", json_pack("{s:[{s:s}],s:s,s:{s:s,s:b,s:b}}",
 							    "allOf", "$ref",

@@ -25,6 +25,8 @@
 	const COLORS = ["#1f6feb", "#cf222e", "#1a7f37", "#8250df", "#bf8700"];
 	const LIST_POLL_MS = 2000;
 	const MAX_STREAMS = 3;       /* event streams held at once (browsers allow 6 per host) */
+	const LIVE_MS = 600;         /* poll of a shown running sweep's finished values */
+	const LIVE_KINDS = ["bifurcation", "lyapunov"];   /* drawn as they grow (/partial) */
 
 	const state = {
 		api: "",                  /* service base URL without trailing slash; "" = same origin */
@@ -238,7 +240,8 @@
 		const t = text.trim();
 		if (t === "") return undefined;
 		/* "300 T": forcing periods, sent in tau (T = 2 pi / eta, eta from the form or the
-		 * paper's 0.12), the README's one time convention */
+		 * paper's 0.12), the README's one time convention; n 2 pi / eta, rounded as the
+		 * service's {"periods": n} is, so both give one job id */
 		const m = /^(\S+)\s*T$/.exec(t);
 		if (m && isFinite(Number(m[1]))) {
 			const etaBox = document.getElementById(inputId("/model/eta"));
@@ -350,6 +353,8 @@
 				[0, 1, 2].forEach((i) => { $(inputId(f.p, i)).value = Array.isArray(v) && v[i] !== undefined ? String(v[i]) : ""; });
 			} else if (f.type === "bool") {
 				$(inputId(f.p)).checked = v === undefined ? !!f.def : !!v;
+			} else if (v !== null && typeof v === "object" && typeof v.periods === "number") {
+				$(inputId(f.p)).value = v.periods + " T";      /* a time in forcing periods */
 			} else {
 				$(inputId(f.p)).value = v === undefined ? "" : String(v);
 			}
@@ -683,6 +688,9 @@
 			job.progress = Math.max(doc.progress, job.status === "running" ? job.progress || 0 : 0);
 			job.elapsed_s = doc.elapsed_s;
 			job.eta_s = doc.eta_s;
+			job.stage = doc.stage;
+			job.parameter = doc.parameter;
+			job.value = doc.value;
 			if (job.status === "queued") job.status = "running";
 		} else {
 			Object.assign(job, doc);
@@ -706,10 +714,11 @@
 		if (s) s.textContent = job.status + (job.status === "running" ? " " + progressText(job) : "");
 	}
 
-	/* "42% · 3.1 s, about 4 s left · near gamma 2.93 (value 85 of 201)": the fraction,
-	 * the stream's elapsed time and estimate, and for a sweep the value its fraction
-	 * points at (the tasks of a sweep are its values, and a follow sweep goes through them
-	 * in order at about equal cost: near, not exactly). */
+	/* "42% · 3.1 s, about 4 s left · sweep at gamma 2.93 (value 85 of 201)": the fraction,
+	 * the stream's elapsed time and estimate, and the stage the events name with its
+	 * parameter value; without one, for a sweep the value its fraction points at (the
+	 * tasks of a sweep are its values, and a follow sweep goes through them in order at
+	 * about equal cost: near, not exactly). */
 	function progressText(job) {
 		const p = Math.max(0, Math.min(1, Number(job.progress) || 0));
 		let t = (100 * p).toFixed(0) + "%";
@@ -717,7 +726,14 @@
 		if (typeof job.eta_s === "number") t += ", about " + fmt(Math.round(job.eta_s)) + " s left";
 		const spec = state.specs.get(job.id);
 		const v = spec && (Array.isArray(spec.values) ? spec.values : spec.sweep && Array.isArray(spec.sweep.values) ? spec.sweep.values : null);
-		if (v && v.length > 1) {
+		if (job.stage) {
+			t += " · " + job.stage;
+			if (job.parameter && typeof job.value === "number") {
+				t += " at " + job.parameter + " " + fmt(job.value);
+				const i = v ? v.indexOf(job.value) : -1;
+				if (i >= 0) t += " (value " + (i + 1) + " of " + v.length + ")";
+			}
+		} else if (v && v.length > 1) {
 			const i = Math.min(v.length - 1, Math.floor(p * v.length));
 			t += " · near " + (spec.parameter || (spec.sweep && spec.sweep.parameter) || "gamma") + " " + fmt(v[i]) +
 				" (value " + (i + 1) + " of " + v.length + ")";
@@ -750,6 +766,7 @@
 		const box = $("result");
 		box.dataset.id = id;
 		delete box.dataset.ready;
+		delete box.dataset.live;
 		if (r.status !== 200) {
 			box.replaceChildren(el("p", { class: "form-error", text: (r.doc && r.doc.detail) || "HTTP " + r.status }));
 			return;
@@ -785,6 +802,11 @@
 		state.plots = [];
 		if (doc.status !== "done") {
 			box.replaceChildren(...parts);
+			if (!FINAL.includes(doc.status) && LIVE_KINDS.includes(doc.kind)) {
+				const live = el("div", { class: "result-body live" });
+				box.append(live);
+				liveSweep(id, seq, doc, live);
+			}
 			return;
 		}
 		const body = el("div", { class: "result-body" }, el("p", { class: "note", text: "loading the result…" }));
@@ -797,6 +819,56 @@
 		}
 		body.replaceChildren();
 		renderResult(body, doc, res.doc);
+	}
+
+	/* ---------------- a running sweep, drawn as it grows --------------------------- */
+
+	/* Poll GET /v1/jobs/{id}/partial (from the last next) while the job is the one shown
+	 * and has not ended, and draw its finished values whenever more came; the end event
+	 * then opens the job again, which draws the result and ends this loop (openSeq). */
+	async function liveSweep(id, seq, doc, body) {
+		const items = new Map();
+		let next = 0, shown = 0;
+		while (seq === openSeq) {
+			const r = await api("GET", "/v1/jobs/" + id + "/partial?from=" + next);
+			if (seq !== openSeq || r.status !== 200 || !r.doc) return;
+			for (const it of r.doc.items || []) items.set(it.index, it);
+			next = r.doc.next;
+			if (items.size > shown) {
+				shown = items.size;
+				drawLive(body, doc, items);
+			}
+			if (FINAL.includes(r.doc.status)) return;
+			await new Promise((res) => setTimeout(res, LIVE_MS));
+		}
+	}
+
+	/* The finished values as a result of the kind (the values done so far, in order), so
+	 * the result's own drawing serves. */
+	function partialResult(doc, items) {
+		const its = [...items.values()].sort((a, b) => a.index - b.index);
+		const spec = doc.spec || {}, col = (k) => its.map((i) => i[k]);
+		if (doc.kind === "bifurcation") {
+			const res = { kind: "bifurcation", parameter: spec.parameter, values: col("value"), points: col("points"),
+				period: col("period"), winding: col("winding") };
+			if (its.every((i) => typeof i.lyapunov_max === "number")) res.lyapunov_max = col("lyapunov_max");
+			return res;
+		}
+		return { kind: "lyapunov", parameter: spec.sweep && spec.sweep.parameter, values: col("value"),
+			exponents: col("exponents"), error: col("error"), winding: col("winding") };
+	}
+
+	function drawLive(body, doc, items) {
+		const spec = doc.spec || {};
+		const all = Array.isArray(spec.values) ? spec.values : spec.sweep && Array.isArray(spec.sweep.values) ? spec.sweep.values : [];
+		const main = el("div", { class: "plots" });
+		state.plots = [];
+		if (doc.kind === "bifurcation") renderBifurcation(main, [], doc, partialResult(doc, items));
+		else renderLyapunov(main, [], doc, partialResult(doc, items));
+		body.replaceChildren(el("p", { class: "note live-note", text: "Drawn as it grows: " + items.size +
+			(all.length ? " of " + all.length : "") + " values finished (the result replaces it when the job is done)." }), main);
+		for (const p of state.plots) p.draw();
+		$("result").dataset.live = String(items.size);
 	}
 
 	/* ---------------- results ----------------------------------------------------- */

@@ -15,6 +15,7 @@
  *                              fieldset it is a nested fieldset
  *   oneOf / anyOf of objects   one fieldset with the union of their properties, in
  *                              first-seen order, and the union of their enums
+ *   oneOf with a number        that number's field (a time: tau, or {"periods": n})
  *   other arrays, "kind"       not form fields
  * Properties keep the order of the schema's `properties`. A field's placeholder is
  * x-gimbal-form.placeholder, else String(default) when the schema has one (a number
@@ -201,7 +202,13 @@
 				let { schema: s, hints: h } = resolve(doc, raw);
 				if (h.hidden) continue;
 				const alts = Array.isArray(s.oneOf) ? s.oneOf : s.anyOf;
-				if (Array.isArray(alts) && !s.properties) {
+				/* a time: a number (tau) or {"periods": n}; the field is the number (whose
+				 * "300 T" the form turns into tau) */
+				const num = Array.isArray(alts) && !s.properties ?
+					alts.map((a) => resolve(doc, a).schema).find((a) => a.type === "number") : undefined;
+				if (num) {
+					s = Object.assign({}, num, s.description ? { description: s.description } : {});
+				} else if (Array.isArray(alts) && !s.properties) {
 					const u = union(doc, alts);
 					if (Object.keys(u.properties).length > 0) {
 						h = Object.assign({}, u[HINT], h);

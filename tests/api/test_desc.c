@@ -225,7 +225,7 @@ static void test_fields_markdown(void)
 	char *t = gb_fields_markdown("simulate"), *u = gb_fields_markdown("nope");
 	size_t i;
 
-	GB_CHECK(t != NULL && strstr(t, "| `/t_end` | number | 20 T (T = 2 pi / eta) | (0, "
+	GB_CHECK(t != NULL && strstr(t, "| `/t_end` | number or `{\"periods\": n}` | 20 T (T = 2 pi / eta) | (0, "
 				      "10000000] |") != NULL &&
 		 strstr(t, "| `/output/spectrum/segments` | integer | `8` | [1, 4096] |"),
 		 "simulate's table: %s", t ? t : "(null)");

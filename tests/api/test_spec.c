@@ -49,6 +49,15 @@ typedef struct bad_spec {
 #define RK4 "'integrator':{'method':'rk4'"
 
 static const bad_spec bad_specs[] = {
+	/* a time in forcing periods: {"periods": n}, n >= 0, nothing else; only tau fields */
+	{ "{'kind':'simulate','t_end':{'periods':-1}}", 422, "out-of-range", "/t_end/periods" },
+	{ "{'kind':'simulate','t_end':{'periods':'300'}}", 422, "invalid-type", "/t_end/periods" },
+	{ "{'kind':'simulate','t_end':{}}", 422, "missing-field", "/t_end/periods" },
+	{ "{'kind':'simulate','transient':{'periods':1,'T':2}}", 422, "unknown-field",
+	  "/transient/T" },
+	{ "{'kind':'simulate','t_end':{'periods':1e9}}", 422, "out-of-range", "/t_end" },
+	{ "{'kind':'bifurcation','transient_periods':{'periods':3}}", 422, "invalid-type",
+	  "/transient_periods" },
 	{"not json", 400, "invalid-json", ""},
 	{"", 400, "invalid-json", ""},
 	{"[1, 2]", 400, "invalid-json", ""},
@@ -652,9 +661,44 @@ static void test_pointers_and_problems(void)
 		 "gb_problem_set(NULL) returns the status");
 }
 
+/*
+ * Times in forcing periods (README, "Time"): {"periods": n} is the same spec as n T in tau,
+ * n 2 pi / eta as README computes it (300 T = 15707.963267948966, 320 T =
+ * 16755.160819145562), so the same canonical text and job id; the model's own eta
+ * counts, and a torque's t_on takes it too.
+ */
+static void test_periods(void)
+{
+	static const char *const pairs[][2] = {
+		{ "{'kind':'simulate','transient':{'periods':300},'t_end':{'periods':320}}",
+		  "{'kind':'simulate','transient':15707.963267948966,'t_end':16755.160819145562}" },
+		{ "{'kind':'simulate','t_end':{'periods':20}}", "{'kind':'simulate'}" },
+		{ "{'kind':'simulate','model':{'eta':0.2},'t_end':{'periods':7.5}}",
+		  "{'kind':'simulate','model':{'eta':0.2},'t_end':235.61944901923445}" },
+		{ "{'kind':'simulate','model':{'torque':{'type':'constant','value':0.1,"
+		  "'t_on':{'periods':2}}}}",
+		  "{'kind':'simulate','model':{'torque':{'type':'constant','value':0.1,"
+		  "'t_on':104.71975511965978}}}" },
+	};
+	size_t i;
+
+	for (i = 0; i < sizeof pairs / sizeof pairs[0]; i++) {
+		char *a = gb_canon_of(pairs[i][0]), *b = gb_canon_of(pairs[i][1]);
+
+		GB_CHECK(a != NULL && b != NULL && strcmp(a, b) == 0,
+			 "periods = tau, one canonical text:\n  %s\n  %s", a ? a : "(null)",
+			 b ? b : "(null)");
+		free(a);
+		free(b);
+	}
+	/* and the value: 7.5 periods at eta 0.2 = 7.5 x 2 pi / 0.2 to the last bit */
+	GB_CHECK_REL(7.5 * 2 * M_PI / 0.2, 235.61944901923445, 0, "the reference tau");
+}
+
 int main(void)
 {
 	test_bad_specs();
+	test_periods();
 	test_details();
 	test_canonical();
 	test_id_input();

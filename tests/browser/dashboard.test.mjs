@@ -17,7 +17,9 @@
  * branches drawn together in one overlay, an IHB branch diagram (Fig. 11) with its stable
  * and unstable parts styled apart and its folds and doublings labelled, exports (SVG, PNG
  * at 2x with legend and parameters), a click on a diagram opening a simulate job there,
- * the jobs list's key parameters, progress drawn while a sweep runs. The tests leave
+ * the jobs list's key parameters, progress drawn while a sweep runs (its bar never
+ * going back, its stage and gamma named, its finished values drawn as the diagram grows
+ * before the job is done). The tests leave
  * screenshots in build/browser/ (the CI artifact), one of each kind's form among them.
  */
 import { test, before, after } from "node:test";
@@ -641,6 +643,14 @@ test("a sweep's progress is drawn while it runs", async () => {
 		await page.waitForTimeout(250);
 	}
 	for (let k = 1; k < widths.length; k++) assert.ok(widths[k] >= widths[k - 1], "never backwards: " + widths);
+	/* the finished values are drawn before the job is done (GET /partial), and grow */
+	await page.waitForFunction(() => Number(document.querySelector("#result").dataset.live || 0) >= 3, null, { timeout: 30000 });
+	const first = await page.$eval("#result", (b) => Number(b.dataset.live));
+	const st = await api("GET", "/v1/jobs/" + r.doc.id);
+	assert.equal(st.doc.status, "running", "drawn while running");
+	assert.ok(await inkOf("#result .live canvas") > 50, "the growing diagram has points drawn");
+	await page.waitForFunction((n) => Number(document.querySelector("#result").dataset.live || 0) > n, first, { timeout: 30000 });
+	assert.match(await page.textContent("#result .job-status"), /sweep at gamma \d/, "the stage and value of the events");
 	await shot("sweep-progress.png", "#result");
 	await api("DELETE", "/v1/jobs/" + r.doc.id);
 	await page.waitForSelector('#result .job-status:text-matches("cancelled")', { timeout: 20000 });
