@@ -780,6 +780,7 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		gb_basin_spec s;
 
 		w->t0 = gb_bsn_now();
+		gb_report_stage(fn, ctx, "setup", NULL, 0);
 		gb_bsn_spec(j, &s);
 		w->b = gb_basin_new(&s, &err);
 		if (w->b == NULL)
@@ -803,6 +804,7 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		w->wall_img = t - w->t_mark;
 		g.lo = gb_basin_image_tasks(w->b) > 0 ? GB_BSN_W_IMG : 0;
 		g.width = hi - g.lo;
+		gb_report_stage(fn, ctx, "cell map", NULL, 0);
 		rc = gb_basin_map(w->b, fn != NULL ? gb_bsn_progress : NULL, &g, &err);
 		if (rc != GB_OK)
 			return gb_core_failed(rc, &err, p);
@@ -830,11 +832,13 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		return gb_core_failed(rc, &err, p);
 	g.lo = GB_BSN_W_SETTLE;
 	g.width = GB_BSN_W_CHECK - GB_BSN_W_SETTLE;
+	gb_report_stage(fn, ctx, "direct check", NULL, 0);
 	rc = gb_bsn_check_run(j, w, &g, p);
 	if (rc != GB_OK)
 		return rc;
 	g.lo = GB_BSN_W_CHECK;
 	g.width = 1 - g.lo;
+	gb_report_stage(fn, ctx, "fractal measures", NULL, 0);
 	rc = gb_bsn_fractal(w, &g, p);
 	if (rc != GB_OK)
 		return rc;
@@ -892,6 +896,9 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 			if (ph == GB_CREW_NEW)
 				w->phase = GB_CREW_SEQ;
 			pthread_mutex_unlock(&w->mu);
+			if (ph != GB_CREW_NEW)    /* once a task: a stage of the job's tasks */
+				gb_report_stage(progress, ctx, ph == GB_CREW_IMAGES ? "node images"
+						: "settling", NULL, 0);
 			if (ph == GB_CREW_NEW)
 				rc = gb_bsn_step(j, w, GB_CREW_NEW, progress, ctx, p);
 			else if (ph == GB_CREW_IMAGES)
