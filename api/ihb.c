@@ -700,8 +700,8 @@ static gb_status gb_ihbj_task(const void *spec, size_t i, gb_progress_fn progres
 	 * continuation (most of the work: 4.4 s of 4.4 s for Fig. 11's) into the rest, so the
 	 * job's progress does not reach 1 before the branches are started. */
 	gb_progress_span sp = { progress, ctx, 0, j->cont ? 0.1 : 1 }, cp = { progress, ctx, 0.1, 1 };
-	gb_progress_fn cont_progress = progress;
-	void *cont_ctx = ctx;
+	gb_progress_fn cont_progress = progress, rp = progress;   /* rp, rctx: the stages' */
+	void *cont_ctx = ctx, *rctx = ctx;
 
 	(void)i;
 	*out = NULL;
@@ -715,8 +715,11 @@ static gb_status gb_ihbj_task(const void *spec, size_t i, gb_progress_fn progres
 		progress = gb_progress_span_of(&sp);
 		ctx = &sp;
 	}
+	gb_report_stage(rp, rctx, j->shooting ? "shooting" : "harmonic balance and hill", NULL, 0);
 	rc = j->shooting ? gb_ihbj_shoot(j, progress, ctx, o, &err)
 			 : gb_ihbj_ihb(j, progress, ctx, o, &err);
+	if (rc == GB_OK)
+		gb_report_stage(rp, rctx, "orbit", NULL, 0);
 	if (rc == GB_OK) {
 		o->orbit = malloc(3 * (size_t)j->max_points * sizeof *o->orbit);
 		if (o->orbit == NULL)
@@ -739,8 +742,10 @@ static gb_status gb_ihbj_task(const void *spec, size_t i, gb_progress_fn progres
 		}
 		o->wall_s = o->ihb.wall_s + o->sh.wall_s;
 	}
-	if (rc == GB_OK && j->cont)
+	if (rc == GB_OK && j->cont) {
+		gb_report_stage(rp, rctx, "continuation", NULL, 0);
 		rc = gb_ihbj_cont(j, cont_progress, cont_ctx, o, &err);
+	}
 	if (rc == GB_ENOCONV) {
 		/* A refusal: what was found is not the solution asked for (err says why and
 		 * what to change; its field names the member to change). */

@@ -865,6 +865,11 @@
 		state.plots = [];
 		if (doc.kind === "bifurcation") renderBifurcation(main, [], doc, partialResult(doc, items));
 		else renderLyapunov(main, [], doc, partialResult(doc, items));
+		if (all.length > 1)     /* the sweep's whole range, filled in as it runs */
+			for (const p of state.plots) {
+				p.opts.xRange = [Math.min(...all), Math.max(...all)];
+				p.changed();
+			}
 		body.replaceChildren(el("p", { class: "note live-note", text: "Drawn as it grows: " + items.size +
 			(all.length ? " of " + all.length : "") + " values finished (the result replaces it when the job is done)." }), main);
 		for (const p of state.plots) p.draw();
