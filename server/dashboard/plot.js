@@ -58,15 +58,17 @@
 					if (v * m >= lo && v * m <= hi)
 						out.push(v * m);
 		}
-		return out.sort((p, q) => p - q);
+		/* within a decade, with fewer than two of 1, 2, 5 in it: linear ticks, so the
+		 * axis has labels to read it by */
+		return out.length >= 2 ? out.sort((p, q) => p - q) : ticksLinear(lo, hi, 4);
 	}
 
 	function fmt(v) {
 		if (v === 0)
 			return "0";
 		const a = Math.abs(v);
-		if (a >= 1e5 || a < 1e-3)
-			return v.toExponential(2).replace("e+", "e");
+		if (a >= 1e5 || a < 1e-3)      /* 1e-4, 2.5e-6, 1.23e7: no trailing zeros */
+			return v.toExponential(2).replace("e+", "e").replace(/\.?0+e/, "e");
 		return String(Number(v.toPrecision(5)));
 	}
 
@@ -208,10 +210,17 @@
 			}
 			if (x0 > x1)
 				return { x0: lx ? 0.1 : 0, x1: 1, y0: ly ? 0.1 : 0, y1: 1 };
+			/* opts.xRange: the x extent to show whatever the data (a sweep drawn as it
+			 * grows keeps its whole range) */
+			if (Array.isArray(this.opts.xRange) && this.opts.xRange[0] < this.opts.xRange[1])
+				[x0, x1] = [Math.min(x0, this.opts.xRange[0]), Math.max(x1, this.opts.xRange[1])];
+			/* a range within rounding of one value (a constant torque's effort per
+			 * period) is that value: drawn flat, not its last bits magnified */
 			const grow = (a, b, log) => {
+				const flat = b - a <= 1e-9 * Math.max(Math.abs(a), Math.abs(b));
 				if (log)
-					return a === b ? [a / 2, b * 2] : [a / Math.pow(b / a, 0.03), b * Math.pow(b / a, 0.03)];
-				const d = a === b ? (Math.abs(a) || 1) * 0.05 : (b - a) * 0.03;
+					return flat ? [a / 2, b * 2] : [a / Math.pow(b / a, 0.03), b * Math.pow(b / a, 0.03)];
+				const d = flat ? (Math.abs(a) || 1) * 0.05 : (b - a) * 0.03;
 				return [a - d, b + d];
 			};
 			[x0, x1] = grow(x0, x1, lx);

@@ -59,6 +59,16 @@ const FIGURES = [
 	{ name: "fig19a-periodic-torque-2.91", preset: "fig19a", plots: [1] },
 	{ name: "fig19b-periodic-torque-chaotic-3.077", preset: "fig19b-chaos", plots: [1] },
 	{ name: "fig19b-periodic-torque-3.03", preset: "fig19b", plots: [1] },
+	{ name: "control-fig18-constant-torque-scan", preset: "ctl-fig18", plots: [0] },
+	{ name: "control-fig19a-periodic-torque-scan", preset: "ctl-fig19a", plots: [0] },
+	{ name: "control-fig19b-periodic-torque-scan", preset: "ctl-fig19b", plots: [0] },
+	{ name: "control-sec8-constant-torque", preset: "ctl-sec8", plots: [0, 3] },
+	{ name: "control-sec9-periodic-torque", preset: "ctl-sec9", plots: [0, 3] },
+	{ name: "control-sec10-dither", preset: "ctl-sec10", plots: [0, 1] },
+	{ name: "control-sec11-delayed-feedback", preset: "ctl-sec11", plots: [0, 3] },
+	{ name: "control-sec11-gain-scan", preset: "ctl-sec11-scan", plots: [0, 1] },
+	{ name: "control-sec12-adaptive", preset: "ctl-sec12", plots: [0, 4] },
+	{ name: "control-sec13-bang-bang", preset: "ctl-sec13", plots: [0, 4] },
 ];
 
 function startDaemon(tmp, db) {
