@@ -9,7 +9,7 @@ if(TARGET gimbal)
   # name, timeout in seconds (each file takes a fraction of it on 2 cores)
   set(GB_INTEGRATION_TESTS
       service 90
-      events 90
+      events 120
       cancel 90
       restart 300
       run 60

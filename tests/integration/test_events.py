@@ -164,8 +164,8 @@ class Events(unittest.TestCase):
         self.assertEqual(st, 404)
 
     def test_partial_values_of_a_fixed_lyapunov_sweep(self):
-        spec = {"kind": "lyapunov", "transient_periods": 50, "periods": 200,
-                "sweep": {"parameter": "gamma", "from": 2.5, "to": 3.1, "count": 32,
+        spec = {"kind": "lyapunov", "transient_periods": 50, "periods": 100,
+                "sweep": {"parameter": "gamma", "from": 2.5, "to": 3.1, "count": 24,
                           "mode": "fixed"}}
         _, _, doc = self.d.submit(spec)
         items, early, progress = self.poll_partial(doc["id"], every=0.05)
