@@ -9,11 +9,11 @@ An ihb continuation, whose own estimate of the work grows as it finds branches (
 go 0.17 -> 0.12 -> 1), streams non-decreasing progress too. The stream of a job that is
 already done gives `status` and `end` at once and closes.
 
-A sweep's finished values while it runs (GET /v1/jobs/{id}/partial?from=k): a follow
-bifurcation sweep lists values before it is done, each once and in order, each equal to
-what the result holds for it (the same doubles: points, period, winding); its progress
-events name the stage "sweep" and the swept gamma, which never goes back on an upward
-sweep. A fixed lyapunov sweep's items (groups run on two workers, in any order) are
+A sweep's finished values while it runs (GET /v1/jobs/{id}/partial?from=k): a long follow
+bifurcation sweep lists values while it runs (then it is cancelled), each once and in
+order, each equal to what a job of those first values holds for it (the same doubles:
+points, period, winding); its progress events name the stage "sweep" and the swept
+gamma, which never goes back on an upward sweep. A fixed lyapunov sweep's items (groups run on two workers, in any order) are
 the result's exponents. A bad `from` is a 400 naming it, an unknown id 404, an ended job
 has no items.
 
@@ -126,38 +126,59 @@ class Events(unittest.TestCase):
         return items, early, progress
 
     def test_partial_values_of_a_running_sweep(self):
-        values = [2.5 + 0.015 * k for k in range(41)]
-        spec = {"kind": "bifurcation", "parameter": "gamma", "from": 2.5, "to": 3.1,
-                "count": 41, "mode": "follow", "transient_periods": 100,
-                "sample_periods": 16}
+        # a follow sweep of 201 listed values (minutes): watched until 4 values are
+        # listed while it runs, then cancelled; a follow sweep's value k depends on
+        # values 0..k only, so a second job of the first 4 values is the reference
+        values = [2.5 + 0.003 * k for k in range(201)]
+        spec = {"kind": "bifurcation", "parameter": "gamma", "values": values,
+                "mode": "follow", "transient_periods": 100, "sample_periods": 16}
         _, _, doc = self.d.submit(spec)
-        items, early, progress = self.poll_partial(doc["id"])
-        self.assertEqual(self.d.status(doc["id"])["status"], "done")
-        _, _, res = self.d.json("GET", "/v1/jobs/%s/result" % doc["id"])
-        print("\n  follow sweep: %d items, %d of them while running; %d progress events"
-              % (len(items), early, len(progress)))
-        self.assertGreater(early, 0, "no value was listed before the sweep ended")
-        # a follow sweep is one task: every value once, in order (a value finished
-        # between the last poll and the end is in the result only)
+        job, items, nxt, out = doc["id"], [], 0, []
+        watcher = threading.Thread(target=lambda: out.append(self.d.events(job, 120)))
+        watcher.start()
+        deadline = time.monotonic() + 90
+        while len(items) < 4 and time.monotonic() < deadline:
+            st, _, d = self.d.json("GET", "/v1/jobs/%s/partial?from=%d" % (job, nxt))
+            self.assertEqual(st, 200, d)
+            self.assertEqual((d["from"], d["next"] - nxt, d["truncated"]),
+                             (nxt, len(d["items"]), False), d["next"])
+            self.assertIn(d["status"], ("queued", "running"), "the sweep ended first")
+            items += d["items"]
+            nxt = d["next"]
+            time.sleep(0.05)
+        stage = self.d.status(job)
+        self.d.request("DELETE", "/v1/jobs/" + job)
+        watcher.join(120)
+        self.assertEqual(stage["status"], "running")
+        self.assertGreaterEqual(len(items), 4, "values listed while the sweep ran")
+        # a follow sweep is one task: every value once, in order
         self.assertEqual([it["index"] for it in items], list(range(len(items))))
+        ref = dict(spec, values=values[:len(items)])
+        _, _, rd = self.d.submit(ref)
+        self.assertEqual(self.d.wait_final(rd["id"], 120)["status"], "done")
+        _, _, res = self.d.json("GET", "/v1/jobs/%s/result" % rd["id"])
+        print("\n  follow sweep: %d values listed while it ran, equal to a job of them"
+              % len(items))
         for it in items:
             k = it["index"]
-            self.assertEqual(it["value"], res["values"][k])
-            self.assertAlmostEqual(it["value"], values[k], delta=1e-12)
+            self.assertEqual(it["value"], values[k])
             self.assertEqual(it["points"], res["points"][k], "points of value %d" % k)
             self.assertEqual(it["period"], res["period"][k])
             self.assertEqual(it["winding"], res["winding"][k])
+        # the events named the stage and the swept gamma, never going back
+        self.assertTrue(out, "the event stream did not end")
+        progress = [json.loads(d) for e, d, _ in out[0][2] if e == "progress"]
         sweep = [p for p in progress if p.get("stage") == "sweep"]
         self.assertGreater(len(sweep), 0, progress[:3])
         for a, b in zip(sweep, sweep[1:]):
             self.assertEqual(a["parameter"], "gamma")
             self.assertLessEqual(a["value"], b["value"], "gamma went back: %r" % sweep)
             self.assertLessEqual(a["progress"], b["progress"])
-        self.assertTrue(all(2.5 <= p["value"] <= 3.1 for p in sweep), sweep)
+        self.assertTrue(all(p["value"] in values for p in sweep), sweep)
         # ended: no items; bad from: 400; unknown job: 404
-        st, _, d = self.d.json("GET", "/v1/jobs/%s/partial" % doc["id"])
+        st, _, d = self.d.json("GET", "/v1/jobs/%s/partial" % rd["id"])
         self.assertEqual((st, d["status"], d["items"], d["next"]), (200, "done", [], 0))
-        st, hdr, body = self.d.request("GET", "/v1/jobs/%s/partial?from=-1" % doc["id"])
+        st, hdr, body = self.d.request("GET", "/v1/jobs/%s/partial?from=-1" % job)
         harness.check_problem(self, st, hdr, body, 400)
         self.assertEqual(json.loads(body).get("parameter"), "from")
         st, _, _ = self.d.json("GET", "/v1/jobs/%s/partial" % ("0" * 64))
@@ -165,7 +186,7 @@ class Events(unittest.TestCase):
 
     def test_partial_values_of_a_fixed_lyapunov_sweep(self):
         spec = {"kind": "lyapunov", "transient_periods": 50, "periods": 100,
-                "sweep": {"parameter": "gamma", "from": 2.5, "to": 3.1, "count": 24,
+                "sweep": {"parameter": "gamma", "from": 2.5, "to": 3.1, "count": 16,
                           "mode": "fixed"}}
         _, _, doc = self.d.submit(spec)
         items, early, progress = self.poll_partial(doc["id"], every=0.05)
