@@ -1438,13 +1438,13 @@
 			const names = Object.keys(ch.modulus_max);
 			if (byEta) {
 				const p = plotBox(main, { title: "Largest Floquet multiplier modulus (eta = " + fmt(ch.eta[0]) + ")",
-					xlabel: "gamma", ylabel: "max |mu|", logY: true, file: "stability-chart-" + doc.id.slice(0, 8) });
+					xlabel: withUnit("gamma"), ylabel: "max |mu|", logY: true, file: "stability-chart-" + doc.id.slice(0, 8) });
 				p.add({ name: "|mu| = 1", kind: "line", x: [ch.gamma[0], ch.gamma[ch.gamma.length - 1]], y: [1, 1], color: "#8c959f", width: 0.8 });
 				names.forEach((n, k) => p.add({ name: n, kind: "line", x: ch.gamma, y: ch.modulus_max[n].map((r) => r[0]), color: COLORS[k] }));
 			} else {
 				names.forEach((n) => {
 					const p = plotBox(main, { title: "Forced verdict, " + n + " (red unstable, green stable, grey marginal)",
-						xlabel: "gamma", ylabel: "eta", file: "stability-" + n + "-" + doc.id.slice(0, 8) });
+						xlabel: withUnit("gamma"), ylabel: withUnit("eta"), file: "stability-" + n + "-" + doc.id.slice(0, 8) });
 					for (const [val, color] of [[1, "#cf222e"], [-1, "#1a7f37"], [0, "#8c959f"]]) {
 						const X = [], Y = [];
 						ch.verdict[n].forEach((row, i) => row.forEach((vv, j) => { if (vv === val) { X.push(ch.gamma[i]); Y.push(ch.eta[j]); } }));
