@@ -71,15 +71,22 @@ typedef struct gb_runner {
 	gb_problem prob;       /* why not, otherwise */
 } gb_runner;
 
+/* The sink's stage: kept by the scheduler (gb_tasks_note_get), shown by the report. */
+static void gb_runner_stage(const char *stage, const char *param, double value, void *pctx)
+{
+	gb_tasks_stage(pctx, stage, param, value);
+}
+
 /* gb_tasks_ops.run: one task, its problem (malloc'd) as the error. */
 static int gb_runner_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn progress,
 			  void *pctx, void **out, void **err)
 {
 	gb_runner *r = ctx;
 	gb_problem scratch, *p = calloc(1, sizeof *p);
+	gb_task_sink sink = { NULL, gb_runner_stage, pctx };   /* the stages, for the report */
 	gb_task_result *res = NULL;
-	gb_status rc = gb_job_run_task(r->job, i, progress, pctx, &res,
-				       p != NULL ? p : &scratch);
+	gb_status rc = gb_job_run_task_sink(r->job, i, progress, pctx, &sink, &res,
+					    p != NULL ? p : &scratch);
 
 	if (rc == GB_OK && res != NULL) {
 		free(p);
@@ -191,9 +198,10 @@ static void gb_run_secs(char *out, size_t n, double s)
 /* One report of fraction f at elapsed ms (final: the run ended). */
 static void gb_run_report(gb_runprog *g, double f, int64_t ms, int final)
 {
-	char el[32], left[48] = "";
+	char el[32], left[128] = "";
 	double s = (double)ms / 1000.0;
 	int k, width = 30, fill = (int)(f * width + 0.5);
+	gb_tasks_note note;
 
 	gb_run_secs(el, sizeof el, s);
 	if (!final && f >= 0.01 && f < 1 && s >= 1.0) {
@@ -201,6 +209,16 @@ static void gb_run_report(gb_runprog *g, double f, int64_t ms, int final)
 
 		gb_run_secs(t, sizeof t, s * (1 - f) / f);
 		snprintf(left, sizeof left, ", about %s left", t);
+	}
+	/* the stage the tasks report: ", sweep at gamma 2.71" */
+	if (!final && gb_tasks_note_get(g->tasks, "run", &note) && note.stage[0] != '\0') {
+		size_t n = strlen(left);
+
+		if (note.param[0] != '\0')
+			snprintf(left + n, sizeof left - n, ", %s at %s %.6g", note.stage,
+				 note.param, note.value);
+		else
+			snprintf(left + n, sizeof left - n, ", %s", note.stage);
 	}
 	if (g->mode == GB_RUN_PROGRESS_BAR) {
 		fputs("\rgimbal run: [", stderr);

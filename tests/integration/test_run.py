@@ -175,6 +175,12 @@ class Run(unittest.TestCase):
             fr.append(int(m.group(1)))
         self.assertEqual(fr, sorted(fr), "progress went back: %r" % fr)
         self.assertTrue(lines[-1].startswith("gimbal run: 100% after") and lines[-1].endswith(", done"), lines[-1])
+        # the stage the sweep's task reports, with the gamma it is at (on the swept range)
+        at = [float(m.group(1)) for m in (re.search(r", sweep at gamma ([\d.]+)$", ln)
+                                          for ln in lines[:-1]) if m]
+        self.assertGreater(len(at), 0, lines)
+        self.assertEqual(at, sorted(at), "gamma went back: %r" % at)
+        self.assertTrue(all(2.5 <= g <= 3.1 for g in at), at)
         # a bar on a terminal: stderr a pty
         # (the pty is drained while the run goes on: a full pty buffer would block the
         # child's stderr and stall the run)
