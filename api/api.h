@@ -118,14 +118,21 @@ gb_status gb_job_reduce(const gb_job *job, gb_task_result *const *results, char 
 
 /*
  * The work of a job as units that can run in other processes (`gimbal run --mpi`, the
- * restart records): unit i is task i of a kind whose task outputs have a byte form,
- * else the job is one unit (gb_job_run: its bytes are the result text). gb_job_run_unit:
+ * restart records): unit i is task i of a kind whose task outputs have a byte form; a
+ * basin job with node images has slabs of them as its units (its reduce then runs the
+ * interpolated map, the settling, the check and the fractal measures); else the job is
+ * one unit (gb_job_run: its bytes are the result text). gb_job_run_unit:
  * unit i's output as bytes (*bytes malloc'd, *len bytes; free()), or a problem as
  * gb_job_run. gb_job_reduce_units: the result text from the n units' bytes in unit order:
  * byte for byte gb_job_run's (the cost block aside: wall times are the units' own), for
  * bytes made by this build; bytes of another build, or corrupt ones, are a 500 problem.
  */
 size_t gb_job_nunits(const gb_job *job);
+/* 1 when unit i is task i (a kind whose task outputs have a byte form: the daemon's
+ * workers run such a job's tasks as units and record them); 0 when the job is one unit
+ * or its kind has units of its own (basin: the node images in slabs, then the rest of the
+ * job in gb_job_reduce_units, on the process that reduces). */
+int gb_job_units_are_tasks(const gb_job *job);
 gb_status gb_job_run_unit(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
 			  unsigned char **bytes, size_t *len, gb_problem *p);
 gb_status gb_job_reduce_units(const gb_job *job, const unsigned char *const *bytes,

@@ -114,6 +114,9 @@ typedef struct gb_bsn_crew {
 	double t0, wall_s;
 	double t_mark;              /* start of the current phase */
 	double wall_img, wall_map, wall_settle; /* wall time of the phases */
+	gb_wire_rd *pre;            /* gb_bsn_reduce_units: the node images in slabs, loaded
+				     * instead of computed (NULL: computed) */
+	size_t npre;                /* slabs */
 } gb_bsn_crew;
 
 typedef struct gb_bsn_job {
@@ -764,6 +767,8 @@ static gb_status gb_bsn_fractal(gb_bsn_crew *w, gb_bsn_prog *g, gb_problem *p)
 	return GB_OK;
 }
 
+static gb_status gb_bsn_load(const gb_bsn_job *j, gb_bsn_crew *w, gb_problem *p);
+
 /*
  * The sequential step after a parallel phase (or at the start), with the crew unlocked
  * but owned (phase GB_CREW_SEQ). Sets the next phase's tasks, or DONE.
@@ -787,6 +792,12 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		n = gb_basin_image_tasks(w->b);
 		w->wall_img = w->wall_map = w->wall_settle = 0;
 		w->t_mark = gb_bsn_now();
+		if (n > 0 && w->pre != NULL) {
+			rc = gb_bsn_load(j, w, p);
+			if (rc != GB_OK)
+				return rc;
+			n = 0;
+		}
 		if (n > 0) {
 			w->phase = GB_CREW_IMAGES;
 			w->ntask = n;
@@ -1342,6 +1353,185 @@ static gb_status gb_bsn_reduce(const void *spec, void *const *outs, size_t n, ch
 	return rc;
 }
 
+/* ---- units: the node images in slabs (wire.c, `gimbal run --mpi`) -------------------- */
+
+/*
+ * A MICM job's units are slabs of its grid's cells (in cell order) whose node images one
+ * unit computes (gb_basin_image_range on a gb_basin of node images only: no per-cell
+ * arrays, so a rank holds one slab); the reduce loads them all into the crew's basin
+ * instead of running the image tasks (gb_basin_image_load) and runs the crew's tasks in
+ * order as gb_job_run does, then the crew's reduce: the same node images to the bit and
+ * the same counts (the slabs start at multiples of the lockstep block, basin.h), hence
+ * the same bytes but the cost block's wall times. The interpolated map, the settling,
+ * the check and the fractal measures run where the reduce runs (rank 0): they need the
+ * whole grid in memory. Slabs: at least GB_BSN_SLAB_MIN cells, at most GB_BSN_SLABS_MAX
+ * of them (a 303^3 grid: 4096 slabs of 6784 cells, 163 kB of bytes each). Lazy and
+ * direct jobs have no node images to split: one unit, the whole job.
+ * Bytes of a slab: gb_bsn_slab_head, 3 m doubles D, m state bytes (m = c1 - c0).
+ */
+#define GB_BSN_SLAB_MIN 1024
+#define GB_BSN_SLABS_MAX 4096
+
+typedef struct gb_bsn_slab_head {
+	int64_t c0, c1;             /* the slab's cells */
+	uint64_t steps;             /* accepted steps of its integrations */
+} gb_bsn_slab_head;
+
+static long gb_bsn_ncells(const gb_bsn_job *j)
+{
+	return j->axis[0].count * j->axis[1].count * j->axis[2].count;
+}
+
+static long gb_bsn_slab_cells(const gb_bsn_job *j)
+{
+	long N = gb_bsn_ncells(j), u = (N + GB_BSN_SLABS_MAX - 1) / GB_BSN_SLABS_MAX;
+
+	u = (u + GB_BASIN_IMAGE_ALIGN - 1) / GB_BASIN_IMAGE_ALIGN * GB_BASIN_IMAGE_ALIGN;
+	return u < GB_BSN_SLAB_MIN ? GB_BSN_SLAB_MIN : u;
+}
+
+static size_t gb_bsn_nunits(const void *spec)
+{
+	const gb_bsn_job *j = spec;
+	long u = gb_bsn_slab_cells(j);
+
+	if (j->method != GB_BSN_MICM)
+		return 0;
+	return (size_t)((gb_bsn_ncells(j) + u - 1) / u);
+}
+
+/* Slab k's cells. */
+static void gb_bsn_slab(const gb_bsn_job *j, size_t k, long *c0, long *c1)
+{
+	long u = gb_bsn_slab_cells(j), N = gb_bsn_ncells(j);
+
+	*c0 = (long)k * u;
+	*c1 = *c0 + u < N ? *c0 + u : N;
+}
+
+static gb_status gb_bsn_run_unit(const void *spec, size_t k, gb_progress_fn progress,
+				 void *ctx, gb_wire *w, gb_problem *p)
+{
+	const gb_bsn_job *j = spec;
+	gb_bsn_slab_head h;
+	gb_basin_spec s;
+	gb_error err = {0};
+	gb_basin *b = NULL;
+	double *D = NULL;
+	uint8_t *st = NULL;
+	unsigned long steps = 0;
+	gb_status rc = GB_OK;
+	long c0, c1;
+	size_t m;
+
+	gb_bsn_slab(j, k, &c0, &c1);
+	m = (size_t)(c1 - c0);
+	gb_bsn_spec(j, &s);
+	s.images_only = 1;
+	b = gb_basin_new(&s, &err);
+	if (b == NULL)
+		return gb_core_failed(err.code != GB_OK ? err.code : GB_ENOMEM, &err, p);
+	D = malloc(3 * m * sizeof *D);
+	st = malloc(m);
+	if (D == NULL || st == NULL) {
+		rc = GB_ENOMEM;
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		goto out;
+	}
+	rc = gb_basin_image_range(b, c0, c1, D, st, &steps, progress, ctx, &err);
+	if (rc != GB_OK) {
+		gb_core_failed(rc, &err, p);
+		goto out;
+	}
+	h.c0 = c0;
+	h.c1 = c1;
+	h.steps = steps;
+	gb_wire_put(w, &h, sizeof h);
+	gb_wire_put(w, D, 3 * m * sizeof *D);
+	gb_wire_put(w, st, m);
+out:
+	free(D);
+	free(st);
+	gb_basin_free(b);
+	return rc;
+}
+
+/* The crew's node images from the slabs (gb_bsn_step, in place of the image tasks). */
+static gb_status gb_bsn_load(const gb_bsn_job *j, gb_bsn_crew *w, gb_problem *p)
+{
+	long u = gb_bsn_slab_cells(j);
+	double *D = malloc(3 * (size_t)u * sizeof *D);
+	uint8_t *st = malloc((size_t)u);
+	gb_status rc = GB_OK;
+	size_t k;
+
+	if (D == NULL || st == NULL) {
+		rc = GB_ENOMEM;
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+	}
+	for (k = 0; k < w->npre && rc == GB_OK; k++) {
+		gb_wire_rd *r = &w->pre[k];
+		gb_bsn_slab_head h;
+		gb_error err = {0};
+		long c0, c1;
+		size_t m;
+
+		gb_bsn_slab(j, k, &c0, &c1);
+		m = (size_t)(c1 - c0);
+		if (gb_wire_get(r, &h, sizeof h) || h.c0 != c0 || h.c1 != c1 ||
+		    gb_wire_get(r, D, 3 * m * sizeof *D) || gb_wire_get(r, st, m) ||
+		    r->at != r->len ||
+		    gb_basin_image_load(w->b, c0, c1, D, st, (unsigned long)h.steps, &err) !=
+		    GB_OK) {
+			rc = GB_EINVAL;
+			gb_problem_set(p, 500, "job-failed", NULL, "", "the output of unit %zu is "
+				       "not this job's slab of node images (cells %ld to %ld)%s%s",
+				       k, c0, c1 - 1, err.msg[0] ? ": " : "", err.msg);
+		}
+	}
+	free(D);
+	free(st);
+	return rc;
+}
+
+static gb_status gb_bsn_reduce_units(const void *spec, size_t ntasks, gb_wire_rd *r,
+				     size_t n, char **result, size_t *len, gb_problem *p)
+{
+	const gb_bsn_job *j = spec;
+	gb_bsn_crew *w = j->crew;
+	gb_status rc = GB_OK;
+	size_t i;
+
+	if (n != gb_bsn_nunits(spec)) {
+		gb_problem_set(p, 500, "job-failed", NULL, "", "basin: %zu units, not the job's "
+			       "%zu", n, gb_bsn_nunits(spec));
+		return GB_EINVAL;
+	}
+	pthread_mutex_lock(&w->mu);
+	if (w->phase != GB_CREW_NEW || w->active != 0) {
+		pthread_mutex_unlock(&w->mu);
+		gb_problem_set(p, 500, "job-failed", NULL, "", "basin: units reduced while the "
+			       "job runs");
+		return GB_EINVAL;
+	}
+	w->pre = r;
+	w->npre = n;
+	pthread_mutex_unlock(&w->mu);
+	for (i = 0; i < ntasks && rc == GB_OK; i++) {
+		void *out = NULL;
+
+		rc = gb_bsn_task(spec, i, NULL, NULL, &out, p);
+		gb_bsn_free_task(out);
+	}
+	pthread_mutex_lock(&w->mu);
+	w->pre = NULL;
+	w->npre = 0;
+	pthread_mutex_unlock(&w->mu);
+	if (rc == GB_OK)
+		rc = gb_bsn_reduce(spec, NULL, ntasks, result, len, p);
+	return rc;
+}
+
 const gb_kind gb_kind_basin = {
 	.name = "basin",
 	.spec_size = sizeof(gb_bsn_job),
@@ -1357,4 +1547,8 @@ const gb_kind gb_kind_basin = {
 	.free_task = gb_bsn_free_task,
 	.reduce = gb_bsn_reduce,
 	.shared_progress = 1,
+	.unit_size = sizeof(gb_bsn_slab_head),
+	.nunits = gb_bsn_nunits,
+	.run_unit = gb_bsn_run_unit,
+	.reduce_units = gb_bsn_reduce_units,
 };

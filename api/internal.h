@@ -300,6 +300,20 @@ typedef struct gb_kind {
 	gb_status (*encode_task)(const void *spec, const void *out, struct gb_wire *w);
 	gb_status (*decode_task)(const void *spec, size_t i, struct gb_wire_rd *r, void **out);
 	int shared_progress;    /* 1: each task reports the job's fraction (a crew) */
+	/* Units that are not the tasks (wire.c; nunits NULL: none): a kind whose tasks share
+	 * one computation in memory (basin's crew) but whose heavy stage splits into pieces
+	 * that can run in other processes (the node images in slabs). nunits: how many (0:
+	 * the job is one unit, as without). run_unit writes unit i's output to w (after
+	 * wire.c's header, unit_size its tag). reduce_units: the result text from the n
+	 * units' outputs (r[i] just past the header; counts checked against the spec,
+	 * GB_EINVAL for bytes that are not such an output), doing the rest of the job there,
+	 * byte for byte gb_job_run's but the cost block; ntasks is gb_job_ntasks. */
+	size_t unit_size;
+	size_t (*nunits)(const void *spec);
+	gb_status (*run_unit)(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
+			      struct gb_wire *w, gb_problem *p);
+	gb_status (*reduce_units)(const void *spec, size_t ntasks, struct gb_wire_rd *r,
+				  size_t n, char **result, size_t *len, gb_problem *p);
 } gb_kind;
 
 /* A job's kind and spec, a task result's data, and a decoded output as a task result

@@ -13,9 +13,14 @@
  * misread. Decoding checks every count against the bytes left and the spec (a task's
  * value count, a row's length), so a truncated or foreign unit is an error.
  *
- * A kind without encode_task (simulate, ihb: one task; basin: its crew tasks share one
- * computation in memory) is one unit: the whole job run by gb_job_run, whose output is
- * the result text itself and whose reduce is a copy.
+ * A kind with units of its own (gb_kind.nunits: basin, whose crew tasks share one
+ * computation in memory) has those: unit i is written by its run_unit after the same
+ * header (tagged with its unit_size) and its reduce_units does the rest of the job from
+ * all of them (basin: the node images in slabs, then the map and the settling where the
+ * reduce runs). A kind without either (simulate, ihb: one task), or whose nunits is 0
+ * for this spec (a basin job without node images: direct, lazy), is one unit: the whole
+ * job run by gb_job_run, whose output is the result text itself and whose reduce is a
+ * copy.
  */
 #include "api/desc.h"
 
@@ -90,11 +95,99 @@ static uint32_t gb_wire_kind_ix(const gb_kind *k)
 	return UINT32_MAX;
 }
 
-size_t gb_job_nunits(const gb_job *job)
+/* The kind's own units of this job (0: none). */
+static size_t gb_wire_own_units(const gb_job *job)
 {
 	const gb_kind *k = gb_job_kind_of(job);
 
+	return k->nunits != NULL ? k->nunits(gb_job_spec_of(job)) : 0;
+}
+
+size_t gb_job_nunits(const gb_job *job)
+{
+	const gb_kind *k = gb_job_kind_of(job);
+	size_t n = gb_wire_own_units(job);
+
+	if (n > 0)
+		return n;
 	return k->encode_task != NULL ? gb_job_ntasks(job) : 1;
+}
+
+int gb_job_units_are_tasks(const gb_job *job)
+{
+	return gb_wire_own_units(job) == 0 && gb_job_kind_of(job)->encode_task != NULL;
+}
+
+/* The unit header: magic, the kind's index, the tag of its outputs. */
+static void gb_wire_head(const gb_kind *k, uint32_t tag, gb_wire *w)
+{
+	uint32_t head[3] = { GB_WIRE_MAGIC, gb_wire_kind_ix(k), tag };
+
+	gb_wire_put(w, head, sizeof head);
+}
+
+/* Read and check the header; 0, or -1. */
+static int gb_wire_head_ok(const gb_kind *k, uint32_t tag, gb_wire_rd *r)
+{
+	uint32_t head[3];
+
+	return gb_wire_get(r, head, sizeof head) || head[0] != GB_WIRE_MAGIC ||
+	       head[1] != gb_wire_kind_ix(k) || head[2] != tag ? -1 : 0;
+}
+
+/* Unit i of a kind with units of its own. */
+static gb_status gb_wire_run_own(const gb_job *job, size_t i, gb_progress_fn progress,
+				 void *ctx, unsigned char **bytes, size_t *len, gb_problem *p)
+{
+	const gb_kind *k = gb_job_kind_of(job);
+	gb_status rc;
+	gb_wire w;
+
+	gb_wire_init(&w);
+	gb_wire_head(k, (uint32_t)k->unit_size, &w);
+	rc = k->run_unit(gb_job_spec_of(job), i, progress, ctx, &w, p);
+	if (rc == GB_OK && w.failed) {
+		rc = GB_ENOMEM;
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory while encoding "
+			       "unit %zu", i);
+	}
+	if (rc != GB_OK) {
+		gb_wire_clear(&w);
+		return rc;
+	}
+	*bytes = w.s;
+	*len = w.len;
+	return GB_OK;
+}
+
+/* The result of a kind with units of its own from its n units' bytes. */
+static gb_status gb_wire_reduce_own(const gb_job *job, size_t n,
+				    const unsigned char *const *bytes, const size_t *lens,
+				    char **result, size_t *len, gb_problem *p)
+{
+	const gb_kind *k = gb_job_kind_of(job);
+	gb_wire_rd *r = calloc(n, sizeof *r);
+	gb_status rc = GB_OK;
+	size_t i;
+
+	if (r == NULL) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
+	for (i = 0; i < n && rc == GB_OK; i++) {
+		r[i] = (gb_wire_rd){ bytes[i], lens[i], 0, 0 };
+		if (gb_wire_head_ok(k, (uint32_t)k->unit_size, &r[i]) != 0) {
+			rc = GB_EINVAL;
+			gb_problem_set(p, 500, "job-failed", NULL, "", "the output of unit %zu is "
+				       "not one of this build's %s units (corrupt, or from another "
+				       "build)", i, k->name);
+		}
+	}
+	if (rc == GB_OK)
+		rc = k->reduce_units(gb_job_spec_of(job), gb_job_ntasks(job), r, n, result, len,
+				     p);
+	free(r);
+	return rc;
 }
 
 gb_status gb_job_run_unit(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
@@ -108,6 +201,13 @@ gb_status gb_job_run_unit(const gb_job *job, size_t i, gb_progress_fn progress, 
 
 	*bytes = NULL;
 	*len = 0;
+	if (gb_wire_own_units(job) > 0) {
+		if (i >= gb_wire_own_units(job)) {
+			gb_problem_set(p, 500, "job-failed", NULL, "", "no unit %zu", i);
+			return GB_EINVAL;
+		}
+		return gb_wire_run_own(job, i, progress, ctx, bytes, len, p);
+	}
 	if (k->encode_task == NULL) {
 		char *text = NULL;
 
@@ -154,6 +254,8 @@ gb_status gb_job_reduce_units(const gb_job *job, const unsigned char *const *byt
 	if (len == NULL)
 		len = &dummy;
 	*len = 0;
+	if (gb_wire_own_units(job) > 0)
+		return gb_wire_reduce_own(job, n, bytes, lens, result, len, p);
 	if (k->encode_task == NULL) {
 		*result = malloc(lens[0] + 1);
 		if (*result == NULL)

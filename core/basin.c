@@ -132,6 +132,9 @@ struct gb_basin {
 };
 
 static gb_status outs_make(gb_basin *b);
+static gb_status image_range(const gb_basin *b, long c0, long c1, double *D, uint8_t *state,
+			     unsigned long *steps, long *nodes, gb_progress_fn progress,
+			     void *ctx, gb_error *err);
 
 static double now_s(void)
 {
@@ -279,7 +282,7 @@ void gb_basin_cell_state(const gb_basin *b, long c, double x[3])
  * fails (a lane's step size underflowed) is redone lane by lane; ok[i] = 0 marks a lane
  * that failed on its own.
  */
-static gb_status images_run(gb_basin *b, const double (*x)[3], size_t n, double *D,
+static gb_status images_run(const gb_basin *b, const double (*x)[3], size_t n, double *D,
 			    uint8_t *ok, unsigned long *steps, gb_error *err)
 {
 	gb_model *models = malloc(n * sizeof *models);
@@ -811,6 +814,11 @@ gb_basin *gb_basin_new(const gb_basin_spec *spec, gb_error *err)
 	}
 	b->per = b->n[1] > 2 && fabs(b->s.axis[1].to - b->s.axis[1].from - TWO_PI) <= 1e-4;
 	b->P = b->n[1] - 1;
+	if (b->s.images_only) {
+		b->s.ngiven = 0;        /* only the node images: no attractors needed */
+		b->s.given = NULL;
+		return b;
+	}
 	b->label = malloc((size_t)b->N * sizeof *b->label);
 	b->mark = calloc((size_t)b->N, 1);
 	if (b->s.method == GB_BASIN_MICM) {
@@ -994,31 +1002,81 @@ size_t gb_basin_image_tasks(const gb_basin *b)
 gb_status gb_basin_image_task(gb_basin *b, size_t k, gb_progress_fn progress, void *ctx,
 			      gb_error *err)
 {
-	long c0 = (long)k * IMAGE_TASK_CELLS, c1 = c0 + IMAGE_TASK_CELLS, c;
-	double x[IMAGE_LANES][3];
-	uint8_t ok[IMAGE_LANES];
-	gb_status rc = GB_OK;
+	long c0 = (long)k * IMAGE_TASK_CELLS, c1 = c0 + IMAGE_TASK_CELLS;
 
-	if (k >= gb_basin_image_tasks(b))
+	if (k >= gb_basin_image_tasks(b) || b->D == NULL)
 		return gb_error_set(err, GB_EINVAL, "task", "no such image task");
 	if (c1 > b->N)
 		c1 = b->N;
+	return image_range(b, c0, c1, b->D + 3 * c0, b->dstate + c0, &b->img_steps[k],
+			   &b->img_nodes[k], progress, ctx, err);
+}
+
+/* Node images of cells [c0, c1) in lockstep blocks of IMAGE_LANES from c0 (reads b). */
+static gb_status image_range(const gb_basin *b, long c0, long c1, double *D, uint8_t *state,
+			     unsigned long *steps, long *nodes, gb_progress_fn progress,
+			     void *ctx, gb_error *err)
+{
+	double x[IMAGE_LANES][3];
+	uint8_t ok[IMAGE_LANES];
+	gb_status rc = GB_OK;
+	long c;
+
 	for (c = c0; c < c1; c += IMAGE_LANES) {
 		long m = c1 - c < IMAGE_LANES ? c1 - c : IMAGE_LANES, i;
 
 		for (i = 0; i < m; i++)
 			gb_basin_cell_state(b, c + i, x[i]);
-		rc = images_run(b, (const double (*)[3])x, (size_t)m, b->D + 3 * c, ok,
-				&b->img_steps[k], err);
+		rc = images_run(b, (const double (*)[3])x, (size_t)m, D + 3 * (c - c0), ok,
+				steps, err);
 		if (rc != GB_OK)
 			return rc;
 		for (i = 0; i < m; i++)
-			b->dstate[c + i] = ok[i] ? 2 : 3;
-		b->img_nodes[k] += m;
+			state[c - c0 + i] = ok[i] ? 2 : 3;
+		*nodes += m;
 		if (progress != NULL && progress((double)(c + m - c0) / (double)(c1 - c0), ctx))
 			return gb_error_set(err, GB_ECANCELED, "", "canceled");
 	}
 	return rc;
+}
+
+/* Is [c0, c1) a piece of phase 1 (gb_basin_image_range)? */
+static int image_range_ok(const gb_basin *b, long c0, long c1)
+{
+	return b->s.method == GB_BASIN_MICM && !b->s.lazy && c0 >= 0 && c0 < c1 &&
+	       c1 <= b->N && c0 % GB_BASIN_IMAGE_ALIGN == 0 &&
+	       (c1 % GB_BASIN_IMAGE_ALIGN == 0 || c1 == b->N);
+}
+
+gb_status gb_basin_image_range(const gb_basin *b, long c0, long c1, double *D,
+			       uint8_t *state, unsigned long *steps, gb_progress_fn progress,
+			       void *ctx, gb_error *err)
+{
+	long nodes = 0;
+
+	if (!image_range_ok(b, c0, c1))
+		return gb_error_set(err, GB_EINVAL, "range", "cells [%ld, %ld) are not a piece "
+				    "of this grid's node images", c0, c1);
+	return image_range(b, c0, c1, D, state, steps, &nodes, progress, ctx, err);
+}
+
+gb_status gb_basin_image_load(gb_basin *b, long c0, long c1, const double *D,
+			      const uint8_t *state, unsigned long steps, gb_error *err)
+{
+	long c;
+
+	if (!image_range_ok(b, c0, c1) || b->D == NULL || b->mapped)
+		return gb_error_set(err, GB_EINVAL, "range", "cells [%ld, %ld) are not a piece "
+				    "of this grid's node images", c0, c1);
+	for (c = 0; c < c1 - c0; c++)
+		if (state[c] != 2 && state[c] != 3)
+			return gb_error_set(err, GB_EINVAL, "range", "cell %ld: no node image",
+					    c0 + c);
+	memcpy(b->D + 3 * c0, D, 3 * (size_t)(c1 - c0) * sizeof *D);
+	memcpy(b->dstate + c0, state, (size_t)(c1 - c0));
+	b->st.node_images += c1 - c0;
+	b->st.steps += steps;
+	return GB_OK;
 }
 
 /* ---- phase 2 -------------------------------------------------------------------- */
@@ -1549,8 +1607,9 @@ gb_status gb_basin_map(gb_basin *b, gb_progress_fn progress, void *ctx, gb_error
 	long next = 0, started = 0;
 	gb_status rc = GB_OK;
 
-	if (b->mapped)
-		return gb_error_set(err, GB_EINVAL, "", "already mapped");
+	if (b->mapped || b->label == NULL)
+		return gb_error_set(err, GB_EINVAL, "", b->mapped ? "already mapped"
+				    : "a basin of node images only");
 	b->mapped = 1;
 	if (b->s.method == GB_BASIN_DIRECT) {
 		rc = direct_seed(b, progress, ctx, err);

@@ -114,6 +114,8 @@
 #define GB_BASIN_ROUNDS 200           /* settling rounds, at most */
 #define GB_BASIN_TASK_CELLS 2048      /* cells per settle task (default) */
 #define GB_BASIN_IMAGE_TASK_CELLS 8192 /* cells per image task (default) */
+#define GB_BASIN_IMAGE_ALIGN 128      /* cells of phase 1's lockstep block: pieces of
+				       * phase 1 start at multiples of it */
 #define GB_BASIN_HIST 32              /* section samples kept for period detection */
 #define GB_BASIN_GIVEN_MAX 32         /* attractors given in a spec */
 #define GB_BASIN_GIVEN_PERIOD 16      /* points of a given orbit, at most */
@@ -153,6 +155,9 @@ typedef struct gb_basin_spec {
 				      * and 2048); the labels do not depend on it */
 	gb_torque torque;            /* open-loop torque (zeroed: none), T-periodic from 0 */
 	int ngiven;                  /* attractors given, 0 .. GB_BASIN_GIVEN_MAX */
+	int images_only;             /* 1: for gb_basin_image_range only (a process that
+				      * computes node images for another): no per-cell
+				      * arrays, no attractors; every other phase refuses */
 	const struct gb_basin_attractor *given; /* ngiven verified attractors (made by
 				      * gb_basin_given_verify; copied by gb_basin_new): they
 				      * are attractors 0 .. ngiven - 1, found ones follow */
@@ -218,6 +223,29 @@ void gb_basin_free(gb_basin *b);
 size_t gb_basin_image_tasks(const gb_basin *b);
 gb_status gb_basin_image_task(gb_basin *b, size_t k, gb_progress_fn progress, void *ctx,
 			      gb_error *err);
+
+/*
+ * Phase 1 in pieces that can run in another process (`gimbal run --mpi` slabs): the node
+ * images of cells [c0, c1) into D (3 (c1 - c0) doubles: P(x) - x, beta unwrapped; NAN
+ * where the integration failed) and state (c1 - c0 bytes: 2 made, 3 failed), the
+ * accepted steps added to *steps. c0 a multiple of GB_BASIN_IMAGE_ALIGN, c1 one too or
+ * the grid's cells: the lockstep blocks are then those of the image tasks (which start at
+ * multiples of it), so any split gives the image tasks' bits and step count. Reads b
+ * only (any gb_basin of the spec, images_only or not): concurrent calls are safe. No
+ * allocation beyond images_run's. GB_EINVAL for a range that is not such a piece (or a
+ * method without phase 1: direct, lazy), GB_ECANCELED, GB_ENOMEM.
+ *
+ * gb_basin_image_load: such a piece (from gb_basin_image_range of the same spec) into b's
+ * grid instead of running the image tasks that cover it; counts node images and steps as
+ * those tasks would. Before gb_basin_map only; GB_EINVAL for a bad range or a state byte
+ * other than 2 or 3 (the bytes are copied, nothing else is checked: they are trusted to
+ * come from this build, which the caller checks).
+ */
+gb_status gb_basin_image_range(const gb_basin *b, long c0, long c1, double *D,
+			       uint8_t *state, unsigned long *steps, gb_progress_fn progress,
+			       void *ctx, gb_error *err);
+gb_status gb_basin_image_load(gb_basin *b, long c0, long c1, const double *D,
+			      const uint8_t *state, unsigned long steps, gb_error *err);
 
 /* Phase 2 (MICM; a no-op for direct, which seeds its attractors here instead). */
 gb_status gb_basin_map(gb_basin *b, gb_progress_fn progress, void *ctx, gb_error *err);

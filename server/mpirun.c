@@ -1,7 +1,9 @@
 /*
  * mpirun.c: `mpirun -np N gimbal run --mpi SPEC.json|- [--db PATH] [--no-cache]`: one
- * job's units (api.h gb_job_nunits: a sweep's value groups, a chart's rows; one unit for
- * a kind whose tasks share memory) over N MPI ranks, with the bytes of `gimbal run`.
+ * job's units (api.h gb_job_nunits: a sweep's value groups, a chart's rows, a basin
+ * grid's node images in slabs; one unit for a kind whose tasks share memory) over N MPI
+ * ranks, with the bytes of `gimbal run`. A basin job's reduce on rank 0 is the rest of the
+ * job (the interpolated map, the settling, the check), on one thread.
  *
  * Roles. Rank 0 reads the spec, parses it (resolving from_job against its store) and
  * broadcasts the canonical text, which every other rank parses to the same job. Rank 0

@@ -538,7 +538,7 @@ static gb_run *gb_slot_parse(gb_slot *s, const char *id, const char *spec,
 	if (gb_launcher_wants(&s->pool->launcher, job)) {
 		r->launched = 1;
 		r->n = 1;
-	} else if (r->n > 1 && gb_job_nunits(job) == r->n) {
+	} else if (r->n > 1 && gb_job_units_are_tasks(job)) {
 		r->units = 1;
 		r->pre = calloc(r->n, sizeof *r->pre);
 		r->prelen = calloc(r->n, sizeof *r->prelen);

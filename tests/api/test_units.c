@@ -1,7 +1,8 @@
 /*
  * test_units.c: the job's work as portable units (api.h gb_job_nunits, wire.c). Reference:
  * gb_job_run in one thread. For a fixed-mode bifurcation (batched and with the exponent),
- * a Lyapunov sweep, a stability chart, a simulate and a basin job, every unit run on its
+ * a Lyapunov sweep, a stability chart, a simulate, a basin section (one unit) and a
+ * 3-D basin grid (its node images in slabs), every unit run on its
  * own, its bytes copied into a fresh buffer (as an MPI message or a store row would
  * carry them) and reduced, gives gb_job_run's text byte for byte once the cost block
  * (wall times) is cut from both. Units run in reverse order, so that order cannot
@@ -175,6 +176,12 @@ int main(void)
 	gb_check_kind("{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':0,'beta':"
 		      "{'from':-3.141592653589793,'to':3.141592653589793,'count':9},"
 		      "'beta_dot':{'from':-3,'to':3,'count':9}},'check_cells':20}", 1, NULL);
+	/* micm on a 3-D grid: 1152 cells, node images in slabs of 1024 cells (2 units),
+	 * the map and the settling in the reduce */
+	gb_check_kind("{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':{'from':-2,"
+		      "'to':2,'count':8},'beta':{'from':-3.141592653589793,'to':"
+		      "3.141592653589793,'count':9},'beta_dot':{'from':-3,'to':3,'count':16}},"
+		      "'check_cells':20}", 2, other);
 	gb_job_free(other);
 	return gb_test_done();
 }
