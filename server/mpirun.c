@@ -30,11 +30,18 @@
  * already done in the store is printed from it at once. --no-cache: no store, no restart.
  *
  * Failures. A failing unit fails the run with its problem (JSON on stderr, exit 1) once
- * the units in flight have come back (their rows are kept). A lost rank: mpirun ends the
- * other ranks with SIGTERM; rank 0 then says on stderr how many units are recorded and
- * that the same command goes on from there, and exits (SIGINT and SIGTERM from a user,
- * or from the daemon's launcher cancelling, end the run the same way: a unit is cut
- * short at once, the rows already committed stay). Progress goes to stderr as units
+ * the units in flight have come back (their rows are kept), and the job's row in the
+ * store is written failed with that problem, as the daemon writes a failed job
+ * (gb_store_put_failed: a row a daemon owns, queued or running, is left to it). A lost
+ * rank: mpirun ends the other ranks with SIGTERM; rank 0 then says on stderr how many
+ * units are recorded and that the same command goes on from there, writes the row failed
+ * (500 job-failed saying so) when the signal comes in the master's loop (signals are
+ * blocked in the compute thread, so the loop sees a flag within its 1 ms backoff), and
+ * exits (SIGINT and SIGTERM from a user, or from the daemon's launcher cancelling, end the
+ * run the same way: a unit is cut short at once, the rows already committed stay). In a
+ * reduce (a basin job's map and settling) the handler exits at once, without the row;
+ * mpirun may also SIGKILL rank 0 there without a SIGTERM. The same command started again
+ * turns the failed row into done. Progress goes to stderr as units
  * finish (at most twice a second, and the last).
  *
  * Without MPI at build time (no ompi-c / mpicc) `--mpi` says so and exits 2.
@@ -107,6 +114,8 @@ static volatile sig_atomic_t gb_mpi_recorded;   /* units recorded in the store (
 static volatile sig_atomic_t gb_mpi_total;      /* units of the job */
 static volatile sig_atomic_t gb_mpi_is_master;
 static volatile sig_atomic_t gb_mpi_has_store;
+static volatile sig_atomic_t gb_mpi_in_loop;    /* the master's loop runs: it stops */
+static volatile sig_atomic_t gb_mpi_stop_sig;   /* ... on this signal (0: none) */
 
 /* Decimal of v into buf (async-signal-safe); returns its length. */
 static size_t gb_mpi_itoa(long v, char *buf)
@@ -132,12 +141,18 @@ static void gb_mpi_put(char *buf, size_t *n, const char *s)
 }
 
 /* SIGTERM (mpirun after a lost rank, a launcher cancelling) or SIGINT: say where the run
- * stands and go; the store's committed rows are the restart point. */
+ * stands and go; the store's committed rows are the restart point. While the master's
+ * loop runs with a store (the signals are blocked in the compute thread), the loop
+ * stops instead and writes the job's row as failed first (gb_mpi_stopped). */
 static void gb_mpi_on_signal(int sig)
 {
 	char buf[512];
 	size_t n = 0;
 
+	if (gb_mpi_is_master && gb_mpi_in_loop && gb_mpi_has_store && !gb_mpi_stop_sig) {
+		gb_mpi_stop_sig = sig;
+		return;
+	}
 	if (gb_mpi_is_master) {
 		gb_mpi_put(buf, &n, "gimbal run --mpi: stopped by signal ");
 		n += gb_mpi_itoa(sig, buf + n);
@@ -364,7 +379,7 @@ static int gb_mpi_recv_msg(const MPI_Status *st, size_t *u, unsigned char **payl
 }
 
 /* The master loop: every unit done (or failed, or the store failing), every worker
- * told to stop. Returns 0, or -1 when the store failed. */
+ * told to stop. Returns 0, -1 when the store failed, -2 on a signal (gb_mpi_stop_sig). */
 static int gb_mpi_master(gb_mpi_run *r, gb_mpi_local *l)
 {
 	int nworkers = r->ranks - 1, stopped = 0, store_failed = 0;
@@ -375,6 +390,8 @@ static int gb_mpi_master(gb_mpi_run *r, gb_mpi_local *l)
 		int flag = 0, progressed = 0;
 		MPI_Status st;
 
+		if (gb_mpi_stop_sig)
+			return -2;
 		/* the local thread */
 		pthread_mutex_lock(&l->mu);
 		if (l->ready) {
@@ -585,6 +602,50 @@ out:
 	gb_buf_clear(&text);
 }
 
+/* The job's row as failed with problem p, as the daemon writes a failed job (instance
+ * /v1/jobs/<id>, the progress reached); a row a daemon owns (queued, running) or a done
+ * one is left alone. */
+static void gb_mpi_store_failed(gb_mpi_run *r, const char *started, const gb_problem *p)
+{
+	char instance[16 + GB_ID_LEN], *error;
+	int rc;
+
+	if (r->store == NULL || r->empty)
+		return;
+	snprintf(instance, sizeof instance, "/v1/jobs/%s", r->id);
+	error = gb_problem_json(p, instance);
+	if (error == NULL) {
+		fprintf(stderr, "gimbal run --mpi: out of memory: the job's row was not "
+			"written\n");
+		return;
+	}
+	rc = gb_store_put_failed(r->store, r->id, gb_job_kind(r->job),
+				 gb_job_canonical(r->job), gb_job_canonical_len(r->job), started,
+				 error, r->n ? (double)r->done / (double)r->n : 0);
+	if (rc == GB_STORE_ERROR)
+		fprintf(stderr, "gimbal run --mpi: the failed job's row was not written: %s\n",
+			gb_store_errmsg(r->store));
+	free(error);
+}
+
+/* Stopped by a signal in the master's loop: the failed row, the restart hint, exit. */
+static void gb_mpi_stopped(gb_mpi_run *r, const char *started)
+{
+	int sig = (int)gb_mpi_stop_sig;
+	gb_problem p;
+
+	gb_problem_set(&p, 500, "job-failed", NULL, "", "the MPI run stopped on signal %d "
+		       "(mpirun ends every rank when one is lost, or the run was cancelled) "
+		       "with %zu of %zu units recorded in the store; the same command runs "
+		       "the rest", sig, r->done, r->n);
+	gb_mpi_store_failed(r, started, &p);
+	fprintf(stderr, "gimbal run --mpi: stopped by signal %d (mpirun ends every rank when "
+		"one is lost, or the run was cancelled): %zu of %zu units recorded in the store; "
+		"the same command runs the rest\n", sig, r->done, r->n);
+	fflush(stderr);
+	_exit(128 + sig);
+}
+
 /* Rank 0 after the units: reduce, store, print. The exit status. */
 static int gb_mpi_finish(gb_mpi_run *r, const char *started)
 {
@@ -601,6 +662,8 @@ static int gb_mpi_finish(gb_mpi_run *r, const char *started)
 		       r->ranks, r->n, t, t > 0 ? (double)r->n / t : 0.0);
 		return 0;
 	}
+	if (r->n > 1)
+		fprintf(stderr, "gimbal run --mpi: reducing the %zu units on rank 0\n", r->n);
 	if (gb_job_reduce_units(r->job, (const unsigned char *const *)r->bytes, r->lens,
 				&result, &len, &p) != GB_OK) {
 		gb_mpi_problem(&p);
@@ -608,6 +671,8 @@ static int gb_mpi_finish(gb_mpi_run *r, const char *started)
 		    gb_store_task_clear(r->store, r->id) == GB_STORE_OK)
 			fprintf(stderr, "gimbal run --mpi: the recorded units were removed; run "
 				"again to compute them with this build\n");
+		else
+			gb_mpi_store_failed(r, started, &p);
 		return 1;
 	}
 	if (r->store != NULL) {
@@ -667,6 +732,8 @@ int gb_mpi_main(int argc, char **argv)
 	int32_t go = 1;
 	pthread_t th;
 	gb_problem p;
+	sigset_t sigs, old_sigs;
+	int mrc;
 
 	for (a = 0; a < argc; a++) {
 		if (strcmp(argv[a], "--mpi") == 0) {
@@ -778,11 +845,22 @@ int gb_mpi_main(int argc, char **argv)
 	l.job = job;
 	l.empty = r.empty;
 	l.unit = SIZE_MAX;
+	/* the signals go to this thread, whose loop stops on them */
+	sigemptyset(&sigs);
+	sigaddset(&sigs, SIGTERM);
+	sigaddset(&sigs, SIGINT);
+	pthread_sigmask(SIG_BLOCK, &sigs, &old_sigs);
 	if (pthread_create(&th, NULL, gb_mpi_local_main, &l) != 0) {
 		fprintf(stderr, "gimbal run --mpi: cannot start the compute thread\n");
 		MPI_Abort(MPI_COMM_WORLD, 1);
 	}
-	rc = gb_mpi_master(&r, &l) != 0 ? 1 : 0;
+	pthread_sigmask(SIG_SETMASK, &old_sigs, NULL);
+	gb_mpi_in_loop = 1;
+	mrc = gb_mpi_master(&r, &l);
+	gb_mpi_in_loop = 0;
+	if (mrc == -2 || gb_mpi_stop_sig)
+		gb_mpi_stopped(&r, started);
+	rc = mrc != 0 ? 1 : 0;
 	pthread_mutex_lock(&l.mu);
 	l.stop = 1;
 	pthread_cond_signal(&l.cv);
@@ -794,6 +872,7 @@ int gb_mpi_main(int argc, char **argv)
 		fprintf(stderr, "gimbal run --mpi: unit %zu failed (%zu of %zu done%s):\n",
 			r.failed_unit, r.done, r.n, store ? ", recorded" : "");
 		gb_mpi_problem(&r.prob);
+		gb_mpi_store_failed(&r, started, &r.prob);
 		rc = 1;
 	} else if (rc == 0) {
 		rc = gb_mpi_finish(&r, started);

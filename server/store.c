@@ -716,6 +716,38 @@ done:
 	return gb_store_end(s, rc);
 }
 
+int gb_store_put_failed(gb_store *s, const char *id, const char *kind, const char *spec,
+			size_t spec_len, const char *started_at, const char *error,
+			double progress)
+{
+	char now[GB_TIME_LEN];
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_begin(s);
+
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_prep(s, "INSERT INTO jobs (id, kind, spec, status, progress, created_at,"
+			   " started_at, finished_at, attempts, error) VALUES (?1, ?2, ?3, "
+			   "'failed', ?7, ?4, ?4, ?5, 1, ?6) ON CONFLICT(id) DO UPDATE SET "
+			   "status='failed', progress=excluded.progress, "
+			   "started_at=excluded.started_at, finished_at=excluded.finished_at, "
+			   "error=excluded.error, result=NULL, attempts=attempts+1 "
+			   "WHERE status IN ('failed','cancelled')", &st);
+	if (rc != GB_STORE_OK)
+		goto done;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 2, kind, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 3, spec, (int)spec_len, SQLITE_STATIC);
+	sqlite3_bind_text(st, 4, started_at, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 5, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 6, error, -1, SQLITE_STATIC);
+	sqlite3_bind_double(st, 7, progress >= 0 && progress <= 1 ? progress : 0);
+	rc = gb_store_step_write(s, st);
+done:
+	sqlite3_finalize(st);
+	return gb_store_end(s, rc);
+}
+
 /* ---- task records of distributed runs ------------------------------------------- */
 
 int gb_store_task_put(gb_store *s, const char *id, size_t task, const char *hash,

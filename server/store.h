@@ -143,6 +143,14 @@ char *gb_store_lookup_done(const char *id, size_t *len, void *path);
  * turn an existing row that is not done into done. started_at is the start of the run. */
 int gb_store_put_done(gb_store *s, const char *id, const char *kind, const char *spec,
 		      size_t spec_len, const char *started_at, const char *result, size_t len);
+/* The failure of a run outside the daemon (`gimbal run --mpi`: a failing unit, a lost
+ * rank): insert the row as failed with error (problem JSON) and the progress reached, or
+ * turn a failed or cancelled row into that; a queued, running (a daemon's: it writes its
+ * own end) or done row is left alone (NONE). The same run started again, or a submit,
+ * goes on from the failed row as from any. */
+int gb_store_put_failed(gb_store *s, const char *id, const char *kind, const char *spec,
+			size_t spec_len, const char *started_at, const char *error,
+			double progress);
 
 /*
  * Task records of a distributed run (`gimbal run --mpi`, server/mpirun.c): a row per

@@ -9,11 +9,18 @@ bytes with the cost block cut (its wall times are the units' own), exactly.
   unit) at np 1, 2 and 3 (--oversubscribe): the one-process bytes; the result lands in
   the store as a done job (the stored bytes are the printed ones, `gimbal run --db` on that
   store prints them from the cache) and the unit rows are gone;
+- a basin job on a 3-D grid (micm: 5 slabs of node images as units, the map and the
+  settling in rank 0's reduce) at np 1, 2 and 3 likewise;
 - a lost rank midway (rank 1 killed with SIGKILL once 2 of 8 units are recorded): mpirun
-  ends the run, rank 0 says how many units are recorded; the same command at np 2 loads
-  them (stderr says so), runs only the rest, and prints the one-process bytes;
+  ends the run, rank 0 says how many units are recorded and writes the job's row as
+  failed (problem job-failed 500 with its instance, the progress reached); the same
+  command at np 2 loads them (stderr says so), runs only the rest, prints the
+  one-process bytes and the row is done; the same for the basin job (killed once 2 of
+  its 5 slabs are recorded, or later in rank 0's reduce);
 - a failing unit (rk4 with h = 1.5 diverges at gamma 3): exit 1, the problem of that
-  unit on stderr as the one-process run reports it; the units that finished are recorded.
+  unit on stderr as the one-process run reports it; the units that finished are
+  recorded; the job's row is failed with that problem (and its instance), which a
+  daemon on the store then serves.
 - `gimbal serve --launcher 'mpirun ... -np 3' --launch-min-units 4`: a posted job of 8
   units runs through the launcher as an ordinary job (running with 0 < progress < 1 from
   the recorded units, then done) and its result is the one-process run's bytes (cost
@@ -52,6 +59,14 @@ BASIN = {"kind": "basin", "model": {"gamma": 2.9},
                                     "count": 13},
                   "beta_dot": {"from": -3, "to": 3, "count": 13}},
          "check_cells": 50}
+# micm on a 3-D grid: 4352 cells, node images in 5 slabs (units), the map and the
+# settling in rank 0's reduce
+BASIN3 = {"kind": "basin", "model": {"gamma": 2.9},
+          "grid": {"x1": {"from": -2, "to": 2, "count": 16},
+                   "beta": {"from": -3.141592653589793, "to": 3.141592653589793,
+                            "count": 17},
+                   "beta_dot": {"from": -3, "to": 3, "count": 16}},
+          "check_cells": 50}
 # 8 units of about 0.3 s each (one core)
 LONG = {"kind": "lyapunov", "model": {"gamma": 2.6}, "periods": 300,
         "sweep": {"parameter": "gamma", "from": 2.6, "to": 2.9, "count": 64,
@@ -132,8 +147,62 @@ class Mpi(unittest.TestCase):
             con.close()
         return jobs, tasks
 
+    def job_row(self, db):
+        con = sqlite3.connect(db)
+        try:
+            return con.execute("SELECT id, status, error, progress, result FROM jobs"
+                               ).fetchall()
+        finally:
+            con.close()
+
+    def recorded(self, db):
+        try:
+            con = sqlite3.connect(db, timeout=5)
+            try:
+                return con.execute("SELECT count(*) FROM tasks").fetchone()[0]
+            finally:
+                con.close()
+        except sqlite3.Error:
+            return 0
+
+    def kill_rank_1_after(self, spec, db, rows, total, said=True):
+        """Run spec at np 3, SIGKILL rank 1 once `rows` units are recorded; the end.
+        said: rank 0 says where the run stands (in its loop; mpirun may SIGKILL it in a
+        reduce without a SIGTERM first)."""
+        proc = subprocess.Popen(mpirun_cmd(3, [spec, "--db", db]), stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, env=mpi_env(),
+                                stdin=subprocess.DEVNULL, start_new_session=True)
+        try:
+            deadline = time.time() + 90
+            recorded = 0
+            while time.time() < deadline and proc.poll() is None:
+                recorded = self.recorded(db)
+                if recorded >= rows:
+                    break
+                time.sleep(0.01)
+            self.assertGreaterEqual(recorded, rows, "no units recorded")
+            self.assertIsNone(proc.poll(), "the run ended before the kill")
+            victim = self.rank_pid(proc.pid, 1)
+            self.assertIsNotNone(victim, "rank 1 not found")
+            os.kill(victim, signal.SIGKILL)
+            out, err = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+        self.assertNotEqual(proc.returncode, 0)
+        self.assertEqual(out, b"", "a result from a run that lost a rank")
+        if said:
+            self.assertIn(b"units recorded in the store; the same command runs the rest",
+                          err)
+        tasks = self.recorded(db)
+        self.assertGreaterEqual(tasks, rows)
+        self.assertLessEqual(tasks, total)
+        return tasks
+
     def test_np_1_2_3_give_the_one_process_bytes(self):
-        for name, doc in (("bifurcation", BIF), ("lyapunov", LYA), ("basin", BASIN)):
+        for name, doc in (("bifurcation", BIF), ("lyapunov", LYA), ("basin", BASIN),
+                          ("basin3", BASIN3)):
             spec = self.write(name + ".json", doc)
             ref = self.reference(spec)
             for n in (1, 2, 3):
@@ -159,44 +228,40 @@ class Mpi(unittest.TestCase):
         spec = self.write("long.json", LONG)
         db = os.path.join(self.tmp, "long.db")
         ref = self.reference(spec)
-        proc = subprocess.Popen(mpirun_cmd(3, [spec, "--db", db]), stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, env=mpi_env(),
-                                stdin=subprocess.DEVNULL, start_new_session=True)
-        try:
-            deadline = time.time() + 90
-            recorded = 0
-            while time.time() < deadline and proc.poll() is None:
-                try:
-                    con = sqlite3.connect(db, timeout=5)
-                    recorded = con.execute("SELECT count(*) FROM tasks").fetchone()[0]
-                    con.close()
-                except sqlite3.Error:
-                    pass
-                if recorded >= 2:
-                    break
-                time.sleep(0.02)
-            self.assertGreaterEqual(recorded, 2, "no units recorded")
-            self.assertIsNone(proc.poll(), "the run ended before the kill")
-            victim = self.rank_pid(proc.pid, 1)
-            self.assertIsNotNone(victim, "rank 1 not found")
-            os.kill(victim, signal.SIGKILL)
-            out, err = proc.communicate(timeout=60)
-        finally:
-            if proc.poll() is None:
-                os.killpg(proc.pid, signal.SIGKILL)
-                proc.wait()
-        self.assertNotEqual(proc.returncode, 0)
-        self.assertEqual(out, b"", "a result from a run that lost a rank")
-        self.assertIn(b"units recorded in the store; the same command runs the rest", err)
-        _, tasks = self.stored(db)
-        self.assertGreaterEqual(tasks, 2)
-        self.assertLess(tasks, 8)
+        tasks = self.kill_rank_1_after(spec, db, 2, 7)
+        # the job's row: failed with the problem, as the daemon writes a failed job
+        rows = self.job_row(db)
+        self.assertEqual(len(rows), 1)
+        job, status, error, progress, _ = rows[0]
+        self.assertEqual(status, "failed")
+        prob = json.loads(error)
+        self.assertEqual(prob["type"].rsplit("/", 1)[1], "job-failed")
+        self.assertEqual(prob["status"], 500)
+        self.assertEqual(prob["instance"], "/v1/jobs/" + job)
+        self.assertIn("stopped on signal 15", prob["detail"])
+        self.assertIn("%d of 8 units recorded" % tasks, prob["detail"])
+        self.assertAlmostEqual(progress, tasks / 8.0, delta=1e-12)
         p = self.mpirun(2, [spec, "--db", db])
         self.assertEqual(p.returncode, 0, p.stderr[-800:])
         self.assertIn(("%d of 8 units recorded by an earlier run; running the other %d"
                        % (tasks, 8 - tasks)).encode(), p.stderr)
         self.assertEqual(cut_cost(p.stdout), cut_cost(ref),
                          "the restarted run differs from the one-process run")
+        self.assertEqual([r[1] for r in self.job_row(db)], ["done"])
+
+    def test_basin_lost_rank_then_restart(self):
+        # killed once 2 of the 5 slabs are recorded (or later, in rank 0's reduce: the
+        # map and the settling take most of the run); restarted at np 2 from the records
+        spec = self.write("basin3.json", BASIN3)
+        db = os.path.join(self.tmp, "basin3.db")
+        ref = self.reference(spec)
+        tasks = self.kill_rank_1_after(spec, db, 2, 5, said=False)
+        p = self.mpirun(2, [spec, "--db", db])
+        self.assertEqual(p.returncode, 0, p.stderr[-800:])
+        self.assertIn(("%d of 5 units recorded by an earlier run; running the other %d"
+                       % (tasks, 5 - tasks)).encode(), p.stderr)
+        self.assertEqual(cut_cost(p.stdout), cut_cost(ref),
+                         "the restarted basin run differs from the one-process run")
 
     @staticmethod
     def rank_pid(mpirun_pid, rank):
@@ -232,9 +297,25 @@ class Mpi(unittest.TestCase):
                           if ln.startswith(b'{"type"')][-1])
         self.assertEqual(got, want, "the failing unit's problem")
         self.assertEqual(got["type"].rsplit("/", 1)[1], "job-failed")
-        jobs, tasks = self.stored(db)
-        self.assertEqual(jobs, [])
+        _, tasks = self.stored(db)
         self.assertLessEqual(tasks, 2)
+        # the job's row: failed with that problem, as the daemon writes a failed job
+        rows = self.job_row(db)
+        self.assertEqual(len(rows), 1)
+        job, status, error, progress, result = rows[0]
+        self.assertEqual(status, "failed")
+        self.assertIsNone(result)
+        stored = json.loads(error)
+        self.assertEqual(stored.pop("instance"), "/v1/jobs/" + job)
+        self.assertEqual(stored, want, "the stored problem")
+        self.assertAlmostEqual(progress, tasks / 3.0, delta=1e-12)
+        # a daemon on the store serves it as failed
+        d = harness.Daemon(self, workers=1, tmpdir=self.tmp, db=db)
+        d.start()
+        st, _, body = d.request("GET", "/v1/jobs/" + job)
+        self.assertEqual(st, 200)
+        doc = json.loads(body)
+        self.assertEqual(doc["status"], "failed")
 
     def test_launcher(self):
         # the daemon strips OMPI_* from the launched run: root-safety and the container
