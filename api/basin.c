@@ -68,6 +68,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <zlib.h>
 
@@ -1494,13 +1495,75 @@ static gb_status gb_bsn_load(const gb_bsn_job *j, gb_bsn_crew *w, gb_problem *p)
 	return rc;
 }
 
+/* Crew tasks i0, i0 + step, ... < n on one thread (their first failure kept). */
+typedef struct gb_bsn_crew_arg {
+	const void *spec;
+	size_t i0, step, n;
+	gb_status rc;
+	gb_problem p;
+} gb_bsn_crew_arg;
+
+static void *gb_bsn_crew_main(void *arg)
+{
+	gb_bsn_crew_arg *a = arg;
+	size_t i;
+
+	a->rc = GB_OK;
+	for (i = a->i0; i < a->n && a->rc == GB_OK; i += a->step) {
+		void *out = NULL;
+
+		a->rc = gb_bsn_task(a->spec, i, NULL, NULL, &out, &a->p);
+		gb_bsn_free_task(out);
+	}
+	return NULL;
+}
+
+/*
+ * The crew's tasks on up to one thread a core of this machine (the caller's included),
+ * as the daemon's workers run them: the settling rounds of the reduce of a job run as
+ * units use the reducing process's cores (rank 0's node) rather than one. The labels do
+ * not depend on the threads (basin.h), so neither do the bytes. A thread that cannot be
+ * started leaves its tasks to the caller.
+ */
+static gb_status gb_bsn_crew_run(const void *spec, size_t ntasks, gb_problem *p)
+{
+	gb_bsn_crew_arg a[GB_BSN_TASKS];
+	pthread_t th[GB_BSN_TASKS];
+	int started[GB_BSN_TASKS] = { 0 };
+	long cores = sysconf(_SC_NPROCESSORS_ONLN);
+	size_t t, nt = ntasks < GB_BSN_TASKS ? ntasks : GB_BSN_TASKS;
+	gb_status rc = GB_OK;
+
+	if (cores >= 1 && (size_t)cores < nt)
+		nt = (size_t)cores;
+	if (nt < 1)
+		nt = 1;
+	for (t = 0; t < nt; t++) {
+		a[t] = (gb_bsn_crew_arg){ spec, t, nt, ntasks, GB_OK, { 0 } };
+		if (t > 0)
+			started[t] = pthread_create(&th[t], NULL, gb_bsn_crew_main, &a[t]) == 0;
+	}
+	gb_bsn_crew_main(&a[0]);
+	for (t = 1; t < nt; t++) {
+		if (started[t])
+			pthread_join(th[t], NULL);
+		else
+			gb_bsn_crew_main(&a[t]);
+	}
+	for (t = 0; t < nt && rc == GB_OK; t++)
+		if (a[t].rc != GB_OK) {
+			rc = a[t].rc;
+			*p = a[t].p;
+		}
+	return rc;
+}
+
 static gb_status gb_bsn_reduce_units(const void *spec, size_t ntasks, gb_wire_rd *r,
 				     size_t n, char **result, size_t *len, gb_problem *p)
 {
 	const gb_bsn_job *j = spec;
 	gb_bsn_crew *w = j->crew;
 	gb_status rc = GB_OK;
-	size_t i;
 
 	if (n != gb_bsn_nunits(spec)) {
 		gb_problem_set(p, 500, "job-failed", NULL, "", "basin: %zu units, not the job's "
@@ -1517,12 +1580,7 @@ static gb_status gb_bsn_reduce_units(const void *spec, size_t ntasks, gb_wire_rd
 	w->pre = r;
 	w->npre = n;
 	pthread_mutex_unlock(&w->mu);
-	for (i = 0; i < ntasks && rc == GB_OK; i++) {
-		void *out = NULL;
-
-		rc = gb_bsn_task(spec, i, NULL, NULL, &out, p);
-		gb_bsn_free_task(out);
-	}
+	rc = gb_bsn_crew_run(spec, ntasks, p);
 	pthread_mutex_lock(&w->mu);
 	w->pre = NULL;
 	w->npre = 0;
