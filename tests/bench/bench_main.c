@@ -32,7 +32,8 @@ int gb_bench_main(int argc, char **argv)
 
 		      "  mpi          gimbal run --mpi: the master's dispatch rate (empty units,\n"
 		      "               2..16 oversubscribed ranks) and the parallel efficiency at\n"
-		      "               N = 2 beside threads\n", stdout);
+		      "               N = 2 beside threads (a Lyapunov sweep, a basin grid),\n"
+		      "               with the CPU time of each run\n", stdout);
 		return argc < 1 ? 2 : 0;
 	}
 	if (strcmp(argv[0], "integrators") == 0)

@@ -11,8 +11,15 @@
  *               about 1 s on one core) at N = 1 and N = 2 ranks, wall time of the whole
  *               mpirun (start-up included) and with the start-up of an empty run at the
  *               same N subtracted; E = T1 / (2 T2). Beside it, `gimbal run --workers 1`
- *               and `--workers 2` (threads, one process), the same job. Median of 3
+ *               and `--workers 2` (threads, one process), the same job. Median of 5
  *               (1 with --quick).
+ *   basin       the same for a basin job on a 3-D grid (micm, 24 x 25 x 24 cells: node
+ *               images in 15 slabs over the ranks, then the map and the settling in rank
+ *               0's reduce on its threads; --quick: 16 x 17 x 16, 5 slabs).
+ *   cpu         beside every wall time the CPU time (user + sys) of the whole run, all
+ *               ranks and mpirun (getrusage of the children): CPU at N = 2 over CPU at
+ *               N = 1 is what the split costs, and does not depend on the machine's load
+ *               as the wall times do.
  *
  * mpirun is run root-safe (--allow-run-as-root) with the container settings of SCALE.md
  * and the inherited OMPI_*, PMIX_*, PMI_* variables removed; a build without MPI, or no
@@ -22,6 +29,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -36,6 +44,13 @@ static const char gb_bm_spec[] =
 	"{\"kind\":\"lyapunov\",\"model\":{\"gamma\":2.6},\"periods\":1600,"
 	"\"sweep\":{\"parameter\":\"gamma\",\"from\":2.6,\"to\":2.9,\"count\":48,"
 	"\"mode\":\"fixed\"}}";
+
+/* A basin job on a 3-D grid: %d x %d x %d cells. */
+static const char gb_bm_basin[] =
+	"{\"kind\":\"basin\",\"model\":{\"gamma\":2.9},\"check_cells\":100,\"grid\":{"
+	"\"x1\":{\"from\":-2,\"to\":2,\"count\":%d},\"beta\":{\"from\":-3.141592653589793,"
+	"\"to\":3.141592653589793,\"count\":%d},\"beta_dot\":{\"from\":-3,\"to\":3,"
+	"\"count\":%d}}}";
 
 static double gb_bm_now(void)
 {
@@ -85,10 +100,24 @@ static void gb_bm_strip_env(void)
 	}
 }
 
-/* Run cmd, its stdout's first line into line (may be NULL); the wall time, or -1. */
+/* CPU time (user + sys) of the waited-for children so far. */
+static double gb_bm_child_cpu(void)
+{
+	struct rusage ru;
+
+	if (getrusage(RUSAGE_CHILDREN, &ru) != 0)
+		return 0;
+	return (double)ru.ru_utime.tv_sec + 1e-6 * (double)ru.ru_utime.tv_usec +
+	       (double)ru.ru_stime.tv_sec + 1e-6 * (double)ru.ru_stime.tv_usec;
+}
+
+static double gb_bm_last_cpu;   /* CPU time of the last gb_bm_run */
+
+/* Run cmd, its stdout's first line into line (may be NULL); the wall time, or -1
+ * (gb_bm_last_cpu: its CPU time). */
 static double gb_bm_run(const char *cmd, char *line, size_t size)
 {
-	double t0 = gb_bm_now(), t;
+	double t0 = gb_bm_now(), t, c0 = gb_bm_child_cpu();
 	FILE *f = popen(cmd, "r");
 	char buf[4096];
 	int first = 1;
@@ -105,7 +134,83 @@ static double gb_bm_run(const char *cmd, char *line, size_t size)
 		first = 0;
 	}
 	t = gb_bm_now() - t0;
-	return pclose(f) == 0 ? t : -1;
+	if (pclose(f) != 0)
+		return -1;
+	gb_bm_last_cpu = gb_bm_child_cpu() - c0;
+	return t;
+}
+
+/* Wall and CPU medians of one job at N = 1, 2 ranks and 1, 2 threads. */
+typedef struct gb_bm_eff {
+	double mpi[2], mpi_cpu[2];  /* mpirun -np N */
+	double thr[2], thr_cpu[2];  /* gimbal run --workers N */
+} gb_bm_eff;
+
+static void gb_bm_eff_run(const char *self, const char *spec, int reps, gb_bm_eff *e)
+{
+	char cmd[8192];
+	double v[5], c[5];
+	int i, k;
+
+	for (i = 0; i < 2; i++) {
+		for (k = 0; k < reps; k++) {
+			snprintf(cmd, sizeof cmd, GB_MPIRUN " -np %d '%s' run --mpi --no-cache '%s' "
+				 ">/dev/null 2>&1", i + 1, self, spec);
+			v[k] = gb_bm_run(cmd, NULL, 0);
+			c[k] = gb_bm_last_cpu;
+		}
+		e->mpi[i] = gb_bm_median(v, reps);
+		e->mpi_cpu[i] = gb_bm_median(c, reps);
+		for (k = 0; k < reps; k++) {
+			snprintf(cmd, sizeof cmd, "'%s' run --no-cache --workers %d '%s' >/dev/null "
+				 "2>&1", self, i + 1, spec);
+			v[k] = gb_bm_run(cmd, NULL, 0);
+			c[k] = gb_bm_last_cpu;
+		}
+		e->thr[i] = gb_bm_median(v, reps);
+		e->thr_cpu[i] = gb_bm_median(c, reps);
+	}
+}
+
+/* A spec into a temporary file (its name in path); 0 or -1. */
+static int gb_bm_spec_file(char *path, const char *text)
+{
+	int fd = mkstemp(path);
+	FILE *f;
+
+	if (fd < 0 || (f = fdopen(fd, "w")) == NULL)
+		return -1;
+	fputs(text, f);
+	return fclose(f) == 0 ? 0 : -1;
+}
+
+static void gb_bm_eff_print(const char *what, const gb_bm_eff *e, const double *startup)
+{
+	printf("\nparallel efficiency at N = 2: %s\n", what);
+	printf("  %-28s %9s %9s %7s %9s %9s %7s\n", "", "N = 1", "N = 2", "E", "CPU 1",
+	       "CPU 2", "ratio");
+	printf("  %-28s %8.2fs %8.2fs %7.3f %8.2fs %8.2fs %7.3f\n", "mpirun -np N (wall)",
+	       e->mpi[0], e->mpi[1], e->mpi[0] / (2 * e->mpi[1]), e->mpi_cpu[0], e->mpi_cpu[1],
+	       e->mpi_cpu[1] / e->mpi_cpu[0]);
+	if (startup != NULL) {
+		printf("  %-28s %8.2fs %8.2fs\n", "  start-up (empty run)", startup[0],
+		       startup[1]);
+		printf("  %-28s %8.2fs %8.2fs %7.3f\n", "  without start-up",
+		       e->mpi[0] - startup[0], e->mpi[1] - startup[1],
+		       (e->mpi[0] - startup[0]) / (2 * (e->mpi[1] - startup[1])));
+	}
+	printf("  %-28s %8.2fs %8.2fs %7.3f %8.2fs %8.2fs %7.3f\n", "gimbal run --workers N",
+	       e->thr[0], e->thr[1], e->thr[0] / (2 * e->thr[1]), e->thr_cpu[0], e->thr_cpu[1],
+	       e->thr_cpu[1] / e->thr_cpu[0]);
+}
+
+static void gb_bm_eff_json(const char *name, const gb_bm_eff *e)
+{
+	printf(",\"%s\":{\"mpi_s\":[%.3f,%.3f],\"mpi_cpu_s\":[%.3f,%.3f],\"threads_s\":"
+	       "[%.3f,%.3f],\"threads_cpu_s\":[%.3f,%.3f],\"mpi_e2\":%.3f,\"threads_e2\":%.3f}",
+	       name, e->mpi[0], e->mpi[1], e->mpi_cpu[0], e->mpi_cpu[1], e->thr[0], e->thr[1],
+	       e->thr_cpu[0], e->thr_cpu[1], e->mpi[0] / (2 * e->mpi[1]),
+	       e->thr[0] / (2 * e->thr[1]));
 }
 
 /* units_per_second of an empty run's line, or -1. */
@@ -120,16 +225,18 @@ int gb_bench_mpi(int argc, char **argv)
 {
 	static const int ranks[] = { 2, 4, 8, 16 };
 	char self[4096], cmd[8192], line[512], specpath[] = "/tmp/gimbal-bench-mpi-XXXXXX";
-	int json = 0, quick = 0, reps, a, i, k, fd;
-	double rate[4], t_mpi[2], t_empty[2], t_thr[2], v[3];
+	char basinpath[] = "/tmp/gimbal-bench-mpi-basin-XXXXXX", basin[1024];
+	int json = 0, quick = 0, reps, a, i, k, bn;
+	double rate[4], t_empty[2], v[5];
+	gb_bm_eff lya, bsn;
 	ssize_t n;
-	FILE *f;
 
 	for (a = 0; a < argc; a++) {
 		json |= strcmp(argv[a], "--json") == 0;
 		quick |= strcmp(argv[a], "--quick") == 0;
 	}
-	reps = quick ? 1 : 3;
+	reps = quick ? 1 : 5;
+	bn = quick ? 16 : 24;
 	n = readlink("/proc/self/exe", self, sizeof self - 1);
 	if (n <= 0)
 		return 2;
@@ -141,11 +248,8 @@ int gb_bench_mpi(int argc, char **argv)
 		return 2;
 	}
 	gb_bm_strip_env();
-	fd = mkstemp(specpath);
-	if (fd < 0 || (f = fdopen(fd, "w")) == NULL)
+	if (gb_bm_spec_file(specpath, gb_bm_spec) != 0)
 		return 2;
-	fputs(gb_bm_spec, f);
-	fclose(f);
 
 	/* dispatch rate */
 	for (i = 0; i < 4; i++) {
@@ -157,38 +261,30 @@ int gb_bench_mpi(int argc, char **argv)
 		rate[i] = gb_bm_median(v, reps);
 	}
 	/* efficiency at N = 2 */
+	gb_bm_eff_run(self, specpath, reps, &lya);
 	for (i = 0; i < 2; i++) {
-		for (k = 0; k < reps; k++) {
-			snprintf(cmd, sizeof cmd, GB_MPIRUN " -np %d '%s' run --mpi --no-cache '%s' "
-				 ">/dev/null 2>&1", i + 1, self, specpath);
-			v[k] = gb_bm_run(cmd, NULL, 0);
-		}
-		t_mpi[i] = gb_bm_median(v, reps);
 		for (k = 0; k < reps; k++) {
 			snprintf(cmd, sizeof cmd, GB_MPIRUN " -np %d '%s' run --mpi --empty-units 1 "
 				 ">/dev/null 2>&1", i + 1, self);
 			v[k] = gb_bm_run(cmd, NULL, 0);
 		}
 		t_empty[i] = gb_bm_median(v, reps);
-		for (k = 0; k < reps; k++) {
-			snprintf(cmd, sizeof cmd, "'%s' run --no-cache --workers %d '%s' >/dev/null "
-				 "2>&1", self, i + 1, specpath);
-			v[k] = gb_bm_run(cmd, NULL, 0);
-		}
-		t_thr[i] = gb_bm_median(v, reps);
 	}
+	snprintf(basin, sizeof basin, gb_bm_basin, bn, bn + 1, bn);
+	if (gb_bm_spec_file(basinpath, basin) != 0)
+		return 2;
+	gb_bm_eff_run(self, basinpath, reps, &bsn);
 	unlink(specpath);
+	unlink(basinpath);
 	if (json) {
-		printf("{\"dispatch\":[");
+		printf("{\"reps\":%d,\"dispatch\":[", reps);
 		for (i = 0; i < 4; i++)
 			printf("%s{\"ranks\":%d,\"units_per_second\":%.0f}", i ? "," : "", ranks[i],
 			       rate[i]);
-		printf("],\"efficiency\":{\"mpi_s\":[%.3f,%.3f],\"startup_s\":[%.3f,%.3f],"
-		       "\"threads_s\":[%.3f,%.3f],\"mpi_e2\":%.3f,\"mpi_e2_net\":%.3f,"
-		       "\"threads_e2\":%.3f}}\n", t_mpi[0], t_mpi[1], t_empty[0], t_empty[1],
-		       t_thr[0], t_thr[1], t_mpi[0] / (2 * t_mpi[1]),
-		       (t_mpi[0] - t_empty[0]) / (2 * (t_mpi[1] - t_empty[1])),
-		       t_thr[0] / (2 * t_thr[1]));
+		printf("],\"startup_s\":[%.3f,%.3f]", t_empty[0], t_empty[1]);
+		gb_bm_eff_json("lyapunov", &lya);
+		gb_bm_eff_json("basin", &bsn);
+		printf("}\n");
 		return 0;
 	}
 	printf("gimbal run --mpi on this machine (%ld cores online; medians of %d)\n",
@@ -197,15 +293,9 @@ int gb_bench_mpi(int argc, char **argv)
 	printf("  %6s  %14s\n", "ranks", "units/s");
 	for (i = 0; i < 4; i++)
 		printf("  %6d  %14.0f\n", ranks[i], rate[i]);
-	printf("\nparallel efficiency at N = 2: Lyapunov sweep, 48 values (6 units)\n");
-	printf("  %-28s %9s %9s %7s\n", "", "N = 1", "N = 2", "E");
-	printf("  %-28s %8.2fs %8.2fs %7.3f\n", "mpirun -np N (wall)", t_mpi[0], t_mpi[1],
-	       t_mpi[0] / (2 * t_mpi[1]));
-	printf("  %-28s %8.2fs %8.2fs\n", "  start-up (empty run)", t_empty[0], t_empty[1]);
-	printf("  %-28s %8.2fs %8.2fs %7.3f\n", "  without start-up", t_mpi[0] - t_empty[0],
-	       t_mpi[1] - t_empty[1],
-	       (t_mpi[0] - t_empty[0]) / (2 * (t_mpi[1] - t_empty[1])));
-	printf("  %-28s %8.2fs %8.2fs %7.3f\n", "gimbal run --workers N", t_thr[0], t_thr[1],
-	       t_thr[0] / (2 * t_thr[1]));
+	gb_bm_eff_print("Lyapunov sweep, 48 values (6 units)", &lya, t_empty);
+	snprintf(basin, sizeof basin, "basin, micm, %d x %d x %d cells (%d slabs of node "
+		 "images; map and settling on rank 0)", bn, bn + 1, bn, quick ? 5 : 15);
+	gb_bm_eff_print(basin, &bsn, NULL);
 	return 0;
 }

@@ -296,6 +296,95 @@ static void check_tasks(void)
 }
 
 /*
+ * Phase 1 in pieces (gb_basin_image_range, as `gimbal run --mpi` slabs): on a gb_basin of
+ * node images only, the pieces [0, 256) and [256, N) give the bits and the step count of
+ * one piece [0, N) (the lockstep blocks are the same); loaded into a full basin
+ * (gb_basin_image_load) instead of the image tasks, the labels, the attractors and the
+ * counts are gb_basin_run's. A piece off the 128-cell blocks, or of a direct grid, is
+ * refused.
+ */
+static void check_image_pieces(void)
+{
+	gb_basin_spec s, so;
+	gb_basin_result r, q;
+	gb_basin *bo, *b;
+	gb_error e;
+	double *D1, *D2;
+	uint8_t *S1, *S2;
+	unsigned long st1 = 0, st2 = 0;
+	gb_status rc;
+	size_t k, n;
+	long c, N, same = 0;
+
+	scene(&s, 17, GB_BASIN_MICM);
+	s.axis[0] = (gb_basin_axis){ -1, 1, 5 };
+	s.axis[2] = (gb_basin_axis){ -2, 2, 9 };
+	N = 5 * 17 * 9;
+	GB_CHECK(gb_basin_run(&s, NULL, NULL, &r, &e) == GB_OK, "3-D grid: %s", e.msg);
+	so = s;
+	so.images_only = 1;
+	bo = gb_basin_new(&so, &e);
+	D1 = malloc(3 * (size_t)N * sizeof *D1);
+	D2 = malloc(3 * (size_t)N * sizeof *D2);
+	S1 = malloc((size_t)N);
+	S2 = malloc((size_t)N);
+	GB_CHECK(bo != NULL && D1 && D2 && S1 && S2, "new (images only)");
+	if (bo == NULL || !D1 || !D2 || !S1 || !S2)
+		goto out;
+	rc = gb_basin_image_range(bo, 0, N, D1, S1, &st1, NULL, NULL, &e);
+	GB_CHECK(rc == GB_OK, "one piece: %s", e.msg);
+	rc = gb_basin_image_range(bo, 256, N, D2 + 3 * 256, S2 + 256, &st2, NULL, NULL, &e);
+	if (rc == GB_OK)
+		rc = gb_basin_image_range(bo, 0, 256, D2, S2, &st2, NULL, NULL, &e);
+	GB_CHECK(rc == GB_OK, "two pieces: %s", e.msg);
+	GB_CHECK(memcmp(D1, D2, 3 * (size_t)N * sizeof *D1) == 0 &&
+		 memcmp(S1, S2, (size_t)N) == 0 && st1 == st2,
+		 "two pieces give one piece's bits and steps (%lu, %lu)", st1, st2);
+	GB_CHECK(gb_basin_image_range(bo, 1, 129, D2, S2, &st2, NULL, NULL, &e) == GB_EINVAL,
+		 "a piece off the blocks refused");
+	GB_CHECK(gb_basin_map(bo, NULL, NULL, &e) == GB_EINVAL, "no map on images only");
+	b = gb_basin_new(&s, &e);
+	GB_CHECK(b != NULL, "new");
+	if (b == NULL)
+		goto out;
+	rc = gb_basin_image_load(b, 256, N, D1 + 3 * 256, S1 + 256, st1 / 2, &e);
+	if (rc == GB_OK)
+		rc = gb_basin_image_load(b, 0, 256, D1, S1, st1 - st1 / 2, &e);
+	if (rc == GB_OK)
+		rc = gb_basin_map(b, NULL, NULL, &e);
+	while (rc == GB_OK && (n = gb_basin_settle_tasks(b)) > 0) {
+		for (k = 0; k < n && rc == GB_OK; k++)
+			rc = gb_basin_settle_task(b, k, NULL, NULL, &e);
+		if (rc == GB_OK)
+			rc = gb_basin_settle_reduce(b, NULL, NULL, &e);
+	}
+	GB_CHECK(rc == GB_OK, "loaded, then the phases: %s", e.msg);
+	GB_CHECK(gb_basin_result_get(b, &q, &e) == GB_OK, "get");
+	for (c = 0; c < r.ncells; c++)
+		same += r.labels[c] == q.labels[c];
+	GB_CHECK(same == r.ncells && q.nattr == r.nattr && q.stats.steps == r.stats.steps &&
+		 q.stats.node_images == r.stats.node_images && q.stats.settled == r.stats.settled,
+		 "loaded pieces give gb_basin_run's labels (%ld of %ld) and counts", same,
+		 r.ncells);
+	GB_CHECK(gb_basin_image_load(b, 0, 256, D1, S1, 0, &e) == GB_EINVAL,
+		 "no load after the map");
+	gb_basin_result_clear(&q);
+	gb_basin_free(b);
+	s.method = GB_BASIN_DIRECT;
+	b = gb_basin_new(&s, &e);
+	GB_CHECK(b != NULL && gb_basin_image_range(b, 0, 128, D2, S2, &st2, NULL, NULL, &e) ==
+		 GB_EINVAL, "no pieces of a direct grid");
+	gb_basin_free(b);
+out:
+	free(D1);
+	free(D2);
+	free(S1);
+	free(S2);
+	gb_basin_free(bo);
+	gb_basin_result_clear(&r);
+}
+
+/*
  * A recurrent set: at gamma 2.6 the census (tests/figures) finds no period from any start
  * (a chaotic tumbling set). A 9 x 9 scene by `direct` with max_periods 100 finds one
  * attractor, recurrent and verified (it revisits itself), labelling every cell; the
@@ -369,6 +458,7 @@ int main(void)
 {
 	check_scene();
 	check_tasks();
+	check_image_pieces();
 	check_recurrent();
 	check_cancel_invalid();
 	return gb_test_done();
