@@ -38,6 +38,10 @@
  * the scheduler takes the largest report rather than the mean over the crew tasks (which
  * lagged at 1/4 on one worker and jumped at the end).
  *
+ * Units (`gimbal run --mpi`, below): a micm job's node images in slabs that other
+ * processes compute, loaded by the reduce of the units in place of the image tasks,
+ * which then runs the crew as the daemon's workers do.
+ *
  * Labels: one byte a cell, 0 unknown (no attractor: an unstable orbit on a node, a
  * failure), k the attractor of id k (ids from 1; the core keeps at most 250), in the
  * core's order (x1 slowest, beta_dot fastest), deflated by zlib (compress2, level 6) and

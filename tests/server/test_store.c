@@ -16,7 +16,8 @@
  * trace, and the store takes the same script again.
  * The task records of `gimbal run --mpi` (gb_store_task_*): the bytes and hash given
  * come back per task in task order (a task written twice keeps its last bytes), counted
- * per job, another job's rows apart, and cleared per job.
+ * per job, another job's rows apart, and cleared per job. gb_store_put_failed writes a
+ * new or failed row failed (error, progress) and leaves queued, running and done rows.
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -121,6 +122,50 @@ static void test_not_done(gb_store *s)
 	gb_id(id, 301);
 	GB_CHECK(gb_store_result(s, id, &st, &blob, &len) == GB_STORE_NONE && blob == NULL,
 		 "unknown id: NONE");
+}
+
+/* put_failed (`gimbal run --mpi`): a new row failed with its error and progress; a
+ * failed row again; never over a queued, running or done row; put_done then ends it
+ * done. */
+static void test_put_failed(gb_store *s)
+{
+	const char *t0 = "2026-01-01T00:00:00Z";
+	char id[GB_ID_LEN + 1], *spec = NULL;
+	gb_submit how;
+	gb_row row;
+	int att;
+
+	memset(&row, 0, sizeof row);
+	gb_id(id, 400);
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{\"a\":1}", 0.4) ==
+		 GB_STORE_OK, "put_failed of a new row (%s)", gb_store_errmsg(s));
+	GB_CHECK(gb_store_get(s, id, 0, &row) == GB_STORE_OK && row.state == GB_STATE_FAILED &&
+		 row.error != NULL && strcmp(row.error, "{\"a\":1}") == 0 &&
+		 row.progress == 0.4 && row.attempts == 1, "a failed row with its error");
+	gb_row_clear(&row);
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{\"a\":2}", 0.6) ==
+		 GB_STORE_OK && gb_store_get(s, id, 0, &row) == GB_STORE_OK &&
+		 strcmp(row.error, "{\"a\":2}") == 0 && row.progress == 0.6 &&
+		 row.attempts == 2, "put_failed of a failed row: the new error");
+	gb_row_clear(&row);
+	GB_CHECK(gb_store_put_done(s, id, "basin", "{}", 2, t0, "r", 1) == GB_STORE_OK &&
+		 gb_store_get(s, id, 0, &row) == GB_STORE_OK && row.state == GB_STATE_DONE &&
+		 row.error == NULL, "put_done of the failed row: done");
+	gb_row_clear(&row);
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{}", 0) == GB_STORE_NONE &&
+		 gb_store_get(s, id, 0, &row) == GB_STORE_OK && row.state == GB_STATE_DONE,
+		 "put_failed leaves a done row");
+	gb_row_clear(&row);
+	gb_id(id, 401);
+	GB_CHECK(gb_store_submit(s, id, "basin", "{}", 2, &how) == GB_STORE_OK, "submitted");
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{}", 0) == GB_STORE_NONE,
+		 "put_failed leaves a queued row");
+	GB_CHECK(gb_store_claim(s, id, &spec, &att) == GB_STORE_OK, "claimed");
+	free(spec);
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{}", 0) == GB_STORE_NONE &&
+		 gb_store_get(s, id, 0, &row) == GB_STORE_OK && row.state == GB_STATE_RUNNING,
+		 "put_failed leaves a running row to its daemon");
+	gb_row_clear(&row);
 }
 
 /* ---- the fault-injecting VFS ---------------------------------------------------- */
@@ -554,6 +599,7 @@ int main(void)
 		test_sizes(s);
 		test_not_done(s);
 		test_tasks(s);
+		test_put_failed(s);
 	}
 	gb_store_free(s);
 	snprintf(side, sizeof side, "%s-f.db", path);
