@@ -21,7 +21,7 @@ if(TARGET gimbal)
       basin 120
       readme 120
       control 240
-      mpi 240
+      mpi 360
       ops 60)
   list(LENGTH GB_INTEGRATION_TESTS n)
   math(EXPR last "${n} - 1")

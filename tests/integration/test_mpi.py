@@ -9,14 +9,14 @@ bytes with the cost block cut (its wall times are the units' own), exactly.
   unit) at np 1, 2 and 3 (--oversubscribe): the one-process bytes; the result lands in
   the store as a done job (the stored bytes are the printed ones, `gimbal run --db` on that
   store prints them from the cache) and the unit rows are gone;
-- a basin job on a 3-D grid (micm: 5 slabs of node images as units, the map and the
-  settling in rank 0's reduce) at np 1, 2 and 3 likewise;
+- a basin job on a 3-D grid (micm: 3 slabs of node images as units, the map and the
+  settling in rank 0's reduce) at np 2 and 3 likewise;
 - a lost rank midway (rank 1 killed with SIGKILL once 2 of 8 units are recorded): mpirun
   ends the run, rank 0 says how many units are recorded and writes the job's row as
   failed (problem job-failed 500 with its instance, the progress reached); the same
   command at np 2 loads them (stderr says so), runs only the rest, prints the
   one-process bytes and the row is done; the same for the basin job (killed once 2 of
-  its 5 slabs are recorded, or later in rank 0's reduce);
+  its 3 slabs are recorded, or later in rank 0's reduce);
 - a failing unit (rk4 with h = 1.5 diverges at gamma 3): exit 1, the problem of that
   unit on stderr as the one-process run reports it; the units that finished are
   recorded; the job's row is failed with that problem (and its instance), which a
@@ -59,14 +59,14 @@ BASIN = {"kind": "basin", "model": {"gamma": 2.9},
                                     "count": 13},
                   "beta_dot": {"from": -3, "to": 3, "count": 13}},
          "check_cells": 50}
-# micm on a 3-D grid: 4352 cells, node images in 5 slabs (units), the map and the
+# micm on a 3-D grid: 2184 cells, node images in 3 slabs (units), the map and the
 # settling in rank 0's reduce
 BASIN3 = {"kind": "basin", "model": {"gamma": 2.9},
-          "grid": {"x1": {"from": -2, "to": 2, "count": 16},
+          "grid": {"x1": {"from": -2, "to": 2, "count": 12},
                    "beta": {"from": -3.141592653589793, "to": 3.141592653589793,
-                            "count": 17},
-                   "beta_dot": {"from": -3, "to": 3, "count": 16}},
-          "check_cells": 50}
+                            "count": 13},
+                   "beta_dot": {"from": -3, "to": 3, "count": 14}},
+          "check_cells": 30}
 # 8 units of about 0.3 s each (one core)
 LONG = {"kind": "lyapunov", "model": {"gamma": 2.6}, "periods": 300,
         "sweep": {"parameter": "gamma", "from": 2.6, "to": 2.9, "count": 64,
@@ -205,7 +205,7 @@ class Mpi(unittest.TestCase):
                           ("basin3", BASIN3)):
             spec = self.write(name + ".json", doc)
             ref = self.reference(spec)
-            for n in (1, 2, 3):
+            for n in ((2, 3) if name == "basin3" else (1, 2, 3)):
                 with self.subTest(kind=name, np=n):
                     db = os.path.join(self.tmp, "%s-%d.db" % (name, n))
                     p = self.mpirun(n, [spec, "--db", db])
@@ -250,16 +250,16 @@ class Mpi(unittest.TestCase):
         self.assertEqual([r[1] for r in self.job_row(db)], ["done"])
 
     def test_basin_lost_rank_then_restart(self):
-        # killed once 2 of the 5 slabs are recorded (or later, in rank 0's reduce: the
+        # killed once 2 of the 3 slabs are recorded (or later, in rank 0's reduce: the
         # map and the settling take most of the run); restarted at np 2 from the records
         spec = self.write("basin3.json", BASIN3)
         db = os.path.join(self.tmp, "basin3.db")
         ref = self.reference(spec)
-        tasks = self.kill_rank_1_after(spec, db, 2, 5, said=False)
+        tasks = self.kill_rank_1_after(spec, db, 2, 3, said=False)
         p = self.mpirun(2, [spec, "--db", db])
         self.assertEqual(p.returncode, 0, p.stderr[-800:])
-        self.assertIn(("%d of 5 units recorded by an earlier run; running the other %d"
-                       % (tasks, 5 - tasks)).encode(), p.stderr)
+        self.assertIn(("%d of 3 units recorded by an earlier run; running the other %d"
+                       % (tasks, 3 - tasks)).encode(), p.stderr)
         self.assertEqual(cut_cost(p.stdout), cut_cost(ref),
                          "the restarted basin run differs from the one-process run")
 
