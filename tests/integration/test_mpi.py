@@ -15,8 +15,9 @@ bytes with the cost block cut (its wall times are the units' own), exactly.
   ends the run, rank 0 says how many units are recorded and writes the job's row as
   failed (problem job-failed 500 with its instance, the progress reached); the same
   command at np 2 loads them (stderr says so), runs only the rest, prints the
-  one-process bytes and the row is done; the same for the basin job (killed once 2 of
-  its 3 slabs are recorded, or later in rank 0's reduce);
+  one-process bytes and the row is done; the same for the basin job at np 2 (killed
+  once 1 of its 3 slabs is recorded; when rank 1 was already idle, rank 0 may finish:
+  then its result is the one-process bytes);
 - a failing unit (rk4 with h = 1.5 diverges at gamma 3): exit 1, the problem of that
   unit on stderr as the one-process run reports it; the units that finished are
   recorded; the job's row is failed with that problem (and its instance), which a
@@ -165,16 +166,22 @@ class Mpi(unittest.TestCase):
         except sqlite3.Error:
             return 0
 
-    def kill_rank_1_after(self, spec, db, rows, total, said=True):
-        """Run spec at np 3, SIGKILL rank 1 once `rows` units are recorded; the end.
-        said: rank 0 says where the run stands (in its loop; mpirun may SIGKILL it in a
-        reduce without a SIGTERM first)."""
-        proc = subprocess.Popen(mpirun_cmd(3, [spec, "--db", db]), stdout=subprocess.PIPE,
+    def kill_rank_1_after(self, spec, db, rows, total, said=True, np=3, ref=None):
+        """Run spec at np ranks, SIGKILL rank 1 once `rows` units are recorded; the
+        recorded count, or None when rank 0 finished (its result then is ref's bytes).
+        said: rank 0 says where the run stands (in its loop; in a reduce, with rank 1
+        idle, rank 0 may finish, or mpirun may SIGKILL it without a SIGTERM first)."""
+        proc = subprocess.Popen(mpirun_cmd(np, [spec, "--db", db]), stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, env=mpi_env(),
                                 stdin=subprocess.DEVNULL, start_new_session=True)
         try:
             deadline = time.time() + 90
-            recorded = 0
+            recorded, victim = 0, None
+            # rank 1 first (a scan of /proc), so that the kill follows the count at once
+            while victim is None and time.time() < deadline and proc.poll() is None:
+                victim = self.rank_pid(proc.pid, 1)
+                time.sleep(0.01)
+            self.assertIsNotNone(victim, "rank 1 not found")
             while time.time() < deadline and proc.poll() is None:
                 recorded = self.recorded(db)
                 if recorded >= rows:
@@ -182,8 +189,6 @@ class Mpi(unittest.TestCase):
                 time.sleep(0.01)
             self.assertGreaterEqual(recorded, rows, "no units recorded")
             self.assertIsNone(proc.poll(), "the run ended before the kill")
-            victim = self.rank_pid(proc.pid, 1)
-            self.assertIsNotNone(victim, "rank 1 not found")
             os.kill(victim, signal.SIGKILL)
             out, err = proc.communicate(timeout=60)
         finally:
@@ -191,6 +196,9 @@ class Mpi(unittest.TestCase):
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
         self.assertNotEqual(proc.returncode, 0)
+        if ref is not None and out != b"":
+            self.assertEqual(cut_cost(out), cut_cost(ref), "the result of rank 0")
+            return None
         self.assertEqual(out, b"", "a result from a run that lost a rank")
         if said:
             self.assertIn(b"units recorded in the store; the same command runs the rest",
@@ -250,16 +258,17 @@ class Mpi(unittest.TestCase):
         self.assertEqual([r[1] for r in self.job_row(db)], ["done"])
 
     def test_basin_lost_rank_then_restart(self):
-        # killed once 2 of the 3 slabs are recorded (or later, in rank 0's reduce: the
-        # map and the settling take most of the run); restarted at np 2 from the records
+        # np 2, killed once 1 of the 3 slabs is recorded (rank 1 is then computing one,
+        # or idle while rank 0 maps and settles); restarted at np 2 from the records
         spec = self.write("basin3.json", BASIN3)
         db = os.path.join(self.tmp, "basin3.db")
         ref = self.reference(spec)
-        tasks = self.kill_rank_1_after(spec, db, 2, 3, said=False)
+        tasks = self.kill_rank_1_after(spec, db, 1, 3, said=False, np=2, ref=ref)
         p = self.mpirun(2, [spec, "--db", db])
         self.assertEqual(p.returncode, 0, p.stderr[-800:])
-        self.assertIn(("%d of 3 units recorded by an earlier run; running the other %d"
-                       % (tasks, 3 - tasks)).encode(), p.stderr)
+        if tasks is not None:
+            self.assertIn(("%d of 3 units recorded by an earlier run; running the other %d"
+                           % (tasks, 3 - tasks)).encode(), p.stderr)
         self.assertEqual(cut_cost(p.stdout), cut_cost(ref),
                          "the restarted basin run differs from the one-process run")
 
