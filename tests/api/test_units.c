@@ -2,7 +2,8 @@
  * test_units.c: the job's work as portable units (api.h gb_job_nunits, wire.c). Reference:
  * gb_job_run in one thread. For a fixed-mode bifurcation (batched and with the exponent),
  * a Lyapunov sweep, a stability chart, control scans (batched and scalar rows) and a
- * single control run, a simulate and a basin job, every unit run on its
+ * single control run, a simulate, a basin section (one unit) and a 3-D basin grid
+ * (its node images in slabs), every unit run on its
  * own, its bytes copied into a fresh buffer (as an MPI message or a store row would
  * carry them) and reduced, gives gb_job_run's text byte for byte once the cost block
  * (wall times) is cut from both. Units run in reverse order, so that order cannot
@@ -191,6 +192,12 @@ int main(void)
 		      "0.371906306461,0.284287959965],'strategy':{'type':'periodic_torque',"
 		      "'amplitude':0.02,'t_on_periods':4},'periods':12,'transient_periods':6,"
 		      "'output':{'max_points':16}}", 2, other);
+	/* micm on a 3-D grid: 1152 cells, node images in slabs of 1024 cells (2 units),
+	 * the map and the settling in the reduce */
+	gb_check_kind("{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':{'from':-2,"
+		      "'to':2,'count':8},'beta':{'from':-3.141592653589793,'to':"
+		      "3.141592653589793,'count':9},'beta_dot':{'from':-3,'to':3,'count':16}},"
+		      "'check_cells':20}", 2, other);
 	gb_job_free(other);
 	return gb_test_done();
 }
