@@ -12,4 +12,7 @@ set -euo pipefail
 hostfile=${GIMBAL_HOSTFILE:-$HOME/.gimbal-hosts}
 np=${GIMBAL_NP:-64}
 # rank 0 first on this host: --map-by node with this host listed first in the file
-exec mpirun --hostfile "$hostfile" -np "$np" --map-by node "$@"
+# odls_base_sigkill_timeout: 10 s from mpirun's SIGTERM (a lost rank, a cancel) to its
+# SIGKILL (Open MPI's default: 1 s), time for rank 0 to write the failed row
+exec mpirun --hostfile "$hostfile" -np "$np" --map-by node \
+	--mca odls_base_sigkill_timeout 10 "$@"

@@ -99,7 +99,10 @@ def mpi_env():
            if not k.startswith(("OMPI_", "PMIX_", "PMI_"))}
     env.update({"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
                 "OMPI_MCA_btl_vader_single_copy_mechanism": "none",
-                "OMPI_MCA_btl": "self,vader"})
+                "OMPI_MCA_btl": "self,vader",
+                # 10 s (Open MPI's default is 1 s) from mpirun's SIGTERM to its SIGKILL, so
+                # that rank 0 has the time to write the failed row on a loaded machine
+                "OMPI_MCA_odls_base_sigkill_timeout": "10"})
     # Under the sanitizer build: Open MPI keeps allocations to the end and unloads its
     # plugins first, so LeakSanitizer reports them from unknown modules that no
     # suppression can name; leak checks of the units (api) are test_api_units'.
@@ -378,7 +381,9 @@ class Mpi(unittest.TestCase):
         self.assertNotIn("through the launcher (3 units)", d.stderr_text())
         # cancel kills the launched run
         other = json.loads(json.dumps(LONG))
-        other["periods"] = 301
+        # ten times LONG's work (about 10 s of CPU on one core), so that the run is still
+        # going when the DELETE comes (at 301 periods a quiet machine finished it first)
+        other["periods"] = 3001
         _, _, doc = d.submit(other)
         job = doc["id"]
         d.wait_until(job, lambda s: s["status"] == "running", 60, "running")
