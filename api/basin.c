@@ -1,23 +1,24 @@
 /*
- * basin.c: the basin job. The basins of attraction of the stroboscopic map (tau = 0) on a
- * grid of (x1, beta, beta_dot) by the basin core (core/basin.h: MICM, lazy MICM or direct
- * integration of every cell), every attractor found and verified there, then the fractal
- * measures of the label array (core/fractal.h) and a cross-check of the labels against
- * true integration of a sample of cells.
+ * basin.c: the basin job. The basins of attraction of the stroboscopic map (at the section
+ * tau = phase T) on a grid of (x1, beta, beta_dot) by the basin core (core/basin.h: MICM,
+ * lazy MICM or direct integration of every cell), every attractor found and verified
+ * there, then the fractal measures of the label array (core/fractal.h) and a cross-check
+ * of the labels against true integration of a sample of cells.
  *
  * Its fields: gb_basin_rows below (`gimbal fields basin`). What the core does not support
  * yet is refused: an integrator other than dop853 with rtol/atol (the core's batched
- * stepper), hmax, a section phase other than 0 (gb_bsn_check_phase says why). Given
- * attractors ("attractors") are verified at parse time (shooting, a few ms each, with
- * the job's torque), so a list that holds something other than stable periodic orbits
- * is refused at once.
+ * stepper), hmax. Given attractors ("attractors") are verified at parse time
+ * (shooting, a few ms each, with the job's torque, at the job's section phase), so a
+ * list that holds something other than stable periodic orbits of this section is
+ * refused at once.
  *
- * model.torque: the map is that of the torqued system over one T from tau = 0 (the core
- * restarts every settling round there), so the torque must repeat with T from 0 on:
- * t_on 0, and a constant, a periodic one with omega T / (2 pi) whole (omega = k eta) or
- * a square wave with frequency T whole; anything else is 422 with the reason at its
- * field (gb_shooting_torque_fits). It acts in every integration of the job (the batched
- * lanes, the shooting of candidates, the sample check).
+ * phase: the section at tau0 = phase T (default 0); the core starts every integration
+ * there (core/basin.h). model.torque: the map is that of the torqued system over one T
+ * from tau0 (the core restarts every settling round there), so the torque must repeat with
+ * T from tau0 on: t_on <= tau0, and a constant, a periodic one with omega T / (2 pi) whole
+ * (omega = k eta) or a square wave with frequency T whole; anything else is 422 with the
+ * reason at its field (gb_shooting_torque_fits). It acts in every integration of the job
+ * (the batched lanes, the shooting of candidates, the sample check).
  *
  * Tasks. The core's work is phases: image tasks (parallel), the interpolated map
  * (sequential), rounds of settle tasks (parallel) each ended by a reduce (sequential),
@@ -125,7 +126,7 @@ typedef struct gb_bsn_job {
 	double capture;
 	long max_periods;
 	long check_cells;
-	double phase;               /* section phase tau / T (only 0: refused otherwise) */
+	double phase;               /* section phase tau0 / T, in [0, 1) */
 	int ngiven;                 /* attractors given */
 	gb_basin_attractor given[GB_BASIN_GIVEN_MAX]; /* verified (points refined, malloc'd) */
 	double *given_raw[GB_BASIN_GIVEN_MAX]; /* the points as given (the canonical text) */
@@ -369,8 +370,8 @@ static int gb_fc_given_parse(const json_t *obj, const char *base, const gb_fdesc
 			}
 		}
 		j->given[j->ngiven].npoints = (long)np;  /* the raw count, for canonical */
-		if (gb_basin_given_verify(&j->model, &j->torque, x, (int)np, &j->given[j->ngiven],
-					  &err) != GB_OK) {
+		if (gb_basin_given_verify(&j->model, &j->torque, j->phase, x, (int)np,
+					  &j->given[j->ngiven], &err) != GB_OK) {
 			j->given[j->ngiven].points = NULL;
 			if (err.code == GB_ENOMEM)
 				return gb_problem_set(p, 500, "out-of-memory", NULL, "",
@@ -432,25 +433,6 @@ static json_t *gb_fc_given_schema(const gb_fdesc *f)
 static const gb_fcustom gb_fc_given = { gb_fc_given_parse, gb_fc_given_canonical,
 					gb_fc_given_schema };
 
-/*
- * The section phase. The batched stepper starts every lane at tau = 0 and lands on
- * tau = n T, shooting's section times are whole periods, and the settling restarts each
- * round at tau = 0: a section at tau = phase T needs a start time in all three (the
- * batched kernel's lanes, core/batch_kernel.inc, and gb_shooting_spec.t0), so it is
- * refused until they have one.
- */
-static int gb_bsn_check_phase(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
-{
-	const gb_bsn_job *j = c->spec;
-
-	if (j->phase != 0)
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/phase", "basin jobs map "
-				      "the section at tau = 0 only (phase 0), not %.17g: the "
-				      "batched stepper starts every lane at tau = 0 and shooting "
-				      "at whole periods", j->phase);
-	return 0;
-}
-
 static const gb_fdesc gb_bsn_grid_rows[] = {
 	{ .name = "x1", .type = GB_F_CUSTOM, .off = BSN(axis[0]), .custom = &gb_fc_axis,
 	  .arg = &gb_bsn_dflt_axis[0], .doc = "x1 (rad): a fixed value or {from, to, count} "
@@ -464,7 +446,11 @@ static const gb_fdesc gb_bsn_grid_rows[] = {
 	{ .name = NULL }
 };
 
-/* model.torque: T-periodic from tau = 0 (see the file comment). */
+/*
+ * model.torque: T-periodic from tau0 = phase T on (see the file comment). Checked at the
+ * phase row (after the model's), since tau0 depends on both; the pointer names the
+ * torque's member.
+ */
 static int gb_bsn_check_torque(gb_fctx *c, const gb_fdesc *f, const char *ptr,
 			       gb_problem *p)
 {
@@ -474,11 +460,12 @@ static int gb_bsn_check_torque(gb_fctx *c, const gb_fdesc *f, const char *ptr,
 
 	(void)f;
 	(void)ptr;
-	if (gb_shooting_torque_fits(&j->torque, c->T, 0, NULL, &err) == GB_OK)
+	if (gb_shooting_torque_fits(&j->torque, c->T, j->phase * c->T, NULL, &err) == GB_OK)
 		return 0;
 	snprintf(at, sizeof at, "/model/%s", err.field[0] ? err.field : "torque");
 	return gb_problem_set(p, 422, "invalid-combination", NULL, at, "the basin's map is "
-			      "the flow over one period T from tau = 0: %s", err.msg);
+			      "the flow over one period T from tau = phase T = %.17g: %s",
+			      j->phase * c->T, err.msg);
 }
 
 static const gb_model_arg gb_bsn_model_arg = { BSN(torque) };
@@ -486,12 +473,20 @@ static const gb_model_arg gb_bsn_model_arg = { BSN(torque) };
 const gb_fdesc gb_basin_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
 	{ .name = "model", .type = GB_F_CUSTOM, .off = BSN(model), .custom = &gb_fc_model,
-	  .arg = &gb_bsn_model_arg, .check = gb_bsn_check_torque, .doc = "The parameters; "
-	  "a torque must repeat with the forcing period T from tau = 0 (t_on 0; constant, "
-	  "omega a whole multiple of eta, or a square wave of whole cycles per T)." },
+	  .arg = &gb_bsn_model_arg, .doc = "The parameters; a torque must repeat with the "
+	  "forcing period T from the section time tau = phase T on (t_on <= phase T; "
+	  "constant, omega a whole multiple of eta, or a square wave of whole cycles per "
+	  "T)." },
 	{ .name = "grid", .type = GB_F_OBJECT, .off = 0, .sub = gb_bsn_grid_rows,
 	  .flags = GB_FD_ABSENT_EMPTY, .doc = "The cells: each of x1, beta, beta_dot a fixed "
 	  "value or a range; a section scene fixes one axis." },
+	{ .name = "phase", .type = GB_F_NUMBER, .off = BSN(phase),
+	  .flags = GB_FD_MIN | GB_FD_MAX | GB_FD_MAX_OPEN | GB_FD_OMIT_DEFAULT, .lo = 0,
+	  .hi = 1, .dflt = 0, .check = gb_bsn_check_torque, .doc = "Section phase, a "
+	  "fraction of the forcing period T: the map is the flow over one T from tau = "
+	  "phase T and samples at tau = (phase + n) T; the states of the grid, the "
+	  "attractors' points and the labels are those of that section.",
+	  .form = "{\"group\":\"Basin\"}" },
 	{ .name = "attractors", .type = GB_F_CUSTOM, .off = 0, .custom = &gb_fc_given,
 	  .doc = "Given attractors (e.g. a zoom window's, found on a larger region): a list "
 	  "of {points: [[x1, beta, beta_dot], ...]}, each one cycle of a stable periodic "
@@ -504,11 +499,6 @@ const gb_fdesc gb_basin_rows[] = {
 	  "MICM making only the node images the trajectories come near; direct: every cell "
 	  "integrated; auto: micm for a 3-D grid, lazy for a section scene.",
 	  .form = "{\"group\":\"Basin\"}" },
-	{ .name = "phase", .type = GB_F_NUMBER, .off = BSN(phase),
-	  .flags = GB_FD_MIN | GB_FD_MAX | GB_FD_MAX_OPEN | GB_FD_OMIT_DEFAULT, .lo = 0,
-	  .hi = 1, .dflt = 0, .check = gb_bsn_check_phase, .doc = "Section phase: the map "
-	  "samples at tau = (phase + n) T. Only 0 for now (the batched stepper starts at "
-	  "tau = 0): any other value is refused.", .form = "{\"group\":\"Basin\"}" },
 	{ .name = "capture", .type = GB_F_NUMBER, .off = BSN(capture),
 	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0, .hi = 1, .dflt = 1e-2,
 	  .doc = "A trajectory within this of a known attractor's point (max norm, beta "
@@ -670,6 +660,7 @@ static void gb_bsn_spec(const gb_bsn_job *j, gb_basin_spec *s)
 	s->capture = j->capture;
 	s->max_periods = j->max_periods;
 	s->torque = j->torque;
+	s->phase = j->phase;
 	s->ngiven = j->ngiven;
 	s->given = j->given;
 }
@@ -1315,6 +1306,8 @@ static gb_status gb_bsn_reduce(const void *spec, void *const *outs, size_t n, ch
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(doc, "", "method", json_string(gb_bsn_methods[j->method]),
 				    p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_real(doc, "", "phase", j->phase, p);
 	if (rc == GB_OK)
 		rc = gb_bsn_enc_attr(doc, j, r, p);
 	if (rc == GB_OK)

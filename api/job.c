@@ -6,6 +6,7 @@
  */
 #include "api/desc.h"
 
+#include <math.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -189,6 +190,15 @@ static void gb_job_inherit(json_t *dst, const json_t *src, const char *key)
  * canonical text, and the id, hold the numbers; the kind verifies them again for this
  * spec's model). A parent without one is a 422 at /attractors/from_job. 0, or p filled.
  */
+/* A basin spec's or result's section phase (absent: 0; not a number: NAN, which the
+ * spec's parse refuses). */
+static double gb_job_phase(const json_t *o)
+{
+	const json_t *v = json_object_get(o, "phase");
+
+	return v == NULL ? 0 : json_is_number(v) ? json_number_value(v) : NAN;
+}
+
 static int gb_job_basin_attractors(json_t *root, gb_result_lookup_fn lookup, void *ctx,
 				   gb_problem *p)
 {
@@ -212,6 +222,14 @@ static int gb_job_basin_attractors(json_t *root, gb_result_lookup_fn lookup, voi
 	res = gb_job_fetch(v, lookup, ctx);
 	kind = json_string_value(json_object_get(res, "kind"));
 	pa = json_object_get(res, "attractors");
+	if (res != NULL && !isnan(gb_job_phase(root)) && gb_job_phase(root) != gb_job_phase(res)) {
+		gb_problem_set(p, 422, "invalid-combination", NULL, "/attractors/from_job",
+			       "basin job %.64s maps the section at phase %.17g, this spec at "
+			       "phase %.17g: its attractors' points are states of another "
+			       "section (give the same phase)", json_string_value(v),
+			       gb_job_phase(res), gb_job_phase(root));
+		goto out;
+	}
 	list = json_array();
 	if (list == NULL) {
 		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");

@@ -31,6 +31,7 @@
 #define U_MAX 524288.0          /* |lattice coordinate| beyond which a sequence exits */
 #define PERIOD_TOL 1e-6         /* period detection of true trajectories */
 #define SAME_ORBIT 1e-5         /* two orbits' points this close are the same orbit */
+#define FIXED_TOL 1e-9          /* closing defect of a periodic point Newton could not refine */
 #define REC_FACTOR 10.0         /* capture radius of a recurrent set, in `capture`s */
 #define REJECT_MAX 64           /* unstable orbits remembered */
 #define SEEDS 64                /* direct: cells integrated first to find attractors */
@@ -364,6 +365,50 @@ static gb_status attr_push(gb_basin *b, gb_basin_attractor *t, int *id, gb_error
 }
 
 /*
+ * When shooting fails on a candidate (the Newton matrix Phi - I singular to working
+ * precision: an exact equilibrium of the flow on a grid node, such as (0, 0, 0), has
+ * multipliers of 1e17 and more, so Phi - I is singular relative to its norm): is x
+ * itself a periodic point of the true map? P^p from x at rtol 1e-10 (dop853 with the
+ * variational equations, core/shooting.h) must close within FIXED_TOL; then the
+ * multipliers are the eigenvalues of the monodromy there. 1 (t->points, mult_max,
+ * residual and verified set: verified when every |mu| < 1), 0 (not a periodic point, or
+ * the integration failed: t untouched).
+ */
+static int fixed_point_check(const gb_basin *b, const double *x, int p, long turns,
+			     gb_basin_attractor *t)
+{
+	const gb_ode_opts o = { .rtol = 1e-10, .atol = 1e-12 };
+	double x0[3], xe[3], phi[9], mult[3][2], d;
+	double *sec = malloc(3 * (size_t)p * sizeof *sec);
+	int k, stable = 1;
+
+	if (sec == NULL)
+		return 0;
+	memcpy(x0, x, sizeof x0);
+	x0[1] = remainder(x0[1], TWO_PI);
+	if (gb_shooting_map_torque(&b->s.model, &b->s.torque, &gb_stepper_dop853, &o, b->bo.t0,
+				   x0, p, sec, xe, phi, NULL, NULL, NULL, NULL) != GB_OK ||
+	    gb_shooting_eigen3(phi, mult) != GB_OK) {
+		free(sec);
+		return 0;
+	}
+	d = fmax(fabs(xe[0] - x0[0]), fmax(fabs(xe[1] - x0[1] - TWO_PI * (double)turns),
+					   fabs(xe[2] - x0[2])));
+	if (!(d <= FIXED_TOL)) {
+		free(sec);
+		return 0;
+	}
+	for (k = 0; k < 3; k++)
+		stable &= hypot(mult[k][0], mult[k][1]) < 1;
+	memcpy(t->points, sec, 3 * (size_t)p * sizeof *t->points);
+	t->mult_max = hypot(mult[0][0], mult[0][1]);
+	t->residual = d;
+	t->verified = stable;
+	free(sec);
+	return 1;
+}
+
+/*
  * Declare the periodic orbit through x (period p, turns over it): an existing attractor
  * when the same orbit, else refined by shooting and added when stable. *id is its index
  * or GB_BASIN_UNKNOWN (unstable: dropped).
@@ -398,6 +443,7 @@ static gb_status declare_periodic(gb_basin *b, const double *hist, int nh, int p
 	sp.ode.rtol = 1e-10;
 	sp.ode.atol = 1e-12;
 	sp.torque = b->s.torque;
+	sp.t0_shift = b->bo.t0;
 	rc = gb_shooting_run(&sp, NULL, NULL, &sr, NULL);
 	memset(&t, 0, sizeof t);
 	t.type = GB_BASIN_PERIODIC;
@@ -427,6 +473,20 @@ static gb_status declare_periodic(gb_basin *b, const double *hist, int nh, int p
 		t.mult_max = hypot(sr.mult[0][0], sr.mult[0][1]);
 		t.residual = sr.residual;
 		t.verified = 1;
+	} else if (fixed_point_check(b, x, p, turns, &t) == 1) {
+		/* an exact periodic point that Newton could not take a step from */
+		if (!(t.mult_max < 1)) {
+			b->st.candidates_dropped++;
+			if (b->nrej < REJECT_MAX) {
+				b->rej[b->nrej].p = p;
+				memcpy(b->rej[b->nrej].x, x, sizeof b->rej[0].x);
+				b->nrej++;
+			}
+			free(t.points);
+			gb_shooting_result_clear(&sr);
+			*id = GB_BASIN_UNKNOWN;
+			return GB_OK;
+		}
 	} else {
 		/* Newton failed: keep the samples, unverified */
 		memcpy(t.points, hist + 3 * (nh - p), 3 * (size_t)p * sizeof *t.points);
@@ -763,12 +823,15 @@ static gb_status spec_check(gb_basin_spec *s, gb_error *err)
 		return gb_error_set(err, GB_EINVAL, "max_iter", "must be in 2 .. 10000");
 	if (s->task_cells < 0 || s->task_cells > 10000000)
 		return gb_error_set(err, GB_EINVAL, "task_cells", "must be in 0 .. 1e7");
-	/* The map is the flow over one T from tau = 0, restarted there every round: the
-	 * torque must repeat with T from 0 on (t_on 0, whole cycles per T). */
+	if (!(s->phase >= 0) || !(s->phase < 1))
+		return gb_error_set(err, GB_EINVAL, "phase", "the section phase must be in "
+				    "[0, 1) (a fraction of T)");
+	/* The map is the flow over one T from tau0 = phase T, restarted there every round:
+	 * the torque must repeat with T from tau0 on (t_on <= tau0, whole cycles per T). */
 	rc = gb_torque_check(&s->torque, err);
 	if (rc == GB_OK)
-		rc = gb_shooting_torque_fits(&s->torque, gb_model_period(&s->model), 0, NULL,
-					     err);
+		rc = gb_shooting_torque_fits(&s->torque, gb_model_period(&s->model),
+					     s->phase * gb_model_period(&s->model), NULL, err);
 	if (rc != GB_OK)
 		return rc;
 	if (s->ngiven < 0 || s->ngiven > GB_BASIN_GIVEN_MAX ||
@@ -793,7 +856,8 @@ gb_basin *gb_basin_new(const gb_basin_spec *spec, gb_error *err)
 		free(b);
 		return NULL;
 	}
-	b->bo = (gb_batch_opts){ .rtol = b->s.rtol, .atol = b->s.atol, .isa = b->s.isa };
+	b->bo = (gb_batch_opts){ .rtol = b->s.rtol, .atol = b->s.atol, .isa = b->s.isa,
+				 .t0 = b->s.phase * gb_model_period(&b->s.model) };
 	if (b->s.torque.kind != GB_TORQUE_NONE) {
 		for (a = 0; a < 2 * GB_BASIN_LANES; a++)
 			b->tq[a] = b->s.torque;
@@ -853,7 +917,7 @@ gb_basin *gb_basin_new(const gb_basin_spec *spec, gb_error *err)
 	return b;
 }
 
-gb_status gb_basin_given_verify(const gb_model *m, const gb_torque *torque,
+gb_status gb_basin_given_verify(const gb_model *m, const gb_torque *torque, double phase,
 				const double *points, int p, gb_basin_attractor *out,
 				gb_error *err)
 {
@@ -869,6 +933,9 @@ gb_status gb_basin_given_verify(const gb_model *m, const gb_torque *torque,
 	if (p < 1 || p > GB_BASIN_GIVEN_PERIOD)
 		return gb_error_set(err, GB_EINVAL, "", "an orbit of 1 to %d points, not %d",
 				    GB_BASIN_GIVEN_PERIOD, p);
+	if (!(phase >= 0) || !(phase < 1))
+		return gb_error_set(err, GB_EINVAL, "phase", "the section phase must be in "
+				    "[0, 1)");
 	for (k = 0; k < 3 * p; k++)
 		if (!isfinite(points[k]) || fabs(points[k]) > GB_MODEL_VALUE_MAX)
 			return gb_error_set(err, GB_EINVAL, "", "point %d is not a finite "
@@ -884,6 +951,7 @@ gb_status gb_basin_given_verify(const gb_model *m, const gb_torque *torque,
 	if (torque != NULL)
 		sp.torque = *torque;
 	sp.q = p;
+	sp.t0_shift = phase * gb_model_period(m);
 	memcpy(sp.guess, points, sizeof sp.guess);
 	sp.winding_given = 0;
 	sp.tol = 1e-10;

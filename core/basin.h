@@ -1,7 +1,8 @@
 /*
  * basin.h: basins of attraction of the stroboscopic map P (one forcing period T from
- * tau = 0) on a grid of states (x1, beta, beta_dot), by modified interpolated cell
- * mapping (MICM: Tongue 1987, Ge and Lee 1997) or by direct integration of every cell.
+ * tau0 = phase T, tau0 = 0 by default) on a grid of states (x1, beta, beta_dot), by
+ * modified interpolated cell mapping (MICM: Tongue 1987, Ge and Lee 1997) or by direct
+ * integration of every cell.
  *
  * The grid. Each axis is a range {from, to, count} (count evenly spaced points, both ends
  * included) or one fixed value (count 1). A cell is one grid point; labels are per cell,
@@ -47,7 +48,7 @@
  *
  * True integration of a cell (settling): from its node image P(x) when phase 2 made one
  * (that period is not integrated again), the batched dop853 in rounds of
- * GB_BASIN_ROUND_PERIODS periods (each round restarts at tau = 0 from the section state,
+ * GB_BASIN_ROUND_PERIODS periods (each round restarts at tau0 from the section state,
  * since the flow is T-periodic), until the state is within `capture` (max-norm, beta
  * modulo 2 pi) of a point of a known attractor on two consecutive section samples (four
  * for a recurrent set, within 10 capture), or (MICM) it is next to grid cells of one
@@ -76,11 +77,15 @@
  * so a cell's trajectory is the same in any block; every ISA path gives bitwise the same
  * numbers (batch.h). Results are therefore identical for any task order and worker count.
  *
- * Section phase: tau = 0 only (the batched stepper starts at tau = 0). Torque: the spec's
- * open-loop torque (core/torque.h) in every integration (the batched stepper's lanes,
- * the shooting of candidates); the map must stay that of a T-periodic system, so the
- * torque must repeat with T from tau = 0 on (gb_shooting_torque_fits with t0 = 0: t_on
- * 0; a constant, omega = k eta, or a square wave of k / T cycles per tau unit).
+ * Section phase: spec.phase (a fraction of T): P is the flow over one period from
+ * tau0 = phase T, states and node images are section states at tau0 + n T, every
+ * integration (the batched stepper's lanes, gb_batch_opts.t0; each settling round; the
+ * shooting of candidates and of given attractors, gb_shooting_spec.t0_shift) starts at
+ * tau0. Phase 0 gives the numbers of the build before phases, bit for bit. Torque: the
+ * spec's open-loop torque (core/torque.h) in every integration; the map must stay that of
+ * a T-periodic system, so the torque must repeat with T from tau0 on
+ * (gb_shooting_torque_fits with t0 = tau0: t_on <= tau0; a constant, omega = k eta, or a
+ * square wave of k / T cycles per tau unit).
  * Cancel: the progress callback is called between batched calls (at most 2
  * GB_BASIN_LANES node images, or GB_BASIN_LANES trajectories over GB_BASIN_ROUND_PERIODS
  * periods: a few ms each), after every round of the interpolated map and every 65536
@@ -151,7 +156,10 @@ typedef struct gb_basin_spec {
 	int lazy;                    /* MICM: skip phase 1, make every node on demand */
 	long task_cells;             /* cells per image task and per settle task (0: 8192
 				      * and 2048); the labels do not depend on it */
-	gb_torque torque;            /* open-loop torque (zeroed: none), T-periodic from 0 */
+	gb_torque torque;            /* open-loop torque (zeroed: none), T-periodic from
+				      * tau0 = phase T on */
+	double phase;                /* section phase in [0, 1): the map samples at
+				      * tau = (phase + n) T (0: tau = n T) */
 	int ngiven;                  /* attractors given, 0 .. GB_BASIN_GIVEN_MAX */
 	const struct gb_basin_attractor *given; /* ngiven verified attractors (made by
 				      * gb_basin_given_verify; copied by gb_basin_new): they
@@ -239,16 +247,18 @@ gb_status gb_basin_run(const gb_basin_spec *spec, gb_progress_fn progress, void 
 
 /*
  * A given attractor: p states (1 <= p <= GB_BASIN_GIVEN_PERIOD) of a periodic orbit of the
- * map of model m with torque (NULL: none; the job's, T-periodic from 0) in map order (P(x_k) = x_{k+1 mod p}, beta modulo 2 pi), checked on the
- * true map: shooting (core/shooting.h, q = p, the winding inferred from P^p of x_0, dop853
- * at rtol 1e-10) from x_0 must converge, every multiplier must lie inside the unit circle,
- * and each refined point must be within GB_BASIN_GIVEN_TOL (max norm, beta modulo 2 pi) of
- * the given one (so p is the orbit's least period: no point repeats an earlier one). Fills
- * *out (points refined, beta in [-pi, pi); verified = given = 1; free out->points). A few
- * ms a period; no callback. Returns GB_OK; GB_EINVAL with err->msg saying which test
- * failed (out untouched); GB_ENOMEM.
+ * map at section phase `phase` (in [0, 1), as gb_basin_spec.phase) of model m with torque
+ * (NULL: none; the job's, T-periodic from phase T) in map order (P(x_k) = x_{k+1 mod p},
+ * beta modulo 2 pi), checked on the true map: shooting (core/shooting.h, q = p, the
+ * winding inferred from P^p of x_0, dop853 at rtol 1e-10) from x_0 must converge, every
+ * multiplier must lie inside the unit circle, and each refined point must be within
+ * GB_BASIN_GIVEN_TOL (max norm, beta modulo 2 pi) of the given one (so p is the orbit's
+ * least period: no point repeats an earlier one). Fills *out (points refined, beta in
+ * [-pi, pi); verified = given = 1; free out->points). A few ms a period; no callback.
+ * Returns GB_OK; GB_EINVAL with err->msg saying which test failed (out untouched);
+ * GB_ENOMEM.
  */
-gb_status gb_basin_given_verify(const gb_model *m, const gb_torque *torque,
+gb_status gb_basin_given_verify(const gb_model *m, const gb_torque *torque, double phase,
 				const double *points, int p, struct gb_basin_attractor *out,
 				gb_error *err);
 

@@ -151,6 +151,9 @@ gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3
 	if (!(opts->rtol > 0) || !(opts->atol > 0) || !isfinite(opts->rtol) ||
 	    !isfinite(opts->atol))
 		return gb_error_set(err, GB_EINVAL, "rtol", "tolerances must be positive");
+	if (!(fabs(opts->t0) <= 1e6))
+		return gb_error_set(err, GB_EINVAL, "t0", "the start time must be finite, "
+				    "|t0| <= 1e6");
 	for (l = 0; l < L; l++) {
 		rc = gb_model_check(&models[l], err);
 		if (rc == GB_OK)
@@ -180,18 +183,18 @@ gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3
 #if GB_BATCH_X86
 		case GB_BATCH_AVX512:
 			rc = bk_avx512_group(models, initial, opts->torques, l, L, transient_periods,
-					     sample_periods, opts->rtol, opts->atol, out, &st,
+					     sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
 					     opts->lanes, &pg);
 			break;
 		case GB_BATCH_AVX2:
 			rc = bk_avx2_group(models, initial, opts->torques, l, L, transient_periods,
-					   sample_periods, opts->rtol, opts->atol, out, &st,
+					   sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
 					   opts->lanes, &pg);
 			break;
 #endif
 		default:
 			rc = bk_base_group(models, initial, opts->torques, l, L, transient_periods,
-					   sample_periods, opts->rtol, opts->atol, out, &st,
+					   sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
 					   opts->lanes, &pg);
 			break;
 		}

@@ -78,6 +78,8 @@ typedef struct gb_batch_opts {
 	void *progress_ctx;     /* its context */
 	gb_batch_lane *lanes;   /* NULL, or L counters the run fills (lane order) */
 	const gb_torque *torques; /* NULL (no torque), or L torques of one kind (lane order) */
+	double t0;              /* start time of every lane (0: tau = 0); the section points
+				 * are at t0 + k T_l (a section phase); finite, |t0| <= 1e6 */
 } gb_batch_opts;
 
 typedef struct gb_batch_stats {
@@ -96,9 +98,10 @@ int gb_batch_isa_supported(gb_batch_isa isa);
 const char *gb_batch_isa_str(gb_batch_isa isa);
 
 /*
- * Section points of L trajectories: lane l starts at initial[l] at tau = 0 with
- * models[l] (each checked), drops transient_periods (>= 0) periods T_l = 2 pi / eta_l
- * and keeps sample_periods (>= 1) points at tau = (transient + k) T_l into
+ * Section points of L trajectories: lane l starts at initial[l] at tau = t0 (opts->t0,
+ * 0 by default) with models[l] (each checked), drops transient_periods (>= 0) periods
+ * T_l = 2 pi / eta_l and keeps sample_periods (>= 1) points at tau = t0 + (transient + k)
+ * T_l into
  * out[(l * sample_periods + k) * 3 + i] (beta not wrapped), as gb_section_run does.
  * stats may be NULL. Allocates a few kB of workspace per call. Returns GB_OK, GB_EINVAL
  * with err->field (a bad model, state, count or tolerance; a path the CPU lacks),

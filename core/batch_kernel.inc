@@ -274,7 +274,7 @@ BK_NAME(step)(const BK_NAME(par) *p, const BK_NAME(vd) *tp, const BK_NAME(vd) *h
 
 /* Hairer's initial step of gb_ode (ode.c), lane by lane; one vector RHS evaluation. */
 static void BK_NAME(initial_step)(const BK_NAME(par) *p, const BK_NAME(vd) x[3],
-				  const BK_NAME(vd) f[3], const double span[BK_W],
+				  const BK_NAME(vd) f[3], const double span[BK_W], double t0,
 				  double rtol, double atol, double hout[BK_W])
 {
 	typedef BK_NAME(vd) vd;
@@ -299,7 +299,7 @@ static void BK_NAME(initial_step)(const BK_NAME(par) *p, const BK_NAME(vd) x[3],
 	}
 	for (i = 0; i < 3; i++)
 		x1[i] = x[i] + h0 * f[i];
-	t1 = h0;                              /* every lane starts at tau = 0 */
+	t1 = t0 + h0;                         /* every lane starts at tau = t0 */
 	BK_NAME(rhs)(p, &t1, x1, f1);
 	for (l = 0; l < BK_W; l++) {
 		double s2 = 0, d2, dmax, h1;
@@ -323,7 +323,7 @@ static void BK_NAME(initial_step)(const BK_NAME(par) *p, const BK_NAME(vd) x[3],
  */
 static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[3],
 				const gb_torque *torques, size_t base, size_t L, long transient,
-				long sample, double rtol, double atol, double *out,
+				long sample, double t0, double rtol, double atol, double *out,
 				gb_batch_stats *st, gb_batch_lane *lanes, bk_prog *pg)
 {
 	typedef BK_NAME(vd) vd;
@@ -353,10 +353,10 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 		p.k2[l] = m->k2;
 		p.gamma[l] = m->gamma;
 		p.eta[l] = m->eta;
-		if (torques != NULL) {   /* the lane's torque: its piece at tau = 0 */
+		if (torques != NULL) {   /* the lane's torque: its piece at tau = t0 */
 			const gb_torque *q = &torques[g];
 
-			piece[l] = gb_torque_piece(q, 0.0);
+			piece[l] = gb_torque_piece(q, t0);
 			tsw[l] = gb_torque_switch_after(q, piece[l]);
 			p.mon[l] = BK_NAME(level)(q, piece[l]);
 			p.momega[l] = q->omega;
@@ -372,8 +372,8 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 		for (i = 0; i < 3; i++)
 			x[i][l] = initial[g][i];
 		T[l] = gb_model_period(m);
-		t[l] = 0;
-		tv[l] = 0;
+		t[l] = t0;
+		tv[l] = t0;
 		n[l] = 1;
 		kk[l] = 0;
 		facold[l] = 1e-4;
@@ -396,10 +396,10 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 		}
 	}
 	BK_NAME(rhs)(&p, &tv, x, f);
-	BK_NAME(initial_step)(&p, x, f, span, rtol, atol, hc);
+	BK_NAME(initial_step)(&p, x, f, span, t0, rtol, atol, hc);
 	while (ndone < BK_W) {
 		for (l = 0; l < BK_W; l++) {
-			double ts = fmin((double)n[l] * T[l], tsw[l]), h;   /* gb_section_run's */
+			double ts = fmin(t0 + (double)n[l] * T[l], tsw[l]), h; /* gb_section_run's */
 
 			tv[l] = t[l];
 			if (done[l]) {
@@ -488,7 +488,7 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 				p.mon[l] = BK_NAME(level)(q, piece[l]);
 				refresh[l] = 1;
 			}
-			if (t[l] != (double)n[l] * T[l])
+			if (t[l] != t0 + (double)n[l] * T[l])
 				continue;
 			if (n[l] >= transient) {
 				double *o = out + ((base + (size_t)l) * (size_t)sample +

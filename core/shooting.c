@@ -335,11 +335,14 @@ static gb_status sh_check(const gb_shooting_spec *s, gb_error *err)
 				    GB_SHOOTING_ITER_MAX);
 	if (s->method == NULL)
 		return gb_error_set(err, GB_EINVAL, "integrator", "no integration method");
+	if (!(fabs(s->t0_shift) <= 1e6))
+		return gb_error_set(err, GB_EINVAL, "t0_shift", "t0_shift must be finite, "
+				    "|t0_shift| <= 1e6");
 	rc = gb_torque_check(&s->torque, err);
 	if (rc == GB_OK)
 		rc = gb_shooting_torque_fits(&s->torque, s->q * gb_model_period(&s->model),
-					     (double)s->t0_periods * gb_model_period(&s->model),
-					     NULL, err);
+					     (double)s->t0_periods * gb_model_period(&s->model) +
+					     s->t0_shift, NULL, err);
 	return rc;
 }
 
@@ -359,7 +362,7 @@ gb_status gb_shooting_run(const gb_shooting_spec *s, gb_progress_fn progress, vo
 	res->section = malloc(3 * (size_t)s->q * sizeof *res->section);
 	if (res->section == NULL)
 		return gb_error_set(err, GB_ENOMEM, "", "out of memory");
-	t0 = (double)s->t0_periods * gb_model_period(&s->model);
+	t0 = (double)s->t0_periods * gb_model_period(&s->model) + s->t0_shift;
 	memcpy(x, s->guess, sizeof x);
 	/* The flow is 2 pi-periodic in beta: start from the copy in (-pi, pi], so that the
 	 * relative tolerance does not act on a large |beta| of a long rotation. */

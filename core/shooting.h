@@ -3,7 +3,8 @@
  * stroboscopic map, the independent check of harmonic balance (core/ihb.h) and a method
  * of its own.
  *
- *   P(x) = the flow over q T from the section time t0 (a multiple of T), and
+ *   P(x) = the flow over q T from the section time t0 (a multiple of T plus an optional
+ *   shift, a section phase), and
  *   F(x) = P(x) - x - (0, 2 pi w, 0) = 0,   DF = Phi(t0 + q T, t0) - I,
  *
  * with w the winding: whole turns of beta per q T (0 for oscillations, +-1, ... for
@@ -37,7 +38,8 @@
 typedef struct gb_shooting_spec {
 	gb_model model;                 /* parameters (checked) */
 	int q;                          /* period q T, 1..GB_SHOOTING_Q_MAX */
-	long t0_periods;                /* section time t0 = t0_periods T */
+	long t0_periods;                /* section time t0 = t0_periods T + t0_shift */
+	double t0_shift;                /* a section phase (0: none), |t0_shift| <= 1e6 */
 	double guess[3];                /* start of Newton at t0 */
 	int winding_given;              /* 1: use winding, 0: infer it from P(guess) */
 	long winding;                   /* turns of beta per q T (when given) */

@@ -77,7 +77,10 @@ static const bad bads[] = {
 	{"{'kind':'basin','capture':0}", 422, "/capture"},
 	{"{'kind':'basin','max_periods':5}", 422, "/max_periods"},
 	{"{'kind':'basin','check_cells':-1}", 422, "/check_cells"},
-	{"{'kind':'basin','phase':0.5}", 422, "/phase"},
+	/* a torque must repeat with T from the section time phase T on: t_on <= phase T
+	 * (T = 2 pi / 0.12 = 52.4: t_on 30 > 26.2) */
+	{"{'kind':'basin','phase':0.5,'model':{'torque':{'type':'constant','value':0.01,"
+	 "'t_on':30}}}", 422, "/model/torque/t_on"},
 	{"{'kind':'basin','phase':1}", 422, "/phase"},
 	{"{'kind':'basin','phase':-0.1}", 422, "/phase"},
 	{"{'kind':'basin','attractors':[[0,0,0]]}", 422, "/attractors/0"},
@@ -560,6 +563,16 @@ static void check_zoom(void)
 	GB_CHECK(j == NULL && p.status == 422 && strcmp(p.pointer, "/attractors/0/points") == 0,
 		 "the parent's attractors under gamma 0.5 are refused at /attractors/0/points "
 		 "(%d %s: %s)", j ? 0 : p.status, j ? "" : p.pointer, j ? "" : p.detail);
+	gb_job_free(j);
+	/* another section phase: the parent's points are states of another section */
+	t = (char *)q("{'kind':'basin','model':{'gamma':2.9},'phase':0.5,'attractors':"
+		      "{'from_job':'0123456789abcdef0123456789abcdef0123456789abcdef0123456789"
+		      "abcdef'}}");
+	j = gb_job_parse_ex(t, strlen(t), zoom_lookup, NULL, &p);
+	GB_CHECK(j == NULL && p.status == 422 && strcmp(p.pointer, "/attractors/from_job") == 0,
+		 "the parent's attractors (phase 0) at phase 0.5 are refused at "
+		 "/attractors/from_job (%d %s: %s)", j ? 0 : p.status, j ? "" : p.pointer,
+		 j ? "" : p.detail);
 	gb_job_free(j);
 out:
 	json_decref(pd);
