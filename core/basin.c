@@ -101,7 +101,8 @@ typedef struct rejected {
 
 struct gb_basin {
 	gb_basin_spec s;        /* the spec, defaults filled */
-	gb_batch_opts bo;       /* the batched stepper's options */
+	gb_batch_opts bo;       /* the batched stepper's options (true integration) */
+	gb_batch_opts bo_img;   /* the same at the node images' tolerance (image_rtol) */
 	gb_torque tq[2 * GB_BASIN_LANES]; /* s.torque once per lane of a batched call (the
 				 * stepper takes one per lane; bo.torques points here) */
 	long n[3];              /* counts */
@@ -295,7 +296,7 @@ static gb_status images_run(gb_basin *b, const double (*x)[3], size_t n, double 
 	}
 	for (i = 0; i < n; i++)
 		models[i] = b->s.model;
-	rc = gb_batch_section_run(models, x, n, 1, 1, &b->bo, out, &bs, NULL);
+	rc = gb_batch_section_run(models, x, n, 1, 1, &b->bo_img, out, &bs, NULL);
 	if (rc == GB_OK) {
 		*steps += bs.accepted;
 		for (i = 0; i < n; i++)
@@ -303,8 +304,8 @@ static gb_status images_run(gb_basin *b, const double (*x)[3], size_t n, double 
 	} else if (rc == GB_ESTEP || rc == GB_ENONFINITE || rc == GB_EINVAL) {
 		rc = GB_OK;
 		for (i = 0; i < n; i++) {
-			ok[i] = gb_batch_section_run(models, x + i, 1, 1, 1, &b->bo, out + 3 * i,
-						     &bs, NULL) == GB_OK;
+			ok[i] = gb_batch_section_run(models, x + i, 1, 1, 1, &b->bo_img,
+						     out + 3 * i, &bs, NULL) == GB_OK;
 			if (ok[i])
 				*steps += bs.accepted;
 		}
@@ -804,6 +805,11 @@ static gb_status spec_check(gb_basin_spec *s, gb_error *err)
 		s->atol = 1e-10;
 	if (!(s->rtol > 0) || !(s->atol > 0) || !(s->rtol < 1) || !isfinite(s->atol))
 		return gb_error_set(err, GB_EINVAL, "integrator/rtol", "tolerances in (0, 1)");
+	if (s->image_rtol == 0)
+		s->image_rtol = GB_BASIN_IMAGE_RTOL;
+	if (!(s->image_rtol > 0) || !(s->image_rtol <= 1e-3))
+		return gb_error_set(err, GB_EINVAL, "image_rtol", "the node images' tolerance "
+				    "must be in (0, 1e-3]");
 	if (s->fixed_step == 0)
 		s->fixed_step = isfinite(hmin) ? hmin : 0.05;
 	if (!(s->fixed_step > 0) || !isfinite(s->fixed_step))
@@ -863,6 +869,9 @@ gb_basin *gb_basin_new(const gb_basin_spec *spec, gb_error *err)
 			b->tq[a] = b->s.torque;
 		b->bo.torques = b->tq;
 	}
+	b->bo_img = b->bo;
+	b->bo_img.rtol = b->s.image_rtol;
+	b->bo_img.atol = b->s.image_rtol * (b->s.atol / b->s.rtol);
 	b->N = 1;
 	for (a = 0; a < 3; a++) {
 		const gb_basin_axis *x = &b->s.axis[a];
@@ -1751,7 +1760,8 @@ gb_status gb_basin_settle_task(gb_basin *b, size_t k, gb_progress_fn progress, v
 
 		gb_basin_cell_state(b, c, x[i - c0]);
 		for (a = 0; a < 3; a++)
-			img[i - c0][a] = b->D != NULL && b->dstate[c] == 2
+			img[i - c0][a] = b->D != NULL && b->dstate[c] == 2 &&
+					 b->s.image_rtol <= b->s.rtol
 					 ? x[i - c0][a] + b->D[3 * c + a] : NAN;
 	}
 	rc = true_run(b, (const double (*)[3])x, (const double (*)[3])img, b->list + c0,

@@ -46,8 +46,22 @@
  * `direct` skips phases 1 and 2: a few cells spread over the grid are integrated first
  * to find attractors (sequentially), then every cell is one settle task's work.
  *
+ * Node images' tolerance. A node image only has to land in the right lattice box for
+ * the interpolated map, so phase 1 and the lazy nodes integrate at spec.image_rtol
+ * (default GB_BASIN_IMAGE_RTOL), looser than the true integration's rtol. Measured at
+ * gamma 2.9 against `direct` at rtol 1e-8 (the scenes of tests/bench): the labels of
+ * the 101^2 section scene agree on 99.94 % of the cells with images at 1e-8 and on
+ * 99.96 .. 99.99 % with images at 1e-7 .. 1e-3; those of the 31^3 grid on 99.99 % and
+ * 100 %. One period at rtol 1e-5 costs 91 steps against 206 at 1e-8 (2.0 times the node
+ * images per CPU second); its error exceeds 0.1 cell of the 303^3 lattice for 0.27 % of
+ * random states (1e-6: 0.02 %), near-boundary states whose cells are settled. Settling
+ * starts from the cell's own state when image_rtol > rtol (a loose image as its first
+ * sample lost 0.2 .. 3 % of the labels), and it and every verification integrate at
+ * rtol.
+ *
  * True integration of a cell (settling): from its node image P(x) when phase 2 made one
- * (that period is not integrated again), the batched dop853 in rounds of
+ * at the true tolerance (image_rtol <= rtol: that period is not integrated again), else
+ * from x, the batched dop853 in rounds of
  * GB_BASIN_ROUND_PERIODS periods (each round restarts at tau0 from the section state,
  * since the flow is T-periodic), until the state is within `capture` (max-norm, beta
  * modulo 2 pi) of a point of a known attractor on two consecutive section samples (four
@@ -120,6 +134,7 @@
 #define GB_BASIN_TASK_CELLS 2048      /* cells per settle task (default) */
 #define GB_BASIN_IMAGE_TASK_CELLS 8192 /* cells per image task (default) */
 #define GB_BASIN_HIST 32              /* section samples kept for period detection */
+#define GB_BASIN_IMAGE_RTOL 1e-5      /* default rtol of the node images */
 #define GB_BASIN_GIVEN_MAX 32         /* attractors given in a spec */
 #define GB_BASIN_GIVEN_PERIOD 16      /* points of a given orbit, at most */
 #define GB_BASIN_GIVEN_TOL 1e-2       /* given points vs the refined orbit (max norm) */
@@ -147,6 +162,8 @@ typedef struct gb_basin_spec {
 	gb_basin_axis axis[3];       /* x1, beta, beta_dot */
 	gb_basin_method method;      /* MICM or direct */
 	double rtol, atol;           /* batched dop853's tolerances (0: 1e-8, 1e-10) */
+	double image_rtol;           /* the node images' rtol, in (0, 1e-3] (atol scaled
+				      * as atol / rtol; 0: GB_BASIN_IMAGE_RTOL) */
 	gb_batch_isa isa;            /* its path (AUTO: the widest) */
 	double fixed_step;           /* lattice spacing of a fixed axis (0: the smallest
 				      * step of the ranged axes) */

@@ -82,6 +82,8 @@ static const bad bads[] = {
 	{"{'kind':'basin','phase':0.5,'model':{'torque':{'type':'constant','value':0.01,"
 	 "'t_on':30}}}", 422, "/model/torque/t_on"},
 	{"{'kind':'basin','phase':1}", 422, "/phase"},
+	{"{'kind':'basin','image_rtol':0.01}", 422, "/image_rtol"},
+	{"{'kind':'basin','image_rtol':0}", 422, "/image_rtol"},
 	{"{'kind':'basin','phase':-0.1}", 422, "/phase"},
 	{"{'kind':'basin','attractors':[[0,0,0]]}", 422, "/attractors/0"},
 	{"{'kind':'basin','attractors':[]}", 422, "/attractors"},

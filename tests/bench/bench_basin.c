@@ -1,6 +1,6 @@
 /*
- * bench_basin.c: `gimbal bench basins [--quick] [--big]`, cells per second of the basin
- * core (core/basin.h) at gamma 2.9 (the rotating pair R+, R-).
+ * bench_basin.c: `gimbal bench basins [--quick] [--big] [--full]`, cells per second of
+ * the basin core (core/basin.h) at gamma 2.9 (the rotating pair R+, R-).
  *
  * Workloads: the section scene x1 = 0, beta over [-pi, pi] (periodic), beta_dot over
  * [-3, 3] at 101^2 (MICM, lazy MICM, direct) and 303^2 (MICM; direct too with --big),
@@ -14,6 +14,15 @@
  * shared: wall times are of single runs and move with the load; the process's CPU time
  * (all threads) and cells per CPU-second are what to read, and the 2-worker wall time
  * only when the machine is otherwise idle.
+ *
+ * --full: the issue's targets, each one run on 2 workers: the paper's 303^3 MICM full
+ * cell map (x1 in [-2, 2], beta over [-pi, pi], beta_dot over [-3, 3]; target <= 5 min on
+ * 2 cores, memory < 2 GB) and the 303^2 section scene (x1 = 0, lazy MICM, the scene's
+ * default; target <= 10 s). Printed: wall, CPU, cells per wall-s and per CPU-s, the
+ * projected wall on 2 idle cores (CPU / 2), peak RSS (getrusage ru_maxrss, the process
+ * so far), node images, periods per cell (floor 1), cells settled, and the share of the
+ * CPU in the integrating phases (image tasks + settling; the phase-2 pass, which also
+ * makes a scene's lazy images, counted apart).
  */
 #include <math.h>
 #include <pthread.h>
@@ -21,6 +30,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <time.h>
 
 #include "core/basin.h"
@@ -160,6 +170,39 @@ static void bench_one(const char *name, const gb_basin_spec *s)
 	gb_basin_result_clear(&r[1]);
 }
 
+/* One run on 2 workers, with the --full figures. */
+static void bench_full(const char *name, const gb_basin_spec *s)
+{
+	gb_basin_result r;
+	struct rusage ru;
+	times tm;
+	int a;
+
+	if (run_job(s, 2, &r, &tm) != 0) {
+		printf("%s: failed\n", name);
+		return;
+	}
+	getrusage(RUSAGE_SELF, &ru);
+	printf("%s: %ld cells, wall %.1f s, cpu %.1f s (projected wall on 2 idle cores %.1f "
+	       "s), %.0f cells/wall-s, %.0f cells/cpu-s, peak RSS %.0f MB\n", name, r.ncells,
+	       tm.wall, tm.cpu, tm.cpu / 2, (double)r.ncells / tm.wall,
+	       (double)r.ncells / tm.cpu, (double)ru.ru_maxrss / 1024);
+	printf("  node images %ld (lazy %ld), periods %ld (%.2f a cell, floor 1), settled %ld "
+	       "(%.3f of the cells), boundary share %.3f, image_rtol %.0e\n",
+	       r.stats.node_images, r.stats.lazy_images, r.stats.periods + r.stats.node_images,
+	       (double)(r.stats.periods + r.stats.node_images) / (double)r.ncells,
+	       r.stats.settled, (double)r.stats.settled / (double)r.ncells, r.boundary_share,
+	       s->image_rtol > 0 ? s->image_rtol : GB_BASIN_IMAGE_RTOL);
+	printf("  cpu: images %.1f s, map pass %.1f s, settling %.1f s; integrating phases "
+	       "%.1f %% of the cpu\n  attractors:", tm.img, tm.map, tm.settle,
+	       100 * (tm.img + tm.settle) / tm.cpu);
+	for (a = 0; a < r.nattr; a++)
+		printf("%s %+ld/%d %.4f%s", a ? "," : "", r.attr[a].turns, r.attr[a].period,
+		       r.attr[a].fraction, r.attr[a].verified ? "" : " (unverified)");
+	printf("\n");
+	gb_basin_result_clear(&r);
+}
+
 static void scene(gb_basin_spec *s, long n, gb_basin_method m, int lazy)
 {
 	memset(s, 0, sizeof *s);
@@ -174,7 +217,7 @@ static void scene(gb_basin_spec *s, long n, gb_basin_method m, int lazy)
 
 int gb_bench_basin(int argc, char **argv)
 {
-	int quick = 0, big = 0, i;
+	int quick = 0, big = 0, full = 0, i;
 	gb_basin_spec s;
 	long n3;
 
@@ -183,6 +226,18 @@ int gb_bench_basin(int argc, char **argv)
 			quick = 1;
 		else if (strcmp(argv[i], "--big") == 0)
 			big = 1;
+		else if (strcmp(argv[i], "--full") == 0)
+			full = 1;
+	}
+	if (full) {
+		printf("basins at gamma 2.9, rtol 1e-8, atol 1e-10, capture 1e-2, node images at "
+		       "rtol %.0e; 2 workers\n", GB_BASIN_IMAGE_RTOL);
+		scene(&s, 303, GB_BASIN_MICM, 1);
+		bench_full("scene 303^2 lazy", &s);
+		scene(&s, 303, GB_BASIN_MICM, 0);
+		s.axis[0] = (gb_basin_axis){ -2, 2, 303 };
+		bench_full("grid 303^3 micm", &s);
+		return 0;
 	}
 	printf("basins at gamma 2.9, rtol 1e-8, atol 1e-10, capture 1e-2; periods = node images + "
 	       "true integration; 'floor' = periods per cell\n");

@@ -26,7 +26,8 @@ int gb_bench_main(int argc, char **argv)
 		      "  http         the daemon under 100 keep-alive connections: req/s and\n"
 		      "               p50/p99 of a stored result, a cached POST and /healthz\n"
 		      "  basins       cells per second of basin maps (MICM, lazy, direct) on\n"
-		      "               section scenes and a 3-D grid, 1 and 2 workers\n"
+		      "               section scenes and a 3-D grid, 1 and 2 workers (--quick,\n"
+		      "               --big; --full: the 303^3 grid and the 303^2 scene)\n"
 		      "  control      a Lyapunov sweep of 100 constant torques (chaos at gamma\n"
 		      "               2.822 and where the torque ends it), exponents to 1e-3\n"
 
