@@ -200,6 +200,7 @@ static void bench_full(const char *name, const gb_basin_spec *s)
 		printf("%s %+ld/%d %.4f%s", a ? "," : "", r.attr[a].turns, r.attr[a].period,
 		       r.attr[a].fraction, r.attr[a].verified ? "" : " (unverified)");
 	printf("\n");
+	fflush(stdout);         /* the 303^3 run takes minutes: show the scene's lines now */
 	gb_basin_result_clear(&r);
 }
 
@@ -232,6 +233,7 @@ int gb_bench_basin(int argc, char **argv)
 	if (full) {
 		printf("basins at gamma 2.9, rtol 1e-8, atol 1e-10, capture 1e-2, node images at "
 		       "rtol %.0e; 2 workers\n", GB_BASIN_IMAGE_RTOL);
+		fflush(stdout);
 		scene(&s, 303, GB_BASIN_MICM, 1);
 		bench_full("scene 303^2 lazy", &s);
 		scene(&s, 303, GB_BASIN_MICM, 0);
