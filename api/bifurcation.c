@@ -11,6 +11,19 @@
  * in follow mode the values form one task, each starting from the last section state of
  * the previous (one attractor's branch).
  *
+ * Early end of the transient (transient_exit "early", the default; follow mode without a
+ * torque): gb_section_run with settle_tol = min(period_tol, rtol) / 10 (core/section.h:
+ * the transient ends once the section points have settled on a period-p cycle, the bound
+ * on what the rest of the transient would still move them within settle_tol, at the
+ * cycle's phase of the full transient; checked on the sample, else the value is run
+ * again with the whole transient). A branch starts each value on the previous one's
+ * attractor, so a periodic value settles in some 13-60 periods instead of 300; chaotic
+ * values run the whole transient. Below the integration's noise floor (the scatter of a
+ * periodic sample, its residual: some 1e-9 with dop853 at rtol 1e-8, 1e-10 with taylor
+ * at 1e-6) the bound cannot be met, so at dop853's default rtol few values end early. Measured on the paper-size diagram, `gimbal bench
+ * analyses --diagram`: see the README. tests/api/test_analyses.c compares a reduced
+ * branch against transient_exit "full".
+ *
  * Batched fixed mode: with dop853 and no hmax (the batch has none), with or without a
  * torque (each lane its own, of the model's kind: a torque sweep's values), a task is a group of GB_BIF_GROUP
  * consecutive values integrated in lockstep by gb_batch_section_run (core/batch.h:
@@ -54,8 +67,11 @@ typedef struct gb_bif_job {
 	int wrap;                  /* beta into (-pi, pi] in the result */
 	int lyapunov;              /* also the largest exponent per value */
 	double period_tol;         /* period detection tolerance */
+	int transient_exit;        /* 0 early (follow mode, no torque), 1 full */
 	gb_integrator integ;       /* method and tolerances */
 } gb_bif_job;
+
+static const char *const gb_bif_exits[] = { "early", "full", NULL };
 
 static double gb_bif_horizon(const gb_fctx *c)
 {
@@ -115,6 +131,14 @@ const gb_fdesc gb_bifurcation_rows[] = {
 	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0, .hi = 1,
 	  .dflt = GB_SECTION_TOL_DEFAULT, .doc = "Two section points closer than this are "
 	  "the same point (period detection).", .form = "{\"group\":\"Sweep\"}" },
+	{ .name = "transient_exit", .type = GB_F_ENUM, .off = BIF(transient_exit),
+	  .names = gb_bif_exits, .dflt = 0, .flags = GB_FD_OMIT_DEFAULT,
+	  .doc = "early: in follow mode without a torque a value's transient ends once its "
+	  "section points have settled on a periodic cycle (the rest of the transient would "
+	  "move them by at most min(period_tol, rtol) / 10; checked on the sample, else "
+	  "the whole transient is run), at the cycle's phase of the whole transient; "
+	  "full: every transient period (fixed mode always).",
+	  .form = "{\"group\":\"Sweep\",\"more\":true}" },
 	{ .name = "lyapunov", .type = GB_F_BOOL, .off = BIF(lyapunov), .dflt = 0,
 	  .doc = "Also the largest Lyapunov exponent at each value (over sample_periods).",
 	  .form = "{\"group\":\"Sweep\",\"label\":\"largest exponent\"}" },
@@ -163,6 +187,8 @@ typedef struct gb_bif_point {
 	double residual;        /* periodicity residual */
 	double winding;         /* turns of beta per period */
 	double lmax, lerr;      /* largest exponent and its error (when asked) */
+	long transient;         /* transient periods integrated (fewer when it ended early) */
+	int redone;             /* 1: ended early, failed the check, run again in full */
 	unsigned long nfe;      /* RHS evaluations */
 	unsigned long steps;    /* steps */
 	double err_sum;         /* local error estimates */
@@ -261,6 +287,16 @@ static gb_status gb_bif_lyapunov(const gb_bif_job *j, const gb_model *m, const g
 	return GB_OK;
 }
 
+/* settle_tol of the section runs: min(period_tol, rtol) / 10 when early, else 0. */
+static double gb_bif_settle_tol(const gb_bif_job *j)
+{
+	double r = j->integ.ode.rtol > 0 ? j->integ.ode.rtol : j->period_tol;
+
+	if (!j->sweep.follow || j->transient_exit != 0 || j->torque.kind != GB_TORQUE_NONE)
+		return 0;
+	return fmin(j->period_tol, r) / 10;
+}
+
 /* One value: section run from x0, then the exponent from the first sample. */
 static gb_status gb_bif_value(const gb_bif_job *j, double v, const double x0[3],
 			      gb_bif_prog *bp, gb_bif_point *pt, gb_problem *p)
@@ -280,6 +316,7 @@ static gb_status gb_bif_value(const gb_bif_job *j, double v, const double x0[3],
 	s.method = j->integ.method;
 	s.ode = j->integ.ode;
 	s.period_tol = j->period_tol;
+	s.settle_tol = gb_bif_settle_tol(j);
 	bp->share = j->lyapunov ? 0.5 : 1.0;
 	bp->lo = 0;
 	rc = gb_section_run(&s, bp->fn ? gb_bif_progress : NULL, bp, &r, &err);
@@ -296,6 +333,8 @@ static gb_status gb_bif_value(const gb_bif_job *j, double v, const double x0[3],
 	pt->steps = r.stats.accepted + r.stats.rejected;
 	pt->err_sum = r.stats.err_sum;
 	pt->wall_s = r.wall_s;
+	pt->transient = r.transient_used;
+	pt->redone = r.settle_redone;
 	r.x = NULL;                 /* now owned by pt */
 	if (j->lyapunov) {
 		bp->lo = 0.5;
@@ -437,6 +476,7 @@ static gb_status gb_bif_group(const gb_bif_job *j, gb_bif_out *o, gb_progress_fn
 		pt->steps = ln[k].accepted + ln[k].rejected;
 		pt->err_sum = ln[k].err_sum;
 		pt->wall_s = wall / (double)o->count;
+		pt->transient = j->transient_periods;
 	}
 	if (j->lyapunov)
 		rc = gb_bif_group_lyapunov(j, o, m, q, (const double (*)[3])x0, share, &gp, p);
@@ -515,7 +555,7 @@ static double gb_bif_beta(const gb_bif_job *j, double b)
 /* The accuracy and cost blocks. */
 static gb_status gb_bif_enc_acc(json_t *doc, const gb_bif_job *j, double errsum,
 				unsigned long nfe, unsigned long steps, double wall, size_t n,
-				const gb_bif_out *o0, gb_problem *p)
+				unsigned long redone, const gb_bif_out *o0, gb_problem *p)
 {
 	json_t *acc = json_object(), *cost = json_object();
 	const char *a = "/accuracy";
@@ -535,6 +575,24 @@ static gb_status gb_bif_enc_acc(json_t *doc, const gb_bif_job *j, double errsum,
 			 "lockstep, per-lane step control%s", o0->width, gb_batch_isa_str(o0->isa),
 			 GB_BIF_GROUP, j->lyapunov ? "; the exponents too (batched tangent)" : "");
 		rc = gb_enc_set_new(acc, a, "batched", json_string(b), p);
+	}
+	if (rc == GB_OK) {
+		double st = gb_bif_settle_tol(j);
+		char b[448];
+
+		if (st > 0)
+			snprintf(b, sizeof b, "early: a value's transient ends once its section "
+				 "points have settled on a period-p cycle, the rest of the transient "
+				 "bounded to move them by at most settle_tol = min(period_tol, rtol) "
+				 "/ 10 = %.3g (beyond the scatter of each sample, its residual), "
+				 "at the whole transient's phase; the sample then must "
+				 "have a period dividing p, else the whole transient is run "
+				 "(transient_periods_used per value)", st);
+		else
+			snprintf(b, sizeof b, "full: every value runs transient_periods%s",
+				 j->transient_exit == 0 ? (j->sweep.follow ? " (a torque: not "
+				 "T-periodic in general)" : " (fixed mode)") : "");
+		rc = gb_enc_set_new(acc, a, "transient_exit", json_string(b), p);
 	}
 	if (rc == GB_OK)
 		rc = gb_enc_set_real(acc, a, "error_estimate", errsum, p);
@@ -557,6 +615,9 @@ static gb_status gb_bif_enc_acc(json_t *doc, const gb_bif_job *j, double errsum,
 		rc = gb_enc_set_new(cost, "/cost", "steps", json_integer((json_int_t)steps), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(cost, "/cost", "tasks", json_integer((json_int_t)n), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(cost, "/cost", "transient_redone",
+				    json_integer((json_int_t)redone), p);
 	return rc;
 }
 
@@ -564,7 +625,9 @@ static gb_status gb_bif_enc_acc(json_t *doc, const gb_bif_job *j, double errsum,
 typedef struct gb_bif_sums {
 	double *resid, *wind, *lmax, *lerr;  /* per value (nv each) */
 	json_t *per, *why, *num, *den;       /* per value: period, reason, turns, period */
+	json_t *tru;                         /* per value: transient periods integrated */
 	unsigned long nfe, steps;            /* over every value */
+	unsigned long redone;                /* values whose early end was undone */
 	double wall, errsum;
 } gb_bif_sums;
 
@@ -578,6 +641,7 @@ static void gb_bif_sums_clear(gb_bif_sums *u)
 	json_decref(u->why);
 	json_decref(u->num);
 	json_decref(u->den);
+	json_decref(u->tru);
 }
 
 /* kind, parameter, values: the members before the points. */
@@ -618,13 +682,16 @@ static gb_status gb_bif_enc_tail(json_t *doc, const gb_bif_job *j, const gb_bif_
 		rc = gb_enc_set_new(doc, "", "winding_numerator", json_incref(u->num), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(doc, "", "winding_denominator", json_incref(u->den), p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(doc, "", "transient_periods_used", json_incref(u->tru), p);
 	if (rc == GB_OK && j->lyapunov) {
 		rc = gb_enc_set_reals(doc, "", "lyapunov_max", u->lmax, nv, p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_reals(doc, "", "lyapunov_max_error", u->lerr, nv, p);
 	}
 	if (rc == GB_OK)
-		rc = gb_bif_enc_acc(doc, j, u->errsum, u->nfe, u->steps, u->wall, n, o0, p);
+		rc = gb_bif_enc_acc(doc, j, u->errsum, u->nfe, u->steps, u->wall, n, u->redone,
+				    o0, p);
 	return rc;
 }
 
@@ -674,6 +741,7 @@ static gb_status gb_bif_gather(const gb_bif_job *j, void *const *outs, size_t n,
 					    json_array_append_new(u->why, json_string(
 						    gb_section_reason_str(pt->reason))) != 0 ||
 					    json_array_append_new(u->num, json_integer(pt->turns)) != 0 ||
+					    json_array_append_new(u->tru, json_integer(pt->transient)) != 0 ||
 					    json_array_append_new(u->den, json_integer(pt->period)) != 0)) {
 				rc = GB_ENOMEM;
 				gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
@@ -686,6 +754,7 @@ static gb_status gb_bif_gather(const gb_bif_job *j, void *const *outs, size_t n,
 			u->steps += pt->steps;
 			u->wall += pt->wall_s;
 			u->errsum += pt->err_sum;
+			u->redone += (unsigned long)pt->redone;
 		}
 	}
 	if (rc == GB_OK && w != NULL)
@@ -729,8 +798,9 @@ static gb_status gb_bif_reduce_as(const gb_bif_job *j, void *const *outs, size_t
 	u.why = json_array();
 	u.num = json_array();
 	u.den = json_array();
+	u.tru = json_array();
 	if (!u.resid || !u.wind || !u.lmax || !u.lerr || !u.per || !u.why || !u.num ||
-	    !u.den || !doc || !head || !pts) {
+	    !u.den || !u.tru || !doc || !head || !pts) {
 		rc = GB_ENOMEM;
 		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
 		goto out;

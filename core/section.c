@@ -134,15 +134,66 @@ void gb_section_result_finish(gb_section_result *res, double period_tol)
 	res->winding = m > 0 ? (res->x[3 * m + 1] - res->x[1]) / (2 * M_PI * (double)m) : 0;
 }
 
-gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void *ctx,
-			 gb_section_result *res, gb_error *err)
+#define SEC_SETTLE_W 6          /* least window of the early end, periods */
+
+/* The differences |P_m - P_{m-p}| for m in (lo, hi], their maximum. */
+static double sec_window(const double *P, long lo, long hi, long p)
+{
+	double e = 0;
+	long m;
+
+	for (m = lo + 1; m <= hi; m++)
+		e = fmax(e, sec_dist(P + 3 * m, P + 3 * (m - p)));
+	return e;
+}
+
+/*
+ * The early end's test at section time n of N (section.h): the first candidate p <= pmax
+ * whose bound B is within settle_tol, with its E_b in *eb; 0 when none. P holds P_0..P_n.
+ */
+static long sec_settled(const double *P, long n, long N, long pmax, double tol,
+			double settle_tol, double *eb)
+{
+	long p;
+
+	for (p = 1; p <= pmax; p++) {
+		long W = p > SEC_SETTLE_W ? p : SEC_SETTLE_W, J;
+		double ea, b, rho, B;
+
+		if (n - 2 * W - p < 0)
+			break;                  /* the larger p need still longer windows */
+		if (!(sec_dist(P + 3 * n, P + 3 * (n - p)) < tol))
+			continue;
+		b = sec_window(P, n - W, n, p);
+		ea = sec_window(P, n - 2 * W, n - W, p);
+		if (!(b <= ea))
+			continue;               /* growing (or not finite) */
+		rho = ea > 0 ? pow(b / ea, (double)p / (double)W) : 0;
+		J = (N - n + p - 1) / p;
+		B = b * fmax(1, rho < 1 ? fmin(rho / (1 - rho), (double)J) : (double)J);
+		if (B <= settle_tol) {
+			*eb = b;
+			return p;
+		}
+	}
+	return 0;
+}
+
+/*
+ * One run of gb_section_run; settle: whether the transient may end early (section.h),
+ * *eb then the E_b it ended on.
+ */
+static gb_status sec_run(const gb_section_spec *s, int settle, double *eb,
+			 gb_progress_fn progress, void *ctx, gb_section_result *res, gb_error *err)
 {
 	sec_params par = { &s->model, &s->torque, gb_torque_piece(&s->torque, 0.0),
 			   { 0, 0, 0, 1, 0 } };
 	gb_ode_system sys = { sec_rhs, 3, &par, NULL, sec_series };
 	gb_ode *ode = NULL;
-	double T, t0 = now_s(), last = t0, t_switch;
-	long ntot, n = 1, k = 0;
+	double T, t0 = now_s(), last = t0, t_switch, *P = NULL;
+	long ntot, n = 1, k = 0, N = s->transient_periods, pmax, jump_at = -1, sp = 0;
+	long first = N;          /* the first sampled section index */
+	double shift = 0;        /* added to the sampled betas (the turns of N - first) */
 	unsigned long steps = 0;
 	gb_status rc;
 
@@ -160,10 +211,20 @@ gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void
 				    "need transient_periods >= 0, sample_periods >= 1, a method");
 	T = gb_model_period(&s->model);
 	ntot = s->transient_periods + s->sample_periods - 1;  /* the last section index */
+	pmax = s->sample_periods / 2 < GB_SECTION_PERIOD_MAX ? s->sample_periods / 2
+							     : GB_SECTION_PERIOD_MAX;
+	settle = settle && s->torque.kind == GB_TORQUE_NONE && pmax > 0 &&
+		 N > 2 * SEC_SETTLE_W + 1;
 	res->x = malloc(3 * (size_t)s->sample_periods * sizeof *res->x);
-	if (res->x == NULL)
+	if (settle)
+		P = malloc(3 * (size_t)(N + 1) * sizeof *P);
+	if (res->x == NULL || (settle && P == NULL)) {
+		free(P);
 		return gb_error_set(err, GB_ENOMEM, "", "out of memory for %ld section points",
 				    s->sample_periods);
+	}
+	if (settle)
+		memcpy(P, s->initial, 3 * sizeof *P);
 	ode = gb_ode_new(s->method, &sys, &s->ode, err);
 	if (ode == NULL) {
 		rc = err ? err->code : GB_ENOMEM;
@@ -178,6 +239,7 @@ gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void
 		memcpy(res->x, s->initial, 3 * sizeof(double));
 		k = 1;
 	}
+	res->transient_used = N;
 	t_switch = gb_torque_switch_after(&s->torque, par.piece);
 	while (n <= ntot) {
 		double t_stop = fmin((double)n * T, t_switch), t;
@@ -199,8 +261,31 @@ gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void
 			}
 		}
 		if (t == (double)n * T) {
-			if (n >= s->transient_periods)
-				memcpy(res->x + 3 * k++, gb_ode_x(ode), 3 * sizeof(double));
+			if (n >= first) {
+				memcpy(res->x + 3 * k, gb_ode_x(ode), 3 * sizeof(double));
+				res->x[3 * k++ + 1] += shift;
+			}
+			if (P != NULL && n < N && jump_at < 0) {
+				memcpy(P + 3 * n, gb_ode_x(ode), 3 * sizeof *P);
+				sp = sec_settled(P, n, N, pmax, s->period_tol > 0 ? s->period_tol :
+						 GB_SECTION_TOL_DEFAULT, s->settle_tol, eb);
+				if (sp > 0)
+					jump_at = n + (N - n) % sp;
+			}
+			if (n == jump_at && n < N) {
+				/* n is N's phase of the cycle: sample from here, beta wound on */
+				double turns = (double)lround((gb_ode_x(ode)[1] -
+							       P[3 * (n - sp) + 1]) / (2 * M_PI));
+
+				shift = 2 * M_PI * turns * (double)((N - n) / sp);
+				res->transient_used = n;
+				res->settle_period = (int)sp;
+				first = n;
+				ntot = n + s->sample_periods - 1;
+				memcpy(res->x, gb_ode_x(ode), 3 * sizeof(double));
+				res->x[1] += shift;
+				k = 1;
+			}
 			n++;
 		}
 		if (progress != NULL && ++steps % 64 == 0) {
@@ -219,6 +304,7 @@ gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void
 	gb_section_result_finish(res, s->period_tol);
 	res->stats = *gb_ode_get_stats(ode);
 	gb_ode_free(ode);
+	free(P);
 	res->wall_s = now_s() - t0;
 	if (k != s->sample_periods)
 		return gb_error_set(err, GB_EINTERNAL, "", "sampled %ld of %ld", k,
@@ -226,6 +312,41 @@ gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void
 	return GB_OK;
 fail:
 	gb_ode_free(ode);
+	free(P);
 	gb_section_result_clear(res);
 	return rc;
+}
+
+/* The early end's check (section.h): a period dividing p, repeating at p within bound. */
+static int sec_settle_confirmed(const gb_section_result *r, double eb, double settle_tol)
+{
+	return r->period > 0 && r->settle_period % r->period == 0 &&
+	       sec_repeat(r->x, r->n, r->settle_period, INFINITY) <=
+		       fmax(4 * eb, settle_tol);
+}
+
+gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void *ctx,
+			 gb_section_result *res, gb_error *err)
+{
+	gb_section_result full;
+	double eb = 0;
+	gb_status rc = sec_run(s, s->settle_tol > 0, &eb, progress, ctx, res, err);
+
+	if (rc != GB_OK || res->settle_period == 0 ||
+	    sec_settle_confirmed(res, eb, s->settle_tol))
+		return rc;
+	rc = sec_run(s, 0, &eb, progress, ctx, &full, err);
+	if (rc != GB_OK) {
+		gb_section_result_clear(res);
+		return rc;
+	}
+	full.stats.nfe += res->stats.nfe;          /* both runs' cost */
+	full.stats.accepted += res->stats.accepted;
+	full.stats.rejected += res->stats.rejected;
+	full.stats.err_sum += res->stats.err_sum;
+	full.wall_s += res->wall_s;
+	full.settle_redone = 1;
+	gb_section_result_clear(res);
+	*res = full;
+	return GB_OK;
 }

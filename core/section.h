@@ -19,6 +19,27 @@
  * the increment over one forcing period depends on the state modulo 2 pi only, so it
  * is the same integer from every sample). The fraction is not reduced: 15 / 20 is a
  * period-20 orbit, 3 / 4 a period-4 one.
+ *
+ * Early end of the transient (settle_tol > 0, no torque): the transient is N =
+ * transient_periods periods, but on a stable periodic orbit the section points have
+ * settled long before (strong damping: some 5 to 20 periods near a period-1 or -2 orbit
+ * of the paper's diagram). At each section time n < N, for each candidate p = 1, 2, ..,
+ * p_max (the sample's) with e_n = |P_n - P_{n-p}| < tol, the differences e_m = |P_m -
+ * P_{m-p}| over two windows of W = max(p, 6) periods, (n - 2W, n - W] and (n - W, n],
+ * give their maxima E_a and E_b; with the decay per p periods rho = (E_b / E_a)^(p / W),
+ * the points still to come move P_n by at most about
+ *   B = E_b max(1, min(rho / (1 - rho), ceil((N - n) / p)))   (rho >= 1: the second)
+ * (the sum of the future e's, each at most E_b rho^j; at least E_b, since at the
+ * integration's noise floor the e's stop decaying and the ratio says nothing). When B <=
+ * settle_tol, the run goes on r = (N - n) mod p periods to n + r (N's phase of the
+ * cycle) and samples from there, on the same steps, its betas advanced by 2 pi turns
+ * (N - n - r) / p (the whole turns of one cycle, as the full transient would have wound
+ * them). So the sample equals the full transient's within settle_tol, beyond the
+ * scatter each sample has about the cycle (its residual). The check: the sample must
+ * have a period q dividing p and repeat at p within max(4 E_b, settle_tol); otherwise
+ * the value is integrated again with the whole transient (res->settle_redone, both
+ * runs' cost counted). A torque is not T-periodic in general, so with one the whole
+ * transient always runs.
  */
 #ifndef GB_SECTION_H
 #define GB_SECTION_H
@@ -40,6 +61,8 @@ typedef struct gb_section_spec {
 	gb_ode_opts ode;                /* its tolerances or step */
 	gb_torque torque;               /* open-loop torque (zeroed: none) */
 	double period_tol;              /* period detection tolerance (0: the default) */
+	double settle_tol;              /* > 0: the transient may end early within it
+					 * (above); 0: every transient period */
 } gb_section_spec;
 
 /* Why a sample has the period it has. */
@@ -77,6 +100,11 @@ typedef struct gb_section_result {
 	gb_section_class cls;  /* the whole classification: p_max, reason, turns */
 	gb_ode_stats stats;    /* cost and local errors */
 	double wall_s;         /* wall time */
+	long transient_used;   /* transient periods integrated: transient_periods, or fewer
+				* when it ended early */
+	int settle_period;     /* the p it ended early on (0: it did not) */
+	int settle_redone;     /* 1: it ended early, the check failed, the whole transient
+				* was run again */
 } gb_section_result;
 
 /*

@@ -14,7 +14,9 @@
  *     tasks, each a batched run in SIMD lanes); its tasks in reverse order give the same
  *     text too;
  *   - result fields, periods and windings of a small gamma sweep against the core's own
- *     section run (the core tests check those against Floquet multipliers).
+ *     section run (the core tests check those against Floquet multipliers);
+ *   - follow mode's early end of the transient against the whole transient on a reduced
+ *     branch (check_early_exit).
  */
 #include <math.h>
 #include <pthread.h>
@@ -652,8 +654,87 @@ static void check_from_job(void)
 	GB_CHECK(j == NULL && strcmp(p.pointer, "/from_job") == 0, "other kinds: unknown field");
 }
 
+/*
+ * transient_exit "early" (the default) against "full" on a reduced branch: gamma 3.02 ..
+ * 3.065 in 10 values from a state of the paper's branch from (1, 3, 0) (its end at
+ * 3.015), period 1, the doubling to 2 near 3.052 and to 4 near 3.064, where the section
+ * points settle slowly (the bound of core/section.h must then hold with rho near 1);
+ * taylor at rtol 1e-6 (the diagram's fastest setting, `gimbal bench analyses`), so
+ * settle_tol = min(period_tol, rtol) / 10 = 1e-7. Every value periodic on both paths (no
+ * chaos: a chaotic value amplifies any difference of its start). Checks: the same period
+ * everywhere; at each value the points within settle_tol plus both runs' periodicity
+ * residuals (each sample scatters about the cycle by its residual; measured: 8.0e-8 at
+ * 3.055, which settled after 166 periods, elsewhere <= 2.3e-8); the early path
+ * integrated less than half the transient periods (measured 394 of 3000), every value at
+ * least 13 (two windows of 6 periods and p), none redone; the full path 300 at each.
+ */
+#define EARLY_BASE "{'kind':'bifurcation','from':3.02,'to':3.065,'count':10," \
+		   "'mode':'follow','initial':[0.082241319691,0.285086408924,0.214898903595]," \
+		   "'integrator':{'method':'taylor','rtol':1e-6,'atol':1e-8}%s}"
+static void check_early_exit(void)
+{
+	char spec[512], *ta = NULL, *tb = NULL;
+	gb_job *ja, *jb;
+	gb_problem p;
+	json_t *a = NULL, *b = NULL;
+	double dmax = 0;
+	long used = 0;
+	size_t i, k;
+
+	snprintf(spec, sizeof spec, EARLY_BASE, "");
+	ja = parse(spec);
+	snprintf(spec, sizeof spec, EARLY_BASE, ",'transient_exit':'full'");
+	jb = parse(spec);
+	if (ja == NULL || jb == NULL || gb_job_run(ja, NULL, NULL, &ta, NULL, &p) != GB_OK ||
+	    gb_job_run(jb, NULL, NULL, &tb, NULL, &p) != GB_OK) {
+		GB_CHECK(0, "early and full branches run");
+		goto done;
+	}
+	a = json_loads(ta, 0, NULL);
+	b = json_loads(tb, 0, NULL);
+	for (i = 0; a != NULL && b != NULL && i < 10; i++) {
+		json_int_t pa = json_integer_value(json_array_get(json_object_get(a, "period"), i));
+		json_int_t pb = json_integer_value(json_array_get(json_object_get(b, "period"), i));
+		json_int_t ua = json_integer_value(json_array_get(json_object_get(a,
+						"transient_periods_used"), i));
+		json_int_t ub = json_integer_value(json_array_get(json_object_get(b,
+						"transient_periods_used"), i));
+		json_t *xa = json_array_get(json_object_get(a, "points"), i);
+		json_t *xb = json_array_get(json_object_get(b, "points"), i);
+		double ra = json_number_value(json_array_get(json_object_get(a, "residual"), i));
+		double rb = json_number_value(json_array_get(json_object_get(b, "residual"), i));
+		double d = 0;
+
+		GB_CHECK(pa == pb && pa > 0, "value %zu: period %d early, %d full", i, (int)pa,
+			 (int)pb);
+		GB_CHECK(ua >= 13 && ua <= 300 && ub == 300, "value %zu: transient %d early, %d "
+			 "full", i, (int)ua, (int)ub);
+		used += (long)ua;
+		for (k = 0; k < json_array_size(xb); k++)
+			d = fmax(d, row_dist(json_array_get(xa, k), json_array_get(xb, k)));
+		GB_CHECK(d <= 1e-7 + ra + rb, "value %zu: early points within 1e-7 + %.3g + %.3g "
+			 "of full (%.3g)", i, ra, rb, d);
+		dmax = fmax(dmax, d);
+	}
+	printf("early transient end: %ld of 3000 transient periods, points within %.3g of "
+	       "the whole transient's\n", used, dmax);
+	GB_CHECK(used < 1500, "early end used %ld < 1500 transient periods", used);
+	GB_CHECK(json_integer_value(json_object_get(json_object_get(a, "cost"),
+						    "transient_redone")) == 0, "none redone");
+	GB_CHECK(strncmp(json_string_value(json_object_get(json_object_get(b, "accuracy"),
+				"transient_exit")), "full", 4) == 0, "full says full");
+done:
+	json_decref(a);
+	json_decref(b);
+	free(ta);
+	free(tb);
+	gb_job_free(ja);
+	gb_job_free(jb);
+}
+
 int main(void)
 {
+	check_early_exit();
 	check_from_job();
 	check_bad();
 	check_canonical();

@@ -27,7 +27,13 @@
  *     taylor's section points on a periodic attractor are dopri5's as a set of points
  *     (TAYLOR_SECTION_TOL; measured 7.4e-9 at the period 20, 1.3e-10 and below at the others);
  *   - with a periodic torque (the torque's series in the section run): taylor against
- *     dop853, both at 1e-12, over 20 periods from (1, 3, 0), within 1e-8.
+ *     dop853, both at 1e-12, over 20 periods from (1, 3, 0), within 1e-8;
+ *   - the early end of the transient (settle_tol 1e-9, taylor at rtol 1e-8) against the
+ *     whole transient from (1, 3, 0): at gamma 2.9 (period 1, winding -1: beta unwrapped,
+ *     so the wound-on turns are checked too) and 2.7 (period 2: the phase of the full
+ *     transient) the points within settle_tol plus both samples' residuals, element by
+ *     element with beta not reduced, after fewer transient periods; at 2.6 (chaos) the
+ *     whole transient runs.
  */
 #include <math.h>
 #include <stdio.h>
@@ -356,8 +362,58 @@ static void check_taylor_torque(void)
 	gb_section_result_clear(&b);
 }
 
+static void check_early_end(void)
+{
+	const double g[3] = { 2.9, 2.7, 2.6 };
+	int i;
+
+	for (i = 0; i < 3; i++) {
+		gb_section_spec s;
+		gb_section_result a, b;
+		double d = 0;
+		long k;
+		int j;
+
+		memset(&s, 0, sizeof s);
+		gb_model_init_paper(&s.model);
+		s.model.gamma = g[i];
+		s.initial[0] = 1;
+		s.initial[1] = 3;
+		s.transient_periods = 300;
+		s.sample_periods = 64;
+		s.method = &gb_stepper_taylor;
+		s.ode.rtol = 1e-8;
+		s.ode.atol = 1e-10;
+		GB_CHECK(gb_section_run(&s, NULL, NULL, &a, NULL) == GB_OK, "full at %g", g[i]);
+		s.settle_tol = 1e-9;
+		GB_CHECK(gb_section_run(&s, NULL, NULL, &b, NULL) == GB_OK, "early at %g", g[i]);
+		for (k = 0; k < 3 * a.n; k++)
+			d = fmax(d, fabs(a.x[k] - b.x[k]));
+		j = a.period > 0;
+		printf("gamma %.2f early end: %ld transient periods (p %d, redone %d), period %d "
+		       "(full %d), points within %.3g (residuals %.2g, %.2g)\n", g[i],
+		       b.transient_used, b.settle_period, b.settle_redone, b.period, a.period, d,
+		       a.residual, b.residual);
+		GB_CHECK(a.transient_used == 300 && a.settle_period == 0, "full runs 300");
+		if (j) {
+			GB_CHECK(b.period == a.period && b.transient_used < 100 &&
+				 b.settle_period % a.period == 0 && !b.settle_redone,
+				 "gamma %g: period %d after %ld periods", g[i], b.period,
+				 b.transient_used);
+			GB_CHECK(d <= 1e-9 + a.residual + b.residual, "gamma %g: early points within "
+				 "%.3g of full", g[i], d);
+		} else {
+			GB_CHECK(b.period == 0 && b.transient_used == 300 && d == 0,
+				 "gamma %g (chaos): the whole transient, the same points", g[i]);
+		}
+		gb_section_result_clear(&a);
+		gb_section_result_clear(&b);
+	}
+}
+
 int main(void)
 {
+	check_early_end();
 	check_synthetic();
 	check_every_period();
 	check_floquet(2.9, 1, -1);
