@@ -13,6 +13,7 @@
  */
 #include "api/desc.h"
 
+#include <math.h>
 #include <stddef.h>
 
 #include <stdio.h>
@@ -88,7 +89,7 @@ static double default_h(const gb_fdesc *f, const gb_fctx *c)
 	  .dflt = 1e-6, .doc = "The global error wanted over the job's horizon (max over " \
 	  "the section points, in the state's units). The service picks the method and " \
 	  "tolerances (taylor for an error of at most 1e-3, the fastest there on the " \
-	  "benchmark, dop853 above; rtol = error/10, tightened until the measured error is " \
+	  "benchmark, dop853 above; rtol = error/100, tightened until the measured error is " \
 	  "below the request) and says in the accuracy block what it picked, what it measured and " \
 	  "whether the request was met; a chaotic run that outlives its predictability " \
 	  "horizon cannot meet it, and the accuracy block says so.", \
@@ -229,8 +230,8 @@ static int parse_error(const json_t *obj, gb_fctx *c, gb_integrator *in, gb_prob
 		return -1;
 	in->method = gb_simulate_pick(in->target_error);   /* what the core runs */
 	in->estimate = GB_ESTIMATE_FULL;
-	in->ode.rtol = in->target_error / 10;
-	in->ode.atol = in->target_error / 1000;
+	in->ode.rtol = fmax(1e-13, in->target_error / GB_SIMULATE_START_RATIO);
+	in->ode.atol = in->ode.rtol / 100;
 	return 0;
 }
 

@@ -232,12 +232,12 @@ static gb_status gb_sim_enc_accuracy(json_t *doc, const gb_simulate_job *sj,
 			"taylor, for a requested error of at most 1e-3: the fastest method of "
 			"this build at equal error there on the work-precision benchmark (gimbal "
 			"bench integrators: 1.4-2.6x dop853 on the periodic case, 1.4-3.5x on the "
-			"chaotic one), with rtol = error / 10 and atol = rtol / 100, tightened until "
+			"chaotic one), with rtol = error / 100 and atol = rtol / 100, tightened until "
 			"the measured global error, checked against an independent method, is at "
 			"most the request (at most 4 runs)" :
 			"dop853, for a requested error above 1e-3 (taylor for 1e-3 and below): at "
 			"such errors dop853 and taylor are within the benchmark's scatter (gimbal "
-			"bench integrators), with rtol = error / 10 and atol = rtol / 100, "
+			"bench integrators), with rtol = error / 100 and atol = rtol / 100, "
 			"tightened until the measured global error, checked against an independent "
 			"method, is at most the request (at most 4 runs)"), p);
 	if (rc == GB_OK)

@@ -646,10 +646,21 @@ static gb_status make_spectrum(const gb_simulate_spec *spec, gb_simulate_result 
  *   chaotic (2 T):   1.12 at 5.6e-2, 1.42 at 5e-3, 1.76 at 3.6e-4, 1.79 at 3.9e-5,
  *                    1.73 at 6.2e-6, 1.91 at 1.8e-7, 1.50 at 3e-8, 1.69 at 3.5e-9,
  *                    1.42 at 1e-9, 3.54 at 1.1e-10.
- * So taylor from 1e-3 down (taylor's error follows its rtol as dop853's does, 0.4-1.3
- * rtol on the periodic case, so the same start rtol = target / 10 and the same
- * tightening serve); above 1e-3 the curves are within their scatter of each other and
- * the loosest targets (to 0.1) are off them: dop853, the method picked before.
+ * So taylor from 1e-3 down; above 1e-3 the curves are within their scatter of each other
+ * and the loosest targets (to 0.1) are off them: dop853, the method picked before.
+ *
+ * The start tolerance (GB_SIMULATE_START_RATIO), measured 2026-12-25 against dop853 at
+ * rtol 1e-13 on the section points (the bench's cases, from (1, 3, 0)): taylor's error
+ * over its rtol is 0.4-4.2 on the periodic case (gamma 2.7, 20 T; 0.2-3.2 at 2.9) but
+ * 18-97 on the chaotic one (2.6, 2 T: exp(lambda t) amplifies the local errors), so the
+ * former start rtol = target / 10 overshot the request there on its first run (errors of
+ * 2-10 targets: 2 or 3 runs for every target of 1e-6 .. 1e-9). At target / 100 the first
+ * run meets 1e-6 .. 1e-8 on the chaotic case (achieved 0.18-0.35 of the target) and 1e-6
+ * .. 1e-11 on the periodic ones (0.01-0.17); the chaotic 1e-9 still takes a second run
+ * (its check run, dop853 at 1e-13, is itself only good to some 1e-10 there), and nothing
+ * below 1e-10 is verifiable on it. The price on a periodic run is the tighter first
+ * run and its companion (some 1.2-1.5x the work of a run at target / 10), against
+ * the 2-3 runs the chaotic case took.
  */
 const gb_stepper_type *gb_simulate_pick(double target_error)
 {
@@ -687,8 +698,8 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 	}
 	s.method = gb_simulate_pick(target);
 	s.estimate = GB_ESTIMATE_FULL;
-	s.ode.rtol = target / 10;
-	s.ode.atol = target / 1000;
+	s.ode.rtol = fmax(1e-13, target / GB_SIMULATE_START_RATIO);
+	s.ode.atol = s.ode.rtol / 100;
 	s.ode.h = 0;
 	rc = check_spec(&s, err);
 	if (rc != GB_OK)

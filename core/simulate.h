@@ -52,7 +52,7 @@
  * Error-targeted mode (target_error > 0): the core picks the method and tolerances
  * (gb_simulate_pick: taylor for targets at most GB_SIMULATE_TAYLOR_MAX_ERROR, dop853
  * above, the fastest at equal error on the curves of `gimbal bench integrators`),
- * starting from rtol = target / 10, measures the error with
+ * starting from rtol = target / GB_SIMULATE_START_RATIO (not below 1e-13), measures the error with
  * GB_ESTIMATE_FULL and tightens the tolerances until the checked estimate is at most the
  * target (at most 4 runs, down to rtol 1e-13), or stops when the run outlives twice its
  * predictability horizon (chaos), saying so (target_met = 0, unmet says why).
@@ -205,6 +205,13 @@ typedef struct gb_simulate_result {
  * GB_SIMULATE_TAYLOR_MAX_ERROR, dop853 above (simulate.c cites the measurements).
  */
 #define GB_SIMULATE_TAYLOR_MAX_ERROR 1e-3
+
+/*
+ * The start tolerance of the error-targeted mode: rtol = target / GB_SIMULATE_START_RATIO
+ * (atol = rtol / 100), so that the first run already meets the request on the bench's
+ * cases (simulate.c cites the measurements) and the tightening runs are the exception.
+ */
+#define GB_SIMULATE_START_RATIO 100
 const gb_stepper_type *gb_simulate_pick(double target_error);
 
 /* Default and limits used by parsers. */

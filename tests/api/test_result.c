@@ -176,9 +176,9 @@ static void test_simulate_default_error_mode(void)
 		 "default mode is error-targeted");
 	GB_CHECK(strcmp(json_string_value(json_object_get(a, "method")), "taylor") == 0,
 		 "taylor picked");
-	GB_CHECK(json_integer_value(json_object_get(a, "order")) == 18 &&
-		 json_number_value(json_object_get(a, "rtol")) == 1e-7,
-		 "at rtol = error / 10 = 1e-7, order ceil(16.1) + 1 = 18");
+	GB_CHECK(json_integer_value(json_object_get(a, "order")) == 20 &&
+		 json_number_value(json_object_get(a, "rtol")) == 1e-8,
+		 "at rtol = error / 100 = 1e-8, order ceil(18.4) + 1 = 20");
 	GB_CHECK(json_is_string(json_object_get(a, "picked")) &&
 		 strncmp(json_string_value(json_object_get(a, "picked")), "taylor, for a "
 			 "requested error of at most 1e-3", 45) == 0, "the pick is explained");

@@ -19,7 +19,13 @@
  *     where independent runs (dop853 and rk8pd at rtol 1e-13) agree to 1e-9, the target
  *     is met and the estimate covers the distance to both; at 20 T and 25 T, where the
  *     independent runs scatter by 4e-9 and 4e-6 (roundoff amplified by exp(lambda t)),
- *     the target is not claimed unless the estimate covers both distances.
+ *     the target is not claimed unless the estimate covers both distances;
+ *   - the error mode's start tolerance (GB_SIMULATE_START_RATIO): on the bench's periodic
+ *     case (gamma 2.7, 20 T) at errors 1e-6, 1e-8, 1e-10 and its chaotic one (2.6, 2 T)
+ *     at 1e-6, 1e-7, 1e-8, from (1, 3, 0), the first run meets the request (one run,
+ *     met), and the error it achieved, against dop853 at rtol 1e-13 on the section
+ *     points, is within the request (measured 0.02-0.35 of it; at the former start
+ *     error / 10 the chaotic case took 2 or 3 runs, its first run 2-10 times off).
  */
 #include <math.h>
 #include <string.h>
@@ -288,8 +294,46 @@ static void check_pick(void)
 	}
 }
 
+static void check_start_tolerance(void)
+{
+	static const struct { double gamma, periods, e[3]; } c[2] = {
+		{ 2.7, 20, { 1e-6, 1e-8, 1e-10 } }, { 2.6, 2, { 1e-6, 1e-7, 1e-8 } },
+	};
+	int i, k;
+
+	for (i = 0; i < 2; i++) {
+		gb_simulate_spec s;
+		gb_simulate_result ref;
+
+		spec_init(&s, c[i].periods);
+		s.model.gamma = c[i].gamma;
+		s.max_points = 2;
+		s.method = &gb_stepper_dop853;
+		s.ode.rtol = 1e-13;
+		s.ode.atol = 1e-15;
+		GB_CHECK(gb_simulate_run(&s, NULL, NULL, &ref, NULL) == GB_OK, "reference");
+		for (k = 0; k < 3; k++) {
+			gb_simulate_result r;
+			double d;
+
+			s.target_error = c[i].e[k];
+			GB_CHECK(gb_simulate_run(&s, NULL, NULL, &r, NULL) == GB_OK, "error mode");
+			d = section_dist(&r, &ref, 0, ref.n_section);
+			printf("gamma %g, %g T, error %g: %d run(s), rtol %.2g, met %d, achieved %.3g "
+			       "(%.2f of the request)\n", c[i].gamma, c[i].periods, c[i].e[k],
+			       r.attempts, r.ode.rtol, r.target_met, d, d / c[i].e[k]);
+			GB_CHECK(r.attempts == 1 && r.target_met && d <= c[i].e[k], "gamma %g error "
+				 "%g: met on the first run (%d) within the request (%.3g)", c[i].gamma,
+				 c[i].e[k], r.attempts, d);
+			gb_simulate_result_clear(&r);
+		}
+		gb_simulate_result_clear(&ref);
+	}
+}
+
 int main(void)
 {
+	check_start_tolerance();
 	check_pick();
 	check_invariants();
 	check_rk4_agrees();
