@@ -13,6 +13,12 @@
  *    (measured: 8.7e-8 and 9.0e-8, 40/40 periods agreeing, for both; taylor at 1e-7:
  *    1.6e-8, at 1e-5: 9.1e-7), each printed with its wall and CPU time against the 10 s
  *    target; --method NAME --rtol R runs one method alone, --diagram this diagram only.
+ *    Each branch also prints the transient periods it integrated (follow mode's early end
+ *    of the transient, core/section.h) and the values redone with the whole transient.
+ *    Measured 2026-12-25 in one run each (process CPU time of both branches, on a loaded
+ *    machine): before the early end taylor 23.9 s, dop853 43.0 s; with it taylor 13.2 s,
+ *    dop853 39.2 s (dop853's periodic samples scatter by about its settle_tol, so few of
+ *    its values end early), the errors as before (9.0e-8 and 7.2e-8, 40/40 periods).
  * 2. The same diagram in fixed mode (every value from (1, 3, 0)), batched against scalar
  *    side by side in one run: the default path (dop853 without hmax: groups of 8
  *    values through the batched stepper) and the scalar path (the same spec with
@@ -219,6 +225,12 @@ static int bench_diagram(const char *method, double rtol, int json, int quick)
 		int agree, checked;
 		double emax;
 		json_t *cost = json_object_get(b[i].result, "cost");
+		json_t *tu = json_object_get(b[i].result, "transient_periods_used");
+		long long used = 0;
+		size_t q;
+
+		for (q = 0; q < json_array_size(tu); q++)
+			used += (long long)json_integer_value(json_array_get(tu, q));
 
 		branch_error(&b[i], &agree, &checked, &emax);
 		agree_all += agree;
@@ -228,18 +240,25 @@ static int bench_diagram(const char *method, double rtol, int json, int quick)
 			printf("{\"bench\":\"diagram\",\"branch\":\"%s\",\"values\":%d,"
 			       "\"transient_periods\":300,\"sample_periods\":64,\"method\":\"%s\","
 			       "\"rtol\":%g,\"wall_s\":%.3f,\"rhs_evals\":%lld,\"steps\":%lld,"
+			       "\"transient_periods_used\":%lld,\"transient_redone\":%lld,"
 			       "\"period_agreement\":\"%d/%d\",\"max_point_error\":%.3e}\n",
 			       b[i].name, b[i].count, method, b[i].rtol, b[i].wall,
 			       (long long)json_integer_value(json_object_get(cost, "rhs_evals")),
-			       (long long)json_integer_value(json_object_get(cost, "steps")),
+			       (long long)json_integer_value(json_object_get(cost, "steps")), used,
+			       (long long)json_integer_value(json_object_get(cost,
+								     "transient_redone")),
 			       agree, checked, emax);
 		else
 			printf("diagram %-18s %d values x 364 periods, %s rtol %g: %.2f s, "
-			       "%lld steps, %lld RHS evaluations; against dop853 rtol 1e-10 on %d "
-			       "values: period agrees on %d, max section-point error %.2e\n",
+			       "%lld steps, %lld RHS evaluations, %lld of %d transient periods "
+			       "(%lld redone); against dop853 rtol 1e-10 on %d values: period agrees "
+			       "on %d, max section-point error %.2e\n",
 			       b[i].name, b[i].count, method, b[i].rtol, b[i].wall,
 			       (long long)json_integer_value(json_object_get(cost, "steps")),
 			       (long long)json_integer_value(json_object_get(cost, "rhs_evals")),
+			       used, 300 * b[i].count,
+			       (long long)json_integer_value(json_object_get(cost,
+								     "transient_redone")),
 			       checked, agree, emax);
 	}
 	if (json)
