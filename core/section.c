@@ -325,17 +325,35 @@ static int sec_settle_confirmed(const gb_section_result *r, double eb, double se
 		       fmax(4 * eb, settle_tol);
 }
 
+/* Progress of gb_section_run's runs: never below the last fraction passed on (monotone
+ * over a run whose check failed and its rerun). */
+typedef struct sec_prog {
+	gb_progress_fn fn;
+	void *ctx;
+	double last;
+} sec_prog;
+
+static int sec_progress(double f, void *ctx)
+{
+	sec_prog *r = ctx;
+
+	r->last = fmax(f, r->last);
+	return r->fn(r->last, r->ctx);
+}
+
 gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void *ctx,
 			 gb_section_result *res, gb_error *err)
 {
 	gb_section_result full;
+	sec_prog rp = { progress, ctx, 0 };
+	gb_progress_fn fn = progress != NULL ? sec_progress : NULL;
 	double eb = 0;
-	gb_status rc = sec_run(s, s->settle_tol > 0, &eb, progress, ctx, res, err);
+	gb_status rc = sec_run(s, s->settle_tol > 0, &eb, fn, &rp, res, err);
 
 	if (rc != GB_OK || res->settle_period == 0 ||
 	    sec_settle_confirmed(res, eb, s->settle_tol))
 		return rc;
-	rc = sec_run(s, 0, &eb, progress, ctx, &full, err);
+	rc = sec_run(s, 0, &eb, fn, &rp, &full, err);
 	if (rc != GB_OK) {
 		gb_section_result_clear(res);
 		return rc;
