@@ -39,8 +39,8 @@
  *              orbit reached (distance <= GB_CTL_ON_TARGET after GB_CTL_MU_CHECK_PERIODS);
  *   bang-bang  the switching fraction of the last period 0 or at most a third of the
  *              first's, and max |e| over the last periods <= delta (1 + 1e-5).
- * Controlled: every check that applies passes (no exponent for bang-bang, none when
- * "exponent": false: then settled and the strategy's own checks decide).
+ * Controlled: every check that applies passes (no exponent when "exponent": false:
+ * then settled and the strategy's own checks decide).
  */
 #include "api/control.h"
 
@@ -149,7 +149,7 @@ static void gb_ctl_core_spec(const gb_ctl_job *j0, int controlled, long sv,
 	s->transient_periods = 0;
 	s->max_points = j.has_scan ? 0 : (size_t)j.max_points;
 	s->last_periods = j.periods - j.transient_periods;
-	s->exponent = j.exponent && !(controlled && j.strategy == GB_CTL_BANG);
+	s->exponent = j.exponent;
 	s->exp_method = (gb_control_exp_method)j.exp_method;
 	s->exponent_periods = j.periods - j.transient_periods;
 	s->method = j.integ.method;

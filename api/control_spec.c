@@ -674,8 +674,9 @@ const gb_fdesc gb_control_rows[] = {
 	{ .name = "exponent", .type = GB_F_BOOL, .off = CTL(exponent), .dflt = 1,
 	  .doc = "The largest Lyapunov exponent of each run over the measured window (for "
 	  "the delay systems the exponent of the delay system itself, from a perturbed "
-	  "history; bang_bang: the uncontrolled run's only, the relay's switching times "
-	  "depend on the state). false: judged by the section points and the effort alone.",
+	  "history; bang_bang: the relay's switch times depend on the state, so the "
+	  "tangent jumps by the saltation at each switch, and the second trajectory of "
+	  "two_trajectories has its own relay). false: judged by the section points and the effort alone.",
 	  .form = "{\"group\":\"Runs\"}" },
 	{ .name = "exponent_method", .type = GB_F_ENUM, .off = CTL(exp_method),
 	  .names = gb_ctl_exp_method_names, .dflt = 0, .flags = GB_FD_OMIT_DEFAULT,

@@ -54,6 +54,7 @@ typedef struct ctl {
 	long piece;                 /* dither: the square wave's piece */
 	gb_torque sq;               /* dither: the square wave */
 	int mode;                   /* bang-bang: -1, 0, +1 (e' = K mode while on) */
+	int mode2;                  /* bang-bang, TWO_TRAJ: the second trajectory's mode */
 	double *sw_t;               /* bang-bang: the relay's switch times, ascending */
 	long sw_n, sw_cap;          /* switches logged, room */
 	long sw_p[GB_CONTROL_RELAY_DEPTH + 1]; /* per lag k: the first logged switch whose
@@ -466,6 +467,8 @@ static int ctl_rhs(double t, const double *z, double *dz, void *p)
 		}
 		if (st->kind == GB_CONTROL_DELAYED_FEEDBACK && c->on)
 			in2.uc = F2;
+		if (st->kind == GB_CONTROL_BANG_BANG)   /* its own relay (rates = 0) */
+			in2.uc = c->on ? st->gain * (double)c->mode2 : 0;
 		field(c, x2, &in2, dx2, NULL, NULL, NULL);
 		for (i = 0; i < 3; i++)
 			dz[c->iw + i] = dx2[i] - dx[i];
@@ -614,6 +617,7 @@ typedef struct run {
 	double on_time;             /* bang-bang: time with u != 0 in this period */
 	double ev_t;                /* relay: pending switch time (INFINITY: none) */
 	int ev_mode;                /* the mode from then on */
+	int ev_mode2;               /* and the second trajectory's */
 	double mu_min, mu_max, mu_sum;   /* adaptive: over this period (mu_sum: integral) */
 	double mu_mean_prev, mu_mean;    /* adaptive: means of the last two periods */
 	double umax;                /* max |u| in this period */
@@ -669,8 +673,17 @@ static double signal(run *r, double t, const double *z)
 	}
 }
 
-/* Relay: e at time t inside the last step (dense output) or at its end. */
-static int relay_e(run *r, double t, double *e)
+/* The second trajectory has its own relay (TWO_TRAJ while the difference runs). */
+static int relay_two(const ctl *c)
+{
+	return c->w_on && c->s->exp_method == GB_CONTROL_EXP_TWO_TRAJ;
+}
+
+/*
+ * Relay: e at time t inside the last step (dense output) or at its end, and e2, the
+ * second trajectory's (e when it has none).
+ */
+static int relay_e(run *r, double t, double *e, double *e2)
 {
 	ctl *c = &r->c;
 	double zp[32];
@@ -683,6 +696,7 @@ static int relay_e(run *r, double t, double *e)
 	if (past(c, t - c->st->delay, zp) != 0)
 		return -1;
 	*e = r->zs[o] - zp[o];
+	*e2 = relay_two(c) ? *e + r->zs[c->iw + o] - zp[c->iw + o] : *e;
 	return 0;
 }
 
@@ -696,46 +710,110 @@ static int relay_want(const ctl *c, int mode, double e)
 	return fabs(e) <= rel * d ? 0 : mode;
 }
 
-/*
- * After a step [a, b] with the relay in mode: the first time in (a, b] at which the
- * relay wants another mode, located by bisection (GB_CONTROL_EVENT_TOL), or INFINITY.
- */
-static int relay_scan(run *r, double a, double b, double *tc, int *newmode)
+/* Whether either relay wants another mode at t (the wanted modes in m1, m2); -1 when
+ * the history failed. */
+static int relay_changes(run *r, double t, int *m1, int *m2)
 {
 	ctl *c = &r->c;
-	double lo = a, e;
-	int i, k;
+	double e, e2;
+
+	if (relay_e(r, t, &e, &e2) != 0)
+		return -1;
+	*m1 = relay_want(c, c->mode, e);
+	*m2 = relay_two(c) ? relay_want(c, c->mode2, e2) : c->mode2;
+	return *m1 != c->mode || *m2 != c->mode2;
+}
+
+/*
+ * After a step [a, b] with the relays in their modes: the first time in (a, b] at which
+ * either (the run's, or the second trajectory's) wants another mode, located by
+ * bisection (GB_CONTROL_EVENT_TOL), or INFINITY; the modes wanted then in *newmode,
+ * *newmode2.
+ */
+static int relay_scan(run *r, double a, double b, double *tc, int *newmode, int *newmode2)
+{
+	double lo = a;
+	int i, k, m1, m2, ch;
 
 	*tc = INFINITY;
 	for (i = 1; i <= SCAN_POINTS; i++) {
 		double t = i == SCAN_POINTS ? b : a + (b - a) * (double)i / SCAN_POINTS;
-		int w;
 
-		if (relay_e(r, t, &e) != 0)
+		ch = relay_changes(r, t, &m1, &m2);
+		if (ch < 0)
 			return -1;
-		w = relay_want(c, c->mode, e);
-		if (w != c->mode) {
+		if (ch) {
 			double hi = t;
 
 			for (k = 0; k < BISECT_MAX && hi - lo > GB_CONTROL_EVENT_TOL; k++) {
 				double mid = 0.5 * (lo + hi);
 
-				if (relay_e(r, mid, &e) != 0)
+				ch = relay_changes(r, mid, &m1, &m2);
+				if (ch < 0)
 					return -1;
-				if (relay_want(c, c->mode, e) != c->mode)
+				if (ch)
 					hi = mid;
 				else
 					lo = mid;
 			}
-			if (relay_e(r, hi, &e) != 0)
+			if (relay_changes(r, hi, &m1, &m2) < 0)
 				return -1;
 			*tc = hi;
-			*newmode = relay_want(c, c->mode, e);
+			*newmode = m1;
+			*newmode2 = m2;
 			return 0;
 		}
 		lo = t;
 	}
 	return 0;
+}
+
+/*
+ * The relays switch at t (state z, the history pushed to t) to modes nm (the run's)
+ * and nm2 (the second trajectory's). A switch of the run's relay with the tangent on
+ * is a jump of the field by df = g (u+ - u-) (g = df/du at x) at a time that depends
+ * on the state: e(t_s) = threshold, so a tangent w moves it by dt = -de / e'(t_s-),
+ * de = w_y(t_s) - w_y(t_s - tau_d) (the delayed tangent from the history), e'(t_s-) =
+ * y'(t_s) - y'(t_s - tau_d) with the field before the switch. The perturbed
+ * trajectory keeps the old field for dt, so w jumps by -df dt (the saltation matrix
+ * I + df n^T / (n^T f-) of the switching surface, with the delay in n). Sets *zchg
+ * when z changed.
+ */
+static gb_status relay_switch(run *r, double t, double *z, int nm, int nm2, int *zchg)
+{
+	ctl *c = &r->c;
+	const gb_control_strategy *st = c->st;
+	gb_status rc;
+
+	if (nm != c->mode && c->w_on && c->s->exp_method == GB_CONTROL_EXP_TANGENT) {
+		double zp[32], yd, dx[3], du[3], jac[9], ep, de;
+		field_in in;
+		int o = st->output, i;
+
+		if (past(c, t - st->delay, zp) != 0 || ydot_past(c, t - st->delay, &yd) != 0)
+			return GB_EINTERNAL;
+		in.sf = gb_forcing_sin(&c->forcing, t);
+		in.g = 1 + c->m.gamma * in.sf;
+		open_inputs(c, t, &in);
+		in.uc = st->gain * (double)c->mode;
+		field(c, z, &in, dx, jac, NULL, du);
+		ep = dx[o] - yd;
+		de = z[c->iw + o] - zp[c->iw + o];
+		if (ep != 0 && isfinite(de / ep)) {   /* a grazing switch (e' = 0): none */
+			for (i = 0; i < 3; i++)
+				z[c->iw + i] += du[i] * st->gain * (double)(nm - c->mode) * de / ep;
+			*zchg = 1;
+		}
+	}
+	if (nm != c->mode) {
+		rc = relay_log(c, t, nm);
+		if (rc != GB_OK)
+			return rc;
+		c->mode = nm;
+		r->res->stops_switch++;
+	}
+	c->mode2 = nm2;
+	return GB_OK;
 }
 
 /* The tangent's renormalisation at t: the segment norm, the epoch, the log. */
@@ -927,6 +1005,7 @@ static gb_status switch_on(run *r)
 		if (past(c, r->t_on - st->delay, zp) != 0)
 			return GB_EINTERNAL;
 		c->mode = relay_want(c, 0, r->z[o] - zp[o]);
+		c->mode2 = c->mode;
 		if (relay_log(c, r->t_on, c->mode) != GB_OK)
 			return GB_ENOMEM;
 	}
@@ -938,6 +1017,14 @@ static gb_status switch_on(run *r)
 		c->w_on = 1;
 		for (i = 0; i < c->nx; i++)
 			r->z[c->iw + i] = w0;
+	}
+	if (st->kind == GB_CONTROL_BANG_BANG && relay_two(c)) {
+		double zp[32];     /* the second trajectory's history before t_on is the run's */
+		int o = st->output;
+
+		if (past(c, r->t_on - st->delay, zp) != 0)
+			return GB_EINTERNAL;
+		c->mode2 = relay_want(c, 0, r->z[o] + r->z[c->iw + o] - zp[o]);
 	}
 	if (st->kind == GB_CONTROL_ADAPTIVE)
 		r->mu_min = r->mu_max = r->z[3];
@@ -1054,11 +1141,9 @@ static gb_status at_stops(run *r, double b)
 			fchg = 1;
 		}
 		if (st->kind == GB_CONTROL_BANG_BANG && at(b, r->ev_t)) {
-			c->mode = r->ev_mode;
 			r->ev_t = INFINITY;
-			r->res->stops_switch++;
 			fchg = 1;
-			rc = relay_log(c, b, c->mode);
+			rc = relay_switch(r, b, r->z, r->ev_mode, r->ev_mode2, &zchg);
 			if (rc != GB_OK)
 				return rc;
 		}
@@ -1094,6 +1179,20 @@ static gb_status at_stops(run *r, double b)
 		rc = renormalize(r, b, &l[0]);
 		if (rc != GB_OK)
 			return rc;
+		if (st->kind == GB_CONTROL_BANG_BANG && relay_two(c)) {
+			/* the second trajectory moved: its relay as it wants there */
+			int m1, m2;
+
+			if (relay_changes(r, b, &m1, &m2) < 0)
+				return GB_EINTERNAL;
+			if (m2 != c->mode2) {
+				c->mode2 = m2;
+				r->res->events++;
+				rc = gb_ode_refresh(r->ode);
+				if (rc != GB_OK)
+					return rc;
+			}
+		}
 		gb_lya_acc_add(&r->acc, r->j_r - r->MA, l);
 		r->j_r++;
 		r->res->renormalizations++;
@@ -1139,7 +1238,7 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 	c->T = gb_model_period(&s->model);
 	c->nx = st->kind == GB_CONTROL_ADAPTIVE ? 4 : 3;
 	c->iq = c->nx;
-	c->has_w = s->exponent && st->kind != GB_CONTROL_BANG_BANG;
+	c->has_w = s->exponent && !(st->kind == GB_CONTROL_BANG_BANG && st->rates);
 	c->iw = c->iq + 1;
 	c->n = c->iw + (c->has_w ? c->nx : 0);
 	c->delay = st->kind == GB_CONTROL_DELAYED_FEEDBACK || st->kind == GB_CONTROL_BANG_BANG;
@@ -1251,23 +1350,23 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 		b = gb_ode_t(r->ode);
 		if (c->on && st->kind == GB_CONTROL_BANG_BANG && !at(b, r->ev_t)) {
 			double tc;
-			int nm = 0;
+			int nm = 0, nm2 = 0;
 
-			if (relay_scan(r, a, b, &tc, &nm) != 0) {
+			if (relay_scan(r, a, b, &tc, &nm, &nm2) != 0) {
 				rc = gb_error_set(err, GB_EINTERNAL, "", "relay: history failed");
 				goto out;
 			}
-			if (tc < b && tc - a <= 1e-9 * fmax(1, fabs(a))) {
+			if (tc < b && tc - a <= fmax(2 * GB_CONTROL_EVENT_TOL, 1e-13 * fabs(a))) {
 				/* the switch is at the step's start (a step to it would
 				 * underflow): take the step again in the new mode */
-				rc = gb_ode_reset(r->ode, a, r->zb);
+				int zc = 0;
+
+				rc = relay_switch(r, a, r->zb, nm, nm2, &zc);
 				if (rc == GB_OK)
-					rc = relay_log(c, a, nm);
+					rc = gb_ode_reset(r->ode, a, r->zb);
 				if (rc != GB_OK)
 					goto out;
-				c->mode = nm;
 				r->res->events++;
-				r->res->stops_switch++;
 				rc = gb_ode_refresh(r->ode);
 				if (rc != GB_OK)
 					goto out;
@@ -1276,6 +1375,7 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 			if (tc < b) {           /* take the step again, up to the switch */
 				r->ev_t = tc;
 				r->ev_mode = nm;
+				r->ev_mode2 = nm2;
 				r->res->events++;
 				rc = gb_ode_reset(r->ode, a, r->zb);
 				if (rc != GB_OK)
@@ -1285,6 +1385,7 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 			if (tc == b) {          /* the switch is the step's end */
 				r->ev_t = b;
 				r->ev_mode = nm;
+				r->ev_mode2 = nm2;
 				r->res->events++;
 			}
 		}

@@ -81,9 +81,21 @@
  *             difference from the first integrated on the same steps and kept in the
  *             same history), renormalised to d0 the same way: the independent method.
  * Error: the standard error of `blocks` (0: 10) block means, and the start-up bias, as in
- * core/lyapunov.h. For adaptive the state is (x, mu): a 4-D tangent. BANG_BANG has no
- * exponent (has_exponent = 0): the relay's switch times depend on the state, which the
- * tangent would need as saltation matrices; not done.
+ * core/lyapunov.h. For adaptive the state is (x, mu): a 4-D tangent. BANG_BANG (the
+ * plain relay, rates = 0): the relay's switch times depend on the state (e at the
+ * threshold, e from the present and the delayed output), so the field jumps at times
+ * a perturbation moves:
+ *   TANGENT   at each switch of the relay the tangent jumps by the saltation
+ *             w += (f+ - f-) de / e'(t_s-), de = w_y(t_s) - w_y(t_s - tau_d) (the
+ *             delayed tangent from the history), e' = y'(t_s) - y'(t_s - tau_d) with
+ *             the field before the switch; between switches u is constant (no dF).
+ *   TWO_TRAJ  the second trajectory has its own relay (its own mode, its switch times
+ *             located like the run's and stops of both), and after a renormalisation
+ *             its relay takes the mode it wants at its moved state.
+ * (A gamma 3.041 run with tau_d = T / 2 whose relay switches 36 times a period: the
+ * two agree to 1e-4, and the tangent without the jumps is off by 0.02, see
+ * test_control.) With rates = 1 (u from y'(tau - tau_d): a neutral DDE) there is no
+ * exponent (has_exponent = 0).
  *
  * The run: tau from 0 to t_end = t_on + periods T, t_on a multiple of T (the api gives
  * t_on_periods). Section points at tau = nT and `max_points` samples evenly spaced over

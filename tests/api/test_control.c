@@ -27,8 +27,8 @@
  *     gamma 3 (shooting) to 1e-6;
  *   - bang-bang at 3.069 (the core's settings: e on alpha_dot, u on the alpha axis, K
  *     0.01, delta 1e-3): the switching fraction decays below a third of the first
- *     period's, |e| within delta (1e-5 relative); the judgement is left to the run (the
- *     motion need not settle);
+ *     period's, |e| within delta (1e-5 relative), the exponent reported with its error;
+ *     the judgement is left to the run (the motion need not settle);
  *   - dither at 2.822 (amplitude 0.5): the section points approach the averaged
  *     system's orbit (cos(A) sin beta) as the frequency grows, about as 1 / frequency.
  */
@@ -478,7 +478,11 @@ static void check_bang_bang(void)
 		 json_number_value(json_array_get(sw, 0)));
 	GB_CHECK(num(r, "e_max_last") <= 1e-3 * (1 + 1e-5), "|e| within delta: %.9g",
 		 num(r, "e_max_last"));
-	GB_CHECK(json_is_null(at(r, "controlled", "exponent")), "no exponent for the relay");
+	GB_CHECK(json_is_number(at(r, "controlled", "exponent")) &&
+		 json_is_number(at(r, "controlled", "exponent_error")),
+		 "the relay's exponent with its error (core's test_control checks its value)");
+	printf("bang-bang: controlled exponent %.6g +- %.2g\n", num(r, "controlled/exponent"),
+	       num(r, "controlled/exponent_error"));
 	GB_CHECK(num(r, "uncontrolled/exponent") > 0, "chaotic without the relay");
 	json_decref(r);
 }

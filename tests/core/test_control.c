@@ -36,6 +36,15 @@
  *     tau_d = T, K = 0.01, delta 1e-3) at 3.069 (the plain relay is tests/api's): the switching fraction of the last quarter is below a third of the first
  *     period's, and |e| <= delta over the last quarter (to 1e-8, 100 times rtol: the
  *     switch time is located on one integration and the step to it is another);
+ *   - the plain relay's exponent (y = alpha_dot, channel alpha, K 0.01, delta 0.2,
+ *     tau_d = T / 2, on after 20 T, 60 periods) at gamma 3.041, where the relay switches
+ *     36 times a period in a periodic regime (the switching fraction 0.41 in every
+ *     period): the tangent with the saltation jumps at the switches and the second
+ *     trajectory with its own relay agree (-0.030513 and -0.030634 measured; checked
+ *     within 5e-4), and both are below -0.02 (the tangent without the jumps measured
+ *     -0.010987: the test tells them apart); with delta 100 (the relay never switches)
+ *     the exponent is the uncontrolled run's (-0.015789, the stable orbit's ln|mu_1| / T
+ *     of test_exponent_k0) to 1e-8;
  *   - the checks of gb_control_check and a cancel.
  * Runs take 0.05 .. 0.5 s each (measured on a shared machine).
  */
@@ -439,6 +448,60 @@ static void test_bang_bang(void)
 	gb_control_result_clear(&r);
 }
 
+/* The relay of test_bang_exponent at gamma 3.041: exponent and switches. */
+static gb_status bang_exp(double threshold, gb_control_exp_method how, gb_control_kind kind,
+			  gb_control_result *r)
+{
+	gb_control_spec s;
+	double T;
+
+	spec_init(&s, 3.041);
+	T = gb_model_period(&s.model);
+	memcpy(s.initial, X_CHAOS, sizeof s.initial);
+	s.strategy.kind = kind;
+	s.strategy.t_on = 20 * T;
+	s.strategy.gain = 0.01;
+	s.strategy.threshold = threshold;
+	s.strategy.delay = 0.5 * T;
+	s.strategy.output = 0;
+	s.strategy.channel = GB_CONTROL_CHANNEL_ALPHA;
+	s.periods = 60;
+	s.exponent = 1;
+	s.exp_method = how;
+	return gb_control_run(&s, NULL, NULL, r, NULL);
+}
+
+static void test_bang_exponent(void)
+{
+	gb_control_result rt, r2, rn, ru;
+	gb_status rc1 = bang_exp(0.2, GB_CONTROL_EXP_TANGENT, GB_CONTROL_BANG_BANG, &rt);
+	gb_status rc2 = bang_exp(0.2, GB_CONTROL_EXP_TWO_TRAJ, GB_CONTROL_BANG_BANG, &r2);
+	gb_status rc3 = bang_exp(100, GB_CONTROL_EXP_TANGENT, GB_CONTROL_BANG_BANG, &rn);
+	gb_status rc4 = bang_exp(100, GB_CONTROL_EXP_TANGENT, GB_CONTROL_NONE, &ru);
+
+	GB_CHECK(rc1 == GB_OK && rc2 == GB_OK && rc3 == GB_OK && rc4 == GB_OK, "relay runs");
+	if (rc1 == GB_OK && rc2 == GB_OK && rc3 == GB_OK && rc4 == GB_OK) {
+		printf("relay exponent: tangent %.6g +- %.2g, two trajectories %.6g +- %.2g, "
+		       "%lu switches, last switching fraction %.4f; never switching %.8g, "
+		       "uncontrolled %.8g\n", rt.exponent, rt.exponent_error, r2.exponent,
+		       r2.exponent_error, rt.stops_switch, rt.switching[rt.n_periods - 1],
+		       rn.exponent, ru.exponent);
+		GB_CHECK(rt.has_exponent && r2.has_exponent, "the relay has an exponent");
+		GB_CHECK(rt.switching[rt.n_periods - 1] > 0.3 && r2.switching[r2.n_periods - 1] > 0.3,
+			 "the relay switches in the measured window");
+		GB_CHECK(fabs(rt.exponent - r2.exponent) < 5e-4, "saltation and two "
+			 "trajectories agree: %.8g, %.8g", rt.exponent, r2.exponent);
+		GB_CHECK(rt.exponent < -0.02 && r2.exponent < -0.02, "not the tangent without "
+			 "the jumps (-0.011)");
+		GB_CHECK(rn.stops_switch == 0 && fabs(rn.exponent - ru.exponent) < 1e-8,
+			 "a relay that never switches: the uncontrolled exponent");
+	}
+	gb_control_result_clear(&rt);
+	gb_control_result_clear(&r2);
+	gb_control_result_clear(&rn);
+	gb_control_result_clear(&ru);
+}
+
 static int cancel_after(double f, void *ctx)
 {
 	int *n = ctx;
@@ -487,5 +550,6 @@ int main(void)
 	test_dither();
 	test_adaptive();
 	test_bang_bang();
+	test_bang_exponent();
 	return gb_test_done();
 }

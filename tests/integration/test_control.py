@@ -11,7 +11,7 @@ Chaotic operating points (tests/figures/REPORT.md): gamma 3.077 from P (R+, expo
   at 3.077 (K 0.05, tau_d = T: on the R+ 1T orbit, the effort falling), adaptive (the
   sampled law on gamma: mu* = 3): each judged controlled, the uncontrolled run chaotic,
   the controlled exponent negative; bang-bang at 3.069 (the core's settings): its
-  switching and |e| <= delta checks passed (no exponent for the relay).
+  switching and |e| <= delta checks passed, its exponent reported with its error.
 - Delayed feedback with its target from an ihb job (from_job): the same canonical spec
   as the job with the ihb job's section point as the guess, and the orbit reached is
   the ihb job's.
@@ -122,7 +122,9 @@ class Control(unittest.TestCase):
                 print("\n  %s: controlled %s: %s" % (what, j["controlled"], j["reason"][:300]))
                 ck = {c["name"]: c["passed"] for c in j["checks"]}
                 self.assertTrue(ck["switching"] and ck["within_threshold"], j["reason"])
-                self.assertIsNone(r["controlled"]["exponent"])
+                # the relay's exponent (saltation at its switches) with its error
+                self.assertIsInstance(r["controlled"]["exponent"], float)
+                self.assertIsInstance(r["controlled"]["exponent_error"], float)
                 self.assertLessEqual(r["e_max_last"], 0.001 * (1 + 1e-5))
                 continue
             self.controlled(r, what)
