@@ -123,6 +123,7 @@ static void gb_ctl_core_spec(const gb_ctl_job *j0, int controlled, long sv,
 		*gb_ctl_scan_member(&j, j.scan_param) = j.scan_values[sv];
 	memset(s, 0, sizeof *s);
 	s->model = j.model;
+	s->torque = j.torque;
 	memcpy(s->initial, j.initial, sizeof s->initial);
 	c->kind = controlled ? (gb_control_kind)(j.strategy + 1) : GB_CONTROL_NONE;
 	c->t_on = (double)j.t_on_periods * T;
@@ -177,6 +178,7 @@ static gb_status gb_ctl_shoot(const gb_ctl_job *j, const gb_ode_opts *ode, gb_ct
 	memset(&s, 0, sizeof s);
 	memset(res, 0, sizeof *res);
 	s.model = j->model;
+	s.torque = j->torque;      /* it must repeat with q T (gb_shooting_torque_fits) */
 	s.q = j->target_q;
 	s.t0_periods = 0;
 	memcpy(s.guess, tg->guess, sizeof s.guess);
@@ -302,6 +304,17 @@ static double gb_ctl_target_distance(const gb_ctl_job *j, const gb_control_resul
 
 /* ---- the adaptive check: the uncontrolled system at fixed mu* ------------------------ */
 
+/*
+ * q as seen from a clock restarted at tau = dt: m'(tau) = m(tau + dt). A square wave
+ * whose switch-on is past restarts at 0 (the spec check asks for a whole cycle there).
+ */
+static void gb_ctl_torque_shift(gb_torque *q, double dt)
+{
+	if (q->kind == GB_TORQUE_PERIODIC)
+		q->phase = remainder(q->phase + q->omega * dt, 2 * M_PI);
+	q->t_on = fmax(0, q->t_on - dt);
+}
+
 static gb_status gb_ctl_mu_check(const gb_ctl_job *j, gb_ctl_out *o, gb_progress_fn progress,
 				 void *ctx, gb_error *err)
 {
@@ -317,6 +330,8 @@ static gb_status gb_ctl_mu_check(const gb_ctl_job *j, gb_ctl_out *o, gb_progress
 	*mu = o->r.mu_star;
 	memcpy(s.initial, o->r.end, sizeof s.initial);
 	s.strategy.t_on = 0;
+	gb_ctl_torque_shift(&s.torque, (double)(j->t_on_periods + j->periods) *
+			    gb_model_period(&j->model));
 	s.periods = GB_CTL_MU_CHECK_PERIODS;
 	s.last_periods = 1;
 	s.exponent = 0;
@@ -451,10 +466,28 @@ static double gb_ctl_early_effort(const gb_control_result *r)
 /* Whether the controlled system is T-periodic (else its section points need not
  * repeat): a periodic torque with Omega a multiple of eta, a dither with a whole number
  * of cycles per T (to 1e-9). */
+/* n is a whole number >= 1 (to 1e-9). */
+static int gb_ctl_whole(double n)
+{
+	return n >= 1 - 1e-9 && fabs(n - round(n)) <= 1e-9 * n;
+}
+
+/* model.torque repeats with period T (none: yes). */
+static int gb_ctl_torque_t_periodic(const gb_ctl_job *j)
+{
+	if (j->torque.kind == GB_TORQUE_PERIODIC)
+		return gb_ctl_whole(j->torque.omega / j->model.eta);
+	if (j->torque.kind == GB_TORQUE_SQUARE)
+		return gb_ctl_whole(j->torque.frequency * gb_model_period(&j->model));
+	return 1;
+}
+
 static int gb_ctl_t_periodic(const gb_ctl_job *j)
 {
 	double T = gb_model_period(&j->model), n;
 
+	if (!gb_ctl_torque_t_periodic(j))
+		return 0;
 	if (j->strategy == GB_CTL_PERIODIC)
 		n = j->omega / j->model.eta;
 	else if (j->strategy == GB_CTL_DITHER && !j->averaged)
@@ -513,8 +546,9 @@ static void gb_ctl_judge(const gb_ctl_job *j, const gb_ctl_out *unc, const gb_ct
 	else
 		gb_ctl_add(v, &len, "settled", r->has_exponent, "the controlled system is not "
 			   "T-periodic (the %s's period does not divide T), so its section "
-			   "points need not repeat: %s", j->strategy == GB_CTL_DITHER ? "dither"
-			   : "torque", r->has_exponent ? "judged by the exponent" :
+			   "points need not repeat: %s", !gb_ctl_torque_t_periodic(j) ?
+			   "model torque" : j->strategy == GB_CTL_DITHER ? "dither" : "torque",
+			   r->has_exponent ? "judged by the exponent" :
 			   "undecided without the exponent");
 	if (feedback) {
 		double early = gb_ctl_early_effort(r);

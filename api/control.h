@@ -25,6 +25,7 @@ enum { GB_CTL_SP_VALUE, GB_CTL_SP_AMPLITUDE, GB_CTL_SP_OMEGA, GB_CTL_SP_PHASE,
 
 typedef struct gb_ctl_job {
 	gb_model model;             /* the uncontrolled system */
+	gb_torque torque;           /* model.torque (GB_TORQUE_NONE: none), in both runs */
 	double initial[3];          /* state at tau = 0 of every run */
 	long periods;               /* forcing periods after switch-on */
 	long transient_periods;     /* of those, left to settle before the measured window */

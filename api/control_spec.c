@@ -57,6 +57,8 @@ const char *const gb_ctl_scan_names[] = {
 
 /* ---- defaults and checks ------------------------------------------------------------- */
 
+static const gb_model_arg gb_ctl_model_arg = { CTL(torque) };
+
 static double gb_ctl_eta(const gb_fdesc *f, const gb_fctx *c)
 {
 	(void)f;
@@ -134,6 +136,35 @@ static int gb_ctl_check_strategy(gb_fctx *c, const gb_fdesc *f, const char *ptr,
 				      "the bang-bang law sets the rate of its output: give "
 				      "alpha_dot or beta_dot (beta's rate is beta_dot, which the "
 				      "control does not set directly)");
+	if (j->torque.kind == GB_TORQUE_SQUARE) {
+		/* model.torque's switches: in every run, the uncontrolled one too */
+		double runs = (j->has_scan ? (double)j->scan_count : 1.0) + 1.0;
+		double stops = 2.0 * j->torque.frequency * gb_ctl_run_periods(j) * c->T * runs;
+
+		if (stops > GB_CTL_STOPS_MAX)
+			return gb_problem_set(p, 422, "out-of-range", NULL, "/model/torque/frequency",
+					      "a square torque of frequency %.17g switches %.3g times "
+					      "over the job's %.0f runs, each switch a stop of the "
+					      "integrator, more than the %g one job may make: give a "
+					      "frequency <= %.4g, or fewer periods", j->torque.frequency,
+					      stops, runs, GB_CTL_STOPS_MAX,
+					      GB_CTL_STOPS_MAX / (stops / j->torque.frequency));
+	}
+	if (j->strategy == GB_CTL_ADAPTIVE && j->torque.kind == GB_TORQUE_SQUARE) {
+		/* the fixed-mu* check restarts the system at tau = 0 from the run's end, with
+		 * the torque shifted: a square wave only where a whole cycle ends there */
+		double n = (gb_ctl_run_periods(j) * c->T - j->torque.t_on) * j->torque.frequency;
+
+		if (n > 0 && fabs(n - nearbyint(n)) > 1e-9 * n)
+			return gb_problem_set(p, 422, "invalid-combination", NULL,
+					      "/model/torque/frequency",
+					      "adaptive control checks the uncontrolled system at "
+					      "fixed mu* from the run's end, restarted there, which "
+					      "needs the square torque to end a whole cycle at tau = "
+					      "(t_on_periods + periods) T (it has %.17g cycles by "
+					      "then): give a frequency of whole cycles per T, or a "
+					      "periodic torque", n);
+	}
 	if (j->strategy == GB_CTL_DITHER) {
 		double F = j->has_scan && j->scan_param == GB_CTL_SP_FREQUENCY ?
 			   gb_ctl_scan_max(j) : j->frequency;
@@ -658,7 +689,8 @@ static const double gb_ctl_initial[3] = { 1.0, 3.0, 0.0 };
 
 const gb_fdesc gb_control_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
-	{ .name = "model", .type = GB_F_CUSTOM, .off = CTL(model), .custom = &gb_fc_model },
+	{ .name = "model", .type = GB_F_CUSTOM, .off = CTL(model), .custom = &gb_fc_model,
+	  .arg = &gb_ctl_model_arg },
 	{ .name = "initial", .type = GB_F_STATE, .off = CTL(initial),
 	  .dflt_state = gb_ctl_initial, .doc = "The state at tau = 0 of both runs.",
 	  .form = "{\"group\":\"Runs\"}" },

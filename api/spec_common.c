@@ -51,7 +51,8 @@ int gb_spec_object(const json_t *root, const char *base, const char *key,
  *   periodic  m = amplitude sin(omega tau + phase)    for tau >= t_on (omega default eta)
  *   square    m = +-amplitude, frequency cycles per tau unit, + first, from t_on
  */
-#define GB_TORQUE_KINDS "simulate, bifurcation, lyapunov, stability, ihb and basin" /* take one */
+#define GB_TORQUE_KINDS "simulate, bifurcation, lyapunov, stability, ihb, basin and control" \
+	/* take one */
 #define GB_TORQUE_T_ON_MAX 1e7       /* the longest run of any kind */
 #define GB_TORQUE_FREQUENCY_MAX 1e4  /* 2e4 switches per tau unit: every one is a stop */
 
@@ -321,8 +322,8 @@ const gb_fcustom gb_fc_model = { gb_fc_model_parse, gb_fc_model_canonical,
 #define GB_TORQUE_DOC "An open-loop torque m(tau) on the beta axis (MODEL.md's m): it " \
 	"enters the beta equation as v = 1/2 Z x1^2 + J11 g(tau) sin x2 - k2 x3 - J11 m(tau), " \
 	"so a positive m acts against a positive gravity term J11 g sin x2 (it drives beta_dot " \
-	"negative). Absent: no torque. Taken by " GB_TORQUE_KINDS "; other " \
-	"kinds refuse it (422 invalid-combination at /model/torque)."
+	"negative). Absent: no torque. Taken by " GB_TORQUE_KINDS " (in a control job it " \
+	"is part of the model in both runs, added to a torque strategy's)."
 
 /* Torque: a oneOf of the three types by "type", each its table's schema. */
 static int gb_torque_schemas(json_t *schemas)

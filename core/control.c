@@ -53,6 +53,7 @@ typedef struct ctl {
 	int w_on;                   /* the tangent runs */
 	long piece;                 /* dither: the square wave's piece */
 	gb_torque sq;               /* dither: the square wave */
+	long tq_piece;              /* the model's torque (spec torque): its piece */
 	int mode;                   /* bang-bang: -1, 0, +1 (e' = K mode while on) */
 	int mode2;                  /* bang-bang, TWO_TRAJ: the second trajectory's mode */
 	double *sw_t;               /* bang-bang: the relay's switch times, ascending */
@@ -125,7 +126,8 @@ static double *param_field(gb_model *m, gb_control_param p)
  */
 typedef struct field_in {
 	double g, sf;        /* gravity factor 1 + gamma sin(eta tau), sin(eta tau) */
-	double mt;           /* torque m */
+	double mt;           /* torque m of the strategy (its control signal) */
+	double mq;           /* the model's open-loop torque m (spec torque) */
 	double cd, sd;       /* dither in sin(beta + d) */
 	double uc;           /* control signal on the channel */
 } field_in;
@@ -153,7 +155,7 @@ static void field(const ctl *c, const double x[3], const field_in *in, double dx
 		vb = m->J11;
 	rA = 1.0 / b.A;
 	u = -b.Z * x1 * x3 + b.J * x3 * x3 - m->k1 * x1 + ua * in->uc;
-	v = 0.5 * b.Z * x1 * x1 + m->J11 * (in->g * se - in->mt) - m->k2 * x3 + vb * in->uc;
+	v = 0.5 * b.Z * x1 * x1 + m->J11 * (in->g * se - in->mt - in->mq) - m->k2 * x3 + vb * in->uc;
 	f1 = (m->J11 * u + b.B * v) * rA;
 	f3 = (b.K * v + b.B * u) * rA;
 	dx[0] = f1;
@@ -210,12 +212,20 @@ static void field(const ctl *c, const double x[3], const field_in *in, double dx
 	}
 }
 
+/* The model's torque at t on the piece the loop keeps (tq_piece). */
+static double model_torque(const ctl *c, double t)
+{
+	return c->s->torque.kind == GB_TORQUE_NONE || c->tq_piece < 0 ? 0
+		: gb_torque_value(&c->s->torque, c->tq_piece, t);
+}
+
 /* The open-loop inputs at t: torque and dither (the loop keeps on and piece). */
 static void open_inputs(const ctl *c, double t, field_in *in)
 {
 	const gb_control_strategy *st = c->st;
 
 	in->mt = 0;
+	in->mq = model_torque(c, t);
 	in->cd = 1;
 	in->sd = 0;
 	in->uc = 0;
@@ -327,6 +337,7 @@ static void out_rate(ctl *c, double t, const double *x, double *f, double *g)
 	in.sf = sin(c->m.eta * t);
 	in.g = 1 + c->m.gamma * in.sf;
 	in.mt = 0;
+	in.mq = model_torque(c, t);
 	in.cd = 1;
 	in.sd = 0;
 	in.uc = 0;
@@ -500,6 +511,11 @@ gb_status gb_control_check(const gb_control_spec *s, gb_error *err)
 	T = gb_model_period(&s->model);
 	if (s->method == NULL)
 		return gb_error_set(err, GB_EINVAL, "integrator/method", "no method");
+	if (s->torque.kind != GB_TORQUE_NONE) {
+		rc = gb_torque_check(&s->torque, err);
+		if (rc != GB_OK)
+			return rc;
+	}
 	if (s->periods < 1 || s->periods > 100000000)
 		return gb_error_set(err, GB_EINVAL, "periods", "must be in [1, 1e8]");
 	if (!(st->t_on >= 0) || !isfinite(st->t_on) ||
@@ -1070,6 +1086,8 @@ static double next_stop(const run *r)
 
 	if (!c->on)
 		stop = fmin(stop, r->t_on);
+	if (c->s->torque.kind != GB_TORQUE_NONE)
+		stop = fmin(stop, gb_torque_switch_after(&c->s->torque, c->tq_piece));
 	if (c->on && c->delay)
 		stop = fmin(stop, r->t_on + (double)r->k_delay * st->delay);
 	if (c->on && st->kind == GB_CONTROL_DITHER && !st->averaged)
@@ -1121,6 +1139,12 @@ static gb_status at_stops(run *r, double b)
 	gb_status rc;
 
 	memcpy(r->z, gb_ode_x(r->ode), (size_t)c->n * sizeof(double));
+	if (c->s->torque.kind != GB_TORQUE_NONE &&
+	    at(b, gb_torque_switch_after(&c->s->torque, c->tq_piece))) {
+		c->tq_piece++;
+		r->res->stops_switch++;
+		fchg = 1;
+	}
 	if (!c->on && at(b, r->t_on)) {
 		rc = switch_on(r);
 		if (rc != GB_OK)
@@ -1245,6 +1269,7 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 	gb_forcing_init(&c->forcing, s->model.eta);
 	if (st->kind == GB_CONTROL_ADAPTIVE)
 		c->mu0 = *param_field(&c->m, st->parameter);
+	c->tq_piece = gb_torque_piece(&s->torque, 0);
 	if (st->kind == GB_CONTROL_DITHER) {
 		c->sq.kind = GB_TORQUE_SQUARE;
 		c->sq.amplitude = st->amplitude;

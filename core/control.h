@@ -59,6 +59,13 @@
  *                    The switch times are located to 1e-12 tau by bisection on the
  *                    dense output and the history, and are stops.
  *
+ * The model's torque (spec torque, MODEL.md's m as every kind takes it in
+ * model.torque): part of the model, so it acts in both runs from its own t_on and adds
+ * to a torque strategy's m (strategy CONSTANT_TORQUE 0 with torque c from t_on is
+ * CONSTANT_TORQUE c); it is no part of u (the effort is the strategy's). A square
+ * torque's switches are stops (stops_switch); in a delay system their echoes s + k
+ * tau_d are not (the delayed term's kink there is left to the error control).
+ *
  * Delay systems (DELAYED_FEEDBACK, BANG_BANG) are integrated as delay differential
  * equations on core/history: hmax <= tau_d; steps land on t_on + k tau_d (k >= 0, the
  * jumps of the derivatives that the switch-on sends down the delay) as on the section
@@ -125,6 +132,7 @@
 #include "core/model.h"
 #include "core/ode.h"
 #include "core/status.h"
+#include "core/torque.h"
 
 typedef enum gb_control_kind {
 	GB_CONTROL_NONE = 0,           /* uncontrolled (the run beside) */
@@ -199,6 +207,9 @@ typedef struct gb_control_spec {
 	gb_model model;                 /* parameters (checked) */
 	double initial[3];              /* state at tau = 0 */
 	gb_control_strategy strategy;   /* the control */
+	gb_torque torque;               /* the model's open-loop torque m(tau) (core/torque.h;
+					 * GB_TORQUE_NONE: none): part of the model in both
+					 * runs, added to a torque strategy's m; not in u */
 	long periods;                   /* controlled periods after t_on, >= 1 */
 	long transient_periods;         /* output (section, samples) from this period on,
 					 * 0 <= transient_periods T <= t_end */
@@ -252,7 +263,7 @@ typedef struct gb_control_result {
 	double end[3];            /* state at t_end */
 	double mu_end;            /* ADAPTIVE: mu at t_end */
 	unsigned long stops_delay;    /* steps landed on t_on + k tau_d */
-	unsigned long stops_switch;   /* dither or relay switches stepped onto */
+	unsigned long stops_switch;   /* dither, relay or square-torque switches stepped onto */
 	unsigned long events;         /* relay switch times located */
 	unsigned long renormalizations; /* tangent renormalisations */
 	gb_ode_stats stats;       /* steps, RHS evaluations, local errors */

@@ -29,6 +29,9 @@
  *     0.01, delta 1e-3): the switching fraction decays below a third of the first
  *     period's, |e| within delta (1e-5 relative), the exponent reported with its error;
  *     the judgement is left to the run (the motion need not settle);
+ *   - model.torque (constant 0.05 from 20 T) with strategy constant_torque 0 equals
+ *     strategy constant_torque 0.05 (section points and exponent to 1e-12; measured
+ *     equal), the effort being the strategy's alone (0 against 0.05);
  *   - dither at 2.822 (amplitude 0.5): the section points approach the averaged
  *     system's orbit (cos(A) sin beta) as the frequency grows, about as 1 / frequency.
  */
@@ -180,6 +183,10 @@ static const bad bads[] = {
 	{"{" C "'strategy':{'type':'constant_torque'},'model':{'J11':-1}}", "/model/J11"},
 	{"{" C "'strategy':{'type':'constant_torque'},'initial':[0,0,1e9]}", "/initial/2"},
 	{"{" C "'strategy':{'type':'constant_torque'},'extra':1}", "/extra"},
+	{"{" C "'model':{'torque':{'type':'square','amplitude':0.1,'frequency':1000}},"
+	 "'strategy':{'type':'constant_torque'}}", "/model/torque/frequency"},
+	{"{" C "'model':{'torque':{'type':'square','amplitude':0.1,'frequency':0.01}},"
+	 "'strategy':{'type':'adaptive'}}", "/model/torque/frequency"},
 };
 
 static void check_bad(void)
@@ -487,6 +494,46 @@ static void check_bang_bang(void)
 	json_decref(r);
 }
 
+/* model.torque in a control job: part of the model, added to the strategy's torque. */
+static void check_model_torque(void)
+{
+	char spec[640];
+	json_t *a, *b;
+	const json_t *xa, *xb;
+	double d = 0;
+	size_t k, n;
+
+	snprintf(spec, sizeof spec, "{'kind':'control','model':{'gamma':2.822,'torque':{'type':"
+		 "'constant','value':0.05,'t_on':%.17g}},'initial':[0.12065719425,"
+		 "0.371906306461,0.284287959965],'strategy':{'type':'constant_torque','value':0,"
+		 "'t_on_periods':20},'periods':40,'transient_periods':20}", 20 * T_PERIOD);
+	a = run(spec);
+	b = run("{'kind':'control'," O_MODEL ",'strategy':{'type':'constant_torque','value':0.05,"
+		"'t_on_periods':20},'periods':40,'transient_periods':20}");
+	if (a == NULL || b == NULL)
+		goto out;
+	xa = at(at(a, "controlled", "section"), "x", NULL);
+	xb = at(at(b, "controlled", "section"), "x", NULL);
+	n = json_array_size(xa);
+	for (k = 0; k < n; k++)
+		d = fmax(d, dist(json_array_get(xa, k), json_array_get(xb, k)));
+	printf("model.torque 0.05 + strategy 0 against strategy 0.05: %zu section points "
+	       "%.3g apart, exponents %.9g and %.9g, effort %.3g and %.3g\n", n, d,
+	       num(a, "controlled/exponent"), num(b, "controlled/exponent"),
+	       num(a, "effort/rms_last"), num(b, "effort/rms_last"));
+	GB_CHECK(n > 0 && n == json_array_size(xb) && d <= 1e-12,
+		 "the controlled runs' section points equal (1e-12): %.3g", d);
+	GB_CHECK_ABS(num(a, "controlled/exponent"), num(b, "controlled/exponent"), 1e-12,
+		     "the controlled exponents equal");
+	GB_CHECK(num(a, "effort/rms_last") == 0 && fabs(num(b, "effort/rms_last") - 0.05) < 1e-9,
+		 "the effort is the strategy's alone");
+	GB_CHECK(fabs(num(a, "uncontrolled/exponent") - num(a, "controlled/exponent")) < 1e-12,
+		 "the model's torque acts in the uncontrolled run too");
+out:
+	json_decref(a);
+	json_decref(b);
+}
+
 /* The largest distance of the last 10 section points of the dithered run to the
  * averaged system's period-1 orbit. */
 static double dither_distance(double cycles_per_T, const json_t *avg)
@@ -539,6 +586,7 @@ int main(void)
 	check_scan();
 	check_adaptive();
 	check_bang_bang();
+	check_model_torque();
 	check_dither();
 	return gb_test_done();
 }

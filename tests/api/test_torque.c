@@ -6,7 +6,7 @@
  *     the id it had before torques); defaults written (omega = eta, phase 0, t_on 0), so a
  *     spec giving them is the same job; keys sorted ("torque" after the model's numbers);
  *   - problems with the pointer of the field (/model/torque/amplitude, ...), and 422
- *     invalid-combination at /model/torque naming the kind for kinds that take none;
+ *     (every kind takes a torque now, control the last);
  *   - simulate: a constant torque m = value with value 0 is the run without a torque, byte
  *     for byte (m enters as - J11 m: adding 0 changes no rounding); a torque changes it;
  *     with k1 = 0 the momentum p (MODEL.md: dp/dtau = -k1 x1) is conserved under each
