@@ -1,10 +1,9 @@
 /*
  * control.c: one controlled run (control.h says what each strategy is).
  *
- * The integrated state z = (x[3], mu (adaptive only), q, w): q = integral of u^2 over
- * the present period (reset to 0 at each section time, so that its error is relative to
- * the period's effort, not to all the effort since t_on), w the tangent (or, TWO_TRAJ, the
- * difference of the second trajectory) of (x, mu), zero until t_on. The delay systems
+ * The integrated state z = (x[3], mu (adaptive only), w): w the tangent (or, TWO_TRAJ,
+ * the difference of the second trajectory) of (x, mu), zero until t_on (the effort's
+ * integral of u^2 is a quadrature on the dense output, track_step). The delay systems
  * keep all of z in one history, so the delayed tangent comes from the same steps as the
  * delayed state.
  *
@@ -34,6 +33,7 @@
 #define SEG_POINTS 8          /* points of the segment norm */
 #define BISECT_MAX 60         /* relay switch location */
 #define SCAN_POINTS 4         /* points of a step scanned for a relay switch */
+#define GOLDEN_STEPS 20       /* golden-section steps about its peak (0.618^20 = 7e-5) */
 
 typedef struct ctl {
 	const gb_control_spec *s;   /* the spec */
@@ -42,7 +42,6 @@ typedef struct ctl {
 	double T;                   /* forcing period */
 	double mu0;                 /* adaptive: mu at tau = 0 */
 	int nx;                     /* 3, or 4 with mu */
-	int iq;                     /* index of q */
 	int iw;                     /* index of w (n when no tangent) */
 	int n;                      /* dimension of z */
 	int has_w;                  /* the tangent is integrated */
@@ -413,7 +412,7 @@ static int ctl_rhs(double t, const double *z, double *dz, void *p)
 	ctl *c = p;
 	const gb_control_strategy *st = c->st;
 	field_in in;
-	double jac[9], dmu[3], du[3], dx[3], F = 0, dF = 0, u = 0;
+	double jac[9], dmu[3], du[3], dx[3], F = 0, dF = 0;
 	int adaptive = st->kind == GB_CONTROL_ADAPTIVE, two = c->s->exp_method == GB_CONTROL_EXP_TWO_TRAJ;
 	int i;
 
@@ -433,18 +432,9 @@ static int ctl_rhs(double t, const double *z, double *dz, void *p)
 	field(c, z, &in, dx, c->w_on && !two ? jac : NULL, adaptive ? dmu : NULL, du);
 	for (i = 0; i < 3; i++)
 		dz[i] = dx[i];
-	if (adaptive) {
+	if (adaptive)
 		dz[3] = c->on && !st->sampled
 			? st->epsilon * gb_control_g_eval(st->G, z[st->output] - st->target) : 0;
-		u = z[3] - c->mu0;
-	} else if (st->kind == GB_CONTROL_DITHER && st->where == GB_DITHER_NONLINEARITY) {
-		u = c->on && !st->averaged ? gb_torque_value(&c->sq, c->piece, t) : 0;
-	} else if (st->kind == GB_CONTROL_DELAYED_FEEDBACK || st->kind == GB_CONTROL_BANG_BANG) {
-		u = in.uc;
-	} else {
-		u = in.mt;
-	}
-	dz[c->iq] = c->on ? u * u : 0;
 	if (!c->has_w)
 		return 0;
 	if (!c->w_on) {
@@ -637,6 +627,8 @@ typedef struct run {
 	double mu_min, mu_max, mu_sum;   /* adaptive: over this period (mu_sum: integral) */
 	double mu_mean_prev, mu_mean;    /* adaptive: means of the last two periods */
 	double umax;                /* max |u| in this period */
+	double q;                   /* integral of u^2 over this period (track_step) */
+	double u_prev;              /* |u| at the last step's end */
 	long kp;                    /* controlled periods completed */
 	long L;                     /* the effort's tail */
 	size_t nsec;                /* section points stored */
@@ -920,6 +912,91 @@ static void track(run *r, double t, const double *z)
 	}
 }
 
+/* |u| at t inside the last step [a, b] (dense output; at b the step's end). */
+static double u_abs(run *r, double t, double b)
+{
+	ctl *c = &r->c;
+
+	if (t >= b)
+		memcpy(r->zs, gb_ode_x(r->ode), (size_t)c->n * sizeof(double));
+	else if (gb_ode_dense(r->ode, t, r->zs) != GB_OK)
+		return NAN;
+	return fabs(signal(r, t, r->zs));
+}
+
+/*
+ * The step [a, b] in the period's effort: the integral of u^2 by 4-point Gauss-Legendre
+ * on the dense output (exact for the signals constant over a step: a constant torque,
+ * dither, the plain relay, the sampled adaptive law; one value does for those), and
+ * max |u| over the nodes and the ends (the end b is track's). Where the largest of them
+ * is at or above the period's max so far, a golden-section search between its neighbours
+ * (within the step) finds the peak (its time to 7e-5 of their spacing, a smooth peak's value
+ * to the square of that). The weights are positive and sum to b - a, so the RMS, the
+ * square root of the mean of the node values squared, is never above the max.
+ */
+static void track_step(run *r, double a, double b)
+{
+	static const double xg[4] = { -0.86113631159405258, -0.33998104358485626,
+				      0.33998104358485626, 0.86113631159405258 };
+	static const double wg[4] = { 0.34785484513745386, 0.65214515486254614,
+				      0.65214515486254614, 0.34785484513745386 };
+	ctl *c = &r->c;
+	const gb_control_strategy *st = c->st;
+	double tt[6], v[6], h = b - a, best;
+	int i, ib = 0, k;
+
+	if (!c->on || !(h > 0))
+		return;
+	if (st->kind == GB_CONTROL_CONSTANT_TORQUE || st->kind == GB_CONTROL_DITHER ||
+	    (st->kind == GB_CONTROL_BANG_BANG && !st->rates) ||
+	    (st->kind == GB_CONTROL_ADAPTIVE && st->sampled)) {
+		double u = u_abs(r, a + 0.5 * h, b);
+
+		r->q += u * u * h;
+		r->umax = fmax(r->umax, u);
+		r->u_prev = u;
+		return;
+	}
+	tt[0] = a;
+	v[0] = r->u_prev;
+	for (i = 0; i < 4; i++) {
+		tt[i + 1] = a + 0.5 * h * (1 + xg[i]);
+		v[i + 1] = u_abs(r, tt[i + 1], b);
+		r->q += 0.5 * h * wg[i] * v[i + 1] * v[i + 1];
+	}
+	tt[5] = b;
+	v[5] = u_abs(r, b, b);
+	r->u_prev = v[5];
+	for (i = 1; i < 6; i++)
+		if (v[i] > v[ib])
+			ib = i;
+	best = v[ib];
+	if (best >= r->umax) {  /* the period's max may be near: golden section */
+		const double g = 0.5 * (sqrt(5.0) - 1);
+		double lo = tt[ib > 0 ? ib - 1 : 0], hi = tt[ib < 5 ? ib + 1 : 5];
+		double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+		double f1 = u_abs(r, x1, b), f2 = u_abs(r, x2, b);
+
+		for (k = 0; k < GOLDEN_STEPS; k++) {
+			if (f1 >= f2) {
+				hi = x2;
+				x2 = x1;
+				f2 = f1;
+				x1 = hi - g * (hi - lo);
+				f1 = u_abs(r, x1, b);
+			} else {
+				lo = x1;
+				x1 = x2;
+				f1 = f2;
+				x2 = lo + g * (hi - lo);
+				f2 = u_abs(r, x2, b);
+			}
+			best = fmax(best, fmax(f1, f2));
+		}
+	}
+	r->umax = fmax(r->umax, best);
+}
+
 /* The samples of the time history in [a, b] (the last step, or the start when a = b). */
 static gb_status samples(run *r, double a, double b)
 {
@@ -966,14 +1043,11 @@ static void at_section(run *r, int *zchg)
 	}
 	if (c->on && n > r->n_on && r->kp < c->s->periods) {
 		long k = r->kp;
-		double q = r->z[c->iq];
-
-		res->effort_rms[k] = sqrt(fmax(0, q) / c->T);
+		res->effort_rms[k] = sqrt(fmax(0, r->q) / c->T);
 		res->effort_max[k] = r->umax;
 		if (res->switching != NULL)
 			res->switching[k] = r->on_time / c->T;
-		r->z[c->iq] = 0;   /* q restarts: its error relative to this period's */
-		*zchg = 1;
+		r->q = 0;
 		r->umax = 0;
 		r->on_time = 0;
 		if (st->kind == GB_CONTROL_ADAPTIVE) {
@@ -1261,9 +1335,8 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 	c->m = s->model;
 	c->T = gb_model_period(&s->model);
 	c->nx = st->kind == GB_CONTROL_ADAPTIVE ? 4 : 3;
-	c->iq = c->nx;
 	c->has_w = s->exponent && !(st->kind == GB_CONTROL_BANG_BANG && st->rates);
-	c->iw = c->iq + 1;
+	c->iw = c->nx;
 	c->n = c->iw + (c->has_w ? c->nx : 0);
 	c->delay = st->kind == GB_CONTROL_DELAYED_FEEDBACK || st->kind == GB_CONTROL_BANG_BANG;
 	gb_forcing_init(&c->forcing, s->model.eta);
@@ -1432,6 +1505,7 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 			r->mu_max = fmax(r->mu_max, mu);
 		}
 		track(r, b, gb_ode_x(r->ode));
+		track_step(r, a, b);
 		rc = samples(r, a, b);
 		if (rc != GB_OK) {
 			gb_error_set(err, rc, "", "dense output failed at tau = %.17g", b);

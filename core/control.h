@@ -108,9 +108,12 @@
  * t_on_periods). Section points at tau = nT and `max_points` samples evenly spaced over
  * [transient_periods T, t_end] (by dense output; with the control signal at each). The
  * uncontrolled run the kind shows beside is the same call with kind NONE.
- * Effort per controlled period k (over [t_on + kT, t_on + (k+1)T]): RMS of u (u^2
- * integrated as an extra component of the state, so to the integrator's tolerance) and
- * max |u| (over the step ends and the samples); and both over the last `last_periods`
+ * Effort per controlled period k (over [t_on + kT, t_on + (k+1)T]): RMS of u (u^2 by
+ * 4-point Gauss-Legendre on each step's dense output, so to the dense output's accuracy
+ * of u: 2e-12 at the delayed feedback's floor, where u^2 integrated with the state at
+ * atol 1e-12 gave 1.5e-10) and max |u| (over the step ends, those nodes and the
+ * samples, with a golden-section search about the largest: never below the RMS, whose
+ * weights are positive); and both over the last `last_periods`
  * (0: a quarter of periods, at least 1). Settle time: the first section time >= t_on
  * after which every section point is within settle_tol (0: 1e-6) of the one
  * settle_period periods before (0: 1; tau_d / T for delayed feedback), in max-norm with

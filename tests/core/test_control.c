@@ -7,7 +7,7 @@
  *     20 T, 100 controlled periods) at gamma 3.069 (chaotic, +0.008) stabilises the
  *     period-1 orbit of the R+ branch left by its period doubling (multiplier -1.82,
  *     found here by core/shooting): the effort falls from 3e-5 to the integrator's
- *     floor (1.5e-10 measured; checked < 1e-8), the last section point equals the
+ *     floor (2e-12 measured; checked < 1e-8), the last section point equals the
  *     shooting orbit (1e-11 measured; checked 1e-8), the delay system's exponent is
  *     negative (-0.0106 +- 3.5e-4) and the same by the two-trajectory method (within 3
  *     combined errors); with tau_d = 1.001 T an effort of 1.2e-3 remains (checked
@@ -45,6 +45,12 @@
  *     -0.010987: the test tells them apart); with delta 100 (the relay never switches)
  *     the exponent is the uncontrolled run's (-0.015789, the stable orbit's ln|mu_1| / T
  *     of test_exponent_k0) to 1e-8;
+ *   - the effort: a constant torque's max and RMS are its value, m = A sin(eta tau +
+ *     0.3)'s max A and RMS A / sqrt 2 in every period (1e-12; measured 6e-17: the max
+ *     from the dense output between steps, at the step ends alone it was 3.6e-8 below
+ *     A); in every controlled period of every run here, max >= RMS (to 1e-12 relative:
+ *     with the RMS by the integrated u^2 it was below in 174 of 1385 periods, the
+ *     delayed feedback's at its floor);
  *   - the checks of gb_control_check and a cancel.
  * Runs take 0.05 .. 0.5 s each (measured on a shared machine).
  */
@@ -66,6 +72,29 @@ static void spec_init(gb_control_spec *s, double gamma)
 	s->method = &gb_stepper_dop853;
 	s->ode.rtol = 1e-10;
 	s->ode.atol = 1e-12;
+}
+
+static long n_effort_periods, n_effort_below; /* periods checked, with max < RMS */
+
+/*
+ * gb_control_run, and the effort of every controlled period of the run: max |u| (the
+ * dense output between steps) is at least the RMS (to 1e-12 relative: a u of constant
+ * magnitude has max = RMS but for the rounding of its integral).
+ */
+static gb_status run_ctl(const gb_control_spec *s, gb_control_result *r)
+{
+	gb_status rc = gb_control_run(s, NULL, NULL, r, NULL);
+	long k;
+
+	for (k = 0; rc == GB_OK && k < r->n_periods; k++) {
+		n_effort_periods++;
+		if (!(r->effort_max[k] >= r->effort_rms[k] * (1 - 1e-12))) {
+			if (n_effort_below++ < 5)
+				printf("effort below: kind %d period %ld max %.17g rms %.17g\n",
+				       (int)s->strategy.kind, k, r->effort_max[k], r->effort_rms[k]);
+		}
+	}
+	return rc;
 }
 
 /* The period-1 orbit near guess at gamma by shooting (dop853, rtol 1e-11). */
@@ -137,7 +166,7 @@ static void test_pyragas(void)
 		 "a flip orbit: one real multiplier below -1 (%g)", mult[0][0]);
 	df_spec(&s, 3.069, 0.03, 1.0);
 	s.exponent = 1;
-	rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+	rc = run_ctl(&s, &r);
 	GB_CHECK(rc == GB_OK, "delayed feedback run");
 	if (rc != GB_OK)
 		return;
@@ -154,7 +183,7 @@ static void test_pyragas(void)
 	GB_CHECK(r.stops_delay >= 100, "steps landed on t_on + k tau_d");
 
 	s.exp_method = GB_CONTROL_EXP_TWO_TRAJ;
-	rc = gb_control_run(&s, NULL, NULL, &r2, NULL);
+	rc = run_ctl(&s, &r2);
 	GB_CHECK(rc == GB_OK, "two-trajectory run");
 	if (rc == GB_OK) {
 		double tol = 3 * hypot(r.exponent_error, r2.exponent_error);
@@ -167,7 +196,7 @@ static void test_pyragas(void)
 
 	/* tau_d off by 1e-3: not the orbit's period, the control is no longer non-invasive */
 	df_spec(&s, 3.069, 0.03, 1.001);
-	rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+	rc = run_ctl(&s, &r);
 	GB_CHECK(rc == GB_OK, "delay off run");
 	if (rc == GB_OK) {
 		printf("pyragas tau_d = 1.001 T: effort last %.3g, distance %.3g\n",
@@ -195,7 +224,7 @@ static void test_exponent_k0(void)
 	s.strategy.t_on = 2 * T;
 	s.periods = 40;
 	s.exponent = 1;
-	rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+	rc = run_ctl(&s, &r);
 	GB_CHECK(rc == GB_OK, "K = 0 delay run");
 	memset(&ls, 0, sizeof ls);
 	ls.model = s.model;
@@ -248,11 +277,12 @@ static void test_torques(void)
 			s.strategy.kind = GB_CONTROL_PERIODIC_TORQUE;
 			s.strategy.amplitude = 0.05;
 			s.strategy.omega = s.model.eta;
+			s.strategy.phase = 0.3;   /* the peaks off the stops (T / 16) */
 		}
 		s.periods = 60;
 		s.exponent_periods = 40;
 		s.exponent = 1;
-		rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+		rc = run_ctl(&s, &r);
 		GB_CHECK(rc == GB_OK, "torque run %d", i);
 		memset(&ls, 0, sizeof ls);
 		ls.model = s.model;
@@ -266,6 +296,7 @@ static void test_torques(void)
 		ls.torque.kind = i == 0 ? GB_TORQUE_CONSTANT : GB_TORQUE_PERIODIC;
 		ls.torque.amplitude = i == 0 ? 0.01 : 0.05;
 		ls.torque.omega = s.model.eta;
+		ls.torque.phase = i == 0 ? 0 : 0.3;
 		ls.torque.t_on = 20 * T;
 		GB_CHECK(gb_lyapunov_run(&ls, NULL, NULL, &lr, NULL) == GB_OK, "lyapunov %d", i);
 		if (rc == GB_OK) {
@@ -281,6 +312,20 @@ static void test_torques(void)
 					     "periodic torque: = core/lyapunov (a stable orbit)");
 			if (i == 1)
 				GB_CHECK(r.exponent < -0.05, "0.05 sin(eta tau) regularises 3.069");
+			{       /* the effort of m = A sin(eta tau): max A, RMS A / sqrt 2 */
+				double A = i == 0 ? 0.01 : 0.05, dmax = 0, drms = 0;
+				long k;
+
+				for (k = 0; k < r.n_periods; k++) {
+					dmax = fmax(dmax, fabs(r.effort_max[k] - A));
+					drms = fmax(drms, fabs(r.effort_rms[k] -
+							       (i == 0 ? A : A / sqrt(2))));
+				}
+				printf("  effort per period: max off A by %.3g, RMS off by %.3g\n",
+				       dmax, drms);
+				GB_CHECK(dmax <= 1e-12 && drms <= 1e-12, "effort max A, RMS A%s "
+					 "(1e-12): %.3g, %.3g", i == 0 ? "" : " / sqrt 2", dmax, drms);
+			}
 		}
 		gb_control_result_clear(&r);
 	}
@@ -307,7 +352,7 @@ static void test_odd_number(void)
 		s.strategy.t_on = gb_model_period(&s.model);
 		s.periods = 60;
 		s.exponent = 1;
-		rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+		rc = run_ctl(&s, &r);
 		GB_CHECK(rc == GB_OK, "odd-number run K %g", K[i]);
 		if (rc == GB_OK) {
 			double d = dist(last_section(&r), saddle);
@@ -342,7 +387,7 @@ static void test_dither(void)
 	s.strategy.averaged = 1;
 	s.strategy.frequency = 1;
 	s.periods = 4;
-	GB_CHECK(gb_control_run(&s, NULL, NULL, &r, NULL) == GB_OK, "averaged run");
+	GB_CHECK(run_ctl(&s, &r) == GB_OK, "averaged run");
 	memcpy(avg, last_section(&r), sizeof avg);
 	gb_control_result_clear(&r);
 	s.strategy.averaged = 0;
@@ -350,7 +395,7 @@ static void test_dither(void)
 		double f = nc[i] / T;
 
 		s.strategy.frequency = f;
-		GB_CHECK(gb_control_run(&s, NULL, NULL, &r, NULL) == GB_OK, "dither %g", f);
+		GB_CHECK(run_ctl(&s, &r) == GB_OK, "dither %g", f);
 		e[i] = dist(last_section(&r), avg);
 		printf("dither f %.4g (%d per T): |dithered - averaged| %.3g, %lu switches\n", f,
 		       nc[i], e[i], r.stops_switch);
@@ -385,7 +430,7 @@ static void test_adaptive(void)
 	s.strategy.target = orb[2];
 	s.strategy.sampled = 1;
 	s.periods = 200;
-	rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+	rc = run_ctl(&s, &r);
 	GB_CHECK(rc == GB_OK, "adaptive run");
 	if (rc != GB_OK)
 		return;
@@ -398,7 +443,7 @@ static void test_adaptive(void)
 	spec_init(&u, r.mu_star);
 	memcpy(u.initial, r.end, sizeof u.initial);
 	u.periods = 5;
-	rc = gb_control_run(&u, NULL, NULL, &ru, NULL);
+	rc = run_ctl(&u, &ru);
 	GB_CHECK(rc == GB_OK, "uncontrolled at mu*");
 	if (rc == GB_OK) {
 		size_t i;
@@ -431,7 +476,7 @@ static void test_bang_bang(void)
 	s.strategy.channel = GB_CONTROL_CHANNEL_ALPHA;
 	s.strategy.rates = 1;
 	s.periods = 100;
-	rc = gb_control_run(&s, NULL, NULL, &r, NULL);
+	rc = run_ctl(&s, &r);
 	GB_CHECK(rc == GB_OK, "bang-bang run");
 	if (rc == GB_OK) {
 		long k, k0 = r.n_periods - r.last_periods;
@@ -468,7 +513,7 @@ static gb_status bang_exp(double threshold, gb_control_exp_method how, gb_contro
 	s.periods = 60;
 	s.exponent = 1;
 	s.exp_method = how;
-	return gb_control_run(&s, NULL, NULL, r, NULL);
+	return run_ctl(&s, r);
 }
 
 static void test_bang_exponent(void)
@@ -551,5 +596,9 @@ int main(void)
 	test_adaptive();
 	test_bang_bang();
 	test_bang_exponent();
+	printf("effort: max < RMS in %ld of %ld controlled periods\n", n_effort_below,
+	       n_effort_periods);
+	GB_CHECK(n_effort_periods > 1000 && n_effort_below == 0,
+		 "every period's max |u| >= its RMS");
 	return gb_test_done();
 }
