@@ -269,7 +269,8 @@ static int gb_bsn_check_grid(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/grid", "the grid needs "
 				      "about %.3g bytes, more than the %.3g one job may use", mem,
 				      GB_BSN_MEM_MAX);
-	return 0;
+	/* at least one map (one T from tau = 0) per cell */
+	return gb_torque_check_work(&j->torque, c->T, cells, "one map of each cell", p);
 }
 
 /* auto: micm for a 3-D grid, lazy for a section scene (an axis fixed). */

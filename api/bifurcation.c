@@ -81,7 +81,9 @@ static int gb_bif_check_work(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_
 				      "%zu values x %ld periods is more than the %g periods one "
 				      "job may integrate", j->sweep.count,
 				      j->transient_periods + j->sample_periods, GB_BIF_WORK_MAX);
-	return 0;
+	return gb_torque_check_work(&j->torque, (double)(j->transient_periods +
+				    j->sample_periods) * c->T, (double)j->sweep.count,
+				    "the sweep's runs", p);
 }
 
 static const double gb_bif_initial[3] = { 1.0, 3.0, 0.0 };

@@ -368,6 +368,13 @@ static int gb_ihbj_check_torque(gb_ihbj *j, gb_problem *p)
 	j->torque_harmonic = 0;
 	if (j->torque.kind == GB_TORQUE_NONE)
 		return 0;
+	/* at least: the transient, then one q T per orbit of the branch (Newton takes
+	 * several); the orbit's torque acts from tau = 0 */
+	if (gb_torque_check_work(&j->torque_on, (double)(j->transient_periods + j->q) *
+				 gb_model_period(&j->model),
+				 j->cont ? 2.0 * (double)j->cont_points + 1 : 1.0,
+				 "the transient and one period of each orbit", p))
+		return -1;
 	if (j->cont && j->torque.kind != GB_TORQUE_CONSTANT &&
 	    strcmp(gb_model_field_names[j->cont_parameter], "eta") == 0)
 		return gb_problem_set(p, 422, "invalid-combination", NULL,

@@ -167,6 +167,16 @@ int gb_spec_object_or_empty(const json_t *root, const char *key, const json_t **
 int gb_spec_object(const json_t *root, const char *base, const char *key,
 		   const json_t **out, gb_problem *p);
 
+/*
+ * The work of a square model.torque (q; other kinds pass): its switches, each a stop of
+ * the integrator, over runs runs of horizon tau units each (from tau = 0; the torque
+ * switches from its t_on on), at most GB_TORQUE_STOPS_MAX; 0, or a 422 at
+ * /model/torque/frequency naming what to change (what: the job's runs, in words).
+ */
+#define GB_TORQUE_STOPS_MAX 2e7
+int gb_torque_check_work(const gb_torque *q, double horizon, double runs, const char *what,
+			 gb_problem *p);
+
 struct gb_fctx;
 
 /* What a kind accepts in "integrator", and its default. */

@@ -73,7 +73,8 @@ static int gb_lya_check_work(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_
 		return gb_problem_set(p, 422, "out-of-range", NULL, "/periods",
 				      "%zu values x %ld periods is more than the %g periods one "
 				      "job may integrate", nv, per, GB_LYA_WORK_MAX);
-	return 0;
+	return gb_torque_check_work(&j->torque, (double)per * c->T, (double)nv,
+				    "the runs of the job", p);
 }
 
 static double gb_lya_renormalize_default(const gb_fdesc *f, const gb_fctx *c)

@@ -74,7 +74,7 @@ static int gb_sim_check_integrator(gb_fctx *c, const gb_fdesc *f, const char *pt
 	sj->spec.ode = sj->integ.ode;
 	sj->spec.target_error = sj->integ.target_error;
 	sj->spec.estimate = sj->integ.estimate;
-	return 0;
+	return gb_torque_check_work(&sj->spec.torque, sj->spec.t_end, 1.0, "t_end", p);
 }
 
 /* The spectrum's rules that tie it to the run (gb_simulate_spectrum_check). */

@@ -101,7 +101,8 @@ static const gb_fdesc gb_torque_square_rows[] = {
 	{ .name = "frequency", .type = GB_F_NUMBER, .off = GB_TQ(frequency),
 	  .flags = GB_FD_REQUIRED | GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0,
 	  .hi = GB_TORQUE_FREQUENCY_MAX, .doc = "Cycles per tau unit (two switches each; "
-	  "the integrator stops on every switch)." },
+	  "the integrator stops on every switch, at most 2e7 of them over a job's runs: "
+	  "422 here beyond)." },
 	GB_TQ_T_ON,
 	{ .name = NULL }
 };
@@ -169,6 +170,25 @@ static int gb_torque_parse(const json_t *v, const gb_model *model, gb_torque *q,
 		return gb_problem_set(p, 422, "out-of-range", NULL, ptr, "%s", err.msg);
 	}
 	return 0;
+}
+
+int gb_torque_check_work(const gb_torque *q, double horizon, double runs, const char *what,
+			 gb_problem *p)
+{
+	double span = horizon - q->t_on, stops;
+
+	if (q->kind != GB_TORQUE_SQUARE || !(span > 0))
+		return 0;
+	stops = 2.0 * q->frequency * span * runs;
+	if (stops <= GB_TORQUE_STOPS_MAX)
+		return 0;
+	return gb_problem_set(p, 422, "out-of-range", NULL, "/model/torque/frequency",
+			      "a square torque of frequency %.17g switches %.3g times over %s "
+			      "(%.17g tau after t_on, x %.17g), each switch a stop of the "
+			      "integrator, more than the %g one job may make: give a frequency "
+			      "<= %.4g, a later t_on or a shorter run", q->frequency, stops, what,
+			      span, runs, GB_TORQUE_STOPS_MAX,
+			      GB_TORQUE_STOPS_MAX / (2.0 * span * runs));
 }
 
 /* The canonical text of q (not GB_TORQUE_NONE): its table's, "type" as the kind. */

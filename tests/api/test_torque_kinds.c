@@ -1,6 +1,6 @@
 /*
  * test_torque_kinds.c: model.torque in the stability, ihb and basin jobs (api/stability.c,
- * api/ihb.c, api/basin.c), through gb_job_parse and gb_job_run, with the numbers checked:
+ * api/ihb.c, api/basin.c) and its work in every kind, through gb_job_parse and gb_job_run, with the numbers checked:
  *
  *   stability, constant torque m with gamma = 0 (core/stability.h):
  *     - accepted; the canonical text holds the torque; the equilibria's states are
@@ -23,6 +23,10 @@
  *     - continuation in gamma with the constant torque, on the shooting and on the ihb
  *       equations: branch points (first, middle, last) are the torqued orbits shooting
  *       finds at their gamma (1e-8);
+ *   the work of a square torque (every switch a stop of the integrator): refused at
+ *     /model/torque/frequency above 2e7 switches in simulate (t_end), bifurcation (the
+ *     sweep's runs), lyapunov, ihb (transient and one period per orbit) and basin (one
+ *     map per cell); 2e7 exactly accepted;
  *   basin, gamma 2.9 with a constant torque 0.0002 on a 15 x 15 scene (x1 = 0):
  *     - the rotating pair, both verified; the job's check integrates every cell again
  *       (check_cells = cells) and agrees on >= 97 %; micm and direct give the fractions
@@ -387,8 +391,37 @@ static void check_basin(void)
 		"'omega':0.06}}}", "invalid-combination", "/model/torque/omega", NULL);
 }
 
+/* ---- the work of a square torque ------------------------------------------------ */
+
+#define SQ(f) "'torque':{'type':'square','amplitude':0.01,'frequency':" f "}"
+#define F_T "190.98593171027440"   /* 1e4 cycles per T */
+
+static void check_work(void)
+{
+	gb_problem p;
+	gb_job *j;
+
+	refused("{'kind':'simulate','model':{" SQ("10000") "},'initial':[0,0.1,0],'t_end':1e7}",
+		"out-of-range", "/model/torque/frequency", "switches 2e+11 times over t_end");
+	refused("{'kind':'bifurcation','model':{" SQ(F_T) "},'from':2.5,'to':3,'count':11}",
+		"out-of-range", "/model/torque/frequency", "the sweep's runs");
+	refused("{'kind':'lyapunov','model':{" SQ("10000") "}}", "out-of-range",
+		"/model/torque/frequency", "switches");
+	refused("{'kind':'ihb','model':{" SQ(F_T) "},'method':'shooting','transient_periods':"
+		"10000}", "out-of-range", "/model/torque/frequency", "one period of each orbit");
+	refused("{'kind':'basin','model':{" SQ(F_T) "},'grid':{'x1':{'from':-1,'to':1,"
+		"'count':11},'beta':{'from':-1,'to':1,'count':11},'beta_dot':{'from':-1,'to':1,"
+		"'count':11}}}", "out-of-range", "/model/torque/frequency", "each cell");
+	/* at the cap (2e7 switches: frequency 1 over 1e7 tau) accepted */
+	j = parse_q("{'kind':'simulate','model':{" SQ("1") "},'initial':[0,0.1,0],'t_end':1e7}",
+		    &p);
+	GB_CHECK(j != NULL, "2e7 switches accepted: %s", j ? "" : p.detail);
+	gb_job_free(j);
+}
+
 int main(void)
 {
+	check_work();
 	check_stability();
 	check_ihb();
 	check_basin();
