@@ -7,6 +7,7 @@
 #include <gsl/gsl_eigen.h>
 #include <gsl/gsl_matrix.h>
 
+#include "core/shooting.h"
 #include "core/variational.h"
 
 /* Sort multipliers by modulus, largest first. */
@@ -57,14 +58,8 @@ gb_status gb_floquet_run(const gb_model *m, const gb_torque *torque, const doubl
 		return err ? err->code : GB_ENOMEM;
 	rc = gb_ode_reset(ode, t0, y);
 	t_switch = gb_torque_switch_after(torque, var.piece);
-	while (rc == GB_OK && gb_ode_t(ode) < t1) {
-		rc = gb_ode_step(ode, fmin(t1, t_switch));
-		if (rc == GB_OK && gb_ode_t(ode) == t_switch) {
-			var.piece++;
-			t_switch = gb_torque_switch_after(torque, var.piece);
-			rc = gb_ode_refresh(ode);
-		}
-	}
+	while (rc == GB_OK && gb_ode_t(ode) < t1)
+		rc = gb_shooting_step(ode, torque, &var.piece, &t_switch, t1);
 	if (rc != GB_OK) {
 		gb_error_set(err, rc, "integrator", "integration failed at tau = %.17g: %s",
 			     gb_ode_t(ode), gb_status_str(rc));

@@ -11,6 +11,7 @@
 #include "core/lyapunov_impl.h"
 #include "core/model_inline.h"
 #include "core/section.h"
+#include "core/shooting.h"
 
 #define NY 13   /* state 3, fundamental matrix 9, divergence integral 1 */
 
@@ -198,21 +199,12 @@ gb_status gb_lyapunov_run(const gb_lyapunov_spec *s, gb_progress_fn progress, vo
 		}
 
 		while (gb_ode_t(ode) < t_qr) {
-			double t;
-
-			rc = gb_ode_step(ode, fmin(t_qr, t_switch));
+			/* a switch within rounding of t_qr is taken there */
+			rc = gb_shooting_step(ode, &s->torque, &var.piece, &t_switch, t_qr);
 			if (rc != GB_OK) {
 				gb_error_set(err, rc, "integrator", "integration failed at tau = "
 					     "%.17g: %s", gb_ode_t(ode), gb_status_str(rc));
 				goto out;
-			}
-			t = gb_ode_t(ode);
-			if (t == t_switch) {
-				var.piece++;
-				t_switch = gb_torque_switch_after(&s->torque, var.piece);
-				rc = gb_ode_refresh(ode);
-				if (rc != GB_OK)
-					goto out;
 			}
 		}
 		memcpy(y, gb_ode_x(ode), sizeof y);

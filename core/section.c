@@ -9,6 +9,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/shooting.h"
+
 typedef struct sec_params {
 	const gb_model *model;   /* borrowed */
 	const gb_torque *torque; /* borrowed */
@@ -180,24 +182,15 @@ gb_status gb_section_run(const gb_section_spec *s, gb_progress_fn progress, void
 	}
 	t_switch = gb_torque_switch_after(&s->torque, par.piece);
 	while (n <= ntot) {
-		double t_stop = fmin((double)n * T, t_switch), t;
+		double t;
 
-		rc = gb_ode_step(ode, t_stop);
+		rc = gb_shooting_step(ode, &s->torque, &par.piece, &t_switch, (double)n * T);
 		if (rc != GB_OK) {
 			gb_error_set(err, rc, "integrator", "integration failed at tau = %.17g: %s",
 				     gb_ode_t(ode), gb_status_str(rc));
 			goto fail;
 		}
 		t = gb_ode_t(ode);
-		if (t == t_switch) {
-			par.piece++;
-			t_switch = gb_torque_switch_after(&s->torque, par.piece);
-			rc = gb_ode_refresh(ode);
-			if (rc != GB_OK) {
-				gb_error_set(err, rc, "torque", "non-finite after a switch");
-				goto fail;
-			}
-		}
 		if (t == (double)n * T) {
 			if (n >= s->transient_periods)
 				memcpy(res->x + 3 * k++, gb_ode_x(ode), 3 * sizeof(double));

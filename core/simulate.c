@@ -16,6 +16,8 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/shooting.h"
+
 /* How often (accepted steps) the clock is read to decide on a progress call. */
 #define CHECK_EVERY 64
 /* Least time between two progress calls, seconds. */
@@ -266,10 +268,14 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 	n = 1;                                   /* next section index to stop at */
 	last_report = t0_wall;
 	while (gb_ode_t(ode) < t_end) {
-		double t_stop = fmin(fmin((double)n * T, t_end), t_switch), t;
+		double t;
 		const double *x;
+		long piece0 = par.piece;
 
-		rc = gb_ode_step(ode, t_stop);
+		/* to the next section time or the end, stopping on a switch of the torque
+		 * (one within rounding of the stop is taken there) */
+		rc = gb_shooting_step(ode, &spec->torque, &par.piece, &t_switch,
+				      fmin((double)n * T, t_end));
 		if (rc != GB_OK) {
 			rc = gb_error_set(err, rc, "integrator",
 					  "integration failed at tau = %.17g: %s",
@@ -310,17 +316,7 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 			}
 			res->spectrum_x[ks++] = xs[comp];
 		}
-		if (t == t_switch) {             /* onto the next piece of the torque */
-			par.piece++;
-			t_switch = gb_torque_switch_after(&spec->torque, par.piece);
-			res->switches++;
-			rc = gb_ode_refresh(ode);
-			if (rc != GB_OK) {
-				rc = gb_error_set(err, rc, "torque", "the right-hand side is "
-						  "not finite after the switch at tau = %.17g", t);
-				goto fail;
-			}
-		}
+		res->switches += (unsigned long)(par.piece - piece0);
 		if (t == (double)n * T) {        /* landed on a section time */
 			if (n <= nprobe)
 				memcpy(probe + 3 * (n - 1), x, 3 * sizeof(double));

@@ -16,13 +16,22 @@
  *     -sin x to rounding, so the runs agree to the integrator's tolerance, 1e-8 over 10 T
  *     at rtol 1e-11); with k1 = 0 the momentum p = K(x2) x1 - B(x2) x3 of MODEL.md
  *     is conserved under every torque (dp/dtau = -k1 x1: the torque acts on beta
- *     only): drift <= 1e-8 over 10 T.
+ *     only): drift <= 1e-8 over 10 T;
+ *   - a square wave of 9 cycles per T at gamma 0.5, whose switch at 3 T is within
+ *     rounding of the section time (checked), through simulate, section, floquet and
+ *     lyapunov (gb_shooting_step: the switch taken at the stop): each runs (simulate,
+ *     section and lyapunov failed there with GB_ESTEP before), and agrees with the same
+ *     torque switched on 1e-9 later: section points 1e-8 (measured 8e-11), monodromy
+ *     over 4 T 1e-6, exponent 1e-6.
  */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/floquet.h"
+#include "core/lyapunov.h"
 #include "core/model.h"
+#include "core/section.h"
 #include "core/simulate.h"
 #include "core/torque.h"
 #include "tests/test.h"
@@ -177,6 +186,125 @@ static void check_simulate(void)
 	}
 }
 
+/*
+ * A square wave of 9 cycles per T: its switch at 3 T (the end of piece 53, t_on + 54 half
+ * periods) is within rounding of the section time 3 T but not equal (checked here):
+ * stopping at both left a step of one ulp (GB_ESTEP at tau = 3 T in simulate, before
+ * gb_shooting_step). Each loop (simulate, section, floquet, lyapunov) runs through it,
+ * against the same torque switched on 1e-9 later (every switch then a stop of its own,
+ * the answer moved by about 1e-9 amplitude).
+ */
+static void check_switch_at_stop(void)
+{
+	gb_model m;
+	gb_torque q = { .kind = GB_TORQUE_SQUARE, .amplitude = 0.05 }, qr;
+	gb_ode_opts o = { .rtol = 1e-11, .atol = 1e-12 };
+	const double x0[3] = { 0.1, 0.3, -0.1 };
+	double T, d = 0, ts;
+	int i, k;
+
+	gb_model_init_paper(&m);
+	m.gamma = 0.5;
+	T = gb_model_period(&m);
+	q.frequency = 9.0 / T;
+	qr = q;
+	qr.t_on = 1e-9;
+	ts = gb_torque_switch_after(&q, 53);
+	GB_CHECK(ts != 3 * T && fabs(ts - 3 * T) <= 1e-12 * T, "the switch %.17g is within "
+		 "rounding of 3 T = %.17g", ts, 3 * T);
+	{       /* simulate */
+		gb_simulate_spec s;
+		gb_simulate_result r[2];
+		gb_error err = { 0 };
+		gb_status rc[2];
+
+		for (k = 0; k < 2; k++) {
+			memset(&s, 0, sizeof s);
+			memset(&r[k], 0, sizeof r[k]);
+			s.model = m;
+			memcpy(s.initial, x0, sizeof s.initial);
+			s.t_end = 10 * T;
+			s.max_points = 2;
+			s.method = &gb_stepper_dop853;
+			s.ode = o;
+			s.torque = k == 0 ? q : qr;
+			rc[k] = gb_simulate_run(&s, NULL, NULL, &r[k], &err);
+		}
+		GB_CHECK(rc[0] == GB_OK && rc[1] == GB_OK, "simulate through the switch at 3 T: "
+			 "%s", err.msg);
+		if (rc[0] == GB_OK && rc[1] == GB_OK) {
+			for (i = 0; i < 3 * (int)r[0].n_section && r[0].n_section == r[1].n_section;
+			     i++)
+				d = fmax(d, fabs(r[0].section_x[i] - r[1].section_x[i]));
+			printf("switch at a stop: simulate %lu switches, section points %.3g from "
+			       "the shifted torque's\n", r[0].switches, d);
+			GB_CHECK(r[0].n_section == 11 && d <= 1e-8 && r[0].switches >= 179,
+				 "simulate: 11 section points within 1e-8 of the shifted torque's "
+				 "(%.3g), %lu switches", d, r[0].switches);
+		}
+		{       /* section: the same points */
+			gb_section_spec ss;
+			gb_section_result sr;
+			double ds = 0;
+
+			memset(&ss, 0, sizeof ss);
+			memset(&sr, 0, sizeof sr);
+			ss.model = m;
+			memcpy(ss.initial, x0, sizeof ss.initial);
+			ss.transient_periods = 0;
+			ss.sample_periods = 11;
+			ss.method = &gb_stepper_dop853;
+			ss.ode = o;
+			ss.torque = q;
+			GB_CHECK(gb_section_run(&ss, NULL, NULL, &sr, &err) == GB_OK,
+				 "section through the switch at 3 T: %s", err.msg);
+			for (i = 0; i < 3 * (int)sr.n && rc[1] == GB_OK &&
+			     sr.n == (long)r[1].n_section; i++)
+				ds = fmax(ds, fabs(sr.x[i] - r[1].section_x[i]));
+			GB_CHECK(sr.n == 11 && ds <= 1e-8, "section: the shifted torque's points "
+				 "(%.3g)", ds);
+			gb_section_result_clear(&sr);
+		}
+		for (k = 0; k < 2; k++)
+			gb_simulate_result_clear(&r[k]);
+	}
+	{       /* floquet over 4 T */
+		gb_floquet_result f[2];
+		gb_error err = { 0 };
+		gb_status rc0 = gb_floquet_run(&m, &q, x0, 0, 4 * T, &gb_stepper_dop853, &o,
+					       &f[0], &err);
+		gb_status rc1 = gb_floquet_run(&m, &qr, x0, 0, 4 * T, &gb_stepper_dop853, &o,
+					       &f[1], &err);
+
+		d = 0;
+		for (i = 0; i < 9; i++)
+			d = fmax(d, fabs(f[0].monodromy[i] - f[1].monodromy[i]));
+		GB_CHECK(rc0 == GB_OK && rc1 == GB_OK && d <= 1e-6, "floquet through the "
+			 "switch at 3 T: monodromy within 1e-6 of the shifted torque's (%.3g)", d);
+	}
+	{       /* lyapunov, QR every T / 32: 3 T is a QR time */
+		gb_lyapunov_spec ls;
+		gb_lyapunov_result lr[2];
+		gb_error err = { 0 };
+		gb_status rc[2];
+
+		for (k = 0; k < 2; k++) {
+			memset(&ls, 0, sizeof ls);
+			ls.model = m;
+			memcpy(ls.initial, x0, sizeof ls.initial);
+			ls.periods = 10;
+			ls.method = &gb_stepper_dop853;
+			ls.ode = o;
+			ls.torque = k == 0 ? q : qr;
+			rc[k] = gb_lyapunov_run(&ls, NULL, NULL, &lr[k], &err);
+		}
+		GB_CHECK(rc[0] == GB_OK && rc[1] == GB_OK &&
+			 fabs(lr[0].exponents[0] - lr[1].exponents[0]) <= 1e-6,
+			 "lyapunov through the switch at 3 T: %.9g against %.9g", lr[0].exponents[0],
+			 lr[1].exponents[0]);
+	}
+}
+
 int main(void)
 {
 	check_periodic_value();
@@ -184,5 +312,6 @@ int main(void)
 	check_piecewise_constant();
 	check_refusals();
 	check_simulate();
+	check_switch_at_stop();
 	return gb_test_done();
 }
