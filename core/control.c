@@ -945,7 +945,7 @@ static void track_step(run *r, double a, double b)
 	double tt[6], v[6], h = b - a, best;
 	int i, ib = 0, k;
 
-	if (!c->on || !(h > 0))
+	if (!c->on || !(h > 0) || st->kind == GB_CONTROL_NONE)   /* u = 0 */
 		return;
 	if (st->kind == GB_CONTROL_CONSTANT_TORQUE || st->kind == GB_CONTROL_DITHER ||
 	    (st->kind == GB_CONTROL_BANG_BANG && !st->rates) ||
