@@ -1256,7 +1256,7 @@ def control_section(R, w):
       "switch times) and switches less and less, as the paper's Fig 23 has it, but at "
       "this model's chaotic setting the motion it leaves is not T-periodic: e = x1(tau) "
       "- x1(tau - T) small on one component is not the whole state repeating, and the "
-      "exponent-free judgement finds the section points not repeating. At the paper's "
+      "judgement finds the section points not repeating. At the paper's "
       "2.91 the motion is T-periodic already and the relay stays silent.")
     w("")
     return out
