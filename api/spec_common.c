@@ -51,7 +51,8 @@ int gb_spec_object(const json_t *root, const char *base, const char *key,
  *   periodic  m = amplitude sin(omega tau + phase)    for tau >= t_on (omega default eta)
  *   square    m = +-amplitude, frequency cycles per tau unit, + first, from t_on
  */
-#define GB_TORQUE_KINDS "simulate, bifurcation, lyapunov, stability, ihb and basin" /* take one */
+#define GB_TORQUE_KINDS "simulate, bifurcation, lyapunov, stability, ihb, basin and control" \
+	/* take one */
 #define GB_TORQUE_T_ON_MAX 1e7       /* the longest run of any kind */
 #define GB_TORQUE_FREQUENCY_MAX 1e4  /* 2e4 switches per tau unit: every one is a stop */
 
@@ -101,7 +102,8 @@ static const gb_fdesc gb_torque_square_rows[] = {
 	{ .name = "frequency", .type = GB_F_NUMBER, .off = GB_TQ(frequency),
 	  .flags = GB_FD_REQUIRED | GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0,
 	  .hi = GB_TORQUE_FREQUENCY_MAX, .doc = "Cycles per tau unit (two switches each; "
-	  "the integrator stops on every switch)." },
+	  "the integrator stops on every switch, at most 2e7 of them over a job's runs: "
+	  "422 here beyond)." },
 	GB_TQ_T_ON,
 	{ .name = NULL }
 };
@@ -169,6 +171,25 @@ static int gb_torque_parse(const json_t *v, const gb_model *model, gb_torque *q,
 		return gb_problem_set(p, 422, "out-of-range", NULL, ptr, "%s", err.msg);
 	}
 	return 0;
+}
+
+int gb_torque_check_work(const gb_torque *q, double horizon, double runs, const char *what,
+			 gb_problem *p)
+{
+	double span = horizon - q->t_on, stops;
+
+	if (q->kind != GB_TORQUE_SQUARE || !(span > 0))
+		return 0;
+	stops = 2.0 * q->frequency * span * runs;
+	if (stops <= GB_TORQUE_STOPS_MAX)
+		return 0;
+	return gb_problem_set(p, 422, "out-of-range", NULL, "/model/torque/frequency",
+			      "a square torque of frequency %.17g switches %.3g times over %s "
+			      "(%.17g tau after t_on, x %.17g), each switch a stop of the "
+			      "integrator, more than the %g one job may make: give a frequency "
+			      "<= %.4g, a later t_on or a shorter run", q->frequency, stops, what,
+			      span, runs, GB_TORQUE_STOPS_MAX,
+			      GB_TORQUE_STOPS_MAX / (2.0 * span * runs));
 }
 
 /* The canonical text of q (not GB_TORQUE_NONE): its table's, "type" as the kind. */
@@ -322,8 +343,8 @@ const gb_fcustom gb_fc_model = { gb_fc_model_parse, gb_fc_model_canonical,
 #define GB_TORQUE_DOC "An open-loop torque m(tau) on the beta axis (MODEL.md's m): it " \
 	"enters the beta equation as v = 1/2 Z x1^2 + J11 g(tau) sin x2 - k2 x3 - J11 m(tau), " \
 	"so a positive m acts against a positive gravity term J11 g sin x2 (it drives beta_dot " \
-	"negative). Absent: no torque. Taken by " GB_TORQUE_KINDS "; other " \
-	"kinds refuse it (422 invalid-combination at /model/torque)."
+	"negative). Absent: no torque. Taken by " GB_TORQUE_KINDS " (in a control job it " \
+	"is part of the model in both runs, added to a torque strategy's)."
 
 /* Torque: a oneOf of the three types by "type", each its table's schema. */
 static int gb_torque_schemas(json_t *schemas)

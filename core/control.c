@@ -1,10 +1,9 @@
 /*
  * control.c: one controlled run (control.h says what each strategy is).
  *
- * The integrated state z = (x[3], mu (adaptive only), q, w): q = integral of u^2 over
- * the present period (reset to 0 at each section time, so that its error is relative to
- * the period's effort, not to all the effort since t_on), w the tangent (or, TWO_TRAJ, the
- * difference of the second trajectory) of (x, mu), zero until t_on. The delay systems
+ * The integrated state z = (x[3], mu (adaptive only), w): w the tangent (or, TWO_TRAJ,
+ * the difference of the second trajectory) of (x, mu), zero until t_on (the effort's
+ * integral of u^2 is a quadrature on the dense output, track_step). The delay systems
  * keep all of z in one history, so the delayed tangent comes from the same steps as the
  * delayed state.
  *
@@ -35,6 +34,7 @@
 #define SEG_POINTS 8          /* points of the segment norm */
 #define BISECT_MAX 60         /* relay switch location */
 #define SCAN_POINTS 4         /* points of a step scanned for a relay switch */
+#define GOLDEN_STEPS 20       /* golden-section steps about its peak (0.618^20 = 7e-5) */
 
 typedef struct ctl {
 	const gb_control_spec *s;   /* the spec */
@@ -43,7 +43,6 @@ typedef struct ctl {
 	double T;                   /* forcing period */
 	double mu0;                 /* adaptive: mu at tau = 0 */
 	int nx;                     /* 3, or 4 with mu */
-	int iq;                     /* index of q */
 	int iw;                     /* index of w (n when no tangent) */
 	int n;                      /* dimension of z */
 	int has_w;                  /* the tangent is integrated */
@@ -54,7 +53,9 @@ typedef struct ctl {
 	int w_on;                   /* the tangent runs */
 	long piece;                 /* dither: the square wave's piece */
 	gb_torque sq;               /* dither: the square wave */
+	long tq_piece;              /* the model's torque (spec torque): its piece */
 	int mode;                   /* bang-bang: -1, 0, +1 (e' = K mode while on) */
+	int mode2;                  /* bang-bang, TWO_TRAJ: the second trajectory's mode */
 	double *sw_t;               /* bang-bang: the relay's switch times, ascending */
 	long sw_n, sw_cap;          /* switches logged, room */
 	long sw_p[GB_CONTROL_RELAY_DEPTH + 1]; /* per lag k: the first logged switch whose
@@ -125,7 +126,8 @@ static double *param_field(gb_model *m, gb_control_param p)
  */
 typedef struct field_in {
 	double g, sf;        /* gravity factor 1 + gamma sin(eta tau), sin(eta tau) */
-	double mt;           /* torque m */
+	double mt;           /* torque m of the strategy (its control signal) */
+	double mq;           /* the model's open-loop torque m (spec torque) */
 	double cd, sd;       /* dither in sin(beta + d) */
 	double uc;           /* control signal on the channel */
 } field_in;
@@ -153,7 +155,7 @@ static void field(const ctl *c, const double x[3], const field_in *in, double dx
 		vb = m->J11;
 	rA = 1.0 / b.A;
 	u = -b.Z * x1 * x3 + b.J * x3 * x3 - m->k1 * x1 + ua * in->uc;
-	v = 0.5 * b.Z * x1 * x1 + m->J11 * (in->g * se - in->mt) - m->k2 * x3 + vb * in->uc;
+	v = 0.5 * b.Z * x1 * x1 + m->J11 * (in->g * se - in->mt - in->mq) - m->k2 * x3 + vb * in->uc;
 	f1 = (m->J11 * u + b.B * v) * rA;
 	f3 = (b.K * v + b.B * u) * rA;
 	dx[0] = f1;
@@ -210,12 +212,20 @@ static void field(const ctl *c, const double x[3], const field_in *in, double dx
 	}
 }
 
+/* The model's torque at t on the piece the loop keeps (tq_piece). */
+static double model_torque(const ctl *c, double t)
+{
+	return c->s->torque.kind == GB_TORQUE_NONE || c->tq_piece < 0 ? 0
+		: gb_torque_value(&c->s->torque, c->tq_piece, t);
+}
+
 /* The open-loop inputs at t: torque and dither (the loop keeps on and piece). */
 static void open_inputs(const ctl *c, double t, field_in *in)
 {
 	const gb_control_strategy *st = c->st;
 
 	in->mt = 0;
+	in->mq = model_torque(c, t);
 	in->cd = 1;
 	in->sd = 0;
 	in->uc = 0;
@@ -327,6 +337,7 @@ static void out_rate(ctl *c, double t, const double *x, double *f, double *g)
 	in.sf = sin(c->m.eta * t);
 	in.g = 1 + c->m.gamma * in.sf;
 	in.mt = 0;
+	in.mq = model_torque(c, t);
 	in.cd = 1;
 	in.sd = 0;
 	in.uc = 0;
@@ -402,7 +413,7 @@ static int ctl_rhs(double t, const double *z, double *dz, void *p)
 	ctl *c = p;
 	const gb_control_strategy *st = c->st;
 	field_in in;
-	double jac[9], dmu[3], du[3], dx[3], F = 0, dF = 0, u = 0;
+	double jac[9], dmu[3], du[3], dx[3], F = 0, dF = 0;
 	int adaptive = st->kind == GB_CONTROL_ADAPTIVE, two = c->s->exp_method == GB_CONTROL_EXP_TWO_TRAJ;
 	int i;
 
@@ -422,18 +433,9 @@ static int ctl_rhs(double t, const double *z, double *dz, void *p)
 	field(c, z, &in, dx, c->w_on && !two ? jac : NULL, adaptive ? dmu : NULL, du);
 	for (i = 0; i < 3; i++)
 		dz[i] = dx[i];
-	if (adaptive) {
+	if (adaptive)
 		dz[3] = c->on && !st->sampled
 			? st->epsilon * gb_control_g_eval(st->G, z[st->output] - st->target) : 0;
-		u = z[3] - c->mu0;
-	} else if (st->kind == GB_CONTROL_DITHER && st->where == GB_DITHER_NONLINEARITY) {
-		u = c->on && !st->averaged ? gb_torque_value(&c->sq, c->piece, t) : 0;
-	} else if (st->kind == GB_CONTROL_DELAYED_FEEDBACK || st->kind == GB_CONTROL_BANG_BANG) {
-		u = in.uc;
-	} else {
-		u = in.mt;
-	}
-	dz[c->iq] = c->on ? u * u : 0;
 	if (!c->has_w)
 		return 0;
 	if (!c->w_on) {
@@ -467,6 +469,8 @@ static int ctl_rhs(double t, const double *z, double *dz, void *p)
 		}
 		if (st->kind == GB_CONTROL_DELAYED_FEEDBACK && c->on)
 			in2.uc = F2;
+		if (st->kind == GB_CONTROL_BANG_BANG)   /* its own relay (rates = 0) */
+			in2.uc = c->on ? st->gain * (double)c->mode2 : 0;
 		field(c, x2, &in2, dx2, NULL, NULL, NULL);
 		for (i = 0; i < 3; i++)
 			dz[c->iw + i] = dx2[i] - dx[i];
@@ -498,6 +502,11 @@ gb_status gb_control_check(const gb_control_spec *s, gb_error *err)
 	T = gb_model_period(&s->model);
 	if (s->method == NULL)
 		return gb_error_set(err, GB_EINVAL, "integrator/method", "no method");
+	if (s->torque.kind != GB_TORQUE_NONE) {
+		rc = gb_torque_check(&s->torque, err);
+		if (rc != GB_OK)
+			return rc;
+	}
 	if (s->periods < 1 || s->periods > 100000000)
 		return gb_error_set(err, GB_EINVAL, "periods", "must be in [1, 1e8]");
 	if (!(st->t_on >= 0) || !isfinite(st->t_on) ||
@@ -615,9 +624,12 @@ typedef struct run {
 	double on_time;             /* bang-bang: time with u != 0 in this period */
 	double ev_t;                /* relay: pending switch time (INFINITY: none) */
 	int ev_mode;                /* the mode from then on */
+	int ev_mode2;               /* and the second trajectory's */
 	double mu_min, mu_max, mu_sum;   /* adaptive: over this period (mu_sum: integral) */
 	double mu_mean_prev, mu_mean;    /* adaptive: means of the last two periods */
 	double umax;                /* max |u| in this period */
+	double q;                   /* integral of u^2 over this period (track_step) */
+	double u_prev;              /* |u| at the last step's end */
 	long kp;                    /* controlled periods completed */
 	long L;                     /* the effort's tail */
 	size_t nsec;                /* section points stored */
@@ -670,8 +682,17 @@ static double signal(run *r, double t, const double *z)
 	}
 }
 
-/* Relay: e at time t inside the last step (dense output) or at its end. */
-static int relay_e(run *r, double t, double *e)
+/* The second trajectory has its own relay (TWO_TRAJ while the difference runs). */
+static int relay_two(const ctl *c)
+{
+	return c->w_on && c->s->exp_method == GB_CONTROL_EXP_TWO_TRAJ;
+}
+
+/*
+ * Relay: e at time t inside the last step (dense output) or at its end, and e2, the
+ * second trajectory's (e when it has none).
+ */
+static int relay_e(run *r, double t, double *e, double *e2)
 {
 	ctl *c = &r->c;
 	double zp[32];
@@ -684,6 +705,7 @@ static int relay_e(run *r, double t, double *e)
 	if (past(c, t - c->st->delay, zp) != 0)
 		return -1;
 	*e = r->zs[o] - zp[o];
+	*e2 = relay_two(c) ? *e + r->zs[c->iw + o] - zp[c->iw + o] : *e;
 	return 0;
 }
 
@@ -697,46 +719,110 @@ static int relay_want(const ctl *c, int mode, double e)
 	return fabs(e) <= rel * d ? 0 : mode;
 }
 
-/*
- * After a step [a, b] with the relay in mode: the first time in (a, b] at which the
- * relay wants another mode, located by bisection (GB_CONTROL_EVENT_TOL), or INFINITY.
- */
-static int relay_scan(run *r, double a, double b, double *tc, int *newmode)
+/* Whether either relay wants another mode at t (the wanted modes in m1, m2); -1 when
+ * the history failed. */
+static int relay_changes(run *r, double t, int *m1, int *m2)
 {
 	ctl *c = &r->c;
-	double lo = a, e;
-	int i, k;
+	double e, e2;
+
+	if (relay_e(r, t, &e, &e2) != 0)
+		return -1;
+	*m1 = relay_want(c, c->mode, e);
+	*m2 = relay_two(c) ? relay_want(c, c->mode2, e2) : c->mode2;
+	return *m1 != c->mode || *m2 != c->mode2;
+}
+
+/*
+ * After a step [a, b] with the relays in their modes: the first time in (a, b] at which
+ * either (the run's, or the second trajectory's) wants another mode, located by
+ * bisection (GB_CONTROL_EVENT_TOL), or INFINITY; the modes wanted then in *newmode,
+ * *newmode2.
+ */
+static int relay_scan(run *r, double a, double b, double *tc, int *newmode, int *newmode2)
+{
+	double lo = a;
+	int i, k, m1, m2, ch;
 
 	*tc = INFINITY;
 	for (i = 1; i <= SCAN_POINTS; i++) {
 		double t = i == SCAN_POINTS ? b : a + (b - a) * (double)i / SCAN_POINTS;
-		int w;
 
-		if (relay_e(r, t, &e) != 0)
+		ch = relay_changes(r, t, &m1, &m2);
+		if (ch < 0)
 			return -1;
-		w = relay_want(c, c->mode, e);
-		if (w != c->mode) {
+		if (ch) {
 			double hi = t;
 
 			for (k = 0; k < BISECT_MAX && hi - lo > GB_CONTROL_EVENT_TOL; k++) {
 				double mid = 0.5 * (lo + hi);
 
-				if (relay_e(r, mid, &e) != 0)
+				ch = relay_changes(r, mid, &m1, &m2);
+				if (ch < 0)
 					return -1;
-				if (relay_want(c, c->mode, e) != c->mode)
+				if (ch)
 					hi = mid;
 				else
 					lo = mid;
 			}
-			if (relay_e(r, hi, &e) != 0)
+			if (relay_changes(r, hi, &m1, &m2) < 0)
 				return -1;
 			*tc = hi;
-			*newmode = relay_want(c, c->mode, e);
+			*newmode = m1;
+			*newmode2 = m2;
 			return 0;
 		}
 		lo = t;
 	}
 	return 0;
+}
+
+/*
+ * The relays switch at t (state z, the history pushed to t) to modes nm (the run's)
+ * and nm2 (the second trajectory's). A switch of the run's relay with the tangent on
+ * is a jump of the field by df = g (u+ - u-) (g = df/du at x) at a time that depends
+ * on the state: e(t_s) = threshold, so a tangent w moves it by dt = -de / e'(t_s-),
+ * de = w_y(t_s) - w_y(t_s - tau_d) (the delayed tangent from the history), e'(t_s-) =
+ * y'(t_s) - y'(t_s - tau_d) with the field before the switch. The perturbed
+ * trajectory keeps the old field for dt, so w jumps by -df dt (the saltation matrix
+ * I + df n^T / (n^T f-) of the switching surface, with the delay in n). Sets *zchg
+ * when z changed.
+ */
+static gb_status relay_switch(run *r, double t, double *z, int nm, int nm2, int *zchg)
+{
+	ctl *c = &r->c;
+	const gb_control_strategy *st = c->st;
+	gb_status rc;
+
+	if (nm != c->mode && c->w_on && c->s->exp_method == GB_CONTROL_EXP_TANGENT) {
+		double zp[32], yd, dx[3], du[3], jac[9], ep, de;
+		field_in in;
+		int o = st->output, i;
+
+		if (past(c, t - st->delay, zp) != 0 || ydot_past(c, t - st->delay, &yd) != 0)
+			return GB_EINTERNAL;
+		in.sf = gb_forcing_sin(&c->forcing, t);
+		in.g = 1 + c->m.gamma * in.sf;
+		open_inputs(c, t, &in);
+		in.uc = st->gain * (double)c->mode;
+		field(c, z, &in, dx, jac, NULL, du);
+		ep = dx[o] - yd;
+		de = z[c->iw + o] - zp[c->iw + o];
+		if (ep != 0 && isfinite(de / ep)) {   /* a grazing switch (e' = 0): none */
+			for (i = 0; i < 3; i++)
+				z[c->iw + i] += du[i] * st->gain * (double)(nm - c->mode) * de / ep;
+			*zchg = 1;
+		}
+	}
+	if (nm != c->mode) {
+		rc = relay_log(c, t, nm);
+		if (rc != GB_OK)
+			return rc;
+		c->mode = nm;
+		r->res->stops_switch++;
+	}
+	c->mode2 = nm2;
+	return GB_OK;
 }
 
 /* The tangent's renormalisation at t: the segment norm, the epoch, the log. */
@@ -827,6 +913,91 @@ static void track(run *r, double t, const double *z)
 	}
 }
 
+/* |u| at t inside the last step [a, b] (dense output; at b the step's end). */
+static double u_abs(run *r, double t, double b)
+{
+	ctl *c = &r->c;
+
+	if (t >= b)
+		memcpy(r->zs, gb_ode_x(r->ode), (size_t)c->n * sizeof(double));
+	else if (gb_ode_dense(r->ode, t, r->zs) != GB_OK)
+		return NAN;
+	return fabs(signal(r, t, r->zs));
+}
+
+/*
+ * The step [a, b] in the period's effort: the integral of u^2 by 4-point Gauss-Legendre
+ * on the dense output (exact for the signals constant over a step: a constant torque,
+ * dither, the plain relay, the sampled adaptive law; one value does for those), and
+ * max |u| over the nodes and the ends (the end b is track's). Where the largest of them
+ * is at or above the period's max so far, a golden-section search between its neighbours
+ * (within the step) finds the peak (its time to 7e-5 of their spacing, a smooth peak's value
+ * to the square of that). The weights are positive and sum to b - a, so the RMS, the
+ * square root of the mean of the node values squared, is never above the max.
+ */
+static void track_step(run *r, double a, double b)
+{
+	static const double xg[4] = { -0.86113631159405258, -0.33998104358485626,
+				      0.33998104358485626, 0.86113631159405258 };
+	static const double wg[4] = { 0.34785484513745386, 0.65214515486254614,
+				      0.65214515486254614, 0.34785484513745386 };
+	ctl *c = &r->c;
+	const gb_control_strategy *st = c->st;
+	double tt[6], v[6], h = b - a, best;
+	int i, ib = 0, k;
+
+	if (!c->on || !(h > 0) || st->kind == GB_CONTROL_NONE)   /* u = 0 */
+		return;
+	if (st->kind == GB_CONTROL_CONSTANT_TORQUE || st->kind == GB_CONTROL_DITHER ||
+	    (st->kind == GB_CONTROL_BANG_BANG && !st->rates) ||
+	    (st->kind == GB_CONTROL_ADAPTIVE && st->sampled)) {
+		double u = u_abs(r, a + 0.5 * h, b);
+
+		r->q += u * u * h;
+		r->umax = fmax(r->umax, u);
+		r->u_prev = u;
+		return;
+	}
+	tt[0] = a;
+	v[0] = r->u_prev;
+	for (i = 0; i < 4; i++) {
+		tt[i + 1] = a + 0.5 * h * (1 + xg[i]);
+		v[i + 1] = u_abs(r, tt[i + 1], b);
+		r->q += 0.5 * h * wg[i] * v[i + 1] * v[i + 1];
+	}
+	tt[5] = b;
+	v[5] = u_abs(r, b, b);
+	r->u_prev = v[5];
+	for (i = 1; i < 6; i++)
+		if (v[i] > v[ib])
+			ib = i;
+	best = v[ib];
+	if (best >= r->umax) {  /* the period's max may be near: golden section */
+		const double g = 0.5 * (sqrt(5.0) - 1);
+		double lo = tt[ib > 0 ? ib - 1 : 0], hi = tt[ib < 5 ? ib + 1 : 5];
+		double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+		double f1 = u_abs(r, x1, b), f2 = u_abs(r, x2, b);
+
+		for (k = 0; k < GOLDEN_STEPS; k++) {
+			if (f1 >= f2) {
+				hi = x2;
+				x2 = x1;
+				f2 = f1;
+				x1 = hi - g * (hi - lo);
+				f1 = u_abs(r, x1, b);
+			} else {
+				lo = x1;
+				x1 = x2;
+				f1 = f2;
+				x2 = lo + g * (hi - lo);
+				f2 = u_abs(r, x2, b);
+			}
+			best = fmax(best, fmax(f1, f2));
+		}
+	}
+	r->umax = fmax(r->umax, best);
+}
+
 /* The samples of the time history in [a, b] (the last step, or the start when a = b). */
 static gb_status samples(run *r, double a, double b)
 {
@@ -873,14 +1044,11 @@ static void at_section(run *r, int *zchg)
 	}
 	if (c->on && n > r->n_on && r->kp < c->s->periods) {
 		long k = r->kp;
-		double q = r->z[c->iq];
-
-		res->effort_rms[k] = sqrt(fmax(0, q) / c->T);
+		res->effort_rms[k] = sqrt(fmax(0, r->q) / c->T);
 		res->effort_max[k] = r->umax;
 		if (res->switching != NULL)
 			res->switching[k] = r->on_time / c->T;
-		r->z[c->iq] = 0;   /* q restarts: its error relative to this period's */
-		*zchg = 1;
+		r->q = 0;
 		r->umax = 0;
 		r->on_time = 0;
 		if (st->kind == GB_CONTROL_ADAPTIVE) {
@@ -928,6 +1096,7 @@ static gb_status switch_on(run *r)
 		if (past(c, r->t_on - st->delay, zp) != 0)
 			return GB_EINTERNAL;
 		c->mode = relay_want(c, 0, r->z[o] - zp[o]);
+		c->mode2 = c->mode;
 		if (relay_log(c, r->t_on, c->mode) != GB_OK)
 			return GB_ENOMEM;
 	}
@@ -939,6 +1108,14 @@ static gb_status switch_on(run *r)
 		c->w_on = 1;
 		for (i = 0; i < c->nx; i++)
 			r->z[c->iw + i] = w0;
+	}
+	if (st->kind == GB_CONTROL_BANG_BANG && relay_two(c)) {
+		double zp[32];     /* the second trajectory's history before t_on is the run's */
+		int o = st->output;
+
+		if (past(c, r->t_on - st->delay, zp) != 0)
+			return GB_EINTERNAL;
+		c->mode2 = relay_want(c, 0, r->z[o] + r->z[c->iw + o] - zp[o]);
 	}
 	if (st->kind == GB_CONTROL_ADAPTIVE)
 		r->mu_min = r->mu_max = r->z[3];
@@ -984,6 +1161,8 @@ static double next_stop(const run *r)
 
 	if (!c->on)
 		stop = fmin(stop, r->t_on);
+	if (c->s->torque.kind != GB_TORQUE_NONE)
+		stop = fmin(stop, gb_torque_switch_after(&c->s->torque, c->tq_piece));
 	if (c->on && c->delay)
 		stop = fmin(stop, r->t_on + (double)r->k_delay * st->delay);
 	if (c->on && st->kind == GB_CONTROL_DITHER && !st->averaged)
@@ -1035,6 +1214,12 @@ static gb_status at_stops(run *r, double b)
 	gb_status rc;
 
 	memcpy(r->z, gb_ode_x(r->ode), (size_t)c->n * sizeof(double));
+	if (c->s->torque.kind != GB_TORQUE_NONE &&
+	    at(b, gb_torque_switch_after(&c->s->torque, c->tq_piece))) {
+		c->tq_piece++;
+		r->res->stops_switch++;
+		fchg = 1;
+	}
 	if (!c->on && at(b, r->t_on)) {
 		rc = switch_on(r);
 		if (rc != GB_OK)
@@ -1055,11 +1240,9 @@ static gb_status at_stops(run *r, double b)
 			fchg = 1;
 		}
 		if (st->kind == GB_CONTROL_BANG_BANG && at(b, r->ev_t)) {
-			c->mode = r->ev_mode;
 			r->ev_t = INFINITY;
-			r->res->stops_switch++;
 			fchg = 1;
-			rc = relay_log(c, b, c->mode);
+			rc = relay_switch(r, b, r->z, r->ev_mode, r->ev_mode2, &zchg);
 			if (rc != GB_OK)
 				return rc;
 		}
@@ -1095,6 +1278,20 @@ static gb_status at_stops(run *r, double b)
 		rc = renormalize(r, b, &l[0]);
 		if (rc != GB_OK)
 			return rc;
+		if (st->kind == GB_CONTROL_BANG_BANG && relay_two(c)) {
+			/* the second trajectory moved: its relay as it wants there */
+			int m1, m2;
+
+			if (relay_changes(r, b, &m1, &m2) < 0)
+				return GB_EINTERNAL;
+			if (m2 != c->mode2) {
+				c->mode2 = m2;
+				r->res->events++;
+				rc = gb_ode_refresh(r->ode);
+				if (rc != GB_OK)
+					return rc;
+			}
+		}
 		gb_lya_acc_add(&r->acc, r->j_r - r->MA, l);
 		r->j_r++;
 		r->res->renormalizations++;
@@ -1139,14 +1336,14 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 	c->m = s->model;
 	c->T = gb_model_period(&s->model);
 	c->nx = st->kind == GB_CONTROL_ADAPTIVE ? 4 : 3;
-	c->iq = c->nx;
-	c->has_w = s->exponent && st->kind != GB_CONTROL_BANG_BANG;
-	c->iw = c->iq + 1;
+	c->has_w = s->exponent && !(st->kind == GB_CONTROL_BANG_BANG && st->rates);
+	c->iw = c->nx;
 	c->n = c->iw + (c->has_w ? c->nx : 0);
 	c->delay = st->kind == GB_CONTROL_DELAYED_FEEDBACK || st->kind == GB_CONTROL_BANG_BANG;
 	gb_forcing_init(&c->forcing, s->model.eta);
 	if (st->kind == GB_CONTROL_ADAPTIVE)
 		c->mu0 = *param_field(&c->m, st->parameter);
+	c->tq_piece = gb_torque_piece(&s->torque, 0);
 	if (st->kind == GB_CONTROL_DITHER) {
 		c->sq.kind = GB_TORQUE_SQUARE;
 		c->sq.amplitude = st->amplitude;
@@ -1252,23 +1449,23 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 		b = gb_ode_t(r->ode);
 		if (c->on && st->kind == GB_CONTROL_BANG_BANG && !at(b, r->ev_t)) {
 			double tc;
-			int nm = 0;
+			int nm = 0, nm2 = 0;
 
-			if (relay_scan(r, a, b, &tc, &nm) != 0) {
+			if (relay_scan(r, a, b, &tc, &nm, &nm2) != 0) {
 				rc = gb_error_set(err, GB_EINTERNAL, "", "relay: history failed");
 				goto out;
 			}
-			if (tc < b && tc - a <= 1e-9 * fmax(1, fabs(a))) {
+			if (tc < b && tc - a <= fmax(2 * GB_CONTROL_EVENT_TOL, 1e-13 * fabs(a))) {
 				/* the switch is at the step's start (a step to it would
 				 * underflow): take the step again in the new mode */
-				rc = gb_ode_reset(r->ode, a, r->zb);
+				int zc = 0;
+
+				rc = relay_switch(r, a, r->zb, nm, nm2, &zc);
 				if (rc == GB_OK)
-					rc = relay_log(c, a, nm);
+					rc = gb_ode_reset(r->ode, a, r->zb);
 				if (rc != GB_OK)
 					goto out;
-				c->mode = nm;
 				r->res->events++;
-				r->res->stops_switch++;
 				rc = gb_ode_refresh(r->ode);
 				if (rc != GB_OK)
 					goto out;
@@ -1277,6 +1474,7 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 			if (tc < b) {           /* take the step again, up to the switch */
 				r->ev_t = tc;
 				r->ev_mode = nm;
+				r->ev_mode2 = nm2;
 				r->res->events++;
 				rc = gb_ode_reset(r->ode, a, r->zb);
 				if (rc != GB_OK)
@@ -1286,6 +1484,7 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 			if (tc == b) {          /* the switch is the step's end */
 				r->ev_t = b;
 				r->ev_mode = nm;
+				r->ev_mode2 = nm2;
 				r->res->events++;
 			}
 		}
@@ -1307,6 +1506,7 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 			r->mu_max = fmax(r->mu_max, mu);
 		}
 		track(r, b, gb_ode_x(r->ode));
+		track_step(r, a, b);
 		rc = samples(r, a, b);
 		if (rc != GB_OK) {
 			gb_error_set(err, rc, "", "dense output failed at tau = %.17g", b);

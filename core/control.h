@@ -59,6 +59,13 @@
  *                    The switch times are located to 1e-12 tau by bisection on the
  *                    dense output and the history, and are stops.
  *
+ * The model's torque (spec torque, MODEL.md's m as every kind takes it in
+ * model.torque): part of the model, so it acts in both runs from its own t_on and adds
+ * to a torque strategy's m (strategy CONSTANT_TORQUE 0 with torque c from t_on is
+ * CONSTANT_TORQUE c); it is no part of u (the effort is the strategy's). A square
+ * torque's switches are stops (stops_switch); in a delay system their echoes s + k
+ * tau_d are not (the delayed term's kink there is left to the error control).
+ *
  * Delay systems (DELAYED_FEEDBACK, BANG_BANG) are integrated as delay differential
  * equations on core/history: hmax <= tau_d; steps land on t_on + k tau_d (k >= 0, the
  * jumps of the derivatives that the switch-on sends down the delay) as on the section
@@ -81,17 +88,32 @@
  *             difference from the first integrated on the same steps and kept in the
  *             same history), renormalised to d0 the same way: the independent method.
  * Error: the standard error of `blocks` (0: 10) block means, and the start-up bias, as in
- * core/lyapunov.h. For adaptive the state is (x, mu): a 4-D tangent. BANG_BANG has no
- * exponent (has_exponent = 0): the relay's switch times depend on the state, which the
- * tangent would need as saltation matrices; not done.
+ * core/lyapunov.h. For adaptive the state is (x, mu): a 4-D tangent. BANG_BANG (the
+ * plain relay, rates = 0): the relay's switch times depend on the state (e at the
+ * threshold, e from the present and the delayed output), so the field jumps at times
+ * a perturbation moves:
+ *   TANGENT   at each switch of the relay the tangent jumps by the saltation
+ *             w += (f+ - f-) de / e'(t_s-), de = w_y(t_s) - w_y(t_s - tau_d) (the
+ *             delayed tangent from the history), e' = y'(t_s) - y'(t_s - tau_d) with
+ *             the field before the switch; between switches u is constant (no dF).
+ *   TWO_TRAJ  the second trajectory has its own relay (its own mode, its switch times
+ *             located like the run's and stops of both), and after a renormalisation
+ *             its relay takes the mode it wants at its moved state.
+ * (A gamma 3.041 run with tau_d = T / 2 whose relay switches 36 times a period: the
+ * two agree to 1e-4, and the tangent without the jumps is off by 0.02, see
+ * test_control.) With rates = 1 (u from y'(tau - tau_d): a neutral DDE) there is no
+ * exponent (has_exponent = 0).
  *
  * The run: tau from 0 to t_end = t_on + periods T, t_on a multiple of T (the api gives
  * t_on_periods). Section points at tau = nT and `max_points` samples evenly spaced over
  * [transient_periods T, t_end] (by dense output; with the control signal at each). The
  * uncontrolled run the kind shows beside is the same call with kind NONE.
- * Effort per controlled period k (over [t_on + kT, t_on + (k+1)T]): RMS of u (u^2
- * integrated as an extra component of the state, so to the integrator's tolerance) and
- * max |u| (over the step ends and the samples); and both over the last `last_periods`
+ * Effort per controlled period k (over [t_on + kT, t_on + (k+1)T]): RMS of u (u^2 by
+ * 4-point Gauss-Legendre on each step's dense output, so to the dense output's accuracy
+ * of u: 2e-12 at the delayed feedback's floor, where u^2 integrated with the state at
+ * atol 1e-12 gave 1.5e-10) and max |u| (over the step ends, those nodes and the
+ * samples, with a golden-section search about the largest: never below the RMS, whose
+ * weights are positive); and both over the last `last_periods`
  * (0: a quarter of periods, at least 1). Settle time: the first section time >= t_on
  * after which every section point is within settle_tol (0: 1e-6) of the one
  * settle_period periods before (0: 1; tau_d / T for delayed feedback), in max-norm with
@@ -114,6 +136,7 @@
 #include "core/model.h"
 #include "core/ode.h"
 #include "core/status.h"
+#include "core/torque.h"
 
 typedef enum gb_control_kind {
 	GB_CONTROL_NONE = 0,           /* uncontrolled (the run beside) */
@@ -188,6 +211,9 @@ typedef struct gb_control_spec {
 	gb_model model;                 /* parameters (checked) */
 	double initial[3];              /* state at tau = 0 */
 	gb_control_strategy strategy;   /* the control */
+	gb_torque torque;               /* the model's open-loop torque m(tau) (core/torque.h;
+					 * GB_TORQUE_NONE: none): part of the model in both
+					 * runs, added to a torque strategy's m; not in u */
 	long periods;                   /* controlled periods after t_on, >= 1 */
 	long transient_periods;         /* output (section, samples) from this period on,
 					 * 0 <= transient_periods T <= t_end */
@@ -241,7 +267,7 @@ typedef struct gb_control_result {
 	double end[3];            /* state at t_end */
 	double mu_end;            /* ADAPTIVE: mu at t_end */
 	unsigned long stops_delay;    /* steps landed on t_on + k tau_d */
-	unsigned long stops_switch;   /* dither or relay switches stepped onto */
+	unsigned long stops_switch;   /* dither, relay or square-torque switches stepped onto */
 	unsigned long events;         /* relay switch times located */
 	unsigned long renormalizations; /* tangent renormalisations */
 	gb_ode_stats stats;       /* steps, RHS evaluations, local errors */
