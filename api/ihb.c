@@ -1151,9 +1151,11 @@ static gb_status gb_ihbj_reduce(const void *spec, void *const *outs, size_t n, c
 	if (rc == GB_OK && !j->shooting) {
 		rc = gb_ihbj_enc_coef(doc, r, p);
 		if (rc == GB_OK)
-			rc = gb_ihbj_mult(doc, "hill", r->hill, p);
+			rc = r->hill_resolved ? gb_ihbj_mult(doc, "hill", r->hill, p)
+					      : gb_enc_set_new(doc, "", "hill", json_null(), p);
 		if (rc == GB_OK)
-			rc = gb_enc_set_new(doc, "", "hill_stable", json_boolean(r->hill_stable), p);
+			rc = gb_enc_set_new(doc, "", "hill_stable", r->hill_resolved
+					    ? json_boolean(r->hill_stable) : json_null(), p);
 		if (rc == GB_OK)
 			rc = gb_ihbj_opt_real(doc, "", "truncation_error", r->tail, p);
 		if (rc == GB_OK)
@@ -1169,8 +1171,11 @@ static gb_status gb_ihbj_reduce(const void *spec, void *const *outs, size_t n, c
 			rc = gb_enc_set_new(acc, "/accuracy", "hill_method", json_string(
 				r->hill_arnoldi ? "arnoldi" : "spectrum"), p);
 		if (rc == GB_OK)
-			rc = gb_enc_set_real(acc, "/accuracy", "hill_liouville_defect",
-					     r->hill_liouville, p);
+			rc = gb_ihbj_opt_real(acc, "/accuracy", "hill_liouville_defect",
+					      r->hill_liouville, p);
+		if (rc == GB_OK)
+			rc = gb_enc_set_new(acc, "/accuracy", "hill_resolved",
+					    json_boolean(r->hill_resolved), p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_real(acc, "/accuracy", "truncation_tol", j->truncation_tol, p);
 		if (rc == GB_OK)
@@ -1187,7 +1192,8 @@ static gb_status gb_ihbj_reduce(const void *spec, void *const *outs, size_t n, c
 			rc = gb_ihbj_opt_real(acc, "/accuracy", "hill_error", r->hill_error, p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(acc, "/accuracy", "multipliers_trusted", json_string(
-				r->mult_error >= 0 && !(r->hill_error < r->mult_error)
+				!r->hill_resolved ||
+				(r->mult_error >= 0 && !(r->hill_error < r->mult_error))
 				? "floquet_multipliers" : "hill"), p);
 		if (rc == GB_OK)
 			rc = gb_enc_set_new(acc, "/accuracy", "multiplier_error_kind", json_string(

@@ -756,9 +756,12 @@ out:
  * product of the multipliers is exp(T mean tr J); the truncation moves the sum only a
  * little, a missing or wrong family moves it by the family's real part). Cost: one LU
  * (2/3 n^3) and m (~60) solves and Gram-Schmidt sweeps, ~1/10 of dgeev at n = 579;
- * progress is called between steps. *fallback is set to 1 (and nothing computed) when
- * the criterion is not met by HB_ARN_MMAX steps: the caller then takes the whole
- * spectrum.
+ * progress is called between steps. *settled is set to 1 and lam filled when the three
+ * families settle by HB_ARN_MMAX steps (the caller then checks Liouville: a settled pick
+ * that fails it says the matrix is under-resolved), 0 otherwise (LU singular: 0 an
+ * exponent; no settling; an invariant subspace too small). No whole-spectrum fallback:
+ * at these sizes dgeev takes 0.4 s to seconds, uninterruptible, and its pick fails
+ * Liouville as badly when Arnoldi's does.
  */
 #define HB_ARN_MMAX 200
 
@@ -780,9 +783,9 @@ static int hb_hold_fn(double f, void *ctx)
 #define HB_ARN_TOL 1e-10
 #define HB_ARN_TRACE 1e-2
 
-static gb_status hb_hill_arnoldi(const double *a, size_t n, double w0, double trace,
+static gb_status hb_hill_arnoldi(const double *a, size_t n, double w0,
 				 gb_progress_fn progress, void *ctx, double frac,
-				 double lam[3][2], int *fallback, gb_error *err)
+				 double lam[3][2], int *settled, gb_error *err)
 {
 	const size_t mmax = n < HB_ARN_MMAX ? n : HB_ARN_MMAX;
 	double *B = hb_vec_alloc(n * n), *V = hb_vec_alloc((mmax + 1) * n);
@@ -795,7 +798,7 @@ static gb_status hb_hill_arnoldi(const double *a, size_t n, double w0, double tr
 	gsl_vector_complex *ev = gsl_vector_complex_alloc(mmax);
 	gb_status rc = GB_OK;
 
-	*fallback = 0;
+	*settled = 0;
 	if (!B || !V || !H || !Hm || !wr || !Y || !ipiv || !idx || !ev) {
 		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
 		goto out;
@@ -803,7 +806,6 @@ static gb_status hb_hill_arnoldi(const double *a, size_t n, double w0, double tr
 	memcpy(B, a, n * n * sizeof *B);   /* sigma = 0: A itself (as A^T: same spectrum) */
 	rc = gb_lu_factor((int)n, B, (int)n, ipiv, hb_hold_fn, &hold);
 	if (rc == GB_ENOCONV) {            /* 0 is an exponent (a multiplier exactly 1) */
-		*fallback = 1;
 		rc = GB_OK;
 		goto out;
 	}
@@ -866,7 +868,7 @@ static gb_status hb_hill_arnoldi(const double *a, size_t n, double w0, double tr
 			/* Ritz pairs of the leading m x m block (column-major copy for LAPACK) */
 			lapack_int mm = (lapack_int)m;
 			size_t nev = 0, k, got;
-			double cur[3][2], dsum = 0, dchg = 0;
+			double cur[3][2], dchg = 0;
 
 			for (j = 0; j < m; j++)
 				for (i = 0; i < m; i++)
@@ -900,8 +902,6 @@ static gb_status hb_hill_arnoldi(const double *a, size_t n, double w0, double tr
 			got = hb_hill_pick(ev, nev, w0, idx, cur);
 			if (got < 3)
 				goto more;
-			for (k = 0; k < 3; k++)
-				dsum += cur[k][0];
 			if (have_prev)
 				for (k = 0; k < 3; k++)
 					dchg = fmax(dchg, hypot(cur[k][0] - prev[k][0],
@@ -909,12 +909,10 @@ static gb_status hb_hill_arnoldi(const double *a, size_t n, double w0, double tr
 								  (1 + hypot(cur[k][0], cur[k][1])));
 			memcpy(prev, cur, sizeof cur);
 			if (have_prev && dchg <= 1e3 * HB_ARN_TOL) {
-				/* settled: the answer, or (Liouville fails) an under-resolved
-				 * matrix, for the whole spectrum at once */
-				if (fabs(dsum - trace) <= HB_ARN_TRACE * (1 + fabs(trace)))
-					memcpy(lam, cur, sizeof cur);
-				else
-					*fallback = 1;
+				/* settled: the answer, or (Liouville fails: the caller's
+				 * check) an under-resolved matrix */
+				memcpy(lam, cur, sizeof cur);
+				*settled = 1;
 				goto out;
 			}
 			have_prev = 1;
@@ -923,7 +921,6 @@ static gb_status hb_hill_arnoldi(const double *a, size_t n, double w0, double tr
 				break;     /* an invariant subspace, and not enough in it */
 		}
 	}
-	*fallback = 1;
 out:
 	gsl_vector_complex_free(ev);
 	free(idx);
@@ -942,26 +939,31 @@ out:
  * H[J] - D on Nh harmonics; one per family lambda + i k w0, the one nearest the real
  * axis (hb_hill_pick). Small matrices (13 n^3 < 1e8 flops: a few ms) and the
  * reference solver take the whole spectrum in one call (dgeev; GSL's nonsymm for ref);
- * larger ones go by shift-and-invert Arnoldi (hb_hill_arnoldi), cancellable, with the
- * whole spectrum as its fallback. *arnoldi tells which was used; *defect is
- * |sum Re lambda - mean tr J| of the exponents taken (Liouville's formula holds for the
- * exact exponents: a large defect says the Hill matrix is under-resolved, which is also
- * when Arnoldi falls back: the whole spectrum's pick then fails it too).
+ * larger ones go by shift-and-invert Arnoldi (hb_hill_arnoldi), cancellable; *arnoldi
+ * tells which was used. *defect is |sum Re lambda - mean tr J| of the three exponents
+ * picked (Liouville's formula holds for the exact exponents), -1 when no three were
+ * found. *resolved is 1 when three were found and *defect <= HB_ARN_TRACE (1 + |mean
+ * tr J|); otherwise the Hill matrix is under-resolved (or Arnoldi did not settle),
+ * mult is zeroed and the caller reports no Hill multipliers: no second, whole-spectrum
+ * attempt (uninterruptible seconds at 256 harmonics, and as far off Liouville).
  */
 static gb_status hb_hill(hb_ws *w, int Nh, int ref, gb_progress_fn progress, void *ctx,
 			 double frac, double mult[3][2], int *arnoldi, double *defect,
-			 gb_error *err)
+			 int *resolved, gb_error *err)
 {
 	const size_t Lh = 2 * (size_t)Nh + 1, n = 3 * Lh, M = (size_t)w->M;
 	gsl_matrix *A = hb_matrix_alloc(n, n);
 	gsl_vector_complex *ev = gsl_vector_complex_alloc(n);
 	gsl_eigen_nonsymm_workspace *ew = ref ? gsl_eigen_nonsymm_alloc(n) : NULL;
-	size_t *idx = malloc(n * sizeof *idx), k, got;
+	size_t *idx = malloc(n * sizeof *idx), k;
 	double lam[3][2], Tq = 2 * M_PI / w->w0, trace = 0;
 	gb_status rc = GB_OK;
-	int e, fallback = 1;
+	int e, found = 0;
 
 	*arnoldi = 0;
+	*resolved = 0;
+	*defect = -1;
+	memset(mult, 0, 3 * sizeof *mult);
 	if (!A || !ev || (ref && !ew) || !idx) {
 		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the Hill matrix");
 		goto out;
@@ -980,13 +982,11 @@ static gb_status hb_hill(hb_ws *w, int Nh, int ref, gb_progress_fn progress, voi
 		for (k = 0; k < M; k++)
 			trace += w->jac[(size_t)e * M + k] / (double)M;
 	if (!ref && 13.0 * (double)n * (double)n * (double)n >= 1e8) {
-		rc = hb_hill_arnoldi(A->data, n, w->w0, trace, progress, ctx, frac, lam,
-				     &fallback, err);
+		*arnoldi = 1;
+		rc = hb_hill_arnoldi(A->data, n, w->w0, progress, ctx, frac, lam, &found, err);
 		if (rc != GB_OK)
 			goto out;
-		*arnoldi = !fallback;
-	}
-	if (fallback) {
+	} else {
 		if (ref) {
 			gsl_eigen_nonsymm_params(0, 1, ew);
 			if (gsl_eigen_nonsymm(A, ev, ew) != 0) {
@@ -997,14 +997,14 @@ static gb_status hb_hill(hb_ws *w, int Nh, int ref, gb_progress_fn progress, voi
 		} else if ((rc = hb_dgeev_all(A->data, n, ev, err)) != GB_OK) {
 			goto out;
 		}
-		got = hb_hill_pick(ev, n, w->w0, idx, lam);
-		if (got < 3) {
-			rc = gb_error_set(err, GB_ENOCONV, "", "Hill's matrix gave %zu families",
-					  got);
-			goto out;
-		}
+		found = hb_hill_pick(ev, n, w->w0, idx, lam) >= 3;
 	}
+	if (!found)
+		goto out;
 	*defect = fabs(lam[0][0] + lam[1][0] + lam[2][0] - trace);
+	if (!(*defect <= HB_ARN_TRACE * (1 + fabs(trace))))
+		goto out;
+	*resolved = 1;
 	for (k = 0; k < 3; k++) {
 		double r = exp(lam[k][0] * Tq), ph = lam[k][1] * Tq;
 
@@ -1245,8 +1245,8 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 	}
 	if (s->no_stability)
 		goto out;
-	/* Hill's dgeev is one call (0.1 s at the default 96 harmonics, seconds at 256):
-	 * checked before and after. */
+	/* Hill: a whole-spectrum dgeev only below 1e8 flops (a few ms), else Arnoldi,
+	 * which checks between its steps and the pieces of its LU. */
 	if (progress != NULL && progress(f2, ctx) != 0) {
 		rc = gb_error_set(err, GB_ECANCELED, "", "cancelled");
 		goto out;
@@ -1258,7 +1258,8 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		if (res->hill_N > s->N)
 			res->hill_N = s->N;
 		rc = hb_hill(&ws, res->hill_N, s->reference_solver, progress, ctx, f2,
-			     res->hill, &res->hill_arnoldi, &res->hill_liouville, err);
+			     res->hill, &res->hill_arnoldi, &res->hill_liouville,
+			     &res->hill_resolved, err);
 		res->wall_hill_s = hb_now() - t0;
 		if (rc != GB_OK)
 			goto out;
@@ -1299,10 +1300,11 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 		if (rc == GB_OK) {
 			memcpy(res->mult_ref, sr.mult, sizeof res->mult_ref);
 			res->mult_error = hb_mult_dist(res->mult, sr.mult);
-			res->hill_error = hb_mult_dist(res->hill, sr.mult);
+			res->hill_error = res->hill_resolved ? hb_mult_dist(res->hill, sr.mult) : -1;
 		} else {
 			res->mult_error = -1;
-			res->hill_error = hb_mult_dist(res->hill, res->mult);
+			res->hill_error = res->hill_resolved ? hb_mult_dist(res->hill, res->mult)
+							     : -1;
 		}
 		rc = GB_OK;
 		res->stats.nfe += sr.stats.nfe;
@@ -1314,7 +1316,7 @@ gb_status gb_ihb_run(const gb_ihb_spec *s, gb_progress_fn progress, void *ctx,
 	for (k = 0; k < 3; k++) {
 		if (!(hypot(res->mult[k][0], res->mult[k][1]) < 1))
 			res->stable = 0;
-		if (!(hypot(res->hill[k][0], res->hill[k][1]) < 1))
+		if (!res->hill_resolved || !(hypot(res->hill[k][0], res->hill[k][1]) < 1))
 			res->hill_stable = 0;
 	}
 out:

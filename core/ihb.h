@@ -39,9 +39,11 @@
  * Those members are the eigenvalues nearest 0 of a well-resolved Hill matrix: above
  * 13 n^3 = 1e8 flops (n = 3 (2 Nh + 1) >= 198) they are found by shift-and-invert
  * Arnoldi (one cancellable LU, ~60 solves; ~1/10 of dgeev's time at the default 96
- * harmonics), accepted when the three families are stable between two checks and their
- * real parts sum to the mean trace of the Jacobian (Liouville) within 1e-2 (1 + |tr|);
- * otherwise, and for smaller matrices, from the whole spectrum (LAPACK dgeev).
+ * harmonics) and taken when the three families are stable between two checks; smaller
+ * matrices from the whole spectrum (LAPACK dgeev). Either way they are reported only
+ * when their real parts sum to the mean trace of the Jacobian (Liouville) within
+ * 1e-2 (1 + |tr|); otherwise the Hill matrix is under-resolved (hill_resolved 0: no
+ * Hill multipliers; raise hill_N, or trust the monodromy's).
  *
  * Cancel: progress is called between Newton steps, every 64 rows of the assembly, between
  * the pieces of the LU and its solves (~10 ms each on one core at N = 2048, where one
@@ -49,9 +51,7 @@
  * guess's, the monodromy's and the refinement's integrations, and between the solves of
  * gb_ihb_run_auto and the points of the continuation; a nonzero return ends the call
  * with GB_ECANCELED within one such piece, and between Hill's Arnoldi steps and the
- * pieces of its LU. Not inside a whole-spectrum dgeev: below 1e8 flops (a few ms), or the
- * fallback of an under-resolved Hill matrix (hill_liouville large: 0.1-0.5 s at 96
- * harmonics, seconds at 256), checked before and after.
+ * pieces of its LU. Not inside a whole-spectrum dgeev: only below 1e8 flops (a few ms).
  *
  * Thread-safety: no shared state (GSL's FFT tables are made per call).
  */
@@ -116,19 +116,23 @@ typedef struct gb_ihb_result {
 	int hill_N;                     /* harmonics of the Hill matrix */
 	int hill_arnoldi;               /* 1: its exponents by shift-and-invert Arnoldi, 0:
 					 * from the whole spectrum (small matrices, the
-					 * reference solver, or Arnoldi's fallback) */
+					 * reference solver) */
+	int hill_resolved;              /* 1: three exponents found whose real parts pass
+					 * Liouville (below); 0: the Hill matrix is
+					 * under-resolved (or Arnoldi did not settle): hill
+					 * zeroed, hill_stable 0, hill_error -1: raise
+					 * hill_N, or trust mult */
 	double hill_liouville;          /* |sum of the real parts of Hill's exponents - the
 					 * mean trace of the Jacobian| (0 for the exact
-					 * exponents, by Liouville's formula; Arnoldi needs
-					 * <= 1e-2 (1 + |mean trace|), else it falls back to
-					 * the whole spectrum, whose pick is then as far off:
-					 * Hill under-resolved, raise its harmonics) */
+					 * exponents, by Liouville's formula; resolved needs
+					 * <= 1e-2 (1 + |mean trace|)); -1 when no three
+					 * exponents were found */
 	double mult_error;              /* max |mu - mu_ref| of the monodromy's multipliers
 					 * against mu_ref, those of the orbit refined by
 					 * shooting from the section state (-1: the
 					 * refinement failed) */
 	double hill_error;              /* the same of Hill's (against the monodromy's
-					 * when the refinement failed) */
+					 * when the refinement failed; -1 when unresolved) */
 	double mult_ref[3][2];          /* mu_ref (zero when the refinement failed) */
 	int stable;                     /* monodromy: every |mu| < 1 */
 	int hill_stable;                /* Hill: every |mu| < 1 */

@@ -197,7 +197,8 @@ static void test_continuation_ihb(void)
  *   - the 1T orbits at 3.03 (R-, from (-2, -3, -2)) and the unstable 1T at 2.7 (guess
  *     shooting), truncation_tol 1e-7: truncation_error <= 1e-7 and the section within it
  *     of shooting's; the monodromy's multipliers within their multiplier_error (+ 1e-8)
- *     of shooting's, Hill's within hill_error + 1e-8, and floquet_multipliers trusted.
+ *     of shooting's, Hill's within hill_error + 1e-8, and floquet_multipliers trusted;
+ *     the 2T orbits' Hill matrices under-resolved: hill null, hill_resolved false.
  */
 static void test_issue10(void)
 {
@@ -272,8 +273,23 @@ static void test_issue10(void)
 			 "shooting (%.3g > %.3g)", i, d, te);
 		GB_CHECK(dm <= me + 1e-8, "case %zu: multipliers within multiplier_error of "
 			 "shooting (%.3g > %.3g)", i, dm, me);
-		GB_CHECK(dh <= he + 1e-8, "case %zu: Hill's within hill_error of shooting (%.3g > "
-			 "%.3g)", i, dh, he);
+		if (cs[i].q == 2) {
+			/* the 2T orbits: Hill's matrix at the default 96 harmonics fails
+			 * Liouville's check (defect 0.4-0.9): no Hill multipliers */
+			json_t *lv = json_object_get(acc, "hill_liouville_defect");
+
+			GB_CHECK(json_is_false(json_object_get(acc, "hill_resolved")) &&
+				 json_is_null(json_object_get(a, "hill")) &&
+				 json_is_null(json_object_get(a, "hill_stable")) &&
+				 json_is_null(json_object_get(acc, "hill_error")) &&
+				 (json_is_null(lv) || json_number_value(lv) > 1e-2),
+				 "case %zu: Hill unresolved, reported as such", i);
+		} else {
+			GB_CHECK(json_is_true(json_object_get(acc, "hill_resolved")) &&
+				 num(acc, "hill_liouville_defect") <= 2e-2 &&
+				 dh <= he + 1e-8, "case %zu: Hill resolved, within hill_error of "
+				 "shooting (%.3g > %.3g)", i, dh, he);
+		}
 		GB_CHECK(strcmp(json_string_value(json_object_get(acc, "multipliers_trusted")),
 				"floquet_multipliers") == 0, "case %zu: the monodromy trusted", i);
 		json_decref(a);
@@ -391,7 +407,7 @@ int main(void)
 	gb_problem p;
 	json_t *a, *b, *sec, *ssec;
 	const char *s1 = "{'kind':'ihb','model':{'gamma':2.9},'initial':[-2,-3,-2],'harmonics':128,"
-			 "'max_points':5,'hill_harmonics':48}";
+			 "'max_points':5,'hill_harmonics':64}";
 	double te, d = 0;
 	int k;
 

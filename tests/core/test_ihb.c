@@ -73,9 +73,10 @@ typedef struct series_opts {
 	double fall;
 	int stab_from;
 	int mu_abs;
+	int hill_under;         /* 1: the 64-harmonic Hill matrix is under-resolved here */
 } series_opts;
 
-static const series_opts default_opts = { 4, 0, 0 };
+static const series_opts default_opts = { 4, 0, 0, 0 };
 
 static void check_series(const char *what, const gb_model *m, const double x0[3], long tp,
 			 int q, const int *Ns, int nN, const gb_shooting_result *sr, double tol_mu,
@@ -127,18 +128,37 @@ static void check_series(const char *what, const gb_model *m, const double x0[3]
 			 what, N);
 		GB_CHECK(d <= prev / o->fall, "%s N %d: the distance %.3g falls by %g "
 			 "(previous N: %.3g)", what, N, d, o->fall, prev);
+		/* Hill on 64 harmonics: resolved for the 1T orbits solved on more (at N =
+		 * 64, the same harmonics, it may fail: it does at 1T), never for 2T and 4T */
+		GB_CHECK(o->hill_under ? !r.hill_resolved : N <= s.hill_N || r.hill_resolved,
+			 "%s N %d: Hill resolved %d (under-resolved expected: %d; Liouville "
+			 "defect %.3g)", what, N, r.hill_resolved, o->hill_under, r.hill_liouville);
+		if (!r.hill_resolved)
+			/* under-resolved: reported as such, never as numbers (Liouville's
+			 * sum of the real parts is off by more than the 1e-2 (1 + |tr|)
+			 * bound, which is >= 1e-2) */
+			GB_CHECK(r.hill_liouville > 1e-2 && r.hill[0][0] == 0 && r.hill[0][1] == 0 &&
+				 !r.hill_stable && r.hill_error == -1,
+				 "%s N %d: no Hill multipliers (defect %.3g, mu %g, stable %d, "
+				 "error %g)", what, N, r.hill_liouville, r.hill[0][0], r.hill_stable,
+				 r.hill_error);
+		else
+			GB_CHECK(r.hill_liouville >= 0 && r.hill_liouville <= 2e-2,
+				 "%s N %d: Hill's Liouville defect %.3g", what, N, r.hill_liouville);
 		if (i >= o->stab_from)
-			GB_CHECK(r.stable == r.hill_stable && r.stable == sr->stable,
+			GB_CHECK(r.stable == sr->stable && (!r.hill_resolved || r.hill_stable == r.stable),
 				 "%s N %d: stability monodromy %d, Hill %d, shooting %d", what, N,
 				 r.stable, r.hill_stable, sr->stable);
 		if (i == nN - 1 && o->mu_abs) {
 			GB_CHECK_ABS(mu, sr->mult[0][0], tol_mu, "%s: mu_1 against shooting", what);
-			GB_CHECK_ABS(mh, sr->mult[0][0], tol_hill,
-				     "%s: Hill's mu_1 against shooting", what);
+			if (r.hill_resolved)
+				GB_CHECK_ABS(mh, sr->mult[0][0], tol_hill,
+					     "%s: Hill's mu_1 against shooting", what);
 		} else if (i == nN - 1) {
 			GB_CHECK_REL(mu, sr->mult[0][0], tol_mu, "%s: mu_1 against shooting", what);
-			GB_CHECK_REL(mh, sr->mult[0][0], tol_hill,
-				     "%s: Hill's mu_1 against shooting", what);
+			if (r.hill_resolved)
+				GB_CHECK_REL(mh, sr->mult[0][0], tol_hill,
+					     "%s: Hill's mu_1 against shooting", what);
 		}
 		if (i == nN - 1) {
 			/* Hill by Arnoldi (387 x 387 at 64 harmonics) against the whole
@@ -164,16 +184,19 @@ static void check_series(const char *what, const gb_model *m, const double x0[3]
 			       what, r.hill_N, r.hill_arnoldi ? "Arnoldi" : "the spectrum",
 			       r.hill_liouville, r2.hill_liouville, dh,
 			       r.wall_hill_s, r2.wall_hill_s);
-			/* Arnoldi on every matrix above 1e8 flops, unless Liouville's check
-			 * fails (an under-resolved Hill matrix: the 2T and 4T cases at 64
-			 * harmonics, where the whole spectrum's pick fails it as much) */
+			/* Arnoldi on every matrix above 1e8 flops; the whole spectrum of an
+			 * under-resolved matrix (the 2T and 4T cases at 64 harmonics) fails
+			 * Liouville's check as Arnoldi's pick does: no fallback to it */
 			n3 = 3.0 * (2 * r.hill_N + 1);
-			GB_CHECK(r.hill_arnoldi == (13 * n3 * n3 * n3 >= 1e8 && r.hill_liouville <=
-						     1e-2 * 2) && r2.hill_arnoldi == 0,
+			GB_CHECK(r.hill_arnoldi == (13 * n3 * n3 * n3 >= 1e8) && r2.hill_arnoldi == 0,
 				 "%s: Hill by Arnoldi (%d), the reference by the spectrum (%d)", what,
 				 r.hill_arnoldi, r2.hill_arnoldi);
-			GB_CHECK(dh <= 1e-8, "%s: Arnoldi's Hill multipliers equal the whole "
-				 "spectrum's (%.3g <= 1e-8)", what, dh);
+			GB_CHECK(r2.hill_resolved == r.hill_resolved, "%s: the whole spectrum "
+				 "resolved %d (defect %.3g), Arnoldi %d", what, r2.hill_resolved,
+				 r2.hill_liouville, r.hill_resolved);
+			if (r.hill_resolved)
+				GB_CHECK(dh <= 1e-8, "%s: Arnoldi's Hill multipliers equal the "
+					 "whole spectrum's (%.3g <= 1e-8)", what, dh);
 			gb_ihb_result_clear(&r2);
 		}
 		prev = d;
@@ -190,9 +213,9 @@ int main(void)
 	int N1[] = { 64, 128, 256 }, N2[] = { 128, 256 }, N3[] = { 256 }, N4[] = { 256, 320, 384 };
 	/* 4T: 384 harmonics of Omega / 4 are 96 of Omega, where the 1T orbit is still 1e-2
 	 * off; the distance falls exponentially but from 320 to 384 only by about 1.8. */
-	series_opts opts4 = { 1.5, 1, 1 };
+	series_opts opts4 = { 1.5, 1, 1, 1 };
 	/* 2T: mu_1 = 0.0028 is near 0, so it is checked absolutely. */
-	series_opts opts2 = { 4, 0, 1 };
+	series_opts opts2 = { 4, 0, 1, 1 };
 	int i;
 
 	gb_model_init_paper(&m);

@@ -139,7 +139,7 @@ class Ihb(unittest.TestCase):
         # All jobs at once: the two workers share them.
         rot = self.submit({"kind": "ihb", "model": {"gamma": 2.9}, "q": 1,
                            "truncation_tol": 1e-6, "initial": [1, 3, 0],
-                           "max_points": 8, "hill_harmonics": 48})
+                           "max_points": 8, "hill_harmonics": 64})
         rot_sim = self.submit(self.simulate_section(2.9, [1, 3, 0], 300))
         osc = self.submit({"kind": "ihb", "model": {"gamma": 2.7}, "q": 2, "harmonics": 384,
                            "initial": [1, 3, 0], "max_points": 8, "hill_harmonics": 32})
@@ -159,6 +159,7 @@ class Ihb(unittest.TestCase):
         self.check_solution(r, 1)
         self.assertEqual(r["winding"], -1)
         self.assertTrue(r["stable"])
+        self.assertTrue(r["accuracy"]["hill_resolved"])
         self.assertEqual(r["stable"], r["hill_stable"])
         self.assertLessEqual(r["truncation_error"], 1e-6)
         s = self.result(rot_sim)
@@ -172,6 +173,10 @@ class Ihb(unittest.TestCase):
         self.check_solution(r, 2)
         self.assertEqual(r["winding"], 0)
         self.assertTrue(r["stable"])
+        # its Hill matrix at 32 harmonics is under-resolved: said so, no numbers
+        self.assertFalse(r["accuracy"]["hill_resolved"])
+        self.assertIsNone(r["hill"])
+        self.assertEqual(r["accuracy"]["multipliers_trusted"], "floquet_multipliers")
         s = self.result(osc_sim)
         p = s["poincare"]
         d = min(max(dist(r["section"][0], p[-2]), dist(r["section"][1], p[-1])),
