@@ -972,11 +972,17 @@ static gb_status hb_hill(hb_ws *w, int Nh, int ref, gb_progress_fn progress, voi
 		size_t bi = (size_t)(e / 3) * Lh, bl = (size_t)(e % 3) * Lh, r, c;
 
 		hb_trig(w, w->jac + (size_t)e * M);
-		for (r = 0; r < Lh; r++)
+		for (r = 0; r < Lh; r++) {
+			/* 9 Lh^2 entries: 60 ms at 256 harmonics; checked every 64 rows */
+			if (progress != NULL && r % HB_ROWS_CHECK == 0 && progress(frac, ctx) != 0) {
+				rc = gb_error_set(err, GB_ECANCELED, "", "cancelled");
+				goto out;
+			}
 			for (c = 0; c < Lh; c++)
 				gsl_matrix_set(A, bi + r, bl + c,
 					       hb_H(w, (int)r, (int)c) -
 						       (e % 4 == 0 ? hb_D(w, (int)r, (int)c) : 0));
+		}
 	}
 	for (e = 0; e < 9; e += 4)         /* mean trace of J over the period */
 		for (k = 0; k < M; k++)
