@@ -8,7 +8,8 @@ of a cancelled job is 409; resubmitting a cancelled spec queues it again (202) a
 then runs to `done`. The jobs that used to run on for minutes after a DELETE or a
 SIGTERM (issue 16): ihb at the size limit (harmonics 2048: the guess, the assembly and
 the blocked LU of 8194 unknowns) and the shooting method at q = 64 end `cancelled`
-within 2 s of the DELETE and show progress > 0 within a few seconds; SIGTERM with both
+within 2 s of the DELETE and show progress > 0 within a few seconds; so do Hill's stage at
+256 harmonics and a continuation on the IHB equations; SIGTERM with both
 running exits 0 within 2 s (each latency printed; the goal is 100 ms, the margin is for a
 loaded 2-core machine).
 
@@ -147,22 +148,56 @@ class Cancel(unittest.TestCase):
     def test_cancel_in_hill(self):
         # Hill's matrix at 256 harmonics (1539 x 1539): by Arnoldi, one cancellable LU and
         # its steps (the whole spectrum was one dgeev of seconds, deaf to a DELETE). The
-        # solve's progress ends at 0.85, where Hill starts and holds it.
+        # solve's progress ends at the core's 0.85 (the job's 0.865), where Hill starts
+        # and holds it.
         d = harness.Daemon(self, workers=1).start()
         spec = {"kind": "ihb", "harmonics": 256, "hill_harmonics": 256}
         _, _, doc = d.submit(spec)
         job = doc["id"]
+        # On state, not time: the poll (every 10 ms) waits as long as the machine needs
+        # (600 s: ASan on a loaded 2-core machine) for the stage at 0.865; what follows it
+        # (the monodromy and the shooting refinement of the orbit) keeps
+        # the job running, so a fast machine that passes Hill between two polls still
+        # gets its DELETE in a running job (printed: in Hill when the job's progress is
+        # 0.865, the core's 0.85 in the job's span 0.1 .. 1).
         run = d.wait_until(job, lambda s: s["status"] in harness.FINAL or
-                           (s["status"] == "running" and s["progress"] >= 0.845),
-                           60, "progress 0.85 (Hill's stage)")
+                           (s["status"] == "running" and s["progress"] >= 0.8649),
+                           600, "progress 0.865 (Hill's stage)")
         self.assertEqual(run["status"], "running", run)
         t0 = time.monotonic()
         st, _, body = d.request("DELETE", "/v1/jobs/" + job)
         self.assertIn(st, (200, 202, 204), body)
-        final = d.wait_final(job, timeout=10)
+        final = d.wait_final(job, timeout=60)
         latency = time.monotonic() - t0
-        print("\n  %s: cancelled %.1f ms after the DELETE (progress %.3g before)"
-              % (json.dumps(spec), 1e3 * latency, run["progress"]))
+        print("\n  %s: cancelled %.1f ms after the DELETE (progress %.3g before: %s)"
+              % (json.dumps(spec), 1e3 * latency, run["progress"],
+                 "in Hill" if run["progress"] <= 0.8651 else "after Hill"))
+        self.assertEqual(final["status"], "cancelled", final)
+        self.assertLess(latency, 2.0)
+
+    def test_cancel_ihb_continuation(self):
+        # A continuation on the IHB equations (N 128, up to 2000 points: minutes), the
+        # DELETE once its progress is past 0.1 (the solution's part; the branch follows):
+        # its assemblies, LUs and monodromies check between pieces (a 965 ms gap was seen
+        # under load; measured since: <= 17 ms of CPU between two checks).
+        d = harness.Daemon(self, workers=1).start()
+        spec = {"kind": "ihb", "harmonics": 128, "model": {"gamma": 2.9},
+                "initial": [-2, -3, -2],
+                "continuation": {"from": 2.86, "to": 3.08, "on": "ihb",
+                                 "max_points": 2000, "max_step": 0.002}}
+        _, _, doc = d.submit(spec)
+        job = doc["id"]
+        run = d.wait_until(job, lambda s: s["status"] in harness.FINAL or
+                           (s["status"] == "running" and s["progress"] > 0.1),
+                           600, "progress > 0.1 (the branch)")
+        self.assertEqual(run["status"], "running", run)
+        t0 = time.monotonic()
+        st, _, body = d.request("DELETE", "/v1/jobs/" + job)
+        self.assertIn(st, (200, 202, 204), body)
+        final = d.wait_final(job, timeout=60)
+        latency = time.monotonic() - t0
+        print("\n  ihb continuation on ihb: cancelled %.1f ms after the DELETE (progress "
+              "%.3g before)" % (1e3 * latency, run["progress"]))
         self.assertEqual(final["status"], "cancelled", final)
         self.assertLess(latency, 2.0)
 
