@@ -242,6 +242,40 @@ class Tasks(unittest.TestCase):
     def test_kill9_keeps_finished_tasks(self):
         db = os.path.join(self.tmp, "records.db")
         d = self.daemon(1, db=db)
+        # 4 tasks (groups of 8 values) of 1564 periods each: ~0.5 s of CPU per task.
+        # The kill follows the first task row seen in the store (polled every 10 ms),
+        # not a progress figure or a time: with one worker at least 3 tasks (>= 1.5 s
+        # of CPU on any machine) are then still to run, however fast or slow it is.
+        spec = heavy(count=32, transient=1500)
+        _, _, doc = d.submit(spec)
+        job = doc["id"]
+        deadline = time.monotonic() + 600
+        recorded = 0
+        while recorded < 1:
+            self.assertLess(time.monotonic(), deadline, "no task recorded within 600 s")
+            con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
+            try:
+                recorded = con.execute("SELECT count(*) FROM tasks WHERE job=?",
+                                       (job,)).fetchone()[0]
+            except sqlite3.OperationalError:  # the table not made yet
+                recorded = 0
+            finally:
+                con.close()
+            if recorded < 1:
+                time.sleep(0.01)
+        d.kill9()
+        d.start()
+        final = d.wait_final(job, 120)
+        self.assertEqual(final["status"], "done", final)
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % job)
+        self.assertEqual(st, 200)
+        self.assertEqual(no_wall(body), no_wall(self.run_cli(spec, 2)),
+                         "the sweep run again after restarts differs from gimbal run")
+        self.assertEqual(d.stop(), 0)
+
+    def test_kill9_keeps_finished_tasks(self):
+        db = os.path.join(self.tmp, "records.db")
+        d = self.daemon(1, db=db)
         # 4 tasks (groups of 8 values) of 1564 periods each: ~0.5 s of CPU per task
         spec = heavy(count=32, transient=1500)
         _, _, doc = d.submit(spec)
@@ -256,12 +290,13 @@ class Tasks(unittest.TestCase):
         self.assertGreaterEqual(recorded, 2, "two finished tasks recorded before the kill")
         d.kill9()
         d.start()
-        final = d.wait_final(job, 120)
+        final = d.wait_final(job, 600)
         self.assertEqual(final["status"], "done", final)
         log = d.stderr_text()
         m = re.search(r"(\d+) of its 4 tasks were recorded by an earlier attempt", log)
         self.assertIsNotNone(m, "the restart took the recorded tasks:\n" + log[-2000:])
-        self.assertGreaterEqual(int(m.group(1)), 2)
+        self.assertGreaterEqual(int(m.group(1)), recorded)
+        self.assertLess(int(m.group(1)), 4)
         st, _, body = d.request("GET", "/v1/jobs/%s/result" % job)
         self.assertEqual(st, 200)
         self.assertEqual(no_wall(body), no_wall(self.run_cli(spec, 1)),
@@ -273,7 +308,7 @@ class Tasks(unittest.TestCase):
         finally:
             con.close()
         self.assertEqual(left, 0, "the records go once the job is done")
-        print("\n  kill -9 at progress >= 0.55: %s of 4 tasks taken from the records, "
+        print("\n  kill -9 after the first task row: %s of 4 tasks taken from the records, "
               "same bytes as gimbal run" % m.group(1))
 
 
