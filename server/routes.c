@@ -22,6 +22,7 @@
 #include <gnutls/crypto.h>
 
 #include "server/doc.h"
+#include "server/hot.h"
 #include "server/log.h"
 #include "server/sse.h"
 #include "server/static.h"
@@ -201,6 +202,19 @@ static enum MHD_Result gb_jobs_post(gb_server *srv, struct MHD_Connection *c, co
 		return gb_http_problem(srv, c, 415, "unsupported-media-type",
 				       "Unsupported media type", url, "a job spec is JSON: send it "
 				       "with the header 'Content-Type: application/json'");
+	{
+		/* the same bytes as a recent cache hit: its answer (hot.h) */
+		char *doc;
+		size_t doc_len;
+
+		if (gb_hot_get(srv->hot, req->body.data ? req->body.data : "", req->body.len, id,
+			       &doc, &doc_len)) {
+			gb_http_note_job(id);
+			atomic_fetch_add(&srv->metrics->cache_hits, 1);
+			return gb_http_queue(srv, c, 200,
+					     gb_http_response("application/json", doc, doc_len));
+		}
+	}
 	job = gb_job_parse_ex(req->body.data ? req->body.data : "", req->body.len,
 			      gb_jobs_lookup, srv->store, &p);
 	if (job == NULL)
@@ -215,10 +229,20 @@ static enum MHD_Result gb_jobs_post(gb_server *srv, struct MHD_Connection *c, co
 	got = gb_store_get(srv->store, id, 1, &row);
 	if (got == GB_STORE_OK && row.state != GB_STATE_FAILED &&
 	    row.state != GB_STATE_CANCELLED) {
-		if (row.state == GB_STATE_DONE)
+		if (row.state == GB_STATE_DONE) {
+			gb_buf b;
+
 			atomic_fetch_add(&srv->metrics->cache_hits, 1);
-		rc = row.state == GB_STATE_DONE ? gb_send_status(srv, c, 200, &row, 1, 0)
-						: gb_send_status(srv, c, 202, &row, 0, 1);
+			gb_buf_init(&b, 0);
+			gb_doc_status(&b, &row, 1, 1, 1);
+			if (!b.failed)
+				gb_hot_put(srv->hot, req->body.data ? req->body.data : "",
+					   req->body.len, id, b.data, b.len);
+			rc = gb_http_queue(srv, c, 200, gb_http_response_buf("application/json",
+									     &b));
+		} else {
+			rc = gb_send_status(srv, c, 202, &row, 0, 1);
+		}
 		gb_row_clear(&row);
 		goto done;
 	}

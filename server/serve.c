@@ -20,6 +20,7 @@
 #include <jansson.h>
 
 #include "server/crash.h"
+#include "server/hot.h"
 #include "server/http.h"
 #include "server/log.h"
 #include "server/sse.h"
@@ -150,6 +151,7 @@ int gb_serve_main(int argc, char **argv)
 	if (cfg.launcher[0] != '\0')
 		gb_log("jobs of %zu units or more run through the launcher: %s",
 		       cfg.launch_min_units, cfg.launcher);
+	srv.hot = gb_hot_new();    /* NULL (out of memory): every POST goes the long way */
 	srv.sse = gb_sse_new(&srv);
 	if (srv.sse == NULL || gb_http_start(&srv, err, sizeof err) != 0) {
 		fprintf(stderr, "gimbal serve: %s\n", srv.sse ? err : "cannot start the ticker");
@@ -178,6 +180,7 @@ done:
 	gb_pool_free(srv.pool);
 	gb_queue_free(srv.queue);
 	gb_store_free(srv.store);
+	gb_hot_free(srv.hot);
 	if (rc == 0)
 		gb_log("stopped");
 	return rc;

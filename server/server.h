@@ -29,6 +29,7 @@ typedef struct gb_server {
 	struct MHD_Daemon *daemon;   /* the HTTP daemon, NULL until started */
 	int listen_fd;               /* listening socket handed back by quiesce, else -1 */
 	struct gb_conns *conns;      /* open connections and the deadline watchdog (http.c) */
+	struct gb_hot *hot;          /* answers of recent cached POSTs (hot.h; NULL: none) */
 } gb_server;
 
 /* The progress to show for row: live from the worker while running, else stored. */

@@ -351,6 +351,33 @@ class Service(unittest.TestCase):
         self.d.request("DELETE", "/v1/jobs/" + doc["id"])
         self.d.wait_final(doc["id"], 30)
 
+    def test_cached_resubmit_same_bytes(self):
+        # A repeated cached POST is answered from the daemon's memory (server/hot.h): the
+        # same bytes every time, counted as a cache hit, and only after the checks that
+        # precede it (a text/plain POST of the same bytes is still 415).
+        body = json.dumps(SPEC).encode()
+        ctype = {"Content-Type": "application/json"}
+        before = harness.metric(self.metrics(), "gimbal_cache_hits_total")
+        answers = []
+        for _ in range(3):
+            st, hdr, got = self.d.request("POST", "/v1/jobs", body=body, headers=ctype)
+            self.assertEqual(st, 200, got)
+            self.assertIn("application/json", hdr.get("content-type", ""))
+            answers.append(got)
+        self.assertEqual(answers[0], answers[1])
+        self.assertEqual(answers[1], answers[2])
+        doc = json.loads(answers[2])
+        harness.check_status_doc(self, doc)
+        self.assertEqual((doc["id"], doc["status"], doc["cached"]), (self.main_id, "done", True))
+        after = harness.metric(self.metrics(), "gimbal_cache_hits_total")
+        self.assertGreaterEqual(after, before + 3, "each repeat is a cache hit")
+        st, hdr, got = self.d.request("POST", "/v1/jobs", body=body,
+                                      headers={"Content-Type": "text/plain"})
+        harness.check_problem(self, st, hdr, got, 415, what="text/plain POST of a cached spec")
+        # one byte more (a space) is another body with the same answer
+        st, _, got = self.d.request("POST", "/v1/jobs", body=body + b" ", headers=ctype)
+        self.assertEqual((st, json.loads(got)), (200, doc))
+
     def test_pending_resubmit_same_id(self):
         spec = harness.long_spec(5003.0)
         st1, _, a = self.d.submit(spec)
