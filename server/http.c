@@ -72,7 +72,9 @@ typedef struct gb_conn {
 	int fd;              /* its socket */
 	double t0;           /* when the current request began to arrive (or the last ended) */
 	int busy;            /* a response is queued or being sent (no deadline then) */
-	int closed;          /* the watchdog shut its socket */
+	int active;          /* a request's head has arrived and the request is not over */
+	int closed;          /* its socket was shut (the watchdog, or to make room) */
+	struct sockaddr_storage addr; /* the client's address (family 0: unknown) */
 } gb_conn;
 
 struct gb_conns {
@@ -82,6 +84,8 @@ struct gb_conns {
 	int stop;
 	gb_conn head;        /* list sentinel */
 	double deadline;     /* seconds */
+	unsigned per_client; /* connections one address may hold */
+	unsigned high;       /* open connections from which an idle one is closed for room */
 };
 
 static double gb_mono(void)
@@ -108,9 +112,88 @@ static void gb_conn_set_busy(gb_server *srv, struct MHD_Connection *c, int busy)
 		return;
 	pthread_mutex_lock(&srv->conns->mu);
 	k->busy = busy;
-	if (!busy)
+	if (!busy) {
 		k->t0 = gb_mono();
+		k->active = 0;      /* the request is over */
+	}
 	pthread_mutex_unlock(&srv->conns->mu);
+}
+
+/* A request's head has arrived on c: from now to its end c is not closed for room. */
+static void gb_conn_set_active(gb_server *srv, struct MHD_Connection *c)
+{
+	gb_conn *k = gb_conn_of(c);
+
+	if (k == NULL || srv->conns == NULL)
+		return;
+	pthread_mutex_lock(&srv->conns->mu);
+	k->active = 1;
+	pthread_mutex_unlock(&srv->conns->mu);
+}
+
+/* 1 when a and b are the same IP address (ports aside). */
+static int gb_same_ip(const struct sockaddr_storage *a, const struct sockaddr_storage *b)
+{
+	if (a->ss_family != b->ss_family)
+		return 0;
+	if (a->ss_family == AF_INET)
+		return memcmp(&((const struct sockaddr_in *)a)->sin_addr,
+			      &((const struct sockaddr_in *)b)->sin_addr, sizeof(struct in_addr)) == 0;
+	if (a->ss_family == AF_INET6)
+		return memcmp(&((const struct sockaddr_in6 *)a)->sin6_addr,
+			      &((const struct sockaddr_in6 *)b)->sin6_addr,
+			      sizeof(struct in6_addr)) == 0;
+	return 0;
+}
+
+/*
+ * Room for the new connection n (listed, under cs->mu). A connection that is idle (no
+ * request's head has arrived since its last response: a keep-alive connection waiting,
+ * or a head still trickling in) holds its place only while nobody needs it:
+ * - past per_client connections of n's address, that address's longest idle one is
+ *   closed, and when it has none (all carry requests) n itself is;
+ * - from high open connections on, the longest idle one of any address is closed, so
+ *   the last connections of the total stay free for a newcomer.
+ * A connection whose request is in progress (its head in: its body arriving, its route
+ * running, its response or event stream being sent) is never closed for room. All
+ * local clients share 127.0.0.1; this is what tells them apart: one holding many idle
+ * connections gives them up to the others' new ones.
+ */
+static void gb_conns_room(struct gb_conns *cs, gb_conn *n)
+{
+	gb_conn *k, *idle_ip = NULL, *idle_any = NULL, *victim = NULL;
+	unsigned total = 0, mine = 0;
+
+	for (k = cs->head.next; k != &cs->head; k = k->next) {
+		int same;
+
+		if (k == n || k->closed)
+			continue;
+		same = gb_same_ip(&k->addr, &n->addr);
+		total++;
+		mine += same;
+		if (k->active || k->busy || k->fd < 0)
+			continue;
+		if (idle_any == NULL || k->t0 < idle_any->t0)
+			idle_any = k;
+		if (same && (idle_ip == NULL || k->t0 < idle_ip->t0))
+			idle_ip = k;
+	}
+	if (mine + 1 > cs->per_client)
+		victim = idle_ip != NULL ? idle_ip : n;
+	else if (total + 1 >= cs->high)
+		victim = idle_any;
+	if (victim == NULL || victim->fd < 0)
+		return;
+	shutdown(victim->fd, SHUT_RDWR);
+	victim->closed = 1;
+	if (victim == n)
+		gb_log("refused a connection: its address holds %u connections with requests in "
+		       "progress (--max-connections-per-client)", cs->per_client);
+	else
+		gb_log("closed an idle connection to make room for a new one (%s)",
+		       mine + 1 > cs->per_client ? "--max-connections-per-client"
+						 : "near --max-connections");
 }
 
 static void gb_http_notify(void *cls, struct MHD_Connection *c, void **socket_context,
@@ -128,13 +211,21 @@ static void gb_http_notify(void *cls, struct MHD_Connection *c, void **socket_co
 		*socket_context = k;
 		if (k == NULL)
 			return;     /* untracked: only the idle timeout applies */
+		const union MHD_ConnectionInfo *a =
+			MHD_get_connection_info(c, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
+
 		k->fd = i != NULL ? i->connect_fd : -1;
 		k->t0 = gb_mono();
+		if (a != NULL && a->client_addr != NULL)
+			memcpy(&k->addr, a->client_addr,
+			       a->client_addr->sa_family == AF_INET6 ? sizeof(struct sockaddr_in6)
+								      : sizeof(struct sockaddr_in));
 		pthread_mutex_lock(&cs->mu);
 		k->next = cs->head.next;
 		k->prev = &cs->head;
 		cs->head.next->prev = k;
 		cs->head.next = k;
+		gb_conns_room(cs, k);
 		pthread_mutex_unlock(&cs->mu);
 	} else if (toe == MHD_CONNECTION_NOTIFY_CLOSED && k != NULL) {
 		pthread_mutex_lock(&cs->mu);
@@ -192,6 +283,8 @@ static int gb_conns_start(gb_server *srv)
 	pthread_cond_init(&cs->cv, NULL);
 	cs->head.next = cs->head.prev = &cs->head;
 	cs->deadline = (double)srv->cfg->request_deadline;
+	cs->per_client = srv->cfg->max_per_client;
+	cs->high = srv->cfg->max_connections - srv->cfg->max_connections / 8;
 	if (pthread_create(&cs->thread, NULL, gb_conns_watch, cs) != 0) {
 		pthread_cond_destroy(&cs->cv);
 		pthread_mutex_destroy(&cs->mu);
@@ -617,6 +710,7 @@ static enum MHD_Result gb_http_access_in(void *cls, struct MHD_Connection *c,
 		return MHD_NO;          /* the URI callback could not allocate it */
 	if (!req->started) {
 		req->started = 1;
+		gb_conn_set_active(srv, c);
 		if (gb_http_screen(srv, c, url, version, req, &rc)) {
 			req->answered = 1;    /* drop whatever body follows */
 			return rc;
@@ -736,7 +830,7 @@ int gb_http_start(gb_server *srv, char *err, size_t errsize)
 		MHD_OPTION_SOCK_ADDR, (const struct sockaddr *)&srv->cfg->addr,
 		MHD_OPTION_CONNECTION_LIMIT, srv->cfg->max_connections,
 		MHD_OPTION_CONNECTION_TIMEOUT, srv->cfg->timeout,
-		MHD_OPTION_PER_IP_CONNECTION_LIMIT, srv->cfg->max_per_client,
+		/* the per-client limit is gb_conns_room's, which can make room */
 		MHD_OPTION_NOTIFY_COMPLETED, gb_http_completed, srv,
 		MHD_OPTION_NOTIFY_CONNECTION, gb_http_notify, srv,
 		MHD_OPTION_URI_LOG_CALLBACK, gb_http_uri, srv,

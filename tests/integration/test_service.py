@@ -906,28 +906,92 @@ class Connections(unittest.TestCase):
         st, _, doc = d.json("GET", "/healthz")
         self.assertEqual((st, doc), (200, {"status": "ok"}))
 
-    def test_one_client_cannot_take_every_connection(self):
-        d = harness.Daemon(self, workers=1, extra=["--max-connections", "8",
+    @staticmethod
+    def _served(d, source="127.0.0.1"):
+        """A GET /healthz on a new connection from source: the answer's first bytes, or
+        b"" when the connection was closed without one."""
+        s = socket.create_connection((d.host, d.port), timeout=10, source_address=(source, 0))
+        try:
+            s.sendall(b"GET /healthz HTTP/1.1\r\nHost: localhost\r\n\r\n")
+            try:
+                return s.recv(100)
+            except OSError:
+                return b""
+        finally:
+            s.close()
+
+    @staticmethod
+    def _closed(s):
+        """1 when the daemon has closed s (an idle connection), else 0. Called after an
+        answer to the newcomer: a room-making close comes before it (at the newcomer's
+        accept), and its EOF is at once in s."""
+        s.settimeout(0.2)
+        try:
+            return 1 if s.recv(1) == b"" else 0
+        except socket.timeout:
+            return 0
+        except OSError:
+            return 1
+
+    def test_idle_connections_give_way(self):
+        # Every local client is 127.0.0.1: what tells them apart is use. One address
+        # holding its 4 connections idle gives the longest idle one up to its fifth;
+        # holding 4 with requests in progress (a head in, the body still to come), its
+        # fifth is refused; another address (127.0.0.2) is served meanwhile.
+        d = harness.Daemon(self, workers=1, extra=["--max-connections", "16",
                                                    "--max-connections-per-client", "4"]).start()
         held = [socket.create_connection((d.host, d.port), timeout=10) for _ in range(4)]
         try:
             time.sleep(0.2)
-            s = socket.create_connection((d.host, d.port), timeout=5)
-            try:
-                s.sendall(b"GET /healthz HTTP/1.1\r\nHost: localhost\r\n\r\n")
-                try:
-                    got = s.recv(100)
-                except OSError:
-                    got = b""
-            finally:
-                s.close()
-            self.assertEqual(got, b"", "a fifth connection from one address was served")
+            got = self._served(d)
+            self.assertTrue(got.startswith(b"HTTP/1.1 200"), got)
+            self.assertEqual(self._closed(held[0]), 1, "the longest idle one was not closed")
+            self.assertEqual(sum(self._closed(h) for h in held[1:]), 0, "more than one closed")
         finally:
             for h in held:
                 h.close()
         time.sleep(0.2)
+        busy = []
+        try:
+            for _ in range(4):
+                s = socket.create_connection((d.host, d.port), timeout=10)
+                s.sendall(b"POST /v1/jobs HTTP/1.1\r\nHost: localhost\r\nContent-Type: "
+                          b"application/json\r\nContent-Length: 100\r\n\r\n{")
+                busy.append(s)
+            time.sleep(0.3)
+            self.assertEqual(self._served(d), b"",
+                             "a fifth connection beside 4 requests in progress was served")
+            self.assertEqual(sum(self._closed(h) for h in busy), 0,
+                             "a connection with a request in progress was closed for room")
+            got = self._served(d, "127.0.0.2")
+            self.assertTrue(got.startswith(b"HTTP/1.1 200"), "another address: %r" % got)
+        finally:
+            for h in busy:
+                h.close()
+        time.sleep(0.2)
         st, _, doc = d.json("GET", "/healthz")
         self.assertEqual((st, doc), (200, {"status": "ok"}))
+
+    def test_idle_connections_leave_room_in_the_total(self):
+        # 16 connections at most; from 14 open (16 - 16/8) on, a new one closes the
+        # longest idle of any address: 13 idle from 127.0.0.2..5 (4, 4, 4, 1), then a
+        # newcomer from 127.0.0.9 is served and the first of the 13 alone is closed.
+        d = harness.Daemon(self, workers=1, extra=["--max-connections", "16",
+                                                   "--max-connections-per-client", "4"]).start()
+        held = []
+        try:
+            for a in (2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5):
+                held.append(socket.create_connection((d.host, d.port), timeout=10,
+                                                     source_address=("127.0.0.%d" % a, 0)))
+                time.sleep(0.02)
+            time.sleep(0.2)
+            got = self._served(d, "127.0.0.9")
+            self.assertTrue(got.startswith(b"HTTP/1.1 200"), got)
+            closed = [self._closed(h) for h in held]
+            self.assertEqual(closed, [1] + [0] * 12, "the longest idle one alone is closed")
+        finally:
+            for h in held:
+                h.close()
 
 
 if __name__ == "__main__":
