@@ -45,10 +45,11 @@
  * 1e-2 (1 + |tr|); otherwise the Hill matrix is under-resolved (hill_resolved 0: no
  * Hill multipliers; raise hill_N, or trust the monodromy's).
  *
- * Cancel: progress is called between Newton steps, every 64 rows of the assembly, between
- * the pieces of the LU and its solves (~10 ms each on one core at N = 2048, where one
- * factorisation takes tens of seconds), every GB_SHOOTING_CHECK_STEPS steps of the
- * guess's, the monodromy's and the refinement's integrations, and between the solves of
+ * Cancel: progress is called between Newton steps, every 64 rows of the assemblies (the
+ * Jacobian's and the Hill matrix's), between the pieces of the LU and its solves (~10 ms
+ * each on one core at N = 2048, where one factorisation takes tens of seconds), every
+ * GB_SHOOTING_CHECK_STEPS steps of the guess's, the monodromy's and the refinement's
+ * integrations, and between the solves of
  * gb_ihb_run_auto and the points of the continuation; a nonzero return ends the call
  * with GB_ECANCELED within one such piece, and between Hill's Arnoldi steps and the
  * pieces of its LU. Not inside a whole-spectrum dgeev: only below 1e8 flops (a few ms).

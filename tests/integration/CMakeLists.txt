@@ -15,7 +15,7 @@ if(TARGET gimbal)
       run 60
       accuracy 90
       stability 60
-      tasks 150
+      tasks 300
       analyses 120
       ihb 180
       basin 120
