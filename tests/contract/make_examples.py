@@ -78,7 +78,7 @@ EXAMPLES = [
      "trajectory guess, with few harmonics (N = 96: truncation error about 0.07) to keep "
      "the example short; its Floquet multipliers and Hill's",
      {"kind": "ihb", "model": {"gamma": 2.9}, "q": 1, "harmonics": 96,
-      "initial": [1, 3, 0], "max_points": 8, "hill_harmonics": 48}),
+      "initial": [1, 3, 0], "max_points": 8, "hill_harmonics": 64}),
     ("basin",
      "The basins of the rotating pair R+ and R- (winding +1 and -1) at gamma 2.9 on the "
      "section scene x1 = 0, beta over 2 pi, beta_dot in [-3, 3], 21 x 21 cells (lazy "
