@@ -1840,11 +1840,13 @@ def ihb_section(R, w, ihb_specs, casc_txt):
                 abs(ri["section"][0][2] - rs["section"][0][2]))
         d = min(d, min(cycle_distance([tuple(x) for x in ri["section"]],
                                       [tuple(x) for x in rs["section"]]), d))
-        w("| %s | %d | %g | %d (%s) | %.2g | %.2g | %.6f | %.6f | %.4g +- %.2g | %s | %s | %s |" % (
+        # Hill's multipliers are null when its matrix is under-resolved (hill_resolved)
+        hill = ("%.4g +- %.2g" % (mod(ri["hill"][0]), a.get("hill_error", float("nan")))
+                if ri.get("hill") else "unresolved")
+        w("| %s | %d | %g | %d (%s) | %.2g | %.2g | %.6f | %.6f | %s | %s | %s | %s |" % (
             name, q, g, a["harmonics"], "given" if a.get("harmonics_chosen") == "given" else
             "automatic to %g" % a["truncation_tol"], ri["truncation_error"],
-            d, mod(ri["floquet_multipliers"][0]), mod(rs["floquet_multipliers"][0]),
-            mod(ri["hill"][0]), a.get("hill_error", float("nan")),
+            d, mod(ri["floquet_multipliers"][0]), mod(rs["floquet_multipliers"][0]), hill,
             a.get("multipliers_trusted", "-"), "yes" if ri["stable"] else "no", refs))
         out["solutions"].append({"name": name, "q": q, "g": g, "refused": False,
                                  "distance": d, "trunc": ri["truncation_error"],
