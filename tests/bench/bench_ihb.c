@@ -8,6 +8,12 @@
  * (R- to 3.10, where its doublings lie) by continuation (core/continuation.h, shooting,
  * dop853 at rtol 1e-12, tol 1e-10), with switching to 2T and 4T: the time, the points and
  * each bifurcation found beside the project's scan (tests/figures/REPORT.md).
+ *
+ * `gimbal bench ihb --gaps`: the cancel points instead. Whole ihb jobs (the api's
+ * gb_job_run, as the daemon's worker runs them) with a progress function that notes the
+ * longest time between two of its calls (from the start, and to the end), in the
+ * thread's CPU time (what a loaded machine stretches into wall time) and wall time, and
+ * the fractions around it: where a cancel waits longest (the goal: under 100 ms).
  */
 #include <math.h>
 #include <stdio.h>
@@ -15,6 +21,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "api/api.h"
 #include "core/continuation.h"
 #include "core/ihb.h"
 #include "core/shooting.h"
@@ -232,12 +239,90 @@ static void gb_bi_branch(const char *name, const double x0[3], long w, double to
 	gb_cont_result_clear(&r);
 }
 
+typedef struct gb_bi_gap {
+	double c, w;          /* thread CPU and wall time of the last call */
+	double gc, gw;        /* the longest gap (CPU) and its wall time */
+	double f0, f1, f;     /* the fractions before and after it; the last one */
+	long calls;
+} gb_bi_gap;
+
+static double gb_bi_cpu(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static double gb_bi_now(void);
+
+static void gb_bi_gap_note(gb_bi_gap *g, double f)
+{
+	double c = gb_bi_cpu(), w = gb_bi_now();
+
+	if (c - g->c > g->gc) {
+		g->gc = c - g->c;
+		g->gw = w - g->w;
+		g->f0 = g->f;
+		g->f1 = f;
+	}
+	g->c = c;
+	g->w = w;
+	g->f = f;
+	g->calls++;
+}
+
+static int gb_bi_gap_fn(double f, void *ctx)
+{
+	gb_bi_gap_note(ctx, f);
+	return 0;
+}
+
+static void gb_bi_gaps(const char *name, const char *spec)
+{
+	gb_problem p;
+	gb_job *job = gb_job_parse(spec, strlen(spec), &p);
+	gb_bi_gap g = { 0 };
+	char *result = NULL;
+	size_t len = 0;
+	gb_status rc;
+	double c0;
+
+	if (job == NULL) {
+		printf("%s: %s\n", name, p.detail);
+		return;
+	}
+	g.c = c0 = gb_bi_cpu();
+	g.w = gb_bi_now();
+	rc = gb_job_run(job, gb_bi_gap_fn, &g, &result, &len, &p);
+	gb_bi_gap_note(&g, 1);      /* to the end */
+	printf("  %-44s %s, %7.2f s CPU, %6ld checks, longest gap %6.1f ms CPU (%6.1f ms "
+	       "wall) between progress %.4f and %.4f\n", name, rc == GB_OK ? "done" : "failed",
+	       g.c - c0, g.calls - 1, 1e3 * g.gc, 1e3 * g.gw, g.f0, g.f1);
+	free(result);
+	gb_job_free(job);
+}
+
 int gb_bench_ihb(int argc, char **argv)
 {
 	double a[3] = { 1, 3, 0 }, b[3] = { -2, -3, -2 }, c[3] = { -2, -3, -3 },
 	       d[3] = { 0, 0, 0.6 };
 	int N1[] = { 64, 128, 192, 256, 384, 512 }, N2[] = { 128, 256, 384, 512, 768 };
 	int quick = argc > 0 && strcmp(argv[0], "--quick") == 0;
+
+	if (argc > 0 && strcmp(argv[0], "--gaps") == 0) {
+		printf("gimbal bench ihb --gaps: the longest time between two cancel checks\n");
+		gb_bi_gaps("N 256, Hill at 256 harmonics",
+			   "{\"kind\":\"ihb\",\"harmonics\":256,\"hill_harmonics\":256}");
+		gb_bi_gaps("2T gamma 2.7, N 256, Hill at 192 (unresolved)",
+			   "{\"kind\":\"ihb\",\"model\":{\"gamma\":2.7},\"q\":2,"
+			   "\"harmonics\":256,\"hill_harmonics\":192,\"initial\":[1,3,0]}");
+		gb_bi_gaps("continuation on ihb, N 128",
+			   "{\"kind\":\"ihb\",\"harmonics\":128,\"model\":{\"gamma\":2.9},"
+			   "\"initial\":[-2,-3,-2],\"continuation\":{\"from\":2.86,\"to\":3.08,"
+			   "\"on\":\"ihb\"}}");
+		return 0;
+	}
 
 	printf("gimbal bench ihb: dense LU and Hill by LAPACK (OpenBLAS), M = 4 N rounded up to "
 	       "a power of two\n");
