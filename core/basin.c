@@ -412,6 +412,20 @@ static int fixed_point_check(const gb_basin *b, const double *x, int p, long tur
 	return 1;
 }
 
+/* An unstable candidate of period p at x: dropped (and remembered, so that the same
+ * orbit is not shot again); its cell's label is unknown. */
+static gb_status drop_candidate(gb_basin *b, const double *x, int p, int *id)
+{
+	b->st.candidates_dropped++;
+	if (b->nrej < REJECT_MAX) {
+		b->rej[b->nrej].p = p;
+		memcpy(b->rej[b->nrej].x, x, sizeof b->rej[0].x);
+		b->nrej++;
+	}
+	*id = GB_BASIN_UNKNOWN;
+	return GB_OK;
+}
+
 /*
  * Declare the periodic orbit through x (period p, turns over it): an existing attractor
  * when the same orbit, else refined by shooting and added when stable. *id is its index
@@ -462,16 +476,9 @@ static gb_status declare_periodic(gb_basin *b, const double *hist, int nh, int p
 	}
 	if (rc == GB_OK) {
 		if (!sr.stable) {
-			b->st.candidates_dropped++;
-			if (b->nrej < REJECT_MAX) {
-				b->rej[b->nrej].p = p;
-				memcpy(b->rej[b->nrej].x, x, sizeof b->rej[0].x);
-				b->nrej++;
-			}
 			free(t.points);
 			gb_shooting_result_clear(&sr);
-			*id = GB_BASIN_UNKNOWN;
-			return GB_OK;
+			return drop_candidate(b, x, p, id);
 		}
 		memcpy(t.points, sr.section, 3 * (size_t)p * sizeof *t.points);
 		t.mult_max = hypot(sr.mult[0][0], sr.mult[0][1]);
@@ -480,16 +487,9 @@ static gb_status declare_periodic(gb_basin *b, const double *hist, int nh, int p
 	} else if (fixed_point_check(b, x, p, turns, &t) == 1) {
 		/* an exact periodic point that Newton could not take a step from */
 		if (!(t.mult_max < 1)) {
-			b->st.candidates_dropped++;
-			if (b->nrej < REJECT_MAX) {
-				b->rej[b->nrej].p = p;
-				memcpy(b->rej[b->nrej].x, x, sizeof b->rej[0].x);
-				b->nrej++;
-			}
 			free(t.points);
 			gb_shooting_result_clear(&sr);
-			*id = GB_BASIN_UNKNOWN;
-			return GB_OK;
+			return drop_candidate(b, x, p, id);
 		}
 	} else {
 		/* Newton failed: keep the samples, unverified */
