@@ -11,8 +11,8 @@
  * in follow mode the values form one task, each starting from the last section state of
  * the previous (one attractor's branch).
  *
- * Early end of the transient (transient_exit "early", the default; follow mode without a
- * torque): gb_section_run with settle_tol = min(period_tol, rtol) / 10 (core/section.h:
+ * Early end of the transient (transient_exit "early", opt-in: "full" is the default;
+ * follow mode without a torque): gb_section_run with settle_tol = min(period_tol, rtol) / 10 (core/section.h:
  * the transient ends once the section points have settled on a period-p cycle, the bound
  * on what the rest of the transient would still move them within settle_tol, at the
  * cycle's phase of the full transient; checked on the sample, else the value is run
@@ -134,12 +134,16 @@ const gb_fdesc gb_bifurcation_rows[] = {
 	  .dflt = GB_SECTION_TOL_DEFAULT, .doc = "Two section points closer than this are "
 	  "the same point (period detection).", .form = "{\"group\":\"Sweep\"}" },
 	{ .name = "transient_exit", .type = GB_F_ENUM, .off = BIF(transient_exit),
-	  .names = gb_bif_exits, .dflt = 0, .flags = GB_FD_OMIT_DEFAULT,
-	  .doc = "early: in follow mode without a torque a value's transient ends once its "
+	  .names = gb_bif_exits, .dflt = 1, .flags = GB_FD_OMIT_DEFAULT,
+	  .doc = "full (the default): every transient period. early (follow mode, opt-in: "
+	  "faster, some 13-60 transient periods for a periodic value on a branch; near a "
+	  "period doubling, where a multiplier nears -1, it can sample a slow transient: "
+	  "at gamma 3.0656 on R+ it read period 8 where the whole transient and 3000 periods "
+	  "give 4): in follow mode without a torque a value's transient ends once its "
 	  "section points have settled on a periodic cycle (the rest of the transient would "
 	  "move them by at most min(period_tol, rtol) / 10; checked on the sample, else "
-	  "the whole transient is run), at the cycle's phase of the whole transient; "
-	  "full: every transient period (fixed mode always).",
+	  "the whole transient is run), at the cycle's phase of the whole transient. Fixed "
+	  "mode and torques always run every period.",
 	  .form = "{\"group\":\"Sweep\",\"more\":true}" },
 	{ .name = "lyapunov", .type = GB_F_BOOL, .off = BIF(lyapunov), .dflt = 0,
 	  .doc = "Also the largest Lyapunov exponent at each value (over sample_periods).",

@@ -655,7 +655,7 @@ static void check_from_job(void)
 }
 
 /*
- * transient_exit "early" (the default) against "full" on a reduced branch: gamma 3.02 ..
+ * transient_exit "early" (opt-in) against "full" (the default) on a reduced branch: gamma 3.02 ..
  * 3.065 in 10 values from a state of the paper's branch from (1, 3, 0) (its end at
  * 3.015), period 1, the doubling to 2 near 3.052 and to 4 near 3.064, where the section
  * points settle slowly (the bound of core/section.h must then hold with rho near 1);
@@ -681,9 +681,9 @@ static void check_early_exit(void)
 	long used = 0;
 	size_t i, k;
 
-	snprintf(spec, sizeof spec, EARLY_BASE, "");
+	snprintf(spec, sizeof spec, EARLY_BASE, ",'transient_exit':'early'");
 	ja = parse(spec);
-	snprintf(spec, sizeof spec, EARLY_BASE, ",'transient_exit':'full'");
+	snprintf(spec, sizeof spec, EARLY_BASE, "");
 	jb = parse(spec);
 	if (ja == NULL || jb == NULL || gb_job_run(ja, NULL, NULL, &ta, NULL, &p) != GB_OK ||
 	    gb_job_run(jb, NULL, NULL, &tb, NULL, &p) != GB_OK) {

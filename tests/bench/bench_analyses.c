@@ -13,8 +13,10 @@
  *    (measured: 8.7e-8 and 9.0e-8, 40/40 periods agreeing, for both; taylor at 1e-7:
  *    1.6e-8, at 1e-5: 9.1e-7), each printed with its wall and CPU time against the 10 s
  *    target; --method NAME --rtol R runs one method alone, --diagram this diagram only.
- *    Each branch also prints the transient periods it integrated (follow mode's early end
- *    of the transient, core/section.h) and the values redone with the whole transient.
+ *    The branches ask for "transient_exit": "early" (opt-in; the default "full" runs all
+ *    300 transient periods: taylor 23.9 s, dop853 43.0 s CPU, below). Each branch also
+ *    prints the transient periods it integrated (follow mode's early end of the
+ *    transient, core/section.h) and the values redone with the whole transient.
  *    Measured 2026-12-25 in one run each (process CPU time of both branches, on a loaded
  *    machine): before the early end taylor 23.9 s, dop853 43.0 s; with it taylor 13.2 s,
  *    dop853 39.2 s (dop853's periodic samples scatter by about its settle_tol, so few of
@@ -127,7 +129,7 @@ static void *branch_thread(void *arg)
 	snprintf(spec, sizeof spec, "{\"kind\":\"bifurcation\",\"from\":2.5,\"to\":3.1,\"count\":%d,"
 		 "\"transient_periods\":300,\"sample_periods\":64,\"mode\":\"follow\","
 		 "\"initial\":[%.17g,%.17g,%.17g],\"integrator\":{\"method\":\"%s\","
-		 "\"rtol\":%.17g,\"atol\":%.17g}}", b->count, b->x0[0], b->x0[1], b->x0[2],
+		 "\"rtol\":%.17g,\"atol\":%.17g},\"transient_exit\":\"early\"}", b->count, b->x0[0], b->x0[1], b->x0[2],
 		 b->method, b->rtol, b->rtol / 100);
 	b->result = run_spec(spec, &b->wall);
 	return NULL;
