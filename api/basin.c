@@ -1,23 +1,24 @@
 /*
- * basin.c: the basin job. The basins of attraction of the stroboscopic map (tau = 0) on a
- * grid of (x1, beta, beta_dot) by the basin core (core/basin.h: MICM, lazy MICM or direct
- * integration of every cell), every attractor found and verified there, then the fractal
- * measures of the label array (core/fractal.h) and a cross-check of the labels against
- * true integration of a sample of cells.
+ * basin.c: the basin job. The basins of attraction of the stroboscopic map (at the section
+ * tau = phase T) on a grid of (x1, beta, beta_dot) by the basin core (core/basin.h: MICM,
+ * lazy MICM or direct integration of every cell), every attractor found and verified
+ * there, then the fractal measures of the label array (core/fractal.h) and a cross-check
+ * of the labels against true integration of a sample of cells.
  *
  * Its fields: gb_basin_rows below (`gimbal fields basin`). What the core does not support
  * yet is refused: an integrator other than dop853 with rtol/atol (the core's batched
- * stepper), hmax, a section phase other than 0 (gb_bsn_check_phase says why). Given
- * attractors ("attractors") are verified at parse time (shooting, a few ms each, with
- * the job's torque), so a list that holds something other than stable periodic orbits
- * is refused at once.
+ * stepper), hmax. Given attractors ("attractors") are verified at parse time
+ * (shooting, a few ms each, with the job's torque, at the job's section phase), so a
+ * list that holds something other than stable periodic orbits of this section is
+ * refused at once.
  *
- * model.torque: the map is that of the torqued system over one T from tau = 0 (the core
- * restarts every settling round there), so the torque must repeat with T from 0 on:
- * t_on 0, and a constant, a periodic one with omega T / (2 pi) whole (omega = k eta) or
- * a square wave with frequency T whole; anything else is 422 with the reason at its
- * field (gb_shooting_torque_fits). It acts in every integration of the job (the batched
- * lanes, the shooting of candidates, the sample check).
+ * phase: the section at tau0 = phase T (default 0); the core starts every integration
+ * there (core/basin.h). model.torque: the map is that of the torqued system over one T
+ * from tau0 (the core restarts every settling round there), so the torque must repeat with
+ * T from tau0 on: t_on <= tau0, and a constant, a periodic one with omega T / (2 pi) whole
+ * (omega = k eta) or a square wave with frequency T whole; anything else is 422 with the
+ * reason at its field (gb_shooting_torque_fits). It acts in every integration of the job
+ * (the batched lanes, the shooting of candidates, the sample check).
  *
  * Tasks. The core's work is phases: image tasks (parallel), the interpolated map
  * (sequential), rounds of settle tasks (parallel) each ended by a reduce (sequential),
@@ -37,6 +38,10 @@
  * gb_bsn_progress below), the largest so far, and the kind says so (shared_progress), so
  * the scheduler takes the largest report rather than the mean over the crew tasks (which
  * lagged at 1/4 on one worker and jumped at the end).
+ *
+ * Units (`gimbal run --mpi`, below): a micm job's node images in slabs that other
+ * processes compute, loaded by the reduce of the units in place of the image tasks,
+ * which then runs the crew as the daemon's workers do.
  *
  * Labels: one byte a cell, 0 unknown (no attractor: an unstable orbit on a node, a
  * failure), k the attractor of id k (ids from 1; the core keeps at most 250), in the
@@ -68,6 +73,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include <zlib.h>
 
@@ -114,6 +120,9 @@ typedef struct gb_bsn_crew {
 	double t0, wall_s;
 	double t_mark;              /* start of the current phase */
 	double wall_img, wall_map, wall_settle; /* wall time of the phases */
+	gb_wire_rd *pre;            /* gb_bsn_reduce_units: the node images in slabs, loaded
+				     * instead of computed (NULL: computed) */
+	size_t npre;                /* slabs */
 } gb_bsn_crew;
 
 typedef struct gb_bsn_job {
@@ -125,7 +134,8 @@ typedef struct gb_bsn_job {
 	double capture;
 	long max_periods;
 	long check_cells;
-	double phase;               /* section phase tau / T (only 0: refused otherwise) */
+	double phase;               /* section phase tau0 / T, in [0, 1) */
+	double image_rtol;          /* rtol of the node images (core: spec.image_rtol) */
 	int ngiven;                 /* attractors given */
 	gb_basin_attractor given[GB_BASIN_GIVEN_MAX]; /* verified (points refined, malloc'd) */
 	double *given_raw[GB_BASIN_GIVEN_MAX]; /* the points as given (the canonical text) */
@@ -370,8 +380,8 @@ static int gb_fc_given_parse(const json_t *obj, const char *base, const gb_fdesc
 			}
 		}
 		j->given[j->ngiven].npoints = (long)np;  /* the raw count, for canonical */
-		if (gb_basin_given_verify(&j->model, &j->torque, x, (int)np, &j->given[j->ngiven],
-					  &err) != GB_OK) {
+		if (gb_basin_given_verify(&j->model, &j->torque, j->phase, x, (int)np,
+					  &j->given[j->ngiven], &err) != GB_OK) {
 			j->given[j->ngiven].points = NULL;
 			if (err.code == GB_ENOMEM)
 				return gb_problem_set(p, 500, "out-of-memory", NULL, "",
@@ -433,25 +443,6 @@ static json_t *gb_fc_given_schema(const gb_fdesc *f)
 static const gb_fcustom gb_fc_given = { gb_fc_given_parse, gb_fc_given_canonical,
 					gb_fc_given_schema };
 
-/*
- * The section phase. The batched stepper starts every lane at tau = 0 and lands on
- * tau = n T, shooting's section times are whole periods, and the settling restarts each
- * round at tau = 0: a section at tau = phase T needs a start time in all three (the
- * batched kernel's lanes, core/batch_kernel.inc, and gb_shooting_spec.t0), so it is
- * refused until they have one.
- */
-static int gb_bsn_check_phase(gb_fctx *c, const gb_fdesc *f, const char *ptr, gb_problem *p)
-{
-	const gb_bsn_job *j = c->spec;
-
-	if (j->phase != 0)
-		return gb_problem_set(p, 422, "out-of-range", NULL, "/phase", "basin jobs map "
-				      "the section at tau = 0 only (phase 0), not %.17g: the "
-				      "batched stepper starts every lane at tau = 0 and shooting "
-				      "at whole periods", j->phase);
-	return 0;
-}
-
 static const gb_fdesc gb_bsn_grid_rows[] = {
 	{ .name = "x1", .type = GB_F_CUSTOM, .off = BSN(axis[0]), .custom = &gb_fc_axis,
 	  .arg = &gb_bsn_dflt_axis[0], .doc = "x1 (rad): a fixed value or {from, to, count} "
@@ -465,7 +456,11 @@ static const gb_fdesc gb_bsn_grid_rows[] = {
 	{ .name = NULL }
 };
 
-/* model.torque: T-periodic from tau = 0 (see the file comment). */
+/*
+ * model.torque: T-periodic from tau0 = phase T on (see the file comment). Checked at the
+ * phase row (after the model's), since tau0 depends on both; the pointer names the
+ * torque's member.
+ */
 static int gb_bsn_check_torque(gb_fctx *c, const gb_fdesc *f, const char *ptr,
 			       gb_problem *p)
 {
@@ -475,11 +470,12 @@ static int gb_bsn_check_torque(gb_fctx *c, const gb_fdesc *f, const char *ptr,
 
 	(void)f;
 	(void)ptr;
-	if (gb_shooting_torque_fits(&j->torque, c->T, 0, NULL, &err) == GB_OK)
+	if (gb_shooting_torque_fits(&j->torque, c->T, j->phase * c->T, NULL, &err) == GB_OK)
 		return 0;
 	snprintf(at, sizeof at, "/model/%s", err.field[0] ? err.field : "torque");
 	return gb_problem_set(p, 422, "invalid-combination", NULL, at, "the basin's map is "
-			      "the flow over one period T from tau = 0: %s", err.msg);
+			      "the flow over one period T from tau = phase T = %.17g: %s",
+			      j->phase * c->T, err.msg);
 }
 
 static const gb_model_arg gb_bsn_model_arg = { BSN(torque) };
@@ -487,12 +483,20 @@ static const gb_model_arg gb_bsn_model_arg = { BSN(torque) };
 const gb_fdesc gb_basin_rows[] = {
 	{ .name = "kind", .type = GB_F_KIND },
 	{ .name = "model", .type = GB_F_CUSTOM, .off = BSN(model), .custom = &gb_fc_model,
-	  .arg = &gb_bsn_model_arg, .check = gb_bsn_check_torque, .doc = "The parameters; "
-	  "a torque must repeat with the forcing period T from tau = 0 (t_on 0; constant, "
-	  "omega a whole multiple of eta, or a square wave of whole cycles per T)." },
+	  .arg = &gb_bsn_model_arg, .doc = "The parameters; a torque must repeat with the "
+	  "forcing period T from the section time tau = phase T on (t_on <= phase T; "
+	  "constant, omega a whole multiple of eta, or a square wave of whole cycles per "
+	  "T)." },
 	{ .name = "grid", .type = GB_F_OBJECT, .off = 0, .sub = gb_bsn_grid_rows,
 	  .flags = GB_FD_ABSENT_EMPTY, .doc = "The cells: each of x1, beta, beta_dot a fixed "
 	  "value or a range; a section scene fixes one axis." },
+	{ .name = "phase", .type = GB_F_NUMBER, .off = BSN(phase),
+	  .flags = GB_FD_MIN | GB_FD_MAX | GB_FD_MAX_OPEN | GB_FD_OMIT_DEFAULT, .lo = 0,
+	  .hi = 1, .dflt = 0, .check = gb_bsn_check_torque, .doc = "Section phase, a "
+	  "fraction of the forcing period T: the map is the flow over one T from tau = "
+	  "phase T and samples at tau = (phase + n) T; the states of the grid, the "
+	  "attractors' points and the labels are those of that section.",
+	  .form = "{\"group\":\"Basin\"}" },
 	{ .name = "attractors", .type = GB_F_CUSTOM, .off = 0, .custom = &gb_fc_given,
 	  .doc = "Given attractors (e.g. a zoom window's, found on a larger region): a list "
 	  "of {points: [[x1, beta, beta_dot], ...]}, each one cycle of a stable periodic "
@@ -505,11 +509,6 @@ const gb_fdesc gb_basin_rows[] = {
 	  "MICM making only the node images the trajectories come near; direct: every cell "
 	  "integrated; auto: micm for a 3-D grid, lazy for a section scene.",
 	  .form = "{\"group\":\"Basin\"}" },
-	{ .name = "phase", .type = GB_F_NUMBER, .off = BSN(phase),
-	  .flags = GB_FD_MIN | GB_FD_MAX | GB_FD_MAX_OPEN | GB_FD_OMIT_DEFAULT, .lo = 0,
-	  .hi = 1, .dflt = 0, .check = gb_bsn_check_phase, .doc = "Section phase: the map "
-	  "samples at tau = (phase + n) T. Only 0 for now (the batched stepper starts at "
-	  "tau = 0): any other value is refused.", .form = "{\"group\":\"Basin\"}" },
 	{ .name = "capture", .type = GB_F_NUMBER, .off = BSN(capture),
 	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX, .lo = 0, .hi = 1, .dflt = 1e-2,
 	  .doc = "A trajectory within this of a known attractor's point (max norm, beta "
@@ -528,6 +527,14 @@ const gb_fdesc gb_basin_rows[] = {
 	  .custom = &gb_fc_integrator, .arg = &gb_bsn_rules, .check = gb_bsn_check_integ,
 	  .doc = "dop853 (the batched stepper) and its tolerances; no hmax. Default rtol "
 	  "1e-8, atol rtol / 100.", .form = "{\"label\":\"Integrator\"}" },
+	{ .name = "image_rtol", .type = GB_F_NUMBER, .off = BSN(image_rtol),
+	  .flags = GB_FD_MIN | GB_FD_MIN_OPEN | GB_FD_MAX | GB_FD_OMIT_DEFAULT, .lo = 0,
+	  .hi = 1e-3, .dflt = GB_BASIN_IMAGE_RTOL, .doc = "rtol of the node images of "
+	  "micm and lazy (atol scaled alike): an image only has to land in the right "
+	  "lattice box, so it may be looser than the integrator's rtol; the settling of "
+	  "boundary cells, the shooting of candidates and the sample check integrate at "
+	  "the integrator's tolerance (and settle from the cell's own state when the "
+	  "images are looser).", .form = "{\"group\":\"Basin\"}" },
 	{ .name = NULL }
 };
 
@@ -667,10 +674,12 @@ static void gb_bsn_spec(const gb_bsn_job *j, gb_basin_spec *s)
 	s->lazy = j->method == GB_BSN_LAZY;
 	s->rtol = j->integ.ode.rtol;
 	s->atol = j->integ.ode.atol;
+	s->image_rtol = j->image_rtol;
 	s->isa = GB_BATCH_AUTO;
 	s->capture = j->capture;
 	s->max_periods = j->max_periods;
 	s->torque = j->torque;
+	s->phase = j->phase;
 	s->ngiven = j->ngiven;
 	s->given = j->given;
 }
@@ -765,6 +774,8 @@ static gb_status gb_bsn_fractal(gb_bsn_crew *w, gb_bsn_prog *g, gb_problem *p)
 	return GB_OK;
 }
 
+static gb_status gb_bsn_load(const gb_bsn_job *j, gb_bsn_crew *w, gb_problem *p);
+
 /*
  * The sequential step after a parallel phase (or at the start), with the crew unlocked
  * but owned (phase GB_CREW_SEQ). Sets the next phase's tasks, or DONE.
@@ -781,6 +792,7 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		gb_basin_spec s;
 
 		w->t0 = gb_bsn_now();
+		gb_report_stage(fn, ctx, "setup", NULL, 0);
 		gb_bsn_spec(j, &s);
 		w->b = gb_basin_new(&s, &err);
 		if (w->b == NULL)
@@ -788,6 +800,12 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		n = gb_basin_image_tasks(w->b);
 		w->wall_img = w->wall_map = w->wall_settle = 0;
 		w->t_mark = gb_bsn_now();
+		if (n > 0 && w->pre != NULL) {
+			rc = gb_bsn_load(j, w, p);
+			if (rc != GB_OK)
+				return rc;
+			n = 0;
+		}
 		if (n > 0) {
 			w->phase = GB_CREW_IMAGES;
 			w->ntask = n;
@@ -804,6 +822,7 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		w->wall_img = t - w->t_mark;
 		g.lo = gb_basin_image_tasks(w->b) > 0 ? GB_BSN_W_IMG : 0;
 		g.width = hi - g.lo;
+		gb_report_stage(fn, ctx, "cell map", NULL, 0);
 		rc = gb_basin_map(w->b, fn != NULL ? gb_bsn_progress : NULL, &g, &err);
 		if (rc != GB_OK)
 			return gb_core_failed(rc, &err, p);
@@ -831,11 +850,13 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		return gb_core_failed(rc, &err, p);
 	g.lo = GB_BSN_W_SETTLE;
 	g.width = GB_BSN_W_CHECK - GB_BSN_W_SETTLE;
+	gb_report_stage(fn, ctx, "direct check", NULL, 0);
 	rc = gb_bsn_check_run(j, w, &g, p);
 	if (rc != GB_OK)
 		return rc;
 	g.lo = GB_BSN_W_CHECK;
 	g.width = 1 - g.lo;
+	gb_report_stage(fn, ctx, "fractal measures", NULL, 0);
 	rc = gb_bsn_fractal(w, &g, p);
 	if (rc != GB_OK)
 		return rc;
@@ -893,6 +914,9 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 			if (ph == GB_CREW_NEW)
 				w->phase = GB_CREW_SEQ;
 			pthread_mutex_unlock(&w->mu);
+			if (ph != GB_CREW_NEW)    /* once a task: a stage of the job's tasks */
+				gb_report_stage(progress, ctx, ph == GB_CREW_IMAGES ? "node images"
+						: "settling", NULL, 0);
 			if (ph == GB_CREW_NEW)
 				rc = gb_bsn_step(j, w, GB_CREW_NEW, progress, ctx, p);
 			else if (ph == GB_CREW_IMAGES)
@@ -1215,6 +1239,16 @@ static gb_status gb_bsn_enc_acc(json_t *doc, const gb_bsn_job *j, const gb_bsn_c
 		rc = gb_enc_set_new(acc, a, "batched", json_string("dop853 (batched, "
 			"per-lane step control, the widest SIMD path)"), p);
 	if (rc == GB_OK)
+		rc = gb_enc_set_real(acc, a, "image_rtol", j->image_rtol, p);
+	if (rc == GB_OK)
+		rc = gb_enc_set_new(acc, a, "image_tolerance", json_string(
+			"node images (micm, lazy) at image_rtol; settling, shooting and the "
+			"check at the integrator's rtol, settling from the cell's own state "
+			"when image_rtol > rtol. Measured at gamma 2.9 against direct at rtol "
+			"1e-8: labels agree on 99.94 % (images at 1e-8) and 99.96 .. 99.99 % "
+			"(1e-7 .. 1e-3) of the 101^2 section scene, 99.99 % and 100 % of a 31^3 "
+			"grid; this job's own agreement is check"), p);
+	if (rc == GB_OK)
 		rc = gb_enc_set_real(acc, a, "capture", j->capture, p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(acc, a, "max_periods", json_integer(j->max_periods), p);
@@ -1317,6 +1351,8 @@ static gb_status gb_bsn_reduce(const void *spec, void *const *outs, size_t n, ch
 		rc = gb_enc_set_new(doc, "", "method", json_string(gb_bsn_methods[j->method]),
 				    p);
 	if (rc == GB_OK)
+		rc = gb_enc_set_real(doc, "", "phase", j->phase, p);
+	if (rc == GB_OK)
 		rc = gb_bsn_enc_attr(doc, j, r, p);
 	if (rc == GB_OK)
 		rc = gb_bsn_enc_labels(doc, r, p);
@@ -1343,6 +1379,242 @@ static gb_status gb_bsn_reduce(const void *spec, void *const *outs, size_t n, ch
 	return rc;
 }
 
+/* ---- units: the node images in slabs (wire.c, `gimbal run --mpi`) -------------------- */
+
+/*
+ * A MICM job's units are slabs of its grid's cells (in cell order) whose node images one
+ * unit computes (gb_basin_image_range on a gb_basin of node images only: no per-cell
+ * arrays, so a rank holds one slab); the reduce loads them all into the crew's basin
+ * instead of running the image tasks (gb_basin_image_load) and runs the crew's tasks in
+ * order as gb_job_run does, then the crew's reduce: the same node images to the bit and
+ * the same counts (the slabs start at multiples of the lockstep block, basin.h), hence
+ * the same bytes but the cost block's wall times. The interpolated map, the settling,
+ * the check and the fractal measures run where the reduce runs (rank 0): they need the
+ * whole grid in memory. Slabs: at least GB_BSN_SLAB_MIN cells, at most GB_BSN_SLABS_MAX
+ * of them (a 303^3 grid: 4096 slabs of 6784 cells, 163 kB of bytes each). Lazy and
+ * direct jobs have no node images to split: one unit, the whole job.
+ * Bytes of a slab: gb_bsn_slab_head, 3 m doubles D, m state bytes (m = c1 - c0).
+ */
+#define GB_BSN_SLAB_MIN 1024
+#define GB_BSN_SLABS_MAX 4096
+
+typedef struct gb_bsn_slab_head {
+	int64_t c0, c1;             /* the slab's cells */
+	uint64_t steps;             /* accepted steps of its integrations */
+} gb_bsn_slab_head;
+
+static long gb_bsn_ncells(const gb_bsn_job *j)
+{
+	return j->axis[0].count * j->axis[1].count * j->axis[2].count;
+}
+
+static long gb_bsn_slab_cells(const gb_bsn_job *j)
+{
+	long N = gb_bsn_ncells(j), u = (N + GB_BSN_SLABS_MAX - 1) / GB_BSN_SLABS_MAX;
+
+	u = (u + GB_BASIN_IMAGE_ALIGN - 1) / GB_BASIN_IMAGE_ALIGN * GB_BASIN_IMAGE_ALIGN;
+	return u < GB_BSN_SLAB_MIN ? GB_BSN_SLAB_MIN : u;
+}
+
+static size_t gb_bsn_nunits(const void *spec)
+{
+	const gb_bsn_job *j = spec;
+	long u = gb_bsn_slab_cells(j);
+
+	if (j->method != GB_BSN_MICM)
+		return 0;
+	return (size_t)((gb_bsn_ncells(j) + u - 1) / u);
+}
+
+/* Slab k's cells. */
+static void gb_bsn_slab(const gb_bsn_job *j, size_t k, long *c0, long *c1)
+{
+	long u = gb_bsn_slab_cells(j), N = gb_bsn_ncells(j);
+
+	*c0 = (long)k * u;
+	*c1 = *c0 + u < N ? *c0 + u : N;
+}
+
+static gb_status gb_bsn_run_unit(const void *spec, size_t k, gb_progress_fn progress,
+				 void *ctx, gb_wire *w, gb_problem *p)
+{
+	const gb_bsn_job *j = spec;
+	gb_bsn_slab_head h;
+	gb_basin_spec s;
+	gb_error err = {0};
+	gb_basin *b = NULL;
+	double *D = NULL;
+	uint8_t *st = NULL;
+	unsigned long steps = 0;
+	gb_status rc = GB_OK;
+	long c0, c1;
+	size_t m;
+
+	gb_bsn_slab(j, k, &c0, &c1);
+	m = (size_t)(c1 - c0);
+	gb_bsn_spec(j, &s);
+	s.images_only = 1;
+	b = gb_basin_new(&s, &err);
+	if (b == NULL)
+		return gb_core_failed(err.code != GB_OK ? err.code : GB_ENOMEM, &err, p);
+	D = malloc(3 * m * sizeof *D);
+	st = malloc(m);
+	if (D == NULL || st == NULL) {
+		rc = GB_ENOMEM;
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		goto out;
+	}
+	rc = gb_basin_image_range(b, c0, c1, D, st, &steps, progress, ctx, &err);
+	if (rc != GB_OK) {
+		gb_core_failed(rc, &err, p);
+		goto out;
+	}
+	h.c0 = c0;
+	h.c1 = c1;
+	h.steps = steps;
+	gb_wire_put(w, &h, sizeof h);
+	gb_wire_put(w, D, 3 * m * sizeof *D);
+	gb_wire_put(w, st, m);
+out:
+	free(D);
+	free(st);
+	gb_basin_free(b);
+	return rc;
+}
+
+/* The crew's node images from the slabs (gb_bsn_step, in place of the image tasks). */
+static gb_status gb_bsn_load(const gb_bsn_job *j, gb_bsn_crew *w, gb_problem *p)
+{
+	long u = gb_bsn_slab_cells(j);
+	double *D = malloc(3 * (size_t)u * sizeof *D);
+	uint8_t *st = malloc((size_t)u);
+	gb_status rc = GB_OK;
+	size_t k;
+
+	if (D == NULL || st == NULL) {
+		rc = GB_ENOMEM;
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+	}
+	for (k = 0; k < w->npre && rc == GB_OK; k++) {
+		gb_wire_rd *r = &w->pre[k];
+		gb_bsn_slab_head h;
+		gb_error err = {0};
+		long c0, c1;
+		size_t m;
+
+		gb_bsn_slab(j, k, &c0, &c1);
+		m = (size_t)(c1 - c0);
+		if (gb_wire_get(r, &h, sizeof h) || h.c0 != c0 || h.c1 != c1 ||
+		    gb_wire_get(r, D, 3 * m * sizeof *D) || gb_wire_get(r, st, m) ||
+		    r->at != r->len ||
+		    gb_basin_image_load(w->b, c0, c1, D, st, (unsigned long)h.steps, &err) !=
+		    GB_OK) {
+			rc = GB_EINVAL;
+			gb_problem_set(p, 500, "job-failed", NULL, "", "the output of unit %zu is "
+				       "not this job's slab of node images (cells %ld to %ld)%s%s",
+				       k, c0, c1 - 1, err.msg[0] ? ": " : "", err.msg);
+		}
+	}
+	free(D);
+	free(st);
+	return rc;
+}
+
+/* Crew tasks i0, i0 + step, ... < n on one thread (their first failure kept). */
+typedef struct gb_bsn_crew_arg {
+	const void *spec;
+	size_t i0, step, n;
+	gb_status rc;
+	gb_problem p;
+} gb_bsn_crew_arg;
+
+static void *gb_bsn_crew_main(void *arg)
+{
+	gb_bsn_crew_arg *a = arg;
+	size_t i;
+
+	a->rc = GB_OK;
+	for (i = a->i0; i < a->n && a->rc == GB_OK; i += a->step) {
+		void *out = NULL;
+
+		a->rc = gb_bsn_task(a->spec, i, NULL, NULL, &out, &a->p);
+		gb_bsn_free_task(out);
+	}
+	return NULL;
+}
+
+/*
+ * The crew's tasks on up to one thread a core of this machine (the caller's included),
+ * as the daemon's workers run them: the settling rounds of the reduce of a job run as
+ * units use the reducing process's cores (rank 0's node) rather than one. The labels do
+ * not depend on the threads (basin.h), so neither do the bytes. A thread that cannot be
+ * started leaves its tasks to the caller.
+ */
+static gb_status gb_bsn_crew_run(const void *spec, size_t ntasks, gb_problem *p)
+{
+	gb_bsn_crew_arg a[GB_BSN_TASKS];
+	pthread_t th[GB_BSN_TASKS];
+	int started[GB_BSN_TASKS] = { 0 };
+	long cores = sysconf(_SC_NPROCESSORS_ONLN);
+	size_t t, nt = ntasks < GB_BSN_TASKS ? ntasks : GB_BSN_TASKS;
+	gb_status rc = GB_OK;
+
+	if (cores >= 1 && (size_t)cores < nt)
+		nt = (size_t)cores;
+	if (nt < 1)
+		nt = 1;
+	for (t = 0; t < nt; t++) {
+		a[t] = (gb_bsn_crew_arg){ spec, t, nt, ntasks, GB_OK, { 0 } };
+		if (t > 0)
+			started[t] = pthread_create(&th[t], NULL, gb_bsn_crew_main, &a[t]) == 0;
+	}
+	gb_bsn_crew_main(&a[0]);
+	for (t = 1; t < nt; t++) {
+		if (started[t])
+			pthread_join(th[t], NULL);
+		else
+			gb_bsn_crew_main(&a[t]);
+	}
+	for (t = 0; t < nt && rc == GB_OK; t++)
+		if (a[t].rc != GB_OK) {
+			rc = a[t].rc;
+			*p = a[t].p;
+		}
+	return rc;
+}
+
+static gb_status gb_bsn_reduce_units(const void *spec, size_t ntasks, gb_wire_rd *r,
+				     size_t n, char **result, size_t *len, gb_problem *p)
+{
+	const gb_bsn_job *j = spec;
+	gb_bsn_crew *w = j->crew;
+	gb_status rc = GB_OK;
+
+	if (n != gb_bsn_nunits(spec)) {
+		gb_problem_set(p, 500, "job-failed", NULL, "", "basin: %zu units, not the job's "
+			       "%zu", n, gb_bsn_nunits(spec));
+		return GB_EINVAL;
+	}
+	pthread_mutex_lock(&w->mu);
+	if (w->phase != GB_CREW_NEW || w->active != 0) {
+		pthread_mutex_unlock(&w->mu);
+		gb_problem_set(p, 500, "job-failed", NULL, "", "basin: units reduced while the "
+			       "job runs");
+		return GB_EINVAL;
+	}
+	w->pre = r;
+	w->npre = n;
+	pthread_mutex_unlock(&w->mu);
+	rc = gb_bsn_crew_run(spec, ntasks, p);
+	pthread_mutex_lock(&w->mu);
+	w->pre = NULL;
+	w->npre = 0;
+	pthread_mutex_unlock(&w->mu);
+	if (rc == GB_OK)
+		rc = gb_bsn_reduce(spec, NULL, ntasks, result, len, p);
+	return rc;
+}
+
 const gb_kind gb_kind_basin = {
 	.name = "basin",
 	.spec_size = sizeof(gb_bsn_job),
@@ -1358,4 +1630,8 @@ const gb_kind gb_kind_basin = {
 	.free_task = gb_bsn_free_task,
 	.reduce = gb_bsn_reduce,
 	.shared_progress = 1,
+	.unit_size = sizeof(gb_bsn_slab_head),
+	.nunits = gb_bsn_nunits,
+	.run_unit = gb_bsn_run_unit,
+	.reduce_units = gb_bsn_reduce_units,
 };

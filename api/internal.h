@@ -310,6 +310,20 @@ typedef struct gb_kind {
 	gb_status (*encode_task)(const void *spec, const void *out, struct gb_wire *w);
 	gb_status (*decode_task)(const void *spec, size_t i, struct gb_wire_rd *r, void **out);
 	int shared_progress;    /* 1: each task reports the job's fraction (a crew) */
+	/* Units that are not the tasks (wire.c; nunits NULL: none): a kind whose tasks share
+	 * one computation in memory (basin's crew) but whose heavy stage splits into pieces
+	 * that can run in other processes (the node images in slabs). nunits: how many (0:
+	 * the job is one unit, as without). run_unit writes unit i's output to w (after
+	 * wire.c's header, unit_size its tag). reduce_units: the result text from the n
+	 * units' outputs (r[i] just past the header; counts checked against the spec,
+	 * GB_EINVAL for bytes that are not such an output), doing the rest of the job there,
+	 * byte for byte gb_job_run's but the cost block; ntasks is gb_job_ntasks. */
+	size_t unit_size;
+	size_t (*nunits)(const void *spec);
+	gb_status (*run_unit)(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
+			      struct gb_wire *w, gb_problem *p);
+	gb_status (*reduce_units)(const void *spec, size_t ntasks, struct gb_wire_rd *r,
+				  size_t n, char **result, size_t *len, gb_problem *p);
 } gb_kind;
 
 /* A job's kind and spec, a task result's data, and a decoded output as a task result
@@ -318,6 +332,20 @@ const gb_kind *gb_job_kind_of(const gb_job *job);
 const void *gb_job_spec_of(const gb_job *job);
 void *gb_task_result_data(gb_task_result *r);
 gb_status gb_task_result_wrap(const gb_job *job, void *data, gb_task_result **out);
+
+/*
+ * A kind's task reporting to the sink of gb_job_run_task_sink, through the progress pair
+ * it was given (progress, ctx): job.c passes its own progress function when there is a
+ * sink, and these find the sink by it; with any other pair they do nothing, so a kind
+ * calls them unconditionally (once a value, not in a hot loop). gb_report_item dumps item
+ * (compact, 17 digits; a non-finite number drops the item); neither takes item's reference.
+ */
+void gb_report_item(gb_progress_fn progress, void *ctx, const json_t *item);
+void gb_report_stage(gb_progress_fn progress, void *ctx, const char *stage,
+		     const char *param, double value);
+/* gb_job_run with a sink (the one unit of a kind without a byte form). */
+gb_status gb_job_run_sink(const gb_job *job, gb_progress_fn progress, void *ctx,
+			  const gb_task_sink *sink, char **result, size_t *len, gb_problem *p);
 
 /* The kinds of this build (kinds.c), NULL-terminated, in gb_job_kinds order. */
 extern const gb_kind *const gb_kind_table[];

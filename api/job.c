@@ -6,6 +6,7 @@
  */
 #include "api/desc.h"
 
+#include <math.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -189,6 +190,15 @@ static void gb_job_inherit(json_t *dst, const json_t *src, const char *key)
  * canonical text, and the id, hold the numbers; the kind verifies them again for this
  * spec's model). A parent without one is a 422 at /attractors/from_job. 0, or p filled.
  */
+/* A basin spec's or result's section phase (absent: 0; not a number: NAN, which the
+ * spec's parse refuses). */
+static double gb_job_phase(const json_t *o)
+{
+	const json_t *v = json_object_get(o, "phase");
+
+	return v == NULL ? 0 : json_is_number(v) ? json_number_value(v) : NAN;
+}
+
 static int gb_job_basin_attractors(json_t *root, gb_result_lookup_fn lookup, void *ctx,
 				   gb_problem *p)
 {
@@ -212,6 +222,14 @@ static int gb_job_basin_attractors(json_t *root, gb_result_lookup_fn lookup, voi
 	res = gb_job_fetch(v, lookup, ctx);
 	kind = json_string_value(json_object_get(res, "kind"));
 	pa = json_object_get(res, "attractors");
+	if (res != NULL && !isnan(gb_job_phase(root)) && gb_job_phase(root) != gb_job_phase(res)) {
+		gb_problem_set(p, 422, "invalid-combination", NULL, "/attractors/from_job",
+			       "basin job %.64s maps the section at phase %.17g, this spec at "
+			       "phase %.17g: its attractors' points are states of another "
+			       "section (give the same phase)", json_string_value(v),
+			       gb_job_phase(res), gb_job_phase(root));
+		goto out;
+	}
 	list = json_array();
 	if (list == NULL) {
 		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
@@ -450,9 +468,54 @@ int gb_job_shared_progress(const gb_job *job)
 	return job->kind->shared_progress;
 }
 
+/* The progress pair a kind's task gets when there is a sink: the caller's, and the sink
+ * (gb_report_item and gb_report_stage know it by gb_report_progress). */
+typedef struct gb_report {
+	gb_progress_fn fn;           /* the caller's (may be NULL) */
+	void *ctx;
+	const gb_task_sink *sink;    /* never NULL */
+} gb_report;
+
+static int gb_report_progress(double f, void *ctx)
+{
+	const gb_report *r = ctx;
+
+	return r->fn != NULL ? r->fn(f, r->ctx) : 0;
+}
+
+void gb_report_item(gb_progress_fn progress, void *ctx, const json_t *item)
+{
+	const gb_report *r = ctx;
+	char *text;
+
+	if (progress != gb_report_progress || r->sink->item == NULL || item == NULL)
+		return;
+	text = json_dumps(item, JSON_COMPACT | JSON_REAL_PRECISION(17));
+	if (text != NULL)
+		r->sink->item(text, strlen(text), r->sink->ctx);
+	free(text);
+}
+
+void gb_report_stage(gb_progress_fn progress, void *ctx, const char *stage,
+		     const char *param, double value)
+{
+	const gb_report *r = ctx;
+
+	if (progress == gb_report_progress && r->sink->stage != NULL)
+		r->sink->stage(stage, param, value, r->sink->ctx);
+}
+
 gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
 			  gb_task_result **out, gb_problem *p)
 {
+	return gb_job_run_task_sink(job, i, progress, ctx, NULL, out, p);
+}
+
+gb_status gb_job_run_task_sink(const gb_job *job, size_t i, gb_progress_fn progress,
+			       void *ctx, const gb_task_sink *sink, gb_task_result **out,
+			       gb_problem *p)
+{
+	gb_report rep = { progress, ctx, sink };
 	gb_task_result *r;
 	gb_status rc;
 
@@ -467,7 +530,10 @@ gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, 
 		return GB_ENOMEM;
 	}
 	r->kind = job->kind;
-	rc = job->kind->run_task(job->spec, i, progress, ctx, &r->data, p);
+	if (sink != NULL)
+		rc = job->kind->run_task(job->spec, i, gb_report_progress, &rep, &r->data, p);
+	else
+		rc = job->kind->run_task(job->spec, i, progress, ctx, &r->data, p);
 	if (rc != GB_OK) {
 		free(r);
 		return rc;
@@ -562,6 +628,12 @@ static int task_progress(double f, void *ctx)
 gb_status gb_job_run(const gb_job *job, gb_progress_fn progress, void *ctx, char **result,
 		     size_t *len, gb_problem *p)
 {
+	return gb_job_run_sink(job, progress, ctx, NULL, result, len, p);
+}
+
+gb_status gb_job_run_sink(const gb_job *job, gb_progress_fn progress, void *ctx,
+			  const gb_task_sink *sink, char **result, size_t *len, gb_problem *p)
+{
 	size_t i, n = gb_job_ntasks(job), dummy = 0;
 	gb_task_result **res = calloc(n, sizeof *res);
 	task_prog tp = { progress, ctx, 0, n, gb_job_shared_progress(job), 0 };
@@ -577,7 +649,8 @@ gb_status gb_job_run(const gb_job *job, gb_progress_fn progress, void *ctx, char
 	}
 	for (i = 0; i < n && rc == GB_OK; i++) {
 		tp.i = i;
-		rc = gb_job_run_task(job, i, progress ? task_progress : NULL, &tp, &res[i], p);
+		rc = gb_job_run_task_sink(job, i, progress ? task_progress : NULL, &tp, sink,
+					  &res[i], p);
 	}
 	if (rc == GB_OK)
 		rc = gb_job_reduce(job, res, result, len, p);

@@ -31,6 +31,7 @@
 #define U_MAX 524288.0          /* |lattice coordinate| beyond which a sequence exits */
 #define PERIOD_TOL 1e-6         /* period detection of true trajectories */
 #define SAME_ORBIT 1e-5         /* two orbits' points this close are the same orbit */
+#define FIXED_TOL 1e-9          /* closing defect of a periodic point Newton could not refine */
 #define REC_FACTOR 10.0         /* capture radius of a recurrent set, in `capture`s */
 #define REJECT_MAX 64           /* unstable orbits remembered */
 #define SEEDS 64                /* direct: cells integrated first to find attractors */
@@ -100,7 +101,8 @@ typedef struct rejected {
 
 struct gb_basin {
 	gb_basin_spec s;        /* the spec, defaults filled */
-	gb_batch_opts bo;       /* the batched stepper's options */
+	gb_batch_opts bo;       /* the batched stepper's options (true integration) */
+	gb_batch_opts bo_img;   /* the same at the node images' tolerance (image_rtol) */
 	gb_torque tq[2 * GB_BASIN_LANES]; /* s.torque once per lane of a batched call (the
 				 * stepper takes one per lane; bo.torques points here) */
 	long n[3];              /* counts */
@@ -132,6 +134,9 @@ struct gb_basin {
 };
 
 static gb_status outs_make(gb_basin *b);
+static gb_status image_range(const gb_basin *b, long c0, long c1, double *D, uint8_t *state,
+			     unsigned long *steps, long *nodes, gb_progress_fn progress,
+			     void *ctx, gb_error *err);
 
 static double now_s(void)
 {
@@ -279,7 +284,7 @@ void gb_basin_cell_state(const gb_basin *b, long c, double x[3])
  * fails (a lane's step size underflowed) is redone lane by lane; ok[i] = 0 marks a lane
  * that failed on its own.
  */
-static gb_status images_run(gb_basin *b, const double (*x)[3], size_t n, double *D,
+static gb_status images_run(const gb_basin *b, const double (*x)[3], size_t n, double *D,
 			    uint8_t *ok, unsigned long *steps, gb_error *err)
 {
 	gb_model *models = malloc(n * sizeof *models);
@@ -294,7 +299,7 @@ static gb_status images_run(gb_basin *b, const double (*x)[3], size_t n, double 
 	}
 	for (i = 0; i < n; i++)
 		models[i] = b->s.model;
-	rc = gb_batch_section_run(models, x, n, 1, 1, &b->bo, out, &bs, NULL);
+	rc = gb_batch_section_run(models, x, n, 1, 1, &b->bo_img, out, &bs, NULL);
 	if (rc == GB_OK) {
 		*steps += bs.accepted;
 		for (i = 0; i < n; i++)
@@ -302,8 +307,8 @@ static gb_status images_run(gb_basin *b, const double (*x)[3], size_t n, double 
 	} else if (rc == GB_ESTEP || rc == GB_ENONFINITE || rc == GB_EINVAL) {
 		rc = GB_OK;
 		for (i = 0; i < n; i++) {
-			ok[i] = gb_batch_section_run(models, x + i, 1, 1, 1, &b->bo, out + 3 * i,
-						     &bs, NULL) == GB_OK;
+			ok[i] = gb_batch_section_run(models, x + i, 1, 1, 1, &b->bo_img,
+						     out + 3 * i, &bs, NULL) == GB_OK;
 			if (ok[i])
 				*steps += bs.accepted;
 		}
@@ -364,6 +369,50 @@ static gb_status attr_push(gb_basin *b, gb_basin_attractor *t, int *id, gb_error
 }
 
 /*
+ * When shooting fails on a candidate (the Newton matrix Phi - I singular to working
+ * precision: an exact equilibrium of the flow on a grid node, such as (0, 0, 0), has
+ * multipliers of 1e17 and more, so Phi - I is singular relative to its norm): is x
+ * itself a periodic point of the true map? P^p from x at rtol 1e-10 (dop853 with the
+ * variational equations, core/shooting.h) must close within FIXED_TOL; then the
+ * multipliers are the eigenvalues of the monodromy there. 1 (t->points, mult_max,
+ * residual and verified set: verified when every |mu| < 1), 0 (not a periodic point, or
+ * the integration failed: t untouched).
+ */
+static int fixed_point_check(const gb_basin *b, const double *x, int p, long turns,
+			     gb_basin_attractor *t)
+{
+	const gb_ode_opts o = { .rtol = 1e-10, .atol = 1e-12 };
+	double x0[3], xe[3], phi[9], mult[3][2], d;
+	double *sec = malloc(3 * (size_t)p * sizeof *sec);
+	int k, stable = 1;
+
+	if (sec == NULL)
+		return 0;
+	memcpy(x0, x, sizeof x0);
+	x0[1] = remainder(x0[1], TWO_PI);
+	if (gb_shooting_map_torque(&b->s.model, &b->s.torque, &gb_stepper_dop853, &o, b->bo.t0,
+				   x0, p, sec, xe, phi, NULL, NULL, NULL, NULL) != GB_OK ||
+	    gb_shooting_eigen3(phi, mult) != GB_OK) {
+		free(sec);
+		return 0;
+	}
+	d = fmax(fabs(xe[0] - x0[0]), fmax(fabs(xe[1] - x0[1] - TWO_PI * (double)turns),
+					   fabs(xe[2] - x0[2])));
+	if (!(d <= FIXED_TOL)) {
+		free(sec);
+		return 0;
+	}
+	for (k = 0; k < 3; k++)
+		stable &= hypot(mult[k][0], mult[k][1]) < 1;
+	memcpy(t->points, sec, 3 * (size_t)p * sizeof *t->points);
+	t->mult_max = hypot(mult[0][0], mult[0][1]);
+	t->residual = d;
+	t->verified = stable;
+	free(sec);
+	return 1;
+}
+
+/*
  * Declare the periodic orbit through x (period p, turns over it): an existing attractor
  * when the same orbit, else refined by shooting and added when stable. *id is its index
  * or GB_BASIN_UNKNOWN (unstable: dropped).
@@ -398,6 +447,7 @@ static gb_status declare_periodic(gb_basin *b, const double *hist, int nh, int p
 	sp.ode.rtol = 1e-10;
 	sp.ode.atol = 1e-12;
 	sp.torque = b->s.torque;
+	sp.t0_shift = b->bo.t0;
 	rc = gb_shooting_run(&sp, NULL, NULL, &sr, NULL);
 	memset(&t, 0, sizeof t);
 	t.type = GB_BASIN_PERIODIC;
@@ -427,6 +477,20 @@ static gb_status declare_periodic(gb_basin *b, const double *hist, int nh, int p
 		t.mult_max = hypot(sr.mult[0][0], sr.mult[0][1]);
 		t.residual = sr.residual;
 		t.verified = 1;
+	} else if (fixed_point_check(b, x, p, turns, &t) == 1) {
+		/* an exact periodic point that Newton could not take a step from */
+		if (!(t.mult_max < 1)) {
+			b->st.candidates_dropped++;
+			if (b->nrej < REJECT_MAX) {
+				b->rej[b->nrej].p = p;
+				memcpy(b->rej[b->nrej].x, x, sizeof b->rej[0].x);
+				b->nrej++;
+			}
+			free(t.points);
+			gb_shooting_result_clear(&sr);
+			*id = GB_BASIN_UNKNOWN;
+			return GB_OK;
+		}
 	} else {
 		/* Newton failed: keep the samples, unverified */
 		memcpy(t.points, hist + 3 * (nh - p), 3 * (size_t)p * sizeof *t.points);
@@ -744,6 +808,11 @@ static gb_status spec_check(gb_basin_spec *s, gb_error *err)
 		s->atol = 1e-10;
 	if (!(s->rtol > 0) || !(s->atol > 0) || !(s->rtol < 1) || !isfinite(s->atol))
 		return gb_error_set(err, GB_EINVAL, "integrator/rtol", "tolerances in (0, 1)");
+	if (s->image_rtol == 0)
+		s->image_rtol = GB_BASIN_IMAGE_RTOL;
+	if (!(s->image_rtol > 0) || !(s->image_rtol <= 1e-3))
+		return gb_error_set(err, GB_EINVAL, "image_rtol", "the node images' tolerance "
+				    "must be in (0, 1e-3]");
 	if (s->fixed_step == 0)
 		s->fixed_step = isfinite(hmin) ? hmin : 0.05;
 	if (!(s->fixed_step > 0) || !isfinite(s->fixed_step))
@@ -763,12 +832,15 @@ static gb_status spec_check(gb_basin_spec *s, gb_error *err)
 		return gb_error_set(err, GB_EINVAL, "max_iter", "must be in 2 .. 10000");
 	if (s->task_cells < 0 || s->task_cells > 10000000)
 		return gb_error_set(err, GB_EINVAL, "task_cells", "must be in 0 .. 1e7");
-	/* The map is the flow over one T from tau = 0, restarted there every round: the
-	 * torque must repeat with T from 0 on (t_on 0, whole cycles per T). */
+	if (!(s->phase >= 0) || !(s->phase < 1))
+		return gb_error_set(err, GB_EINVAL, "phase", "the section phase must be in "
+				    "[0, 1) (a fraction of T)");
+	/* The map is the flow over one T from tau0 = phase T, restarted there every round:
+	 * the torque must repeat with T from tau0 on (t_on <= tau0, whole cycles per T). */
 	rc = gb_torque_check(&s->torque, err);
 	if (rc == GB_OK)
-		rc = gb_shooting_torque_fits(&s->torque, gb_model_period(&s->model), 0, NULL,
-					     err);
+		rc = gb_shooting_torque_fits(&s->torque, gb_model_period(&s->model),
+					     s->phase * gb_model_period(&s->model), NULL, err);
 	if (rc != GB_OK)
 		return rc;
 	if (s->ngiven < 0 || s->ngiven > GB_BASIN_GIVEN_MAX ||
@@ -793,12 +865,16 @@ gb_basin *gb_basin_new(const gb_basin_spec *spec, gb_error *err)
 		free(b);
 		return NULL;
 	}
-	b->bo = (gb_batch_opts){ .rtol = b->s.rtol, .atol = b->s.atol, .isa = b->s.isa };
+	b->bo = (gb_batch_opts){ .rtol = b->s.rtol, .atol = b->s.atol, .isa = b->s.isa,
+				 .t0 = b->s.phase * gb_model_period(&b->s.model) };
 	if (b->s.torque.kind != GB_TORQUE_NONE) {
 		for (a = 0; a < 2 * GB_BASIN_LANES; a++)
 			b->tq[a] = b->s.torque;
 		b->bo.torques = b->tq;
 	}
+	b->bo_img = b->bo;
+	b->bo_img.rtol = b->s.image_rtol;
+	b->bo_img.atol = b->s.image_rtol * (b->s.atol / b->s.rtol);
 	b->N = 1;
 	for (a = 0; a < 3; a++) {
 		const gb_basin_axis *x = &b->s.axis[a];
@@ -811,6 +887,11 @@ gb_basin *gb_basin_new(const gb_basin_spec *spec, gb_error *err)
 	}
 	b->per = b->n[1] > 2 && fabs(b->s.axis[1].to - b->s.axis[1].from - TWO_PI) <= 1e-4;
 	b->P = b->n[1] - 1;
+	if (b->s.images_only) {
+		b->s.ngiven = 0;        /* only the node images: no attractors needed */
+		b->s.given = NULL;
+		return b;
+	}
 	b->label = malloc((size_t)b->N * sizeof *b->label);
 	b->mark = calloc((size_t)b->N, 1);
 	if (b->s.method == GB_BASIN_MICM) {
@@ -853,7 +934,7 @@ gb_basin *gb_basin_new(const gb_basin_spec *spec, gb_error *err)
 	return b;
 }
 
-gb_status gb_basin_given_verify(const gb_model *m, const gb_torque *torque,
+gb_status gb_basin_given_verify(const gb_model *m, const gb_torque *torque, double phase,
 				const double *points, int p, gb_basin_attractor *out,
 				gb_error *err)
 {
@@ -869,6 +950,9 @@ gb_status gb_basin_given_verify(const gb_model *m, const gb_torque *torque,
 	if (p < 1 || p > GB_BASIN_GIVEN_PERIOD)
 		return gb_error_set(err, GB_EINVAL, "", "an orbit of 1 to %d points, not %d",
 				    GB_BASIN_GIVEN_PERIOD, p);
+	if (!(phase >= 0) || !(phase < 1))
+		return gb_error_set(err, GB_EINVAL, "phase", "the section phase must be in "
+				    "[0, 1)");
 	for (k = 0; k < 3 * p; k++)
 		if (!isfinite(points[k]) || fabs(points[k]) > GB_MODEL_VALUE_MAX)
 			return gb_error_set(err, GB_EINVAL, "", "point %d is not a finite "
@@ -884,6 +968,7 @@ gb_status gb_basin_given_verify(const gb_model *m, const gb_torque *torque,
 	if (torque != NULL)
 		sp.torque = *torque;
 	sp.q = p;
+	sp.t0_shift = phase * gb_model_period(m);
 	memcpy(sp.guess, points, sizeof sp.guess);
 	sp.winding_given = 0;
 	sp.tol = 1e-10;
@@ -994,31 +1079,81 @@ size_t gb_basin_image_tasks(const gb_basin *b)
 gb_status gb_basin_image_task(gb_basin *b, size_t k, gb_progress_fn progress, void *ctx,
 			      gb_error *err)
 {
-	long c0 = (long)k * IMAGE_TASK_CELLS, c1 = c0 + IMAGE_TASK_CELLS, c;
-	double x[IMAGE_LANES][3];
-	uint8_t ok[IMAGE_LANES];
-	gb_status rc = GB_OK;
+	long c0 = (long)k * IMAGE_TASK_CELLS, c1 = c0 + IMAGE_TASK_CELLS;
 
-	if (k >= gb_basin_image_tasks(b))
+	if (k >= gb_basin_image_tasks(b) || b->D == NULL)
 		return gb_error_set(err, GB_EINVAL, "task", "no such image task");
 	if (c1 > b->N)
 		c1 = b->N;
+	return image_range(b, c0, c1, b->D + 3 * c0, b->dstate + c0, &b->img_steps[k],
+			   &b->img_nodes[k], progress, ctx, err);
+}
+
+/* Node images of cells [c0, c1) in lockstep blocks of IMAGE_LANES from c0 (reads b). */
+static gb_status image_range(const gb_basin *b, long c0, long c1, double *D, uint8_t *state,
+			     unsigned long *steps, long *nodes, gb_progress_fn progress,
+			     void *ctx, gb_error *err)
+{
+	double x[IMAGE_LANES][3];
+	uint8_t ok[IMAGE_LANES];
+	gb_status rc = GB_OK;
+	long c;
+
 	for (c = c0; c < c1; c += IMAGE_LANES) {
 		long m = c1 - c < IMAGE_LANES ? c1 - c : IMAGE_LANES, i;
 
 		for (i = 0; i < m; i++)
 			gb_basin_cell_state(b, c + i, x[i]);
-		rc = images_run(b, (const double (*)[3])x, (size_t)m, b->D + 3 * c, ok,
-				&b->img_steps[k], err);
+		rc = images_run(b, (const double (*)[3])x, (size_t)m, D + 3 * (c - c0), ok,
+				steps, err);
 		if (rc != GB_OK)
 			return rc;
 		for (i = 0; i < m; i++)
-			b->dstate[c + i] = ok[i] ? 2 : 3;
-		b->img_nodes[k] += m;
+			state[c - c0 + i] = ok[i] ? 2 : 3;
+		*nodes += m;
 		if (progress != NULL && progress((double)(c + m - c0) / (double)(c1 - c0), ctx))
 			return gb_error_set(err, GB_ECANCELED, "", "canceled");
 	}
 	return rc;
+}
+
+/* Is [c0, c1) a piece of phase 1 (gb_basin_image_range)? */
+static int image_range_ok(const gb_basin *b, long c0, long c1)
+{
+	return b->s.method == GB_BASIN_MICM && !b->s.lazy && c0 >= 0 && c0 < c1 &&
+	       c1 <= b->N && c0 % GB_BASIN_IMAGE_ALIGN == 0 &&
+	       (c1 % GB_BASIN_IMAGE_ALIGN == 0 || c1 == b->N);
+}
+
+gb_status gb_basin_image_range(const gb_basin *b, long c0, long c1, double *D,
+			       uint8_t *state, unsigned long *steps, gb_progress_fn progress,
+			       void *ctx, gb_error *err)
+{
+	long nodes = 0;
+
+	if (!image_range_ok(b, c0, c1))
+		return gb_error_set(err, GB_EINVAL, "range", "cells [%ld, %ld) are not a piece "
+				    "of this grid's node images", c0, c1);
+	return image_range(b, c0, c1, D, state, steps, &nodes, progress, ctx, err);
+}
+
+gb_status gb_basin_image_load(gb_basin *b, long c0, long c1, const double *D,
+			      const uint8_t *state, unsigned long steps, gb_error *err)
+{
+	long c;
+
+	if (!image_range_ok(b, c0, c1) || b->D == NULL || b->mapped)
+		return gb_error_set(err, GB_EINVAL, "range", "cells [%ld, %ld) are not a piece "
+				    "of this grid's node images", c0, c1);
+	for (c = 0; c < c1 - c0; c++)
+		if (state[c] != 2 && state[c] != 3)
+			return gb_error_set(err, GB_EINVAL, "range", "cell %ld: no node image",
+					    c0 + c);
+	memcpy(b->D + 3 * c0, D, 3 * (size_t)(c1 - c0) * sizeof *D);
+	memcpy(b->dstate + c0, state, (size_t)(c1 - c0));
+	b->st.node_images += c1 - c0;
+	b->st.steps += steps;
+	return GB_OK;
 }
 
 /* ---- phase 2 -------------------------------------------------------------------- */
@@ -1549,8 +1684,9 @@ gb_status gb_basin_map(gb_basin *b, gb_progress_fn progress, void *ctx, gb_error
 	long next = 0, started = 0;
 	gb_status rc = GB_OK;
 
-	if (b->mapped)
-		return gb_error_set(err, GB_EINVAL, "", "already mapped");
+	if (b->mapped || b->label == NULL)
+		return gb_error_set(err, GB_EINVAL, "", b->mapped ? "already mapped"
+				    : "a basin of node images only");
 	b->mapped = 1;
 	if (b->s.method == GB_BASIN_DIRECT) {
 		rc = direct_seed(b, progress, ctx, err);
@@ -1683,7 +1819,8 @@ gb_status gb_basin_settle_task(gb_basin *b, size_t k, gb_progress_fn progress, v
 
 		gb_basin_cell_state(b, c, x[i - c0]);
 		for (a = 0; a < 3; a++)
-			img[i - c0][a] = b->D != NULL && b->dstate[c] == 2
+			img[i - c0][a] = b->D != NULL && b->dstate[c] == 2 &&
+					 b->s.image_rtol <= b->s.rtol
 					 ? x[i - c0][a] + b->D[3 * c + a] : NAN;
 	}
 	rc = true_run(b, (const double (*)[3])x, (const double (*)[3])img, b->list + c0,

@@ -26,13 +26,17 @@ int gb_bench_main(int argc, char **argv)
 		      "  http         the daemon under 100 keep-alive connections: req/s and\n"
 		      "               p50/p99 of a stored result, a cached POST and /healthz\n"
 		      "  basins       cells per second of basin maps (MICM, lazy, direct) on\n"
-		      "               section scenes and a 3-D grid, 1 and 2 workers\n"
+		      "               section scenes and a 3-D grid, 1 and 2 workers (--quick,\n"
+		      "               --big; --full: the 303^3 grid and the 303^2 scene)\n"
 		      "  control      a Lyapunov sweep of 100 constant torques (chaos at gamma\n"
-		      "               2.822 and where the torque ends it), exponents to 1e-3\n"
+		      "               2.822 and where the torque ends it), exponents to 1e-3;\n"
+		      "               the control kind's scan rows batched against scalar\n"
+		      "               (--rows: that part alone)\n"
 
 		      "  mpi          gimbal run --mpi: the master's dispatch rate (empty units,\n"
 		      "               2..16 oversubscribed ranks) and the parallel efficiency at\n"
-		      "               N = 2 beside threads\n", stdout);
+		      "               N = 2 beside threads (a Lyapunov sweep, a basin grid),\n"
+		      "               with the CPU time of each run\n", stdout);
 		return argc < 1 ? 2 : 0;
 	}
 	if (strcmp(argv[0], "integrators") == 0)

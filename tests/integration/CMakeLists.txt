@@ -9,7 +9,7 @@ if(TARGET gimbal)
   # name, timeout in seconds (each file takes a fraction of it on 2 cores)
   set(GB_INTEGRATION_TESTS
       service 90
-      events 90
+      events 120
       cancel 90
       restart 300
       run 60
@@ -21,7 +21,7 @@ if(TARGET gimbal)
       basin 120
       readme 120
       control 240
-      mpi 240
+      mpi 360
       ops 60)
   list(LENGTH GB_INTEGRATION_TESTS n)
   math(EXPR last "${n} - 1")
