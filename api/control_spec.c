@@ -277,12 +277,19 @@ static const gb_fdesc gb_ctl_rows_adaptive[] = {
 		 "y^2, sqrt |y|^(1/2) sgn y, sin y, logistic y (1 - y) (the paper's "
 		 "choices)."),
 	ROW_NUM("x_s", x_s, BOUNDED, -GB_MODEL_VALUE_MAX, GB_MODEL_VALUE_MAX, 0,
-		"The desired value x_s of the output component."),
+		"The desired value x_s of the output component: its value at the section "
+		"times (sampled) or its mean over a forcing period (continuous)."),
 	ROW_ENUM("output", output, gb_ctl_component_names, 1, "The component x of the "
 		 "error x - x_s."),
 	{ .name = "sampled", .type = GB_F_BOOL, .off = CTL(sampled), .dflt = 0,
 	  .doc = "true: the discrete law, mu += T epsilon G(x(nT) - x_s) at each section "
-	  "time (mu constant on each period); false: the continuous law.",
+	  "time (mu constant on each period); false: the continuous law on the period's "
+	  "mean, mu' = epsilon G(xbar_n - x_s) on [nT, (n+1)T], xbar_n the mean of x over "
+	  "the period before nT (no error before the first period is complete; for beta the "
+	  "error is taken modulo 2 pi into [-pi, pi]). mu is continuous and settles where "
+	  "the orbit reached has mean x_s. The mean of alpha_dot vanishes on every periodic "
+	  "orbit when k1 > 0 (dp/dtau = -k1 alpha_dot), and that of beta_dot is 2 pi "
+	  "times the turns of beta per period over T: target beta with this law.",
 	  .form = "{\"group\":\"Strategy\"}" },
 	ROW_T_ON, ROW_END
 };

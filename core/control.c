@@ -1,8 +1,9 @@
 /*
  * control.c: one controlled run (control.h says what each strategy is).
  *
- * The integrated state z = (x[3], mu (adaptive only), w): w the tangent (or, TWO_TRAJ,
- * the difference of the second trajectory) of (x, mu), zero until t_on (the effort's
+ * The integrated state z = (x[3], mu (adaptive only), I, h (the continuous adaptive law
+ * only), w): w the tangent (or, TWO_TRAJ, the difference of the second trajectory) of
+ * (x, mu, I, h), zero until t_on (the effort's
  * integral of u^2 is a quadrature on the dense output, track_step). The delay systems
  * keep all of z in one history, so the delayed tangent comes from the same steps as the
  * delayed state.
@@ -42,7 +43,9 @@ typedef struct ctl {
 	gb_model m;                 /* the model, mu written into it for adaptive */
 	double T;                   /* forcing period */
 	double mu0;                 /* adaptive: mu at tau = 0 */
-	int nx;                     /* 3, or 4 with mu */
+	int nx;                     /* 3, 4 with mu, 6 with mu, I, h */
+	int hold;                   /* the continuous adaptive law: I' = y over the period,
+				     * h = I / T held from each section time to the next */
 	int iw;                     /* index of w (n when no tangent) */
 	int n;                      /* dimension of z */
 	int has_w;                  /* the tangent is integrated */
@@ -408,6 +411,15 @@ static gb_status relay_log(ctl *c, double t, int m)
 
 /* ---- the right-hand side ---- */
 
+/* The continuous adaptive law's error: the held mean of y minus the target (y = beta: an
+ * angle, so modulo 2 pi into [-pi, pi]; a rotating beta's mean then has a phase). */
+static double hold_error(const ctl *c, const double *z)
+{
+	double e = z[5] - c->st->target;
+
+	return c->st->output == 1 ? remainder(e, 2 * M_PI) : e;
+}
+
 static int ctl_rhs(double t, const double *z, double *dz, void *p)
 {
 	ctl *c = p;
@@ -434,8 +446,12 @@ static int ctl_rhs(double t, const double *z, double *dz, void *p)
 	for (i = 0; i < 3; i++)
 		dz[i] = dx[i];
 	if (adaptive)
-		dz[3] = c->on && !st->sampled
-			? st->epsilon * gb_control_g_eval(st->G, z[st->output] - st->target) : 0;
+		dz[3] = c->on && c->hold
+			? st->epsilon * gb_control_g_eval(st->G, hold_error(c, z)) : 0;
+	if (c->hold) {
+		dz[4] = z[st->output];
+		dz[5] = 0;
+	}
 	if (!c->has_w)
 		return 0;
 	if (!c->w_on) {
@@ -452,9 +468,12 @@ static int ctl_rhs(double t, const double *z, double *dz, void *p)
 		if (adaptive) {
 			for (i = 0; i < 3; i++)
 				dz[c->iw + i] += dmu[i] * w[3];
-			dz[c->iw + 3] = c->on && !st->sampled
-				? st->epsilon * g_deriv(st->G, z[st->output] - st->target) *
-				  w[st->output] : 0;
+			dz[c->iw + 3] = c->on && c->hold
+				? st->epsilon * g_deriv(st->G, hold_error(c, z)) * w[5] : 0;
+		}
+		if (c->hold) {
+			dz[c->iw + 4] = w[st->output];
+			dz[c->iw + 5] = 0;
 		}
 	} else {                        /* the second trajectory minus the first */
 		double x2[3], dx2[3], F2 = F + dF;
@@ -475,12 +494,16 @@ static int ctl_rhs(double t, const double *z, double *dz, void *p)
 		for (i = 0; i < 3; i++)
 			dz[c->iw + i] = dx2[i] - dx[i];
 		if (adaptive) {
-			double e1 = z[st->output] - st->target;
+			double e1 = c->hold ? hold_error(c, z) : 0;
 
-			dz[c->iw + 3] = c->on && !st->sampled
-				? st->epsilon * (gb_control_g_eval(st->G, e1 + w[st->output]) -
+			dz[c->iw + 3] = c->on && c->hold
+				? st->epsilon * (gb_control_g_eval(st->G, e1 + w[5]) -
 						 gb_control_g_eval(st->G, e1)) : 0;
 			*param_field(&c->m, st->parameter) = z[3];
+		}
+		if (c->hold) {
+			dz[c->iw + 4] = w[st->output];
+			dz[c->iw + 5] = 0;
 		}
 	}
 	return 0;
@@ -1075,6 +1098,15 @@ static void at_section(run *r, int *zchg)
 		r->mu_min = r->mu_max = r->z[3];
 		*zchg = 1;
 	}
+	if (c->hold && n >= 1) {        /* the period's mean of y, held; I starts again */
+		r->z[5] = r->z[4] / c->T;
+		r->z[4] = 0;
+		if (c->w_on) {          /* linear in I: the tangent and the difference alike */
+			r->z[c->iw + 5] = r->z[c->iw + 4] / c->T;
+			r->z[c->iw + 4] = 0;
+		}
+		*zchg = 1;
+	}
 	r->sec_next++;
 }
 
@@ -1335,7 +1367,8 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 	c->st = st;
 	c->m = s->model;
 	c->T = gb_model_period(&s->model);
-	c->nx = st->kind == GB_CONTROL_ADAPTIVE ? 4 : 3;
+	c->hold = st->kind == GB_CONTROL_ADAPTIVE && !st->sampled;
+	c->nx = c->hold ? 6 : st->kind == GB_CONTROL_ADAPTIVE ? 4 : 3;
 	c->has_w = s->exponent && !(st->kind == GB_CONTROL_BANG_BANG && st->rates);
 	c->iw = c->nx;
 	c->n = c->iw + (c->has_w ? c->nx : 0);
@@ -1364,6 +1397,10 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 	memcpy(r->z0, s->initial, 3 * sizeof(double));
 	if (st->kind == GB_CONTROL_ADAPTIVE)
 		r->z0[3] = c->mu0;
+	if (c->hold) {                  /* no period seen at tau = 0: no error held */
+		r->z0[4] = 0;
+		r->z0[5] = st->target;
+	}
 	/* the exponent's renormalisations: q_r per period over the controlled periods */
 	q_r = s->renormalize > 0 ? lround(fmax(1.0, c->T / s->renormalize)) : 16;
 	r->dt_r = c->T / (double)q_r;

@@ -30,13 +30,18 @@
  *                    sin y, y (1 - y), the first three made odd so that an error of
  *                    either sign moves mu back). sampled = 1: the discrete law, mu += T
  *                    epsilon G(y(nT) - target) at each section time (mu then constant on
- *                    each period). u is mu - mu(0). What is checked (test_control) is the
- *                    sampled law; the continuous law on the instantaneous y settles only
- *                    where the mean of G(y - target) over the orbit reached vanishes at
- *                    the wanted mu (from the chaos at 3.069, with y = alpha_dot and the
- *                    mean of alpha_dot of the orbit at 3.041 as target, mu rippled by
- *                    0.004 .. 0.012 over a period and ended anywhere in 3.017 .. 3.074
- *                    by epsilon and G).
+ *                    each period). sampled = 0: the continuous law on the period's
+ *                    mean, mu' = epsilon G(ybar_n - target) on [nT, (n+1)T], ybar_n the
+ *                    mean of y over [(n-1)T, nT] (the state integrates I' = y, and at
+ *                    each section time h = I / T is held and I starts again; before the
+ *                    first full period h = target); y = beta: the error modulo 2 pi into
+ *                    [-pi, pi]. mu is continuous, piecewise linear, and constant once
+ *                    the orbit reached has mean target (the law on the instantaneous
+ *                    y(tau) never settled: y's ripple over the period kept mu moving,
+ *                    by 0.004 .. 0.012 a period). The mean of alpha_dot vanishes on every
+ *                    periodic orbit when k1 > 0, that of beta_dot counts the turns of
+ *                    beta: beta is the output for this law. u is mu - mu(0). Both laws
+ *                    are checked (test_control).
  *   BANG_BANG        e = y(tau) - y(tau - tau_d) (tau_d = T for the paper), y = x[output];
  *                    a relay on a dead zone with hysteresis: on when |e| rises to
  *                    threshold delta, off (u = 0) when |e| falls to release delta

@@ -32,6 +32,15 @@
  *     the period-1 orbit at 3.041: mu settles to 3.041 (1e-8), and the uncontrolled
  *     system at the mu reached, from the controlled run's end, has the same section
  *     points (1e-8) and they are the shooting orbit's at 3.041;
+ *   - the continuous adaptive law (mu' = epsilon G(ybar_n - x_s), ybar_n beta's mean over
+ *     the period before nT, held; epsilon 0.006, 100 periods) from the same start, with
+ *     target the mean of beta over the orbit at 3.041 (composite Simpson on 2001
+ *     dense-output points of one period): mu settles to 3.041 (measured 7e-11 off;
+ *     checked 1e-8), its drift and ripple over the last period below 1e-9 (measured
+ *     2e-12, 9e-12), the orbit at 3.041 reached (2e-10; checked 1e-8), and the
+ *     uncontrolled system at mu* keeps the point reached (6e-11; checked 1e-8, 100 times
+ *     rtol); the closed loop's exponent by the tangent (-0.0052467 +- 5e-10) and by two
+ *     trajectories (-0.0051988 +- 1e-4) agree within 3 combined errors;
  *   - bang-bang by the paper's law (rates = 1; y = alpha_dot on the alpha axis,
  *     tau_d = T, K = 0.01, delta 1e-3) at 3.069 (the plain relay is tests/api's): the switching fraction of the last quarter is below a third of the first
  *     period's, and |e| <= delta over the last quarter (to 1e-8, 100 times rtol: the
@@ -562,6 +571,97 @@ static void test_adaptive(void)
 	gb_control_result_clear(&r);
 }
 
+/* The mean of x[o] over one period of the uncontrolled orbit from x0 at gamma: composite
+ * Simpson on 2001 evenly spaced dense-output samples. */
+static double orbit_mean(double gamma, const double x0[3], int o)
+{
+	gb_control_spec s;
+	gb_control_result r;
+	double sum = 0;
+	size_t i, n = 2001;
+
+	spec_init(&s, gamma);
+	memcpy(s.initial, x0, sizeof s.initial);
+	s.periods = 1;
+	s.max_points = (long)n;
+	if (run_ctl(&s, &r) != GB_OK || r.n != n)
+		return NAN;
+	for (i = 0; i < n; i++)
+		sum += (i == 0 || i + 1 == n ? 1 : i % 2 ? 4 : 2) * r.x[3 * i + o];
+	gb_control_result_clear(&r);
+	return sum / (3.0 * (double)(n - 1));
+}
+
+/* The continuous law on gamma at s (the run of test_adaptive_continuous), its exponent. */
+static gb_status adaptive_cont(double target, gb_control_exp_method how, gb_control_result *r)
+{
+	gb_control_spec s;
+
+	spec_init(&s, 3.069);
+	memcpy(s.initial, X_CHAOS, sizeof s.initial);
+	s.strategy.kind = GB_CONTROL_ADAPTIVE;
+	s.strategy.t_on = 20 * gb_model_period(&s.model);
+	s.strategy.parameter = GB_CONTROL_PARAM_GAMMA;
+	s.strategy.G = GB_CONTROL_G_LINEAR;
+	s.strategy.epsilon = 0.006;
+	s.strategy.output = 1;
+	s.strategy.target = target;
+	s.periods = 100;
+	s.exponent = 1;
+	s.exp_method = how;
+	return run_ctl(&s, r);
+}
+
+static void test_adaptive_continuous(void)
+{
+	const double guess[3] = { 0.0553, 0.2062, 0.1520 };
+	double orb[3], mult[3][2], ybar;
+	gb_control_spec u;
+	gb_control_result r, r2, ru;
+	gb_status rc, rc2;
+
+	GB_CHECK(shoot(3.041, guess, orb, mult), "shooting at 3.041");
+	ybar = orbit_mean(3.041, orb, 1);
+	GB_CHECK(isfinite(ybar), "the mean of beta over the orbit at 3.041");
+	rc = adaptive_cont(ybar, GB_CONTROL_EXP_TANGENT, &r);
+	rc2 = adaptive_cont(ybar, GB_CONTROL_EXP_TWO_TRAJ, &r2);
+	GB_CHECK(rc == GB_OK && rc2 == GB_OK, "continuous adaptive runs");
+	if (rc != GB_OK || rc2 != GB_OK)
+		goto out;
+	printf("adaptive continuous: target %.12f, mu* %.12f drift %.3g ripple %.3g, "
+	       "distance to the orbit at 3.041 %.3g; exponent tangent %.8g +- %.2g, two "
+	       "trajectories %.8g +- %.2g\n", ybar, r.mu_star, r.mu_drift, r.mu_ripple,
+	       dist(last_section(&r), orb), r.exponent, r.exponent_error, r2.exponent,
+	       r2.exponent_error);
+	GB_CHECK_ABS(r.mu_star, 3.041, 1e-8, "mu settles to mu* = 3.041");
+	GB_CHECK(fabs(r.mu_drift) < 1e-9 && r.mu_ripple < 1e-9, "mu settled: drift %.3g, "
+		 "ripple %.3g", r.mu_drift, r.mu_ripple);
+	GB_CHECK(dist(last_section(&r), orb) < 1e-8, "the orbit at 3.041 reached");
+	GB_CHECK(r.has_exponent && r2.has_exponent && r.exponent < 0 &&
+		 fabs(r.exponent - r2.exponent) < 3 * (r.exponent_error + r2.exponent_error),
+		 "the closed loop's exponent, negative and the same by both methods");
+	/* the uncontrolled system at mu*, from where the controlled run ended */
+	spec_init(&u, r.mu_star);
+	memcpy(u.initial, r.end, sizeof u.initial);
+	u.periods = 5;
+	rc = run_ctl(&u, &ru);
+	GB_CHECK(rc == GB_OK, "uncontrolled at mu*");
+	if (rc == GB_OK) {
+		size_t i;
+		double dmax = 0;
+
+		for (i = 0; i < ru.n_section; i++)
+			dmax = fmax(dmax, dist(ru.section_x + 3 * i, last_section(&r)));
+		printf("adaptive continuous: uncontrolled at mu* stays within %.3g of the point "
+		       "reached\n", dmax);
+		GB_CHECK(dmax < 1e-8, "the uncontrolled system at mu* has the attractor reached");
+	}
+	gb_control_result_clear(&ru);
+out:
+	gb_control_result_clear(&r);
+	gb_control_result_clear(&r2);
+}
+
 static void test_bang_bang(void)
 {
 	gb_control_spec s;
@@ -709,6 +809,7 @@ int main(void)
 	test_odd_number();
 	test_dither();
 	test_adaptive();
+	test_adaptive_continuous();
 	test_bang_bang();
 	test_bang_exponent();
 	printf("effort: max < RMS in %ld of %ld controlled periods\n", n_effort_below,
