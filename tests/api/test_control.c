@@ -27,6 +27,9 @@
  *   - adaptive (the sampled law on gamma toward beta_dot(nT) = 0.2557, the R+ 1T
  *     orbit's at gamma 3): mu* = 3 to 1e-5, and the orbit reached equals the ihb job's at
  *     gamma 3 (shooting) to 1e-6;
+ *   - the continuous adaptive law (core's test_adaptive_continuous run: beta's period mean
+ *     toward the 1T orbit's at 3.041): judged controlled, mu* = 3.041 to 1e-8 (measured
+ *     1e-10), the uncontrolled system at mu* within 1e-8 of the point reached (9.6e-11);
  *   - bang-bang at 3.069 (the core's settings: e on alpha_dot, u on the alpha axis, K
  *     0.01, delta 1e-3): the switching fraction decays below a third of the first
  *     period's, |e| within delta (1e-5 relative), the exponent reported with its error;
@@ -512,6 +515,27 @@ out:
 	json_decref(ref);
 }
 
+/* The continuous law through the API: core's test_adaptive_continuous (x_s = 4.025995945646,
+ * the mean of beta over the 1T orbit at gamma 3.041 by Simpson there). */
+static void check_adaptive_continuous(void)
+{
+	json_t *r = run("{'kind':'control','model':{'gamma':3.069},'initial':[0.085788274472,"
+			"0.295258439767,0.221746301068],'strategy':{'type':'adaptive',"
+			"'parameter':'gamma','epsilon':0.006,'x_s':4.025995945646,"
+			"'output':'beta','t_on_periods':20},'periods':100,'transient_periods':50}");
+
+	if (r == NULL)
+		return;
+	GB_CHECK(json_is_true(at(r, "judgement", "controlled")), "adaptive continuous: %s",
+		 json_string_value(at(r, "judgement", "reason")));
+	GB_CHECK(fabs(num(r, "parameter/mu_star") - 3.041) < 1e-8, "mu* = %.12g, not 3.041",
+		 num(r, "parameter/mu_star"));
+	GB_CHECK(num(r, "parameter/fixed_mu_star_distance") < 1e-8,
+		 "the uncontrolled system at mu* keeps the attractor: %g",
+		 num(r, "parameter/fixed_mu_star_distance"));
+	json_decref(r);
+}
+
 static void check_bang_bang(void)
 {
 	/* the core's test_control settings (the relay with the rates cancelled is slow or
@@ -632,6 +656,7 @@ int main(void)
 	check_scan();
 	check_scan_paths();
 	check_adaptive();
+	check_adaptive_continuous();
 	check_bang_bang();
 	check_model_torque();
 	check_dither();
