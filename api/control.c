@@ -683,6 +683,14 @@ static void gb_ctl_judge(const gb_ctl_job *j, const gb_ctl_out *unc, const gb_ct
 				   GB_CTL_ON_TARGET ? "keeps the attractor reached" :
 				   "leaves the attractor reached", ctl->mu_check_distance,
 				   GB_CTL_MU_CHECK_PERIODS);
+		if (!j->sampled && j->output != 1)
+			gb_ctl_add(v, &len, "mean_output", 1, "note: the continuous law reads "
+				   "the period mean of %s, which every periodic orbit fixes by "
+				   "its turns, not by mu (%s): an x_s away from it is never "
+				   "reached, at it mu stops wherever an orbit is reached; output "
+				   "beta reads the orbit", j->output == 0 ? "alpha_dot" : "beta_dot",
+				   j->output == 0 ? "0 while k1 != 0, as dp/dtau = -k1 alpha_dot"
+						  : "2 pi times beta's turns per period over T");
 	}
 	if (j->strategy == GB_CTL_BANG) {
 		double sw = r->n_periods > 0 ? r->switching[r->n_periods - 1] : 1;

@@ -30,6 +30,8 @@
  *   - the continuous adaptive law (core's test_adaptive_continuous run: beta's period mean
  *     toward the 1T orbit's at 3.041): judged controlled, mu* = 3.041 to 1e-8 (measured
  *     1e-10), the uncontrolled system at mu* within 1e-8 of the point reached (9.6e-11);
+ *     with output alpha_dot (whose period mean is 0 on every periodic orbit) the
+ *     judgement's note mean_output, absent for beta;
  *   - bang-bang at 3.069 (the core's settings: e on alpha_dot, u on the alpha axis, K
  *     0.01, delta 1e-3): the switching fraction decays below a third of the first
  *     period's, |e| within delta (1e-5 relative), the exponent reported with its error;
@@ -515,6 +517,21 @@ out:
 	json_decref(ref);
 }
 
+/* The judgement's check named name, or NULL. */
+static const json_t *check_named(const json_t *doc, const char *name)
+{
+	const json_t *c = at(doc, "judgement", "checks"), *e;
+	size_t i;
+
+	json_array_foreach(c, i, e) {
+		const char *n = json_string_value(json_object_get(e, "name"));
+
+		if (n != NULL && strcmp(n, name) == 0)
+			return e;
+	}
+	return NULL;
+}
+
 /* The continuous law through the API: core's test_adaptive_continuous (x_s = 4.025995945646,
  * the mean of beta over the 1T orbit at gamma 3.041 by Simpson there). */
 static void check_adaptive_continuous(void)
@@ -533,6 +550,18 @@ static void check_adaptive_continuous(void)
 	GB_CHECK(num(r, "parameter/fixed_mu_star_distance") < 1e-8,
 		 "the uncontrolled system at mu* keeps the attractor: %g",
 		 num(r, "parameter/fixed_mu_star_distance"));
+	GB_CHECK(check_named(r, "mean_output") == NULL, "no note on beta's mean");
+	json_decref(r);
+	/* alpha_dot's period mean is 0 on every periodic orbit (k1 > 0): the note says so */
+	r = run("{'kind':'control','model':{'gamma':3.069},'initial':[0.085788274472,"
+		"0.295258439767,0.221746301068],'strategy':{'type':'adaptive','parameter':"
+		"'gamma','epsilon':0.006,'x_s':0,'output':'alpha_dot','t_on_periods':1},"
+		"'periods':4,'transient_periods':0}");
+	if (r == NULL)
+		return;
+	GB_CHECK(check_named(r, "mean_output") != NULL &&
+		 json_is_true(json_object_get(check_named(r, "mean_output"), "passed")),
+		 "the note on alpha_dot's mean");
 	json_decref(r);
 }
 
