@@ -697,7 +697,8 @@ int gb_bench_analyses(int argc, char **argv)
 		} else if (strcmp(argv[a], "--method") == 0 && a + 1 < argc) {
 			method = argv[++a];
 		} else if (strcmp(argv[a], "--rtol") == 0 && a + 1 < argc) {
-			rtol = atof(argv[++a]);		} else {
+			rtol = atof(argv[++a]);
+		} else {
 			fprintf(stderr, "gimbal bench analyses: unknown option '%s' (options: --json, "
 				"--quick, --memory, --lyapunov, --diagram, --method NAME --rtol R)\n",
 				argv[a]);
@@ -714,7 +715,7 @@ int gb_bench_analyses(int argc, char **argv)
 		if (rc == 0)
 			rc = bench_diagram("taylor", DIAGRAM_TAYLOR_RTOL, json, quick);
 	}
-	if (rc == 0 && !memory && !only_diagram)
+	if (rc == 0 && !memory && !only_diagram && !only_lya)
 		rc = bench_fixed(json, quick);
 	if (rc == 0 && !memory && !only_diagram)
 		rc = bench_lyapunov(json);
