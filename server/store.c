@@ -682,6 +682,19 @@ done:
 	return rc;
 }
 
+/* ?1 .. ?5 of a finished job's row (gb_store_put_done, gb_store_put_failed): id, kind,
+ * spec, started_at and now as finished_at; now is the buffer the text is written into. */
+static void gb_store_bind_finished(sqlite3_stmt *st, const char *id, const char *kind,
+				   const char *spec, size_t spec_len, const char *started_at,
+				   char *now)
+{
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 2, kind, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 3, spec, (int)spec_len, SQLITE_STATIC);
+	sqlite3_bind_text(st, 4, started_at, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 5, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+}
+
 int gb_store_put_done(gb_store *s, const char *id, const char *kind, const char *spec,
 		      size_t spec_len, const char *started_at, const char *result, size_t len)
 {
@@ -699,11 +712,7 @@ int gb_store_put_done(gb_store *s, const char *id, const char *kind, const char 
 			   " WHERE status<>'done'", &st);
 	if (rc != GB_STORE_OK)
 		goto done;
-	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-	sqlite3_bind_text(st, 2, kind, -1, SQLITE_STATIC);
-	sqlite3_bind_text(st, 3, spec, (int)spec_len, SQLITE_STATIC);
-	sqlite3_bind_text(st, 4, started_at, -1, SQLITE_STATIC);
-	sqlite3_bind_text(st, 5, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+	gb_store_bind_finished(st, id, kind, spec, spec_len, started_at, now);
 	rc = gb_store_bind_room(s, st, 6, len);
 	if (rc == GB_STORE_OK)
 		rc = gb_store_step_write(s, st);
@@ -735,11 +744,7 @@ int gb_store_put_failed(gb_store *s, const char *id, const char *kind, const cha
 			   "WHERE status IN ('failed','cancelled')", &st);
 	if (rc != GB_STORE_OK)
 		goto done;
-	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-	sqlite3_bind_text(st, 2, kind, -1, SQLITE_STATIC);
-	sqlite3_bind_text(st, 3, spec, (int)spec_len, SQLITE_STATIC);
-	sqlite3_bind_text(st, 4, started_at, -1, SQLITE_STATIC);
-	sqlite3_bind_text(st, 5, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+	gb_store_bind_finished(st, id, kind, spec, spec_len, started_at, now);
 	sqlite3_bind_text(st, 6, error, -1, SQLITE_STATIC);
 	sqlite3_bind_double(st, 7, progress >= 0 && progress <= 1 ? progress : 0);
 	rc = gb_store_step_write(s, st);
