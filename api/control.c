@@ -136,6 +136,7 @@ static void gb_ctl_core_spec(const gb_ctl_job *j0, int controlled, long sv,
 	c->sampled = j.sampled;
 	c->threshold = j.threshold;
 	c->release = j.release;
+	c->rates = j.strategy == GB_CTL_BANG && j.law == 1;
 	s->periods = j.periods;
 	s->transient_periods = 0;
 	s->max_points = j.has_scan ? 0 : (size_t)j.max_points;
@@ -592,6 +593,19 @@ static int gb_ctl_t_periodic(const gb_ctl_job *j)
 	return n >= 1 - 1e-9 && fabs(n - round(n)) <= 1e-9 * n;
 }
 
+/* Bang-bang with law rates: u from the history's rate, a neutral delay equation. */
+static int gb_ctl_neutral(const gb_ctl_job *j)
+{
+	return j->strategy == GB_CTL_BANG && j->law == 1;
+}
+
+static const char gb_ctl_no_exponent_why[] =
+	"no exponent for bang_bang with law rates: u takes y'(tau - tau_d), the rate of "
+	"the history, so the controlled system is a neutral delay equation, whose tangent "
+	"needs the derivative of the delayed tangent and a saltation of it at every echo "
+	"of a switch, which the core does not integrate (law relay has an exponent); "
+	"judged by |e| and the switching fraction";
+
 static void gb_ctl_judge(const gb_ctl_job *j, const gb_ctl_out *unc, const gb_ctl_out *ctl,
 			 const gb_ctl_target *tg, gb_ctl_verdict *v)
 {
@@ -633,9 +647,15 @@ static void gb_ctl_judge(const gb_ctl_job *j, const gb_ctl_out *unc, const gb_ct
 			   v->exp_sign < 0 ? "negative beyond its error" : v->exp_sign > 0 ?
 			   "positive beyond its error (still chaotic)" :
 			   "not below zero beyond its error");
+	if (gb_ctl_neutral(j) && j->exponent)
+		gb_ctl_add(v, &len, "exponent", 1, "note: %s", gb_ctl_no_exponent_why);
 	if (r->settled)
 		gb_ctl_add(v, &len, "settled", 1, "the section points repeat from tau = %.6g "
 			   "on", r->settle_time);
+	else if (gb_ctl_neutral(j))
+		gb_ctl_add(v, &len, "settled", 1, "note: the section points do not repeat (to "
+			   "1e-6); the rates law holds e = y(tau) - y(tau - tau_d) within delta, "
+			   "not the orbit to 1e-6: judged by |e| and the switching fraction");
 	else if (gb_ctl_t_periodic(j))
 		gb_ctl_add(v, &len, "settled", 0, "the section points do not repeat (to 1e-6)");
 	else
@@ -776,6 +796,9 @@ static gb_status gb_ctl_enc_run(const gb_ctl_job *j, const gb_control_result *r,
 	if (rc == GB_OK)
 		rc = gb_ctl_real_or_null(o, b, "exponent_bias", r->exponent_bias,
 					 r->has_exponent, p);
+	if (rc == GB_OK && !r->has_exponent && j->exponent && gb_ctl_neutral(j) &&
+	    strcmp(key, "controlled") == 0)
+		rc = gb_enc_set_new(o, b, "exponent_why", json_string(gb_ctl_no_exponent_why), p);
 	if (rc == GB_OK)
 		rc = gb_enc_set_reals(o, b, "end", r->end, 3, p);
 	return rc;
@@ -1030,6 +1053,8 @@ static gb_status gb_ctl_enc_scan(const gb_ctl_job *j, void *const *outs, json_t 
 		json_decref(ctl);
 	if (rc == GB_OK)
 		rc = gb_enc_set_new(o, b, "skipped", json_boolean(skipped), p);
+	if (rc == GB_OK && gb_ctl_neutral(j) && j->exponent)
+		rc = gb_enc_set_new(o, b, "exponent_why", json_string(gb_ctl_no_exponent_why), p);
 	if (rc != GB_OK)
 		return rc;
 	/* the scan's judgement: where the control works */

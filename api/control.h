@@ -52,6 +52,7 @@ typedef struct gb_ctl_job {
 	int sampled;                /* adaptive: the law once per period */
 	double threshold;           /* bang-bang: delta */
 	double release;             /* bang-bang: off at release delta */
+	int law;                    /* bang-bang: 0 the plain relay, 1 rates cancelled */
 	/* delayed feedback's target */
 	int has_target;             /* "target" given */
 	int has_guess;              /* target.guess given (else the state at switch-on) */
@@ -76,7 +77,8 @@ typedef struct gb_ctl_job {
 extern const char *const gb_ctl_strategy_names[], *const gb_ctl_component_names[],
 	*const gb_ctl_channel_names[], *const gb_ctl_where_names[],
 	*const gb_ctl_adapt_parameter_names[], *const gb_ctl_G_names[],
-	*const gb_ctl_scan_names[], *const gb_ctl_exp_method_names[];
+	*const gb_ctl_scan_names[], *const gb_ctl_exp_method_names[],
+	*const gb_ctl_bang_law_names[];
 
 /* The rows of a strategy type. */
 const gb_fdesc *gb_ctl_strategy_rows(int type);

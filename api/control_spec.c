@@ -47,6 +47,7 @@ const char *const gb_ctl_exp_method_names[] = { "tangent", "two_trajectories", N
 const char *const gb_ctl_where_names[] = { "nonlinearity", "torque", NULL };
 const char *const gb_ctl_adapt_parameter_names[] = { "gamma", "k1", "k2", NULL };
 const char *const gb_ctl_G_names[] = { "linear", "square", "sqrt", "sin", "logistic", NULL };
+const char *const gb_ctl_bang_law_names[] = { "relay", "rates", NULL };
 /* The parameters a scan may vary (gb_ctl_scan_param order). */
 const char *const gb_ctl_scan_names[] = {
 	"value", "amplitude", "omega", "phase", "frequency", "gain", "delay_periods",
@@ -136,6 +137,15 @@ static int gb_ctl_check_strategy(gb_fctx *c, const gb_fdesc *f, const char *ptr,
 				      "the bang-bang law sets the rate of its output: give "
 				      "alpha_dot or beta_dot (beta's rate is beta_dot, which the "
 				      "control does not set directly)");
+	if (j->strategy == GB_CTL_BANG && j->law == 1 &&
+	    !((j->output == 0 && (j->channel == 1 || j->channel == 2)) ||
+	      (j->output == 2 && (j->channel == 0 || j->channel == 3))))
+		return gb_problem_set(p, 422, "invalid-combination", NULL, "/strategy/channel",
+				      "law rates cancels the output's rate through the channel, "
+				      "so the channel must reach %s everywhere: give channel %s "
+				      "(or law relay, which acts on any channel)",
+				      gb_ctl_component_names[j->output], j->output == 0 ?
+				      "alpha or x1" : "beta or x3");
 	if (j->torque.kind == GB_TORQUE_SQUARE) {
 		/* model.torque's switches: in every run, the uncontrolled one too */
 		double runs = (j->has_scan ? (double)j->scan_count : 1.0) + 1.0;
@@ -296,10 +306,21 @@ static const gb_fdesc gb_ctl_rows_adaptive[] = {
 
 static const gb_fdesc gb_ctl_rows_bang[] = {
 	ROW_TYPE,
+	{ .name = "law", .type = GB_F_ENUM, .off = CTL(law), .names = gb_ctl_bang_law_names,
+	  .dflt = 0, .flags = GB_FD_OMIT_DEFAULT, .doc = "What u is while the relay is on "
+	  "(e = y(tau) - y(tau - tau_d)): relay: the plain relay u = -K sgn(e) on the "
+	  "channel; rates: the paper's law after its eq. (24), V = e^2 made to decrease: u "
+	  "cancels the mismatch of the rates, u = [y'(tau - tau_d) - f_y(x) - K sgn(e)] / "
+	  "g_y (f_y the output's rate without control, g_y its rate per unit u), so that e' "
+	  "= -K sgn(e) and V' = -2 K |e| (the paper's derivation; its printed u = +-K (F1 - "
+	  "x1'(t - T)) does not fix the sign of e'); it needs a channel that "
+	  "reaches the output's rate (alpha_dot with alpha or x1, beta_dot with beta or x3). "
+	  "u then depends on the history's rate, a neutral delay equation: no exponent "
+	  "(null, with the reason), judged by |e| and the switching fraction; a relay that "
+	  "chatters fails the job with the reason.", .form = "{\"group\":\"Strategy\"}" },
 	ROW_NUM("gain", gain, BOUNDED, -GB_CTL_GAIN_MAX, GB_CTL_GAIN_MAX, 0.5,
-		"K of the paper's law on V = e^2, e = y(tau) - y(tau - tau_d): while the relay "
-		"is on, u cancels the mismatch of the rates and drives e' = -K sgn(e) (the "
-		"paper's K (F1 - x1'(t - T))); off (u = 0) inside the dead zone."),
+		"K: with law relay the size of u = -K sgn(e) while the relay is on; with law "
+		"rates the rate e' = -K sgn(e) at which e is driven into the dead zone."),
 	ROW_NUM("threshold", threshold, BOUNDED | GB_FD_MIN_OPEN, 0, 1000, 0.05, "delta, "
 		"the dead zone of the relay: it switches on when |e| rises to delta."),
 	ROW_NUM("release", release, BOUNDED | GB_FD_MIN_OPEN | GB_FD_MAX_OPEN, 0, 1, 0.5,
@@ -715,7 +736,9 @@ const gb_fdesc gb_control_rows[] = {
 	  "the delay systems the exponent of the delay system itself, from a perturbed "
 	  "history; bang_bang: the relay's switch times depend on the state, so the "
 	  "tangent jumps by the saltation at each switch, and the second trajectory of "
-	  "two_trajectories has its own relay). false: judged by the section points and the effort alone.",
+	  "two_trajectories has its own relay; bang_bang with law rates: none, null with "
+	  "the reason in exponent_why). false: judged by the section points and the effort "
+	  "alone.",
 	  .form = "{\"group\":\"Runs\"}" },
 	{ .name = "exponent_method", .type = GB_F_ENUM, .off = CTL(exp_method),
 	  .names = gb_ctl_exp_method_names, .dflt = 0, .flags = GB_FD_OMIT_DEFAULT,

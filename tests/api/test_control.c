@@ -36,6 +36,8 @@
  *     0.01, delta 1e-3): the switching fraction decays below a third of the first
  *     period's, |e| within delta (1e-5 relative), the exponent reported with its error;
  *     the judgement is left to the run (the motion need not settle);
+ *   - bang-bang by the paper's law (law rates) at 2.91 and 3.069: runs, |e| within
+ *     delta, the controlled exponent null with its reason (check_bang_rates);
  *   - model.torque (constant 0.05 from 20 T) with strategy constant_torque 0 equals
  *     strategy constant_torque 0.05 (section points and exponent to 1e-12; measured
  *     equal), the effort being the strategy's alone (0 against 0.05);
@@ -170,6 +172,11 @@ static const bad bads[] = {
 	{"{" C "'strategy':{'type':'adaptive','G':'cube'}}", "/strategy/G"},
 	{"{" C "'strategy':{'type':'bang_bang','threshold':0}}", "/strategy/threshold"},
 	{"{" C "'strategy':{'type':'bang_bang','release':1}}", "/strategy/release"},
+	{"{" C "'strategy':{'type':'bang_bang','law':'paper'}}", "/strategy/law"},
+	{"{" C "'strategy':{'type':'bang_bang','law':'rates','output':'alpha_dot','channel':"
+	 "'x3'}}", "/strategy/channel"},
+	{"{" C "'strategy':{'type':'bang_bang','law':'rates','output':'beta_dot','channel':"
+	 "'alpha'}}", "/strategy/channel"},
 	{"{" C "'strategy':{'type':'constant_torque'},'target':{}}", "/target"},
 	{"{" C "'strategy':{'type':'constant_torque'},'scan':{'parameter':'gain','from':0,"
 	 "'to':1}}", "/scan/parameter"},
@@ -233,6 +240,8 @@ static void check_canonical(void)
 			  "100}}", &p);
 	gb_job *c = parse("{" C "'strategy':{'type':'bang_bang'}}", &p);
 	gb_job *d = parse("{" C "'strategy':{'type':'bang_bang'},'exponent':false}", &p);
+	gb_job *g = parse("{" C "'strategy':{'type':'bang_bang','law':'relay'}}", &p);
+	gb_job *h = parse("{" C "'strategy':{'type':'bang_bang','law':'rates'}}", &p);
 	gb_job *e = parse("{" C "'strategy':{'type':'constant_torque'},'periods':50,"
 			  "'transient_periods':40,'output':{'section_points':1000}}", &p);
 	gb_job *f = parse("{" C "'strategy':{'type':'constant_torque'},'periods':50,"
@@ -246,6 +255,12 @@ static void check_canonical(void)
 		 "the type's rows only: %s", a ? gb_job_canonical(a) : "");
 	GB_CHECK(c && d && strcmp(gb_job_canonical(c), gb_job_canonical(d)) != 0,
 		 "bang_bang: the exponent (of the uncontrolled run) is part of the job");
+	GB_CHECK(c && g && strcmp(gb_job_canonical(c), gb_job_canonical(g)) == 0 &&
+		 strstr(gb_job_canonical(c), "law") == NULL,
+		 "law relay, the default, is not written (the ids of earlier jobs stay): %s",
+		 c ? gb_job_canonical(c) : "");
+	GB_CHECK(h && strstr(gb_job_canonical(h), "\"law\":\"rates\"") != NULL,
+		 "law rates written: %s", h ? gb_job_canonical(h) : "");
 	GB_CHECK(e && f && strcmp(gb_job_canonical(e), gb_job_canonical(f)) == 0,
 		 "section_points clipped to the window");
 	GB_CHECK(a && strstr(gb_job_canonical(a), "\"target\"") == NULL, "no target written");
@@ -255,6 +270,8 @@ static void check_canonical(void)
 	gb_job_free(d);
 	gb_job_free(e);
 	gb_job_free(f);
+	gb_job_free(g);
+	gb_job_free(h);
 }
 
 /* ---- delayed feedback ------------------------------------------------------------- */
@@ -593,6 +610,62 @@ static void check_bang_bang(void)
 	json_decref(r);
 }
 
+/*
+ * Bang-bang by the paper's law (law rates: u cancels the mismatch of the rates) at the
+ * paper's gamma 2.91 (periodic in this model: the relay stays silent) and at the chaotic
+ * 3.069: each runs, |e| stays within delta over the last periods (1e-5 relative, the
+ * switch times located on the dense output), and the controlled exponent is null with
+ * the reason (a neutral delay equation), a note of the judgement rather than a check
+ * that fails; at 3.069 the switching fraction decays below a third of the first
+ * period's (measured 0.0344 in the first, at most 0.0095 in the last quarter).
+ */
+static void check_bang_rates(void)
+{
+	static const char *const specs[2] = {
+		"{'kind':'control','model':{'gamma':2.91},'initial':[1,3,0],'strategy':{'type':"
+		"'bang_bang','law':'rates','gain':0.01,'threshold':0.001,'output':'alpha_dot',"
+		"'channel':'alpha','t_on_periods':20},'periods':100,'transient_periods':50}",
+		"{'kind':'control','model':{'gamma':3.069},'initial':[0.085788274472,"
+		"0.295258439767,0.221746301068],'strategy':{'type':'bang_bang','law':'rates',"
+		"'gain':0.01,'threshold':0.001,'output':'alpha_dot','channel':'alpha',"
+		"'t_on_periods':20},'periods':100,'transient_periods':50}"
+	};
+	int k;
+
+	for (k = 0; k < 2; k++) {
+		json_t *r = run(specs[k]);
+		const json_t *why = at(r, "controlled", "exponent_why"), *note = check_named(r, "exponent");
+		const json_t *sw = json_object_get(r, "switching_fraction");
+		double first = json_number_value(json_array_get(sw, 0)), last = 0;
+		size_t i;
+
+		if (r == NULL)
+			continue;
+		for (i = 75; i < 100; i++)
+			last = fmax(last, json_number_value(json_array_get(sw, i)));
+		printf("bang-bang, law rates, gamma %s: max |e| %.9g, switching %.4g -> %.4g, "
+		       "controlled %s\n", k == 0 ? "2.91" : "3.069", num(r, "e_max_last"), first,
+		       last, json_is_true(at(r, "judgement", "controlled")) ? "yes" : "no");
+		GB_CHECK(num(r, "e_max_last") <= 1e-3 * (1 + 1e-5), "rates: |e| within delta: %.9g",
+			 num(r, "e_max_last"));
+		GB_CHECK(json_is_null(at(r, "controlled", "exponent")) &&
+			 json_is_null(at(r, "controlled", "exponent_error")) &&
+			 json_is_number(at(r, "uncontrolled", "exponent")),
+			 "rates: the controlled exponent null, the uncontrolled one a number");
+		GB_CHECK(json_is_string(why) && strstr(json_string_value(why), "neutral") != NULL,
+			 "rates: the reason for the null exponent: %s",
+			 json_is_string(why) ? json_string_value(why) : "(none)");
+		GB_CHECK(note != NULL && json_is_true(json_object_get(note, "passed")),
+			 "rates: the judgement notes the missing exponent (no failed check)");
+		GB_CHECK(k == 0 ? first == 0 && last == 0 : last < first / 3,
+			 "rates: the switching fraction %s: %g -> %g", k == 0 ? "stays 0 on the "
+			 "periodic attractor" : "decays", first, last);
+		GB_CHECK(at(r, "uncontrolled", "exponent_why") == NULL,
+			 "the uncontrolled run has its exponent and no reason");
+		json_decref(r);
+	}
+}
+
 /* model.torque in a control job: part of the model, added to the strategy's torque. */
 static void check_model_torque(void)
 {
@@ -687,6 +760,7 @@ int main(void)
 	check_adaptive();
 	check_adaptive_continuous();
 	check_bang_bang();
+	check_bang_rates();
 	check_model_torque();
 	check_dither();
 	return gb_test_done();
