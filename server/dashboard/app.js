@@ -498,7 +498,7 @@
 			const st = spec.strategy;
 			if (st && st.type) {
 				const keys = { constant_torque: ["value"], periodic_torque: ["amplitude", "omega"], dither: ["amplitude", "frequency", "where"],
-					delayed_feedback: ["gain", "delay_periods"], adaptive: ["parameter", "epsilon", "G"], bang_bang: ["gain", "threshold"] }[st.type] || [];
+					delayed_feedback: ["gain", "delay_periods"], adaptive: ["parameter", "epsilon", "G"], bang_bang: ["law", "gain", "threshold"] }[st.type] || [];
 				out.push(st.type + keys.filter((k) => st[k] !== undefined).map((k) => " " + k + " " + (typeof st[k] === "number" ? fmt(st[k]) : st[k])).join(""));
 			}
 			if (spec.scan) out.push("scan " + range(spec.scan, spec.scan.parameter));

@@ -660,14 +660,47 @@ test("a sweep's progress is drawn while it runs", async () => {
 test("control (issue 13): a delayed feedback run's plots and judgement, and an exponent scan", async () => {
 	const kinds = await page.$$eval("#kind option", (os) => os.map((o) => o.value));
 	assert.ok(kinds.includes("control"), "the control kind in the form: " + kinds);
-	/* every control preset submits from the form (a union's boxes are not sent) */
-	for (const pid of ["ctl-fig18", "ctl-sec10", "ctl-sec12"]) {
+	/* every control preset submits from the form: its strategy as the preset has it (a
+	 * union's boxes are sent only off their default: dither's "averaged" is not, section
+	 * 12's "sampled": true is, as is section 13's law) */
+	const formSpecs = {};
+	for (const pid of ["ctl-fig18", "ctl-sec10", "ctl-sec12", "ctl-sec13", "ctl-sec13-rates"]) {
 		await page.selectOption("#preset", pid);
 		const spec = await page.evaluate(() => window.gimbalDashboard.formSpec());
-		assert.ok(!("averaged" in spec.strategy) && !("sampled" in spec.strategy), pid + ": " + JSON.stringify(spec.strategy));
+		const want = (await presetSpec(pid)).strategy;
+		assert.ok(!("averaged" in spec.strategy), pid + ": " + JSON.stringify(spec.strategy));
+		for (const [k, v] of Object.entries(want)) assert.deepEqual(spec.strategy[k], v, pid + ": strategy." + k + " from the form");
 		const r = await api("POST", "/v1/jobs", spec);
 		assert.ok(r.status === 200 || r.status === 202, pid + ": " + JSON.stringify(r.doc));
 		await api("DELETE", "/v1/jobs/" + r.doc.id);
+		formSpecs[pid] = spec;
+	}
+	assert.equal(formSpecs["ctl-sec12"].strategy.sampled, true, "section 12's form sends the sampled law");
+	/* section 12's preset as the form sends it runs to a settled mu: the sampled law on
+	 * gamma toward beta_dot(nT) = 0.2557, the R+ 1T orbit's at gamma 3 (read to 4 digits,
+	 * so mu* = 3 to 1e-5; measured 2.9999993), mu's drift over the last period below 1e-9
+	 * (measured 1.3e-12), the controlled exponent negative beyond twice its error */
+	{
+		const aid = await runJob(formSpecs["ctl-sec12"]);
+		const ar = (await api("GET", "/v1/jobs/" + aid + "/result")).doc;
+		assert.ok(Math.abs(ar.parameter.mu_star - 3) < 1e-5, "mu* = 3: " + ar.parameter.mu_star);
+		assert.ok(Math.abs(ar.parameter.mu_drift) < 1e-9, "mu settled: drift " + ar.parameter.mu_drift);
+		assert.ok(ar.controlled.exponent + 2 * ar.controlled.exponent_error < 0, "exponent negative: " + ar.controlled.exponent);
+		assert.equal(ar.judgement.controlled, true, ar.judgement.reason);
+	}
+	/* section 13's presets: the plain relay controls (|e| within delta, silent at the end);
+	 * the paper's law holds |e| within delta with a null exponent and its reason */
+	for (const pid of ["ctl-sec13", "ctl-sec13-rates"]) {
+		const bid = await runJob(formSpecs[pid]);
+		const br = (await api("GET", "/v1/jobs/" + bid + "/result")).doc;
+		const delta = formSpecs[pid].strategy.threshold;
+		assert.ok(br.e_max_last <= delta * (1 + 1e-5), pid + ": |e| within delta: " + br.e_max_last);
+		if (pid === "ctl-sec13") {
+			assert.equal(br.judgement.controlled, true, br.judgement.reason);
+		} else {
+			assert.equal(br.controlled.exponent, null);
+			assert.match(br.controlled.exponent_why, /neutral delay equation/);
+		}
 	}
 	/* section 11's preset, shorter: K = 0.05 on beta_dot at gamma 3.077 (R+, chaotic) */
 	const id = await runJob(await presetSpec("ctl-sec11", { periods: 60, transient_periods: 30 }));

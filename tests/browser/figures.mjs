@@ -69,6 +69,7 @@ const FIGURES = [
 	{ name: "control-sec11-gain-scan", preset: "ctl-sec11-scan", plots: [0, 1] },
 	{ name: "control-sec12-adaptive", preset: "ctl-sec12", plots: [0, 4] },
 	{ name: "control-sec13-bang-bang", preset: "ctl-sec13", plots: [0, 4] },
+	{ name: "control-sec13-bang-bang-rates", preset: "ctl-sec13-rates", plots: [0, 4] },
 ];
 
 function startDaemon(tmp, db) {
