@@ -1527,8 +1527,25 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 		}
 		if (c->hist != NULL) {
 			rc = gb_history_push(c->hist, r->ode);
+			if (rc == GB_ESTEP && st->kind == GB_CONTROL_BANG_BANG) {
+				/* a relay that chatters: steps ever shorter */
+				rc = gb_error_set(err, GB_EINVAL, "strategy/threshold", "the relay "
+						  "chatters at tau = %.17g: the history of the last "
+						  "%.6g tau holds %zu steps (%.3g tau each on average), more "
+						  "than the %.0f MiB it may take; a larger threshold or "
+						  "a smaller gain%s", b, (GB_CONTROL_RELAY_DEPTH + 1.0) *
+						  st->delay, gb_history_count(c->hist),
+						  (GB_CONTROL_RELAY_DEPTH + 1.0) * st->delay /
+						  (double)gb_history_count(c->hist),
+						  GB_HISTORY_BYTES_MAX / (1024.0 * 1024),
+						  st->rates ? " (or law relay)" : "");
+				goto out;
+			}
 			if (rc != GB_OK) {
-				gb_error_set(err, rc, "", "the history failed at tau = %.17g", b);
+				gb_error_set(err, rc, "", "the history failed at tau = %.17g%s", b,
+					     rc == GB_ESTEP ? ": its steps would take more than "
+					     "GB_HISTORY_BYTES_MAX (steps too short for the delay's span)"
+					     : "");
 				goto out;
 			}
 		}

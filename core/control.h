@@ -60,7 +60,11 @@
  *                      k tau_d, k <= GB_CONTROL_RELAY_DEPTH) are stops, and a relay
  *                      that chatters ends the run with GB_ESTEP (gamma 3.077, K 0.2,
  *                      delta 0.1 does; 3.069, K 0.01, delta 1e-3 holds, see
- *                      test_control).
+ *                      test_control), or, where its steps shrink until the history
+ *                      of the last (GB_CONTROL_RELAY_DEPTH + 1) tau_d would take
+ *                      more than GB_HISTORY_BYTES_MAX, with GB_EINVAL at
+ *                      strategy/threshold (3.069, K 0.05, delta 1e-3 grew it to 6.4
+ *                      GB before the cap; with a 1 GiB cap it stopped at 0.9 GB).
  *                    The switch times are located to 1e-12 tau by bisection on the
  *                    dense output and the history, and are stops.
  *

@@ -70,9 +70,13 @@ static size_t slot(const gb_history *h, size_t i)
 static gb_status grow(gb_history *h)
 {
 	size_t ncap = h->cap ? 2 * h->cap : 64, i, w = NODES * h->dim;
-	double *ta = malloc(ncap * sizeof *ta), *tb = malloc(ncap * sizeof *tb);
-	double *val = malloc(ncap * w * sizeof *val);
+	double *ta, *tb, *val;
 
+	if ((double)ncap * (double)(w + 2) * sizeof(double) > GB_HISTORY_BYTES_MAX)
+		return GB_ESTEP;
+	ta = malloc(ncap * sizeof *ta);
+	tb = malloc(ncap * sizeof *tb);
+	val = malloc(ncap * w * sizeof *val);
 	if (ta == NULL || tb == NULL || val == NULL) {
 		free(ta);
 		free(tb);
@@ -244,4 +248,9 @@ gb_status gb_history_eval_rate(const gb_history *h, double t, size_t i, double *
 		*v = -num / len;
 	}
 	return GB_OK;
+}
+
+size_t gb_history_count(const gb_history *h)
+{
+	return h->count;
 }

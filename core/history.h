@@ -36,7 +36,22 @@ gb_history *gb_history_new(size_t dim, double span, double t0, gb_history_fn phi
 			   void *ctx, gb_error *err);
 void gb_history_free(gb_history *h);
 
-/* Append the last accepted step of ode. GB_ENOMEM, or the dense output's failure. */
+/*
+ * The ring's size cap: a run whose steps shrink without end (a relay that chatters)
+ * would otherwise grow it until the machine's memory is gone (bang-bang with the rates
+ * cancelled at gamma 3.069, K 0.05, delta 1e-3 reached 6.4 GB resident). The longest
+ * span kept here is delayed feedback's with R = 0.9, 350 T: at the 845 steps a period
+ * of the section 11 preset (two runs, tangent on: 236490 steps over 280 periods), some
+ * 3e5 steps, a ring of 2^19 slots, 210 MB for a 6-dimensional state; a tighter rtol
+ * takes more steps, so the cap leaves room for 4 times that.
+ */
+#define GB_HISTORY_BYTES_MAX (1024.0 * 1024 * 1024)
+
+/*
+ * Append the last accepted step of ode. GB_ENOMEM; GB_ESTEP when the steps kept would
+ * take more than GB_HISTORY_BYTES_MAX (the steps are too short for the span: nothing
+ * appended); or the dense output's failure.
+ */
 gb_status gb_history_push(gb_history *h, gb_ode *ode);
 
 /*
@@ -55,5 +70,8 @@ gb_status gb_history_eval_rate(const gb_history *h, double t, size_t i, double *
 
 /* Time up to which the history is known (t0 before any push). */
 double gb_history_t_end(const gb_history *h);
+
+/* Steps kept now (for the message of a GB_ESTEP). */
+size_t gb_history_count(const gb_history *h);
 
 #endif

@@ -8,7 +8,8 @@
  * 3.8e-13: the history reproduces each dense output exactly, what is left is the
  * integrator's own error). The rate of the history (the interpolant's derivative) is
  * checked against x' = -x(t - 1) to 100 times those tolerances (a derivative of the
- * dense output loses about one order of h against the value).
+ * dense output loses about one order of h against the value). The size cap: a ring that
+ * would take more than GB_HISTORY_BYTES_MAX is refused with GB_ESTEP (check_cap).
  */
 #include <math.h>
 #include <string.h>
@@ -141,6 +142,32 @@ static void run(const gb_stepper_type *type, double tol)
 	gb_ode_free(ode);
 }
 
+/*
+ * The size cap: a history of a dimension whose first 64 slots alone would take more
+ * than GB_HISTORY_BYTES_MAX refuses the first push with GB_ESTEP (before allocating),
+ * and still answers for the initial function; count 0.
+ */
+static void check_cap(void)
+{
+	dde d = { NULL, 0 };
+	gb_ode_system sys = { dde_rhs, 1, &d, NULL, NULL };
+	gb_ode_opts o = { .rtol = 1e-10, .atol = 1e-12, .hmax = 1.0 };
+	gb_ode *ode = gb_ode_new(&gb_stepper_dop853, &sys, &o, NULL);
+	size_t dim = (size_t)(GB_HISTORY_BYTES_MAX / (64.0 * 8 * sizeof(double))) + 1;
+	gb_history *h = gb_history_new(dim, 1.5, 0.0, phi_one, NULL, NULL);
+	double x0 = 1;
+
+	d.hist = gb_history_new(1, 1.5, 0.0, phi_one, NULL, NULL);
+	gb_ode_reset(ode, 0, &x0);
+	GB_CHECK(h != NULL && gb_ode_step(ode, 1.0) == GB_OK, "set up");
+	if (h != NULL)
+		GB_CHECK(gb_history_push(h, ode) == GB_ESTEP && gb_history_count(h) == 0,
+			 "a ring above the cap refused (dim %zu)", dim);
+	gb_history_free(h);
+	gb_history_free(d.hist);
+	gb_ode_free(ode);
+}
+
 int main(void)
 {
 	build_exact();
@@ -150,5 +177,6 @@ int main(void)
 	GB_CHECK_ABS(exact(2.0), -0.5, 1e-15, "x(2) = -1/2");
 	run(&gb_stepper_dopri5, 1e-9);
 	run(&gb_stepper_dop853, 1e-11);
+	check_cap();
 	return gb_test_done();
 }
