@@ -122,13 +122,19 @@ gb_status gb_job_reduce(const gb_job *job, gb_task_result *const *results, char 
  * of a sweep as a JSON object text (len bytes, no newline; borrowed for the call), with
  * its "index" in the spec's values. stage: the named stage the task is in ("sweep",
  * "transient", ...), and param (NULL: none) the parameter it is at ("gamma", or "period"
- * for the forcing period reached) with value. Both are called from the task's thread, as
- * often as values finish (never from a hot loop). Either may be NULL.
+ * for the forcing period reached) with value. period: the forcing periods (tau / T)
+ * reached in the integration in progress, where the kind integrates in time (a kind
+ * whose fraction runs through several integrations, such as simulate's main run and its
+ * error estimate, reports the one running; it restarts from 0 with each), or -1 for
+ * none (a stage reported resets it to none). item and stage are called from the task's
+ * thread as often as values finish or stages change, period at most as often as the
+ * progress function (never from a hot loop). Any may be NULL.
  */
 typedef struct gb_task_sink {
 	void (*item)(const char *json, size_t len, void *ctx);
 	void (*stage)(const char *stage, const char *param, double value, void *ctx);
 	void *ctx;
+	void (*period)(double period, void *ctx);
 } gb_task_sink;
 
 /* gb_job_run_task and gb_job_run_unit with a sink (NULL: none, as those). The results
@@ -161,6 +167,16 @@ gb_status gb_job_run_unit(const gb_job *job, size_t i, gb_progress_fn progress, 
 			  unsigned char **bytes, size_t *len, gb_problem *p);
 gb_status gb_job_reduce_units(const gb_job *job, const unsigned char *const *bytes,
 			      const size_t *lens, char **result, size_t *len, gb_problem *p);
+/*
+ * The finished values in unit i's bytes (len of them, made by gb_job_run_unit), reported
+ * to sink->item as the unit's run reports them (the same texts, in the same order): for
+ * a unit that is not run now but was recorded by an earlier attempt or by a launched
+ * run. GB_OK (nothing reported for a job whose units are not tasks, a kind without
+ * partial values, or a sink without item); GB_EINVAL for bytes that are not unit i's of
+ * this build (nothing reported); GB_ENOMEM.
+ */
+gb_status gb_job_unit_items(const gb_job *job, size_t i, const unsigned char *bytes,
+			    size_t len, const gb_task_sink *sink);
 
 /*
  * The served OpenAPI document (api/openapi.c): base (server/openapi.json: paths and the

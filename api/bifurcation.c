@@ -525,6 +525,18 @@ out:
 	json_decref(pts);
 }
 
+/* gb_kind.report_task: every value of a finished task, as the task reports them. */
+static void gb_bif_report_task(const void *spec, size_t i, const void *out,
+			       gb_progress_fn progress, void *ctx)
+{
+	const gb_bif_out *o = out;
+	size_t k;
+
+	(void)i;
+	for (k = 0; k < o->count; k++)
+		gb_bif_report(spec, o, k, progress, ctx);
+}
+
 static gb_status gb_bif_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
 			     void **out, gb_problem *p)
 {
@@ -984,4 +996,5 @@ const gb_kind gb_kind_bifurcation = {
 	.task_size = sizeof(gb_bif_out),
 	.encode_task = gb_bif_encode,
 	.decode_task = gb_bif_decode,
+	.report_task = gb_bif_report_task,
 };

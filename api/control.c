@@ -419,6 +419,38 @@ static void gb_ctl_task_runs(const gb_ctl_job *j, size_t i, size_t *first, size_
 	}
 }
 
+/*
+ * A run's progress that also tells the task's sink (gb_report_stage, gb_report_period)
+ * the stage and the forcing period reached: gb_control_run reports tau / t_end with t_end
+ * whole periods from 0, so the period is the fraction times them.
+ */
+typedef struct gb_ctl_watch {
+	gb_progress_fn fn;     /* where the fraction goes (may be NULL) */
+	void *ctx;
+	gb_progress_fn rfn;    /* the task's own pair, by which the sink is found */
+	void *rctx;
+	const char *stage;     /* the run's stage */
+	const char *param;     /* a scan's parameter (NULL: none) */
+	double value;          /* its value */
+	double periods;        /* the run's t_end in forcing periods (0: no period) */
+} gb_ctl_watch;
+
+static int gb_ctl_watch_fn(double f, void *ctx)
+{
+	const gb_ctl_watch *w = ctx;
+
+	gb_report_stage(w->rfn, w->rctx, w->stage, w->param, w->value);
+	if (w->periods > 0)
+		gb_report_period(w->rfn, w->rctx, f * w->periods);
+	return w->fn != NULL ? w->fn(f, w->ctx) : 0;
+}
+
+/* The forcing periods of a core control run: gb_control_run's t_end over T. */
+static double gb_ctl_run_periods(const gb_control_spec *s)
+{
+	return (double)(lround(s->strategy.t_on / gb_model_period(&s->model)) + s->periods);
+}
+
 /* Run r (scalar) into o. */
 static gb_status gb_ctl_run_one(const gb_ctl_job *j, size_t i, gb_progress_fn progress,
 				void *ctx, gb_ctl_out *o, gb_problem *p)
@@ -426,23 +458,33 @@ static gb_status gb_ctl_run_one(const gb_ctl_job *j, size_t i, gb_progress_fn pr
 	int controlled = i > 0, target = j->strategy == GB_CTL_DELAYED;
 	int mu_check = controlled && j->strategy == GB_CTL_ADAPTIVE;
 	gb_progress_span sp = { progress, ctx, 0, target ? 0.1 : 0 };
+	gb_ctl_watch w = { gb_progress_span_of(&sp), &sp, progress, ctx, "target shooting",
+			   NULL, 0, 0 };
 	gb_control_spec s;
 	gb_error err = {0};
 	gb_status rc = GB_OK;
 
+	if (j->has_scan && controlled) {
+		w.param = gb_ctl_scan_names[j->scan_param];
+		w.value = j->scan_values[i - 1];
+	}
 	if (target)
-		rc = gb_ctl_target_run(j, gb_progress_span_of(&sp), &sp, &o->tg, &err);
+		rc = gb_ctl_target_run(j, gb_ctl_watch_fn, &w, &o->tg, &err);
 	if (rc == GB_OK && !(target && j->has_scan && controlled && o->tg.found && o->tg.odd)) {
 		gb_ctl_core_spec(j, controlled, j->has_scan && controlled ? (long)i - 1 : -1, &s);
 		sp.lo = sp.hi;
 		sp.hi = mu_check ? 0.95 : 1;
-		rc = gb_control_run(&s, gb_progress_span_of(&sp), &sp, &o->r, &err);
+		w.stage = !controlled ? "uncontrolled run" : j->has_scan ? "scan" : "controlled run";
+		w.periods = gb_ctl_run_periods(&s);
+		rc = gb_control_run(&s, gb_ctl_watch_fn, &w, &o->r, &err);
 		o->ran = rc == GB_OK;
 	}
 	if (rc == GB_OK && mu_check) {
 		sp.lo = 0.95;
 		sp.hi = 1;
-		rc = gb_ctl_mu_check(j, o, gb_progress_span_of(&sp), &sp, &err);
+		w.stage = "mu check";
+		w.periods = GB_CTL_MU_CHECK_PERIODS;   /* from tau = 0, switched on at once */
+		rc = gb_ctl_mu_check(j, o, gb_ctl_watch_fn, &w, &err);
 	}
 	if (rc != GB_OK)
 		gb_core_failed(rc, &err, p);
@@ -461,6 +503,8 @@ static gb_status gb_ctl_run_batch(const gb_ctl_job *j, gb_ctl_task_out *t,
 
 	for (k = 0; k < t->count; k++)
 		gb_ctl_core_spec(j, 1, (long)(t->first + k) - 1, &s[k]);
+	gb_report_stage(progress, ctx, "scan", gb_ctl_scan_names[j->scan_param],
+			j->scan_values[t->first - 1]);
 	rc = gb_control_batch_run(s, t->count, GB_BATCH_AUTO, progress, ctx, r, &t->isa, &err);
 	if (rc != GB_OK)
 		return gb_core_failed(rc, &err, p);

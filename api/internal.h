@@ -310,6 +310,12 @@ typedef struct gb_kind {
 	gb_status (*encode_task)(const void *spec, const void *out, struct gb_wire *w);
 	gb_status (*decode_task)(const void *spec, size_t i, struct gb_wire_rd *r, void **out);
 	int shared_progress;    /* 1: each task reports the job's fraction (a crew) */
+	/* Optional (NULL: a kind without partial values): the items of task i's finished
+	 * output (one decoded from its bytes), reported through the pair as run_task
+	 * reports them (gb_report_item): the same texts, for a unit not run now (recorded
+	 * by an earlier attempt, or run by a launched process). */
+	void (*report_task)(const void *spec, size_t i, const void *out,
+			    gb_progress_fn progress, void *ctx);
 	/* Units that are not the tasks (wire.c; nunits NULL: none): a kind whose tasks share
 	 * one computation in memory (basin's crew) but whose heavy stage splits into pieces
 	 * that can run in other processes (the node images in slabs). nunits: how many (0:
@@ -343,6 +349,19 @@ gb_status gb_task_result_wrap(const gb_job *job, void *data, gb_task_result **ou
 void gb_report_item(gb_progress_fn progress, void *ctx, const json_t *item);
 void gb_report_stage(gb_progress_fn progress, void *ctx, const char *stage,
 		     const char *param, double value);
+/* The forcing periods reached in the integration in progress (api.h; -1: none). */
+void gb_report_period(gb_progress_fn progress, void *ctx, double period);
+/* A core stage callback (gb_simulate_spec.stage's shape) that reports to the task's pair
+ * to: the stage (no parameter), then the period. */
+typedef struct gb_report_to {
+	gb_progress_fn progress;    /* the task's progress pair, as given to it */
+	void *ctx;
+} gb_report_to;
+void gb_report_core_stage(const char *stage, double period, void *to);
+/* The kind's report_task of task i's output out through sink (job.c; nothing when the
+ * kind has none or sink is NULL). */
+void gb_job_report_task(const gb_job *job, size_t i, const void *out,
+			const gb_task_sink *sink);
 /* gb_job_run with a sink (the one unit of a kind without a byte form). */
 gb_status gb_job_run_sink(const gb_job *job, gb_progress_fn progress, void *ctx,
 			  const gb_task_sink *sink, char **result, size_t *len, gb_problem *p);

@@ -505,6 +505,31 @@ void gb_report_stage(gb_progress_fn progress, void *ctx, const char *stage,
 		r->sink->stage(stage, param, value, r->sink->ctx);
 }
 
+void gb_report_period(gb_progress_fn progress, void *ctx, double period)
+{
+	const gb_report *r = ctx;
+
+	if (progress == gb_report_progress && r->sink->period != NULL)
+		r->sink->period(period >= 0 ? period : -1, r->sink->ctx);
+}
+
+void gb_report_core_stage(const char *stage, double period, void *to)
+{
+	const gb_report_to *t = to;
+
+	gb_report_stage(t->progress, t->ctx, stage, NULL, 0);
+	gb_report_period(t->progress, t->ctx, period);
+}
+
+void gb_job_report_task(const gb_job *job, size_t i, const void *out,
+			const gb_task_sink *sink)
+{
+	gb_report rep = { NULL, NULL, sink };
+
+	if (sink != NULL && job->kind->report_task != NULL)
+		job->kind->report_task(job->spec, i, out, gb_report_progress, &rep);
+}
+
 gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
 			  gb_task_result **out, gb_problem *p)
 {

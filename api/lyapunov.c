@@ -221,6 +221,18 @@ static void gb_lya_report(const gb_lya_job *j, const gb_lya_out *o, size_t k,
 	json_decref(item);
 }
 
+/* gb_kind.report_task: every value of a finished task (a sweep's), as the task does. */
+static void gb_lya_report_task(const void *spec, size_t i, const void *out,
+			       gb_progress_fn progress, void *ctx)
+{
+	const gb_lya_out *o = out;
+	size_t k;
+
+	(void)i;
+	for (k = 0; k < o->count; k++)
+		gb_lya_report(spec, o, k, progress, ctx);
+}
+
 static gb_status gb_lya_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
 			     void **out, gb_problem *p)
 {
@@ -504,4 +516,5 @@ const gb_kind gb_kind_lyapunov = {
 	.task_size = sizeof(gb_lya_out),
 	.encode_task = gb_lya_encode,
 	.decode_task = gb_lya_decode,
+	.report_task = gb_lya_report_task,
 };

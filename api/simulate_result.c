@@ -623,6 +623,8 @@ static gb_status gb_sim_task(const void *spec, size_t i, gb_progress_fn progress
 {
 	const gb_simulate_job *sj = spec;
 	gb_simulate_result *res = calloc(1, sizeof *res);
+	gb_report_to to = { progress, ctx };
+	gb_simulate_spec s = sj->spec;
 	gb_error err;
 	gb_status rc;
 
@@ -633,7 +635,9 @@ static gb_status gb_sim_task(const void *spec, size_t i, gb_progress_fn progress
 		return GB_ENOMEM;
 	}
 	memset(&err, 0, sizeof err);
-	rc = gb_simulate_run(&sj->spec, progress, ctx, res, &err);
+	s.stage = gb_report_core_stage;   /* the stages and periods, for the event stream */
+	s.stage_ctx = &to;
+	rc = gb_simulate_run(&s, progress, ctx, res, &err);
 	if (rc != GB_OK) {
 		free(res);
 		return gb_core_failed(rc, &err, p);

@@ -454,6 +454,14 @@ static void gb_stab_report(const gb_stab_job *sj, size_t i, const gb_stab_task *
 	json_decref(item);
 }
 
+/* gb_kind.report_task: a finished chart row (task 1 + i), as the task reports it. */
+static void gb_stab_report_task(const void *spec, size_t i, const void *out,
+				gb_progress_fn progress, void *ctx)
+{
+	if (i > 0)
+		gb_stab_report(spec, i - 1, out, progress, ctx);
+}
+
 static gb_status gb_stab_run_task(const void *spec, size_t i, gb_progress_fn progress, void *ctx,
 			      void **out, gb_problem *p)
 {
@@ -1097,4 +1105,5 @@ const gb_kind gb_kind_stability = {
 	.task_size = sizeof(gb_stab_task),
 	.encode_task = gb_stab_encode,
 	.decode_task = gb_stab_decode,
+	.report_task = gb_stab_report_task,
 };

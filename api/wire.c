@@ -249,6 +249,32 @@ gb_status gb_job_run_unit_sink(const gb_job *job, size_t i, gb_progress_fn progr
 	return GB_OK;
 }
 
+gb_status gb_job_unit_items(const gb_job *job, size_t i, const unsigned char *bytes,
+			    size_t len, const gb_task_sink *sink)
+{
+	const gb_kind *k = gb_job_kind_of(job);
+	gb_wire_rd r = { bytes, len, 0, 0 };
+	uint32_t head[3];
+	void *out = NULL;
+	gb_status rc;
+
+	if (!gb_job_units_are_tasks(job) || k->report_task == NULL || sink == NULL ||
+	    sink->item == NULL)
+		return GB_OK;
+	if (i >= gb_job_ntasks(job) || gb_wire_get(&r, head, sizeof head) ||
+	    head[0] != GB_WIRE_MAGIC || head[1] != gb_wire_kind_ix(k) ||
+	    head[2] != (uint32_t)k->task_size)
+		return GB_EINVAL;
+	rc = k->decode_task(gb_job_spec_of(job), i, &r, &out);
+	if (rc == GB_OK && (r.failed || r.at != r.len))
+		rc = GB_EINVAL;
+	if (rc == GB_OK)
+		gb_job_report_task(job, i, out, sink);
+	if (out != NULL)
+		k->free_task(out);
+	return rc;
+}
+
 gb_status gb_job_reduce_units(const gb_job *job, const unsigned char *const *bytes,
 			      const size_t *lens, char **result, size_t *len, gb_problem *p)
 {

@@ -188,7 +188,17 @@ typedef struct prog_map {
 	gb_progress_fn fn;   /* the caller's callback, may be NULL */
 	void *ctx;           /* its context */
 	double lo, span;     /* the slice */
+	const char *stage;   /* spec->stage's name of the run (NULL: a main run's, by tau) */
 } prog_map;
+
+/* Tell spec->stage where a run of pm is, at tau = t (see simulate.h). */
+static void report_stage(const gb_simulate_spec *spec, const prog_map *pm, double t, double T)
+{
+	if (spec->stage != NULL)
+		spec->stage(pm->stage != NULL ? pm->stage
+			    : t < spec->transient ? "transient" : "recording", t / T,
+			    spec->stage_ctx);
+}
 
 /*
  * One integration of spec (method and ode as given). When nprobe > 0, probe receives the
@@ -336,6 +346,7 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 
 			if (pm->fn != NULL && w - last_report >= PROGRESS_EVERY) {
 				last_report = w;
+				report_stage(spec, pm, t, T);
 				if (pm->fn(pm->lo + pm->span * t / t_end, pm->ctx) != 0) {
 					rc = gb_error_set(err, GB_ECANCELED, "", "cancelled at tau = %g", t);
 					goto fail;
@@ -463,7 +474,7 @@ static gb_status estimate(const gb_simulate_spec *spec, int kind, const double *
 	gb_simulate_spec c = *spec, k;
 	double T = gb_model_period(&spec->model), *fine = NULL, *fine2 = NULL, *d = NULL;
 	double *d2 = NULL, end[3], end2[3], emax, ehalf, t0 = now_s(), fac = 1;
-	prog_map pk = { pm->fn, pm->ctx, pm->lo + pm->span, 0 };  /* the check: cancel only */
+	prog_map pk = { pm->fn, pm->ctx, pm->lo + pm->span, 0, pm->stage };  /* the check */
 	long n, first;
 	int check;
 	gb_status rc;
@@ -572,7 +583,7 @@ static gb_status run_with_estimate(const gb_simulate_spec *spec, gb_progress_fn 
 {
 	long np = estimate_sections(spec, spec->estimate);
 	double w_main = np >= 0 ? 0.6 : 1.0, T = gb_model_period(&spec->model);
-	prog_map pm = { progress, ctx, lo, span * w_main };
+	prog_map pm = { progress, ctx, lo, span * w_main, NULL };
 	double *probe = NULL;
 	gb_status rc;
 
@@ -583,7 +594,8 @@ static gb_status run_with_estimate(const gb_simulate_spec *spec, gb_progress_fn 
 	}
 	rc = integrate(spec, &pm, np, probe, res, err);
 	if (rc == GB_OK && np >= 0) {
-		prog_map pc = { progress, ctx, lo + span * w_main, span * (1 - w_main) };
+		prog_map pc = { progress, ctx, lo + span * w_main, span * (1 - w_main),
+				"error estimate" };
 		int to_end = (double)np * T < spec->t_end * (1 - 1e-12) &&
 			     (spec->estimate == GB_ESTIMATE_FULL || np <= 4);
 
@@ -611,6 +623,8 @@ static gb_status make_spectrum(const gb_simulate_spec *spec, gb_simulate_result 
 
 	if (q->samples == 0)
 		return GB_OK;
+	if (spec->stage != NULL)
+		spec->stage("spectrum", -1, spec->stage_ctx);
 	dt = (res->t[res->n - 1] - res->t[0]) / (double)(res->spectrum_n - 1);
 	o.segments = q->segments;
 	o.overlap = q->overlap;

@@ -116,6 +116,16 @@ typedef struct gb_simulate_spec {
 	double target_error;            /* > 0: error-targeted mode (method and ode ignored) */
 	int estimate;                   /* a gb_estimate_kind (error-targeted mode: FULL) */
 	gb_simulate_spectrum spectrum;  /* the spectrum asked for (zeroed: none) */
+	/* Optional (NULL: none), for the caller's progress report: told the stage of the
+	 * call, a static string ("transient" and "recording" in a main run, before and
+	 * after spec.transient; "error estimate" in a companion or check run; "spectrum",
+	 * after the last run), and the forcing periods reached in the integration in
+	 * progress (tau / T; -1 in "spectrum"). Called just before each progress call of
+	 * a run (so never more often; a run without a progress function reports none) and
+	 * once as the spectrum starts, from the calling thread. It changes nothing in the
+	 * result. */
+	void (*stage)(const char *stage, double period, void *ctx);
+	void *stage_ctx;                /* its context */
 } gb_simulate_spec;
 
 /*

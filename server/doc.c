@@ -6,6 +6,7 @@
  */
 #include "server/doc.h"
 
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -76,6 +77,12 @@ int gb_doc_note(gb_buf *b, const gb_tasks_note *n)
 			gb_buf_double(b, n->value);
 		}
 	}
+	/* hundredths of a period: enough to watch, and no 17-digit noise */
+	gb_buf_puts(b, ",\"period\":");
+	if (n->period >= 0)
+		gb_buf_double(b, (double)(int64_t)(n->period * 100 + 0.5) / 100);
+	else
+		gb_buf_puts(b, "null");
 	return b->failed ? -1 : 0;
 }
 

@@ -20,7 +20,8 @@ int gb_doc_status(gb_buf *b, const gb_row *r, double progress, int cached, int w
 
 /* Append the members of a job's stage (a leading comma each): "stage" (null before the
  * job's tasks reported one) and, when it has one, "parameter" and "value" (the swept
- * parameter, or "period" for the forcing period reached). 0, or -1 on ENOMEM. */
+ * parameter); "period", the forcing periods reached in the integration in progress (to
+ * 0.01; null where the stage integrates none). 0, or -1 on ENOMEM. */
 int gb_doc_note(gb_buf *b, const gb_tasks_note *n);
 
 /* The problem as JSON text (malloc'd; caller frees), with instance when not NULL and

@@ -15,6 +15,8 @@
 
 #include <jansson.h>
 
+#include "server/hash.h"
+
 extern char **environ;
 
 int gb_launcher_init(gb_launcher *l, const char *cmd, size_t min_units, const char *db,
@@ -142,6 +144,29 @@ static void gb_launch_problem(const char *errpath, int status, const char *cmd,
 	json_decref(doc);
 }
 
+/* The records of a launched run seen so far: which units' values were listed. */
+typedef struct gb_launch_seen {
+	const gb_job *job;          /* borrowed */
+	const gb_task_sink *sink;   /* where the values go */
+	unsigned char *listed;      /* by unit: 1 once listed (or found unreadable) */
+	size_t units;               /* of the job */
+} gb_launch_seen;
+
+/* gb_store_task_each: a record not listed yet, its hash holding: list its values. */
+static int gb_launch_list_one(size_t task, const char *hash, const void *bytes, size_t len,
+			      void *ctx)
+{
+	gb_launch_seen *sn = ctx;
+	char h[GB_ID_LEN + 1];
+
+	if (task >= sn->units || sn->listed[task] || gb_hash_bytes(bytes, len, h) != 0 ||
+	    strcmp(h, hash) != 0)
+		return 0;
+	sn->listed[task] = 1;
+	gb_job_unit_items(sn->job, task, bytes, len, sn->sink);
+	return 0;
+}
+
 static void gb_launch_sleep_ms(long ms)
 {
 	struct timespec ts = { ms / 1000, (ms % 1000) * 1000000L };
@@ -151,8 +176,10 @@ static void gb_launch_sleep_ms(long ms)
 
 gb_status gb_launch_run(const gb_launcher *l, const char *id, const gb_job *job,
 			gb_store *store, gb_tasks_progress_fn progress, void *pctx,
-			gb_problem *prob)
+			const gb_task_sink *sink, gb_problem *prob)
 {
+	gb_launch_seen seen = { job, sink, NULL, 0 };
+	long long listed_at = 0;
 	char specpath[PATH_MAX], errpath[PATH_MAX], script[1200];
 	int specfd = -1, errfd = -1, status = 0, stopped = 0, i;
 	size_t units = gb_job_nunits(job);
@@ -163,6 +190,10 @@ gb_status gb_launch_run(const gb_launcher *l, const char *id, const gb_job *job,
 	long tick = 0;
 
 	specpath[0] = errpath[0] = '\0';
+	if (sink != NULL && sink->item != NULL && gb_job_units_are_tasks(job)) {
+		seen.units = units;
+		seen.listed = calloc(units, 1);   /* NULL: the values are not listed */
+	}
 	specfd = gb_launch_temp("spec", specpath, sizeof specpath);
 	errfd = gb_launch_temp("launch", errpath, sizeof errpath);
 	env = gb_launch_env();
@@ -218,6 +249,10 @@ gb_status gb_launch_run(const gb_launcher *l, const char *id, const gb_job *job,
 				frac = (double)n / (double)units;
 			if (frac > 0.99)
 				frac = 0.99;
+			/* new records: their finished values, for /partial */
+			if (seen.listed != NULL && n > listed_at &&
+			    gb_store_task_each(store, id, gb_launch_list_one, &seen) == GB_STORE_OK)
+				listed_at = n;
 		}
 		if (!stopped && progress != NULL && progress(frac, pctx)) {
 			stopped = 1;
@@ -257,5 +292,6 @@ out:
 	if (errpath[0] != '\0')
 		unlink(errpath);
 	free(env);
+	free(seen.listed);
 	return rc;
 }

@@ -42,11 +42,14 @@ int gb_launcher_init(gb_launcher *l, const char *cmd, size_t min_units, const ch
 int gb_launcher_wants(const gb_launcher *l, const gb_job *job);
 /*
  * Run job id through the launcher and wait, calling progress(fraction, pctx) every 50 ms
- * (non-zero: stop the launched run). GB_OK: the result is in the store; GB_ECANCELED
- * when stopped; otherwise prob says why.
+ * (non-zero: stop the launched run). The finished values of the units the launched run
+ * records in the store (a job whose units are tasks) go to sink (may be NULL) as they
+ * appear, each unit's once, checked against its hash (looked at every 0.5 s, when the
+ * count of records grew). GB_OK: the result is in the store; GB_ECANCELED when stopped;
+ * otherwise prob says why.
  */
 gb_status gb_launch_run(const gb_launcher *l, const char *id, const gb_job *job,
 			gb_store *store, gb_tasks_progress_fn progress, void *pctx,
-			gb_problem *prob);
+			const gb_task_sink *sink, gb_problem *prob);
 
 #endif

@@ -449,7 +449,7 @@ static enum MHD_Result gb_job_partial(gb_server *srv, struct MHD_Connection *c,
 				      const char *url, const char *id)
 {
 	const char *fs = MHD_lookup_connection_value(c, MHD_GET_ARGUMENT_KIND, "from");
-	gb_tasks_note note = { "", "", 0 };
+	gb_tasks_note note = { "", "", 0, -1 };
 	size_t from = 0, len = 0, count = 0;
 	char *items = NULL, *end;
 	int truncated = 0, got;

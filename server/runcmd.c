@@ -77,13 +77,18 @@ static void gb_runner_stage(const char *stage, const char *param, double value, 
 	gb_tasks_stage(pctx, stage, param, value);
 }
 
+static void gb_runner_period(double period, void *pctx)
+{
+	gb_tasks_period(pctx, period);
+}
+
 /* gb_tasks_ops.run: one task, its problem (malloc'd) as the error. */
 static int gb_runner_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn progress,
 			  void *pctx, void **out, void **err)
 {
 	gb_runner *r = ctx;
 	gb_problem scratch, *p = calloc(1, sizeof *p);
-	gb_task_sink sink = { NULL, gb_runner_stage, pctx };   /* the stages, for the report */
+	gb_task_sink sink = { NULL, gb_runner_stage, pctx, gb_runner_period };   /* the report's */
 	gb_task_result *res = NULL;
 	gb_status rc = gb_job_run_task_sink(r->job, i, progress, pctx, &sink, &res,
 					    p != NULL ? p : &scratch);
@@ -198,7 +203,7 @@ static void gb_run_secs(char *out, size_t n, double s)
 /* One report of fraction f at elapsed ms (final: the run ended). */
 static void gb_run_report(gb_runprog *g, double f, int64_t ms, int final)
 {
-	char el[32], left[128] = "";
+	char el[32], left[192] = "";
 	double s = (double)ms / 1000.0;
 	int k, width = 30, fill = (int)(f * width + 0.5);
 	gb_tasks_note note;
@@ -210,15 +215,20 @@ static void gb_run_report(gb_runprog *g, double f, int64_t ms, int final)
 		gb_run_secs(t, sizeof t, s * (1 - f) / f);
 		snprintf(left, sizeof left, ", about %s left", t);
 	}
-	/* the stage the tasks report: ", sweep at gamma 2.71" */
+	/* the stage the tasks report: ", sweep at gamma 2.71", ", recording at period 412.5",
+	 * ", sweep at gamma 2.71, period 35.2" */
 	if (!final && gb_tasks_note_get(g->tasks, "run", &note) && note.stage[0] != '\0') {
 		size_t n = strlen(left);
 
 		if (note.param[0] != '\0')
-			snprintf(left + n, sizeof left - n, ", %s at %s %.6g", note.stage,
-				 note.param, note.value);
+			snprintf(left + n, sizeof left - n, ", %s at %s %.6g%s", note.stage,
+				 note.param, note.value, note.period >= 0 ? ", period" : "");
 		else
-			snprintf(left + n, sizeof left - n, ", %s", note.stage);
+			snprintf(left + n, sizeof left - n, ", %s%s", note.stage,
+				 note.period >= 0 ? " at period" : "");
+		n = strlen(left);
+		if (note.period >= 0)
+			snprintf(left + n, sizeof left - n, " %.1f", note.period);
 	}
 	if (g->mode == GB_RUN_PROGRESS_BAR) {
 		fputs("\rgimbal run: [", stderr);

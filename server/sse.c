@@ -101,13 +101,16 @@ static int gb_stream_progress_due(gb_stream *s, int64_t now, double *p)
  * time left at the mean rate so far, elapsed (1 - p) / p: null until 1 % is done and a
  * second has passed (an estimate from less says nothing). Progress never goes back
  * (server/tasks.c keeps each task's largest fraction), so neither does elapsed / p.
+ * Both are there on every kind's events: null while the start time is not known.
  */
 static void gb_stream_eta(const gb_stream *s, gb_buf *b, double p)
 {
 	double elapsed;
 
-	if (s->started_wall < 0)
+	if (s->started_wall < 0) {
+		gb_buf_puts(b, ",\"elapsed_s\":null,\"eta_s\":null");
 		return;
+	}
 	elapsed = (double)(gb_clock_wall_ms() - s->started_wall) / 1000.0;
 	if (elapsed < 0)
 		elapsed = 0;
@@ -166,7 +169,7 @@ static void gb_stream_fill(gb_stream *s)
 			return;
 	}
 	if (gb_stream_progress_due(s, now, &p)) {
-		gb_tasks_note note = { "", "", 0 };
+		gb_tasks_note note = { "", "", 0, -1 };
 
 		gb_buf_init(&tmp, 0);
 		gb_pool_note(srv->pool, s->id, &note);

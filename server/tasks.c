@@ -148,6 +148,7 @@ int gb_tasks_add(gb_tasks *s, const char *key, size_t n, const gb_tasks_ops *ops
 	if (j == NULL)
 		goto cleanup;
 	j->owner = s;
+	j->note.period = -1;
 	j->ops = ops;
 	j->ctx = ctx;
 	j->n = n;
@@ -390,6 +391,17 @@ void gb_tasks_stage(void *pctx, const char *stage, const char *param, double val
 	snprintf(n->stage, sizeof n->stage, "%s", stage != NULL ? stage : "");
 	snprintf(n->param, sizeof n->param, "%s", param != NULL ? param : "");
 	n->value = param != NULL ? value : 0;
+	n->period = -1;
+	pthread_mutex_unlock(&s->mu);
+}
+
+void gb_tasks_period(void *pctx, double period)
+{
+	gb_trun *r = pctx;
+	gb_tasks *s = r->job->owner;
+
+	pthread_mutex_lock(&s->mu);
+	r->job->note.period = period >= 0 ? period : -1;
 	pthread_mutex_unlock(&s->mu);
 }
 

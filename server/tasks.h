@@ -132,17 +132,21 @@ void gb_tasks_stop_all(gb_tasks *s, unsigned flags);
  * one JSON value, copied) to the job's partial log, in the order reported: up to
  * GB_TASKS_PARTIAL_MAX bytes a job, past which items are dropped and the log says
  * truncated. gb_tasks_stage records the stage the job is in (the last one reported by
- * any of its tasks): stage and param are copied (truncated to fit), param NULL for none.
+ * any of its tasks): stage and param are copied (truncated to fit), param NULL for none;
+ * the job's period is none again until gb_tasks_period, which records the forcing periods
+ * reached in the integration in progress (period < 0: none).
  */
 #define GB_TASKS_PARTIAL_MAX ((size_t)64 << 20)
 void gb_tasks_item(void *pctx, const char *item, size_t len);
 void gb_tasks_stage(void *pctx, const char *stage, const char *param, double value);
+void gb_tasks_period(void *pctx, double period);
 
 /* A job's last reported stage. */
 typedef struct gb_tasks_note {
 	char stage[32];     /* "" before any report */
 	char param[32];     /* "" for none */
 	double value;       /* the parameter's value (param != "") */
+	double period;      /* forcing periods reached in the run in progress; -1: none */
 } gb_tasks_note;
 
 /*

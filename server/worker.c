@@ -11,9 +11,11 @@
  * the job; so whoever sees `running` in the store while the daemon is up finds the job
  * in the scheduler, or in a slot that is claiming it.
  *
- * Task results live in memory only, until the job is reduced. A shutdown stops every job
+ * Task results live in memory until the job is reduced; a task of a job run as units that
+ * took GB_RECORD_MIN_S or more is also recorded in the store. A shutdown stops every job
  * (running tasks through their progress callback) and puts it back to queued: after the
- * restart it runs again from its first task, since no partial result is persisted.
+ * restart it runs again, taking the recorded tasks' outputs (whose finished values
+ * /partial lists as those of a task run now) and running the others.
  *
  * Locks: the pool's mutex guards the slots' claiming fields; it is taken before the
  * scheduler's (gb_pool_cancel) and before the queue's (the wake of gb_tasks_add). The
@@ -286,6 +288,11 @@ static void gb_run_stage(const char *stage, const char *param, double value, voi
 	gb_tasks_stage(pctx, stage, param, value);
 }
 
+static void gb_run_period(double period, void *pctx)
+{
+	gb_tasks_period(pctx, period);
+}
+
 /* gb_tasks_ops.run: task i of the job, with its problem (malloc'd) as the error. */
 static int gb_run_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn progress,
 		       void *pctx, void **out, void **err)
@@ -293,13 +300,13 @@ static int gb_run_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn p
 	gb_run *r = ctx;
 	gb_slot *s = worker;
 	gb_problem scratch, *p = calloc(1, sizeof *p);
-	gb_task_sink sink = { gb_run_item, gb_run_stage, pctx };
+	gb_task_sink sink = { gb_run_item, gb_run_stage, pctx, gb_run_period };
 	gb_task_result *res = NULL;
 	gb_status rc;
 
 	if (r->launched) {
 		rc = gb_launch_run(&r->pool->launcher, r->id, r->job, s->store, progress, pctx,
-				   p != NULL ? p : &scratch);
+				   &sink, p != NULL ? p : &scratch);
 		if (rc == GB_OK) {
 			free(p);
 			*out = NULL;
@@ -338,7 +345,7 @@ static int gb_run_unit_task(void *ctx, void *worker, size_t i, gb_tasks_progress
 	gb_slot *s = worker;
 	gb_problem *p = calloc(1, sizeof *p);
 	gb_unit_out *u = calloc(1, sizeof *u);
-	gb_task_sink sink = { gb_run_item, gb_run_stage, pctx };
+	gb_task_sink sink = { gb_run_item, gb_run_stage, pctx, gb_run_period };
 	double t0 = gb_clock_s();
 	gb_status rc;
 
@@ -353,6 +360,9 @@ static int gb_run_unit_task(void *ctx, void *worker, size_t i, gb_tasks_progress
 		u->bytes = r->pre[i];
 		u->len = r->prelen[i];
 		r->pre[i] = NULL;
+		/* its finished values are listed as if it had run now (at /partial) */
+		if (gb_job_unit_items(r->job, i, u->bytes, u->len, &sink) != GB_OK)
+			gb_log_job(r->id, "task %zu: its recorded values are not listed", i);
 		progress(1.0, pctx);
 		free(p);
 		*out = u;

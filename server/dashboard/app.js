@@ -691,6 +691,7 @@
 			job.stage = doc.stage;
 			job.parameter = doc.parameter;
 			job.value = doc.value;
+			job.period = doc.period;
 			if (job.status === "queued") job.status = "running";
 		} else {
 			Object.assign(job, doc);
@@ -714,7 +715,8 @@
 		if (s) s.textContent = job.status + (job.status === "running" ? " " + progressText(job) : "");
 	}
 
-	/* "42% · 3.1 s, about 4 s left · sweep at gamma 2.93 (value 85 of 201)": the fraction,
+	/* "42% · 3.1 s, about 4 s left · sweep at gamma 2.93 (value 85 of 201)", "... ·
+	 * recording at period 412.5": the fraction,
 	 * the stream's elapsed time and estimate, and the stage the events name with its
 	 * parameter value; without one, for a sweep the value its fraction points at (the
 	 * tasks of a sweep are its values, and a follow sweep goes through them in order at
@@ -733,6 +735,8 @@
 				const i = v ? v.indexOf(job.value) : -1;
 				if (i >= 0) t += " (value " + (i + 1) + " of " + v.length + ")";
 			}
+			/* the forcing period its run in progress reached (simulate, control) */
+			if (typeof job.period === "number") t += (job.parameter ? ", period " : " at period ") + job.period.toFixed(1);
 		} else if (v && v.length > 1) {
 			const i = Math.min(v.length - 1, Math.floor(p * v.length));
 			t += " · near " + (spec.parameter || (spec.sweep && spec.sweep.parameter) || "gamma") + " " + fmt(v[i]) +

@@ -4,7 +4,10 @@ test_events.py: GET /v1/jobs/{id}/events (Server-Sent Events).
 
 A job of a few seconds streams `progress` events (0 <= progress <= 1, non-decreasing) and
 a final `end` event with status done, then the server closes the stream. Each progress
-event carries elapsed_s (since the job started, non-decreasing) and eta_s (null, or >= 0).
+event carries elapsed_s (since the job started, non-decreasing) and eta_s (null, or >= 0),
+the stage and the period reached in the run in progress: a simulate job's main run
+("recording", its period never going back, within t_end / T) then its "error estimate";
+a control job's "uncontrolled run" and "controlled run" within their periods.
 An ihb continuation, whose own estimate of the work grows as it finds branches (it used to
 go 0.17 -> 0.12 -> 1), streams non-decreasing progress too. The stream of a job that is
 already done gives `status` and `end` at once and closes.
@@ -29,6 +32,8 @@ import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import harness  # noqa: E402
+
+T = 2 * 3.141592653589793 / 0.12        # the forcing period at the paper's eta
 
 
 def end_status(tc, data):
@@ -57,7 +62,7 @@ class Events(unittest.TestCase):
         names = [e for e, _, _ in events]
         print("\n  %d events in %.2f s: %s" % (len(events), took,
                                                  " ".join(sorted(set(names)))))
-        progress, elapsed = [], []
+        progress, elapsed, stages = [], [], []
         for e, data, _ in events:
             self.assertIn(e, ("status", "progress", "end"), "unknown event %r" % e)
             if e == "progress":
@@ -68,6 +73,12 @@ class Events(unittest.TestCase):
                 self.assertGreaterEqual(ev["elapsed_s"], 0, ev)
                 self.assertTrue(ev["eta_s"] is None or ev["eta_s"] >= 0, ev)
                 elapsed.append(ev["elapsed_s"])
+                # simulate's stages (no transient here: the main run records from 0)
+                # and the period reached in the run in progress: the main run's up to
+                # t_end / T, the error estimate's (prefix: its own run) up to as far
+                self.assertIn(ev["stage"], ("recording", "error estimate"), ev)
+                self.assertTrue(0 <= ev["period"] <= 3000.0 / T + 0.01, ev)
+                stages.append((ev["stage"], ev["period"]))
             elif e == "status":
                 harness.check_status_doc(self, json.loads(data), "status event", with_spec=False)
         self.assertGreaterEqual(len(progress), 1, "no progress event: %r" % names)
@@ -79,8 +90,37 @@ class Events(unittest.TestCase):
         self.assertEqual(names.count("end"), 1)
         self.assertEqual(end_status(self, events[-1][1]), "done")
         print("  progress: %d events, %.3f .. %.3f" % (len(progress), progress[0], progress[-1]))
+        rec = [q for st_, q in stages if st_ == "recording"]
+        self.assertEqual(rec, sorted(rec), "the main run's period went back: %r" % stages)
+        # the estimate follows the main run: no recording after it
+        names_ = [st_ for st_, _ in stages]
+        if "error estimate" in names_:
+            self.assertNotIn("recording", names_[names_.index("error estimate"):], stages)
+        print("  stages: %s" % " ".join("%s@%.1f" % (a, b) for a, b in stages[::max(1, len(stages) // 6)]))
         # the stream closed because the job ended
         self.assertEqual(self.d.status(job)["status"], "done")
+
+    def test_control_stages_and_periods(self):
+        # a constant torque from 100 T on for 1000 T (about 0.8 s of CPU a run, the two
+        # runs on the two workers): every progress event names one of the two runs and
+        # the period it reached, within the runs' 1100 T, and an ETA (null or >= 0)
+        spec = {"kind": "control", "periods": 1000, "transient_periods": 100,
+                "strategy": {"type": "constant_torque", "value": 0.05, "t_on_periods": 100}}
+        _, _, doc = self.d.submit(spec)
+        st, _, events, _ = self.d.events(doc["id"], timeout=120)
+        self.assertEqual(st, 200)
+        self.assertEqual(end_status(self, events[-1][1]), "done")
+        prog = [json.loads(d) for e, d, _ in events if e == "progress"]
+        self.assertGreaterEqual(len(prog), 1, events[:3])
+        for ev in prog:
+            self.assertIn(ev["stage"], ("uncontrolled run", "controlled run"), ev)
+            self.assertTrue(ev["period"] is not None and 0 <= ev["period"] <= 1100, ev)
+            self.assertIn("eta_s", ev)
+            self.assertTrue(ev["eta_s"] is None or ev["eta_s"] >= 0, ev)
+        for a, b in zip(prog, prog[1:]):
+            self.assertLessEqual(a["progress"], b["progress"])
+        print("\n  control: %s" % " | ".join("%s %.0f" % (ev["stage"], ev["period"])
+                                             for ev in prog[::max(1, len(prog) // 6)]))
 
     def test_continuation_progress_never_goes_back(self):
         # Fig. 11's branches (tests/figures/specs/ihbcont_plus.json, max_points 3 for a

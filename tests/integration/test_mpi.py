@@ -25,8 +25,9 @@ bytes with the cost block cut (its wall times are the units' own), exactly.
   daemon on the store then serves.
 - `gimbal serve --launcher 'mpirun ... -np 3' --launch-min-units 4`: a posted job of 8
   units runs through the launcher as an ordinary job (running with 0 < progress < 1 from
-  the recorded units, then done) and its result is the one-process run's bytes (cost
-  aside); a job of 3 units runs on the workers; DELETE of a launched job ends it
+  the recorded units, then done), the values of its recorded units are listed at /partial
+  while it runs (each once, equal to the result's), and its result is the one-process
+  run's bytes (cost aside); a job of 3 units runs on the workers; DELETE of a launched job ends it
   cancelled within 5 s and kills the launched run (its ranks are gone).
 
 Root-safe (OMPI_ALLOW_RUN_AS_ROOT, OMPI_ALLOW_RUN_AS_ROOT_CONFIRM) with inherited
@@ -366,11 +367,33 @@ class Mpi(unittest.TestCase):
         run = d.wait_until(job, lambda s: s["status"] == "running" and s["progress"] > 0,
                            60, "running with progress > 0")
         self.assertLess(run["progress"], 1)
+        # the values of the units the launched run recorded are listed at /partial
+        # while it runs (each once)
+        items, nxt = [], 0
+        while True:
+            st, _, pd = d.json("GET", "/v1/jobs/%s/partial?from=%d" % (job, nxt))
+            self.assertEqual(st, 200, pd)
+            if pd["status"] != "running":
+                break
+            items += pd["items"]
+            nxt = pd["next"]
+            time.sleep(0.1)
         self.assertEqual(d.wait_final(job, 120)["status"], "done")
         st, _, body = d.request("GET", "/v1/jobs/%s/result" % job)
         self.assertEqual(st, 200)
         self.assertEqual(cut_cost(body), cut_cost(ref),
                          "the launched job's result differs from the local run's")
+        res = json.loads(body)
+        idx = [it["index"] for it in items]
+        self.assertGreater(len(idx), 0, "no value listed while the launched run ran")
+        self.assertEqual(len(idx), len(set(idx)), "a value listed twice: %r" % idx)
+        for it in items:
+            k = it["index"]
+            self.assertEqual((it["value"], it["exponents"], it["error"]),
+                             (res["values"][k], res["exponents"][k], res["error"][k]),
+                             "listed value %d" % k)
+        print("\n  launched sweep: %d of %d values listed while it ran"
+              % (len(idx), len(res["values"])))
         self.assertIn("through the launcher (8 units)", d.stderr_text())
         # below the size: the workers
         small_ref = self.reference(self.write("lya.json", LYA))

@@ -16,6 +16,7 @@ test_run.py: `gimbal run spec.json` and the daemon give the same bytes and share
 """
 
 import json
+import math
 import os
 import pty
 import re
@@ -155,6 +156,33 @@ class Run(unittest.TestCase):
     SLOW = {"kind": "bifurcation", "parameter": "gamma", "from": 2.5, "to": 3.1, "count": 41,
             "mode": "follow", "initial": [1, 3, 0], "transient_periods": 200,
             "sample_periods": 64}
+
+    def test_progress_lines_simulate_stage(self):
+        # simulate's lines name the stage and the period reached: the transient below
+        # 50 T, the recording from 50 T to 100 T (1e6 RK4 steps, then the estimate's
+        # companion over 25 T at half the step)
+        self.addCleanup(os.environ.pop, "GIMBAL_PROGRESS_QUIET_MS", None)
+        os.environ["GIMBAL_PROGRESS_QUIET_MS"] = "0"
+        T = 2 * math.pi / 0.12
+        spec = self.write("sim.json", json.dumps(
+            {"kind": "simulate", "t_end": 100 * T, "transient": 50 * T,
+             "integrator": {"method": "rk4", "h": T / 10000}}))
+        p = self.run_ok(["run", spec, "--no-cache"])
+        lines = p.stderr.decode().strip().splitlines()
+        print("\n  lines: %s" % " | ".join(lines))
+        seen = []
+        for ln in lines[:-1]:
+            m = re.search(r", (transient|recording|error estimate) at period ([\d.]+)$", ln)
+            self.assertIsNotNone(m, ln)
+            stage, per = m.group(1), float(m.group(2))
+            lo, hi = {"transient": (0, 50.05), "recording": (49.95, 100.05),
+                      "error estimate": (0, 25.05)}[stage]
+            self.assertTrue(lo <= per <= hi, ln)
+            seen.append(stage)
+        self.assertGreater(len(seen), 0, lines)
+        order = ["transient", "recording", "error estimate"]
+        self.assertEqual([order.index(a) for a in seen], sorted(order.index(a) for a in seen),
+                         "the stages came out of order: %r" % seen)
 
     def test_progress_lines_bar_none(self):
         # The pauses shortened (lines from the start instead of after 2 s, the bar redrawn

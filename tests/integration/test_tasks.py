@@ -22,7 +22,8 @@ another method, as FAILING's rk4, makes every value a task).
 - finished tasks survive a kill -9 (the sweep, and a control scan of scalar rows): each
   task that took 0.2 s or more is recorded in the store (its output bytes and their SHA-256), the restarted attempt takes the recorded
   ones instead of running them (the log says how many), the result is the same bytes,
-  and the records are gone once the job is done.
+  and the records are gone once the job is done; a sweep's restored values are listed at
+  /partial while the rest runs, equal to the result's.
 
     python3 tests/integration/test_tasks.py --gimbal build/it/gimbal
 """
@@ -241,7 +242,7 @@ class Tasks(unittest.TestCase):
 
     def test_kill9_keeps_finished_tasks(self):
         # 4 tasks (groups of 8 values) of 1564 periods each: ~0.5 s of CPU per task
-        self.kill9_keeps_finished_tasks(heavy(count=32, transient=1500), "sweep")
+        self.kill9_keeps_finished_tasks(heavy(count=32, transient=1500), "sweep", group=8)
 
     def test_kill9_keeps_finished_control_tasks(self):
         # a control scan of scalar rows: the uncontrolled run and 3 values, 1505
@@ -253,7 +254,7 @@ class Tasks(unittest.TestCase):
                 "scan": {"parameter": "value", "from": 0, "to": 0.04, "count": 3}}
         self.kill9_keeps_finished_tasks(spec, "control scan")
 
-    def kill9_keeps_finished_tasks(self, spec, what):
+    def kill9_keeps_finished_tasks(self, spec, what, group=0):
         db = os.path.join(self.tmp, "records.db")
         d = self.daemon(1, db=db)
         # The kill follows the first task row seen in the store (polled every 10 ms),
@@ -276,7 +277,29 @@ class Tasks(unittest.TestCase):
             if recorded < 1:
                 time.sleep(0.01)
         d.kill9()
+        con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
+        try:
+            restored = [r[0] for r in con.execute("SELECT task FROM tasks WHERE job=?", (job,))]
+        finally:
+            con.close()
         d.start()
+        # the restored tasks' values are listed at /partial while the rest runs (a sweep:
+        # group values a task), once each
+        items, nxt = [], 0
+        while group:
+            st, _, doc = d.json("GET", "/v1/jobs/%s/partial?from=%d" % (job, nxt))
+            self.assertEqual(st, 200, doc)
+            if doc["status"] != "running":
+                if doc["status"] in harness.FINAL:
+                    break
+                time.sleep(0.01)
+                continue
+            items += doc["items"]
+            nxt = doc["next"]
+            if {i["index"] for i in items} >= {t * group + k for t in restored
+                                               for k in range(group)}:
+                break
+            time.sleep(0.01)
         final = d.wait_final(job, 600)
         self.assertEqual(final["status"], "done", final)
         log = d.stderr_text()
@@ -288,6 +311,18 @@ class Tasks(unittest.TestCase):
         self.assertEqual(st, 200)
         self.assertEqual(no_wall(body), no_wall(self.run_cli(spec, 1)),
                          "the %s finished from its records differs from gimbal run" % what)
+        if group:
+            res = json.loads(body)
+            idx = [i["index"] for i in items]
+            self.assertEqual(len(idx), len(set(idx)), "a value listed twice: %r" % idx)
+            want = {t * group + k for t in restored for k in range(group)}
+            self.assertTrue(want <= set(idx), "restored values %r not all listed while "
+                            "running: %r" % (sorted(want), sorted(idx)))
+            for it in items:
+                k = it["index"]
+                self.assertEqual((it["value"], it["points"], it["period"], it["winding"]),
+                                 (res["values"][k], res["points"][k], res["period"][k],
+                                  res["winding"][k]), "listed value %d" % k)
         self.assertEqual(d.stop(), 0)
         con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
         try:
