@@ -27,6 +27,8 @@ typedef struct gb_trun {
 	struct gb_trun *next;   /* in its job's list of running tasks */
 	gb_tjob *job;           /* the job */
 	double fraction;        /* last fraction reported, in [0, 1] */
+	gb_tasks_note note;     /* its own last stage and period (the job's note is the one
+				 * of the task that reported last) */
 } gb_trun;
 
 struct gb_tjob {
@@ -294,7 +296,7 @@ static int gb_tjob_run(gb_tasks *s, gb_tjob *j, size_t i, gb_trun *r, void *work
 
 int gb_tasks_run_one(gb_tasks *s, void *worker)
 {
-	gb_trun r = { NULL, NULL, 0 };
+	gb_trun r = { NULL, NULL, 0, { "", "", 0, -1 } };
 	gb_tjob *j;
 	size_t i;
 
@@ -385,13 +387,21 @@ void gb_tasks_stage(void *pctx, const char *stage, const char *param, double val
 {
 	gb_trun *r = pctx;
 	gb_tasks *s = r->job->owner;
-	gb_tasks_note *n = &r->job->note;
+	gb_tasks_note n;
 
+	snprintf(n.stage, sizeof n.stage, "%s", stage != NULL ? stage : "");
+	snprintf(n.param, sizeof n.param, "%s", param != NULL ? param : "");
+	n.value = param != NULL ? value : 0;
+	n.period = -1;
 	pthread_mutex_lock(&s->mu);
-	snprintf(n->stage, sizeof n->stage, "%s", stage != NULL ? stage : "");
-	snprintf(n->param, sizeof n->param, "%s", param != NULL ? param : "");
-	n->value = param != NULL ? value : 0;
-	n->period = -1;
+	/* The same stage again (a kind may report it with every fraction): the task's period
+	 * stays, and the job's note is left to the next period, so that the job never shows
+	 * a stage with another task's period, nor a running stage without its period. */
+	if (strcmp(n.stage, r->note.stage) != 0 || strcmp(n.param, r->note.param) != 0 ||
+	    n.value != r->note.value) {
+		r->note = n;
+		r->job->note = n;
+	}
 	pthread_mutex_unlock(&s->mu);
 }
 
@@ -401,7 +411,8 @@ void gb_tasks_period(void *pctx, double period)
 	gb_tasks *s = r->job->owner;
 
 	pthread_mutex_lock(&s->mu);
-	r->job->note.period = period >= 0 ? period : -1;
+	r->note.period = period >= 0 ? period : -1;
+	r->job->note = r->note;      /* this task's stage with its period, together */
 	pthread_mutex_unlock(&s->mu);
 }
 

@@ -132,9 +132,11 @@ void gb_tasks_stop_all(gb_tasks *s, unsigned flags);
  * one JSON value, copied) to the job's partial log, in the order reported: up to
  * GB_TASKS_PARTIAL_MAX bytes a job, past which items are dropped and the log says
  * truncated. gb_tasks_stage records the stage the job is in (the last one reported by
- * any of its tasks): stage and param are copied (truncated to fit), param NULL for none;
- * the job's period is none again until gb_tasks_period, which records the forcing periods
- * reached in the integration in progress (period < 0: none).
+ * any of its tasks; a task reporting its own stage again changes nothing): stage and
+ * param are copied (truncated to fit), param NULL for none; its period is none until
+ * gb_tasks_period, which records the forcing periods reached in the task's integration in
+ * progress (period < 0: none) and makes the task's stage and period the job's together,
+ * so that the job never shows one task's stage with another's period.
  */
 #define GB_TASKS_PARTIAL_MAX ((size_t)64 << 20)
 void gb_tasks_item(void *pctx, const char *item, size_t len);

@@ -82,6 +82,47 @@
 		return sw;
 	}
 
+	/* Room left and right of a title line, px. */
+	const TITLE_MARGIN = 4;
+
+	/* A title laid out for a plot w px wide: at 12 px bold on one line when it fits, else
+	 * wrapped at spaces onto two lines, else at 11 and then 10 px on as many lines as it
+	 * takes (a word wider than the plot is cut into pieces that fit). {lines, font, lh}. */
+	function titleLayout(g, title, w) {
+		const max = Math.max(40, w - 2 * TITLE_MARGIN);
+		let best = null;
+		for (const px of [12, 11, 10]) {
+			const font = "600 " + px + "px system-ui, sans-serif";
+			g.font = font;
+			const lines = wrapText(g, String(title || ""), max);
+			best = { lines, font, lh: px + 3 };
+			if (lines.length <= (px === 12 ? 2 : 3)) break;
+		}
+		return best;
+	}
+
+	/* text broken into lines no wider than max px at g's font: at spaces, and inside a
+	 * word only when the word alone is wider. */
+	function wrapText(g, text, max) {
+		const out = [];
+		let line = "";
+		for (let word of text.split(/\s+/).filter((x) => x !== "")) {
+			const joined = line ? line + " " + word : word;
+			if (g.measureText(joined).width <= max) { line = joined; continue; }
+			if (line) out.push(line);
+			line = "";
+			while (g.measureText(word).width > max) {
+				let k = word.length - 1;
+				while (k > 1 && g.measureText(word.slice(0, k)).width > max) k--;
+				out.push(word.slice(0, k));
+				word = word.slice(k);
+			}
+			line = word;
+		}
+		if (line || out.length === 0) out.push(line);
+		return out;
+	}
+
 	class Plot {
 		/* el: the element to fill; opts: {title, xlabel, ylabel, logX, logY, logToggle,
 		 * caption (string, array or function giving the lines printed under an export),
@@ -238,9 +279,10 @@
 		frame() {
 			const v = this.view || this.bounds();
 			const w = this.cssW, h = this.cssH;
-			const T = PAD.top, B = h - PAD.bottom;
-			const yt = this.yTicks(v, B - T);
 			const g = this.measure || (this.measure = document.createElement("canvas").getContext("2d"));
+			const title = titleLayout(g, this.opts.title, w);
+			const T = PAD.top + (title.lines.length > 1 ? (title.lines.length - 1) * title.lh : 0), B = h - PAD.bottom;
+			const yt = this.yTicks(v, B - T);
 			g.font = FONT;
 			let tw = 0;
 			for (const t of yt) tw = Math.max(tw, g.measureText(fmt(t)).width);
@@ -250,7 +292,7 @@
 			const ax = fx(v.x0), bx = fx(v.x1), ay = fy(v.y0), by = fy(v.y1);
 			const sx = (R - L) / (bx - ax), sy = (B - T) / (by - ay);
 			return {
-				v, L, R, T, B, yt, tw,
+				v, L, R, T, B, yt, tw, title,
 				px: (x) => L + (fx(x) - ax) * sx,
 				py: (y) => B - (fy(y) - ay) * sy,
 				dx: (p) => { const t = ax + (p - L) / sx; return this.opts.logX ? Math.pow(10, t) : t; },
@@ -324,9 +366,17 @@
 			g.textAlign = "center";
 			g.textBaseline = "bottom";
 			g.fillText(o.xlabel, (F.L + F.R) / 2, this.cssH - 4);
-			g.font = "600 " + FONT;
+			/* the title over the plot area, wrapped or shrunk to the width (titleLayout),
+			 * each line kept inside the picture */
+			g.font = F.title.font;
 			g.textBaseline = "top";
-			g.fillText(o.title, (F.L + F.R) / 2, 6);
+			this.titleBoxes = [];
+			F.title.lines.forEach((line, i) => {
+				const lw = g.measureText(line).width;
+				const x = Math.max(lw / 2 + TITLE_MARGIN, Math.min(this.cssW - lw / 2 - TITLE_MARGIN, (F.L + F.R) / 2));
+				g.fillText(line, x, 6 + i * F.title.lh);
+				this.titleBoxes.push({ text: line, x0: x - lw / 2, x1: x + lw / 2, y: 6 + i * F.title.lh });
+			});
 			g.font = FONT;
 			g.save();
 			/* the label's centre line: left of the widest tick label by 5 px and half a line */

@@ -601,6 +601,39 @@ test("exports: SVG with the legend and parameters, PNG at twice the pixels", asy
 	assert.deepEqual(consoleErrors, []);
 });
 
+test("long plot titles are wrapped or shrunk to the plot's width, never clipped", async () => {
+	/* a plot 566 px wide (the figures' screenshots), with titles longer than that: a
+	 * sentence (wrapped at spaces), and one word wider than the plot (cut into pieces) */
+	const long = "Largest Lyapunov exponent against gain (delayed_feedback; bars: +- error) over the scan of every strategy parameter";
+	const word = "x".repeat(140);
+	const out = await page.evaluate(([titles]) => titles.map((title) => {
+		const holder = document.createElement("div");
+		holder.style.cssText = "width: 566px; position: absolute; left: 0; top: 0";
+		document.body.append(holder);
+		const p = new window.GbPlot.Plot(holder, { title, xlabel: "gain", ylabel: "lambda" });
+		p.add({ name: "a", kind: "line", x: [0, 1], y: [0, 1] });
+		p.draw();
+		const F = p.frame();
+		const r = { w: p.cssW, T: F.T, lh: F.title.lh, font: F.title.font, boxes: p.titleBoxes };
+		holder.remove();
+		return r;
+	}), [[long, word]]);
+	for (const [k, r] of out.entries()) {
+		assert.ok(r.boxes.length >= 2, "wrapped: " + JSON.stringify(r.boxes));
+		for (const b of r.boxes)
+			assert.ok(b.x0 >= 0 && b.x1 <= r.w, "inside the " + r.w + " px: " + JSON.stringify(b));
+		const last = r.boxes[r.boxes.length - 1];
+		assert.ok(last.y + r.lh <= r.T, "the plot area starts below the title's last line");
+		assert.equal(r.boxes.map((b) => b.text).join(k === 0 ? " " : ""), k === 0 ? long : word, "nothing of the title lost");
+	}
+	/* and every plot drawn so far keeps its title inside its canvas */
+	const bad = await page.evaluate(() => window.gimbalDashboard.state.plots
+		.filter((p) => p.cssW && (p.titleBoxes || []).some((b) => b.x0 < 0 || b.x1 > p.cssW))
+		.map((p) => p.opts.title));
+	assert.deepEqual(bad, []);
+	assert.deepEqual(consoleErrors, []);
+});
+
 test("a click on a diagram opens a simulate job at that parameter value", async () => {
 	const id = await runJob(await presetSpec("fig2-quick", { count: 21, transient_periods: 20 }));
 	await page.evaluate((i) => window.gimbalDashboard.openJob(i), id);

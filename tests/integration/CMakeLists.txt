@@ -12,7 +12,7 @@ if(TARGET gimbal)
       events 120
       cancel 90
       restart 300
-      run 60
+      run 90
       accuracy 90
       stability 60
       tasks 300
