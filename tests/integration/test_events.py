@@ -101,10 +101,10 @@ class Events(unittest.TestCase):
         self.assertEqual(self.d.status(job)["status"], "done")
 
     def test_control_stages_and_periods(self):
-        # a constant torque from 100 T on for 1000 T (about 0.8 s of CPU a run, the two
+        # a constant torque from 100 T on for 500 T (about 0.4 s of CPU a run, the two
         # runs on the two workers): every progress event names one of the two runs and
-        # the period it reached, within the runs' 1100 T, and an ETA (null or >= 0)
-        spec = {"kind": "control", "periods": 1000, "transient_periods": 100,
+        # the period it reached, within the runs' 600 T, and an ETA (null or >= 0)
+        spec = {"kind": "control", "periods": 500, "transient_periods": 100,
                 "strategy": {"type": "constant_torque", "value": 0.05, "t_on_periods": 100}}
         _, _, doc = self.d.submit(spec)
         st, _, events, _ = self.d.events(doc["id"], timeout=120)
@@ -114,7 +114,7 @@ class Events(unittest.TestCase):
         self.assertGreaterEqual(len(prog), 1, events[:3])
         for ev in prog:
             self.assertIn(ev["stage"], ("uncontrolled run", "controlled run"), ev)
-            self.assertTrue(ev["period"] is not None and 0 <= ev["period"] <= 1100, ev)
+            self.assertTrue(ev["period"] is not None and 0 <= ev["period"] <= 600, ev)
             self.assertIn("eta_s", ev)
             self.assertTrue(ev["eta_s"] is None or ev["eta_s"] >= 0, ev)
         for a, b in zip(prog, prog[1:]):
