@@ -195,7 +195,9 @@ static gb_status sec_run(const gb_section_spec *s, int settle, double *eb,
 	double T, t0 = now_s(), last = t0, t_switch, *P = NULL;
 	long ntot, n = 1, k = 0, N = s->transient_periods, pmax, jump_at = -1, sp = 0;
 	long first = N;          /* the first sampled section index */
-	double shift = 0;        /* added to the sampled betas (the turns of N - first) */
+	double x0[3];            /* the start, beta reduced modulo 2 pi (section.h) */
+	double shift;            /* added to the sampled betas: the start's whole turns,
+				  * and those of N - first once ended early */
 	unsigned long steps = 0;
 	gb_status rc;
 
@@ -211,6 +213,9 @@ static gb_status sec_run(const gb_section_spec *s, int settle, double *eb,
 	if (s->transient_periods < 0 || s->sample_periods < 1 || s->method == NULL)
 		return gb_error_set(err, GB_EINVAL, "sample_periods",
 				    "need transient_periods >= 0, sample_periods >= 1, a method");
+	memcpy(x0, s->initial, sizeof x0);
+	x0[1] = remainder(s->initial[1], 2 * M_PI);
+	shift = s->initial[1] - x0[1];
 	T = gb_model_period(&s->model);
 	ntot = s->transient_periods + s->sample_periods - 1;  /* the last section index */
 	pmax = s->sample_periods / 2 < GB_SECTION_PERIOD_MAX ? s->sample_periods / 2
@@ -226,13 +231,13 @@ static gb_status sec_run(const gb_section_spec *s, int settle, double *eb,
 				    s->sample_periods);
 	}
 	if (settle)
-		memcpy(P, s->initial, 3 * sizeof *P);
+		memcpy(P, x0, 3 * sizeof *P);
 	ode = gb_ode_new(s->method, &sys, &s->ode, err);
 	if (ode == NULL) {
 		rc = err ? err->code : GB_ENOMEM;
 		goto fail;
 	}
-	rc = gb_ode_reset(ode, 0.0, s->initial);
+	rc = gb_ode_reset(ode, 0.0, x0);
 	if (rc != GB_OK) {
 		gb_error_set(err, rc, "initial", "the right-hand side is not finite at the start");
 		goto fail;
@@ -270,7 +275,7 @@ static gb_status sec_run(const gb_section_spec *s, int settle, double *eb,
 				double turns = (double)lround((gb_ode_x(ode)[1] -
 							       P[3 * (n - sp) + 1]) / (2 * M_PI));
 
-				shift = 2 * M_PI * turns * (double)((N - n) / sp);
+				shift += 2 * M_PI * turns * (double)((N - n) / sp);
 				res->transient_used = n;
 				res->settle_period = (int)sp;
 				first = n;

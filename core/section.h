@@ -20,6 +20,16 @@
  * is the same integer from every sample). The fraction is not reduced: 15 / 20 is a
  * period-20 orbit, 3 / 4 a period-4 one.
  *
+ * The start's beta: integrated reduced modulo 2 pi (the flow is 2 pi periodic in beta),
+ * the whole turns taken off added back to every sampled beta. A follow-mode branch
+ * hands each value the previous one's last point, beta not wrapped, and on a rotating
+ * branch beta grows by 2 pi a period: some 3.3e5 rad after 73 values of 728 periods,
+ * where one ulp is 5.8e-11 rad, so every step's increment of beta was rounded to that
+ * and the section points scattered by some 5e-7 about their cycle (at gamma 3.0656 on
+ * R+, dop853 rtol 1e-8, 600 + 128 periods: period 8, lag-4 residual 4.6e-7, from the
+ * state whose reduced beta gives period 4 with a residual of 1.3e-8, and 4 with 4.6e-8
+ * after 3000 periods).
+ *
  * Early end of the transient (settle_tol > 0, no torque): the transient is N =
  * transient_periods periods, but on a stable periodic orbit the section points have
  * settled long before (strong damping: some 5 to 20 periods near a period-1 or -2 orbit

@@ -33,7 +33,13 @@
  *     so the wound-on turns are checked too) and 2.7 (period 2: the phase of the full
  *     transient) the points within settle_tol plus both samples' residuals, element by
  *     element with beta not reduced, after fewer transient periods; at 2.6 (chaos) the
- *     whole transient runs.
+ *     whole transient runs;
+ *   - a start whose beta has grown by many turns (a follow-mode branch's handoff: at gamma
+ *     3.0656, beta 333455.19558564265 after 73 values on R+) gives the sample of the same
+ *     start with beta reduced modulo 2 pi (dop853 rtol 1e-8, 600 + 128 periods): period 4
+ *     (as 3000 periods give) both, the points within 1e-8 element by element once the
+ *     whole turns are taken off (integrated at the large beta itself, the points scattered
+ *     by 4.6e-7 and read period 8).
  */
 #include <math.h>
 #include <stdio.h>
@@ -411,8 +417,43 @@ static void check_early_end(void)
 	}
 }
 
+static void check_large_beta(void)
+{
+	const double b = 333455.19558564265, off = b - remainder(b, 2 * M_PI);
+	gb_section_spec s;
+	gb_section_result big, small;
+	double d = 0;
+	long k;
+
+	memset(&s, 0, sizeof s);
+	gb_model_init_paper(&s.model);
+	s.model.gamma = 3.0656;
+	s.initial[0] = 0.076054230712457413;
+	s.initial[1] = b;
+	s.initial[2] = 0.20042749417576558;
+	s.transient_periods = 600;
+	s.sample_periods = 128;
+	s.method = &gb_stepper_dop853;
+	s.ode.rtol = 1e-8;
+	s.ode.atol = 1e-10;
+	GB_CHECK(gb_section_run(&s, NULL, NULL, &big, NULL) == GB_OK, "large beta runs");
+	s.initial[1] = remainder(b, 2 * M_PI);
+	GB_CHECK(gb_section_run(&s, NULL, NULL, &small, NULL) == GB_OK, "reduced beta runs");
+	for (k = 0; k < 3 * big.n && k < 3 * small.n; k++)
+		d = fmax(d, fabs(big.x[k] - (k % 3 == 1 ? off : 0) - small.x[k]));
+	printf("beta %.17g: period %d (residual %.3g), reduced: %d (%.3g), points within %.3g\n",
+	       b, big.period, big.residual, small.period, small.residual, d);
+	GB_CHECK(big.period == 4 && small.period == 4, "gamma 3.0656: period 4 from a large "
+		 "beta (%d) and from its reduction (%d)", big.period, small.period);
+	GB_CHECK(big.n == 128 && small.n == 128 && d <= 1e-8, "the same points less the turns: "
+		 "%.3g", d);
+	gb_section_result_clear(&big);
+	gb_section_result_clear(&small);
+}
+
 int main(void)
 {
+	check_large_beta();
 	check_early_end();
 	check_synthetic();
 	check_every_period();
