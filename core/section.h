@@ -33,23 +33,47 @@
  * Early end of the transient (settle_tol > 0, no torque): the transient is N =
  * transient_periods periods, but on a stable periodic orbit the section points have
  * settled long before (strong damping: some 5 to 20 periods near a period-1 or -2 orbit
- * of the paper's diagram). At each section time n < N, for each candidate p = 1, 2, ..,
- * p_max (the sample's) with e_n = |P_n - P_{n-p}| < tol, the differences e_m = |P_m -
- * P_{m-p}| over two windows of W = max(p, 6) periods, (n - 2W, n - W] and (n - W, n],
- * give their maxima E_a and E_b; with the decay per p periods rho = (E_b / E_a)^(p / W),
- * the points still to come move P_n by at most about
- *   B = E_b max(1, min(rho / (1 - rho), ceil((N - n) / p)))   (rho >= 1: the second)
- * (the sum of the future e's, each at most E_b rho^j; at least E_b, since at the
- * integration's noise floor the e's stop decaying and the ratio says nothing). When B <=
- * settle_tol, the run goes on r = (N - n) mod p periods to n + r (N's phase of the
- * cycle) and samples from there, on the same steps, its betas advanced by 2 pi turns
- * (N - n - r) / p (the whole turns of one cycle, as the full transient would have wound
- * them). So the sample equals the full transient's within settle_tol, beyond the
+ * of the paper's diagram). Two stages:
+ *  1. A proposal (cheap, at every section time n < N): the first candidate p = 1, 2, ..,
+ *     p_max (the sample's) with e_n = |P_n - P_{n-p}| < tol whose differences e_m over
+ *     two windows of W = max(p, 6) periods, (n - 2W, n - W] and (n - W, n], with maxima
+ *     E_a and E_b, decay per p periods by rho = (E_b / E_a)^(p / W) and bound the rest
+ *     of the motion by B = E_b max(1, min(rho / (1 - rho), ceil((N - n) / p))) <=
+ *     settle_tol. From then on p is the cycle tested, at the section times n' = n + (N -
+ *     n) mod p + k p (N's phase of the cycle).
+ *  2. The decision (the linear test, at those n'): the one-period Jacobians A_1 .. A_p of
+ *     the run's own section points P_{n'-p} .. P_{n'-1} (the variational equations over
+ *     one period each, dop853 at rtol 1e-9, computed once) give the p-period map's
+ *     Jacobian M = A_p .. A_1. If any multiplier (eigenvalue of M) has |mu| >=
+ *     GB_SECTION_SETTLE_MU = 0.9, the value is near a bifurcation (a period doubling has
+ *     a multiplier near -1 at the lower period, +1 at p) and its whole transient runs.
+ *     Else, with e = P_{n'} - P_{n'-p}, the p-map's fixed point x* (the cycle the full
+ *     transient reaches) lies at delta_0 = P_{n'} - x* = e + (M - I)^-1 e to first order,
+ *     and the sample would differ from the whole transient's by delta_j, delta_0 carried
+ *     on by the A's over the sample_periods points; the transient ends at n' once e_{n'}
+ *     < tol and max_j |delta_j| <= settle_tol (max norm, beta modulo 2 pi).
+ * Why it cannot be fooled by a slowly decaying split: near a doubling, the orbit of
+ * period q = p / 2 has a multiplier lambda near -1; points p apart then differ only by
+ * (lambda^2 - 1) times the q-split, so stage 1's windows can see a settled p-cycle while
+ * the q-split is still decaying (and stage 1 alone then reads period p where the whole
+ * transient gives q; in the measurements, the period 8 read at gamma 3.0656 came from the
+ * handoff's beta, above, and stage 1 matched the whole transient from the same start at
+ * every value of the paper-size diagram). Stage 2 measures the contraction instead of estimating it from
+ * differences: M's multiplier lambda^2 is near 1, which refuses the early end at once, and
+ * below the cut (M - I)^-1 recovers the whole distance to the cycle, the q-split
+ * included, whatever e's size. What is left is the second-order term of the
+ * linearisation (of the size |delta|^2, with |delta| <= settle_tol) and the Jacobians'
+ * error (1e-9 relative, amplified by (M - I)^-1, whose eigenvalues 1 / (mu - 1) are at
+ * most 10 in modulus below the cut).
+ * When it ends, the run samples from n' on, on the same steps, its betas advanced by 2 pi
+ * turns (N - n') / p (the whole turns of one cycle, as the full transient would have
+ * wound them). So the sample equals the full transient's within settle_tol, beyond the
  * scatter each sample has about the cycle (its residual). The check: the sample must
- * have a period q dividing p and repeat at p within max(4 E_b, settle_tol); otherwise
- * the value is integrated again with the whole transient (res->settle_redone, both
- * runs' cost counted). A torque is not T-periodic in general, so with one the whole
- * transient always runs.
+ * have a period q dividing p and repeat at p within max(4 E_b, settle_tol), E_b the
+ * largest e over its last p periods; otherwise the value is integrated again with the
+ * whole transient (res->settle_redone, both runs' cost counted). The Jacobians' cost is
+ * counted in the stats (nfe, steps). A torque is not T-periodic in general, so with one
+ * the whole transient always runs.
  */
 #ifndef GB_SECTION_H
 #define GB_SECTION_H
@@ -61,6 +85,7 @@
 
 #define GB_SECTION_PERIOD_MAX 64
 #define GB_SECTION_TOL_DEFAULT 1e-6
+#define GB_SECTION_SETTLE_MU 0.9   /* the early end's cut on the cycle's multipliers */
 
 typedef struct gb_section_spec {
 	gb_model model;                 /* parameters (checked) */
@@ -115,6 +140,8 @@ typedef struct gb_section_result {
 	int settle_period;     /* the p it ended early on (0: it did not) */
 	int settle_redone;     /* 1: it ended early, the check failed, the whole transient
 				* was run again */
+	double settle_mu;      /* the spectral radius of the tested cycle's p-period map
+				* (-1: none was tested) */
 } gb_section_result;
 
 /*

@@ -39,7 +39,15 @@
  *     start with beta reduced modulo 2 pi (dop853 rtol 1e-8, 600 + 128 periods): period 4
  *     (as 3000 periods give) both, the points within 1e-8 element by element once the
  *     whole turns are taken off (integrated at the large beta itself, the points scattered
- *     by 4.6e-7 and read period 8).
+ *     by 4.6e-7 and read period 8);
+ *   - the early end's linear test (section.h) near the period doubling of the branch from
+ *     (1, 3, 0) above gamma 3.08 (taylor rtol 1e-6, settle_tol 1e-7, as the paper-size
+ *     diagram; start: that branch's state at 3.081): at 3.082 (cycle tested p = 2,
+ *     multiplier 0.83) the transient ends early, with the whole transient's period and
+ *     points within settle_tol plus both residuals, and its multiplier is that of an
+ *     independent monodromy (gb_floquet_run over p T from the sample's first point)
+ *     within 1e-3; at 3.083 (0.90: at the cut) the whole transient runs and gives the
+ *     full run's points exactly.
  */
 #include <math.h>
 #include <stdio.h>
@@ -451,9 +459,63 @@ static void check_large_beta(void)
 	gb_section_result_clear(&small);
 }
 
+static void check_linear_end(void)
+{
+	const double g[2] = { 3.082, 3.083 };
+	int i;
+
+	for (i = 0; i < 2; i++) {
+		gb_section_spec s;
+		gb_section_result a, b;
+		gb_floquet_result f;
+		double d = 0, mu = -1;
+		long k;
+
+		memset(&s, 0, sizeof s);
+		gb_model_init_paper(&s.model);
+		s.model.gamma = g[i];
+		s.initial[0] = -0.02542244535796239;
+		s.initial[1] = -0.2038548956548567;
+		s.initial[2] = -0.1423799614967477;
+		s.transient_periods = 300;
+		s.sample_periods = 64;
+		s.method = &gb_stepper_taylor;
+		s.ode.rtol = 1e-6;
+		s.ode.atol = 1e-8;
+		GB_CHECK(gb_section_run(&s, NULL, NULL, &a, NULL) == GB_OK, "full at %g", g[i]);
+		s.settle_tol = 1e-7;
+		GB_CHECK(gb_section_run(&s, NULL, NULL, &b, NULL) == GB_OK, "early at %g", g[i]);
+		for (k = 0; k < 3 * a.n && k < 3 * b.n; k++)
+			d = fmax(d, fabs(a.x[k] - b.x[k]));
+		if (b.settle_period > 0 && gb_floquet_run(&s.model, NULL, b.x, 0.0,
+				b.settle_period * gb_model_period(&s.model), &gb_stepper_dop853,
+				&(gb_ode_opts){ 1e-10, 1e-12, 0, 0, 0 }, &f, NULL) == GB_OK)
+			mu = hypot(f.mult[0][0], f.mult[0][1]);
+		printf("gamma %.3f linear test: p %d, multiplier %.4f (monodromy %.4f), %ld "
+		       "transient periods, period %d (full %d), points within %.3g\n", g[i],
+		       b.settle_period, b.settle_mu, mu, b.transient_used, b.period, a.period, d);
+		GB_CHECK(b.period == 1 && a.period == 1, "gamma %g: period 1", g[i]);
+		if (i == 0) {
+			GB_CHECK(b.transient_used < 300 && b.settle_mu < GB_SECTION_SETTLE_MU &&
+				 !b.settle_redone && d <= 1e-7 + a.residual + b.residual,
+				 "gamma %g: ends early (%ld) within 1e-7 (%.3g)", g[i],
+				 b.transient_used, d);
+			GB_CHECK(fabs(mu - b.settle_mu) <= 1e-3, "the multiplier %.6f, monodromy's "
+				 "%.6f", b.settle_mu, mu);
+		} else {
+			GB_CHECK(b.settle_mu >= GB_SECTION_SETTLE_MU && b.transient_used == 300 &&
+				 b.settle_period == 0 && d == 0, "gamma %g: multiplier %.4f at the "
+				 "cut: the whole transient, the same points", g[i], b.settle_mu);
+		}
+		gb_section_result_clear(&a);
+		gb_section_result_clear(&b);
+	}
+}
+
 int main(void)
 {
 	check_large_beta();
+	check_linear_end();
 	check_early_end();
 	check_synthetic();
 	check_every_period();
