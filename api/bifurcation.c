@@ -11,18 +11,22 @@
  * in follow mode the values form one task, each starting from the last section state of
  * the previous (one attractor's branch).
  *
- * Early end of the transient (transient_exit "early", opt-in: "full" is the default;
- * follow mode without a torque): gb_section_run with settle_tol = min(period_tol, rtol) / 10 (core/section.h:
- * the transient ends once the section points have settled on a period-p cycle, the bound
- * on what the rest of the transient would still move them within settle_tol, at the
- * cycle's phase of the full transient; checked on the sample, else the value is run
+ * Early end of the transient (transient_exit "early", the default; follow mode without a
+ * torque): gb_section_run with settle_tol = min(period_tol, rtol) / 10 (core/section.h:
+ * a window rule proposes a settled period-p cycle; a linear test decides, from the
+ * one-period Jacobians of the run's own section points: the p-map's multipliers below
+ * 0.9 in modulus (else the whole transient: near a bifurcation), and the distance to the
+ * p-map's fixed point, carried over the sample, within settle_tol; then it samples at
+ * the cycle's phase of the full transient, checked on the sample, else the value is run
  * again with the whole transient). A branch starts each value on the previous one's
  * attractor, so a periodic value settles in some 13-60 periods instead of 300; chaotic
- * values run the whole transient. Below the integration's noise floor (the scatter of a
- * periodic sample, its residual: some 1e-9 with dop853 at rtol 1e-8, 1e-10 with taylor
- * at 1e-6) the bound cannot be met, so at dop853's default rtol few values end early. Measured on the paper-size diagram, `gimbal bench
- * analyses --diagram`: see the README. tests/api/test_analyses.c compares a reduced
- * branch against transient_exit "full".
+ * values run the whole transient. Below the integration's noise floor the bound cannot
+ * be met. Measured on the paper-size diagram (both branches, taylor rtol 1e-6, 601
+ * values) against transient_exit "full": at each of the 732 values that ended early the
+ * whole transient from the same start gives the same period and points within 9.6e-8
+ * (settle_tol 1e-7); the branches' 19 period differences are all at values whose start
+ * differs (a chaotic value before them amplifies any difference of its start): see the
+ * README. tests/api/test_analyses.c compares a reduced branch against "full".
  *
  * Batched fixed mode: with dop853 and no hmax (the batch has none), with or without a
  * torque (each lane its own, of the model's kind: a torque sweep's values), a task is a group of GB_BIF_GROUP
@@ -67,7 +71,7 @@ typedef struct gb_bif_job {
 	int wrap;                  /* beta into (-pi, pi] in the result */
 	int lyapunov;              /* also the largest exponent per value */
 	double period_tol;         /* period detection tolerance */
-	int transient_exit;        /* 0 early (follow mode, no torque), 1 full */
+	int transient_exit;        /* 0 early (the default; follow mode, no torque), 1 full */
 	gb_integrator integ;       /* method and tolerances */
 } gb_bif_job;
 
@@ -134,16 +138,16 @@ const gb_fdesc gb_bifurcation_rows[] = {
 	  .dflt = GB_SECTION_TOL_DEFAULT, .doc = "Two section points closer than this are "
 	  "the same point (period detection).", .form = "{\"group\":\"Sweep\"}" },
 	{ .name = "transient_exit", .type = GB_F_ENUM, .off = BIF(transient_exit),
-	  .names = gb_bif_exits, .dflt = 1, .flags = GB_FD_OMIT_DEFAULT,
-	  .doc = "full (the default): every transient period. early (follow mode, opt-in: "
-	  "faster, some 13-60 transient periods for a periodic value on a branch; near a "
-	  "period doubling, where a multiplier nears -1, it can sample a slow transient: "
-	  "at gamma 3.0656 on R+ it read period 8 where the whole transient and 3000 periods "
-	  "give 4): in follow mode without a torque a value's transient ends once its "
-	  "section points have settled on a periodic cycle (the rest of the transient would "
-	  "move them by at most min(period_tol, rtol) / 10; checked on the sample, else "
-	  "the whole transient is run), at the cycle's phase of the whole transient. Fixed "
-	  "mode and torques always run every period.",
+	  .names = gb_bif_exits, .dflt = 0, .flags = GB_FD_OMIT_DEFAULT,
+	  .doc = "early (the default; follow mode without a torque): a value's transient ends "
+	  "once its section points have settled on a periodic cycle, decided by a linear "
+	  "test of that cycle: the multipliers of its p-period map from the run's own "
+	  "section points (any |mu| >= 0.9: near a bifurcation, the whole transient runs) "
+	  "and the distance to its fixed point, (M - I)^-1 of the last cycle's step, carried "
+	  "over the sample, at most min(period_tol, rtol) / 10; at the cycle's phase of the "
+	  "whole transient; checked on the sample, else the whole transient is run. Points "
+	  "then equal the whole transient's from the same start within that bound. full: "
+	  "every transient period. Fixed mode and torques always run every period.",
 	  .form = "{\"group\":\"Sweep\",\"more\":true}" },
 	{ .name = "lyapunov", .type = GB_F_BOOL, .off = BIF(lyapunov), .dflt = 0,
 	  .doc = "Also the largest Lyapunov exponent at each value (over sample_periods).",
@@ -622,16 +626,17 @@ static gb_status gb_bif_enc_acc(json_t *doc, const gb_bif_job *j, double errsum,
 	}
 	if (rc == GB_OK) {
 		double st = gb_bif_settle_tol(j);
-		char b[448];
+		char b[640];
 
 		if (st > 0)
 			snprintf(b, sizeof b, "early: a value's transient ends once its section "
-				 "points have settled on a period-p cycle, the rest of the transient "
-				 "bounded to move them by at most settle_tol = min(period_tol, rtol) "
-				 "/ 10 = %.3g (beyond the scatter of each sample, its residual), "
-				 "at the whole transient's phase; the sample then must "
-				 "have a period dividing p, else the whole transient is run "
-				 "(transient_periods_used per value)", st);
+				 "points have settled on a period-p cycle whose p-period map has "
+				 "every multiplier below 0.9 in modulus, the linearised distance "
+				 "of the sample to the whole transient's at most settle_tol = "
+				 "min(period_tol, rtol) / 10 = %.3g (beyond the scatter of each "
+				 "sample, its residual), at the whole transient's phase; the sample "
+				 "then must have a period dividing p, else the whole transient is "
+				 "run (transient_periods_used per value)", st);
 		else
 			snprintf(b, sizeof b, "full: every value runs transient_periods%s",
 				 j->transient_exit == 0 ? (j->sweep.follow ? " (a torque: not "

@@ -655,17 +655,18 @@ static void check_from_job(void)
 }
 
 /*
- * transient_exit "early" (opt-in) against "full" (the default) on a reduced branch: gamma 3.02 ..
+ * transient_exit "early" (the default) against "full" on a reduced branch: gamma 3.02 ..
  * 3.065 in 10 values from a state of the paper's branch from (1, 3, 0) (its end at
  * 3.015), period 1, the doubling to 2 near 3.052 and to 4 near 3.064, where the section
- * points settle slowly (the bound of core/section.h must then hold with rho near 1);
+ * points settle slowly (core/section.h's linear test must then hold with multipliers
+ * near its cut, or refuse);
  * taylor at rtol 1e-6 (the diagram's fastest setting, `gimbal bench analyses`), so
  * settle_tol = min(period_tol, rtol) / 10 = 1e-7. Every value periodic on both paths (no
  * chaos: a chaotic value amplifies any difference of its start). Checks: the same period
  * everywhere; at each value the points within settle_tol plus both runs' periodicity
- * residuals (each sample scatters about the cycle by its residual; measured: 8.0e-8 at
- * 3.055, which settled after 166 periods, elsewhere <= 2.3e-8); the early path
- * integrated less than half the transient periods (measured 394 of 3000), every value at
+ * residuals (each sample scatters about the cycle by its residual; measured: points
+ * within 6.9e-8 of the whole transient's); the early path
+ * integrated less than half the transient periods (measured 396 of 3000), every value at
  * least 13 (two windows of 6 periods and p), none redone; the full path 300 at each.
  */
 #define EARLY_BASE "{'kind':'bifurcation','from':3.02,'to':3.065,'count':10," \
@@ -681,9 +682,9 @@ static void check_early_exit(void)
 	long used = 0;
 	size_t i, k;
 
-	snprintf(spec, sizeof spec, EARLY_BASE, ",'transient_exit':'early'");
-	ja = parse(spec);
 	snprintf(spec, sizeof spec, EARLY_BASE, "");
+	ja = parse(spec);
+	snprintf(spec, sizeof spec, EARLY_BASE, ",'transient_exit':'full'");
 	jb = parse(spec);
 	if (ja == NULL || jb == NULL || gb_job_run(ja, NULL, NULL, &ta, NULL, &p) != GB_OK ||
 	    gb_job_run(jb, NULL, NULL, &tb, NULL, &p) != GB_OK) {

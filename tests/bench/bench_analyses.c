@@ -116,6 +116,7 @@ typedef struct branch {
 	double x0[3];          /* initial state */
 	int count;             /* values */
 	const char *method;    /* integration method */
+	const char *exit;      /* transient_exit asked for (NULL: the default) */
 	double rtol;           /* tolerance */
 	json_t *result;        /* the job's result */
 	double wall;           /* its wall time */
@@ -129,8 +130,9 @@ static void *branch_thread(void *arg)
 	snprintf(spec, sizeof spec, "{\"kind\":\"bifurcation\",\"from\":2.5,\"to\":3.1,\"count\":%d,"
 		 "\"transient_periods\":300,\"sample_periods\":64,\"mode\":\"follow\","
 		 "\"initial\":[%.17g,%.17g,%.17g],\"integrator\":{\"method\":\"%s\","
-		 "\"rtol\":%.17g,\"atol\":%.17g},\"transient_exit\":\"early\"}", b->count, b->x0[0], b->x0[1], b->x0[2],
-		 b->method, b->rtol, b->rtol / 100);
+		 "\"rtol\":%.17g,\"atol\":%.17g}%s%s%s}", b->count, b->x0[0], b->x0[1], b->x0[2],
+		 b->method, b->rtol, b->rtol / 100, b->exit ? ",\"transient_exit\":\"" : "",
+		 b->exit ? b->exit : "", b->exit ? "\"" : "");
 	b->result = run_spec(spec, &b->wall);
 	return NULL;
 }
@@ -200,12 +202,14 @@ static double cpu_s(void)
 }
 
 /* The diagram with one method at one tolerance: both branches, timed, then checked. */
-static int bench_diagram(const char *method, double rtol, int json, int quick)
+static int bench_diagram(const char *method, double rtol, const char *exit, int json,
+			 int quick)
 {
 	branch b[2] = {
-		{ "from (1, 3, 0)", { 1, 3, 0 }, 601, method, rtol, NULL, 0 },
-		{ "from (-2, -3, -2)", { -2, -3, -2 }, 601, method, rtol, NULL, 0 },
+		{ "from (1, 3, 0)", { 1, 3, 0 }, 601, method, exit, rtol, NULL, 0 },
+		{ "from (-2, -3, -2)", { -2, -3, -2 }, 601, method, exit, rtol, NULL, 0 },
 	};
+	const char *ex = exit ? exit : "default";
 	pthread_t th[2];
 	double t0, c0, wall, cpu, emax_all = 0;
 	int i, agree_all = 0, checked_all = 0;
@@ -241,21 +245,22 @@ static int bench_diagram(const char *method, double rtol, int json, int quick)
 		if (json)
 			printf("{\"bench\":\"diagram\",\"branch\":\"%s\",\"values\":%d,"
 			       "\"transient_periods\":300,\"sample_periods\":64,\"method\":\"%s\","
-			       "\"rtol\":%g,\"wall_s\":%.3f,\"rhs_evals\":%lld,\"steps\":%lld,"
+			       "\"transient_exit\":\"%s\",\"rtol\":%g,\"wall_s\":%.3f,\"rhs_evals\":%lld,\"steps\":%lld,"
 			       "\"transient_periods_used\":%lld,\"transient_redone\":%lld,"
 			       "\"period_agreement\":\"%d/%d\",\"max_point_error\":%.3e}\n",
-			       b[i].name, b[i].count, method, b[i].rtol, b[i].wall,
+			       b[i].name, b[i].count, method, ex, b[i].rtol, b[i].wall,
 			       (long long)json_integer_value(json_object_get(cost, "rhs_evals")),
 			       (long long)json_integer_value(json_object_get(cost, "steps")), used,
 			       (long long)json_integer_value(json_object_get(cost,
 								     "transient_redone")),
 			       agree, checked, emax);
 		else
-			printf("diagram %-18s %d values x 364 periods, %s rtol %g: %.2f s, "
+			printf("diagram %-18s %d values x 364 periods, %s rtol %g, transient_exit "
+			       "%s: %.2f s wall (loaded when shared), "
 			       "%lld steps, %lld RHS evaluations, %lld of %d transient periods "
 			       "(%lld redone); against dop853 rtol 1e-10 on %d values: period agrees "
 			       "on %d, max section-point error %.2e\n",
-			       b[i].name, b[i].count, method, b[i].rtol, b[i].wall,
+			       b[i].name, b[i].count, method, b[i].rtol, ex, b[i].wall,
 			       (long long)json_integer_value(json_object_get(cost, "steps")),
 			       (long long)json_integer_value(json_object_get(cost, "rhs_evals")),
 			       used, 300 * b[i].count,
@@ -264,14 +269,15 @@ static int bench_diagram(const char *method, double rtol, int json, int quick)
 			       checked, agree, emax);
 	}
 	if (json)
-		printf("{\"bench\":\"diagram\",\"method\":\"%s\",\"rtol\":%g,\"branches\":2,"
+		printf("{\"bench\":\"diagram\",\"method\":\"%s\",\"transient_exit\":\"%s\","
+		       "\"rtol\":%g,\"branches\":2,"
 		       "\"threads\":2,\"values\":%d,\"wall_s\":%.3f,\"cpu_s\":%.3f,\"target_s\":10,"
-		       "\"period_agreement\":\"%d/%d\",\"max_point_error\":%.3e}\n", method, rtol,
+		       "\"period_agreement\":\"%d/%d\",\"max_point_error\":%.3e}\n", method, ex, rtol,
 		       b[0].count, wall, cpu, agree_all, checked_all, emax_all);
 	else
-		printf("diagram %s rtol %g: both branches on 2 threads in %.2f s (%.2f s CPU; "
-		       "target 10 s%s), period agrees on %d/%d checked values, max section-point "
-		       "error %.2e\n", method, rtol, wall, cpu, quick ? " for 601 values" : "",
+		printf("diagram %s rtol %g, transient_exit %s: both branches on 2 threads in %.2f s "
+		       "wall, loaded when shared (%.2f s CPU; target 10 s%s), period agrees on %d/%d "
+		       "checked values, max section-point error %.2e\n", method, rtol, ex, wall, cpu, quick ? " for 601 values" : "",
 		       agree_all, checked_all, emax_all);
 	json_decref(b[0].result);
 	json_decref(b[1].result);
@@ -709,11 +715,15 @@ int gb_bench_analyses(int argc, char **argv)
 	if (!only_lya && !only_diagram)
 		rc = bench_memory(json, quick);
 	if (rc == 0 && !memory && !only_lya && method != NULL) {
-		rc = bench_diagram(method, rtol > 0 ? rtol : 1e-7, json, quick);
-	} else if (rc == 0 && !memory && !only_lya) {
-		rc = bench_diagram("dop853", 1e-7, json, quick);
+		rc = bench_diagram(method, rtol > 0 ? rtol : 1e-7, NULL, json, quick);
 		if (rc == 0)
-			rc = bench_diagram("taylor", DIAGRAM_TAYLOR_RTOL, json, quick);
+			rc = bench_diagram(method, rtol > 0 ? rtol : 1e-7, "full", json, quick);
+	} else if (rc == 0 && !memory && !only_lya) {
+		rc = bench_diagram("dop853", 1e-7, NULL, json, quick);
+		if (rc == 0)
+			rc = bench_diagram("taylor", DIAGRAM_TAYLOR_RTOL, NULL, json, quick);
+		if (rc == 0)
+			rc = bench_diagram("taylor", DIAGRAM_TAYLOR_RTOL, "full", json, quick);
 	}
 	if (rc == 0 && !memory && !only_diagram && !only_lya)
 		rc = bench_fixed(json, quick);
