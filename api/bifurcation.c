@@ -249,7 +249,10 @@ static int gb_bif_progress(double f, void *ctx)
  * own omega, its t_on, a square wave's switches), so with one the run starts where the
  * value's section run started (x0 at tau = 0) and repeats its transient on the same
  * steps, reaching the first sample at its own time: the exponent is of the trajectory
- * the section points are of, at the cost of the transient once more.
+ * the section points are of, at the cost of the transient once more. In follow mode
+ * either start has its beta reduced modulo 2 pi, as gb_section_run integrates it (a
+ * branch's beta grows by 2 pi a period on a rotating orbit, and its rounding with it);
+ * fixed mode starts from the spec's initial, as gb_batch_section_run does.
  */
 static void gb_bif_lyapunov_spec(const gb_bif_job *j, const gb_model *m, const gb_torque *q,
 				 const double x0[3], const gb_bif_point *pt,
@@ -290,6 +293,8 @@ static gb_status gb_bif_lyapunov(const gb_bif_job *j, const gb_model *m, const g
 	gb_status rc;
 
 	gb_bif_lyapunov_spec(j, m, q, x0, pt, &ls);
+	if (j->sweep.follow)        /* as gb_section_run integrates it */
+		ls.initial[1] = remainder(ls.initial[1], 2 * M_PI);
 	rc = gb_lyapunov_run(&ls, fn, ctx, &lr, &err);
 	if (rc != GB_OK)
 		return gb_core_failed(rc, &err, p);
