@@ -13,14 +13,14 @@
  *    (measured: 8.7e-8 and 9.0e-8, 40/40 periods agreeing, for both; taylor at 1e-7:
  *    1.6e-8, at 1e-5: 9.1e-7), each printed with its wall and CPU time against the 10 s
  *    target; --method NAME --rtol R runs one method alone, --diagram this diagram only.
- *    The branches ask for "transient_exit": "early" (opt-in; the default "full" runs all
- *    300 transient periods: taylor 23.9 s, dop853 43.0 s CPU, below). Each branch also
- *    prints the transient periods it integrated (follow mode's early end of the
- *    transient, core/section.h) and the values redone with the whole transient.
- *    Measured 2026-12-25 in one run each (process CPU time of both branches, on a loaded
- *    machine): before the early end taylor 23.9 s, dop853 43.0 s; with it taylor 13.2 s,
- *    dop853 39.2 s (dop853's periodic samples scatter by about its settle_tol, so few of
- *    its values end early), the errors as before (9.0e-8 and 7.2e-8, 40/40 periods).
+ *    The branches run with the default transient_exit (early: follow mode's early end
+ *    of the transient, core/section.h), and taylor's also with "full" (every transient
+ *    period), side by side in one run; each branch prints the transient periods it
+ *    integrated and the values redone with the whole transient. Measured 2026-12-25 in
+ *    one run (process CPU time of both branches; a machine shared with other sessions,
+ *    so the wall times, 4 to 7 times the CPU, say nothing): taylor default 14.04 s,
+ *    full 24.18 s; dop853 default 31.05 s; errors 8.96e-8 (taylor, both), 6.59e-8
+ *    (dop853), 40/40 periods each.
  * 2. The same diagram in fixed mode (every value from (1, 3, 0)), batched against scalar
  *    side by side in one run: the default path (dop853 without hmax: groups of 8
  *    values through the batched stepper) and the scalar path (the same spec with
