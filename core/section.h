@@ -72,7 +72,9 @@
  * have a period q dividing p and repeat at p within max(4 E_b, settle_tol), E_b the
  * largest e over its last p periods; otherwise the value is integrated again with the
  * whole transient (res->settle_redone, both runs' cost counted). The Jacobians' cost is
- * counted in the stats (nfe, steps). A torque is not T-periodic in general, so with one
+ * counted in the stats (nfe, steps): on the paper-size diagram's branch from (1, 3, 0)
+ * (taylor rtol 1e-6) 6.59 and 6.62 s of CPU against 6.48 and 6.57 s for stage 1 alone,
+ * two interleaved runs each (a full transient: some 12 s). A torque is not T-periodic in general, so with one
  * the whole transient always runs.
  */
 #ifndef GB_SECTION_H
