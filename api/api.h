@@ -163,6 +163,36 @@ gb_status gb_job_reduce_units(const gb_job *job, const unsigned char *const *byt
 			      const size_t *lens, char **result, size_t *len, gb_problem *p);
 
 /*
+ * The reduce of the units in stages (api/stage.c), for processes that share its rounds of
+ * parallel tasks (`gimbal run --mpi`: a micm basin job's settling rounds over the ranks).
+ * Each process holds the reduce's state in its parsed job (one staged reduce per job at a
+ * time, not with gb_job_run of the same job). gb_job_staged: 1 when the job has them.
+ * gb_job_stage_begin: from the gb_job_nunits units' bytes (as gb_job_reduce_units) to
+ * the first round (the bytes are not kept). gb_job_stage_tasks: the current round's tasks
+ * (0: the rounds are over). gb_job_stage_run: task k run here, applied to this state,
+ * its output as bytes (*bytes malloc'd). gb_job_stage_load: task k's bytes (from
+ * gb_job_stage_run of the same job in the same round, any process of this build) applied
+ * in place of running it; loading a task that ran here changes nothing. Once every task
+ * of the round ran or was loaded, gb_job_stage_reduce ends the round (the next one is
+ * then listed), the same on every process that holds the same state. gb_job_stage_finish:
+ * the result text, byte for byte gb_job_reduce_units's (the cost block aside), and the
+ * state reset. gb_job_stage_abort: the state reset at any stage (harmless without one).
+ * Every call but abort returns GB_OK or a problem (500 for bytes that are not the task's
+ * or the units', GB_ENOMEM, GB_EINVAL out of order); after a failure, abort.
+ */
+int gb_job_staged(const gb_job *job);
+gb_status gb_job_stage_begin(const gb_job *job, const unsigned char *const *bytes,
+			     const size_t *lens, gb_problem *p);
+size_t gb_job_stage_tasks(const gb_job *job);
+gb_status gb_job_stage_run(const gb_job *job, size_t k, unsigned char **bytes, size_t *len,
+			   gb_problem *p);
+gb_status gb_job_stage_load(const gb_job *job, size_t k, const unsigned char *bytes,
+			    size_t len, gb_problem *p);
+gb_status gb_job_stage_reduce(const gb_job *job, gb_problem *p);
+gb_status gb_job_stage_finish(const gb_job *job, char **result, size_t *len, gb_problem *p);
+void gb_job_stage_abort(const gb_job *job);
+
+/*
  * The served OpenAPI document (api/openapi.c): base (server/openapi.json: paths and the
  * non-spec schemas) with the spec schemas of every kind made from the field descriptions
  * of api/, and the examples ({"<kind>": {"summary", "spec", "result"}}, NULL: none).

@@ -86,6 +86,7 @@
 #define GB_BSN_CELLS_MAX 32000000L    /* cells of one job (303^3 = 27.8e6) */
 #define GB_BSN_MEM_MAX 2.0e9          /* bytes of one job's arrays (estimate) */
 #define GB_BSN_COUNT_MAX 4001         /* points of one axis */
+#define GB_BSN_STAGE_TASK_CELLS 512   /* cells of a settle task of a staged reduce */
 
 enum { GB_BSN_AUTO = 0, GB_BSN_MICM, GB_BSN_DIRECT, GB_BSN_LAZY };
 static const char *const gb_bsn_methods[] = { "auto", "micm", "direct", "lazy", NULL };
@@ -123,6 +124,8 @@ typedef struct gb_bsn_crew {
 	gb_wire_rd *pre;            /* gb_bsn_reduce_units: the node images in slabs, loaded
 				     * instead of computed (NULL: computed) */
 	size_t npre;                /* slabs */
+	int staged;                 /* gb_bsn_stage_*: the step stops after the settling
+				     * (GB_CREW_SEQ, no tasks) and the caller runs the rounds */
 } gb_bsn_crew;
 
 typedef struct gb_bsn_job {
@@ -794,6 +797,8 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		w->t0 = gb_bsn_now();
 		gb_report_stage(fn, ctx, "setup", NULL, 0);
 		gb_bsn_spec(j, &s);
+		if (w->staged)   /* rounds shared by ranks: more, smaller tasks */
+			s.task_cells = GB_BSN_STAGE_TASK_CELLS;
 		w->b = gb_basin_new(&s, &err);
 		if (w->b == NULL)
 			return gb_core_failed(err.code != GB_OK ? err.code : GB_ENOMEM, &err, p);
@@ -829,13 +834,14 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		w->t_mark = gb_bsn_now();
 		w->wall_map = w->t_mark - t;
 		w->lo = hi;
-	} else {        /* after a settle round */
+	} else if (after != GB_CREW_DONE) {        /* after a settle round */
 		rc = gb_basin_settle_reduce(w->b, NULL, NULL, &err);
 		if (rc != GB_OK)
 			return gb_core_failed(rc, &err, p);
 		w->lo += w->width;
 	}
-	n = gb_basin_settle_tasks(w->b);
+	/* after == GB_CREW_DONE: a staged reduce's rounds are over, the rest follows */
+	n = after == GB_CREW_DONE ? 0 : gb_basin_settle_tasks(w->b);
 	if (n > 0) {
 		/* each round half of what is left of the settling share */
 		w->width = 0.5 * (GB_BSN_W_SETTLE - w->lo);
@@ -844,7 +850,13 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		w->next = w->done = 0;
 		return GB_OK;
 	}
-	w->wall_settle = gb_bsn_now() - w->t_mark;
+	if (after != GB_CREW_DONE)
+		w->wall_settle = gb_bsn_now() - w->t_mark;
+	if (w->staged && after != GB_CREW_DONE) {
+		w->phase = GB_CREW_SEQ;
+		w->ntask = 0;
+		return GB_OK;
+	}
 	rc = gb_basin_result_get(w->b, &w->res, &err);
 	if (rc != GB_OK)
 		return gb_core_failed(rc, &err, p);
@@ -1615,6 +1627,167 @@ static gb_status gb_bsn_reduce_units(const void *spec, size_t ntasks, gb_wire_rd
 	return rc;
 }
 
+/* ---- the reduce of the units in stages (api.h gb_job_stage_*) ------------------------ */
+
+/*
+ * The settling rounds of the reduce shared by processes (`gimbal run --mpi` ranks), each
+ * holding its own crew: every process loads the same slabs and runs the same map, so all
+ * hold the same basin; a round's settle tasks (GB_BSN_STAGE_TASK_CELLS cells each, so
+ * that ranks have tasks to share; the labels do not depend on it, basin.h) run anywhere,
+ * their bytes (core basin_bytes.inc) are loaded everywhere, and each process runs the
+ * round's reduce, so all hold the same basin again. Only the process that finishes
+ * (gb_bsn_stage_finish) runs the check and the fractal measures and encodes. The crew's
+ * tasks are not used meanwhile (phase GB_CREW_SETTLE or SEQ with staged set); abort or
+ * finish resets the crew as gb_bsn_reduce does.
+ */
+static void gb_bsn_stage_abort(const void *spec)
+{
+	gb_bsn_crew *w = ((const gb_bsn_job *)spec)->crew;
+
+	pthread_mutex_lock(&w->mu);
+	if (w->staged) {
+		gb_basin_free(w->b);
+		w->b = NULL;
+		gb_basin_result_clear(&w->res);
+		memset(&w->res, 0, sizeof w->res);
+		w->phase = GB_CREW_NEW;
+		w->frac = 0;
+		w->staged = 0;
+		w->pre = NULL;
+		w->npre = 0;
+	}
+	pthread_mutex_unlock(&w->mu);
+}
+
+static gb_status gb_bsn_stage_begin(const void *spec, gb_wire_rd *r, size_t n,
+				    gb_problem *p)
+{
+	const gb_bsn_job *j = spec;
+	gb_bsn_crew *w = j->crew;
+	gb_status rc;
+
+	if (n != gb_bsn_nunits(spec) || n == 0) {
+		gb_problem_set(p, 500, "job-failed", NULL, "", "basin: %zu units, not the job's "
+			       "%zu", n, gb_bsn_nunits(spec));
+		return GB_EINVAL;
+	}
+	pthread_mutex_lock(&w->mu);
+	if (w->phase != GB_CREW_NEW || w->active != 0) {
+		pthread_mutex_unlock(&w->mu);
+		gb_problem_set(p, 500, "job-failed", NULL, "", "basin: a staged reduce while the "
+			       "job runs");
+		return GB_EINVAL;
+	}
+	w->phase = GB_CREW_SEQ;
+	w->staged = 1;
+	w->pre = r;
+	w->npre = n;
+	pthread_mutex_unlock(&w->mu);
+	rc = gb_bsn_step(j, w, GB_CREW_NEW, NULL, NULL, p);
+	pthread_mutex_lock(&w->mu);
+	w->pre = NULL;
+	w->npre = 0;
+	pthread_mutex_unlock(&w->mu);
+	if (rc != GB_OK)
+		gb_bsn_stage_abort(spec);
+	return rc;
+}
+
+/* The crew of a staged reduce, or NULL with p filled. */
+static gb_bsn_crew *gb_bsn_staged(const void *spec, gb_problem *p)
+{
+	gb_bsn_crew *w = ((const gb_bsn_job *)spec)->crew;
+
+	if (!w->staged || w->b == NULL) {
+		gb_problem_set(p, 500, "job-failed", NULL, "", "basin: no staged reduce begun");
+		return NULL;
+	}
+	return w;
+}
+
+static size_t gb_bsn_stage_tasks(const void *spec)
+{
+	gb_bsn_crew *w = ((const gb_bsn_job *)spec)->crew;
+
+	return w->staged && w->phase == GB_CREW_SETTLE ? w->ntask : 0;
+}
+
+static gb_status gb_bsn_stage_run(const void *spec, size_t k, gb_wire *out, gb_problem *p)
+{
+	gb_bsn_crew *w = gb_bsn_staged(spec, p);
+	gb_error err = {0};
+	unsigned char *bytes = NULL;
+	size_t len = 0;
+	gb_status rc;
+
+	if (w == NULL)
+		return GB_EINVAL;
+	rc = gb_basin_settle_task(w->b, k, NULL, NULL, &err);
+	if (rc == GB_OK)
+		rc = gb_basin_settle_task_save(w->b, k, &bytes, &len, &err);
+	if (rc != GB_OK)
+		return gb_core_failed(rc, &err, p);
+	gb_wire_put(out, bytes, len);
+	free(bytes);
+	return GB_OK;
+}
+
+static gb_status gb_bsn_stage_load(const void *spec, size_t k, const unsigned char *bytes,
+				   size_t len, gb_problem *p)
+{
+	gb_bsn_crew *w = gb_bsn_staged(spec, p);
+	gb_error err = {0};
+	gb_status rc;
+
+	if (w == NULL)
+		return GB_EINVAL;
+	rc = gb_basin_settle_task_load(w->b, k, bytes, len, &err);
+	if (rc == GB_EINVAL) {
+		gb_problem_set(p, 500, "job-failed", NULL, "", "basin: %s", err.msg);
+		return rc;
+	}
+	return rc != GB_OK ? gb_core_failed(rc, &err, p) : GB_OK;
+}
+
+static gb_status gb_bsn_stage_reduce(const void *spec, gb_problem *p)
+{
+	const gb_bsn_job *j = spec;
+	gb_bsn_crew *w = gb_bsn_staged(spec, p);
+
+	if (w == NULL)
+		return GB_EINVAL;
+	if (w->phase != GB_CREW_SETTLE) {
+		gb_problem_set(p, 500, "job-failed", NULL, "", "basin: no settling round to end");
+		return GB_EINVAL;
+	}
+	w->phase = GB_CREW_SEQ;
+	return gb_bsn_step(j, w, GB_CREW_SETTLE, NULL, NULL, p);
+}
+
+static gb_status gb_bsn_stage_finish(const void *spec, size_t ntasks, char **result,
+				     size_t *len, gb_problem *p)
+{
+	const gb_bsn_job *j = spec;
+	gb_bsn_crew *w = gb_bsn_staged(spec, p);
+	gb_status rc;
+
+	if (w == NULL)
+		return GB_EINVAL;
+	if (w->phase != GB_CREW_SEQ) {
+		gb_problem_set(p, 500, "job-failed", NULL, "", "basin: the settling rounds are "
+			       "not over");
+		return GB_EINVAL;
+	}
+	rc = gb_bsn_step(j, w, GB_CREW_DONE, NULL, NULL, p);
+	if (rc == GB_OK) {
+		w->staged = 0;
+		rc = gb_bsn_reduce(spec, NULL, ntasks, result, len, p);  /* resets the crew */
+	}
+	if (rc != GB_OK)
+		gb_bsn_stage_abort(spec);
+	return rc;
+}
+
 const gb_kind gb_kind_basin = {
 	.name = "basin",
 	.spec_size = sizeof(gb_bsn_job),
@@ -1634,4 +1807,11 @@ const gb_kind gb_kind_basin = {
 	.nunits = gb_bsn_nunits,
 	.run_unit = gb_bsn_run_unit,
 	.reduce_units = gb_bsn_reduce_units,
+	.stage_begin = gb_bsn_stage_begin,
+	.stage_tasks = gb_bsn_stage_tasks,
+	.stage_run = gb_bsn_stage_run,
+	.stage_load = gb_bsn_stage_load,
+	.stage_reduce = gb_bsn_stage_reduce,
+	.stage_finish = gb_bsn_stage_finish,
+	.stage_abort = gb_bsn_stage_abort,
 };

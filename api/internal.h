@@ -324,6 +324,24 @@ typedef struct gb_kind {
 			      struct gb_wire *w, gb_problem *p);
 	gb_status (*reduce_units)(const void *spec, size_t ntasks, struct gb_wire_rd *r,
 				  size_t n, char **result, size_t *len, gb_problem *p);
+	/* The reduce of the units in stages (api.h gb_job_stage_*; stage_begin NULL: none):
+	 * a kind whose reduce has rounds of parallel tasks (basin: the settling), each
+	 * process holding the reduce's state in the parsed spec. stage_begin: from the n
+	 * units (r[i] past the header, as reduce_units) to the first round; stage_tasks: the
+	 * current round's tasks (0: none left); stage_run: task k into w, applied here too;
+	 * stage_load: task k's bytes (from stage_run elsewhere) applied; stage_reduce: the
+	 * round's reduce, then the next round; stage_finish: the result text (ntasks as in
+	 * reduce_units), the state reset; stage_abort: the state reset at any stage. */
+	gb_status (*stage_begin)(const void *spec, struct gb_wire_rd *r, size_t n,
+				 gb_problem *p);
+	size_t (*stage_tasks)(const void *spec);
+	gb_status (*stage_run)(const void *spec, size_t k, struct gb_wire *w, gb_problem *p);
+	gb_status (*stage_load)(const void *spec, size_t k, const unsigned char *bytes,
+				size_t len, gb_problem *p);
+	gb_status (*stage_reduce)(const void *spec, gb_problem *p);
+	gb_status (*stage_finish)(const void *spec, size_t ntasks, char **result, size_t *len,
+				  gb_problem *p);
+	void (*stage_abort)(const void *spec);
 } gb_kind;
 
 /* A job's kind and spec, a task result's data, and a decoded output as a task result
@@ -346,6 +364,11 @@ void gb_report_stage(gb_progress_fn progress, void *ctx, const char *stage,
 /* gb_job_run with a sink (the one unit of a kind without a byte form). */
 gb_status gb_job_run_sink(const gb_job *job, gb_progress_fn progress, void *ctx,
 			  const gb_task_sink *sink, char **result, size_t *len, gb_problem *p);
+
+/* The n units' bytes of a kind with units of its own, checked (header) and opened past
+ * it into *r (calloc'd; free()); GB_EINVAL with p for bytes of another build (wire.c). */
+gb_status gb_wire_units_open(const gb_job *job, size_t n, const unsigned char *const *bytes,
+			     const size_t *lens, gb_wire_rd **r, gb_problem *p);
 
 /* The kinds of this build (kinds.c), NULL-terminated, in gb_job_kinds order. */
 extern const gb_kind *const gb_kind_table[];

@@ -160,29 +160,41 @@ static gb_status gb_wire_run_own(const gb_job *job, size_t i, gb_progress_fn pro
 	return GB_OK;
 }
 
+gb_status gb_wire_units_open(const gb_job *job, size_t n, const unsigned char *const *bytes,
+			     const size_t *lens, gb_wire_rd **out, gb_problem *p)
+{
+	const gb_kind *k = gb_job_kind_of(job);
+	gb_wire_rd *r = calloc(n ? n : 1, sizeof *r);
+	size_t i;
+
+	*out = NULL;
+	if (r == NULL) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
+	for (i = 0; i < n; i++) {
+		r[i] = (gb_wire_rd){ bytes[i], lens[i], 0, 0 };
+		if (gb_wire_head_ok(k, (uint32_t)k->unit_size, &r[i]) != 0) {
+			gb_problem_set(p, 500, "job-failed", NULL, "", "the output of unit %zu is "
+				       "not one of this build's %s units (corrupt, or from another "
+				       "build)", i, k->name);
+			free(r);
+			return GB_EINVAL;
+		}
+	}
+	*out = r;
+	return GB_OK;
+}
+
 /* The result of a kind with units of its own from its n units' bytes. */
 static gb_status gb_wire_reduce_own(const gb_job *job, size_t n,
 				    const unsigned char *const *bytes, const size_t *lens,
 				    char **result, size_t *len, gb_problem *p)
 {
 	const gb_kind *k = gb_job_kind_of(job);
-	gb_wire_rd *r = calloc(n, sizeof *r);
-	gb_status rc = GB_OK;
-	size_t i;
+	gb_wire_rd *r = NULL;
+	gb_status rc = gb_wire_units_open(job, n, bytes, lens, &r, p);
 
-	if (r == NULL) {
-		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
-		return GB_ENOMEM;
-	}
-	for (i = 0; i < n && rc == GB_OK; i++) {
-		r[i] = (gb_wire_rd){ bytes[i], lens[i], 0, 0 };
-		if (gb_wire_head_ok(k, (uint32_t)k->unit_size, &r[i]) != 0) {
-			rc = GB_EINVAL;
-			gb_problem_set(p, 500, "job-failed", NULL, "", "the output of unit %zu is "
-				       "not one of this build's %s units (corrupt, or from another "
-				       "build)", i, k->name);
-		}
-	}
 	if (rc == GB_OK)
 		rc = k->reduce_units(gb_job_spec_of(job), gb_job_ntasks(job), r, n, result, len,
 				     p);

@@ -2022,3 +2022,6 @@ gb_status gb_basin_run(const gb_basin_spec *spec, gb_progress_fn progress, void 
 	gb_basin_free(b);
 	return rc;
 }
+
+/* settle tasks' outputs as bytes (basin.h): reads the structs above */
+#include "core/basin_bytes.inc"

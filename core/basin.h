@@ -282,6 +282,24 @@ gb_status gb_basin_settle_task(gb_basin *b, size_t k, gb_progress_fn progress, v
 gb_status gb_basin_settle_reduce(gb_basin *b, gb_progress_fn progress, void *ctx,
 				 gb_error *err);
 
+/*
+ * A settle task's output as bytes (core/basin_bytes.inc), for processes that each hold a
+ * copy of the basin in the same state (same spec and node images, the same rounds so
+ * far: `gimbal run --mpi` ranks) and share a round's tasks. gb_basin_settle_task_save,
+ * after gb_basin_settle_task(b, k) returned GB_OK: the labels it gave its cells and what
+ * the reduce needs of it into *bytes (malloc'd, *len bytes; native byte order).
+ * gb_basin_settle_task_load: such bytes of task k of this round into b in place of
+ * running it (loading a task that ran here puts back the same); once every task of the
+ * round ran or was loaded, gb_basin_settle_reduce gives the state of a process that ran
+ * them all, bit for bit. GB_EINVAL for a task that is not the round's or bytes that are
+ * not its output (sizes, cells, labels checked; nothing is changed then), GB_ENOMEM.
+ * Not concurrently with a settle task of the same k.
+ */
+gb_status gb_basin_settle_task_save(const gb_basin *b, size_t k, unsigned char **bytes,
+				    size_t *len, gb_error *err);
+gb_status gb_basin_settle_task_load(gb_basin *b, size_t k, const unsigned char *bytes,
+				    size_t len, gb_error *err);
+
 /* The result (caller-owned; free with gb_basin_result_clear). GB_OK or GB_ENOMEM. */
 gb_status gb_basin_result_get(const gb_basin *b, gb_basin_result *res, gb_error *err);
 void gb_basin_result_clear(gb_basin_result *res);

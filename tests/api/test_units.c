@@ -9,6 +9,12 @@
  * (wall times) is cut from both. Units run in reverse order, so that order cannot
  * matter. Truncated bytes, one byte more, and a unit of another kind are refused with a
  * 500 problem, never misread.
+ *
+ * The staged reduce (gb_job_stage_*, the settling rounds that `gimbal run --mpi` shares
+ * over its ranks) of the 3-D basin grid on two parsed copies of the job, as two ranks:
+ * each round's even tasks run on the first, odd ones on the second, every task's bytes
+ * loaded into the other (and once into the one that ran it): both finish with gb_job_run's
+ * text (cost aside); a task's bytes offered as another task's are refused.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -146,6 +152,84 @@ static void gb_check_kind(const char *spec, size_t want_units, const gb_job *oth
 	gb_job_free(job);
 }
 
+/* Round tasks split over two copies a and b of one job, as ranks; both finish. */
+static void gb_check_staged(const char *spec)
+{
+	const char *text = gb_q(spec);
+	gb_problem p;
+	gb_job *job[2] = { gb_job_parse(text, strlen(text), &p), NULL };
+	unsigned char **u = NULL;
+	size_t *ul = NULL, n = 0, len = 0, i, rounds = 0, tasks = 0, loads = 0;
+	char *ref = NULL, *got[2] = { NULL, NULL }, *r;
+	int c, ok = 1;
+
+	job[1] = gb_job_parse(text, strlen(text), &p);
+	GB_CHECK(job[0] != NULL && job[1] != NULL, "parse %s", text);
+	if (job[0] == NULL || job[1] == NULL)
+		goto out;
+	GB_CHECK(gb_job_staged(job[0]), "a 3-D micm basin job has a staged reduce");
+	GB_CHECK(gb_job_run(job[0], NULL, NULL, &ref, &len, &p) == GB_OK, "run");
+	r = gb_by_units(job[0], &u, &ul, &n);   /* the units (and the plain reduce) */
+	free(r);
+	for (c = 0; c < 2 && ok; c++)
+		ok = gb_job_stage_begin(job[c], (const unsigned char *const *)u, ul, &p) ==
+		     GB_OK;
+	GB_CHECK(ok, "stage begin: %s", ok ? "" : p.detail);
+	while (ok && gb_job_stage_tasks(job[0]) > 0) {
+		size_t m = gb_job_stage_tasks(job[0]), k;
+
+		GB_CHECK(gb_job_stage_tasks(job[1]) == m, "round %zu: the same tasks", rounds);
+		for (k = 0; k < m && ok; k++) {
+			unsigned char *b = NULL;
+			size_t bl = 0;
+			int at = (int)(k % 2);
+
+			ok = gb_job_stage_run(job[at], k, &b, &bl, &p) == GB_OK;
+			GB_CHECK(ok, "round %zu task %zu: %s", rounds, k, ok ? "" : p.detail);
+			if (ok && m > 1 && rounds == 0 && k == 0)   /* not task 1's */
+				GB_CHECK(gb_job_stage_load(job[1 - at], 1, b, bl, &p) != GB_OK &&
+					 p.status == 500, "task 0's bytes refused as task 1's");
+			if (ok)
+				ok = gb_job_stage_load(job[1 - at], k, b, bl, &p) == GB_OK;
+			if (ok && k == 0)
+				ok = gb_job_stage_load(job[at], k, b, bl, &p) == GB_OK;
+			GB_CHECK(ok, "load task %zu: %s", k, ok ? "" : p.detail);
+			loads += ok;
+			free(b);
+			tasks++;
+		}
+		for (c = 0; c < 2 && ok; c++)
+			ok = gb_job_stage_reduce(job[c], &p) == GB_OK;
+		GB_CHECK(ok, "round %zu reduce: %s", rounds, ok ? "" : p.detail);
+		rounds++;
+	}
+	GB_CHECK(tasks >= 2, "settle tasks to share (%zu in %zu rounds)", tasks, rounds);
+	for (c = 0; c < 2 && ok; c++) {
+		GB_CHECK(gb_job_stage_finish(job[c], &got[c], &len, &p) == GB_OK, "finish %d: %s",
+			 c, p.detail);
+		if (got[c] != NULL && ref != NULL) {
+			gb_cut_cost(got[c]);
+			if (c == 0)
+				gb_cut_cost(ref);
+			GB_CHECK(strcmp(ref, got[c]) == 0, "copy %d: the staged reduce gives the "
+				 "one-thread bytes (cost aside)\n  one: %.300s\n  staged: %.300s", c,
+				 ref, got[c]);
+		}
+	}
+	printf("staged: %zu rounds, %zu tasks, %zu loads\n", rounds, tasks, loads);
+out:
+	for (c = 0; c < 2; c++) {
+		gb_job_stage_abort(job[c]);
+		gb_job_free(job[c]);
+		free(got[c]);
+	}
+	for (i = 0; i < n; i++)
+		free(u[i]);
+	free(u);
+	free(ul);
+	free(ref);
+}
+
 int main(void)
 {
 	const char *lya = gb_q("{'kind':'lyapunov','model':{'gamma':2.6},'periods':60,"
@@ -198,6 +282,10 @@ int main(void)
 		      "'to':2,'count':8},'beta':{'from':-3.141592653589793,'to':"
 		      "3.141592653589793,'count':9},'beta_dot':{'from':-3,'to':3,'count':16}},"
 		      "'check_cells':20}", 2, other);
+	gb_check_staged("{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':{'from':-2,"
+			"'to':2,'count':8},'beta':{'from':-3.141592653589793,'to':"
+			"3.141592653589793,'count':9},'beta_dot':{'from':-3,'to':3,'count':16}},"
+			"'check_cells':20}");
 	gb_job_free(other);
 	return gb_test_done();
 }
