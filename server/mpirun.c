@@ -172,6 +172,17 @@ static void gb_mpi_on_signal(int sig)
 
 /* ---- the master's bookkeeping -------------------------------------------------------- */
 
+/* Store rows of a staged reduce's round r (api.h gb_job_stage_*): after the n units,
+ * 2^20 a round (a round has at most 1e8 / 512 tasks). */
+#define GB_MPI_ROUND_KEY(n, r) ((n) + ((size_t)(r) << 20))
+
+/* A recorded row past the units (a settle task of some round), kept until its round. */
+typedef struct gb_mpi_row {
+	size_t key;
+	unsigned char *bytes;       /* malloc'd */
+	size_t len;
+} gb_mpi_row;
+
 typedef struct gb_mpi_run {
 	const gb_job *job;
 	size_t n;                   /* units */
@@ -189,6 +200,13 @@ typedef struct gb_mpi_run {
 	gb_problem prob;            /* its problem */
 	double t0, t_print;         /* start, last progress line */
 	int ranks;
+	int stage;                  /* 0: the job's units; 1: a settling round's tasks */
+	size_t round;               /* stage 1: which round */
+	size_t key0;                /* store row of item 0 (units: 0; round r's tasks:
+				     * GB_MPI_ROUND_KEY(nunits, r)) */
+	gb_mpi_row *rows;           /* recorded rows past the units (settle tasks of every
+				     * round), loaded at the start, by key */
+	size_t nrows, caprows;
 } gb_mpi_run;
 
 static double gb_mpi_now(void)
@@ -206,6 +224,12 @@ static void gb_mpi_progress(gb_mpi_run *r, int last)
 	if (r->empty || (!last && t - r->t_print < 0.5))
 		return;
 	r->t_print = t;
+	if (r->stage) {
+		fprintf(stderr, "gimbal run --mpi: settling round %zu: %zu/%zu tasks done (%zu "
+			"from the store), %d ranks, %.1f s\n", r->round + 1, r->done, r->n,
+			r->from_store, r->ranks, t - r->t0);
+		return;
+	}
 	fprintf(stderr, "gimbal run --mpi: %zu/%zu units done (%zu from the store), %d ranks, "
 		"%.1f s\n", r->done, r->n, r->from_store, r->ranks, t - r->t0);
 }
@@ -219,13 +243,15 @@ static int gb_mpi_accept(gb_mpi_run *r, size_t u, unsigned char *bytes, size_t l
 		return 0;   /* never handed out twice; ignore */
 	}
 	if (r->store != NULL && !r->empty) {
-		if (gb_store_task_record(r->store, r->id, u, bytes, len) != GB_STORE_OK) {
-			fprintf(stderr, "gimbal run --mpi: cannot record unit %zu: %s\n", u,
-				gb_store_errmsg(r->store));
+		if (gb_store_task_record(r->store, r->id, r->key0 + u, bytes, len) !=
+		    GB_STORE_OK) {
+			fprintf(stderr, "gimbal run --mpi: cannot record %s %zu: %s\n",
+				r->stage ? "settle task" : "unit", u, gb_store_errmsg(r->store));
 			free(bytes);
 			return -1;
 		}
-		gb_mpi_recorded = (sig_atomic_t)(r->done + 1);
+		if (!r->stage)
+			gb_mpi_recorded = (sig_atomic_t)(r->done + 1);
 	}
 	r->bytes[u] = bytes != NULL ? bytes : malloc(1);
 	r->lens[u] = len;
@@ -258,7 +284,31 @@ static int gb_mpi_load_one(size_t task, const char *hash, const void *bytes, siz
 	gb_mpi_run *r = ctx;
 	char h[GB_ID_LEN + 1];
 
-	if (task >= r->n || r->bytes[task] != NULL)
+	if (task >= r->n) {   /* a settle task of a staged reduce: kept for its round */
+		gb_mpi_row *row;
+
+		if (gb_hash_bytes(bytes, len, h) != 0 || strcmp(h, hash) != 0)
+			return 0;
+		if (r->nrows == r->caprows) {
+			size_t cap = r->caprows ? 2 * r->caprows : 64;
+			gb_mpi_row *t = realloc(r->rows, cap * sizeof *t);
+
+			if (t == NULL)
+				return 1;
+			r->rows = t;
+			r->caprows = cap;
+		}
+		row = &r->rows[r->nrows];
+		row->bytes = malloc(len ? len : 1);
+		if (row->bytes == NULL)
+			return 1;
+		memcpy(row->bytes, bytes, len);
+		row->key = task;
+		row->len = len;
+		r->nrows++;   /* in task order: sorted by key */
+		return 0;
+	}
+	if (r->bytes[task] != NULL)
 		return 0;
 	if (gb_hash_bytes(bytes, len, h) != 0 || strcmp(h, hash) != 0) {
 		fprintf(stderr, "gimbal run --mpi: the record of unit %zu does not match its "
@@ -282,6 +332,7 @@ typedef struct gb_mpi_local {
 	pthread_cond_t cv;
 	const gb_job *job;
 	int empty;
+	int stage;                  /* 1: units are the round's settle tasks */
 	size_t unit;                /* SIZE_MAX: nothing to do */
 	int busy, stop, ready;      /* ready: result of unit waiting */
 	unsigned char *bytes;
@@ -311,7 +362,9 @@ static void *gb_mpi_local_main(void *arg)
 			gb_status rc = GB_OK;
 
 			memset(&p, 0, sizeof p);
-			if (!l->empty)
+			if (l->stage)
+				rc = gb_job_stage_run(l->job, u, &bytes, &len, &p);
+			else if (!l->empty)
 				rc = gb_job_run_unit(l->job, u, NULL, NULL, &bytes, &len, &p);
 			pthread_mutex_lock(&l->mu);
 			l->bytes = bytes;
@@ -476,8 +529,9 @@ static int gb_mpi_master(gb_mpi_run *r, gb_mpi_local *l)
 	return store_failed ? -1 : 0;
 }
 
-/* A worker: ask, run, answer with the bytes (and so ask again), until STOP. */
-static void gb_mpi_worker(const gb_job *job, int empty)
+/* A worker: ask, run (a unit, or with stage a settle task of the round), answer with the
+ * bytes (and so ask again), until STOP. */
+static void gb_mpi_worker(const gb_job *job, int empty, int stage)
 {
 	MPI_Send(NULL, 0, MPI_BYTE, 0, GB_TAG_READY, MPI_COMM_WORLD);
 	for (;;) {
@@ -492,7 +546,9 @@ static void gb_mpi_worker(const gb_job *job, int empty)
 		if (st.MPI_TAG != GB_TAG_TASK)
 			break;
 		memset(&p, 0, sizeof p);
-		if (!empty)
+		if (stage)
+			rc = gb_job_stage_run(job, (size_t)v, &bytes, &len, &p);
+		else if (!empty)
 			rc = gb_job_run_unit(job, (size_t)v, NULL, NULL, &bytes, &len, &p);
 		if (rc != GB_OK) {
 			free(bytes);
@@ -634,6 +690,20 @@ static void gb_mpi_stopped(gb_mpi_run *r, const char *started)
 	int sig = (int)gb_mpi_stop_sig;
 	gb_problem p;
 
+	if (r->stage) {
+		gb_problem_set(&p, 500, "job-failed", NULL, "", "the MPI run stopped on signal "
+			       "%d (mpirun ends every rank when one is lost, or the run was "
+			       "cancelled) in settling round %zu with %zu of its %zu tasks "
+			       "recorded in the store; the same command runs the rest", sig,
+			       r->round + 1, r->done, r->n);
+		gb_mpi_store_failed(r, started, &p);
+		fprintf(stderr, "gimbal run --mpi: stopped by signal %d (mpirun ends every rank "
+			"when one is lost, or the run was cancelled): %zu of %zu tasks of settling "
+			"round %zu recorded in the store; the same command runs the rest\n", sig,
+			r->done, r->n, r->round + 1);
+		fflush(stderr);
+		_exit(128 + sig);
+	}
 	gb_problem_set(&p, 500, "job-failed", NULL, "", "the MPI run stopped on signal %d "
 		       "(mpirun ends every rank when one is lost, or the run was cancelled) "
 		       "with %zu of %zu units recorded in the store; the same command runs "
@@ -646,35 +716,40 @@ static void gb_mpi_stopped(gb_mpi_run *r, const char *started)
 	_exit(128 + sig);
 }
 
-/* Rank 0 after the units: reduce, store, print. The exit status. */
-static int gb_mpi_finish(gb_mpi_run *r, const char *started)
+/*
+ * Before rank 0's reduce (a basin job's map and settling: long, and mpirun may end rank
+ * 0 there with SIGKILL, which no handler sees): the job's row as failed, saying that the
+ * run is in its reduce or was lost there, so that the store never shows less than what
+ * happened; the result's row replaces it (gb_store_put_done), a failure's problem too.
+ */
+static void gb_mpi_store_interrupted(gb_mpi_run *r, const char *started)
 {
-	char *result = NULL, *stored = NULL;
-	size_t len = 0, stored_len = 0;
+	char host[256];
 	gb_problem p;
+
+	if (r->store == NULL || r->empty)
+		return;
+	if (gethostname(host, sizeof host) != 0)
+		snprintf(host, sizeof host, "?");
+	host[sizeof host - 1] = '\0';
+	gb_problem_set(&p, 500, "job-failed", NULL, "", "interrupted: the MPI run (rank 0: "
+		       "pid %ld on %s) began rank 0's reduce of the %zu units and has not "
+		       "finished it: it is still running, or it was lost there (a lost rank: "
+		       "mpirun may end rank 0 without a signal it can answer); once it is "
+		       "gone, the same command goes on from what is recorded in the store",
+		       (long)getpid(), host, r->n);
+	gb_mpi_store_failed(r, started, &p);
+}
+
+/* The result text of rank 0: stored (a result a daemon stored first stands), printed.
+ * Takes result. The exit status. */
+static int gb_mpi_deliver(gb_mpi_run *r, const char *started, char *result, size_t len)
+{
+	char *stored = NULL;
+	size_t stored_len = 0;
 	gb_state st;
 	int rc = 1;
 
-	if (r->empty) {
-		double t = gb_mpi_now() - r->t0;
-
-		printf("{\"ranks\":%d,\"units\":%zu,\"seconds\":%.6f,\"units_per_second\":%.1f}\n",
-		       r->ranks, r->n, t, t > 0 ? (double)r->n / t : 0.0);
-		return 0;
-	}
-	if (r->n > 1)
-		fprintf(stderr, "gimbal run --mpi: reducing the %zu units on rank 0\n", r->n);
-	if (gb_job_reduce_units(r->job, (const unsigned char *const *)r->bytes, r->lens,
-				&result, &len, &p) != GB_OK) {
-		gb_mpi_problem(&p);
-		if (r->store != NULL && strstr(p.detail, "another build") != NULL &&
-		    gb_store_task_clear(r->store, r->id) == GB_STORE_OK)
-			fprintf(stderr, "gimbal run --mpi: the recorded units were removed; run "
-				"again to compute them with this build\n");
-		else
-			gb_mpi_store_failed(r, started, &p);
-		return 1;
-	}
 	if (r->store != NULL) {
 		if (gb_store_put_done(r->store, r->id, gb_job_kind(r->job),
 				      gb_job_canonical(r->job), gb_job_canonical_len(r->job),
@@ -700,6 +775,313 @@ static int gb_mpi_finish(gb_mpi_run *r, const char *started)
 		fprintf(stderr, "gimbal run --mpi: cannot write the result\n");
 	free(result);
 	return rc;
+}
+
+/* Rank 0 after the units: reduce, store, print. The exit status. */
+static int gb_mpi_finish(gb_mpi_run *r, const char *started)
+{
+	char *result = NULL;
+	size_t len = 0;
+	gb_problem p;
+
+	if (r->empty) {
+		double t = gb_mpi_now() - r->t0;
+
+		printf("{\"ranks\":%d,\"units\":%zu,\"seconds\":%.6f,\"units_per_second\":%.1f}\n",
+		       r->ranks, r->n, t, t > 0 ? (double)r->n / t : 0.0);
+		return 0;
+	}
+	if (r->n > 1) {
+		gb_mpi_store_interrupted(r, started);
+		fprintf(stderr, "gimbal run --mpi: reducing the %zu units on rank 0\n", r->n);
+	}
+	if (gb_job_reduce_units(r->job, (const unsigned char *const *)r->bytes, r->lens,
+				&result, &len, &p) != GB_OK) {
+		gb_mpi_problem(&p);
+		if (r->store != NULL && strstr(p.detail, "another build") != NULL &&
+		    gb_store_task_clear(r->store, r->id) == GB_STORE_OK)
+			fprintf(stderr, "gimbal run --mpi: the recorded units were removed; run "
+				"again to compute them with this build\n");
+		else
+			gb_mpi_store_failed(r, started, &p);
+		return 1;
+	}
+	return gb_mpi_deliver(r, started, result, len);
+}
+
+/* ---- a staged reduce: the settling rounds over the ranks -------------------------------- */
+
+#define GB_MPI_GROUP (16u << 20)   /* bytes of one broadcast of items, about */
+
+/* MPI_Bcast of len bytes from rank 0, in pieces that an int counts. */
+static void gb_mpi_bcast_bytes(unsigned char *b, size_t len)
+{
+	while (len > 0) {
+		int n = len > (1u << 30) ? (1 << 30) : (int)len;
+
+		MPI_Bcast(b, n, MPI_BYTE, 0, MPI_COMM_WORLD);
+		b += n;
+		len -= (size_t)n;
+	}
+}
+
+/*
+ * Rank 0's n items (bytes[i], lens[i]) to every rank: the lengths, then the items in
+ * groups of about GB_MPI_GROUP bytes (one broadcast a group, not one an item: a round may
+ * have thousands of small tasks), each rank cutting the same groups from the lengths. On
+ * the other ranks bytes[i] is malloc'd here. 0, or -1 out of memory (the run must abort).
+ */
+static int gb_mpi_bcast_items(int rank, size_t n, unsigned char **bytes, size_t *lens)
+{
+	uint64_t *l = calloc(n ? n : 1, sizeof *l);
+	unsigned char *g = NULL;
+	size_t i = 0, j, cap = 0;
+	int rc = 0;
+
+	if (l == NULL)
+		return -1;
+	for (j = 0; rank == 0 && j < n; j++)
+		l[j] = lens[j];
+	MPI_Bcast(l, (int)n, MPI_UINT64_T, 0, MPI_COMM_WORLD);
+	while (i < n && rc == 0) {
+		size_t tot = (size_t)l[i], e = i + 1, at = 0;
+
+		while (e < n && tot + l[e] <= GB_MPI_GROUP)
+			tot += (size_t)l[e++];
+		if (tot > cap) {
+			free(g);
+			cap = tot;
+			g = malloc(cap);
+			if (g == NULL)
+				return -1;
+		}
+		for (j = i; rank == 0 && j < e; at += lens[j], j++)
+			memcpy(g + at, bytes[j], lens[j]);
+		gb_mpi_bcast_bytes(g, tot);
+		for (j = i, at = 0; rank != 0 && j < e; at += (size_t)l[j], j++) {
+			bytes[j] = malloc(l[j] ? (size_t)l[j] : 1);
+			if (bytes[j] == NULL) {
+				rc = -1;
+				break;
+			}
+			memcpy(bytes[j], g + at, (size_t)l[j]);
+			lens[j] = (size_t)l[j];
+		}
+		i = e;
+	}
+	free(g);
+	free(l);
+	return rc;
+}
+
+static void gb_mpi_free_items(size_t n, unsigned char **bytes)
+{
+	size_t i;
+
+	for (i = 0; bytes != NULL && i < n; i++) {
+		free(bytes[i]);
+		bytes[i] = NULL;
+	}
+}
+
+/* A rank other than 0 whose copy of the staged reduce failed: the ranks would differ. */
+static void gb_mpi_stage_lost(int rank, const char *what, const gb_problem *p)
+{
+	fprintf(stderr, "gimbal run --mpi: rank %d: %s: %s\n", rank, what, p->detail);
+	MPI_Abort(MPI_COMM_WORLD, 1);
+}
+
+/*
+ * Rank 0's round q of the staged reduce (q->n tasks, q->key0 set): its recorded tasks
+ * from the rows of the earlier run, the others handed out as the units were, recorded.
+ * Returns gb_mpi_master's status.
+ */
+static int gb_mpi_round(gb_mpi_run *r, gb_mpi_run *q, gb_mpi_local *l)
+{
+	size_t i, k;
+	int mrc;
+
+	for (i = 0; i < r->nrows; i++) {
+		gb_mpi_row *row = &r->rows[i];
+
+		if (row->bytes == NULL || row->key < q->key0 || row->key >= q->key0 + q->n)
+			continue;
+		k = row->key - q->key0;
+		q->bytes[k] = row->bytes;   /* taken */
+		q->lens[k] = row->len;
+		row->bytes = NULL;
+		q->done++;
+		q->from_store++;
+	}
+	for (k = 0; k < q->n; k++)
+		if (q->bytes[k] == NULL)
+			q->todo[q->ntodo++] = k;
+	q->t0 = gb_mpi_now();
+	if (q->from_store > 0)
+		fprintf(stderr, "gimbal run --mpi: settling round %zu: %zu of %zu tasks recorded "
+			"by an earlier run; running the other %zu\n", q->round + 1, q->from_store,
+			q->n, q->ntodo);
+	l->stage = 1;
+	gb_mpi_in_loop = 1;
+	mrc = gb_mpi_master(q, l);
+	gb_mpi_in_loop = 0;
+	return mrc;
+}
+
+/*
+ * Rank 0 after the units of a job with a staged reduce (api.h gb_job_stage_*: a micm
+ * basin job's settling rounds): the units' bytes to every rank, the map on each (every
+ * rank holds the same basin), then round by round: the round's tasks handed out as the
+ * units were (dynamic, recorded in the store under GB_MPI_ROUND_KEY, so that a restart
+ * runs only the unrecorded ones), their bytes to every rank, which loads them all and
+ * runs the round's reduce (so every rank holds the same basin again); then the check,
+ * the fractal measures and the result on rank 0 alone. Traffic: the units once to each
+ * rank (25 bytes a cell), then about 2 bytes a settled cell a round to each rank; the
+ * other way (each rank receiving the labels fixed for the round) costs 2 bytes a cell of
+ * the grid a round. The exit status.
+ */
+static int gb_mpi_stage_master(gb_mpi_run *r, gb_mpi_local *l, const char *started)
+{
+	gb_mpi_run q;
+	gb_problem p;
+	int32_t ok;
+	size_t round, m, tasks = 0, from_store = 0;
+	char *result = NULL;
+	size_t len = 0;
+	int rc = 1, mrc;
+
+	gb_mpi_store_interrupted(r, started);
+	fprintf(stderr, "gimbal run --mpi: the %zu units to every rank; the map on each, then "
+		"the settling rounds over the %d ranks\n", r->n, r->ranks);
+	if (gb_mpi_bcast_items(0, r->n, r->bytes, r->lens) != 0) {
+		fprintf(stderr, "gimbal run --mpi: out of memory\n");
+		MPI_Abort(MPI_COMM_WORLD, 1);
+	}
+	memset(&p, 0, sizeof p);
+	ok = gb_job_stage_begin(r->job, (const unsigned char *const *)r->bytes, r->lens, &p) ==
+	     GB_OK;
+	MPI_Bcast(&ok, 1, MPI_INT32_T, 0, MPI_COMM_WORLD);
+	gb_mpi_free_items(r->n, r->bytes);   /* loaded: the map holds them */
+	if (!ok) {
+		gb_mpi_problem(&p);
+		gb_mpi_store_failed(r, started, &p);
+		return 1;
+	}
+	for (round = 0; (m = gb_job_stage_tasks(r->job)) > 0; round++) {
+		memset(&q, 0, sizeof q);
+		q.job = r->job;
+		q.store = r->store;
+		memcpy(q.id, r->id, sizeof q.id);
+		q.ranks = r->ranks;
+		q.stage = 1;
+		q.round = round;
+		q.n = m;
+		q.key0 = GB_MPI_ROUND_KEY(r->n, round);
+		q.bytes = calloc(m, sizeof *q.bytes);
+		q.lens = calloc(m, sizeof *q.lens);
+		q.todo = calloc(m, sizeof *q.todo);
+		if (q.bytes == NULL || q.lens == NULL || q.todo == NULL) {
+			fprintf(stderr, "gimbal run --mpi: out of memory\n");
+			MPI_Abort(MPI_COMM_WORLD, 1);
+		}
+		mrc = gb_mpi_round(r, &q, l);
+		if (mrc == -2 || gb_mpi_stop_sig)
+			gb_mpi_stopped(&q, started);
+		ok = mrc == 0 && !q.failed;
+		MPI_Bcast(&ok, 1, MPI_INT32_T, 0, MPI_COMM_WORLD);
+		if (!ok) {
+			if (q.failed && mrc == 0) {
+				fprintf(stderr, "gimbal run --mpi: settle task %zu of round %zu failed "
+					"(%zu of %zu done%s):\n", q.failed_unit, round + 1, q.done,
+					q.n, r->store ? ", recorded" : "");
+				gb_mpi_problem(&q.prob);
+				gb_mpi_store_failed(r, started, &q.prob);
+			}
+			gb_mpi_free_items(m, q.bytes);
+			free(q.bytes);
+			free(q.lens);
+			free(q.todo);
+			gb_job_stage_abort(r->job);
+			return 1;
+		}
+		if (gb_mpi_bcast_items(0, m, q.bytes, q.lens) != 0) {
+			fprintf(stderr, "gimbal run --mpi: out of memory\n");
+			MPI_Abort(MPI_COMM_WORLD, 1);
+		}
+		for (m = 0; m < q.n && ok; m++)
+			ok = gb_job_stage_load(r->job, m, q.bytes[m], q.lens[m], &p) == GB_OK;
+		if (ok)
+			ok = gb_job_stage_reduce(r->job, &p) == GB_OK;
+		tasks += q.n;
+		from_store += q.from_store;
+		gb_mpi_free_items(q.n, q.bytes);
+		free(q.bytes);
+		free(q.lens);
+		free(q.todo);
+		if (!ok) {   /* the same on every rank, which may abort first */
+			gb_mpi_problem(&p);
+			gb_mpi_store_failed(r, started, &p);
+			MPI_Abort(MPI_COMM_WORLD, 1);
+		}
+	}
+	fprintf(stderr, "gimbal run --mpi: settled in %zu rounds of %zu tasks (%zu from the "
+		"store); the check and the result on rank 0\n", round, tasks, from_store);
+	if (gb_job_stage_finish(r->job, &result, &len, &p) != GB_OK) {
+		gb_mpi_problem(&p);
+		gb_mpi_store_failed(r, started, &p);
+		return 1;
+	}
+	rc = gb_mpi_deliver(r, started, result, len);
+	return rc;
+}
+
+/* A rank other than 0 in a staged reduce: as rank 0 but the handing out and the end. */
+static void gb_mpi_stage_worker(const gb_job *job, int rank)
+{
+	size_t n = gb_job_nunits(job), m;
+	unsigned char **b = calloc(n, sizeof *b);
+	size_t *l = calloc(n, sizeof *l);
+	gb_problem p;
+	gb_status rc;
+	int32_t ok = 0;
+
+	if (b == NULL || l == NULL || gb_mpi_bcast_items(rank, n, b, l) != 0) {
+		fprintf(stderr, "gimbal run --mpi: rank %d: out of memory\n", rank);
+		MPI_Abort(MPI_COMM_WORLD, 1);
+		return;
+	}
+	memset(&p, 0, sizeof p);
+	rc = gb_job_stage_begin(job, (const unsigned char *const *)b, l, &p);
+	gb_mpi_free_items(n, b);
+	free(b);
+	free(l);
+	MPI_Bcast(&ok, 1, MPI_INT32_T, 0, MPI_COMM_WORLD);
+	if (ok && rc != GB_OK)
+		gb_mpi_stage_lost(rank, "the map", &p);
+	while (ok && (m = gb_job_stage_tasks(job)) > 0) {
+		size_t k;
+
+		gb_mpi_worker(job, 0, 1);
+		MPI_Bcast(&ok, 1, MPI_INT32_T, 0, MPI_COMM_WORLD);
+		if (!ok)
+			break;
+		b = calloc(m, sizeof *b);
+		l = calloc(m, sizeof *l);
+		if (b == NULL || l == NULL || gb_mpi_bcast_items(rank, m, b, l) != 0) {
+			fprintf(stderr, "gimbal run --mpi: rank %d: out of memory\n", rank);
+			MPI_Abort(MPI_COMM_WORLD, 1);
+			return;
+		}
+		for (k = 0; k < m; k++)
+			if (gb_job_stage_load(job, k, b[k], l[k], &p) != GB_OK)
+				gb_mpi_stage_lost(rank, "a settle task's bytes", &p);
+		gb_mpi_free_items(m, b);
+		free(b);
+		free(l);
+		if (gb_job_stage_reduce(job, &p) != GB_OK)
+			gb_mpi_stage_lost(rank, "a round's reduce", &p);
+	}
+	gb_job_stage_abort(job);
 }
 
 /* The value of --empty-units; 0, or -1. */
@@ -733,7 +1115,7 @@ int gb_mpi_main(int argc, char **argv)
 	pthread_t th;
 	gb_problem p;
 	sigset_t sigs, old_sigs;
-	int mrc;
+	int mrc, staged = 0;
 
 	for (a = 0; a < argc; a++) {
 		if (strcmp(argv[a], "--mpi") == 0) {
@@ -806,7 +1188,14 @@ int gb_mpi_main(int argc, char **argv)
 		}
 	}
 	if (rank != 0) {
-		gb_mpi_worker(job, empty > 0);
+		gb_mpi_worker(job, empty > 0, 0);
+		if (empty == 0 && gb_job_staged(job)) {
+			int32_t next = 0;
+
+			MPI_Bcast(&next, 1, MPI_INT32_T, 0, MPI_COMM_WORLD);
+			if (next)
+				gb_mpi_stage_worker(job, rank);
+		}
 		goto finalize;
 	}
 
@@ -861,6 +1250,14 @@ int gb_mpi_main(int argc, char **argv)
 	if (mrc == -2 || gb_mpi_stop_sig)
 		gb_mpi_stopped(&r, started);
 	rc = mrc != 0 ? 1 : 0;
+	staged = !r.empty && gb_job_staged(job);
+	if (staged) {   /* the other ranks: on to the settling rounds, or the end */
+		int32_t next = rc == 0 && !r.failed;
+
+		MPI_Bcast(&next, 1, MPI_INT32_T, 0, MPI_COMM_WORLD);
+		if (next)
+			rc = gb_mpi_stage_master(&r, &l, started);
+	}
 	pthread_mutex_lock(&l.mu);
 	l.stop = 1;
 	pthread_cond_signal(&l.cv);
@@ -874,11 +1271,14 @@ int gb_mpi_main(int argc, char **argv)
 		gb_mpi_problem(&r.prob);
 		gb_mpi_store_failed(&r, started, &r.prob);
 		rc = 1;
-	} else if (rc == 0) {
+	} else if (rc == 0 && !staged) {
 		rc = gb_mpi_finish(&r, started);
 	}
 	for (i = 0; i < r.n; i++)
 		free(r.bytes[i]);
+	for (i = 0; i < r.nrows; i++)
+		free(r.rows[i].bytes);
+	free(r.rows);
 	free(r.bytes);
 	free(r.lens);
 	free(r.todo);
