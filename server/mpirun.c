@@ -2,8 +2,9 @@
  * mpirun.c: `mpirun -np N gimbal run --mpi SPEC.json|- [--db PATH] [--no-cache]`: one
  * job's units (api.h gb_job_nunits: a sweep's value groups, a chart's rows, a basin
  * grid's node images in slabs; one unit for a kind whose tasks share memory) over N MPI
- * ranks, with the bytes of `gimbal run`. A basin job's reduce on rank 0 is the rest of the
- * job (the interpolated map, the settling, the check), on one thread.
+ * ranks, with the bytes of `gimbal run`. A micm basin job's reduce is staged (api.h
+ * gb_job_stage_*): the map on every rank, each settling round's tasks over the ranks like
+ * the units (below), the check and the fractal measures on rank 0.
  *
  * Roles. Rank 0 reads the spec, parses it (resolving from_job against its store) and
  * broadcasts the canonical text, which every other rank parses to the same job. Rank 0
@@ -14,6 +15,20 @@
  * us doubling to 1 ms, never a busy MPI wait that would take a core from the compute
  * thread; a dispatch costs a message round trip, `gimbal bench mpi` measures it).
  * Workers (ranks 1..N-1) ask, run the unit, send its bytes back with the next request.
+ *
+ * A staged reduce (gb_mpi_stage_master, gb_mpi_stage_worker). After the units rank 0
+ * broadcasts whether the settling follows, then every unit's bytes; each rank begins the
+ * staged reduce (the map on its own copy of the grid: the same bits on every rank), rank
+ * 0 broadcasting that its own began. Round by round every rank knows the round's task
+ * count from its own copy; rank 0 hands the tasks out as it does units (its compute
+ * thread too), records each (store rows GB_MPI_ROUND_KEY(units, round) + k), broadcasts
+ * whether the round succeeded and then every task's bytes; each rank loads them all (a
+ * task it ran itself too: that changes nothing) and runs the round's reduce, so all hold
+ * the same grid for the next round. Each rank holding its grid (25 bytes a cell of
+ * slabs once, then 2 bytes a settled cell a round) is less traffic than broadcasting the
+ * labels fixed for each round (2 bytes a cell of the grid a round), and keeps the reduce
+ * code of one process. A rank whose copy fails to load what rank 0's loaded aborts the
+ * run (the copies would differ).
  *
  * Identical bytes at any N. A unit's output depends on the spec and its index only
  * (api.h); the master keeps every unit's bytes and reduces them in unit order with
@@ -38,10 +53,14 @@
  * (500 job-failed saying so) when the signal comes in the master's loop (signals are
  * blocked in the compute thread, so the loop sees a flag within its 1 ms backoff), and
  * exits (SIGINT and SIGTERM from a user, or from the daemon's launcher cancelling, end the
- * run the same way: a unit is cut short at once, the rows already committed stay). In a
- * reduce (a basin job's map and settling) the handler exits at once, without the row;
- * mpirun may also SIGKILL rank 0 there without a SIGTERM. The same command started again
- * turns the failed row into done. Progress goes to stderr as units
+ * run the same way: a unit is cut short at once, the rows already committed stay; a
+ * settling round's loop the same, its row saying which round). Outside those loops (the
+ * map, a round's loads and reduce, the check) the handler exits at once, and mpirun may
+ * also SIGKILL rank 0 there without a SIGTERM: so before rank 0's reduce of a job of more
+ * than one unit the row is written failed, "interrupted: the MPI run (rank 0: pid P on
+ * HOST) began rank 0's reduce ...", which the result or the reduce's problem replaces;
+ * a row that still says so once that process is gone tells what happened. The same
+ * command started again turns the failed row into done. Progress goes to stderr as units
  * finish (at most twice a second, and the last).
  *
  * Without MPI at build time (no ompi-c / mpicc) `--mpi` says so and exits 2.

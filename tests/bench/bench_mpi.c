@@ -14,8 +14,9 @@
  *               and `--workers 2` (threads, one process), the same job. Median of 5
  *               (1 with --quick).
  *   basin       the same for a basin job on a 3-D grid (micm, 24 x 25 x 24 cells: node
- *               images in 15 slabs over the ranks, then the map and the settling in rank
- *               0's reduce on its threads; --quick: 16 x 17 x 16, 5 slabs).
+ *               images in 15 slabs over the ranks, then the map on every rank and the
+ *               settling rounds' tasks over the ranks, the check on rank 0; --quick:
+ *               16 x 17 x 16, 5 slabs).
  *   cpu         beside every wall time the CPU time (user + sys) of the whole run, all
  *               ranks and mpirun (getrusage of the children): CPU at N = 2 over CPU at
  *               N = 1 is what the split costs, and does not depend on the machine's load
@@ -295,7 +296,7 @@ int gb_bench_mpi(int argc, char **argv)
 		printf("  %6d  %14.0f\n", ranks[i], rate[i]);
 	gb_bm_eff_print("Lyapunov sweep, 48 values (6 units)", &lya, t_empty);
 	snprintf(basin, sizeof basin, "basin, micm, %d x %d x %d cells (%d slabs of node "
-		 "images; map and settling on rank 0)", bn, bn + 1, bn, quick ? 5 : 15);
+		 "images, then settling rounds over the ranks)", bn, bn + 1, bn, quick ? 5 : 15);
 	gb_bm_eff_print(basin, &bsn, NULL);
 	return 0;
 }
