@@ -11,7 +11,7 @@ bytes with the cost block cut (its wall times are the units' own), exactly.
   store prints them from the cache) and the unit rows are gone;
 - a basin job on a 3-D grid (micm: 3 slabs of node images as units, then every rank maps
   its copy and the settling round's 5 tasks go over the ranks, api.h gb_job_stage_*) at
-  np 1, 2 and 3 likewise;
+  np 2 and 3 likewise (np 1 below);
 - a lost rank midway (rank 1 killed with SIGKILL once 2 of 8 units are recorded; a
   Lyapunov sweep, and a control scan of scalar rows): mpirun
   ends the run, rank 0 says how many units are recorded and writes the job's row as
@@ -21,10 +21,10 @@ bytes with the cost block cut (its wall times are the units' own), exactly.
   once 1 of its 3 slabs is recorded; when rank 1 was already idle, rank 0 may finish:
   then its result is the one-process bytes), and killed in its settling (once the slabs
   and a settle task are recorded: the row failed, in settling round 1 or interrupted in
-  the reduce), restarted at np 3 from the recorded slabs and settle tasks;
-- rank 0 killed with SIGKILL in its reduce (no handler runs): the job's row is failed,
-  "interrupted", naming rank 0's pid (written before the reduce began); the same
-  command then gives the one-process bytes and the row is done;
+  the reduce), then run again with rank 0 killed with SIGKILL in its reduce (no handler
+  runs: the job's row is failed, "interrupted", naming rank 0's pid, written as the
+  reduce began), then at np 1 from the recorded slabs and settle tasks: the one-process
+  bytes, the row done;
 - a failing unit (rk4 with h = 1.5 diverges at gamma 3): exit 1, the problem of that
   unit on stderr as the one-process run reports it; the units that finished are
   recorded; the job's row is failed with that problem (and its instance), which a
@@ -238,7 +238,7 @@ class Mpi(unittest.TestCase):
                           ("basin3", BASIN3)):
             spec = self.write(name + ".json", doc)
             ref = self.reference(spec)
-            for n in (1, 2, 3):
+            for n in ((2, 3) if name == "basin3" else (1, 2, 3)):
                 with self.subTest(kind=name, np=n):
                     db = os.path.join(self.tmp, "%s-%d.db" % (name, n))
                     p = self.mpirun(n, [spec, "--db", db])
@@ -303,34 +303,44 @@ class Mpi(unittest.TestCase):
         self.assertEqual(cut_cost(p.stdout), cut_cost(ref),
                          "the restarted basin run differs from the one-process run")
 
-    def test_basin_settling_lost_rank_then_restart(self):
-        # np 2, rank 1 killed once the 3 slabs and 1 of the 5 settle tasks are recorded
+    def test_basin_settling_lost_rank_rank_0_killed_then_restart(self):
+        # np 2, rank 1 killed once the 3 slabs and 1 of the 5 settle tasks are recorded;
+        # then np 2 again with rank 0 SIGKILLed (no handler runs) as its row says it
+        # began the reduce; then np 1 goes on from the recorded slabs and settle tasks
         spec = self.write("basin3.json", BASIN3)
         db = os.path.join(self.tmp, "basin3-settle.db")
         ref = self.reference(spec)
         tasks = self.kill_rank_1_after(spec, db, 4, 8, said=False, np=2, ref=ref)
-        if tasks is not None:
-            rows = self.job_row(db)
-            self.assertEqual([r[1] for r in rows], ["failed"])
-            detail = json.loads(rows[0][2])["detail"]
-            # SIGTERM in the round's loop, or between its loop and the reduce
-            self.assertTrue("in settling round 1 with" in detail or
-                            detail.startswith("interrupted"), detail)
-        p = self.mpirun(3, [spec, "--db", db])
-        self.assertEqual(p.returncode, 0, p.stderr[-800:])
-        if tasks is not None:
+        if tasks is None:   # rank 0 finished first: nothing recorded to go on from
+            return
+        rows = self.job_row(db)
+        self.assertEqual([r[1] for r in rows], ["failed"])
+        detail = json.loads(rows[0][2])["detail"]
+        # SIGTERM in the round's loop, or between its loop and the reduce
+        self.assertTrue("in settling round 1 with" in detail or
+                        detail.startswith("interrupted"), detail)
+        rank0, prob, out = self.kill_rank_0_in_the_reduce(spec, db)
+        if out is None:
+            self.assertEqual(prob["status"], 500)
+            self.assertEqual(prob["type"].rsplit("/", 1)[1], "job-failed")
+            self.assertEqual(prob["instance"], "/v1/jobs/" + rows[0][0])
+            self.assertTrue(prob["detail"].startswith(
+                "interrupted: the MPI run (rank 0: pid %d on " % rank0), prob["detail"])
+            tasks = self.recorded(db)   # the second run may have recorded some too
+            p = self.mpirun(1, [spec, "--db", db])
+            self.assertEqual(p.returncode, 0, p.stderr[-800:])
             self.assertIn(b"3 of 3 units recorded by an earlier run", p.stderr)
             self.assertIn(("settling round 1: %d of 5 tasks recorded by an earlier run"
                            % (tasks - 3)).encode(), p.stderr)
-        self.assertEqual(cut_cost(p.stdout), cut_cost(ref),
+            out = p.stdout
+        self.assertEqual(cut_cost(out), cut_cost(ref),
                          "the restarted basin run differs from the one-process run")
         self.assertEqual([r[1] for r in self.job_row(db)], ["done"])
 
-    def test_rank_0_killed_in_the_reduce(self):
-        # SIGKILL (no handler runs) once the row says failed: written before the reduce
-        spec = self.write("basin3.json", BASIN3)
-        db = os.path.join(self.tmp, "basin3-kill0.db")
-        ref = self.reference(spec)
+    def kill_rank_0_in_the_reduce(self, spec, db):
+        """Run spec at np 2 on a store whose units are recorded; SIGKILL rank 0 once the
+        job's row names it (written as its reduce begins). (rank 0's pid, the row's
+        problem, None), or (pid, None, the result) when the run ended first."""
         proc = subprocess.Popen(mpirun_cmd(2, [spec, "--db", db]), stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, env=mpi_env(),
                                 stdin=subprocess.DEVNULL, start_new_session=True)
@@ -341,12 +351,13 @@ class Mpi(unittest.TestCase):
                 rank0 = self.rank_pid(proc.pid, 0)
                 time.sleep(0.01)
             self.assertIsNotNone(rank0, "rank 0 not found")
+            mark = '(rank 0: pid %d on ' % rank0
             while time.time() < deadline and proc.poll() is None:
                 try:
                     row = self.job_row(db)
                 except sqlite3.Error:
                     row = None
-                if row and row[0][1] == "failed":
+                if row and row[0][2] and mark in row[0][2]:
                     break
                 time.sleep(0.01)
             if proc.poll() is None:
@@ -356,25 +367,13 @@ class Mpi(unittest.TestCase):
             if proc.poll() is None:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
-        rows = self.job_row(db)
-        if proc.returncode == 0:   # the run ended before the kill: nothing to check
-            self.assertEqual(cut_cost(out), cut_cost(ref))
-            return
+        if proc.returncode == 0:
+            return rank0, None, out
         self.assertEqual(out, b"")
-        self.assertEqual(len(rows), 1)
-        job, status, error, _, result = rows[0]
-        self.assertEqual(status, "failed")
-        self.assertIsNone(result)
-        prob = json.loads(error)
-        self.assertEqual(prob["status"], 500)
-        self.assertEqual(prob["type"].rsplit("/", 1)[1], "job-failed")
-        self.assertEqual(prob["instance"], "/v1/jobs/" + job)
-        self.assertTrue(prob["detail"].startswith("interrupted: the MPI run (rank 0: pid "
-                                                  "%d on " % rank0), prob["detail"])
-        p = self.mpirun(1, [spec, "--db", db])
-        self.assertEqual(p.returncode, 0, p.stderr[-800:])
-        self.assertEqual(cut_cost(p.stdout), cut_cost(ref))
-        self.assertEqual([r[1] for r in self.job_row(db)], ["done"])
+        rows = self.job_row(db)
+        self.assertEqual([r[1] for r in rows], ["failed"])
+        self.assertIsNone(rows[0][4])
+        return rank0, json.loads(rows[0][2]), None
 
     @staticmethod
     def rank_pid(mpirun_pid, rank):
