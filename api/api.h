@@ -129,6 +129,10 @@ typedef struct gb_task_sink {
 	void (*item)(const char *json, size_t len, void *ctx);
 	void (*stage)(const char *stage, const char *param, double value, void *ctx);
 	void *ctx;
+	/* unit: a unit of a kind with units of its own (gb_job_nunits: a basin job's slab of
+	 * node images) finished inside a task, its bytes those of gb_job_run_unit(i), to be
+	 * recorded and given back to gb_job_units_preload by a later attempt. May be NULL. */
+	void (*unit)(size_t i, const unsigned char *bytes, size_t len, void *ctx);
 } gb_task_sink;
 
 /* gb_job_run_task and gb_job_run_unit with a sink (NULL: none, as those). The results
@@ -161,6 +165,16 @@ gb_status gb_job_run_unit(const gb_job *job, size_t i, gb_progress_fn progress, 
 			  unsigned char **bytes, size_t *len, gb_problem *p);
 gb_status gb_job_reduce_units(const gb_job *job, const unsigned char *const *bytes,
 			      const size_t *lens, char **result, size_t *len, gb_problem *p);
+/*
+ * Units of a kind with units of its own recorded by an earlier attempt (from its sink's
+ * unit callback, or gb_job_run_unit): bytes[i] (lens[i]) for unit i < gb_job_nunits, NULL
+ * where none. The job's next run (its tasks, gb_job_run) loads them in place of
+ * computing them (the bytes are copied; a unit whose bytes are not this build's is
+ * computed after all). Returns the number kept; 0 for a job without such units or while
+ * it runs.
+ */
+size_t gb_job_units_preload(const gb_job *job, const unsigned char *const *bytes,
+			    const size_t *lens);
 
 /*
  * The reduce of the units in stages (api/stage.c), for processes that share its rounds of

@@ -126,6 +126,12 @@ typedef struct gb_bsn_crew {
 	size_t npre;                /* slabs */
 	int staged;                 /* gb_bsn_stage_*: the step stops after the settling
 				     * (GB_CREW_SEQ, no tasks) and the caller runs the rounds */
+	int slabs;                  /* GB_CREW_IMAGES is over the job's units (slabs), each
+				     * reported to the sink (gb_report_unit) for the record */
+	unsigned char **kept;       /* [nunits] slabs recorded by an earlier attempt
+				     * (gb_bsn_preload_units: payloads, malloc'd; NULL where
+				     * none), loaded in place of computing them */
+	size_t *keptlen, nkept;
 } gb_bsn_crew;
 
 typedef struct gb_bsn_job {
@@ -541,10 +547,25 @@ const gb_fdesc gb_basin_rows[] = {
 	{ .name = NULL }
 };
 
+/* The slabs kept for the next run, freed (with mu, or alone). */
+static void gb_bsn_kept_free(gb_bsn_crew *w)
+{
+	size_t k;
+
+	for (k = 0; w->kept != NULL && k < w->nkept; k++)
+		free(w->kept[k]);
+	free(w->kept);
+	free(w->keptlen);
+	w->kept = NULL;
+	w->keptlen = NULL;
+	w->nkept = 0;
+}
+
 static void gb_bsn_crew_free(gb_bsn_crew *w)
 {
 	if (w == NULL)
 		return;
+	gb_bsn_kept_free(w);
 	gb_basin_free(w->b);
 	gb_basin_result_clear(&w->res);
 	pthread_cond_destroy(&w->cv);
@@ -778,6 +799,10 @@ static gb_status gb_bsn_fractal(gb_bsn_crew *w, gb_bsn_prog *g, gb_problem *p)
 }
 
 static gb_status gb_bsn_load(const gb_bsn_job *j, gb_bsn_crew *w, gb_problem *p);
+static size_t gb_bsn_nunits(const void *spec);
+static gb_status gb_bsn_slab_task(const gb_bsn_job *j, gb_bsn_crew *w, size_t k,
+				  gb_progress_fn progress, void *ctx, gb_bsn_prog *g,
+				  gb_problem *p);
 
 /*
  * The sequential step after a parallel phase (or at the start), with the crew unlocked
@@ -811,6 +836,9 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 				return rc;
 			n = 0;
 		}
+		w->slabs = n > 0 && gb_bsn_nunits(j) > 0;
+		if (w->slabs)    /* the units' slabs: the same node images, recordable */
+			n = gb_bsn_nunits(j);
 		if (n > 0) {
 			w->phase = GB_CREW_IMAGES;
 			w->ntask = n;
@@ -825,6 +853,10 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		double hi = j->method == GB_BSN_DIRECT ? 0.05 : GB_BSN_W_MAP, t = gb_bsn_now();
 
 		w->wall_img = t - w->t_mark;
+		pthread_mutex_lock(&w->mu);
+		gb_bsn_kept_free(w);   /* loaded, or computed after all */
+		w->slabs = 0;
+		pthread_mutex_unlock(&w->mu);
 		g.lo = gb_basin_image_tasks(w->b) > 0 ? GB_BSN_W_IMG : 0;
 		g.width = hi - g.lo;
 		gb_report_stage(fn, ctx, "cell map", NULL, 0);
@@ -931,13 +963,16 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 						: "settling", NULL, 0);
 			if (ph == GB_CREW_NEW)
 				rc = gb_bsn_step(j, w, GB_CREW_NEW, progress, ctx, p);
+			else if (ph == GB_CREW_IMAGES && w->slabs)
+				rc = gb_bsn_slab_task(j, w, k, progress, ctx, &g, p);
 			else if (ph == GB_CREW_IMAGES)
 				rc = gb_basin_image_task(w->b, k, progress ? gb_bsn_progress : NULL,
 							 &g, &err);
 			else
 				rc = gb_basin_settle_task(w->b, k, progress ? gb_bsn_progress
 							  : NULL, &g, &err);
-			if (rc != GB_OK && ph != GB_CREW_NEW)
+			if (rc != GB_OK && ph != GB_CREW_NEW && !(ph == GB_CREW_IMAGES &&
+								     w->slabs))
 				rc = gb_core_failed(rc, &err, p);
 			pthread_mutex_lock(&w->mu);
 			if (rc == GB_OK && w->phase == GB_CREW_FAILED) {
@@ -1532,6 +1567,141 @@ static gb_status gb_bsn_load(const gb_bsn_job *j, gb_bsn_crew *w, gb_problem *p)
 	return rc;
 }
 
+/*
+ * The crew's image task k when its image phase is over the job's slabs (the daemon's
+ * workers, gb_job_run): slab k's node images loaded from the bytes an earlier attempt
+ * recorded, or computed (gb_basin_image_range: reads the basin only) and reported to the
+ * sink as unit k's bytes (those of gb_bsn_run_unit, so a restart, or `gimbal run --mpi`
+ * on the same store, can take them), then loaded into the grid (under mu: the load
+ * counts into the basin's stats). The same node images and counts as the image tasks
+ * (basin.h), so the same bytes.
+ */
+static gb_status gb_bsn_slab_task(const gb_bsn_job *j, gb_bsn_crew *w, size_t k,
+				  gb_progress_fn progress, void *ctx, gb_bsn_prog *g,
+				  gb_problem *p)
+{
+	gb_bsn_slab_head h;
+	gb_error err = {0};
+	unsigned char *kept = NULL;
+	size_t keptlen = 0, m;
+	double *D;
+	uint8_t *st;
+	unsigned long steps = 0;
+	gb_status rc = GB_OK;
+	long c0, c1;
+
+	gb_bsn_slab(j, k, &c0, &c1);
+	m = (size_t)(c1 - c0);
+	pthread_mutex_lock(&w->mu);
+	if (w->kept != NULL && k < w->nkept) {
+		kept = w->kept[k];      /* taken: this task only */
+		keptlen = w->keptlen[k];
+		w->kept[k] = NULL;
+	}
+	pthread_mutex_unlock(&w->mu);
+	if (kept != NULL) {
+		gb_wire_rd r = { kept, keptlen, 0, 0 };
+		size_t at;
+
+		if (gb_wire_get(&r, &h, sizeof h) == 0 && h.c0 == c0 && h.c1 == c1 &&
+		    gb_wire_has(&r, 3 * m, sizeof *D) && r.len - r.at == 3 * m * sizeof *D + m) {
+			at = r.at;
+			D = malloc(3 * m * sizeof *D);
+			st = malloc(m ? m : 1);
+			if (D != NULL && st != NULL) {
+				memcpy(D, kept + at, 3 * m * sizeof *D);
+				memcpy(st, kept + at + 3 * m * sizeof *D, m);
+				pthread_mutex_lock(&w->mu);
+				rc = gb_basin_image_load(w->b, c0, c1, D, st, (unsigned long)h.steps,
+							 &err);
+				pthread_mutex_unlock(&w->mu);
+			} else {
+				rc = GB_ENOMEM;
+			}
+			free(D);
+			free(st);
+			free(kept);
+			if (rc == GB_OK) {
+				if (progress != NULL)
+					(void)gb_bsn_progress(1, g);
+				return GB_OK;
+			}
+			if (rc == GB_ENOMEM)
+				return gb_core_failed(rc, &err, p);
+			memset(&err, 0, sizeof err);   /* not this slab's: computed after all */
+		} else {
+			free(kept);
+		}
+	}
+	D = malloc(3 * m * sizeof *D);
+	st = malloc(m ? m : 1);
+	if (D == NULL || st == NULL) {
+		free(D);
+		free(st);
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
+	rc = gb_basin_image_range(w->b, c0, c1, D, st, &steps,
+				  progress ? gb_bsn_progress : NULL, g, &err);
+	if (rc == GB_OK) {
+		pthread_mutex_lock(&w->mu);
+		rc = gb_basin_image_load(w->b, c0, c1, D, st, steps, &err);
+		pthread_mutex_unlock(&w->mu);
+	}
+	if (rc == GB_OK && progress != NULL) {
+		gb_wire out;
+
+		gb_wire_init(&out);
+		h.c0 = c0;
+		h.c1 = c1;
+		h.steps = steps;
+		gb_wire_put(&out, &h, sizeof h);
+		gb_wire_put(&out, D, 3 * m * sizeof *D);
+		gb_wire_put(&out, st, m);
+		if (!out.failed)
+			gb_report_unit(progress, ctx, k, out.s, out.len);
+		gb_wire_clear(&out);
+	}
+	free(D);
+	free(st);
+	return rc != GB_OK ? gb_core_failed(rc, &err, p) : GB_OK;
+}
+
+/* gb_job_units_preload: copies of the recorded slabs (past the header) for the next run. */
+static size_t gb_bsn_preload_units(const void *spec, gb_wire_rd *r, size_t n)
+{
+	gb_bsn_crew *w = ((const gb_bsn_job *)spec)->crew;
+	size_t k, kept = 0;
+
+	if (n != gb_bsn_nunits(spec))
+		return 0;
+	pthread_mutex_lock(&w->mu);
+	if (w->phase != GB_CREW_NEW || w->active != 0) {
+		pthread_mutex_unlock(&w->mu);
+		return 0;
+	}
+	gb_bsn_kept_free(w);
+	w->kept = calloc(n, sizeof *w->kept);
+	w->keptlen = calloc(n, sizeof *w->keptlen);
+	if (w->kept == NULL || w->keptlen == NULL) {
+		gb_bsn_kept_free(w);
+		pthread_mutex_unlock(&w->mu);
+		return 0;
+	}
+	w->nkept = n;
+	for (k = 0; k < n; k++) {
+		size_t len = r[k].s != NULL ? r[k].len - r[k].at : 0;
+
+		if (r[k].s == NULL || (w->kept[k] = malloc(len ? len : 1)) == NULL)
+			continue;
+		memcpy(w->kept[k], r[k].s + r[k].at, len);
+		w->keptlen[k] = len;
+		kept++;
+	}
+	pthread_mutex_unlock(&w->mu);
+	return kept;
+}
+
 /* Crew tasks i0, i0 + step, ... < n on one thread (their first failure kept). */
 typedef struct gb_bsn_crew_arg {
 	const void *spec;
@@ -1814,4 +1984,5 @@ const gb_kind gb_kind_basin = {
 	.stage_reduce = gb_bsn_stage_reduce,
 	.stage_finish = gb_bsn_stage_finish,
 	.stage_abort = gb_bsn_stage_abort,
+	.preload_units = gb_bsn_preload_units,
 };

@@ -342,6 +342,10 @@ typedef struct gb_kind {
 	gb_status (*stage_finish)(const void *spec, size_t ntasks, char **result, size_t *len,
 				  gb_problem *p);
 	void (*stage_abort)(const void *spec);
+	/* Units recorded by an earlier attempt for the next run (api.h
+	 * gb_job_units_preload; r[i].s NULL where none, else past the header): the count
+	 * kept. NULL: none are taken. */
+	size_t (*preload_units)(const void *spec, struct gb_wire_rd *r, size_t n);
 } gb_kind;
 
 /* A job's kind and spec, a task result's data, and a decoded output as a task result
@@ -361,6 +365,12 @@ gb_status gb_task_result_wrap(const gb_job *job, void *data, gb_task_result **ou
 void gb_report_item(gb_progress_fn progress, void *ctx, const json_t *item);
 void gb_report_stage(gb_progress_fn progress, void *ctx, const char *stage,
 		     const char *param, double value);
+/* Unit i of a kind with units of its own finished inside a task: payload (what its
+ * run_unit writes) with the unit header to the sink's unit callback (job.c). */
+void gb_report_unit(gb_progress_fn progress, void *ctx, size_t i, const void *payload,
+		    size_t len);
+/* The unit header of kind k into w (wire.c). */
+void gb_wire_own_head(const gb_kind *k, gb_wire *w);
 /* gb_job_run with a sink (the one unit of a kind without a byte form). */
 gb_status gb_job_run_sink(const gb_job *job, gb_progress_fn progress, void *ctx,
 			  const gb_task_sink *sink, char **result, size_t *len, gb_problem *p);

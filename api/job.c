@@ -474,6 +474,7 @@ typedef struct gb_report {
 	gb_progress_fn fn;           /* the caller's (may be NULL) */
 	void *ctx;
 	const gb_task_sink *sink;    /* never NULL */
+	const gb_job *job;           /* whose task runs */
 } gb_report;
 
 static int gb_report_progress(double f, void *ctx)
@@ -505,6 +506,22 @@ void gb_report_stage(gb_progress_fn progress, void *ctx, const char *stage,
 		r->sink->stage(stage, param, value, r->sink->ctx);
 }
 
+void gb_report_unit(gb_progress_fn progress, void *ctx, size_t i, const void *payload,
+		    size_t len)
+{
+	const gb_report *r = ctx;
+	gb_wire w;
+
+	if (progress != gb_report_progress || r->sink->unit == NULL || r->job == NULL)
+		return;
+	gb_wire_init(&w);
+	gb_wire_own_head(r->job->kind, &w);
+	gb_wire_put(&w, payload, len);
+	if (!w.failed)
+		r->sink->unit(i, w.s, w.len, r->sink->ctx);
+	gb_wire_clear(&w);
+}
+
 gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
 			  gb_task_result **out, gb_problem *p)
 {
@@ -515,7 +532,7 @@ gb_status gb_job_run_task_sink(const gb_job *job, size_t i, gb_progress_fn progr
 			       void *ctx, const gb_task_sink *sink, gb_task_result **out,
 			       gb_problem *p)
 {
-	gb_report rep = { progress, ctx, sink };
+	gb_report rep = { progress, ctx, sink, job };
 	gb_task_result *r;
 	gb_status rc;
 

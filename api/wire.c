@@ -126,6 +126,11 @@ static void gb_wire_head(const gb_kind *k, uint32_t tag, gb_wire *w)
 	gb_wire_put(w, head, sizeof head);
 }
 
+void gb_wire_own_head(const gb_kind *k, gb_wire *w)
+{
+	gb_wire_head(k, (uint32_t)k->unit_size, w);
+}
+
 /* Read and check the header; 0, or -1. */
 static int gb_wire_head_ok(const gb_kind *k, uint32_t tag, gb_wire_rd *r)
 {
@@ -200,6 +205,29 @@ static gb_status gb_wire_reduce_own(const gb_job *job, size_t n,
 				     p);
 	free(r);
 	return rc;
+}
+
+size_t gb_job_units_preload(const gb_job *job, const unsigned char *const *bytes,
+			    const size_t *lens)
+{
+	const gb_kind *k = gb_job_kind_of(job);
+	size_t n = gb_wire_own_units(job), i, kept;
+	gb_wire_rd *r;
+
+	if (n == 0 || k->preload_units == NULL)
+		return 0;
+	r = calloc(n, sizeof *r);
+	if (r == NULL)
+		return 0;
+	for (i = 0; i < n; i++) {
+		gb_wire_rd t = { bytes[i], lens[i], 0, 0 };
+
+		if (bytes[i] != NULL && gb_wire_head_ok(k, (uint32_t)k->unit_size, &t) == 0)
+			r[i] = t;
+	}
+	kept = k->preload_units(gb_job_spec_of(job), r, n);
+	free(r);
+	return kept;
 }
 
 gb_status gb_job_run_unit(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,

@@ -1,6 +1,12 @@
 /*
  * worker.c: the worker threads (see worker.h).
  *
+ * Records (the store's tasks table): a job whose units are its tasks records each task
+ * of GB_RECORD_MIN_S or more; a job with units of its own (a micm basin job's slabs of
+ * node images, computed inside its crew tasks) records each unit as the sink reports it
+ * (gb_run_unit). A later attempt takes them back (gb_run_load_one, gb_run_preload), and
+ * the records go once the job ends.
+ *
  * Every job runs through the task scheduler (tasks.h), one task per gb_job_run_task,
  * so that all workers help with a job of many tasks and a job of one task runs as
  * before, on the worker that takes its task. A worker's loop: sleep in the queue until
@@ -13,7 +19,7 @@
  *
  * Task results live in memory only, until the job is reduced. A shutdown stops every job
  * (running tasks through their progress callback) and puts it back to queued: after the
- * restart it runs again from its first task, since no partial result is persisted.
+ * restart it runs again from its first task, but for the records above.
  *
  * Locks: the pool's mutex guards the slots' claiming fields; it is taken before the
  * scheduler's (gb_pool_cancel) and before the queue's (the wake of gb_tasks_add). The
@@ -75,6 +81,11 @@ typedef struct gb_run {
 				    * task (NULL where none; taken by the task's run) */
 	size_t *prelen;            /* their lengths */
 	size_t npre;               /* how many were loaded */
+	int own_units;             /* a kind with units of its own (a micm basin job's
+				    * slabs of node images): each one its tasks finish is
+				    * recorded (the sink's unit callback), and a restart gives
+				    * the recorded ones back (gb_job_units_preload) */
+	size_t nunits;             /* own_units: how many */
 } gb_run;
 
 /* A unit's output as the scheduler keeps it. */
@@ -275,15 +286,33 @@ static int gb_slot_finish(gb_slot *s, const char *id, gb_state st, const char *r
 }
 
 /* The sink of a task (api.h): its items and stages go to the scheduler's job, found by
- * the task's progress context. */
-static void gb_run_item(const char *json, size_t len, void *pctx)
+ * the task's progress context; a unit of the job's own finished in it goes to the
+ * store of the worker running the task. */
+typedef struct gb_run_sink {
+	void *pctx;                /* the scheduler's progress context of the task */
+	gb_run *r;
+	gb_slot *s;                /* the worker (its store connection) */
+} gb_run_sink;
+
+static void gb_run_item(const char *json, size_t len, void *ctx)
 {
-	gb_tasks_item(pctx, json, len);
+	gb_tasks_item(((gb_run_sink *)ctx)->pctx, json, len);
 }
 
-static void gb_run_stage(const char *stage, const char *param, double value, void *pctx)
+static void gb_run_stage(const char *stage, const char *param, double value, void *ctx)
 {
-	gb_tasks_stage(pctx, stage, param, value);
+	gb_tasks_stage(((gb_run_sink *)ctx)->pctx, stage, param, value);
+}
+
+static void gb_run_unit(size_t i, const unsigned char *bytes, size_t len, void *ctx)
+{
+	gb_run_sink *k = ctx;
+
+	if (!k->r->own_units)
+		return;
+	if (gb_store_task_record(k->s->store, k->r->id, i, bytes, len) != GB_STORE_OK)
+		gb_log_job(k->r->id, "unit %zu: not recorded (%s); a restart redoes it", i,
+			   gb_store_errmsg(k->s->store));
 }
 
 /* gb_tasks_ops.run: task i of the job, with its problem (malloc'd) as the error. */
@@ -293,7 +322,8 @@ static int gb_run_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn p
 	gb_run *r = ctx;
 	gb_slot *s = worker;
 	gb_problem scratch, *p = calloc(1, sizeof *p);
-	gb_task_sink sink = { gb_run_item, gb_run_stage, pctx };
+	gb_run_sink k = { pctx, r, s };
+	gb_task_sink sink = { gb_run_item, gb_run_stage, &k, gb_run_unit };
 	gb_task_result *res = NULL;
 	gb_status rc;
 
@@ -338,7 +368,8 @@ static int gb_run_unit_task(void *ctx, void *worker, size_t i, gb_tasks_progress
 	gb_slot *s = worker;
 	gb_problem *p = calloc(1, sizeof *p);
 	gb_unit_out *u = calloc(1, sizeof *u);
-	gb_task_sink sink = { gb_run_item, gb_run_stage, pctx };
+	gb_run_sink k = { pctx, r, s };
+	gb_task_sink sink = { gb_run_item, gb_run_stage, &k, NULL };
 	double t0 = gb_clock_s();
 	gb_status rc;
 
@@ -399,6 +430,52 @@ static int gb_run_load_one(size_t task, const char *hash, const void *bytes, siz
 	r->prelen[task] = len;
 	r->npre++;
 	return 0;
+}
+
+/* gb_store_task_each for a job with units of its own: the recorded units kept by unit. */
+typedef struct gb_run_kept {
+	gb_run *r;
+	unsigned char **b;
+	size_t *l;
+} gb_run_kept;
+
+static int gb_run_keep_one(size_t task, const char *hash, const void *bytes, size_t len,
+			   void *ctx)
+{
+	gb_run_kept *k = ctx;
+	char h[GB_ID_LEN + 1];
+
+	if (task >= k->r->nunits || k->b[task] != NULL || gb_hash_bytes(bytes, len, h) != 0 ||
+	    strcmp(h, hash) != 0)
+		return 0;
+	k->b[task] = malloc(len > 0 ? len : 1);
+	if (k->b[task] == NULL)
+		return 0;            /* out of memory: that unit is computed again */
+	memcpy(k->b[task], bytes, len);
+	k->l[task] = len;
+	return 0;
+}
+
+/* A job with units of its own: the units an earlier attempt recorded, given to the job
+ * (gb_job_units_preload), which loads them in place of computing them; r->npre says how
+ * many it took. */
+static void gb_run_preload(gb_slot *s, gb_run *r)
+{
+	gb_run_kept k = { r, calloc(r->nunits, sizeof *k.b), calloc(r->nunits, sizeof *k.l) };
+	size_t i;
+
+	if (k.b != NULL && k.l != NULL) {
+		if (gb_store_task_each(s->store, r->id, gb_run_keep_one, &k) == GB_STORE_OK)
+			r->npre = gb_job_units_preload(r->job, (const unsigned char *const *)k.b,
+						       k.l);
+		else
+			gb_log_job(r->id, "unit records not read (%s): every unit runs",
+				   gb_store_errmsg(s->store));
+	}
+	for (i = 0; k.b != NULL && i < r->nunits; i++)
+		free(k.b[i]);
+	free(k.b);
+	free(k.l);
 }
 
 /* The result of a job whose tasks all succeeded: reduce them in task order. */
@@ -493,7 +570,7 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 		snprintf(prob.detail, sizeof prob.detail, "no room in the store for the result");
 	}
 	gb_crash_ended(r->id);
-	if (r->units && end != GB_STATE_QUEUED &&
+	if ((r->units || r->own_units) && end != GB_STATE_QUEUED &&
 	    gb_store_task_clear(s->store, r->id) != GB_STORE_OK)
 		gb_log_job(r->id, "its task records stay (%s)", gb_store_errmsg(s->store));
 	if (end != GB_STATE_QUEUED) {
@@ -579,6 +656,10 @@ static gb_run *gb_slot_parse(gb_slot *s, const char *id, const char *spec,
 		if (gb_store_task_each(s->store, id, gb_run_load_one, r) != GB_STORE_OK)
 			gb_log_job(id, "task records not read (%s): every task runs",
 				   gb_store_errmsg(s->store));
+	} else if (!gb_job_units_are_tasks(job) && gb_job_nunits(job) > 1) {
+		r->own_units = 1;
+		r->nunits = gb_job_nunits(job);
+		gb_run_preload(s, r);
 	}
 	r->t0 = gb_clock_s();
 	job = NULL;
@@ -625,7 +706,10 @@ static void gb_slot_take(gb_slot *s, const char *id, double waited)
 	/* Published and the claim flag dropped under one lock, so a DELETE meanwhile finds
 	 * the job in one place or the other, and its stop is passed on. */
 	pthread_mutex_lock(&p->mu);
-	if (r->npre > 0)
+	if (r->npre > 0 && r->own_units)
+		gb_log_job(id, "%zu of its %zu units were recorded by an earlier attempt: not "
+			   "run again", r->npre, r->nunits);
+	else if (r->npre > 0)
 		gb_log_job(id, "%zu of its %zu tasks were recorded by an earlier attempt: not "
 			   "run again", r->npre, r->n);
 	rc = gb_tasks_add(p->tasks, id, r->n, r->units ? &gb_run_unit_ops : &gb_run_ops, r);

@@ -22,7 +22,10 @@ another method, as FAILING's rk4, makes every value a task).
 - finished tasks survive a kill -9 (the sweep, and a control scan of scalar rows): each
   task that took 0.2 s or more is recorded in the store (its output bytes and their SHA-256), the restarted attempt takes the recorded
   ones instead of running them (the log says how many), the result is the same bytes,
-  and the records are gone once the job is done.
+  and the records are gone once the job is done; and a basin job on a 3-D grid (micm: its
+  node images in 3 slabs, the job's units, each recorded as it finishes): killed once a
+  slab is recorded, the restarted attempt takes the recorded slabs (the log says how
+  many) and the result is `gimbal run`'s bytes (the cost block aside).
 
     python3 tests/integration/test_tasks.py --gimbal build/it/gimbal
 """
@@ -297,6 +300,69 @@ class Tasks(unittest.TestCase):
         self.assertEqual(left, 0, "the records go once the job is done")
         print("\n  %s, kill -9 after the first task row: %s of 4 tasks taken from the "
               "records, same bytes as gimbal run" % (what, m.group(1)))
+
+    def test_kill9_keeps_finished_basin_slabs(self):
+        # 2184 cells: node images in 3 slabs of at most 1024 cells (about 50 ms each on a
+        # core), then the map and the settling (about 0.5 s): the kill follows the first
+        # slab row, so the job is still running then
+        spec = {"kind": "basin", "model": {"gamma": 2.9}, "check_cells": 30,
+                "grid": {"x1": {"from": -2, "to": 2, "count": 12},
+                         "beta": {"from": -3.141592653589793, "to": 3.141592653589793,
+                                  "count": 13},
+                         "beta_dot": {"from": -3, "to": 3, "count": 14}}}
+        db = os.path.join(self.tmp, "slabs.db")
+        d = self.daemon(1, db=db)
+        _, _, doc = d.submit(spec)
+        job = doc["id"]
+        deadline = time.monotonic() + 600
+        recorded = 0
+        while recorded < 1:
+            self.assertLess(time.monotonic(), deadline, "no slab recorded within 600 s")
+            con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
+            try:
+                recorded = con.execute("SELECT count(*) FROM tasks WHERE job=?",
+                                       (job,)).fetchone()[0]
+            except sqlite3.OperationalError:  # the table not made yet
+                recorded = 0
+            finally:
+                con.close()
+            if recorded < 1:
+                time.sleep(0.01)
+        d.kill9()
+        d.start()
+        final = d.wait_final(job, 600)
+        self.assertEqual(final["status"], "done", final)
+        log = d.stderr_text()
+        m = re.search(r"(\d+) of its 3 units were recorded by an earlier attempt", log)
+        self.assertIsNotNone(m, "the restart took the recorded slabs:\n" + log[-2000:])
+        self.assertGreaterEqual(int(m.group(1)), recorded)
+        self.assertLessEqual(int(m.group(1)), 3)
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % job)
+        self.assertEqual(st, 200)
+        self.assertEqual(cut_cost(body), cut_cost(self.run_cli(spec, 1)),
+                         "the basin job finished from its slabs differs from gimbal run")
+        self.assertEqual(d.stop(), 0)
+        con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
+        try:
+            left = con.execute("SELECT count(*) FROM tasks").fetchone()[0]
+        finally:
+            con.close()
+        self.assertEqual(left, 0, "the records go once the job is done")
+        print("\n  basin job, kill -9 after the first slab row: %s of 3 slabs taken from "
+              "the records, same bytes as gimbal run" % m.group(1))
+
+
+def cut_cost(b):
+    """The result bytes without their ,"cost":{...} member (its wall times)."""
+    i = b.find(b',"cost":{')
+    if i < 0:
+        return b
+    depth = 0
+    for j in range(i + 8, len(b)):
+        depth += (b[j:j + 1] == b"{") - (b[j:j + 1] == b"}")
+        if depth == 0:
+            return b[:i] + b[j + 1:]
+    raise AssertionError("unbalanced cost block")
 
 
 if __name__ == "__main__":
