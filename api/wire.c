@@ -126,6 +126,11 @@ static void gb_wire_head(const gb_kind *k, uint32_t tag, gb_wire *w)
 	gb_wire_put(w, head, sizeof head);
 }
 
+void gb_wire_own_head(const gb_kind *k, gb_wire *w)
+{
+	gb_wire_head(k, (uint32_t)k->unit_size, w);
+}
+
 /* Read and check the header; 0, or -1. */
 static int gb_wire_head_ok(const gb_kind *k, uint32_t tag, gb_wire_rd *r)
 {
@@ -160,34 +165,69 @@ static gb_status gb_wire_run_own(const gb_job *job, size_t i, gb_progress_fn pro
 	return GB_OK;
 }
 
+gb_status gb_wire_units_open(const gb_job *job, size_t n, const unsigned char *const *bytes,
+			     const size_t *lens, gb_wire_rd **out, gb_problem *p)
+{
+	const gb_kind *k = gb_job_kind_of(job);
+	gb_wire_rd *r = calloc(n ? n : 1, sizeof *r);
+	size_t i;
+
+	*out = NULL;
+	if (r == NULL) {
+		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
+		return GB_ENOMEM;
+	}
+	for (i = 0; i < n; i++) {
+		r[i] = (gb_wire_rd){ bytes[i], lens[i], 0, 0 };
+		if (gb_wire_head_ok(k, (uint32_t)k->unit_size, &r[i]) != 0) {
+			gb_problem_set(p, 500, "job-failed", NULL, "", "the output of unit %zu is "
+				       "not one of this build's %s units (corrupt, or from another "
+				       "build)", i, k->name);
+			free(r);
+			return GB_EINVAL;
+		}
+	}
+	*out = r;
+	return GB_OK;
+}
+
 /* The result of a kind with units of its own from its n units' bytes. */
 static gb_status gb_wire_reduce_own(const gb_job *job, size_t n,
 				    const unsigned char *const *bytes, const size_t *lens,
 				    char **result, size_t *len, gb_problem *p)
 {
 	const gb_kind *k = gb_job_kind_of(job);
-	gb_wire_rd *r = calloc(n, sizeof *r);
-	gb_status rc = GB_OK;
-	size_t i;
+	gb_wire_rd *r = NULL;
+	gb_status rc = gb_wire_units_open(job, n, bytes, lens, &r, p);
 
-	if (r == NULL) {
-		gb_problem_set(p, 500, "out-of-memory", NULL, "", "out of memory");
-		return GB_ENOMEM;
-	}
-	for (i = 0; i < n && rc == GB_OK; i++) {
-		r[i] = (gb_wire_rd){ bytes[i], lens[i], 0, 0 };
-		if (gb_wire_head_ok(k, (uint32_t)k->unit_size, &r[i]) != 0) {
-			rc = GB_EINVAL;
-			gb_problem_set(p, 500, "job-failed", NULL, "", "the output of unit %zu is "
-				       "not one of this build's %s units (corrupt, or from another "
-				       "build)", i, k->name);
-		}
-	}
 	if (rc == GB_OK)
 		rc = k->reduce_units(gb_job_spec_of(job), gb_job_ntasks(job), r, n, result, len,
 				     p);
 	free(r);
 	return rc;
+}
+
+size_t gb_job_units_preload(const gb_job *job, const unsigned char *const *bytes,
+			    const size_t *lens)
+{
+	const gb_kind *k = gb_job_kind_of(job);
+	size_t n = gb_wire_own_units(job), i, kept;
+	gb_wire_rd *r;
+
+	if (n == 0 || k->preload_units == NULL)
+		return 0;
+	r = calloc(n, sizeof *r);
+	if (r == NULL)
+		return 0;
+	for (i = 0; i < n; i++) {
+		gb_wire_rd t = { bytes[i], lens[i], 0, 0 };
+
+		if (bytes[i] != NULL && gb_wire_head_ok(k, (uint32_t)k->unit_size, &t) == 0)
+			r[i] = t;
+	}
+	kept = k->preload_units(gb_job_spec_of(job), r, n);
+	free(r);
+	return kept;
 }
 
 gb_status gb_job_run_unit(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,
