@@ -525,7 +525,7 @@ void gb_report_core_stage(const char *stage, double period, void *to)
 void gb_job_report_task(const gb_job *job, size_t i, const void *out,
 			const gb_task_sink *sink)
 {
-	gb_report rep = { NULL, NULL, sink };
+	gb_report rep = { NULL, NULL, sink, job };
 
 	if (sink != NULL && job->kind->report_task != NULL)
 		job->kind->report_task(job->spec, i, out, gb_report_progress, &rep);

@@ -56,7 +56,7 @@ static void on_stage(const char *stage, const char *param, double value, void *c
 /* Run every task of spec with the sink (log) or without (NULL); the result text. */
 static char *run_tasks(const char *spec, sink_log *log)
 {
-	gb_task_sink sink = { on_item, on_stage, log, NULL };
+	gb_task_sink sink = { on_item, on_stage, log, NULL, NULL };
 	gb_problem p;
 	gb_job *job = gb_job_parse(spec, strlen(spec), &p);
 	gb_task_result **res = NULL;
@@ -255,7 +255,7 @@ static int watch_progress(double f, void *ctx)
 /* Run task i of spec with the watch as sink and progress; 0 when it ran. */
 static int watch_task(const char *spec, size_t i, watch *w)
 {
-	gb_task_sink sink = { NULL, watch_on_stage, w, watch_on_period };
+	gb_task_sink sink = { NULL, watch_on_stage, w, watch_on_period, NULL };
 	gb_task_result *res = NULL;
 	gb_problem p;
 	gb_job *job = gb_job_parse(spec, strlen(spec), &p);
@@ -383,7 +383,7 @@ static void test_control_stages(void)
 static void test_unit_items(const char *spec, const char *what)
 {
 	sink_log ran = { .n = 0 }, again = { .n = 0 };
-	gb_task_sink s_ran = { on_item, NULL, &ran, NULL }, s_again = { on_item, NULL, &again, NULL };
+	gb_task_sink s_ran = { on_item, NULL, &ran, NULL, NULL }, s_again = { on_item, NULL, &again, NULL, NULL };
 	gb_problem p;
 	gb_job *job = gb_job_parse(spec, strlen(spec), &p);
 	size_t i, k, n, before;
