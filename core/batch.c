@@ -10,6 +10,7 @@
  */
 #include "core/batch.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -26,29 +27,38 @@
 #else
 #define GB_BATCH_X86 0
 #endif
+#if GB_BATCH_X86
+#include <immintrin.h>   /* the AVX paths' lane masks (BK_NAME(any)) */
+#endif
 
 #define BK_W 4
+#define BK_ISA 0
 #define BK_NAME(x) bk_base_##x
 #include "core/batch_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 
 #if GB_BATCH_X86
 #pragma GCC push_options
 #pragma GCC target("avx2")
 #define BK_W 4
+#define BK_ISA 1
 #define BK_NAME(x) bk_avx2_##x
 #include "core/batch_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 #pragma GCC pop_options
 
 #pragma GCC push_options
 #pragma GCC target("avx512f")
 #define BK_W 8
+#define BK_ISA 2
 #define BK_NAME(x) bk_avx512_##x
 #include "core/batch_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 #pragma GCC pop_options
 #endif
@@ -131,6 +141,31 @@ gb_status gb_batch_sincos(const double *x, size_t n, gb_batch_isa want, double *
 	return GB_OK;
 }
 
+gb_status gb_batch_pow(const double *x, size_t n, double y, gb_batch_isa want, double *out)
+{
+	gb_batch_isa isa;
+	gb_status rc = batch_pick(want, &isa, NULL);
+
+	if (rc != GB_OK)
+		return rc;
+	if (n == 0)
+		return GB_OK;
+	switch (isa) {
+#if GB_BATCH_X86
+	case GB_BATCH_AVX512:
+		bk_avx512_pow_array(x, n, y, out);
+		break;
+	case GB_BATCH_AVX2:
+		bk_avx2_pow_array(x, n, y, out);
+		break;
+#endif
+	default:
+		bk_base_pow_array(x, n, y, out);
+		break;
+	}
+	return GB_OK;
+}
+
 gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3], size_t L,
 			       long transient_periods, long sample_periods,
 			       const gb_batch_opts *opts, double *out, gb_batch_stats *stats,
@@ -155,7 +190,9 @@ gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3
 		return gb_error_set(err, GB_EINVAL, "t0", "the start time must be finite, "
 				    "|t0| <= 1e6");
 	for (l = 0; l < L; l++) {
-		rc = gb_model_check(&models[l], err);
+		/* a model equal to the lane before's (a basin's lanes: all) is checked once */
+		rc = l > 0 && memcmp(&models[l], &models[l - 1], sizeof models[l]) == 0 ? GB_OK
+		     : gb_model_check(&models[l], err);
 		if (rc == GB_OK)
 			rc = gb_model_check_state(&models[l], initial[l], "initial", err);
 		if (rc == GB_OK && opts->torques != NULL)

@@ -10,9 +10,11 @@
  * addition, as gb_forcing does, in each lane whose |eta h| <= 1/8, by a direct sincos
  * in the others). Steps are per lane: each lane has its own time, step size and error
  * control, the controller of gb_ode (Hairer's PI control of DOP853, the same
- * initial step, landing exactly on every tau = n T with the 1.01 rule), so a lane takes
- * the steps gb_section_run with dop853 would take up to rounding (the RHS's sines differ
- * by an ulp or so, so a near-threshold accept decision can differ and the lanes then
+ * initial step, landing exactly on every tau = n T with the 1.01 rule), run on whole
+ * vectors under per-lane masks, with its two powers by a vector e^(y log x)
+ * (gb_batch_pow) in place of libm's pow; so a lane takes the steps gb_section_run with
+ * dop853 would take up to rounding (the RHS's sines differ by an ulp or so and the step
+ * factors by a few, so a near-threshold accept decision can differ and the lanes then
  * agree to the tolerance's global error, not bitwise). A lane that has all its section
  * points idles (its step is h = 0, the state unchanged) until the group is done.
  *
@@ -119,5 +121,13 @@ gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3
  * about 1 ulp of libm (tests/core/test_batch.c measures it).
  */
 gb_status gb_batch_sincos(const double *x, size_t n, gb_batch_isa isa, double *s, double *c);
+
+/*
+ * x[i]^y for n values x in [1e-300, 1e300] with |y log x| <= 700, with the path isa
+ * (AUTO: detect): e^(y log x) by the vector log and exp of the stepper's controller
+ * (fdlibm's algorithms), for tests. Its error against libm's pow grows with |y log x|:
+ * tests/core/test_batch.c measures it over the controller's range.
+ */
+gb_status gb_batch_pow(const double *x, size_t n, double y, gb_batch_isa isa, double *out);
 
 #endif

@@ -23,6 +23,133 @@ typedef struct BK_NAME(par) {
 } BK_NAME(par);
 
 /*
+ * m ? a : b lane by lane (m all ones or all zeros in each lane), and fmin and fmax for
+ * operands that are not NaN (the controller's; a NaN lane is one already rejected,
+ * whose value is never used): libm's results. Macros over the caller's vd and vu
+ * (vectors are not passed by value, see above); the operands are evaluated twice.
+ */
+#define BK_SEL(m, a, b) ((vd)(((m) & (vu)(a)) | (~(m) & (vu)(b))))
+#define BK_MIN(a, b) BK_SEL((vu)((a) < (b)), a, b)
+#define BK_MAX(a, b) BK_SEL((vu)((a) > (b)), a, b)
+#define BK_ABS(a) ((vd)((vu)(a) & 0x7fffffffffffffffULL))
+
+/* 1 when some lane of m is set. */
+static inline __attribute__((always_inline)) int BK_NAME(any)(const BK_NAME(vu) *m)
+{
+#if BK_ISA == 2
+	return _mm512_test_epi64_mask((__m512i)*m, (__m512i)*m) != 0;
+#elif BK_ISA == 1
+	return _mm256_movemask_pd((__m256d)*m) != 0;
+#else
+	unsigned long long r = 0;
+	int i;
+
+	for (i = 0; i < BK_W; i++)
+		r |= (*m)[i];
+	return r != 0;
+#endif
+}
+
+/*
+ * log x for positive normal x: fdlibm's e_log.c on every lane (x = 2^k (1 + f), 1 + f
+ * in [sqrt(2)/2, sqrt(2)), log(1 + f) = f - hfsq + s (hfsq + R), s = f / (2 + f)).
+ */
+static inline __attribute__((always_inline)) void
+BK_NAME(log)(const BK_NAME(vd) *xp, BK_NAME(vd) *out)
+{
+	typedef BK_NAME(vd) vd;
+	typedef BK_NAME(vu) vu;
+	const double ln2_hi = 6.93147180369123816490e-01, ln2_lo = 1.90821492927058770002e-10,
+		     Lg1 = 6.666666666666735130e-01, Lg2 = 3.999999999940941908e-01,
+		     Lg3 = 2.857142874366239149e-01, Lg4 = 2.222219843214978396e-01,
+		     Lg5 = 1.818357216161805012e-01, Lg6 = 1.531383769920937332e-01,
+		     Lg7 = 1.479819860511658591e-01;
+	vu b = (vu)*xp, hx = b >> 32, i;
+	vu k = (hx >> 20) - 1023;
+	vd f, s, z, w, R, hfsq, dk;
+
+	hx &= 0x000fffff;
+	i = (hx + 0x95f64) & 0x100000;
+	b = ((hx | (i ^ 0x3ff00000)) << 32) | (b & 0xffffffffULL);
+	k += i >> 20;
+	dk = (vd)(k + 0x4338000000000000ULL) - 0x1.8p52;   /* (double) k, |k| < 2^51 */
+	f = (vd)b - 1.0;
+	s = f / (2.0 + f);
+	z = s * s;
+	w = z * z;
+	R = z * (Lg1 + w * (Lg3 + w * (Lg5 + w * Lg7))) + w * (Lg2 + w * (Lg4 + w * Lg6));
+	hfsq = 0.5 * f * f;
+	*out = dk * ln2_hi - ((hfsq - (s * (hfsq + R) + dk * ln2_lo)) - f);
+}
+
+/*
+ * e^x for |x| <= 700: fdlibm's e_exp.c on every lane (x = k ln 2 + r, |r| <= ln 2 / 2,
+ * its rational approximation of e^r, then the exponent k added to the bits).
+ */
+static inline __attribute__((always_inline)) void
+BK_NAME(exp)(const BK_NAME(vd) *xp, BK_NAME(vd) *out)
+{
+	typedef BK_NAME(vd) vd;
+	typedef BK_NAME(vu) vu;
+	const double ln2HI = 6.93147180369123816490e-01, ln2LO = 1.90821492927058770002e-10,
+		     invln2 = 1.44269504088896338700e+00, P1 = 1.66666666666666019037e-01,
+		     P2 = -2.77777777770155933842e-03, P3 = 6.61375632143793436117e-05,
+		     P4 = -1.65339022054652515390e-06, P5 = 4.13813679705723846039e-08;
+	vd x = *xp, big = x * invln2 + 0x1.8p52, kd = big - 0x1.8p52; /* round(x / ln 2) */
+	vu k = (vu)big - 0x4338000000000000ULL;
+	vd hi = x - kd * ln2HI, lo = kd * ln2LO, r = hi - lo, t = r * r, c, y;
+
+	c = r - t * (P1 + t * (P2 + t * (P3 + t * (P4 + t * P5))));
+	y = 1.0 - ((lo - (r * c) / (2.0 - c)) - hi);
+	*out = (vd)((vu)y + (k << 52));
+}
+
+/*
+ * x^y for x in [1e-300, 1e300] and |y log x| <= 700 (the controller's err^(1/8 - 0.75
+ * beta) and facold^beta): e^(y log x). Its relative error against libm's pow grows with
+ * |y log x| (the error of log x times y): gb_batch_pow measures it (test_batch.c).
+ */
+static inline __attribute__((always_inline)) void
+BK_NAME(pow)(const BK_NAME(vd) *x, double y, BK_NAME(vd) *out)
+{
+	BK_NAME(vd) l;
+
+	BK_NAME(log)(x, &l);
+	l = y * l;
+	BK_NAME(exp)(&l, out);
+}
+
+static void BK_NAME(pow_array)(const double *x, size_t n, double y, double *out)
+{
+	BK_NAME(vd) xv, pv;
+	size_t i, j;
+
+	for (i = 0; i < n; i += BK_W) {
+		for (j = 0; j < BK_W; j++)
+			xv[j] = x[i + j < n ? i + j : n - 1];
+		BK_NAME(pow)(&xv, y, &pv);
+		for (j = 0; j < BK_W && i + j < n; j++)
+			out[i + j] = pv[j];
+	}
+}
+
+/* Square roots lane by lane (correctly rounded on every path). */
+static inline __attribute__((always_inline)) void
+BK_NAME(sqrt)(const BK_NAME(vd) *x, BK_NAME(vd) *r)
+{
+#if BK_ISA == 2
+	*r = (BK_NAME(vd))_mm512_sqrt_pd((__m512d)*x);
+#elif BK_ISA == 1
+	*r = (BK_NAME(vd))_mm256_sqrt_pd((__m256d)*x);
+#else
+	int i;
+
+	for (i = 0; i < BK_W; i++)
+		(*r)[i] = sqrt((*x)[i]);
+#endif
+}
+
+/*
  * sin and cos: x = n pi/2 + r with pi/2 in three 33-bit pieces (fdlibm's pio2_1..3t:
  * n pio2_k is exact for |n| < 2^20), r carried as rh + rl; fdlibm's kernels on
  * [-pi/4, pi/4] with the tail; the quadrant n mod 4 swaps and negates. Lanes with
@@ -64,16 +191,18 @@ BK_NAME(sincos)(const BK_NAME(vd) *xp, BK_NAME(vd) *sp, BK_NAME(vd) *cp)
 	vd s = (vd)(su ^ sgs), c = (vd)(cu ^ sgc);
 	vd ax = (vd)((vu)x & 0x7fffffffffffffffULL);
 	vu tiny = (vu)(ax < 0x1p-27);        /* sin x = x (keeps -0), cos x = 1 */
+	vu far = ~(vu)(ax <= 1e5);           /* libm's lanes */
 	int i;
 
 	s = (vd)(((vu)x & tiny) | ((vu)s & ~tiny));
 	c = (vd)(((vu)(ax * 0 + 1.0) & tiny) | ((vu)c & ~tiny));
 
-	for (i = 0; i < BK_W; i++)
-		if (!(fabs(x[i]) <= 1e5)) {
-			s[i] = sin(x[i]);
-			c[i] = cos(x[i]);
-		}
+	if (BK_NAME(any)(&far))
+		for (i = 0; i < BK_W; i++)
+			if (!(fabs(x[i]) <= 1e5)) {
+				s[i] = sin(x[i]);
+				c[i] = cos(x[i]);
+			}
 	*sp = s;
 	*cp = c;
 }
@@ -172,9 +301,10 @@ BK_NAME(forcing)(const BK_NAME(par) *p, const BK_NAME(vd) *s0, const BK_NAME(vd)
 	typedef BK_NAME(vd) vd;
 	vd d = p->eta * (*ts - *t), d2 = d * d, sd, cd;
 
-	sd = d * (1 - d2 / 6 * (1 - d2 / 20 * (1 - d2 / 42 * (1 - d2 / 72 * (1 - d2 / 110)))));
-	cd = 1 - d2 / 2 * (1 - d2 / 12 * (1 - d2 / 30 * (1 - d2 / 56 * (1 - d2 / 90 *
-							(1 - d2 / 132)))));
+	sd = d * (1 - d2 * (1.0 / 6) * (1 - d2 * (1.0 / 20) * (1 - d2 * (1.0 / 42) *
+		 (1 - d2 * (1.0 / 72) * (1 - d2 * (1.0 / 110))))));
+	cd = 1 - d2 * 0.5 * (1 - d2 * (1.0 / 12) * (1 - d2 * (1.0 / 30) * (1 - d2 * (1.0 / 56) *
+		 (1 - d2 * (1.0 / 90) * (1 - d2 * (1.0 / 132))))));
 	*sf = *s0 * cd + *c0 * sd;
 }
 
@@ -320,6 +450,13 @@ static void BK_NAME(initial_step)(const BK_NAME(par) *p, const BK_NAME(vd) x[3],
 /*
  * The section points of lanes base .. base + BK_W - 1 (those past L - 1 repeat lane
  * L - 1 and write nothing): gb_section_run's loop around gb_ode's controller, per lane.
+ *
+ * The controller runs on whole vectors, each lane under its own masks (live, finite,
+ * accepted, last): the same operations as gb_ode's per-lane code, with err^expo1 and
+ * facold^beta by the vector pow above (facold^beta kept from the step that set facold)
+ * instead of libm's pow, so step sizes may differ from the scalar run's in the last
+ * bits. Only the rare events go lane by lane: a landing on a section point or a torque
+ * switch, a lane finishing, the refresh after a switch.
  */
 static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[3],
 				const gb_torque *torques, size_t base, size_t L, long transient,
@@ -327,14 +464,16 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 				gb_batch_stats *st, gb_batch_lane *lanes, bk_prog *pg)
 {
 	typedef BK_NAME(vd) vd;
+	typedef BK_NAME(vu) vu;
 	const double beta = 0.04, safe = 0.9, facc1 = 1 / 0.2, facc2 = 1 / 10.0;
 	const double expo1 = 1.0 / 8 - 0.75 * beta;
 	const long ntot = transient + sample - 1;
 	BK_NAME(par) p;
-	vd x[3], f[3], xn[3], fn[3], e3[3], e5[3], tv, hv;
-	double T[BK_W], t[BK_W], hc[BK_W], facold[BK_W], span[BK_W], tsw[BK_W], stop[BK_W];
+	vd x[3], f[3], xn[3], fn[3], e3[3], e5[3], tv, hv, t, hc, stop, pfo, errsum, lmin;
+	vu done, lastrej, nacc, nrej;
+	double T[BK_W], span[BK_W], tsw[BK_W], hcs[BK_W];
 	long n[BK_W], kk[BK_W], piece[BK_W];
-	int lastrej[BK_W], done[BK_W], last[BK_W], refresh[BK_W], i, l, ndone = 0, nref;
+	int refresh[BK_W], i, l, ndone = 0, nref;
 	gb_batch_lane ln[BK_W];
 	unsigned long poll = 0;
 	gb_status rc = GB_OK;
@@ -376,11 +515,12 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 		tv[l] = t0;
 		n[l] = 1;
 		kk[l] = 0;
-		facold[l] = 1e-4;
 		lastrej[l] = 0;
-		done[l] = base + (size_t)l >= L;
-		ndone += done[l];
+		nacc[l] = nrej[l] = 0;
+		errsum[l] = 0;
+		done[l] = base + (size_t)l >= L ? ~0ULL : 0;
 		span[l] = T[l];
+		stop[l] = fmin(t0 + T[l], tsw[l]);     /* gb_section_run's next stop (n = 1) */
 		/* gb_ode_reset's evaluation at the start and the initial step's */
 		ln[l].nfe = done[l] ? 0 : 2;
 		ln[l].accepted = ln[l].rejected = 0;
@@ -390,124 +530,115 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 			       3 * sizeof(double));
 			kk[l] = 1;
 		}
-		if (!done[l] && n[l] > ntot) {
-			done[l] = 1;
-			ndone++;
-		}
+		if (!done[l] && n[l] > ntot)
+			done[l] = ~0ULL;
+		ndone += done[l] != 0;
 	}
+	pfo = 1e-4 + 0 * t;
+	lmin = pfo;
+	BK_NAME(pow)(&lmin, beta, &pfo);        /* facold^beta, facold = 1e-4 at the start */
+	BK_NAME(log)(&lmin, &lmin);             /* log of facold's floor */
 	BK_NAME(rhs)(&p, &tv, x, f);
-	BK_NAME(initial_step)(&p, x, f, span, t0, rtol, atol, hc);
+	BK_NAME(initial_step)(&p, x, f, span, t0, rtol, atol, hcs);
+	for (l = 0; l < BK_W; l++)
+		hc[l] = hcs[l];
 	while (ndone < BK_W) {
-		for (l = 0; l < BK_W; l++) {
-			double ts = fmin(t0 + (double)n[l] * T[l], tsw[l]), h; /* gb_section_run's */
+		const vd zero = 0 * t, one = zero + 1.0;
+		vd sp = stop - t, h = BK_MIN(hc, sp), err5 = zero, err3 = zero, deno, err, lerr;
+		vd fac11, hrej, fac, hnew, e = zero, a;
+		vu last, live = ~done, ok = live, acc, bad;
 
-			tv[l] = t[l];
-			if (done[l]) {
-				hv[l] = 0;
-				continue;
-			}
-			stop[l] = ts;
-			span[l] = ts - t[l];
-			h = fmin(hc[l], span[l]);
-			last[l] = t[l] + 1.01 * h >= ts;
-			if (last[l])
-				h = span[l];
-			if (h <= 1e-14 * fmax(fabs(t[l]), 1.0)) {
-				rc = GB_ESTEP;
-				goto out;
-			}
-			hv[l] = h;
+		last = (vu)(t + 1.01 * h >= stop);
+		h = BK_SEL(last, sp, h);
+		h = BK_SEL(done, zero, h);
+		bad = live & (vu)(h <= 1e-14 * BK_MAX(BK_ABS(t), one));
+		if (BK_NAME(any)(&bad)) {
+			rc = GB_ESTEP;
+			goto out;
 		}
+		tv = t;
+		hv = h;
 		BK_NAME(step)(&p, &tv, &hv, x, f, xn, fn, e3, e5);
 		st->group_steps++;
-		for (l = 0; l < BK_W; l++) {
-			double h = hv[l], err5 = 0, err3 = 0, deno, err, fac11, fac, hnew, e = 0;
-			int ok = 1;
+		for (i = 0; i < 3; i++) {
+			vd he = h * e5[i], sk = atol + rtol * BK_MAX(BK_ABS(x[i]), BK_ABS(xn[i]));
+			vd q5 = e5[i] / sk, q3 = e3[i] / sk;
 
-			if (done[l])
-				continue;
-			ln[l].nfe += 12;
-			for (i = 0; i < 3; i++)
-				ok &= isfinite(xn[i][l]) && isfinite(fn[i][l]) &&
-				      isfinite(h * e5[i][l]);
-			if (!ok) {
-				ln[l].rejected++;
-				st->rejected++;
-				hc[l] = 0.25 * h;
-				lastrej[l] = 1;
-				continue;
-			}
-			for (i = 0; i < 3; i++) {
-				double sk = atol + rtol * fmax(fabs(x[i][l]), fabs(xn[i][l]));
-				double q5 = e5[i][l] / sk, q3 = e3[i][l] / sk;
+			/* finite: |v| <= DBL_MAX, false for NaN and the infinities */
+			ok &= (vu)(BK_ABS(xn[i]) <= DBL_MAX) & (vu)(BK_ABS(fn[i]) <= DBL_MAX) &
+			      (vu)(BK_ABS(he) <= DBL_MAX);
+			err5 = i == 0 ? q5 * q5 : err5 + q5 * q5;
+			err3 = i == 0 ? q3 * q3 : err3 + q3 * q3;
+			e = BK_MAX(e, BK_ABS(he));    /* gb_ode's accept: max |xerr|, xerr = h e5 */
+		}
+		deno = err5 + 0.01 * err3;
+		deno = BK_SEL((vu)(deno <= 0), one, deno);
+		a = 3.0 * deno;
+		BK_NAME(sqrt)(&a, &a);
+		err = BK_ABS(h) * err5 / a;
+		a = BK_MIN(BK_MAX(err, zero + 1e-300), zero + 1e300);
+		BK_NAME(log)(&a, &lerr);
+		a = expo1 * lerr;
+		BK_NAME(exp)(&a, &fac11);               /* pow(err, expo1) */
+		acc = ok & (vu)(err <= 1.0);
+		/* rejected: a quarter of the step when not finite, else by the error */
+		hrej = BK_SEL(ok, h / BK_MIN(zero + facc1, fac11 / safe), 0.25 * h);
+		/* accepted: the PI controller */
+		fac = fac11 / pfo;
+		fac = BK_MAX(zero + facc2, BK_MIN(zero + facc1, fac / safe));
+		hnew = h / fac;
+		hnew = BK_SEL(lastrej, BK_MIN(hnew, h), hnew);
+		hnew = BK_SEL(last, BK_MAX(hnew, hc), hnew);
+		/* facold = max(err, 1e-4), and its power beta for the next step */
+		a = beta * BK_MAX(lerr, lmin);
+		BK_NAME(exp)(&a, &a);
+		pfo = BK_SEL(acc, a, pfo);
+		hc = BK_SEL(acc, hnew, BK_SEL(live, hrej, hc));
+		lastrej = (lastrej & done) | (live & ~acc);
+		nacc += acc & 1;
+		nrej += live & ~acc & 1;
+		errsum += BK_SEL(acc, e, zero);
+		for (i = 0; i < 3; i++) {
+			x[i] = BK_SEL(acc, xn[i], x[i]);
+			f[i] = BK_SEL(acc, fn[i], f[i]);
+		}
+		t = BK_SEL(acc & ~last, t + h, t);
+		acc &= last;                            /* the lanes that landed */
+		if (BK_NAME(any)(&acc)) {
+			for (l = 0; l < BK_W; l++) {
+				if (!acc[l])
+					continue;
+				t[l] = stop[l];
+				if (t[l] == tsw[l]) {    /* onto the torque's next piece: f afresh */
+					const gb_torque *q = &torques[base + (size_t)l];
 
-				err5 += q5 * q5;
-				err3 += q3 * q3;
-			}
-			deno = err5 + 0.01 * err3;
-			if (deno <= 0)
-				deno = 1;
-			err = fabs(h) * err5 / sqrt(3.0 * deno);
-			fac11 = pow(err, expo1);
-			if (!(err <= 1.0)) {
-				ln[l].rejected++;
-				st->rejected++;
-				hc[l] = h / fmin(facc1, fac11 / safe);
-				lastrej[l] = 1;
-				continue;
-			}
-			fac = fac11 / pow(facold[l], beta);
-			fac = fmax(facc2, fmin(facc1, fac / safe));
-			hnew = h / fac;
-			if (lastrej[l])
-				hnew = fmin(hnew, h);
-			if (last[l])
-				hnew = fmax(hnew, hc[l]);
-			facold[l] = fmax(err, 1e-4);
-			lastrej[l] = 0;
-			hc[l] = hnew;
-			st->accepted++;
-			ln[l].accepted++;
-			for (i = 0; i < 3; i++)   /* gb_ode's accept: max |xerr|, xerr = h e5 */
-				e = fmax(e, fabs(h * e5[i][l]));
-			ln[l].err_sum += e;
-			for (i = 0; i < 3; i++) {
-				x[i][l] = xn[i][l];
-				f[i][l] = fn[i][l];
-			}
-			if (!last[l]) {
-				t[l] += h;
-				continue;
-			}
-			t[l] = stop[l];
-			if (t[l] == tsw[l]) {    /* onto the torque's next piece: f afresh */
-				const gb_torque *q = &torques[base + (size_t)l];
+					piece[l]++;
+					tsw[l] = gb_torque_switch_after(q, piece[l]);
+					p.mon[l] = BK_NAME(level)(q, piece[l]);
+					refresh[l] = 1;
+				}
+				if (t[l] == t0 + (double)n[l] * T[l]) {
+					if (n[l] >= transient) {
+						double *o = out + ((base + (size_t)l) *
+								   (size_t)sample +
+								   (size_t)kk[l]++) * 3;
 
-				piece[l]++;
-				tsw[l] = gb_torque_switch_after(q, piece[l]);
-				p.mon[l] = BK_NAME(level)(q, piece[l]);
-				refresh[l] = 1;
-			}
-			if (t[l] != t0 + (double)n[l] * T[l])
-				continue;
-			if (n[l] >= transient) {
-				double *o = out + ((base + (size_t)l) * (size_t)sample +
-						   (size_t)kk[l]++) * 3;
-
-				for (i = 0; i < 3; i++)
-					o[i] = x[i][l];
-			}
-			if (++n[l] > ntot) {
-				done[l] = 1;
-				ndone++;
+						for (i = 0; i < 3; i++)
+							o[i] = x[i][l];
+					}
+					if (++n[l] > ntot) {
+						done[l] = ~0ULL;
+						ndone++;
+					}
+				}
+				stop[l] = fmin(t0 + (double)n[l] * T[l], tsw[l]);
 			}
 		}
 		/* gb_ode_refresh in the lanes that switched: one evaluation each, at their t */
 		for (l = 0, nref = 0; l < BK_W; l++)
 			nref += refresh[l];
 		if (nref > 0) {
-			for (l = 0; l < BK_W; l++)
-				tv[l] = t[l];
+			tv = t;
 			BK_NAME(rhs)(&p, &tv, x, fn);
 			for (l = 0; l < BK_W; l++) {
 				if (!refresh[l])
@@ -538,6 +669,12 @@ out:
 	for (l = 0; l < BK_W; l++) {
 		if (base + (size_t)l >= L)
 			continue;
+		ln[l].accepted = (unsigned long)nacc[l];
+		ln[l].rejected = (unsigned long)nrej[l];
+		ln[l].nfe += 12 * (ln[l].accepted + ln[l].rejected);
+		ln[l].err_sum = errsum[l];
+		st->accepted += ln[l].accepted;
+		st->rejected += ln[l].rejected;
 		st->nfe += ln[l].nfe;
 		st->err_sum += ln[l].err_sum;
 		if (lanes != NULL)

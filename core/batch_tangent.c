@@ -15,6 +15,7 @@
  */
 #include "core/batch_tangent.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 #include <time.h>
@@ -29,6 +30,9 @@
 #else
 #define GB_BT_X86 0
 #endif
+#if GB_BT_X86
+#include <immintrin.h>   /* the AVX paths' lane masks (BK_NAME(any)) */
+#endif
 
 static double gb_bt_now(void)
 {
@@ -41,30 +45,36 @@ static double gb_bt_now(void)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-function"
 #define BK_W 4
+#define BK_ISA 0
 #define BK_NAME(x) bt_base_##x
 #include "core/batch_kernel.inc"
 #include "core/batch_tangent_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 
 #if GB_BT_X86
 #pragma GCC push_options
 #pragma GCC target("avx2")
 #define BK_W 4
+#define BK_ISA 1
 #define BK_NAME(x) bt_avx2_##x
 #include "core/batch_kernel.inc"
 #include "core/batch_tangent_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 #pragma GCC pop_options
 
 #pragma GCC push_options
 #pragma GCC target("avx512f")
 #define BK_W 8
+#define BK_ISA 2
 #define BK_NAME(x) bt_avx512_##x
 #include "core/batch_kernel.inc"
 #include "core/batch_tangent_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 #pragma GCC pop_options
 #endif

@@ -7,6 +7,7 @@
  *     (the range of beta and eta tau in 364 periods), the doubles next to k pi / 2 for
  *     k up to 60000, and exact libm results beyond 1e5 (the fallback); zero, huge and
  *     non-finite arguments;
+ *   - gb_batch_pow (the controller's err^expo1 and facold^beta) against libm's pow;
  *   - every path the CPU supports (baseline, AVX2, AVX-512) gives bitwise the same
  *     sines and the same section points (no FMA contraction, same operations);
  *   - each lane's section points against gb_section_run with dop853 at the same
@@ -21,7 +22,7 @@
  *     lane at gamma 2.9, 100 + 16 periods at rtol 1e-10, counts as gb_ode does (RHS
  *     evaluations exactly 2 + 12 per trial step) and takes about the scalar run's steps:
  *     not exactly, since near-threshold accept decisions differ after ulp-different
- *     sines (measured: 42462 + 3261 against 42435 + 3250), so accepted steps and RHS
+ *     sines and a vector pow (measured: 42442 + 3234 against 42435 + 3250), so accepted steps and RHS
  *     evaluations within 0.5%, rejected within 2%, the local error sum within 1%; the
  *     lanes sum to the run's totals;
  *   - a lane's numbers do not depend on the lanes beside it: 7 lanes (chaotic, periodic,
@@ -114,6 +115,58 @@ static void check_sincos(void)
 		GB_CHECK(ebig == 0, "beyond 1e5: libm exactly");
 		GB_CHECK(isnan(sb[5]) && isnan(cb[5]), "sin, cos of infinity are NaN");
 	}
+	free(x);
+}
+
+/*
+ * The controller's vector pow (gb_batch_pow: e^(y log x)) against libm's pow, at the
+ * two exponents the controller uses (1/8 - 0.75 0.04 on err, 0.04 on facold), on
+ * 100000 points log-uniform over [1e-300, 1e300] (err is clamped there) and 100000 in
+ * [1e-4, 1] (facold's range, and err of the accepted steps). The rounding of log x
+ * (half an ulp of |log x| <= 691) times y is an error of e^(y log x) relative to it of
+ * about |y log x| 2^-53, so the bound is 2 + 2 |y log x| ulp (measured: 105 ulp at
+ * most over the whole range, where |y log x| reaches 66; 2 ulp on [1e-4, 1]; printed):
+ * a relative 1.2e-14 at worst on a step size. Every path bitwise the baseline's.
+ */
+static void check_pow(void)
+{
+	enum { N = 200000 };
+	const double ys[2] = { 1.0 / 8 - 0.75 * 0.04, 0.04 };
+	double *x = malloc(3 * N * sizeof *x), *p = x + N, *p2 = x + 2 * N, emax = 0, eslack = 0;
+	double enear = 0;
+	unsigned long long st = 777;
+	gb_batch_isa isa;
+	size_t i;
+	int k;
+
+	GB_CHECK(x != NULL, "memory");
+	if (x == NULL)
+		return;
+	for (i = 0; i < N; i++)
+		x[i] = i < N / 2 ? pow(10.0, -300 + 600 * rnd(&st)) : pow(10.0, -4 * rnd(&st));
+	for (k = 0; k < 2; k++) {
+		GB_CHECK(gb_batch_pow(x, N, ys[k], GB_BATCH_BASELINE, p) == GB_OK, "baseline pow");
+		for (i = 0; i < N; i++) {
+			double e = ulp_err(p[i], pow(x[i], ys[k]));
+			double bound = 2 + 2 * fabs(ys[k] * log(x[i]));
+
+			emax = fmax(emax, e);
+			if (i >= N / 2)
+				enear = fmax(enear, e);
+			eslack = fmax(eslack, e / bound);
+		}
+		for (isa = GB_BATCH_AVX2; isa <= GB_BATCH_AVX512; isa++) {
+			if (!gb_batch_isa_supported(isa))
+				continue;
+			GB_CHECK(gb_batch_pow(x, N, ys[k], isa, p2) == GB_OK, "%s pow",
+				 gb_batch_isa_str(isa));
+			GB_CHECK(memcmp(p, p2, N * sizeof *p) == 0, "%s pow bitwise the baseline's",
+				 gb_batch_isa_str(isa));
+		}
+	}
+	printf("pow: max error against libm %.3f ulp (%.3f on [1e-4, 1]), at most %.3f of the "
+	       "bound 2 + 2 |y log x| ulp\n", emax, enear, eslack);
+	GB_CHECK(eslack <= 1.0, "pow within 2 + 2 |y log x| ulp of libm (%.3f of it)", eslack);
 	free(x);
 }
 
@@ -418,6 +471,7 @@ static void check_cancel(void)
 int main(void)
 {
 	check_sincos();
+	check_pow();
 	check_lanes();
 	check_counts();
 	check_independent();
