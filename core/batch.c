@@ -214,27 +214,25 @@ gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3
 	pg.total = (double)L * (double)(transient_periods + sample_periods - 1);
 	if (opts->lanes != NULL)
 		memset(opts->lanes, 0, L * sizeof *opts->lanes);
-	for (l = 0; l < L && rc == GB_OK; l += w) {
-		pg.before = (double)l * (double)(transient_periods + sample_periods - 1);
-		switch (st.isa) {
+	pg.before = 0;
+	switch (st.isa) {
 #if GB_BATCH_X86
-		case GB_BATCH_AVX512:
-			rc = bk_avx512_group(models, initial, opts->torques, l, L, transient_periods,
-					     sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
-					     opts->lanes, &pg);
-			break;
-		case GB_BATCH_AVX2:
-			rc = bk_avx2_group(models, initial, opts->torques, l, L, transient_periods,
-					   sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
-					   opts->lanes, &pg);
-			break;
+	case GB_BATCH_AVX512:
+		rc = bk_avx512_group(models, initial, opts->torques, L, transient_periods,
+				     sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
+				     opts->lanes, &pg);
+		break;
+	case GB_BATCH_AVX2:
+		rc = bk_avx2_group(models, initial, opts->torques, L, transient_periods,
+				   sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
+				   opts->lanes, &pg);
+		break;
 #endif
-		default:
-			rc = bk_base_group(models, initial, opts->torques, l, L, transient_periods,
-					   sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
-					   opts->lanes, &pg);
-			break;
-		}
+	default:
+		rc = bk_base_group(models, initial, opts->torques, L, transient_periods,
+				   sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
+				   opts->lanes, &pg);
+		break;
 	}
 	if (stats != NULL)
 		*stats = st;

@@ -16,7 +16,8 @@
  * dop853 would take up to rounding (the RHS's sines differ by an ulp or so and the step
  * factors by a few, so a near-threshold accept decision can differ and the lanes then
  * agree to the tolerance's global error, not bitwise). A lane that has all its section
- * points idles (its step is h = 0, the state unchanged) until the group is done.
+ * points hands its slot of the vector to the next lane of the call not yet started
+ * (lanes run in order, W at a time); slots idle (h = 0) only at the call's end.
  *
  * The path is chosen at run time (__builtin_cpu_supports): AVX-512F, AVX2, or the
  * baseline (the same code compiled for plain x86-64, SSE2). No path contracts a*b+c

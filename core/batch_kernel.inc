@@ -448,18 +448,109 @@ static void BK_NAME(initial_step)(const BK_NAME(par) *p, const BK_NAME(vd) x[3],
 }
 
 /*
- * The section points of lanes base .. base + BK_W - 1 (those past L - 1 repeat lane
- * L - 1 and write nothing): gb_section_run's loop around gb_ode's controller, per lane.
+ * The section points of lanes 0 .. L - 1: gb_section_run's loop around gb_ode's
+ * controller, per lane, in the BK_W slots of one vector group. A slot whose lane has
+ * all its points takes the next lane not yet started (its f and initial step in one
+ * vector evaluation for all the slots refilled at that step), so a slot idles (h = 0,
+ * the state unchanged) only once no lane is left to start: the finished lanes cost
+ * nothing but at the end of the call. A lane's numbers never depend on the slot it
+ * runs in or on the lanes beside it.
  *
  * The controller runs on whole vectors, each lane under its own masks (live, finite,
  * accepted, last): the same operations as gb_ode's per-lane code, with err^expo1 and
  * facold^beta by the vector pow above (facold^beta kept from the step that set facold)
  * instead of libm's pow, so step sizes may differ from the scalar run's in the last
  * bits. Only the rare events go lane by lane: a landing on a section point or a torque
- * switch, a lane finishing, the refresh after a switch.
+ * switch, a lane finishing or starting, the refresh after a switch.
  */
+typedef struct BK_NAME(slots) {
+	BK_NAME(par) p;                  /* the slots' parameters and torque levels */
+	BK_NAME(vd) x[3], f[3];          /* state and f there */
+	BK_NAME(vd) t, hc, stop, pfo, errsum; /* time, next step, next stop, facold^beta,
+					       * sum of the local errors */
+	BK_NAME(vu) idle, lastrej, nacc, nrej, fresh; /* masks (all ones: set) and counts */
+	double T[BK_W], tsw[BK_W];       /* period, next torque switch */
+	long n[BK_W], kk[BK_W], piece[BK_W]; /* next period end, points kept, torque piece */
+	size_t g[BK_W];                  /* the lane in the slot */
+	unsigned long nfe[BK_W];         /* the lane's RHS evaluations outside its steps */
+	int refresh[BK_W];               /* f to evaluate afresh (a torque switch) */
+} BK_NAME(slots);
+
+/* Lane g into slot l (not yet its f or step: fresh); idle: a placeholder only. */
+static void BK_NAME(load)(BK_NAME(slots) *s, int l, size_t g, int idle,
+			  const gb_model *models, const double (*initial)[3],
+			  const gb_torque *torques, long transient, long sample, double t0,
+			  double *out)
+{
+	const gb_model *m = &models[g];
+	int i;
+
+	s->p.J11[l] = m->J11;
+	s->p.J12[l] = m->J12;
+	s->p.J13[l] = m->J13;
+	s->p.J22[l] = m->J22;
+	s->p.J23[l] = m->J23;
+	s->p.J33[l] = m->J33;
+	s->p.k1[l] = m->k1;
+	s->p.k2[l] = m->k2;
+	s->p.gamma[l] = m->gamma;
+	s->p.eta[l] = m->eta;
+	if (torques != NULL) {   /* the lane's torque: its piece at tau = t0 */
+		const gb_torque *q = &torques[g];
+
+		s->piece[l] = gb_torque_piece(q, t0);
+		s->tsw[l] = gb_torque_switch_after(q, s->piece[l]);
+		s->p.mon[l] = BK_NAME(level)(q, s->piece[l]);
+		s->p.momega[l] = q->omega;
+		s->p.mphase[l] = q->phase;
+		s->p.mper = q->kind == GB_TORQUE_PERIODIC;
+	} else {
+		s->piece[l] = 0;
+		s->tsw[l] = INFINITY;
+		s->p.mon[l] = s->p.momega[l] = s->p.mphase[l] = 0;
+		s->p.mper = 0;
+	}
+	s->refresh[l] = 0;
+	for (i = 0; i < 3; i++)
+		s->x[i][l] = initial[g][i];
+	s->g[l] = g;
+	s->T[l] = gb_model_period(m);
+	s->t[l] = t0;
+	s->n[l] = 1;
+	s->kk[l] = 0;
+	s->lastrej[l] = 0;
+	s->nacc[l] = s->nrej[l] = 0;
+	s->errsum[l] = 0;
+	s->idle[l] = idle ? ~0ULL : 0;
+	s->fresh[l] = idle ? 0 : ~0ULL;
+	s->stop[l] = fmin(t0 + s->T[l], s->tsw[l]);   /* gb_section_run's next stop (n = 1) */
+	s->nfe[l] = idle ? 0 : 2;  /* gb_ode_reset's evaluation at the start, the initial step's */
+	if (transient == 0 && !idle) {
+		memcpy(out + g * (size_t)sample * 3, initial[g], 3 * sizeof(double));
+		s->kk[l] = 1;
+	}
+}
+
+/* The counters of the lane in slot l into st and lanes. */
+static void BK_NAME(flush)(const BK_NAME(slots) *s, int l, gb_batch_stats *st,
+			   gb_batch_lane *lanes)
+{
+	gb_batch_lane ln;
+
+	ln.accepted = (unsigned long)s->nacc[l];
+	ln.rejected = (unsigned long)s->nrej[l];
+	ln.nfe = s->nfe[l] + 12 * (ln.accepted + ln.rejected);
+	ln.err_sum = s->errsum[l];
+	st->accepted += ln.accepted;
+	st->rejected += ln.rejected;
+	st->nfe += ln.nfe;
+	st->err_sum += ln.err_sum;
+	if (lanes != NULL)
+		lanes[s->g[l]] = ln;
+}
+
 static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[3],
-				const gb_torque *torques, size_t base, size_t L, long transient,
+				const gb_torque *torques, size_t L, long transient,
 				long sample, double t0, double rtol, double atol, double *out,
 				gb_batch_stats *st, gb_batch_lane *lanes, bk_prog *pg)
 {
@@ -468,100 +559,74 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 	const double beta = 0.04, safe = 0.9, facc1 = 1 / 0.2, facc2 = 1 / 10.0;
 	const double expo1 = 1.0 / 8 - 0.75 * beta;
 	const long ntot = transient + sample - 1;
-	BK_NAME(par) p;
-	vd x[3], f[3], xn[3], fn[3], e3[3], e5[3], tv, hv, t, hc, stop, pfo, errsum, lmin;
-	vu done, lastrej, nacc, nrej;
-	double T[BK_W], span[BK_W], tsw[BK_W], hcs[BK_W];
-	long n[BK_W], kk[BK_W], piece[BK_W];
-	int refresh[BK_W], i, l, ndone = 0, nref;
-	gb_batch_lane ln[BK_W];
+	BK_NAME(slots) s;
+	BK_NAME(par) *p = &s.p;
+	vd xn[3], fn[3], e3[3], e5[3], tv, hv, pfo0, lmin;
+	double span[BK_W], hcs[BK_W], dsum = 0;
+	size_t next = 0;
+	int fin[BK_W] = { 0 }, i, l, nidle = 0, nref, nfin = 0;
 	unsigned long poll = 0;
 	gb_status rc = GB_OK;
 
-	for (l = 0; l < BK_W; l++) {
-		size_t g = base + (size_t)l < L ? base + (size_t)l : L - 1;
-		const gb_model *m = &models[g];
-
-		p.J11[l] = m->J11;
-		p.J12[l] = m->J12;
-		p.J13[l] = m->J13;
-		p.J22[l] = m->J22;
-		p.J23[l] = m->J23;
-		p.J33[l] = m->J33;
-		p.k1[l] = m->k1;
-		p.k2[l] = m->k2;
-		p.gamma[l] = m->gamma;
-		p.eta[l] = m->eta;
-		if (torques != NULL) {   /* the lane's torque: its piece at tau = t0 */
-			const gb_torque *q = &torques[g];
-
-			piece[l] = gb_torque_piece(q, t0);
-			tsw[l] = gb_torque_switch_after(q, piece[l]);
-			p.mon[l] = BK_NAME(level)(q, piece[l]);
-			p.momega[l] = q->omega;
-			p.mphase[l] = q->phase;
-			p.mper = q->kind == GB_TORQUE_PERIODIC;
-		} else {
-			piece[l] = 0;
-			tsw[l] = INFINITY;
-			p.mon[l] = p.momega[l] = p.mphase[l] = 0;
-			p.mper = 0;
-		}
-		refresh[l] = 0;
-		for (i = 0; i < 3; i++)
-			x[i][l] = initial[g][i];
-		T[l] = gb_model_period(m);
-		t[l] = t0;
-		tv[l] = t0;
-		n[l] = 1;
-		kk[l] = 0;
-		lastrej[l] = 0;
-		nacc[l] = nrej[l] = 0;
-		errsum[l] = 0;
-		done[l] = base + (size_t)l >= L ? ~0ULL : 0;
-		span[l] = T[l];
-		stop[l] = fmin(t0 + T[l], tsw[l]);     /* gb_section_run's next stop (n = 1) */
-		/* gb_ode_reset's evaluation at the start and the initial step's */
-		ln[l].nfe = done[l] ? 0 : 2;
-		ln[l].accepted = ln[l].rejected = 0;
-		ln[l].err_sum = 0;
-		if (transient == 0 && !done[l]) {
-			memcpy(out + (base + (size_t)l) * (size_t)sample * 3, initial[g],
-			       3 * sizeof(double));
-			kk[l] = 1;
-		}
-		if (!done[l] && n[l] > ntot)
-			done[l] = ~0ULL;
-		ndone += done[l] != 0;
-	}
-	pfo = 1e-4 + 0 * t;
-	lmin = pfo;
-	BK_NAME(pow)(&lmin, beta, &pfo);        /* facold^beta, facold = 1e-4 at the start */
+	memset(&s, 0, sizeof s);
+	pfo0 = 1e-4 + 0 * s.t;
+	lmin = pfo0;
+	BK_NAME(pow)(&lmin, beta, &pfo0);       /* facold^beta, facold = 1e-4 at the start */
 	BK_NAME(log)(&lmin, &lmin);             /* log of facold's floor */
-	BK_NAME(rhs)(&p, &tv, x, f);
-	BK_NAME(initial_step)(&p, x, f, span, t0, rtol, atol, hcs);
-	for (l = 0; l < BK_W; l++)
-		hc[l] = hcs[l];
-	while (ndone < BK_W) {
-		const vd zero = 0 * t, one = zero + 1.0;
-		vd sp = stop - t, h = BK_MIN(hc, sp), err5 = zero, err3 = zero, deno, err, lerr;
-		vd fac11, hrej, fac, hnew, e = zero, a;
-		vu last, live = ~done, ok = live, acc, bad;
+	for (l = 0; l < BK_W; l++) {
+		/* a lane with ntot = 0 has its one point at the start: done at once */
+		while (next < L && ntot == 0) {
+			BK_NAME(load)(&s, l, next++, 0, models, initial, torques, transient,
+				      sample, t0, out);
+			BK_NAME(flush)(&s, l, st, lanes);
+			dsum += (double)ntot;
+		}
+		if (next < L)
+			BK_NAME(load)(&s, l, next++, 0, models, initial, torques, transient,
+				      sample, t0, out);
+		else
+			BK_NAME(load)(&s, l, L - 1, 1, models, initial, torques, transient,
+				      sample, t0, out);
+		nidle += s.idle[l] != 0;
+	}
+	s.pfo = pfo0;
+	while (nidle < BK_W) {
+		const vd zero = 0 * s.t, one = zero + 1.0;
+		vd sp, h, err5 = zero, err3 = zero, deno, err, lerr, fac11, hrej, fac, hnew;
+		vd e = zero, a;
+		vu last, live = ~s.idle, ok = live, acc, bad;
 
-		last = (vu)(t + 1.01 * h >= stop);
+		if (BK_NAME(any)(&s.fresh)) {   /* f and the initial step of the new lanes */
+			tv = s.t;
+			BK_NAME(rhs)(p, &tv, s.x, fn);
+			for (l = 0; l < BK_W; l++)
+				span[l] = s.T[l];
+			BK_NAME(initial_step)(p, s.x, fn, span, t0, rtol, atol, hcs);
+			for (l = 0; l < BK_W; l++)
+				if (s.fresh[l]) {
+					for (i = 0; i < 3; i++)
+						s.f[i][l] = fn[i][l];
+					s.hc[l] = hcs[l];
+					s.pfo[l] = pfo0[l];
+				}
+			s.fresh = live & ~live;          /* none */
+		}
+		sp = s.stop - s.t;
+		h = BK_MIN(s.hc, sp);
+		last = (vu)(s.t + 1.01 * h >= s.stop);
 		h = BK_SEL(last, sp, h);
-		h = BK_SEL(done, zero, h);
-		bad = live & (vu)(h <= 1e-14 * BK_MAX(BK_ABS(t), one));
+		h = BK_SEL(s.idle, zero, h);
+		bad = live & (vu)(h <= 1e-14 * BK_MAX(BK_ABS(s.t), one));
 		if (BK_NAME(any)(&bad)) {
 			rc = GB_ESTEP;
 			goto out;
 		}
-		tv = t;
+		tv = s.t;
 		hv = h;
-		BK_NAME(step)(&p, &tv, &hv, x, f, xn, fn, e3, e5);
+		BK_NAME(step)(p, &tv, &hv, s.x, s.f, xn, fn, e3, e5);
 		st->group_steps++;
 		for (i = 0; i < 3; i++) {
-			vd he = h * e5[i], sk = atol + rtol * BK_MAX(BK_ABS(x[i]), BK_ABS(xn[i]));
+			vd he = h * e5[i], sk = atol + rtol * BK_MAX(BK_ABS(s.x[i]), BK_ABS(xn[i]));
 			vd q5 = e5[i] / sk, q3 = e3[i] / sk;
 
 			/* finite: |v| <= DBL_MAX, false for NaN and the infinities */
@@ -584,81 +649,96 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 		/* rejected: a quarter of the step when not finite, else by the error */
 		hrej = BK_SEL(ok, h / BK_MIN(zero + facc1, fac11 / safe), 0.25 * h);
 		/* accepted: the PI controller */
-		fac = fac11 / pfo;
+		fac = fac11 / s.pfo;
 		fac = BK_MAX(zero + facc2, BK_MIN(zero + facc1, fac / safe));
 		hnew = h / fac;
-		hnew = BK_SEL(lastrej, BK_MIN(hnew, h), hnew);
-		hnew = BK_SEL(last, BK_MAX(hnew, hc), hnew);
+		hnew = BK_SEL(s.lastrej, BK_MIN(hnew, h), hnew);
+		hnew = BK_SEL(last, BK_MAX(hnew, s.hc), hnew);
 		/* facold = max(err, 1e-4), and its power beta for the next step */
 		a = beta * BK_MAX(lerr, lmin);
 		BK_NAME(exp)(&a, &a);
-		pfo = BK_SEL(acc, a, pfo);
-		hc = BK_SEL(acc, hnew, BK_SEL(live, hrej, hc));
-		lastrej = (lastrej & done) | (live & ~acc);
-		nacc += acc & 1;
-		nrej += live & ~acc & 1;
-		errsum += BK_SEL(acc, e, zero);
+		s.pfo = BK_SEL(acc, a, s.pfo);
+		s.hc = BK_SEL(acc, hnew, BK_SEL(live, hrej, s.hc));
+		s.lastrej = (s.lastrej & s.idle) | (live & ~acc);
+		s.nacc += acc & 1;
+		s.nrej += live & ~acc & 1;
+		s.errsum += BK_SEL(acc, e, zero);
 		for (i = 0; i < 3; i++) {
-			x[i] = BK_SEL(acc, xn[i], x[i]);
-			f[i] = BK_SEL(acc, fn[i], f[i]);
+			s.x[i] = BK_SEL(acc, xn[i], s.x[i]);
+			s.f[i] = BK_SEL(acc, fn[i], s.f[i]);
 		}
-		t = BK_SEL(acc & ~last, t + h, t);
+		s.t = BK_SEL(acc & ~last, s.t + h, s.t);
 		acc &= last;                            /* the lanes that landed */
 		if (BK_NAME(any)(&acc)) {
 			for (l = 0; l < BK_W; l++) {
 				if (!acc[l])
 					continue;
-				t[l] = stop[l];
-				if (t[l] == tsw[l]) {    /* onto the torque's next piece: f afresh */
-					const gb_torque *q = &torques[base + (size_t)l];
+				s.t[l] = s.stop[l];
+				if (s.t[l] == s.tsw[l]) {    /* onto the torque's next piece */
+					const gb_torque *q = &torques[s.g[l]];
 
-					piece[l]++;
-					tsw[l] = gb_torque_switch_after(q, piece[l]);
-					p.mon[l] = BK_NAME(level)(q, piece[l]);
-					refresh[l] = 1;
+					s.piece[l]++;
+					s.tsw[l] = gb_torque_switch_after(q, s.piece[l]);
+					p->mon[l] = BK_NAME(level)(q, s.piece[l]);
+					s.refresh[l] = 1;
 				}
-				if (t[l] == t0 + (double)n[l] * T[l]) {
-					if (n[l] >= transient) {
-						double *o = out + ((base + (size_t)l) *
-								   (size_t)sample +
-								   (size_t)kk[l]++) * 3;
+				if (s.t[l] == t0 + (double)s.n[l] * s.T[l]) {
+					if (s.n[l] >= transient) {
+						double *o = out + (s.g[l] * (size_t)sample +
+								   (size_t)s.kk[l]++) * 3;
 
 						for (i = 0; i < 3; i++)
-							o[i] = x[i][l];
+							o[i] = s.x[i][l];
 					}
-					if (++n[l] > ntot) {
-						done[l] = ~0ULL;
-						ndone++;
+					if (++s.n[l] > ntot) {
+						fin[l] = 1;      /* done: below, after f afresh */
+						nfin++;
+						continue;
 					}
 				}
-				stop[l] = fmin(t0 + (double)n[l] * T[l], tsw[l]);
+				s.stop[l] = fmin(t0 + (double)s.n[l] * s.T[l], s.tsw[l]);
 			}
 		}
 		/* gb_ode_refresh in the lanes that switched: one evaluation each, at their t */
 		for (l = 0, nref = 0; l < BK_W; l++)
-			nref += refresh[l];
+			nref += s.refresh[l];
 		if (nref > 0) {
-			tv = t;
-			BK_NAME(rhs)(&p, &tv, x, fn);
+			tv = s.t;
+			BK_NAME(rhs)(p, &tv, s.x, fn);
 			for (l = 0; l < BK_W; l++) {
-				if (!refresh[l])
+				if (!s.refresh[l])
 					continue;
-				refresh[l] = 0;
-				ln[l].nfe++;
+				s.refresh[l] = 0;
+				s.nfe[l]++;
 				for (i = 0; i < 3; i++) {
 					if (!isfinite(fn[i][l])) {
 						rc = GB_ENONFINITE;
 						goto out;
 					}
-					f[i][l] = fn[i][l];
+					s.f[i][l] = fn[i][l];
 				}
 			}
 		}
+		for (l = 0; nfin > 0 && l < BK_W; l++) {   /* finished: the next lane here */
+			if (!fin[l])
+				continue;
+			fin[l] = 0;
+			nfin--;
+			BK_NAME(flush)(&s, l, st, lanes);
+			dsum += (double)ntot;
+			if (next < L) {
+				BK_NAME(load)(&s, l, next++, 0, models, initial, torques, transient,
+					      sample, t0, out);
+			} else {
+				s.idle[l] = ~0ULL;
+				nidle++;
+			}
+		}
 		if (pg->fn != NULL && ++poll % 64 == 0) {
-			double d = 0;
+			double d = dsum;
 
 			for (l = 0; l < BK_W; l++)
-				d += base + (size_t)l < L ? (double)(n[l] - 1) : 0;
+				d += s.idle[l] ? 0 : (double)(s.n[l] - 1);
 			if (bk_prog_poll(pg, d) != 0) {
 				rc = GB_ECANCELED;
 				goto out;
@@ -666,19 +746,8 @@ static gb_status BK_NAME(group)(const gb_model *models, const double (*initial)[
 		}
 	}
 out:
-	for (l = 0; l < BK_W; l++) {
-		if (base + (size_t)l >= L)
-			continue;
-		ln[l].accepted = (unsigned long)nacc[l];
-		ln[l].rejected = (unsigned long)nrej[l];
-		ln[l].nfe += 12 * (ln[l].accepted + ln[l].rejected);
-		ln[l].err_sum = errsum[l];
-		st->accepted += ln[l].accepted;
-		st->rejected += ln[l].rejected;
-		st->nfe += ln[l].nfe;
-		st->err_sum += ln[l].err_sum;
-		if (lanes != NULL)
-			lanes[base + (size_t)l] = ln[l];
-	}
+	for (l = 0; l < BK_W; l++)   /* the lanes a failure or a cancel left unfinished */
+		if (!s.idle[l] || fin[l])
+			BK_NAME(flush)(&s, l, st, lanes);
 	return rc;
 }
