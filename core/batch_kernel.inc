@@ -291,7 +291,9 @@ BK_NAME(rhs)(const BK_NAME(par) *p, const BK_NAME(vd) *t, const BK_NAME(vd) x[3]
 
 /*
  * sin(eta ts) inside a step from sin and cos of eta t at its start (s0, c0), as
- * gb_forcing_sin does: angle addition with the Taylor polynomials of d = eta (ts - t),
+ * gb_forcing_sin does: angle addition with the Taylor polynomials of d = eta (ts - t)
+ * (in Horner form with the coefficients 1/k!, where gb_forcing_sin divides: the same
+ * polynomials to rounding, eleven divisions a stage fewer),
  * |d| <= 1/8 (truncation d^11 / 11! below 1e-18); the caller checks the bound.
  */
 static inline __attribute__((always_inline)) void
@@ -301,10 +303,10 @@ BK_NAME(forcing)(const BK_NAME(par) *p, const BK_NAME(vd) *s0, const BK_NAME(vd)
 	typedef BK_NAME(vd) vd;
 	vd d = p->eta * (*ts - *t), d2 = d * d, sd, cd;
 
-	sd = d * (1 - d2 * (1.0 / 6) * (1 - d2 * (1.0 / 20) * (1 - d2 * (1.0 / 42) *
-		 (1 - d2 * (1.0 / 72) * (1 - d2 * (1.0 / 110))))));
-	cd = 1 - d2 * 0.5 * (1 - d2 * (1.0 / 12) * (1 - d2 * (1.0 / 30) * (1 - d2 * (1.0 / 56) *
-		 (1 - d2 * (1.0 / 90) * (1 - d2 * (1.0 / 132))))));
+	sd = d + d * d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880 +
+							d2 * (-1.0 / 39916800)))));
+	cd = 1 + d2 * (-0.5 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320 +
+		 d2 * (-1.0 / 3628800 + d2 * (1.0 / 479001600))))));
 	*sf = *s0 * cd + *c0 * sd;
 }
 
