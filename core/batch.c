@@ -5,8 +5,9 @@
  * Why lanes of trajectories, not of components: the state has three components and the
  * RHS is a chain of dependent operations with two sincos and one division, so a single
  * trajectory leaves vector units idle; L trajectories of a bifurcation sweep are the
- * same arithmetic on different numbers. The step control stays per lane and scalar
- * (a few dozen flops and two pow a step against twelve vector RHS evaluations).
+ * same arithmetic on different numbers. The step control runs on whole vectors too,
+ * each lane under its own masks: lane by lane, with libm's pow and fmin/fmax calls, it
+ * took 44 % of the CPU of node images at rtol 1e-5 (perf, AVX-512: pow alone 24 %).
  */
 #include "core/batch.h"
 

@@ -11,7 +11,8 @@
  *
  * Why: a Lyapunov sweep integrates one 13-variable tangent system per value; the
  * values are independent and the arithmetic is the same, so W of them share each
- * vector operation. The controller stays per lane and scalar, as in batch.c.
+ * vector operation. The controller stays per lane and scalar (libm's pow), unlike
+ * batch.c's since 2026-12-25; its share of a 13-variable step is not measured.
  */
 #include "core/batch_tangent.h"
 
