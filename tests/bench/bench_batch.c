@@ -11,7 +11,7 @@
  * |x - x_ref|, x_ref the scalar run at rtol 1e-13) confirms it. Times are the minimum
  * of 5 runs of the whole set (the machine is shared: the minimum is the run least
  * disturbed by others), the stepper's runs interleaved, divided by L; the ratio is
- * scalar / batched per trajectory.
+ * scalar / batched per trajectory. --images: the basin kind's work alone (bench_images).
  */
 #include <math.h>
 #include <stdio.h>
@@ -84,6 +84,86 @@ static double max_diff(const double *a, const double *b, size_t n)
 	return d;
 }
 
+static double cpu_thread(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/*
+ * --images: the basin kind's batched work alone, counted. Node images: one period from
+ * each node of a 41^3 grid (x1 in [-2, 2], beta in [-pi, pi], beta_dot in [-3, 3],
+ * gamma 2.9) at rtol 1e-5, atol 1e-7 (GB_BASIN_IMAGE_RTOL, atol scaled as basin.c
+ * does) in calls of 128 lanes; settling rounds: 2 periods from each node of 31^3 at
+ * rtol 1e-8, atol 1e-10 in calls of 64 lanes (basin.c's sizes). Printed: thread CPU,
+ * microseconds and RHS evaluations per lane-period, images per CPU-second, steps
+ * (rejected) per period, the share of the vector slots that carried a lane's step
+ * (accepted + rejected over group steps times the width) and CPU ns per lane-RHS.
+ */
+static int bench_images(void)
+{
+	int mode;
+
+	for (mode = 0; mode < 2; mode++) {
+		const int n = mode ? 31 : 41, R = mode ? 2 : 1;
+		const size_t call = mode ? 64 : 128, N = (size_t)n * n * n;
+		double (*x)[3] = malloc(N * sizeof *x), *out = malloc(3 * R * N * sizeof *out);
+		gb_model *m = malloc(call * sizeof *m);
+		gb_batch_opts o = { .rtol = mode ? 1e-8 : 1e-5, .atol = mode ? 1e-10 : 1e-7 };
+		unsigned long acc = 0, rej = 0, gs = 0, nfe = 0;
+		double c0, t, lp = (double)N * R;
+		size_t i;
+		int w = 0;
+
+		if (x == NULL || out == NULL || m == NULL) {
+			free(x);
+			free(out);
+			free(m);
+			return 1;
+		}
+		for (i = 0; i < call; i++) {
+			gb_model_init_paper(&m[i]);
+			m[i].gamma = 2.9;
+		}
+		for (i = 0; i < N; i++) {
+			x[i][0] = -2 + 4.0 * (double)(i / (n * n)) / (n - 1);
+			x[i][1] = -M_PI + 2 * M_PI * (double)((i / n) % n) / (n - 1);
+			x[i][2] = -3 + 6.0 * (double)(i % n) / (n - 1);
+		}
+		c0 = cpu_thread();
+		for (i = 0; i < N; i += call) {
+			size_t k = N - i < call ? N - i : call;
+			gb_batch_stats st;
+
+			if (gb_batch_section_run(m, (const double (*)[3])x + i, k, 1, R, &o,
+						 out + 3 * R * i, &st, NULL) != GB_OK) {
+				printf("%s: the batched run failed\n", mode ? "settle" : "images");
+				break;
+			}
+			acc += st.accepted;
+			rej += st.rejected;
+			gs += st.group_steps;
+			nfe += st.nfe;
+			w = st.width;
+		}
+		t = cpu_thread() - c0;
+		printf("%s %d^3 rtol %.0e, %zu-lane calls, width %d: cpu %.3f s, %.3f us and %.1f "
+		       "RHS per lane-period, %.0f %s per cpu-s, steps per period %.1f (%.1f "
+		       "rejected), slot use %.3f, %.2f ns per lane-RHS\n",
+		       mode ? "settling" : "node images", n, o.rtol, call, w, t, 1e6 * t / lp,
+		       (double)nfe / lp, lp / t, mode ? "lane-periods" : "images",
+		       (double)(acc + rej) / lp, (double)rej / lp,
+		       (double)(acc + rej) / ((double)gs * w), 1e9 * t / (double)nfe);
+		free(x);
+		free(out);
+		free(m);
+	}
+	return 0;
+}
+
+
 int gb_bench_batch(int argc, char **argv)
 {
 	size_t L = 64, l, n;
@@ -93,9 +173,12 @@ int gb_bench_batch(int argc, char **argv)
 	unsigned long steps;
 	int a, it, rep, rc = 1;
 
-	for (a = 0; a < argc; a++)
+	for (a = 0; a < argc; a++) {
 		if (strcmp(argv[a], "--quick") == 0)
 			L = 16;
+		if (strcmp(argv[a], "--images") == 0)
+			return bench_images();
+	}
 	n = 3 * NS * L;
 	m = malloc(L * sizeof *m);
 	x0 = malloc(L * sizeof *x0);

@@ -23,7 +23,8 @@ int gb_bench_main(int argc, char **argv)
 		      "  batch        the batched dop853 (SIMD lanes of trajectories) against the\n"
 		      "               scalar one on 64 sections of gamma 2.9 .. 3.0, and the\n"
 		      "               batched Lyapunov run against gb_lyapunov_run on 16 values\n"
-		      "               (--lyapunov: that part alone)\n"
+		      "               (--lyapunov: that part alone; --images: the basin kind's\n"
+		      "               node images and settling rounds alone, counted)\n"
 		      "  http         the daemon under 100 keep-alive connections: req/s and\n"
 		      "               p50/p99 of a stored result, a cached POST and /healthz\n"
 		      "  basins       cells per second of basin maps (MICM, lazy, direct) on\n"
@@ -49,8 +50,11 @@ int gb_bench_main(int argc, char **argv)
 	if (strcmp(argv[0], "batch") == 0) {
 		int only_lya = 0, rc = 0, a;
 
-		for (a = 1; a < argc; a++)
+		for (a = 1; a < argc; a++) {
 			only_lya |= strcmp(argv[a], "--lyapunov") == 0;
+			if (strcmp(argv[a], "--images") == 0)
+				return gb_bench_batch(argc - 1, argv + 1);
+		}
 		if (!only_lya)
 			rc = gb_bench_batch(argc - 1, argv + 1);
 		return rc != 0 ? rc : gb_bench_batch_lyapunov(argc - 1, argv + 1);
