@@ -531,8 +531,10 @@ static int batched_rows(const bcase *c, int json, int quick)
 			continue;
 		/* the scalar curve at the batched error (rk8pd_at's interpolation) */
 		memset(cur, 0, sizeof cur);
-		for (k = 0; k < BNT; k++)
+		for (k = 0; k < BNT; k++) {
 			cur[k] = sc[k];
+			cur[k].cpu = sc[k].wall;   /* rk8pd_at reads cpu; these rows keep it in wall */
+		}
 		at = rk8pd_at(cur, ba[i].error);
 		/* outside the scalar curve's error range: no equal-error figure (null) */
 		if (isfinite(at))
