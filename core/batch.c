@@ -5,11 +5,13 @@
  * Why lanes of trajectories, not of components: the state has three components and the
  * RHS is a chain of dependent operations with two sincos and one division, so a single
  * trajectory leaves vector units idle; L trajectories of a bifurcation sweep are the
- * same arithmetic on different numbers. The step control stays per lane and scalar
- * (a few dozen flops and two pow a step against twelve vector RHS evaluations).
+ * same arithmetic on different numbers. The step control runs on whole vectors too,
+ * each lane under its own masks: lane by lane, with libm's pow and fmin/fmax calls, it
+ * took 44 % of the CPU of node images at rtol 1e-5 (perf, AVX-512: pow alone 24 %).
  */
 #include "core/batch.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -26,29 +28,38 @@
 #else
 #define GB_BATCH_X86 0
 #endif
+#if GB_BATCH_X86
+#include <immintrin.h>   /* the AVX paths' lane masks (BK_NAME(any)) */
+#endif
 
 #define BK_W 4
+#define BK_ISA 0
 #define BK_NAME(x) bk_base_##x
 #include "core/batch_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 
 #if GB_BATCH_X86
 #pragma GCC push_options
 #pragma GCC target("avx2")
 #define BK_W 4
+#define BK_ISA 1
 #define BK_NAME(x) bk_avx2_##x
 #include "core/batch_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 #pragma GCC pop_options
 
 #pragma GCC push_options
 #pragma GCC target("avx512f")
 #define BK_W 8
+#define BK_ISA 2
 #define BK_NAME(x) bk_avx512_##x
 #include "core/batch_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 #pragma GCC pop_options
 #endif
@@ -131,6 +142,31 @@ gb_status gb_batch_sincos(const double *x, size_t n, gb_batch_isa want, double *
 	return GB_OK;
 }
 
+gb_status gb_batch_pow(const double *x, size_t n, double y, gb_batch_isa want, double *out)
+{
+	gb_batch_isa isa;
+	gb_status rc = batch_pick(want, &isa, NULL);
+
+	if (rc != GB_OK)
+		return rc;
+	if (n == 0)
+		return GB_OK;
+	switch (isa) {
+#if GB_BATCH_X86
+	case GB_BATCH_AVX512:
+		bk_avx512_pow_array(x, n, y, out);
+		break;
+	case GB_BATCH_AVX2:
+		bk_avx2_pow_array(x, n, y, out);
+		break;
+#endif
+	default:
+		bk_base_pow_array(x, n, y, out);
+		break;
+	}
+	return GB_OK;
+}
+
 gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3], size_t L,
 			       long transient_periods, long sample_periods,
 			       const gb_batch_opts *opts, double *out, gb_batch_stats *stats,
@@ -155,7 +191,9 @@ gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3
 		return gb_error_set(err, GB_EINVAL, "t0", "the start time must be finite, "
 				    "|t0| <= 1e6");
 	for (l = 0; l < L; l++) {
-		rc = gb_model_check(&models[l], err);
+		/* a model equal to the lane before's (a basin's lanes: all) is checked once */
+		rc = l > 0 && memcmp(&models[l], &models[l - 1], sizeof models[l]) == 0 ? GB_OK
+		     : gb_model_check(&models[l], err);
 		if (rc == GB_OK)
 			rc = gb_model_check_state(&models[l], initial[l], "initial", err);
 		if (rc == GB_OK && opts->torques != NULL)
@@ -177,27 +215,25 @@ gb_status gb_batch_section_run(const gb_model *models, const double (*initial)[3
 	pg.total = (double)L * (double)(transient_periods + sample_periods - 1);
 	if (opts->lanes != NULL)
 		memset(opts->lanes, 0, L * sizeof *opts->lanes);
-	for (l = 0; l < L && rc == GB_OK; l += w) {
-		pg.before = (double)l * (double)(transient_periods + sample_periods - 1);
-		switch (st.isa) {
+	pg.before = 0;
+	switch (st.isa) {
 #if GB_BATCH_X86
-		case GB_BATCH_AVX512:
-			rc = bk_avx512_group(models, initial, opts->torques, l, L, transient_periods,
-					     sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
-					     opts->lanes, &pg);
-			break;
-		case GB_BATCH_AVX2:
-			rc = bk_avx2_group(models, initial, opts->torques, l, L, transient_periods,
-					   sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
-					   opts->lanes, &pg);
-			break;
+	case GB_BATCH_AVX512:
+		rc = bk_avx512_group(models, initial, opts->torques, L, transient_periods,
+				     sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
+				     opts->lanes, &pg);
+		break;
+	case GB_BATCH_AVX2:
+		rc = bk_avx2_group(models, initial, opts->torques, L, transient_periods,
+				   sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
+				   opts->lanes, &pg);
+		break;
 #endif
-		default:
-			rc = bk_base_group(models, initial, opts->torques, l, L, transient_periods,
-					   sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
-					   opts->lanes, &pg);
-			break;
-		}
+	default:
+		rc = bk_base_group(models, initial, opts->torques, L, transient_periods,
+				   sample_periods, opts->t0, opts->rtol, opts->atol, out, &st,
+				   opts->lanes, &pg);
+		break;
 	}
 	if (stats != NULL)
 		*stats = st;

@@ -11,10 +11,12 @@
  *
  * Why: a Lyapunov sweep integrates one 13-variable tangent system per value; the
  * values are independent and the arithmetic is the same, so W of them share each
- * vector operation. The controller stays per lane and scalar, as in batch.c.
+ * vector operation. The controller stays per lane and scalar (libm's pow), unlike
+ * batch.c's since 2026-12-25; its share of a 13-variable step is not measured.
  */
 #include "core/batch_tangent.h"
 
+#include <float.h>
 #include <math.h>
 #include <string.h>
 #include <time.h>
@@ -29,6 +31,9 @@
 #else
 #define GB_BT_X86 0
 #endif
+#if GB_BT_X86
+#include <immintrin.h>   /* the AVX paths' lane masks (BK_NAME(any)) */
+#endif
 
 static double gb_bt_now(void)
 {
@@ -41,30 +46,36 @@ static double gb_bt_now(void)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-function"
 #define BK_W 4
+#define BK_ISA 0
 #define BK_NAME(x) bt_base_##x
 #include "core/batch_kernel.inc"
 #include "core/batch_tangent_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 
 #if GB_BT_X86
 #pragma GCC push_options
 #pragma GCC target("avx2")
 #define BK_W 4
+#define BK_ISA 1
 #define BK_NAME(x) bt_avx2_##x
 #include "core/batch_kernel.inc"
 #include "core/batch_tangent_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 #pragma GCC pop_options
 
 #pragma GCC push_options
 #pragma GCC target("avx512f")
 #define BK_W 8
+#define BK_ISA 2
 #define BK_NAME(x) bt_avx512_##x
 #include "core/batch_kernel.inc"
 #include "core/batch_tangent_kernel.inc"
 #undef BK_NAME
+#undef BK_ISA
 #undef BK_W
 #pragma GCC pop_options
 #endif
