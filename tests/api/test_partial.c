@@ -383,7 +383,8 @@ static void test_control_stages(void)
 static void test_unit_items(const char *spec, const char *what)
 {
 	sink_log ran = { .n = 0 }, again = { .n = 0 };
-	gb_task_sink s_ran = { on_item, NULL, &ran, NULL, NULL }, s_again = { on_item, NULL, &again, NULL, NULL };
+	gb_task_sink s_ran = { on_item, NULL, &ran, NULL, NULL };
+	gb_task_sink s_again = { on_item, NULL, &again, NULL, NULL };
 	gb_problem p;
 	gb_job *job = gb_job_parse(spec, strlen(spec), &p);
 	size_t i, k, n, before;
