@@ -11,6 +11,8 @@
  * survive into the result):
  *   LBL_NONE  not reached yet        LBL_EXIT  needs true integration
  *   LBL_PEND  a settle task found a new attractor (declared by the reduce)
+ *   LBL_DEFER an image round left the cell for a later round (the reduce restores its
+ *             label from the round's oldlab)
  * In phase 2 a label >= 0 is a group of the interpolated map; after it, an attractor.
  */
 #include "core/basin.h"
@@ -23,6 +25,7 @@
 #include "core/section.h"
 #include "core/shooting.h"
 
+#define LBL_DEFER (-5)
 #define LBL_NONE (-4)
 #define LBL_PEND (-3)
 #define LBL_EXIT (-2)
@@ -69,11 +72,18 @@ typedef struct pend {
 	double hist[3 * GB_BASIN_HIST];  /* the last section samples */
 } pend;
 
+/* How trajectories were decided (gb_basin_stats' by_* and periods_hist). */
+typedef struct tally {
+	long by_attractor, by_basin, by_image, by_period;
+	long hist[GB_BASIN_PHIST];
+} tally;
+
 typedef struct task_out {
 	pend *p;                /* pending cells, in cell order */
 	size_t n, cap;
 	long periods;           /* periods integrated */
 	unsigned long steps;    /* accepted steps */
+	tally t;                /* how its cells were decided */
 } task_out;
 
 /* One trajectory of true integration. */
@@ -91,6 +101,8 @@ typedef struct lane {
 	int hits;               /* consecutive captures by `last` */
 	int blast;              /* label of the basin cell of the last sample, or -1 */
 	int bhits;              /* consecutive samples next to cells of that label */
+	int how;                /* what decided it: 0 an attractor, 1 fixed cells, 2 a
+				 * period, max_periods or a failure */
 } lane;
 
 /* Unstable orbits found by shooting, so that a second start on one costs nothing. */
@@ -128,6 +140,8 @@ struct gb_basin {
 	size_t nout;
 	int mapped;             /* phase 2 done */
 	int basin_hits;         /* MICM after the groups: samples may land on fixed cells */
+	int image_round;        /* this round decides by node images only, defers the rest */
+	long image_rounds;      /* image rounds run */
 	unsigned long *img_steps; /* per image task: accepted steps (tasks write only theirs) */
 	long *img_nodes;        /* per image task: nodes integrated */
 	gb_basin_stats st;
@@ -144,6 +158,30 @@ static double now_s(void)
 
 	clock_gettime(CLOCK_MONOTONIC, &ts);
 	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void tally_add_t(tally *s, const tally *t)
+{
+	int k;
+
+	s->by_attractor += t->by_attractor;
+	s->by_basin += t->by_basin;
+	s->by_image += t->by_image;
+	s->by_period += t->by_period;
+	for (k = 0; k < GB_BASIN_PHIST; k++)
+		s->hist[k] += t->hist[k];
+}
+
+static void tally_add(gb_basin_stats *st, const tally *t)
+{
+	int k;
+
+	st->by_attractor += t->by_attractor;
+	st->by_basin += t->by_basin;
+	st->by_image += t->by_image;
+	st->by_period += t->by_period;
+	for (k = 0; k < GB_BASIN_PHIST; k++)
+		st->periods_hist[k] += t->hist[k];
 }
 
 /* Max-norm distance of two states, beta modulo 2 pi. */
@@ -586,15 +624,55 @@ static int basin_cell_label(const gb_basin *b, const double *y)
 }
 
 /*
+ * The label of the box of lattice nodes holding y when its 8 corners are fixed cells
+ * (not being settled this round, label >= 0) of one label, else -1 (always on a grid with
+ * a fixed axis: a section scene's plane holds no box). The basin of y is then theirs:
+ * in the first round a fixed cell has no neighbour of another label in the interpolated
+ * map, so such a box lies a cell or more inside a basin of the map; later, its corners
+ * are settled cells or such interior ones.
+ */
+static int box_label(const gb_basin *b, const double *y)
+{
+	double u[3];
+	long i0[3];
+	int a, l = -1;
+	long d0, d1, d2;
+
+	if (b->n[0] < 2 || b->n[1] < 2 || b->n[2] < 2)
+		return -1;
+	lat_coords(b, y, u);
+	for (a = 0; a < 3; a++) {
+		if (!(fabs(u[a]) < U_MAX))
+			return -1;
+		i0[a] = (long)floor(u[a]);
+	}
+	for (d0 = 0; d0 < 2; d0++)
+		for (d1 = 0; d1 < 2; d1++)
+			for (d2 = 0; d2 < 2; d2++) {
+				long c = node_cell(b, i0[0] + d0, wrap_beta(b, i0[1] + d1), i0[2] + d2);
+
+				if (c < 0 || b->mark[c] == 2 || b->label[c] < 0)
+					return -1;
+				if (l < 0)
+					l = b->label[c];
+				else if (b->label[c] != l)
+					return -1;
+			}
+	return l;
+}
+
+/*
  * One section sample y of lane p: kept in its history, tested for capture. Returns the
  * attractor that captured it, GB_BASIN_UNKNOWN (not finite) or LBL_NONE.
  */
-static int lane_sample(const gb_basin *b, lane *p, const double *y)
+static int lane_sample(const gb_basin *b, lane *p, const double *y, int basin)
 {
 	int a;
 
-	if (!isfinite(y[0]) || !isfinite(y[1]) || !isfinite(y[2]))
+	if (!isfinite(y[0]) || !isfinite(y[1]) || !isfinite(y[2])) {
+		p->how = 2;
 		return GB_BASIN_UNKNOWN;
+	}
 	if (p->nh == GB_BASIN_HIST)
 		memmove(p->hist, p->hist + 3, 3 * (GB_BASIN_HIST - 1) * sizeof *p->hist);
 	else
@@ -605,15 +683,25 @@ static int lane_sample(const gb_basin *b, lane *p, const double *y)
 	a = attr_near(b, y, b->s.capture);
 	p->hits = a >= 0 && a == p->last ? p->hits + 1 : (a >= 0);
 	p->last = a;
-	if (a >= 0 && p->hits >= attr_hits_needed(b, a))
+	if (a >= 0 && p->hits >= attr_hits_needed(b, a)) {
+		p->how = 0;
 		return a;
-	if (b->basin_hits) {
-		int l = basin_cell_label(b, y);
+	}
+	if (basin && b->basin_hits) {
+		int l = box_label(b, y);
+
+		if (l >= 0) {
+			p->how = 1;
+			return l;
+		}
+		l = basin_cell_label(b, y);
 
 		p->bhits = l >= 0 && l == p->blast ? p->bhits + 1 : (l >= 0);
 		p->blast = l;
-		if (l >= 0 && p->bhits >= BASIN_HITS)
+		if (l >= 0 && p->bhits >= BASIN_HITS) {
+			p->how = 1;
 			return l;
+		}
 	}
 	return LBL_NONE;
 }
@@ -623,7 +711,7 @@ static int lane_sample(const gb_basin *b, lane *p, const double *y)
  * that period is then not integrated again.)
  */
 static gb_status true_run(gb_basin *b, const double (*x0)[3], const double (*img)[3],
-			  const long *cells, size_t n, int16_t *labels, task_out *out,
+			  const long *cells, size_t n, int basin, int16_t *labels, task_out *out,
 			  gb_progress_fn progress, void *ctx, gb_error *err)
 {
 	const int R = GB_BASIN_ROUND_PERIODS, H = GB_BASIN_HIST;
@@ -634,8 +722,10 @@ static gb_status true_run(gb_basin *b, const double (*x0)[3], const double (*img
 	size_t next = 0, nl = 0, done = 0, l;
 	long periods = 0;
 	unsigned long steps = 0;
+	tally t;
 	gb_status rc = GB_OK;
 
+	memset(&t, 0, sizeof t);
 	if (ln == NULL || models == NULL || xin == NULL || xo == NULL) {
 		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
 		goto out;
@@ -656,7 +746,7 @@ static gb_status true_run(gb_basin *b, const double (*x0)[3], const double (*img
 			p->blast = -1;
 			if (img != NULL && isfinite(img[next][0])) {
 				/* one hit cannot capture: the first image only starts the history */
-				lane_sample(b, p, img[next]);
+				lane_sample(b, p, img[next], basin);
 				memcpy(p->x, img[next], sizeof p->x);
 			}
 			{
@@ -694,7 +784,7 @@ static gb_status true_run(gb_basin *b, const double (*x0)[3], const double (*img
 			int k, lab = LBL_NONE;
 
 			for (k = 0; k < R && lab == LBL_NONE; k++)
-				lab = lane_sample(b, p, xo + 3 * ((size_t)R * l + k));
+				lab = lane_sample(b, p, xo + 3 * ((size_t)R * l + k), basin);
 			if (lab == LBL_NONE && p->nh == H) {
 				gb_section_class cls;
 
@@ -702,6 +792,7 @@ static gb_status true_run(gb_basin *b, const double (*x0)[3], const double (*img
 				if (cls.period > 0 || p->periods >= b->s.max_periods) {
 					int per = cls.period;
 
+					p->how = 2;
 					if (out != NULL) {
 						pend *q;
 
@@ -738,8 +829,17 @@ static gb_status true_run(gb_basin *b, const double (*x0)[3], const double (*img
 				}
 			}
 			if (lab != LBL_NONE) {
+				long np = p->periods - (img != NULL && isfinite(img[p->id][0]));
+
 				labels[p->id] = (int16_t)lab;
 				done++;
+				if (p->how == 2)
+					t.by_period++;
+				else if (p->how == 0)
+					t.by_attractor++;
+				else
+					t.by_basin++;
+				t.hist[np < GB_BASIN_PHIST - 1 ? np : GB_BASIN_PHIST - 1]++;
 			} else {
 				memcpy(p->x, p->hist + 3 * (p->nh - 1), sizeof p->x);
 				{
@@ -761,9 +861,11 @@ out:
 	if (out != NULL) {
 		out->periods += periods;
 		out->steps += steps;
+		tally_add_t(&out->t, &t);
 	} else {
 		b->st.periods += periods;
 		b->st.steps += steps;
+		tally_add(&b->st, &t);
 	}
 	free(ln);
 	free(models);
@@ -1559,8 +1661,8 @@ static gb_status seed_cells(gb_basin *b, gb_progress_fn progress, void *ctx, gb_
 		cells[k] = (long)(((double)k + 0.5) * (double)b->N / (double)ns);
 		gb_basin_cell_state(b, cells[k], x[k]);
 	}
-	rc = true_run(b, (const double (*)[3])x, NULL, cells, (size_t)ns, lab, NULL, progress, ctx,
-		      err);
+	rc = true_run(b, (const double (*)[3])x, NULL, cells, (size_t)ns, 1, lab, NULL, progress,
+		      ctx, err);
 	if (rc != GB_OK)
 		goto out;
 	for (k = 0; k < ns; k++) {
@@ -1605,8 +1707,8 @@ static gb_status micm_settle_groups(gb_basin *b, gb_progress_fn progress, void *
 	for (k = 0; k < b->ngrp; k++)
 		memcpy(x[k], b->grp[k].pts, sizeof x[k]);
 	if (b->ngrp > 0) {
-		rc = true_run(b, (const double (*)[3])x, NULL, NULL, b->ngrp, lab, NULL, progress, ctx,
-			      err);
+		rc = true_run(b, (const double (*)[3])x, NULL, NULL, b->ngrp, 1, lab, NULL, progress,
+			      ctx, err);
 		if (rc != GB_OK)
 			goto out;
 	}
@@ -1643,6 +1745,7 @@ static gb_status micm_settle_groups(gb_basin *b, gb_progress_fn progress, void *
 	if (rc != GB_OK)
 		goto out;
 	b->basin_hits = 1;
+	b->image_round = b->n[0] > 1 && b->n[1] > 1 && b->n[2] > 1; /* a box per sample */
 	/* the first round: unsettled cells and both sides of every label difference */
 	for (c = 0; c < b->N; c++) {
 		long nb[26];
@@ -1796,6 +1899,8 @@ gb_status gb_basin_settle_task(gb_basin *b, size_t k, gb_progress_fn progress, v
 	size_t c0 = k * SETTLE_TASK_CELLS, c1 = c0 + SETTLE_TASK_CELLS, i;
 	double (*x)[3], (*img)[3];
 	int16_t *lab;
+	long *cl;
+	size_t m;
 	gb_status rc;
 
 	if (!b->mapped || k >= gb_basin_settle_tasks(b))
@@ -1807,27 +1912,48 @@ gb_status gb_basin_settle_task(gb_basin *b, size_t k, gb_progress_fn progress, v
 	x = malloc((c1 - c0) * sizeof *x);
 	img = malloc((c1 - c0) * sizeof *img);
 	lab = malloc((c1 - c0) * sizeof *lab);
-	if (x == NULL || img == NULL || lab == NULL) {
+	cl = calloc(c1 - c0, sizeof *cl);      /* (gcc 12 warns on malloc here) */
+	if (x == NULL || img == NULL || lab == NULL || cl == NULL) {
 		free(x);
 		free(img);
 		free(lab);
+		free(cl);
 		return gb_error_set(err, GB_ENOMEM, "", "out of memory");
 	}
-	for (i = c0; i < c1; i++) {
+	for (i = c0, m = 0; i < c1; i++) {
 		long c = b->list[i];
-		int a;
+		double xc[3], y[3];
+		int a, l = -1;
 
-		gb_basin_cell_state(b, c, x[i - c0]);
+		gb_basin_cell_state(b, c, xc);
+		if (b->D != NULL && b->dstate[c] == 2 && b->basin_hits) {
+			for (a = 0; a < 3; a++)
+				y[a] = xc[a] + b->D[3 * c + a];
+			l = box_label(b, y);
+		}
+		if (l >= 0) {
+			/* a cell of this round: no task reads it (box_label reads fixed cells) */
+			b->label[c] = (int16_t)l;
+			b->out[k].t.by_image++;
+			b->out[k].t.hist[0]++;
+			continue;
+		}
+		if (b->image_round) {
+			b->label[c] = LBL_DEFER;    /* the reduce puts it in the next round */
+			continue;
+		}
+		memcpy(x[m], xc, sizeof xc);
 		for (a = 0; a < 3; a++)
-			img[i - c0][a] = b->D != NULL && b->dstate[c] == 2 &&
-					 b->s.image_rtol <= b->s.rtol
-					 ? x[i - c0][a] + b->D[3 * c + a] : NAN;
+			img[m][a] = b->D != NULL && b->dstate[c] == 2 &&
+				    b->s.image_rtol <= b->s.rtol ? xc[a] + b->D[3 * c + a] : NAN;
+		cl[m++] = c;
 	}
-	rc = true_run(b, (const double (*)[3])x, (const double (*)[3])img, b->list + c0,
-		      c1 - c0, lab, &b->out[k], progress, ctx, err);
+	rc = true_run(b, (const double (*)[3])x, (const double (*)[3])img, cl, m, 1, lab,
+		      &b->out[k], progress, ctx, err);
 	if (rc == GB_OK)
-		for (i = c0; i < c1; i++)
-			b->label[b->list[i]] = lab[i - c0];
+		for (i = 0; i < m; i++)
+			b->label[cl[i]] = lab[i];
+	free(cl);
 	free(x);
 	free(img);
 	free(lab);
@@ -1837,19 +1963,34 @@ gb_status gb_basin_settle_task(gb_basin *b, size_t k, gb_progress_fn progress, v
 gb_status gb_basin_settle_reduce(gb_basin *b, gb_progress_fn progress, void *ctx,
 				 gb_error *err)
 {
-	long *old = NULL;
+	long *old = NULL, *dfr = NULL, by_image = 0;
 	int16_t *oldl = NULL;
-	size_t n = b->nlist, k, j, cap = 0;
+	size_t n = b->nlist, k, j, cap = 0, ndef = 0;
 	gb_status rc = GB_OK;
 
 	(void)progress;
 	(void)ctx;
+	/* deferred cells (an image round): back to their labels, to the next round */
+	for (k = 0; k < n; k++)
+		ndef += b->label[b->list[k]] == LBL_DEFER;
+	if (ndef > 0) {
+		dfr = malloc(ndef * sizeof *dfr);
+		if (dfr == NULL)
+			return gb_error_set(err, GB_ENOMEM, "", "out of memory");
+		for (k = 0, ndef = 0; k < n; k++)
+			if (b->label[b->list[k]] == LBL_DEFER) {
+				b->label[b->list[k]] = b->oldlab[k];
+				dfr[ndef++] = b->list[k];
+			}
+	}
 	/* pending cells: declare in task order, which is cell order */
 	for (k = 0; k < b->nout; k++) {
 		task_out *o = &b->out[k];
 
+		by_image += o->t.by_image;
 		b->st.periods += o->periods;
 		b->st.steps += o->steps;
+		tally_add(&b->st, &o->t);
 		for (j = 0; j < o->n; j++) {
 			const pend *p = &o->p[j];
 			int id;
@@ -1857,23 +1998,31 @@ gb_status gb_basin_settle_reduce(gb_basin *b, gb_progress_fn progress, void *ctx
 			rc = p->period > 0 ? declare_periodic(b, p->hist, p->nh, p->period,
 							      p->turns, &id, err)
 					   : declare_recurrent(b, p->hist, p->nh, &id, err);
-			if (rc != GB_OK)
+			if (rc != GB_OK) {
+				free(dfr);
 				return rc;
+			}
 			b->label[p->cell] = (int16_t)id;
 		}
 	}
 	outs_clear(b);
-	b->st.settled += (long)n;
+	b->st.settled += (long)(n - ndef);
 	if (n > 0)
 		b->st.settle_rounds++;
+	if (b->image_round)
+		b->image_rounds++;
 	for (k = 0; k < n; k++)
 		b->mark[b->list[k]] = 1;
+	for (k = 0; k < ndef; k++)
+		b->mark[dfr[k]] = 0;
 	/* next round: unsettled neighbours of the cells whose label changed */
 	old = b->list;
 	oldl = b->oldlab;
 	b->list = NULL;
 	b->oldlab = NULL;
 	b->nlist = 0;
+	for (k = 0; k < n; k++)
+		b->st.relabelled += b->label[old[k]] != oldl[k];
 	if (b->s.method == GB_BASIN_MICM && b->st.settle_rounds < GB_BASIN_ROUNDS)
 		for (k = 0; k < n && rc == GB_OK; k++) {
 			long c = old[k], nb[26];
@@ -1891,6 +2040,14 @@ gb_status gb_basin_settle_reduce(gb_basin *b, gb_progress_fn progress, void *ctx
 					}
 				}
 		}
+	/* the deferred cells: another image round while those decide cells, then integrated */
+	for (k = 0; k < ndef && rc == GB_OK; k++)
+		if (b->mark[dfr[k]] == 0 && list_add(b, dfr[k], &cap) != GB_OK)
+			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
+	if (b->image_round)
+		b->image_round = ndef > 0 && by_image * 100 >= (long)n &&
+				 b->image_rounds < GB_BASIN_IMAGE_ROUNDS;
+	free(dfr);
 	free(old);
 	free(oldl);
 	if (rc == GB_OK) {
@@ -1982,7 +2139,7 @@ gb_status gb_basin_classify_state(gb_basin *b, const double x[3], int *label, gb
 	gb_status rc;
 
 	memset(&o, 0, sizeof o);
-	rc = true_run(b, (const double (*)[3])x, NULL, &cell, 1, &l, &o, NULL, NULL, err);
+	rc = true_run(b, (const double (*)[3])x, NULL, &cell, 1, 0, &l, &o, NULL, NULL, err);
 	free(o.p);
 	*label = l >= 0 ? l : GB_BASIN_UNKNOWN;
 	return rc;

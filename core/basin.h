@@ -37,11 +37,18 @@
  *      attractors), so that attractors no group found are known before settling.
  *   3. settling (tasks, rounds): the cells that have a neighbour (the 3^d - 1 around it
  *      on the grid, beta wrapping when periodic) of another label, and the cells of
- *      dropped groups or whose sequence failed, are integrated on the true map; after a
+ *      dropped groups or whose sequence failed, are settled on the true map; after a
  *      round, the unsettled neighbours of every cell whose label changed are added, until
- *      no cell is added (or GB_BASIN_ROUNDS rounds). gb_basin_settle_task(k) for
- *      k < gb_basin_settle_tasks() in any order or in parallel, then
- *      gb_basin_settle_reduce() (sequential), which says whether another round is needed.
+ *      no cell is added (or GB_BASIN_ROUNDS rounds). On a 3-D grid the first rounds are
+ *      image rounds: a cell whose node image lies in a lattice box whose 8 corners are
+ *      fixed cells of one label (fixed: not in the round, label >= 0; in the first round
+ *      those have no neighbour of another label, so the box lies a cell or more inside a
+ *      basin of the map) takes that label with no integration; the others wait for the
+ *      next round, when the cells decided so far are fixed too. Image rounds repeat while
+ *      one decides >= 1 % of its cells (at most GB_BASIN_IMAGE_ROUNDS); then the rest is
+ *      integrated. gb_basin_settle_task(k) for k < gb_basin_settle_tasks() in any order or
+ *      in parallel, then gb_basin_settle_reduce() (sequential), which says whether
+ *      another round is needed.
  *
  * `direct` skips phases 1 and 2: a few cells spread over the grid are integrated first
  * to find attractors (sequentially), then every cell is one settle task's work.
@@ -61,11 +68,14 @@
  *
  * True integration of a cell (settling): from its node image P(x) when phase 2 made one
  * at the true tolerance (image_rtol <= rtol: that period is not integrated again), else
- * from x, the batched dop853 in rounds of
- * GB_BASIN_ROUND_PERIODS periods (each round restarts at tau0 from the section state,
- * since the flow is T-periodic), until the state is within `capture` (max-norm, beta
+ * from x, the batched dop853 in calls of
+ * GB_BASIN_ROUND_PERIODS periods (each call restarts at tau0 from the section state,
+ * since the flow is T-periodic; a lane that is decided is refilled with the next cell),
+ * until the state is within `capture` (max-norm, beta
  * modulo 2 pi) of a point of a known attractor on two consecutive section samples (four
- * for a recurrent set, within 10 capture), or (MICM) it is next to grid cells of one
+ * for a recurrent set, within 10 capture), or (MICM, 3-D) one sample lies in a lattice box
+ * whose 8 corners are fixed cells of one label (as the image rounds' test), or (MICM) it
+ * is next to grid cells of one
  * label on 3 consecutive samples (within GB_BASIN_JOIN lattice units of a cell whose label
  * is fixed for the round: an interior cell of the interpolated map or one settled in an
  * earlier round; the basin hits of Attractors.jl), or its last 32 samples repeat with a period
@@ -102,7 +112,7 @@
  * square wave of k / T cycles per tau unit).
  * Cancel: the progress callback is called between batched calls (at most 2
  * GB_BASIN_LANES node images, or GB_BASIN_LANES trajectories over GB_BASIN_ROUND_PERIODS
- * periods: a few ms each), after every round of the interpolated map and every 65536
+ * periods: a few ms each; an image round's task integrates nothing), after every round of the interpolated map and every 65536
  * cells of a pass over the grid; a non-zero return stops with GB_ECANCELED.
  * gb_basin_result_get's pass over the grid (the boundary count) takes no callback.
  *
@@ -129,7 +139,8 @@
 #define GB_BASIN_MERGE 1.0            /* merge radius of groups, lattice units */
 #define GB_BASIN_BLOCK 1024           /* starts iterated in lockstep (phase 2) */
 #define GB_BASIN_LANES 64             /* trajectories per batched call */
-#define GB_BASIN_ROUND_PERIODS 2      /* periods per settling round */
+#define GB_BASIN_ROUND_PERIODS 1      /* periods per batched call of settling */
+#define GB_BASIN_IMAGE_ROUNDS 50      /* settling rounds by node images, at most */
 #define GB_BASIN_ROUNDS 200           /* settling rounds, at most */
 #define GB_BASIN_TASK_CELLS 2048      /* cells per settle task (default) */
 #define GB_BASIN_IMAGE_TASK_CELLS 8192 /* cells per image task (default) */
@@ -140,6 +151,7 @@
 #define GB_BASIN_GIVEN_MAX 32         /* attractors given in a spec */
 #define GB_BASIN_GIVEN_PERIOD 16      /* points of a given orbit, at most */
 #define GB_BASIN_GIVEN_TOL 1e-2       /* given points vs the refined orbit (max norm) */
+#define GB_BASIN_PHIST 8              /* bins of gb_basin_stats.periods_hist */
 
 typedef enum gb_basin_method {
 	GB_BASIN_MICM = 0,     /* interpolated map, true integration where it matters */
@@ -218,6 +230,16 @@ typedef struct gb_basin_stats {
 	double wall_image_s;   /* time in phase 1 */
 	double wall_map_s;     /* time in phase 2 (with its lazy images) */
 	double wall_settle_s;  /* time in phase 3 */
+	/* how the settled cells (and the groups' and seeds' starts) were decided */
+	long by_attractor;     /* captured near a known attractor's points */
+	long by_basin;         /* next to cells of one fixed label (basin hits) */
+	long by_image;         /* MICM: the node image alone (no period integrated) */
+	long by_period;        /* a period found, or max_periods (a recurrent set), or a
+				* failed integration */
+	long periods_hist[GB_BASIN_PHIST]; /* trajectories by periods integrated: 0 .. 6,
+				* the last bin 7 or more */
+	long relabelled;       /* settled cells whose label changed (MICM: the map's was
+				* wrong, or a cell of a dropped group) */
 } gb_basin_stats;
 
 typedef struct gb_basin_result {
@@ -313,7 +335,9 @@ void gb_basin_cell_state(const gb_basin *b, long index, double x[3]);
 /*
  * The attractor of a state by true integration against the attractors found so far (no
  * new one is declared): its index, or GB_BASIN_UNKNOWN when none captured it within
- * max_periods. For cross-checks (the direct label of a random cell). Sequential.
+ * max_periods. Only the capture near an attractor's points decides (not the labels of
+ * the grid's cells, as settling may): an independent label for cross-checks (the direct
+ * label of a random cell). Sequential.
  */
 gb_status gb_basin_classify_state(gb_basin *b, const double x[3], int *label, gb_error *err);
 

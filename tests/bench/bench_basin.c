@@ -23,6 +23,9 @@
  * so far), node images, periods per cell (floor 1), cells settled, and the share of the
  * CPU in the integrating phases (image tasks + settling; the phase-2 pass, which also
  * makes a scene's lazy images, counted apart).
+ *
+ * --settle N [--gamma G] [--check K]: one N^3 grid's settling in detail, and its labels
+ * against true integration of K random cells (settle_study below).
  */
 #include <math.h>
 #include <pthread.h>
@@ -204,6 +207,129 @@ static void bench_full(const char *name, const gb_basin_spec *s)
 	gb_basin_result_clear(&r);
 }
 
+/* Has cell c of the labels (shape n) a neighbour (3^3 - 1, beta wrapping when per) of
+ * another label? */
+static int on_boundary(const int16_t *lab, const long *n, int per, long c)
+{
+	long i0 = c / (n[1] * n[2]), i1 = (c / n[2]) % n[1], i2 = c % n[2];
+	int d0, d1, d2;
+
+	for (d0 = -1; d0 <= 1; d0++)
+		for (d1 = -1; d1 <= 1; d1++)
+			for (d2 = -1; d2 <= 1; d2++) {
+				long j0 = i0 + d0, j1 = i1 + d1, j2 = i2 + d2;
+
+				if (per && j1 < 0)
+					j1 += n[1] - 1;
+				else if (per && j1 > n[1] - 1)
+					j1 -= n[1] - 1;
+				if (j0 < 0 || j0 >= n[0] || j1 < 0 || j1 >= n[1] || j2 < 0 ||
+				    j2 >= n[2])
+					continue;
+				if (lab[(j0 * n[1] + j1) * n[2] + j2] != lab[c])
+					return 1;
+			}
+	return 0;
+}
+
+/*
+ * --settle N [gamma G] [check K]: the settling of one N^3 MICM grid (x1 in [-2, 2], beta
+ * over [-pi, pi], beta_dot over [-3, 3]) on 2 workers: the CPU of each phase, the cells
+ * settled and how they were decided (near an attractor, next to fixed cells, by the node
+ * image alone, by a period), the periods a trajectory took (histogram), the CPU a
+ * settled period costs, then the labels of K random cells (a fixed LCG) against true
+ * integration of the cell's state (gb_basin_classify_state: capture near the attractors'
+ * points only, the map's labels unused) over all of them, the boundary cells (a
+ * neighbour of another label) and the rest. The check's CPU is not in the phases'.
+ */
+static int settle_study(long n, double gamma, long check)
+{
+	gb_basin_spec s;
+	gb_basin_result r;
+	gb_basin *b;
+	double c0 = cpu(), c1, c2, c3;
+	uint64_t st = 0x9E3779B97F4A7C15ull;
+	long k, agree = 0, nb = 0, nb_agree = 0, ni = 0, ni_agree = 0, unk = 0;
+	size_t nt;
+	int rc = 0, w;
+
+	memset(&s, 0, sizeof s);
+	gb_model_init_paper(&s.model);
+	s.model.gamma = gamma;
+	s.axis[0] = (gb_basin_axis){ -2, 2, n };
+	s.axis[1] = (gb_basin_axis){ -M_PI, M_PI, n };
+	s.axis[2] = (gb_basin_axis){ -3, 3, n };
+	s.method = GB_BASIN_MICM;
+	b = gb_basin_new(&s, NULL);
+	if (b == NULL)
+		return 1;
+	rc = run_tasks(b, 0, gb_basin_image_tasks(b), 2);
+	c1 = cpu();
+	if (rc == 0 && gb_basin_map(b, NULL, NULL, NULL) != GB_OK)
+		rc = -1;
+	c2 = cpu();
+	while (rc == 0 && (nt = gb_basin_settle_tasks(b)) > 0) {
+		rc = run_tasks(b, 1, nt, 2);
+		if (rc == 0 && gb_basin_settle_reduce(b, NULL, NULL, NULL) != GB_OK)
+			rc = -1;
+	}
+	c3 = cpu();
+	if (rc == 0 && gb_basin_result_get(b, &r, NULL) != GB_OK)
+		rc = -1;
+	if (rc != 0) {
+		printf("settle study %ld^3 gamma %g: failed\n", n, gamma);
+		gb_basin_free(b);
+		return 1;
+	}
+	{
+		const gb_basin_stats *t = &r.stats;
+		long tr = t->by_attractor + t->by_basin + t->by_image + t->by_period;
+
+		printf("settle study %ld^3 micm gamma %g (2 workers): cpu images %.2f s, map+groups "
+		       "%.2f s, settle rounds %.2f s\n", n, gamma, c1 - c0, c2 - c1, c3 - c2);
+		printf("  attractors %d, boundary share %.4f, settled %ld (%.4f of %ld), rounds %ld, "
+		       "periods %ld (%.3f a settled cell), settle cpu %.2f us a period\n",
+		       r.nattr, r.boundary_share, t->settled, (double)t->settled / (double)r.ncells,
+		       r.ncells, t->settle_rounds, t->periods,
+		       (double)t->periods / (double)t->settled,
+		       1e6 * (c3 - c2) / (double)t->periods);
+		printf("  decided (%ld trajectories): attractor %ld, fixed cells %ld, node image "
+		       "%ld, period/max/failed %ld; periods 0..6,7+:", tr, t->by_attractor,
+		       t->by_basin, t->by_image, t->by_period);
+		for (w = 0; w < GB_BASIN_PHIST; w++)
+			printf(" %ld", t->periods_hist[w]);
+		printf("; relabelled %ld\n", t->relabelled);
+	}
+	c0 = cpu();
+	for (k = 0; k < check; k++) {
+		double x[3];
+		long c;
+		int lab, bd;
+
+		st = st * 6364136223846793005ull + 1442695040888963407ull;
+		c = (long)((st >> 11) % (uint64_t)r.ncells);
+		gb_basin_cell_state(b, c, x);
+		if (gb_basin_classify_state(b, x, &lab, NULL) != GB_OK)
+			continue;
+		bd = on_boundary(r.labels, r.shape, r.beta_periodic, c);
+		agree += lab == r.labels[c];
+		unk += lab == GB_BASIN_UNKNOWN;
+		nb += bd;
+		nb_agree += bd && lab == r.labels[c];
+		ni += !bd;
+		ni_agree += !bd && lab == r.labels[c];
+	}
+	printf("  labels vs true integration of %ld random cells: all %ld (%.2f %%), boundary "
+	       "%ld of %ld (%.2f %%), off the boundary %ld of %ld (%.2f %%); reference unknown "
+	       "%ld; check cpu %.1f s\n", check, agree, 100.0 * (double)agree / (double)check,
+	       nb_agree, nb, nb ? 100.0 * (double)nb_agree / (double)nb : 0, ni_agree, ni,
+	       ni ? 100.0 * (double)ni_agree / (double)ni : 0, unk, cpu() - c0);
+	fflush(stdout);
+	gb_basin_result_clear(&r);
+	gb_basin_free(b);
+	return 0;
+}
+
 static void scene(gb_basin_spec *s, long n, gb_basin_method m, int lazy)
 {
 	memset(s, 0, sizeof *s);
@@ -219,6 +345,8 @@ static void scene(gb_basin_spec *s, long n, gb_basin_method m, int lazy)
 int gb_bench_basin(int argc, char **argv)
 {
 	int quick = 0, big = 0, full = 0, i;
+	long settle_n = 0, check = 2000;
+	double gamma = 2.9;
 	gb_basin_spec s;
 	long n3;
 
@@ -229,7 +357,15 @@ int gb_bench_basin(int argc, char **argv)
 			big = 1;
 		else if (strcmp(argv[i], "--full") == 0)
 			full = 1;
+		else if (strcmp(argv[i], "--settle") == 0 && i + 1 < argc)
+			settle_n = atol(argv[++i]);
+		else if (strcmp(argv[i], "--gamma") == 0 && i + 1 < argc)
+			gamma = atof(argv[++i]);
+		else if (strcmp(argv[i], "--check") == 0 && i + 1 < argc)
+			check = atol(argv[++i]);
 	}
+	if (settle_n > 1)
+		return settle_study(settle_n, gamma, check);
 	if (full) {
 		printf("basins at gamma 2.9, rtol 1e-8, atol 1e-10, capture 1e-2, node images at "
 		       "rtol %.0e; 2 workers\n", GB_BASIN_IMAGE_RTOL);

@@ -19,6 +19,11 @@
  *     resolution);
  *   - halving the spacing (81 x 81): every coarse cell that changes label in the fine grid
  *     is a boundary cell of the coarse grid (a neighbour with another label);
+ *   - a 3-D grid (25^3, x1 in [-2, 2]): labels against true integration of 1000 random
+ *     cells (gb_basin_classify_state: capture near the attractors' points only, the map's
+ *     labels unused): >= 99 % agree, and every one off the boundary; settling decided
+ *     cells by their node image alone and by a sample in a box of fixed cells, and the
+ *     histogram of periods counts every settled trajectory;
  *   - the phases run by hand with small tasks in reverse order give the labels of
  *     gb_basin_run (a small 3-D grid), so the tasks are independent;
  *   - a recurrent set (gamma 2.6, chaotic): found, verified, labelling every cell;
@@ -249,6 +254,103 @@ static void check_scene(void)
 	gb_basin_result_clear(&f);
 }
 
+/* Has cell c a neighbour (3^3 - 1, beta wrapping) of another label? */
+static int boundary_cell3(const gb_basin_result *r, long c)
+{
+	const long *n = r->shape;
+	long i0 = c / (n[1] * n[2]), i1 = (c / n[2]) % n[1], i2 = c % n[2];
+	int d0, d1, d2;
+
+	for (d0 = -1; d0 <= 1; d0++)
+		for (d1 = -1; d1 <= 1; d1++)
+			for (d2 = -1; d2 <= 1; d2++) {
+				long j0 = i0 + d0, j1 = i1 + d1, j2 = i2 + d2;
+
+				if (j1 < 0)
+					j1 += n[1] - 1;
+				else if (j1 > n[1] - 1)
+					j1 -= n[1] - 1;
+				if (j0 < 0 || j0 >= n[0] || j2 < 0 || j2 >= n[2])
+					continue;
+				if (r->labels[(j0 * n[1] + j1) * n[2] + j2] != r->labels[c])
+					return 1;
+			}
+	return 0;
+}
+
+/*
+ * A 3-D grid against true integration of random cells. The basin is run by hand to keep
+ * it for gb_basin_classify_state, which integrates a state until it is captured near an
+ * attractor's points (the map's labels unused): an independent label.
+ */
+static void check_grid3(void)
+{
+	gb_basin_spec s;
+	gb_basin_result r;
+	gb_basin *b;
+	gb_error e;
+	gb_status rc = GB_OK;
+	unsigned long long st = 77;
+	long k, ok = 0, tot = 0, inner = 0, inner_ok = 0, hist = 0;
+	size_t n, t;
+
+	scene(&s, 25, GB_BASIN_MICM);
+	s.axis[0] = (gb_basin_axis){ -2, 2, 25 };
+	b = gb_basin_new(&s, &e);
+	GB_CHECK(b != NULL, "new 25^3");
+	if (b == NULL)
+		return;
+	n = gb_basin_image_tasks(b);
+	for (t = 0; t < n && rc == GB_OK; t++)
+		rc = gb_basin_image_task(b, t, NULL, NULL, &e);
+	if (rc == GB_OK)
+		rc = gb_basin_map(b, NULL, NULL, &e);
+	while (rc == GB_OK && (n = gb_basin_settle_tasks(b)) > 0) {
+		for (t = 0; t < n && rc == GB_OK; t++)
+			rc = gb_basin_settle_task(b, t, NULL, NULL, &e);
+		if (rc == GB_OK)
+			rc = gb_basin_settle_reduce(b, NULL, NULL, &e);
+	}
+	GB_CHECK(rc == GB_OK && gb_basin_result_get(b, &r, &e) == GB_OK, "25^3: %s", e.msg);
+	if (rc != GB_OK) {
+		gb_basin_free(b);
+		return;
+	}
+	GB_CHECK(r.nattr == 2, "25^3: R+ and R- (got %d attractors)", r.nattr);
+	for (k = 0; k < 1000; k++) {
+		double x[3];
+		long c = (long)(rnd(&st) * (double)r.ncells);
+		int lab, bd;
+
+		gb_basin_cell_state(b, c, x);
+		if (gb_basin_classify_state(b, x, &lab, &e) != GB_OK)
+			continue;
+		bd = boundary_cell3(&r, c);
+		tot++;
+		ok += lab == r.labels[c];
+		inner += !bd;
+		inner_ok += !bd && lab == r.labels[c];
+	}
+	GB_CHECK(tot == 1000 && ok >= 0.99 * tot, "25^3: labels agree with true integration: %ld "
+		 "of %ld", ok, tot);
+	GB_CHECK(inner_ok == inner, "25^3: off the boundary all agree: %ld of %ld", inner_ok, inner);
+	GB_CHECK(r.stats.by_image > 0 && r.stats.by_basin > 0, "25^3: settled by node images "
+		 "(%ld) and by boxes of fixed cells (%ld)", r.stats.by_image, r.stats.by_basin);
+	for (k = 0; k < GB_BASIN_PHIST; k++)
+		hist += r.stats.periods_hist[k];
+	GB_CHECK(hist == r.stats.by_attractor + r.stats.by_basin + r.stats.by_image +
+		 r.stats.by_period && hist == r.stats.settled + (long)r.stats.groups,
+		 "25^3: every settled trajectory counted once (%ld, settled %ld + groups %ld)",
+		 hist, r.stats.settled, r.stats.groups);
+	printf("3-D grid 25^3: %ld of %ld random cells agree with true integration (%ld of %ld "
+	       "off the boundary); boundary share %.3f, settled %ld (image %ld, box/basin %ld, "
+	       "attractor %ld), periods %ld\n", ok, tot, inner_ok, inner, r.boundary_share,
+	       r.stats.settled, r.stats.by_image, r.stats.by_basin, r.stats.by_attractor,
+	       r.stats.periods);
+	gb_basin_result_clear(&r);
+	gb_basin_free(b);
+}
+
 /* The phases by hand, small tasks in reverse order, against gb_basin_run. */
 static void check_tasks(void)
 {
@@ -457,6 +559,7 @@ static void check_cancel_invalid(void)
 int main(void)
 {
 	check_scene();
+	check_grid3();
 	check_tasks();
 	check_image_pieces();
 	check_recurrent();
