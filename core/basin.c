@@ -141,6 +141,8 @@ struct gb_basin {
 	int mapped;             /* phase 2 done */
 	int basin_hits;         /* MICM after the groups: samples may land on fixed cells */
 	int image_round;        /* this round decides by node images only, defers the rest */
+	int pre;                /* this round settles the cells around the attractors; the
+				 * reduce then lists the first round (list_first) */
 	long image_rounds;      /* image rounds run */
 	unsigned long *img_steps; /* per image task: accepted steps (tasks write only theirs) */
 	long *img_nodes;        /* per image task: nodes integrated */
@@ -1690,6 +1692,32 @@ static gb_status direct_seed(gb_basin *b, gb_progress_fn progress, void *ctx, gb
 	return rc;
 }
 
+/* The first round: unsettled cells and both sides of every label difference. */
+static gb_status list_first(gb_basin *b, gb_progress_fn progress, void *ctx, size_t *cap,
+			    gb_error *err)
+{
+	long c;
+
+	b->image_round = b->n[0] > 1 && b->n[1] > 1 && b->n[2] > 1; /* a box per sample */
+	for (c = 0; c < b->N; c++) {
+		long nb[26];
+		int m, i, add = b->label[c] == LBL_EXIT;
+
+		if ((c & 0xffff) == 0 && progress != NULL && progress(0.5, ctx))
+			return gb_error_set(err, GB_ECANCELED, "", "canceled");
+		if (b->mark[c] != 0)
+			continue;
+		if (!add) {
+			m = neighbours(b, c, nb);
+			for (i = 0; i < m && !add; i++)
+				add = b->label[nb[i]] != b->label[c];
+		}
+		if (add && list_add(b, c, cap) != GB_OK)
+			return gb_error_set(err, GB_ENOMEM, "", "out of memory");
+	}
+	return GB_OK;
+}
+
 /* MICM after the sequences: settle the groups, relabel, list the first round. */
 static gb_status micm_settle_groups(gb_basin *b, gb_progress_fn progress, void *ctx,
 				    gb_error *err)
@@ -1745,32 +1773,45 @@ static gb_status micm_settle_groups(gb_basin *b, gb_progress_fn progress, void *
 	if (rc != GB_OK)
 		goto out;
 	b->basin_hits = 1;
-	b->image_round = b->n[0] > 1 && b->n[1] > 1 && b->n[2] > 1; /* a box per sample */
-	/* the first round: unsettled cells and both sides of every label difference */
-	for (c = 0; c < b->N; c++) {
-		long nb[26];
-		int m, i, add = b->label[c] == LBL_EXIT;
+	/* 3-D: first the corners of the boxes holding the periodic attractors' points, so
+	 * that trajectories coming near an attractor meet fixed boxes of its label */
+	if (b->n[0] > 1 && b->n[1] > 1 && b->n[2] > 1) {
+		int a;
 
-		if ((c & 0xffff) == 0 && progress != NULL && progress(0.5, ctx)) {
-			rc = gb_error_set(err, GB_ECANCELED, "", "canceled");
-			goto out;
-		}
-		if (b->mark[c] == 1)
-			continue;
+		for (a = 0; a < b->nattr && rc == GB_OK; a++) {
+			const gb_basin_attractor *t = &b->attr[a];
+			long j;
 
-		if (!add) {
-			m = neighbours(b, c, nb);
-			for (i = 0; i < m && !add; i++)
-				add = b->label[nb[i]] != b->label[c];
-		}
-		if (add) {
-			rc = list_add(b, c, &cap);
-			if (rc != GB_OK) {
-				rc = gb_error_set(err, rc, "", "out of memory");
-				goto out;
+			if (t->type != GB_BASIN_PERIODIC)
+				continue;
+			for (j = 0; j < t->npoints && rc == GB_OK; j++) {
+				double u[3];
+				long i0[3];
+				int d, e, ok = 1;
+
+				lat_coords(b, t->points + 3 * j, u);
+				for (e = 0; e < 3; e++) {
+					ok &= fabs(u[e]) < U_MAX;
+					i0[e] = ok ? (long)floor(u[e]) : 0;
+				}
+				for (d = 0; d < 8 && ok && rc == GB_OK; d++) {
+					c = node_cell(b, i0[0] + (d & 1), wrap_beta(b, i0[1] + (d >> 1 & 1)),
+						      i0[2] + (d >> 2 & 1));
+					if (c >= 0 && b->mark[c] == 0)
+						rc = list_add(b, c, &cap);
+				}
 			}
 		}
+		if (rc != GB_OK) {
+			rc = gb_error_set(err, rc, "", "out of memory");
+			goto out;
+		}
+		b->pre = b->nlist > 0;
 	}
+	if (!b->pre)
+		rc = list_first(b, progress, ctx, &cap, err);
+	if (rc == GB_OK && b->nlist > 0)
+		list_sort(b);
 out:
 	free(x);
 	free(lab);
@@ -1968,8 +2009,6 @@ gb_status gb_basin_settle_reduce(gb_basin *b, gb_progress_fn progress, void *ctx
 	size_t n = b->nlist, k, j, cap = 0, ndef = 0;
 	gb_status rc = GB_OK;
 
-	(void)progress;
-	(void)ctx;
 	/* deferred cells (an image round): back to their labels, to the next round */
 	for (k = 0; k < n; k++)
 		ndef += b->label[b->list[k]] == LBL_DEFER;
@@ -2023,7 +2062,13 @@ gb_status gb_basin_settle_reduce(gb_basin *b, gb_progress_fn progress, void *ctx
 	b->nlist = 0;
 	for (k = 0; k < n; k++)
 		b->st.relabelled += b->label[old[k]] != oldl[k];
-	if (b->s.method == GB_BASIN_MICM && b->st.settle_rounds < GB_BASIN_ROUNDS)
+	if (b->image_round)
+		b->image_round = ndef > 0 && by_image * 100 >= (long)n &&
+				 b->image_rounds < GB_BASIN_IMAGE_ROUNDS;
+	if (b->pre) {
+		b->pre = 0;
+		rc = list_first(b, progress, ctx, &cap, err);
+	} else if (b->s.method == GB_BASIN_MICM && b->st.settle_rounds < GB_BASIN_ROUNDS)
 		for (k = 0; k < n && rc == GB_OK; k++) {
 			long c = old[k], nb[26];
 			int m, i;
@@ -2044,9 +2089,6 @@ gb_status gb_basin_settle_reduce(gb_basin *b, gb_progress_fn progress, void *ctx
 	for (k = 0; k < ndef && rc == GB_OK; k++)
 		if (b->mark[dfr[k]] == 0 && list_add(b, dfr[k], &cap) != GB_OK)
 			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
-	if (b->image_round)
-		b->image_round = ndef > 0 && by_image * 100 >= (long)n &&
-				 b->image_rounds < GB_BASIN_IMAGE_ROUNDS;
 	free(dfr);
 	free(old);
 	free(oldl);

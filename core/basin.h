@@ -39,8 +39,11 @@
  *      on the grid, beta wrapping when periodic) of another label, and the cells of
  *      dropped groups or whose sequence failed, are settled on the true map; after a
  *      round, the unsettled neighbours of every cell whose label changed are added, until
- *      no cell is added (or GB_BASIN_ROUNDS rounds). On a 3-D grid the first rounds are
- *      image rounds: a cell whose node image lies in a lattice box whose 8 corners are
+ *      no cell is added (or GB_BASIN_ROUNDS rounds). On a 3-D grid a round before
+ *      these integrates the corners of the lattice boxes that hold the periodic
+ *      attractors' points (so that trajectories coming near an attractor meet fixed
+ *      boxes of its label even where the map's cells there are to be settled, as after
+ *      a dropped group); then come image rounds: a cell whose node image lies in a lattice box whose 8 corners are
  *      fixed cells of one label (fixed: not in the round, label >= 0; in the first round
  *      those have no neighbour of another label, so the box lies a cell or more inside a
  *      basin of the map) takes that label with no integration; the others wait for the

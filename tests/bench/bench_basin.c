@@ -298,7 +298,8 @@ static int settle_study(long n, double gamma, long check)
 		       t->by_basin, t->by_image, t->by_period);
 		for (w = 0; w < GB_BASIN_PHIST; w++)
 			printf(" %ld", t->periods_hist[w]);
-		printf("; relabelled %ld\n", t->relabelled);
+		printf("; relabelled %ld; groups %ld (dropped %ld), unknown %ld\n", t->relabelled,
+		       t->groups, t->groups_dropped, r.unknown);
 	}
 	c0 = cpu();
 	for (k = 0; k < check; k++) {
