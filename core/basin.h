@@ -52,6 +52,14 @@
  *      integrated. gb_basin_settle_task(k) for k < gb_basin_settle_tasks() in any order or
  *      in parallel, then gb_basin_settle_reduce() (sequential), which says whether
  *      another round is needed.
+ *      Measured (`gimbal bench basins --settle 101`, x1 in [-2, 2], 2 workers, CPU
+ *      seconds on a loaded machine, against the settling before the boxes, which took
+ *      2 periods a call and decided only near an attractor or by 3 basin hits): at
+ *      gamma 2.9 settling 105.2 -> 35.9 s, periods 3,423,776 -> 1,155,619 (5.06 -> 1.71
+ *      a settled cell; 264,280 cells decided by their image, 411,691 by a box); at
+ *      gamma 2.91 79.6 -> 29.8 s, periods 2,581,586 -> 956,053; the labels of 3000
+ *      random cells agree with true integration (gb_basin_classify_state) on 3000
+ *      before and after, at both gammas.
  *
  * `direct` skips phases 1 and 2: a few cells spread over the grid are integrated first
  * to find attractors (sequentially), then every cell is one settle task's work.
