@@ -142,7 +142,9 @@ struct gb_basin {
 	int basin_hits;         /* MICM after the groups: samples may land on fixed cells */
 	int image_round;        /* this round decides by node images only, defers the rest */
 	int pre;                /* this round settles the cells around the attractors; the
-				 * reduce then lists the first round (list_first) */
+				 * reduce then lists the first round (made by list_first) */
+	long *first;            /* that list, made with the map (cancel is checked there) */
+	size_t nfirst;
 	long image_rounds;      /* image rounds run */
 	unsigned long *img_steps; /* per image task: accepted steps (tasks write only theirs) */
 	long *img_nodes;        /* per image task: nodes integrated */
@@ -1161,6 +1163,7 @@ void gb_basin_free(gb_basin *b)
 		free(b->attr[a].points);
 	free(b->list);
 	free(b->oldlab);
+	free(b->first);
 	free(b->img_steps);
 	free(b->img_nodes);
 	outs_clear(b);
@@ -1808,8 +1811,32 @@ static gb_status micm_settle_groups(gb_basin *b, gb_progress_fn progress, void *
 		}
 		b->pre = b->nlist > 0;
 	}
-	if (!b->pre)
+	if (b->pre) {
+		/* the first round's list aside (the pre-round's cells, marked 2, are not in it) */
+		long *pl = b->list;
+		int16_t *po = b->oldlab;
+		size_t pn = b->nlist, pc = cap, i;
+
+		b->list = NULL;
+		b->oldlab = NULL;
+		b->nlist = 0;
+		cap = 0;
 		rc = list_first(b, progress, ctx, &cap, err);
+		for (i = 0; i < b->nlist; i++)
+			b->mark[b->list[i]] = 0;
+		b->first = b->list;
+		b->nfirst = b->nlist;
+		free(b->oldlab);
+		b->list = pl;
+		b->oldlab = po;
+		b->nlist = pn;
+		cap = pc;
+		b->image_round = 0;     /* the pre-round integrates */
+		if (rc != GB_OK)
+			goto out;
+	} else {
+		rc = list_first(b, progress, ctx, &cap, err);
+	}
 	if (rc == GB_OK && b->nlist > 0)
 		list_sort(b);
 out:
@@ -2009,6 +2036,8 @@ gb_status gb_basin_settle_reduce(gb_basin *b, gb_progress_fn progress, void *ctx
 	size_t n = b->nlist, k, j, cap = 0, ndef = 0;
 	gb_status rc = GB_OK;
 
+	(void)progress;
+	(void)ctx;
 	/* deferred cells (an image round): back to their labels, to the next round */
 	for (k = 0; k < n; k++)
 		ndef += b->label[b->list[k]] == LBL_DEFER;
@@ -2067,8 +2096,15 @@ gb_status gb_basin_settle_reduce(gb_basin *b, gb_progress_fn progress, void *ctx
 				 b->image_rounds < GB_BASIN_IMAGE_ROUNDS;
 	if (b->pre) {
 		b->pre = 0;
-		rc = list_first(b, progress, ctx, &cap, err);
-	} else if (b->s.method == GB_BASIN_MICM && b->st.settle_rounds < GB_BASIN_ROUNDS)
+		b->image_round = 1;     /* (a pre-round is made on 3-D grids only) */
+		for (k = 0; k < b->nfirst && rc == GB_OK; k++)
+			if (b->mark[b->first[k]] == 0 && list_add(b, b->first[k], &cap) != GB_OK)
+				rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
+		free(b->first);
+		b->first = NULL;
+		b->nfirst = 0;
+	}
+	if (b->s.method == GB_BASIN_MICM && b->st.settle_rounds < GB_BASIN_ROUNDS)
 		for (k = 0; k < n && rc == GB_OK; k++) {
 			long c = old[k], nb[26];
 			int m, i;
