@@ -84,10 +84,12 @@ gb_status gb_basin_settle_task_save(const gb_basin *b, size_t k, unsigned char *
 	return GB_OK;
 }
 
-/* Is l a label a settle task may give (an attractor known now, unknown, pending)? */
+/* Is l a label a settle task may give (an attractor known now, unknown, pending, or
+ * deferred by an image round to the next round)? */
 static int bytes_label_ok(const gb_basin *b, int16_t l)
 {
-	return l == GB_BASIN_UNKNOWN || l == LBL_PEND || (l >= 0 && l < b->nattr);
+	return l == GB_BASIN_UNKNOWN || l == LBL_PEND || l == LBL_DEFER ||
+	       (l >= 0 && l < b->nattr);
 }
 
 gb_status gb_basin_settle_task_load(gb_basin *b, size_t k, const unsigned char *bytes,
