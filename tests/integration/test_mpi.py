@@ -45,6 +45,7 @@ only when this gimbal was built without MPI; mpirun missing in a build with MPI 
 
 import json
 import os
+import re
 import shutil
 import signal
 import sqlite3
@@ -90,6 +91,8 @@ BASIN3 = {"kind": "basin", "model": {"gamma": 2.9},
                             "count": 13},
                    "beta_dot": {"from": -3, "to": 3, "count": 14}},
           "check_cells": 30}
+# its settle tasks: a round of 1 (the corners of the attractors' boxes), then 5 and 5
+BASIN3_SETTLE_TASKS = 11
 # 8 units of about 0.3 s each (one core)
 LONG = {"kind": "lyapunov", "model": {"gamma": 2.6}, "periods": 300,
         "sweep": {"parameter": "gamma", "from": 2.6, "to": 2.9, "count": 64,
@@ -181,10 +184,15 @@ class Mpi(unittest.TestCase):
         finally:
             con.close()
 
-    def recorded(self, db):
+    def recorded(self, db, below=None):
+        """The task rows in the store (below: only those of task index < below, e.g. a
+        basin job's slabs, whose settle tasks are keyed after them)."""
         try:
             con = sqlite3.connect(db, timeout=5)
             try:
+                if below is not None:
+                    return con.execute("SELECT count(*) FROM tasks WHERE task < ?",
+                                       (below,)).fetchone()[0]
                 return con.execute("SELECT count(*) FROM tasks").fetchone()[0]
             finally:
                 con.close()
@@ -295,7 +303,10 @@ class Mpi(unittest.TestCase):
         spec = self.write("basin3.json", BASIN3)
         db = os.path.join(self.tmp, "basin3.db")
         ref = self.reference(spec)
-        tasks = self.kill_rank_1_after(spec, db, 1, 3, said=False, np=2, ref=ref)
+        tasks = self.kill_rank_1_after(spec, db, 1, 3 + BASIN3_SETTLE_TASKS, said=False,
+                                       np=2, ref=ref)
+        if tasks is not None:
+            tasks = self.recorded(db, below=3)   # the slabs (settle tasks may follow)
         p = self.mpirun(2, [spec, "--db", db])
         self.assertEqual(p.returncode, 0, p.stderr[-800:])
         if tasks is not None:
@@ -305,20 +316,22 @@ class Mpi(unittest.TestCase):
                          "the restarted basin run differs from the one-process run")
 
     def test_basin_settling_lost_rank_rank_0_killed_then_restart(self):
-        # np 2, rank 1 killed once the 3 slabs and 1 of the 5 settle tasks are recorded;
+        # np 2, rank 1 killed once the 3 slabs and the first settle task (round 1 has 1)
+        # are recorded;
         # then np 2 again with rank 0 SIGKILLed (no handler runs) as its row says it
         # began the reduce; then np 1 goes on from the recorded slabs and settle tasks
         spec = self.write("basin3.json", BASIN3)
         db = os.path.join(self.tmp, "basin3-settle.db")
         ref = self.reference(spec)
-        tasks = self.kill_rank_1_after(spec, db, 4, 8, said=False, np=2, ref=ref)
+        tasks = self.kill_rank_1_after(spec, db, 4, 3 + BASIN3_SETTLE_TASKS, said=False,
+                                       np=2, ref=ref)
         if tasks is None:   # rank 0 finished first: nothing recorded to go on from
             return
         rows = self.job_row(db)
         self.assertEqual([r[1] for r in rows], ["failed"])
         detail = json.loads(rows[0][2])["detail"]
         # SIGTERM in the round's loop, or between its loop and the reduce
-        self.assertTrue("in settling round 1 with" in detail or
+        self.assertTrue(re.search(r"in settling round \d+ with", detail) or
                         detail.startswith("interrupted"), detail)
         rank0, prob, out = self.kill_rank_0_in_the_reduce(spec, db)
         if out is None:
@@ -331,8 +344,9 @@ class Mpi(unittest.TestCase):
             p = self.mpirun(1, [spec, "--db", db])
             self.assertEqual(p.returncode, 0, p.stderr[-800:])
             self.assertIn(b"3 of 3 units recorded by an earlier run", p.stderr)
-            self.assertIn(("settling round 1: %d of 5 tasks recorded by an earlier run"
-                           % (tasks - 3)).encode(), p.stderr)
+            said = re.findall(rb"settling round \d+: (\d+) of \d+ tasks recorded by an "
+                              rb"earlier run", p.stderr)
+            self.assertEqual(sum(int(k) for k in said), tasks - 3, p.stderr[-800:])
             out = p.stdout
         self.assertEqual(cut_cost(out), cut_cost(ref),
                          "the restarted basin run differs from the one-process run")
