@@ -37,6 +37,11 @@ typedef struct cn_ctx {
 	int stopped;               /* progress asked to stop: every evaluation fails */
 	long budget;               /* points that max_points allows, roughly */
 	double dp_max;             /* largest |dp| per step */
+	int stage;                 /* GB_CONT_SNAP_*: where the run is (checkpoints) */
+	int bif_k;                 /* SWITCH: at which bifurcation */
+	gb_cont_point *dn;         /* UP: the finished lower side ... */
+	int nd, ed;                /* ... its points and end */
+	int b1;                    /* UP: the bifurcations found on the lower side */
 } cn_ctx;
 
 static double cn_now(void)
@@ -421,7 +426,7 @@ static int cn_cancelled(cn_ctx *c)
  * (with buf[0]), *end why it stopped. sgn: the sign of the arclength stored.
  */
 static gb_status cn_follow(cn_ctx *c, int bi, gb_cont_point *buf, int cap, int offset,
-			   double sgn, int *n, int *end)
+			   double sgn, const gb_cont_snap *rs, int *n, int *end)
 {
 	const gb_cont_branch *br = &c->res->br[bi];
 	const gb_cont_spec *s = c->s;
@@ -431,11 +436,26 @@ static gb_status cn_follow(cn_ctx *c, int bi, gb_cont_point *buf, int cap, int o
 	int i;
 
 	*n = 1;
+	if (rs != NULL) {          /* buf[0 .. rs->n - 1] are the resumed points */
+		*n = rs->n;
+		ds = rs->ds;
+		half_max = rs->half_max;
+	}
 	for (;;) {
 		gb_cont_point *cur = &buf[*n - 1], nw;
 		double yc[4], yp[4], yn[4], chord = 0;
 		int ok, beyond;
 
+		if (s->save != NULL) {
+			gb_cont_snap snap = { .stage = c->stage, .bif_k = c->bif_k, .n = *n,
+					      .buf = buf, .ds = ds, .half_max = half_max,
+					      .done = c->done, .budget = c->budget,
+					      .nd = c->nd, .ed = c->ed, .b1 = c->b1,
+					      .dn = c->stage == GB_CONT_SNAP_UP ? c->dn : NULL,
+					      .res = c->res };
+
+			s->save(&snap, s->save_ctx);
+		}
 		if (*n >= cap) {
 			*end = GB_CONT_END_POINTS;
 			return GB_OK;
@@ -505,7 +525,7 @@ static gb_status cn_follow(cn_ctx *c, int bi, gb_cont_point *buf, int cap, int o
 }
 
 /* The first branch: Newton at the start, then both ways. */
-static gb_status cn_first(cn_ctx *c, gb_error *err)
+static gb_status cn_first(cn_ctx *c, const gb_cont_snap *rs, gb_error *err)
 {
 	static const double ep[4] = { 0, 0, 0, 1 };
 	const gb_cont_spec *s = c->s;
@@ -518,12 +538,29 @@ static gb_status cn_first(cn_ctx *c, gb_error *err)
 	br->q = s->q;
 	br->winding = s->winding;
 	br->parent = -1;
+	br->n = 0;
+	br->pt = NULL;
 	c->res->nbranch = 1;
 	up = malloc((size_t)s->max_points * sizeof *up);
 	dn = malloc((size_t)s->max_points * sizeof *dn);
 	if (up == NULL || dn == NULL) {
 		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory");
 		goto out;
+	}
+	if (rs != NULL) {
+		/* Resumed: the sides so far, and the start point up[0] from dn[0]. */
+		if (rs->stage == GB_CONT_SNAP_DOWN) {
+			memcpy(dn, rs->buf, (size_t)rs->n * sizeof *dn);
+		} else {
+			memcpy(dn, rs->dn, (size_t)rs->nd * sizeof *dn);
+			memcpy(up, rs->buf, (size_t)rs->n * sizeof *up);
+			nd = rs->nd;
+			ed = rs->ed;
+		}
+		up[0] = dn[0];
+		for (i = 0; i < 4; i++)
+			up[0].tan[i] = -dn[0].tan[i];
+		goto sides;
 	}
 	memcpy(y0, s->x0, 3 * sizeof(double));
 	y0[1] = remainder(y0[1], 2 * M_PI);
@@ -543,11 +580,23 @@ static gb_status cn_first(cn_ctx *c, gb_error *err)
 	dn[0] = up[0];
 	for (i = 0; i < 4; i++)
 		dn[0].tan[i] = -up[0].tan[i];
-	b0 = c->res->nbif;
-	rc = cn_follow(c, 0, dn, s->max_points, 0, -1.0, &nd, &ed);
-	b1 = c->res->nbif;
+sides:
+	/* The first branch starts with no bifurcation found (b0 = 0); b1 after its lower
+	 * side is the count then, which a side resumed past it recorded in nbif. */
+	b0 = 0;
+	rc = GB_OK;
+	c->stage = GB_CONT_SNAP_DOWN;
+	if (rs == NULL || rs->stage == GB_CONT_SNAP_DOWN)
+		rc = cn_follow(c, 0, dn, s->max_points, 0, -1.0, rs, &nd, &ed);
+	b1 = rs != NULL && rs->stage == GB_CONT_SNAP_UP ? rs->b1 : c->res->nbif;
+	c->stage = GB_CONT_SNAP_UP;
+	c->dn = dn;
+	c->nd = nd;
+	c->ed = ed;
+	c->b1 = b1;
 	if (rc == GB_OK)
-		rc = cn_follow(c, 0, up, s->max_points, 0, 1.0, &nu, &eu);
+		rc = cn_follow(c, 0, up, s->max_points, 0, 1.0,
+			       rs != NULL && rs->stage == GB_CONT_SNAP_UP ? rs : NULL, &nu, &eu);
 	if (rc != GB_OK) {
 		if (rc != GB_ECANCELED)
 			gb_error_set(err, rc, "", "out of memory");
@@ -581,7 +630,7 @@ out:
 }
 
 /* Switch at period doubling bi onto a branch of twice the period, and follow it. */
-static gb_status cn_switch(cn_ctx *c, int fi, gb_error *err)
+static gb_status cn_switch(cn_ctx *c, int fi, const gb_cont_snap *rs, gb_error *err)
 {
 	static const double eps[3] = { 1e-3, 3e-3, 1e-2 };
 	gb_cont_bif *f = &c->res->bif[fi];
@@ -593,6 +642,12 @@ static gb_status cn_switch(cn_ctx *c, int fi, gb_error *err)
 	gb_error e = {0};
 	gb_status rc;
 
+	c->stage = GB_CONT_SNAP_SWITCH;
+	c->bif_k = fi;
+	if (rs != NULL) {          /* resumed: the branch under way is the last one */
+		br = &c->res->br[c->res->nbranch - 1];
+		goto follow;
+	}
 	if (q > c->s->max_q)
 		return GB_OK;
 	if (c->res->nbranch == GB_CONT_BRANCH_MAX) {
@@ -641,7 +696,9 @@ static gb_status cn_switch(cn_ctx *c, int fi, gb_error *err)
 		goto none;
 	f->child = c->res->nbranch - 1;
 	br->end[0] = GB_CONT_END_START;
-	rc = cn_follow(c, c->res->nbranch - 1, br->pt + 1, c->s->max_points - 1, 1, 1.0, &n, &end);
+follow:
+	rc = cn_follow(c, c->res->nbranch - 1, br->pt + 1, c->s->max_points - 1, 1, 1.0, rs, &n,
+		       &end);
 	br->n = n + 1;
 	br->end[1] = end;
 	if (rc == GB_ECANCELED)
@@ -703,13 +760,74 @@ static gb_status cn_check(const gb_cont_spec *s, gb_error *err)
 	return rc;
 }
 
+/* Is rs a state that a run of s can have been in? (Counts and stages; the numbers are
+ * the caller's, who checked the bytes they came from.) */
+static int cn_snap_fits(const gb_cont_spec *s, const gb_cont_snap *rs)
+{
+	const gb_cont_result *r = rs->res;
+	int k, last, cap;
+
+	if (r == NULL || rs->buf == NULL || rs->stage < GB_CONT_SNAP_DOWN ||
+	    rs->stage > GB_CONT_SNAP_SWITCH || r->nbranch < 1 ||
+	    r->nbranch > GB_CONT_BRANCH_MAX || r->nbif < 0 || r->nbif > GB_CONT_BIF_MAX ||
+	    !(rs->ds > 0) || !isfinite(rs->ds))
+		return 0;
+	last = r->nbranch - 1;
+	for (k = 0; k < r->nbranch; k++) {
+		cap = k == 0 ? 2 * s->max_points - 1 : s->max_points;
+		if (r->br[k].n < 0 || r->br[k].n > cap)
+			return 0;
+		if ((rs->stage != GB_CONT_SNAP_SWITCH || k != last) &&
+		    (r->br[k].n > 0) != (r->br[k].pt != NULL))
+			return 0;
+		if (k > 0 && (r->br[k].q < 1 || r->br[k].q > GB_CONT_Q_MAX))
+			return 0;
+	}
+	if (rs->stage != GB_CONT_SNAP_SWITCH)
+		return r->nbranch == 1 && r->br[0].n == 0 && rs->n >= 1 &&
+		       rs->n <= s->max_points && (rs->stage == GB_CONT_SNAP_DOWN ||
+		       (rs->dn != NULL && rs->nd >= 1 && rs->nd <= s->max_points &&
+			rs->b1 >= 0 && rs->b1 <= r->nbif));
+	return last >= 1 && r->br[last].n == 0 && r->br[last].pt != NULL && rs->n >= 1 &&
+	       rs->n <= s->max_points - 1 && rs->buf == r->br[last].pt + 1 &&
+	       rs->bif_k >= 0 && rs->bif_k < r->nbif &&
+	       r->bif[rs->bif_k].type == GB_CONT_PERIOD_DOUBLING &&
+	       r->bif[rs->bif_k].child == last;
+}
+
+/* res from the resumed state rs (its branches' points copied; a switched branch gets
+ * room for max_points as cn_switch gives it). */
+static gb_status cn_restore(const gb_cont_spec *s, const gb_cont_snap *rs, gb_cont_result *res)
+{
+	int k;
+
+	*res = *rs->res;
+	for (k = 0; k < GB_CONT_BRANCH_MAX; k++)
+		res->br[k].pt = NULL;
+	for (k = 0; k < rs->res->nbranch; k++) {
+		const gb_cont_branch *b = &rs->res->br[k];
+		int n = b->n;
+
+		if (k > 0 && rs->stage == GB_CONT_SNAP_SWITCH && k == rs->res->nbranch - 1)
+			n = rs->n + 1;      /* the one under way: pt[0] and buf */
+		if (n == 0)
+			continue;
+		res->br[k].pt = malloc((size_t)(k > 0 ? s->max_points : n) * sizeof *b->pt);
+		if (res->br[k].pt == NULL)
+			return GB_ENOMEM;
+		memcpy(res->br[k].pt, b->pt, (size_t)n * sizeof *b->pt);
+	}
+	return GB_OK;
+}
+
 gb_status gb_cont_run(const gb_cont_spec *s, gb_progress_fn progress, void *ctx,
 		      gb_cont_result *res, gb_error *err)
 {
+	const gb_cont_snap *rs = s->resume;
 	cn_ctx c;
 	double t0 = cn_now();
 	gb_status rc;
-	int k;
+	int k, k0 = 0;
 
 	memset(res, 0, sizeof *res);
 	rc = cn_check(s, err);
@@ -724,11 +842,28 @@ gb_status gb_cont_run(const gb_cont_spec *s, gb_progress_fn progress, void *ctx,
 	c.pctx = ctx;
 	c.budget = 2L * s->max_points;
 	c.dp_max = (s->to - s->from) / 25;
-	rc = cn_first(&c, err);
-	for (k = 0; rc == GB_OK && k < res->nbif; k++)
+	if (rs != NULL) {
+		if (!cn_snap_fits(s, rs))
+			return gb_error_set(err, GB_EINVAL, "resume", "the state to resume from "
+					    "does not fit this continuation");
+		if (cn_restore(s, rs, res) != GB_OK) {
+			gb_cont_result_clear(res);
+			return gb_error_set(err, GB_ENOMEM, "", "out of memory");
+		}
+		c.done = rs->done;
+		c.budget = rs->budget;
+	}
+	if (rs == NULL || rs->stage != GB_CONT_SNAP_SWITCH) {
+		rc = cn_first(&c, rs, err);
+	} else {
+		/* the switched branch under way, then the bifurcations after it */
+		k0 = rs->bif_k + 1;
+		rc = cn_switch(&c, rs->bif_k, rs, err);
+	}
+	for (k = k0; rc == GB_OK && k < res->nbif; k++)
 		if (res->bif[k].type == GB_CONT_PERIOD_DOUBLING) {
 			c.budget += s->max_points;
-			rc = cn_switch(&c, k, err);
+			rc = cn_switch(&c, k, NULL, err);
 		}
 	/* A stop ends whatever was under way (a failed start, a location, a branch). */
 	if (c.stopped && rc != GB_ENOMEM)

@@ -78,6 +78,8 @@ typedef enum gb_cont_end {
 
 #define GB_CONT_DS_MAX_DEFAULT 0.05   /* the largest arclength step, by default */
 
+struct gb_cont_snap;
+
 typedef struct gb_cont_spec {
 	gb_model model;                 /* parameters; the continued one holds the start */
 	int parameter;                  /* index of the continued field (gb_model_field) */
@@ -97,6 +99,16 @@ typedef struct gb_cont_spec {
 					 * must repeat with q T from tau = 0 (core/shooting.h's
 					 * gb_shooting_torque_fits), and a time-varying one
 					 * rules out continuing in eta (T would move under it) */
+	/* Checkpoints (NULL: none): save(snap, save_ctx) is called at the start of every
+	 * step along a branch with the run's state (borrowed for the call; save must not
+	 * change it, and decides itself, by its clock, whether to keep it). */
+	void (*save)(const struct gb_cont_snap *snap, void *save_ctx);
+	void *save_ctx;
+	/* A state that save was given by an earlier run of this spec (NULL: start afresh):
+	 * the run goes on from there to the result of an uninterrupted run, bit for bit
+	 * (every flow is a pure function of its start, and the snapshot holds everything
+	 * else: the branches so far, the step, the counters). Borrowed for the call. */
+	const struct gb_cont_snap *resume;
 } gb_cont_spec;
 
 typedef struct gb_cont_point {
@@ -145,6 +157,37 @@ typedef struct gb_cont_result {
 	gb_ode_stats stats;             /* integration cost */
 	double wall_s;                  /* wall time */
 } gb_cont_result;
+
+/* Where a snapshot was taken. */
+enum {
+	GB_CONT_SNAP_DOWN = 0,        /* the first branch's side towards lower arclength */
+	GB_CONT_SNAP_UP,              /* its other side (the lower one finished) */
+	GB_CONT_SNAP_SWITCH           /* the branch switched at bifurcation bif_k */
+};
+
+/*
+ * The state of a run at the start of a step along a branch: what gb_cont_spec.save is
+ * given and .resume takes. In save's snapshot the pointers are the run's own; a resumed
+ * snapshot is the caller's (api/ decodes one from bytes).
+ */
+typedef struct gb_cont_snap {
+	int stage;                      /* GB_CONT_SNAP_* */
+	int bif_k;                      /* SWITCH: the bifurcation switched at */
+	int n;                          /* points of the side or branch under way, >= 1 */
+	gb_cont_point *buf;             /* those points: DOWN, UP the side's from the start
+					 * point; SWITCH the branch's after its first (its
+					 * pt + 1; pt[0], the bifurcation, is in res) */
+	double ds;                      /* the next arclength step */
+	double half_max;                /* SWITCH: the largest half distance so far */
+	long done, budget;              /* points made and allowed (progress) */
+	int nd, ed;                     /* UP: the lower side's points and end */
+	int b1;                         /* UP: the bifurcations found by then */
+	gb_cont_point *dn;              /* UP: those nd points (DOWN, SWITCH: NULL) */
+	gb_cont_result *res;            /* found so far: the branches (DOWN, UP: br[0]
+					 * without points; SWITCH: the one under way with
+					 * n = 0 and n + 1 points in pt), the bifurcations
+					 * and the counters (maps, stats) */
+} gb_cont_snap;
 
 /*
  * Follow the branches. Fills a caller-owned result (free with gb_cont_result_clear, also

@@ -25,6 +25,7 @@
  *   - bad specs are refused with the field named.
  */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "core/continuation.h"
@@ -312,8 +313,171 @@ static void test_bad(void)
 	}
 }
 
+/* ---- checkpoints: a run resumed from a snapshot ends as the uninterrupted one ----- */
+
+typedef struct snap_copy {
+	gb_cont_snap snap;              /* pointers into the copies below */
+	gb_cont_result res;             /* deep copy */
+	gb_cont_point *buf, *dn;
+	int taken;                      /* 1 once copied */
+} snap_copy;
+
+typedef struct snap_catch {
+	int calls[3];                   /* save calls seen per stage */
+	int at;                         /* copy the at-th call of each stage */
+	snap_copy copy[3];              /* by stage */
+} snap_catch;
+
+static void snap_copy_clear(snap_copy *c)
+{
+	gb_cont_result_clear(&c->res);
+	free(c->buf);
+	free(c->dn);
+	memset(c, 0, sizeof *c);
+}
+
+static void catch_save(const gb_cont_snap *snap, void *ctx)
+{
+	snap_catch *k = ctx;
+	snap_copy *c = &k->copy[snap->stage];
+	int b, last = snap->res->nbranch - 1;
+
+	if (++k->calls[snap->stage] != k->at || c->taken)
+		return;
+	c->snap = *snap;
+	c->res = *snap->res;
+	for (b = 0; b < GB_CONT_BRANCH_MAX; b++) {
+		int n = b < snap->res->nbranch ? snap->res->br[b].n : 0;
+
+		if (snap->stage == GB_CONT_SNAP_SWITCH && b == last)
+			n = snap->n + 1;
+		c->res.br[b].pt = NULL;
+		if (n > 0) {
+			c->res.br[b].pt = malloc((size_t)n * sizeof(gb_cont_point));
+			memcpy(c->res.br[b].pt, snap->res->br[b].pt, (size_t)n * sizeof(gb_cont_point));
+		}
+	}
+	c->snap.res = &c->res;
+	if (snap->stage == GB_CONT_SNAP_SWITCH) {
+		c->snap.buf = c->res.br[last].pt + 1;
+	} else {
+		c->buf = malloc((size_t)snap->n * sizeof *c->buf);
+		memcpy(c->buf, snap->buf, (size_t)snap->n * sizeof *c->buf);
+		c->snap.buf = c->buf;
+	}
+	if (snap->dn != NULL) {
+		c->dn = malloc((size_t)snap->nd * sizeof *c->dn);
+		memcpy(c->dn, snap->dn, (size_t)snap->nd * sizeof *c->dn);
+		c->snap.dn = c->dn;
+	}
+	c->taken = 1;
+}
+
+static int same_point(const gb_cont_point *a, const gb_cont_point *b)
+{
+	return memcmp(&a->p, &b->p, sizeof a->p) == 0 && memcmp(a->x, b->x, sizeof a->x) == 0 &&
+	       memcmp(a->mult, b->mult, sizeof a->mult) == 0 && a->stable == b->stable &&
+	       memcmp(&a->s, &b->s, sizeof a->s) == 0 && memcmp(a->tan, b->tan, sizeof a->tan) == 0 &&
+	       memcmp(a->monodromy, b->monodromy, sizeof a->monodromy) == 0 &&
+	       memcmp(&a->det_minus, &b->det_minus, sizeof(double)) == 0 &&
+	       memcmp(&a->det_plus, &b->det_plus, sizeof(double)) == 0 &&
+	       a->iterations == b->iterations && memcmp(&a->tail, &b->tail, sizeof(double)) == 0;
+}
+
+/* Every bit of two results but the wall time; "" or what differs. */
+static const char *same_result(const gb_cont_result *a, const gb_cont_result *b)
+{
+	int k, i;
+
+	if (a->nbranch != b->nbranch || a->nbif != b->nbif || a->dropped != b->dropped)
+		return "counts";
+	if (a->maps != b->maps || a->stats.nfe != b->stats.nfe ||
+	    a->stats.accepted != b->stats.accepted || a->stats.rejected != b->stats.rejected ||
+	    memcmp(&a->stats.err_sum, &b->stats.err_sum, sizeof(double)) != 0 ||
+	    memcmp(&a->stats.h_min, &b->stats.h_min, sizeof(double)) != 0)
+		return "cost counters";
+	for (k = 0; k < a->nbranch; k++) {
+		const gb_cont_branch *x = &a->br[k], *y = &b->br[k];
+
+		if (x->q != y->q || x->winding != y->winding || x->parent != y->parent ||
+		    x->n != y->n || x->end[0] != y->end[0] || x->end[1] != y->end[1])
+			return "branch fields";
+		for (i = 0; i < x->n; i++)
+			if (!same_point(&x->pt[i], &y->pt[i]))
+				return "branch points";
+	}
+	for (k = 0; k < a->nbif; k++) {
+		const gb_cont_bif *x = &a->bif[k], *y = &b->bif[k];
+
+		if (x->type != y->type || x->branch != y->branch || x->between != y->between ||
+		    !same_point(&x->at, &y->at) || memcmp(x->mult, y->mult, sizeof x->mult) != 0 ||
+		    memcmp(x->vec, y->vec, sizeof x->vec) != 0 || x->child != y->child ||
+		    x->iterations != y->iterations || x->located != y->located)
+			return "bifurcations";
+	}
+	return "";
+}
+
+/*
+ * R- from (1, 3, 0) over [2.86, 3.10], switching to 2T (two branches, a fold and period
+ * doublings): one uninterrupted run whose save hook copies its state at the 4th step of
+ * the lower side, of the upper side and of the switched branch; a run resumed from each
+ * copy gives every bit of the uninterrupted result (the points, bifurcations and cost
+ * counters; not the wall time), with fewer flows of its own; a snapshot that does not fit
+ * the spec is refused (EINVAL at "resume").
+ */
+static void test_resume(void)
+{
+	static const double x0[3] = { 1, 3, 0 };
+	snap_catch k;
+	gb_cont_spec s;
+	gb_cont_result r, r2;
+	gb_error err = {0};
+	int st;
+
+	memset(&k, 0, sizeof k);
+	k.at = 4;
+	spec_init(&s, x0, -1, 3.10, 2);
+	s.max_points = 60;
+	s.ode.rtol = 1e-9;          /* lighter: the identity holds at any tolerance */
+	s.ode.atol = 1e-11;
+	s.save = catch_save;
+	s.save_ctx = &k;
+	GB_CHECK(gb_cont_run(&s, NULL, NULL, &r, &err) == GB_OK, "uninterrupted: %s", err.msg);
+	printf("resume: %d branches, %d bifurcations, %lu flows; save calls by stage %d %d %d\n",
+	       r.nbranch, r.nbif, r.maps, k.calls[0], k.calls[1], k.calls[2]);
+	s.save = NULL;
+	for (st = 0; st < 3; st++) {
+		GB_CHECK(k.copy[st].taken, "a snapshot of stage %d was taken", st);
+		if (!k.copy[st].taken)
+			continue;
+		s.resume = &k.copy[st].snap;
+		memset(&err, 0, sizeof err);
+		GB_CHECK(gb_cont_run(&s, NULL, NULL, &r2, &err) == GB_OK, "resumed at stage %d: %s",
+			 st, err.msg);
+		GB_CHECK(strcmp(same_result(&r, &r2), "") == 0, "resumed at stage %d: same result "
+			 "(%s differ)", st, same_result(&r, &r2));
+		GB_CHECK(k.copy[st].res.maps > 0 && k.copy[st].res.maps < r.maps,
+			 "stage %d: the snapshot had made %lu of the %lu flows", st,
+			 k.copy[st].res.maps, r.maps);
+		gb_cont_result_clear(&r2);
+	}
+	/* a snapshot of the switched branch on a spec without switching: refused */
+	s.max_points = 3;
+	s.resume = &k.copy[2].snap;
+	memset(&err, 0, sizeof err);
+	GB_CHECK(gb_cont_run(&s, NULL, NULL, &r2, &err) == GB_EINVAL &&
+		 strcmp(err.field, "resume") == 0, "a snapshot that does not fit: EINVAL at "
+		 "resume, got %s", err.field);
+	gb_cont_result_clear(&r2);
+	for (st = 0; st < 3; st++)
+		snap_copy_clear(&k.copy[st]);
+	gb_cont_result_clear(&r);
+}
+
 int main(void)
 {
+	test_resume();
 	test_bad();
 	test_plus();
 	test_minus();
