@@ -129,7 +129,27 @@ typedef struct gb_task_sink {
 	void (*item)(const char *json, size_t len, void *ctx);
 	void (*stage)(const char *stage, const char *param, double value, void *ctx);
 	void *ctx;
+	/*
+	 * Checkpoints of a long task (checkpoint NULL: none), so that an attempt after a
+	 * crash goes on where the last one was: checkpoint(bytes, len, ctx) keeps the task's
+	 * state (bytes borrowed for the call; each replaces the one before), called at most
+	 * every checkpoint_every_s seconds of the task (0: GB_CHECKPOINT_EVERY_S); resume
+	 * (resume_len bytes; NULL: none) is the last state an earlier attempt of this task
+	 * kept, from which the task goes on to the same result text (the cost block's wall
+	 * times aside); bytes that do not fit the job are ignored (the task runs from its
+	 * start). note(text, ctx) (may be NULL) is told, once, what a resume took over
+	 * ("resumed from a checkpoint: ..."), or why a resume was not possible. Which tasks
+	 * keep checkpoints: api/checkpoint.c.
+	 */
+	void (*checkpoint)(const void *bytes, size_t len, void *ctx);
+	double checkpoint_every_s;
+	const void *resume;
+	size_t resume_len;
+	void (*note)(const char *text, void *ctx);
 } gb_task_sink;
+
+/* The default seconds between two checkpoints of a task. */
+#define GB_CHECKPOINT_EVERY_S 5.0
 
 /* gb_job_run_task and gb_job_run_unit with a sink (NULL: none, as those). The results
  * are the same with or without one. */

@@ -35,6 +35,7 @@
  * branch). Everything else is 422 with the reason.
  */
 #include "api/desc.h"
+#include "api/checkpoint.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -638,10 +639,12 @@ static gb_status gb_ihbj_cont_check(const gb_ihbj *j, gb_progress_fn progress, v
 	return GB_OK;
 }
 
-/* The branches from the solution's section point. */
+/* The branches from the solution's section point. rp, rctx: the task's report pair (its
+ * sink's checkpoints: the continuation on the shooting equations keeps them). */
 static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *ctx,
-			      gb_ihbj_out *o, gb_error *err)
+			      gb_progress_fn rp, void *rctx, gb_ihbj_out *o, gb_error *err)
 {
+	gb_ckpt_cont ck;
 	gb_cont_spec s;
 	gb_status rc;
 
@@ -689,7 +692,17 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 	s.method = j->integ.method;
 	s.ode = j->integ.ode;
 	s.torque = j->torque_on;
+	gb_ckpt_cont_init(&ck, &s, rp, rctx);
 	rc = gb_cont_run(&s, progress, ctx, &o->cont, err);
+	gb_ckpt_cont_resumed(&ck, err, rc);
+	if (rc == GB_EINVAL && s.resume != NULL && strcmp(err->field, "resume") == 0) {
+		/* a state that does not fit: from the start */
+		gb_cont_result_clear(&o->cont);
+		memset(err, 0, sizeof *err);
+		s.resume = NULL;
+		rc = gb_cont_run(&s, progress, ctx, &o->cont, err);
+	}
+	gb_ckpt_cont_clear(&ck);
 	o->nfe += o->cont.stats.nfe;
 	o->wall_s += o->cont.wall_s;
 	return rc;
@@ -751,7 +764,7 @@ static gb_status gb_ihbj_task(const void *spec, size_t i, gb_progress_fn progres
 	}
 	if (rc == GB_OK && j->cont) {
 		gb_report_stage(rp, rctx, "continuation", NULL, 0);
-		rc = gb_ihbj_cont(j, cont_progress, cont_ctx, o, &err);
+		rc = gb_ihbj_cont(j, cont_progress, cont_ctx, rp, rctx, o, &err);
 	}
 	if (rc == GB_ENOCONV) {
 		/* A refusal: what was found is not the solution asked for (err says why and

@@ -343,6 +343,14 @@ gb_status gb_task_result_wrap(const gb_job *job, void *data, gb_task_result **ou
 void gb_report_item(gb_progress_fn progress, void *ctx, const json_t *item);
 void gb_report_stage(gb_progress_fn progress, void *ctx, const char *stage,
 		     const char *param, double value);
+/* The checkpoints of the sink (api.h, gb_task_sink), found as gb_report_item finds it:
+ * the seconds between two (0: the sink keeps none), keep one, the state to resume from
+ * (NULL: none; *len its bytes), and a note for the log (printf-style). */
+double gb_report_ckpt_every(gb_progress_fn progress, void *ctx);
+void gb_report_checkpoint(gb_progress_fn progress, void *ctx, const void *bytes, size_t len);
+const void *gb_report_resume(gb_progress_fn progress, void *ctx, size_t *len);
+void gb_report_note(gb_progress_fn progress, void *ctx, const char *fmt, ...)
+	__attribute__((format(printf, 3, 4)));
 /* gb_job_run with a sink (the one unit of a kind without a byte form). */
 gb_status gb_job_run_sink(const gb_job *job, gb_progress_fn progress, void *ctx,
 			  const gb_task_sink *sink, char **result, size_t *len, gb_problem *p);

@@ -8,6 +8,7 @@
 
 #include <math.h>
 #include <pthread.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -503,6 +504,49 @@ void gb_report_stage(gb_progress_fn progress, void *ctx, const char *stage,
 
 	if (progress == gb_report_progress && r->sink->stage != NULL)
 		r->sink->stage(stage, param, value, r->sink->ctx);
+}
+
+double gb_report_ckpt_every(gb_progress_fn progress, void *ctx)
+{
+	const gb_report *r = ctx;
+
+	if (progress != gb_report_progress || r->sink->checkpoint == NULL)
+		return 0;
+	return r->sink->checkpoint_every_s > 0 ? r->sink->checkpoint_every_s
+					       : GB_CHECKPOINT_EVERY_S;
+}
+
+void gb_report_checkpoint(gb_progress_fn progress, void *ctx, const void *bytes, size_t len)
+{
+	const gb_report *r = ctx;
+
+	if (progress == gb_report_progress && r->sink->checkpoint != NULL)
+		r->sink->checkpoint(bytes, len, r->sink->ctx);
+}
+
+const void *gb_report_resume(gb_progress_fn progress, void *ctx, size_t *len)
+{
+	const gb_report *r = ctx;
+
+	*len = 0;
+	if (progress != gb_report_progress || r->sink->resume == NULL)
+		return NULL;
+	*len = r->sink->resume_len;
+	return r->sink->resume;
+}
+
+void gb_report_note(gb_progress_fn progress, void *ctx, const char *fmt, ...)
+{
+	const gb_report *r = ctx;
+	char text[512];
+	va_list ap;
+
+	if (progress != gb_report_progress || r->sink->note == NULL)
+		return;
+	va_start(ap, fmt);
+	vsnprintf(text, sizeof text, fmt, ap);
+	va_end(ap);
+	r->sink->note(text, r->sink->ctx);
 }
 
 gb_status gb_job_run_task(const gb_job *job, size_t i, gb_progress_fn progress, void *ctx,

@@ -60,6 +60,7 @@ GB_UINT_SETTER(gb_set_deadline, request_deadline, unsigned, 1, 86400, "request-d
 GB_UINT_SETTER(gb_set_store_max, store_max_bytes, unsigned long long, 0, 1ULL << 50,
 	       "store-max-bytes")
 GB_UINT_SETTER(gb_set_launch_min, launch_min_units, size_t, 1, 100000000, "launch-min-units")
+GB_UINT_SETTER(gb_set_ckpt_ms, checkpoint_ms, unsigned, 0, 86400000, "checkpoint-ms")
 
 static int gb_set_text(char *dst, size_t size, const char *v, const char *what,
 		       char *err, size_t errsize)
@@ -160,6 +161,7 @@ static const gb_opt gb_opts[] = {
 	{ "--launcher", "GIMBAL_LAUNCHER", gb_set_launcher },
 	{ "--launch-min-units", "GIMBAL_LAUNCH_MIN_UNITS", gb_set_launch_min },
 	{ "--log-format", "GIMBAL_LOG_FORMAT", gb_set_log_format },
+	{ "--checkpoint-ms", "GIMBAL_CHECKPOINT_MS", gb_set_ckpt_ms },
 };
 
 #define GB_NOPTS (sizeof gb_opts / sizeof gb_opts[0])
@@ -203,6 +205,10 @@ const char *gb_config_usage(void)
 	       "                         none: every job runs on the workers)\n"
 	       "  --launch-min-units N   units from which a job is launched\n"
 	       "                         (GIMBAL_LAUNCH_MIN_UNITS, 64)\n"
+	       "  --checkpoint-ms MS     a long single-task job (an ihb continuation, a long\n"
+	       "                         simulate run) keeps its state in the store at most\n"
+	       "                         this often, so that a restart goes on from there\n"
+	       "                         (GIMBAL_CHECKPOINT_MS, 5000; 0: no checkpoints)\n"
 	       "  --log-format text|json stderr lines as text or JSON objects with job and\n"
 	       "                         request ids, one line per request (GIMBAL_LOG_FORMAT,\n"
 	       "                         text)\n";
@@ -257,6 +263,7 @@ static void gb_config_defaults(gb_config *c)
 	c->timeout = 60;
 	c->request_deadline = 30;
 	c->launch_min_units = 64;
+	c->checkpoint_ms = 5000;
 }
 
 /* The token from c->token_file's first line (trailing blanks and CR/LF dropped). */

@@ -43,6 +43,9 @@ typedef struct gb_config {
 					  * or text (0) on stderr (server/log.h) */
 	size_t launch_min_units;         /* --launch-min-units / GIMBAL_LAUNCH_MIN_UNITS: units
 					  * (gb_job_nunits) from which a job goes to it */
+	unsigned checkpoint_ms;          /* --checkpoint-ms / GIMBAL_CHECKPOINT_MS: least time
+					  * between two checkpoints of a single-task job (0:
+					  * none; api.h's gb_task_sink) */
 } gb_config;
 
 /*

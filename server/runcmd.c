@@ -83,7 +83,7 @@ static int gb_runner_task(void *ctx, void *worker, size_t i, gb_tasks_progress_f
 {
 	gb_runner *r = ctx;
 	gb_problem scratch, *p = calloc(1, sizeof *p);
-	gb_task_sink sink = { NULL, gb_runner_stage, pctx };   /* the stages, for the report */
+	gb_task_sink sink = { .stage = gb_runner_stage, .ctx = pctx };   /* the stages, for the report */
 	gb_task_result *res = NULL;
 	gb_status rc = gb_job_run_task_sink(r->job, i, progress, pctx, &sink, &res,
 					    p != NULL ? p : &scratch);

@@ -148,6 +148,7 @@ int gb_serve_main(int argc, char **argv)
 		fprintf(stderr, "gimbal serve: %s\n", err);
 		goto done;
 	}
+	gb_pool_set_checkpoint_ms(srv.pool, cfg.checkpoint_ms);
 	if (cfg.launcher[0] != '\0')
 		gb_log("jobs of %zu units or more run through the launcher: %s",
 		       cfg.launch_min_units, cfg.launcher);

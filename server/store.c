@@ -61,7 +61,12 @@ static const char gb_store_schema[] =
 	" hash TEXT NOT NULL,"
 	" output BLOB NOT NULL,"
 	" finished_at TEXT NOT NULL,"
-	" PRIMARY KEY (job, task));";
+	" PRIMARY KEY (job, task));"
+	"CREATE TABLE IF NOT EXISTS checkpoints ("
+	" job TEXT PRIMARY KEY,"
+	" hash TEXT NOT NULL,"
+	" state BLOB NOT NULL,"
+	" saved_at TEXT NOT NULL);";
 
 /* The columns gb_store_row reads, in its order. */
 #define GB_ROW_COLS "seq, id, kind, status, progress, created_at, started_at, " \
@@ -872,4 +877,94 @@ int gb_store_task_record(gb_store *s, const char *id, size_t task, const void *b
 		return GB_STORE_ERROR;
 	}
 	return gb_store_task_put(s, id, task, hash, bytes, len);
+}
+
+/* ---- checkpoints of a long single-task job ------------------------------------------ */
+
+int gb_store_ckpt_put(gb_store *s, const char *id, const void *bytes, size_t len)
+{
+	char now[GB_TIME_LEN], hash[GB_ID_LEN + 1];
+	sqlite3_stmt *st = NULL;
+	int rc;
+
+	if (len > INT_MAX) {
+		snprintf(s->err, sizeof s->err, "checkpoint of %zu bytes is too large", len);
+		return GB_STORE_ERROR;
+	}
+	if (gb_hash_bytes(bytes, len, hash) != 0) {
+		snprintf(s->err, sizeof s->err, "cannot hash the checkpoint");
+		return GB_STORE_ERROR;
+	}
+	rc = gb_store_begin(s);
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_prep(s, "INSERT OR REPLACE INTO checkpoints (job, hash, state, saved_at) "
+			   "VALUES (?1, ?2, ?3, ?4)", &st);
+	if (rc == GB_STORE_OK) {
+		sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+		sqlite3_bind_text(st, 2, hash, -1, SQLITE_STATIC);
+		sqlite3_bind_blob(st, 3, len ? bytes : "", (int)len, SQLITE_STATIC);
+		sqlite3_bind_text(st, 4, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+		rc = gb_store_step_write(s, st);
+	}
+	sqlite3_finalize(st);
+	return gb_store_end(s, rc);
+}
+
+int gb_store_ckpt_get(gb_store *s, const char *id, void **bytes, size_t *len)
+{
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_prep(s, "SELECT hash, state FROM checkpoints WHERE job=?1", &st);
+	int step;
+
+	*bytes = NULL;
+	*len = 0;
+	if (rc != GB_STORE_OK)
+		return rc;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	step = sqlite3_step(st);
+	if (step == SQLITE_ROW) {
+		const char *hash = (const char *)sqlite3_column_text(st, 0);
+		const void *b = sqlite3_column_blob(st, 1);
+		size_t n = (size_t)sqlite3_column_bytes(st, 1);
+		char h[GB_ID_LEN + 1];
+
+		rc = GB_STORE_NONE;      /* a row whose bytes do not hash to its hash: none */
+		if (hash != NULL && gb_hash_bytes(b, n, h) == 0 && strcmp(h, hash) == 0) {
+			*bytes = malloc(n > 0 ? n : 1);
+			if (*bytes == NULL) {
+				snprintf(s->err, sizeof s->err, "out of memory for a checkpoint");
+				rc = GB_STORE_ERROR;
+			} else {
+				if (n > 0)
+					memcpy(*bytes, b, n);
+				*len = n;
+				rc = GB_STORE_OK;
+			}
+		}
+	} else if (step == SQLITE_DONE) {
+		rc = GB_STORE_NONE;
+	} else {
+		rc = gb_store_fail(s, "read the checkpoint");
+	}
+	sqlite3_finalize(st);
+	return rc;
+}
+
+int gb_store_ckpt_clear(gb_store *s, const char *id)
+{
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_begin(s);
+
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_prep(s, "DELETE FROM checkpoints WHERE job=?1", &st);
+	if (rc == GB_STORE_OK) {
+		sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+		rc = gb_store_step_write(s, st);
+		if (rc == GB_STORE_NONE)
+			rc = GB_STORE_OK;
+	}
+	sqlite3_finalize(st);
+	return gb_store_end(s, rc);
 }

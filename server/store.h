@@ -172,4 +172,16 @@ int gb_store_task_each(gb_store *s, const char *id, gb_store_task_fn fn, void *c
 int gb_store_task_count(gb_store *s, const char *id, long long *n);
 int gb_store_task_clear(gb_store *s, const char *id);
 
+/*
+ * The checkpoint of a long single-task job (an ihb continuation, a long simulate run:
+ * api.h's gb_task_sink): one row per job, the last state its task kept (bytes of this
+ * build, api/checkpoint.c) with their SHA-256, replaced by each newer one and dropped once
+ * the job ends (done, failed, cancelled; a shutdown keeps it). gb_store_ckpt_get gives a
+ * copy (*bytes malloc'd, *len bytes; free()), NONE when there is no row or its bytes do
+ * not hash to its hash.
+ */
+int gb_store_ckpt_put(gb_store *s, const char *id, const void *bytes, size_t len);
+int gb_store_ckpt_get(gb_store *s, const char *id, void **bytes, size_t *len);
+int gb_store_ckpt_clear(gb_store *s, const char *id);
+
 #endif

@@ -11,9 +11,13 @@
  * the job; so whoever sees `running` in the store while the daemon is up finds the job
  * in the scheduler, or in a slot that is claiming it.
  *
- * Task results live in memory only, until the job is reduced. A shutdown stops every job
- * (running tasks through their progress callback) and puts it back to queued: after the
- * restart it runs again from its first task, since no partial result is persisted.
+ * Task results live in memory until the job is reduced; a job of many tasks records each
+ * task that took GB_RECORD_MIN_S or more in the store (the tasks table), and a job of one
+ * task (an ihb continuation, a simulate run) keeps a checkpoint of its state there at most
+ * every --checkpoint-ms (the checkpoints table, api.h's gb_task_sink). A shutdown stops
+ * every job (running tasks through their progress callback) and puts it back to queued;
+ * after a restart or a crash it runs again, taking the recorded tasks and going on from
+ * the checkpoint instead of redoing them.
  *
  * Locks: the pool's mutex guards the slots' claiming fields; it is taken before the
  * scheduler's (gb_pool_cancel) and before the queue's (the wake of gb_tasks_add). The
@@ -58,6 +62,7 @@ struct gb_pool {
 	int started;               /* threads running (0 before start, after stop) */
 	atomic_ulong changes;      /* bumped on every state change */
 	gb_launcher launcher;      /* big jobs' launcher (cmd "" for none) */
+	unsigned checkpoint_ms;    /* least ms between checkpoints of a task (0: none) */
 };
 
 /* A job published in the scheduler: what its callbacks need. Freed by gb_run_finish. */
@@ -75,7 +80,18 @@ typedef struct gb_run {
 				    * task (NULL where none; taken by the task's run) */
 	size_t *prelen;            /* their lengths */
 	size_t npre;               /* how many were loaded */
+	void *resume;              /* a single task: the checkpoint an earlier attempt kept
+				    * (malloc'd; NULL: none), and its bytes */
+	size_t resume_len;
+	unsigned long saves;       /* checkpoints kept by this attempt */
 } gb_run;
+
+/* The sink context of a running task: where its items, stages and checkpoints go. */
+typedef struct gb_run_sink {
+	void *pctx;                /* the scheduler's progress context of the task */
+	gb_run *run;               /* its job */
+	gb_slot *slot;             /* the worker running it (its store connection) */
+} gb_run_sink;
 
 /* A unit's output as the scheduler keeps it. */
 typedef struct gb_unit_out {
@@ -99,6 +115,7 @@ static void gb_run_free(gb_run *r)
 		return;
 	for (i = 0; r->pre != NULL && i < r->n; i++)
 		free(r->pre[i]);
+	free(r->resume);
 	free(r->pre);
 	free(r->prelen);
 	gb_job_free(r->job);
@@ -157,6 +174,11 @@ int gb_pool_set_launcher(gb_pool *p, const char *cmd, size_t min_units, const ch
 			 char *err, size_t errsize)
 {
 	return gb_launcher_init(&p->launcher, cmd, min_units, db, err, errsize);
+}
+
+void gb_pool_set_checkpoint_ms(gb_pool *p, unsigned ms)
+{
+	p->checkpoint_ms = ms;
 }
 
 int gb_pool_size(const gb_pool *p)
@@ -276,14 +298,32 @@ static int gb_slot_finish(gb_slot *s, const char *id, gb_state st, const char *r
 
 /* The sink of a task (api.h): its items and stages go to the scheduler's job, found by
  * the task's progress context. */
-static void gb_run_item(const char *json, size_t len, void *pctx)
+static void gb_run_item(const char *json, size_t len, void *ctx)
 {
-	gb_tasks_item(pctx, json, len);
+	gb_tasks_item(((gb_run_sink *)ctx)->pctx, json, len);
 }
 
-static void gb_run_stage(const char *stage, const char *param, double value, void *pctx)
+static void gb_run_stage(const char *stage, const char *param, double value, void *ctx)
 {
-	gb_tasks_stage(pctx, stage, param, value);
+	gb_tasks_stage(((gb_run_sink *)ctx)->pctx, stage, param, value);
+}
+
+/* A task's checkpoint, into the store (a failed write is logged: the next one, or the
+ * run from the start, makes up for it). */
+static void gb_run_checkpoint(const void *bytes, size_t len, void *ctx)
+{
+	gb_run_sink *k = ctx;
+
+	if (gb_store_ckpt_put(k->slot->store, k->run->id, bytes, len) != GB_STORE_OK)
+		gb_log_job(k->run->id, "checkpoint of %zu bytes not kept: %s", len,
+			   gb_store_errmsg(k->slot->store));
+	else
+		k->run->saves++;
+}
+
+static void gb_run_note(const char *text, void *ctx)
+{
+	gb_log_job(((gb_run_sink *)ctx)->run->id, "%s", text);
 }
 
 /* gb_tasks_ops.run: task i of the job, with its problem (malloc'd) as the error. */
@@ -293,7 +333,9 @@ static int gb_run_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn p
 	gb_run *r = ctx;
 	gb_slot *s = worker;
 	gb_problem scratch, *p = calloc(1, sizeof *p);
-	gb_task_sink sink = { gb_run_item, gb_run_stage, pctx };
+	gb_run_sink k = { pctx, r, s };
+	gb_task_sink sink = { .item = gb_run_item, .stage = gb_run_stage, .ctx = &k,
+			      .note = gb_run_note };
 	gb_task_result *res = NULL;
 	gb_status rc;
 
@@ -307,6 +349,13 @@ static int gb_run_task(void *ctx, void *worker, size_t i, gb_tasks_progress_fn p
 		}
 		*err = p;
 		return (int)rc;
+	}
+	if (r->n == 1 && r->pool->checkpoint_ms > 0) {
+		/* one task: it keeps checkpoints, and goes on from an earlier attempt's */
+		sink.checkpoint = gb_run_checkpoint;
+		sink.checkpoint_every_s = 1e-3 * r->pool->checkpoint_ms;
+		sink.resume = r->resume;
+		sink.resume_len = r->resume_len;
 	}
 	rc = gb_job_run_task_sink(r->job, i, progress, pctx, &sink, &res,
 				  p != NULL ? p : &scratch);
@@ -338,7 +387,9 @@ static int gb_run_unit_task(void *ctx, void *worker, size_t i, gb_tasks_progress
 	gb_slot *s = worker;
 	gb_problem *p = calloc(1, sizeof *p);
 	gb_unit_out *u = calloc(1, sizeof *u);
-	gb_task_sink sink = { gb_run_item, gb_run_stage, pctx };
+	gb_run_sink k = { pctx, r, s };
+	gb_task_sink sink = { .item = gb_run_item, .stage = gb_run_stage, .ctx = &k,
+			      .note = gb_run_note };
 	double t0 = gb_clock_s();
 	gb_status rc;
 
@@ -496,14 +547,17 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 	if (r->units && end != GB_STATE_QUEUED &&
 	    gb_store_task_clear(s->store, r->id) != GB_STORE_OK)
 		gb_log_job(r->id, "its task records stay (%s)", gb_store_errmsg(s->store));
+	if ((r->saves > 0 || r->resume != NULL) && end != GB_STATE_QUEUED &&
+	    gb_store_ckpt_clear(s->store, r->id) != GB_STORE_OK)
+		gb_log_job(r->id, "its checkpoint stays (%s)", gb_store_errmsg(s->store));
 	if (end != GB_STATE_QUEUED) {
 		gb_metrics_completed(r->pool->metrics, end, dt);
 		gb_metrics_run_time(r->pool->metrics, gb_job_kind(r->job), dt);
 	}
 	gb_pool_touch(r->pool);
-	gb_log_job(r->id, "%s after %.3f s (%zu of %zu tasks done)%s%s",
+	gb_log_job(r->id, "%s after %.3f s (%zu of %zu tasks done, %lu checkpoints kept)%s%s",
 	       end == GB_STATE_QUEUED ? "interrupted by shutdown, back to queued"
-				      : gb_state_str(end), dt, o->done, o->n,
+				      : gb_state_str(end), dt, o->done, o->n, r->saves,
 	       end == GB_STATE_FAILED ? ": " : "", end == GB_STATE_FAILED ? prob.detail : "");
 	free(result);
 	free(error);
@@ -579,6 +633,10 @@ static gb_run *gb_slot_parse(gb_slot *s, const char *id, const char *spec,
 		if (gb_store_task_each(s->store, id, gb_run_load_one, r) != GB_STORE_OK)
 			gb_log_job(id, "task records not read (%s): every task runs",
 				   gb_store_errmsg(s->store));
+	} else if (r->n == 1 &&
+		   gb_store_ckpt_get(s->store, id, &r->resume, &r->resume_len) == GB_STORE_ERROR) {
+		gb_log_job(id, "checkpoint not read (%s): it runs from the start",
+			   gb_store_errmsg(s->store));
 	}
 	r->t0 = gb_clock_s();
 	job = NULL;

@@ -48,6 +48,9 @@ void gb_pool_free(gb_pool *p);
 /* Cap every worker's store connection (gb_store_set_max_bytes); 0 or -1 with err. */
 int gb_pool_set_store_max_bytes(gb_pool *p, unsigned long long bytes, char *err,
 				size_t errsize);
+/* Checkpoints of single-task jobs (api.h, gb_task_sink): at most every ms milliseconds,
+ * kept in the store's checkpoints table (0: none). Before gb_pool_start; default 0. */
+void gb_pool_set_checkpoint_ms(gb_pool *p, unsigned ms);
 /* Jobs of at least min_units units run through the launcher cmd (server/launch.h) on
  * the store db; cmd NULL or "": none. Before gb_pool_start. 0, or -1 with a message. */
 int gb_pool_set_launcher(gb_pool *p, const char *cmd, size_t min_units, const char *db,

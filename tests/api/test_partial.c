@@ -52,7 +52,7 @@ static void on_stage(const char *stage, const char *param, double value, void *c
 /* Run every task of spec with the sink (log) or without (NULL); the result text. */
 static char *run_tasks(const char *spec, sink_log *log)
 {
-	gb_task_sink sink = { on_item, on_stage, log };
+	gb_task_sink sink = { .item = on_item, .stage = on_stage, .ctx = log };
 	gb_problem p;
 	gb_job *job = gb_job_parse(spec, strlen(spec), &p);
 	gb_task_result **res = NULL;

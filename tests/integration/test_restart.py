@@ -9,6 +9,11 @@ test_restart.py: nothing accepted is lost.
   SQLite's writes with SQLITE_FULL exactly as a full disk does) fails its job with a 507
   store-full problem, the daemon goes on serving and running jobs that fit, the job is not
   rerun after a restart, and the store passes its integrity check;
+- a long single-task job keeps a checkpoint of its state (--checkpoint-ms): kill -9 of
+  the daemon once a checkpoint row is in the store, in an ihb continuation, and a restart
+  goes on from it (the log says what it took over: points and flows made by the earlier
+  attempt, > 0), the result is the same bytes as `gimbal run` but the cost block's times,
+  and the row is gone once the job is done;
 - results persist across a clean restart (GET result gives the same bytes, POST is
   cached); SIGTERM exits 0; `PRAGMA integrity_check` on the database is "ok" once the
   daemon has stopped.
@@ -16,7 +21,9 @@ test_restart.py: nothing accepted is lost.
     python3 tests/integration/test_restart.py --gimbal build/it/gimbal
 """
 
+import json
 import os
+import re
 import signal
 import sqlite3
 import sys
@@ -175,6 +182,70 @@ class Restart(unittest.TestCase):
         self.assertEqual(d.proc.wait(10), 0)
         d.kill9()
         integrity(self, d.db)
+
+
+# An ihb continuation of ~1.5 s of CPU (1797 flows): R+ over [2.86, 3.08] up to 4T.
+CONT = {"kind": "ihb", "method": "shooting", "model": {"gamma": 2.95},
+        "initial": [-2, -3, -3], "max_points": 4,
+        "continuation": {"parameter": "gamma", "from": 2.86, "to": 3.08,
+                         "max_points": 200, "max_period": 4}}
+
+_TIMES = re.compile(rb'"[a-z_]*_s":[-+0-9.eE]+')
+
+
+def no_times(body):
+    """The result bytes with every time of the cost block (wall_s, continuation_s, ...) 0."""
+    return _TIMES.sub(b'"t_s":0', body)
+
+
+def checkpoint_rows(db, job):
+    con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
+    try:
+        return con.execute("SELECT count(*) FROM checkpoints WHERE job=?", (job,)).fetchone()[0]
+    except sqlite3.OperationalError:     # the table not made yet
+        return 0
+    finally:
+        con.close()
+
+
+class Checkpoints(unittest.TestCase):
+    def kill9_resumes(self, spec, what, pattern):
+        # The kill follows the first checkpoint row seen in the store (polled every 10 ms),
+        # not a time: a checkpoint is kept after 100 ms of the run, when (wall >= CPU) at
+        # most 0.1 s of its >= 1.4 s of CPU are done, however fast or slow the machine.
+        d = harness.Daemon(self, workers=1, extra=["--checkpoint-ms", "100"]).start()
+        _, _, doc = d.submit(spec)
+        job = doc["id"]
+        deadline = time.monotonic() + 300
+        while checkpoint_rows(d.db, job) < 1:
+            self.assertLess(time.monotonic(), deadline, "no checkpoint within 300 s")
+            self.assertNotEqual(d.status(job)["status"], "done", "done before a checkpoint")
+            time.sleep(0.01)
+        d.kill9()
+        d.start()
+        final = d.wait_final(job, 300)
+        self.assertEqual(final["status"], "done", final)
+        log = d.stderr_text()
+        m = re.search(pattern, log)
+        self.assertIsNotNone(m, "the restart went on from the checkpoint:\n" + log[-2000:])
+        self.assertGreater(int(m.group(1)), 0)
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % job)
+        self.assertEqual(st, 200)
+        path = os.path.join(d.tmpdir, "spec.json")
+        with open(path, "w") as f:
+            json.dump(spec, f)
+        p = harness.run_cli(["run", path, "--no-cache", "--progress", "none"], timeout=300)
+        self.assertEqual(p.returncode, 0, p.stderr[-500:])
+        self.assertEqual(no_times(body), no_times(p.stdout),
+                         "the %s resumed from its checkpoint differs from gimbal run" % what)
+        self.assertEqual(d.stop(), 0)
+        self.assertEqual(checkpoint_rows(d.db, job), 0, "the checkpoint goes once done")
+        integrity(self, d.db)
+        print("\n  %s, kill -9 after the first checkpoint: %s" % (what, m.group(0)))
+
+    def test_kill9_resumes_continuation(self):
+        self.kill9_resumes(CONT, "ihb continuation",
+                           r"resumed from a checkpoint: \d+ points and (\d+) flows")
 
 
 class StoreFull(unittest.TestCase):
