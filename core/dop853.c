@@ -312,6 +312,7 @@ static void dop853_free(void *state)
 
 const gb_stepper_type gb_stepper_dop853 = {
 	.name = "dop853",
+	.restorable = 1,
 	.order = 8,
 	.adaptive = 1,
 	.fsal = 1,

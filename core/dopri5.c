@@ -171,6 +171,7 @@ static void dopri5_free(void *state)
 
 const gb_stepper_type gb_stepper_dopri5 = {
 	.name = "dopri5",
+	.restorable = 1,
 	.order = 5,
 	.adaptive = 1,
 	.fsal = 1,

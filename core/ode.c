@@ -503,3 +503,48 @@ const gb_ode_stats *gb_ode_get_stats(const gb_ode *ode)
 {
 	return &ode->stats;
 }
+
+int gb_ode_snap_get(const gb_ode *ode, gb_ode_snap *s)
+{
+	if (!ode->type->restorable || ode->dim > GB_ODE_SNAP_DIM)
+		return -1;
+	memset(s, 0, sizeof *s);
+	s->dim = ode->dim;
+	s->t = ode->t;
+	s->h = ode->h;
+	s->facold = ode->facold;
+	s->last_rejected = ode->last_rejected;
+	s->seg_t0 = ode->seg_t0;
+	s->seg_stop = ode->seg_stop;
+	s->seg_n = ode->seg_n;
+	s->seg_k = ode->seg_k;
+	memcpy(s->x, ode->x, ode->dim * sizeof *s->x);
+	memcpy(s->dxdt, ode->dxdt, ode->dim * sizeof *s->dxdt);
+	s->stats = ode->stats;
+	s->nonstiff = ode->nonstiff;
+	return 0;
+}
+
+gb_status gb_ode_snap_set(gb_ode *ode, const gb_ode_snap *s)
+{
+	if (!ode->type->restorable || s->dim != ode->dim || !isfinite(s->t) ||
+	    !all_finite(s->x, s->dim) || !all_finite(s->dxdt, s->dim))
+		return GB_EINVAL;
+	ode->t = ode->t_prev = s->t;
+	ode->h = s->h;
+	ode->facold = s->facold;
+	ode->last_rejected = s->last_rejected;
+	ode->seg_t0 = s->seg_t0;
+	ode->seg_stop = s->seg_stop;
+	ode->seg_n = s->seg_n;
+	ode->seg_k = s->seg_k;
+	memcpy(ode->x, s->x, ode->dim * sizeof *s->x);
+	memcpy(ode->dxdt, s->dxdt, ode->dim * sizeof *s->dxdt);
+	memcpy(ode->x_prev, s->x, ode->dim * sizeof *s->x);
+	memcpy(ode->dxdt_prev, s->dxdt, ode->dim * sizeof *s->dxdt);
+	ode->dxdt_ok = ode->dxdt_prev_ok = 1;
+	ode->dense_ready = 1;
+	ode->stats = s->stats;
+	ode->nonstiff = s->nonstiff;
+	return GB_OK;
+}

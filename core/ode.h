@@ -117,6 +117,13 @@ typedef struct gb_stepper_type {
 	 * with these options, for a method whose order follows the tolerance. Pure.
 	 */
 	int (*order_for)(const gb_ode_opts *opts);
+	/*
+	 * 1 when the method carries nothing from one step to the next but what the driver
+	 * holds (state, f, step size, controller): a driver can then be saved between steps
+	 * and restored (gb_ode_snap_get, gb_ode_snap_set) to go on bit for bit. 0 for GSL's
+	 * methods (their evolve and control objects, a multistep history).
+	 */
+	int restorable;
 } gb_stepper_type;
 
 extern const gb_stepper_type gb_stepper_rk4;
@@ -208,5 +215,34 @@ double gb_ode_t_prev(const gb_ode *ode);
 gb_status gb_ode_dense(gb_ode *ode, double t, double *xout);
 
 const gb_ode_stats *gb_ode_get_stats(const gb_ode *ode);
+
+/* ---- saving a driver between steps (checkpoints) ------------------------------------ */
+
+#define GB_ODE_SNAP_DIM 12        /* the largest dimension a snapshot holds */
+
+/* What a restorable method's driver carries from one step to the next. */
+typedef struct gb_ode_snap {
+	size_t dim;                   /* dimension */
+	double t;                     /* current time */
+	double h;                     /* next trial step */
+	double facold;                /* the PI controller's previous error norm */
+	int last_rejected;            /* the previous attempt was rejected */
+	double seg_t0, seg_stop, seg_n, seg_k;  /* fixed steps: the way to a stop */
+	double x[GB_ODE_SNAP_DIM];    /* state at t */
+	double dxdt[GB_ODE_SNAP_DIM]; /* f there (as the last step left it: bit for bit) */
+	gb_ode_stats stats;           /* counters */
+	unsigned long nonstiff;       /* the stiffness test's quiet steps in a row */
+} gb_ode_snap;
+
+/*
+ * The driver's state between two steps into s: 0, or -1 when its method is not
+ * restorable or dim exceeds GB_ODE_SNAP_DIM. gb_ode_snap_set: restore it into a driver of
+ * the same method, options and system: the steps from there are those the saved driver
+ * would have taken, bit for bit. The last step's dense output is gone (gb_ode_dense
+ * gives the state until the next step). GB_OK, or GB_EINVAL for a snapshot of another
+ * dimension or of non-finite values, or a method that is not restorable.
+ */
+int gb_ode_snap_get(const gb_ode *ode, gb_ode_snap *s);
+gb_status gb_ode_snap_set(gb_ode *ode, const gb_ode_snap *s);
 
 #endif

@@ -87,6 +87,7 @@ static void rk4_free(void *state)
 
 const gb_stepper_type gb_stepper_rk4 = {
 	.name = "rk4",
+	.restorable = 1,
 	.order = 4,
 	.adaptive = 0,
 	.fsal = 1,

@@ -191,11 +191,115 @@ typedef struct prog_map {
 } prog_map;
 
 /*
- * One integration of spec (method and ode as given). When nprobe > 0, probe receives the
- * states at the section times n T, n = 1..nprobe, whatever the transient.
+ * The checkpoints of one call (simulate.h): the integrations are numbered in the order
+ * they run; kept[0 .. nkept - 1] are copies of the finished ones' outputs (what a
+ * snapshot holds), kept[nkept] describes the one under way when a snapshot is given to
+ * save (its arrays the run's own).
  */
-static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, long nprobe,
-			   double *probe, gb_simulate_result *res, gb_error *err)
+typedef struct sim_ck {
+	const gb_simulate_spec *top;   /* the call's spec: save, save_ctx, resume */
+	int next;                      /* the index of the next integration */
+	int nkept;                     /* finished integrations kept */
+	int off;                       /* 1: no more saves (out of room or memory) */
+	gb_sim_run kept[GB_SIM_RUNS_MAX];
+} sim_ck;
+
+static void sim_run_free(gb_sim_run *r)
+{
+	gb_simulate_result_clear(&r->res);
+	free(r->probe);
+	memset(r, 0, sizeof *r);
+}
+
+static void sim_ck_clear(sim_ck *ck)
+{
+	int i;
+
+	for (i = 0; i < ck->nkept; i++)
+		sim_run_free(&ck->kept[i]);
+	ck->nkept = 0;
+}
+
+/* n doubles of src into a new array (NULL when n is 0); -1 on ENOMEM. */
+static int sim_dup(double **dst, const double *src, size_t n)
+{
+	*dst = NULL;
+	if (n == 0)
+		return 0;
+	*dst = malloc(n * sizeof **dst);
+	if (*dst == NULL)
+		return -1;
+	memcpy(*dst, src, n * sizeof **dst);
+	return 0;
+}
+
+/* dst = src's output with its arrays copied (as many as filled); -1 on ENOMEM (dst then
+ * holds nothing to free). */
+static int sim_result_dup(gb_simulate_result *dst, const gb_simulate_result *src)
+{
+	*dst = *src;
+	dst->t = dst->x = dst->section_t = dst->section_x = dst->spectrum_x = NULL;
+	memset(&dst->spectrum, 0, sizeof dst->spectrum);
+	dst->has_spectrum = 0;
+	if (sim_dup(&dst->t, src->t, src->n) || sim_dup(&dst->x, src->x, 3 * src->n) ||
+	    sim_dup(&dst->section_t, src->section_t, src->n_section) ||
+	    sim_dup(&dst->section_x, src->section_x, 3 * src->n_section) ||
+	    sim_dup(&dst->spectrum_x, src->spectrum_x, src->spectrum_n)) {
+		gb_simulate_result_clear(dst);
+		return -1;
+	}
+	return 0;
+}
+
+/* Is the saved integration r the one described by id (same method, options, times and
+ * sizes)? */
+static int sim_run_same(const gb_sim_run *r, const gb_sim_run *id)
+{
+	return strcmp(r->method, id->method) == 0 && r->ode.rtol == id->ode.rtol &&
+	       r->ode.atol == id->ode.atol && r->ode.h == id->ode.h &&
+	       r->ode.hmax == id->ode.hmax && r->ode.max_steps == id->ode.max_steps &&
+	       r->t_end == id->t_end && r->transient == id->transient &&
+	       r->cap_points == id->cap_points && r->cap_section == id->cap_section &&
+	       r->cap_spectrum == id->cap_spectrum && r->cap_probe == id->cap_probe &&
+	       r->nprobe >= 0 && r->nprobe <= r->cap_probe && r->res.n <= r->cap_points &&
+	       r->res.n_section <= r->cap_section && r->res.spectrum_n <= r->cap_spectrum;
+}
+
+/* Keep a copy of a finished integration (id, its output and probe) for the snapshots. */
+static void sim_keep(sim_ck *ck, const gb_sim_run *id, const gb_simulate_result *res,
+		     const double *probe, long nprobe)
+{
+	gb_sim_run *k;
+
+	if (ck == NULL || ck->top->save == NULL || ck->off)
+		return;
+	if (ck->nkept == GB_SIM_RUNS_MAX - 1) {
+		ck->off = 1;
+		return;
+	}
+	k = &ck->kept[ck->nkept];
+	*k = *id;
+	k->finished = 1;
+	k->nprobe = nprobe;
+	k->probe = NULL;
+	if (sim_result_dup(&k->res, res) != 0 ||
+	    sim_dup(&k->probe, probe, 3 * (size_t)nprobe) != 0) {
+		gb_simulate_result_clear(&k->res);
+		memset(k, 0, sizeof *k);
+		ck->off = 1;
+		return;
+	}
+	ck->nkept++;
+}
+
+/*
+ * One integration of spec (method and ode as given). When nprobe > 0, probe receives the
+ * states at the section times n T, n = 1..nprobe, whatever the transient. ck (NULL:
+ * none): the call's checkpoints; a resumed integration that finished is copied from
+ * there, one under way goes on from its state.
+ */
+static gb_status integrate(const gb_simulate_spec *spec, sim_ck *ck, const prog_map *pm,
+			   long nprobe, double *probe, gb_simulate_result *res, gb_error *err)
 {
 	const gb_model *m = &spec->model;
 	sim_params par = { m, &spec->torque, gb_torque_piece(&spec->torque, 0.0),
@@ -207,6 +311,9 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 	size_t k = 0, nsec = 0, npts, ks = 0, nspec = spec->spectrum.samples;
 	int comp = spec->spectrum.component;
 	unsigned long steps = 0;
+	const gb_sim_run *rs = NULL;   /* this integration in the resumed state */
+	gb_sim_run id, *live = NULL;
+	int idx = ck != NULL ? ck->next++ : -1;
 	gb_status rc;
 
 	memset(res, 0, sizeof *res);
@@ -222,6 +329,30 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 	n_sec = n_last >= n_first ? n_last - n_first + 1 : 0;
 	npts = spec->max_points;
 	dt_sample = (t_end - spec->transient) / (double)(npts - 1);
+	memset(&id, 0, sizeof id);
+	snprintf(id.method, sizeof id.method, "%s", spec->method->name);
+	id.ode = spec->ode;
+	id.t_end = spec->t_end;
+	id.transient = spec->transient;
+	id.cap_points = npts;
+	id.cap_section = (size_t)n_sec + 1;
+	id.cap_spectrum = nspec;
+	id.cap_probe = nprobe > 0 ? nprobe : 0;
+	if (ck != NULL && ck->top->resume != NULL && idx < ck->top->resume->nruns) {
+		rs = &ck->top->resume->runs[idx];
+		if (!sim_run_same(rs, &id))
+			return gb_error_set(err, GB_EINVAL, "resume", "the state to resume from "
+					    "does not fit integration %d of this run", idx);
+		if (rs->finished) {
+			if (sim_result_dup(res, &rs->res) != 0)
+				return gb_error_set(err, GB_ENOMEM, "", "out of memory");
+			res->method = spec->method;     /* this build's type, not the saved one */
+			if (rs->nprobe > 0)
+				memcpy(probe, rs->probe, 3 * (size_t)rs->nprobe * sizeof *probe);
+			sim_keep(ck, &id, res, probe, rs->nprobe);
+			return GB_OK;
+		}
+	}
 
 	res->t = malloc(npts * sizeof *res->t);
 	res->x = malloc(3 * npts * sizeof *res->x);
@@ -251,21 +382,51 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 				  "initial state");
 		goto fail;
 	}
-	drift_init(&res->p, m->k1 == 0, gb_model_momentum(m, spec->initial));
-	drift_init(&res->E, m->k1 == 0 && m->k2 == 0 && m->gamma == 0 &&
-		   spec->torque.kind == GB_TORQUE_NONE, gb_model_energy(m, spec->initial));
-	t_switch = gb_torque_switch_after(&spec->torque, par.piece);
-	if (spec->transient == 0) {
-		res->t[0] = 0;
-		memcpy(res->x, spec->initial, 3 * sizeof(double));
-		k = 1;
-	}
-	if (n_first == 0) {
-		res->section_t[0] = 0;
-		memcpy(res->section_x, spec->initial, 3 * sizeof(double));
-		nsec = 1;
-	}
 	n = 1;                                   /* next section index to stop at */
+	if (rs != NULL) {
+		/* Under way in the resumed state: its output so far, its loop and driver. */
+		k = rs->res.n;
+		nsec = rs->res.n_section;
+		ks = rs->res.spectrum_n;
+		memcpy(res->t, rs->res.t, k * sizeof *res->t);
+		memcpy(res->x, rs->res.x, 3 * k * sizeof *res->x);
+		memcpy(res->section_t, rs->res.section_t, nsec * sizeof *res->section_t);
+		memcpy(res->section_x, rs->res.section_x, 3 * nsec * sizeof *res->section_x);
+		if (ks > 0)
+			memcpy(res->spectrum_x, rs->res.spectrum_x, ks * sizeof *res->spectrum_x);
+		if (rs->nprobe > 0)
+			memcpy(probe, rs->probe, 3 * (size_t)rs->nprobe * sizeof *probe);
+		res->p = rs->res.p;
+		res->E = rs->res.E;
+		res->switches = rs->res.switches;
+		n = rs->n;
+		steps = rs->steps;
+		par.piece = rs->piece;
+		par.forcing = rs->forcing;
+		if (n < 1 || gb_ode_snap_set(ode, &rs->drv) != GB_OK) {
+			rc = gb_error_set(err, GB_EINVAL, "resume", "the state to resume from "
+					  "does not fit integration %d of this run", idx);
+			goto fail;
+		}
+	} else {
+		drift_init(&res->p, m->k1 == 0, gb_model_momentum(m, spec->initial));
+		drift_init(&res->E, m->k1 == 0 && m->k2 == 0 && m->gamma == 0 &&
+			   spec->torque.kind == GB_TORQUE_NONE,
+			   gb_model_energy(m, spec->initial));
+		if (spec->transient == 0) {
+			res->t[0] = 0;
+			memcpy(res->x, spec->initial, 3 * sizeof(double));
+			k = 1;
+		}
+		if (n_first == 0) {
+			res->section_t[0] = 0;
+			memcpy(res->section_x, spec->initial, 3 * sizeof(double));
+			nsec = 1;
+		}
+	}
+	t_switch = gb_torque_switch_after(&spec->torque, par.piece);
+	if (ck != NULL && ck->top->save != NULL && !ck->off && spec->method->restorable)
+		live = &ck->kept[ck->nkept];
 	last_report = t0_wall;
 	while (gb_ode_t(ode) < t_end) {
 		double t;
@@ -331,6 +492,25 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 			drift_update(&res->p, gb_model_momentum(m, x));
 		if (res->E.applies)
 			drift_update(&res->E, gb_model_energy(m, x));
+		if (live != NULL && t == (double)(n - 1) * T && t < t_end) {
+			/* A section time: the state under way to save (its arrays this run's). */
+			gb_sim_snap snap = { ck->nkept + 1, ck->kept };
+
+			*live = id;
+			live->res = *res;
+			live->res.n = k;
+			live->res.n_section = nsec;
+			live->res.spectrum_n = ks;
+			live->probe = probe;
+			live->nprobe = n - 1 < nprobe ? n - 1 : nprobe > 0 ? nprobe : 0;
+			live->n = n;
+			live->steps = steps + 1;
+			live->piece = par.piece;
+			live->forcing = par.forcing;
+			if (gb_ode_snap_get(ode, &live->drv) == 0)
+				ck->top->save(&snap, ck->top->save_ctx);
+			memset(live, 0, sizeof *live);
+		}
 		if (++steps % CHECK_EVERY == 0) {
 			double w = now_s();
 
@@ -359,6 +539,7 @@ static gb_status integrate(const gb_simulate_spec *spec, const prog_map *pm, lon
 		gb_simulate_result_clear(res);
 		return rc;
 	}
+	sim_keep(ck, &id, res, probe, n - 1 < nprobe ? n - 1 : nprobe > 0 ? nprobe : 0);
 	return GB_OK;
 fail:
 	gb_ode_free(ode);
@@ -371,11 +552,12 @@ fail:
  * the first np section times into fine and its end state into end; its evaluations
  * added to *nfe.
  */
-static gb_status estimate_run(const gb_simulate_spec *c, const prog_map *pm, long np,
-			      double *fine, double end[3], unsigned long *nfe, gb_error *err)
+static gb_status estimate_run(const gb_simulate_spec *c, sim_ck *ck, const prog_map *pm,
+			      long np, double *fine, double end[3], unsigned long *nfe,
+			      gb_error *err)
 {
 	gb_simulate_result r;
-	gb_status rc = integrate(c, pm, np, fine, &r, err);
+	gb_status rc = integrate(c, ck, pm, np, fine, &r, err);
 
 	if (rc != GB_OK)
 		return rc;
@@ -456,9 +638,9 @@ static void error_stats(const double *e, long np, int with_end, double *emax, do
  * companion's difference (FULL; INFINITY: always) or on exponential growth (PREFIX);
  * compare, extrapolate.
  */
-static gb_status estimate(const gb_simulate_spec *spec, int kind, const double *probe,
-			  long np, const double *x_end, double check_below, const prog_map *pm,
-			  gb_global_error *g, gb_error *err)
+static gb_status estimate(const gb_simulate_spec *spec, sim_ck *ck, int kind,
+			  const double *probe, long np, const double *x_end, double check_below,
+			  const prog_map *pm, gb_global_error *g, gb_error *err)
 {
 	gb_simulate_spec c = *spec, k;
 	double T = gb_model_period(&spec->model), *fine = NULL, *fine2 = NULL, *d = NULL;
@@ -491,7 +673,7 @@ static gb_status estimate(const gb_simulate_spec *spec, int kind, const double *
 		c.ode.h = spec->ode.h / 2;
 		fac = 1 / (1 - pow(2.0, -c.method->order));   /* Richardson */
 	}
-	rc = estimate_run(&c, pm, np, fine, end, &g->nfe, err);
+	rc = estimate_run(&c, ck, pm, np, fine, end, &g->nfe, err);
 	if (rc != GB_OK)
 		goto out;
 	state_diffs(probe, fine, x_end, end, np, fac, d);
@@ -503,7 +685,7 @@ static gb_status estimate(const gb_simulate_spec *spec, int kind, const double *
 		check = spec->t_end > c.t_end && np >= 2 && ehalf > 0 && emax > 4 * ehalf;
 	if (check && emax <= GB_HORIZON_ERROR) {
 		k = check_spec_of(&c);
-		rc = estimate_run(&k, &pk, np, fine2, end2, &g->nfe, err);
+		rc = estimate_run(&k, ck, &pk, np, fine2, end2, &g->nfe, err);
 		if (rc != GB_OK)
 			goto out;
 		state_diffs(fine, fine2, x_end != NULL ? end : NULL, end2, np, 1, d2);
@@ -566,9 +748,9 @@ static long estimate_sections(const gb_simulate_spec *spec, int kind)
 	return (long)fmin((double)N, fmax(4.0, ceil(0.25 * (double)N)));
 }
 
-static gb_status run_with_estimate(const gb_simulate_spec *spec, gb_progress_fn progress,
-				   void *ctx, double lo, double span, double check_below,
-				   gb_simulate_result *res, gb_error *err)
+static gb_status run_with_estimate(const gb_simulate_spec *spec, sim_ck *ck,
+				   gb_progress_fn progress, void *ctx, double lo, double span,
+				   double check_below, gb_simulate_result *res, gb_error *err)
 {
 	long np = estimate_sections(spec, spec->estimate);
 	double w_main = np >= 0 ? 0.6 : 1.0, T = gb_model_period(&spec->model);
@@ -581,14 +763,15 @@ static gb_status run_with_estimate(const gb_simulate_spec *spec, gb_progress_fn 
 		if (probe == NULL)
 			return gb_error_set(err, GB_ENOMEM, "", "out of memory for the error estimate");
 	}
-	rc = integrate(spec, &pm, np, probe, res, err);
+	rc = integrate(spec, ck, &pm, np, probe, res, err);
 	if (rc == GB_OK && np >= 0) {
 		prog_map pc = { progress, ctx, lo + span * w_main, span * (1 - w_main) };
 		int to_end = (double)np * T < spec->t_end * (1 - 1e-12) &&
 			     (spec->estimate == GB_ESTIMATE_FULL || np <= 4);
 
-		rc = estimate(spec, spec->estimate, probe, np, to_end ? res->x + 3 * (res->n - 1)
-			      : NULL, check_below, &pc, &res->global, err);
+		rc = estimate(spec, ck, spec->estimate, probe, np,
+			      to_end ? res->x + 3 * (res->n - 1) : NULL, check_below, &pc,
+			      &res->global, err);
 		if (rc != GB_OK)
 			gb_simulate_result_clear(res);
 	}
@@ -664,8 +847,34 @@ const gb_stepper_type *gb_simulate_pick(double target_error)
 							    : &gb_stepper_dop853;
 }
 
+static gb_status simulate_run(const gb_simulate_spec *spec, sim_ck *ck,
+			       gb_progress_fn progress, void *ctx, gb_simulate_result *res,
+			       gb_error *err);
+
 gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress, void *ctx,
 			  gb_simulate_result *res, gb_error *err)
+{
+	sim_ck ck;
+	gb_status rc;
+
+	memset(&ck, 0, sizeof ck);
+	ck.top = spec;
+	if (spec->resume != NULL && (spec->resume->nruns < 1 ||
+				     spec->resume->nruns > GB_SIM_RUNS_MAX ||
+				     spec->resume->runs == NULL)) {
+		memset(res, 0, sizeof *res);
+		return gb_error_set(err, GB_EINVAL, "resume", "the state to resume from does "
+				    "not fit this run");
+	}
+	rc = simulate_run(spec, spec->save != NULL || spec->resume != NULL ? &ck : NULL,
+			  progress, ctx, res, err);
+	sim_ck_clear(&ck);
+	return rc;
+}
+
+static gb_status simulate_run(const gb_simulate_spec *spec, sim_ck *ck,
+			       gb_progress_fn progress, void *ctx, gb_simulate_result *res,
+			       gb_error *err)
 {
 	gb_simulate_spec s;
 	double target = spec->target_error, t0 = now_s();
@@ -685,7 +894,7 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 		rc = check_spec(&s, err);
 		if (rc != GB_OK)
 			return rc;
-		rc = run_with_estimate(&s, progress, ctx, 0, 1, INFINITY, res, err);
+		rc = run_with_estimate(&s, ck, progress, ctx, 0, 1, INFINITY, res, err);
 		if (rc == GB_OK)
 			rc = make_spectrum(&s, res, err);
 		res->nfe_total = res->stats.nfe + res->global.nfe;
@@ -704,7 +913,7 @@ gb_status gb_simulate_run(const gb_simulate_spec *spec, gb_progress_fn progress,
 		double lo = 1 - pow(0.5, attempt - 1), span = attempt == 4 ? 1 - lo : pow(0.5, attempt);
 		double est;
 
-		rc = run_with_estimate(&s, progress, ctx, lo, span, target, res, err);
+		rc = run_with_estimate(&s, ck, progress, ctx, lo, span, target, res, err);
 		if (rc != GB_OK)
 			return rc;
 		res->attempts = attempt;

@@ -104,6 +104,8 @@ typedef struct gb_simulate_spectrum {
 #define GB_SPECTRUM_MAX_BINS_DEFAULT 2048
 #define GB_SPECTRUM_MAX_BINS_LIMIT 65536
 
+struct gb_sim_snap;
+
 typedef struct gb_simulate_spec {
 	gb_model model;                 /* parameters (checked by gb_simulate_run) */
 	double initial[3];              /* (alpha_dot, beta, beta_dot) at tau = 0 */
@@ -116,6 +118,14 @@ typedef struct gb_simulate_spec {
 	double target_error;            /* > 0: error-targeted mode (method and ode ignored) */
 	int estimate;                   /* a gb_estimate_kind (error-targeted mode: FULL) */
 	gb_simulate_spectrum spectrum;  /* the spectrum asked for (zeroed: none) */
+	/* Checkpoints (NULL: none; see gb_sim_snap below): save(snap, save_ctx) is called
+	 * at every section time a restorable method lands on (borrowed for the call; save
+	 * decides itself, by its clock, whether to keep it); resume: a state save was given
+	 * by an earlier run of this spec, from which the run goes on to the same result, bit
+	 * for bit (the wall times aside). */
+	void (*save)(const struct gb_sim_snap *snap, void *save_ctx);
+	void *save_ctx;
+	const struct gb_sim_snap *resume;
 } gb_simulate_spec;
 
 /*
@@ -199,6 +209,52 @@ typedef struct gb_simulate_result {
 	double *spectrum_x;       /* during the run: the samples (freed once used) */
 	size_t spectrum_n;        /* samples taken */
 } gb_simulate_result;
+
+/*
+ * Checkpoints. A call of gb_simulate_run is a sequence of integrations (the main run,
+ * its companion and check runs, again for each attempt of the error-targeted mode), each
+ * a pure function of its spec. A snapshot holds the output of every integration that
+ * finished (what the call goes on to use: the trajectory, sections, spectrum samples,
+ * counters, and the section states it compares) and the state of the one under way at a
+ * section time: its output so far, its loop (next section, torque piece, the forcing's
+ * base) and its driver (core/ode.h's gb_ode_snap). A resumed call takes the finished
+ * integrations' outputs instead of running them and goes on with the one under way.
+ * Only a restorable method's integration is saved under way (rk4, dopri5, dop853,
+ * taylor; GSL's methods are not: the snapshot of a call then waits for the next
+ * integration of a restorable one, and holds the finished outputs).
+ */
+#define GB_SIM_RUNS_MAX 12        /* integrations of one call: 4 attempts x 3 */
+
+/* One integration: its identity, its output, and (under way) its state. */
+typedef struct gb_sim_run {
+	char method[16];                /* its method's name (checked on resume) */
+	gb_ode_opts ode;                /* its tolerances or step (checked) */
+	double t_end, transient;        /* its times (checked) */
+	size_t cap_points;              /* its arrays' sizes: trajectory samples, */
+	size_t cap_section;             /* section points, */
+	size_t cap_spectrum;            /* spectrum samples, */
+	long cap_probe;                 /* probed section states (the estimate's) */
+	int finished;                   /* 1: done (res is what it returned) */
+	gb_simulate_result res;         /* its output: res.n, n_section, spectrum_n say how
+					 * much of t, x, section_t, section_x, spectrum_x is
+					 * filled (the arrays hold as many); the scalars as the
+					 * run left them (under way: p, E, switches) */
+	double *probe;                  /* the probed states, 3 per section ... */
+	long nprobe;                    /* ... how many are filled */
+	/* under way: */
+	long n;                         /* the next section index to stop at */
+	unsigned long steps;            /* accepted steps so far */
+	long piece;                     /* the torque piece */
+	gb_forcing forcing;             /* sin(eta tau)'s base */
+	gb_ode_snap drv;                /* the driver */
+} gb_sim_run;
+
+/* What save is given and resume takes: runs[0 .. nruns - 2] finished, runs[nruns - 1]
+ * under way (or finished too). Pointers borrowed (save) or the caller's (resume). */
+typedef struct gb_sim_snap {
+	int nruns;                      /* 1 .. GB_SIM_RUNS_MAX */
+	const gb_sim_run *runs;
+} gb_sim_snap;
 
 /*
  * The error-targeted mode's method for a requested error: taylor at errors up to

@@ -163,6 +163,7 @@ static void taylor_dense(const void *state, double theta, double *xout)
 
 const gb_stepper_type gb_stepper_taylor = {
 	.name = "taylor",
+	.restorable = 1,
 	.order = 25,             /* at rtol 1e-10 (the API's default); the order used
 				  * follows rtol: order_for */
 	.adaptive = 1,

@@ -28,6 +28,7 @@
  *     error / 10 the chaotic case took 2 or 3 runs, its first run 2-10 times off).
  */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "core/simulate.h"
@@ -331,8 +332,179 @@ static void check_start_tolerance(void)
 	}
 }
 
+/* ---- checkpoints: a call resumed from a snapshot ends as the uninterrupted one ------ */
+
+#define SNAPS_MAX 400
+
+typedef struct snap_log {
+	int n;                          /* snapshots copied */
+	gb_sim_snap snap[SNAPS_MAX];
+	int runs_at[SNAPS_MAX];         /* the integration under way at each */
+} snap_log;
+
+static double *dup_d(const double *src, size_t n)
+{
+	double *d = malloc((n > 0 ? n : 1) * sizeof *d);
+
+	if (n > 0)
+		memcpy(d, src, n * sizeof *d);
+	return d;
+}
+
+static void log_save(const gb_sim_snap *sn, void *ctx)
+{
+	snap_log *l = ctx;
+	gb_sim_run *runs;
+	int i;
+
+	if (l->n == SNAPS_MAX)
+		return;
+	runs = calloc((size_t)sn->nruns, sizeof *runs);
+	for (i = 0; i < sn->nruns; i++) {
+		gb_sim_run *r = &runs[i];
+		const gb_simulate_result *a = &sn->runs[i].res;
+
+		*r = sn->runs[i];
+		r->res.t = dup_d(a->t, a->n);
+		r->res.x = dup_d(a->x, 3 * a->n);
+		r->res.section_t = dup_d(a->section_t, a->n_section);
+		r->res.section_x = dup_d(a->section_x, 3 * a->n_section);
+		r->res.spectrum_x = dup_d(a->spectrum_x, a->spectrum_n);
+		r->probe = dup_d(sn->runs[i].probe, 3 * (size_t)sn->runs[i].nprobe);
+	}
+	l->snap[l->n].nruns = sn->nruns;
+	l->snap[l->n].runs = runs;
+	l->runs_at[l->n++] = sn->nruns - 1;
+}
+
+static void log_clear(snap_log *l)
+{
+	int k, i;
+
+	for (k = 0; k < l->n; k++) {
+		gb_sim_run *runs = (gb_sim_run *)l->snap[k].runs;
+
+		for (i = 0; i < l->snap[k].nruns; i++) {
+			free(runs[i].res.t);
+			free(runs[i].res.x);
+			free(runs[i].res.section_t);
+			free(runs[i].res.section_x);
+			free(runs[i].res.spectrum_x);
+			free(runs[i].probe);
+		}
+		free(runs);
+	}
+	l->n = 0;
+}
+
+#define SAME_D(a, b) (memcmp(&(a), &(b), sizeof(double)) == 0)
+
+/* Every bit of two results but the wall times; "" or what differs. */
+static const char *same_sim(const gb_simulate_result *a, const gb_simulate_result *b)
+{
+	const gb_global_error *g = &a->global, *h = &b->global;
+
+	if (a->n != b->n || memcmp(a->t, b->t, a->n * sizeof *a->t) != 0 ||
+	    memcmp(a->x, b->x, 3 * a->n * sizeof *a->x) != 0)
+		return "trajectory";
+	if (a->n_section != b->n_section ||
+	    memcmp(a->section_t, b->section_t, a->n_section * sizeof(double)) != 0 ||
+	    memcmp(a->section_x, b->section_x, 3 * a->n_section * sizeof(double)) != 0)
+		return "section";
+	if (a->stats.nfe != b->stats.nfe || a->stats.accepted != b->stats.accepted ||
+	    a->stats.rejected != b->stats.rejected || !SAME_D(a->stats.err_sum, b->stats.err_sum) ||
+	    !SAME_D(a->stats.h_min, b->stats.h_min) || !SAME_D(a->stats.h_max, b->stats.h_max) ||
+	    a->nfe_total != b->nfe_total || a->attempts != b->attempts ||
+	    a->switches != b->switches || !SAME_D(a->ode.rtol, b->ode.rtol))
+		return "counters";
+	if (g->done != h->done || !SAME_D(g->value, h->value) || !SAME_D(g->prefix, h->prefix) ||
+	    !SAME_D(g->companion, h->companion) || g->checked != h->checked ||
+	    !SAME_D(g->check, h->check) || !SAME_D(g->horizon, h->horizon) ||
+	    g->horizon_kind != h->horizon_kind || g->nfe != h->nfe ||
+	    a->target_met != b->target_met || a->unmet != b->unmet)
+		return "global error";
+	if (!SAME_D(a->p.max_abs, b->p.max_abs) || !SAME_D(a->E.max_abs, b->E.max_abs))
+		return "invariants";
+	if (a->has_spectrum != b->has_spectrum || (a->has_spectrum &&
+	    (a->spectrum.n_bins != b->spectrum.n_bins ||
+	     memcmp(a->spectrum.psd, b->spectrum.psd, a->spectrum.n_bins * sizeof(double)) != 0)))
+		return "spectrum";
+	return "";
+}
+
+/*
+ * Two calls, each run once uninterrupted with a save hook that copies every snapshot,
+ * then resumed from snapshots early, in the middle and late (in different integrations):
+ * the error-targeted mode (taylor, its companion and the dop853 check run over 16 T, a
+ * spectrum, a transient of 2 T) and rk4 (h = 0.05, 12 T) with the prefix estimate. Each resumed call
+ * gives every bit of the uninterrupted result (not the wall times); a snapshot of one
+ * call offered to another (other tolerances) is refused (EINVAL at "resume").
+ */
+static void check_resume(void)
+{
+	static snap_log l;
+	int c;
+
+	for (c = 0; c < 2; c++) {
+		gb_simulate_spec s;
+		gb_simulate_result ref, r;
+		gb_error err = {0};
+		int pick[3], j;
+
+		spec_init(&s, c == 0 ? 16 : 12);
+		s.transient = 2 * gb_model_period(&s.model);
+		if (c == 0) {
+			s.target_error = 1e-7;
+			s.spectrum.samples = 1024;
+			s.spectrum.component = 1;
+			s.spectrum.segments = 1;
+			s.spectrum.max_bins = 64;
+		} else {
+			s.method = &gb_stepper_rk4;
+			s.ode.h = 0.05;
+			s.estimate = GB_ESTIMATE_PREFIX;
+		}
+		s.save = log_save;
+		s.save_ctx = &l;
+		GB_CHECK(gb_simulate_run(&s, NULL, NULL, &ref, &err) == GB_OK, "call %d: %s", c,
+			 err.msg);
+		s.save = NULL;
+		GB_CHECK(l.n >= 6, "call %d: %d snapshots", c, l.n);
+		if (l.n < 6)
+			continue;
+		printf("resume, call %d: %d snapshots over %d integrations\n", c, l.n,
+		       l.runs_at[l.n - 1] + 1);
+		pick[0] = 1;
+		pick[1] = l.n / 2;
+		pick[2] = l.n - 2;
+		for (j = 0; j < 3; j++) {
+			s.resume = &l.snap[pick[j]];
+			memset(&err, 0, sizeof err);
+			GB_CHECK(gb_simulate_run(&s, NULL, NULL, &r, &err) == GB_OK, "call %d resumed "
+				 "at snapshot %d: %s", c, pick[j], err.msg);
+			GB_CHECK(strcmp(same_sim(&ref, &r), "") == 0, "call %d resumed at snapshot %d "
+				 "(integration %d): same result (%s differ)", c, pick[j],
+				 l.runs_at[pick[j]], same_sim(&ref, &r));
+			gb_simulate_result_clear(&r);
+		}
+		GB_CHECK(c == 1 || l.runs_at[l.n - 2] > 0, "the snapshots span integrations");
+		/* another call's state: refused */
+		s.resume = &l.snap[pick[1]];
+		s.ode.h = 0.04;
+		s.target_error = c == 0 ? 2e-7 : 0;
+		memset(&err, 0, sizeof err);
+		GB_CHECK(gb_simulate_run(&s, NULL, NULL, &r, &err) == GB_EINVAL &&
+			 strcmp(err.field, "resume") == 0, "call %d: another call's snapshot "
+			 "refused at resume (%s)", c, err.field);
+		gb_simulate_result_clear(&r);
+		gb_simulate_result_clear(&ref);
+		log_clear(&l);
+	}
+}
+
 int main(void)
 {
+	check_resume();
 	check_start_tolerance();
 	check_pick();
 	check_invariants();
