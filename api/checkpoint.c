@@ -8,7 +8,9 @@
  *     monodromy, the bifurcations, the step size and the counters), taken at the start of
  *     a step along a branch; what comes before the continuation (the solution and its
  *     orbit, a tenth of the work or less) is computed again, the same bits;
- *   - a simulate run (core/simulate.h's gb_sim_snap), see simulate_ckpt.c.
+ *   - a simulate run (core/simulate.h's gb_sim_snap: the outputs of the integrations
+ *     that finished, and the one under way at a section time with its output so far and
+ *     its driver), saved by the restorable methods (rk4, dopri5, dop853, taylor) only.
  *
  * Format: as wire.c's, the raw bytes of the C structs (exact, cheap, valid for this build
  * only), after a header (magic, what the state is of, the sizes of the structs), with
@@ -270,5 +272,173 @@ void gb_ckpt_cont_clear(gb_ckpt_cont *k)
 	gb_cont_result_clear(&k->res);
 	free(k->buf);
 	free(k->dn);
+	memset(k, 0, sizeof *k);
+}
+
+/* ---- the simulate run --------------------------------------------------------------- */
+
+static void gb_ckpt_sim_encode(const gb_sim_snap *sn, gb_wire *w)
+{
+	int32_t nruns = sn->nruns;
+	int i;
+
+	gb_ckpt_header_put(w, GB_CKPT_SIM, sizeof(gb_sim_run), sizeof(gb_simulate_result));
+	gb_wire_put(w, &nruns, sizeof nruns);
+	for (i = 0; i < sn->nruns; i++) {
+		const gb_sim_run *r = &sn->runs[i];
+
+		gb_wire_put(w, r, sizeof *r);
+		gb_wire_put(w, r->res.t, r->res.n * sizeof(double));
+		gb_wire_put(w, r->res.x, 3 * r->res.n * sizeof(double));
+		gb_wire_put(w, r->res.section_t, r->res.n_section * sizeof(double));
+		gb_wire_put(w, r->res.section_x, 3 * r->res.n_section * sizeof(double));
+		gb_wire_put(w, r->res.spectrum_x, r->res.spectrum_n * sizeof(double));
+		gb_wire_put(w, r->probe, 3 * (size_t)r->nprobe * sizeof(double));
+	}
+}
+
+/* n doubles of r into *out (malloc'd; NULL for n = 0); -1 on a short read or ENOMEM. */
+static int gb_ckpt_doubles(gb_wire_rd *r, size_t n, double **out)
+{
+	*out = NULL;
+	if (n == 0)
+		return 0;
+	if (!gb_wire_has(r, n, sizeof(double)) || (*out = malloc(n * sizeof **out)) == NULL)
+		return -1;
+	return gb_wire_get(r, *out, n * sizeof **out);
+}
+
+static void gb_ckpt_sim_runs_free(gb_sim_run *runs, int n)
+{
+	int i;
+
+	for (i = 0; runs != NULL && i < n; i++) {
+		free(runs[i].res.t);
+		free(runs[i].res.x);
+		free(runs[i].res.section_t);
+		free(runs[i].res.section_x);
+		free(runs[i].res.spectrum_x);
+		free(runs[i].probe);
+	}
+	free(runs);
+}
+
+/* The bytes into k's runs; 0, or -1 for bytes that are not a simulate run's state (core
+ * checks each integration against the run's own: EINVAL at "resume"). */
+static int gb_ckpt_sim_decode(const void *bytes, size_t len, gb_ckpt_sim *k)
+{
+	gb_wire_rd r = { bytes, len, 0, 0 };
+	int32_t nruns;
+	int i;
+
+	if (gb_ckpt_header_get(&r, GB_CKPT_SIM, sizeof(gb_sim_run),
+			       sizeof(gb_simulate_result)) != 0 ||
+	    gb_wire_get(&r, &nruns, sizeof nruns) != 0 || nruns < 1 ||
+	    nruns > GB_SIM_RUNS_MAX || !gb_wire_has(&r, (size_t)nruns, sizeof(gb_sim_run)))
+		return -1;
+	k->runs = calloc((size_t)nruns, sizeof *k->runs);
+	if (k->runs == NULL)
+		return -1;
+	k->nruns = nruns;
+	for (i = 0; i < nruns; i++) {
+		gb_sim_run *u = &k->runs[i];
+		gb_simulate_result *res = &u->res;
+
+		if (gb_wire_get(&r, u, sizeof *u) != 0)
+			return -1;
+		/* the pointers of the raw bytes are meaningless: none until read */
+		res->t = res->x = res->section_t = res->section_x = res->spectrum_x = NULL;
+		memset(&res->spectrum, 0, sizeof res->spectrum);
+		res->has_spectrum = 0;
+		res->method = NULL;
+		res->global.check_method = NULL;
+		u->probe = NULL;
+		u->method[sizeof u->method - 1] = '\0';
+		if (res->n > u->cap_points || res->n_section > u->cap_section ||
+		    res->spectrum_n > u->cap_spectrum || u->nprobe < 0 ||
+		    u->nprobe > u->cap_probe ||
+		    gb_ckpt_doubles(&r, res->n, &res->t) || gb_ckpt_doubles(&r, 3 * res->n, &res->x) ||
+		    gb_ckpt_doubles(&r, res->n_section, &res->section_t) ||
+		    gb_ckpt_doubles(&r, 3 * res->n_section, &res->section_x) ||
+		    gb_ckpt_doubles(&r, res->spectrum_n, &res->spectrum_x) ||
+		    gb_ckpt_doubles(&r, 3 * (size_t)u->nprobe, &u->probe))
+			return -1;
+	}
+	k->snap.nruns = nruns;
+	k->snap.runs = k->runs;
+	return r.at == len ? 0 : -1;
+}
+
+/* gb_simulate_spec.save: the state as bytes to the sink, when a save is due. */
+static void gb_ckpt_sim_save(const gb_sim_snap *sn, void *ctx)
+{
+	gb_ckpt_sim *k = ctx;
+	gb_wire w;
+
+	if (!gb_ckpt_due(&k->clock))
+		return;
+	gb_wire_init(&w);
+	gb_ckpt_sim_encode(sn, &w);
+	if (!w.failed) {
+		gb_report_checkpoint(k->rp, k->rctx, w.s, w.len);
+		k->clock.saves++;
+	}
+	gb_wire_clear(&w);
+}
+
+void gb_ckpt_sim_init(gb_ckpt_sim *k, gb_simulate_spec *s, gb_progress_fn rp, void *rctx)
+{
+	size_t len;
+	const void *bytes;
+
+	memset(k, 0, sizeof *k);
+	k->rp = rp;
+	k->rctx = rctx;
+	gb_ckpt_clock_start(&k->clock, gb_report_ckpt_every(rp, rctx));
+	if (k->clock.every > 0) {
+		s->save = gb_ckpt_sim_save;
+		s->save_ctx = k;
+	}
+	bytes = gb_report_resume(rp, rctx, &len);
+	if (bytes == NULL)
+		return;
+	if (gb_ckpt_sim_decode(bytes, len, k) == 0) {
+		s->resume = &k->snap;
+		k->resumed = 1;
+		return;
+	}
+	gb_ckpt_sim_runs_free(k->runs, k->nruns);
+	k->runs = NULL;
+	k->nruns = 0;
+	gb_report_note(rp, rctx, "its checkpoint (%zu bytes) is not one of this job's run: it "
+		       "runs from the start", len);
+}
+
+void gb_ckpt_sim_resumed(gb_ckpt_sim *k, const gb_error *err, gb_status rc)
+{
+	const gb_sim_run *u;
+	unsigned long nfe = 0;
+	int i;
+
+	if (!k->resumed)
+		return;
+	if (rc == GB_EINVAL && strcmp(err->field, "resume") == 0) {
+		gb_report_note(k->rp, k->rctx, "its checkpoint does not fit this job's run: it "
+			       "runs from the start");
+		return;
+	}
+	for (i = 0; i < k->nruns; i++) {
+		u = &k->runs[i];
+		nfe += u->finished ? u->res.stats.nfe : u->drv.stats.nfe;
+	}
+	u = &k->runs[k->nruns - 1];
+	gb_report_note(k->rp, k->rctx, "resumed from a checkpoint: %d integrations (%lu RHS "
+		       "evaluations) made by an earlier attempt, the last at tau %.17g",
+		       k->nruns, nfe, u->finished ? u->t_end : u->drv.t);
+}
+
+void gb_ckpt_sim_clear(gb_ckpt_sim *k)
+{
+	gb_ckpt_sim_runs_free(k->runs, k->nruns);
 	memset(k, 0, sizeof *k);
 }

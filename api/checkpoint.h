@@ -10,6 +10,7 @@
 
 #include "api/internal.h"
 #include "core/continuation.h"
+#include "core/simulate.h"
 
 /* What a checkpoint's bytes hold (their header's tag). */
 enum { GB_CKPT_CONT = 1, GB_CKPT_SIM = 2 };
@@ -51,5 +52,20 @@ void gb_ckpt_cont_init(gb_ckpt_cont *k, gb_cont_spec *s, gb_progress_fn rp, void
  * or that the state did not fit (none when there was no resume). */
 void gb_ckpt_cont_resumed(gb_ckpt_cont *k, const gb_error *err, gb_status rc);
 void gb_ckpt_cont_clear(gb_ckpt_cont *k);
+
+/* The checkpoints of one simulate run, as those of a continuation. */
+typedef struct gb_ckpt_sim {
+	gb_progress_fn rp;       /* the task's report pair (its sink) */
+	void *rctx;
+	gb_ckpt_clock clock;     /* when to save */
+	int resumed;             /* s->resume was set from the sink's bytes */
+	gb_sim_snap snap;        /* the decoded state (pointing into runs) */
+	gb_sim_run *runs;        /* its integrations (owned, with their arrays) */
+	int nruns;
+} gb_ckpt_sim;
+
+void gb_ckpt_sim_init(gb_ckpt_sim *k, gb_simulate_spec *s, gb_progress_fn rp, void *rctx);
+void gb_ckpt_sim_resumed(gb_ckpt_sim *k, const gb_error *err, gb_status rc);
+void gb_ckpt_sim_clear(gb_ckpt_sim *k);
 
 #endif

@@ -18,6 +18,7 @@
  * for byte (tests/api/test_stream.c).
  */
 #include "api/desc.h"
+#include "api/checkpoint.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -623,6 +624,8 @@ static gb_status gb_sim_task(const void *spec, size_t i, gb_progress_fn progress
 {
 	const gb_simulate_job *sj = spec;
 	gb_simulate_result *res = calloc(1, sizeof *res);
+	gb_simulate_spec s = sj->spec;
+	gb_ckpt_sim ck;
 	gb_error err;
 	gb_status rc;
 
@@ -633,7 +636,16 @@ static gb_status gb_sim_task(const void *spec, size_t i, gb_progress_fn progress
 		return GB_ENOMEM;
 	}
 	memset(&err, 0, sizeof err);
-	rc = gb_simulate_run(&sj->spec, progress, ctx, res, &err);
+	gb_ckpt_sim_init(&ck, &s, progress, ctx);    /* the sink's checkpoints, if any */
+	rc = gb_simulate_run(&s, progress, ctx, res, &err);
+	gb_ckpt_sim_resumed(&ck, &err, rc);
+	if (rc == GB_EINVAL && s.resume != NULL && strcmp(err.field, "resume") == 0) {
+		/* a state that does not fit: from the start */
+		memset(&err, 0, sizeof err);
+		s.resume = NULL;
+		rc = gb_simulate_run(&s, progress, ctx, res, &err);
+	}
+	gb_ckpt_sim_clear(&ck);
 	if (rc != GB_OK) {
 		free(res);
 		return gb_core_failed(rc, &err, p);

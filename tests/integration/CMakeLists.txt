@@ -11,7 +11,7 @@ if(TARGET gimbal)
       service 90
       events 120
       cancel 90
-      restart 300
+      restart 480
       run 60
       accuracy 90
       stability 60

@@ -10,8 +10,9 @@ test_restart.py: nothing accepted is lost.
   store-full problem, the daemon goes on serving and running jobs that fit, the job is not
   rerun after a restart, and the store passes its integrity check;
 - a long single-task job keeps a checkpoint of its state (--checkpoint-ms): kill -9 of
-  the daemon once a checkpoint row is in the store, in an ihb continuation, and a restart
-  goes on from it (the log says what it took over: points and flows made by the earlier
+  the daemon once a checkpoint row is in the store, in an ihb continuation and in a long
+  simulate run (error-targeted: taylor, companion, check, spectrum), and a restart goes on
+  from it (the log says what it took over: flows or RHS evaluations made by the earlier
   attempt, > 0), the result is the same bytes as `gimbal run` but the cost block's times,
   and the row is gone once the job is done;
 - results persist across a clean restart (GET result gives the same bytes, POST is
@@ -208,11 +209,17 @@ def checkpoint_rows(db, job):
         con.close()
 
 
+# A simulate run of ~0.7 s of CPU in the error-targeted mode (taylor, its companion and
+# the dop853 check run over 1200 T) with a spectrum.
+LONG_SIM = {"kind": "simulate", "model": {"gamma": 2.7}, "t_end": {"periods": 1200},
+            "integrator": {"error": 1e-8}, "output": {"spectrum": {"samples": 16384}}}
+
+
 class Checkpoints(unittest.TestCase):
     def kill9_resumes(self, spec, what, pattern):
         # The kill follows the first checkpoint row seen in the store (polled every 10 ms),
         # not a time: a checkpoint is kept after 100 ms of the run, when (wall >= CPU) at
-        # most 0.1 s of its >= 1.4 s of CPU are done, however fast or slow the machine.
+        # most 0.1 s of its >= 0.7 s of CPU are done, however fast or slow the machine.
         d = harness.Daemon(self, workers=1, extra=["--checkpoint-ms", "100"]).start()
         _, _, doc = d.submit(spec)
         job = doc["id"]
@@ -246,6 +253,11 @@ class Checkpoints(unittest.TestCase):
     def test_kill9_resumes_continuation(self):
         self.kill9_resumes(CONT, "ihb continuation",
                            r"resumed from a checkpoint: \d+ points and (\d+) flows")
+
+
+    def test_kill9_resumes_simulate(self):
+        self.kill9_resumes(LONG_SIM, "simulate run",
+                           r"resumed from a checkpoint: \d+ integrations \((\d+) RHS")
 
 
 class StoreFull(unittest.TestCase):
