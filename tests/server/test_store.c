@@ -580,6 +580,40 @@ static void test_tasks(gb_store *s)
 	free(y);
 }
 
+/* Checkpoint rows: put, replace, read back the last bytes, one row per job; a row whose
+ * bytes no longer hash to its hash reads as none; clear. */
+static void test_checkpoints(gb_store *s, const char *db)
+{
+	char a[GB_ID_LEN + 1], b[GB_ID_LEN + 1], *x = gb_bytes(70000, 3), *y = gb_bytes(11, 5);
+	void *got = NULL;
+	size_t len = 0;
+	sqlite3 *raw = NULL;
+
+	gb_id(a, 911);
+	gb_id(b, 912);
+	GB_CHECK(gb_store_ckpt_get(s, a, &got, &len) == GB_STORE_NONE && got == NULL,
+		 "no checkpoint yet");
+	GB_CHECK(gb_store_ckpt_put(s, a, x, 70000) == GB_STORE_OK, "put");
+	GB_CHECK(gb_store_ckpt_put(s, a, y, 11) == GB_STORE_OK, "replace");
+	GB_CHECK(gb_store_ckpt_put(s, b, x, 70000) == GB_STORE_OK, "put other job");
+	GB_CHECK(gb_store_ckpt_get(s, a, &got, &len) == GB_STORE_OK && len == 11 &&
+		 memcmp(got, y, 11) == 0, "the last bytes (%zu)", len);
+	free(got);
+	got = NULL;
+	/* bytes changed behind the store's back: not offered */
+	GB_CHECK(sqlite3_open(db, &raw) == SQLITE_OK &&
+		 sqlite3_exec(raw, "UPDATE checkpoints SET state = x'00' WHERE job != ''", NULL,
+			      NULL, NULL) == SQLITE_OK, "corrupt the rows");
+	sqlite3_close(raw);
+	GB_CHECK(gb_store_ckpt_get(s, b, &got, &len) == GB_STORE_NONE && got == NULL,
+		 "a corrupt checkpoint reads as none");
+	GB_CHECK(gb_store_ckpt_clear(s, a) == GB_STORE_OK && gb_store_ckpt_clear(s, a) ==
+		 GB_STORE_OK, "clear, and clear of nothing");
+	GB_CHECK(gb_store_ckpt_get(s, a, &got, &len) == GB_STORE_NONE, "cleared");
+	free(x);
+	free(y);
+}
+
 int main(void)
 {
 	char path[] = "/tmp/gimbal-test-store-XXXXXX", db[64], side[80], err[256];
@@ -599,6 +633,7 @@ int main(void)
 		test_sizes(s);
 		test_not_done(s);
 		test_tasks(s);
+		test_checkpoints(s, db);
 		test_put_failed(s);
 	}
 	gb_store_free(s);
