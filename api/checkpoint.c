@@ -357,7 +357,8 @@ static int gb_ckpt_sim_decode(const void *bytes, size_t len, gb_ckpt_sim *k)
 		if (res->n > u->cap_points || res->n_section > u->cap_section ||
 		    res->spectrum_n > u->cap_spectrum || u->nprobe < 0 ||
 		    u->nprobe > u->cap_probe ||
-		    gb_ckpt_doubles(&r, res->n, &res->t) || gb_ckpt_doubles(&r, 3 * res->n, &res->x) ||
+		    gb_ckpt_doubles(&r, res->n, &res->t) ||
+		    gb_ckpt_doubles(&r, 3 * res->n, &res->x) ||
 		    gb_ckpt_doubles(&r, res->n_section, &res->section_t) ||
 		    gb_ckpt_doubles(&r, 3 * res->n_section, &res->section_x) ||
 		    gb_ckpt_doubles(&r, res->spectrum_n, &res->spectrum_x) ||
