@@ -1645,6 +1645,8 @@ typedef struct hc_ctx {
 	void *pctx;                 /* its context */
 	double f;                   /* the fraction done (points made) */
 	int stopped;                /* progress asked to stop: every solve fails */
+	gb_cont_point *p0;          /* side 1: the finished side 0 (checkpoints) ... */
+	int n0, e0;                 /* ... its points and end */
 } hc_ctx;
 
 /* The check inside the assemblies, LUs and integrations: once progress asked to stop,
@@ -1908,7 +1910,7 @@ static void hc_detect(hc_ctx *c, const double *ya, const double *yb, const doubl
  */
 static gb_status hc_side(hc_ctx *c, const double *y0, const double *t0, gb_cont_point *pts,
 			 int *np, int *end, int sidx, int *bside, gb_progress_fn progress,
-			 void *ctx, int *done)
+			 void *ctx, int *done, const gb_ihb_cont_snap *rs)
 {
 	const gb_ihb_cont_spec *s = c->s;
 	const size_t n = c->n;
@@ -1932,9 +1934,26 @@ static gb_status hc_side(hc_ctx *c, const double *y0, const double *t0, gb_cont_
 	memcpy(t, t0, n * sizeof *t);
 	memset(ep, 0, n * sizeof *ep);
 	ep[n - 1] = 1;
+	if (rs != NULL) {          /* pts[0 .. rs->np - 1] are the resumed ones */
+		memcpy(y, rs->y, n * sizeof *y);
+		memcpy(t, rs->t, n * sizeof *t);
+		ds = rs->ds;
+		*np = rs->np;
+		*done = rs->done;
+	}
 	while (*np < s->max_points) {
 		double v = 0, cs = 0, bound = NAN, dist = 0;
 		int it, ok;
+
+		if (s->save != NULL) {
+			gb_ihb_cont_snap snap = { .side = sidx, .np = *np, .pts = pts,
+						  .n0 = c->n0, .e0 = c->e0,
+						  .p0 = sidx == 1 ? c->p0 : NULL, .n = n, .y = y,
+						  .t = t, .ds = ds, .done = *done, .bside = bside,
+						  .res = c->res };
+
+			s->save(&snap, s->save_ctx);
+		}
 
 		c->f = fmin((double)++*done / (2.0 * s->max_points), 1.0);
 		if (hc_check_fn(c->f, c)) {
@@ -2051,9 +2070,22 @@ static gb_status hc_merge(gb_cont_result *res, const gb_cont_point *p0, int n0, 
 	return GB_OK;
 }
 
+/* Is rs a state of a run of s (with c's unknowns)? */
+static int hc_snap_fits(const gb_ihb_cont_spec *s, const hc_ctx *c, const gb_ihb_cont_snap *rs)
+{
+	const gb_cont_result *r = rs->res;
+
+	return r != NULL && rs->pts != NULL && rs->y != NULL && rs->t != NULL &&
+	       rs->bside != NULL && rs->n == c->n && (rs->side == 0 || rs->side == 1) &&
+	       rs->np >= 1 && rs->np <= s->max_points && rs->ds > 0 && isfinite(rs->ds) &&
+	       r->nbif >= 0 && r->nbif <= GB_CONT_BIF_MAX &&
+	       (rs->side == 0 || (rs->p0 != NULL && rs->n0 >= 1 && rs->n0 <= s->max_points));
+}
+
 gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, void *ctx,
 			  gb_cont_result *res, gb_error *err)
 {
+	const gb_ihb_cont_snap *rs = s->resume;
 	hc_ctx c;
 	double t_start = hb_now(), *y0 = NULL, *tp = NULL, *tm = NULL, *ep = NULL;
 	gb_cont_point *p0 = NULL, *p1 = NULL;
@@ -2128,9 +2160,37 @@ gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, vo
 	p0[0].tan[3] = tm[c.n - 1];
 	p1[0] = p0[0];
 	p1[0].tan[3] = tp[c.n - 1];
-	rc = hc_side(&c, y0, tm, p0, &n0, &e0, 0, bside, progress, ctx, &done);
+	if (rs != NULL) {
+		/* Resumed: the start was made again (the same bits); the state from here. */
+		if (!hc_snap_fits(s, &c, rs)) {
+			rc = gb_error_set(err, GB_EINVAL, "resume", "the state to resume from does "
+					  "not fit this continuation");
+			goto out;
+		}
+		res->nbif = rs->res->nbif;
+		memcpy(res->bif, rs->res->bif, (size_t)res->nbif * sizeof *res->bif);
+		memcpy(bside, rs->bside, (size_t)res->nbif * sizeof *bside);
+		res->dropped = rs->res->dropped;
+		res->maps = rs->res->maps;
+		res->stats = rs->res->stats;
+		if (rs->side == 0) {
+			memcpy(p0, rs->pts, (size_t)rs->np * sizeof *p0);
+		} else {
+			memcpy(p0, rs->p0, (size_t)rs->n0 * sizeof *p0);
+			memcpy(p1, rs->pts, (size_t)rs->np * sizeof *p1);
+			n0 = rs->n0;
+			e0 = rs->e0;
+		}
+	}
+	c.p0 = p0;
+	rc = GB_OK;
+	if (rs == NULL || rs->side == 0)
+		rc = hc_side(&c, y0, tm, p0, &n0, &e0, 0, bside, progress, ctx, &done, rs);
+	c.n0 = n0;
+	c.e0 = e0;
 	if (rc == GB_OK)
-		rc = hc_side(&c, y0, tp, p1, &n1, &e1, 1, bside, progress, ctx, &done);
+		rc = hc_side(&c, y0, tp, p1, &n1, &e1, 1, bside, progress, ctx, &done,
+			     rs != NULL && rs->side == 1 ? rs : NULL);
 	if (rc == GB_ECANCELED)
 		gb_error_set(err, rc, "", "cancelled");
 	else if (rc == GB_ENOMEM)

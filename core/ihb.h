@@ -263,6 +263,8 @@ gb_status gb_ihb_guess_trajectory_torque(const gb_model *m, const gb_torque *tor
  * Returns as gb_cont_run (the result, freed by gb_cont_result_clear, also after a failure;
  * GB_ENOCONV when the start does not converge). Thread-safety: as gb_ihb_run.
  */
+struct gb_ihb_cont_snap;
+
 typedef struct gb_ihb_cont_spec {
 	gb_model model;                 /* parameters; gamma holds the start */
 	double from, to;                /* bounds on gamma, from < to, the start inside */
@@ -280,7 +282,29 @@ typedef struct gb_ihb_cont_spec {
 	gb_ode_opts ode;                /* its tolerances */
 	gb_torque torque;               /* open-loop torque (zeroed: none), as in
 					 * gb_ihb_spec (gb_ihb_torque_check at N) */
+	/* Checkpoints, as gb_cont_spec's (NULL: none): save at the start of every step
+	 * along a side with the run's state; resume from one (the start is corrected
+	 * again, the same bits, then the side under way goes on from the state). */
+	void (*save)(const struct gb_ihb_cont_snap *snap, void *save_ctx);
+	void *save_ctx;
+	const struct gb_ihb_cont_snap *resume;
 } gb_ihb_cont_spec;
+
+/* The state of gb_ihb_cont_run at the start of a step along a side. */
+typedef struct gb_ihb_cont_snap {
+	int side;                       /* 0: the side from the start's tangent towards
+					 * lower gamma, 1: the other (side 0 finished) */
+	int np;                         /* points of the side under way, >= 1 */
+	gb_cont_point *pts;             /* them (pts[0] the start) */
+	int n0, e0;                     /* side 1: side 0's points and end */
+	gb_cont_point *p0;              /* side 1: those n0 points (side 0: NULL) */
+	size_t n;                       /* unknowns 2 (2 N + 1) + 1 */
+	double *y, *t;                  /* the current point (z, gamma) and unit tangent */
+	double ds;                      /* the next arclength step */
+	int done;                       /* steps begun (progress) */
+	int *bside;                     /* the side of each bifurcation found (res->nbif) */
+	gb_cont_result *res;            /* the bifurcations and counters so far (no branch) */
+} gb_ihb_cont_snap;
 
 gb_status gb_ihb_cont_run(const gb_ihb_cont_spec *s, gb_progress_fn progress, void *ctx,
 			  gb_cont_result *res, gb_error *err);

@@ -154,6 +154,141 @@ static void check_points(const gb_model *m0, const gb_cont_result *r, double pd)
 	printf("  %d points: |IHB - shooting| / tail at most %.3g\n", br->n, worst);
 }
 
+/* ---- checkpoints: a run resumed from a snapshot ends as the uninterrupted one ------ */
+
+typedef struct ck_copy {
+	gb_ihb_cont_snap snap;
+	gb_cont_result res;
+	gb_cont_point *pts, *p0;
+	double *y, *t;
+	int bside[GB_CONT_BIF_MAX];
+	int taken;
+} ck_copy;
+
+typedef struct ck_catch {
+	int calls[2];                   /* save calls by side */
+	int at;                         /* copy the at-th of each side */
+	ck_copy copy[2];
+} ck_catch;
+
+static void ck_save(const gb_ihb_cont_snap *sn, void *ctx)
+{
+	ck_catch *k = ctx;
+	ck_copy *c = &k->copy[sn->side];
+
+	if (++k->calls[sn->side] != k->at || c->taken)
+		return;
+	c->snap = *sn;
+	c->res = *sn->res;
+	c->pts = malloc((size_t)sn->np * sizeof *c->pts);
+	memcpy(c->pts, sn->pts, (size_t)sn->np * sizeof *c->pts);
+	if (sn->p0 != NULL) {
+		c->p0 = malloc((size_t)sn->n0 * sizeof *c->p0);
+		memcpy(c->p0, sn->p0, (size_t)sn->n0 * sizeof *c->p0);
+	}
+	c->y = malloc(sn->n * sizeof *c->y);
+	c->t = malloc(sn->n * sizeof *c->t);
+	memcpy(c->y, sn->y, sn->n * sizeof *c->y);
+	memcpy(c->t, sn->t, sn->n * sizeof *c->t);
+	memcpy(c->bside, sn->bside, (size_t)sn->res->nbif * sizeof *c->bside);
+	c->snap.res = &c->res;
+	c->snap.pts = c->pts;
+	c->snap.p0 = c->p0;
+	c->snap.y = c->y;
+	c->snap.t = c->t;
+	c->snap.bside = c->bside;
+	c->taken = 1;
+}
+
+/* Every bit of two branches and their bifurcations (not the wall time): 1 when equal. */
+static int same_cont(const gb_cont_result *a, const gb_cont_result *b)
+{
+	int k;
+
+	if (a->nbranch != b->nbranch || a->nbif != b->nbif || a->maps != b->maps ||
+	    a->stats.nfe != b->stats.nfe || a->br[0].n != b->br[0].n ||
+	    a->br[0].end[0] != b->br[0].end[0] || a->br[0].end[1] != b->br[0].end[1])
+		return 0;
+	for (k = 0; k < a->br[0].n; k++) {
+		const gb_cont_point *x = &a->br[0].pt[k], *y = &b->br[0].pt[k];
+
+		if (memcmp(&x->p, &y->p, sizeof x->p) || memcmp(x->x, y->x, sizeof x->x) ||
+		    memcmp(x->mult, y->mult, sizeof x->mult) || memcmp(&x->s, &y->s, sizeof x->s) ||
+		    memcmp(x->tan, y->tan, sizeof x->tan) || memcmp(&x->tail, &y->tail, sizeof x->tail) ||
+		    x->stable != y->stable || x->iterations != y->iterations)
+			return 0;
+	}
+	for (k = 0; k < a->nbif; k++)
+		if (memcmp(&a->bif[k].at.p, &b->bif[k].at.p, sizeof(double)) ||
+		    memcmp(a->bif[k].mult, b->bif[k].mult, sizeof a->bif[k].mult) ||
+		    a->bif[k].between != b->bif[k].between || a->bif[k].type != b->bif[k].type)
+			return 0;
+	return 1;
+}
+
+/*
+ * The branch at N = 64 over [3.075, 3.09] (a period doubling), uninterrupted with a save
+ * hook that copies its state at the 3rd step of each side; resumed from each copy, the
+ * same bits (points, bifurcation, counters), with fewer monodromies of its own.
+ */
+static void check_resume(const gb_model *m)
+{
+	static ck_catch k;
+	gb_ihb_cont_spec s;
+	gb_cont_result r, r2;
+	gb_error err = {0};
+	const int N = 64;
+	double *g = malloc(2 * (size_t)(2 * N + 1) * sizeof *g);
+	long w = 0;
+	int side;
+
+	GB_CHECK(gb_ihb_guess_trajectory(m, x0, 300, 1, N, &gb_stepper_dop853, &opts, g, &w,
+					 NULL, NULL, NULL, &err) == GB_OK, "guess: %s", err.msg);
+	memset(&k, 0, sizeof k);
+	k.at = 3;
+	memset(&s, 0, sizeof s);
+	s.model = *m;
+	s.from = 3.075;
+	s.to = 3.09;
+	s.q = 1;
+	s.N = N;
+	s.winding = w;
+	s.start = g;
+	s.max_points = 100;
+	s.dp_max = 0.004;
+	s.tol = 1e-9;
+	s.method = &gb_stepper_dop853;
+	s.ode = opts;
+	s.save = ck_save;
+	s.save_ctx = &k;
+	GB_CHECK(gb_ihb_cont_run(&s, NULL, NULL, &r, &err) == GB_OK, "uninterrupted: %s",
+		 err.msg);
+	printf("resume at N %d: %d points, %d bifurcations, %lu monodromies; saves by side %d "
+	       "%d\n", N, r.br[0].n, r.nbif, r.maps, k.calls[0], k.calls[1]);
+	s.save = NULL;
+	for (side = 0; side < 2; side++) {
+		ck_copy *c = &k.copy[side];
+
+		GB_CHECK(c->taken, "a snapshot of side %d", side);
+		if (!c->taken)
+			continue;
+		s.resume = &c->snap;
+		memset(&err, 0, sizeof err);
+		GB_CHECK(gb_ihb_cont_run(&s, NULL, NULL, &r2, &err) == GB_OK, "resumed on side %d: "
+			 "%s", side, err.msg);
+		GB_CHECK(same_cont(&r, &r2), "resumed on side %d: the same bits", side);
+		GB_CHECK(c->res.maps > 0 && c->res.maps < r.maps, "side %d: the snapshot had made "
+			 "%lu of %lu monodromies", side, c->res.maps, r.maps);
+		gb_cont_result_clear(&r2);
+		free(c->pts);
+		free(c->p0);
+		free(c->y);
+		free(c->t);
+	}
+	gb_cont_result_clear(&r);
+	free(g);
+}
+
 int main(void)
 {
 	gb_model m;
@@ -164,6 +299,7 @@ int main(void)
 
 	gb_model_init_paper(&m);
 	m.gamma = 3.08;
+	check_resume(&m);
 	ps = shooting_pd(&m);
 	p192 = ihb_branch(&m, 192, &r);
 	GB_CHECK_ABS(p192, ps, 1e-4, "N 192: the period-doubling gamma against shooting");
