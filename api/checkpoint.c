@@ -8,6 +8,9 @@
  *     monodromy, the bifurcations, the step size and the counters), taken at the start of
  *     a step along a branch; what comes before the continuation (the solution and its
  *     orbit, a tenth of the work or less) is computed again, the same bits;
+ *   - an ihb job's continuation on the IHB equations (core/ihb.h's gb_ihb_cont_snap: the
+ *     side under way with its current coefficients and tangent, the finished side, the
+ *     bifurcations and counters), the same way;
  *   - a simulate run (core/simulate.h's gb_sim_snap: the outputs of the integrations
  *     that finished, and the one under way at a section time with its output so far and
  *     its driver), saved by the restorable methods (rk4, dopri5, dop853, taylor) only.
@@ -441,5 +444,144 @@ void gb_ckpt_sim_resumed(gb_ckpt_sim *k, const gb_error *err, gb_status rc)
 void gb_ckpt_sim_clear(gb_ckpt_sim *k)
 {
 	gb_ckpt_sim_runs_free(k->runs, k->nruns);
+	memset(k, 0, sizeof *k);
+}
+
+/* ---- the continuation on the IHB equations ----------------------------------------- */
+
+static void gb_ckpt_ihbc_encode(const gb_ihb_cont_snap *sn, gb_wire *w)
+{
+	const gb_cont_result *r = sn->res;
+	int32_t ints[6] = { sn->side, sn->np, sn->n0, sn->e0, sn->done, r->nbif };
+	uint64_t n = sn->n;
+
+	gb_ckpt_header_put(w, GB_CKPT_IHBC, sizeof(gb_cont_point), sizeof(gb_cont_bif));
+	gb_wire_put(w, ints, sizeof ints);
+	gb_wire_put(w, &n, sizeof n);
+	gb_wire_put(w, &sn->ds, sizeof sn->ds);
+	gb_wire_put(w, &r->dropped, sizeof r->dropped);
+	gb_wire_put(w, &r->maps, sizeof r->maps);
+	gb_wire_put(w, &r->stats, sizeof r->stats);
+	gb_wire_put(w, r->bif, (size_t)r->nbif * sizeof *r->bif);
+	gb_wire_put(w, sn->bside, (size_t)r->nbif * sizeof *sn->bside);
+	gb_wire_put(w, sn->pts, (size_t)sn->np * sizeof *sn->pts);
+	if (sn->side == 1)
+		gb_wire_put(w, sn->p0, (size_t)sn->n0 * sizeof *sn->p0);
+	gb_wire_put(w, sn->y, sn->n * sizeof *sn->y);
+	gb_wire_put(w, sn->t, sn->n * sizeof *sn->t);
+}
+
+static int gb_ckpt_ihbc_decode(const void *bytes, size_t len, const gb_ihb_cont_spec *s,
+			       gb_ckpt_ihbc *k)
+{
+	gb_wire_rd r = { bytes, len, 0, 0 };
+	gb_ihb_cont_snap *sn = &k->snap;
+	gb_cont_result *res = &k->res;
+	int32_t ints[6];
+	uint64_t n;
+
+	memset(sn, 0, sizeof *sn);
+	sn->res = res;
+	sn->bside = k->bside;
+	if (gb_ckpt_header_get(&r, GB_CKPT_IHBC, sizeof(gb_cont_point), sizeof(gb_cont_bif)) ||
+	    gb_wire_get(&r, ints, sizeof ints) != 0 || gb_wire_get(&r, &n, sizeof n) != 0)
+		return -1;
+	sn->side = ints[0];
+	sn->np = ints[1];
+	sn->n0 = ints[2];
+	sn->e0 = ints[3];
+	sn->done = ints[4];
+	res->nbif = ints[5];
+	sn->n = (size_t)n;
+	if ((sn->side != 0 && sn->side != 1) || sn->np < 1 || sn->np > s->max_points ||
+	    res->nbif < 0 || res->nbif > GB_CONT_BIF_MAX ||
+	    n != 2 * (uint64_t)(2 * s->N + 1) + 1 ||
+	    (sn->side == 1 && (sn->n0 < 1 || sn->n0 > s->max_points)))
+		return -1;
+	if (gb_wire_get(&r, &sn->ds, sizeof sn->ds) ||
+	    gb_wire_get(&r, &res->dropped, sizeof res->dropped) ||
+	    gb_wire_get(&r, &res->maps, sizeof res->maps) ||
+	    gb_wire_get(&r, &res->stats, sizeof res->stats) ||
+	    gb_wire_get(&r, res->bif, (size_t)res->nbif * sizeof *res->bif) ||
+	    gb_wire_get(&r, k->bside, (size_t)res->nbif * sizeof *k->bside))
+		return -1;
+	sn->pts = k->pts = gb_ckpt_points(&r, sn->np, sn->np);
+	if (sn->pts == NULL)
+		return -1;
+	if (sn->side == 1 && (sn->p0 = k->p0 = gb_ckpt_points(&r, sn->n0, sn->n0)) == NULL)
+		return -1;
+	if (gb_ckpt_doubles(&r, sn->n, &k->y) || gb_ckpt_doubles(&r, sn->n, &k->t))
+		return -1;
+	sn->y = k->y;
+	sn->t = k->t;
+	return r.at == len ? 0 : -1;
+}
+
+static void gb_ckpt_ihbc_save(const gb_ihb_cont_snap *sn, void *ctx)
+{
+	gb_ckpt_ihbc *k = ctx;
+	gb_wire w;
+
+	if (!gb_ckpt_due(&k->clock))
+		return;
+	gb_wire_init(&w);
+	gb_ckpt_ihbc_encode(sn, &w);
+	if (!w.failed) {
+		gb_report_checkpoint(k->rp, k->rctx, w.s, w.len);
+		k->clock.saves++;
+	}
+	gb_wire_clear(&w);
+}
+
+void gb_ckpt_ihbc_init(gb_ckpt_ihbc *k, gb_ihb_cont_spec *s, gb_progress_fn rp, void *rctx)
+{
+	size_t len;
+	const void *bytes;
+
+	memset(k, 0, sizeof *k);
+	k->rp = rp;
+	k->rctx = rctx;
+	gb_ckpt_clock_start(&k->clock, gb_report_ckpt_every(rp, rctx));
+	if (k->clock.every > 0) {
+		s->save = gb_ckpt_ihbc_save;
+		s->save_ctx = k;
+	}
+	bytes = gb_report_resume(rp, rctx, &len);
+	if (bytes == NULL)
+		return;
+	if (gb_ckpt_ihbc_decode(bytes, len, s, k) == 0) {
+		s->resume = &k->snap;
+		k->resumed = 1;
+		return;
+	}
+	free(k->pts);
+	free(k->p0);
+	free(k->y);
+	free(k->t);
+	k->pts = k->p0 = NULL;
+	k->y = k->t = NULL;
+	gb_report_note(rp, rctx, "its checkpoint (%zu bytes) is not one of this job's "
+		       "continuation: it runs from the start", len);
+}
+
+void gb_ckpt_ihbc_resumed(gb_ckpt_ihbc *k, const gb_error *err, gb_status rc)
+{
+	if (!k->resumed)
+		return;
+	if (rc == GB_EINVAL && strcmp(err->field, "resume") == 0)
+		gb_report_note(k->rp, k->rctx, "its checkpoint does not fit this job's "
+			       "continuation: it runs from the start");
+	else
+		gb_report_note(k->rp, k->rctx, "resumed from a checkpoint: %d steps and %lu "
+			       "monodromies of the continuation on the ihb equations made by an "
+			       "earlier attempt", k->snap.done, k->res.maps);
+}
+
+void gb_ckpt_ihbc_clear(gb_ckpt_ihbc *k)
+{
+	free(k->pts);
+	free(k->p0);
+	free(k->y);
+	free(k->t);
 	memset(k, 0, sizeof *k);
 }

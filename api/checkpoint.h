@@ -10,10 +10,11 @@
 
 #include "api/internal.h"
 #include "core/continuation.h"
+#include "core/ihb.h"
 #include "core/simulate.h"
 
 /* What a checkpoint's bytes hold (their header's tag). */
-enum { GB_CKPT_CONT = 1, GB_CKPT_SIM = 2 };
+enum { GB_CKPT_CONT = 1, GB_CKPT_SIM = 2, GB_CKPT_IHBC = 3 };
 
 /* The header of a checkpoint: magic, tag and two struct sizes of this build; get: 0 when
  * the bytes start with exactly that header, else -1. */
@@ -52,6 +53,23 @@ void gb_ckpt_cont_init(gb_ckpt_cont *k, gb_cont_spec *s, gb_progress_fn rp, void
  * or that the state did not fit (none when there was no resume). */
 void gb_ckpt_cont_resumed(gb_ckpt_cont *k, const gb_error *err, gb_status rc);
 void gb_ckpt_cont_clear(gb_ckpt_cont *k);
+
+/* The checkpoints of one continuation on the IHB equations, as those above. */
+typedef struct gb_ckpt_ihbc {
+	gb_progress_fn rp;       /* the task's report pair (its sink) */
+	void *rctx;
+	gb_ckpt_clock clock;     /* when to save */
+	int resumed;             /* s->resume was set from the sink's bytes */
+	gb_ihb_cont_snap snap;   /* the decoded state (pointing into the arrays below) */
+	gb_cont_result res;      /* its bifurcations and counters */
+	gb_cont_point *pts, *p0; /* its points (owned) */
+	double *y, *t;           /* its point and tangent (owned) */
+	int bside[GB_CONT_BIF_MAX];
+} gb_ckpt_ihbc;
+
+void gb_ckpt_ihbc_init(gb_ckpt_ihbc *k, gb_ihb_cont_spec *s, gb_progress_fn rp, void *rctx);
+void gb_ckpt_ihbc_resumed(gb_ckpt_ihbc *k, const gb_error *err, gb_status rc);
+void gb_ckpt_ihbc_clear(gb_ckpt_ihbc *k);
 
 /* The checkpoints of one simulate run, as those of a continuation. */
 typedef struct gb_ckpt_sim {

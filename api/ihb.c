@@ -650,6 +650,7 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 
 	if (j->cont_ihb) {
 		gb_ihb_cont_spec h;
+		gb_ckpt_ihbc hk;
 
 		/* Each point costs ~ 4 dense LUs of 2 (2 N + 1) + 1: 0.5 s at N = 256. */
 		if (o->ihb.N > GB_IHBJ_CONT_NMAX)
@@ -670,7 +671,17 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 		h.method = j->integ.method;
 		h.ode = j->integ.ode;
 		h.torque = j->torque_on;
+		gb_ckpt_ihbc_init(&hk, &h, rp, rctx);
 		rc = gb_ihb_cont_run(&h, progress, ctx, &o->cont, err);
+		gb_ckpt_ihbc_resumed(&hk, err, rc);
+		if (rc == GB_EINVAL && h.resume != NULL && strcmp(err->field, "resume") == 0) {
+			/* a state that does not fit: from the start */
+			gb_cont_result_clear(&o->cont);
+			memset(err, 0, sizeof *err);
+			h.resume = NULL;
+			rc = gb_ihb_cont_run(&h, progress, ctx, &o->cont, err);
+		}
+		gb_ckpt_ihbc_clear(&hk);
 		o->nfe += o->cont.stats.nfe;
 		o->wall_s += o->cont.wall_s;
 		if (rc == GB_OK)

@@ -10,8 +10,8 @@ test_restart.py: nothing accepted is lost.
   store-full problem, the daemon goes on serving and running jobs that fit, the job is not
   rerun after a restart, and the store passes its integrity check;
 - a long single-task job keeps a checkpoint of its state (--checkpoint-ms): kill -9 of
-  the daemon once a checkpoint row is in the store, in an ihb continuation and in a long
-  simulate run (error-targeted: taylor, companion, check, spectrum), and a restart goes on
+  the daemon once a checkpoint row is in the store, in an ihb continuation (on the
+  shooting equations, and on the ihb equations) and in a long simulate run (error-targeted: taylor, companion, check, spectrum), and a restart goes on
   from it (the log says what it took over: flows or RHS evaluations made by the earlier
   attempt, > 0), the result is the same bytes as `gimbal run` but the cost block's times,
   and the row is gone once the job is done;
@@ -209,6 +209,12 @@ def checkpoint_rows(db, job):
         con.close()
 
 
+# The same on the IHB equations at N = 96 (~1 s of CPU, half of it the continuation): the
+# period doubling of R- near 3.084.
+CONT_IHB = {"kind": "ihb", "model": {"gamma": 3.08}, "q": 1, "harmonics": 96,
+            "initial": [-0.025557110792, -0.205927904987, -0.143875517766], "max_points": 2,
+            "continuation": {"from": 3.078, "to": 3.09, "on": "ihb"}}
+
 # A simulate run of ~0.7 s of CPU in the error-targeted mode (taylor, its companion and
 # the dop853 check run over 1200 T) with a spectrum.
 LONG_SIM = {"kind": "simulate", "model": {"gamma": 2.7}, "t_end": {"periods": 1200},
@@ -254,6 +260,10 @@ class Checkpoints(unittest.TestCase):
         self.kill9_resumes(CONT, "ihb continuation",
                            r"resumed from a checkpoint: \d+ points and (\d+) flows")
 
+
+    def test_kill9_resumes_continuation_on_ihb(self):
+        self.kill9_resumes(CONT_IHB, "ihb continuation on the ihb equations",
+                           r"resumed from a checkpoint: \d+ steps and (\d+) monodromies")
 
     def test_kill9_resumes_simulate(self):
         self.kill9_resumes(LONG_SIM, "simulate run",
