@@ -388,10 +388,15 @@ static gb_status integrate(const gb_simulate_spec *spec, sim_ck *ck, const prog_
 		k = rs->res.n;
 		nsec = rs->res.n_section;
 		ks = rs->res.spectrum_n;
-		memcpy(res->t, rs->res.t, k * sizeof *res->t);
-		memcpy(res->x, rs->res.x, 3 * k * sizeof *res->x);
-		memcpy(res->section_t, rs->res.section_t, nsec * sizeof *res->section_t);
-		memcpy(res->section_x, rs->res.section_x, 3 * nsec * sizeof *res->section_x);
+		if (k > 0) {    /* (a resumed array of no element is NULL) */
+			memcpy(res->t, rs->res.t, k * sizeof *res->t);
+			memcpy(res->x, rs->res.x, 3 * k * sizeof *res->x);
+		}
+		if (nsec > 0) {
+			memcpy(res->section_t, rs->res.section_t, nsec * sizeof *res->section_t);
+			memcpy(res->section_x, rs->res.section_x,
+			       3 * nsec * sizeof *res->section_x);
+		}
 		if (ks > 0)
 			memcpy(res->spectrum_x, rs->res.spectrum_x, ks * sizeof *res->spectrum_x);
 		if (rs->nprobe > 0)

@@ -140,8 +140,8 @@ static void check_job(const char *what, const char *spec, const keep *other)
 		GB_CHECK(bad != NULL, "%s: foreign bytes %d: runs", what, j);
 		if (bad != NULL) {
 			no_times(bad);
-			GB_CHECK(strcmp(bad, plain) == 0, "%s: foreign bytes %d: from the start, the "
-				 "same text", what, j);
+			GB_CHECK(strcmp(bad, plain) == 0, "%s: foreign bytes %d: from the start, "
+				 "the same text", what, j);
 			GB_CHECK(strstr(r.note, "runs from the start") != NULL, "%s: foreign bytes "
 				 "%d noted (%s)", what, j, r.note);
 		}
