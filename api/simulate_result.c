@@ -18,6 +18,7 @@
  * for byte (tests/api/test_stream.c).
  */
 #include "api/desc.h"
+#include "api/checkpoint.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -625,6 +626,7 @@ static gb_status gb_sim_task(const void *spec, size_t i, gb_progress_fn progress
 	gb_simulate_result *res = calloc(1, sizeof *res);
 	gb_report_to to = { progress, ctx };
 	gb_simulate_spec s = sj->spec;
+	gb_ckpt_sim ck;
 	gb_error err;
 	gb_status rc;
 
@@ -637,7 +639,16 @@ static gb_status gb_sim_task(const void *spec, size_t i, gb_progress_fn progress
 	memset(&err, 0, sizeof err);
 	s.stage = gb_report_core_stage;   /* the stages and periods, for the event stream */
 	s.stage_ctx = &to;
+	gb_ckpt_sim_init(&ck, &s, progress, ctx);    /* the sink's checkpoints, if any */
 	rc = gb_simulate_run(&s, progress, ctx, res, &err);
+	gb_ckpt_sim_resumed(&ck, &err, rc);
+	if (rc == GB_EINVAL && s.resume != NULL && strcmp(err.field, "resume") == 0) {
+		/* a state that does not fit: from the start */
+		memset(&err, 0, sizeof err);
+		s.resume = NULL;
+		rc = gb_simulate_run(&s, progress, ctx, res, &err);
+	}
+	gb_ckpt_sim_clear(&ck);
 	if (rc != GB_OK) {
 		free(res);
 		return gb_core_failed(rc, &err, p);
