@@ -194,12 +194,39 @@ typedef struct gb_lya_prog {
 	gb_progress_fn fn;
 	void *ctx;
 	size_t k, n;
+	const gb_lyapunov_spec *one;   /* a single run: its stages and periods (else NULL) */
 } gb_lya_prog;
+
+/*
+ * A single run's stage and forcing period from its fraction f: gb_lyapunov_run gives the
+ * transient the share tr = P_tr / (P_tr + 4 (P_align + P)) of its fraction (its periods,
+ * state alone, cost about a quarter of a tangent period) and the tangent periods the
+ * rest, in proportion; so below tr the period is P_tr f / tr ("transient"), above it
+ * P_tr + (P_align + P) (f - tr) / (1 - tr) ("exponents"). test_partial checks it.
+ */
+static void gb_lya_one_stage(const gb_lyapunov_spec *s, double f, gb_progress_fn fn,
+			     void *ctx)
+{
+	double tr = (double)s->transient_periods /
+		    (double)(s->transient_periods + 4 * (s->align_periods + s->periods));
+
+	if (s->transient_periods > 0 && f < tr) {
+		gb_report_stage(fn, ctx, "transient", NULL, 0);
+		gb_report_period(fn, ctx, (double)s->transient_periods * f / tr);
+	} else {
+		gb_report_stage(fn, ctx, "exponents", NULL, 0);
+		gb_report_period(fn, ctx, (double)s->transient_periods +
+				 (double)(s->align_periods + s->periods) *
+				 (tr < 1 ? fmax(0.0, f - tr) / (1 - tr) : 0));
+	}
+}
 
 static int gb_lya_progress(double f, void *ctx)
 {
 	gb_lya_prog *b = ctx;
 
+	if (b->one != NULL)
+		gb_lya_one_stage(b->one, f, b->fn, b->ctx);
 	return b->fn(((double)b->k + f) / (double)b->n, b->ctx);
 }
 
@@ -238,7 +265,7 @@ static gb_status gb_lya_task(const void *spec, size_t i, gb_progress_fn progress
 {
 	const gb_lya_job *j = spec;
 	gb_lya_out *o = calloc(1, sizeof *o);
-	gb_lya_prog bp = { progress, ctx, 0, 1 };
+	gb_lya_prog bp = { progress, ctx, 0, 1, NULL };
 	gb_lyapunov_spec s;
 	gb_error err = {0};
 	gb_status rc = GB_OK;
@@ -290,6 +317,8 @@ static gb_status gb_lya_task(const void *spec, size_t i, gb_progress_fn progress
 		for (k = 0; rc == GB_OK && k < o->count; k++)
 			gb_lya_report(j, o, k, progress, ctx);
 	}
+	if (!j->has_sweep)
+		bp.one = &s;
 	for (k = 0; !batched && k < o->count && rc == GB_OK; k++) {
 		bp.k = k;
 		if (j->has_sweep) {

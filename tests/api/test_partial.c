@@ -426,6 +426,40 @@ static void test_unit_items(const char *spec, const char *what)
 	gb_job_free(job);
 }
 
+/*
+ * lyapunov, one run (no sweep): "transient" over its 60 state-only periods, then
+ * "exponents" over align_periods + periods (10 + 200); the period never goes back, stays
+ * below 60 in the transient, within [60, 270] after it, and reaches the end at the last
+ * call's fraction (the fraction's share of the transient, api/lyapunov.c, inverted).
+ */
+static void test_lyapunov_stages(void)
+{
+	static const char spec[] = "{\"kind\":\"lyapunov\",\"transient_periods\":60,"
+		"\"align_periods\":10,\"periods\":200,\"integrator\":{\"method\":\"rk4\","
+		"\"h\":0.0020943951023931952}}";
+	static watch w;
+	double prev = -1;
+	int tr, ex, ok_range = 1, mono = 1;
+	size_t k;
+
+	if (watch_task(spec, 0, &w) != 0)
+		return;
+	tr = watch_find(&w, "transient");
+	ex = watch_find(&w, "exponents");
+	GB_CHECK(w.nstage == 2 && tr == 0 && ex == 1, "lyapunov: stages transient, exponents "
+		 "(%d stages, first %s)", w.nstage, w.nstage > 0 ? w.order[0] : "none");
+	for (k = 0; k < w.n; k++) {
+		if ((w.at[k] == tr && !(w.per[k] >= 0 && w.per[k] < 60 + 1e-9)) ||
+		    (w.at[k] == ex && !(w.per[k] >= 60 - 1e-9 && w.per[k] <= 270 + 1e-9)))
+			ok_range = 0;
+		if (w.per[k] < prev - 1e-9)
+			mono = 0;
+		prev = w.per[k];
+	}
+	GB_CHECK(w.n >= 2 && ok_range && mono, "lyapunov: transient below 60 T, exponents "
+		 "from 60 T to 270 T, never going back (%zu calls)", w.n);
+}
+
 int main(void)
 {
 	test_bifurcation_fixed();
@@ -441,5 +475,6 @@ int main(void)
 			"stability chart");
 	test_simulate_stages();
 	test_control_stages();
+	test_lyapunov_stages();
 	return gb_test_done();
 }

@@ -553,10 +553,11 @@ static int batched_rows(const bcase *c, int json, int quick)
 			       sc[i].wall, ba[i].wall, sc[i].wall / ba[i].wall, vs);
 		else
 			printf("%-13s batched  rtol %8.1e  error %9.2e (scalar %9.2e)  %9.4f cpu ms/traj "
-			       "(scalar %9.4f)  %5.2fx at equal tol, %sx at equal error  [%d lanes, "
+			       "(scalar %9.4f)  %5.2fx at equal tol, %s%s at equal error  [%d lanes, "
 			       "%s]\n", c->name, ba[i].tol, ba[i].error, sc[i].error,
-			       1e3 * ba[i].wall, 1e3 * sc[i].wall, sc[i].wall / ba[i].wall, vs, BL,
-			       gb_batch_isa_str(st.isa));
+			       1e3 * ba[i].wall, 1e3 * sc[i].wall, sc[i].wall / ba[i].wall,
+			       isfinite(at) ? vs : "no figure (error outside the scalar curve)",
+			       isfinite(at) ? "x" : "", BL, gb_batch_isa_str(st.isa));
 	}
 	rc = 0;
 done:
