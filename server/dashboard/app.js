@@ -266,6 +266,10 @@
 			if (cb.checked) setAt(spec, cb.dataset.toggle, {});
 		for (const f of fieldsOf(formKind)) {
 			if (toggledOff(f.p)) continue;
+			if (f.only) {   /* a union member's field: only with that member's type */
+				const sel = $(inputId(f.only.sel));
+				if (sel && sel.value !== "" && !f.only.values.includes(sel.value)) continue;
+			}
 			/* a field not on the page (an event of the form left before a kind's switch
 			 * rendered its fields) holds nothing */
 			if (!$(inputId(f.p, f.type === "state" ? 0 : undefined))) continue;

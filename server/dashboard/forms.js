@@ -96,11 +96,18 @@
 	/* The union of a oneOf's object schemas: their properties in first-seen order, the
 	 * enums of a property named in several of them joined. */
 	function union(doc, alts) {
-		const props = {}, hints = {};
+		const props = {}, hints = {}, owners = {};
+		let typed = true;
 		for (const alt of alts) {
 			const r = resolve(doc, alt);
 			if (!r.schema.properties) continue;
+			/* the member's `type` values, so that a field is sent only with them */
+			const t = own(r.schema.properties, "type") ? resolve(doc, r.schema.properties.type).schema : null;
+			const tv = t === null ? null : Array.isArray(t.enum) ? t.enum : own(t, "const") ? [t.const] : null;
+			if (tv === null) typed = false;
 			for (const [k, v] of Object.entries(r.hints)) if (!own(hints, k)) hints[k] = v;
+			for (const k of Object.keys(r.schema.properties))
+				if (tv !== null) owners[k] = (owners[k] || []).concat(tv.map(String));
 			for (const [k, v] of Object.entries(r.schema.properties)) {
 				if (!own(props, k)) {
 					props[k] = v;
@@ -115,7 +122,7 @@
 				}
 			}
 		}
-		return { type: "object", properties: props, [HINT]: hints };
+		return { type: "object", properties: props, [HINT]: hints, owners: typed ? owners : null };
 	}
 
 	function isState(s) {
@@ -208,11 +215,14 @@
 					alts.map((a) => resolve(doc, a).schema).find((a) => a.type === "number") : undefined;
 				if (num) {
 					s = Object.assign({}, num, s.description ? { description: s.description } : {});
-				} else if (Array.isArray(alts) && !s.properties) {
+				}
+				let owners = null;
+				if (!num && Array.isArray(alts) && !s.properties) {
 					const u = union(doc, alts);
 					if (Object.keys(u.properties).length > 0) {
 						h = Object.assign({}, u[HINT], h);
 						s = Object.assign({}, s, { type: "object", properties: u.properties });
+						owners = u.owners;
 					}
 				}
 				if (s.properties && typeof s.properties === "object" && (s.type === "object" || s.type === undefined)) {
@@ -226,6 +236,15 @@
 					const nFields = form.fields.length, nToggles = form.toggles.length;
 					if (node.toggle) form.toggles.push(p);
 					place(s.properties, p, node);
+					/* a union's own fields: sent only while its `type` is one of the
+					 * members that have them (a box left ticked by a preset of another
+					 * member is not sent to this one) */
+					if (owners !== null)
+						for (let i = nFields; i < form.fields.length; i++) {
+							const f = form.fields[i], name = f.p.slice(p.length + 1);
+							if (name !== "type" && !name.includes("/") && own(owners, name))
+								f.only = { sel: p + "/type", values: owners[name] };
+						}
 					if (count(node) === 0) {           /* nothing the form can hold */
 						form.fields.length = nFields;
 						form.toggles.length = nToggles;

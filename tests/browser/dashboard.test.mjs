@@ -709,6 +709,18 @@ test("control (issue 13): a delayed feedback run's plots and judgement, and an e
 		formSpecs[pid] = spec;
 	}
 	assert.equal(formSpecs["ctl-sec12"].strategy.sampled, true, "section 12's form sends the sampled law");
+	/* a box of one member left ticked is not sent to another: section 12's preset, then
+	 * the strategy switched to dither, sends no `sampled` (the service would refuse it) */
+	{
+		await page.selectOption("#preset", "ctl-sec12");
+		await page.selectOption("#f_strategy_type", "dither");
+		const spec = await page.evaluate(() => window.gimbalDashboard.formSpec());
+		assert.equal(spec.strategy.type, "dither");
+		assert.ok(!("sampled" in spec.strategy) && !("x_s" in spec.strategy), JSON.stringify(spec.strategy));
+		const r = await api("POST", "/v1/jobs", spec);
+		assert.ok(r.status === 200 || r.status === 202, "the switched form's spec is taken: " + JSON.stringify(r.doc));
+		await api("DELETE", "/v1/jobs/" + r.doc.id);
+	}
 	/* section 12's preset as the form sends it runs to a settled mu: the sampled law on
 	 * gamma toward beta_dot(nT) = 0.2557, the R+ 1T orbit's at gamma 3 (read to 4 digits,
 	 * so mu* = 3 to 1e-5; measured 2.9999993), mu's drift over the last period below 1e-9
