@@ -641,9 +641,46 @@ static gb_status gb_ihbj_cont_check(const gb_ihbj *j, gb_progress_fn progress, v
 
 /* The branches from the solution's section point. rp, rctx: the task's report pair (its
  * sink's checkpoints: the continuation on the shooting equations keeps them). */
+/*
+ * The stage of a continuation with the continued parameter's value at each step (the
+ * core's save hook, called at every step along a branch with the points so far), ahead
+ * of the checkpoint's own hook when one is kept (save, save_ctx: NULL when none). It
+ * only reads the snapshot: the run is the same with or without it.
+ */
+typedef struct gb_ihbj_watch {
+	gb_progress_fn rp;          /* the task's report pair (its sink) */
+	void *rctx;
+	const char *param;          /* the continued parameter's name */
+	void (*cont_save)(const gb_cont_snap *snap, void *ctx);
+	void (*ihbc_save)(const gb_ihb_cont_snap *snap, void *ctx);
+	void *save_ctx;
+} gb_ihbj_watch;
+
+static void gb_ihbj_watch_cont(const gb_cont_snap *sn, void *ctx)
+{
+	const gb_ihbj_watch *w = ctx;
+
+	if (sn->n >= 1)
+		gb_report_stage(w->rp, w->rctx, "continuation", w->param, sn->buf[sn->n - 1].p);
+	if (w->cont_save != NULL)
+		w->cont_save(sn, w->save_ctx);
+}
+
+static void gb_ihbj_watch_ihbc(const gb_ihb_cont_snap *sn, void *ctx)
+{
+	const gb_ihbj_watch *w = ctx;
+
+	if (sn->np >= 1)
+		gb_report_stage(w->rp, w->rctx, "continuation", w->param, sn->pts[sn->np - 1].p);
+	if (w->ihbc_save != NULL)
+		w->ihbc_save(sn, w->save_ctx);
+}
+
 static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *ctx,
 			      gb_progress_fn rp, void *rctx, gb_ihbj_out *o, gb_error *err)
 {
+	gb_ihbj_watch w = { rp, rctx, gb_model_field_names[j->cont_parameter], NULL, NULL,
+			    NULL };
 	gb_ckpt_cont ck;
 	gb_cont_spec s;
 	gb_status rc;
@@ -672,6 +709,10 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 		h.ode = j->integ.ode;
 		h.torque = j->torque_on;
 		gb_ckpt_ihbc_init(&hk, &h, rp, rctx);
+		w.ihbc_save = h.save;       /* the checkpoints' hook, if any, after the stage */
+		w.save_ctx = h.save_ctx;
+		h.save = gb_ihbj_watch_ihbc;
+		h.save_ctx = &w;
 		rc = gb_ihb_cont_run(&h, progress, ctx, &o->cont, err);
 		gb_ckpt_ihbc_resumed(&hk, err, rc);
 		if (rc == GB_EINVAL && h.resume != NULL && strcmp(err->field, "resume") == 0) {
@@ -704,6 +745,10 @@ static gb_status gb_ihbj_cont(const gb_ihbj *j, gb_progress_fn progress, void *c
 	s.ode = j->integ.ode;
 	s.torque = j->torque_on;
 	gb_ckpt_cont_init(&ck, &s, rp, rctx);
+	w.cont_save = s.save;               /* the checkpoints' hook, if any, after the stage */
+	w.save_ctx = s.save_ctx;
+	s.save = gb_ihbj_watch_cont;
+	s.save_ctx = &w;
 	rc = gb_cont_run(&s, progress, ctx, &o->cont, err);
 	gb_ckpt_cont_resumed(&ck, err, rc);
 	if (rc == GB_EINVAL && s.resume != NULL && strcmp(err->field, "resume") == 0) {

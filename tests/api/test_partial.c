@@ -460,6 +460,60 @@ static void test_lyapunov_stages(void)
 		 "from 60 T to 270 T, never going back (%zu calls)", w.n);
 }
 
+/* A continuation's stages: the continued parameter's value at each step. */
+typedef struct cont_log {
+	int n, other;               /* "continuation" reports with gamma, with anything else */
+	double lo, hi, first;
+} cont_log;
+
+static void cont_on_stage(const char *stage, const char *param, double value, void *ctx)
+{
+	cont_log *c = ctx;
+
+	if (strcmp(stage, "continuation") != 0 || param == NULL)
+		return;
+	if (strcmp(param, "gamma") != 0) {
+		c->other++;
+		return;
+	}
+	if (c->n++ == 0)
+		c->lo = c->hi = c->first = value;
+	c->lo = fmin(c->lo, value);
+	c->hi = fmax(c->hi, value);
+}
+
+/*
+ * ihb continuation (shooting, R- from gamma 2.95 over [2.86, 3.08], 20 points at most):
+ * its "continuation" stage names gamma with the value of each step's last point, so the
+ * values lie in the continued range, start at the solution's gamma and move along it.
+ */
+static void test_continuation_stages(void)
+{
+	static const char spec[] = "{\"kind\":\"ihb\",\"method\":\"shooting\",\"model\":"
+		"{\"gamma\":2.95},\"initial\":[-2,-3,-3],\"max_points\":4,\"integrator\":"
+		"{\"method\":\"dop853\",\"rtol\":1e-8},\"continuation\":{\"parameter\":\"gamma\","
+		"\"from\":2.86,\"to\":3.08,\"max_points\":20,\"max_period\":1}}";
+	cont_log c = { 0, 0, 0, 0, 0 };
+	gb_task_sink sink = { .stage = cont_on_stage, .ctx = &c };
+	gb_task_result *res = NULL;
+	gb_problem p;
+	gb_job *job = gb_job_parse(spec, strlen(spec), &p);
+
+	GB_CHECK(job != NULL, "continuation spec parses: %s", job ? "" : p.detail);
+	if (job == NULL)
+		return;
+	GB_CHECK(gb_job_run_task_sink(job, 0, NULL, NULL, &sink, &res, &p) == GB_OK,
+		 "continuation runs: %s", p.detail);
+	GB_CHECK(c.n >= 3 && c.other == 0, "continuation: %d stage reports at gamma (%d with "
+		 "another parameter)", c.n, c.other);
+	GB_CHECK(fabs(c.first - 2.95) < 1e-9, "the first value is the solution's gamma: %.12g",
+		 c.first);
+	GB_CHECK(c.lo >= 2.86 - 1e-9 && c.hi <= 3.08 + 1e-9 && c.hi - c.lo > 1e-3,
+		 "the values move inside [2.86, 3.08]: [%.6g, %.6g]", c.lo, c.hi);
+	gb_task_result_free(res);
+	gb_job_free(job);
+}
+
 int main(void)
 {
 	test_bifurcation_fixed();
@@ -476,5 +530,6 @@ int main(void)
 	test_simulate_stages();
 	test_control_stages();
 	test_lyapunov_stages();
+	test_continuation_stages();
 	return gb_test_done();
 }
