@@ -77,6 +77,16 @@ void gb_ckpt_clock_start(gb_ckpt_clock *c, double every)
 	c->saves = 0;
 }
 
+/* The save hooks' end: an encoded state w to the sink (counted), then w cleared. */
+static void gb_ckpt_keep(gb_progress_fn rp, void *rctx, gb_ckpt_clock *c, gb_wire *w)
+{
+	if (!w->failed) {
+		gb_report_checkpoint(rp, rctx, w->s, w->len);
+		c->saves++;
+	}
+	gb_wire_clear(w);
+}
+
 /* ---- the continuation ----------------------------------------------------------- */
 
 /* The points of branch k that a snapshot holds. */
@@ -221,11 +231,7 @@ static void gb_ckpt_cont_save(const gb_cont_snap *sn, void *ctx)
 		return;
 	gb_wire_init(&w);
 	gb_ckpt_cont_encode(sn, &w);
-	if (!w.failed) {
-		gb_report_checkpoint(k->rp, k->rctx, w.s, w.len);
-		k->clock.saves++;
-	}
-	gb_wire_clear(&w);
+	gb_ckpt_keep(k->rp, k->rctx, &k->clock, &w);
 }
 
 void gb_ckpt_cont_init(gb_ckpt_cont *k, gb_cont_spec *s, gb_progress_fn rp, void *rctx)
@@ -383,11 +389,7 @@ static void gb_ckpt_sim_save(const gb_sim_snap *sn, void *ctx)
 		return;
 	gb_wire_init(&w);
 	gb_ckpt_sim_encode(sn, &w);
-	if (!w.failed) {
-		gb_report_checkpoint(k->rp, k->rctx, w.s, w.len);
-		k->clock.saves++;
-	}
-	gb_wire_clear(&w);
+	gb_ckpt_keep(k->rp, k->rctx, &k->clock, &w);
 }
 
 void gb_ckpt_sim_init(gb_ckpt_sim *k, gb_simulate_spec *s, gb_progress_fn rp, void *rctx)
@@ -526,11 +528,7 @@ static void gb_ckpt_ihbc_save(const gb_ihb_cont_snap *sn, void *ctx)
 		return;
 	gb_wire_init(&w);
 	gb_ckpt_ihbc_encode(sn, &w);
-	if (!w.failed) {
-		gb_report_checkpoint(k->rp, k->rctx, w.s, w.len);
-		k->clock.saves++;
-	}
-	gb_wire_clear(&w);
+	gb_ckpt_keep(k->rp, k->rctx, &k->clock, &w);
 }
 
 void gb_ckpt_ihbc_init(gb_ckpt_ihbc *k, gb_ihb_cont_spec *s, gb_progress_fn rp, void *rctx)
