@@ -53,6 +53,11 @@ int gb_doc_status(gb_buf *b, const gb_row *r, double progress, int cached, int w
 	gb_doc_time(b, "created_at", r->created_at);
 	gb_doc_time(b, "started_at", r->started_at);
 	gb_doc_time(b, "finished_at", r->finished_at);
+	if (r->owner[0] != '\0') {   /* run outside the daemon (store.h "Owned rows") */
+		gb_buf_puts(b, ",\"owner\":");
+		gb_buf_json_str(b, r->owner);
+		gb_doc_time(b, "heartbeat_at", r->heartbeat_at);
+	}
 	if (with_spec) {
 		gb_buf_puts(b, ",\"spec\":");
 		gb_doc_embed(b, r->spec);

@@ -696,7 +696,7 @@ static void gb_mpi_store_failed(gb_mpi_run *r, const char *started, const gb_pro
 	}
 	rc = gb_store_put_failed(r->store, r->id, gb_job_kind(r->job),
 				 gb_job_canonical(r->job), gb_job_canonical_len(r->job), started,
-				 error, r->n ? (double)r->done / (double)r->n : 0);
+				 error, r->n ? (double)r->done / (double)r->n : 0, NULL);
 	if (rc == GB_STORE_ERROR)
 		fprintf(stderr, "gimbal run --mpi: the failed job's row was not written: %s\n",
 			gb_store_errmsg(r->store));

@@ -500,6 +500,23 @@ static enum MHD_Result gb_job_partial(gb_server *srv, struct MHD_Connection *c,
 	return gb_http_queue(srv, c, 200, gb_http_response_buf("application/json", &b));
 }
 
+/* 409 for a job run outside the daemon (an owned row, store.h): not the daemon's to end;
+ * the problem names the owner and how to stop it. */
+static enum MHD_Result gb_owned_conflict(gb_server *srv, struct MHD_Connection *c,
+					 const char *url, const gb_row *row)
+{
+	gb_problem p;
+
+	gb_problem_set(&p, 409, "wrong-state", "Job in the wrong state", NULL,
+		       "the job is running outside this daemon (%s, heartbeat %s), which "
+		       "cannot cancel it: stop that run where it was started (Ctrl-C or kill "
+		       "of its mpirun, scancel of its batch job); its row then reads failed, "
+		       "and the same command or a POST goes on from what it recorded",
+		       row->owner, row->heartbeat_at);
+	return gb_http_queue(srv, c, 409,
+			     gb_http_response_problem(&p, url, "job_status", "running"));
+}
+
 /* DELETE /v1/jobs/{id} */
 static enum MHD_Result gb_job_delete(gb_server *srv, struct MHD_Connection *c,
 				     const char *url, const char *id)
@@ -522,6 +539,10 @@ static enum MHD_Result gb_job_delete(gb_server *srv, struct MHD_Connection *c,
 		if (got != GB_STORE_OK)
 			break;
 		gb_row_clear(&row);
+		if (row.state == GB_STATE_RUNNING && row.owner[0] != '\0') {
+			rc = gb_owned_conflict(srv, c, url, &row);
+			goto done;
+		}
 		if (gb_state_final(row.state)) {
 			rc = gb_wrong_state(srv, c, url, row.state, "only a queued or running "
 					    "job can be cancelled");

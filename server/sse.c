@@ -26,6 +26,8 @@
 
 #define GB_SSE_TICK_MS 100         /* ticker period and least gap between progress events */
 #define GB_SSE_KEEPALIVE_MS 15000  /* comment line after this much silence */
+#define GB_SSE_OWNED_MS 1000       /* re-read of a row run outside the daemon (its owner
+				    * writes it: no change of the pool tells) */
 
 typedef struct gb_stream {
 	struct gb_stream *prev, *next;   /* in the hub's list */
@@ -43,6 +45,9 @@ typedef struct gb_stream {
 	int64_t started_wall;            /* the job's started_at (wall ms), -1 unknown */
 	int64_t sent_ms;                 /* when it was sent */
 	int64_t wrote_ms;                /* last time anything was handed to MHD */
+	int owned;                       /* the row is run outside the daemon (store.h) */
+	double owned_progress;           /* ... its stored progress at the last read */
+	int64_t read_ms;                 /* ... when it was read */
 } gb_stream;
 
 struct gb_sse {
@@ -91,6 +96,10 @@ static void gb_stream_status(gb_stream *s, const char *name, const gb_row *row)
 /* Progress worth sending now? Reads the pool. Called with hub->mu held. */
 static int gb_stream_progress_due(gb_stream *s, int64_t now, double *p)
 {
+	if (s->owned) {
+		*p = s->owned_progress;
+		return now - s->sent_ms >= GB_SSE_TICK_MS && *p > s->sent;
+	}
 	return now - s->sent_ms >= GB_SSE_TICK_MS &&
 	       gb_pool_progress(s->hub->srv->pool, s->id, p) && *p > s->sent;
 }
@@ -129,6 +138,7 @@ static int gb_stream_due(gb_stream *s, int64_t now)
 	double p;
 
 	return s->hub->closing || gb_pool_changes(s->hub->srv->pool) != s->seen ||
+	       (s->owned && now - s->read_ms >= GB_SSE_OWNED_MS) ||
 	       gb_stream_progress_due(s, now, &p) || now - s->wrote_ms >= GB_SSE_KEEPALIVE_MS;
 }
 
@@ -146,7 +156,8 @@ static void gb_stream_fill(gb_stream *s)
 
 	if (s->hub->closing && s->started)
 		return;
-	if (!s->started || changes != s->seen) {
+	if (!s->started || changes != s->seen ||
+	    (s->owned && now - s->read_ms >= GB_SSE_OWNED_MS)) {
 		/* Read the counter first: a change after it is seen on the next look. */
 		s->seen = changes;
 		got = gb_store_get(srv->store, s->id, 0, &row);
@@ -157,6 +168,9 @@ static void gb_stream_fill(gb_stream *s)
 			return;
 		}
 		s->started_wall = row.state == GB_STATE_RUNNING ? gb_clock_parse_ms(row.started_at) : -1;
+		s->owned = row.state == GB_STATE_RUNNING && row.owner[0] != '\0';
+		s->owned_progress = row.progress;
+		s->read_ms = now;
 		if (!s->started)
 			gb_stream_status(s, "status", &row);
 		s->started = 1;

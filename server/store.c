@@ -18,12 +18,18 @@
  */
 #include "server/store.h"
 
+#include <errno.h>
 #include <limits.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/types.h>
+#include <unistd.h>
 
 #include <sqlite3.h>
+
+#include "api/api.h"
 
 #define GB_STORE_BUSY_MS 10000
 
@@ -31,6 +37,7 @@ struct gb_store {
 	sqlite3 *db;        /* the connection */
 	char err[256];      /* message of the last error */
 	int code;           /* SQLite's primary result code of the last error (0: none) */
+	char host[128];     /* this host's name, for owned rows ("" unknown) */
 };
 
 static const char *const gb_state_names[GB_STATE_COUNT] = {
@@ -52,7 +59,12 @@ static const char gb_store_schema[] =
 	" attempts INTEGER NOT NULL DEFAULT 0,"
 	" error TEXT,"
 	" result BLOB,"
-	" interrupts INTEGER NOT NULL DEFAULT 0);"
+	" interrupts INTEGER NOT NULL DEFAULT 0,"
+	" owner TEXT,"
+	" owner_host TEXT,"
+	" owner_pid INTEGER,"
+	" owner_start INTEGER,"
+	" heartbeat_at TEXT);"
 	"CREATE INDEX IF NOT EXISTS jobs_status ON jobs(status, seq);"
 	"CREATE INDEX IF NOT EXISTS jobs_kind ON jobs(kind, seq);"
 	"CREATE TABLE IF NOT EXISTS tasks ("
@@ -68,9 +80,15 @@ static const char gb_store_schema[] =
 	" state BLOB NOT NULL,"
 	" saved_at TEXT NOT NULL);";
 
+/* The columns of an owned row, added to a store made before them (gb_store_migrate). */
+static const char *const gb_owner_cols[][2] = {
+	{ "owner", "TEXT" }, { "owner_host", "TEXT" }, { "owner_pid", "INTEGER" },
+	{ "owner_start", "INTEGER" }, { "heartbeat_at", "TEXT" }
+};
+
 /* The columns gb_store_row reads, in its order. */
 #define GB_ROW_COLS "seq, id, kind, status, progress, created_at, started_at, " \
-		    "finished_at, attempts, error"
+		    "finished_at, attempts, error, owner, heartbeat_at"
 
 const char *gb_state_str(gb_state s)
 {
@@ -192,7 +210,7 @@ static void gb_store_copy_col(sqlite3_stmt *st, int col, char *out, size_t size)
 	snprintf(out, size, "%s", t ? (const char *)t : "");
 }
 
-/* Fill row from the GB_ROW_COLS columns of st (and spec from column 10 if asked). */
+/* Fill row from the GB_ROW_COLS columns of st (and spec from column 12 if asked). */
 static void gb_store_row(sqlite3_stmt *st, int with_spec, gb_row *r)
 {
 	int state;
@@ -209,8 +227,236 @@ static void gb_store_row(sqlite3_stmt *st, int with_spec, gb_row *r)
 	gb_store_copy_col(st, 7, r->finished_at, sizeof r->finished_at);
 	r->attempts = sqlite3_column_int(st, 8);
 	r->error = gb_store_dup_col(st, 9);
+	gb_store_copy_col(st, 10, r->owner, sizeof r->owner);
+	gb_store_copy_col(st, 11, r->heartbeat_at, sizeof r->heartbeat_at);
 	if (with_spec)
-		r->spec = gb_store_dup_col(st, 10);
+		r->spec = gb_store_dup_col(st, 12);
+}
+
+/* ---- owners ---------------------------------------------------------------------------- */
+
+/* State (field 3) and start time (field 22) of process pid from /proc/PID/stat; 0, or -1
+ * when it cannot be read (no such process, no /proc, or hidden from this process). */
+static int gb_proc_stat(long pid, char *state, long long *start)
+{
+	char path[64], buf[1024], *p;
+	FILE *f;
+	size_t n;
+	int field;
+
+	snprintf(path, sizeof path, "/proc/%ld/stat", pid);
+	f = fopen(path, "r");
+	if (f == NULL)
+		return -1;
+	n = fread(buf, 1, sizeof buf - 1, f);
+	fclose(f);
+	buf[n] = '\0';
+	p = strrchr(buf, ')');     /* the command name may hold spaces and parentheses */
+	if (p == NULL || p[1] != ' ')
+		return -1;
+	p += 2;
+	*state = *p;
+	for (field = 3; field < 22 && p != NULL; field++) {
+		p = strchr(p, ' ');
+		if (p != NULL)
+			p++;
+	}
+	if (p == NULL)
+		return -1;
+	*start = strtoll(p, NULL, 10);
+	return 0;
+}
+
+int gb_owner_self(gb_owner *o, const char *what)
+{
+	char state;
+
+	memset(o, 0, sizeof *o);
+	if (gethostname(o->host, sizeof o->host) != 0)
+		return -1;
+	o->host[sizeof o->host - 1] = '\0';
+	o->pid = (long)getpid();
+	if (gb_proc_stat(o->pid, &state, &o->start) != 0)
+		o->start = -1;
+	snprintf(o->name, sizeof o->name, "%.16s pid %ld on %.100s", what, o->pid, o->host);
+	return 0;
+}
+
+/*
+ * Is the owner of a row lost? 1 with why (a clause for the problem), or 0. On this host,
+ * the process decides: gone (kill: ESRCH), a zombie, or another process under its pid
+ * (its start time differs); when its /proc entry cannot be read (hidden), and for an
+ * owner on another host, the heartbeat does: older than GB_STORE_STALE_MS (or missing).
+ */
+static int gb_owner_lost(const gb_store *s, const char *host, long pid, long long start,
+			 const char *heartbeat, char *why, size_t size)
+{
+	int64_t hb = heartbeat != NULL ? gb_clock_parse_ms(heartbeat) : -1, age;
+
+	if (host != NULL && s->host[0] != '\0' && strcmp(host, s->host) == 0 && pid > 0) {
+		char state = '?';
+		long long t = -1;
+
+		if (kill((pid_t)pid, 0) != 0 && errno == ESRCH) {
+			snprintf(why, size, "its process is gone");
+			return 1;
+		}
+		if (gb_proc_stat(pid, &state, &t) == 0) {
+			if (state == 'Z' || state == 'X') {
+				snprintf(why, size, "its process is gone (a zombie)");
+				return 1;
+			}
+			if (start >= 0 && t != start) {
+				snprintf(why, size, "its process is gone (pid %ld is another "
+					 "process now)", pid);
+				return 1;
+			}
+			return 0;
+		}
+	}
+	age = hb >= 0 ? gb_clock_wall_ms() - hb : -1;
+	if (hb < 0 || age > GB_STORE_STALE_MS) {
+		if (hb < 0)
+			snprintf(why, size, "it recorded no heartbeat");
+		else
+			snprintf(why, size, "its last heartbeat (%s) is %.0f s old, more than "
+				 "the %d s after which an owner on another host is taken for lost",
+				 heartbeat, (double)age / 1000, GB_STORE_STALE_MS / 1000);
+		return 1;
+	}
+	return 0;
+}
+
+/* The SET clause that ends a row's ownership. */
+#define GB_DISOWN "owner=NULL, owner_host=NULL, owner_pid=NULL, owner_start=NULL, " \
+		  "heartbeat_at=NULL"
+
+#define GB_REAP_MAX 16   /* lost owners' rows turned failed by one read (the rest: next) */
+
+/*
+ * The owned rows whose owner is lost turned `failed` (see store.h), each with a problem
+ * naming the owner, why it is taken for lost, what the store holds of its run and how
+ * to go on. Inside the caller's IMMEDIATE transaction when in_txn, else in its own (only
+ * when there is one to write). Errors are left for the next read (the rows still read
+ * running); returns GB_STORE_ERROR only inside a transaction, whose caller rolls back.
+ */
+static int gb_store_reap(gb_store *s, int in_txn)
+{
+	struct {
+		char id[GB_ID_LEN + 1], owner[160], why[200];
+		long long start;
+		double progress;
+	} lost[GB_REAP_MAX];
+	char now[GB_TIME_LEN];
+	sqlite3_stmt *st = NULL;
+	int n = 0, i, rc = GB_STORE_OK, step;
+
+	if (sqlite3_prepare_v2(s->db, "SELECT id, owner, owner_host, owner_pid, owner_start, "
+			       "heartbeat_at, progress FROM jobs WHERE status='running' AND "
+			       "owner IS NOT NULL", -1, &st, NULL) != SQLITE_OK)
+		return in_txn ? gb_store_fail(s, "owners") : GB_STORE_OK;
+	while (n < GB_REAP_MAX && (step = sqlite3_step(st)) == SQLITE_ROW) {
+		const char *host = (const char *)sqlite3_column_text(st, 2);
+		const char *hb = (const char *)sqlite3_column_text(st, 5);
+		long long start = sqlite3_column_type(st, 4) == SQLITE_NULL ? -1 :
+				  sqlite3_column_int64(st, 4);
+
+		if (!gb_owner_lost(s, host, (long)sqlite3_column_int64(st, 3), start, hb,
+				   lost[n].why, sizeof lost[n].why))
+			continue;
+		gb_store_copy_col(st, 0, lost[n].id, sizeof lost[n].id);
+		gb_store_copy_col(st, 1, lost[n].owner, sizeof lost[n].owner);
+		lost[n].start = start;
+		lost[n].progress = sqlite3_column_double(st, 6);
+		n++;
+	}
+	sqlite3_finalize(st);
+	if (n == 0)
+		return GB_STORE_OK;
+	if (!in_txn && gb_store_begin(s) != GB_STORE_OK)
+		return GB_STORE_OK;
+	gb_clock_rfc3339(now);
+	for (i = 0; i < n && rc == GB_STORE_OK; i++) {
+		char instance[16 + GB_ID_LEN], *error;
+		long long tasks = 0;
+		gb_problem p;
+
+		st = NULL;
+		if (sqlite3_prepare_v2(s->db, "SELECT count(*) FROM tasks WHERE job=?1", -1, &st,
+				       NULL) == SQLITE_OK) {
+			sqlite3_bind_text(st, 1, lost[i].id, -1, SQLITE_STATIC);
+			if (sqlite3_step(st) == SQLITE_ROW)
+				tasks = sqlite3_column_int64(st, 0);
+		}
+		sqlite3_finalize(st);
+		gb_problem_set(&p, 500, "job-failed", NULL, "", "the run outside the daemon that "
+			       "owned the job (%s) was lost: %s. The store holds %lld finished "
+			       "task%s of it (progress %.3f); the same command goes on from them, "
+			       "or a POST of the same spec requeues the job (a failed row) for the "
+			       "daemon", lost[i].owner, lost[i].why, tasks, tasks == 1 ? "" : "s",
+			       lost[i].progress);
+		snprintf(instance, sizeof instance, "/v1/jobs/%s", lost[i].id);
+		error = gb_problem_json(&p, instance);
+		st = NULL;
+		rc = gb_store_prep(s, "UPDATE jobs SET status='failed', error=?2, finished_at=?3, "
+				   GB_DISOWN " WHERE id=?1 AND status='running' AND owner=?4 AND "
+				   "owner_start IS ?5", &st);
+		if (rc == GB_STORE_OK) {
+			sqlite3_bind_text(st, 1, lost[i].id, -1, SQLITE_STATIC);
+			if (error != NULL)
+				sqlite3_bind_text(st, 2, error, -1, SQLITE_STATIC);
+			else
+				sqlite3_bind_text(st, 2, "{\"status\":500}", -1, SQLITE_STATIC);
+			sqlite3_bind_text(st, 3, now, -1, SQLITE_STATIC);
+			sqlite3_bind_text(st, 4, lost[i].owner, -1, SQLITE_STATIC);
+			if (lost[i].start >= 0)
+				sqlite3_bind_int64(st, 5, lost[i].start);
+			else
+				sqlite3_bind_null(st, 5);
+			if (gb_store_step_write(s, st) == GB_STORE_ERROR)
+				rc = GB_STORE_ERROR;
+		}
+		sqlite3_finalize(st);
+		free(error);
+	}
+	if (in_txn)
+		return rc;
+	gb_store_end(s, rc);
+	return GB_STORE_OK;
+}
+
+/* A store made before the owner columns: add them (NULL: no owner), inside one IMMEDIATE
+ * transaction, so that two processes opening an old file at once add them once. */
+static int gb_store_migrate(gb_store *s)
+{
+	char sql[128];
+	size_t i;
+	int rc;
+
+	for (i = 0; i < sizeof gb_owner_cols / sizeof gb_owner_cols[0]; i++) {
+		snprintf(sql, sizeof sql, "SELECT %s FROM jobs LIMIT 0", gb_owner_cols[i][0]);
+		if (sqlite3_exec(s->db, sql, NULL, NULL, NULL) != SQLITE_OK)
+			break;
+	}
+	if (i == sizeof gb_owner_cols / sizeof gb_owner_cols[0])
+		return GB_STORE_OK;
+	rc = gb_store_begin(s);
+	for (i = 0; rc == GB_STORE_OK && i < sizeof gb_owner_cols / sizeof gb_owner_cols[0];
+	     i++) {
+		snprintf(sql, sizeof sql, "SELECT %s FROM jobs LIMIT 0", gb_owner_cols[i][0]);
+		if (sqlite3_exec(s->db, sql, NULL, NULL, NULL) == SQLITE_OK)
+			continue;
+		snprintf(sql, sizeof sql, "ALTER TABLE jobs ADD COLUMN %s %s",
+			 gb_owner_cols[i][0], gb_owner_cols[i][1]);
+		rc = gb_store_exec(s, sql);
+	}
+	return gb_store_end(s, rc);
+}
+
+void gb_store_set_busy_ms(gb_store *s, int ms)
+{
+	if (s != NULL)
+		sqlite3_busy_timeout(s->db, ms);
 }
 
 gb_store *gb_store_new(const char *path, char *err, size_t errsize)
@@ -243,6 +489,13 @@ gb_store *gb_store_new(const char *path, char *err, size_t errsize)
 		snprintf(err, errsize, "%s: %s", path, s->err);
 		goto fail;
 	}
+	if (gb_store_migrate(s) != GB_STORE_OK) {
+		snprintf(err, errsize, "%s: %s", path, s->err);
+		goto fail;
+	}
+	if (gethostname(s->host, sizeof s->host) != 0)
+		s->host[0] = '\0';
+	s->host[sizeof s->host - 1] = '\0';
 	return s;
 fail:
 	gb_store_free(s);
@@ -266,7 +519,7 @@ static int gb_store_fail_running(gb_store *s, const char *column, int limit, con
 	int rc;
 
 	snprintf(sql, sizeof sql, "UPDATE jobs SET status='failed', error=?1, finished_at=?2 "
-		 "WHERE status='running' AND %s>=?3", column);
+		 "WHERE status='running' AND owner IS NULL AND %s>=?3", column);
 	snprintf(problem, sizeof problem,
 		 "{\"type\":\"https://gimbal.invalid/problems/job-failed\","
 		 "\"title\":\"Job failed\",\"status\":500,\"detail\":\"");
@@ -295,6 +548,9 @@ int gb_store_recover(gb_store *s, int max_attempts, int max_interrupts,
 
 	if (rc != GB_STORE_OK)
 		return rc;
+	rc = gb_store_reap(s, 1);   /* lost owners' rows failed; live ones are not ours */
+	if (rc != GB_STORE_OK)
+		return gb_store_end(s, rc);
 	snprintf(detail_crash, sizeof detail_crash,
 		 "the job crashed the worker %d times; it is not retried", max_attempts);
 	snprintf(detail_kill, sizeof detail_kill,
@@ -303,11 +559,11 @@ int gb_store_recover(gb_store *s, int max_attempts, int max_interrupts,
 		 "retried", max_interrupts);
 	/* every run left running was interrupted from outside, unless the record names it */
 	rc = gb_store_exec(s, "UPDATE jobs SET attempts=MAX(attempts-1, 0), "
-			   "interrupts=interrupts+1 WHERE status='running'");
+			   "interrupts=interrupts+1 WHERE status='running' AND owner IS NULL");
 	for (i = 0; rc == GB_STORE_OK && i < ncrashed; i++) {
 		rc = gb_store_prep(s, "UPDATE jobs SET attempts=attempts+1, "
 				   "interrupts=MAX(interrupts-1, 0) WHERE id=?1 AND "
-				   "status='running'", &st);
+				   "status='running' AND owner IS NULL", &st);
 		if (rc != GB_STORE_OK)
 			break;
 		sqlite3_bind_text(st, 1, crashed[i], -1, SQLITE_TRANSIENT);
@@ -322,7 +578,7 @@ int gb_store_recover(gb_store *s, int max_attempts, int max_interrupts,
 		rc = gb_store_fail_running(s, "interrupts", max_interrupts, detail_kill, &nf);
 	if (rc == GB_STORE_OK) {
 		rc = gb_store_exec(s, "UPDATE jobs SET status='queued', started_at=NULL, "
-				   "progress=0 WHERE status='running'");
+				   "progress=0 WHERE status='running' AND owner IS NULL");
 		nq = sqlite3_changes(s->db);
 	}
 	rc = gb_store_end(s, rc);
@@ -355,6 +611,7 @@ int gb_store_get(gb_store *s, const char *id, int with_spec, gb_row *row)
 	sqlite3_stmt *st = NULL;
 	int rc, step;
 
+	gb_store_reap(s, 0);
 	rc = gb_store_prep(s, with_spec ? "SELECT " GB_ROW_COLS ", spec FROM jobs WHERE id=?1"
 				 : "SELECT " GB_ROW_COLS " FROM jobs WHERE id=?1", &st);
 	if (rc != GB_STORE_OK)
@@ -381,6 +638,9 @@ int gb_store_submit(gb_store *s, const char *id, const char *kind, const char *s
 	if (rc != GB_STORE_OK)
 		return rc;
 	*what = GB_SUBMIT_EXISTING;
+	rc = gb_store_reap(s, 1);   /* a lost owner's row reads failed: requeued below */
+	if (rc != GB_STORE_OK)
+		goto done;
 	rc = gb_store_prep(s, "INSERT INTO jobs (id, kind, spec, status, created_at) "
 			   "VALUES (?1, ?2, ?3, 'queued', ?4) ON CONFLICT(id) DO NOTHING", &st);
 	if (rc != GB_STORE_OK)
@@ -501,7 +761,7 @@ int gb_store_finish(gb_store *s, const char *id, gb_state state, const char *res
 		return rc;
 	rc = gb_store_prep(s, "UPDATE jobs SET status=?2, finished_at=?3, result=?4, "
 			   "error=?5, progress=CASE WHEN ?2='done' THEN 1 ELSE ?6 END "
-			   "WHERE id=?1 AND status='running'", &st);
+			   "WHERE id=?1 AND status='running' AND owner IS NULL", &st);
 	if (rc != GB_STORE_OK)
 		goto done;
 	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
@@ -558,7 +818,7 @@ int gb_store_requeue(gb_store *s, const char *id)
 {
 	return gb_store_write_id(s, "UPDATE jobs SET status='queued', started_at=NULL, "
 				 "progress=0, attempts=MAX(attempts-1, 0) "
-				 "WHERE id=?1 AND status='running'", id, NULL);
+				 "WHERE id=?1 AND status='running' AND owner IS NULL", id, NULL);
 }
 
 int gb_store_cancel(gb_store *s, const char *id, gb_state from, const char *error)
@@ -569,8 +829,8 @@ int gb_store_cancel(gb_store *s, const char *id, gb_state from, const char *erro
 					 id, error);
 	if (from == GB_STATE_RUNNING)
 		return gb_store_write_id(s, "UPDATE jobs SET status='cancelled', error=?2, "
-					 "finished_at=?3 WHERE id=?1 AND status='running'",
-					 id, error);
+					 "finished_at=?3 WHERE id=?1 AND status='running' AND "
+					 "owner IS NULL", id, error);
 	return GB_STORE_NONE;
 }
 
@@ -581,6 +841,7 @@ int gb_store_list(gb_store *s, int state, const char *kind, long long before, in
 	int rc, step = SQLITE_DONE;
 
 	*n = 0;
+	gb_store_reap(s, 0);
 	rc = gb_store_prep(s, "SELECT " GB_ROW_COLS " FROM jobs WHERE (?1 IS NULL OR "
 			   "status=?1) AND (?2 IS NULL OR kind=?2) AND (?3 = 0 OR seq < ?3) "
 			   "ORDER BY seq DESC LIMIT ?4", &st);
@@ -603,11 +864,11 @@ int gb_store_list(gb_store *s, int state, const char *kind, long long before, in
 int gb_store_count(gb_store *s, long long counts[GB_STATE_COUNT])
 {
 	sqlite3_stmt *st = NULL;
-	int rc = gb_store_prep(s, "SELECT status, count(*) FROM jobs GROUP BY status", &st);
-	int step, i;
+	int rc = gb_store_reap(s, 0), step, i;
 
 	for (i = 0; i < GB_STATE_COUNT; i++)
 		counts[i] = 0;
+	rc = gb_store_prep(s, "SELECT status, count(*) FROM jobs GROUP BY status", &st);
 	if (rc != GB_STORE_OK)
 		return rc;
 	while ((step = sqlite3_step(st)) == SQLITE_ROW) {
@@ -653,6 +914,7 @@ int gb_store_result(gb_store *s, const char *id, gb_state *state, char **blob, s
 
 	*blob = NULL;
 	*len = 0;
+	gb_store_reap(s, 0);
 	rc = gb_store_exec(s, "BEGIN");  /* one snapshot for the row and its bytes */
 	if (rc != GB_STORE_OK)
 		return rc;
@@ -713,8 +975,8 @@ int gb_store_put_done(gb_store *s, const char *id, const char *kind, const char 
 			   " started_at, finished_at, attempts, result) VALUES (?1, ?2, ?3, "
 			   "'done', 1, ?4, ?4, ?5, 1, ?6) ON CONFLICT(id) DO UPDATE SET "
 			   "status='done', progress=1, started_at=excluded.started_at, "
-			   "finished_at=excluded.finished_at, error=NULL, result=excluded.result"
-			   " WHERE status<>'done'", &st);
+			   "finished_at=excluded.finished_at, error=NULL, result=excluded.result, "
+			   GB_DISOWN " WHERE status<>'done'", &st);
 	if (rc != GB_STORE_OK)
 		goto done;
 	gb_store_bind_finished(st, id, kind, spec, spec_len, started_at, now);
@@ -730,9 +992,20 @@ done:
 	return gb_store_end(s, rc);
 }
 
+/* Bind the owner o at ?name and ?name+1 (name, start) of a WHERE "owner=?a AND
+ * owner_start IS ?b"; NULL binds nothing (matches no row). */
+static void gb_store_bind_owner(sqlite3_stmt *st, int col, const gb_owner *o)
+{
+	if (o == NULL)
+		return;
+	sqlite3_bind_text(st, col, o->name, -1, SQLITE_STATIC);
+	if (o->start >= 0)
+		sqlite3_bind_int64(st, col + 1, o->start);
+}
+
 int gb_store_put_failed(gb_store *s, const char *id, const char *kind, const char *spec,
 			size_t spec_len, const char *started_at, const char *error,
-			double progress)
+			double progress, const gb_owner *owner)
 {
 	char now[GB_TIME_LEN];
 	sqlite3_stmt *st = NULL;
@@ -745,15 +1018,93 @@ int gb_store_put_failed(gb_store *s, const char *id, const char *kind, const cha
 			   "'failed', ?7, ?4, ?4, ?5, 1, ?6) ON CONFLICT(id) DO UPDATE SET "
 			   "status='failed', progress=excluded.progress, "
 			   "started_at=excluded.started_at, finished_at=excluded.finished_at, "
-			   "error=excluded.error, result=NULL, attempts=attempts+1 "
-			   "WHERE status IN ('failed','cancelled')", &st);
+			   "error=excluded.error, result=NULL, attempts=attempts+1, "
+			   GB_DISOWN " WHERE status IN ('failed','cancelled') OR "
+			   "(status='running' AND owner=?8 AND owner_start IS ?9)", &st);
 	if (rc != GB_STORE_OK)
 		goto done;
 	gb_store_bind_finished(st, id, kind, spec, spec_len, started_at, now);
 	sqlite3_bind_text(st, 6, error, -1, SQLITE_STATIC);
 	sqlite3_bind_double(st, 7, progress >= 0 && progress <= 1 ? progress : 0);
+	gb_store_bind_owner(st, 8, owner);
 	rc = gb_store_step_write(s, st);
 done:
+	sqlite3_finalize(st);
+	return gb_store_end(s, rc);
+}
+
+int gb_store_own(gb_store *s, const char *id, const char *kind, const char *spec,
+		 size_t spec_len, const char *started_at, const gb_owner *o, gb_row *holder)
+{
+	char now[GB_TIME_LEN];
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_begin(s);
+
+	if (holder != NULL)
+		memset(holder, 0, sizeof *holder);
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_reap(s, 1);
+	if (rc != GB_STORE_OK)
+		goto done;
+	rc = gb_store_prep(s, "INSERT INTO jobs (id, kind, spec, status, progress, created_at,"
+			   " started_at, attempts, owner, owner_host, owner_pid, owner_start, "
+			   "heartbeat_at) VALUES (?1, ?2, ?3, 'running', 0, ?5, ?4, 1, ?6, ?7, ?8, "
+			   "?9, ?5) ON CONFLICT(id) DO UPDATE SET status='running', progress=0, "
+			   "started_at=excluded.started_at, finished_at=NULL, error=NULL, "
+			   "result=NULL, attempts=attempts+1, owner=excluded.owner, "
+			   "owner_host=excluded.owner_host, owner_pid=excluded.owner_pid, "
+			   "owner_start=excluded.owner_start, heartbeat_at=excluded.heartbeat_at "
+			   "WHERE status IN ('queued','failed','cancelled') OR (status='running' "
+			   "AND owner=excluded.owner AND owner_start IS excluded.owner_start)", &st);
+	if (rc != GB_STORE_OK)
+		goto done;
+	gb_store_bind_finished(st, id, kind, spec, spec_len, started_at, now);
+	sqlite3_bind_text(st, 6, o->name, -1, SQLITE_STATIC);
+	sqlite3_bind_text(st, 7, o->host, -1, SQLITE_STATIC);
+	sqlite3_bind_int64(st, 8, o->pid);
+	if (o->start >= 0)
+		sqlite3_bind_int64(st, 9, o->start);
+	rc = gb_store_step_write(s, st);
+	sqlite3_finalize(st);
+	st = NULL;
+	if (rc != GB_STORE_NONE || holder == NULL)
+		goto done;
+	rc = gb_store_prep(s, "SELECT " GB_ROW_COLS " FROM jobs WHERE id=?1", &st);
+	if (rc != GB_STORE_OK)
+		goto done;
+	sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+	if (sqlite3_step(st) == SQLITE_ROW)
+		gb_store_row(st, 0, holder);
+	else
+		rc = gb_store_fail(s, "own");
+	if (rc != GB_STORE_ERROR)
+		rc = GB_STORE_NONE;
+done:
+	sqlite3_finalize(st);
+	rc = gb_store_end(s, rc);
+	if (rc == GB_STORE_ERROR && holder != NULL)
+		gb_row_clear(holder);
+	return rc;
+}
+
+int gb_store_heartbeat(gb_store *s, const char *id, const gb_owner *o, double progress)
+{
+	char now[GB_TIME_LEN];
+	sqlite3_stmt *st = NULL;
+	int rc = gb_store_begin(s);
+
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_prep(s, "UPDATE jobs SET heartbeat_at=?2, progress=?3 WHERE id=?1 AND "
+			   "status='running' AND owner=?4 AND owner_start IS ?5", &st);
+	if (rc == GB_STORE_OK) {
+		sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+		sqlite3_bind_text(st, 2, gb_clock_rfc3339(now), -1, SQLITE_STATIC);
+		sqlite3_bind_double(st, 3, progress >= 0 && progress <= 1 ? progress : 0);
+		gb_store_bind_owner(st, 4, o);
+		rc = gb_store_step_write(s, st);
+	}
 	sqlite3_finalize(st);
 	return gb_store_end(s, rc);
 }

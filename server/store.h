@@ -15,6 +15,22 @@
  * without the read-to-write upgrade deadlock). Returns: GB_STORE_OK, GB_STORE_NONE (no
  * such row, or the row was not in the state the call expected), GB_STORE_ERROR (the
  * message is in gb_store_errmsg).
+ *
+ * Owned rows. A process outside the daemon that runs a job (`gimbal run --mpi`'s rank 0)
+ * owns its row while it runs: `running`, with the owner's name ("mpi pid P on HOST"), its
+ * host, pid and process start time, and a heartbeat time it refreshes (gb_store_own,
+ * gb_store_heartbeat); its result (gb_store_put_done) or its failure (gb_store_put_failed
+ * with the owner) ends the row and clears the owner. A daemon never claims, requeues,
+ * finishes or cancels an owned row (gb_store_recover, gb_store_submit, gb_store_finish,
+ * gb_store_cancel leave it). Every reader (gb_store_get, gb_store_list, gb_store_count,
+ * gb_store_result, gb_store_submit, gb_store_recover, gb_store_own) first turns the owned
+ * rows whose owner is lost into `failed`, once, with a problem saying so: an owner on
+ * this host whose pid is gone, a zombie, or another process's (its start time in
+ * /proc/PID/stat differs); an owner on another host (or one whose /proc entry this
+ * process cannot read) whose heartbeat is older than GB_STORE_STALE_MS by this host's
+ * clock. The readers rather than a periodic sweep: every answer is the truth at the time
+ * of the read, with no thread and no window; the cost is one indexed look at the
+ * running rows (a few, the daemon's own among them) per read.
  */
 #ifndef GB_STORE_H
 #define GB_STORE_H
@@ -55,7 +71,27 @@ typedef struct gb_row {
 	int attempts;                    /* claims since the last (re)submission */
 	char *spec;                      /* canonical spec text (malloc'd), NULL if not loaded */
 	char *error;                     /* problem JSON text (malloc'd), NULL if none */
+	char owner[160];                 /* running outside the daemon: "mpi pid P on HOST";
+					  * "" for none */
+	char heartbeat_at[GB_TIME_LEN];  /* the owner's last heartbeat, "" for none */
 } gb_row;
+
+/* An owner of rows (see the top): a process outside the daemon. */
+typedef struct gb_owner {
+	char name[160];                  /* "<what> pid P on HOST" */
+	char host[128];                  /* gethostname() */
+	long pid;
+	long long start;                 /* start time in clock ticks after boot
+					  * (/proc/PID/stat field 22), -1 when unknown */
+} gb_owner;
+
+/* How often an owner refreshes its heartbeat, and how old a heartbeat makes the owner
+ * lost (for an owner whose process a reader cannot look at). */
+#define GB_STORE_HEARTBEAT_MS 5000
+#define GB_STORE_STALE_MS 60000
+
+/* This process as an owner: name "<what> pid P on HOST". 0, or -1 (no hostname). */
+int gb_owner_self(gb_owner *o, const char *what);
 
 /* Free what the row holds; the row may be reused. NULL is a no-op. */
 void gb_row_clear(gb_row *r);
@@ -66,6 +102,8 @@ typedef struct gb_store gb_store;
 gb_store *gb_store_new(const char *path, char *err, size_t errsize);
 /* Close. NULL is a no-op. */
 void gb_store_free(gb_store *s);
+/* How long this connection waits for another writer (default 10 s). */
+void gb_store_set_busy_ms(gb_store *s, int ms);
 /* The message of the last GB_STORE_ERROR; never NULL. */
 const char *gb_store_errmsg(const gb_store *s);
 /* 1 when the last error was a full store (SQLITE_FULL: the disk, or the cap below). */
@@ -145,12 +183,27 @@ int gb_store_put_done(gb_store *s, const char *id, const char *kind, const char 
 		      size_t spec_len, const char *started_at, const char *result, size_t len);
 /* The failure of a run outside the daemon (`gimbal run --mpi`: a failing unit, a lost
  * rank): insert the row as failed with error (problem JSON) and the progress reached, or
- * turn a failed or cancelled row into that; a queued, running (a daemon's: it writes its
- * own end) or done row is left alone (NONE). The same run started again, or a submit,
+ * turn a failed or cancelled row, or the row owner owns (owner may be NULL), into that
+ * (the owner cleared); a queued, running (a daemon's: it writes its own end, or another
+ * owner's) or done row is left alone (NONE). The same run started again, or a submit,
  * goes on from the failed row as from any. */
 int gb_store_put_failed(gb_store *s, const char *id, const char *kind, const char *spec,
 			size_t spec_len, const char *started_at, const char *error,
-			double progress);
+			double progress, const gb_owner *owner);
+
+/*
+ * Take the row of id for owner o (after turning lost owners' rows failed): insert it, or
+ * turn a queued, failed or cancelled row (or one o owns already), into `running` owned by
+ * o, started_at started_at, progress 0, heartbeat now. OK when o owns it; NONE when it is
+ * not taken, with *holder (may be NULL; its strings cleared by gb_row_clear) the row as it
+ * is: done, or running under the daemon (owner "": a worker of its own, or its launcher,
+ * whose run this may be) or under a live owner.
+ */
+int gb_store_own(gb_store *s, const char *id, const char *kind, const char *spec,
+		 size_t spec_len, const char *started_at, const gb_owner *o, gb_row *holder);
+/* The owner's heartbeat: heartbeat now and the progress reached, on the row o owns; NONE
+ * when o does not own it (any more). */
+int gb_store_heartbeat(gb_store *s, const char *id, const gb_owner *o, double progress);
 
 /*
  * Task records of a distributed run (`gimbal run --mpi`, server/mpirun.c): a row per

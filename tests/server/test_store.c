@@ -18,11 +18,25 @@
  * come back per task in task order (a task written twice keeps its last bytes), counted
  * per job, another job's rows apart, and cleared per job. gb_store_put_failed writes a
  * new or failed row failed (error, progress) and leaves queued, running and done rows.
+ *
+ * Owned rows (test_owned, store.h): a row this process owns is running with its name and
+ * a heartbeat, which the daemon's calls leave (recover, submit, claim, finish, requeue,
+ * cancel: nothing changes) and another owner cannot take; its heartbeat and failure are
+ * its own (another owner's: NONE); put_done and put_failed end it and clear the owner.
+ * Lost owners, each turned failed by a reader once with a problem naming the owner and
+ * why: a child process that exited (waited for: ESRCH; not waited for: a zombie), this
+ * process's pid with another start time (a reused pid), an owner on another host whose
+ * heartbeat is old (written back to 2020); the same on another host with a fresh
+ * heartbeat stays running. Then submit requeues the failed row. A store file of the old
+ * schema (no interrupts or owner columns) opens with its rows as they were, gains the
+ * columns (twice opened: added once), and takes an owner.
  */
+#include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <sqlite3.h>
@@ -137,13 +151,13 @@ static void test_put_failed(gb_store *s)
 
 	memset(&row, 0, sizeof row);
 	gb_id(id, 400);
-	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{\"a\":1}", 0.4) ==
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{\"a\":1}", 0.4, NULL) ==
 		 GB_STORE_OK, "put_failed of a new row (%s)", gb_store_errmsg(s));
 	GB_CHECK(gb_store_get(s, id, 0, &row) == GB_STORE_OK && row.state == GB_STATE_FAILED &&
 		 row.error != NULL && strcmp(row.error, "{\"a\":1}") == 0 &&
 		 row.progress == 0.4 && row.attempts == 1, "a failed row with its error");
 	gb_row_clear(&row);
-	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{\"a\":2}", 0.6) ==
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{\"a\":2}", 0.6, NULL) ==
 		 GB_STORE_OK && gb_store_get(s, id, 0, &row) == GB_STORE_OK &&
 		 strcmp(row.error, "{\"a\":2}") == 0 && row.progress == 0.6 &&
 		 row.attempts == 2, "put_failed of a failed row: the new error");
@@ -152,20 +166,249 @@ static void test_put_failed(gb_store *s)
 		 gb_store_get(s, id, 0, &row) == GB_STORE_OK && row.state == GB_STATE_DONE &&
 		 row.error == NULL, "put_done of the failed row: done");
 	gb_row_clear(&row);
-	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{}", 0) == GB_STORE_NONE &&
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{}", 0, NULL) == GB_STORE_NONE &&
 		 gb_store_get(s, id, 0, &row) == GB_STORE_OK && row.state == GB_STATE_DONE,
 		 "put_failed leaves a done row");
 	gb_row_clear(&row);
 	gb_id(id, 401);
 	GB_CHECK(gb_store_submit(s, id, "basin", "{}", 2, &how) == GB_STORE_OK, "submitted");
-	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{}", 0) == GB_STORE_NONE,
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{}", 0, NULL) == GB_STORE_NONE,
 		 "put_failed leaves a queued row");
 	GB_CHECK(gb_store_claim(s, id, &spec, &att) == GB_STORE_OK, "claimed");
 	free(spec);
-	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{}", 0) == GB_STORE_NONE &&
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{}", 0, NULL) == GB_STORE_NONE &&
 		 gb_store_get(s, id, 0, &row) == GB_STORE_OK && row.state == GB_STATE_RUNNING,
 		 "put_failed leaves a running row to its daemon");
 	gb_row_clear(&row);
+}
+
+/* ---- owned rows ------------------------------------------------------------------ */
+
+/* The row of id read by a reader (get) is `want`; with a lost owner, its error names the
+ * owner and says why (why), owner and heartbeat cleared. */
+static void gb_check_owned(gb_store *s, const char *id, gb_state want, const char *owner,
+			   const char *why, const char *what)
+{
+	gb_row row;
+	int rc = gb_store_get(s, id, 0, &row);
+
+	GB_CHECK(rc == GB_STORE_OK && row.state == want, "%s: %s (got %s, %d: %s)", what,
+		 gb_state_str(want), rc == GB_STORE_OK ? gb_state_str(row.state) : "no row", rc,
+		 gb_store_errmsg(s));
+	if (rc != GB_STORE_OK)
+		return;
+	if (want == GB_STATE_RUNNING) {
+		GB_CHECK(strcmp(row.owner, owner) == 0 && row.heartbeat_at[0] != '\0',
+			 "%s: owned by '%s' with a heartbeat (got '%s')", what, owner, row.owner);
+	} else {
+		GB_CHECK(row.owner[0] == '\0' && row.heartbeat_at[0] == '\0', "%s: the owner "
+			 "cleared (got '%s')", what, row.owner);
+	}
+	if (why != NULL)
+		GB_CHECK(row.error != NULL && strstr(row.error, owner) != NULL &&
+			 strstr(row.error, why) != NULL &&
+			 strstr(row.error, "problems/job-failed") != NULL &&
+			 strstr(row.error, "\"instance\":\"/v1/jobs/") != NULL,
+			 "%s: the problem names '%s' and says '%s' (got %s)", what, owner, why,
+			 row.error ? row.error : "no error");
+	gb_row_clear(&row);
+}
+
+/* An owner that is not this process: pid on host, start, named as gb_owner_self would. */
+static void gb_fake_owner(gb_owner *o, const char *host, long pid, long long start)
+{
+	memset(o, 0, sizeof *o);
+	snprintf(o->host, sizeof o->host, "%s", host);
+	o->pid = pid;
+	o->start = start;
+	snprintf(o->name, sizeof o->name, "mpi pid %ld on %s", pid, host);
+}
+
+/* A child that exited: reaped (its pid then names no process), or left a zombie. */
+static long gb_dead_child(int reap)
+{
+	pid_t pid = fork();
+
+	if (pid == 0)
+		_exit(0);
+	if (pid > 0 && reap)
+		waitpid(pid, NULL, 0);
+	else if (pid > 0)
+		while (1) {   /* exited, not reaped: waitid with WNOWAIT sees it */
+			siginfo_t si;
+
+			memset(&si, 0, sizeof si);
+			if (waitid(P_PID, (id_t)pid, &si, WEXITED | WNOWAIT) == 0)
+				break;
+		}
+	return (long)pid;
+}
+
+static void test_owned(gb_store *s, const char *db)
+{
+	const char *t0 = "2026-01-01T00:00:00.000Z";
+	char id[GB_ID_LEN + 1], *spec = NULL, name[160];
+	gb_owner me, other, lost;
+	gb_submit how;
+	gb_row holder;
+	long zombie;
+	int att, rq = -1, fl = -1;
+	sqlite3 *raw = NULL;
+
+	GB_CHECK(gb_owner_self(&me, "mpi") == 0 && me.pid == (long)getpid() && me.start >= 0,
+		 "this process as an owner (start %lld)", me.start);
+	snprintf(name, sizeof name, "mpi pid %ld on %s", (long)getpid(), me.host);
+	GB_CHECK(strcmp(me.name, name) == 0, "the owner's name '%s'", me.name);
+	/* a live owner: the daemon's calls leave its row */
+	gb_id(id, 500);
+	GB_CHECK(gb_store_own(s, id, "basin", "{}", 2, t0, &me, NULL) == GB_STORE_OK,
+		 "own a new row (%s)", gb_store_errmsg(s));
+	gb_check_owned(s, id, GB_STATE_RUNNING, me.name, NULL, "owned");
+	GB_CHECK(gb_store_recover(s, 3, 3, NULL, 0, &rq, &fl) == GB_STORE_OK && fl == 0,
+		 "recover fails nothing (requeued %d: the daemon's, failed %d)", rq, fl);
+	GB_CHECK(gb_store_submit(s, id, "basin", "{}", 2, &how) == GB_STORE_OK &&
+		 how == GB_SUBMIT_EXISTING, "submit of the owned row: existing");
+	GB_CHECK(gb_store_claim(s, id, &spec, &att) == GB_STORE_NONE &&
+		 gb_store_finish(s, id, GB_STATE_DONE, "x", 1, NULL, 1) == GB_STORE_NONE &&
+		 gb_store_requeue(s, id) == GB_STORE_NONE &&
+		 gb_store_cancel(s, id, GB_STATE_RUNNING, "{}") == GB_STORE_NONE,
+		 "claim, finish, requeue and cancel leave the owned row");
+	free(spec);
+	gb_check_owned(s, id, GB_STATE_RUNNING, me.name, NULL, "owned, after the daemon's calls");
+	other = me;
+	snprintf(other.name, sizeof other.name, "mpi pid %ld on %s (2)", me.pid, me.host);
+	GB_CHECK(gb_store_own(s, id, "basin", "{}", 2, t0, &other, &holder) == GB_STORE_NONE &&
+		 holder.state == GB_STATE_RUNNING && strcmp(holder.owner, me.name) == 0,
+		 "another owner cannot take it: the holder named ('%s')", holder.owner);
+	gb_row_clear(&holder);
+	GB_CHECK(gb_store_heartbeat(s, id, &me, 0.25) == GB_STORE_OK &&
+		 gb_store_heartbeat(s, id, &other, 0.5) == GB_STORE_NONE,
+		 "the heartbeat is the owner's alone");
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{\"b\":1}", 0, NULL) ==
+		 GB_STORE_NONE && gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{\"b\":1}",
+						      0, &other) == GB_STORE_NONE,
+		 "put_failed without the owner leaves the owned row");
+	{
+		gb_row row;
+
+		GB_CHECK(gb_store_get(s, id, 0, &row) == GB_STORE_OK && row.progress == 0.25,
+			 "the heartbeat's progress (got %g)", row.progress);
+		gb_row_clear(&row);
+	}
+	GB_CHECK(gb_store_put_failed(s, id, "basin", "{}", 2, t0, "{\"b\":2}", 0.5, &me) ==
+		 GB_STORE_OK, "put_failed of the owner");
+	gb_check_owned(s, id, GB_STATE_FAILED, me.name, NULL, "the owner's failure");
+	GB_CHECK(gb_store_own(s, id, "basin", "{}", 2, t0, &me, NULL) == GB_STORE_OK,
+		 "own the failed row again");
+	GB_CHECK(gb_store_put_done(s, id, "basin", "{}", 2, t0, "r", 1) == GB_STORE_OK,
+		 "put_done of the owned row");
+	gb_check_owned(s, id, GB_STATE_DONE, me.name, NULL, "the owner's result");
+	GB_CHECK(gb_store_own(s, id, "basin", "{}", 2, t0, &me, &holder) == GB_STORE_NONE &&
+		 holder.state == GB_STATE_DONE, "a done row is not taken");
+	gb_row_clear(&holder);
+
+	/* lost owners: this host's pid gone, a zombie, a reused pid */
+	gb_fake_owner(&lost, me.host, gb_dead_child(1), -1);
+	gb_id(id, 501);
+	GB_CHECK(gb_store_own(s, id, "basin", "{}", 2, t0, &lost, NULL) == GB_STORE_OK &&
+		 gb_store_task_put(s, id, 0, "h", "x", 1) == GB_STORE_OK, "owned by a dead pid");
+	gb_check_owned(s, id, GB_STATE_FAILED, lost.name, "was lost: its process is gone. The "
+		       "store holds 1 finished task of it", "a dead pid");
+	GB_CHECK(gb_store_submit(s, id, "basin", "{}", 2, &how) == GB_STORE_OK &&
+		 how == GB_SUBMIT_REQUEUED, "submit requeues the lost owner's row");
+	zombie = gb_dead_child(0);
+	gb_fake_owner(&lost, me.host, zombie, -1);
+	gb_id(id, 502);
+	GB_CHECK(gb_store_own(s, id, "basin", "{}", 2, t0, &lost, NULL) == GB_STORE_OK,
+		 "owned by a zombie");
+	gb_check_owned(s, id, GB_STATE_FAILED, lost.name, "(a zombie)", "a zombie");
+	waitpid((pid_t)zombie, NULL, 0);
+	gb_fake_owner(&lost, me.host, me.pid, me.start + 1);
+	gb_id(id, 503);
+	GB_CHECK(gb_store_own(s, id, "basin", "{}", 2, t0, &lost, NULL) == GB_STORE_OK,
+		 "owned by this pid with another start time");
+	gb_check_owned(s, id, GB_STATE_FAILED, lost.name, "is another process now",
+		       "a reused pid");
+	/* another host: the heartbeat decides */
+	gb_fake_owner(&lost, "elsewhere.invalid", 4242, 17);
+	gb_id(id, 504);
+	GB_CHECK(gb_store_own(s, id, "basin", "{}", 2, t0, &lost, NULL) == GB_STORE_OK,
+		 "owned on another host");
+	GB_CHECK(gb_store_recover(s, 3, 3, NULL, 0, &rq, &fl) == GB_STORE_OK && rq == 0 &&
+		 fl == 0, "recover leaves another host's fresh owner (%d, %d)", rq, fl);
+	gb_check_owned(s, id, GB_STATE_RUNNING, lost.name, NULL, "a fresh heartbeat");
+	GB_CHECK(sqlite3_open(db, &raw) == SQLITE_OK &&
+		 sqlite3_exec(raw, "UPDATE jobs SET heartbeat_at='2020-01-01T00:00:00.000Z' "
+			      "WHERE owner_host='elsewhere.invalid'", NULL, NULL, NULL) ==
+		 SQLITE_OK, "the heartbeat back to 2020");
+	sqlite3_close(raw);
+	{
+		long long counts[GB_STATE_COUNT];
+
+		GB_CHECK(gb_store_count(s, counts) == GB_STORE_OK && counts[GB_STATE_RUNNING] == 0,
+			 "count reads the stale row failed (running %lld)",
+			 counts[GB_STATE_RUNNING]);
+	}
+	gb_check_owned(s, id, GB_STATE_FAILED, lost.name, "its last heartbeat "
+		       "(2020-01-01T00:00:00.000Z) is ", "an old heartbeat");
+}
+
+/* An old store (no interrupts, no owner columns) opens and gains them, rows kept. */
+static void test_migration(const char *db)
+{
+	static const char old[] =
+		"CREATE TABLE jobs (seq INTEGER PRIMARY KEY AUTOINCREMENT, id TEXT NOT NULL "
+		"UNIQUE, kind TEXT NOT NULL, spec TEXT NOT NULL, status TEXT NOT NULL CHECK "
+		"(status IN ('queued','running','done','failed','cancelled')), progress REAL "
+		"NOT NULL DEFAULT 0, created_at TEXT NOT NULL, started_at TEXT, finished_at "
+		"TEXT, attempts INTEGER NOT NULL DEFAULT 0, error TEXT, result BLOB);"
+		"INSERT INTO jobs (id, kind, spec, status, progress, created_at, result) VALUES "
+		"('0000000000000000000000000000000000000000000000000000000000000001', 'basin', "
+		"'{}', 'done', 1, '2025-01-01T00:00:00.000Z', 'abc'),"
+		"('0000000000000000000000000000000000000000000000000000000000000002', 'basin', "
+		"'{}', 'running', 0.5, '2025-01-01T00:00:00.000Z', NULL);";
+	char err[256], id[GB_ID_LEN + 1], *blob = NULL;
+	sqlite3 *raw = NULL;
+	sqlite3_stmt *st = NULL;
+	gb_store *s, *t;
+	gb_owner me;
+	gb_state state;
+	size_t len = 0;
+	int cols = 0, rq = -1, fl = -1;
+
+	GB_CHECK(sqlite3_open(db, &raw) == SQLITE_OK &&
+		 sqlite3_exec(raw, old, NULL, NULL, NULL) == SQLITE_OK, "an old store file");
+	sqlite3_close(raw);
+	s = gb_store_new(db, err, sizeof err);
+	t = s ? gb_store_new(db, err, sizeof err) : NULL;
+	GB_CHECK(s != NULL && t != NULL, "the old file opens, twice (%s)", err);
+	if (s == NULL || t == NULL) {
+		gb_store_free(s);
+		return;
+	}
+	gb_id(id, 1);
+	GB_CHECK(gb_store_result(s, id, &state, &blob, &len) == GB_STORE_OK &&
+		 state == GB_STATE_DONE && len == 3 && memcmp(blob, "abc", 3) == 0,
+		 "its done row and result as they were");
+	free(blob);
+	gb_check_owned(t, id, GB_STATE_DONE, "", NULL, "an old done row, no owner");
+	GB_CHECK(sqlite3_open(db, &raw) == SQLITE_OK &&
+		 sqlite3_prepare_v2(raw, "SELECT count(*) FROM pragma_table_info('jobs') WHERE "
+				    "name IN ('interrupts','owner','owner_host','owner_pid',"
+				    "'owner_start','heartbeat_at')", -1, &st, NULL) == SQLITE_OK &&
+		 sqlite3_step(st) == SQLITE_ROW && (cols = sqlite3_column_int(st, 0)) == 6,
+		 "the six columns added (%d)", cols);
+	sqlite3_finalize(st);
+	sqlite3_close(raw);
+	GB_CHECK(gb_store_recover(s, 3, 3, NULL, 0, &rq, &fl) == GB_STORE_OK && rq == 1 &&
+		 fl == 0, "its running row (no owner: a daemon's) requeued (%d, %d)", rq, fl);
+	gb_owner_self(&me, "mpi");
+	gb_id(id, 3);
+	GB_CHECK(gb_store_own(t, id, "basin", "{}", 2, "2026-01-01T00:00:00.000Z", &me, NULL) ==
+		 GB_STORE_OK, "a migrated store takes an owner (%s)", gb_store_errmsg(t));
+	gb_check_owned(s, id, GB_STATE_RUNNING, me.name, NULL, "owned in a migrated store");
+	gb_store_free(t);
+	gb_store_free(s);
 }
 
 /* ---- the fault-injecting VFS ---------------------------------------------------- */
@@ -635,8 +878,12 @@ int main(void)
 		test_tasks(s);
 		test_checkpoints(s, db);
 		test_put_failed(s);
+		test_owned(s, db);
 	}
 	gb_store_free(s);
+	snprintf(side, sizeof side, "%s-old.db", path);
+	test_migration(side);
+	gb_unlink_db(side);
 	snprintf(side, sizeof side, "%s-f.db", path);
 	test_faults(side);
 	unlink(db);
