@@ -47,7 +47,7 @@
  * Failures. A failing unit fails the run with its problem (JSON on stderr, exit 1) once
  * the units in flight have come back (their rows are kept), and the job's row in the
  * store is written failed with that problem, as the daemon writes a failed job
- * (gb_store_put_failed: a row a daemon owns, queued or running, is left to it). A lost
+ * (gb_store_put_failed: a row the daemon runs is left to it). A lost
  * rank: mpirun ends the other ranks with SIGTERM; rank 0 then says on stderr how many
  * units are recorded and that the same command goes on from there, writes the row failed
  * (500 job-failed saying so) when the signal comes in the master's loop (signals are
@@ -56,12 +56,26 @@
  * run the same way: a unit is cut short at once, the rows already committed stay; a
  * settling round's loop the same, its row saying which round). Outside those loops (the
  * map, a round's loads and reduce, the check) the handler exits at once, and mpirun may
- * also SIGKILL rank 0 there without a SIGTERM: so before rank 0's reduce of a job of more
- * than one unit the row is written failed, "interrupted: the MPI run (rank 0: pid P on
- * HOST) began rank 0's reduce ...", which the result or the reduce's problem replaces;
- * a row that still says so once that process is gone tells what happened. The same
- * command started again turns the failed row into done. Progress goes to stderr as units
- * finish (at most twice a second, and the last).
+ * also SIGKILL rank 0 there without a SIGTERM. The same command started again turns the
+ * failed row into done. Progress goes to stderr as units finish (at most twice a second,
+ * and the last).
+ *
+ * The job's row while the run lives (store.h "Owned rows"). Rank 0 takes the row before
+ * the units (gb_mpi_store_own: `running`, owner "mpi pid P on HOST" with its process start
+ * time, after a lost owner's row was turned failed), and a thread of its own (its own
+ * store connection, a 1 s busy timeout, signals blocked) refreshes the heartbeat every
+ * GB_STORE_HEARTBEAT_MS and writes the progress (units done / units, below 1 until the
+ * result) at most twice a second as units finish, through the staged reduce too; it
+ * stops at rank 0's end (gb_mpi_store_release, which also writes failed a row still
+ * owned, as when the store failed). The result (gb_store_put_done) and a failure
+ * (gb_store_put_failed with the owner) end the row and clear the owner. A rank 0 that
+ * dies without a word (SIGKILL, MPI_Abort, the handler's exit outside the loops) leaves
+ * the row owned by a process that is gone: the next reader (a daemon's GET, list, POST,
+ * start-up; the next run here) writes it failed, "lost", with what is recorded. So a
+ * daemon on the store shows a live run as running (never failed), does not requeue it on
+ * a POST of the same spec, and answers a DELETE with 409. A row another live run owns
+ * refuses this run (exit 1); a row the daemon runs itself (its launcher's run: running,
+ * no owner) is left to the daemon, as before.
  *
  * Without MPI at build time (no ompi-c / mpicc) `--mpi` says so and exits 2.
  */
@@ -189,6 +203,199 @@ static void gb_mpi_on_signal(int sig)
 	_exit(128 + sig);
 }
 
+/* ---- the job's row, owned while the run lives (store.h "Owned rows") ---------------- */
+
+static gb_owner gb_mpi_owner;     /* rank 0 as the owner of the job's row */
+static int gb_mpi_owned;          /* 1 while rank 0 has taken the row */
+
+/* Rank 0's heartbeat thread: its own connection to the store, the row's heartbeat and
+ * progress every GB_STORE_HEARTBEAT_MS, and at most twice a second as units finish. */
+static struct {
+	pthread_mutex_t mu;
+	pthread_cond_t cv;
+	pthread_t th;
+	int started, stop, dirty;
+	double progress;
+	char db[4096];
+	char id[GB_ID_LEN + 1];
+} gb_mpi_hb;
+
+/* The progress to record: the fraction of units done, below 1 until the result. */
+static void gb_mpi_hb_note(double progress)
+{
+	if (!gb_mpi_hb.started)
+		return;
+	pthread_mutex_lock(&gb_mpi_hb.mu);
+	gb_mpi_hb.progress = progress < 0.99 ? progress : 0.99;
+	gb_mpi_hb.dirty = 1;
+	pthread_cond_signal(&gb_mpi_hb.cv);
+	pthread_mutex_unlock(&gb_mpi_hb.mu);
+}
+
+static double gb_mpi_hb_clock(void)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_REALTIME, &ts);   /* the clock of pthread_cond_timedwait */
+	return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void *gb_mpi_hb_main(void *arg)
+{
+	char err[256];
+	gb_store *store = gb_store_new(gb_mpi_hb.db, err, sizeof err);
+	int said_busy = 0, said_lost = 0;
+	double last = gb_mpi_hb_clock();   /* gb_store_own wrote the first beat */
+
+	(void)arg;
+	if (store == NULL)
+		fprintf(stderr, "gimbal run --mpi: warning: no heartbeat (%s): a daemon on "
+			"another host takes the run for lost after %d s\n", err,
+			GB_STORE_STALE_MS / 1000);
+	/* a short wait for another writer: the next beat is a few seconds away, and the
+	 * thread stops within the wait */
+	gb_store_set_busy_ms(store, 1000);
+	pthread_mutex_lock(&gb_mpi_hb.mu);
+	while (!gb_mpi_hb.stop && store != NULL) {
+		double due = last + (gb_mpi_hb.dirty ? 0.5 : GB_STORE_HEARTBEAT_MS / 1000.0);
+		double progress;
+		int rc;
+
+		if (gb_mpi_hb_clock() < due) {
+			struct timespec ts;
+
+			ts.tv_sec = (time_t)due;
+			ts.tv_nsec = (long)((due - (double)ts.tv_sec) * 1e9);
+			pthread_cond_timedwait(&gb_mpi_hb.cv, &gb_mpi_hb.mu, &ts);
+			continue;   /* stopped, progress noted, or due: look again */
+		}
+		progress = gb_mpi_hb.progress;
+		gb_mpi_hb.dirty = 0;
+		pthread_mutex_unlock(&gb_mpi_hb.mu);
+		rc = gb_store_heartbeat(store, gb_mpi_hb.id, &gb_mpi_owner, progress);
+		if (rc == GB_STORE_ERROR && !said_busy++)
+			fprintf(stderr, "gimbal run --mpi: warning: a heartbeat was not written "
+				"(%s); trying again\n", gb_store_errmsg(store));
+		if (rc == GB_STORE_NONE && !said_lost++)
+			fprintf(stderr, "gimbal run --mpi: warning: the job's row is no longer "
+				"this run's (it was taken for lost, or requeued); the result still "
+				"replaces it\n");
+		if (rc == GB_STORE_OK)
+			said_busy = 0;
+		last = gb_mpi_hb_clock();
+		pthread_mutex_lock(&gb_mpi_hb.mu);
+	}
+	pthread_mutex_unlock(&gb_mpi_hb.mu);
+	gb_store_free(store);
+	return NULL;
+}
+
+/* Start the heartbeat of the row id owns on the store at db (signals blocked in it). */
+static void gb_mpi_hb_start(const char *db, const char *id)
+{
+	sigset_t sigs, old;
+
+	pthread_mutex_init(&gb_mpi_hb.mu, NULL);
+	pthread_cond_init(&gb_mpi_hb.cv, NULL);
+	snprintf(gb_mpi_hb.db, sizeof gb_mpi_hb.db, "%s", db);
+	snprintf(gb_mpi_hb.id, sizeof gb_mpi_hb.id, "%s", id);
+	sigemptyset(&sigs);
+	sigaddset(&sigs, SIGTERM);
+	sigaddset(&sigs, SIGINT);
+	pthread_sigmask(SIG_BLOCK, &sigs, &old);
+	gb_mpi_hb.started = pthread_create(&gb_mpi_hb.th, NULL, gb_mpi_hb_main, NULL) == 0;
+	pthread_sigmask(SIG_SETMASK, &old, NULL);
+	if (!gb_mpi_hb.started)
+		fprintf(stderr, "gimbal run --mpi: warning: no heartbeat thread: a daemon on "
+			"another host takes the run for lost after %d s\n",
+			GB_STORE_STALE_MS / 1000);
+}
+
+static void gb_mpi_hb_stop(void)
+{
+	if (!gb_mpi_hb.started)
+		return;
+	pthread_mutex_lock(&gb_mpi_hb.mu);
+	gb_mpi_hb.stop = 1;
+	pthread_cond_signal(&gb_mpi_hb.cv);
+	pthread_mutex_unlock(&gb_mpi_hb.mu);
+	pthread_join(gb_mpi_hb.th, NULL);
+	gb_mpi_hb.started = 0;
+}
+
+/*
+ * Rank 0 takes the job's row (after turning a lost owner's row failed): running, owned
+ * by "mpi pid P on HOST", with the heartbeat. 0 to run (owning the row, or not when a
+ * daemon runs the job itself: this may be its launcher's run; or without the row on a
+ * store error, said), 1 when another live run owns it or it is done meanwhile (said;
+ * *rc the exit status).
+ */
+static int gb_mpi_store_own(gb_store *store, const char *db, const gb_job *job,
+			    const char *id, const char *started, int *rc)
+{
+	gb_row holder;
+	int got;
+
+	if (gb_owner_self(&gb_mpi_owner, "mpi") != 0) {
+		fprintf(stderr, "gimbal run --mpi: warning: no hostname: the job's row is not "
+			"marked as this run's\n");
+		return 0;
+	}
+	got = gb_store_own(store, id, gb_job_kind(job), gb_job_canonical(job),
+			   gb_job_canonical_len(job), started, &gb_mpi_owner, &holder);
+	if (got == GB_STORE_ERROR) {
+		fprintf(stderr, "gimbal run --mpi: warning: the job's row is not marked as this "
+			"run's: %s\n", gb_store_errmsg(store));
+		return 0;
+	}
+	if (got == GB_STORE_OK) {
+		gb_mpi_owned = 1;
+		gb_mpi_hb_start(db, id);
+		return 0;
+	}
+	*rc = 1;
+	if (holder.state == GB_STATE_RUNNING && holder.owner[0] == '\0') {
+		gb_row_clear(&holder);
+		return 0;   /* a daemon's: its worker or its launcher writes the row's end */
+	}
+	if (holder.state == GB_STATE_DONE)
+		fprintf(stderr, "gimbal run --mpi: the job was done meanwhile; its result is in "
+			"the store (`gimbal run` prints it)\n");
+	else
+		fprintf(stderr, "gimbal run --mpi: the job is being run by %s (heartbeat %s): "
+			"not run twice; wait for its result, or stop that run and start this "
+			"again\n", holder.owner, holder.heartbeat_at);
+	gb_row_clear(&holder);
+	return 1;
+}
+
+/* At rank 0's end: a row still this run's (an exit without the row's end written, as
+ * when the store failed) becomes failed, saying so; then the heartbeat stops. */
+static void gb_mpi_store_release(gb_store *store, const gb_job *job, const char *id,
+				 const char *started, int rc)
+{
+	char instance[16 + GB_ID_LEN], *error;
+	gb_problem p;
+
+	gb_mpi_hb_stop();
+	if (!gb_mpi_owned || store == NULL)
+		return;
+	gb_mpi_owned = 0;
+	if (gb_store_heartbeat(store, id, &gb_mpi_owner, gb_mpi_hb.progress) != GB_STORE_OK)
+		return;   /* ended already (done, failed), or not ours any more */
+	gb_problem_set(&p, 500, "job-failed", NULL, "", "the MPI run (%s) ended with exit "
+		       "status %d without writing the job's end; its stderr says why; the same "
+		       "command goes on from what is recorded in the store", gb_mpi_owner.name,
+		       rc);
+	snprintf(instance, sizeof instance, "/v1/jobs/%s", id);
+	error = gb_problem_json(&p, instance);
+	if (error != NULL)
+		gb_store_put_failed(store, id, gb_job_kind(job), gb_job_canonical(job),
+				    gb_job_canonical_len(job), started, error,
+				    gb_mpi_hb.progress, &gb_mpi_owner);
+	free(error);
+}
+
 /* ---- the master's bookkeeping -------------------------------------------------------- */
 
 /* Store rows of a staged reduce's round r (api.h gb_job_stage_*): after the n units,
@@ -243,6 +450,7 @@ static void gb_mpi_progress(gb_mpi_run *r, int last)
 	if (r->empty || (!last && t - r->t_print < 0.5))
 		return;
 	r->t_print = t;
+	gb_mpi_hb_note(r->stage ? 1 : (double)r->done / (double)r->n);
 	if (r->stage) {
 		fprintf(stderr, "gimbal run --mpi: settling round %zu: %zu/%zu tasks done (%zu "
 			"from the store), %d ranks, %.1f s\n", r->round + 1, r->done, r->n,
@@ -628,7 +836,8 @@ static void gb_mpi_problem(const gb_problem *p)
 /* Rank 0 before the units: the job's canonical text to broadcast (*canon malloc'd;
  * *canon NULL: nothing to run, *rc the exit status, already printed). */
 static void gb_mpi_prepare(const char *spec, const char *db, int no_cache, gb_job **job,
-			   gb_store **store, char id[GB_ID_LEN + 1], int *rc)
+			   gb_store **store, char id[GB_ID_LEN + 1], const char *started,
+			   int *rc)
 {
 	char err[512], *result = NULL;
 	gb_problem p;
@@ -665,6 +874,8 @@ static void gb_mpi_prepare(const char *spec, const char *db, int no_cache, gb_jo
 			goto fail;   /* done: nothing to run */
 		}
 		free(result);
+		if (gb_mpi_store_own(*store, db, *job, id, started, rc) != 0)
+			goto fail;
 	}
 	*rc = 0;
 	goto out;
@@ -696,7 +907,8 @@ static void gb_mpi_store_failed(gb_mpi_run *r, const char *started, const gb_pro
 	}
 	rc = gb_store_put_failed(r->store, r->id, gb_job_kind(r->job),
 				 gb_job_canonical(r->job), gb_job_canonical_len(r->job), started,
-				 error, r->n ? (double)r->done / (double)r->n : 0, NULL);
+				 error, r->n ? (double)r->done / (double)r->n : 0,
+				 gb_mpi_owned ? &gb_mpi_owner : NULL);
 	if (rc == GB_STORE_ERROR)
 		fprintf(stderr, "gimbal run --mpi: the failed job's row was not written: %s\n",
 			gb_store_errmsg(r->store));
@@ -733,31 +945,6 @@ static void gb_mpi_stopped(gb_mpi_run *r, const char *started)
 		"the same command runs the rest\n", sig, r->done, r->n);
 	fflush(stderr);
 	_exit(128 + sig);
-}
-
-/*
- * Before rank 0's reduce (a basin job's map and settling: long, and mpirun may end rank
- * 0 there with SIGKILL, which no handler sees): the job's row as failed, saying that the
- * run is in its reduce or was lost there, so that the store never shows less than what
- * happened; the result's row replaces it (gb_store_put_done), a failure's problem too.
- */
-static void gb_mpi_store_interrupted(gb_mpi_run *r, const char *started)
-{
-	char host[256];
-	gb_problem p;
-
-	if (r->store == NULL || r->empty)
-		return;
-	if (gethostname(host, sizeof host) != 0)
-		snprintf(host, sizeof host, "?");
-	host[sizeof host - 1] = '\0';
-	gb_problem_set(&p, 500, "job-failed", NULL, "", "interrupted: the MPI run (rank 0: "
-		       "pid %ld on %s) began rank 0's reduce of the %zu units and has not "
-		       "finished it: it is still running, or it was lost there (a lost rank: "
-		       "mpirun may end rank 0 without a signal it can answer); once it is "
-		       "gone, the same command goes on from what is recorded in the store",
-		       (long)getpid(), host, r->n);
-	gb_mpi_store_failed(r, started, &p);
 }
 
 /* The result text of rank 0: stored (a result a daemon stored first stands), printed.
@@ -810,10 +997,8 @@ static int gb_mpi_finish(gb_mpi_run *r, const char *started)
 		       r->ranks, r->n, t, t > 0 ? (double)r->n / t : 0.0);
 		return 0;
 	}
-	if (r->n > 1) {
-		gb_mpi_store_interrupted(r, started);
+	if (r->n > 1)
 		fprintf(stderr, "gimbal run --mpi: reducing the %zu units on rank 0\n", r->n);
-	}
 	if (gb_job_reduce_units(r->job, (const unsigned char *const *)r->bytes, r->lens,
 				&result, &len, &p) != GB_OK) {
 		gb_mpi_problem(&p);
@@ -821,8 +1006,7 @@ static int gb_mpi_finish(gb_mpi_run *r, const char *started)
 		    gb_store_task_clear(r->store, r->id) == GB_STORE_OK)
 			fprintf(stderr, "gimbal run --mpi: the recorded units were removed; run "
 				"again to compute them with this build\n");
-		else
-			gb_mpi_store_failed(r, started, &p);
+		gb_mpi_store_failed(r, started, &p);
 		return 1;
 	}
 	return gb_mpi_deliver(r, started, result, len);
@@ -969,7 +1153,6 @@ static int gb_mpi_stage_master(gb_mpi_run *r, gb_mpi_local *l, const char *start
 	size_t len = 0;
 	int rc = 1, mrc;
 
-	gb_mpi_store_interrupted(r, started);
 	fprintf(stderr, "gimbal run --mpi: the %zu units to every rank; the map on each, then "
 		"the settling rounds over the %d ranks\n", r->n, r->ranks);
 	if (gb_mpi_bcast_items(0, r->n, r->bytes, r->lens) != 0) {
@@ -1121,7 +1304,7 @@ static int gb_mpi_count(const char *s, size_t *k)
 int gb_mpi_main(int argc, char **argv)
 {
 	const char *spec = NULL, *db = gb_config_db_default();
-	char started[GB_TIME_LEN];
+	char started[GB_TIME_LEN] = "";
 	int rank = 0, size = 1, provided = 0, no_cache = 0, a, rc = 0;
 	size_t empty = 0, i;
 	gb_mpi_run r;
@@ -1176,7 +1359,8 @@ int gb_mpi_main(int argc, char **argv)
 	/* rank 0 parses and checks the store; everyone gets the canonical text */
 	memset(&r, 0, sizeof r);
 	if (rank == 0 && empty == 0) {
-		gb_mpi_prepare(spec, db, no_cache, &job, &store, r.id, &rc);
+		gb_clock_rfc3339(started);
+		gb_mpi_prepare(spec, db, no_cache, &job, &store, r.id, started, &rc);
 		go = job != NULL;
 		if (go) {
 			clen = gb_job_canonical_len(job);
@@ -1238,6 +1422,7 @@ int gb_mpi_main(int argc, char **argv)
 		fprintf(stderr, "gimbal run --mpi: cannot read the recorded units (%s); running "
 			"all of them\n", gb_store_errmsg(store));
 	gb_mpi_recorded = (sig_atomic_t)r.done;
+	gb_mpi_hb_note(r.n ? (double)r.done / (double)r.n : 0);
 	for (i = 0; i < r.n; i++)
 		if (r.bytes[i] == NULL)
 			r.todo[r.ntodo++] = i;
@@ -1245,7 +1430,8 @@ int gb_mpi_main(int argc, char **argv)
 	if (r.from_store > 0)
 		fprintf(stderr, "gimbal run --mpi: %zu of %zu units recorded by an earlier run; "
 			"running the other %zu\n", r.from_store, r.n, r.ntodo);
-	gb_clock_rfc3339(started);
+	if (r.empty)
+		gb_clock_rfc3339(started);
 
 	memset(&l, 0, sizeof l);
 	pthread_mutex_init(&l.mu, NULL);
@@ -1302,6 +1488,8 @@ int gb_mpi_main(int argc, char **argv)
 	free(r.lens);
 	free(r.todo);
 finalize:
+	if (rank == 0)
+		gb_mpi_store_release(store, job, r.id, started, rc);
 	free(canon);
 	gb_job_free(job);
 	gb_store_free(store);

@@ -20,11 +20,15 @@ bytes with the cost block cut (its wall times are the units' own), exactly.
   one-process bytes and the row is done; the same for the basin job at np 2 (killed
   once 1 of its 3 slabs is recorded; when rank 1 was already idle, rank 0 may finish:
   then its result is the one-process bytes), and killed in its settling (once the slabs
-  and a settle task are recorded: the row failed, in settling round 1 or interrupted in
-  the reduce), then run again with rank 0 killed with SIGKILL in its reduce (no handler
-  runs: the job's row is failed, "interrupted", naming rank 0's pid, written as the
-  reduce began), then at np 1 from the recorded slabs and settle tasks: the one-process
-  bytes, the row done;
+  and a settle task are recorded: the row, read through a daemon on the store, failed,
+  in settling round 1, or lost in the reduce, whose handler writes nothing), then run
+  again at np 2 (with all its slabs recorded, it is in its reduce at once): while it
+  runs, the daemon shows the job running with owner "mpi pid P on HOST" (rank 0's pid)
+  and a heartbeat, a POST of the same spec answers 202 running and queues nothing (the
+  daemon's worker stays idle: the row keeps its owner), and DELETE is 409; then rank 0
+  is killed with SIGKILL (no handler runs) and the daemon shows the job failed, "lost:
+  its process is gone", naming that owner; then np 1 goes on from the recorded slabs
+  and settle tasks: the one-process bytes, the row done;
 - a failing unit (rk4 with h = 1.5 diverges at gamma 3): exit 1, the problem of that
   unit on stderr as the one-process run reports it; the units that finished are
   recorded; the job's row is failed with that problem (and its instance), which a
@@ -52,6 +56,7 @@ import sqlite3
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import unittest
 
@@ -317,9 +322,9 @@ class Mpi(unittest.TestCase):
 
     def test_basin_settling_lost_rank_rank_0_killed_then_restart(self):
         # np 2, rank 1 killed once the 3 slabs and the first settle task (round 1 has 1)
-        # are recorded;
-        # then np 2 again with rank 0 SIGKILLed (no handler runs) as its row says it
-        # began the reduce; then np 1 goes on from the recorded slabs and settle tasks
+        # are recorded; then np 2 again, its row watched through a daemon on the store
+        # while it runs, and rank 0 SIGKILLed (no handler runs); then np 1 goes on from
+        # the recorded slabs and settle tasks
         spec = self.write("basin3.json", BASIN3)
         db = os.path.join(self.tmp, "basin3-settle.db")
         ref = self.reference(spec)
@@ -327,20 +332,28 @@ class Mpi(unittest.TestCase):
                                        np=2, ref=ref)
         if tasks is None:   # rank 0 finished first: nothing recorded to go on from
             return
-        rows = self.job_row(db)
-        self.assertEqual([r[1] for r in rows], ["failed"])
-        detail = json.loads(rows[0][2])["detail"]
-        # SIGTERM in the round's loop, or between its loop and the reduce
-        self.assertTrue(re.search(r"in settling round \d+ with", detail) or
-                        detail.startswith("interrupted"), detail)
-        rank0, prob, out = self.kill_rank_0_in_the_reduce(spec, db)
+        d = harness.Daemon(self, workers=1, tmpdir=self.tmp, db=db)
+        d.start()
+        job = self.job_row(db)[0][0]
+        doc = d.status(job)
+        self.assertEqual(doc["status"], "failed")
+        self.assertNotIn("owner", doc)
+        # SIGTERM in the round's loop, or outside it (the handler exits at once: the
+        # daemon finds rank 0 gone)
+        self.assertTrue(re.search(r"in settling round \d+ with", doc["error"]["detail"]) or
+                        "was lost: its process is gone" in doc["error"]["detail"],
+                        doc["error"]["detail"])
+        rank0, prob, out = self.kill_rank_0_while_watched(spec, db, d, job)
+        print("\n  rank 0 of the watched run: %s" % ("killed, the row lost" if out is None
+                                                   else "finished first"))
         if out is None:
             self.assertEqual(prob["status"], 500)
             self.assertEqual(prob["type"].rsplit("/", 1)[1], "job-failed")
-            self.assertEqual(prob["instance"], "/v1/jobs/" + rows[0][0])
-            self.assertTrue(prob["detail"].startswith(
-                "interrupted: the MPI run (rank 0: pid %d on " % rank0), prob["detail"])
+            self.assertEqual(prob["instance"], "/v1/jobs/" + job)
+            self.assertIn("(mpi pid %d on " % rank0, prob["detail"])
+            self.assertIn("was lost: its process is gone", prob["detail"])
             tasks = self.recorded(db)   # the second run may have recorded some too
+            self.assertIn("holds %d finished task" % tasks, prob["detail"])
             p = self.mpirun(1, [spec, "--db", db])
             self.assertEqual(p.returncode, 0, p.stderr[-800:])
             self.assertIn(b"3 of 3 units recorded by an earlier run", p.stderr)
@@ -351,11 +364,14 @@ class Mpi(unittest.TestCase):
         self.assertEqual(cut_cost(out), cut_cost(ref),
                          "the restarted basin run differs from the one-process run")
         self.assertEqual([r[1] for r in self.job_row(db)], ["done"])
+        self.assertEqual(d.status(job)["status"], "done")
+        self.assertNotIn("through the launcher", d.stderr_text())
 
-    def kill_rank_0_in_the_reduce(self, spec, db):
-        """Run spec at np 2 on a store whose units are recorded; SIGKILL rank 0 once the
-        job's row names it (written as its reduce begins). (rank 0's pid, the row's
-        problem, None), or (pid, None, the result) when the run ended first."""
+    def kill_rank_0_while_watched(self, spec, db, d, job):
+        """Run spec at np 2 on a store whose units are recorded, with daemon d on it; once
+        d shows the job running under rank 0, POST the spec (202, running, nothing
+        queued) and DELETE it (409), then SIGKILL rank 0. (rank 0's pid, the job's problem
+        as d shows it, None), or (pid, None, the result) when the run ended first."""
         proc = subprocess.Popen(mpirun_cmd(2, [spec, "--db", db]), stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, env=mpi_env(),
                                 stdin=subprocess.DEVNULL, start_new_session=True)
@@ -366,29 +382,58 @@ class Mpi(unittest.TestCase):
                 rank0 = self.rank_pid(proc.pid, 0)
                 time.sleep(0.01)
             self.assertIsNotNone(rank0, "rank 0 not found")
-            mark = '(rank 0: pid %d on ' % rank0
+            owner = "mpi pid %d on " % rank0
+            doc, events, stream, watched = None, [], None, None
             while time.time() < deadline and proc.poll() is None:
-                try:
-                    row = self.job_row(db)
-                except sqlite3.Error:
-                    row = None
-                if row and row[0][2] and mark in row[0][2]:
+                doc = d.status(job)
+                if doc["status"] == "running" and doc.get("owner", "").startswith(owner):
                     break
-                time.sleep(0.01)
+                time.sleep(0.02)
             if proc.poll() is None:
-                os.kill(rank0, signal.SIGKILL)
+                self.assertEqual(doc["status"], "running", doc)
+                self.assertTrue(doc["owner"].startswith(owner), doc)
+                self.assertIsNotNone(doc["heartbeat_at"])
+                self.assertIsNone(doc["error"])
+                watched = doc
+                st, _, again = d.submit(BASIN3)
+                if proc.poll() is None:   # (the run may end meanwhile: done, 200)
+                    self.assertEqual((st, again["status"], again.get("owner")),
+                                     (202, "running", doc["owner"]), again)
+                    st, _, no = d.json("DELETE", "/v1/jobs/" + job)
+                    if proc.poll() is None:
+                        self.assertEqual((st, no["job_status"]), (409, "running"), no)
+                        self.assertIn(doc["owner"], no["detail"])
+                        # an event stream opened now ends when the row does
+                        stream = threading.Thread(target=lambda: events.append(
+                            d.events(job, timeout=120)), daemon=True)
+                        stream.start()
+                        time.sleep(0.3)
+                        os.kill(rank0, signal.SIGKILL)
             out, _ = proc.communicate(timeout=60)
         finally:
             if proc.poll() is None:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
+        # rank 0 owns the row before it computes: the daemon saw it running
+        self.assertIsNotNone(watched, "the daemon never showed the job running under %s"
+                             % owner)
         if proc.returncode == 0:
             return rank0, None, out
         self.assertEqual(out, b"")
-        rows = self.job_row(db)
-        self.assertEqual([r[1] for r in rows], ["failed"])
-        self.assertIsNone(rows[0][4])
-        return rank0, json.loads(rows[0][2]), None
+        doc = d.status(job)
+        self.assertEqual(doc["status"], "failed", doc)
+        self.assertNotIn("owner", doc)
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % job)
+        self.assertEqual(st, 409)
+        if stream is not None:   # the stream: running under the owner, then failed
+            stream.join(30)
+            self.assertEqual(len(events), 1, "the event stream did not end")
+            evs = events[0][2]
+            first, last = json.loads(evs[0][1]), json.loads(evs[-1][1])
+            self.assertEqual((evs[0][0], first["status"], first.get("owner")),
+                             ("status", "running", watched["owner"]), evs[0])
+            self.assertEqual((evs[-1][0], last["status"]), ("end", "failed"), evs[-1])
+        return rank0, doc["error"], None
 
     @staticmethod
     def rank_pid(mpirun_pid, rank):
