@@ -313,7 +313,8 @@ void gb_control_result_clear(gb_control_result *res);
 /*
  * The rows of an open-loop scan in lockstep (control_batch.c): constant torque,
  * periodic torque, dither as a torque (where TORQUE), with the tangent exponent, no
- * time history, dop853 with rtol and atol only (gb_control_batch_supported says 1),
+ * time history, no model torque (spec torque: a lane carries one torque, the
+ * strategy's), dop853 with rtol and atol only (gb_control_batch_supported says 1),
  * the L specs differing in the strategy's parameters (and model, start) only. Each
  * spec's row is a lane of one batched tangent run (batch_tangent.h, path isa; AUTO the
  * widest; *used, when not NULL, gets the path run): the same stops as the scalar run's

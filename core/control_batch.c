@@ -82,8 +82,9 @@ int gb_control_batch_supported(const gb_control_spec *s)
 		   st->kind == GB_CONTROL_PERIODIC_TORQUE ||
 		   (st->kind == GB_CONTROL_DITHER && st->where == GB_DITHER_TORQUE);
 
+	/* a lane has one torque, the strategy's: a model torque beside it runs scalar */
 	if (!open || !s->exponent || s->exp_method != GB_CONTROL_EXP_TANGENT ||
-	    s->max_points != 0)
+	    s->max_points != 0 || s->torque.kind != GB_TORQUE_NONE)
 		return 0;
 	cb_lyapunov_spec(s, &ls);
 	return gb_batch_lyapunov_supported(&ls);

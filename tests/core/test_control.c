@@ -797,6 +797,10 @@ static void test_checks(void)
 	GB_CHECK(gb_control_batch_supported(&s) &&
 		 gb_control_batch_run(&s, 1, GB_BATCH_AUTO, cancel_after, &n, &r, NULL, &err) ==
 		 GB_ECANCELED && r.section_x == NULL && n == 3, "batched rows cancelled");
+	/* a model torque beside the strategy's: the lane's one torque would drop it */
+	s.torque.kind = GB_TORQUE_CONSTANT;
+	s.torque.amplitude = 0.04;
+	GB_CHECK(!gb_control_batch_supported(&s), "a model torque: no batched rows");
 }
 
 int main(void)
