@@ -20,6 +20,9 @@ typedef struct BK_NAME(par) {
 	BK_NAME(vd) J11, J12, J13, J22, J23, J33, k1, k2, gamma, eta;
 	BK_NAME(vd) mon, momega, mphase;
 	int mper;
+	BK_NAME(vd) dcos;  /* the tangent kernel's dither inside (dith): cos d, with mon
+			    * sin d and no torque; unused here */
+	int dith;
 } BK_NAME(par);
 
 /*

@@ -128,6 +128,68 @@ static gb_status bt_check(const gb_lyapunov_spec *specs, size_t L, gb_error *err
 	return GB_OK;
 }
 
+void gb_batch_lyapunov_field(const gb_lyapunov_spec *s, const gb_batch_dither *d, double tau,
+			     const double y[13], double dy[13])
+{
+	const gb_model *m = &s->model;
+	double t0 = (double)s->transient_periods * gb_model_period(m);
+	gb_torque dq = { .kind = GB_TORQUE_NONE, .t_on = t0 };
+	const gb_torque *q = &s->torque;
+	bt_base_par p;
+	bt_base_vd yv[13], dyv[13], tv;
+	int i, l;
+
+	if (d != NULL) {                  /* as bt_base_trun sets the lane up */
+		dq.kind = d->averaged ? GB_TORQUE_NONE : GB_TORQUE_SQUARE;
+		dq.amplitude = sin(d->amplitude);
+		dq.frequency = d->frequency;
+		q = &dq;
+	}
+	p.mper = q->kind == GB_TORQUE_PERIODIC;
+	p.dith = d != NULL;
+	for (l = 0; l < 4; l++) {
+		p.J11[l] = m->J11;
+		p.J12[l] = m->J12;
+		p.J13[l] = m->J13;
+		p.J22[l] = m->J22;
+		p.J23[l] = m->J23;
+		p.J33[l] = m->J33;
+		p.k1[l] = m->k1;
+		p.k2[l] = m->k2;
+		p.gamma[l] = m->gamma;
+		p.eta[l] = m->eta;
+		p.mon[l] = bt_base_level(q, gb_torque_piece(q, tau));
+		p.momega[l] = q->omega;
+		p.mphase[l] = q->phase;
+		p.dcos[l] = d != NULL && tau >= t0 ? cos(d->amplitude) : 1;
+		tv[l] = tau;
+		for (i = 0; i < 13; i++)
+			yv[i][l] = y[i];
+	}
+	bt_base_tf(&p, &tv, yv, dyv, 13);
+	for (i = 0; i < 13; i++)
+		dy[i] = dyv[i][0];
+}
+
+/* The lanes' dither inside: finite, the wave's frequency > 0, no torque beside it. */
+static gb_status bt_check_dither(const gb_lyapunov_spec *specs, const gb_batch_dither *d,
+				 size_t L, gb_error *err)
+{
+	size_t l;
+
+	for (l = 0; l < L; l++) {
+		if (specs[l].torque.kind != GB_TORQUE_NONE)
+			return gb_error_set(err, GB_EINVAL, "torque", "a dithered lane takes no "
+					    "torque");
+		if (!isfinite(d[l].amplitude) || fabs(d[l].amplitude) > GB_MODEL_VALUE_MAX)
+			return gb_error_set(err, GB_EINVAL, "dither/amplitude", "must be finite");
+		if (!d[l].averaged && !(d[l].frequency > 0 && isfinite(d[l].frequency)))
+			return gb_error_set(err, GB_EINVAL, "dither/frequency", "must be > 0 and "
+					    "finite");
+	}
+	return GB_OK;
+}
+
 /* Progress of one group's tangent runs inside the whole batch. */
 typedef struct bt_prog {
 	gb_progress_fn fn;
@@ -146,12 +208,13 @@ gb_status gb_batch_lyapunov_run(const gb_lyapunov_spec *specs, size_t L, gb_batc
 				gb_progress_fn progress, void *ctx, gb_lyapunov_result *res,
 				gb_error *err)
 {
-	return gb_batch_lyapunov_run_sec(specs, L, isa, progress, ctx, res, NULL, err);
+	return gb_batch_lyapunov_run_sec(specs, L, isa, progress, ctx, res, NULL, NULL, err);
 }
 
 gb_status gb_batch_lyapunov_run_sec(const gb_lyapunov_spec *specs, size_t L,
 				    gb_batch_isa isa, gb_progress_fn progress, void *ctx,
-				    gb_lyapunov_result *res, double *sections, gb_error *err)
+				    gb_lyapunov_result *res, double *sections,
+				    const gb_batch_dither *dither, gb_error *err)
 {
 	double wall0 = gb_bt_now();
 	gb_status rc;
@@ -162,6 +225,8 @@ gb_status gb_batch_lyapunov_run_sec(const gb_lyapunov_spec *specs, size_t L,
 		return gb_error_set(err, GB_EINVAL, "lanes", "need at least one lane");
 	memset(res, 0, L * sizeof *res);
 	rc = bt_check(specs, L, err);
+	if (rc == GB_OK && dither != NULL)
+		rc = bt_check_dither(specs, dither, L, err);
 	if (rc != GB_OK)
 		return rc;
 	if (isa == GB_BATCH_AUTO)
@@ -179,14 +244,14 @@ gb_status gb_batch_lyapunov_run_sec(const gb_lyapunov_spec *specs, size_t L,
 		switch (isa) {
 #if GB_BT_X86
 		case GB_BATCH_AVX512:
-			rc = bt_avx512_trun(specs, l, L, res, sections, pf, &bp, &bad);
+			rc = bt_avx512_trun(specs, l, L, res, sections, dither, pf, &bp, &bad);
 			break;
 		case GB_BATCH_AVX2:
-			rc = bt_avx2_trun(specs, l, L, res, sections, pf, &bp, &bad);
+			rc = bt_avx2_trun(specs, l, L, res, sections, dither, pf, &bp, &bad);
 			break;
 #endif
 		default:
-			rc = bt_base_trun(specs, l, L, res, sections, pf, &bp, &bad);
+			rc = bt_base_trun(specs, l, L, res, sections, dither, pf, &bp, &bad);
 			break;
 		}
 		if (rc == GB_ECANCELED)

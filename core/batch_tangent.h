@@ -28,6 +28,14 @@
  * gb_lyapunov_run's stops on its switch times (in the transient and the tangent run) and
  * f afresh after each; a periodic torque by a vector sincos at every stage.
  *
+ * Dither inside the nonlinearity (the control kind's, gb_batch_dither below): the
+ * gravity term J11 g sin(beta) becomes J11 g sin(beta + d(tau)) = J11 g (s cos d +
+ * c sin d) with s, c the sine and cosine of beta, d constant on each piece of its
+ * square wave, so cos d and sin d are per-lane constants of the piece; its beta
+ * derivative, in the Jacobian's d/dbeta terms, J11 g (c cos d - s sin d). The wave's
+ * switches are the lane's stops as a square torque's are (the lane's torque is the
+ * wave, its levels sin(+-A) taken as sin d, no torque beside it).
+ *
  * Limits: the method is dop853 with rtol and atol only (ode.h = 0, hmax = 0, max_steps
  * = 0), and the L specs equal in everything but model, torque and initial state.
  * Thread-safety: pure apart from the caller's buffers.
@@ -58,14 +66,40 @@ gb_status gb_batch_lyapunov_run(const gb_lyapunov_spec *specs, size_t L, gb_batc
 				gb_error *err);
 
 /*
+ * A lane's dither inside the gravity term over its tangent run (tau >= t0, the
+ * transient's end: the control's switch-on; none in the transient): d(tau) = +-A, +
+ * first, `frequency` cycles per tau unit from t0, or averaged the term J11 g cos(A)
+ * sin(beta) (MODEL.md's sin(beta) -> sin(beta + d); control.h's DITHER, where
+ * NONLINEARITY).
+ */
+typedef struct gb_batch_dither {
+	double amplitude;   /* A, rad */
+	double frequency;   /* cycles per tau unit (> 0 and finite unless averaged) */
+	int averaged;       /* 1: cos(A) sin(beta), no wave and no stops */
+} gb_batch_dither;
+
+/*
  * The same, and the state of every lane at every tau = k T, k = 0 .. n (n = transient +
  * align + periods, equal in every lane), into sections[(l (n + 1) + k) 3 + i] (sections
  * NULL: none): the landing points of the run (the transient's period ends, the QR times
  * that are whole periods), as gb_section_run would give them with dop853 on this run's
  * steps. The control kind's batched scan rows take their section points from here.
+ * dither NULL: none; else dither[l] is lane l's (every lane dithered, the specs'
+ * torques GB_TORQUE_NONE: else GB_EINVAL "torque").
  */
 gb_status gb_batch_lyapunov_run_sec(const gb_lyapunov_spec *specs, size_t L,
 				    gb_batch_isa isa, gb_progress_fn progress, void *ctx,
-				    gb_lyapunov_result *res, double *sections, gb_error *err);
+				    gb_lyapunov_result *res, double *sections,
+				    const gb_batch_dither *dither, gb_error *err);
+
+/*
+ * The batched run's fused field at one point, for checks (the baseline path's, every
+ * lane the same): y = (x, Phi by rows, D) -> dy at tau, with s's model and torque (or,
+ * d not NULL, d's dither, its wave from s->transient_periods T on) on the piece that
+ * contains tau. With Phi = I, dy[3 .. 11] is the Jacobian of x' by rows and dy[12]
+ * its trace. Pure.
+ */
+void gb_batch_lyapunov_field(const gb_lyapunov_spec *s, const gb_batch_dither *d, double tau,
+			     const double y[13], double dy[13]);
 
 #endif

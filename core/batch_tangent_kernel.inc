@@ -28,6 +28,8 @@ typedef struct BK_NAME(tlane) {
 	long piece;               /* the torque's piece the lane is on */
 	double tsw, t_stop;       /* the torque's next switch; the stop of the step */
 	double *sec;              /* NULL, or the state at every tau = k T (3 a period) */
+	gb_torque dq;             /* dither inside: its wave, levels sin(+-A) (tq points
+				   * here; averaged: none) */
 } BK_NAME(tlane);
 
 /* Lane l onto the torque piece containing t (its level into p->mon). */
@@ -43,6 +45,10 @@ static void BK_NAME(tpiece)(BK_NAME(par) *p, BK_NAME(tlane) *a, int l, double t)
  * operations of gb_model_rhs_jac_g with the torque mt), Phi' = J Phi with J's middle row
  * (0, 0, 1), D' = trace J; sf = sin(eta tau). n = 3: the state's RHS alone (the
  * operations of gb_model_rhs_g), n = 13 all; a constant after inlining.
+ * Dither inside (p->dith; batch_tangent.h): mt is sin d, no torque; the gravity
+ * term's sin(beta) is sin(beta + d) = s cos d + c sin d and its beta derivative
+ * (v2's J11 g c) c cos d - s sin d, cos d and sin d constant on the wave's piece; the
+ * operations of control.c's field with its (cd, sd).
  */
 static inline __attribute__((always_inline)) void
 BK_NAME(trhs)(const BK_NAME(par) *p, const BK_NAME(vd) *sf, const BK_NAME(vd) *mt,
@@ -51,9 +57,19 @@ BK_NAME(trhs)(const BK_NAME(par) *p, const BK_NAME(vd) *sf, const BK_NAME(vd) *m
 	typedef BK_NAME(vd) vd;
 	vd s, c, sb2, cb2, K, B, Z, Jb, A, dZ, dA, rA, u, v, f1, f3, g;
 	vd u1, u2, u3, v1, v2, v3, j0, j1, j2, j6, j7, j8, x1 = y[0], x3 = y[2];
+	vd sg, cg, m;             /* the gravity term's sine, its beta derivative; torque */
 	int j;
 
 	BK_NAME(sincos)(&y[1], &s, &c);
+	if (p->dith) {
+		sg = p->dcos * s + *mt * c;
+		cg = p->dcos * c - *mt * s;
+		m = 0 * s;
+	} else {
+		sg = s;
+		cg = c;
+		m = *mt;
+	}
 	g = 1.0 + p->gamma * *sf;
 	sb2 = 2 * s * c;
 	cb2 = c * c - s * s;
@@ -66,7 +82,7 @@ BK_NAME(trhs)(const BK_NAME(par) *p, const BK_NAME(vd) *sf, const BK_NAME(vd) *m
 	dA = p->J11 * Z - 2 * B * Jb;
 	rA = 1.0 / A;
 	u = -Z * x1 * x3 + Jb * x3 * x3 - p->k1 * x1;
-	v = 0.5 * Z * x1 * x1 + p->J11 * (g * s - *mt) - p->k2 * x3;
+	v = 0.5 * Z * x1 * x1 + p->J11 * (g * sg - m) - p->k2 * x3;
 	f1 = (p->J11 * u + B * v) * rA;
 	f3 = (K * v + B * u) * rA;
 	dy[0] = f1;
@@ -78,7 +94,7 @@ BK_NAME(trhs)(const BK_NAME(par) *p, const BK_NAME(vd) *sf, const BK_NAME(vd) *m
 	u2 = -dZ * x1 * x3 - B * x3 * x3;
 	u3 = -Z * x1 + 2 * Jb * x3;
 	v1 = Z * x1;
-	v2 = 0.5 * dZ * x1 * x1 + p->J11 * g * c;
+	v2 = 0.5 * dZ * x1 * x1 + p->J11 * g * cg;
 	v3 = -p->k2;
 	j0 = (p->J11 * u1 + B * v1) * rA;
 	j1 = (p->J11 * u2 + Jb * v + B * v2 - f1 * dA) * rA;
@@ -537,7 +553,8 @@ static gb_status BK_NAME(tgroup)(BK_NAME(par) *p, BK_NAME(tlane) *ln,
  */
 static gb_status BK_NAME(trun)(const gb_lyapunov_spec *specs, size_t base, size_t L,
 			       gb_lyapunov_result *res, double *sections,
-			       int (*prog)(double, void *), void *pctx, int *bad)
+			       const gb_batch_dither *dither, int (*prog)(double, void *),
+			       void *pctx, int *bad)
 {
 	typedef BK_NAME(vd) vd;
 	const gb_lyapunov_spec *s0 = &specs[0];
@@ -551,6 +568,7 @@ static gb_status BK_NAME(trun)(const gb_lyapunov_spec *specs, size_t base, size_
 
 	memset(ln, 0, sizeof ln);
 	p.mper = s0->torque.kind == GB_TORQUE_PERIODIC;
+	p.dith = dither != NULL;
 	for (l = 0; l < BK_W; l++) {
 		size_t g = base + (size_t)l < L ? base + (size_t)l : L - 1;
 		const gb_model *m = &specs[g].model;
@@ -569,6 +587,14 @@ static gb_status BK_NAME(trun)(const gb_lyapunov_spec *specs, size_t base, size_
 		for (i = 0; i < BT_N; i++)
 			y[i][l] = i < 3 ? specs[g].initial[i] : 0;
 		a->tq = &specs[g].torque;
+		p.dcos[l] = 1;                       /* no dither in the transient */
+		if (dither != NULL) {                /* its wave from the tangent's start */
+			a->dq.kind = dither[g].averaged ? GB_TORQUE_NONE : GB_TORQUE_SQUARE;
+			a->dq.amplitude = sin(dither[g].amplitude);
+			a->dq.frequency = dither[g].frequency;
+			a->dq.t_on = (double)s0->transient_periods * gb_model_period(m);
+			a->tq = &a->dq;
+		}
 		BK_NAME(tpiece)(&p, a, l, 0.0);
 		p.momega[l] = a->tq->omega;
 		p.mphase[l] = a->tq->phase;
@@ -617,6 +643,9 @@ static gb_status BK_NAME(trun)(const gb_lyapunov_spec *specs, size_t base, size_
 		a->needf = 0;
 		a->done = base + (size_t)l >= L;
 		BK_NAME(tpiece)(&p, a, l, a->t0);    /* as gb_lyapunov_run at t0 */
+		if (dither != NULL)                  /* the dither on: cos d = cos(+-A) */
+			p.dcos[l] = cos(dither[base + (size_t)l < L ? base + (size_t)l
+								    : L - 1].amplitude);
 		for (i = 3; i < BT_N; i++)
 			y[i][l] = 0;
 		y[3][l] = y[7][l] = y[11][l] = 1;

@@ -210,7 +210,7 @@ gb_status gb_control_batch_run(const gb_control_spec *specs, size_t L, gb_batch_
 		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the batched rows");
 		goto out;
 	}
-	rc = gb_batch_lyapunov_run_sec(ls, L, isa, progress, ctx, lr, sec, err);
+	rc = gb_batch_lyapunov_run_sec(ls, L, isa, progress, ctx, lr, sec, NULL, err);
 	for (l = 0; l < L && rc == GB_OK; l++)
 		if (cb_fill(&specs[l], &ls[l], &lr[l], sec + 3 * np * l, &res[l]) != GB_OK)
 			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the batched "

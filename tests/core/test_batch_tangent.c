@@ -17,6 +17,13 @@
  *     one call and every path the CPU has (baseline 4 lanes, AVX2 4, AVX-512 8) give
  *     bitwise the same results (what makes a sweep's results independent of its
  *     workers);
+ *   - the field with the control kind's dither inside the gravity term
+ *     (gb_batch_lyapunov_field, sin(beta) -> sin(beta + d)), at 3 states, on both
+ *     pieces of the wave, averaged (cos(A) sin beta) and before the wave starts: x'
+ *     equals the plain model's (gb_model_rhs_g) under the torque g (sin beta -
+ *     sin(beta + d)) that moves its gravity term there, within 1e-13 (1 + |x'|); the
+ *     Jacobian's rows (Phi = I) equal central differences of x' (step 1e-6: error
+ *     ~1e-11) within 1e-8 (1 + |J|), the trace its diagonal's sum;
  *   - a progress callback that returns nonzero cancels (GB_ECANCELED), in the
  *     transient and in the tangent part; an unsupported spec (torques of two kinds in
  *     one batch, a method other than dop853) is GB_EINVAL (torques themselves:
@@ -65,6 +72,69 @@ static int cancel_cb(double f, void *ctx)
 	return --cancel_after < 0;
 }
 
+/* The dithered field against the plain model and its Jacobian against differences. */
+static void test_dither_field(void)
+{
+	static const double X[3][3] = { { 0.1, 0.3, 0.2 }, { -0.4, 2.5, 0.7 },
+					{ 0.9, -1.2, -0.3 } };
+	gb_lyapunov_spec s;
+	double T, worst_f = 0, worst_j = 0;
+	int c, k, i, j;
+
+	spec_init(&s, 3.069);
+	s.transient_periods = 2;
+	T = gb_model_period(&s.model);
+	for (c = 0; c < 4; c++) {
+		/* piece 0 (d = +A), piece 1 (-A), averaged, before the wave's start */
+		gb_batch_dither d = { c == 2 ? 0.7 : 0.3, 3 / T, c == 2 };
+		double tau = c == 0 ? 2 * T + 0.05 * T : c == 1 ? 2 * T + 0.25 * T
+			     : c == 2 ? 2.6 * T : 0.5 * T;
+		double dd = c == 0 ? 0.3 : c == 1 ? -0.3 : 0;
+		double g = 1 + s.model.gamma * sin(s.model.eta * tau);
+
+		for (k = 0; k < 3; k++) {
+			double y[13] = { 0 }, dy[13], ref[3], yp[13], ym[13], fp[13], fm[13];
+			double sb = sin(X[k][1]), sd;
+
+			memcpy(y, X[k], sizeof X[k]);
+			y[3] = y[7] = y[11] = 1;
+			gb_batch_lyapunov_field(&s, &d, tau, y, dy);
+			/* the gravity term J11 g sin(beta + d) as the plain model's with the
+			 * torque m that makes up the difference: sin(beta) - m / g */
+			sd = c == 2 ? cos(0.7) * sb : c == 3 ? sb : sin(X[k][1] + dd);
+			gb_model_rhs_g(&s.model, g, X[k], g * (sb - sd), ref);
+			for (i = 0; i < 3; i++) {
+				double e = fabs(dy[i] - ref[i]) / (1 + fabs(ref[i]));
+
+				worst_f = fmax(worst_f, e);
+				GB_CHECK(e <= 1e-13, "dither case %d state %d: x'%d %.17g, model %.17g",
+					 c, k, i, dy[i], ref[i]);
+			}
+			for (j = 0; j < 3; j++) {
+				double h = 1e-6 * (1 + fabs(X[k][j]));
+
+				memcpy(yp, y, sizeof y);
+				memcpy(ym, y, sizeof y);
+				yp[j] += h;
+				ym[j] -= h;
+				gb_batch_lyapunov_field(&s, &d, tau, yp, fp);
+				gb_batch_lyapunov_field(&s, &d, tau, ym, fm);
+				for (i = 0; i < 3; i++) {
+					double fd = (fp[i] - fm[i]) / (2 * h), Jij = dy[3 + 3 * i + j];
+					double e = fabs(Jij - fd) / (1 + fabs(fd));
+
+					worst_j = fmax(worst_j, e);
+					GB_CHECK(e <= 1e-8, "dither case %d state %d: J%d%d %.12g, "
+						 "difference %.12g", c, k, i, j, Jij, fd);
+				}
+			}
+			GB_CHECK(dy[12] == dy[3] + dy[11], "case %d state %d: trace", c, k);
+		}
+	}
+	printf("dither field: x' off the model's by %.2g, J off the differences by %.2g "
+	       "(relative)\n", worst_f, worst_j);
+}
+
 int main(void)
 {
 	gb_lyapunov_spec s[NL];
@@ -73,6 +143,7 @@ int main(void)
 	gb_batch_isa paths[3] = { GB_BATCH_BASELINE, GB_BATCH_AVX2, GB_BATCH_AVX512 };
 	int l, i, k;
 
+	test_dither_field();
 	for (l = 0; l < NL; l++)
 		spec_init(&s[l], gammas[l]);
 	GB_CHECK(gb_batch_lyapunov_run(s, NL, GB_BATCH_AUTO, NULL, NULL, rb, &err) == GB_OK,
