@@ -312,13 +312,15 @@ void gb_control_result_clear(gb_control_result *res);
 
 /*
  * The rows of an open-loop scan in lockstep (control_batch.c): constant torque,
- * periodic torque, dither as a torque (where TORQUE), with the tangent exponent, no
+ * periodic torque, dither (as a torque or inside the nonlinearity, the wave or
+ * averaged; the L specs of one strategy and one where), with the tangent exponent, no
  * time history, no model torque (spec torque: a lane carries one torque, the
  * strategy's), dop853 with rtol and atol only (gb_control_batch_supported says 1),
  * the L specs differing in the strategy's parameters (and model, start) only. Each
  * spec's row is a lane of one batched tangent run (batch_tangent.h, path isa; AUTO the
  * widest; *used, when not NULL, gets the path run): the same stops as the scalar run's
- * tangent (t_on, every renormalisation, the square wave's switches), the full tangent
+ * tangent (t_on, every renormalisation, the square wave's switches; the dither inside
+ * as gb_control_run's field has it, batch_tangent.h), the full tangent
  * frame where gb_control_run carries one vector, the effort in closed form (exact,
  * where the scalar run integrates it to its tolerance). So a row's exponent agrees
  * with gb_control_run's within the statistical errors, its section points to the

@@ -1,18 +1,22 @@
 /*
  * control_batch.c: the rows of an open-loop control scan (constant torque, periodic
- * torque, dither as a torque) in lockstep, as the lanes of one batched tangent run
- * (batch_tangent.h): control.h's gb_control_batch_run.
+ * torque, dither as a torque or inside the nonlinearity) in lockstep, as the lanes of
+ * one batched tangent run (batch_tangent.h): control.h's gb_control_batch_run.
  *
- * An open-loop strategy is a torque on the model (torque.h), so a row is a Lyapunov run
- * with that torque: the state alone until t_on (the transient), the tangent from t_on
- * on, renormalised every T / q_r as the scalar control run does, the first
- * periods - exponent_periods controlled periods not averaged (the alignment), the
- * last exponent_periods averaged into the same blocks. The section points are the
- * lanes' states at every tau = k T (gb_batch_lyapunov_run_sec), and the settle test the
- * scalar run's (control_impl.h). The effort of a torque is known in closed form, so it
- * is exact here where the scalar run integrates u^2 to its tolerance and takes max |u|
- * over its step ends: a constant m gives RMS = max = |m| in every controlled period, a
- * square wave RMS = max = amplitude, a periodic torque A sin(w tau + p) over [a, b]
+ * An open-loop strategy is a torque on the model (torque.h), or the dither inside the
+ * gravity term (the batched run's gb_batch_dither: sin(beta + d) = s cos d + c sin d,
+ * the wave's switches the lane's stops, d = 0 until t_on as in gb_control_run), so a
+ * row is a Lyapunov run with that torque or dither: the state alone until t_on (the
+ * transient), the tangent from t_on on, renormalised every T / q_r as the scalar
+ * control run does, the first periods - exponent_periods controlled periods not
+ * averaged (the alignment), the last exponent_periods averaged into the same blocks.
+ * The section points are the lanes' states at every tau = k T
+ * (gb_batch_lyapunov_run_sec), and the settle test the scalar run's (control_impl.h).
+ * The effort of a torque is known in closed form, so it is exact here where the
+ * scalar run integrates u^2 to its tolerance and takes max |u| over its step ends: a
+ * constant m gives RMS = max = |m| in every controlled period, a square wave RMS =
+ * max = amplitude (the dither inside too: its u is d, as the scalar run reports it;
+ * averaged, u = 0), a periodic torque A sin(w tau + p) over [a, b]
  * RMS^2 = A^2 [1/2 - (sin 2(w b + p) - sin 2(w a + p)) / (4 w (b - a))] and max |u| the
  * largest |A sin| on [a, b] (A where a crest lies inside, else at an end).
  *
@@ -25,6 +29,7 @@
  */
 #include "core/control.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -64,14 +69,31 @@ static void cb_lyapunov_spec(const gb_control_spec *s, gb_lyapunov_spec *ls)
 		ls->torque.omega = st->omega;
 		ls->torque.phase = st->phase;
 		break;
-	default:   /* dither as a torque; averaged: its mean, none */
-		ls->torque.kind = st->averaged ? GB_TORQUE_NONE : GB_TORQUE_SQUARE;
-		ls->torque.amplitude = st->averaged ? 0 : st->amplitude;
-		ls->torque.frequency = st->averaged ? 0 : st->frequency;
-		if (st->averaged)
+	default:   /* dither as a torque; averaged: its mean, none; inside: cb_dither's */
+		if (st->averaged || st->where == GB_DITHER_NONLINEARITY) {
+			ls->torque.kind = GB_TORQUE_NONE;
 			ls->torque.t_on = 0;
+		} else {
+			ls->torque.kind = GB_TORQUE_SQUARE;
+			ls->torque.amplitude = st->amplitude;
+			ls->torque.frequency = st->frequency;
+		}
 		break;
 	}
+}
+
+/* Dither inside: the row's wave from t_on (the tangent's start), gb_control_run's. */
+static int cb_inside(const gb_control_spec *s)
+{
+	return s->strategy.kind == GB_CONTROL_DITHER &&
+	       s->strategy.where == GB_DITHER_NONLINEARITY;
+}
+
+static void cb_dither(const gb_control_spec *s, gb_batch_dither *d)
+{
+	d->amplitude = s->strategy.amplitude;
+	d->frequency = s->strategy.frequency;
+	d->averaged = s->strategy.averaged;
 }
 
 int gb_control_batch_supported(const gb_control_spec *s)
@@ -79,8 +101,7 @@ int gb_control_batch_supported(const gb_control_spec *s)
 	const gb_control_strategy *st = &s->strategy;
 	gb_lyapunov_spec ls;
 	int open = st->kind == GB_CONTROL_CONSTANT_TORQUE ||
-		   st->kind == GB_CONTROL_PERIODIC_TORQUE ||
-		   (st->kind == GB_CONTROL_DITHER && st->where == GB_DITHER_TORQUE);
+		   st->kind == GB_CONTROL_PERIODIC_TORQUE || st->kind == GB_CONTROL_DITHER;
 
 	/* a lane has one torque, the strategy's: a model torque beside it runs scalar */
 	if (!open || !s->exponent || s->exp_method != GB_CONTROL_EXP_TANGENT ||
@@ -115,6 +136,26 @@ static void cb_effort(const gb_control_strategy *st, double a, double b, double 
 		*rms = *mx = st->averaged ? 0 : A;
 		return;
 	}
+}
+
+/*
+ * The square wave's switches in (t_on, t_end], as gb_control_run steps onto them (one
+ * within 64 ulps after t_end is at t_end, control.c's at()); the product 2 F (b - a)
+ * alone may fall an ulp short of a whole count.
+ */
+static unsigned long cb_switches(const gb_control_strategy *st, double t_on, double t_end)
+{
+	gb_torque sq = { .kind = GB_TORQUE_SQUARE, .amplitude = st->amplitude,
+			 .frequency = st->frequency, .t_on = t_on };
+	double lim = t_end + 64 * DBL_EPSILON * fabs(t_end);
+	long n = (long)floor(2 * st->frequency * (t_end - t_on));
+
+	/* n switches: the n-th starts piece n, gb_torque_switch_after(n - 1) */
+	while (gb_torque_switch_after(&sq, n) <= lim)
+		n++;
+	while (n > 0 && gb_torque_switch_after(&sq, n - 1) > lim)
+		n--;
+	return n > 0 ? (unsigned long)n : 0;
 }
 
 /* Lane l's control result from its Lyapunov result and its section points. */
@@ -163,7 +204,7 @@ static gb_status cb_fill(const gb_control_spec *s, const gb_lyapunov_spec *ls,
 	res->renormalize = ls->renormalize;
 	res->renormalizations = (unsigned long)lround((double)np * T / ls->renormalize);
 	if (st->kind == GB_CONTROL_DITHER && !st->averaged)
-		res->stops_switch = (unsigned long)floor(2 * st->frequency * (double)np * T);
+		res->stops_switch = cb_switches(st, t_on, (double)(n_on + np) * T);
 	memcpy(res->end, lr->end, sizeof res->end);
 	res->stats = lr->stats;
 	res->wall_s = lr->wall_s;
@@ -176,6 +217,7 @@ gb_status gb_control_batch_run(const gb_control_spec *specs, size_t L, gb_batch_
 {
 	gb_lyapunov_spec *ls = NULL;
 	gb_lyapunov_result *lr = NULL;
+	gb_batch_dither *dq = NULL;
 	double *sec = NULL;
 	size_t l, np = 0;
 	gb_status rc = GB_OK;
@@ -188,7 +230,11 @@ gb_status gb_control_batch_run(const gb_control_spec *specs, size_t L, gb_batch_
 		if (rc == GB_OK && !gb_control_batch_supported(&specs[l]))
 			rc = gb_error_set(err, GB_EINVAL, "strategy", "the batched rows need an "
 					  "open-loop strategy with the tangent exponent, no time "
-					  "history, dop853 with rtol and atol only");
+					  "history, no model torque, dop853 with rtol and atol only");
+		if (rc == GB_OK && (specs[l].strategy.kind != specs[0].strategy.kind ||
+				    cb_inside(&specs[l]) != cb_inside(&specs[0])))
+			rc = gb_error_set(err, GB_EINVAL, "strategy", "the batched rows need one "
+					  "strategy (and one dither's where)");
 	}
 	if (rc != GB_OK)
 		return rc;
@@ -206,11 +252,16 @@ gb_status gb_control_batch_run(const gb_control_spec *specs, size_t L, gb_batch_
 		np = (size_t)(ls[0].transient_periods + ls[0].align_periods + ls[0].periods) + 1;
 	if (ls != NULL && np <= ((size_t)-1 / 24) / L)
 		sec = malloc(3 * np * L * sizeof(double));
-	if (ls == NULL || lr == NULL || sec == NULL) {
+	if (cb_inside(&specs[0])) {
+		dq = malloc(L * sizeof *dq);
+		for (l = 0; dq != NULL && l < L; l++)
+			cb_dither(&specs[l], &dq[l]);
+	}
+	if (ls == NULL || lr == NULL || sec == NULL || (cb_inside(&specs[0]) && dq == NULL)) {
 		rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the batched rows");
 		goto out;
 	}
-	rc = gb_batch_lyapunov_run_sec(ls, L, isa, progress, ctx, lr, sec, NULL, err);
+	rc = gb_batch_lyapunov_run_sec(ls, L, isa, progress, ctx, lr, sec, dq, err);
 	for (l = 0; l < L && rc == GB_OK; l++)
 		if (cb_fill(&specs[l], &ls[l], &lr[l], sec + 3 * np * l, &res[l]) != GB_OK)
 			rc = gb_error_set(err, GB_ENOMEM, "", "out of memory for the batched "
@@ -221,6 +272,7 @@ gb_status gb_control_batch_run(const gb_control_spec *specs, size_t L, gb_batch_
 out:
 	free(ls);
 	free(lr);
+	free(dq);
 	free(sec);
 	return rc;
 }

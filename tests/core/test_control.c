@@ -344,23 +344,28 @@ static void test_torques(void)
  * The batched scan rows (gb_control_batch_run) against the scalar runs
  * (gb_control_run), row by row, at 3.069 from the chaotic start (t_on 20 T, 60
  * controlled periods, the exponent over the last 40): a constant torque, a periodic
- * torque at Omega = eta and a square-wave dither as a torque, a few values each.
- * Exponents within 3 combined errors + 1e-3; section points up to switch-on within
- * 1e-7 (the same uncontrolled trajectory on other steps: the tolerance's global error,
- * amplified by the chaos over 20 periods), and the last one within 1e-7 where both
- * exponents are negative (a stable orbit reached); the effort exact (constant:
- * |m|; the scalar run's integrated RMS within 1e-7 relative, its max over the step
- * ends at most the exact max); each lane the same bits run alone on the baseline path
- * (4 lanes, SSE2) as in its group on the widest path.
+ * torque at Omega = eta, a square-wave dither as a torque, and dither inside the
+ * nonlinearity (sin(beta + d), 8 cycles per T), as the wave and averaged (cos(A) sin
+ * beta), a few values each (the dithers' chaotic rows and periodic ones).
+ * Exponents within 3 combined errors + 1e-3, and within 1e-7 where both are negative
+ * beyond 3 errors (a stable orbit: the integration error); section points up to
+ * switch-on within 1e-7 (the same uncontrolled trajectory on other steps: the
+ * tolerance's global error, amplified by the chaos over 20 periods), and the last one
+ * within 1e-7 where both exponents are negative (a stable orbit reached); the effort
+ * exact (constant: |m|; dither: A, averaged 0; the scalar run's integrated RMS within
+ * 1e-7 relative, its max over the step ends at most the exact max); the wave's
+ * switches counted as the scalar run steps onto them; each lane the same bits run
+ * alone on the baseline path (4 lanes, SSE2) as in its group on the widest path.
  */
 static void test_batch_rows(void)
 {
-	static const double val[3][4] = { { 0, 0.005, 0.01, 0.04 }, { 0, 0.02, 0.05, 0 },
-					  { 0.01, 0.05, 0, 0 } };
-	static const int nv[3] = { 4, 3, 2 };
+	static const double val[5][4] = { { 0, 0.005, 0.01, 0.04 }, { 0, 0.02, 0.05, 0 },
+					  { 0.01, 0.05, 0, 0 }, { 0.02, 0.3, 1.2, 0 },
+					  { 0.05, 0.3, 0.8, 0 } };
+	static const int nv[5] = { 4, 3, 2, 3, 3 };
 	int g;
 
-	for (g = 0; g < 3; g++) {
+	for (g = 0; g < 5; g++) {
 		gb_control_spec s[4];
 		gb_control_result rs[4], rb[4], r1;
 		double T, dmax_tr = 0;
@@ -382,7 +387,8 @@ static void test_batch_rows(void)
 			st->amplitude = val[g][k];
 			st->omega = s[k].model.eta;
 			st->frequency = 8 / T;
-			st->where = GB_DITHER_TORQUE;
+			st->where = g < 3 ? GB_DITHER_TORQUE : GB_DITHER_NONLINEARITY;
+			st->averaged = g == 4;
 			s[k].periods = 60;
 			s[k].exponent_periods = 40;
 			s[k].exponent = 1;
@@ -416,15 +422,23 @@ static void test_batch_rows(void)
 			       b->effort_rms_last, dr, b->effort_max_last, dm);
 			GB_CHECK_ABS(b->exponent, a->exponent, tol, "row %d %d: exponent", g, k);
 			if (a->exponent + 3 * a->exponent_error < 0 &&
-			    b->exponent + 3 * b->exponent_error < 0)
+			    b->exponent + 3 * b->exponent_error < 0) {
 				GB_CHECK(dl <= 1e-7, "row %d %d: last section point %g apart", g, k, dl);
+				GB_CHECK_ABS(b->exponent, a->exponent, 1e-7, "row %d %d: a stable "
+					     "orbit's exponent", g, k);
+			}
+			GB_CHECK(a->stops_switch == b->stops_switch, "row %d %d: switches %lu, "
+				 "scalar %lu", g, k, b->stops_switch, a->stops_switch);
 			GB_CHECK(dr <= 1e-7 * fmax(b->effort_rms_last, 1e-300) || dr == 0,
 				 "row %d %d: effort rms", g, k);
 			GB_CHECK(dm >= -1e-15 && dm <= 1e-3 * fabs(val[g][k]) + 1e-15,
 				 "row %d %d: effort max", g, k);
-			if (g == 0)
+			if (g == 0 || g == 3)
 				GB_CHECK(fabs(b->effort_rms_last - val[g][k]) <= 1e-15 * val[g][k] &&
-					 b->effort_max_last == val[g][k], "constant: |m|");
+					 b->effort_max_last == val[g][k], "constant, dither: |m|, A");
+			if (g == 4)
+				GB_CHECK(b->effort_rms_last == 0 && b->effort_max_last == 0 &&
+					 a->effort_max_last == 0, "averaged: no effort");
 			/* the lane alone, on the baseline path: the same bits */
 			rc = gb_control_batch_run(&s[k], 1, GB_BATCH_BASELINE, NULL, NULL, &r1,
 						  NULL, NULL);
@@ -801,6 +815,23 @@ static void test_checks(void)
 	s.torque.kind = GB_TORQUE_CONSTANT;
 	s.torque.amplitude = 0.04;
 	GB_CHECK(!gb_control_batch_supported(&s), "a model torque: no batched rows");
+	/* dither inside and as a torque are not lanes of one batch */
+	{
+		gb_control_spec d[2];
+		gb_control_result rd[2];
+
+		s.torque.kind = GB_TORQUE_NONE;
+		s.strategy.kind = GB_CONTROL_DITHER;
+		s.strategy.amplitude = 0.1;
+		s.strategy.frequency = 0.1;
+		s.strategy.averaged = 1;
+		d[0] = d[1] = s;
+		d[1].strategy.where = GB_DITHER_TORQUE;
+		GB_CHECK(gb_control_batch_supported(&d[0]) && gb_control_batch_supported(&d[1]) &&
+			 gb_control_batch_run(d, 2, GB_BATCH_AUTO, NULL, NULL, rd, NULL, &err) ==
+			 GB_EINVAL && !strcmp(err.field, "strategy"), "dither inside beside a "
+			 "dither torque refused");
+	}
 }
 
 int main(void)
