@@ -1235,6 +1235,41 @@ static int poll(run *r, double t)
 }
 
 /*
+ * The renormalisation stop t_on + j_r dt_r reached at b (the tangent's norm into the
+ * sums; j_r = 0 is switch-on itself, where the norm is 1 and nothing is summed).
+ */
+static gb_status renorm_stop(run *r, double b)
+{
+	ctl *c = &r->c;
+	const gb_control_strategy *st = c->st;
+	gb_status rc;
+	double l[3] = { 0, 0, 0 };
+
+	rc = renormalize(r, b, &l[0]);
+	if (rc != GB_OK)
+		return rc;
+	if (st->kind == GB_CONTROL_BANG_BANG && relay_two(c)) {
+		/* the second trajectory moved: its relay as it wants there */
+		int m1, m2;
+
+		if (relay_changes(r, b, &m1, &m2) < 0)
+			return GB_EINTERNAL;
+		if (m2 != c->mode2) {
+			c->mode2 = m2;
+			r->res->events++;
+			rc = gb_ode_refresh(r->ode);
+			if (rc != GB_OK)
+				return rc;
+		}
+	}
+	gb_lya_acc_add(&r->acc, r->j_r - r->MA, l);
+	r->j_r++;
+	r->res->renormalizations++;
+	memcpy(r->z, gb_ode_x(r->ode), (size_t)c->n * sizeof(double));
+	return GB_OK;
+}
+
+/*
  * The stops at the end b of an accepted step (pushed), in order: switch-on, delay
  * stop, dither switch, relay switch, renormalisation, section time.
  */
@@ -1305,29 +1340,9 @@ static gb_status at_stops(run *r, double b)
 			return rc;
 	}
 	if (c->w_on && r->j_r <= r->n_r && at(b, r->t_on + (double)r->j_r * r->dt_r)) {
-		double l[3] = { 0, 0, 0 };
-
-		rc = renormalize(r, b, &l[0]);
+		rc = renorm_stop(r, b);
 		if (rc != GB_OK)
 			return rc;
-		if (st->kind == GB_CONTROL_BANG_BANG && relay_two(c)) {
-			/* the second trajectory moved: its relay as it wants there */
-			int m1, m2;
-
-			if (relay_changes(r, b, &m1, &m2) < 0)
-				return GB_EINTERNAL;
-			if (m2 != c->mode2) {
-				c->mode2 = m2;
-				r->res->events++;
-				rc = gb_ode_refresh(r->ode);
-				if (rc != GB_OK)
-					return rc;
-			}
-		}
-		gb_lya_acc_add(&r->acc, r->j_r - r->MA, l);
-		r->j_r++;
-		r->res->renormalizations++;
-		memcpy(r->z, gb_ode_x(r->ode), (size_t)c->n * sizeof(double));
 	}
 	if (at(b, (double)r->sec_next * c->T)) {
 		at_section(r, &zchg);
@@ -1458,6 +1473,13 @@ gb_status gb_control_run(const gb_control_spec *s, gb_progress_fn progress, void
 	if (rc != GB_OK) {
 		gb_error_set(err, rc, "initial", "the right-hand side is not finite");
 		goto out;
+	}
+	if (c->w_on && r->j_r == 0) {       /* switched on at tau = 0: its first stop */
+		rc = renorm_stop(r, 0);
+		if (rc != GB_OK) {
+			fail(err, rc, r, "the tangent at switch-on");
+			goto out;
+		}
 	}
 	{                                   /* tau = 0: a section time, maybe a sample */
 		int zchg = 0;

@@ -834,12 +834,68 @@ static void test_checks(void)
 	}
 }
 
+/*
+ * Switched on at tau = 0 (t_on_periods 0: failed with "invalid" at tau = 0, the first
+ * renormalisation stop t_on + 0 dt_r being never passed), against core/lyapunov with
+ * the same torque from tau = 0: the periodic torque of test_torques makes the motion
+ * from the chaotic start periodic (here -0.071378, errors 3e-14): the two agree to
+ * 1e-8; 16 renormalisations a period and the one at switch-on; the first period's
+ * effort is the torque's (RMS A / sqrt 2).
+ */
+static void test_t_on_zero(void)
+{
+	gb_control_spec s;
+	gb_control_result r;
+	gb_lyapunov_spec ls;
+	gb_lyapunov_result lr;
+	double T;
+	gb_status rc;
+
+	spec_init(&s, 3.069);
+	T = gb_model_period(&s.model);
+	memcpy(s.initial, X_CHAOS, sizeof s.initial);
+	s.strategy.kind = GB_CONTROL_PERIODIC_TORQUE;
+	s.strategy.amplitude = 0.05;
+	s.strategy.omega = s.model.eta;
+	s.strategy.phase = 0.3;
+	s.strategy.t_on = 0;
+	s.periods = 60;
+	s.exponent_periods = 40;
+	s.exponent = 1;
+	rc = run_ctl(&s, &r);
+	GB_CHECK(rc == GB_OK, "switched on at tau = 0: runs");
+	memset(&ls, 0, sizeof ls);
+	ls.model = s.model;
+	memcpy(ls.initial, X_CHAOS, sizeof ls.initial);
+	ls.align_periods = 20;
+	ls.periods = 40;
+	ls.renormalize = T / 16;
+	ls.method = s.method;
+	ls.ode = s.ode;
+	ls.torque.kind = GB_TORQUE_PERIODIC;
+	ls.torque.amplitude = 0.05;
+	ls.torque.omega = s.model.eta;
+	ls.torque.phase = 0.3;
+	GB_CHECK(gb_lyapunov_run(&ls, NULL, NULL, &lr, NULL) == GB_OK, "lyapunov from 0");
+	if (rc == GB_OK) {
+		printf("t_on 0: control %.9f +- %.2g, lyapunov %.9f +- %.2g\n", r.exponent,
+		       r.exponent_error, lr.exponents[0], lr.error[0]);
+		GB_CHECK_ABS(r.exponent, lr.exponents[0], 1e-8, "t_on 0: = core/lyapunov");
+		GB_CHECK(r.n_periods == 60 && r.renormalizations == 60 * 16 + 1,
+			 "t_on 0: 60 periods, 961 renormalisations (%ld)",
+			 (long)r.renormalizations);
+		GB_CHECK_ABS(r.effort_rms[0], 0.05 / sqrt(2), 1e-12, "t_on 0: first period's RMS");
+	}
+	gb_control_result_clear(&r);
+}
+
 int main(void)
 {
 	test_checks();
 	test_pyragas();
 	test_exponent_k0();
 	test_torques();
+	test_t_on_zero();
 	test_batch_rows();
 	test_odd_number();
 	test_dither();
