@@ -11,8 +11,12 @@
  *
  * Why: a Lyapunov sweep integrates one 13-variable tangent system per value; the
  * values are independent and the arithmetic is the same, so W of them share each
- * vector operation. The controller stays per lane and scalar (libm's pow), unlike
- * batch.c's since 2026-12-25; its share of a 13-variable step is not measured.
+ * vector operation. The step control runs on whole vectors too, under per-lane masks,
+ * as batch.c's: lane by lane, with libm's pow and fmin/fmax, it took 35 % of the CPU of
+ * a Lyapunov sweep (perf, AVX-512, 64 values at the defaults: the kernel's own loop
+ * 18 %, pow 13 %, fmin and fmax 3.5 %). A finished lane does not hand its slot on:
+ * the callers run at most 8 lanes a call (one AVX-512 group) and the lanes' step
+ * counts differ by a few per cent, so a slot idles for that little at the end.
  */
 #include "core/batch_tangent.h"
 

@@ -10,7 +10,9 @@
  * within an ulp of libm); sin(eta tau) of the stages by angle addition from one vector
  * sincos a step, lane by lane. Steps are per lane: each lane has its own time, step
  * size and error control, the controller of gb_ode with dop853's error norm over the 13
- * variables, the same initial step, landing exactly on every QR time, the frame
+ * variables (run on whole vectors under per-lane masks, its two powers by batch.h's
+ * vector e^(y log x) in place of libm's pow: step sizes may differ from the scalar
+ * run's in the last bits), the same initial step, landing exactly on every QR time, the frame
  * re-orthonormalised by the same Gram-Schmidt at the same times (lyapunov_impl.h), f
  * evaluated afresh after each, the logarithms summed into the same blocks. So a lane
  * takes the scalar run's steps up to rounding: on a periodic orbit its exponents agree

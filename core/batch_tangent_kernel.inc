@@ -323,8 +323,16 @@ static void BK_NAME(tinit)(const BK_NAME(par) *p, BK_NAME(tlane) *ln,
  * gb_ode's controller per lane. n = 3: the transient, gb_section_run's loop (state
  * alone, landing on every tau = k T, k = j .. Mtr); n = 13: the tangent runs from the
  * states after the transient, frames I, D = 0, gb_lyapunov_run's loop. prog(flo + fspan
- * frac), frac the slowest lane's share done, every 5 ms; nonzero cancels. *bad gets
- * the failing lane.
+ * frac), frac the slowest lane's share done, every 5 ms (the clock read every 64 vector
+ * steps); nonzero cancels. *bad gets the failing lane.
+ *
+ * The controller runs on whole vectors, each lane under its own masks (idle, finite,
+ * accepted, last), as batch_kernel.inc's group does: gb_ode's operations with
+ * err^expo1 and facold^beta by the vector log and exp (facold^beta kept from the step
+ * that set facold) instead of libm's pow, so step sizes may differ from the scalar
+ * run's in the last bits. The lanes' times, steps and counters live in vectors while
+ * the group runs (ln[] has them again on return); only the landings (a QR or section
+ * time, a torque switch) go lane by lane.
  */
 static gb_status BK_NAME(tgroup)(BK_NAME(par) *p, BK_NAME(tlane) *ln,
 				 BK_NAME(vd) *y, int n, double rtol, double atol,
@@ -332,33 +340,52 @@ static gb_status BK_NAME(tgroup)(BK_NAME(par) *p, BK_NAME(tlane) *ln,
 				 double fspan, int *bad)
 {
 	typedef BK_NAME(vd) vd;
+	typedef BK_NAME(vu) vu;
 	const double beta = 0.04, safe = 0.9, facc1 = 1 / 0.2, facc2 = 1 / 10.0;
 	const double expo1 = 1.0 / 8 - 0.75 * beta;
-	typedef BK_NAME(vu) vu;
-	vd f[BT_N], yn[BT_N], fn[BT_N], e3[BT_N], e5[BT_N], tv, hv;
-	vd err5_v, err3_v, emax_v;
-	vu bad_v, accm;
+	vd f[BT_N], yn[BT_N], fn[BT_N], e3[BT_N], e5[BT_N];
+	vd t, hc, stop, fo, pfo, lmin, esum, emx, hmin, hmax;
+	vu idle, lastrej, nacc, nrej;
 	double last_report = gb_bt_now();
-	int i, l, ndone = 0;
+	unsigned long poll = 0;
+	gb_status rc = GB_OK;
+	int i, l, ndone = 0, refresh = 0;
 
 	for (l = 0; l < BK_W; l++) {
-		tv[l] = ln[l].t;
+		t[l] = ln[l].t;
 		ndone += ln[l].done;
 		ln[l].st.nfe += !ln[l].done;     /* gb_ode_reset's f */
 	}
-	BK_NAME(tf)(p, &tv, y, f, n);
+	BK_NAME(tf)(p, &t, y, f, n);
 	BK_NAME(tinit)(p, ln, y, f, n, rtol, atol);
-	while (ndone < BK_W) {
-		int refresh = 0;
+	for (l = 0; l < BK_W; l++) {
+		const BK_NAME(tlane) *a = &ln[l];
 
-		for (l = 0; l < BK_W; l++)
-			refresh |= ln[l].needf && !ln[l].done;
+		hc[l] = a->hc;
+		stop[l] = fmin(a->t_qr, a->tsw);  /* the QR time or the torque's next switch */
+		fo[l] = a->facold;
+		esum[l] = a->st.err_sum;
+		emx[l] = a->st.err_max;
+		hmin[l] = a->st.h_min;
+		hmax[l] = a->st.h_max;
+		idle[l] = a->done ? ~0ULL : 0;
+		lastrej[l] = a->lastrej ? ~0ULL : 0;
+		refresh |= a->needf && !a->done;
+	}
+	nacc = nrej = idle & ~idle;
+	lmin = 1e-4 + 0 * t;
+	BK_NAME(pow)(&fo, beta, &pfo);          /* facold^beta */
+	BK_NAME(log)(&lmin, &lmin);             /* log of facold's floor */
+	while (ndone < BK_W) {
+		const vd zero = 0 * t, one = zero + 1.0;
+		vd sp, h, s5 = zero, s3 = zero, e = zero, deno, err, lerr, fac11, hrej, fac;
+		vd hnew, a5;
+		vu last, live = ~idle, ok = live, acc;
+
 		if (refresh) {                     /* gb_ode_set_state after a QR step */
 			vd fr[BT_N];
 
-			for (l = 0; l < BK_W; l++)
-				tv[l] = ln[l].t;
-			BK_NAME(tf)(p, &tv, y, fr, n);
+			BK_NAME(tf)(p, &t, y, fr, n);
 			for (l = 0; l < BK_W; l++) {
 				if (!ln[l].needf || ln[l].done)
 					continue;
@@ -367,114 +394,82 @@ static gb_status BK_NAME(tgroup)(BK_NAME(par) *p, BK_NAME(tlane) *ln,
 				ln[l].needf = 0;
 				ln[l].st.nfe++;
 			}
+			refresh = 0;
 		}
-		for (l = 0; l < BK_W; l++) {
-			/* the QR time or the torque's next switch, as the scalar run */
-			double stop = fmin(ln[l].t_qr, ln[l].tsw), span = stop - ln[l].t, h;
-
-			tv[l] = ln[l].t;
-			if (ln[l].done) {
-				hv[l] = 0;
-				continue;
-			}
-			ln[l].t_stop = stop;
-			h = fmin(ln[l].hc, span);
-			ln[l].last = ln[l].t + 1.01 * h >= stop;
-			if (ln[l].last)
-				h = span;
-			if (h <= 1e-14 * fmax(fabs(ln[l].t), 1.0)) {
-				*bad = l;
-				return GB_ESTEP;
-			}
-			hv[l] = h;
+		sp = stop - t;
+		h = BK_MIN(hc, sp);
+		last = (vu)(t + 1.01 * h >= stop);
+		h = BK_SEL(last, sp, h);
+		h = BK_SEL(idle, zero, h);
+		acc = live & (vu)(h <= 1e-14 * BK_MAX(BK_ABS(t), one));
+		if (BK_NAME(any)(&acc)) {
+			for (l = 0; !acc[l]; l++)
+				;
+			*bad = l;
+			rc = GB_ESTEP;
+			goto out;
 		}
 		if (n == 3)
-			BK_NAME(tstep3)(p, &tv, &hv, y, f, yn, fn, e3, e5);
+			BK_NAME(tstep3)(p, &t, &h, y, f, yn, fn, e3, e5);
 		else
-			BK_NAME(tstep13)(p, &tv, &hv, y, f, yn, fn, e3, e5);
+			BK_NAME(tstep13)(p, &t, &h, y, f, yn, fn, e3, e5);
 		/* the error sums and the finiteness of every lane at once, in the scalar
 		 * run's order of operations (ode.c, dop853.c) */
-		{
-			vu bad0 = (vu)(hv != hv);
-			vd s5 = hv * 0, s3 = s5, emax = s5;
+		for (i = 0; i < n; i++) {
+			vd sk = atol + rtol * BK_MAX(BK_ABS(y[i]), BK_ABS(yn[i]));
+			vd q5 = e5[i] / sk, q3 = e3[i] / sk, he = h * e5[i];
 
-			for (i = 0; i < n; i++) {
-				vd ay = BT_ABS(y[i]), ayn = BT_ABS(yn[i]);
-				vu gt = (vu)(ay > ayn);
-				vd mx = (vd)(((vu)ay & gt) | ((vu)ayn & ~gt));
-				vd sk = atol + rtol * mx, q5 = e5[i] / sk, q3 = e3[i] / sk;
-				vd he = hv * e5[i], ahe = BT_ABS(he);
-				vu ge = (vu)(ahe > emax);
-
-				bad0 |= (vu)(yn[i] - yn[i] != 0) | (vu)(fn[i] - fn[i] != 0) |
-					(vu)(he - he != 0);
-				s5 += q5 * q5;
-				s3 += q3 * q3;
-				emax = (vd)(((vu)ahe & ge) | ((vu)emax & ~ge));
-			}
-			bad_v = bad0;
-			err5_v = s5;
-			err3_v = s3;
-			emax_v = emax;
+			ok &= (vu)(yn[i] - yn[i] == 0) & (vu)(fn[i] - fn[i] == 0) &
+			      (vu)(he - he == 0);
+			s5 += q5 * q5;
+			s3 += q3 * q3;
+			e = BK_MAX(e, BK_ABS(he));     /* gb_ode's accept: max |h e5| */
 		}
-		for (l = 0; l < BK_W; l++) {
-			BK_NAME(tlane) *a = &ln[l];
-			double h = hv[l], err5 = err5_v[l], err3 = err3_v[l], deno, err, fac11, fac;
-			double hnew;
-
-			accm[l] = 0;
-			if (a->done)
-				continue;
-			a->st.nfe += 12;
-			if (bad_v[l] != 0) {
-				a->st.rejected++;
-				a->hc = 0.25 * h;
-				a->lastrej = 1;
-				continue;
-			}
-			deno = err5 + 0.01 * err3;
-			if (deno <= 0)
-				deno = 1;
-			err = fabs(h) * err5 / sqrt((double)n * deno);
-			fac11 = pow(err, expo1);
-			if (!(err <= 1.0)) {
-				a->st.rejected++;
-				a->hc = h / fmin(facc1, fac11 / safe);
-				a->lastrej = 1;
-				continue;
-			}
-			fac = fac11 / pow(a->facold, beta);
-			fac = fmax(facc2, fmin(facc1, fac / safe));
-			hnew = h / fac;
-			if (a->lastrej)
-				hnew = fmin(hnew, h);
-			if (a->last)
-				hnew = fmax(hnew, a->hc);
-			a->facold = fmax(err, 1e-4);
-			a->lastrej = 0;
-			a->hc = hnew;
-			a->st.accepted++;
-			accm[l] = ~0ULL;
-		}
+		deno = s5 + 0.01 * s3;
+		deno = BK_SEL((vu)(deno <= 0), one, deno);
+		a5 = (double)n * deno;
+		BK_NAME(sqrt)(&a5, &a5);
+		err = BK_ABS(h) * s5 / a5;
+		a5 = BK_MIN(BK_MAX(err, zero + 1e-300), zero + 1e300);
+		BK_NAME(log)(&a5, &lerr);
+		a5 = expo1 * lerr;
+		BK_NAME(exp)(&a5, &fac11);              /* pow(err, expo1) */
+		acc = ok & (vu)(err <= 1.0);
+		/* rejected: a quarter of the step when not finite, else by the error */
+		hrej = BK_SEL(ok, h / BK_MIN(zero + facc1, fac11 / safe), 0.25 * h);
+		/* accepted: the PI controller */
+		fac = fac11 / pfo;
+		fac = BK_MAX(zero + facc2, BK_MIN(zero + facc1, fac / safe));
+		hnew = h / fac;
+		hnew = BK_SEL(lastrej, BK_MIN(hnew, h), hnew);
+		hnew = BK_SEL(last, BK_MAX(hnew, hc), hnew);
+		/* facold = max(err, 1e-4), and its power beta for the next step */
+		fo = BK_SEL(acc, BK_MAX(err, zero + 1e-4), fo);
+		a5 = beta * BK_MAX(lerr, lmin);
+		BK_NAME(exp)(&a5, &a5);
+		pfo = BK_SEL(acc, a5, pfo);
+		hc = BK_SEL(acc, hnew, BK_SEL(live, hrej, hc));
+		lastrej = (lastrej & idle) | (live & ~acc);
+		nacc += acc & 1;
+		nrej += live & ~acc & 1;
+		esum = BK_SEL(acc, esum + e, esum);
+		emx = BK_SEL(acc, BK_MAX(emx, e), emx);
+		hmin = BK_SEL(acc, BK_MIN(hmin, h), hmin);
+		hmax = BK_SEL(acc, BK_MAX(hmax, h), hmax);
 		for (i = 0; i < n; i++) {          /* the accepted lanes move on */
-			y[i] = (vd)(((vu)yn[i] & accm) | ((vu)y[i] & ~accm));
-			f[i] = (vd)(((vu)fn[i] & accm) | ((vu)f[i] & ~accm));
+			y[i] = BK_SEL(acc, yn[i], y[i]);
+			f[i] = BK_SEL(acc, fn[i], f[i]);
 		}
-		for (l = 0; l < BK_W; l++) {
+		t = BK_SEL(acc & ~last, t + h, t);
+		acc &= last;                       /* the lanes that landed (each cleared
+						    * when done with: the loop ends there) */
+		for (l = 0; l < BK_W && BK_NAME(any)(&acc); l++) {
 			BK_NAME(tlane) *a = &ln[l];
-			double h = hv[l], e = emax_v[l];
 
-			if (accm[l] == 0)
+			if (acc[l] == 0)
 				continue;
-			a->st.err_sum += e;
-			a->st.err_max = fmax(a->st.err_max, e);
-			a->st.h_min = fmin(a->st.h_min, h);
-			a->st.h_max = fmax(a->st.h_max, h);
-			if (!a->last) {
-				a->t += h;
-				continue;
-			}
-			a->t = a->t_stop;
+			acc[l] = 0;
+			a->t = stop[l];
 			/* stops that coincide but for rounding (a square wave's switch on a QR
 			 * or section time: t_on + k half, j dt) are one, as the step between
 			 * them would be below the step floor */
@@ -487,9 +482,7 @@ static gb_status BK_NAME(tgroup)(BK_NAME(par) *p, BK_NAME(tlane) *ln,
 				p->mon[l] = BK_NAME(level)(a->tq, a->piece);
 				a->needf = 1;
 			}
-			if (a->t != a->t_qr)
-				continue;
-			if (n == 3) {                  /* a section time of the transient */
+			if (a->t == a->t_qr && n == 3) {   /* a section time of the transient */
 				if (a->sec != NULL)
 					for (i = 0; i < 3; i++)
 						a->sec[3 * a->j + i] = y[i][l];
@@ -497,20 +490,27 @@ static gb_status BK_NAME(tgroup)(BK_NAME(par) *p, BK_NAME(tlane) *ln,
 					a->done = 1;
 				else
 					a->t_qr = (double)a->j * a->T;
-			} else {
-				long k = a->jbase + a->j;   /* QR times: (jbase + j) dt */
+			} else if (a->t == a->t_qr) {      /* QR times: (jbase + j) dt */
+				long k = a->jbase + a->j;
 
 				if (a->sec != NULL && k % a->q == 0)
 					for (i = 0; i < 3; i++)
 						a->sec[3 * (k / a->q) + i] = y[i][l];
 				if (BK_NAME(tqr)(a, y, l) != 0) {
 					*bad = l;
-					return GB_ENONFINITE;
+					rc = GB_ENONFINITE;
+					goto out;
 				}
 			}
-			ndone += a->done;
+			t[l] = a->t;
+			stop[l] = fmin(a->t_qr, a->tsw);
+			refresh |= a->needf && !a->done;
+			if (a->done) {
+				idle[l] = ~0ULL;
+				ndone++;
+			}
 		}
-		if (prog != NULL) {
+		if (prog != NULL && ++poll % 64 == 0) {
 			double w = gb_bt_now();
 
 			if (w - last_report >= 0.005) {
@@ -523,12 +523,30 @@ static gb_status BK_NAME(tgroup)(BK_NAME(par) *p, BK_NAME(tlane) *ln,
 							  (double)ln[l].Mtr :
 							  (double)(ln[l].j - 1 + ln[l].MA) /
 							  (double)(ln[l].M + ln[l].MA));
-				if (prog(flo + fspan * fr, pctx))
-					return GB_ECANCELED;
+				if (prog(flo + fspan * fr, pctx)) {
+					rc = GB_ECANCELED;
+					goto out;
+				}
 			}
 		}
 	}
-	return GB_OK;
+out:
+	for (l = 0; l < BK_W; l++) {           /* the vectors back into the lanes */
+		BK_NAME(tlane) *a = &ln[l];
+
+		a->t = t[l];
+		a->hc = hc[l];
+		a->facold = fo[l];
+		a->lastrej = lastrej[l] != 0;
+		a->st.accepted += (unsigned long)nacc[l];
+		a->st.rejected += (unsigned long)nrej[l];
+		a->st.nfe += 12 * (unsigned long)(nacc[l] + nrej[l]);
+		a->st.err_sum = esum[l];
+		a->st.err_max = emx[l];
+		a->st.h_min = hmin[l];
+		a->st.h_max = hmax[l];
+	}
+	return rc;
 }
 
 /*
