@@ -29,6 +29,17 @@
  * the batched run's error (log-log interpolation of the scalar curve, measured from
  * 1e-5 to 1e-13 so that the batched errors fall inside it) over the batched time: the
  * speed-up at equal error; vs_scalar_equal_tol the plain ratio at the same rtol.
+ *
+ * Tangent rows (after the periodic case's batched rows): the same for the batched
+ * Lyapunov run (core/batch_tangent.h, the 13-variable tangent system) against
+ * gb_lyapunov_run, one trajectory after another: L = 16 lanes, gamma evenly over
+ * [2.9, 2.92] from (1, 3, 0) (the stable rotating 1T orbit), 10 transient, 2 aligning
+ * and 10 averaged periods, rtol 1e-6 .. 1e-12 (the scalar curve 1e-5 .. 1e-13, atol
+ * rtol / 100). Error: the max over lanes and the three exponents of |lambda -
+ * lambda_ref|, lambda_ref the scalar run at rtol 1e-14 on the same lane and horizon:
+ * the integration error of the finite-time exponents (on chaos the runs part and the
+ * difference is not the integration error: no chaotic row). Times as above, also per
+ * lane-period (the 22 periods of a lane, the transient's included).
  */
 #include <math.h>
 #include <stdio.h>
@@ -37,6 +48,7 @@
 #include <time.h>
 
 #include "core/batch.h"
+#include "core/batch_tangent.h"
 #include "core/section.h"
 #include "core/simulate.h"
 #include "tests/bench/bench.h"
@@ -565,6 +577,135 @@ done:
 	return rc;
 }
 
+#define TTR 10     /* the tangent rows' transient, aligning and averaged periods */
+#define TAL 2
+#define TPE 10
+
+static void tangent_spec(gb_lyapunov_spec *s, int l, double rtol)
+{
+	memset(s, 0, sizeof *s);
+	gb_model_init_paper(&s->model);
+	s->model.gamma = 2.9 + 0.02 * (double)l / (BL - 1);
+	s->initial[0] = 1;
+	s->initial[1] = 3;
+	s->transient_periods = TTR;
+	s->align_periods = TAL;
+	s->periods = TPE;
+	s->method = &gb_stepper_dop853;
+	s->ode.rtol = rtol;
+	s->ode.atol = rtol * 1e-2;
+}
+
+/* The L lanes' exponents into lam[3 l + i], scalar or batched; CPU seconds, or -1. */
+static double tangent_lanes(int batched, double rtol, double *lam, unsigned long *steps)
+{
+	gb_lyapunov_spec s[BL];
+	gb_lyapunov_result r[BL];
+	double t0;
+	int l, i;
+
+	for (l = 0; l < BL; l++)
+		tangent_spec(&s[l], l, rtol);
+	t0 = cpu_now();
+	if (batched) {
+		if (gb_batch_lyapunov_run(s, BL, GB_BATCH_AUTO, NULL, NULL, r, NULL) != GB_OK)
+			return -1;
+	} else {
+		for (l = 0; l < BL; l++)
+			if (gb_lyapunov_run(&s[l], NULL, NULL, &r[l], NULL) != GB_OK)
+				return -1;
+	}
+	t0 = cpu_now() - t0;
+	*steps = 0;
+	for (l = 0; l < BL; l++) {
+		for (i = 0; i < 3; i++)
+			lam[3 * l + i] = r[l].exponents[i];
+		*steps += r[l].stats.accepted + r[l].stats.rejected;
+	}
+	return t0;
+}
+
+/* The tangent rows (see the top); 0 or 1. */
+static int tangent_rows(int json, int quick)
+{
+	const gb_batch_isa isa = gb_batch_isa_supported(GB_BATCH_AVX512) ? GB_BATCH_AVX512
+				 : gb_batch_isa_supported(GB_BATCH_AVX2) ? GB_BATCH_AVX2
+				 : GB_BATCH_BASELINE;
+	const double lp = (double)(TTR + TAL + TPE);   /* periods a lane */
+	double ref[3 * BL], a[3 * BL], b[3 * BL];
+	row sc[BNT], ba[BNT];
+	unsigned long ssteps = 0, bsteps = 0;
+	int i, rep, k;
+
+	if (tangent_lanes(0, 1e-14, ref, &ssteps) < 0)
+		return 1;
+	for (i = 0; i < BNT; i++) {
+		double tol = pow(10.0, -5.0 - i), ws[BREP], wb[BREP], spent = 0;
+		int inner = i >= 1 && i <= BNT - 2;   /* a batched row */
+
+		sc[i].ok = ba[i].ok = 0;
+		sc[i].error = ba[i].error = NAN;
+		if (quick && i % 2)
+			continue;
+		for (rep = 0; rep < BREP && (rep < 5 || spent < 0.3 || rep % 2 == 0); rep++) {
+			ws[rep] = tangent_lanes(0, tol, a, &ssteps);
+			wb[rep] = inner ? tangent_lanes(1, tol, b, &bsteps) : 0;
+			if (ws[rep] < 0 || wb[rep] < 0)
+				return 1;
+			spent += ws[rep] + wb[rep];
+		}
+		sc[i].tol = ba[i].tol = tol;
+		sc[i].error = lanes_error(a, ref, 3 * BL);
+		sc[i].wall = median_n(ws, rep) / BL;
+		sc[i].steps = ssteps;
+		sc[i].ok = 1;
+		if (inner) {
+			ba[i].error = lanes_error(b, ref, 3 * BL);
+			ba[i].wall = median_n(wb, rep) / BL;
+			ba[i].steps = bsteps;
+			ba[i].ok = 1;
+		}
+	}
+	for (i = 0; i < BNT; i++) {
+		row cur[NTOL];
+		double at;
+		char vs[32];
+
+		if (!ba[i].ok)
+			continue;
+		memset(cur, 0, sizeof cur);
+		for (k = 0; k < BNT; k++) {
+			cur[k] = sc[k];
+			cur[k].cpu = sc[k].wall;
+		}
+		at = rk8pd_at(cur, ba[i].error);
+		if (isfinite(at))
+			snprintf(vs, sizeof vs, "%.3f", at / ba[i].wall);
+		else
+			snprintf(vs, sizeof vs, "null");
+		if (json)
+			printf("{\"kind\":\"batched_tangent\",\"case\":\"periodic\",\"method\":"
+			       "\"dop853\",\"lanes\":%d,\"isa\":\"%s\",\"rtol\":%.3g,"
+			       "\"scalar_error\":%.3e,\"batched_error\":%.3e,"
+			       "\"scalar_steps_per_traj\":%.1f,\"batched_steps_per_traj\":%.1f,"
+			       "\"scalar_cpu_s_per_traj\":%.4e,\"batched_cpu_s_per_traj\":%.4e,"
+			       "\"batched_cpu_s_per_lane_period\":%.4e,"
+			       "\"vs_scalar_equal_tol\":%.3f,\"vs_scalar\":%s}\n", BL,
+			       gb_batch_isa_str(isa), ba[i].tol, sc[i].error, ba[i].error,
+			       (double)sc[i].steps / BL, (double)ba[i].steps / BL, sc[i].wall,
+			       ba[i].wall, ba[i].wall / lp, sc[i].wall / ba[i].wall, vs);
+		else
+			printf("%-13s tangent  rtol %8.1e  error %9.2e (scalar %9.2e)  %9.4f cpu ms/traj "
+			       "(scalar %9.4f; %6.2f us/lane-period)  %5.2fx at equal tol, %s%s at "
+			       "equal error  [%d lanes, %s]\n", "periodic", ba[i].tol, ba[i].error,
+			       sc[i].error, 1e3 * ba[i].wall, 1e3 * sc[i].wall, 1e6 * ba[i].wall / lp,
+			       sc[i].wall / ba[i].wall,
+			       isfinite(at) ? vs : "no figure (error outside the scalar curve)",
+			       isfinite(at) ? "x" : "", BL, gb_batch_isa_str(isa));
+	}
+	return 0;
+}
+
 int gb_bench_integrators(int argc, char **argv)
 {
 	int json = 0, quick = 0, a, ci, mi, i;
@@ -647,6 +788,8 @@ int gb_bench_integrators(int argc, char **argv)
 			}
 		gb_simulate_result_clear(&ref);
 		if (!c->energy && batched_rows(c, json, quick) != 0)
+			return 1;
+		if (strcmp(c->name, "periodic") == 0 && tangent_rows(json, quick) != 0)
 			return 1;
 	}
 	gb_model_init_paper(&paper);
