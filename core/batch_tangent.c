@@ -14,9 +14,11 @@
  * vector operation. The step control runs on whole vectors too, under per-lane masks,
  * as batch.c's: lane by lane, with libm's pow and fmin/fmax, it took 35 % of the CPU of
  * a Lyapunov sweep (perf, AVX-512, 64 values at the defaults: the kernel's own loop
- * 18 %, pow 13 %, fmin and fmax 3.5 %). A finished lane does not hand its slot on:
- * the callers run at most 8 lanes a call (one AVX-512 group) and the lanes' step
- * counts differ by a few per cent, so a slot idles for that little at the end.
+ * 18 %, pow 13 %, fmin and fmax 3.5 %; after: no pow, the loop 20 % with the error
+ * norm and the QR steps). A finished lane does not hand its slot on: the callers run at
+ * most 8 lanes a call (one AVX-512 group) and the lanes' step counts differ little (the
+ * same 64-value sweep in calls of 8: 98.4 % of the vector slots' steps are a lane's with
+ * AVX-512, 98.9 % with AVX2), so a slot idles for that little at the end of a phase.
  */
 #include "core/batch_tangent.h"
 
