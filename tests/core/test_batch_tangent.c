@@ -10,6 +10,8 @@
  *     part once the ulp-level differences of the sines have grown, so the reference is
  *     statistical: every exponent within 4 combined standard errors
  *     (sqrt(e_batch^2 + e_scalar^2)) plus 1e-6;
+ *   - every lane's RHS evaluations within 0.5 % of the scalar run's (the same
+ *     controller, its powers by the vector log and exp: steps differ in the last bits);
  *   - invariant on every lane: the sum of the exponents equals the mean divergence
  *     trace J integrated separately, within 1e-6 (the QR logarithms add up to the log
  *     of the volume growth, so only rounding and the tolerance part them);
@@ -99,6 +101,11 @@ int main(void)
 			}
 		}
 		GB_CHECK_ABS(rb[l].sum, rb[l].divergence, 1e-6, "gamma %.2f sum rule", gammas[l]);
+		/* the vector controller takes gb_ode's steps up to rounding (measured within
+		 * 2.5e-4 of the scalar run's RHS evaluations on the regular lanes, 1.5e-3 on
+		 * chaos): a controller that drifted from gb_ode's would part by per cents */
+		GB_CHECK_REL((double)rb[l].stats.nfe, (double)rs[l].stats.nfe, 5e-3,
+			     "gamma %.2f RHS evaluations against the scalar run", gammas[l]);
 		GB_CHECK(rb[l].blocks == rs[l].blocks && rb[l].renormalize == rs[l].renormalize,
 			 "gamma %.2f blocks and interval", gammas[l]);
 	}
