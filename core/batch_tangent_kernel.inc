@@ -6,9 +6,6 @@
  * Not a translation unit of its own.
  */
 #define BT_N 13   /* state 3, tangent frame 9, divergence integral 1 */
-/* |x| lane by lane (the sign bit cleared, as fabs); a macro: vectors are not returned
- * by value, so that no path's calling convention depends on the ISA */
-#define BT_ABS(x) ((vd)((vu)(x) & 0x7fffffffffffffffULL))
 
 /* A lane's run: its spec's counts and its controller, as gb_ode keeps them. */
 typedef struct BK_NAME(tlane) {
@@ -670,4 +667,3 @@ static gb_status BK_NAME(trun)(const gb_lyapunov_spec *specs, size_t base, size_
 	return GB_OK;
 }
 #undef BT_N
-#undef BT_ABS
