@@ -17,13 +17,13 @@ typedef struct BK_NAME(tlane) {
 	long jbase;               /* (transient + align) q: step j stops at (jbase + j) dt */
 	double t_qr;              /* its stop time */
 	double t, hc, facold;     /* time, next trial step (0: initial), previous error */
-	int lastrej, done, needf, last; /* as gb_ode; f to be made afresh; step lands */
+	int lastrej, done, needf; /* as gb_ode; f to be made afresh */
 	double beta0, div0;       /* beta and D where the averaging starts */
 	gb_ode_stats st;          /* the lane's cost */
 	gb_lya_acc acc;           /* its sums */
 	const gb_torque *tq;      /* its torque (kind GB_TORQUE_NONE: none) */
 	long piece;               /* the torque's piece the lane is on */
-	double tsw, t_stop;       /* the torque's next switch; the stop of the step */
+	double tsw;               /* the torque's next switch */
 	double *sec;              /* NULL, or the state at every tau = k T (3 a period) */
 	gb_torque dq;             /* dither inside: its wave, levels sin(+-A) (tq points
 				   * here; averaged: none) */
