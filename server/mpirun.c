@@ -7,21 +7,26 @@
  * the units (below), the check and the fractal measures on rank 0.
  *
  * Roles. Rank 0 reads the spec, parses it (resolving from_job against its store) and
- * broadcasts the canonical text, which every other rank parses to the same job. Rank 0
- * is the master: its main thread hands out unit indices one at a time, on request
- * (dynamic master/worker: a slow unit holds up only the rank running it), and a compute
- * thread of its own takes units like any worker, so N ranks compute on N cores while the
- * master's thread sleeps between messages (it polls with MPI_Iprobe and a backoff of 20
- * us doubling to 1 ms, never a busy MPI wait that would take a core from the compute
- * thread; a dispatch costs a message round trip, `gimbal bench mpi` measures it).
- * Workers (ranks 1..N-1) ask, run the unit, send its bytes back with the next request.
+ * broadcasts the canonical text, which every other rank parses to the same job. Every
+ * rank runs K compute threads (--threads; by default its cores, gb_mpi_threads) and
+ * its main thread alone calls MPI (MPI_THREAD_FUNNELED). Rank 0 is the master: its main
+ * thread hands out unit indices one at a time, on request (dynamic master/worker: a slow
+ * unit holds up only the thread running it), to its own idle threads and in answer to
+ * the other ranks' requests; a worker rank's main thread keeps one request out for each
+ * idle thread of its own (a unit's bytes go back with the next request) and gives each
+ * answer to an idle thread, so the messages need no thread of their own and the master
+ * needs no count of threads but the requests to answer with STOP (gathered at the
+ * start). Both main threads sleep between messages (MPI_Iprobe, then a wait for a
+ * thread's output of 20 us doubling to 1 ms, never a busy MPI wait that would take a
+ * core from the compute threads; a dispatch costs a message round trip, `gimbal bench
+ * mpi` measures it).
  *
  * A staged reduce (gb_mpi_stage_master, gb_mpi_stage_worker). After the units rank 0
  * broadcasts whether the settling follows, then every unit's bytes; each rank begins the
  * staged reduce (the map on its own copy of the grid: the same bits on every rank), rank
  * 0 broadcasting that its own began. Round by round every rank knows the round's task
- * count from its own copy; rank 0 hands the tasks out as it does units (its compute
- * thread too), records each (store rows GB_MPI_ROUND_KEY(units, round) + k), broadcasts
+ * count from its own copy; rank 0 hands the tasks out as it does units (to every
+ * rank's threads: gb_basin_settle_task runs a round's tasks in parallel), records each (store rows GB_MPI_ROUND_KEY(units, round) + k), broadcasts
  * whether the round succeeded and then every task's bytes; each rank loads them all (a
  * task it ran itself too: that changes nothing) and runs the round's reduce, so all hold
  * the same grid for the next round. Each rank holding its grid (25 bytes a cell of
@@ -51,9 +56,9 @@
  * rank: mpirun ends the other ranks with SIGTERM; rank 0 then says on stderr how many
  * units are recorded and that the same command goes on from there, writes the row failed
  * (500 job-failed saying so) when the signal comes in the master's loop (signals are
- * blocked in the compute thread, so the loop sees a flag within its 1 ms backoff), and
+ * blocked in the compute threads, so the loop sees a flag within its 1 ms backoff), and
  * exits (SIGINT and SIGTERM from a user, or from the daemon's launcher cancelling, end the
- * run the same way: a unit is cut short at once, the rows already committed stay; a
+ * run the same way: every thread's unit is cut short at once (the process exits), the rows already committed stay; a
  * settling round's loop the same, its row saying which round). Outside those loops (the
  * map, a round's loads and reduce, the check) the handler exits at once, and mpirun may
  * also SIGKILL rank 0 there without a SIGTERM: so before rank 0's reduce of a job of more
@@ -65,6 +70,7 @@
  *
  * Without MPI at build time (no ompi-c / mpicc) `--mpi` says so and exits 2.
  */
+#define _GNU_SOURCE 1   /* sched_getaffinity, CPU_COUNT */
 #include "server/cmd.h"
 
 #include <stdio.h>
@@ -92,6 +98,7 @@ int gb_mpi_available(void)
 
 #include <errno.h>
 #include <pthread.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdint.h>
 #include <time.h>
@@ -107,18 +114,24 @@ int gb_mpi_available(void)
 #include "server/store.h"
 
 #define GB_MPI_MAX_SPEC (64u << 20)   /* bytes of spec read at most */
+#define GB_MPI_MAX_THREADS 1024     /* --threads at most (a thread index in a message) */
 
 enum { GB_TAG_READY = 1, GB_TAG_RESULT, GB_TAG_FAIL, GB_TAG_TASK, GB_TAG_STOP };
 
 static const char gb_mpi_usage[] =
 	"usage: mpirun -np N gimbal run --mpi SPEC.json|- [--db PATH] [--no-cache]\n"
-	"                                  [--empty-units K]\n"
+	"                                  [--threads K] [--empty-units K]\n"
 	"  Run one job's units over N MPI ranks (rank 0 hands them out and reduces) and print\n"
 	"  the result JSON on stdout: the bytes of `gimbal run` (the cost block aside).\n"
 	"  --db PATH       rank 0's store (GIMBAL_DB, ./gimbal.db): finished units are\n"
 	"                  recorded there, a killed run started again redoes only the rest,\n"
 	"                  and the result is stored as a done job\n"
 	"  --no-cache      no store (no restart records)\n"
+	"  --threads K     compute threads of each rank, each taking units (and a basin\n"
+	"                  job's settle tasks) on its own; default: the cores the rank may\n"
+	"                  use (its CPU affinity) shared among the ranks of its node that may\n"
+	"                  use them, at least 1. mpirun binds a rank to one core at -np 1\n"
+	"                  and 2: give it more with --bind-to none or --map-by slot:PE=K\n"
 	"  --empty-units K no job: K empty units, to measure the master's dispatch rate\n"
 	"                  (prints {\"ranks\",\"units\",\"seconds\",\"units_per_second\"})\n";
 
@@ -161,7 +174,7 @@ static void gb_mpi_put(char *buf, size_t *n, const char *s)
 
 /* SIGTERM (mpirun after a lost rank, a launcher cancelling) or SIGINT: say where the run
  * stands and go; the store's committed rows are the restart point. While the master's
- * loop runs with a store (the signals are blocked in the compute thread), the loop
+ * loop runs with a store (the signals are blocked in the compute threads), the loop
  * stops instead and writes the job's row as failed first (gb_mpi_stopped). */
 static void gb_mpi_on_signal(int sig)
 {
@@ -219,6 +232,10 @@ typedef struct gb_mpi_run {
 	gb_problem prob;            /* its problem */
 	double t0, t_print;         /* start, last progress line */
 	int ranks;
+	int slots;                  /* the other ranks' compute threads: their requests */
+	const int *first;           /* [ranks + 1]: rank i's threads are first[i] .. */
+	size_t *ran;                /* [first[ranks]]: units (or tasks) each thread ran; the
+				     * units' run: [2 first[ranks]], the tasks' counts after */
 	int stage;                  /* 0: the job's units; 1: a settling round's tasks */
 	size_t round;               /* stage 1: which round */
 	size_t key0;                /* store row of item 0 (units: 0; round r's tasks:
@@ -245,12 +262,32 @@ static void gb_mpi_progress(gb_mpi_run *r, int last)
 	r->t_print = t;
 	if (r->stage) {
 		fprintf(stderr, "gimbal run --mpi: settling round %zu: %zu/%zu tasks done (%zu "
-			"from the store), %d ranks, %.1f s\n", r->round + 1, r->done, r->n,
-			r->from_store, r->ranks, t - r->t0);
+			"from the store), %d ranks, %d threads, %.1f s\n", r->round + 1,
+			r->done, r->n, r->from_store, r->ranks, r->first[r->ranks], t - r->t0);
 		return;
 	}
 	fprintf(stderr, "gimbal run --mpi: %zu/%zu units done (%zu from the store), %d ranks, "
-		"%.1f s\n", r->done, r->n, r->from_store, r->ranks, t - r->t0);
+		"%d threads, %.1f s\n", r->done, r->n, r->from_store, r->ranks,
+		r->first[r->ranks], t - r->t0);
+}
+
+/* How the units (what: or a staged reduce's settle tasks) run here went over the compute
+ * threads (ran[t] each), on stderr. */
+static void gb_mpi_spread(const gb_mpi_run *r, const size_t *ran, const char *what)
+{
+	int t, nt = r->first[r->ranks], used = 0;
+	size_t lo = SIZE_MAX, hi = 0, tot = 0;
+
+	for (t = 0; t < nt; t++) {
+		tot += ran[t];
+		used += ran[t] > 0;
+		lo = ran[t] < lo ? ran[t] : lo;
+		hi = ran[t] > hi ? ran[t] : hi;
+	}
+	if (tot == 0 || r->empty)
+		return;
+	fprintf(stderr, "gimbal run --mpi: %zu %s ran on %d of the %d compute threads of the %d "
+		"ranks (%zu to %zu a thread)\n", tot, what, used, nt, r->ranks, lo, hi);
 }
 
 /* A unit's bytes arrived: record (store row first, so that a kill after this point
@@ -344,67 +381,241 @@ static int gb_mpi_load_one(size_t task, const char *hash, const void *bytes, siz
 	return 0;
 }
 
-/* ---- the master's compute thread -------------------------------------------------------- */
+/* ---- a rank's compute threads ------------------------------------------------------------ */
 
-typedef struct gb_mpi_local {
-	pthread_mutex_t mu;
-	pthread_cond_t cv;
+/*
+ * Every rank runs K compute threads (--threads, default gb_mpi_threads_default); its main
+ * thread alone calls MPI (MPI_THREAD_FUNNELED is all it needs) and hands each idle thread
+ * a unit: on rank 0 from the master's list, on a worker rank from the master's answer to
+ * one request per idle thread (a result is the next request). A thread's slot goes idle
+ * -> busy (a unit given) -> ready (its output waiting) -> idle (taken by the main thread).
+ */
+enum { GB_SLOT_IDLE, GB_SLOT_BUSY, GB_SLOT_READY };
+
+typedef struct gb_mpi_pool gb_mpi_pool;
+
+typedef struct gb_mpi_slot {
+	gb_mpi_pool *pool;
+	pthread_t th;
+	pthread_cond_t cv;          /* to the thread: a unit given, or stop */
+	int ix;                     /* the thread's index on its rank */
+	int state;                  /* GB_SLOT_* */
+	size_t unit;                /* the unit given */
+	unsigned char *bytes;       /* ready: its output (malloc'd), or NULL */
+	size_t len;
+	gb_status rc;               /* ready: GB_OK, or the unit failed with prob */
+	gb_problem prob;
+} gb_mpi_slot;
+
+struct gb_mpi_pool {
+	pthread_mutex_t mu;         /* guards every slot and the fields below */
+	pthread_cond_t ready;       /* to the main thread: a slot is ready */
 	const gb_job *job;
-	int empty;
-	int stage;                  /* 1: units are the round's settle tasks */
-	size_t unit;                /* SIZE_MAX: nothing to do */
-	int busy, stop, ready;      /* ready: result of unit waiting */
-	unsigned char *bytes;
+	int empty;                  /* --empty-units: run nothing */
+	int stage;                  /* 1: the units are a settling round's tasks */
+	int stop;                   /* the threads end */
+	int k;                      /* threads started */
+	int nready;                 /* slots ready */
+	gb_mpi_slot *slot;          /* [k] */
+};
+
+/* What a ready slot held, taken by the main thread. */
+typedef struct gb_mpi_out {
+	size_t unit;
+	int thread;
+	unsigned char *bytes;       /* malloc'd, the taker's */
 	size_t len;
 	gb_status rc;
 	gb_problem prob;
-} gb_mpi_local;
+} gb_mpi_out;
 
-static void *gb_mpi_local_main(void *arg)
+static void *gb_mpi_slot_main(void *arg)
 {
-	gb_mpi_local *l = arg;
+	gb_mpi_slot *s = arg;
+	gb_mpi_pool *l = s->pool;
 
 	pthread_mutex_lock(&l->mu);
 	for (;;) {
-		size_t u;
+		unsigned char *bytes = NULL;
+		size_t u, len = 0;
+		gb_problem p;
+		gb_status rc = GB_OK;
+		int stage;
 
-		while (!l->stop && !l->busy)
-			pthread_cond_wait(&l->cv, &l->mu);
+		while (!l->stop && s->state != GB_SLOT_BUSY)
+			pthread_cond_wait(&s->cv, &l->mu);
 		if (l->stop)
 			break;
-		u = l->unit;
+		u = s->unit;
+		stage = l->stage;
 		pthread_mutex_unlock(&l->mu);
-		{
-			unsigned char *bytes = NULL;
-			size_t len = 0;
-			gb_problem p;
-			gb_status rc = GB_OK;
-
-			memset(&p, 0, sizeof p);
-			if (l->stage)
-				rc = gb_job_stage_run(l->job, u, &bytes, &len, &p);
-			else if (!l->empty)
-				rc = gb_job_run_unit(l->job, u, NULL, NULL, &bytes, &len, &p);
-			pthread_mutex_lock(&l->mu);
-			l->bytes = bytes;
-			l->len = len;
-			l->rc = rc;
-			l->prob = p;
-			l->ready = 1;
-			l->busy = 0;
-		}
+		memset(&p, 0, sizeof p);
+		if (stage)
+			rc = gb_job_stage_run(l->job, u, &bytes, &len, &p);
+		else if (!l->empty)
+			rc = gb_job_run_unit(l->job, u, NULL, NULL, &bytes, &len, &p);
+		pthread_mutex_lock(&l->mu);
+		s->bytes = bytes;
+		s->len = len;
+		s->rc = rc;
+		s->prob = p;
+		s->state = GB_SLOT_READY;
+		l->nready++;
+		pthread_cond_signal(&l->ready);
 	}
 	pthread_mutex_unlock(&l->mu);
 	return NULL;
 }
 
-/* Give the local thread unit u (it is idle). */
-static void gb_mpi_local_give(gb_mpi_local *l, size_t u)
+/* Stop and join the threads started (harmless on a zeroed pool). */
+static void gb_mpi_pool_stop(gb_mpi_pool *l)
+{
+	int i;
+
+	if (l->slot == NULL)
+		return;
+	pthread_mutex_lock(&l->mu);
+	l->stop = 1;
+	for (i = 0; i < l->k; i++)
+		pthread_cond_signal(&l->slot[i].cv);
+	pthread_mutex_unlock(&l->mu);
+	for (i = 0; i < l->k; i++) {
+		pthread_join(l->slot[i].th, NULL);
+		pthread_cond_destroy(&l->slot[i].cv);
+		free(l->slot[i].bytes);
+	}
+	free(l->slot);
+	l->slot = NULL;
+	pthread_cond_destroy(&l->ready);
+	pthread_mutex_destroy(&l->mu);
+}
+
+/*
+ * K compute threads for job (empty: run nothing), started with SIGTERM and SIGINT
+ * blocked (they go to the main thread, whose loop stops on them). 0, or -1 (said on
+ * stderr) when not one started; fewer than K may start (l->k says how many).
+ */
+static int gb_mpi_pool_start(gb_mpi_pool *l, const gb_job *job, int empty, int k)
+{
+	sigset_t sigs, old;
+	int i;
+
+	memset(l, 0, sizeof *l);
+	l->job = job;
+	l->empty = empty;
+	l->slot = calloc((size_t)k, sizeof *l->slot);
+	if (l->slot == NULL) {
+		fprintf(stderr, "gimbal run --mpi: out of memory\n");
+		return -1;
+	}
+	pthread_mutex_init(&l->mu, NULL);
+	pthread_cond_init(&l->ready, NULL);
+	sigemptyset(&sigs);
+	sigaddset(&sigs, SIGTERM);
+	sigaddset(&sigs, SIGINT);
+	pthread_sigmask(SIG_BLOCK, &sigs, &old);
+	for (i = 0; i < k; i++) {
+		gb_mpi_slot *s = &l->slot[i];
+
+		s->pool = l;
+		s->ix = i;
+		pthread_cond_init(&s->cv, NULL);
+		if (pthread_create(&s->th, NULL, gb_mpi_slot_main, s) != 0) {
+			pthread_cond_destroy(&s->cv);
+			break;
+		}
+		l->k++;
+	}
+	pthread_sigmask(SIG_SETMASK, &old, NULL);
+	if (l->k < k)
+		fprintf(stderr, "gimbal run --mpi: %d of %d compute threads started\n", l->k, k);
+	if (l->k == 0) {
+		gb_mpi_pool_stop(l);
+		return -1;
+	}
+	return 0;
+}
+
+/* Slots idle. */
+static int gb_mpi_pool_idle(gb_mpi_pool *l)
+{
+	int i, n = 0;
+
+	pthread_mutex_lock(&l->mu);
+	for (i = 0; i < l->k; i++)
+		n += l->slot[i].state == GB_SLOT_IDLE;
+	pthread_mutex_unlock(&l->mu);
+	return n;
+}
+
+/* Unit u to an idle thread (there is one: gb_mpi_pool_idle). */
+static void gb_mpi_pool_give(gb_mpi_pool *l, size_t u)
+{
+	int i;
+
+	pthread_mutex_lock(&l->mu);
+	for (i = 0; i < l->k; i++) {
+		gb_mpi_slot *s = &l->slot[i];
+
+		if (s->state == GB_SLOT_IDLE) {
+			s->unit = u;
+			s->state = GB_SLOT_BUSY;
+			pthread_cond_signal(&s->cv);
+			break;
+		}
+	}
+	pthread_mutex_unlock(&l->mu);
+}
+
+/* A ready slot's output into *o (the slot goes idle): 1, or 0 when none is ready. */
+static int gb_mpi_pool_take(gb_mpi_pool *l, gb_mpi_out *o)
+{
+	int i, got = 0;
+
+	pthread_mutex_lock(&l->mu);
+	for (i = 0; i < l->k && l->nready > 0; i++) {
+		gb_mpi_slot *s = &l->slot[i];
+
+		if (s->state != GB_SLOT_READY)
+			continue;
+		o->unit = s->unit;
+		o->thread = i;
+		o->bytes = s->bytes;
+		o->len = s->len;
+		o->rc = s->rc;
+		o->prob = s->prob;
+		s->bytes = NULL;
+		s->state = GB_SLOT_IDLE;
+		l->nready--;
+		got = 1;
+		break;
+	}
+	pthread_mutex_unlock(&l->mu);
+	return got;
+}
+
+/* Sleep until a slot is ready, or us microseconds (us < 0: no limit) have passed. */
+static void gb_mpi_pool_wait(gb_mpi_pool *l, long us)
+{
+	struct timespec ts;
+
+	clock_gettime(CLOCK_REALTIME, &ts);
+	ts.tv_nsec += (us > 0 ? us : 0) * 1000L;
+	ts.tv_sec += ts.tv_nsec / 1000000000L;
+	ts.tv_nsec %= 1000000000L;
+	pthread_mutex_lock(&l->mu);
+	while (l->nready == 0)
+		if ((us < 0 ? pthread_cond_wait(&l->ready, &l->mu)
+			    : pthread_cond_timedwait(&l->ready, &l->mu, &ts)) == ETIMEDOUT)
+			break;
+	pthread_mutex_unlock(&l->mu);
+}
+
+/* The units settle tasks of the round (stage 1) or the job's units (0); the threads idle. */
+static void gb_mpi_pool_stage(gb_mpi_pool *l, int stage)
 {
 	pthread_mutex_lock(&l->mu);
-	l->unit = u;
-	l->busy = 1;
-	pthread_cond_signal(&l->cv);
+	l->stage = stage;
 	pthread_mutex_unlock(&l->mu);
 }
 
@@ -421,13 +632,13 @@ static void gb_mpi_send_task(int rank, size_t u)
 		MPI_Send(&v, 1, MPI_UINT64_T, rank, GB_TAG_TASK, MPI_COMM_WORLD);
 }
 
-/* A message [u64 unit][payload] of count bytes from status into *u, *payload (malloc'd). */
-static int gb_mpi_recv_msg(const MPI_Status *st, size_t *u, unsigned char **payload,
-			   size_t *len)
+/* A worker's answer [u64 unit][u64 thread][payload] (status st) into *o (o->bytes the
+ * payload, malloc'd; o->rc GB_OK for a result). 0, or -1 out of memory. */
+static int gb_mpi_recv_msg(const MPI_Status *st, gb_mpi_out *o)
 {
 	int count = 0;
 	unsigned char *buf;
-	uint64_t v = 0;
+	uint64_t v[2] = { 0, 0 };
 
 	MPI_Get_count(st, MPI_BYTE, &count);
 	buf = malloc(count > 0 ? (size_t)count : 1);
@@ -435,28 +646,52 @@ static int gb_mpi_recv_msg(const MPI_Status *st, size_t *u, unsigned char **payl
 		return -1;
 	MPI_Recv(buf, count, MPI_BYTE, st->MPI_SOURCE, st->MPI_TAG, MPI_COMM_WORLD,
 		 MPI_STATUS_IGNORE);
-	*u = SIZE_MAX;
-	*payload = NULL;
-	*len = 0;
+	memset(o, 0, sizeof *o);
+	o->unit = SIZE_MAX;
+	o->rc = st->MPI_TAG == GB_TAG_RESULT ? GB_OK : GB_EINVAL;
 	if (count >= (int)sizeof v) {
-		memcpy(&v, buf, sizeof v);
-		*u = (size_t)v;
-		*len = (size_t)count - sizeof v;
-		memmove(buf, buf + sizeof v, *len);
-		*payload = buf;
+		memcpy(v, buf, sizeof v);
+		o->unit = (size_t)v[0];
+		o->thread = v[1] < GB_MPI_MAX_THREADS ? (int)v[1] : 0;
+		o->len = (size_t)count - sizeof v;
+		memmove(buf, buf + sizeof v, o->len);
+		o->bytes = buf;
 	} else {
 		free(buf);
+	}
+	if (o->rc != GB_OK) {   /* the problem's struct, or one saying where */
+		if (o->bytes != NULL && o->len == sizeof o->prob)
+			memcpy(&o->prob, o->bytes, sizeof o->prob);
+		else
+			gb_problem_set(&o->prob, 500, "job-failed", NULL, "", "unit %zu failed on "
+				       "rank %d", o->unit, st->MPI_SOURCE);
 	}
 	return 0;
 }
 
-/* The master loop: every unit done (or failed, or the store failing), every worker
- * told to stop. Returns 0, -1 when the store failed, -2 on a signal (gb_mpi_stop_sig). */
-static int gb_mpi_master(gb_mpi_run *r, gb_mpi_local *l)
+/* Output o of thread o->thread of rank: recorded and kept, or its unit failed. */
+static void gb_mpi_got(gb_mpi_run *r, gb_mpi_out *o, int rank, int *store_failed)
 {
-	int nworkers = r->ranks - 1, stopped = 0, store_failed = 0;
-	int local_busy = 0, local_done = 0;
+	if (rank < r->ranks && o->thread < r->first[rank + 1] - r->first[rank])
+		r->ran[r->first[rank] + o->thread]++;
+	if (o->rc == GB_OK) {
+		if (gb_mpi_accept(r, o->unit, o->bytes, o->len) != 0)
+			*store_failed = r->failed = 1;
+	} else {
+		free(o->bytes);
+		gb_mpi_fail(r, o->unit, &o->prob);
+	}
+	o->bytes = NULL;
+}
+
+/* The master loop: every unit done (or failed, or the store failing), every request of
+ * the other ranks' threads answered with STOP. Returns 0, -1 when the store failed, -2
+ * on a signal (gb_mpi_stop_sig). */
+static int gb_mpi_master(gb_mpi_run *r, gb_mpi_pool *l)
+{
+	int stopped = 0, store_failed = 0, local_done = 0;
 	long backoff = 20;   /* us */
+	gb_mpi_out o;
 
 	for (;;) {
 		int flag = 0, progressed = 0;
@@ -464,83 +699,43 @@ static int gb_mpi_master(gb_mpi_run *r, gb_mpi_local *l)
 
 		if (gb_mpi_stop_sig)
 			return -2;
-		/* the local thread */
-		pthread_mutex_lock(&l->mu);
-		if (l->ready) {
-			unsigned char *bytes = l->bytes;
-			size_t len = l->len, u = l->unit;
-			gb_status rc = l->rc;
-			gb_problem p = l->prob;
-
-			l->ready = 0;
-			l->bytes = NULL;
-			pthread_mutex_unlock(&l->mu);
-			local_busy = 0;
-			if (rc == GB_OK) {
-				if (gb_mpi_accept(r, u, bytes, len) != 0)
-					store_failed = r->failed = 1;
-			} else {
-				free(bytes);
-				gb_mpi_fail(r, u, &p);
-			}
+		/* the local threads */
+		while (gb_mpi_pool_take(l, &o)) {
+			gb_mpi_got(r, &o, 0, &store_failed);
 			progressed = 1;
-		} else {
-			pthread_mutex_unlock(&l->mu);
 		}
-		if (!local_busy && !local_done) {
+		while (!local_done && gb_mpi_pool_idle(l) > 0) {
 			size_t u = gb_mpi_take(r);
 
-			if (u == SIZE_MAX) {
+			if (u == SIZE_MAX)
 				local_done = 1;
-			} else {
-				gb_mpi_local_give(l, u);
-				local_busy = 1;
-			}
+			else
+				gb_mpi_pool_give(l, u);
 			progressed = 1;
 		}
-		/* the workers */
+		/* the other ranks' threads: a request (ready, or an answer) each */
 		MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
 		if (flag) {
-			unsigned char *payload = NULL;
-			size_t u = SIZE_MAX, len = 0;
+			size_t next;
 
-			if (gb_mpi_recv_msg(&st, &u, &payload, &len) != 0) {
+			if (gb_mpi_recv_msg(&st, &o) != 0) {
 				fprintf(stderr, "gimbal run --mpi: out of memory\n");
 				MPI_Abort(MPI_COMM_WORLD, 1);
 			}
-			if (st.MPI_TAG == GB_TAG_RESULT) {
-				if (gb_mpi_accept(r, u, payload, len) != 0)
-					store_failed = r->failed = 1;
-				payload = NULL;
-			} else if (st.MPI_TAG == GB_TAG_FAIL) {
-				gb_problem p;
-
-				memset(&p, 0, sizeof p);
-				if (payload != NULL && len == sizeof p)
-					memcpy(&p, payload, sizeof p);
-				else
-					gb_problem_set(&p, 500, "job-failed", NULL, "",
-						       "unit %zu failed on rank %d", u,
-						       st.MPI_SOURCE);
-				gb_mpi_fail(r, u, &p);
-			}
-			free(payload);
-			{
-				size_t next = gb_mpi_take(r);
-
-				gb_mpi_send_task(st.MPI_SOURCE, next);
-				stopped += next == SIZE_MAX;
-			}
+			if (st.MPI_TAG != GB_TAG_READY)
+				gb_mpi_got(r, &o, st.MPI_SOURCE, &store_failed);
+			free(o.bytes);
+			next = gb_mpi_take(r);
+			gb_mpi_send_task(st.MPI_SOURCE, next);
+			stopped += next == SIZE_MAX;
 			progressed = 1;
 		}
-		if (local_done && !local_busy && stopped == nworkers)
+		if (local_done && gb_mpi_pool_idle(l) == l->k && stopped == r->slots)
 			break;
 		if (progressed) {
 			backoff = 20;
 		} else {
-			struct timespec ts = { 0, backoff * 1000L };
-
-			nanosleep(&ts, NULL);
+			gb_mpi_pool_wait(l, backoff);
 			if (backoff < 1000)
 				backoff *= 2;
 		}
@@ -548,48 +743,78 @@ static int gb_mpi_master(gb_mpi_run *r, gb_mpi_local *l)
 	return store_failed ? -1 : 0;
 }
 
-/* A worker: ask, run (a unit, or with stage a settle task of the round), answer with the
- * bytes (and so ask again), until STOP. */
-static void gb_mpi_worker(const gb_job *job, int empty, int stage)
+/* A worker rank's answer for thread o->thread: the output of o->unit, or its problem
+ * (a request for the next unit too). */
+static void gb_mpi_answer(const gb_mpi_out *o)
 {
-	MPI_Send(NULL, 0, MPI_BYTE, 0, GB_TAG_READY, MPI_COMM_WORLD);
-	for (;;) {
-		MPI_Status st;
-		uint64_t v = 0;
-		unsigned char *bytes = NULL, *msg;
-		size_t len = 0;
-		gb_problem p;
-		gb_status rc = GB_OK;
+	uint64_t v[2] = { (uint64_t)o->unit, (uint64_t)o->thread };
+	size_t len = o->rc == GB_OK ? o->len : sizeof o->prob;
+	unsigned char *msg = malloc(sizeof v + len);
 
-		MPI_Recv(&v, 1, MPI_UINT64_T, 0, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
-		if (st.MPI_TAG != GB_TAG_TASK)
-			break;
-		memset(&p, 0, sizeof p);
-		if (stage)
-			rc = gb_job_stage_run(job, (size_t)v, &bytes, &len, &p);
-		else if (!empty)
-			rc = gb_job_run_unit(job, (size_t)v, NULL, NULL, &bytes, &len, &p);
-		if (rc != GB_OK) {
-			free(bytes);
-			bytes = NULL;
-			len = sizeof p;
+	if (msg == NULL || len > (size_t)INT32_MAX - sizeof v) {
+		fprintf(stderr, "gimbal run --mpi: rank: unit %zu: output too large or out of "
+			"memory\n", o->unit);
+		MPI_Abort(MPI_COMM_WORLD, 1);
+		return;
+	}
+	memcpy(msg, v, sizeof v);
+	if (o->rc == GB_OK && len > 0)
+		memcpy(msg + sizeof v, o->bytes, len);
+	else if (o->rc != GB_OK)
+		memcpy(msg + sizeof v, &o->prob, sizeof o->prob);
+	MPI_Send(msg, (int)(sizeof v + len), MPI_BYTE, 0,
+		 o->rc == GB_OK ? GB_TAG_RESULT : GB_TAG_FAIL, MPI_COMM_WORLD);
+	free(msg);
+}
+
+/*
+ * A worker rank: one request to the master for each of its threads, then each thread
+ * runs the unit the answer names (with stage a settle task of the round) and its output
+ * is the next request, until every thread's request is answered with STOP. The main
+ * thread sleeps between messages as the master's does (MPI_Iprobe, then a wait for a
+ * thread's output of 20 us doubling to 1 ms while a request is out; no limit while every
+ * thread runs a unit).
+ */
+static void gb_mpi_worker(gb_mpi_pool *l, int stage)
+{
+	int pending = l->k, stops = 0, i;
+	long backoff = 20;   /* us */
+	gb_mpi_out o;
+
+	gb_mpi_pool_stage(l, stage);
+	for (i = 0; i < l->k; i++)
+		MPI_Send(NULL, 0, MPI_BYTE, 0, GB_TAG_READY, MPI_COMM_WORLD);
+	while (stops < l->k) {
+		int flag = 0, progressed = 0;
+		MPI_Status st;
+
+		while (gb_mpi_pool_take(l, &o)) {
+			gb_mpi_answer(&o);
+			free(o.bytes);
+			pending++;
+			progressed = 1;
 		}
-		msg = malloc(sizeof v + len);
-		if (msg == NULL || len > (size_t)INT32_MAX - sizeof v) {
-			fprintf(stderr, "gimbal run --mpi: rank: unit %llu: output too large or out "
-				"of memory\n", (unsigned long long)v);
-			MPI_Abort(MPI_COMM_WORLD, 1);
-			return;
+		if (pending > 0)
+			MPI_Iprobe(0, MPI_ANY_TAG, MPI_COMM_WORLD, &flag, &st);
+		if (flag) {
+			uint64_t v = 0;
+
+			MPI_Recv(&v, 1, MPI_UINT64_T, 0, st.MPI_TAG, MPI_COMM_WORLD,
+				 MPI_STATUS_IGNORE);
+			pending--;
+			if (st.MPI_TAG == GB_TAG_TASK)
+				gb_mpi_pool_give(l, (size_t)v);
+			else
+				stops++;
+			progressed = 1;
 		}
-		memcpy(msg, &v, sizeof v);
-		if (rc == GB_OK && len > 0)
-			memcpy(msg + sizeof v, bytes, len);
-		else if (rc != GB_OK)
-			memcpy(msg + sizeof v, &p, sizeof p);
-		MPI_Send(msg, (int)(sizeof v + len), MPI_BYTE, 0,
-			 rc == GB_OK ? GB_TAG_RESULT : GB_TAG_FAIL, MPI_COMM_WORLD);
-		free(msg);
-		free(bytes);
+		if (progressed) {
+			backoff = 20;
+		} else {
+			gb_mpi_pool_wait(l, pending > 0 ? backoff : -1);
+			if (backoff < 1000)
+				backoff *= 2;
+		}
 	}
 }
 
@@ -915,7 +1140,7 @@ static void gb_mpi_stage_lost(int rank, const char *what, const gb_problem *p)
  * from the rows of the earlier run, the others handed out as the units were, recorded.
  * Returns gb_mpi_master's status.
  */
-static int gb_mpi_round(gb_mpi_run *r, gb_mpi_run *q, gb_mpi_local *l)
+static int gb_mpi_round(gb_mpi_run *r, gb_mpi_run *q, gb_mpi_pool *l)
 {
 	size_t i, k;
 	int mrc;
@@ -940,7 +1165,7 @@ static int gb_mpi_round(gb_mpi_run *r, gb_mpi_run *q, gb_mpi_local *l)
 		fprintf(stderr, "gimbal run --mpi: settling round %zu: %zu of %zu tasks recorded "
 			"by an earlier run; running the other %zu\n", q->round + 1, q->from_store,
 			q->n, q->ntodo);
-	l->stage = 1;
+	gb_mpi_pool_stage(l, 1);
 	gb_mpi_in_loop = 1;
 	mrc = gb_mpi_master(q, l);
 	gb_mpi_in_loop = 0;
@@ -959,7 +1184,7 @@ static int gb_mpi_round(gb_mpi_run *r, gb_mpi_run *q, gb_mpi_local *l)
  * other way (each rank receiving the labels fixed for the round) costs 2 bytes a cell of
  * the grid a round. The exit status.
  */
-static int gb_mpi_stage_master(gb_mpi_run *r, gb_mpi_local *l, const char *started)
+static int gb_mpi_stage_master(gb_mpi_run *r, gb_mpi_pool *l, const char *started)
 {
 	gb_mpi_run q;
 	gb_problem p;
@@ -992,6 +1217,9 @@ static int gb_mpi_stage_master(gb_mpi_run *r, gb_mpi_local *l, const char *start
 		q.store = r->store;
 		memcpy(q.id, r->id, sizeof q.id);
 		q.ranks = r->ranks;
+		q.slots = r->slots;
+		q.first = r->first;
+		q.ran = r->ran + r->first[r->ranks];   /* the tasks' counts after the units' */
 		q.stage = 1;
 		q.round = round;
 		q.n = m;
@@ -1045,6 +1273,7 @@ static int gb_mpi_stage_master(gb_mpi_run *r, gb_mpi_local *l, const char *start
 	}
 	fprintf(stderr, "gimbal run --mpi: settled in %zu rounds of %zu tasks (%zu from the "
 		"store); the check and the result on rank 0\n", round, tasks, from_store);
+	gb_mpi_spread(r, r->ran + r->first[r->ranks], "settle tasks");
 	if (gb_job_stage_finish(r->job, &result, &len, &p) != GB_OK) {
 		gb_mpi_problem(&p);
 		gb_mpi_store_failed(r, started, &p);
@@ -1055,7 +1284,7 @@ static int gb_mpi_stage_master(gb_mpi_run *r, gb_mpi_local *l, const char *start
 }
 
 /* A rank other than 0 in a staged reduce: as rank 0 but the handing out and the end. */
-static void gb_mpi_stage_worker(const gb_job *job, int rank)
+static void gb_mpi_stage_worker(const gb_job *job, gb_mpi_pool *pool, int rank)
 {
 	size_t n = gb_job_nunits(job), m;
 	unsigned char **b = calloc(n, sizeof *b);
@@ -1080,7 +1309,7 @@ static void gb_mpi_stage_worker(const gb_job *job, int rank)
 	while (ok && (m = gb_job_stage_tasks(job)) > 0) {
 		size_t k;
 
-		gb_mpi_worker(job, 0, 1);
+		gb_mpi_worker(pool, 1);
 		MPI_Bcast(&ok, 1, MPI_INT32_T, 0, MPI_COMM_WORLD);
 		if (!ok)
 			break;
@@ -1103,15 +1332,104 @@ static void gb_mpi_stage_worker(const gb_job *job, int rank)
 	gb_job_stage_abort(job);
 }
 
-/* The value of --empty-units; 0, or -1. */
-static int gb_mpi_count(const char *s, size_t *k)
+/* ---- compute threads per rank --------------------------------------------------------- */
+
+/*
+ * The compute threads of this rank: want (--threads; 0: the default), by default the
+ * cores this process may use (sched_getaffinity) divided among the ranks of its node
+ * (MPI_COMM_TYPE_SHARED) whose cores overlap its own: all of them when mpirun did not
+ * bind the ranks, only itself when each rank has cores of its own (Slurm's
+ * --cpus-per-task, mpirun --map-by slot:PE=K), at least 1. Collective on MPI_COMM_WORLD
+ * (every rank has the same want). Rank 0 gets every rank's count as *first (malloc'd,
+ * [size + 1], rank i's threads are first[i] .. first[i + 1] - 1). The count, or -1 out
+ * of memory. Says on stderr when the threads of a node's ranks have fewer cores than
+ * the node has online (mpirun binds each rank to one core at -np 1 and 2).
+ */
+static int gb_mpi_threads(int want, int rank, int size, int **first)
+{
+	long online = sysconf(_SC_NPROCESSORS_ONLN);
+	int cores = online > 0 ? (int)online : 1, k = want, i, rc = 0;
+	int32_t k32, *all = NULL;
+#ifdef __linux__
+	cpu_set_t mine;
+
+	CPU_ZERO(&mine);
+	if (sched_getaffinity(0, sizeof mine, &mine) == 0 && CPU_COUNT(&mine) > 0)
+		cores = CPU_COUNT(&mine);
+	if (want == 0) {
+		cpu_set_t *node = NULL, any, x;
+		MPI_Comm local;
+		int nlocal = 1, me = 0, share = 0;
+
+		MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL,
+				    &local);
+		MPI_Comm_size(local, &nlocal);
+		MPI_Comm_rank(local, &me);
+		node = malloc((size_t)nlocal * sizeof *node);
+		if (node == NULL)
+			MPI_Abort(MPI_COMM_WORLD, 1);
+		MPI_Allgather(&mine, (int)sizeof mine, MPI_BYTE, node, (int)sizeof mine, MPI_BYTE,
+			      local);
+		MPI_Comm_free(&local);
+		CPU_ZERO(&any);
+		for (i = 0; i < nlocal; i++) {
+			CPU_AND(&x, &mine, &node[i]);
+			share += CPU_COUNT(&x) > 0;
+			CPU_OR(&any, &any, &node[i]);
+		}
+		k = cores / (share > 0 ? share : 1);
+		if (me == 0 && CPU_COUNT(&any) < online)
+			fprintf(stderr, "gimbal run --mpi: the %d ranks on this node may use %d of "
+				"its %ld cores (mpirun binds each rank to one core at -np 1 and 2: "
+				"--bind-to none, or --map-by slot:PE=K, gives a rank more; "
+				"--threads K sets the threads of a rank)\n", nlocal,
+				CPU_COUNT(&any), online);
+		free(node);
+	}
+#else
+	if (want == 0) {
+		MPI_Comm local;
+		int nlocal = 1;
+
+		MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL,
+				    &local);
+		MPI_Comm_size(local, &nlocal);
+		MPI_Comm_free(&local);
+		k = cores / nlocal;
+	}
+#endif
+	if (k < 1)
+		k = 1;
+	if (want > cores)
+		fprintf(stderr, "gimbal run --mpi: rank %d: %d compute threads on the %d cores "
+			"it may use\n", rank, want, cores);
+	k32 = k;
+	if (rank == 0 && (all = malloc((size_t)size * sizeof *all)) == NULL)
+		rc = -1;
+	MPI_Gather(&k32, 1, MPI_INT32_T, all, 1, MPI_INT32_T, 0, MPI_COMM_WORLD);
+	if (rank == 0 && rc == 0) {
+		*first = malloc((size_t)(size + 1) * sizeof **first);
+		if (*first == NULL) {
+			rc = -1;
+		} else {
+			(*first)[0] = 0;
+			for (i = 0; i < size; i++)
+				(*first)[i + 1] = (*first)[i] + all[i];
+		}
+	}
+	free(all);
+	return rc == 0 ? k : -1;
+}
+
+/* The value of option opt (--empty-units, --threads), in [1, max]; 0, or -1. */
+static int gb_mpi_count(const char *opt, const char *s, long long max, size_t *k)
 {
 	char *end;
 	long long v = strtoll(s, &end, 10);
 
-	if (s[0] < '0' || s[0] > '9' || *end != '\0' || v < 1 || v > 100000000LL) {
-		fprintf(stderr, "gimbal run --mpi: --empty-units must be an integer in "
-			"[1, 1e8], not '%s'\n", s);
+	if (s[0] < '0' || s[0] > '9' || *end != '\0' || v < 1 || v > max) {
+		fprintf(stderr, "gimbal run --mpi: %s must be an integer in [1, %lld], not "
+			"'%s'\n", opt, max, s);
 		return -1;
 	}
 	*k = (size_t)v;
@@ -1123,17 +1441,16 @@ int gb_mpi_main(int argc, char **argv)
 	const char *spec = NULL, *db = gb_config_db_default();
 	char started[GB_TIME_LEN];
 	int rank = 0, size = 1, provided = 0, no_cache = 0, a, rc = 0;
-	size_t empty = 0, i;
+	size_t empty = 0, threads = 0, i;
 	gb_mpi_run r;
-	gb_mpi_local l;
+	gb_mpi_pool l;
+	int *first = NULL, k;
 	gb_job *job = NULL;
 	gb_store *store = NULL;
 	char *canon = NULL;
 	uint64_t clen = 0;
 	int32_t go = 1;
-	pthread_t th;
 	gb_problem p;
-	sigset_t sigs, old_sigs;
 	int mrc, staged = 0;
 
 	for (a = 0; a < argc; a++) {
@@ -1149,7 +1466,10 @@ int gb_mpi_main(int argc, char **argv)
 		} else if (strncmp(argv[a], "--db=", 5) == 0) {
 			db = argv[a] + 5;
 		} else if (strcmp(argv[a], "--empty-units") == 0 && a + 1 < argc) {
-			if (gb_mpi_count(argv[++a], &empty) != 0)
+			if (gb_mpi_count("--empty-units", argv[++a], 100000000LL, &empty) != 0)
+				return 2;
+		} else if (strcmp(argv[a], "--threads") == 0 && a + 1 < argc) {
+			if (gb_mpi_count("--threads", argv[++a], GB_MPI_MAX_THREADS, &threads) != 0)
 				return 2;
 		} else if (spec == NULL && (argv[a][0] != '-' || strcmp(argv[a], "-") == 0)) {
 			spec = argv[a];
@@ -1172,6 +1492,18 @@ int gb_mpi_main(int argc, char **argv)
 	gb_mpi_is_master = rank == 0;
 	signal(SIGTERM, gb_mpi_on_signal);
 	signal(SIGINT, gb_mpi_on_signal);
+	if (provided < MPI_THREAD_FUNNELED) {   /* the same on every rank */
+		if (rank == 0)
+			fprintf(stderr, "gimbal run --mpi: this MPI gives thread level %d, below "
+				"MPI_THREAD_FUNNELED, which the compute threads need\n", provided);
+		rc = 1;
+		goto finalize;
+	}
+	k = gb_mpi_threads((int)threads, rank, size, &first);
+	if (k < 0) {
+		fprintf(stderr, "gimbal run --mpi: out of memory\n");
+		MPI_Abort(MPI_COMM_WORLD, 1);
+	}
 
 	/* rank 0 parses and checks the store; everyone gets the canonical text */
 	memset(&r, 0, sizeof r);
@@ -1206,15 +1538,18 @@ int gb_mpi_main(int argc, char **argv)
 			}
 		}
 	}
+	if (gb_mpi_pool_start(&l, job, empty > 0, k) != 0)
+		MPI_Abort(MPI_COMM_WORLD, 1);
 	if (rank != 0) {
-		gb_mpi_worker(job, empty > 0, 0);
+		gb_mpi_worker(&l, 0);
 		if (empty == 0 && gb_job_staged(job)) {
 			int32_t next = 0;
 
 			MPI_Bcast(&next, 1, MPI_INT32_T, 0, MPI_COMM_WORLD);
 			if (next)
-				gb_mpi_stage_worker(job, rank);
+				gb_mpi_stage_worker(job, &l, rank);
 		}
+		gb_mpi_pool_stop(&l);
 		goto finalize;
 	}
 
@@ -1224,10 +1559,13 @@ int gb_mpi_main(int argc, char **argv)
 	r.n = r.empty ? empty : gb_job_nunits(job);
 	r.store = store;
 	r.ranks = size;
+	r.first = first;
+	r.slots = first[size] - first[1];
+	r.ran = calloc(2 * (size_t)first[size], sizeof *r.ran);
 	r.bytes = calloc(r.n, sizeof *r.bytes);
 	r.lens = calloc(r.n, sizeof *r.lens);
 	r.todo = calloc(r.n, sizeof *r.todo);
-	if (r.bytes == NULL || r.lens == NULL || r.todo == NULL) {
+	if (r.bytes == NULL || r.lens == NULL || r.todo == NULL || r.ran == NULL) {
 		fprintf(stderr, "gimbal run --mpi: out of memory\n");
 		MPI_Abort(MPI_COMM_WORLD, 1);
 	}
@@ -1247,27 +1585,12 @@ int gb_mpi_main(int argc, char **argv)
 			"running the other %zu\n", r.from_store, r.n, r.ntodo);
 	gb_clock_rfc3339(started);
 
-	memset(&l, 0, sizeof l);
-	pthread_mutex_init(&l.mu, NULL);
-	pthread_cond_init(&l.cv, NULL);
-	l.job = job;
-	l.empty = r.empty;
-	l.unit = SIZE_MAX;
-	/* the signals go to this thread, whose loop stops on them */
-	sigemptyset(&sigs);
-	sigaddset(&sigs, SIGTERM);
-	sigaddset(&sigs, SIGINT);
-	pthread_sigmask(SIG_BLOCK, &sigs, &old_sigs);
-	if (pthread_create(&th, NULL, gb_mpi_local_main, &l) != 0) {
-		fprintf(stderr, "gimbal run --mpi: cannot start the compute thread\n");
-		MPI_Abort(MPI_COMM_WORLD, 1);
-	}
-	pthread_sigmask(SIG_SETMASK, &old_sigs, NULL);
 	gb_mpi_in_loop = 1;
 	mrc = gb_mpi_master(&r, &l);
 	gb_mpi_in_loop = 0;
 	if (mrc == -2 || gb_mpi_stop_sig)
 		gb_mpi_stopped(&r, started);
+	gb_mpi_spread(&r, r.ran, "units");
 	rc = mrc != 0 ? 1 : 0;
 	staged = !r.empty && gb_job_staged(job);
 	if (staged) {   /* the other ranks: on to the settling rounds, or the end */
@@ -1277,13 +1600,7 @@ int gb_mpi_main(int argc, char **argv)
 		if (next)
 			rc = gb_mpi_stage_master(&r, &l, started);
 	}
-	pthread_mutex_lock(&l.mu);
-	l.stop = 1;
-	pthread_cond_signal(&l.cv);
-	pthread_mutex_unlock(&l.mu);
-	pthread_join(th, NULL);
-	pthread_mutex_destroy(&l.mu);
-	pthread_cond_destroy(&l.cv);
+	gb_mpi_pool_stop(&l);
 	if (rc == 0 && r.failed) {
 		fprintf(stderr, "gimbal run --mpi: unit %zu failed (%zu of %zu done%s):\n",
 			r.failed_unit, r.done, r.n, store ? ", recorded" : "");
@@ -1301,7 +1618,9 @@ int gb_mpi_main(int argc, char **argv)
 	free(r.bytes);
 	free(r.lens);
 	free(r.todo);
+	free(r.ran);
 finalize:
+	free(first);
 	free(canon);
 	gb_job_free(job);
 	gb_store_free(store);
