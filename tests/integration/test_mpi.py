@@ -11,7 +11,9 @@ bytes with the cost block cut (its wall times are the units' own), exactly.
   store prints them from the cache) and the unit rows are gone;
 - a basin job on a 3-D grid (micm: 3 slabs of node images as units, then every rank maps
   its copy and the settling round's 5 tasks go over the ranks, api.h gb_job_stage_*) at
-  np 2 and 3 likewise (np 1 below);
+  np 2 and 3 likewise (np 1 below), and at np 1 and 2 with 2 compute threads a rank
+  (--threads 2): at np 1 both threads ran slabs and settle tasks (rank 0's count on
+  stderr: the 3 slabs and the 11 tasks on 2 of the 2 threads);
 - a lost rank midway (rank 1 killed with SIGKILL once 2 of 8 units are recorded; a
   Lyapunov sweep, and a control scan of scalar rows): mpirun
   ends the run, rank 0 says how many units are recorded and writes the job's row as
@@ -247,21 +249,37 @@ class Mpi(unittest.TestCase):
                           ("basin3", BASIN3)):
             spec = self.write(name + ".json", doc)
             ref = self.reference(spec)
-            for n in ((2, 3) if name == "basin3" else (1, 2, 3)):
-                with self.subTest(kind=name, np=n):
-                    db = os.path.join(self.tmp, "%s-%d.db" % (name, n))
-                    p = self.mpirun(n, [spec, "--db", db])
+            # (np, --threads): the default is 1 thread here (a bound or oversubscribed
+            # rank); basin3 also at np 1 and 2 with 2 threads a rank
+            runs = (((2, 0), (3, 0), (1, 2), (2, 2)) if name == "basin3" else
+                    ((1, 0), (2, 0), (3, 0)))
+            for n, k in runs:
+                with self.subTest(kind=name, np=n, threads=k):
+                    db = os.path.join(self.tmp, "%s-%d-%d.db" % (name, n, k))
+                    p = self.mpirun(n, [spec, "--db", db] +
+                                    (["--threads", str(k)] if k else []))
                     self.assertEqual(p.returncode, 0, p.stderr[-800:])
                     self.assertEqual(cut_cost(p.stdout), cut_cost(ref),
-                                     "%s at np %d differs from the one-process run"
-                                     % (name, n))
+                                     "%s at np %d (threads %d) differs from the "
+                                     "one-process run" % (name, n, k))
                     self.assertIn(b"units done", p.stderr)
+                    if k:   # rank 0's count of what each thread ran
+                        said = [(int(a), w, int(b), int(c)) for a, w, b, c in re.findall(
+                            rb"(\d+) (units|settle tasks) ran on (\d+) of the (\d+) "
+                            rb"compute threads", p.stderr)]
+                        self.assertEqual([(w, c) for _, w, _, c in said],
+                                         [(b"units", n * k), (b"settle tasks", n * k)],
+                                         p.stderr[-800:])
+                        if n == 1:   # both threads took slabs and settle tasks
+                            self.assertEqual(said, [(3, b"units", 2, 2),
+                                                    (BASIN3_SETTLE_TASKS, b"settle tasks",
+                                                     2, 2)])
                     jobs, tasks = self.stored(db)
                     self.assertEqual(len(jobs), 1)
                     self.assertEqual(jobs[0][0], "done")
                     self.assertEqual(bytes(jobs[0][1]), p.stdout)
                     self.assertEqual(tasks, 0, "unit rows left after the result")
-                    if n == 2:   # the store serves it like any job
+                    if n == 2 and not k:   # the store serves it like any job
                         q = harness.run_cli(["run", spec, "--db", db])
                         self.assertEqual(q.returncode, 0)
                         self.assertEqual(q.stdout, p.stdout)
