@@ -8,9 +8,12 @@
  *               measures it from the first hand-out to the last answer (mpirun's
  *               start-up excluded). Median of 3 runs (1 with --quick).
  *   efficiency  a Lyapunov sweep (fixed mode, 48 values: 6 units of 8 values, each
- *               about 1 s on one core) at N = 1 and N = 2 ranks, wall time of the whole
- *               mpirun (start-up included) and with the start-up of an empty run at the
- *               same N subtracted; E = T1 / (2 T2). Beside it, `gimbal run --workers 1`
+ *               about 1 s on one core) at N = 1 and N = 2 ranks of one compute thread
+ *               (--threads 1), wall time of the whole mpirun (start-up included) and
+ *               with the start-up of an empty run at the same N subtracted; E = T1 /
+ *               (2 T2). Beside it, one rank of N = 1 and 2 compute threads (mpirun
+ *               --bind-to none -np 1 ... --threads N: bound, as mpirun binds a rank at
+ *               -np 1, both threads would share one core), and `gimbal run --workers 1`
  *               and `--workers 2` (threads, one process), the same job. Median of 5
  *               (1 with --quick).
  *   basin       the same for a basin job on a 3-D grid (micm, 24 x 25 x 24 cells: node
@@ -143,7 +146,8 @@ static double gb_bm_run(const char *cmd, char *line, size_t size)
 
 /* Wall and CPU medians of one job at N = 1, 2 ranks and 1, 2 threads. */
 typedef struct gb_bm_eff {
-	double mpi[2], mpi_cpu[2];  /* mpirun -np N */
+	double mpi[2], mpi_cpu[2];  /* mpirun -np N --threads 1 */
+	double rth[2], rth_cpu[2];  /* mpirun -np 1 --bind-to none --threads N */
 	double thr[2], thr_cpu[2];  /* gimbal run --workers N */
 } gb_bm_eff;
 
@@ -155,13 +159,21 @@ static void gb_bm_eff_run(const char *self, const char *spec, int reps, gb_bm_ef
 
 	for (i = 0; i < 2; i++) {
 		for (k = 0; k < reps; k++) {
-			snprintf(cmd, sizeof cmd, GB_MPIRUN " -np %d '%s' run --mpi --no-cache '%s' "
-				 ">/dev/null 2>&1", i + 1, self, spec);
+			snprintf(cmd, sizeof cmd, GB_MPIRUN " -np %d '%s' run --mpi --no-cache "
+				 "--threads 1 '%s' >/dev/null 2>&1", i + 1, self, spec);
 			v[k] = gb_bm_run(cmd, NULL, 0);
 			c[k] = gb_bm_last_cpu;
 		}
 		e->mpi[i] = gb_bm_median(v, reps);
 		e->mpi_cpu[i] = gb_bm_median(c, reps);
+		for (k = 0; k < reps; k++) {
+			snprintf(cmd, sizeof cmd, GB_MPIRUN " --bind-to none -np 1 '%s' run --mpi "
+				 "--no-cache --threads %d '%s' >/dev/null 2>&1", self, i + 1, spec);
+			v[k] = gb_bm_run(cmd, NULL, 0);
+			c[k] = gb_bm_last_cpu;
+		}
+		e->rth[i] = gb_bm_median(v, reps);
+		e->rth_cpu[i] = gb_bm_median(c, reps);
 		for (k = 0; k < reps; k++) {
 			snprintf(cmd, sizeof cmd, "'%s' run --no-cache --workers %d '%s' >/dev/null "
 				 "2>&1", self, i + 1, spec);
@@ -200,6 +212,9 @@ static void gb_bm_eff_print(const char *what, const gb_bm_eff *e, const double *
 		       e->mpi[0] - startup[0], e->mpi[1] - startup[1],
 		       (e->mpi[0] - startup[0]) / (2 * (e->mpi[1] - startup[1])));
 	}
+	printf("  %-28s %8.2fs %8.2fs %7.3f %8.2fs %8.2fs %7.3f\n", "mpirun -np 1 --threads N",
+	       e->rth[0], e->rth[1], e->rth[0] / (2 * e->rth[1]), e->rth_cpu[0], e->rth_cpu[1],
+	       e->rth_cpu[1] / e->rth_cpu[0]);
 	printf("  %-28s %8.2fs %8.2fs %7.3f %8.2fs %8.2fs %7.3f\n", "gimbal run --workers N",
 	       e->thr[0], e->thr[1], e->thr[0] / (2 * e->thr[1]), e->thr_cpu[0], e->thr_cpu[1],
 	       e->thr_cpu[1] / e->thr_cpu[0]);
@@ -207,10 +222,13 @@ static void gb_bm_eff_print(const char *what, const gb_bm_eff *e, const double *
 
 static void gb_bm_eff_json(const char *name, const gb_bm_eff *e)
 {
-	printf(",\"%s\":{\"mpi_s\":[%.3f,%.3f],\"mpi_cpu_s\":[%.3f,%.3f],\"threads_s\":"
-	       "[%.3f,%.3f],\"threads_cpu_s\":[%.3f,%.3f],\"mpi_e2\":%.3f,\"threads_e2\":%.3f}",
-	       name, e->mpi[0], e->mpi[1], e->mpi_cpu[0], e->mpi_cpu[1], e->thr[0], e->thr[1],
-	       e->thr_cpu[0], e->thr_cpu[1], e->mpi[0] / (2 * e->mpi[1]),
+	printf(",\"%s\":{\"mpi_s\":[%.3f,%.3f],\"mpi_cpu_s\":[%.3f,%.3f],\"rank_threads_s\":"
+	       "[%.3f,%.3f],\"rank_threads_cpu_s\":[%.3f,%.3f],\"threads_s\":"
+	       "[%.3f,%.3f],\"threads_cpu_s\":[%.3f,%.3f],\"mpi_e2\":%.3f,"
+	       "\"rank_threads_e2\":%.3f,\"threads_e2\":%.3f}",
+	       name, e->mpi[0], e->mpi[1], e->mpi_cpu[0], e->mpi_cpu[1], e->rth[0], e->rth[1],
+	       e->rth_cpu[0], e->rth_cpu[1], e->thr[0], e->thr[1], e->thr_cpu[0], e->thr_cpu[1],
+	       e->mpi[0] / (2 * e->mpi[1]), e->rth[0] / (2 * e->rth[1]),
 	       e->thr[0] / (2 * e->thr[1]));
 }
 
