@@ -48,6 +48,7 @@
 static const char gb_run_usage[] =
 	"usage: gimbal run SPEC.json|- [--db PATH] [--no-cache] [--workers N] [--progress MODE]\n"
 	"       mpirun -np N gimbal run --mpi SPEC.json|- [--db PATH] [--no-cache]\n"
+	"                                         [--threads K]\n"
 	"  Run one job spec without a daemon and print its result JSON on stdout.\n"
 	"  --db PATH        store to answer from and to write to (GIMBAL_DB, ./gimbal.db)\n"
 	"  --no-cache       compute and print without touching any store\n"
@@ -55,7 +56,8 @@ static const char gb_run_usage[] =
 	"  --progress MODE  progress on stderr: bar (redrawn in place), lines (one per 10 %,\n"
 	"                   after the first 2 s), none; default auto: bar on a terminal,\n"
 	"                   lines otherwise\n"
-	"  --mpi            the job's units over MPI ranks (gimbal run --mpi --help)\n";
+	"  --mpi            the job's units over MPI ranks, K compute threads a rank (gimbal\n"
+	"                   run --mpi --help)\n";
 
 enum { GB_RUN_PROGRESS_NONE, GB_RUN_PROGRESS_BAR, GB_RUN_PROGRESS_LINES };
 
