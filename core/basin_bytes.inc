@@ -4,10 +4,7 @@
  *
  * What a settle task writes, and so all that its bytes hold: the labels of its cells (the
  * round's list from k * task cells), and its task_out (the pending cells that found an
- * attractor not in the list, in cell order, the periods and steps it integrated, and its
- * tally of how its cells were decided: the reduce's by_image count decides whether
- * another image round follows, so a process that loaded a task without it could go on
- * differently from one that ran it).
+ * attractor not in the list, in cell order, and the periods and steps it integrated).
  * Nothing else of the basin changes in a task (basin.h: tasks read only what is fixed for
  * the round), so a process that loads every task's bytes of a round into its own copy of
  * the basin (in the same state: the same spec, the same images, the same earlier rounds)
@@ -15,18 +12,16 @@
  *
  * Layout (native byte order and sizes: the bytes go between ranks of one binary, or back
  * into the store of the machine that wrote them):
- *   u32 magic "GBS2", u32 sizeof(pend); u64 k, c0, c1, npend; i64 periods; u64 steps;
- *   (c1 - c0) int16 labels; npend raw pend structs; the raw tally.
+ *   u32 magic "GBS1", u32 sizeof(pend); u64 k, c0, c1, npend; i64 periods; u64 steps;
+ *   (c1 - c0) int16 labels; npend raw pend structs.
  * A pend or task_out that gains a field must be written here too: the static assert
  * below stops a build whose pend changed size until this file is looked at.
  */
 
-#define BYTES_MAGIC 0x32534247u       /* "GBS2" little-endian (GBS1: no tally) */
+#define BYTES_MAGIC 0x31534247u       /* "GBS1" little-endian */
 
 _Static_assert(sizeof(pend) == 8 + 4 + 4 + 8 + 4 + 4 + 8 * 3 * GB_BASIN_HIST,
 	       "pend changed: write its new fields in basin_bytes.inc");
-_Static_assert(sizeof(tally) == sizeof(long) * (4 + GB_BASIN_PHIST),
-	       "tally changed: look at basin_bytes.inc");
 
 typedef struct bytes_head {
 	uint32_t magic, pend_size;
@@ -68,7 +63,7 @@ gb_status gb_basin_settle_task_save(const gb_basin *b, size_t k, unsigned char *
 	h.npend = o->n;
 	h.periods = o->periods;
 	h.steps = o->steps;
-	n = sizeof h + (c1 - c0) * sizeof *lab + o->n * sizeof(pend) + sizeof o->t;
+	n = sizeof h + (c1 - c0) * sizeof *lab + o->n * sizeof(pend);
 	s = malloc(n);
 	if (s == NULL)
 		return gb_error_set(err, GB_ENOMEM, "", "out of memory");
@@ -83,7 +78,6 @@ gb_status gb_basin_settle_task_save(const gb_basin *b, size_t k, unsigned char *
 	memcpy(s + sizeof h, lab, (c1 - c0) * sizeof *lab);
 	if (o->n > 0)
 		memcpy(s + sizeof h + (c1 - c0) * sizeof *lab, o->p, o->n * sizeof(pend));
-	memcpy(s + n - sizeof o->t, &o->t, sizeof o->t);
 	free(lab);
 	*bytes = s;
 	*len = n;
@@ -115,8 +109,7 @@ gb_status gb_basin_settle_task_load(gb_basin *b, size_t k, const unsigned char *
 	memcpy(&h, bytes, sizeof h);
 	if (h.magic != BYTES_MAGIC || h.pend_size != sizeof(pend) || h.k != k || h.c0 != c0 ||
 	    h.c1 != c1 || h.npend > c1 - c0 || h.periods < 0 ||
-	    len != sizeof h + (c1 - c0) * sizeof *lab + h.npend * sizeof(pend) +
-		   sizeof(tally))
+	    len != sizeof h + (c1 - c0) * sizeof *lab + h.npend * sizeof(pend))
 		goto bad;
 	lab = malloc((c1 - c0 ? c1 - c0 : 1) * sizeof *lab);
 	if (lab == NULL)
@@ -169,7 +162,6 @@ gb_status gb_basin_settle_task_load(gb_basin *b, size_t k, const unsigned char *
 	o->n = o->cap = (size_t)h.npend;
 	o->periods = (long)h.periods;
 	o->steps = (unsigned long)h.steps;
-	memcpy(&o->t, bytes + len - sizeof o->t, sizeof o->t);
 	return GB_OK;
 bad:
 	return gb_error_set(err, GB_EINVAL, "task", "these bytes are not the output of settle "

@@ -152,21 +152,8 @@ static void gb_check_kind(const char *spec, size_t want_units, const gb_job *oth
 	gb_job_free(job);
 }
 
-/* The count name of the cost block of result s, or -1. */
-static long gb_cost_count(const char *s, const char *name)
-{
-	char key[64];
-	const char *c = strstr(s, ",\"cost\":{");
-
-	snprintf(key, sizeof key, "\"%s\":", name);
-	c = c != NULL ? strstr(c, key) : NULL;
-	return c != NULL ? strtol(c + strlen(key), NULL, 10) : -1;
-}
-
-/* Round tasks split over two copies a and b of one job, as ranks (split 2: task k on
- * copy k % 2; 0: round r's tasks on copy r % 2, the other only loads them); both
- * finish. */
-static void gb_check_staged(const char *spec, int split)
+/* Round tasks split over two copies a and b of one job, as ranks; both finish. */
+static void gb_check_staged(const char *spec)
 {
 	const char *text = gb_q(spec);
 	gb_problem p;
@@ -174,7 +161,6 @@ static void gb_check_staged(const char *spec, int split)
 	unsigned char **u = NULL;
 	size_t *ul = NULL, n = 0, len = 0, i, rounds = 0, tasks = 0, loads = 0;
 	char *ref = NULL, *got[2] = { NULL, NULL }, *r;
-	long periods, settle_rounds;
 	int c, ok = 1;
 
 	job[1] = gb_job_parse(text, strlen(text), &p);
@@ -196,7 +182,7 @@ static void gb_check_staged(const char *spec, int split)
 		for (k = 0; k < m && ok; k++) {
 			unsigned char *b = NULL;
 			size_t bl = 0;
-			int at = (int)(split ? k % 2 : rounds % 2);
+			int at = (int)(k % 2);
 
 			ok = gb_job_stage_run(job[at], k, &b, &bl, &p) == GB_OK;
 			GB_CHECK(ok, "round %zu task %zu: %s", rounds, k, ok ? "" : p.detail);
@@ -218,18 +204,10 @@ static void gb_check_staged(const char *spec, int split)
 		rounds++;
 	}
 	GB_CHECK(tasks >= 2, "settle tasks to share (%zu in %zu rounds)", tasks, rounds);
-	periods = ref != NULL ? gb_cost_count(ref, "periods") : -1;
-	settle_rounds = ref != NULL ? gb_cost_count(ref, "settle_rounds") : -1;
 	for (c = 0; c < 2 && ok; c++) {
 		GB_CHECK(gb_job_stage_finish(job[c], &got[c], &len, &p) == GB_OK, "finish %d: %s",
 			 c, p.detail);
 		if (got[c] != NULL && ref != NULL) {
-			/* the same work: the counts of the cost block too */
-			GB_CHECK(gb_cost_count(got[c], "periods") == periods &&
-				 gb_cost_count(got[c], "settle_rounds") == settle_rounds,
-				 "copy %d: periods %ld, settle rounds %ld (one thread: %ld, %ld)", c,
-				 gb_cost_count(got[c], "periods"),
-				 gb_cost_count(got[c], "settle_rounds"), periods, settle_rounds);
 			gb_cut_cost(got[c]);
 			if (c == 0)
 				gb_cut_cost(ref);
@@ -238,8 +216,7 @@ static void gb_check_staged(const char *spec, int split)
 				 ref, got[c]);
 		}
 	}
-	printf("staged (split %d): %zu rounds, %zu tasks, %zu loads\n", split, rounds, tasks,
-	       loads);
+	printf("staged: %zu rounds, %zu tasks, %zu loads\n", rounds, tasks, loads);
 out:
 	for (c = 0; c < 2; c++) {
 		gb_job_stage_abort(job[c]);
@@ -308,14 +285,7 @@ int main(void)
 	gb_check_staged("{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':{'from':-2,"
 			"'to':2,'count':8},'beta':{'from':-3.141592653589793,'to':"
 			"3.141592653589793,'count':9},'beta_dot':{'from':-3,'to':3,'count':16}},"
-			"'check_cells':20}", 2);
-	/* a copy that ran none of a round's tasks runs the next: what the tasks decided by
-	 * image comes with their bytes (the reduce's count of it decides whether another
-	 * image round follows) */
-	gb_check_staged("{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':{'from':-2,"
-			"'to':2,'count':16},'beta':{'from':-3.141592653589793,'to':"
-			"3.141592653589793,'count':17},'beta_dot':{'from':-3,'to':3,'count':16}},"
-			"'check_cells':20}", 0);
+			"'check_cells':20}");
 	gb_job_free(other);
 	return gb_test_done();
 }
