@@ -1357,6 +1357,27 @@ static int gb_mpi_round(gb_mpi_run *r, gb_mpi_run *q, gb_mpi_pool *l)
 }
 
 /*
+ * For the tests only: GIMBAL_MPI_TEST_PAUSE_MS=N makes rank 0 sleep N ms (at most 10 s)
+ * before each settling round, so that a test can see the run under way and kill it
+ * there whatever the machine's speed (a small job's settling takes milliseconds).
+ */
+static void gb_mpi_test_pause(void)
+{
+	const char *v = getenv("GIMBAL_MPI_TEST_PAUSE_MS");
+	long ms = v != NULL ? strtol(v, NULL, 10) : 0;
+	struct timespec ts;
+
+	if (ms <= 0)
+		return;
+	if (ms > 10000)
+		ms = 10000;
+	ts.tv_sec = ms / 1000;
+	ts.tv_nsec = (ms % 1000) * 1000000L;
+	while (nanosleep(&ts, &ts) != 0 && errno == EINTR)
+		;
+}
+
+/*
  * Rank 0 after the units of a job with a staged reduce (api.h gb_job_stage_*: a micm
  * basin job's settling rounds): the units' bytes to every rank, the map on each (every
  * rank holds the same basin), then round by round: the round's tasks handed out as the
@@ -1395,6 +1416,7 @@ static int gb_mpi_stage_master(gb_mpi_run *r, gb_mpi_pool *l, const char *starte
 		return 1;
 	}
 	for (round = 0; (m = gb_job_stage_tasks(r->job)) > 0; round++) {
+		gb_mpi_test_pause();
 		memset(&q, 0, sizeof q);
 		q.job = r->job;
 		q.store = r->store;

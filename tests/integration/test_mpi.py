@@ -206,13 +206,14 @@ class Mpi(unittest.TestCase):
         except sqlite3.Error:
             return 0
 
-    def kill_rank_1_after(self, spec, db, rows, total, said=True, np=3, ref=None):
+    def kill_rank_1_after(self, spec, db, rows, total, said=True, np=3, ref=None,
+                          env=None):
         """Run spec at np ranks, SIGKILL rank 1 once `rows` units are recorded; the
         recorded count, or None when rank 0 finished (its result then is ref's bytes).
         said: rank 0 says where the run stands (in its loop; in a reduce, with rank 1
         idle, rank 0 may finish, or mpirun may SIGKILL it without a SIGTERM first)."""
         proc = subprocess.Popen(mpirun_cmd(np, [spec, "--db", db]), stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, env=mpi_env(),
+                                stderr=subprocess.PIPE, env=dict(mpi_env(), **(env or {})),
                                 stdin=subprocess.DEVNULL, start_new_session=True)
         try:
             deadline = time.time() + 90
@@ -346,8 +347,11 @@ class Mpi(unittest.TestCase):
         spec = self.write("basin3.json", BASIN3)
         db = os.path.join(self.tmp, "basin3-settle.db")
         ref = self.reference(spec)
+        # (rank 0 pausing 2 s before each settling round: the kill lands in the pause
+        # before round 2, where a quiet machine had finished the job)
         tasks = self.kill_rank_1_after(spec, db, 4, 3 + BASIN3_SETTLE_TASKS, said=False,
-                                       np=2, ref=ref)
+                                       np=2, ref=ref, env={"GIMBAL_MPI_TEST_PAUSE_MS":
+                                                           "2000"})
         if tasks is None:   # rank 0 finished first: nothing recorded to go on from
             return
         d = harness.Daemon(self, workers=1, tmpdir=self.tmp, db=db)
@@ -390,8 +394,14 @@ class Mpi(unittest.TestCase):
         d shows the job running under rank 0, POST the spec (202, running, nothing
         queued) and DELETE it (409), then SIGKILL rank 0. (rank 0's pid, the job's problem
         as d shows it, None), or (pid, None, the result) when the run ended first."""
+        # rank 0 sleeps 2 s before each settling round (a hook for the tests): the job's
+        # settling takes milliseconds, so a quiet machine finished it before the kill);
+        # mpirun's SIGKILL timeout back to 1 s: rank 0 is killed outright, nothing to
+        # wait for, and with 10 s mpirun took 20 s to end rank 1 and itself
+        env = dict(mpi_env(), GIMBAL_MPI_TEST_PAUSE_MS="2000",
+                   OMPI_MCA_odls_base_sigkill_timeout="1")
         proc = subprocess.Popen(mpirun_cmd(2, [spec, "--db", db]), stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, env=mpi_env(),
+                                stderr=subprocess.PIPE, env=env,
                                 stdin=subprocess.DEVNULL, start_new_session=True)
         try:
             deadline = time.time() + 90
@@ -426,7 +436,10 @@ class Mpi(unittest.TestCase):
                             d.events(job, timeout=120)), daemon=True)
                         stream.start()
                         time.sleep(0.3)
-                        os.kill(rank0, signal.SIGKILL)
+                        try:
+                            os.kill(rank0, signal.SIGKILL)
+                        except ProcessLookupError:
+                            pass   # rank 0 finished meanwhile: the run's end decides
             out, _ = proc.communicate(timeout=60)
         finally:
             if proc.poll() is None:
@@ -516,8 +529,12 @@ class Mpi(unittest.TestCase):
         d = harness.Daemon(self, workers=2, tmpdir=self.tmp,
                            extra=["--launcher", launcher, "--launch-min-units", "4"])
         d.start()
-        ref = self.reference(self.write("long.json", LONG))
-        _, _, doc = d.submit(LONG)
+        # three times LONG's periods: at 300 (with the tangent kernel's vector step
+        # control) a quiet machine ran the launched job in 0.6 s, before the daemon was
+        # seen running it with progress
+        launched = dict(LONG, periods=3 * LONG["periods"])
+        ref = self.reference(self.write("long.json", launched))
+        _, _, doc = d.submit(launched)
         job = doc["id"]
         run = d.wait_until(job, lambda s: s["status"] == "running" and s["progress"] > 0,
                            60, "running with progress > 0")
