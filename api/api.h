@@ -137,7 +137,11 @@ typedef struct gb_task_sink {
 	void (*period)(double period, void *ctx);
 	/* unit: a unit of a kind with units of its own (gb_job_nunits: a basin job's slab of
 	 * node images) finished inside a task, its bytes those of gb_job_run_unit(i), to be
-	 * recorded and given back to gb_job_units_preload by a later attempt. May be NULL. */
+	 * recorded and given back to gb_job_units_preload by a later attempt; or, with i >=
+	 * gb_job_nunits, task k of settling round r of the job's staged reduce finished inside
+	 * a task (i = GB_JOB_ROUND_KEY(nunits, r) + k), its bytes those of gb_job_stage_run
+	 * (k) in round r (what `gimbal run --mpi` records under the same key), to be given
+	 * back to gb_job_rounds_preload. May be NULL. */
 	void (*unit)(size_t i, const unsigned char *bytes, size_t len, void *ctx);
 	/*
 	 * Checkpoints of a long task (checkpoint NULL: none), so that an attempt after a
@@ -231,6 +235,25 @@ size_t gb_job_units_preload(const gb_job *job, const unsigned char *const *bytes
  * or the units', GB_ENOMEM, GB_EINVAL out of order); after a failure, abort.
  */
 int gb_job_staged(const gb_job *job);
+/*
+ * The record key of task k of settling round r (from 0) of a job of n units: the key
+ * past the units under which a process that runs the rounds records the task's bytes
+ * (`gimbal run --mpi`'s store rows, the daemon's task rows: the same rows), 2^20 keys a
+ * round (a round has at most 1e8 / 512 tasks).
+ */
+#define GB_JOB_ROUND_KEY(n, r) ((size_t)(n) + ((size_t)(r) << 20))
+/*
+ * Settle tasks recorded by an earlier attempt of the job (under GB_JOB_ROUND_KEY, the
+ * bytes of gb_job_stage_run or of the sink's unit callback; keys below gb_job_nunits are
+ * skipped): n rows, in key order. The job's next run through its tasks (gb_job_run_task,
+ * gb_job_run) loads each round's recorded tasks when that round begins and runs only
+ * the others (a round's reduce needs all its tasks), the same state bit for bit; bytes
+ * that are not the round's task (another build, another split of the round) are run
+ * after all. Copied. Returns the rows kept; 0 for a job without a staged reduce or while
+ * it runs.
+ */
+size_t gb_job_rounds_preload(const gb_job *job, size_t n, const size_t *keys,
+			     const unsigned char *const *bytes, const size_t *lens);
 gb_status gb_job_stage_begin(const gb_job *job, const unsigned char *const *bytes,
 			     const size_t *lens, gb_problem *p);
 size_t gb_job_stage_tasks(const gb_job *job);

@@ -95,6 +95,13 @@ static const char *const gb_bsn_methods[] = { "auto", "micm", "direct", "lazy", 
 enum { GB_CREW_NEW = 0, GB_CREW_IMAGES, GB_CREW_SETTLE, GB_CREW_SEQ, GB_CREW_DONE,
        GB_CREW_FAILED };
 
+/* A settle task recorded by an earlier attempt (gb_bsn_preload_rounds). */
+typedef struct gb_bsn_row {
+	size_t round, k;            /* its settling round (from 0) and task */
+	unsigned char *bytes;       /* its bytes (malloc'd; NULL once loaded or refused) */
+	size_t len;
+} gb_bsn_row;
+
 /* What the sample check found. */
 typedef struct gb_bsn_check {
 	long cells, agree;          /* sampled, agreeing with the map */
@@ -132,6 +139,13 @@ typedef struct gb_bsn_crew {
 				     * (gb_bsn_preload_units: payloads, malloc'd; NULL where
 				     * none), loaded in place of computing them */
 	size_t *keptlen, nkept;
+	size_t round;               /* the settling round in progress (from 0) */
+	gb_bsn_row *rows;           /* [nrows] settle tasks recorded by an earlier attempt,
+				     * by round and task (gb_bsn_preload_rounds): each round's
+				     * loaded as it begins, in place of running them */
+	size_t nrows;
+	unsigned char *loaded;      /* [ntask] of the round in progress: 1 for a task loaded
+				     * from rows, not handed out (NULL: none) */
 } gb_bsn_crew;
 
 typedef struct gb_bsn_job {
@@ -561,11 +575,26 @@ static void gb_bsn_kept_free(gb_bsn_crew *w)
 	w->nkept = 0;
 }
 
+/* The recorded settle tasks and the round's loaded marks, freed (with mu, or alone). */
+static void gb_bsn_rows_free(gb_bsn_crew *w)
+{
+	size_t i;
+
+	for (i = 0; w->rows != NULL && i < w->nrows; i++)
+		free(w->rows[i].bytes);
+	free(w->rows);
+	free(w->loaded);
+	w->rows = NULL;
+	w->nrows = 0;
+	w->loaded = NULL;
+}
+
 static void gb_bsn_crew_free(gb_bsn_crew *w)
 {
 	if (w == NULL)
 		return;
 	gb_bsn_kept_free(w);
+	gb_bsn_rows_free(w);
 	gb_basin_free(w->b);
 	gb_basin_result_clear(&w->res);
 	pthread_cond_destroy(&w->cv);
@@ -805,6 +834,60 @@ static gb_status gb_bsn_slab_task(const gb_bsn_job *j, gb_bsn_crew *w, size_t k,
 				  gb_problem *p);
 
 /*
+ * The settle tasks of round w->round (n tasks) that an earlier attempt recorded, loaded
+ * into the basin in place of running them (the sequential step, the crew owned), marked
+ * in w->loaded; a row that is not the round's task (another split, another build: the
+ * core checks and changes nothing) is run after all. The count loaded.
+ */
+static size_t gb_bsn_round_load(gb_bsn_crew *w, size_t n, gb_progress_fn fn, void *ctx)
+{
+	unsigned char *loaded = NULL;
+	size_t i, got = 0;
+
+	for (i = 0; i < w->nrows; i++) {
+		gb_bsn_row *r = &w->rows[i];
+		gb_error err = {0};
+
+		if (r->round != w->round || r->bytes == NULL)
+			continue;
+		if (r->k < n && loaded == NULL)
+			loaded = calloc(n, 1);
+		if (r->k < n && loaded != NULL && !loaded[r->k] &&
+		    gb_basin_settle_task_load(w->b, r->k, r->bytes, r->len, &err) == GB_OK) {
+			loaded[r->k] = 1;
+			got++;
+		}
+		free(r->bytes);
+		r->bytes = NULL;
+	}
+	pthread_mutex_lock(&w->mu);
+	free(w->loaded);
+	w->loaded = loaded;
+	pthread_mutex_unlock(&w->mu);
+	if (got > 0)
+		gb_report_note(fn, ctx, "settling round %zu: %zu of its %zu tasks were recorded by "
+			       "an earlier attempt: not run again", w->round + 1, got, n);
+	return got;
+}
+
+/* Settle task k of round `round` just ran in a task with a sink that records: its bytes
+ * (those of gb_job_stage_run) to the sink under the round's key, so that a restart, or
+ * `gimbal run --mpi` on the same store, takes it. Nothing when the bytes cannot be made
+ * (out of memory: the task is run again by a restart). */
+static void gb_bsn_record(const gb_bsn_job *j, gb_bsn_crew *w, size_t k, size_t round,
+			  gb_progress_fn progress, void *ctx)
+{
+	unsigned char *bytes = NULL;
+	gb_error err = {0};
+	size_t len = 0;
+
+	if (gb_basin_settle_task_save(w->b, k, &bytes, &len, &err) == GB_OK)
+		gb_report_row(progress, ctx, GB_JOB_ROUND_KEY(gb_bsn_nunits(j), round) + k,
+			      bytes, len);
+	free(bytes);
+}
+
+/*
  * The sequential step after a parallel phase (or at the start), with the crew unlocked
  * but owned (phase GB_CREW_SEQ). Sets the next phase's tasks, or DONE.
  */
@@ -814,7 +897,7 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 	gb_bsn_prog g = { fn, ctx, 0, 0, w, -1 };
 	gb_error err = {0};
 	gb_status rc = GB_OK;
-	size_t n;
+	size_t n, got;
 
 	if (after == GB_CREW_NEW) {
 		gb_basin_spec s;
@@ -822,8 +905,12 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		w->t0 = gb_bsn_now();
 		gb_report_stage(fn, ctx, "setup", NULL, 0);
 		gb_bsn_spec(j, &s);
-		if (w->staged)   /* rounds shared by ranks: more, smaller tasks */
+		/* rounds shared by ranks, or recorded a task at a time (the daemon's, which
+		 * `gimbal run --mpi` can take, and back): more, smaller tasks, the same split
+		 * everywhere; the labels do not depend on it (basin.h) */
+		if (w->staged || j->method == GB_BSN_MICM)
 			s.task_cells = GB_BSN_STAGE_TASK_CELLS;
+		w->round = 0;
 		w->b = gb_basin_new(&s, &err);
 		if (w->b == NULL)
 			return gb_core_failed(err.code != GB_OK ? err.code : GB_ENOMEM, &err, p);
@@ -866,22 +953,42 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		w->t_mark = gb_bsn_now();
 		w->wall_map = w->t_mark - t;
 		w->lo = hi;
+		w->round = 0;
 	} else if (after != GB_CREW_DONE) {        /* after a settle round */
 		rc = gb_basin_settle_reduce(w->b, NULL, NULL, &err);
 		if (rc != GB_OK)
 			return gb_core_failed(rc, &err, p);
 		w->lo += w->width;
+		w->round++;
 	}
 	/* after == GB_CREW_DONE: a staged reduce's rounds are over, the rest follows */
 	n = after == GB_CREW_DONE ? 0 : gb_basin_settle_tasks(w->b);
+	got = 0;
+	while (n > 0 && !w->staged && w->nrows > 0) {
+		/* rounds recorded by an earlier attempt: a whole one is reduced at once */
+		got = gb_bsn_round_load(w, n, fn, ctx);
+		if (got < n)
+			break;
+		rc = gb_basin_settle_reduce(w->b, NULL, NULL, &err);
+		if (rc != GB_OK)
+			return gb_core_failed(rc, &err, p);
+		w->lo += 0.5 * (GB_BSN_W_SETTLE - w->lo);
+		w->round++;
+		got = 0;
+		n = gb_basin_settle_tasks(w->b);
+	}
 	if (n > 0) {
 		/* each round half of what is left of the settling share */
 		w->width = 0.5 * (GB_BSN_W_SETTLE - w->lo);
 		w->phase = GB_CREW_SETTLE;
 		w->ntask = n;
-		w->next = w->done = 0;
+		w->next = 0;
+		w->done = got;
 		return GB_OK;
 	}
+	pthread_mutex_lock(&w->mu);
+	gb_bsn_rows_free(w);       /* the rounds are over */
+	pthread_mutex_unlock(&w->mu);
 	if (after != GB_CREW_DONE)
 		w->wall_settle = gb_bsn_now() - w->t_mark;
 	if (w->staged && after != GB_CREW_DONE) {
@@ -916,6 +1023,7 @@ static void gb_bsn_leave(gb_bsn_crew *w)
 {
 	w->active--;
 	if (w->active == 0 && w->phase == GB_CREW_FAILED) {
+		gb_bsn_rows_free(w);
 		gb_basin_free(w->b);
 		w->b = NULL;
 		gb_basin_result_clear(&w->res);
@@ -946,9 +1054,12 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 		}
 		if (ph == GB_CREW_DONE)
 			break;
+		while (ph == GB_CREW_SETTLE && w->loaded != NULL && w->next < w->ntask &&
+		       w->loaded[w->next])
+			w->next++;      /* loaded from a record: not run */
 		if (ph == GB_CREW_NEW || ((ph == GB_CREW_IMAGES || ph == GB_CREW_SETTLE) &&
 					  w->next < w->ntask)) {
-			size_t k = w->next++;
+			size_t k = w->next++, round = w->round;
 			double lo = w->lo, width = w->width, ntask = (double)w->ntask;
 			gb_bsn_prog g = { progress, ctx, lo, width, w,
 					  ph == GB_CREW_NEW ? -1 : (int)(i % GB_BSN_TASKS) };
@@ -958,9 +1069,11 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 			if (ph == GB_CREW_NEW)
 				w->phase = GB_CREW_SEQ;
 			pthread_mutex_unlock(&w->mu);
-			if (ph != GB_CREW_NEW)    /* once a task: a stage of the job's tasks */
-				gb_report_stage(progress, ctx, ph == GB_CREW_IMAGES ? "node images"
-						: "settling", NULL, 0);
+			if (ph == GB_CREW_IMAGES)  /* once a task: a stage of the job's tasks */
+				gb_report_stage(progress, ctx, "node images", NULL, 0);
+			else if (ph == GB_CREW_SETTLE)
+				gb_report_stage(progress, ctx, "settling", "round",
+						(double)(round + 1));
 			if (ph == GB_CREW_NEW)
 				rc = gb_bsn_step(j, w, GB_CREW_NEW, progress, ctx, p);
 			else if (ph == GB_CREW_IMAGES && w->slabs)
@@ -971,6 +1084,9 @@ static gb_status gb_bsn_task(const void *spec, size_t i, gb_progress_fn progress
 			else
 				rc = gb_basin_settle_task(w->b, k, progress ? gb_bsn_progress
 							  : NULL, &g, &err);
+			if (rc == GB_OK && ph == GB_CREW_SETTLE && gb_bsn_nunits(j) > 1 &&
+			    gb_report_wants_rows(progress, ctx))
+				gb_bsn_record(j, w, k, round, progress, ctx);
 			if (rc != GB_OK && ph != GB_CREW_NEW && !(ph == GB_CREW_IMAGES &&
 								     w->slabs))
 				rc = gb_core_failed(rc, &err, p);
@@ -1702,6 +1818,37 @@ static size_t gb_bsn_preload_units(const void *spec, gb_wire_rd *r, size_t n)
 	return kept;
 }
 
+/* gb_job_rounds_preload: copies of the recorded settle tasks for the next run. */
+static size_t gb_bsn_preload_rounds(const void *spec, size_t n, const size_t *keys,
+				    const unsigned char *const *bytes, const size_t *lens)
+{
+	gb_bsn_crew *w = ((const gb_bsn_job *)spec)->crew;
+	size_t nu = gb_bsn_nunits(spec), i, kept = 0;
+
+	pthread_mutex_lock(&w->mu);
+	if (w->phase != GB_CREW_NEW || w->active != 0 || nu < 2) {
+		pthread_mutex_unlock(&w->mu);
+		return 0;
+	}
+	gb_bsn_rows_free(w);
+	w->rows = calloc(n, sizeof *w->rows);
+	for (i = 0; w->rows != NULL && i < n; i++) {
+		gb_bsn_row *r = &w->rows[kept];
+
+		if (keys[i] < nu || bytes[i] == NULL ||
+		    (r->bytes = malloc(lens[i] ? lens[i] : 1)) == NULL)
+			continue;
+		memcpy(r->bytes, bytes[i], lens[i]);
+		r->len = lens[i];
+		r->round = (keys[i] - nu) >> 20;
+		r->k = (keys[i] - nu) & (((size_t)1 << 20) - 1);
+		kept++;
+	}
+	w->nrows = kept;
+	pthread_mutex_unlock(&w->mu);
+	return kept;
+}
+
 /* Crew tasks i0, i0 + step, ... < n on one thread (their first failure kept). */
 typedef struct gb_bsn_crew_arg {
 	const void *spec;
@@ -1985,4 +2132,5 @@ const gb_kind gb_kind_basin = {
 	.stage_finish = gb_bsn_stage_finish,
 	.stage_abort = gb_bsn_stage_abort,
 	.preload_units = gb_bsn_preload_units,
+	.preload_rounds = gb_bsn_preload_rounds,
 };

@@ -352,6 +352,11 @@ typedef struct gb_kind {
 	 * gb_job_units_preload; r[i].s NULL where none, else past the header): the count
 	 * kept. NULL: none are taken. */
 	size_t (*preload_units)(const void *spec, struct gb_wire_rd *r, size_t n);
+	/* Settle tasks of its staged reduce's rounds recorded by an earlier attempt, for
+	 * the next run (api.h gb_job_rounds_preload: n rows, keys GB_JOB_ROUND_KEY order):
+	 * the count kept. NULL: none are taken. */
+	size_t (*preload_rounds)(const void *spec, size_t n, const size_t *keys,
+				 const unsigned char *const *bytes, const size_t *lens);
 } gb_kind;
 
 /* A job's kind and spec, a task result's data, and a decoded output as a task result
@@ -388,6 +393,13 @@ void gb_job_report_task(const gb_job *job, size_t i, const void *out,
  * run_unit writes) with the unit header to the sink's unit callback (job.c). */
 void gb_report_unit(gb_progress_fn progress, void *ctx, size_t i, const void *payload,
 		    size_t len);
+/* Task k of settling round r of a job with a staged reduce finished inside a task (run
+ * there as gb_job_stage_run would run it): its bytes (those of gb_job_stage_run, no
+ * header) to the sink's unit callback under GB_JOB_ROUND_KEY(nunits, r) + k (job.c).
+ * gb_report_wants_rows: 1 when there is such a callback (so the bytes are worth making). */
+void gb_report_row(gb_progress_fn progress, void *ctx, size_t key, const void *bytes,
+		   size_t len);
+int gb_report_wants_rows(gb_progress_fn progress, void *ctx);
 /* The unit header of kind k into w (wire.c). */
 void gb_wire_own_head(const gb_kind *k, gb_wire *w);
 /* The checkpoints of the sink (api.h, gb_task_sink), found as gb_report_item finds it:

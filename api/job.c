@@ -548,6 +548,22 @@ void gb_report_unit(gb_progress_fn progress, void *ctx, size_t i, const void *pa
 	gb_wire_clear(&w);
 }
 
+int gb_report_wants_rows(gb_progress_fn progress, void *ctx)
+{
+	const gb_report *r = ctx;
+
+	return progress == gb_report_progress && r->sink->unit != NULL && r->job != NULL;
+}
+
+void gb_report_row(gb_progress_fn progress, void *ctx, size_t key, const void *bytes,
+		   size_t len)
+{
+	const gb_report *r = ctx;
+
+	if (gb_report_wants_rows(progress, ctx))
+		r->sink->unit(key, bytes, len, r->sink->ctx);
+}
+
 double gb_report_ckpt_every(gb_progress_fn progress, void *ctx)
 {
 	const gb_report *r = ctx;

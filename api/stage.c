@@ -2,6 +2,8 @@
  * stage.c: the reduce of a job's units in stages (api.h gb_job_stage_*), the kind's
  * stage_* functions behind the job: the units' headers are checked here (wire.c), a
  * task's bytes are the kind's own (basin: core/basin_bytes.inc's settle task output).
+ * The same bytes recorded by the daemon's run of the job (its rounds inside its tasks)
+ * come back through gb_job_rounds_preload.
  */
 #include "api/desc.h"
 
@@ -23,6 +25,16 @@ static gb_status gb_stage_none(gb_problem *p)
 int gb_job_staged(const gb_job *job)
 {
 	return gb_stage_kind(job) != NULL && gb_job_nunits(job) > 1;
+}
+
+size_t gb_job_rounds_preload(const gb_job *job, size_t n, const size_t *keys,
+			     const unsigned char *const *bytes, const size_t *lens)
+{
+	const gb_kind *k = gb_stage_kind(job);
+
+	if (k == NULL || k->preload_rounds == NULL || !gb_job_staged(job) || n == 0)
+		return 0;
+	return k->preload_rounds(gb_job_spec_of(job), n, keys, bytes, lens);
 }
 
 gb_status gb_job_stage_begin(const gb_job *job, const unsigned char *const *bytes,

@@ -879,6 +879,45 @@ int gb_store_task_record(gb_store *s, const char *id, size_t task, const void *b
 	return gb_store_task_put(s, id, task, hash, bytes, len);
 }
 
+int gb_store_task_record_many(gb_store *s, const char *id, size_t n, const size_t *tasks,
+			      const void *const *bytes, const size_t *lens)
+{
+	char now[GB_TIME_LEN], hash[GB_ID_LEN + 1];
+	sqlite3_stmt *st = NULL;
+	size_t i;
+	int rc;
+
+	for (i = 0; i < n; i++)
+		if (lens[i] > INT_MAX) {
+			snprintf(s->err, sizeof s->err, "task output of %zu bytes is too large",
+				 lens[i]);
+			return GB_STORE_ERROR;
+		}
+	rc = gb_store_begin(s);
+	if (rc != GB_STORE_OK)
+		return rc;
+	rc = gb_store_prep(s, "INSERT OR REPLACE INTO tasks (job, task, hash, output, "
+			   "finished_at) VALUES (?1, ?2, ?3, ?4, ?5)", &st);
+	gb_clock_rfc3339(now);
+	for (i = 0; i < n && rc == GB_STORE_OK; i++) {
+		if (gb_hash_bytes(bytes[i], lens[i], hash) != 0) {
+			snprintf(s->err, sizeof s->err, "task %zu: cannot hash its output",
+				 tasks[i]);
+			rc = GB_STORE_ERROR;
+			break;
+		}
+		sqlite3_reset(st);
+		sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+		sqlite3_bind_int64(st, 2, (sqlite3_int64)tasks[i]);
+		sqlite3_bind_text(st, 3, hash, -1, SQLITE_STATIC);
+		sqlite3_bind_blob(st, 4, lens[i] ? bytes[i] : "", (int)lens[i], SQLITE_STATIC);
+		sqlite3_bind_text(st, 5, now, -1, SQLITE_STATIC);
+		rc = gb_store_step_write(s, st);
+	}
+	sqlite3_finalize(st);
+	return gb_store_end(s, rc);
+}
+
 /* ---- checkpoints of a long single-task job ------------------------------------------ */
 
 int gb_store_ckpt_put(gb_store *s, const char *id, const void *bytes, size_t len)

@@ -165,6 +165,10 @@ int gb_store_task_put(gb_store *s, const char *id, size_t task, const char *hash
 /* The same with the hash computed here (gb_hash_bytes of the bytes). */
 int gb_store_task_record(gb_store *s, const char *id, size_t task, const void *bytes,
 			 size_t len);
+/* n rows (tasks[i], bytes[i] of lens[i]) in one transaction: all or none (one commit for
+ * many short tasks, such as a basin job's settle tasks). */
+int gb_store_task_record_many(gb_store *s, const char *id, size_t n, const size_t *tasks,
+			      const void *const *bytes, const size_t *lens);
 typedef int (*gb_store_task_fn)(size_t task, const char *hash, const void *bytes,
 				size_t len, void *ctx);
 int gb_store_task_each(gb_store *s, const char *id, gb_store_task_fn fn, void *ctx);

@@ -92,6 +92,17 @@ typedef struct gb_run {
 				    * recorded (the sink's unit callback), and a restart gives
 				    * the recorded ones back (gb_job_units_preload) */
 	size_t nunits;             /* own_units: how many */
+	pthread_mutex_t rmu;       /* own_units: guards the settle rows pending below */
+	size_t *rkey;              /* settle tasks of its staged reduce's rounds (keys past
+				    * the units, api.h GB_JOB_ROUND_KEY) finished and not yet
+				    * recorded: their keys, bytes (malloc'd) and lengths */
+	unsigned char **rbytes;
+	size_t *rlen;
+	size_t nrow, caprow;
+	double rt0;                /* gb_clock_s when the oldest pending one came */
+	unsigned long rrecorded;   /* settle tasks recorded by this attempt */
+	size_t rpre;               /* settle tasks an earlier attempt recorded, given to the
+				    * job (gb_job_rounds_preload) */
 	void *resume;              /* a single task: the checkpoint an earlier attempt kept
 				    * (malloc'd; NULL: none), and its bytes */
 	size_t resume_len;
@@ -119,12 +130,28 @@ typedef struct gb_unit_out {
  */
 #define GB_RECORD_MIN_S 0.2
 
+static void gb_run_rows_drop(gb_run *r)
+{
+	size_t i;
+
+	for (i = 0; i < r->nrow; i++)
+		free(r->rbytes[i]);
+	r->nrow = 0;
+}
+
 static void gb_run_free(gb_run *r)
 {
 	size_t i;
 
 	if (r == NULL)
 		return;
+	if (r->own_units) {
+		gb_run_rows_drop(r);
+		free(r->rkey);
+		free(r->rbytes);
+		free(r->rlen);
+		pthread_mutex_destroy(&r->rmu);
+	}
 	for (i = 0; r->pre != NULL && i < r->n; i++)
 		free(r->pre[i]);
 	free(r->resume);
@@ -321,12 +348,112 @@ static void gb_run_stage(const char *stage, const char *param, double value, voi
 	gb_tasks_stage(((gb_run_sink *)ctx)->pctx, stage, param, value);
 }
 
+/*
+ * A settle task's bytes wait to be recorded with others, in one commit: a basin job's
+ * settle tasks (512 cells, from microseconds in an image round to tens of ms) are too
+ * many and too short for a commit (an fsync) each. The pending rows are written when
+ * the oldest has waited GB_RECORD_MIN_S, when a task of the next round comes (so a round
+ * is on disk once the next one runs), and by finish when a shutdown puts the job back
+ * to queued; a kill -9 loses at most GB_RECORD_MIN_S of settle tasks, which the restart
+ * runs again. The rows are swapped out under rmu and written without it, with the
+ * store of the worker whose task came.
+ */
+static void gb_run_rows_flush(gb_run *r, gb_store *store)
+{
+	size_t *key, n, i;
+	unsigned char **bytes;
+	size_t *len;
+
+	pthread_mutex_lock(&r->rmu);
+	key = r->rkey;
+	bytes = r->rbytes;
+	len = r->rlen;
+	n = r->nrow;
+	r->rkey = NULL;
+	r->rbytes = NULL;
+	r->rlen = NULL;
+	r->nrow = r->caprow = 0;
+	pthread_mutex_unlock(&r->rmu);
+	if (n > 0 && gb_store_task_record_many(store, r->id, n, key,
+					       (const void *const *)bytes, len) != GB_STORE_OK)
+		gb_log_job(r->id, "%zu settle tasks: not recorded (%s); a restart redoes them", n,
+			   gb_store_errmsg(store));
+	else if (n > 0) {
+		pthread_mutex_lock(&r->rmu);
+		r->rrecorded += n;
+		pthread_mutex_unlock(&r->rmu);
+	}
+	for (i = 0; i < n; i++)
+		free(bytes[i]);
+	free(key);
+	free(bytes);
+	free(len);
+}
+
+/* The round of a row past the units. */
+static size_t gb_run_row_round(const gb_run *r, size_t key)
+{
+	return (key - r->nunits) >> 20;
+}
+
+static void gb_run_row(gb_run_sink *k, size_t key, const unsigned char *bytes, size_t len)
+{
+	gb_run *r = k->run;
+	unsigned char *copy = malloc(len ? len : 1);
+	double now = gb_clock_s();
+	int flush = 0, ok = copy != NULL;
+
+	pthread_mutex_lock(&r->rmu);
+	if (r->nrow > 0 && gb_run_row_round(r, r->rkey[0]) != gb_run_row_round(r, key))
+		flush = 1;     /* the round before is complete: write it first */
+	pthread_mutex_unlock(&r->rmu);
+	if (flush)
+		gb_run_rows_flush(r, k->slot->store);
+	pthread_mutex_lock(&r->rmu);
+	if (ok && r->nrow == r->caprow) {
+		size_t cap = r->caprow ? 2 * r->caprow : 64, *tk, *tl;
+		unsigned char **tb;
+
+		tk = realloc(r->rkey, cap * sizeof *tk);
+		if (tk != NULL)
+			r->rkey = tk;
+		tb = realloc(r->rbytes, cap * sizeof *tb);
+		if (tb != NULL)
+			r->rbytes = tb;
+		tl = realloc(r->rlen, cap * sizeof *tl);
+		if (tl != NULL)
+			r->rlen = tl;
+		ok = tk != NULL && tb != NULL && tl != NULL;
+		if (ok)
+			r->caprow = cap;
+	}
+	if (ok) {
+		memcpy(copy, bytes, len);
+		if (r->nrow == 0)
+			r->rt0 = now;
+		r->rkey[r->nrow] = key;
+		r->rbytes[r->nrow] = copy;
+		r->rlen[r->nrow] = len;
+		r->nrow++;
+		copy = NULL;
+	}
+	flush = r->nrow > 0 && now - r->rt0 >= GB_RECORD_MIN_S;
+	pthread_mutex_unlock(&r->rmu);
+	free(copy);    /* out of memory: a restart runs that task again */
+	if (flush)
+		gb_run_rows_flush(r, k->slot->store);
+}
+
 static void gb_run_unit(size_t i, const unsigned char *bytes, size_t len, void *ctx)
 {
 	gb_run_sink *k = ctx;
 
 	if (!k->run->own_units)
 		return;
+	if (i >= k->run->nunits) {   /* a settle task of a round */
+		gb_run_row(k, i, bytes, len);
+		return;
+	}
 	if (gb_store_task_record(k->slot->store, k->run->id, i, bytes, len) != GB_STORE_OK)
 		gb_log_job(k->run->id, "unit %zu: not recorded (%s); a restart redoes it", i,
 			   gb_store_errmsg(k->slot->store));
@@ -490,6 +617,10 @@ typedef struct gb_run_kept {
 	gb_run *r;
 	unsigned char **b;
 	size_t *l;
+	size_t *rkey;              /* rows past the units (settle tasks of the rounds) */
+	unsigned char **rb;
+	size_t *rl;
+	size_t nr, capr;
 } gb_run_kept;
 
 static int gb_run_keep_one(size_t task, const char *hash, const void *bytes, size_t len,
@@ -498,8 +629,32 @@ static int gb_run_keep_one(size_t task, const char *hash, const void *bytes, siz
 	gb_run_kept *k = ctx;
 	char h[GB_ID_LEN + 1];
 
-	if (task >= k->r->nunits || k->b[task] != NULL || gb_hash_bytes(bytes, len, h) != 0 ||
-	    strcmp(h, hash) != 0)
+	if (task >= k->r->nunits) {  /* a settle task of a round: hash checked as a unit's */
+		if (gb_hash_bytes(bytes, len, h) != 0 || strcmp(h, hash) != 0)
+			return 0;
+		if (k->nr == k->capr) {
+			size_t cap = k->capr ? 2 * k->capr : 64, *tk, *tl;
+			unsigned char **tb;
+
+			if ((tk = realloc(k->rkey, cap * sizeof *tk)) != NULL)
+				k->rkey = tk;
+			if ((tb = realloc(k->rb, cap * sizeof *tb)) != NULL)
+				k->rb = tb;
+			if ((tl = realloc(k->rl, cap * sizeof *tl)) != NULL)
+				k->rl = tl;
+			if (tk == NULL || tb == NULL || tl == NULL)
+				return 0;    /* out of memory: that task is run again */
+			k->capr = cap;
+		}
+		if ((k->rb[k->nr] = malloc(len > 0 ? len : 1)) == NULL)
+			return 0;
+		memcpy(k->rb[k->nr], bytes, len);
+		k->rkey[k->nr] = task;
+		k->rl[k->nr] = len;
+		k->nr++;
+		return 0;
+	}
+	if (k->b[task] != NULL || gb_hash_bytes(bytes, len, h) != 0 || strcmp(h, hash) != 0)
 		return 0;
 	k->b[task] = malloc(len > 0 ? len : 1);
 	if (k->b[task] == NULL)
@@ -514,21 +669,34 @@ static int gb_run_keep_one(size_t task, const char *hash, const void *bytes, siz
  * many it took. */
 static void gb_run_preload(gb_slot *s, gb_run *r)
 {
-	gb_run_kept k = { r, calloc(r->nunits, sizeof *k.b), calloc(r->nunits, sizeof *k.l) };
+	gb_run_kept k = { r, calloc(r->nunits, sizeof *k.b), calloc(r->nunits, sizeof *k.l),
+			  NULL, NULL, NULL, 0, 0 };
 	size_t i;
 
 	if (k.b != NULL && k.l != NULL) {
-		if (gb_store_task_each(s->store, r->id, gb_run_keep_one, &k) == GB_STORE_OK)
+		if (gb_store_task_each(s->store, r->id, gb_run_keep_one, &k) == GB_STORE_OK) {
 			r->npre = gb_job_units_preload(r->job, (const unsigned char *const *)k.b,
 						       k.l);
-		else
+			/* the settle tasks too (rows in key order), whether recorded by an
+			 * earlier attempt here or by `gimbal run --mpi` on this store */
+			if (k.nr > 0)
+				r->rpre = gb_job_rounds_preload(r->job, k.nr, k.rkey,
+								(const unsigned char *const *)k.rb,
+								k.rl);
+		} else {
 			gb_log_job(r->id, "unit records not read (%s): every unit runs",
 				   gb_store_errmsg(s->store));
+		}
 	}
 	for (i = 0; k.b != NULL && i < r->nunits; i++)
 		free(k.b[i]);
+	for (i = 0; i < k.nr; i++)
+		free(k.rb[i]);
 	free(k.b);
 	free(k.l);
+	free(k.rkey);
+	free(k.rb);
+	free(k.rl);
 }
 
 /* The result of a job whose tasks all succeeded: reduce them in task order. */
@@ -622,6 +790,8 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 		end = GB_STATE_FAILED;
 		snprintf(prob.detail, sizeof prob.detail, "no room in the store for the result");
 	}
+	if (r->own_units && end == GB_STATE_QUEUED)
+		gb_run_rows_flush(r, s->store);   /* a shutdown: the rounds so far stay */
 	gb_crash_ended(r->id);
 	if ((r->units || r->own_units) && end != GB_STATE_QUEUED &&
 	    gb_store_task_clear(s->store, r->id) != GB_STORE_OK)
@@ -634,6 +804,9 @@ static void gb_run_finish(void *ctx, void *worker, const gb_tasks_outcome *o)
 		gb_metrics_run_time(r->pool->metrics, gb_job_kind(r->job), dt);
 	}
 	gb_pool_touch(r->pool);
+	if (r->own_units && (r->rrecorded > 0 || r->rpre > 0))
+		gb_log_job(r->id, "settle tasks of its rounds: %zu recorded by an earlier attempt, "
+			   "%lu recorded by this one", r->rpre, r->rrecorded);
 	gb_log_job(r->id, "%s after %.3f s (%zu of %zu tasks done, %lu checkpoints kept)%s%s",
 	       end == GB_STATE_QUEUED ? "interrupted by shutdown, back to queued"
 				      : gb_state_str(end), dt, o->done, o->n, r->saves,
@@ -713,8 +886,14 @@ static gb_run *gb_slot_parse(gb_slot *s, const char *id, const char *spec,
 			gb_log_job(id, "task records not read (%s): every task runs",
 				   gb_store_errmsg(s->store));
 	} else if (!gb_job_units_are_tasks(job) && gb_job_nunits(job) > 1) {
-		r->own_units = 1;
 		r->nunits = gb_job_nunits(job);
+		if (pthread_mutex_init(&r->rmu, NULL) != 0) {
+			gb_problem_set(prob, 500, "out-of-memory", NULL, NULL, "no mutex");
+			gb_run_free(r);
+			r = NULL;
+			goto cleanup;
+		}
+		r->own_units = 1;
 		gb_run_preload(s, r);
 	} else if (r->n == 1 &&
 		   gb_store_ckpt_get(s->store, id, &r->resume, &r->resume_len) == GB_STORE_ERROR) {
@@ -772,6 +951,9 @@ static void gb_slot_take(gb_slot *s, const char *id, double waited)
 	else if (r->npre > 0)
 		gb_log_job(id, "%zu of its %zu tasks were recorded by an earlier attempt: not "
 			   "run again", r->npre, r->n);
+	if (r->rpre > 0 && r->own_units)
+		gb_log_job(id, "%zu settle tasks of its rounds were recorded by an earlier "
+			   "attempt: loaded as their rounds begin", r->rpre);
 	rc = gb_tasks_add(p->tasks, id, r->n, r->units ? &gb_run_unit_ops : &gb_run_ops, r);
 	if (rc == 0 && s->stop != 0)
 		gb_tasks_stop(p->tasks, id, s->stop);
