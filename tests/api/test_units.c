@@ -14,7 +14,16 @@
  * over its ranks) of the 3-D basin grid on two parsed copies of the job, as two ranks:
  * each round's even tasks run on the first, odd ones on the second, every task's bytes
  * loaded into the other (and once into the one that ran it): both finish with gb_job_run's
- * text (cost aside); a task's bytes offered as another task's are refused.
+ * text (cost aside, and the cost block's counts too: rounds, integrations, periods, steps:
+ * a loaded task brings its tally); a task's bytes offered as another task's are refused.
+ *
+ * The rounds recorded inside the tasks (the daemon's records: the sink's unit callback
+ * with keys GB_JOB_ROUND_KEY(units, round) + task, api.h) of the 3-D basin grid, given
+ * back to a fresh copy of the job (gb_job_units_preload, gb_job_rounds_preload) but the
+ * last task of every round of two or more tasks, and one row under another task's key:
+ * that copy's gb_job_run loads the rest and runs those, with gb_job_run's text and cost
+ * counts; the rows are the bytes gb_job_stage_run gives for the same task (what `gimbal
+ * run --mpi` records), byte for byte.
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -52,6 +61,30 @@ static void gb_cut_cost(char *s)
 	if (*e == '\0')
 		return;
 	memmove(c, e + 1, strlen(e + 1) + 1);
+}
+
+/* The text with every "wall...": and "cells_per_second": member cut, in place (what
+ * differs between two runs of one job in its cost block). */
+static void gb_cut_walls(char *s)
+{
+	static const char *const keys[] = { "\"wall", "\"cells_per_second\"" };
+	int i;
+
+	for (i = 0; i < 2; i++) {
+		char *c;
+
+		while ((c = strstr(s, keys[i])) != NULL) {
+			char *e = c;
+
+			while (*e != '\0' && *e != ',' && *e != '}')
+				e++;
+			if (*e == ',')
+				e++;
+			else if (c > s && c[-1] == ',')
+				c--;
+			memmove(c, e, strlen(e) + 1);
+		}
+	}
 }
 
 /* Units of job in reverse order, reduced; the result text (malloc'd) or NULL. */
@@ -208,9 +241,9 @@ static void gb_check_staged(const char *spec)
 		GB_CHECK(gb_job_stage_finish(job[c], &got[c], &len, &p) == GB_OK, "finish %d: %s",
 			 c, p.detail);
 		if (got[c] != NULL && ref != NULL) {
-			gb_cut_cost(got[c]);
+			gb_cut_walls(got[c]);
 			if (c == 0)
-				gb_cut_cost(ref);
+				gb_cut_walls(ref);
 			GB_CHECK(strcmp(ref, got[c]) == 0, "copy %d: the staged reduce gives the "
 				 "one-thread bytes (cost aside)\n  one: %.300s\n  staged: %.300s", c,
 				 ref, got[c]);
@@ -228,6 +261,141 @@ out:
 	free(u);
 	free(ul);
 	free(ref);
+}
+
+/* What a run with a recording sink reports: the rows past the units. */
+typedef struct gb_rows {
+	size_t nunits, n;
+	size_t key[4096];
+	unsigned char *b[4096];
+	size_t l[4096];
+} gb_rows;
+
+static void gb_rows_unit(size_t i, const unsigned char *bytes, size_t len, void *ctx)
+{
+	gb_rows *r = ctx;
+
+	if (i < r->nunits || r->n == 4096)
+		return;
+	r->key[r->n] = i;
+	r->b[r->n] = malloc(len ? len : 1);
+	memcpy(r->b[r->n], bytes, len);
+	r->l[r->n++] = len;
+}
+
+/* The rounds recorded by a run through the tasks, taken by another copy's gb_job_run. */
+static void gb_check_rounds(const char *spec)
+{
+	const char *text = gb_q(spec);
+	gb_problem p;
+	gb_job *job = gb_job_parse(text, strlen(text), &p), *again = NULL, *st = NULL;
+	static gb_rows rows;
+	gb_task_sink sink = { .unit = gb_rows_unit, .ctx = &rows };
+	unsigned char **u = NULL, *pb[4096];
+	size_t *ul = NULL, n = 0, len = 0, i, t, kept, pk[4096], pl[4096], np = 0, skipped = 0;
+	size_t round, k, checked = 0;
+	gb_task_result *res[8] = { NULL };
+	char *ref = NULL, *got = NULL;
+	int ok;
+
+	memset(&rows, 0, sizeof rows);
+	GB_CHECK(job != NULL, "parse %s", text);
+	if (job == NULL)
+		return;
+	again = gb_job_parse(text, strlen(text), &p);
+	st = gb_job_parse(text, strlen(text), &p);
+	rows.nunits = gb_job_nunits(job);
+	/* the tasks in order on one thread with a recording sink (the daemon's run), then
+	 * the reduce */
+	GB_CHECK(gb_job_ntasks(job) <= 8, "tasks: %zu", gb_job_ntasks(job));
+	for (t = 0, ok = 1; t < gb_job_ntasks(job) && t < 8 && ok; t++)
+		ok = gb_job_run_task_sink(job, t, NULL, NULL, &sink, &res[t], &p) == GB_OK;
+	GB_CHECK(ok, "tasks: %s", ok ? "" : p.detail);
+	GB_CHECK(ok && gb_job_reduce(job, res, &ref, &len, &p) == GB_OK, "reduce");
+	for (t = 0; t < 8; t++)
+		gb_task_result_free(res[t]);
+	GB_CHECK(rows.n >= 4, "settle tasks recorded: %zu", rows.n);
+	/* the rows are gb_job_stage_run's bytes for the same tasks (a second copy, staged) */
+	n = gb_job_nunits(job);
+	u = calloc(n, sizeof *u);
+	ul = calloc(n, sizeof *ul);
+	for (i = 0, ok = u != NULL && ul != NULL; i < n && ok; i++)
+		ok = gb_job_run_unit(job, i, NULL, NULL, &u[i], &ul[i], &p) == GB_OK;
+	GB_CHECK(ok, "units: %s", ok ? "" : p.detail);
+	if (ok)
+		ok = gb_job_stage_begin(st, (const unsigned char *const *)u, ul, &p) == GB_OK;
+	for (round = 0; ok && gb_job_stage_tasks(st) > 0; round++) {
+		size_t m = gb_job_stage_tasks(st);
+
+		for (k = 0; k < m && ok; k++) {
+			unsigned char *b = NULL;
+			size_t bl = 0;
+
+			ok = gb_job_stage_run(st, k, &b, &bl, &p) == GB_OK;
+			for (i = 0; ok && i < rows.n; i++)
+				if (rows.key[i] == GB_JOB_ROUND_KEY(rows.nunits, round) + k) {
+					GB_CHECK(rows.l[i] == bl && memcmp(rows.b[i], b, bl) == 0,
+						 "round %zu task %zu: the recorded bytes are "
+						 "gb_job_stage_run's", round, k);
+					checked++;
+				}
+			free(b);
+		}
+		if (ok)
+			ok = gb_job_stage_reduce(st, &p) == GB_OK;
+	}
+	GB_CHECK(ok && checked == rows.n, "every recorded task met in the staged rounds (%zu "
+		 "of %zu): %s", checked, rows.n, ok ? "" : p.detail);
+	gb_job_stage_abort(st);
+	/* all rows but the last task of each round of two or more, and task 0's bytes of
+	 * the second round under task 1's key (refused: that task runs) */
+	for (i = 0; i < rows.n; i++) {
+		int last = i + 1 == rows.n || (rows.key[i + 1] - rows.nunits) >> 20 !=
+					      (rows.key[i] - rows.nunits) >> 20;
+		int first = i == 0 || (rows.key[i - 1] - rows.nunits) >> 20 !=
+				      (rows.key[i] - rows.nunits) >> 20;
+
+		if (last && !first) {
+			skipped++;
+			continue;
+		}
+		pk[np] = rows.key[i];
+		pb[np] = rows.b[i];
+		pl[np++] = rows.l[i];
+	}
+	for (i = 0; i + 1 < np; i++)
+		if ((pk[i] - rows.nunits) >> 20 == 1 && pk[i + 1] == pk[i] + 1) {
+			pb[i + 1] = pb[i];
+			pl[i + 1] = pl[i];
+			break;
+		}
+	GB_CHECK(i + 1 < np, "a round of two tasks or more recorded");
+	kept = gb_job_units_preload(again, (const unsigned char *const *)u, ul);
+	GB_CHECK(kept == n, "units kept: %zu of %zu", kept, n);
+	kept = gb_job_rounds_preload(again, np, pk, (const unsigned char *const *)pb, pl);
+	GB_CHECK(kept == np, "rows kept: %zu of %zu", kept, np);
+	GB_CHECK(gb_job_run(again, NULL, NULL, &got, &len, &p) == GB_OK, "run from the rows");
+	if (ref != NULL && got != NULL) {
+		gb_cut_walls(ref);
+		gb_cut_walls(got);
+		GB_CHECK(strcmp(ref, got) == 0, "the rounds from their records give the run's "
+			 "text and counts\n  run: %.400s\n  from rows: %.400s",
+			 strstr(ref, "\"cost\"") ? strstr(ref, "\"cost\"") : ref,
+			 strstr(got, "\"cost\"") ? strstr(got, "\"cost\"") : got);
+	}
+	printf("rounds: %zu settle tasks recorded, %zu given back (%zu held back, one under "
+	       "another's key)\n", rows.n, np, skipped);
+	for (i = 0; i < rows.n; i++)
+		free(rows.b[i]);
+	for (i = 0; i < n; i++)
+		free(u[i]);
+	free(u);
+	free(ul);
+	free(ref);
+	free(got);
+	gb_job_free(job);
+	gb_job_free(again);
+	gb_job_free(st);
 }
 
 int main(void)
@@ -285,6 +453,11 @@ int main(void)
 	gb_check_staged("{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':{'from':-2,"
 			"'to':2,'count':8},'beta':{'from':-3.141592653589793,'to':"
 			"3.141592653589793,'count':9},'beta_dot':{'from':-3,'to':3,'count':16}},"
+			"'check_cells':20}");
+	/* 8000 cells, 7 rounds: the image rounds' count follows the tasks' tallies */
+	gb_check_rounds("{'kind':'basin','model':{'gamma':2.9},'grid':{'x1':{'from':-2,"
+			"'to':2,'count':20},'beta':{'from':-3.141592653589793,'to':"
+			"3.141592653589793,'count':20},'beta_dot':{'from':-3,'to':3,'count':20}},"
 			"'check_cells':20}");
 	gb_job_free(other);
 	return gb_test_done();
