@@ -386,6 +386,88 @@ class Tasks(unittest.TestCase):
         print("\n  basin job, kill -9 after the first slab row: %s of 3 slabs taken from "
               "the records, same bytes as gimbal run" % m.group(1))
 
+    def test_kill9_keeps_basin_settle_rounds(self):
+        # 8000 cells: node images in 8 slabs (the units, keys 0..7), then 7 settling
+        # rounds of 512-cell tasks (recorded under keys 8 + (round << 20) + task, as
+        # `gimbal run --mpi` records them), about 0.5 s of CPU in all. The kill follows
+        # the first settle task row (round 1's, written once round 2 runs), on 2 workers;
+        # the restart runs on 1, so the rounds' tasks made on 2 threads meet 1 thread's.
+        spec = {"kind": "basin", "model": {"gamma": 2.9}, "check_cells": 30,
+                "grid": {"x1": {"from": -2, "to": 2, "count": 20},
+                         "beta": {"from": -3.141592653589793, "to": 3.141592653589793,
+                                  "count": 20},
+                         "beta_dot": {"from": -3, "to": 3, "count": 20}}}
+        units = 8
+        db = os.path.join(self.tmp, "rounds.db")
+        d = self.daemon(2, db=db)
+        _, _, doc = d.submit(spec)
+        job = doc["id"]
+        deadline = time.monotonic() + 600
+        while True:
+            self.assertLess(time.monotonic(), deadline, "no settle task recorded in 600 s")
+            con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
+            try:
+                n = con.execute("SELECT count(*) FROM tasks WHERE job=? AND task>=?",
+                                (job, units)).fetchone()[0]
+            except sqlite3.OperationalError:  # the table not made yet
+                n = 0
+            finally:
+                con.close()
+            if n > 0:
+                break
+            time.sleep(0.01)
+        d.kill9()
+        con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
+        try:
+            rows = [r[0] for r in con.execute("SELECT task FROM tasks WHERE job=? AND "
+                                              "task>=?", (job, units))]
+        finally:
+            con.close()
+        rounds = sorted({(k - units) >> 20 for k in rows})
+        d.workers = 1
+        d.start()
+        final = d.wait_final(job, 600)
+        self.assertEqual(final["status"], "done", final)
+        log = d.stderr_text()
+        m = re.search(r"(\d+) settle tasks of its rounds were recorded by an earlier "
+                      r"attempt", log)
+        self.assertIsNotNone(m, "the restart took the recorded settle tasks:\n" + log[-2000:])
+        self.assertEqual(int(m.group(1)), len(rows), "every row (its hash holds) is taken")
+        taken = [(int(r), int(g), int(t)) for r, g, t in re.findall(
+            r"settling round (\d+): (\d+) of its (\d+) tasks were recorded by an earlier "
+            r"attempt: not run again", log)]
+        self.assertEqual([r - 1 for r, _, _ in taken], rounds,
+                         "each recorded round is loaded as it begins:\n" + log[-2000:])
+        self.assertEqual(sum(g for _, g, _ in taken), len(rows),
+                         "every recorded task is loaded, none run again")
+        self.assertTrue(all(g == t for _, g, t in taken[:-1]),
+                        "the rounds before the last recorded one are whole: %r" % taken)
+        st, _, body = d.request("GET", "/v1/jobs/%s/result" % job)
+        self.assertEqual(st, 200)
+        res = json.loads(body)
+        self.assertGreater(res["cost"]["settle_rounds"], rounds[-1] + 1,
+                           "killed in its settling, not after it")
+        ref = self.run_cli(spec, 1)
+        self.assertEqual(cut_cost(body), cut_cost(ref),
+                         "the basin job finished from its rounds differs from gimbal run")
+        # and so do the cost block's counts (rounds, integrations, periods, how the cells
+        # were decided): the loaded tasks bring their tallies (all but the wall times)
+        counts = lambda c: {k: v for k, v in c.items()
+                            if "wall" not in k and "per_second" not in k}
+        self.assertEqual(counts(res["cost"]), counts(json.loads(ref)["cost"]))
+        self.assertEqual(d.stop(), 0)
+        con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
+        try:
+            left = con.execute("SELECT count(*) FROM tasks").fetchone()[0]
+        finally:
+            con.close()
+        self.assertEqual(left, 0, "the records go once the job is done")
+        print("\n  basin job, kill -9 in its settling (2 workers): %d settle tasks of rounds "
+              "%s taken from the records (%s) by the restart on 1 worker, of %d rounds; "
+              "same bytes as gimbal run" % (len(rows), [r + 1 for r in rounds],
+                                            ", ".join("%d/%d" % (g, t) for _, g, t in taken),
+                                            res["cost"]["settle_rounds"]))
+
 
 def cut_cost(b):
     """The result bytes without their ,"cost":{...} member (its wall times)."""
