@@ -25,6 +25,10 @@ bytes with the cost block cut (its wall times are the units' own), exactly.
   runs: the job's row is failed, "interrupted", naming rank 0's pid, written as the
   reduce began), then at np 1 from the recorded slabs and settle tasks: the one-process
   bytes, the row done;
+- a basin job (20^3, 7 settling rounds) posted to a daemon killed with SIGKILL in its
+  settling (once a settle task row is written): `gimbal run --mpi` at np 2 on the
+  daemon's store takes its slabs and every settle task it recorded (the same keys and
+  bytes), and prints the one-process bytes;
 - a failing unit (rk4 with h = 1.5 diverges at gamma 3): exit 1, the problem of that
   unit on stderr as the one-process run reports it; the units that finished are
   recorded; the job's row is failed with that problem (and its instance), which a
@@ -93,6 +97,12 @@ BASIN3 = {"kind": "basin", "model": {"gamma": 2.9},
           "check_cells": 30}
 # its settle tasks: a round of 1 (the corners of the attractors' boxes), then 5 and 5
 BASIN3_SETTLE_TASKS = 11
+# 8000 cells: 8 slabs, 7 settling rounds (1, 12, 12, 12, 3, 1, 1 tasks)
+BASIN20 = {"kind": "basin", "model": {"gamma": 2.9}, "check_cells": 30,
+           "grid": {"x1": {"from": -2, "to": 2, "count": 20},
+                    "beta": {"from": -3.141592653589793, "to": 3.141592653589793,
+                             "count": 20},
+                    "beta_dot": {"from": -3, "to": 3, "count": 20}}}
 # 8 units of about 0.3 s each (one core)
 LONG = {"kind": "lyapunov", "model": {"gamma": 2.6}, "periods": 300,
         "sweep": {"parameter": "gamma", "from": 2.6, "to": 2.9, "count": 64,
@@ -351,6 +361,36 @@ class Mpi(unittest.TestCase):
         self.assertEqual(cut_cost(out), cut_cost(ref),
                          "the restarted basin run differs from the one-process run")
         self.assertEqual([r[1] for r in self.job_row(db)], ["done"])
+
+    def test_basin_daemon_killed_in_settling_then_mpi(self):
+        # The daemon records a basin job's slabs and its settling rounds' tasks under the
+        # keys and in the bytes of this run (api.h GB_JOB_ROUND_KEY): killed with SIGKILL
+        # in its settling (once a settle task row is written), `gimbal run --mpi` at np 2
+        # on its store takes them all and gives the one-process bytes.
+        spec = self.write("basin20.json", BASIN20)
+        db = os.path.join(self.tmp, "daemon.db")
+        d = harness.Daemon(self, workers=1, db=db).start()
+        _, _, doc = d.submit(BASIN20)
+        deadline = time.monotonic() + 300
+        while self.recorded(db) - self.recorded(db, below=8) == 0:
+            self.assertLess(time.monotonic(), deadline, "no settle task recorded in 300 s")
+            self.assertIn(d.status(doc["id"])["status"], ("queued", "running"))
+            time.sleep(0.01)
+        d.kill9()
+        rows = self.recorded(db) - self.recorded(db, below=8)
+        p = self.mpirun(2, [spec, "--db", db])
+        self.assertEqual(p.returncode, 0, p.stderr[-1500:])
+        self.assertEqual(cut_cost(p.stdout), cut_cost(self.reference(spec)),
+                         "the MPI run from the daemon's records differs from one process")
+        self.assertIn(b"8 of 8 units recorded by an earlier run", p.stderr)
+        said = re.findall(rb"settling round \d+: (\d+) of \d+ tasks recorded by an "
+                          rb"earlier run", p.stderr)
+        self.assertEqual(sum(int(x) for x in said), rows,
+                         "every settle task the daemon recorded is taken:\n%s"
+                         % p.stderr.decode(errors="replace")[-1500:])
+        print("\n  basin job, daemon killed in its settling: gimbal run --mpi -np 2 took "
+              "its 8 slabs and %d settle tasks (rounds %s), the one-process bytes"
+              % (rows, [int(x) for x in said]))
 
     def kill_rank_0_in_the_reduce(self, spec, db):
         """Run spec at np 2 on a store whose units are recorded; SIGKILL rank 0 once the

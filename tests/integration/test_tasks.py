@@ -26,7 +26,11 @@ another method, as FAILING's rk4, makes every value a task).
   /partial while the rest runs, equal to the result's;
   and a basin job on a 3-D grid (micm: its node images in 3 slabs, the job's units, each recorded as it finishes): killed once a
   slab is recorded, the restarted attempt takes the recorded slabs (the log says how
-  many) and the result is `gimbal run`'s bytes (the cost block aside).
+  many) and the result is `gimbal run`'s bytes (the cost block aside); and a 20^3 basin
+  job killed in its settling on 2 workers (once a settle task row is written: a round's
+  tasks are committed together), restarted on 1: the restart loads every recorded settle
+  task as its round begins (the log names each round and how many of its tasks), runs
+  the rest, and gives `gimbal run`'s bytes and cost counts (its wall times aside).
 
     python3 tests/integration/test_tasks.py --gimbal build/it/gimbal
 """
