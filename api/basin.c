@@ -975,6 +975,10 @@ static gb_status gb_bsn_step(const gb_bsn_job *j, gb_bsn_crew *w, int after,
 		w->lo += 0.5 * (GB_BSN_W_SETTLE - w->lo);
 		w->round++;
 		got = 0;
+		g.lo = w->lo;
+		g.width = 0;
+		if (fn != NULL && gb_bsn_progress(0, &g))   /* a stop between two rounds */
+			return gb_core_failed(GB_ECANCELED, &err, p);
 		n = gb_basin_settle_tasks(w->b);
 	}
 	if (n > 0) {
