@@ -4,8 +4,11 @@
  * Records (the store's tasks table): a job whose units are its tasks records each task
  * of GB_RECORD_MIN_S or more; a job with units of its own (a micm basin job's slabs of
  * node images, computed inside its crew tasks) records each unit as the sink reports it
- * (gb_run_unit). A later attempt takes them back (gb_run_load_one, gb_run_preload), and
- * the records go once the job ends.
+ * (gb_run_unit), and then its settling rounds' tasks, reported by the sink with keys
+ * past the units (api.h GB_JOB_ROUND_KEY, the rows and bytes of `gimbal run --mpi`),
+ * a commit for many (gb_run_row). A later attempt takes them back (gb_run_load_one,
+ * gb_run_preload: the slabs and the rounds, whoever recorded them), and the records go
+ * once the job ends.
  *
  * Every job runs through the task scheduler (tasks.h), one task per gb_job_run_task,
  * so that all workers help with a job of many tasks and a job of one task runs as
