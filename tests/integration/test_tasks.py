@@ -403,7 +403,7 @@ class Tasks(unittest.TestCase):
                          "beta_dot": {"from": -3, "to": 3, "count": 20}}}
         units = 8
         db = os.path.join(self.tmp, "rounds.db")
-        d = self.daemon(2, db=db)
+        d = harness.Daemon(self, workers=2, db=db).start()
         _, _, doc = d.submit(spec)
         job = doc["id"]
         deadline = time.monotonic() + 600
