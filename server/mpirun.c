@@ -26,7 +26,8 @@
  * staged reduce (the map on its own copy of the grid: the same bits on every rank), rank
  * 0 broadcasting that its own began. Round by round every rank knows the round's task
  * count from its own copy; rank 0 hands the tasks out as it does units (to every
- * rank's threads: gb_basin_settle_task runs a round's tasks in parallel), records each (store rows GB_MPI_ROUND_KEY(units, round) + k), broadcasts
+ * rank's threads: gb_basin_settle_task runs a round's tasks in parallel), records each
+ * (store rows GB_JOB_ROUND_KEY(units, round) + k, as the daemon's), broadcasts
  * whether the round succeeded and then every task's bytes; each rank loads them all (a
  * task it ran itself too: that changes nothing) and runs the round's reduce, so all hold
  * the same grid for the next round. Each rank holding its grid (25 bytes a cell of
@@ -58,8 +59,9 @@
  * (500 job-failed saying so) when the signal comes in the master's loop (signals are
  * blocked in the compute threads, so the loop sees a flag within its 1 ms backoff), and
  * exits (SIGINT and SIGTERM from a user, or from the daemon's launcher cancelling, end the
- * run the same way: every thread's unit is cut short at once (the process exits), the rows already committed stay; a
- * settling round's loop the same, its row saying which round). Outside those loops (the
+ * run the same way: every thread's unit is cut short at once (the process exits), the
+ * rows already committed stay; a settling round's loop the same, its row saying which
+ * round). Outside those loops (the
  * map, a round's loads and reduce, the check) the handler exits at once, and mpirun may
  * also SIGKILL rank 0 there without a SIGTERM. The same command started again turns the
  * failed row into done. Progress goes to stderr as units finish (at most twice a second,
@@ -413,7 +415,7 @@ static void gb_mpi_store_release(gb_store *store, const gb_job *job, const char 
 
 /* Store rows of a staged reduce's round r (api.h gb_job_stage_*): after the n units,
  * 2^20 a round (a round has at most 1e8 / 512 tasks). */
-#define GB_MPI_ROUND_KEY(n, r) ((n) + ((size_t)(r) << 20))
+#define GB_MPI_ROUND_KEY(n, r) GB_JOB_ROUND_KEY(n, r)   /* the daemon's keys (api.h) */
 
 /* A recorded row past the units (a settle task of some round), kept until its round. */
 typedef struct gb_mpi_row {
