@@ -248,8 +248,10 @@ class Tasks(unittest.TestCase):
         self.assertEqual(d.stop(), 0)
 
     def test_kill9_keeps_finished_tasks(self):
-        # 4 tasks (groups of 8 values) of 1564 periods each: ~0.5 s of CPU per task
-        self.kill9_keeps_finished_tasks(heavy(count=32, transient=1500), "sweep", group=8)
+        # 4 tasks (groups of 8 values) of 6064 periods each: ~0.75 s of CPU per task with
+        # the batched stepper (at 1564 periods a task took ~0.2 s, the daemon's threshold
+        # for recording one, GB_RECORD_MIN_S: no row was written and the wait hung)
+        self.kill9_keeps_finished_tasks(heavy(count=32, transient=6000), "sweep", group=8)
 
     def test_kill9_keeps_finished_control_tasks(self):
         # a control scan of scalar rows: the uncontrolled run and 3 values, 1505
@@ -273,6 +275,9 @@ class Tasks(unittest.TestCase):
         recorded = 0
         while recorded < 1:
             self.assertLess(time.monotonic(), deadline, "no task recorded within 600 s")
+            self.assertNotIn(d.status(job)["status"], harness.FINAL,
+                             "the job ended before a task was recorded (tasks shorter "
+                             "than the daemon's GB_RECORD_MIN_S are not)")
             con = sqlite3.connect("file:%s?mode=ro" % db, uri=True)
             try:
                 recorded = con.execute("SELECT count(*) FROM tasks WHERE job=?",
