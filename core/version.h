@@ -6,7 +6,7 @@
 #ifndef GB_VERSION_H
 #define GB_VERSION_H
 
-#define GB_CORE_VERSION "0.10.0"
+#define GB_CORE_VERSION "0.11.0"
 
 /* The same string, for callers that link the library rather than include the header. */
 const char *gb_core_version(void);
