@@ -38,6 +38,7 @@ struct gb_store {
 	char err[256];      /* message of the last error */
 	int code;           /* SQLite's primary result code of the last error (0: none) */
 	char host[128];     /* this host's name, for owned rows ("" unknown) */
+	sqlite3_stmt *reap; /* gb_store_reap's query, prepared once (every read runs it) */
 };
 
 static const char *const gb_state_names[GB_STATE_COUNT] = {
@@ -351,10 +352,13 @@ static int gb_store_reap(gb_store *s, int in_txn)
 	sqlite3_stmt *st = NULL;
 	int n = 0, i, rc = GB_STORE_OK, step;
 
-	if (sqlite3_prepare_v2(s->db, "SELECT id, owner, owner_host, owner_pid, owner_start, "
+	if (s->reap == NULL &&
+	    sqlite3_prepare_v3(s->db, "SELECT id, owner, owner_host, owner_pid, owner_start, "
 			       "heartbeat_at, progress FROM jobs WHERE status='running' AND "
-			       "owner IS NOT NULL", -1, &st, NULL) != SQLITE_OK)
+			       "owner IS NOT NULL", -1, SQLITE_PREPARE_PERSISTENT, &s->reap,
+			       NULL) != SQLITE_OK)
 		return in_txn ? gb_store_fail(s, "owners") : GB_STORE_OK;
+	st = s->reap;
 	while (n < GB_REAP_MAX && (step = sqlite3_step(st)) == SQLITE_ROW) {
 		const char *host = (const char *)sqlite3_column_text(st, 2);
 		const char *hb = (const char *)sqlite3_column_text(st, 5);
@@ -370,7 +374,7 @@ static int gb_store_reap(gb_store *s, int in_txn)
 		lost[n].progress = sqlite3_column_double(st, 6);
 		n++;
 	}
-	sqlite3_finalize(st);
+	sqlite3_reset(st);
 	if (n == 0)
 		return GB_STORE_OK;
 	if (!in_txn && gb_store_begin(s) != GB_STORE_OK)
@@ -506,6 +510,7 @@ void gb_store_free(gb_store *s)
 {
 	if (s == NULL)
 		return;
+	sqlite3_finalize(s->reap);
 	sqlite3_close(s->db);
 	free(s);
 }
