@@ -1188,14 +1188,16 @@ int gb_store_task_count(gb_store *s, const char *id, long long *n)
 	return rc;
 }
 
-int gb_store_task_clear(gb_store *s, const char *id)
+/* The rows of job id in a table keyed by job (sql: its DELETE, ?1 the id), in a
+ * transaction of their own; none is not an error. */
+static int gb_store_delete_job(gb_store *s, const char *sql, const char *id)
 {
 	sqlite3_stmt *st = NULL;
 	int rc = gb_store_begin(s);
 
 	if (rc != GB_STORE_OK)
 		return rc;
-	rc = gb_store_prep(s, "DELETE FROM tasks WHERE job=?1", &st);
+	rc = gb_store_prep(s, sql, &st);
 	if (rc == GB_STORE_OK) {
 		sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
 		rc = gb_store_step_write(s, st);
@@ -1204,6 +1206,11 @@ int gb_store_task_clear(gb_store *s, const char *id)
 	}
 	sqlite3_finalize(st);
 	return gb_store_end(s, rc);
+}
+
+int gb_store_task_clear(gb_store *s, const char *id)
+{
+	return gb_store_delete_job(s, "DELETE FROM tasks WHERE job=?1", id);
 }
 
 char *gb_store_lookup_done(const char *id, size_t *len, void *path)
@@ -1348,18 +1355,5 @@ int gb_store_ckpt_get(gb_store *s, const char *id, void **bytes, size_t *len)
 
 int gb_store_ckpt_clear(gb_store *s, const char *id)
 {
-	sqlite3_stmt *st = NULL;
-	int rc = gb_store_begin(s);
-
-	if (rc != GB_STORE_OK)
-		return rc;
-	rc = gb_store_prep(s, "DELETE FROM checkpoints WHERE job=?1", &st);
-	if (rc == GB_STORE_OK) {
-		sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-		rc = gb_store_step_write(s, st);
-		if (rc == GB_STORE_NONE)
-			rc = GB_STORE_OK;
-	}
-	sqlite3_finalize(st);
-	return gb_store_end(s, rc);
+	return gb_store_delete_job(s, "DELETE FROM checkpoints WHERE job=?1", id);
 }
